@@ -1,0 +1,56 @@
+"""The ``couette-dem`` command.
+
+Each group of sub-commands lives in its own module with a ``register(subparsers)`` function
+that adds its parsers and sets ``func`` (called with the parsed namespace, returns an exit
+code). Errors raised on purpose (:class:`couette_dem.errors.CouetteError`) are printed as one
+clear message with exit code 2; anything else is a bug and keeps its traceback.
+"""
+
+import argparse
+import importlib
+import sys
+
+from ..errors import CouetteError
+
+#: modules under couette_dem.cli that register sub-commands, in help order
+COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds")
+
+
+def build_parser():
+    """Return the top-level argument parser with every sub-command registered."""
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="couette-dem",
+        description="Sheared granular Couette cell (LIGGGHTS), torque statistics, fiber bundles.",
+    )
+    parser.add_argument("--version", action="version", version=f"couette-dem {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as err:
+            if err.name == f"{__name__}.{name}":
+                continue  # that command group is not installed in this build
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv=None):
+    """Entry point of the console script; returns the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CouetteError as err:
+        print(f"couette-dem {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"couette-dem {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
