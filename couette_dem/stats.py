@@ -1,0 +1,399 @@
+"""Torque statistics: the shifted log-normal of eq. 2, a Gaussian, model choice, bootstrap.
+
+Eq. 2 of Dalton et al. is a three-parameter (shifted) log-normal,
+
+.. math::
+
+    p(f) = \\frac{1}{\\sqrt{2\\pi}\\,\\sigma\\,(f-f_0)}
+           \\exp\\left[-\\frac{(\\ln(f-f_0)-\\ln(\\bar f-f_0))^2}{2\\sigma^2}\\right],
+    \\qquad f > f_0 ,
+
+i.e. ``scipy.stats.lognorm(s=sigma, loc=f0, scale=fbar - f0)``. Note that
+``ln(fbar - f0)`` is the mean of ``ln(f - f0)``: **fbar is f0 plus the median of f - f0, not
+the arithmetic mean of f** (the mean is ``f0 + (fbar - f0) exp(sigma**2 / 2)``). f0 is the
+"rigidity", a lower bound of the torque.
+
+Fitting
+-------
+The three-parameter log-normal likelihood is unbounded as ``f0 -> min(x)``: the maximum
+likelihood estimate is the largest *interior local* maximum of the profile likelihood in f0
+(Hill 1963). For a given gap ``d = min(x) - f0 > 0``, mu and sigma have closed forms (mean and
+variance of ``ln(x - f0)``), so only a one-dimensional profile remains. It is evaluated on a
+geometric grid of d (from ``1e-10`` to ``1e5`` sample standard deviations), written as
+``ln(x - f0) = ln d + log1p((x - min x) / d)`` so that nothing cancels when d is large; the best
+grid maximum is refined by a golden-section search in ``ln d``. Large d is the Gaussian limit
+(sigma ~ std / d -> 0, f0 -> -inf), where the profile log-likelihood tends smoothly to the
+Gaussian one; the fit then returns the largest grid value of d (sigma ~ 1e-5), which is a
+Gaussian to within rounding. When the profile has no interior maximum and rises towards
+``f0 = min(x)`` (only for tiny or extremely skewed samples), f0 is set by the modified
+estimator of Cohen & Whitten (1980), ``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``;
+f0 is never ``min(x)`` itself. All of this is vectorised over bootstrap resamples.
+
+Model choice
+------------
+``preferred`` is ``"lognormal"`` when the log-normal's BIC is lower than the Gaussian's, else
+``"gaussian"``. The log-normal contains the Gaussian as its ``sigma -> 0`` limit, so this is a
+likelihood-ratio rule: the log-normal wins when ``2 (ll_lognormal - ll_gaussian) > ln n``. AIC,
+the Kolmogorov-Smirnov p-value and the Anderson-Darling statistic of both fits are reported as
+well, but do not enter the rule. The KS p-values use fitted parameters and are therefore
+optimistic (Lilliefors): read them as goodness-of-fit indices, not exact tests.
+
+Bootstrap
+---------
+Percentile intervals from resampled fits. For a time series (consecutive samples correlated),
+pass ``block`` (a block length in samples) for a moving-block bootstrap.
+
+All returned numbers are plain Python floats; torques are in the unit of the input (N m).
+"""
+
+import math
+
+import numpy as np
+from scipy import special, stats
+
+from .errors import InputDataError
+
+#: fewest samples accepted by the fits
+MIN_SAMPLES = 10
+
+#: profile grid of the gap d = min(x) - f0, in sample standard deviations
+_GAP_GRID = np.geomspace(1e-10, 1e5, 121)
+_GOLDEN_STEPS = 40
+_LN2PI = math.log(2.0 * math.pi)
+
+
+def _as_samples(x, minimum=MIN_SAMPLES):
+    """Validate ``x`` as a 1-D array of finite, not all equal values; return float64 array."""
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise InputDataError(f"values are not numbers: {err}") from err
+    if arr.ndim != 1:
+        arr = arr.ravel()
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise InputDataError(
+            f"{int(bad.sum())} of {arr.size} values are NaN or infinite (first at index {first})"
+        )
+    if arr.size < minimum:
+        raise InputDataError(
+            f"too few samples for a fit: {arr.size} given, at least {minimum} needed"
+        )
+    if np.ptp(arr) == 0.0:
+        raise InputDataError(f"all {arr.size} values are equal ({arr[0]!r}): nothing to fit")
+    return arr
+
+
+def lognormal_skewness(sigma):
+    """Skewness of a log-normal of shape ``sigma``: (e^s2 + 2) sqrt(e^s2 - 1), s2 = sigma**2."""
+    em1 = np.expm1(np.square(sigma))
+    return (em1 + 3.0) * np.sqrt(em1)
+
+
+def describe(x):
+    """Sample size, mean, standard deviation and skewness.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples (any unit, e.g. N m); must be finite.
+
+    Returns
+    -------
+    dict
+        ``n``; ``mean``; ``std`` (ddof = 1); ``skewness`` (adjusted Fisher-Pearson G1, the
+        bias-corrected estimator; NaN below 3 samples or for constant data), unit of ``x``
+        except the dimensionless skewness.
+    """
+    arr = np.asarray(x, dtype=np.float64).ravel()
+    if not np.isfinite(arr).all():
+        raise InputDataError(f"{int((~np.isfinite(arr)).sum())} values are NaN or infinite")
+    n = int(arr.size)
+    if n == 0:
+        return {"n": 0, "mean": math.nan, "std": math.nan, "skewness": math.nan}
+    std = float(np.std(arr, ddof=1)) if n > 1 else math.nan
+    skew = float(stats.skew(arr, bias=False)) if n > 2 and np.ptp(arr) > 0 else math.nan
+    return {"n": n, "mean": float(np.mean(arr)), "std": std, "skewness": skew}
+
+
+def _profile(rows, gaps):
+    """Profile log-likelihood of standardised rows at gaps ``gaps`` (shape (B,) or (B, G)).
+
+    ``rows`` is (B, n), ``r = (x - min x) / s`` (so ``min r = 0``). Returns ll without the
+    ``-n ln s`` term, and the variance of ``log1p(r / d)`` (= sigma**2).
+    """
+    n = rows.shape[1]
+    gaps = np.asarray(gaps, dtype=np.float64)
+    g = np.log1p(rows / gaps[:, None])
+    gbar = g.mean(axis=1)
+    var = np.mean(np.square(g - gbar[:, None]), axis=1)
+    with np.errstate(divide="ignore"):
+        ll = -0.5 * n * (_LN2PI + np.log(var) + 1.0) - n * np.log(gaps) - n * gbar
+    ll = np.where(var > 0, ll, -np.inf)
+    return ll, gbar, var
+
+
+def _fit_rows(x):
+    """Fit the shifted log-normal to each row of ``x`` (B, n); return arrays of parameters."""
+    x = np.asarray(x, dtype=np.float64)
+    b, n = x.shape
+    xmin = x.min(axis=1)
+    scale = x.std(axis=1)
+    scale = np.where(scale > 0, scale, 1.0)
+    r = (x - xmin[:, None]) / scale[:, None]
+    grid = _GAP_GRID
+    ng = grid.size
+    ll = np.empty((b, ng))
+    for j, gap in enumerate(grid):
+        ll[:, j], _, _ = _profile(r, np.full(b, gap))
+
+    interior = np.zeros((b, ng), dtype=bool)
+    interior[:, 1:-1] = (ll[:, 1:-1] > ll[:, :-2]) & (ll[:, 1:-1] >= ll[:, 2:])
+    gaussian_end = ll[:, -1] > ll[:, -2]
+    cand = np.where(interior, ll, -np.inf)
+    cand[:, -1] = np.where(gaussian_end, ll[:, -1], -np.inf)
+    best = np.argmax(cand, axis=1)
+    found = np.isfinite(cand[np.arange(b), best])
+
+    # golden-section refinement in ln d on [grid[k-1], grid[k+1]] for interior maxima
+    refine = found & (best > 0) & (best < ng - 1)
+    lo = np.log(grid[np.clip(best - 1, 0, ng - 1)])
+    hi = np.log(grid[np.clip(best + 1, 0, ng - 1)])
+    lngap = np.log(grid[best])
+    if refine.any():
+        idx = np.flatnonzero(refine)
+        rr = r[idx]
+        a, c = lo[idx], hi[idx]
+        phi = (math.sqrt(5.0) - 1.0) / 2.0
+        x1 = c - phi * (c - a)
+        x2 = a + phi * (c - a)
+        f1 = _profile(rr, np.exp(x1))[0]
+        f2 = _profile(rr, np.exp(x2))[0]
+        for _ in range(_GOLDEN_STEPS):
+            left = f1 >= f2  # maximum in [a, x2]
+            c = np.where(left, x2, c)
+            a = np.where(left, a, x1)
+            new = np.where(left, c - phi * (c - a), a + phi * (c - a))
+            fnew = _profile(rr, np.exp(new))[0]
+            x2, f2, x1, f1 = (
+                np.where(left, x1, new),
+                np.where(left, f1, fnew),
+                np.where(left, new, x2),
+                np.where(left, fnew, f2),
+            )
+        lngap[idx] = np.where(f1 >= f2, x1, x2)
+
+    gap = np.exp(lngap)
+    ll_best, gbar, var = _profile(r, gap)
+    if (~found).any():
+        # no interior maximum: the profile rises towards f0 = min(x). Modified MLE (Cohen &
+        # Whitten 1980): the smallest sample sits at the 1/(n+1) quantile of the fitted law.
+        idx = np.flatnonzero(~found)
+        zq = special.ndtri(1.0 / (n + 1.0))
+        rr = r[idx]
+        lo_l, hi_l = np.full(idx.size, np.log(grid[0])), np.full(idx.size, np.log(grid[-1]))
+        for _ in range(80):  # bisection on h(ln d) = ln d - (mu + sigma zq), increasing
+            mid = 0.5 * (lo_l + hi_l)
+            _, gb, vv = _profile(rr, np.exp(mid))
+            h = -(gb + zq * np.sqrt(vv))  # ln d - mu - sigma zq, with mu = ln d + gbar
+            lo_l = np.where(h < 0, mid, lo_l)
+            hi_l = np.where(h < 0, hi_l, mid)
+        gap[idx] = np.exp(0.5 * (lo_l + hi_l))
+        ll_fb, gbar_fb, var_fb = _profile(rr, gap[idx])
+        ll_best[idx], gbar[idx], var[idx] = ll_fb, gbar_fb, var_fb
+
+    sigma = np.sqrt(var)
+    f0 = xmin - gap * scale
+    median = scale * gap * np.exp(gbar)  # exp(mu), mu = ln(s d) + mean(log1p(r / d))
+    loglik = ll_best - n * np.log(scale)
+    return {"sigma": sigma, "f0": f0, "fbar": f0 + median, "loglik": loglik}
+
+
+def _information(loglik, k, n):
+    return 2.0 * k - 2.0 * loglik, k * math.log(n) - 2.0 * loglik
+
+
+def _anderson_darling(x, dist):
+    """Anderson-Darling statistic A^2 of sorted-able samples ``x`` against a frozen ``dist``."""
+    xs = np.sort(x)
+    n = xs.size
+    i = np.arange(1, n + 1)
+    logcdf = dist.logcdf(xs)
+    logsf = dist.logsf(xs)[::-1]
+    terms = np.clip(logcdf, -745.0, 0.0) + np.clip(logsf, -745.0, 0.0)
+    return float(-n - np.sum((2 * i - 1) * terms) / n)
+
+
+def _resample(x, reps, block, rng):
+    """Bootstrap resamples (reps, n): i.i.d., or moving blocks of ``block`` samples."""
+    n = x.size
+    if block is None or block <= 1:
+        return x[rng.integers(0, n, size=(reps, n))]
+    block = int(min(block, n))
+    nblocks = -(-n // block)
+    starts = rng.integers(0, n - block + 1, size=(reps, nblocks))
+    idx = (starts[:, :, None] + np.arange(block)[None, None, :]).reshape(reps, -1)[:, :n]
+    return x[idx]
+
+
+def bootstrap_lognormal(x, reps, *, block=None, seed=None, chunk=50):
+    """Shifted log-normal fits of ``reps`` bootstrap resamples of ``x``.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples (unit of the torque, N m).
+    reps : int
+        Number of resamples.
+    block : int, optional
+        Moving-block length in samples for correlated time series; i.i.d. when None or 1.
+    seed : int or numpy.random.Generator, optional
+    chunk : int
+        Resamples fitted at once (memory ~ chunk * n * 8 bytes per array).
+
+    Returns
+    -------
+    dict of str -> numpy.ndarray
+        ``sigma``, ``f0``, ``fbar``, ``skewness``, each of length ``reps``.
+    """
+    arr = _as_samples(x)
+    rng = np.random.default_rng(seed)
+    out = {k: [] for k in ("sigma", "f0", "fbar")}
+    done = 0
+    while done < reps:
+        m = min(chunk, reps - done)
+        res = _resample(arr, m, block, rng)
+        ok = res.std(axis=1) > 0
+        fit = _fit_rows(res[ok])
+        for k in out:
+            out[k].append(fit[k])
+        done += m
+    out = {k: np.concatenate(v) for k, v in out.items()}
+    out["skewness"] = lognormal_skewness(out["sigma"])
+    return out
+
+
+def fit_shifted_lognormal(x, *, bootstrap=0, confidence=0.95, seed=None, block=None):
+    """Maximum-likelihood fit of the shifted log-normal of eq. 2.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples, e.g. torque magnitudes |f| in N m. At least :data:`MIN_SAMPLES`, finite.
+    bootstrap : int
+        Number of bootstrap resamples for the confidence intervals; 0 for none.
+    confidence : float
+        Two-sided confidence level of the percentile intervals, in (0, 1).
+    seed : int, optional
+        Seed of the bootstrap.
+    block : int, optional
+        Moving-block bootstrap with blocks of this many samples (for correlated time series).
+
+    Returns
+    -------
+    dict
+        ``sigma`` (shape, dimensionless), ``f0`` (threshold, unit of x), ``fbar`` (f0 + median
+        of f - f0, unit of x; ``ln(fbar - f0)`` is the mean of ``ln(f - f0)``), ``skewness`` of
+        the fitted law, ``loglik``, ``aic``, ``bic`` (k = 3), ``ks_pvalue``, ``ad_statistic``
+        and ``ci``: {"sigma", "f0", "fbar", "skewness"} -> [low, high] (empty when
+        ``bootstrap == 0``).
+
+    Raises
+    ------
+    InputDataError
+        Too few samples, non-finite values, or all values equal.
+    """
+    arr = _as_samples(x)
+    if not 0.0 < confidence < 1.0:
+        raise InputDataError(f"confidence = {confidence!r} is invalid: must lie in (0, 1)")
+    fit = {k: float(v[0]) for k, v in _fit_rows(arr[None, :]).items()}
+    n = arr.size
+    aic, bic = _information(fit["loglik"], 3, n)
+    dist = stats.lognorm(fit["sigma"], loc=fit["f0"], scale=fit["fbar"] - fit["f0"])
+    result = {
+        "sigma": fit["sigma"],
+        "f0": fit["f0"],
+        "fbar": fit["fbar"],
+        "skewness": float(lognormal_skewness(fit["sigma"])),
+        "loglik": fit["loglik"],
+        "aic": float(aic),
+        "bic": float(bic),
+        "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
+        "ad_statistic": _anderson_darling(arr, dist),
+        "ci": {},
+    }
+    if bootstrap:
+        boot = bootstrap_lognormal(arr, int(bootstrap), block=block, seed=seed)
+        alpha = 0.5 * (1.0 - confidence)
+        result["ci"] = {
+            k: [float(np.quantile(v, alpha)), float(np.quantile(v, 1.0 - alpha))]
+            for k, v in boot.items()
+        }
+    return result
+
+
+def fit_gaussian(x):
+    """Maximum-likelihood Gaussian fit.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples (unit of the torque, N m); at least :data:`MIN_SAMPLES`, finite.
+
+    Returns
+    -------
+    dict
+        ``mean``, ``std`` (maximum-likelihood, ddof = 0; unit of x), ``loglik``, ``aic``,
+        ``bic`` (k = 2), ``ks_pvalue``, ``ad_statistic``.
+    """
+    arr = _as_samples(x)
+    n = arr.size
+    mean = float(arr.mean())
+    std = float(arr.std())
+    loglik = float(-0.5 * n * (_LN2PI + 2.0 * math.log(std) + 1.0))
+    aic, bic = _information(loglik, 2, n)
+    dist = stats.norm(mean, std)
+    return {
+        "mean": mean,
+        "std": std,
+        "loglik": loglik,
+        "aic": float(aic),
+        "bic": float(bic),
+        "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
+        "ad_statistic": _anderson_darling(arr, dist),
+    }
+
+
+def choose_model(lognormal, gaussian):
+    """``"lognormal"`` if its BIC is lower than the Gaussian's, else ``"gaussian"``."""
+    return "lognormal" if lognormal["bic"] < gaussian["bic"] else "gaussian"
+
+
+def compare_fits(x, *, bootstrap=200, confidence=0.95, seed=None, block=None):
+    """Fit both laws and choose one (lower BIC; see the module docstring).
+
+    Parameters
+    ----------
+    x : array_like
+        Samples, e.g. torque magnitudes in N m.
+    bootstrap, confidence, seed, block
+        As in :func:`fit_shifted_lognormal`.
+
+    Returns
+    -------
+    dict
+        ``n_samples``, ``lognormal`` (see :func:`fit_shifted_lognormal`), ``gaussian`` (see
+        :func:`fit_gaussian`), ``preferred`` ("lognormal" or "gaussian").
+    """
+    arr = _as_samples(x)
+    logn = fit_shifted_lognormal(
+        arr, bootstrap=bootstrap, confidence=confidence, seed=seed, block=block
+    )
+    gauss = fit_gaussian(arr)
+    return {
+        "n_samples": int(arr.size),
+        "lognormal": logn,
+        "gaussian": gauss,
+        "preferred": choose_model(logn, gauss),
+    }
