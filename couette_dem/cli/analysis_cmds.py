@@ -1,0 +1,218 @@
+"""Sub-commands ``analyze``, ``analyze-trace`` and ``fit``: torque statistics on the command line.
+
+``--json`` prints the result dict as JSON (NaN as null) for scripts; otherwise an aligned table.
+"""
+
+import json
+
+from .. import analysis, recordings, stats, storage
+from ..errors import InputDataError
+
+
+def register(subparsers):
+    """Add ``analyze``, ``analyze-trace`` and ``fit`` to the ``couette-dem`` parser."""
+    p = subparsers.add_parser(
+        "analyze", help="torque statistics of a run (RUN_DIR/trace.h5)",
+        description="Reaction torque (eq. 1), slips, f_s, f_d, eq. 2 and eq. 3 fits of a run's "
+                    "trace. Torques are reported as magnitudes |f| = -f_r (N m).",
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding trace.h5 (or the file)")
+    _common(p)
+    p.set_defaults(func=cmd_analyze)
+
+    p = subparsers.add_parser(
+        "analyze-trace", help="torque statistics of a measured recording (CSV)",
+        description="Same analysis as 'analyze' on a CSV with columns time (s), theta (rad) and, "
+                    "if measured, deflection (rad; else omega0*t - theta).",
+    )
+    p.add_argument("file", metavar="FILE", help="CSV recording with a header line")
+    p.add_argument("--inertia", type=float, required=True, metavar="I",
+                   help="plate moment of inertia, kg m2")
+    p.add_argument("--spring-constant", type=float, required=True, metavar="K",
+                   help="torsion spring constant kappa, N m/rad")
+    p.add_argument("--omega", type=float, required=True, metavar="W",
+                   help="driving angular velocity omega0, rad/s")
+    _common(p)
+    p.set_defaults(func=cmd_analyze_trace)
+
+    p = subparsers.add_parser(
+        "fit", help="shifted log-normal (eq. 2) and Gaussian fits of one column of values",
+        description="Fit eq. 2 and a Gaussian to the values of FILE (text, CSV or .npy) and "
+                    "choose by BIC.",
+    )
+    p.add_argument("file", metavar="FILE", help="values: one a line, a CSV column, or .npy")
+    p.add_argument("--column", default=None, help="column name or 0-based index, if several")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--bootstrap", type=int, default=200, metavar="N",
+                   help="bootstrap resamples for the confidence intervals (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="also write the histogram with both fits to this PNG")
+    p.set_defaults(func=cmd_fit)
+
+
+def _common(p):
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--bootstrap", type=int, default=200, metavar="N",
+                   help="bootstrap resamples for the confidence intervals (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--window", type=int, default=None, metavar="SAMPLES",
+                   help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))")
+    p.add_argument("--angle-noise", type=float, default=None, metavar="RAD",
+                   help="white noise of the angle, rad (default: estimated from the data)")
+    p.add_argument("--omega-c", type=float, default=analysis.OMEGA_C, metavar="W",
+                   help=f"f_d power law above this velocity, rad/s (default {analysis.OMEGA_C})")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="also write the |f_r| histogram with both fits to this PNG")
+
+
+def _options(args):
+    if args.bootstrap < 0:
+        raise InputDataError(f"--bootstrap {args.bootstrap}: must be >= 0")
+    return dict(bootstrap=args.bootstrap, seed=args.seed, window=args.window,
+                angle_noise=args.angle_noise, omega_c=args.omega_c,
+                keep_series=bool(args.plot))
+
+
+def cmd_analyze(args):
+    trace = storage.read_trace(args.run_dir)
+    try:
+        result = analysis.analyze_trace(trace, **_options(args))
+    except InputDataError as err:
+        raise InputDataError(f"{args.run_dir}: {err}") from err
+    return _finish(result, args, title=f"reaction torque, {args.run_dir}")
+
+
+def cmd_analyze_trace(args):
+    data = recordings.read_recording(args.file)
+    deflection = data.get("deflection")
+    if deflection is None:
+        deflection = args.omega * data["time"] - data["theta"]
+    try:
+        result = analysis.analyze_arrays(
+            data["time"], data["theta"], deflection, inertia=args.inertia,
+            spring_constant=args.spring_constant, drive_omega=args.omega, **_options(args),
+        )
+    except InputDataError as err:
+        raise InputDataError(f"{args.file}: {err}") from err
+    result["deflection_source"] = "measured" if "deflection" in data else "omega0*t - theta"
+    return _finish(result, args, title=f"reaction torque, {args.file}")
+
+
+def cmd_fit(args):
+    values = recordings.read_values(args.file, column=args.column)
+    if args.bootstrap < 0:
+        raise InputDataError(f"--bootstrap {args.bootstrap}: must be >= 0")
+    try:
+        result = stats.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed)
+    except InputDataError as err:
+        raise InputDataError(f"{args.file}: {err}") from err
+    result = analysis.to_json({"summary": stats.describe(values), **result})
+    if args.plot:
+        from ..reports import plot_torque_distribution
+
+        plot_torque_distribution(values, result, args.plot, title=str(args.file))
+    _print(result, args.json, _fit_rows(result))
+    return 0
+
+
+def _finish(result, args, title):
+    series = result.pop("series", None)
+    if args.plot and series is not None and result["lognormal"]:
+        from ..reports import plot_torque_distribution
+
+        plot_torque_distribution(series["fitted_reaction_torque"], result, args.plot, title=title)
+    _print(result, args.json, _analysis_rows(result))
+    return 0
+
+
+# ---------------------------------------------------------------- text output
+def _print(result, as_json, rows):
+    if as_json:
+        print(json.dumps(result, indent=2, allow_nan=False))
+        return
+    width = max(len(label) for label, _ in rows)
+    for label, value in rows:
+        print(f"{label:<{width}}  {value}" if label else "")
+
+
+def _fmt(value):
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    return str(value)
+
+
+def _dist_rows(prefix, d):
+    rows = [(f"{prefix} mean / std / skewness",
+             f"{_fmt(d.get('mean'))} / {_fmt(d.get('std'))} / {_fmt(d.get('skewness'))}")]
+    logn, gauss = d.get("lognormal"), d.get("gaussian")
+    if logn:
+        ci = logn.get("ci") or {}
+        for key in ("sigma", "f0", "fbar", "skewness"):
+            extra = f"   CI {_fmt(ci[key])}" if key in ci else ""
+            rows.append((f"{prefix} log-normal {key}", _fmt(logn[key]) + extra))
+        rows.append((f"{prefix} log-normal KS p / AD / BIC",
+                     f"{_fmt(logn['ks_pvalue'])} / {_fmt(logn['ad_statistic'])} / {_fmt(logn['bic'])}"))
+    if gauss:
+        rows.append((f"{prefix} Gaussian mean / std", f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
+        rows.append((f"{prefix} Gaussian KS p / AD / BIC",
+                     f"{_fmt(gauss['ks_pvalue'])} / {_fmt(gauss['ad_statistic'])} / {_fmt(gauss['bic'])}"))
+    if d.get("preferred"):
+        rows.append((f"{prefix} preferred", d["preferred"]))
+    return rows
+
+
+def _fit_rows(result):
+    rows = [("samples", _fmt(result["n_samples"]))]
+    rows += _dist_rows("values", {**result["summary"], **result})
+    return rows
+
+
+def _analysis_rows(r):
+    der = r["derivative"]
+    rows = [
+        ("samples", f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"),
+        ("sign", r["sign_convention"]),
+        ("derivative", f"Savitzky-Golay, cubic, {der['window_samples']} samples "
+                       f"({_fmt(der['window_s'])} s)"),
+        ("angle / velocity / torque noise",
+         f"{_fmt(der['angle_noise'])} rad / {_fmt(der['velocity_noise'])} rad/s / "
+         f"{_fmt(der['torque_noise'])} N m"),
+        ("fitted samples / effective", f"{r['n_fit']} / {_fmt(r['effective_sample_size'])}"),
+        ("", ""),
+    ]
+    rows += _dist_rows("|f_r|", {**r["reaction_torque"], **r})
+    slips = r["slips"]
+    rows += [
+        ("", ""),
+        ("slips", f"{r['n_slips']} (stick below {_fmt(slips['v_stick'])} rad/s, "
+                  f"slip above {_fmt(slips['v_slip'])} rad/s)"),
+        ("slip size mean / std (rad)", f"{_fmt(slips['size']['mean'])} / {_fmt(slips['size']['std'])}"),
+        ("slip duration mean / std (s)",
+         f"{_fmt(slips['duration']['mean'])} / {_fmt(slips['duration']['std'])}"),
+    ]
+    rows += _dist_rows("f_s", r["static_torque"])
+    rows += [("f_d points", _fmt(r["dynamic_torque"]["n"]))]
+    rows += _dist_rows("f_d", r["dynamic_torque"])
+    law = r.get("friction_law")
+    rows.append(("", ""))
+    if law:
+        rows.append(("eq. 3 f0 / gamma / w_f",
+                     f"{_fmt(law['f0'])} N m / {_fmt(law['gamma'])} N m s/rad / "
+                     f"{_fmt(law['w_f'])} rad/s ({law['n_points']} points)"))
+    else:
+        rows.append(("eq. 3", "not fitted (too few f_d points or under a decade of velocity)"))
+    power = r.get("power_law")
+    rows.append(("f_d power law above omega_c",
+                 f"exponent {_fmt(power['exponent'])} +- {_fmt(power['exponent_std'])}"
+                 if power else "not fitted"))
+    rec = r.get("reconstruction")
+    if rec:
+        rows.append(("eq. 1 vs contact torque",
+                     f"correlation {_fmt(rec['correlation'])}, relative bias "
+                     f"{_fmt(rec['relative_bias'])}"))
+    return rows

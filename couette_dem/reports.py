@@ -1,0 +1,87 @@
+"""Figures of the analysis (PNG, matplotlib's Agg backend: no display needed)."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
+import numpy as np  # noqa: E402
+from scipy import stats as sps  # noqa: E402
+
+
+def _pdfs(grid, fits):
+    """(label, pdf on grid) for the log-normal and Gaussian entries of ``fits`` that exist."""
+    out = []
+    logn = fits.get("lognormal")
+    if logn:
+        dist = sps.lognorm(logn["sigma"], loc=logn["f0"], scale=logn["fbar"] - logn["f0"])
+        label = (f"log-normal (eq. 2): $\\sigma$={logn['sigma']:.3g}, $f_0$={logn['f0']:.3g}, "
+                 f"$\\bar f$={logn['fbar']:.3g}")
+        out.append(("lognormal", label, dist.pdf(grid)))
+    gauss = fits.get("gaussian")
+    if gauss:
+        dist = sps.norm(gauss["mean"], gauss["std"])
+        label = f"Gaussian: mean={gauss['mean']:.3g}, std={gauss['std']:.3g}"
+        out.append(("gaussian", label, dist.pdf(grid)))
+    return out
+
+
+def plot_torque_distribution(values, fits, path, *, title=None, log_inset=True):
+    """Histogram (density) of torque magnitudes with the fitted log-normal and Gaussian pdfs.
+
+    Parameters
+    ----------
+    values : array_like
+        Torque magnitudes ``|f|``, N m (the values that were fitted).
+    fits : dict
+        With ``lognormal`` {"sigma", "f0", "fbar"} and / or ``gaussian`` {"mean", "std"}, and
+        optionally ``preferred``, as returned by :func:`couette_dem.stats.compare_fits` or
+        :func:`couette_dem.analysis.analyze_arrays`. Missing or None entries are skipped.
+    path : str or Path
+        Output PNG file.
+    title : str, optional
+    log_inset : bool
+        Add an inset with a logarithmic density axis (shows the tails).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
+    bins = int(np.clip(np.sqrt(values.size), 10, 80))
+    dens, edges, _ = ax.hist(values, bins=bins, density=True, color="0.8", edgecolor="0.5",
+                             label=f"|f| ({values.size} samples)")
+    span = edges[-1] - edges[0]
+    grid = np.linspace(edges[0] - 0.05 * span, edges[-1] + 0.05 * span, 400)
+    styles = {"lognormal": dict(color="C3", lw=2), "gaussian": dict(color="C0", lw=1.5, ls="--")}
+    curves = _pdfs(grid, fits)
+    preferred = fits.get("preferred")
+    for key, label, pdf in curves:
+        ax.plot(grid, pdf, label=label + (" (preferred)" if key == preferred else ""),
+                **styles[key])
+    top = max([dens.max() if dens.size else 1.0] + [np.nanmax(c[2]) for c in curves])
+    ax.set_ylim(0.0, 1.5 * top)  # room for the legend and the inset above the bars
+    ax.set_xlabel("torque magnitude |f| (N m)")
+    ax.set_ylabel("probability density (1/(N m))")
+    if title:
+        ax.set_title(title)
+    ax.legend(fontsize=7, loc="upper right", frameon=False)
+    if log_inset and values.size:
+        inset = ax.inset_axes([0.64, 0.45, 0.33, 0.28])
+        centres = 0.5 * (edges[1:] + edges[:-1])
+        inset.semilogy(centres[dens > 0], dens[dens > 0], "o", ms=2, color="0.4")
+        for key, _, pdf in curves:
+            inset.semilogy(grid, np.where(pdf > 0, pdf, np.nan), **styles[key])
+        positive = dens[dens > 0]
+        if positive.size:
+            inset.set_ylim(0.3 * positive.min(), 3.0 * positive.max())
+        inset.tick_params(labelsize=6)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
