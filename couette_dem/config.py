@@ -1,0 +1,309 @@
+"""Scene files (TOML) -> typed, validated dataclasses, in SI units.
+
+A scene describes one Couette cell experiment: the channel, the grains, the driven top plate,
+the drive, the numerics and the run schedule. Each field below carries, in its metadata, its
+unit, what it means and where its default comes from: "paper" is Dalton et al., *Shear stress
+fluctuations in the granular liquid and solid phases* (the cell of the experiment); "literature"
+is a typical published value for glass beads; "assumption" is our choice, stated as such.
+
+Validation happens in :func:`load_scene` / :func:`scene_from_dict`, before any file is written
+or any engine started. Every error is a :class:`~couette_dem.errors.ConfigError` naming the
+field (``section.key``), the value and what is allowed; unknown keys get a spelling suggestion.
+"""
+
+import difflib
+import math
+import tomllib
+from dataclasses import MISSING, asdict, dataclass, field, fields
+from pathlib import Path
+
+from .errors import ConfigError
+
+#: The engine refuses a Young's modulus below this (SI) unless ``soft_particles yes`` is set
+#: (LIGGGHTS 3.8, normal_model_hertz.h).
+ENGINE_MIN_YOUNGS_MODULUS = 5.0e6
+
+#: Largest allowed time step as a fraction of the Rayleigh time. LIGGGHTS examples use 0.1,
+#: EDEM users up to 0.2-0.4; beyond ~0.3 Hertzian contacts between grains go unstable.
+MAX_TIMESTEP_FRACTION = 0.3
+
+#: Volume fraction assumed for the settled bed when converting ``fill_height`` to a grain count
+#: (random packing of mono-disperse spheres against walls; assumption).
+SETTLED_PACKING_FRACTION = 0.60
+
+
+def _f(default, unit, doc, source, check=None, types=(float, int)):
+    """Field with metadata: unit, doc, source of the default, and a range check."""
+    meta = {"unit": unit, "doc": doc, "source": source, "check": check, "types": types}
+    return field(default=default, metadata=meta)
+
+
+# Range checks: (predicate, text of what is allowed)
+POSITIVE = (lambda v: v > 0, "must be > 0")
+NON_NEGATIVE = (lambda v: v >= 0, "must be >= 0")
+POISSON = (lambda v: -1 < v < 0.5, "must lie in (-1, 0.5)")
+RESTITUTION = (lambda v: 0.05 < v <= 1, "must lie in (0.05, 1] (the engine's range)")
+FRICTION = (lambda v: 0 <= v <= 10, "must lie in [0, 10]")
+FRACTION = (lambda v: 0 < v <= MAX_TIMESTEP_FRACTION,
+            f"must lie in (0, {MAX_TIMESTEP_FRACTION}] (larger steps are unstable for Hertz contacts)")
+RANKS = (lambda v: 1 <= v <= 4096, "must be an integer in [1, 4096]")
+SEED = (lambda v: 1 <= v < 2**31, "must be an integer in [1, 2^31)")
+
+
+@dataclass
+class Cell:
+    """The annular channel. The axis is the z axis, the floor at z = 0."""
+
+    inner_radius: float = _f(0.10, "m", "radius of the inner channel wall", "paper (20 cm diameter)", POSITIVE)
+    outer_radius: float = _f(0.18, "m", "radius of the outer channel wall", "paper (36 cm diameter)", POSITIVE)
+    fill_height: float = _f(0.05, "m", "bed height before the plate is laid; 0 means no grains "
+                            "(the plate on its spring alone: the calibration case)",
+                            "paper ('typically 5 cm deep')", NON_NEGATIVE)
+    rough_bottom: bool = _f(False, "-", "glue a layer of grains to the floor (a rough bottom)",
+                            "assumption (the paper's floor is not described)", None, (bool,))
+    walls: str = _f("primitive", "-", "channel walls as analytic cylinders ('primitive') or as "
+                    "triangle meshes written with meshio ('mesh')", "assumption", None, (str,))
+
+
+@dataclass
+class Grains:
+    """The mono-disperse glass beads."""
+
+    diameter: float = _f(0.002, "m", "grain diameter", "paper (2 mm glass beads)", POSITIVE)
+    density: float = _f(2500.0, "kg/m3", "grain material density", "literature (glass 2500-2520)", POSITIVE)
+    youngs_modulus: float = _f(7.0e10, "Pa", "Young's modulus of the grains (softer grains allow "
+                               "larger time steps; measure the effect)", "literature (glass 63-72 GPa)", POSITIVE)
+    poisson_ratio: float = _f(0.22, "-", "Poisson ratio", "literature (glass 0.22-0.24)", POISSON)
+    restitution: float = _f(0.9, "-", "normal coefficient of restitution, grain-grain and grain-wall",
+                            "literature (glass 0.9-0.97)", RESTITUTION)
+    friction: float = _f(0.3, "-", "Coulomb friction coefficient grain-grain and grain-plate bead",
+                         "literature (glass 0.16-0.5)", FRICTION)
+    wall_friction: float = _f(0.3, "-", "Coulomb friction coefficient grain-wall (channel walls, floor)",
+                              "assumption (same as grain-grain)", FRICTION)
+
+
+@dataclass
+class Plate:
+    """The annular top plate: a rigid layer of glued beads, free to rotate about z and move in z."""
+
+    mass: float = _f(1.3, "kg", "plate mass; sets the normal load M g on the bed",
+                     "assumption (f0 = 0.63 N m of the paper with friction ~0.35 at 0.14 m)", POSITIVE)
+    moment_of_inertia: float = _f(None, "kg m2", "moment of inertia about the cell axis; default: a "
+                                  "uniform annular disc of the plate's mass spanning the channel, "
+                                  "M (Ri^2 + Ro^2) / 2", "assumption (not given in the paper)", POSITIVE)
+    bead_diameter: float = _f(0.002, "m", "diameter of the beads glued under the plate",
+                              "assumption (the grains themselves, as in the paper)", POSITIVE)
+    radial_clearance: float = _f(0.001, "m", "gap between the glued bead layer and each channel wall; "
+                                 "smaller than a grain so that grains cannot climb over the plate",
+                                 "assumption (the paper: the layer does not reach the full width)", NON_NEGATIVE)
+    gap: float = _f(None, "m", "height of the plate's bead centres above the bed top when laid; "
+                    "default one grain diameter", "assumption", POSITIVE)
+
+
+@dataclass
+class Drive:
+    """Motor and torsion spring."""
+
+    omega: float = _f(0.01, "rad/s", "motor angular velocity omega0", "paper (slow drive ~0.01 rad/s)", NON_NEGATIVE)
+    spring_constant: float = _f(2.0, "N m/rad", "torsion spring constant kappa",
+                                "assumption (not given in the paper; 0.3 rad deflection at 0.63 N m)", POSITIVE)
+
+
+@dataclass
+class Numerics:
+    """Time stepping and parallelism."""
+
+    timestep_fraction: float = _f(0.2, "-", "time step as a fraction of the Rayleigh time "
+                                  "(ignored when 'timestep' is given)", "literature (EDEM practice 0.2)", FRACTION)
+    timestep: float = _f(None, "s", "explicit time step; must not exceed "
+                         f"{MAX_TIMESTEP_FRACTION} Rayleigh times", "assumption (derived by default)", POSITIVE)
+    ranks: int = _f(1, "-", "MPI ranks (1: serial engine, no mpirun)", "assumption", RANKS, (int,))
+    soft_particles: bool = _f(False, "-", "allow Young's moduli below the engine's 5 MPa limit "
+                              "(LIGGGHTS 'soft_particles yes')", "engine default", None, (bool,))
+    neighbor_skin: float = _f(None, "m", "neighbour list skin; default a quarter grain diameter",
+                              "assumption", POSITIVE)
+
+
+@dataclass
+class Run:
+    """Schedule and output."""
+
+    settle_time: float = _f(0.3, "s", "time for the poured bed to come to rest (plate held above)",
+                            "assumption", POSITIVE)
+    lay_time: float = _f(0.1, "s", "time for the released plate to land and rest on the bed, motor off",
+                         "assumption", POSITIVE)
+    measure_time: float = _f(2.0, "s", "duration of the sheared, measured stage", "assumption", POSITIVE)
+    sample_rate: float = _f(1000.0, "Hz", "rate at which the trace is written", "paper (1 kHz)", POSITIVE)
+    seed: int = _f(12345, "-", "seed of the random grain placement", "assumption", SEED, (int,))
+    restart_interval: float = _f(None, "s", "simulated time between restart files while measuring; "
+                                 "default a tenth of measure_time", "assumption", POSITIVE)
+    timeout: float = _f(None, "s", "wall-clock limit for the engine; none by default", "assumption", POSITIVE)
+
+
+SECTIONS = {"cell": Cell, "grains": Grains, "plate": Plate, "drive": Drive, "numerics": Numerics, "run": Run}
+
+
+@dataclass
+class Scene:
+    """A whole scene, one dataclass per TOML section (all SI units)."""
+
+    cell: Cell = field(default_factory=Cell)
+    grains: Grains = field(default_factory=Grains)
+    plate: Plate = field(default_factory=Plate)
+    drive: Drive = field(default_factory=Drive)
+    numerics: Numerics = field(default_factory=Numerics)
+    run: Run = field(default_factory=Run)
+
+    def to_dict(self):
+        """Plain nested dict (None values dropped), as a TOML file would hold it."""
+        return {name: {k: v for k, v in asdict(getattr(self, name)).items() if v is not None}
+                for name in SECTIONS}
+
+
+def _suggest(word, choices):
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else ""
+
+
+def _check_value(section, fld, value):
+    name = f"{section}.{fld.name}"
+    types = fld.metadata["types"]
+    if isinstance(value, bool) and bool not in types:
+        raise ConfigError(name, value, f"must be a number, not a boolean")
+    if not isinstance(value, types):
+        wanted = " or ".join(t.__name__ for t in types)
+        raise ConfigError(name, value, f"must be of type {wanted}, not {type(value).__name__}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(name, value, "must be a finite number")
+    check = fld.metadata["check"]
+    if check is not None and not check[0](value):
+        raise ConfigError(name, value, check[1])
+    if fld.name == "walls" and value not in ("primitive", "mesh"):
+        raise ConfigError(name, value, "must be one of 'primitive', 'mesh'", _suggest(value, ["primitive", "mesh"]))
+    if float in types and isinstance(value, int):
+        value = float(value)
+    return value
+
+
+def scene_from_dict(data, *, source="scene"):
+    """Build and validate a :class:`Scene` from a nested dict (as read from TOML).
+
+    Parameters
+    ----------
+    data : dict
+        Sections -> keys -> values. Missing keys take their documented defaults.
+    source : str
+        Name used in messages (the file name).
+
+    Raises
+    ------
+    ConfigError
+        On an unknown section or key (with a suggestion), a wrong type, a value out of range,
+        or an inconsistent combination (see :func:`validate_scene`).
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(source, data, "must be a table of sections")
+    sections = {}
+    for sec_name, values in data.items():
+        if sec_name not in SECTIONS:
+            raise ConfigError(sec_name, "[section]", f"unknown section; allowed: {', '.join(SECTIONS)}",
+                              _suggest(sec_name, list(SECTIONS)))
+        if not isinstance(values, dict):
+            raise ConfigError(sec_name, values, "must be a [section] table of keys")
+        cls = SECTIONS[sec_name]
+        known = {f.name: f for f in fields(cls)}
+        kwargs = {}
+        for key, value in values.items():
+            if key not in known:
+                raise ConfigError(f"{sec_name}.{key}", value,
+                                  f"unknown key; allowed: {', '.join(known)}", _suggest(key, list(known)))
+            kwargs[key] = _check_value(sec_name, known[key], value)
+        sections[sec_name] = cls(**kwargs)
+    scene = Scene(**sections)
+    validate_scene(scene)
+    return scene
+
+
+def load_scene(path):
+    """Read a TOML scene file and validate it; see :func:`scene_from_dict`."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("scene", str(path), "must be an existing TOML file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError("scene", str(path), f"must be valid TOML ({err})") from err
+    return scene_from_dict(data, source=str(path))
+
+
+def validate_scene(scene):
+    """Cross-field checks; raises :class:`ConfigError` on the first problem found."""
+    from . import derived  # late import: derived depends on this module
+
+    c, g, p, d, n, r = scene.cell, scene.grains, scene.plate, scene.drive, scene.numerics, scene.run
+    if c.inner_radius >= c.outer_radius:
+        raise ConfigError("cell.inner_radius", c.inner_radius,
+                          f"must be smaller than cell.outer_radius = {c.outer_radius}")
+    width = c.outer_radius - c.inner_radius
+    if width < 2 * g.diameter:
+        raise ConfigError("cell.outer_radius", c.outer_radius,
+                          f"the channel ({width:g} m wide) must be at least 2 grain diameters "
+                          f"({2 * g.diameter:g} m) wide")
+    layer = width - 2 * p.radial_clearance
+    if layer < p.bead_diameter:
+        raise ConfigError("plate.radial_clearance", p.radial_clearance,
+                          f"the glued bead layer (channel width {width:g} m minus twice the clearance) must "
+                          f"hold at least one bead of plate.bead_diameter = {p.bead_diameter:g} m: "
+                          f"clearance <= {(width - p.bead_diameter) / 2:g} m")
+    if c.fill_height > 0 and p.radial_clearance >= g.diameter:
+        raise ConfigError("plate.radial_clearance", p.radial_clearance,
+                          f"must be smaller than a grain (grains.diameter = {g.diameter:g} m), "
+                          "or grains escape above the plate")
+    if c.fill_height > 0 and c.fill_height < g.diameter:
+        raise ConfigError("cell.fill_height", c.fill_height,
+                          f"must be 0 (no grains) or at least one grain diameter ({g.diameter:g} m)")
+    if g.youngs_modulus < ENGINE_MIN_YOUNGS_MODULUS and not n.soft_particles:
+        raise ConfigError("grains.youngs_modulus", g.youngs_modulus,
+                          f"must be >= {ENGINE_MIN_YOUNGS_MODULUS:g} Pa, the engine's limit, "
+                          "unless numerics.soft_particles = true")
+    dt_r = derived.rayleigh_time(g)
+    if n.timestep is not None and n.timestep > MAX_TIMESTEP_FRACTION * dt_r:
+        raise ConfigError("numerics.timestep", n.timestep,
+                          f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
+                          f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)")
+    dt = derived.timestep(scene)
+    if r.sample_rate > 1.0 / dt:
+        raise ConfigError("run.sample_rate", r.sample_rate,
+                          f"must not exceed 1/timestep = {1.0 / dt:.6g} Hz")
+    period = derived.spring_period(scene)
+    if period < 50 * dt:
+        raise ConfigError("drive.spring_constant", d.spring_constant,
+                          f"the spring period 2 pi sqrt(I/kappa) = {period:.3g} s must span at least 50 "
+                          f"time steps ({50 * dt:.3g} s): kappa <= {derived.moment_of_inertia(scene) * (2 * math.pi / (50 * dt)) ** 2:.4g} N m/rad")
+    if 1.0 / r.sample_rate > r.measure_time / 10:
+        raise ConfigError("run.measure_time", r.measure_time,
+                          f"must hold at least 10 samples at run.sample_rate = {r.sample_rate:g} Hz")
+    if r.restart_interval is not None and r.restart_interval > r.measure_time:
+        raise ConfigError("run.restart_interval", r.restart_interval,
+                          f"must not exceed run.measure_time = {r.measure_time:g} s")
+    inertia = derived.moment_of_inertia(scene)
+    lo, hi = derived.inertia_bounds(scene)
+    if not lo < inertia < hi:
+        raise ConfigError("plate.moment_of_inertia", inertia,
+                          f"a plate of mass {p.mass:g} kg made of this bead layer can only have "
+                          f"{lo:.4g} < I < {hi:.4g} kg m2 (all mass at the innermost / outermost beads)")
+    if c.fill_height > 0:
+        expected = derived.expected_torque(scene)
+        if expected / d.spring_constant > 0.5 * math.pi:
+            raise ConfigError("drive.spring_constant", d.spring_constant,
+                              f"the expected sliding torque ~{expected:.3g} N m would deflect the spring by "
+                              f"more than pi/2 (the deflection is measured modulo 2 pi): kappa >= "
+                              f"{expected / (0.5 * math.pi):.3g} N m/rad")
+
+
+def field_docs():
+    """Yield (section, key, default, unit, doc, source) for every scene field (for the README)."""
+    for sec_name, cls in SECTIONS.items():
+        for f in fields(cls):
+            default = f.default if f.default is not MISSING else None
+            yield sec_name, f.name, default, f.metadata["unit"], f.metadata["doc"], f.metadata["source"]

@@ -1,0 +1,152 @@
+"""Quantities derived from a scene: time step, stage lengths, counts, masses, periods.
+
+These are what ``couette-dem check`` prints before any run, and what the deck writer uses, so
+the two can never disagree.
+"""
+
+import math
+from functools import lru_cache
+
+from . import geometry
+
+GRAVITY = 9.81  # m/s2
+
+#: Effective friction of the sheared bed used only to estimate the sliding torque for the
+#: spring-range guard (glass beads, tan ~22 degrees; assumption).
+EFFECTIVE_BED_FRICTION = 0.4
+
+
+def rayleigh_time(grains):
+    """Rayleigh time step (s) of the grains: pi r sqrt(rho/G) / (0.1631 nu + 0.8766)."""
+    shear_modulus = grains.youngs_modulus / (2 * (1 + grains.poisson_ratio))
+    r = grains.diameter / 2
+    return math.pi * r * math.sqrt(grains.density / shear_modulus) / (0.1631 * grains.poisson_ratio + 0.8766)
+
+
+def timestep(scene):
+    """Time step (s): the explicit one or a fraction of the Rayleigh time, rounded *down* so that
+    a whole number of steps makes one sample interval 1/sample_rate."""
+    n = scene.numerics
+    base = n.timestep if n.timestep is not None else n.timestep_fraction * rayleigh_time(scene.grains)
+    interval = 1.0 / scene.run.sample_rate
+    steps = max(1, math.ceil(interval / base - 1e-9))
+    return interval / steps
+
+
+def sample_every(scene):
+    """Time steps per sample."""
+    return max(1, round(1.0 / (scene.run.sample_rate * timestep(scene))))
+
+
+@lru_cache(maxsize=32)
+def _layer(inner, outer, clearance, bead):
+    return geometry.plate_layer(inner, outer, clearance, bead)
+
+
+def plate_layer(scene):
+    """The plate's glued bead layer (:class:`geometry.PlateLayer`)."""
+    c, p = scene.cell, scene.plate
+    return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter)
+
+
+def moment_of_inertia(scene):
+    """Plate moment of inertia about the axis (kg m2): given, or M (Ri^2 + Ro^2) / 2."""
+    p, c = scene.plate, scene.cell
+    if p.moment_of_inertia is not None:
+        return p.moment_of_inertia
+    return 0.5 * p.mass * (c.inner_radius**2 + c.outer_radius**2)
+
+
+def inertia_bounds(scene):
+    """Open range (kg m2) of moments of inertia this bead layer can take at the plate's mass."""
+    return geometry.inertia_bounds(plate_layer(scene), scene.plate.mass)
+
+
+def spring_period(scene):
+    """Period (s) of the free plate on its spring, 2 pi sqrt(I / kappa)."""
+    return 2 * math.pi * math.sqrt(moment_of_inertia(scene) / scene.drive.spring_constant)
+
+
+def expected_torque(scene):
+    """Rough sliding torque (N m): mu_eff M g times the load-weighted radius of the annulus."""
+    ri, ro = scene.cell.inner_radius, scene.cell.outer_radius
+    r_eff = (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
+    return EFFECTIVE_BED_FRICTION * scene.plate.mass * GRAVITY * r_eff
+
+
+def floor_height(scene):
+    """Top of the floor grains' centres plus a radius (m): 0 for a smooth floor."""
+    return scene.grains.diameter if scene.cell.rough_bottom else 0.0
+
+
+def n_floor_grains(scene):
+    """Number of grains glued to the floor."""
+    if not scene.cell.rough_bottom or scene.cell.fill_height <= 0:
+        return 0
+    c, g = scene.cell, scene.grains
+    return len(geometry.rough_floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed))
+
+
+def n_grains(scene):
+    """Number of free grains poured into the channel."""
+    from .config import SETTLED_PACKING_FRACTION
+
+    c, g = scene.cell, scene.grains
+    return geometry.bed_grain_count(c.inner_radius, c.outer_radius, c.fill_height, g.diameter,
+                                    SETTLED_PACKING_FRACTION, floor_height(scene))
+
+
+def stage_steps(scene):
+    """Time steps of each stage: dict with 'settle', 'lay', 'measure' (0 where skipped)."""
+    dt = timestep(scene)
+    every = sample_every(scene)
+    r = scene.run
+    grains = scene.cell.fill_height > 0
+    measure = every * max(1, round(r.measure_time / (every * dt)))
+    return {
+        "settle": int(math.ceil(r.settle_time / dt)) if grains else 0,
+        "lay": int(math.ceil(r.lay_time / dt)) if grains else 0,
+        "measure": int(measure),
+    }
+
+
+def restart_every(scene):
+    """Time steps between restart files while measuring (a multiple of the sample interval)."""
+    every = sample_every(scene)
+    interval = scene.run.restart_interval or scene.run.measure_time / 10
+    return every * max(1, round(interval / (every * timestep(scene))))
+
+
+def summary(scene):
+    """Derived quantities as a JSON-ready dict (SI units; see the keys' names)."""
+    layer = plate_layer(scene)
+    steps = stage_steps(scene)
+    ng, nf = n_grains(scene), n_floor_grains(scene)
+    n_atoms = ng + nf + layer.n
+    dt = timestep(scene)
+    inertia = moment_of_inertia(scene)
+    grain_mass = scene.grains.density * math.pi * scene.grains.diameter**3 / 6
+    return {
+        "n_grains": ng,
+        "n_floor_grains": nf,
+        "n_plate_beads": layer.n,
+        "n_atoms": n_atoms,
+        "grain_mass": grain_mass,
+        "rayleigh_time": rayleigh_time(scene.grains),
+        "timestep": dt,
+        "timestep_fraction_of_rayleigh": dt / rayleigh_time(scene.grains),
+        "sample_every_steps": sample_every(scene),
+        "settle_steps": steps["settle"],
+        "lay_steps": steps["lay"],
+        "measure_steps": steps["measure"],
+        "restart_every_steps": restart_every(scene),
+        "n_samples": steps["measure"] // sample_every(scene),
+        "plate_mass": scene.plate.mass,
+        "plate_moment_of_inertia": inertia,
+        "plate_bead_mass_mean": scene.plate.mass / layer.n,
+        "normal_load": scene.plate.mass * GRAVITY,
+        "spring_period": spring_period(scene),
+        "expected_sliding_torque": expected_torque(scene) if ng else 0.0,
+        "atom_steps": int(n_atoms * sum(steps.values())),
+        "ranks": scene.numerics.ranks,
+    }

@@ -1,0 +1,217 @@
+"""Launching LIGGGHTS: serial or under ``mpirun``, from an argv list (never a shell).
+
+Machine settings live here, apart from the physics of a scene: which executable, which MPI
+launcher (environment variables ``COUETTE_DEM_LIGGGHTS`` and ``COUETTE_DEM_MPIRUN`` override the
+defaults). :func:`launch` streams the engine's screen output to a file, drives a progress bar
+with simulated time and ETA from the deck's progress lines, enforces a timeout, and turns an
+engine failure into :class:`~couette_dem.errors.EngineError` quoting the offending deck line.
+
+The engine's stdout is line-buffered with ``stdbuf -oL``: through a pipe, the engine's
+"ERROR ..." line is otherwise lost when MPI_Abort kills it before its buffer is flushed.
+"""
+
+import os
+import queue
+import shutil
+import signal
+import subprocess
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import readers
+from .errors import EngineError, EngineNotFoundError, EngineTimeoutError
+
+
+@dataclass
+class EngineProfile:
+    """How to start the engine on this machine.
+
+    Attributes
+    ----------
+    executable : str
+        The LIGGGHTS command (default ``liggghts``, the Debian package's).
+    mpirun : str
+        The MPI launcher used when more than one rank is asked for.
+    extra_env : dict
+        Variables added to the engine's environment.
+    """
+
+    executable: str = field(default_factory=lambda: os.environ.get("COUETTE_DEM_LIGGGHTS", "liggghts"))
+    mpirun: str = field(default_factory=lambda: os.environ.get("COUETTE_DEM_MPIRUN", "mpirun"))
+    extra_env: dict = field(default_factory=dict)
+
+    def resolve(self, ranks):
+        """Full paths of the executable (and launcher); raises EngineNotFoundError."""
+        exe = shutil.which(self.executable)
+        if exe is None:
+            raise EngineNotFoundError(
+                f"the LIGGGHTS executable '{self.executable}' is not on PATH "
+                "(install it with 'apt-get install liggghts', or set COUETTE_DEM_LIGGGHTS)")
+        launcher = None
+        if ranks > 1:
+            launcher = shutil.which(self.mpirun)
+            if launcher is None:
+                raise EngineNotFoundError(f"the MPI launcher '{self.mpirun}' is not on PATH "
+                                          "(it comes with the liggghts package; or set COUETTE_DEM_MPIRUN)")
+        return exe, launcher
+
+    def argv(self, deck, ranks, log="log.liggghts"):
+        """The command line that runs ``deck`` on ``ranks`` ranks."""
+        exe, launcher = self.resolve(ranks)
+        engine = [exe, "-echo", "screen", "-in", str(deck), "-log", log, "-nocite"]
+        stdbuf = shutil.which("stdbuf")
+        if stdbuf:
+            engine = [stdbuf, "-oL", "-eL"] + engine
+        if launcher:
+            return [launcher, "-np", str(ranks), "--oversubscribe"] + engine
+        return engine
+
+    def environment(self):
+        env = dict(os.environ)
+        if hasattr(os, "geteuid") and os.geteuid() == 0:
+            env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        env.update(self.extra_env)
+        return env
+
+    def version(self):
+        """The engine's version string, from ``liggghts -h``."""
+        exe, _ = self.resolve(1)
+        out = subprocess.run([exe, "-h"], capture_output=True, text=True, timeout=60,
+                             env=self.environment()).stdout
+        return readers.engine_version(out) or "unknown"
+
+
+@dataclass
+class LaunchResult:
+    """Outcome of one engine invocation."""
+
+    argv: list
+    returncode: int
+    wall_time: float
+    output: str
+
+
+class _Progress:
+    """tqdm bar over time steps, showing simulated time and stage."""
+
+    def __init__(self, total_steps, first_step, timestep, desc, enabled):
+        self.first = first_step
+        self.dt = timestep
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total_steps, desc=desc, unit="step", unit_scale=True, dynamic_ncols=True,
+                            disable=None)
+
+    def update(self, stage, step):
+        if self.bar is None:
+            return
+        self.bar.n = max(0, min(step - self.first, self.bar.total))
+        self.bar.set_postfix_str(f"{stage}, t = {step * self.dt:.4g} s", refresh=False)
+        self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_step=0,
+           timestep=1.0, desc="LIGGGHTS", progress=True, screen_file="screen.txt"):
+    """Run the engine on ``deck`` in folder ``cwd`` and wait for it.
+
+    Parameters
+    ----------
+    profile : EngineProfile
+    deck : str or Path
+        Input deck, relative to ``cwd`` or absolute.
+    cwd : str or Path
+        Folder in which the engine runs (its relative paths start there).
+    ranks : int
+        MPI ranks; 1 runs the engine without a launcher.
+    timeout : float, optional
+        Wall-clock seconds after which the engine is killed and EngineTimeoutError raised.
+    total_steps, first_step : int
+        For the progress bar: steps this invocation runs and the step it starts at.
+    timestep : float
+        Engine time step (s), for the simulated time shown.
+    screen_file : str
+        File in ``cwd`` that receives the engine's screen output (appended).
+
+    Returns
+    -------
+    LaunchResult
+
+    Raises
+    ------
+    EngineNotFoundError, EngineError, EngineTimeoutError
+    """
+    cwd = Path(cwd)
+    argv = profile.argv(deck, ranks)
+    deck_path = Path(deck) if Path(deck).is_absolute() else cwd / deck
+    lines_q = queue.Queue()
+    start = time.monotonic()
+    proc = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=profile.environment(), start_new_session=True, bufsize=1)
+
+    def pump():
+        for line in proc.stdout:
+            lines_q.put(line)
+        lines_q.put(None)
+
+    reader = threading.Thread(target=pump, daemon=True)
+    reader.start()
+    bar = _Progress(total_steps, first_step, timestep, desc, progress)
+    out_lines = []
+    timed_out = False
+    try:
+        with open(cwd / screen_file, "a") as screen:
+            while True:
+                remaining = None if timeout is None else timeout - (time.monotonic() - start)
+                if remaining is not None and remaining <= 0:
+                    timed_out = True
+                    break
+                try:
+                    line = lines_q.get(timeout=0.5 if remaining is None else min(0.5, remaining))
+                except queue.Empty:
+                    continue
+                if line is None:
+                    break
+                screen.write(line)
+                out_lines.append(line)
+                p = readers.progress(line)
+                if p:
+                    bar.update(*p)
+    except BaseException:
+        _kill(proc)
+        raise
+    finally:
+        bar.close()
+    if timed_out:
+        _kill(proc)
+    rc = proc.wait()
+    wall = time.monotonic() - start
+    output = "".join(out_lines)
+    deck_lines = deck_path.read_text().splitlines() if deck_path.is_file() else []
+    if timed_out:
+        raise EngineTimeoutError(f"stopped after the timeout of {timeout:g} s", readers.offending_line(output, deck_lines),
+                                 deck_path, rc, output[-2000:])
+    message = readers.engine_error(output)
+    if rc != 0 or message:
+        if message is None:
+            tail = [ln for ln in output.splitlines() if ln.strip()][-5:]
+            message = "the engine stopped without an error message; last output: " + " | ".join(tail)
+        raise EngineError(message, readers.offending_line(output, deck_lines), deck_path, rc, output[-2000:])
+    return LaunchResult(argv=argv, returncode=rc, wall_time=wall, output=output)
+
+
+def _kill(proc):
+    """Kill the engine and everything it started (its own process group)."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass

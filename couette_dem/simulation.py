@@ -1,0 +1,288 @@
+"""One simulated experiment in a run folder: write the inputs, run the engine, read the trace.
+
+A run folder holds::
+
+    scene.toml          copy of the scene file as given
+    provenance.json     scene hash, engine version, host, argv, timings, throughput
+    cell.data           initial atoms (plate beads, floor grains, poured grains)
+    in.couette          the deck; in.couette.resume after a --resume
+    screen.txt          the engine's screen output (all invocations, appended)
+    log.liggghts        the engine's log
+    restart/            restart files written while measuring
+    trace.txt           raw samples printed by the engine
+    trace.h5            the trace (schema in :mod:`couette_dem.storage`)
+    trace.png           plot of the trace
+
+Everything that can be refused (scene, output folder, engine) is refused before anything is
+written; an existing folder is never touched without ``force`` (and even then only if it is a
+run folder or empty) or ``resume``.
+"""
+
+import hashlib
+import json
+import math
+import platform
+import shutil
+import socket
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, config, deck, derived, geometry, readers, storage
+from .errors import ConfigError, CouetteError, EngineError, OutputExistsError
+from .runner import EngineProfile, launch
+
+PROVENANCE = "provenance.json"
+SCENE_COPY = "scene.toml"
+
+
+@dataclass
+class RunOutcome:
+    """What :func:`run_scene` leaves behind."""
+
+    folder: Path
+    trace_path: Path
+    wall_time: float
+    atom_steps: int
+    resumed_from_step: int = None
+
+    @property
+    def atom_steps_per_second(self):
+        return self.atom_steps / self.wall_time if self.wall_time > 0 else math.nan
+
+
+def scene_hash(text):
+    """SHA-256 of the scene file's text."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _is_run_folder(path):
+    return (path / PROVENANCE).is_file() or (path / SCENE_COPY).is_file()
+
+
+def check_output_folder(out, *, force, resume):
+    """Refuse an output folder that would lose data; nothing is changed here."""
+    out = Path(out)
+    if resume:
+        if not _is_run_folder(out):
+            raise ConfigError("--out", str(out), "with --resume, must be the folder of an earlier run "
+                              f"(holding {PROVENANCE})")
+        return
+    if out.exists() and not out.is_dir():
+        raise OutputExistsError(f"--out {out} is a file, not a folder; nothing was changed")
+    if out.is_dir() and any(out.iterdir()):
+        if not force:
+            raise OutputExistsError(f"--out {out} exists and is not empty: give --force to replace it, "
+                                    "--resume to continue it, or another folder; nothing was changed")
+        if not _is_run_folder(out):
+            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem run folder: "
+                                    "refusing to delete it even with --force; nothing was changed")
+
+
+def _write_json(path, data):
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=str) + "\n")
+    tmp.replace(path)
+
+
+def _data_info(scene):
+    """The CellData of a scene without writing its file (for resuming)."""
+    layer = derived.plate_layer(scene)
+    return deck.CellData(n_plate=layer.n, n_floor=derived.n_floor_grains(scene), n_grains=derived.n_grains(scene),
+                         marker_id=layer.marker + 1, driver_ids=tuple(int(i) + 1 for i in layer.drivers),
+                         driver_radius=layer.driver_radius, plate_z=math.nan)
+
+
+def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, profile=None,
+              progress=True, plot=True):
+    """Run a scene end to end and leave ``trace.h5`` in ``out``.
+
+    Parameters
+    ----------
+    scene : config.Scene
+        The validated scene.
+    out : str or Path
+        Run folder.
+    scene_text : str
+        The scene file's text (copied into the folder and hashed).
+    ranks : int, optional
+        MPI ranks; overrides ``scene.numerics.ranks``.
+    force : bool
+        Replace an existing run folder.
+    resume : bool
+        Continue a killed run from its newest restart file.
+    profile : EngineProfile, optional
+    progress : bool
+        Show a progress bar.
+    plot : bool
+        Write ``trace.png``.
+
+    Returns
+    -------
+    RunOutcome
+    """
+    out = Path(out)
+    profile = profile or EngineProfile()
+    if ranks is not None:
+        if not isinstance(ranks, int) or isinstance(ranks, bool) or not 1 <= ranks <= 4096:
+            raise ConfigError("--np", ranks, "must be an integer in [1, 4096]")
+        scene.numerics.ranks = ranks
+    ranks = scene.numerics.ranks
+    check_output_folder(out, force=force, resume=resume)
+    profile.resolve(ranks)  # engine (and launcher) present, before anything is written
+    if resume:
+        return _resume(scene, out, scene_text, profile, progress, plot)
+    if out.is_dir() and any(out.iterdir()):
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / deck.RESTART_DIR).mkdir()
+    (out / SCENE_COPY).write_text(scene_text)
+    data = deck.write_data_file(out / deck.DATA_FILE, scene)
+    if scene.cell.walls == "mesh" and data.n_grains:
+        geometry.write_wall_meshes(out, scene.cell.inner_radius, scene.cell.outer_radius, data.box[5])
+    (out / deck.DECK_FILE).write_text(deck.build_deck(scene, data, out))
+    summary = derived.summary(scene)
+    prov = {
+        "couette_dem_version": __version__,
+        "scene_sha256": scene_hash(scene_text),
+        "engine_version": profile.version(),
+        "host": socket.gethostname(),
+        "platform": platform.platform(),
+        "cpu_count": __import__("os").cpu_count(),
+        "python": sys.version.split()[0],
+        "ranks": ranks,
+        "derived": summary,
+        "cell_data": {"n_plate": data.n_plate, "n_floor": data.n_floor, "n_grains": data.n_grains,
+                      "marker_id": data.marker_id, "driver_ids": list(data.driver_ids),
+                      "driver_radius": data.driver_radius},
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "invocations": [],
+    }
+    _write_json(out / PROVENANCE, prov)
+    total = summary["settle_steps"] + summary["lay_steps"] + summary["measure_steps"]
+    result = launch(profile, deck.DECK_FILE, out, ranks=ranks, timeout=scene.run.timeout, total_steps=total,
+                    timestep=summary["timestep"], progress=progress)
+    markers = readers.stage_markers(result.output)
+    _check_fill(markers, data)
+    prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": 0,
+                                "atom_steps": summary["atom_steps"]})
+    prov["stages"] = markers
+    return _finish(scene, out, prov, plot, resumed_from=None)
+
+
+def _check_fill(markers, data):
+    if data.n_grains == 0:
+        return
+    settled = markers.get("COUETTE_SETTLED")
+    if settled is None:
+        raise EngineError("the fill stage did not report its grain count")
+    if int(settled["n_grains"]) != data.n_grains:
+        raise EngineError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
+                          f"{data.n_grains} were inserted")
+
+
+def _resume(scene, out, scene_text, profile, progress, plot):
+    prov = json.loads((out / PROVENANCE).read_text())
+    stored = (out / SCENE_COPY).read_text()
+    if scene_hash(stored) != scene_hash(scene_text):
+        raise ConfigError("scene", "(given file)", f"must be the scene of the run in {out} to resume it "
+                          "(its text differs from scene.toml there)")
+    if (out / "trace.h5").is_file() and prov.get("finished"):
+        return RunOutcome(out, out / "trace.h5", 0.0, 0)
+    restarts = readers.restart_files(out / deck.RESTART_DIR)
+    if not restarts:
+        raise CouetteError(f"{out} has no restart file yet (the run was stopped before measuring): "
+                           "run it again with --force")
+    summary = derived.summary(scene)
+    shear_start = summary["settle_steps"] + summary["lay_steps"]
+    shear_end = shear_start + summary["measure_steps"]
+    data = _data_info(scene)
+    trace_txt = out / deck.TRACE_TEXT
+    last_error = None
+    for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
+        _truncate_trace(trace_txt, step)
+        (out / deck.RESUME_DECK_FILE).write_text(deck.build_resume_deck(scene, data, out, path.relative_to(out)))
+        try:
+            result = launch(profile, deck.RESUME_DECK_FILE, out, ranks=scene.numerics.ranks,
+                            timeout=scene.run.timeout, total_steps=shear_end - step, first_step=step,
+                            timestep=summary["timestep"], progress=progress)
+        except EngineError as err:
+            if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
+                last_error = err
+                continue
+            raise
+        n_atoms = summary["n_atoms"]
+        prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": step,
+                                    "atom_steps": n_atoms * (shear_end - step)})
+        return _finish(scene, out, prov, plot, resumed_from=step)
+    raise last_error
+
+
+def _truncate_trace(path, step):
+    """Keep the rows of trace.txt up to ``step`` (the restart's), so the resumed run continues it."""
+    if not path.is_file():
+        return
+    keep = []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        try:
+            if int(float(parts[0])) <= step and len(parts) == len(deck.TRACE_COLUMNS):
+                keep.append(line)
+        except (ValueError, IndexError):
+            continue
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text("".join(ln + "\n" for ln in keep))
+    tmp.replace(path)
+
+
+def trace_arrays(scene, raw):
+    """Trace datasets (storage schema) from the raw columns of trace.txt."""
+    kappa = scene.drive.spring_constant
+    return {
+        "time": raw["time"],
+        "theta": raw["theta"],
+        "omega": raw["omega"],
+        "deflection": raw["deflection"],
+        "spring_torque": kappa * raw["deflection"],
+        "contact_torque": raw["contact_torque"],
+        "plate_height": raw["plate_height"],
+    }
+
+
+def _finish(scene, out, prov, plot, resumed_from):
+    summary = prov["derived"]
+    shear_start = summary["settle_steps"] + summary["lay_steps"]
+    raw = readers.read_trace_text(out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
+                                  timestep=summary["timestep"], start_step=shear_start)
+    n_expected = summary["measure_steps"] // summary["sample_every_steps"]
+    if len(raw["time"]) != n_expected:
+        raise EngineError(f"the trace holds {len(raw['time'])} samples, {n_expected} were expected")
+    if np.max(np.abs(raw["deflection"])) > 0.9 * math.pi:
+        raise EngineError("the spring deflection came within 10 % of pi, where it can no longer be told "
+                          "from its 2 pi images: use a stiffer spring (drive.spring_constant)")
+    attrs = {
+        "moment_of_inertia": derived.moment_of_inertia(scene),
+        "spring_constant": scene.drive.spring_constant,
+        "drive_omega": scene.drive.omega,
+        "sample_rate": scene.run.sample_rate,
+        "plate_mass": scene.plate.mass,
+        "scene_sha256": prov["scene_sha256"],
+    }
+    trace_path = storage.write_trace(out / "trace.h5", trace_arrays(scene, raw), attrs)
+    wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
+    steps = sum(inv["atom_steps"] for inv in prov["invocations"])
+    prov["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    prov["wall_time_s"] = wall
+    prov["atom_steps_per_s"] = steps / wall if wall > 0 else None
+    _write_json(out / PROVENANCE, prov)
+    for _, path in readers.restart_files(out / deck.RESTART_DIR)[:-1]:
+        path.unlink()  # the newest is kept, the rest only cost disk
+    if plot:
+        from . import reports
+
+        if hasattr(reports, "plot_trace"):
+            reports.plot_trace(storage.read_trace(trace_path), out / "trace.png")
+    return RunOutcome(out, trace_path, wall, steps, resumed_from)
