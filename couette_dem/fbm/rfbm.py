@@ -1,0 +1,274 @@
+"""Random load sharing fiber bundle (RFBM), as in Dalton et al.
+
+The paper's rule
+----------------
+    "The FBM adopted here assumes instead that whenever a fiber fails its load is
+    re-distributed in random proportions p in [0,1] and q=1-p among two other fibers chosen
+    randomly from the remaining fibers (Random FBM)."
+
+and, for the driving, by contrast with democratic sharing, "Then the stress on the system is
+further increased until the following fiber breaks, and so on."
+
+Our reading
+-----------
+The paper does not say how the external load ``F`` reaches the fibers. We read it as follows.
+
+* **Driving.** The external load is carried by the intact fibers; when it grows by ``dF``,
+  each intact fiber's load grows by the same ``dF / n`` (``n`` intact fibers), as it does in
+  the democratic bundle the paper starts from. Load that fibers received by redistribution
+  stays where the random sharing put it, so loads become heterogeneous. Quasi-statically,
+  ``dF = n * min_i (x_i - l_i)`` over the intact fibers: the smallest increase that brings
+  one fiber to its threshold ``x_i``.
+* **Failure.** A fiber breaks when its load reaches its threshold (``l_i >= x_i``). Its
+  whole load goes in proportions ``p`` and ``q = 1 - p``, ``p`` uniform on [0, 1], to two
+  distinct fibers drawn uniformly among the fibers still intact (which may include fibers
+  already overloaded and waiting to break: they pass the load on when they break). If only
+  one fiber is left, it takes the whole load.
+* **Cascade.** At fixed ``F``, overloaded fibers break one at a time, first overloaded first
+  broken, until no intact fiber is overloaded (the bundle is stable and driving resumes), or
+  none is left. The total load on the intact fibers equals ``F`` throughout (checked).
+* **Strength.** ``F`` never decreases, so the bundle strength ``S`` is the external load
+  that triggers the final cascade, the one that breaks all fibers. We report ``S / N``, the
+  load per fiber at failure (Daniels' convention).
+* **Loads before the final rupture.** The loads of the fibers intact at ``F = S``, just as
+  the final cascade starts (the triggering fiber at its threshold included): the last
+  stable configuration, "fiber-loads at failure" in the caption of Fig. 3. They are reported
+  divided by their bundle's mean ``S / n`` (the q-model convention, force over mean force).
+* **Bursts.** The number of fibers broken in one cascade, i.e. per quasi-static load
+  increase; the final cascade is counted apart.
+
+With ``p`` fixed at ``1 / (n - 1)`` for every survivor the rule would be ELS; with the
+random rule the load concentrates, the strength drops, and the loads acquire the exponential
+tail of the q-model the paper invokes.
+
+Numerics
+--------
+The intact fibers are kept in compact arrays (swap-remove), as slacks ``x_i - b_i`` where
+``b_i`` is the load received by redistribution, plus one common offset ``U`` (the load every
+intact fiber received from driving): load ``l_i = x_i - slack_i + U``. Driving is then one
+minimum over a contiguous array and sets ``U`` to it exactly, so the triggering fiber is
+exactly at its threshold. Each bundle draws its own counter-based stream (see
+:mod:`couette_dem.fbm.thresholds`), so results do not depend on chunking or threads.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .thresholds import STREAM_SHARING, stream_key, uniform_at
+
+
+@njit(cache=True)
+def load_step(x, slack, ids, pos, queue, inq, saved, n, offset, force, key, counter, random, save):
+    """One quasi-static load step: drive to the next failure, then cascade at fixed load.
+
+    The intact fibers are ``ids[:n]`` with slacks ``slack[:n]``; fiber ``ids[r]`` carries
+    ``x[ids[r]] - slack[r] + offset``. On return the fibers broken in this step are
+    ``queue[:n_start - n]`` in the order they broke, and ``saved[:n_start]`` holds the loads
+    of the ``n_start`` fibers intact when the cascade started (after driving) if ``save``.
+
+    Parameters
+    ----------
+    random : bool
+        Random sharing (two survivors, proportions p and 1 - p) if true, else equal sharing.
+    save : bool
+        Fill ``saved`` (one more pass over the intact fibers).
+
+    Returns
+    -------
+    n_start, n, offset, force, counter
+    """
+    m = slack[0]
+    arg = 0
+    ties = 1
+    for r in range(1, n):
+        v = slack[r]
+        if v < m:
+            m = v
+            arg = r
+            ties = 1
+        elif v == m:
+            ties += 1
+    single = m > offset and ties == 1  # only the weakest fiber is at its threshold
+    if m > offset:
+        force += (m - offset) * n
+        offset = m
+    head = 0
+    tail = 0
+    if save:
+        for r in range(n):
+            saved[r] = x[ids[r]] - slack[r] + offset
+    if single:
+        queue[0] = ids[arg]
+        inq[ids[arg]] = True
+        tail = 1
+    else:
+        for r in range(n):
+            if slack[r] <= offset:
+                queue[tail] = ids[r]
+                inq[ids[r]] = True
+                tail += 1
+    n_start = n
+    while head < tail and n > 0:
+        f = queue[head]
+        head += 1
+        r = pos[f]
+        load = x[f] - slack[r] + offset
+        n -= 1
+        slack[r] = slack[n]
+        ids[r] = ids[n]
+        pos[ids[r]] = r
+        if n == 0:
+            break
+        if not random:
+            offset += load / n
+            for rr in range(n):
+                g = ids[rr]
+                if slack[rr] <= offset and not inq[g]:
+                    inq[g] = True
+                    queue[tail] = g
+                    tail += 1
+            continue
+        if n == 1:
+            slack[0] -= load
+            r1 = 0
+            r2 = 0
+        else:
+            r1 = int(uniform_at(key, counter) * n)
+            r2 = int(uniform_at(key, counter + np.uint64(1)) * (n - 1))
+            p = uniform_at(key, counter + np.uint64(2))
+            counter += np.uint64(3)
+            if r2 >= r1:
+                r2 += 1
+            slack[r1] -= p * load
+            slack[r2] -= (1.0 - p) * load
+        for rr in (r1, r2):
+            g = ids[rr]
+            if slack[rr] <= offset and not inq[g]:
+                inq[g] = True
+                queue[tail] = g
+                tail += 1
+    return n_start, n, offset, force, counter
+
+
+@njit(cache=True)
+def total_load(x, slack, ids, n, offset):
+    """Sum of the loads of the intact fibers."""
+    total = 0.0
+    for r in range(n):
+        total += x[ids[r]] - slack[r] + offset
+    return total
+
+
+@njit(cache=True)
+def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
+    """Load one bundle with random sharing to complete failure (compiled kernel).
+
+    Parameters
+    ----------
+    x : float64[N]
+        Thresholds.
+    key : uint64
+        The bundle's sharing stream.
+    slack, saved : float64[N]; ids, pos, queue : int64[N]; inq : bool[N]
+        Work arrays (contents ignored on entry).
+    hist : int64[N + 1]
+        Burst histogram, incremented (final burst excluded).
+    check : bool
+        Track the total-load conservation error.
+    save : bool
+        Keep the loads before the final rupture in ``saved``.
+
+    Returns
+    -------
+    strength : float
+        External load at the final cascade.
+    n_final : int
+        Fibers intact when it starts; their loads are in ``saved[:n_final]`` if ``save``.
+    error : float
+        Largest ``|sum of loads - F| / F`` after any cascade (0 unless ``check``).
+    """
+    n = x.shape[0]
+    for r in range(n):
+        slack[r] = x[r]
+        ids[r] = r
+        pos[r] = r
+        inq[r] = False
+    offset = 0.0
+    force = 0.0
+    counter = np.uint64(0)
+    error = 0.0
+    while True:
+        n_start, n, offset, force, counter = load_step(
+            x, slack, ids, pos, queue, inq, saved, n, offset, force, key, counter, True, save)
+        if n == 0:
+            return force, n_start, error
+        hist[n_start - n] += 1
+        if check:
+            total = total_load(x, slack, ids, n, offset)
+            err = abs(total - force) / force if force > 0 else abs(total)
+            if err > error:
+                error = err
+
+
+@njit(cache=True, parallel=True)
+def _rfbm_rows(x, seed, start, n_blocks, keep, check):
+    m, n = x.shape
+    strength = np.empty(m)
+    n_final = np.empty(m, dtype=np.int64)
+    error = np.zeros(m)
+    loads = np.full((min(keep, m), n), np.nan)
+    hist = np.zeros((n_blocks, n + 1), dtype=np.int64)
+    for blk in prange(n_blocks):
+        lo = blk * m // n_blocks
+        hi = (blk + 1) * m // n_blocks
+        slack = np.empty(n)
+        saved = np.empty(n)
+        ids = np.empty(n, dtype=np.int64)
+        pos = np.empty(n, dtype=np.int64)
+        queue = np.empty(n, dtype=np.int64)
+        inq = np.empty(n, dtype=np.bool_)
+        for b in range(lo, hi):
+            key = stream_key(seed, np.uint64(STREAM_SHARING), np.uint64(start + b))
+            s, k, e = rfbm_bundle(x[b], key, slack, ids, pos, queue, inq, saved, hist[blk], check, b < keep)
+            strength[b] = s
+            n_final[b] = k
+            error[b] = e
+            if b < keep and s > 0:
+                mean = s / k
+                for j in range(k):
+                    loads[b, j] = saved[j] / mean
+    return strength, n_final, error, loads, hist.sum(axis=0)
+
+
+def rfbm_run(x, seed, start=0, keep=0, check=False):
+    """Load bundles with random load sharing to complete failure.
+
+    Parameters
+    ----------
+    x : ndarray, shape (M, N)
+        Thresholds of bundles ``start .. start+M-1``.
+    seed : numpy.uint64
+        Run seed; bundle ``start + i`` uses the sharing stream keyed by ``(seed, start + i)``.
+    start : int
+        Global index of the first row.
+    keep : int
+        Keep the normalised loads before the final rupture of the first ``keep`` rows.
+    check : bool
+        Measure the load conservation error after every cascade.
+
+    Returns
+    -------
+    strength : ndarray (M,)
+        External load at failure (divide by N for the load per fiber).
+    n_final : ndarray of int (M,)
+        Fibers intact just before the final rupture.
+    error : ndarray (M,)
+        Largest relative conservation error of each bundle (zeros unless ``check``).
+    loads : ndarray (min(keep, M), N)
+        Loads before the final rupture over their bundle's mean, NaN-padded.
+    burst_hist : ndarray of int (N + 1,)
+        Burst counts by size, final cascades excluded.
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    n_blocks = max(1, min(x.shape[0], 64))
+    return _rfbm_rows(x, np.uint64(seed), np.int64(start), n_blocks, int(keep), bool(check))

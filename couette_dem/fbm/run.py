@@ -1,0 +1,194 @@
+"""Runs of M bundles (either sharing rule), chunked, and their summary.
+
+Bundles are simulated in chunks of ``chunk`` bundles so that memory stays bounded; since every
+bundle draws from streams keyed by ``(seed, bundle index)``, the results do not depend on the
+chunk size nor on the number of threads.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import numba
+
+from ..errors import ConfigError, InputDataError
+from .els import els_cascade
+from .fits import fit_burst_exponent, fit_load_tail
+from .rfbm import rfbm_run
+from .thresholds import as_seed, as_thresholds
+
+SHARING = ("equal", "random")
+
+
+@dataclass
+class FBMResult:
+    """Output of :func:`run_bundles`.
+
+    Attributes
+    ----------
+    strength : ndarray (M,)
+        ``S / N``, the load per fiber at which each bundle fails (Daniels' convention).
+    n_final : ndarray of int (M,)
+        Fibers intact just before the final rupture (= size of the final cascade).
+    loads : ndarray
+        Loads of those fibers, each over its bundle's mean load ``S / n_final``, pooled over
+        the first ``keep_loads`` bundles (with equal sharing all are 1).
+    burst_hist : ndarray of int (N + 1,)
+        ``burst_hist[d]`` = bursts of ``d`` fibers, final cascades excluded.
+    conservation_error : float
+        Largest relative error of the total load after any cascade (random sharing with
+        ``check=True``; NaN otherwise).
+    """
+
+    n_fibers: int
+    n_bundles: int
+    sharing: str
+    thresholds: str
+    seed: int
+    strength: np.ndarray
+    n_final: np.ndarray
+    loads: np.ndarray
+    burst_hist: np.ndarray
+    conservation_error: float = float("nan")
+    elapsed_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def check_counts(n_fibers, n_bundles):
+    """Validate N and M (integers, N >= 2, M >= 1)."""
+    if isinstance(n_fibers, bool) or not isinstance(n_fibers, (int, np.integer)) or n_fibers < 2:
+        raise ConfigError("fibers", n_fibers, "an integer >= 2")
+    if isinstance(n_bundles, bool) or not isinstance(n_bundles, (int, np.integer)) or n_bundles < 1:
+        raise ConfigError("bundles", n_bundles, "an integer >= 1")
+
+
+def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, chunk=100_000,
+                keep_loads=20_000, check=False, threads=None):
+    """Load ``n_bundles`` bundles of ``n_fibers`` fibers to complete failure.
+
+    Parameters
+    ----------
+    n_fibers, n_bundles : int
+        N >= 2 and M >= 1.
+    thresholds : str, Thresholds or frozen scipy.stats distribution
+        Threshold distribution (SPEC, see :mod:`couette_dem.fbm.thresholds`).
+    sharing : {"random", "equal"}
+        Load sharing rule.
+    seed : int
+        Run seed in [0, 2**64).
+    chunk : int
+        Bundles per chunk (memory ~ ``chunk * N * 16`` bytes).
+    keep_loads : int
+        Keep the loads before the final rupture of this many bundles (the first ones).
+    check : bool
+        Measure load conservation through every cascade (random sharing).
+    threads : int, optional
+        Numba threads; results are the same for any number.
+
+    Returns
+    -------
+    FBMResult
+    """
+    check_counts(n_fibers, n_bundles)
+    if sharing not in SHARING:
+        raise ConfigError("sharing", sharing, f"one of {list(SHARING)}")
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise ConfigError("chunk", chunk, "an integer >= 1")
+    dist = as_thresholds(thresholds)
+    seed64 = as_seed(seed)
+    old_threads = numba.get_num_threads()
+    if threads is not None:
+        if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
+            raise ConfigError("threads", threads, f"an integer in [1, {numba.config.NUMBA_NUM_THREADS}]")
+        numba.set_num_threads(int(threads))
+    t0 = time.perf_counter()
+    strength, n_final, loads, errors = [], [], [], []
+    hist = np.zeros(n_fibers + 1, dtype=np.int64)
+    try:
+        for start in range(0, n_bundles, chunk):
+            count = min(chunk, n_bundles - start)
+            x = dist.draw(seed64, start, count, n_fibers)
+            keep = max(0, min(count, keep_loads - start))
+            if sharing == "random":
+                s, k, err, ld, h = rfbm_run(x, seed64, start, keep, check)
+                errors.append(err.max())
+                rows = ld[:keep]
+                loads.append(rows[np.isfinite(rows)])
+            else:
+                s, k, h = els_cascade(x)
+                loads.append(np.ones(int(k[:keep].sum())))
+            strength.append(s / n_fibers)
+            n_final.append(k)
+            hist += h
+    finally:
+        numba.set_num_threads(old_threads)
+    elapsed = time.perf_counter() - t0
+    return FBMResult(
+        n_fibers=int(n_fibers), n_bundles=int(n_bundles), sharing=sharing, thresholds=dist.spec,
+        seed=int(seed), strength=np.concatenate(strength), n_final=np.concatenate(n_final),
+        loads=np.concatenate(loads), burst_hist=hist,
+        conservation_error=float(max(errors)) if (errors and check) else float("nan"),
+        elapsed_s=elapsed,
+    )
+
+
+def burst_range(n_fibers):
+    """Default range of the burst-exponent fit: ``[2, max(10, N // 10)]``, capped at N - 1."""
+    return 2, min(n_fibers - 1, max(10, n_fibers // 10))
+
+
+def summarize(result, *, bootstrap=0, seed=0):
+    """The JSON-ready summary of a run (the keys of ``couette-dem fbm --json``).
+
+    Parameters
+    ----------
+    result : FBMResult
+    bootstrap : int
+        Bootstrap resamples for the confidence intervals of the log-normal fit (0: none).
+    seed : int
+        Seed of the bootstrap.
+
+    Returns
+    -------
+    dict
+        ``strength`` {mean, std, skewness, n} of S/N; ``lognormal`` {sigma, f0, fbar,
+        ks_pvalue, ...} and ``gaussian`` {mean, std, ks_pvalue}; ``preferred`` (by BIC, see
+        :mod:`couette_dem.stats`); ``load_tail`` {rate, beta, s0, n, ...} of the loads before
+        the final rupture above their mean (null with equal sharing, where all loads are
+        equal); ``bursts`` {exponent, stderr, dmin, dmax, n}; run parameters; ``elapsed_s``.
+    """
+    from .. import stats as tstats
+
+    s = result.strength
+    out = {
+        "fibers": result.n_fibers,
+        "bundles": result.n_bundles,
+        "sharing": result.sharing,
+        "thresholds": result.thresholds,
+        "seed": result.seed,
+        "strength": tstats.describe(s),
+    }
+    if np.ptp(s) > 0 and s.size >= 10:
+        cmp = tstats.compare_fits(s, bootstrap=bootstrap, seed=seed)
+        ln, ga = cmp["lognormal"], cmp["gaussian"]
+        keys_ln = ("sigma", "f0", "fbar", "ks_pvalue", "ad_statistic", "loglik", "bic")
+        out["lognormal"] = {k: ln[k] for k in keys_ln if k in ln}
+        if bootstrap and "ci" in ln:
+            out["lognormal"]["ci"] = ln["ci"]
+        out["gaussian"] = {k: ga[k] for k in ("mean", "std", "ks_pvalue", "loglik", "bic") if k in ga}
+        out["preferred"] = cmp["preferred"]
+    else:
+        out["lognormal"] = out["gaussian"] = out["preferred"] = None
+    out["load_tail"] = None
+    if result.sharing == "random" and np.count_nonzero(result.loads > 1) >= 10:
+        out["load_tail"] = fit_load_tail(result.loads, 1.0)
+    dmin, dmax = burst_range(result.n_fibers)
+    try:
+        out["bursts"] = fit_burst_exponent(result.burst_hist, dmin, dmax)
+    except InputDataError as err:  # too few bursts in a tiny run: say so instead of failing
+        out["bursts"] = {"exponent": None, "dmin": dmin, "dmax": dmax, "note": str(err)}
+    out["bursts"]["final_mean"] = float(np.mean(result.n_final))
+    if result.sharing == "random" and np.isfinite(result.conservation_error):
+        out["conservation_error"] = result.conservation_error
+    out["elapsed_s"] = result.elapsed_s
+    return out

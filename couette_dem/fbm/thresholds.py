@@ -1,0 +1,221 @@
+"""Fiber thresholds: the SPEC strings, their distributions, and per-bundle random streams.
+
+A SPEC names a family and, optionally, its parameters::
+
+    uniform                      low=0, high=1
+    exponential                  scale=1, loc=0
+    weibull:shape=2,scale=1      P(x) = 1 - exp(-(x/scale)**shape)
+    gumbel:loc=1,scale=0.2       Gumbel of maxima, P(x) = exp(-exp(-(x-loc)/scale))
+    gumbel_min:loc=1,scale=0.2   Gumbel of minima, P(x) = 1 - exp(-exp((x-loc)/scale))
+    lognormal:sigma=0.5,scale=1  ln x ~ Normal(ln scale, sigma**2) (scale is the median)
+
+Any frozen :mod:`scipy.stats` distribution is accepted as well (Python API only); its
+thresholds are drawn by ``ppf`` of the same uniforms.
+
+Random streams
+--------------
+Every random number of a run is a pure function of ``(seed, stream, bundle index, draw
+number)``: a counter-based generator, the SplitMix64 finaliser applied to
+``key(seed, stream, bundle) + counter * golden_gamma``. A bundle's thresholds and its random
+sharing choices therefore do not depend on how the bundles are split into chunks, on the
+order in which they are simulated, or on the number of threads.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+from scipy import special, stats
+
+from ..errors import ConfigError
+
+#: stream numbers: thresholds, sharing choices (p and the two survivors), healed thresholds
+STREAM_THRESHOLDS = 0
+STREAM_SHARING = 1
+STREAM_HEALING = 2
+
+_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_STREAM_SALT = np.uint64(0xD1B54A32D192ED03)
+_TWO_M53 = 2.0**-53
+
+#: family -> ordered (parameter, default) pairs
+FAMILIES = {
+    "uniform": (("low", 0.0), ("high", 1.0)),
+    "exponential": (("scale", 1.0), ("loc", 0.0)),
+    "weibull": (("shape", 2.0), ("scale", 1.0)),
+    "gumbel": (("loc", 1.0), ("scale", 0.2)),
+    "gumbel_min": (("loc", 1.0), ("scale", 0.2)),
+    "lognormal": (("sigma", 0.5), ("scale", 1.0)),
+}
+_POSITIVE = {"scale", "shape", "sigma"}
+
+
+@njit(cache=True, inline="always")
+def mix64(z):
+    """SplitMix64 finaliser (a bijection of uint64 with good avalanche)."""
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+@njit(cache=True, inline="always")
+def stream_key(seed, stream, index):
+    """Key of the stream ``stream`` of bundle ``index`` (all uint64)."""
+    return mix64(mix64(mix64(seed) ^ (stream * _STREAM_SALT)) + index * _GAMMA)
+
+
+@njit(cache=True, inline="always")
+def uniform_at(key, counter):
+    """The ``counter``-th uniform of the stream ``key``, in the open interval (0, 1)."""
+    z = mix64(key + (counter + np.uint64(1)) * _GAMMA)
+    return (float(z >> _S11) + 0.5) * _TWO_M53
+
+
+@njit(cache=True, parallel=True)
+def _uniform_rows(seed, stream, start, count, n):
+    out = np.empty((count, n))
+    for i in prange(count):
+        key = stream_key(seed, stream, np.uint64(start + i))
+        for j in range(n):
+            out[i, j] = uniform_at(key, np.uint64(j))
+    return out
+
+
+def as_seed(seed):
+    """Check a seed (an integer in [0, 2**64)) and return it as ``numpy.uint64``."""
+    if seed is None:
+        raise ConfigError("seed", seed, "an integer in [0, 2**64)", "runs are reproducible by seed")
+    try:
+        value = int(seed)
+    except (TypeError, ValueError):
+        raise ConfigError("seed", seed, "an integer in [0, 2**64)") from None
+    if value != seed or not 0 <= value < 2**64:
+        raise ConfigError("seed", seed, "an integer in [0, 2**64)")
+    return np.uint64(value)
+
+
+def bundle_uniforms(seed, start, count, n, stream=STREAM_THRESHOLDS):
+    """Uniforms in (0, 1) of bundles ``start .. start+count-1``, shape ``(count, n)``.
+
+    Row ``i`` depends only on ``(seed, stream, start + i)``.
+    """
+    return _uniform_rows(as_seed(seed), np.uint64(stream), np.int64(start), int(count), int(n))
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """A distribution of fiber thresholds.
+
+    Attributes
+    ----------
+    family : str
+        One of :data:`FAMILIES`, or ``"scipy"`` for a frozen scipy.stats distribution.
+    params : dict
+        The family's parameters (all of them, defaults filled in).
+    frozen : scipy.stats frozen distribution
+        The same distribution, for ``pdf``/``cdf``/``ppf`` and the Daniels asymptotics.
+    """
+
+    family: str
+    params: dict = field(default_factory=dict)
+    frozen: object = None
+
+    @property
+    def spec(self):
+        """The SPEC string that gives this distribution back (or a description for scipy)."""
+        if self.family == "scipy":
+            dist = self.frozen.dist
+            return f"scipy:{dist.name}{tuple(self.frozen.args)}{self.frozen.kwds or ''}"
+        args = ",".join(f"{k}={v:g}" for k, v in self.params.items())
+        return f"{self.family}:{args}"
+
+    def ppf(self, u):
+        """Inverse cumulative distribution at ``u`` (vectorised; closed forms where they exist)."""
+        p = self.params
+        if self.family == "uniform":
+            return p["low"] + (p["high"] - p["low"]) * u
+        if self.family == "exponential":
+            return p["loc"] - p["scale"] * np.log1p(-u)
+        if self.family == "weibull":
+            return p["scale"] * (-np.log1p(-u)) ** (1.0 / p["shape"])
+        if self.family == "gumbel":
+            return p["loc"] - p["scale"] * np.log(-np.log(u))
+        if self.family == "gumbel_min":
+            return p["loc"] + p["scale"] * np.log(-np.log1p(-u))
+        if self.family == "lognormal":
+            return p["scale"] * np.exp(p["sigma"] * special.ndtri(u))
+        return np.asarray(self.frozen.ppf(u), dtype=float)
+
+    def draw(self, seed, start, count, n_fibers):
+        """Thresholds of bundles ``start .. start+count-1``, shape ``(count, n_fibers)``."""
+        return self.ppf(bundle_uniforms(seed, start, count, n_fibers, STREAM_THRESHOLDS))
+
+
+def _frozen(family, p):
+    if family == "uniform":
+        return stats.uniform(loc=p["low"], scale=p["high"] - p["low"])
+    if family == "exponential":
+        return stats.expon(loc=p["loc"], scale=p["scale"])
+    if family == "weibull":
+        return stats.weibull_min(p["shape"], scale=p["scale"])
+    if family == "gumbel":
+        return stats.gumbel_r(loc=p["loc"], scale=p["scale"])
+    if family == "gumbel_min":
+        return stats.gumbel_l(loc=p["loc"], scale=p["scale"])
+    return stats.lognorm(p["sigma"], scale=p["scale"])
+
+
+def parse_thresholds(spec):
+    """Parse a SPEC string (``family`` or ``family:key=value,...``) into :class:`Thresholds`.
+
+    Raises
+    ------
+    ConfigError
+        Unknown family or parameter, a value that is not a finite number, a non-positive
+        scale / shape / sigma, or ``high <= low``.
+    """
+    if not isinstance(spec, str) or not spec.strip():
+        raise ConfigError("thresholds", spec, f"a SPEC 'family[:key=value,...]', family one of {sorted(FAMILIES)}")
+    family, _, rest = spec.strip().partition(":")
+    family = family.strip().lower().replace("-", "_")
+    if family not in FAMILIES:
+        raise ConfigError("thresholds", spec, f"family one of {sorted(FAMILIES)}", f"unknown family {family!r}")
+    defaults = dict(FAMILIES[family])
+    params = dict(defaults)
+    for token in filter(None, (t.strip() for t in rest.split(","))):
+        key, eq, text = token.partition("=")
+        key = key.strip()
+        if not eq:
+            raise ConfigError("thresholds", spec, "parameters written key=value, separated by commas", f"in {token!r}")
+        if key not in defaults:
+            raise ConfigError(f"thresholds {family}", key, f"a parameter among {list(defaults)}")
+        try:
+            value = float(text)
+        except ValueError:
+            raise ConfigError(f"thresholds {family}.{key}", text.strip(), "a finite number") from None
+        if not math.isfinite(value):
+            raise ConfigError(f"thresholds {family}.{key}", text.strip(), "a finite number")
+        if key in _POSITIVE and value <= 0:
+            raise ConfigError(f"thresholds {family}.{key}", value, "a number > 0")
+        params[key] = value
+    if family == "uniform" and params["high"] <= params["low"]:
+        raise ConfigError("thresholds uniform.high", params["high"], f"a number > low = {params['low']:g}")
+    return Thresholds(family, params, _frozen(family, params))
+
+
+def as_thresholds(thresholds):
+    """Accept a SPEC string, a :class:`Thresholds` or a frozen scipy.stats distribution."""
+    if isinstance(thresholds, Thresholds):
+        return thresholds
+    if isinstance(thresholds, str):
+        return parse_thresholds(thresholds)
+    if hasattr(thresholds, "ppf") and hasattr(thresholds, "dist"):
+        return Thresholds("scipy", {}, thresholds)
+    raise ConfigError("thresholds", thresholds, "a SPEC string or a frozen scipy.stats distribution")
