@@ -19,12 +19,12 @@ The three-parameter log-normal likelihood is unbounded as ``f0 -> min(x)``: the 
 likelihood estimate is the largest *interior local* maximum of the profile likelihood in f0
 (Hill 1963). For a given gap ``d = min(x) - f0 > 0``, mu and sigma have closed forms (mean and
 variance of ``ln(x - f0)``), so only a one-dimensional profile remains. It is evaluated on a
-geometric grid of d (from ``1e-10`` to ``1e5`` sample standard deviations), written as
+geometric grid of d (from ``1e-10`` to ``1e6`` sample standard deviations), written as
 ``ln(x - f0) = ln d + log1p((x - min x) / d)`` so that nothing cancels when d is large; the best
 grid maximum is refined by a golden-section search in ``ln d``. Large d is the Gaussian limit
 (sigma ~ std / d -> 0, f0 -> -inf), where the profile log-likelihood tends smoothly to the
-Gaussian one; the fit then returns the largest grid value of d (sigma ~ 1e-5), which is a
-Gaussian to within rounding. When the profile has no interior maximum and rises towards
+Gaussian one; the fit then returns the largest grid value of d (sigma ~ 1e-6), whose
+log-likelihood differs from the Gaussian's by O(n sigma skewness), i.e. ~1e-3 at n ~ 1e3. When the profile has no interior maximum and rises towards
 ``f0 = min(x)`` (only for tiny or extremely skewed samples), f0 is set by the modified
 estimator of Cohen & Whitten (1980), ``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``;
 f0 is never ``min(x)`` itself. All of this is vectorised over bootstrap resamples.
@@ -57,7 +57,7 @@ from .errors import InputDataError
 MIN_SAMPLES = 10
 
 #: profile grid of the gap d = min(x) - f0, in sample standard deviations
-_GAP_GRID = np.geomspace(1e-10, 1e5, 121)
+_GAP_GRID = np.geomspace(1e-10, 1e6, 129)
 _GOLDEN_STEPS = 40
 _LN2PI = math.log(2.0 * math.pi)
 

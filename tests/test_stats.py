@@ -1,0 +1,189 @@
+"""Shifted log-normal and Gaussian fits against synthetic samples of known parameters."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from couette_dem import stats
+from couette_dem.errors import InputDataError
+
+TRUTH = {"sigma": 0.5, "f0": 0.30, "fbar": 0.63}  # N m, the order of the paper's torques
+
+
+def lognormal_samples(n, sigma=TRUTH["sigma"], f0=TRUTH["f0"], fbar=TRUTH["fbar"], seed=0):
+    return sps.lognorm(sigma, loc=f0, scale=fbar - f0).rvs(n, random_state=seed)
+
+
+@pytest.mark.parametrize("sigma", [0.2, 0.5, 1.0])
+def test_recovers_parameters(sigma):
+    n = 5000
+    x = lognormal_samples(n, sigma=sigma, seed=1)
+    fit = stats.fit_shifted_lognormal(x)
+    # tolerances: ~4 asymptotic standard errors of the 3-parameter MLE at this n
+    assert fit["sigma"] == pytest.approx(sigma, rel=0.08)
+    assert fit["fbar"] == pytest.approx(TRUTH["fbar"], abs=0.04 * (TRUTH["fbar"] - TRUTH["f0"]))
+    assert fit["f0"] == pytest.approx(TRUTH["f0"], abs=0.1 * (TRUTH["fbar"] - TRUTH["f0"]))
+    assert fit["f0"] < x.min()
+    assert fit["skewness"] == pytest.approx(float(stats.lognormal_skewness(fit["sigma"])))
+
+
+def test_is_a_local_maximum_of_scipys_likelihood():
+    """Independent check: scipy's log-pdf at the fit beats every nearby parameter set."""
+    x = lognormal_samples(800, seed=2)
+    fit = stats.fit_shifted_lognormal(x)
+
+    def loglik(sigma, f0, fbar):
+        return np.sum(sps.lognorm.logpdf(x, sigma, loc=f0, scale=fbar - f0))
+
+    best = loglik(fit["sigma"], fit["f0"], fit["fbar"])
+    assert best == pytest.approx(fit["loglik"], rel=1e-9)
+    gap = x.min() - fit["f0"]
+    for ds, df0, dfb in [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, -1)]:
+        for sign in (-1, 1):
+            h = sign * 0.02
+            trial = loglik(fit["sigma"] * (1 + h * ds), fit["f0"] - h * df0 * gap,
+                           fit["fbar"] * (1 + h * dfb))
+            assert trial < best
+
+
+def test_gaussian_limit_is_smooth():
+    """Gaussian data: sigma -> 0, f0 -> -inf, and the log-normal pdf is the Gaussian one."""
+    x = np.random.default_rng(3).normal(0.63, 0.05, 3000)
+    logn = stats.fit_shifted_lognormal(x)
+    gauss = stats.fit_gaussian(x)
+    assert logn["loglik"] >= gauss["loglik"] - 1e-3  # O(n sigma skew) at the grid end
+    assert logn["loglik"] - gauss["loglik"] < 3.0  # one extra parameter, no real skew
+    grid = np.linspace(0.5, 0.76, 50)
+    p_ln = sps.lognorm.pdf(grid, logn["sigma"], loc=logn["f0"], scale=logn["fbar"] - logn["f0"])
+    p_g = sps.norm.pdf(grid, gauss["mean"], gauss["std"])
+    np.testing.assert_allclose(p_ln, p_g, rtol=0.1, atol=0.05)
+    assert gauss["mean"] == pytest.approx(np.mean(x))
+    assert gauss["std"] == pytest.approx(np.std(x))
+
+
+def test_bootstrap_coverage():
+    """95 % percentile intervals cover the truth in >= ~90 % of 200 synthetic replications.
+
+    Cheaper scheme than production (n = 300 samples, 100 resamples per interval) so that the
+    40 000 fits take seconds; the fits are the same code.
+    """
+    reps, n, boot = 200, 300, 100
+    truth = dict(TRUTH, skewness=float(stats.lognormal_skewness(TRUTH["sigma"])))
+    covered = {k: 0 for k in truth}
+    rng = np.random.default_rng(11)
+    for i in range(reps):
+        x = lognormal_samples(n, seed=rng)
+        fit = stats.fit_shifted_lognormal(x, bootstrap=boot, seed=i)
+        for key, value in truth.items():
+            lo, hi = fit["ci"][key]
+            covered[key] += lo <= value <= hi
+    rates = {k: v / reps for k, v in covered.items()}
+    # binomial noise of a 95 % rate over 200 trials is 1.5 %: 0.88 allows ~4 sd of noise
+    for key, rate in rates.items():
+        assert rate >= 0.88, rates
+
+
+def test_model_choice():
+    n = 500
+    gauss = sum(
+        stats.compare_fits(np.random.default_rng(s).normal(0.63, 0.05, n), bootstrap=0)[
+            "preferred"] == "gaussian"
+        for s in range(20)
+    )
+    logn = sum(
+        stats.compare_fits(lognormal_samples(n, sigma=0.2, seed=s), bootstrap=0)["preferred"]
+        == "lognormal"
+        for s in range(20)
+    )
+    assert gauss >= 19  # BIC rule: ~1 % false log-normal at n = 500
+    assert logn == 20  # sigma = 0.2 (skewness 0.6) is detected at n = 500
+
+
+def test_compare_fits_keys_and_json():
+    res = stats.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1)
+    assert set(res) == {"n_samples", "lognormal", "gaussian", "preferred"}
+    assert res["n_samples"] == 400
+    for key in ("sigma", "f0", "fbar", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic"):
+        assert type(res["lognormal"][key]) is float
+    assert set(res["lognormal"]["ci"]) == {"sigma", "f0", "fbar", "skewness"}
+    for key in ("mean", "std", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic"):
+        assert type(res["gaussian"][key]) is float
+    json.dumps(res, allow_nan=False)
+    assert stats.fit_shifted_lognormal(lognormal_samples(50))["ci"] == {}
+    # same seed, same intervals
+    again = stats.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1)
+    assert again["lognormal"]["ci"] == res["lognormal"]["ci"]
+
+
+def test_information_criteria_and_gof():
+    x = lognormal_samples(300, seed=6)
+    fit = stats.fit_shifted_lognormal(x)
+    assert fit["aic"] == pytest.approx(6 - 2 * fit["loglik"])
+    assert fit["bic"] == pytest.approx(3 * math.log(300) - 2 * fit["loglik"])
+    dist = sps.lognorm(fit["sigma"], loc=fit["f0"], scale=fit["fbar"] - fit["f0"])
+    assert fit["ks_pvalue"] == pytest.approx(sps.kstest(x, dist.cdf).pvalue)
+    # the A^2 formula against scipy's implementation (which uses the ddof = 1 std)
+    mine = stats._anderson_darling(x, sps.norm(np.mean(x), np.std(x, ddof=1)))
+    ref = sps.anderson(x, dist="norm", method="interpolate").statistic
+    assert mine == pytest.approx(ref, rel=1e-9)
+    assert stats.fit_gaussian(x)["ad_statistic"] > 1.0  # log-normal data, sigma = 0.5
+
+
+def test_block_bootstrap_runs_and_widens():
+    rng = np.random.default_rng(8)
+    # correlated series: each value repeated 20 times
+    x = np.repeat(lognormal_samples(100, seed=rng), 20)
+    iid = stats.fit_shifted_lognormal(x, bootstrap=100, seed=0)["ci"]["fbar"]
+    blk = stats.fit_shifted_lognormal(x, bootstrap=100, seed=0, block=40)["ci"]["fbar"]
+    assert blk[1] - blk[0] > 2.0 * (iid[1] - iid[0])  # sqrt(20) ~ 4.5 wider in theory
+
+
+def test_describe_matches_scipy():
+    x = lognormal_samples(100, seed=9)
+    d = stats.describe(x)
+    assert d["n"] == 100
+    assert d["mean"] == pytest.approx(np.mean(x))
+    assert d["std"] == pytest.approx(np.std(x, ddof=1))
+    assert d["skewness"] == pytest.approx(sps.skew(x, bias=False))
+    assert all(math.isnan(v) for k, v in stats.describe([]).items() if k != "n")
+
+
+@pytest.mark.parametrize(
+    "values, fragment",
+    [
+        ([1.0, 2.0, 3.0], "too few samples"),
+        ([1.0] * 20, "all 20 values are equal"),
+        ([1.0, np.nan] + [2.0] * 20, "NaN or infinite"),
+        (["a"] * 20, "not numbers"),
+    ],
+)
+def test_bad_input(values, fragment):
+    for fit in (stats.fit_shifted_lognormal, stats.fit_gaussian, stats.compare_fits):
+        with pytest.raises(InputDataError, match=fragment):
+            fit(values)
+
+
+def test_fast_enough():
+    import time
+
+    x = lognormal_samples(2000, seed=10)
+    start = time.perf_counter()
+    stats.fit_shifted_lognormal(x, bootstrap=200, seed=0)
+    assert time.perf_counter() - start < 10.0  # ~1 s on one core
+
+
+def test_no_interior_maximum_uses_modified_estimator():
+    """A small exponential sample whose profile likelihood rises all the way to f0 = min(x):
+    the fallback puts min(x) at the 1/(n+1) quantile of the fitted law (Cohen & Whitten)."""
+    from scipy import special
+
+    x = np.random.default_rng(0).exponential(1.0, 12) + 1.0
+    fit = stats.fit_shifted_lognormal(x)
+    assert fit["f0"] < x.min() - 0.1
+    mu = math.log(fit["fbar"] - fit["f0"])
+    lhs = math.log(x.min() - fit["f0"])
+    assert lhs == pytest.approx(mu + fit["sigma"] * special.ndtri(1.0 / 13), abs=1e-6)
+    assert math.isfinite(fit["loglik"]) and 0.3 < fit["sigma"] < 3.0
