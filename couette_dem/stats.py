@@ -113,7 +113,11 @@ def describe(x):
     if n == 0:
         return {"n": 0, "mean": math.nan, "std": math.nan, "skewness": math.nan}
     std = float(np.std(arr, ddof=1)) if n > 1 else math.nan
-    skew = float(stats.skew(arr, bias=False)) if n > 2 and np.ptp(arr) > 0 else math.nan
+    dev = arr - arr.mean()
+    m2 = float(np.mean(dev**2))
+    skew = math.nan
+    if n > 2 and m2 > 0:
+        skew = float(np.mean(dev**3)) / m2**1.5 * math.sqrt(n * (n - 1.0)) / (n - 2.0)
     return {"n": n, "mean": float(np.mean(arr)), "std": std, "skewness": skew}
 
 

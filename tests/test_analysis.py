@@ -1,0 +1,225 @@
+"""The trace analysis against exactly solvable traces.
+
+The reference is the spring-block model with Coulomb friction: the plate sticks until the spring
+torque reaches the static level f_s, then slides against the constant kinetic torque f_k, and
+sticks again when its velocity returns to zero. Between those events the motion is a harmonic
+oscillation, so every quantity the analysis measures is known in closed form.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from couette_dem import analysis, storage
+from couette_dem.errors import ConfigError, InputDataError
+
+#: plate and drive of the synthetic experiment (inertia kg m2, kappa N m/rad, omega0 rad/s)
+PLATE = dict(inertia=0.03, spring_constant=2.0, drive_omega=0.03)
+F_S, F_K = 0.70, 0.55  # N m
+
+
+def spring_block(n_slips, *, f_s=F_S, f_k=F_K, inertia=0.03, kappa=2.0, omega0=0.03,
+                 rate=1000.0, noise=1e-4, seed=0):
+    """Exact Coulomb spring-block trace with white angle noise.
+
+    Returns time (s), noisy theta (rad), the exact friction torque of the medium (N m, <= 0)
+    and the exact slip duration (s) and size (rad). The trace starts in a stick phase and ends
+    half-way through the stick after the last slip.
+    """
+    w = math.sqrt(kappa / inertia)
+    u0 = (f_s - f_k) / kappa  # deflection above the kinetic equilibrium at onset, rad
+    alpha = math.atan2(u0 * w, omega0)
+    t_slip = (2.0 * math.pi - 2.0 * alpha) / w  # plate velocity back to zero
+    d_end = (2.0 * f_k - f_s) / kappa  # deflection at arrest (energy conservation)
+    t_stick = (f_s / kappa - d_end) / omega0
+    cycle = t_stick + t_slip
+    t_first = 0.3 * t_stick
+    t = np.arange(0.0, t_first + n_slips * cycle - 0.5 * t_stick, 1.0 / rate)
+    tau = t - t_first
+    k = np.floor(tau / cycle)
+    ph = tau - k * cycle
+    t_on = t_first + k * cycle
+    in_slip = (tau >= 0) & (ph < t_slip)
+    u = u0 * np.cos(w * ph) + omega0 / w * np.sin(w * ph)
+    theta_slip = omega0 * t - (u + f_k / kappa)
+    theta_stuck = omega0 * (t_on + t_slip) - d_end
+    theta = np.where(tau < 0, omega0 * t_first - f_s / kappa,
+                     np.where(in_slip, theta_slip, theta_stuck))
+    friction = np.where(in_slip, -f_k, -kappa * (omega0 * t - theta))
+    noisy = theta + np.random.default_rng(seed).normal(0.0, noise, t.size)
+    return t, noisy, friction, {"duration": t_slip, "size": omega0 * t_slip + 2.0 * u0}
+
+
+@pytest.fixture(scope="module")
+def stick_slip():
+    t, theta, friction, exact = spring_block(12)
+    res = analysis.analyze_arrays(t, theta, PLATE["drive_omega"] * t - theta, **PLATE,
+                                  contact_torque=friction, bootstrap=50, seed=1)
+    return res, exact
+
+
+def test_stick_slip_levels_and_count(stick_slip):
+    res, exact = stick_slip
+    assert res["n_slips"] == 12
+    assert res["static_torque"]["n"] == 12
+    assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
+    assert res["dynamic_torque"]["mean"] == pytest.approx(F_K, rel=0.02)
+    # one value per slip, each close: the 2 % holds slip by slip, not only on average
+    assert res["static_torque"]["std"] < 0.005 and res["dynamic_torque"]["std"] < 0.005
+    assert res["slips"]["size"]["mean"] == pytest.approx(exact["size"], rel=0.01)
+    assert res["slips"]["duration"]["mean"] == pytest.approx(exact["duration"], rel=0.02)
+
+
+def test_eq1_reconstructs_the_friction(stick_slip):
+    res, _ = stick_slip
+    rec = res["reconstruction"]
+    assert rec["correlation"] > 0.98
+    assert abs(rec["relative_bias"]) < 0.01
+    # |f_r| lives between the arrest level (2 f_k - f_s) and f_s
+    assert 2 * F_K - F_S - 0.01 < res["reaction_torque"]["mean"] < F_S
+
+
+def test_noise_level_is_measured_and_propagated(stick_slip):
+    der = stick_slip[0]["derivative"]
+    assert der["angle_noise"] == pytest.approx(1e-4, rel=0.1)
+    # window: a tenth of the natural period 2 pi sqrt(I / kappa) = 0.770 s, odd, in samples
+    assert der["window_samples"] == 77
+    assert der["torque_noise"] < 0.01 * F_K
+
+
+def test_json_serialisable_and_keys(stick_slip):
+    res, _ = stick_slip
+    text = json.dumps(res, allow_nan=False)
+    back = json.loads(text)
+    for key in ("n_samples", "reaction_torque", "lognormal", "gaussian", "preferred", "n_slips",
+                "static_torque", "dynamic_torque", "friction_law", "reconstruction"):
+        assert key in back
+    assert set(back["lognormal"]["ci"]) == {"sigma", "f0", "fbar", "skewness"}
+    assert back["friction_law"] is None  # all f_d at one velocity: eq. 3 is not identifiable
+
+
+def test_measured_deflection_with_its_own_noise():
+    t, theta, _, _ = spring_block(6, seed=3)
+    clean = theta - np.random.default_rng(3).normal(0.0, 1e-4, t.size)
+    deflection = PLATE["drive_omega"] * t - clean + np.random.default_rng(4).normal(0, 1e-4, t.size)
+    res = analysis.analyze_arrays(t, theta, deflection, **PLATE, bootstrap=0)
+    assert res["n_slips"] == 6
+    assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
+    assert res["dynamic_torque"]["mean"] == pytest.approx(F_K, rel=0.02)
+
+
+def test_sliding_regime_has_no_slips():
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 20.0, 1e-3)
+    omega0 = 0.5
+    velocity = omega0 * (1 + 0.2 * np.sin(2 * np.pi * 0.7 * t) + 0.1 * np.sin(2 * np.pi * 1.9 * t))
+    theta = np.cumsum(velocity) * 1e-3 + rng.normal(0, 1e-4, t.size)
+    res = analysis.analyze_arrays(t, theta, omega0 * t - theta, inertia=0.03,
+                                  spring_constant=2.0, drive_omega=omega0, bootstrap=0)
+    assert res["n_slips"] == 0
+    assert res["static_torque"]["mean"] is None and res["static_torque"]["lognormal"] is None
+    assert res["dynamic_torque"]["n"] > 30  # both kinds of velocity extrema are theta'' = 0
+    json.dumps(res, allow_nan=False)
+
+
+def test_reaction_torque_of_a_smooth_motion():
+    """Eq. 1 on theta = A sin(w t) + omega0 t: f_r = -I A w^2 sin(w t) - kappa deflection."""
+    t = np.arange(0.0, 10.0, 1e-3)
+    amp, w = 0.05, 2 * np.pi * 1.3
+    theta = amp * np.sin(w * t) + 0.1 * t
+    deflection = 0.1 * t - theta
+    dt = 1e-3
+    window = analysis.default_window(dt, 0.03, 2.0)
+    _, vel, acc = analysis.savgol_derivatives(theta, dt, window)
+    f_r = analysis.reaction_torque(acc, deflection, 0.03, 2.0)
+    exact = -0.03 * amp * w**2 * np.sin(w * t) - 2.0 * deflection
+    inner = slice(window, -window)
+    np.testing.assert_allclose(f_r[inner], exact[inner], atol=0.02 * 0.03 * amp * w**2)
+    np.testing.assert_allclose(vel[inner], (amp * w * np.cos(w * t) + 0.1)[inner], atol=1e-4 * amp * w)
+
+
+def test_friction_law_refit():
+    """Eq. 3 with the paper's values, sampled over 3 decades of velocity with noise."""
+    rng = np.random.default_rng(6)
+    truth = {"f0": 0.63, "gamma": 0.19, "w_f": 0.043}
+    v = 10 ** rng.uniform(-3, 0.5, 400)
+    f_d = analysis.friction_law(v, **truth) + rng.normal(0, 0.003, v.size)
+    fit = analysis.fit_friction_law(v, f_d)
+    for key, value in truth.items():
+        lo, hi = fit["ci"][key]
+        assert lo <= value <= hi, (key, fit)
+        assert hi - lo < 0.2 * value  # informative intervals, not just wide ones
+    assert fit["residual_std"] == pytest.approx(0.003, rel=0.15)
+    assert analysis.fit_friction_law(v[:5], f_d[:5]) is None
+
+
+def test_power_law_exponent():
+    rng = np.random.default_rng(7)
+    v = 10 ** rng.uniform(-1, 0.5, 200)
+    f_d = 0.8 * v**1.9 * np.exp(rng.normal(0, 0.02, v.size))
+    fit = analysis.fit_power_law(np.r_[v, 0.01 * v], np.r_[f_d, f_d], omega_c=0.1)
+    assert fit["n_points"] == 200
+    assert fit["exponent"] == pytest.approx(1.9, abs=4 * fit["exponent_std"] + 0.01)
+    assert fit["prefactor"] == pytest.approx(0.8, rel=0.05)
+
+
+def test_autocorrelation_time_of_ar1():
+    rng = np.random.default_rng(8)
+    phi = 0.9
+    x = np.empty(200_000)
+    x[0] = 0.0
+    e = rng.normal(size=x.size)
+    for i in range(1, x.size):  # small loop, exact AR(1)
+        x[i] = phi * x[i - 1] + e[i]
+    assert analysis.autocorrelation_time(x) == pytest.approx((1 + phi) / (1 - phi), rel=0.1)
+
+
+def test_analyze_trace_reads_attributes(tmp_path):
+    t, theta, friction, _ = spring_block(4, noise=0.0)
+    omega0 = PLATE["drive_omega"]
+    data = {
+        "time": t, "theta": theta, "omega": np.gradient(theta, t),
+        "deflection": omega0 * t - theta, "spring_torque": 2.0 * (omega0 * t - theta),
+        "contact_torque": friction, "plate_height": np.zeros_like(t),
+    }
+    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": omega0,
+             "sample_rate": 1000.0}
+    storage.write_trace(tmp_path / "trace.h5", data, attrs)
+    res = analysis.analyze_trace(storage.read_trace(tmp_path), bootstrap=0)
+    assert res["n_slips"] == 4
+    assert res["reconstruction"]["correlation"] > 0.98
+    assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
+
+
+@pytest.mark.parametrize(
+    "change, error, fragment",
+    [
+        (lambda d: d["theta"].__setitem__(100, np.nan), InputDataError, "'theta': 1 NaN"),
+        (lambda d: d["time"].__setitem__(50, d["time"][48]), InputDataError, "not strictly increasing at sample 50"),
+        (lambda d: d["time"].__setitem__(slice(500, None), d["time"][500:] + 0.01), InputDataError, "not uniformly sampled"),
+        (lambda d: d.update(inertia=-1.0), ConfigError, "inertia = -1.0"),
+        (lambda d: d.update(spring_constant=0.0), ConfigError, "spring_constant"),
+        (lambda d: d.update(window=8), ConfigError, "window = 8"),
+        (lambda d: [d.__setitem__(k, d[k][:10]) for k in ("time", "theta", "deflection")], InputDataError, "too few samples"),
+    ],
+)
+def test_bad_input(change, error, fragment):
+    t = np.arange(0.0, 2.0, 1e-3)
+    args = {"time": t.copy(), "theta": 0.01 * t, "deflection": 0.02 * t, **PLATE}
+    change(args)
+    with pytest.raises(error, match=fragment):
+        analysis.analyze_arrays(args.pop("time"), args.pop("theta"), args.pop("deflection"),
+                                bootstrap=0, **args)
+
+
+@pytest.mark.parametrize("seed", range(1, 6))
+@pytest.mark.parametrize("omega0", [0.01, 0.1])
+def test_slip_count_is_exact_for_every_noise_draw(seed, omega0):
+    t, theta, _, _ = spring_block(5, omega0=omega0, seed=seed)
+    plate = dict(PLATE, drive_omega=omega0)
+    res = analysis.analyze_arrays(t, theta, omega0 * t - theta, **plate, bootstrap=0)
+    assert res["n_slips"] == 5
+    assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
+    assert res["dynamic_torque"]["mean"] == pytest.approx(F_K, rel=0.02)
