@@ -31,12 +31,23 @@ def _median_time(fn, repeats):
     return statistics.median(times)
 
 
+def _processor():
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown processor"
+
+
 def machine():
     """A short description of the machine: platform, processor, cores, numba threads."""
     return {
         "platform": platform.platform(),
         "machine": platform.machine(),
-        "processor": platform.processor() or "unknown",
+        "processor": _processor(),
         "python": platform.python_version(),
         "cpu_count": os.cpu_count(),
         "numba_threads": numba.get_num_threads(),

@@ -5,11 +5,12 @@ A SPEC names a family and, optionally, its parameters::
     uniform                      low=0, high=1
     exponential                  scale=1, loc=0
     weibull:shape=2,scale=1      P(x) = 1 - exp(-(x/scale)**shape)
-    gumbel:loc=1,scale=0.2       Gumbel of maxima, P(x) = exp(-exp(-(x-loc)/scale))
-    gumbel_min:loc=1,scale=0.2   Gumbel of minima, P(x) = 1 - exp(-exp((x-loc)/scale))
+    gumbel:loc=1,scale=0.5       Gumbel of maxima, P(x) = exp(-exp(-(x-loc)/scale))
+    gumbel_min:loc=1,scale=0.5   Gumbel of minima, P(x) = 1 - exp(-exp((x-loc)/scale))
     lognormal:sigma=0.5,scale=1  ln x ~ Normal(ln scale, sigma**2) (scale is the median)
 
-Any frozen :mod:`scipy.stats` distribution is accepted as well (Python API only); its
+Thresholds below zero (possible with the Gumbel families) belong to fibers that break at zero
+load. Any frozen :mod:`scipy.stats` distribution is accepted as well (Python API only); its
 thresholds are drawn by ``ppf`` of the same uniforms.
 
 Random streams
@@ -50,8 +51,8 @@ FAMILIES = {
     "uniform": (("low", 0.0), ("high", 1.0)),
     "exponential": (("scale", 1.0), ("loc", 0.0)),
     "weibull": (("shape", 2.0), ("scale", 1.0)),
-    "gumbel": (("loc", 1.0), ("scale", 0.2)),
-    "gumbel_min": (("loc", 1.0), ("scale", 0.2)),
+    "gumbel": (("loc", 1.0), ("scale", 0.5)),
+    "gumbel_min": (("loc", 1.0), ("scale", 0.5)),
     "lognormal": (("sigma", 0.5), ("scale", 1.0)),
 }
 _POSITIVE = {"scale", "shape", "sigma"}
@@ -195,7 +196,7 @@ def parse_thresholds(spec):
         if not eq:
             raise ConfigError("thresholds", spec, "parameters written key=value, separated by commas", f"in {token!r}")
         if key not in defaults:
-            raise ConfigError(f"thresholds {family}", key, f"a parameter among {list(defaults)}")
+            raise ConfigError(f"thresholds {family} parameter", key, f"one of {list(defaults)}")
         try:
             value = float(text)
         except ValueError:
