@@ -95,15 +95,15 @@ def check_series(time, **columns):
         i = back[0] + 1
         raise InputDataError(
             f"column 'time' is not strictly increasing at sample {i} "
-            f"({time[i - 1]!r} then {time[i]!r})"
+            f"({float(time[i - 1])} s then {float(time[i])} s)"
         )
     dt = float(np.mean(steps))
     off = np.flatnonzero(np.abs(steps - dt) > 0.05 * dt)
     if off.size:
         i = off[0] + 1
         raise InputDataError(
-            f"column 'time' is not uniformly sampled: interval {steps[off[0]]!r} s at sample "
-            f"{i}, mean {dt!r} s (resample to a uniform grid first)"
+            f"column 'time' is not uniformly sampled: interval {float(steps[off[0]]):.6g} s at sample "
+            f"{i}, mean {dt:.6g} s (resample to a uniform grid first)"
         )
     return out, dt
 
@@ -508,6 +508,7 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
     if keep_series:
         result["series"] = {
             "time": arrays["time"], "velocity": vel, "acceleration": acc, "reaction_torque": f_r,
+            "fitted_reaction_torque": thinned,
             "slips": slips, "static_torque": f_s, "dynamic_torque": f_d, "dynamic_velocity": v_d,
         }
     return result

@@ -96,7 +96,7 @@ def _parse_table(path, rows, sep, names):
     if bad.any():
         i, j = map(int, np.argwhere(bad)[0])
         raise InputDataError(
-            f"{path}, line {rows[i][0]}, column {names[j]!r}: {table[i, j]!r} "
+            f"{path}, line {rows[i][0]}, column {names[j]!r}: value {float(table[i, j])} "
             f"({int(bad.sum())} NaN or infinite values in all)"
         )
     return table
@@ -124,7 +124,7 @@ def read_recording(path):
     """
     lines = _lines(path)
     if not lines:
-        raise InputDataError(f"{path}: empty file (expected a header line with {REQUIRED_COLUMNS})")
+        raise InputDataError(f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})")
     header_line, header = lines[0]
     sep = _delimiter(header)
     names = [_column_name(c) for c in _split(header, sep)]
@@ -152,8 +152,8 @@ def read_recording(path):
     if back.size:
         i = int(back[0]) + 1
         raise InputDataError(
-            f"{path}, line {rows[i][0]}, column 'time': {data['time'][i]!r} does not follow "
-            f"{data['time'][i - 1]!r} (time must increase strictly)"
+            f"{path}, line {rows[i][0]}, column 'time': {float(data['time'][i])} does not follow "
+            f"{float(data['time'][i - 1])} (time must increase strictly)"
         )
     return data
 
