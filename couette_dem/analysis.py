@@ -221,13 +221,14 @@ def detect_slips(velocity, v_stick, v_slip):
     return np.unique(pairs, axis=0) if pairs.size else np.empty((0, 2), dtype=int)
 
 
-def static_torques(magnitude, velocity, slips, v_slip):
+def static_torques(magnitude, velocity, slips, v_slip, begin=0):
     """``f_s`` of each slip: max ``|f_r|`` from the previous slip's end to the first fast sample.
 
+    ``begin`` is where the search for the first slip starts (past the filter's edge samples).
     Returns ``(f_s, index)`` arrays (N m, sample index of the maximum).
     """
     values, where = [], []
-    prev_end = 0
+    prev_end = begin
     for start, end in slips:
         fast = np.flatnonzero(velocity[start:end] > v_slip)
         stop = start + (fast[0] if fast.size else 0) + 1
@@ -400,13 +401,17 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
     omega_c : float
         Velocity above which the power law of f_d is fitted, rad/s.
     keep_series : bool
-        Also return the arrays under ``"series"`` (not JSON-serialisable).
+        Also return numpy arrays under ``"series"`` (not JSON-serialisable): ``time``,
+        ``velocity``, ``acceleration``, ``reaction_torque`` (f_r, signed), the fitted
+        ``fitted_reaction_torque`` magnitudes, ``slips`` (start, end indices),
+        ``static_torque``, ``dynamic_torque`` and ``dynamic_velocity``.
 
     Returns
     -------
     dict
-        Keys ``n_samples``, ``sample_interval``, ``sign_convention``, ``derivative``,
-        ``reaction_torque`` (describe of |f_r|), ``effective_sample_size``, ``lognormal``,
+        Keys ``n_samples``, ``sample_interval`` (s), ``sign_convention``, ``derivative``,
+        ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted),
+        ``autocorrelation_time`` (s), ``effective_sample_size``, ``lognormal``,
         ``gaussian``, ``preferred`` (fits of |f_r|), ``n_slips``, ``slips``,
         ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
         ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
@@ -453,7 +458,7 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
     fr = _distribution(thinned, bootstrap=bootstrap, seed=seed, block=block)
 
     slips = detect_slips(vel, v_stick, v_slip)
-    f_s, _ = static_torques(mag, vel, slips, v_slip)
+    f_s, _ = static_torques(mag, vel, slips, v_slip, begin=half)
     moving = vel > v_stick
     if slips.size:
         # keep half a window clear of any stick sample (the kink at onset and arrest)
