@@ -6,7 +6,7 @@
 import json
 
 from .. import analysis, recordings, stats, storage
-from ..errors import InputDataError
+from ..errors import ConfigError, InputDataError
 
 
 def register(subparsers):
@@ -42,33 +42,36 @@ def register(subparsers):
     )
     p.add_argument("file", metavar="FILE", help="values: one a line, a CSV column, or .npy")
     p.add_argument("--column", default=None, help="column name or 0-based index, if several")
+    _output_options(p)
+    p.set_defaults(func=cmd_fit)
+
+
+def _output_options(p):
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--bootstrap", type=int, default=200, metavar="N",
                    help="bootstrap resamples for the confidence intervals (default 200)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     p.add_argument("--plot", default=None, metavar="PNG",
-                   help="also write the histogram with both fits to this PNG")
-    p.set_defaults(func=cmd_fit)
+                   help="also write the histogram of |f| with both fits to this PNG")
 
 
 def _common(p):
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--bootstrap", type=int, default=200, metavar="N",
-                   help="bootstrap resamples for the confidence intervals (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    _output_options(p)
     p.add_argument("--window", type=int, default=None, metavar="SAMPLES",
                    help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))")
     p.add_argument("--angle-noise", type=float, default=None, metavar="RAD",
                    help="white noise of the angle, rad (default: estimated from the data)")
     p.add_argument("--omega-c", type=float, default=analysis.OMEGA_C, metavar="W",
                    help=f"f_d power law above this velocity, rad/s (default {analysis.OMEGA_C})")
-    p.add_argument("--plot", default=None, metavar="PNG",
-                   help="also write the |f_r| histogram with both fits to this PNG")
+
+
+def _check_bootstrap(args):
+    if args.bootstrap < 0:
+        raise ConfigError("--bootstrap", args.bootstrap, "must be >= 0")
 
 
 def _options(args):
-    if args.bootstrap < 0:
-        raise InputDataError(f"--bootstrap {args.bootstrap}: must be >= 0")
+    _check_bootstrap(args)
     return dict(bootstrap=args.bootstrap, seed=args.seed, window=args.window,
                 angle_noise=args.angle_noise, omega_c=args.omega_c,
                 keep_series=bool(args.plot))
@@ -101,8 +104,7 @@ def cmd_analyze_trace(args):
 
 def cmd_fit(args):
     values = recordings.read_values(args.file, column=args.column)
-    if args.bootstrap < 0:
-        raise InputDataError(f"--bootstrap {args.bootstrap}: must be >= 0")
+    _check_bootstrap(args)
     try:
         result = stats.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed)
     except InputDataError as err:
