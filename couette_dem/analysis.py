@@ -434,6 +434,11 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
 
     if window is None:
         window = default_window(dt, inertia, kappa)
+        if window > n // 3:
+            raise InputDataError(
+                f"too few samples: {n}, the default {window}-sample derivative window (a tenth "
+                f"of the natural period 2 pi sqrt(I/kappa)) needs at least {3 * window}"
+            )
     window = int(window)
     if window < MIN_WINDOW or window % 2 == 0 or window > n // 3:
         raise ConfigError("window", window, f"an odd number of samples in [{MIN_WINDOW}, {n // 3}]")
@@ -453,7 +458,13 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
 
     # |f_r| distribution: every window-th sample, block bootstrap over its correlation time
     thinned = mag[inner][::window]
-    tau = autocorrelation_time(thinned) if thinned.size > 3 else 1.0
+    if thinned.size < stats.MIN_SAMPLES:
+        raise InputDataError(
+            f"too few samples for a fit of |f_r|: {n} samples with a {window}-sample window "
+            f"leave {thinned.size} independent ones, at least {stats.MIN_SAMPLES} needed "
+            f"(record longer or choose a smaller window)"
+        )
+    tau = autocorrelation_time(thinned)
     block = int(min(max(1, math.ceil(2.0 * tau)), max(1, thinned.size // 5)))
     fr = _distribution(thinned, bootstrap=bootstrap, seed=seed, block=block)
 

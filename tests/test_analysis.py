@@ -124,6 +124,33 @@ def test_sliding_regime_has_no_slips():
     json.dumps(res, allow_nan=False)
 
 
+def test_lognormal_torque_is_recovered_end_to_end():
+    """A sliding plate whose medium torque is a correlated shifted log-normal process (eq. 2
+    with sigma = 0.4, f0 = 0.3 N m, fbar = 0.63 N m, correlation ~0.1 s). The deflection is set
+    by eq. 1; the angle carries 1e-4 rad of noise. The analysis must find the law back, inside
+    its block-bootstrap intervals."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(3)
+    dt, inertia, kappa, omega0 = 1e-3, 0.03, 2.0, 0.5
+    t = np.arange(0.0, 120.0, dt)
+    z = ndimage.gaussian_filter1d(rng.normal(size=t.size), 50)
+    truth = {"sigma": 0.4, "f0": 0.3, "fbar": 0.63}
+    magnitude = truth["f0"] + (truth["fbar"] - truth["f0"]) * np.exp(truth["sigma"] * z / z.std())
+    w = 2 * np.pi * 0.9
+    theta = omega0 * t + 0.02 * np.sin(w * t)
+    deflection = (inertia * -0.02 * w**2 * np.sin(w * t) + magnitude) / kappa
+    noisy = theta + rng.normal(0.0, 1e-4, t.size)
+    res = analysis.analyze_arrays(t, noisy, deflection, inertia=inertia, spring_constant=kappa,
+                                  drive_omega=omega0, bootstrap=200, seed=0)
+    assert res["preferred"] == "lognormal"
+    assert res["n_slips"] == 0
+    for key, value in truth.items():
+        lo, hi = res["lognormal"]["ci"][key]
+        assert lo <= value <= hi, (key, res["lognormal"])
+    assert res["effective_sample_size"] < res["n_fit"]  # the correlation is seen
+
+
 def test_reaction_torque_of_a_smooth_motion():
     """Eq. 1 on theta = A sin(w t) + omega0 t: f_r = -I A w^2 sin(w t) - kappa deflection."""
     t = np.arange(0.0, 10.0, 1e-3)
@@ -203,6 +230,8 @@ def test_analyze_trace_reads_attributes(tmp_path):
         (lambda d: d.update(spring_constant=0.0), ConfigError, "spring_constant"),
         (lambda d: d.update(window=8), ConfigError, "window = 8"),
         (lambda d: [d.__setitem__(k, d[k][:10]) for k in ("time", "theta", "deflection")], InputDataError, "too few samples"),
+        (lambda d: [d.__setitem__(k, d[k][:200]) for k in ("time", "theta", "deflection")], InputDataError, "77-sample derivative window"),
+        (lambda d: [d.__setitem__(k, d[k][:300]) for k in ("time", "theta", "deflection")], InputDataError, "too few samples for a fit of |f_r|"),
     ],
 )
 def test_bad_input(change, error, fragment):
