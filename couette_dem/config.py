@@ -271,10 +271,10 @@ def validate_scene(scene):
         raise ConfigError("numerics.timestep", n.timestep,
                           f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
                           f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)")
-    dt = derived.timestep(scene)
-    if r.sample_rate > 1.0 / dt:
+    if r.sample_rate > 1.0 / derived.base_timestep(scene):
         raise ConfigError("run.sample_rate", r.sample_rate,
-                          f"must not exceed 1/timestep = {1.0 / dt:.6g} Hz")
+                          f"must not exceed 1/timestep = {1.0 / derived.base_timestep(scene):.6g} Hz")
+    dt = derived.timestep(scene)
     period = derived.spring_period(scene)
     if period < 50 * dt:
         raise ConfigError("drive.spring_constant", d.spring_constant,
@@ -307,3 +307,23 @@ def field_docs():
         for f in fields(cls):
             default = f.default if f.default is not MISSING else None
             yield sec_name, f.name, default, f.metadata["unit"], f.metadata["doc"], f.metadata["source"]
+
+
+def _toml_value(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def dumps_toml(data):
+    """TOML text of a scene dict (sections of scalars), e.g. ``Scene.to_dict()``."""
+    out = []
+    for section, values in data.items():
+        out.append(f"[{section}]")
+        out.extend(f"{k} = {_toml_value(v)}" for k, v in values.items() if v is not None)
+        out.append("")
+    return "\n".join(out)

@@ -23,11 +23,16 @@ def rayleigh_time(grains):
     return math.pi * r * math.sqrt(grains.density / shear_modulus) / (0.1631 * grains.poisson_ratio + 0.8766)
 
 
-def timestep(scene):
-    """Time step (s): the explicit one or a fraction of the Rayleigh time, rounded *down* so that
-    a whole number of steps makes one sample interval 1/sample_rate."""
+def base_timestep(scene):
+    """Time step asked for (s): the explicit one or a fraction of the Rayleigh time."""
     n = scene.numerics
-    base = n.timestep if n.timestep is not None else n.timestep_fraction * rayleigh_time(scene.grains)
+    return n.timestep if n.timestep is not None else n.timestep_fraction * rayleigh_time(scene.grains)
+
+
+def timestep(scene):
+    """Time step (s): :func:`base_timestep` rounded *down* so that a whole number of steps makes
+    one sample interval 1/sample_rate."""
+    base = base_timestep(scene)
     interval = 1.0 / scene.run.sample_rate
     steps = max(1, math.ceil(interval / base - 1e-9))
     return interval / steps
@@ -117,6 +122,28 @@ def restart_every(scene):
     return every * max(1, round(interval / (every * timestep(scene))))
 
 
+def mpi_ghost_damping_error(scene):
+    """Relative error of the damping of plate-grain contacts across MPI rank boundaries.
+
+    LIGGGHTS 3.8's pair_gran sends the rigid body's mass of ghost atoms as an int: the body
+    mass M is truncated to floor(M), and where that is 0 (M < 1 kg) the bead's own mass is used.
+    Damping scales as sqrt(m_eff), m_eff = m_g m / (m_g + m): this returns
+    1 - sqrt(m_eff(truncated) / m_eff(M)) for the lightest bead (0 for serial-safe cases).
+    """
+    if n_grains(scene) == 0:
+        return 0.0
+    m_g = scene.grains.density * math.pi * scene.grains.diameter**3 / 6
+    big = scene.plate.mass
+    truncated = math.floor(big)
+    if truncated < 1:
+        truncated = float(geometry.bead_masses(plate_layer(scene), big, moment_of_inertia(scene)).min())
+
+    def m_eff(m):
+        return m_g * m / (m_g + m)
+
+    return 1.0 - math.sqrt(m_eff(truncated) / m_eff(big))
+
+
 def summary(scene):
     """Derived quantities as a JSON-ready dict (SI units; see the keys' names)."""
     layer = plate_layer(scene)
@@ -149,4 +176,5 @@ def summary(scene):
         "expected_sliding_torque": expected_torque(scene) if ng else 0.0,
         "atom_steps": int(n_atoms * sum(steps.values())),
         "ranks": scene.numerics.ranks,
+        "mpi_ghost_damping_error": mpi_ghost_damping_error(scene),
     }

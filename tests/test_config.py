@@ -1,0 +1,116 @@
+"""Scene validation: every bad input is refused by the CLI, naming field, value and what is
+allowed, before any engine starts and without touching the disk."""
+
+import json
+import math
+
+import pytest
+
+from couette_dem import config, derived
+from couette_dem.cli import main
+
+from . import scenes
+
+# (overrides of TINY_BED, field named, value shown, words of the allowed range)
+BAD = [
+    ({"cell__inner_radius": 0.06}, "cell.inner_radius", "0.06", "smaller than cell.outer_radius"),
+    ({"plate__radial_clearance": 0.0095}, "plate.radial_clearance", "0.0095", "at least one bead"),
+    ({"plate__radial_clearance": 0.0025}, "plate.radial_clearance", "0.0025", "smaller than a grain"),
+    ({"grains__diameter": -0.002}, "grains.diameter", "-0.002", "must be > 0"),
+    ({"drive__spring_constant": 0.0}, "drive.spring_constant", "0.0", "must be > 0"),
+    ({"plate__mass": -1.0}, "plate.mass", "-1.0", "must be > 0"),
+    ({"cell__fill_height": -0.01}, "cell.fill_height", "-0.01", "must be >= 0"),
+    ({"grains__frction": 0.3}, "grains.frction", "0.3", "did you mean 'friction'"),
+    ({"plates__mass": 1.0}, "plates", "[section]", "did you mean 'plate'"),
+    ({"run__seed": "abc"}, "run.seed", "'abc'", "must be of type int"),
+    ({"numerics__ranks": 1.5}, "numerics.ranks", "1.5", "must be of type int"),
+    ({"cell__fill_height": True}, "cell.fill_height", "True", "not a boolean"),
+    ({"numerics__timestep": 1e-4}, "numerics.timestep", "0.0001", "must not exceed 0.3 Rayleigh times"),
+    ({"run__sample_rate": 1e6}, "run.sample_rate", "1000000.0", "must not exceed 1/timestep"),
+    ({"grains__youngs_modulus": 1e6}, "grains.youngs_modulus", "1000000.0", "soft_particles"),
+    ({"grains__poisson_ratio": 0.6}, "grains.poisson_ratio", "0.6", "(-1, 0.5)"),
+    ({"grains__restitution": 0.01}, "grains.restitution", "0.01", "(0.05, 1]"),
+    ({"numerics__timestep_fraction": 0.5}, "numerics.timestep_fraction", "0.5", "(0, 0.3]"),
+    ({"plate__moment_of_inertia": 1e-2}, "plate.moment_of_inertia", "0.01", "kg m2"),
+    ({"cell__walls": "meshes"}, "cell.walls", "'meshes'", "did you mean 'mesh'"),
+    ({"drive__spring_constant": 0.005}, "drive.spring_constant", "0.005", "more than pi/2"),
+    ({"run__measure_time": 0.005}, "run.measure_time", "0.005", "at least 10 samples"),
+    ({"drive__spring_constant": 1e5}, "drive.spring_constant", "100000.0", "at least 50"),
+]
+
+
+@pytest.mark.parametrize("overrides,field,value,allowed", BAD, ids=[b[1] + "=" + b[2] for b in BAD])
+def test_bad_scene_refused_before_engine(tmp_path, capsys, overrides, field, value, allowed):
+    data = {k: dict(v) for k, v in scenes.TINY_BED.items()}
+    for name, v in overrides.items():
+        section, key = name.split("__")
+        data.setdefault(section, {})[key] = v
+    path = tmp_path / "scene.toml"
+    path.write_text(config.dumps_toml(data))
+    out = tmp_path / "run"
+    rc = main(["run", str(path), "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert field in err and value in err and allowed in err, err
+    assert "Traceback" not in err
+    assert not out.exists()  # nothing written
+    assert main(["check", str(path)]) == 2  # check refuses the same scene
+
+
+def test_nan_and_broken_toml(tmp_path, capsys):
+    path = tmp_path / "scene.toml"
+    path.write_text("[grains]\ndensity = nan\n")
+    assert main(["check", str(path)]) == 2
+    assert "grains.density" in capsys.readouterr().err
+    path.write_text("[grains\ndensity = 1\n")
+    assert main(["check", str(path)]) == 2
+    assert "valid TOML" in capsys.readouterr().err
+    assert main(["check", str(tmp_path / "missing.toml")]) == 2
+    assert "existing TOML file" in capsys.readouterr().err
+
+
+def test_existing_output_folder_is_not_touched(tmp_path, capsys):
+    path = scenes.write(tmp_path, scenes.TINY_BED)
+    out = tmp_path / "run"
+    out.mkdir()
+    keep = out / "precious.txt"
+    keep.write_text("data")
+    assert main(["run", str(path), "--out", str(out), "--no-progress"]) == 2
+    assert "--force" in capsys.readouterr().err
+    # even --force does not delete a folder that is not a run folder
+    assert main(["run", str(path), "--out", str(out), "--force", "--no-progress"]) == 2
+    assert "not a couette_dem run folder" in capsys.readouterr().err
+    assert keep.read_text() == "data" and sorted(p.name for p in out.iterdir()) == ["precious.txt"]
+    assert main(["run", str(path), "--out", str(out), "--np", "0"]) == 2
+    assert "--np" in capsys.readouterr().err
+    assert main(["run", str(path), "--out", str(tmp_path / "new"), "--resume"]) == 2
+    assert not (tmp_path / "new").exists()
+
+
+def test_check_json_keys_and_values(tmp_path, capsys):
+    path = scenes.write(tmp_path, scenes.TINY_BED)
+    assert main(["check", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("n_grains", "rayleigh_time", "timestep", "plate_mass", "plate_moment_of_inertia",
+                "spring_period", "atom_steps"):
+        assert key in out
+    assert out["spring_period"] == pytest.approx(2 * math.pi * math.sqrt(5e-4 / 0.5))
+    # Rayleigh time of 2 mm glass at E = 1e7 Pa, nu = 0.22, by hand
+    g = 1e7 / (2 * 1.22)
+    assert out["rayleigh_time"] == pytest.approx(math.pi * 1e-3 * math.sqrt(2500 / g) / (0.1631 * 0.22 + 0.8766))
+    # a whole number of steps per 1 ms sample, at most 0.2 Rayleigh times
+    assert out["timestep"] <= 0.2 * out["rayleigh_time"]
+    assert (1e-3 / out["timestep"]) == pytest.approx(round(1e-3 / out["timestep"]))
+    # fill to 4 mm at packing 0.6: pi (0.05^2 - 0.03^2) 0.004 0.6 / (pi d^3 / 6)
+    assert out["n_grains"] == round(math.pi * (0.05**2 - 0.03**2) * 0.004 * 0.6 / (math.pi * 0.002**3 / 6))
+    assert out["atom_steps"] == out["n_atoms"] * (out["settle_steps"] + out["lay_steps"] + out["measure_steps"])
+
+
+def test_defaults_are_the_papers_cell():
+    scene = config.scene_from_dict({})
+    assert scene.cell.inner_radius == 0.10 and scene.cell.outer_radius == 0.18
+    assert scene.grains.diameter == 0.002
+    assert scene.run.sample_rate == 1000.0
+    assert derived.moment_of_inertia(scene) == pytest.approx(0.5 * 1.3 * (0.1**2 + 0.18**2))
+    docs = list(config.field_docs())
+    assert all(unit and doc and source for _, _, _, unit, doc, source in docs)
