@@ -49,6 +49,12 @@ def test_fit_json_and_table(tmp_path, capsys):
     assert code == 0
     assert "preferred" in out and "lognormal" in out
     assert (tmp_path / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # signed reaction torques (all <= 0) are fitted as magnitudes, and the output says so
+    np.savetxt(tmp_path / "signed.txt", -values)
+    code, out, _ = run(capsys, "fit", str(tmp_path / "signed.txt"), "--json", "--bootstrap", "0")
+    signed = json.loads(out)
+    assert signed["values"].startswith("magnitudes")
+    assert signed["lognormal"]["sigma"] == pytest.approx(res["lognormal"]["sigma"])
 
 
 def test_analyze_trace_json(recording, tmp_path, capsys):

@@ -5,6 +5,8 @@
 
 import json
 
+import numpy as np
+
 from .. import analysis, recordings, stats, storage
 from ..errors import ConfigError, InputDataError
 
@@ -105,11 +107,16 @@ def cmd_analyze_trace(args):
 def cmd_fit(args):
     values = recordings.read_values(args.file, column=args.column)
     _check_bootstrap(args)
+    # reaction torques are <= 0; eq. 2 is a law of their magnitudes
+    flipped = bool(values.size and np.all(values <= 0) and np.any(values < 0))
+    if flipped:
+        values = -values
     try:
         result = stats.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed)
     except InputDataError as err:
         raise InputDataError(f"{args.file}: {err}") from err
     result = analysis.to_json({"summary": stats.describe(values), **result})
+    result["values"] = "magnitudes of the values (all were <= 0)" if flipped else "as read"
     if args.plot:
         from ..reports import plot_torque_distribution
 
@@ -169,7 +176,7 @@ def _dist_rows(prefix, d):
 
 
 def _fit_rows(result):
-    rows = [("samples", _fmt(result["n_samples"]))]
+    rows = [("samples", f"{result['n_samples']} ({result['values']})")]
     rows += _dist_rows("values", {**result["summary"], **result})
     return rows
 
