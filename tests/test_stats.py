@@ -67,10 +67,10 @@ def test_gaussian_limit_is_smooth():
 def test_bootstrap_coverage():
     """95 % percentile intervals cover the truth in >= ~90 % of 200 synthetic replications.
 
-    Cheaper scheme than production (n = 300 samples, 100 resamples per interval) so that the
-    40 000 fits take seconds; the fits are the same code.
+    Cheaper than a run-sized sample (n = 300, with the default 200 resamples per interval) so that
+    the 40 000 fits take seconds; the fits are the same code.
     """
-    reps, n, boot = 200, 300, 100
+    reps, n, boot = 200, 300, 200
     truth = dict(TRUTH, skewness=float(stats.lognormal_skewness(TRUTH["sigma"])))
     covered = {k: 0 for k in truth}
     rng = np.random.default_rng(11)
