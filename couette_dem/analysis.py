@@ -242,7 +242,7 @@ def static_torques(magnitude, velocity, slips, v_slip, begin=0):
 def dynamic_points(acceleration, velocity, magnitude, moving):
     """Zero crossings of ``theta''`` inside ``moving``; returns ``(f_d, v)`` (N m, rad/s)."""
     a0, a1 = acceleration[:-1], acceleration[1:]
-    cross = np.flatnonzero((np.sign(a0) != np.sign(a1)) & (a0 != 0) & moving[:-1] & moving[1:])
+    cross = np.flatnonzero((a0 * a1 < 0) & moving[:-1] & moving[1:])
     exact = np.flatnonzero((acceleration == 0) & moving)
     w = a0[cross] / (a0[cross] - a1[cross])
     f_d = np.r_[magnitude[cross] + w * (magnitude[cross + 1] - magnitude[cross]), magnitude[exact]]

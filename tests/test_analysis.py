@@ -252,3 +252,14 @@ def test_slip_count_is_exact_for_every_noise_draw(seed, omega0):
     assert res["n_slips"] == 5
     assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
     assert res["dynamic_torque"]["mean"] == pytest.approx(F_K, rel=0.02)
+
+
+def test_dynamic_points_interpolate_each_zero_once():
+    acc = np.array([1.0, 0.0, -1.0, -2.0, 1.0, 2.0])
+    vel = np.arange(6.0) + 1.0
+    moving = np.array([True, True, True, True, True, False])
+    f_d, v = analysis.dynamic_points(acc, vel, 10.0 * vel, moving)
+    np.testing.assert_allclose(v, [2.0, 4.0 + 2.0 / 3.0])  # exact zero, then a crossing
+    np.testing.assert_allclose(f_d, 10.0 * v)
+    moving[3] = False  # a crossing touching a still sample does not count
+    assert analysis.dynamic_points(acc, vel, 10.0 * vel, moving)[1].tolist() == [2.0]
