@@ -102,8 +102,8 @@ def check_series(time, **columns):
     if off.size:
         i = off[0] + 1
         raise InputDataError(
-            f"column 'time' is not uniformly sampled: interval {float(steps[off[0]]):.6g} s at sample "
-            f"{i}, mean {dt:.6g} s (resample to a uniform grid first)"
+            f"column 'time' is not uniformly sampled: interval {float(steps[off[0]]):.6g} s at "
+            f"sample {i}, mean {dt:.6g} s (resample to a uniform grid first)"
         )
     return out, dt
 
@@ -503,8 +503,8 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
         "slips": {
             "v_stick": v_stick,
             "v_slip": v_slip,
-            "size": _summary(theta[slips[:, 1]] - theta[slips[:, 0]]) if len(slips) else _summary([]),
-            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])) if len(slips) else _summary([]),
+            "size": _summary(theta[slips[:, 1]] - theta[slips[:, 0]]),
+            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])),
         },
         "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
         "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
@@ -518,7 +518,7 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
         corr = float(np.corrcoef(m, ct)[0, 1]) if np.std(m) > 0 and np.std(ct) > 0 else math.nan
         result["reconstruction"] = {
             "correlation": corr,
-            "relative_bias": float((m.mean() - ct.mean()) / abs(ct.mean())) if ct.mean() else math.nan,
+            "relative_bias": (m.mean() - ct.mean()) / abs(ct.mean()) if ct.mean() else math.nan,
         }
     result = to_json(result)
     if keep_series:

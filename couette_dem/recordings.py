@@ -124,7 +124,9 @@ def read_recording(path):
     """
     lines = _lines(path)
     if not lines:
-        raise InputDataError(f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})")
+        raise InputDataError(
+            f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})"
+        )
     header_line, header = lines[0]
     sep = _delimiter(header)
     names = [_column_name(c) for c in _split(header, sep)]

@@ -24,8 +24,8 @@ geometric grid of d (from ``1e-10`` to ``1e6`` sample standard deviations), writ
 grid maximum is refined by a golden-section search in ``ln d``. Large d is the Gaussian limit
 (sigma ~ std / d -> 0, f0 -> -inf), where the profile log-likelihood tends smoothly to the
 Gaussian one; the fit then returns the largest grid value of d (sigma ~ 1e-6), whose
-log-likelihood differs from the Gaussian's by O(n sigma skewness), i.e. ~1e-3 at n ~ 1e3. When the profile has no interior maximum and rises towards
-``f0 = min(x)`` (only for tiny or extremely skewed samples), f0 is set by the modified
+log-likelihood differs from the Gaussian's by O(n sigma skewness), i.e. ~1e-3 at n ~ 1e3.
+When the profile has no interior maximum and rises towards ``f0 = min(x)`` (only for tiny or extremely skewed samples), f0 is set by the modified
 estimator of Cohen & Whitten (1980), ``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``;
 f0 is never ``min(x)`` itself. All of this is vectorised over bootstrap resamples.
 

@@ -8,6 +8,7 @@ oscillation, so every quantity the analysis measures is known in closed form.
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -164,7 +165,8 @@ def test_reaction_torque_of_a_smooth_motion():
     exact = -0.03 * amp * w**2 * np.sin(w * t) - 2.0 * deflection
     inner = slice(window, -window)
     np.testing.assert_allclose(f_r[inner], exact[inner], atol=0.02 * 0.03 * amp * w**2)
-    np.testing.assert_allclose(vel[inner], (amp * w * np.cos(w * t) + 0.1)[inner], atol=1e-4 * amp * w)
+    velocity = amp * w * np.cos(w * t) + 0.1
+    np.testing.assert_allclose(vel[inner], velocity[inner], atol=1e-4 * amp * w)
 
 
 def test_friction_law_refit():
@@ -220,25 +222,40 @@ def test_analyze_trace_reads_attributes(tmp_path):
     assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
 
 
+def _shorten(n):
+    def change(d):
+        for key in ("time", "theta", "deflection"):
+            d[key] = d[key][:n]
+    return change
+
+
+def _set(key, index, value):
+    def change(d):
+        d[key][index] = value(d) if callable(value) else value
+    return change
+
+
 @pytest.mark.parametrize(
     "change, error, fragment",
     [
-        (lambda d: d["theta"].__setitem__(100, np.nan), InputDataError, "'theta': 1 NaN"),
-        (lambda d: d["time"].__setitem__(50, d["time"][48]), InputDataError, "not strictly increasing at sample 50"),
-        (lambda d: d["time"].__setitem__(slice(500, None), d["time"][500:] + 0.01), InputDataError, "not uniformly sampled"),
+        (_set("theta", 100, np.nan), InputDataError, "'theta': 1 NaN"),
+        (_set("time", 50, lambda d: d["time"][48]), InputDataError,
+         "not strictly increasing at sample 50"),
+        (_set("time", slice(500, None), lambda d: d["time"][500:] + 0.01), InputDataError,
+         "not uniformly sampled"),
         (lambda d: d.update(inertia=-1.0), ConfigError, "inertia = -1.0"),
         (lambda d: d.update(spring_constant=0.0), ConfigError, "spring_constant"),
         (lambda d: d.update(window=8), ConfigError, "window = 8"),
-        (lambda d: [d.__setitem__(k, d[k][:10]) for k in ("time", "theta", "deflection")], InputDataError, "too few samples"),
-        (lambda d: [d.__setitem__(k, d[k][:200]) for k in ("time", "theta", "deflection")], InputDataError, "77-sample derivative window"),
-        (lambda d: [d.__setitem__(k, d[k][:300]) for k in ("time", "theta", "deflection")], InputDataError, "too few samples for a fit of |f_r|"),
+        (_shorten(10), InputDataError, "too few samples"),
+        (_shorten(200), InputDataError, "77-sample derivative window"),
+        (_shorten(300), InputDataError, "too few samples for a fit of |f_r|"),
     ],
 )
 def test_bad_input(change, error, fragment):
     t = np.arange(0.0, 2.0, 1e-3)
     args = {"time": t.copy(), "theta": 0.01 * t, "deflection": 0.02 * t, **PLATE}
     change(args)
-    with pytest.raises(error, match=fragment):
+    with pytest.raises(error, match=re.escape(fragment)):
         analysis.analyze_arrays(args.pop("time"), args.pop("theta"), args.pop("deflection"),
                                 bootstrap=0, **args)
 

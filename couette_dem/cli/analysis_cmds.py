@@ -155,6 +155,10 @@ def _fmt(value):
     return str(value)
 
 
+def _gof(fit):
+    return f"{_fmt(fit['ks_pvalue'])} / {_fmt(fit['ad_statistic'])} / {_fmt(fit['bic'])}"
+
+
 def _dist_rows(prefix, d):
     rows = [(f"{prefix} mean / std / skewness",
              f"{_fmt(d.get('mean'))} / {_fmt(d.get('std'))} / {_fmt(d.get('skewness'))}")]
@@ -164,12 +168,11 @@ def _dist_rows(prefix, d):
         for key in ("sigma", "f0", "fbar", "skewness"):
             extra = f"   CI {_fmt(ci[key])}" if key in ci else ""
             rows.append((f"{prefix} log-normal {key}", _fmt(logn[key]) + extra))
-        rows.append((f"{prefix} log-normal KS p / AD / BIC",
-                     f"{_fmt(logn['ks_pvalue'])} / {_fmt(logn['ad_statistic'])} / {_fmt(logn['bic'])}"))
+        rows.append((f"{prefix} log-normal KS p / AD / BIC", _gof(logn)))
     if gauss:
-        rows.append((f"{prefix} Gaussian mean / std", f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
-        rows.append((f"{prefix} Gaussian KS p / AD / BIC",
-                     f"{_fmt(gauss['ks_pvalue'])} / {_fmt(gauss['ad_statistic'])} / {_fmt(gauss['bic'])}"))
+        rows.append((f"{prefix} Gaussian mean / std",
+                     f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
+        rows.append((f"{prefix} Gaussian KS p / AD / BIC", _gof(gauss)))
     if d.get("preferred"):
         rows.append((f"{prefix} preferred", d["preferred"]))
     return rows
@@ -200,7 +203,8 @@ def _analysis_rows(r):
         ("", ""),
         ("slips", f"{r['n_slips']} (stick below {_fmt(slips['v_stick'])} rad/s, "
                   f"slip above {_fmt(slips['v_slip'])} rad/s)"),
-        ("slip size mean / std (rad)", f"{_fmt(slips['size']['mean'])} / {_fmt(slips['size']['std'])}"),
+        ("slip size mean / std (rad)",
+         f"{_fmt(slips['size']['mean'])} / {_fmt(slips['size']['std'])}"),
         ("slip duration mean / std (s)",
          f"{_fmt(slips['duration']['mean'])} / {_fmt(slips['duration']['std'])}"),
     ]
