@@ -25,9 +25,9 @@ grid maximum is refined by a golden-section search in ``ln d``. Large d is the G
 (sigma ~ std / d -> 0, f0 -> -inf), where the profile log-likelihood tends smoothly to the
 Gaussian one; the fit then returns the largest grid value of d (sigma ~ 1e-6), whose
 log-likelihood differs from the Gaussian's by O(n sigma skewness), i.e. ~1e-3 at n ~ 1e3.
-When the profile has no interior maximum and rises towards ``f0 = min(x)`` (only for tiny or extremely skewed samples), f0 is set by the modified
-estimator of Cohen & Whitten (1980), ``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``;
-f0 is never ``min(x)`` itself. All of this is vectorised over bootstrap resamples.
+When the profile has no interior maximum and rises towards ``f0 = min(x)`` (small or extremely
+skewed samples), f0 is set by the modified estimator of Cohen & Whitten (1980),
+``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``; f0 is never ``min(x)`` itself. All of this is vectorised over bootstrap resamples.
 
 Model choice
 ------------
@@ -40,7 +40,9 @@ optimistic (Lilliefors): read them as goodness-of-fit indices, not exact tests.
 
 Bootstrap
 ---------
-Percentile intervals from resampled fits. For a time series (consecutive samples correlated),
+Percentile intervals from resampled fits. Measured coverage of the truth for a nominal 95 %
+(sigma = 0.5, n = 300, 200 resamples; tests/test_stats.py): ~91 % for sigma, f0 and the
+skewness, ~95 % for fbar, the usual shortfall of a threshold parameter. For a time series (consecutive samples correlated),
 pass ``block`` (a block length in samples) for a moving-block bootstrap.
 
 All returned numbers are plain Python floats; torques are in the unit of the input (N m).
