@@ -1,0 +1,134 @@
+"""Geometry, data file, templates and readers, without the engine."""
+
+import math
+
+import numpy as np
+import pytest
+
+from couette_dem import config, deck, derived, geometry, readers
+from couette_dem.errors import ReadError
+
+from . import scenes
+
+
+def test_plate_layer_fits_and_marks():
+    layer = geometry.plate_layer(0.10, 0.18, 0.001, 0.002)
+    r = np.sqrt(layer.radius2)
+    assert r.min() - 0.001 >= 0.10 + 0.001 - 1e-12  # bead surface keeps the clearance
+    assert r.max() + 0.001 <= 0.18 - 0.001 + 1e-12
+    # marker on the +x axis; drivers on one ring, 120 degrees apart
+    assert layer.xy[layer.marker, 1] == pytest.approx(0.0, abs=1e-15)
+    assert layer.xy[layer.marker, 0] > 0
+    ang = np.sort(np.arctan2(layer.xy[layer.drivers, 1], layer.xy[layer.drivers, 0]) % (2 * math.pi))
+    assert np.allclose(np.diff(ang), 2 * math.pi / 3)
+    assert np.allclose(r[layer.drivers], layer.driver_radius)
+    # one layer of 2 mm beads in the 20/36 cm annulus: ~1.8e4 beads
+    assert 1.5e4 < layer.n < 2.2e4
+
+
+@pytest.mark.parametrize("inertia", [0.014, 0.0276, 0.040])
+def test_bead_masses_hit_mass_and_inertia(inertia):
+    layer = geometry.plate_layer(0.10, 0.18, 0.001, 0.002)
+    m = geometry.bead_masses(layer, 1.3, inertia)
+    assert np.all(m > 0)
+    assert m.sum() == pytest.approx(1.3, rel=1e-12)
+    i_z = np.sum(m * (layer.radius2 + 0.4 * 0.001**2))
+    assert i_z == pytest.approx(inertia, rel=1e-9)
+    # centre of mass on the axis
+    com = (m[:, None] * layer.xy).sum(axis=0) / m.sum()
+    assert np.hypot(*com) < 1e-12
+
+
+def test_bead_masses_refuse_unreachable():
+    layer = geometry.plate_layer(0.03, 0.05, 0.001, 0.002)
+    lo, hi = geometry.inertia_bounds(layer, 0.3)
+    with pytest.raises(ValueError):
+        geometry.bead_masses(layer, 0.3, 1.01 * hi)
+    with pytest.raises(ValueError):
+        geometry.bead_masses(layer, 0.3, 0.99 * lo)
+
+
+def test_pour_positions_count_and_no_overlap():
+    pos = geometry.pour_positions(0.03, 0.05, 3000, 0.002, seed=7)
+    assert pos.shape == (3000, 3)
+    r = np.hypot(pos[:, 0], pos[:, 1])
+    assert r.min() >= 0.03 + 0.001 and r.max() <= 0.05 - 0.001
+    assert pos[:, 2].min() >= 0.001
+    from scipy.spatial import cKDTree
+
+    dist, _ = cKDTree(pos).query(pos, k=2)
+    assert dist[:, 1].min() > 0.002  # no two grains touch at insertion
+    assert np.array_equal(pos, geometry.pour_positions(0.03, 0.05, 3000, 0.002, seed=7))
+
+
+def test_data_file_masses(tmp_path):
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    info = deck.write_data_file(tmp_path / "cell.data", scene)
+    lines = (tmp_path / "cell.data").read_text().splitlines()
+    atoms = np.array([[float(x) for x in ln.split()] for ln in lines[lines.index("Atoms") + 2:]])
+    plate = atoms[atoms[:, 1] == 1]
+    grains = atoms[atoms[:, 1] == 2]
+    assert len(plate) == info.n_plate and len(grains) == info.n_grains == derived.n_grains(scene)
+    vol = math.pi * plate[:, 2] ** 3 / 6
+    mass = plate[:, 3] * vol
+    assert mass.sum() == pytest.approx(0.3, rel=1e-12)
+    r2 = plate[:, 4] ** 2 + plate[:, 5] ** 2
+    assert np.sum(mass * (r2 + 0.1 * plate[:, 2] ** 2)) == pytest.approx(5e-4, rel=1e-9)
+    marker = atoms[atoms[:, 0] == info.marker_id][0]
+    assert marker[5] == 0.0 and marker[4] > 0
+    # the plate starts above the poured grains
+    assert plate[:, 6].min() - plate[0, 2] / 2 > grains[:, 6].max() + 0.001
+
+
+def test_templates_are_strict():
+    with pytest.raises(deck.DeckTemplateError, match="needs a value for @{"):
+        deck.render("physics", {"E": 1})
+
+
+def test_deck_has_only_needed_blocks(tmp_path):
+    cal, _ = scenes.scene(scenes.CALIBRATION)
+    info = deck.write_data_file(tmp_path / "a.data", cal)
+    text = deck.build_deck(cal, info, tmp_path)
+    assert "wall/gran" not in text and "nve/sphere" not in text and "force 1 off off off" in text
+    assert "@{" not in text
+    bed, _ = scenes.scene(scenes.TINY_BED)
+    info = deck.write_data_file(tmp_path / "b.data", bed)
+    text = deck.build_deck(bed, info, tmp_path)
+    assert "zcylinder" in text and "force 1 off off on" in text and "mesh/surface" not in text
+    assert "soft_particles" not in text
+    mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
+    assert "mesh/surface" in deck.build_deck(mesh, info, tmp_path)
+
+
+def test_wall_meshes_written(tmp_path):
+    import meshio
+
+    paths = geometry.write_wall_meshes(tmp_path, 0.03, 0.05, 0.02, n_segments=64)
+    inner = meshio.read(paths["inner"])
+    r = np.hypot(inner.points[:, 0], inner.points[:, 1])
+    assert np.allclose(r, 0.03, rtol=1e-6)
+    assert len(inner.cells_dict["triangle"]) == 128
+
+
+def test_read_trace_text(tmp_path):
+    p = tmp_path / "trace.txt"
+    p.write_text("100 0.1 0.2 0.3 0.4 0.5\n200 0.2 0.2 0.3 0.4 0.5\n300 0.3 0.2")
+    raw = readers.read_trace_text(p, columns=deck.TRACE_COLUMNS, timestep=1e-5, start_step=0)
+    assert np.allclose(raw["time"], [1e-3, 2e-3])  # the cut last row is dropped
+    p.write_text("100 0.1 0.2 0.3 0.4 0.5\nxx\n300 0.3 0.2 0.3 0.4 0.5\n")
+    with pytest.raises(ReadError, match=":2: malformed"):
+        readers.read_trace_text(p, columns=deck.TRACE_COLUMNS, timestep=1e-5, start_step=0)
+    p.write_text("200 0.1 0.2 0.3 0.4 0.5\n100 0.3 0.2 0.3 0.4 0.5\n")
+    with pytest.raises(ReadError, match="do not increase"):
+        readers.read_trace_text(p, columns=deck.TRACE_COLUMNS, timestep=1e-5, start_step=0)
+
+
+def test_engine_output_parsing():
+    out = "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled x)\nunits si\nfix a all bogus\n" \
+          "ERROR: Invalid fix style (./src/modify.cpp:123)\n"
+    assert readers.engine_error(out) == "Invalid fix style"
+    assert readers.offending_line(out, ["units si", "fix a all bogus"]) == "fix a all bogus"
+    assert readers.engine_version(out).startswith("LIGGGHTS-PUBLIC 3.8.0")
+    assert readers.engine_error("ERROR on proc 1: Lost atoms: original 10 current 9 (x.cpp:1)") \
+        == "Lost atoms: original 10 current 9"
+    assert readers.progress("COUETTE_PROGRESS measure 1200") == ("measure", 1200)

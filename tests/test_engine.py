@@ -1,0 +1,158 @@
+"""Tests with the real LIGGGHTS engine on tiny scenes.
+
+References: the analytic torsional oscillator (calibration), eq. 1 of Dalton et al. against the
+directly summed contact torque (a second method), serial against MPI statistics, and an
+uninterrupted time axis after a kill and a resume.
+"""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from couette_dem import deck, derived, readers, storage
+from couette_dem.errors import EngineError
+from couette_dem.runner import EngineProfile, launch
+from couette_dem.simulation import run_scene
+
+from . import scenes
+
+pytestmark = pytest.mark.engine
+
+
+def _run(tmp_path, base, name, ranks=None, **overrides):
+    scene, text = scenes.scene(base, **overrides)
+    out = tmp_path / name
+    run_scene(scene, out, scene_text=text, ranks=ranks, progress=False, plot=False)
+    return scene, storage.read_trace(out)
+
+
+def _zero_crossings(t, y):
+    s = np.signbit(y)
+    idx = np.nonzero(s[1:] != s[:-1])[0]
+    return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
+
+
+@pytest.mark.parametrize("mass,inertia,kappa", [(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)])
+def test_calibration_oscillator_period_and_amplitude(tmp_path, mass, inertia, kappa):
+    """No grains: the deflection is (omega0/w) sin(w t), w = sqrt(kappa/I), from rest."""
+    period = 2 * math.pi * math.sqrt(inertia / kappa)
+    scene, tr = _run(tmp_path, scenes.CALIBRATION, "cal", plate__mass=mass, plate__moment_of_inertia=inertia,
+                     drive__spring_constant=kappa, run__measure_time=round(5.3 * period, 3))
+    t, d = tr["time"], tr["deflection"]
+    zc = _zero_crossings(t, d)
+    assert len(zc) >= 10  # five periods
+    measured = 2 * np.mean(np.diff(zc))
+    assert abs(measured / period - 1) < 0.01
+    # amplitude of each half period: the first and the tenth (five periods on) agree within 1 %, and both the analytic value
+    edges = np.concatenate([[0.0], zc])  # the oscillation starts from rest at t = 0
+    amps = [np.max(np.abs(d[(t >= a) & (t < b)])) for a, b in zip(edges[:-1], edges[1:])]
+    assert len(amps) >= 10
+    assert abs(amps[9] / amps[0] - 1) < 0.01
+    expected = scene.drive.omega * math.sqrt(inertia / kappa)
+    assert abs(amps[0] / expected - 1) < 0.01
+    # the stored inertia is the one asked for, and the plate did not move vertically
+    assert tr.attrs["moment_of_inertia"] == pytest.approx(inertia)
+    assert np.ptp(tr["plate_height"]) == 0.0
+
+
+@pytest.fixture(scope="module")
+def tiny_serial(tmp_path_factory):
+    return _run(tmp_path_factory.mktemp("serial"), scenes.TINY_BED, "bed")
+
+
+def _eq1(tr):
+    """Reaction torque by eq. 1, I theta'' + kappa (theta - omega0 t), theta'' from the sampled omega."""
+    a = tr.attrs
+    acc = np.gradient(tr["omega"], tr["time"])
+    return a["moment_of_inertia"] * acc + a["spring_constant"] * (tr["theta"] - a["drive_omega"] * tr["time"])
+
+
+def test_reconstruction_matches_contact_torque(tiny_serial):
+    scene, tr = tiny_serial
+    assert len(tr) == derived.summary(scene)["n_samples"]
+    fr = _eq1(tr)[1:-1]
+    ct = tr["contact_torque"][1:-1]
+    assert np.corrcoef(fr, ct)[0, 1] >= 0.98
+    assert abs(fr.mean() - ct.mean()) <= 0.05 * abs(ct.mean())
+    # the grains resist the drive: the mean reaction torque is negative
+    assert ct.mean() < 0
+    # the spring torque column is kappa times the deflection, the deflection omega0 t - theta
+    assert np.allclose(tr["spring_torque"], scene.drive.spring_constant * tr["deflection"])
+    assert np.allclose(tr["deflection"], scene.drive.omega * tr["time"] - tr["theta"], atol=1e-9)
+
+
+def _block_se(x, n_blocks=10):
+    blocks = np.array_split(x, n_blocks)
+    return np.std([b.mean() for b in blocks], ddof=1) / math.sqrt(n_blocks)
+
+
+def test_mpi_two_ranks_matches_serial_statistics(tiny_serial, tmp_path):
+    """Two ranks give a different trajectory but the same statistics.
+
+    For this plate (0.3 kg, below 1 kg) the engine damps plate-grain contacts across rank
+    boundaries with the bead's own mass instead of the body's (pair_gran casts the body mass of
+    ghosts to int): ``check`` reports the size of that error, here a few per cent of the damping
+    of a minority of contacts, well inside the statistical uncertainty compared below.
+    """
+    scene, ser = tiny_serial
+    _, par = _run(tmp_path, scenes.TINY_BED, "mpi", ranks=2)
+    summary = derived.summary(scene)
+    assert summary["mpi_ghost_damping_error"] < 0.1
+    for name in ("contact_torque", "spring_torque"):
+        a, b = ser[name], par[name]
+        tol = 3 * math.hypot(_block_se(a), _block_se(b))
+        assert abs(a.mean() - b.mean()) < tol, name
+    assert par["plate_height"].mean() == pytest.approx(ser["plate_height"].mean(), rel=0.02)
+
+
+def test_kill_and_resume_gives_continuous_trace(tmp_path):
+    scene, text = scenes.scene(scenes.TINY_BED, run__restart_interval=0.05)
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    out = tmp_path / "run"
+    summary = derived.summary(scene)
+    shear_start = summary["settle_steps"] + summary["lay_steps"]
+    proc = subprocess.Popen([sys.executable, "-m", "couette_dem", "run", str(path), "--out", str(out),
+                             "--no-progress"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 600
+    killed_at = None
+    while time.monotonic() < deadline and proc.poll() is None:
+        restarts = readers.restart_files(out / deck.RESTART_DIR)
+        if len(restarts) >= 2:  # two restart files written while measuring: kill mid-stage
+            killed_at = restarts[-1][0]
+            os.killpg(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.05)
+    proc.wait()
+    assert killed_at is not None and shear_start < killed_at < shear_start + summary["measure_steps"]
+    assert not (out / "trace.h5").exists()
+    outcome = run_scene(scene, out, scene_text=text, resume=True, progress=False, plot=False)
+    assert outcome.resumed_from_step is not None and outcome.resumed_from_step >= killed_at
+    tr = storage.read_trace(out)
+    n = summary["n_samples"]
+    assert len(tr) == n
+    dt_sample = 1.0 / scene.run.sample_rate
+    assert np.allclose(np.diff(tr["time"]), dt_sample, rtol=1e-9)  # no gap, no duplicate
+    assert tr["time"][0] == pytest.approx(dt_sample)
+    # the state carries over: no jump in the plate angle where the run was resumed
+    k = int(round((outcome.resumed_from_step - shear_start) / summary["sample_every_steps"]))
+    steps = np.abs(np.diff(tr["theta"]))
+    assert steps[k - 1] < 3 * np.max(steps[max(0, k - 6):k - 1]) + 1e-9
+
+
+def test_engine_error_quotes_deck_line(tmp_path):
+    bad = tmp_path / "in.bad"
+    bad.write_text("units si\natom_style granular\nfix broken all no_such_style 1 2 3\n")
+    with pytest.raises(EngineError) as info:
+        launch(EngineProfile(), bad.name, tmp_path, progress=False)
+    err = info.value
+    assert err.deck_line is not None and "no_such_style" in err.deck_line
+    assert err.engine_message  # the engine's own message survives the pipe
+    assert "fix broken all no_such_style" in str(err)
