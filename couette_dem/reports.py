@@ -85,3 +85,45 @@ def plot_torque_distribution(values, fits, path, *, title=None, log_inset=True):
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def plot_trace(trace, path, *, title=None):
+    """Four stacked panels of a run's trace against time: plate angle and motor angle, spring
+    deflection, torques (spring and summed contact), plate height.
+
+    Parameters
+    ----------
+    trace : couette_dem.storage.Trace
+        As read by :func:`couette_dem.storage.read_trace` (SI units).
+    path : str or Path
+        Output PNG file.
+    title : str, optional
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    path = Path(path)
+    t = trace["time"]
+    omega0 = trace.attrs["drive_omega"]
+    fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), dpi=110, sharex=True)
+    axes[0].plot(t, trace["theta"], lw=1, label=r"plate $\theta$")
+    axes[0].plot(t, omega0 * t, lw=1, ls="--", color="0.4", label=r"motor $\omega_0 t$")
+    axes[0].set_ylabel("angle (rad)")
+    axes[0].legend(loc="upper left", fontsize=8)
+    axes[1].plot(t, trace["deflection"], lw=1, color="C1")
+    axes[1].set_ylabel("deflection (rad)")
+    axes[2].plot(t, trace["spring_torque"], lw=1, label=r"spring $\kappa\,\delta$")
+    axes[2].plot(t, trace["contact_torque"], lw=0.6, alpha=0.8, label="grains (summed contacts)")
+    axes[2].set_ylabel("torque (N m)")
+    axes[2].legend(loc="upper left", fontsize=8)
+    axes[3].plot(t, 1e3 * trace["plate_height"], lw=1, color="C2")
+    axes[3].set_ylabel("plate height (mm)")
+    axes[3].set_xlabel("time since the motor started (s)")
+    fig.suptitle(title or (f"omega0 = {omega0:g} rad/s, kappa = {trace.attrs['spring_constant']:g} N m/rad, "
+                           f"I = {trace.attrs['moment_of_inertia']:.3g} kg m2"), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

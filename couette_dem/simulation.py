@@ -283,6 +283,5 @@ def _finish(scene, out, prov, plot, resumed_from):
     if plot:
         from . import reports
 
-        if hasattr(reports, "plot_trace"):
-            reports.plot_trace(storage.read_trace(trace_path), out / "trace.png")
+        reports.plot_trace(storage.read_trace(trace_path), out / "trace.png")
     return RunOutcome(out, trace_path, wall, steps, resumed_from)
