@@ -26,6 +26,7 @@ import shutil
 import socket
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -166,14 +167,19 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
     result = launch(profile, deck.DECK_FILE, out, ranks=ranks, timeout=scene.run.timeout, total_steps=total,
                     timestep=summary["timestep"], progress=progress)
     markers = readers.stage_markers(result.output)
-    _check_fill(markers, data)
+    _check_fill(markers, data, scene)
     prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": 0,
                                 "atom_steps": summary["atom_steps"]})
     prov["stages"] = markers
     return _finish(scene, out, prov, plot, resumed_from=None)
 
 
-def _check_fill(markers, data):
+#: a bed counts as settled when its grains' rms speed is below this fraction of sqrt(g d)
+SETTLED_SPEED_FRACTION = 0.05
+
+
+def _check_fill(markers, data, scene):
+    """The bed holds every grain inserted; warn if it is not at rest when the plate is laid."""
     if data.n_grains == 0:
         return
     settled = markers.get("COUETTE_SETTLED")
@@ -182,6 +188,15 @@ def _check_fill(markers, data):
     if int(settled["n_grains"]) != data.n_grains:
         raise EngineError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
                           f"{data.n_grains} were inserted")
+    g = scene.grains
+    mass = g.density * math.pi * g.diameter**3 / 6
+    # kinetic energy includes the (still) plate beads, whose speed is 0 during the fill
+    speed = math.sqrt(2 * float(settled["ke"]) / (data.n_grains * mass))
+    settled["rms_speed"] = speed
+    limit = SETTLED_SPEED_FRACTION * math.sqrt(derived.GRAVITY * g.diameter)
+    if speed > limit:
+        warnings.warn(f"the bed was still moving when the plate was laid (rms grain speed {speed:.3g} m/s, "
+                      f"above {limit:.3g} m/s): consider a longer run.settle_time", stacklevel=3)
 
 
 def _resume(scene, out, scene_text, profile, progress, plot):
