@@ -8,6 +8,7 @@ clear message with exit code 2; anything else is a bug and keeps its traceback.
 
 import argparse
 import importlib
+import os
 import sys
 
 from ..errors import CouetteError
@@ -50,6 +51,11 @@ def main(argv=None):
     except KeyboardInterrupt:
         print(f"couette-dem {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of our output went away (e.g. `| head`): stop quietly, as Unix tools do
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover
