@@ -132,6 +132,9 @@ class Run:
                             "assumption", POSITIVE)
     lay_time: float = _f(0.1, "s", "time for the released plate to land and rest on the bed, motor off",
                          "assumption", POSITIVE)
+    spinup_time: float = _f(0.0, "s", "time the motor runs before measuring starts (start-up transient "
+                            "of the spring, not recorded)", "assumption (the paper pre-shears for ~1000 turns)",
+                            NON_NEGATIVE)
     measure_time: float = _f(2.0, "s", "duration of the sheared, measured stage", "assumption", POSITIVE)
     sample_rate: float = _f(1000.0, "Hz", "rate at which the trace is written", "paper (1 kHz)", POSITIVE)
     seed: int = _f(12345, "-", "seed of the random grain placement", "assumption", SEED, (int,))

@@ -164,9 +164,9 @@ def common_values(scene, data, run_dir):
     g, c, d = scene.grains, scene.cell, scene.drive
     steps = derived.stage_steps(scene)
     dt = derived.timestep(scene)
-    shear_start = steps["settle"] + steps["lay"]
+    motor_start = derived.motor_start_step(scene)
     grains = data.n_grains > 0
-    total = sum(steps.values())
+    total = derived.measure_end_step(scene)
     return {
         "processors": _processors(scene.numerics.ranks),
         "data_file": DATA_FILE,
@@ -192,13 +192,15 @@ def common_values(scene, data, run_dir):
         "kappa": _fmt(d.spring_constant),
         "driver_radius": _fmt(data.driver_radius),
         "motor_angle_lay": "0.0",
-        "motor_angle": f"{_fmt(d.omega)}*(step-{shear_start})*{_fmt(dt)}",
+        "motor_angle": f"{_fmt(d.omega)}*(step-{motor_start})*{_fmt(dt)}",
+        # theta's origin: deflection = omega0 t - theta with t = 0 when measuring starts
+        "theta_offset": _fmt(d.omega * steps["spinup"] * dt),
+        "spinup_steps": steps["spinup"],
         "sample_every": derived.sample_every(scene),
         "trace_file": TRACE_TEXT,
         "restart_every": derived.restart_every(scene),
         "restart_root": RESTART_ROOT,
-        "shear_start": shear_start,
-        "shear_end": shear_start + steps["measure"],
+        "measure_end": derived.measure_end_step(scene),
         "mesh_inner": "wall_inner.stl",
         "mesh_outer": "wall_outer.stl",
         "mesh_floor": "wall_floor.stl",
@@ -227,6 +229,8 @@ def build_deck(scene, data, run_dir):
     else:
         blocks.append(render("plate", v))
     steps = derived.stage_steps(scene)
+    if steps["spinup"]:
+        blocks.append(render("spinup", v))
     blocks.append(render("measure", {**v, "run_steps": steps["measure"], "run_upto": ""}))
     return "\n".join(blocks)
 
@@ -246,5 +250,5 @@ def build_resume_deck(scene, data, run_dir, restart_file):
         blocks.append("fix             integrate grains nve/sphere\n")
         blocks.append("thermo_modify   lost error norm no\n")
     blocks.append(render("plate", v))
-    blocks.append(render("measure", {**v, "run_steps": v["shear_end"], "run_upto": " upto"}))
+    blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto"}))
     return "\n".join(blocks)

@@ -102,7 +102,7 @@ def n_grains(scene):
 
 
 def stage_steps(scene):
-    """Time steps of each stage: dict with 'settle', 'lay', 'measure' (0 where skipped)."""
+    """Time steps of each stage, in order: 'settle', 'lay', 'spinup', 'measure' (0 where skipped)."""
     dt = timestep(scene)
     every = sample_every(scene)
     r = scene.run
@@ -111,8 +111,25 @@ def stage_steps(scene):
     return {
         "settle": int(math.ceil(r.settle_time / dt)) if grains else 0,
         "lay": int(math.ceil(r.lay_time / dt)) if grains else 0,
+        "spinup": int(round(r.spinup_time / dt)),
         "measure": int(measure),
     }
+
+
+def motor_start_step(scene):
+    """Step at which the motor starts turning (the end of the landing stage)."""
+    steps = stage_steps(scene)
+    return steps["settle"] + steps["lay"]
+
+
+def measure_start_step(scene):
+    """Step at which the trace's time is 0 (the end of the spin-up)."""
+    return motor_start_step(scene) + stage_steps(scene)["spinup"]
+
+
+def measure_end_step(scene):
+    """Last step of the run."""
+    return measure_start_step(scene) + stage_steps(scene)["measure"]
 
 
 def restart_every(scene):
@@ -165,7 +182,11 @@ def summary(scene):
         "sample_every_steps": sample_every(scene),
         "settle_steps": steps["settle"],
         "lay_steps": steps["lay"],
+        "spinup_steps": steps["spinup"],
         "measure_steps": steps["measure"],
+        "motor_start_step": motor_start_step(scene),
+        "measure_start_step": measure_start_step(scene),
+        "total_steps": measure_end_step(scene),
         "restart_every_steps": restart_every(scene),
         "n_samples": steps["measure"] // sample_every(scene),
         "plate_mass": scene.plate.mass,

@@ -163,7 +163,7 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
         "invocations": [],
     }
     _write_json(out / PROVENANCE, prov)
-    total = summary["settle_steps"] + summary["lay_steps"] + summary["measure_steps"]
+    total = summary["total_steps"]
     result = launch(profile, deck.DECK_FILE, out, ranks=ranks, timeout=scene.run.timeout, total_steps=total,
                     timestep=summary["timestep"], progress=progress)
     markers = readers.stage_markers(result.output)
@@ -212,8 +212,7 @@ def _resume(scene, out, scene_text, profile, progress, plot):
         raise CouetteError(f"{out} has no restart file yet (the run was stopped before measuring): "
                            "run it again with --force")
     summary = derived.summary(scene)
-    shear_start = summary["settle_steps"] + summary["lay_steps"]
-    shear_end = shear_start + summary["measure_steps"]
+    shear_end = summary["total_steps"]
     data = _data_info(scene)
     trace_txt = out / deck.TRACE_TEXT
     last_error = None
@@ -269,9 +268,8 @@ def trace_arrays(scene, raw):
 
 def _finish(scene, out, prov, plot, resumed_from):
     summary = prov["derived"]
-    shear_start = summary["settle_steps"] + summary["lay_steps"]
     raw = readers.read_trace_text(out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
-                                  timestep=summary["timestep"], start_step=shear_start)
+                                  timestep=summary["timestep"], start_step=summary["measure_start_step"])
     n_expected = summary["measure_steps"] // summary["sample_every_steps"]
     if len(raw["time"]) != n_expected:
         raise EngineError(f"the trace holds {len(raw['time'])} samples, {n_expected} were expected")

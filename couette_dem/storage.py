@@ -3,7 +3,9 @@
 Layout (all datasets 1-D float64 of equal length, sampled at the scene's ``run.sample_rate``)::
 
     /trace/time            s       simulated time since the start of the measuring stage
-    /trace/theta           rad     plate angle, unwrapped, in the laboratory frame
+    /trace/theta           rad     plate angle, unwrapped, in the laboratory frame; its origin is
+                                   the motor's angle when measuring starts, so that
+                                   deflection = omega0 t - theta
     /trace/omega           rad/s   plate angular velocity
     /trace/deflection      rad     spring deflection, omega_drive * t - theta
     /trace/spring_torque   N m     torque of the spring on the plate, kappa * deflection

@@ -24,7 +24,7 @@ TINY_BED = {
     "grains": {"youngs_modulus": 1e7},
     "plate": {"mass": 0.3, "moment_of_inertia": 5e-4},
     "drive": {"omega": 0.2, "spring_constant": 0.5},
-    "run": {"settle_time": 0.12, "lay_time": 0.04, "measure_time": 0.3},
+    "run": {"settle_time": 0.15, "lay_time": 0.04, "spinup_time": 0.03, "measure_time": 0.3},
 }
 
 

@@ -103,7 +103,9 @@ def test_check_json_keys_and_values(tmp_path, capsys):
     assert (1e-3 / out["timestep"]) == pytest.approx(round(1e-3 / out["timestep"]))
     # fill to 4 mm at packing 0.6: pi (0.05^2 - 0.03^2) 0.004 0.6 / (pi d^3 / 6)
     assert out["n_grains"] == round(math.pi * (0.05**2 - 0.03**2) * 0.004 * 0.6 / (math.pi * 0.002**3 / 6))
-    assert out["atom_steps"] == out["n_atoms"] * (out["settle_steps"] + out["lay_steps"] + out["measure_steps"])
+    stages = out["settle_steps"] + out["lay_steps"] + out["spinup_steps"] + out["measure_steps"]
+    assert out["total_steps"] == stages
+    assert out["atom_steps"] == out["n_atoms"] * stages
 
 
 def test_defaults_are_the_papers_cell():

@@ -117,7 +117,7 @@ def test_kill_and_resume_gives_continuous_trace(tmp_path):
     path.write_text(text)
     out = tmp_path / "run"
     summary = derived.summary(scene)
-    shear_start = summary["settle_steps"] + summary["lay_steps"]
+    shear_start = summary["measure_start_step"]
     proc = subprocess.Popen([sys.executable, "-m", "couette_dem", "run", str(path), "--out", str(out),
                              "--no-progress"], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -156,3 +156,28 @@ def test_engine_error_quotes_deck_line(tmp_path):
     assert err.deck_line is not None and "no_such_style" in err.deck_line
     assert err.engine_message  # the engine's own message survives the pipe
     assert "fix broken all no_such_style" in str(err)
+
+
+def test_timeout_stops_the_engine(tmp_path):
+    from couette_dem.errors import EngineTimeoutError
+
+    scene, text = scenes.scene(scenes.CALIBRATION, run__measure_time=60.0, run__timeout=2.0)
+    start = time.monotonic()
+    with pytest.raises(EngineTimeoutError, match="timeout of 2 s"):
+        run_scene(scene, tmp_path / "run", scene_text=text, progress=False, plot=False)
+    assert time.monotonic() - start < 30
+    time.sleep(0.5)
+    assert _processes_in(tmp_path / "run") == []  # no engine left behind
+
+
+def _processes_in(folder):
+    """PIDs of processes whose working directory is ``folder``."""
+    found = []
+    for proc in os.listdir("/proc"):
+        if proc.isdigit():
+            try:
+                if os.readlink(f"/proc/{proc}/cwd") == str(folder):
+                    found.append(int(proc))
+            except OSError:
+                continue
+    return found
