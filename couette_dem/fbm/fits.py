@@ -76,13 +76,19 @@ def fit_load_tail(loads, threshold=1.0):
     start = np.array([math.log(1.0 / rate), 0.0])
     res = optimize.minimize(nll, start, method="Nelder-Mead", options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
     s0, beta = math.exp(res.x[0]), math.exp(res.x[1])
-    # curvature in log(beta) at the optimum (profile over s0 ignored: a fair error scale)
+    # covariance of (ln s0, ln beta) from the numerical Hessian: s0 and beta are correlated
     h = 1e-3
-    f0 = nll(res.x)
-    fp = nll(res.x + [0, h])
-    fm = nll(res.x - [0, h])
-    curv = (fp - 2 * f0 + fm) / h**2
-    beta_se = beta / math.sqrt(curv) if curv > 0 else math.nan
+    hess = np.empty((2, 2))
+    for i in range(2):
+        for j in range(2):
+            ei, ej = np.eye(2)[i] * h, np.eye(2)[j] * h
+            hess[i, j] = (nll(res.x + ei + ej) - nll(res.x + ei - ej) - nll(res.x - ei + ej)
+                          + nll(res.x - ei - ej)) / (4 * h * h)
+    try:
+        var = np.linalg.inv(hess)[1, 1]
+    except np.linalg.LinAlgError:
+        var = math.nan
+    beta_se = beta * math.sqrt(var) if var > 0 else math.nan
     return {
         "n": int(n),
         "threshold": float(threshold),

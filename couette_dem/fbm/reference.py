@@ -117,9 +117,10 @@ def els_bundle_py(x):
     force = 0.0
     bursts = []
     while True:
-        n = len(intact)
-        force = max(force, n * min(intact))
-        size = 0
+        weakest = min(intact)
+        force = max(force, len(intact) * weakest)
+        intact.remove(weakest)  # it is at its threshold (F / n == x up to round-off): it breaks
+        size = 1
         while intact:
             share = force / len(intact)
             weak = [t for t in intact if t <= share]

@@ -62,7 +62,11 @@ def check_counts(n_fibers, n_bundles):
         raise ConfigError("bundles", n_bundles, "an integer >= 1")
 
 
-def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, chunk=100_000,
+#: fibers per chunk when ``chunk`` is not given (about 32 MB of thresholds)
+CHUNK_FIBERS = 2**22
+
+
+def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, chunk=None,
                 keep_loads=20_000, check=False, threads=None):
     """Load ``n_bundles`` bundles of ``n_fibers`` fibers to complete failure.
 
@@ -76,8 +80,9 @@ def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, ch
         Load sharing rule.
     seed : int
         Run seed in [0, 2**64).
-    chunk : int
-        Bundles per chunk (memory ~ ``chunk * N * 16`` bytes).
+    chunk : int, optional
+        Bundles per chunk (memory ~ ``chunk * N * 16`` bytes); by default about
+        :data:`CHUNK_FIBERS` fibers per chunk.
     keep_loads : int
         Keep the loads before the final rupture of this many bundles (the first ones).
     check : bool
@@ -92,6 +97,8 @@ def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, ch
     check_counts(n_fibers, n_bundles)
     if sharing not in SHARING:
         raise ConfigError("sharing", sharing, f"one of {list(SHARING)}")
+    if chunk is None:
+        chunk = max(1, CHUNK_FIBERS // n_fibers)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise ConfigError("chunk", chunk, "an integer >= 1")
     dist = as_thresholds(thresholds)

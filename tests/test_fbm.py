@@ -1,0 +1,276 @@
+"""Fiber bundle models: ELS against Daniels/Smith and brute force, RFBM against the plain-Python
+loop and its conservation law, reproducibility, burst exponent, Fig. 3, healing, bad SPECs."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from couette_dem.errors import ConfigError
+from couette_dem.fbm import (daniels_asymptotics, drive_with_healing, els_cascade, els_strength,
+                             figure3, fit_burst_exponent, fit_load_tail, parse_thresholds,
+                             rfbm_run, run_bundles, smith_mean)
+from couette_dem.fbm import reference as ref
+from couette_dem.fbm.thresholds import STREAM_SHARING, bundle_uniforms
+
+
+# ---------------------------------------------------------------- thresholds and streams
+
+def test_closed_form_ppf_matches_scipy():
+    u = np.linspace(0.001, 0.999, 999)
+    for spec in ("uniform:low=0.5,high=2", "exponential:scale=2,loc=0.1", "weibull:shape=1.5,scale=3",
+                 "gumbel:loc=1,scale=0.2", "gumbel_min:loc=1,scale=0.3", "lognormal:sigma=0.7,scale=2"):
+        d = parse_thresholds(spec)
+        np.testing.assert_allclose(d.ppf(u), d.frozen.ppf(u), rtol=1e-12, atol=1e-12)
+        assert parse_thresholds(d.spec).params == d.params
+
+
+def test_uniform_streams_are_uniform_and_keyed_by_bundle():
+    u = bundle_uniforms(7, 0, 200, 500)
+    assert u.min() > 0 and u.max() < 1
+    assert stats.kstest(u.ravel(), "uniform").pvalue > 1e-3
+    # rows are keyed by the global bundle index, not by their position in the call
+    np.testing.assert_array_equal(bundle_uniforms(7, 150, 10, 500), u[150:160])
+    assert not np.array_equal(bundle_uniforms(8, 0, 1, 500)[0], u[0])
+    # neighbouring bundles are not correlated
+    assert abs(np.corrcoef(u[:-1].ravel(), u[1:].ravel())[0, 1]) < 0.01
+
+
+# ---------------------------------------------------------------- equal load sharing
+
+@pytest.mark.parametrize("spec", ["uniform", "weibull:shape=2,scale=1"])
+def test_els_against_daniels_and_smith(spec):
+    """Mean of S/N within the Monte Carlo error of Smith's mean (N = 1e4, where the correction is
+    ~15 standard errors), std within that of Daniels' std (N = 1e5: at N = 1e4 it is still ~4 %
+    low, its finite-N correction decays slowly)."""
+    a = daniels_asymptotics(spec)
+    n, m = 10_000, 4_000
+    s = run_bundles(n, m, spec, "equal", seed=11, keep_loads=0).strength
+    se_mean = s.std(ddof=1) / np.sqrt(m)
+    assert abs(s.mean() - smith_mean(a, n)) < 3 * se_mean
+    assert abs(s.mean() - a["sigma_c"]) > 10 * se_mean  # the correction is needed and seen
+    n, m = 100_000, 1_000
+    s = run_bundles(n, m, spec, "equal", seed=12, keep_loads=0).strength
+    assert abs(s.mean() - smith_mean(a, n)) < 3 * s.std(ddof=1) / np.sqrt(m)
+    std_pred = a["std_sqrt_n"] / np.sqrt(n)
+    assert abs(s.std(ddof=1) / std_pred - 1) < 3 / np.sqrt(2 * (m - 1))
+
+
+def test_daniels_asymptotics_closed_forms():
+    a = daniels_asymptotics("uniform")
+    assert a["sigma_c"] == pytest.approx(0.25, rel=1e-9)
+    assert a["std_sqrt_n"] == pytest.approx(0.25, rel=1e-7)
+    assert a["b"] == pytest.approx(2 ** (-5 / 3), rel=1e-5)
+    for m_, s_ in ((2.0, 1.0), (5.0, 2.0)):
+        a = daniels_asymptotics(f"weibull:shape={m_},scale={s_}")
+        xs, c = s_ * m_ ** (-1 / m_), np.exp(-1 / m_)
+        assert a["sigma_c"] == pytest.approx(xs * c, rel=1e-9)
+        assert a["std_sqrt_n"] == pytest.approx(xs * np.sqrt(c * (1 - c)), rel=1e-6)
+        assert a["b"] == pytest.approx(s_ * m_ ** -(1 / m_ + 1 / 3) * np.exp(-1 / (3 * m_)), rel=1e-5)
+
+
+@pytest.mark.parametrize("spec", ["uniform", "weibull:shape=3", "gumbel_min:loc=0.3,scale=0.3", "lognormal:sigma=1"])
+def test_els_formula_equals_cascade_bundle_by_bundle(spec):
+    x = parse_thresholds(spec).draw(5, 0, 3000, 64)
+    s_formula = els_strength(x)
+    s_cascade, final, hist = els_cascade(x)
+    np.testing.assert_array_equal(s_formula, s_cascade)
+    # the brute-force loop (explicit shares, unsorted) agrees too, bursts included
+    hist_py = np.zeros_like(hist)
+    for b in range(200):
+        s_py, bursts = ref.els_bundle_py(list(x[b]))
+        assert s_py == pytest.approx(s_formula[b], rel=1e-12, abs=1e-300)
+        np.add.at(hist_py, bursts, 1)
+    _, _, hist200 = els_cascade(x[:200])
+    np.testing.assert_array_equal(hist_py, hist200)
+    # every fiber breaks once: bursts plus final cascades account for all of them
+    assert hist @ np.arange(hist.size) + final.sum() == x.size
+
+
+def test_els_single_bundle_and_known_value():
+    assert els_strength([0.1, 0.2, 0.9]) == pytest.approx(0.9)  # max(3*0.1, 2*0.2, 1*0.9)
+    assert els_strength([0.5, 0.6]) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("spec", ["uniform", "weibull:shape=2"])
+def test_els_bursts_follow_five_halves(spec):
+    """Hemmer-Hansen: D(Delta) ~ Delta^(-5/2); fitted over [10, 1000] on 4 bundles of 5e5 fibers."""
+    x = parse_thresholds(spec).draw(3, 0, 4, 500_000)
+    _, _, hist = els_cascade(x)
+    fit = fit_burst_exponent(hist, 10, 1000)
+    assert fit["n"] > 5000
+    assert abs(fit["exponent"] - 2.5) < 0.1
+
+
+# ---------------------------------------------------------------- random load sharing
+
+@pytest.mark.parametrize("spec", ["weibull:shape=2", "exponential", "gumbel_min:loc=0.5,scale=0.3", "lognormal:sigma=1"])
+def test_rfbm_kernel_equals_plain_python(spec):
+    x = parse_thresholds(spec).draw(9, 0, 150, 40)
+    s, k, err, loads, hist = rfbm_run(x, np.uint64(9), keep=150, check=True)
+    hist_py = np.zeros_like(hist)
+    for b in range(150):
+        record = []
+        s_py, before, bursts = ref.rfbm_bundle_py(list(x[b]), ref.stream_key_py(9, STREAM_SHARING, b), record)
+        assert s_py == pytest.approx(s[b], rel=1e-12)
+        assert len(before) == k[b]
+        np.testing.assert_allclose(np.sort(np.array(before) / (s_py / k[b])), np.sort(loads[b, :k[b]]), rtol=1e-9)
+        np.add.at(hist_py, bursts, 1)
+        for force, total in record:  # the Python loop conserves the load as well
+            assert total == pytest.approx(force, rel=1e-12)
+    np.testing.assert_array_equal(hist, hist_py)
+
+
+@pytest.mark.parametrize("spec", ["weibull:shape=1.5", "exponential", "gumbel:loc=1,scale=1", "lognormal:sigma=0.5"])
+def test_rfbm_conserves_load_through_every_cascade(spec):
+    res = run_bundles(100, 3000, spec, "random", seed=4, check=True)
+    # round-off: ~1e-16 per operation, a few hundred operations on the loads of a bundle; a lost
+    # share (q != 1 - p, a dropped survivor) would show as an error of order 1e-2
+    assert res.conservation_error < 1e-11
+    # and the accounting closes: every fiber broke once
+    assert res.burst_hist @ np.arange(101) + res.n_final.sum() == 100 * 3000
+    # loads before the final rupture are positive and average 1; a bundle may be luckier than
+    # with equal sharing, but the random sharing concentrates load and weakens it on average
+    assert res.loads.min() >= 0
+    assert res.loads.mean() == pytest.approx(1.0, rel=1e-9)
+    els = run_bundles(100, 3000, spec, "equal", seed=4).strength
+    assert res.strength.mean() < els.mean() - 10 * els.std() / np.sqrt(els.size)
+
+
+def test_rfbm_reproducible_across_chunks_threads_and_calls():
+    kw = dict(keep_loads=40)
+    a = run_bundles(60, 301, "weibull:shape=2", "random", seed=123, chunk=1000, threads=1, **kw)
+    b = run_bundles(60, 301, "weibull:shape=2", "random", seed=123, chunk=7, threads=2, **kw)
+    c = run_bundles(60, 301, "weibull:shape=2", "random", seed=123, chunk=64, **kw)
+    for other in (b, c):
+        np.testing.assert_array_equal(a.strength, other.strength)
+        np.testing.assert_array_equal(a.n_final, other.n_final)
+        np.testing.assert_array_equal(a.loads, other.loads)
+        np.testing.assert_array_equal(a.burst_hist, other.burst_hist)
+    d = run_bundles(60, 301, "weibull:shape=2", "random", seed=124, **kw)
+    assert not np.array_equal(a.strength, d.strength)
+    # a frozen scipy distribution goes through ppf of the same uniforms
+    g1 = run_bundles(30, 50, stats.gamma(2.0, scale=0.5), "random", seed=5, chunk=9)
+    g2 = run_bundles(30, 50, stats.gamma(2.0, scale=0.5), "random", seed=5, chunk=50)
+    np.testing.assert_array_equal(g1.strength, g2.strength)
+
+
+def test_rfbm_two_fibers_exact():
+    # two fibers: the weaker breaks at F = 2 x1 and hands everything to the other, which holds
+    # iff x1 + (x1) <= x2, i.e. 2 x1 < x2; then F grows to x2
+    x = np.array([[0.3, 1.0], [0.4, 0.7]])
+    s, k, _, _, _ = rfbm_run(x, np.uint64(0))
+    np.testing.assert_allclose(s, [1.0, 0.8])
+
+
+# ---------------------------------------------------------------- fits
+
+def test_fit_load_tail_recovers_parameters():
+    rng = np.random.default_rng(0)
+    e = 1.0 + rng.exponential(1 / 2.5, 200_000)
+    fit = fit_load_tail(e)
+    assert fit["rate"] == pytest.approx(2.5, rel=0.01)
+    assert abs(fit["beta"] - 1) < 3 * fit["beta_stderr"]
+    assert fit["beta_stderr"] < 0.02
+    # stretched exponential p(s) ~ exp(-(s/s0)^beta): s = s0 G^(1/beta), G ~ Gamma(1/beta)
+    for beta in (0.6, 1.6):
+        s = 0.5 * rng.gamma(1 / beta, size=2_000_000) ** (1 / beta)
+        fit = fit_load_tail(s[s > 1])
+        assert abs(fit["beta"] - beta) < 4 * fit["beta_stderr"]
+        assert fit["s0"] == pytest.approx(0.5, rel=0.05)
+
+
+def test_fit_burst_exponent_recovers_exponent():
+    rng = np.random.default_rng(1)
+    d = np.arange(1, 5001)
+    p = d ** -2.5
+    sizes = rng.choice(d, size=100_000, p=p / p.sum())
+    fit = fit_burst_exponent(np.bincount(sizes), 1, 5000)
+    assert abs(fit["exponent"] - 2.5) < 3 * fit["stderr"]
+
+
+# ---------------------------------------------------------------- Fig. 3
+
+def test_figure3_small(tmp_path):
+    png = tmp_path / "fig3.png"
+    rows = figure3(n_bundles=5000, png=png, keep_loads=3000)
+    assert png.stat().st_size > 20_000
+    assert [r["thresholds"].split(":")[0] for r in rows] == ["exponential", "gumbel", "weibull", "lognormal"]
+    for r in rows:
+        assert r["preferred"] == "lognormal", r["thresholds"]
+        assert r["skewness"] > 0.1
+        assert r["delta_bic"] > 0
+        assert 0.8 < r["tail_beta"] < 1.05, r["thresholds"]
+        assert 1.5 < r["tail_rate"] < 2.5
+
+
+# ---------------------------------------------------------------- healing
+
+def test_healing_never_is_the_plain_bundle():
+    spec = "weibull:shape=2"
+    tr = drive_with_healing(100, spec, None, 3000, seed=5)
+    res = run_bundles(100, 1, spec, "random", seed=5)
+    assert tr.slip_strength[0] == res.strength[0]  # exactly: same kernel, same numbers
+    first = tr.burst[: tr.slip_steps[0]]
+    np.testing.assert_array_equal(np.bincount(first, minlength=101), res.burst_hist)
+    # every later cycle is a fresh bundle without healing: same strength distribution
+    many = run_bundles(100, 3000, spec, "random", seed=6).strength
+    assert tr.slip_steps.size > 100
+    assert stats.ks_2samp(tr.slip_strength, many).pvalue > 0.01
+    # equal sharing through the same step function: the first slip is Daniels' strength
+    tre = drive_with_healing(100, spec, None, 200, sharing="equal", seed=5)
+    x = parse_thresholds(spec).draw(5, 0, 1, 100)
+    assert tre.slip_strength[0] * 100 == pytest.approx(els_strength(x)[0], rel=1e-12)
+
+
+def test_healing_stick_slip_is_stationary_and_stronger():
+    spec = "weibull:shape=2"
+    tr = drive_with_healing(100, spec, 3, 120_000, seed=8)
+    s = tr.slip_strength
+    assert s.size > 3000
+    quarters = np.array_split(s, 4)
+    means = np.array([q.mean() for q in quarters])
+    se = np.array([q.std(ddof=1) / np.sqrt(q.size) for q in quarters])
+    assert np.all(np.abs(means - s.mean()) < 4 * se)
+    f = np.array_split(tr.force, 4)
+    assert np.ptp([q.mean() for q in f]) < 0.02 * tr.force.mean()
+    # healing fibers carry new load: the bundle yields later than without healing
+    plain = drive_with_healing(100, spec, None, 60_000, seed=8).slip_strength
+    assert s.mean() > plain.mean() + 10 * np.hypot(s.std() / np.sqrt(s.size), plain.std() / np.sqrt(plain.size))
+    # a shorter run is a prefix of a longer one
+    short = drive_with_healing(100, spec, 3, 5000, seed=8)
+    np.testing.assert_array_equal(short.force, tr.force[:5000])
+
+
+# ---------------------------------------------------------------- errors
+
+@pytest.mark.parametrize("spec, words", [
+    ("foo", ["unknown family", "weibull"]),
+    ("weibull:scale=-1", ["weibull.scale", "-1", "> 0"]),
+    ("lognormal:sigma=0", ["lognormal.sigma", "> 0"]),
+    ("weibull:shap=2", ["shap", "shape"]),
+    ("gumbel:loc=abc", ["gumbel.loc", "abc", "finite"]),
+    ("exponential:scale=nan", ["finite"]),
+    ("uniform:low=2,high=1", ["high", "low"]),
+    ("weibull:shape", ["key=value"]),
+    ("", ["SPEC"]),
+])
+def test_bad_specs_are_named(spec, words):
+    with pytest.raises(ConfigError) as err:
+        parse_thresholds(spec)
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_bad_parameters_are_named():
+    with pytest.raises(ConfigError, match="fibers = 1"):
+        run_bundles(1, 10, "uniform")
+    with pytest.raises(ConfigError, match="bundles = 0"):
+        run_bundles(10, 0, "uniform")
+    with pytest.raises(ConfigError, match="sharing"):
+        run_bundles(10, 10, "uniform", "local")
+    with pytest.raises(ConfigError, match="seed"):
+        run_bundles(10, 10, "uniform", seed=-3)
+    with pytest.raises(ConfigError, match="delay"):
+        drive_with_healing(10, "uniform", 0, 100)
+    with pytest.raises(ConfigError, match="thresholds"):
+        run_bundles(10, 10, 3.0)
