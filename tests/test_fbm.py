@@ -10,18 +10,23 @@ from couette_dem.fbm import (daniels_asymptotics, drive_with_healing, els_cascad
                              figure3, fit_burst_exponent, fit_load_tail, parse_thresholds,
                              rfbm_run, run_bundles, smith_mean)
 from couette_dem.fbm import reference as ref
-from couette_dem.fbm.thresholds import STREAM_SHARING, bundle_uniforms
+from couette_dem.fbm.thresholds import STREAM_SHARING, USES_ISF, bundle_uniforms
 
 
 # ---------------------------------------------------------------- thresholds and streams
 
-def test_closed_form_ppf_matches_scipy():
-    u = np.linspace(0.001, 0.999, 999)
+def test_closed_forms_match_scipy():
+    u = np.concatenate([np.geomspace(1e-300, 1e-3, 300), np.linspace(0.001, 0.999, 999)])
     for spec in ("uniform:low=0.5,high=2", "exponential:scale=2,loc=0.1", "weibull:shape=1.5,scale=3",
-                 "gumbel:loc=1,scale=0.2", "gumbel_min:loc=1,scale=0.3", "lognormal:sigma=0.7,scale=2"):
+                 "weibull:shape=2,scale=3", "gumbel:loc=1,scale=0.2", "gumbel_min:loc=1,scale=0.3",
+                 "lognormal:sigma=0.7,scale=2"):
         d = parse_thresholds(spec)
-        np.testing.assert_allclose(d.ppf(u), d.frozen.ppf(u), rtol=1e-12, atol=1e-12)
+        expected = d.frozen.isf(u) if d.family in USES_ISF else d.frozen.ppf(u)
+        np.testing.assert_allclose(d.from_uniform(u), expected, rtol=1e-12, atol=1e-12)
         assert parse_thresholds(d.spec).params == d.params
+        # the drawn thresholds follow the distribution
+        x = d.draw(3, 0, 20, 1000).ravel()
+        assert stats.kstest(x, d.frozen.cdf).pvalue > 1e-3
 
 
 def test_uniform_streams_are_uniform_and_keyed_by_bundle():

@@ -175,7 +175,7 @@ def drive_with_healing(n_fibers, thresholds, delay, n_steps, *, sharing="random"
     size = max(4096, 64 * n)  # fresh thresholds per refill; fixed, so shorter runs are prefixes
     t, refill = 0, 0
     while t < n_steps:
-        pool = dist.ppf(bundle_uniforms(seed64, refill, 1, size, STREAM_HEALING)[0])
+        pool = dist.from_uniform(bundle_uniforms(seed64, refill, 1, size, STREAM_HEALING)[0])
         t, _ = _heal_kernel(x, pool, key, 0 if delay is None else int(delay), t, int(n_steps), work,
                             ring, ring_t, ints, floats, counter, force, n_tr, burst)
         refill += 1

@@ -37,9 +37,10 @@ The paper does not say how the external load ``F`` reaches the fibers. We read i
 * **Bursts.** The number of fibers broken in one cascade, i.e. per quasi-static load
   increase; the final cascade is counted apart.
 
-With ``p`` fixed at ``1 / (n - 1)`` for every survivor the rule would be ELS; with the
-random rule the load concentrates, the strength drops, and the loads acquire the exponential
-tail of the q-model the paper invokes.
+Sharing a failed fiber's load equally among all survivors instead gives back the democratic
+bundle (the ``random=False`` branch of :func:`load_step`); with the random rule the load
+concentrates, the strength drops on average, and the loads acquire the exponential tail of the
+q-model the paper invokes.
 
 Numerics
 --------

@@ -6,7 +6,7 @@ chunk size nor on the number of threads.
 """
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import numba
@@ -51,7 +51,6 @@ class FBMResult:
     burst_hist: np.ndarray
     conservation_error: float = float("nan")
     elapsed_s: float = 0.0
-    extra: dict = field(default_factory=dict)
 
 
 def check_counts(n_fibers, n_bundles):
@@ -62,8 +61,8 @@ def check_counts(n_fibers, n_bundles):
         raise ConfigError("bundles", n_bundles, "an integer >= 1")
 
 
-#: fibers per chunk when ``chunk`` is not given (about 32 MB of thresholds)
-CHUNK_FIBERS = 2**22
+#: fibers per chunk when ``chunk`` is not given (8 MB of thresholds: the draws stay in cache)
+CHUNK_FIBERS = 2**20
 
 
 def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, chunk=None,

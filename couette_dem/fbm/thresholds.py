@@ -11,7 +11,7 @@ A SPEC names a family and, optionally, its parameters::
 
 Thresholds below zero (possible with the Gumbel families) belong to fibers that break at zero
 load. Any frozen :mod:`scipy.stats` distribution is accepted as well (Python API only); its
-thresholds are drawn by ``ppf`` of the same uniforms.
+thresholds are its ``ppf`` of the same uniforms.
 
 Random streams
 --------------
@@ -56,6 +56,8 @@ FAMILIES = {
     "lognormal": (("sigma", 0.5), ("scale", 1.0)),
 }
 _POSITIVE = {"scale", "shape", "sigma"}
+#: families whose :meth:`Thresholds.from_uniform` is the inverse survival function
+USES_ISF = frozenset({"exponential", "weibull", "gumbel_min"})
 
 
 @njit(cache=True, inline="always")
@@ -121,7 +123,7 @@ class Thresholds:
     params : dict
         The family's parameters (all of them, defaults filled in).
     frozen : scipy.stats frozen distribution
-        The same distribution, for ``pdf``/``cdf``/``ppf`` and the Daniels asymptotics.
+        The same distribution, for ``pdf``/``cdf`` and the Daniels asymptotics.
     """
 
     family: str
@@ -137,26 +139,34 @@ class Thresholds:
         args = ",".join(f"{k}={v:g}" for k, v in self.params.items())
         return f"{self.family}:{args}"
 
-    def ppf(self, u):
-        """Inverse cumulative distribution at ``u`` (vectorised; closed forms where they exist)."""
+    def from_uniform(self, u):
+        """Thresholds from uniforms ``u`` in (0, 1), by a monotone closed form (vectorised).
+
+        Families whose inverse cdf needs ``log1p(-u)`` use the inverse survival function
+        instead, ``isf(u) = ppf(1 - u)`` (``u`` and ``1 - u`` are equally distributed): it is
+        exact and several times faster. Exponential, Weibull and Gumbel of minima use ``isf``;
+        uniform, Gumbel of maxima, log-normal and scipy distributions use ``ppf``
+        (see :data:`USES_ISF`).
+        """
         p = self.params
         if self.family == "uniform":
             return p["low"] + (p["high"] - p["low"]) * u
         if self.family == "exponential":
-            return p["loc"] - p["scale"] * np.log1p(-u)
+            return p["loc"] - p["scale"] * np.log(u)
         if self.family == "weibull":
-            return p["scale"] * (-np.log1p(-u)) ** (1.0 / p["shape"])
+            y = -np.log(u)
+            return p["scale"] * (np.sqrt(y) if p["shape"] == 2.0 else y ** (1.0 / p["shape"]))
         if self.family == "gumbel":
             return p["loc"] - p["scale"] * np.log(-np.log(u))
         if self.family == "gumbel_min":
-            return p["loc"] + p["scale"] * np.log(-np.log1p(-u))
+            return p["loc"] + p["scale"] * np.log(-np.log(u))
         if self.family == "lognormal":
             return p["scale"] * np.exp(p["sigma"] * special.ndtri(u))
         return np.asarray(self.frozen.ppf(u), dtype=float)
 
     def draw(self, seed, start, count, n_fibers):
         """Thresholds of bundles ``start .. start+count-1``, shape ``(count, n_fibers)``."""
-        return self.ppf(bundle_uniforms(seed, start, count, n_fibers, STREAM_THRESHOLDS))
+        return self.from_uniform(bundle_uniforms(seed, start, count, n_fibers, STREAM_THRESHOLDS))
 
 
 def _frozen(family, p):
