@@ -45,7 +45,7 @@ def test_uniform_streams_are_uniform_and_keyed_by_bundle():
 @pytest.mark.parametrize("spec", ["uniform", "weibull:shape=2,scale=1"])
 def test_els_against_daniels_and_smith(spec):
     """Mean of S/N within the Monte Carlo error of Smith's mean (N = 1e4, where the correction is
-    ~15 standard errors), std within that of Daniels' std (N = 1e5: at N = 1e4 it is still ~4 %
+    ~15 standard errors), std within that of Daniels' std (N = 1e5: at N = 1e4 it can still be 2-4 %
     low, its finite-N correction decays slowly)."""
     a = daniels_asymptotics(spec)
     n, m = 10_000, 4_000
