@@ -6,8 +6,9 @@ The paper's rule
     re-distributed in random proportions p in [0,1] and q=1-p among two other fibers chosen
     randomly from the remaining fibers (Random FBM)."
 
-and, for the driving, by contrast with democratic sharing, "Then the stress on the system is
-further increased until the following fiber breaks, and so on."
+The driving is described once, for democratic sharing, which the random rule replaces only in
+how a failed fiber's load is passed on: "Then the stress on the system is further increased
+until the following fiber breaks, and so on."
 
 Our reading
 -----------
@@ -36,6 +37,11 @@ The paper does not say how the external load ``F`` reaches the fibers. We read i
   divided by their bundle's mean ``S / n`` (the q-model convention, force over mean force).
 * **Bursts.** The number of fibers broken in one cascade, i.e. per quasi-static load
   increase; the final cascade is counted apart.
+
+Why this reading: "instead" changes the democratic model only at a failure, so the driving
+stays democratic (every intact fiber takes the same share of a load increase); equal
+redistribution then gives back the democratic bundle exactly, which the tests check; and the
+q-model the paper invokes is about how load is passed on, not about how it enters.
 
 Sharing a failed fiber's load equally among all survivors instead gives back the democratic
 bundle (the ``random=False`` branch of :func:`load_step`); with the random rule the load
