@@ -40,7 +40,7 @@ The paper does not say how the external load ``F`` reaches the fibers. We read i
 
 Why this reading: "instead" changes the democratic model only at a failure, so the driving
 stays democratic (every intact fiber takes the same share of a load increase); equal
-redistribution then gives back the democratic bundle exactly, which the tests check; and the
+redistribution then gives back the democratic bundle (to round-off, checked in the tests); and the
 q-model the paper invokes is about how load is passed on, not about how it enters.
 
 Sharing a failed fiber's load equally among all survivors instead gives back the democratic
