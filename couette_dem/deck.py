@@ -86,6 +86,27 @@ def _fmt(x):
     return repr(float(x))
 
 
+def cell_layout(scene):
+    """Counts, IDs, plate height and box of the scene's initial state, without writing a file."""
+    c, g, p = scene.cell, scene.grains, scene.plate
+    layer = derived.plate_layer(scene)
+    n_grains = derived.n_grains(scene)
+    gap = p.gap if p.gap is not None else g.diameter
+    if n_grains:
+        top = geometry.pour_height(c.inner_radius, c.outer_radius, n_grains, g.diameter, derived.floor_height(scene))
+        plate_z = top + gap + p.bead_diameter / 2
+    else:
+        plate_z = p.bead_diameter
+    margin = 2 * max(g.diameter, p.bead_diameter)
+    box = (-c.outer_radius - margin, c.outer_radius + margin, -c.outer_radius - margin,
+           c.outer_radius + margin, -margin, plate_z + max(0.5 * plate_z, 20 * g.diameter))
+    return CellData(
+        n_plate=layer.n, n_floor=derived.n_floor_grains(scene), n_grains=n_grains,
+        marker_id=layer.marker + 1, driver_ids=tuple(int(i) + 1 for i in layer.drivers),
+        driver_radius=layer.driver_radius, plate_z=plate_z, box=box,
+    )
+
+
 def write_data_file(path, scene):
     """Write the LIGGGHTS data file (atom_style granular) of the scene's initial state.
 
@@ -97,28 +118,19 @@ def write_data_file(path, scene):
     CellData
     """
     c, g, p = scene.cell, scene.grains, scene.plate
+    info = cell_layout(scene)
     layer = derived.plate_layer(scene)
     masses = geometry.bead_masses(layer, p.mass, derived.moment_of_inertia(scene))
     bead_volume = math.pi * p.bead_diameter**3 / 6
     floor = (geometry.rough_floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed)
-             if derived.n_floor_grains(scene) else np.zeros((0, 3)))
-    n_grains = derived.n_grains(scene)
-    z0 = derived.floor_height(scene)
-    grains = geometry.pour_positions(c.inner_radius, c.outer_radius, n_grains, g.diameter, scene.run.seed, z0)
-    gap = p.gap if p.gap is not None else g.diameter
-    if n_grains:
-        top = geometry.pour_height(c.inner_radius, c.outer_radius, n_grains, g.diameter, z0)
-        plate_z = top + gap + p.bead_diameter / 2
-    else:
-        plate_z = p.bead_diameter
-    margin = 2 * max(g.diameter, p.bead_diameter)
-    box = (-c.outer_radius - margin, c.outer_radius + margin, -c.outer_radius - margin,
-           c.outer_radius + margin, -margin, plate_z + max(0.5 * plate_z, 20 * g.diameter))
-    n_total = layer.n + len(floor) + len(grains)
+             if info.n_floor else np.zeros((0, 3)))
+    grains = geometry.pour_positions(c.inner_radius, c.outer_radius, info.n_grains, g.diameter, scene.run.seed,
+                                     derived.floor_height(scene))
+    box = info.box
     lines = [
         "couette_dem cell: plate beads, floor grains, free grains (SI units)",
         "",
-        f"{n_total} atoms",
+        f"{layer.n + len(floor) + len(grains)} atoms",
         "4 atom types",
         "",
         f"{_fmt(box[0])} {_fmt(box[1])} xlo xhi",
@@ -131,18 +143,15 @@ def write_data_file(path, scene):
     rows = []
     atom_id = 1
     for (x, y), m in zip(layer.xy, masses):
-        rows.append(f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} {_fmt(plate_z)}")
+        rows.append(f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} "
+                    f"{_fmt(info.plate_z)}")
         atom_id += 1
     for kind, pts in ((3, floor), (2, grains)):
         for x, y, z in pts:
             rows.append(f"{atom_id} {kind} {_fmt(g.diameter)} {_fmt(g.density)} {_fmt(x)} {_fmt(y)} {_fmt(z)}")
             atom_id += 1
     Path(path).write_text("\n".join(lines + rows) + "\n")
-    return CellData(
-        n_plate=layer.n, n_floor=len(floor), n_grains=len(grains),
-        marker_id=layer.marker + 1, driver_ids=tuple(int(i) + 1 for i in layer.drivers),
-        driver_radius=layer.driver_radius, plate_z=plate_z, box=box,
-    )
+    return info
 
 
 def _pair_matrix(grain_grain, grain_wall):

@@ -120,7 +120,7 @@ def plot_trace(trace, path, *, title=None):
     axes[2].legend(loc="upper left", fontsize=8)
     axes[3].plot(t, 1e3 * trace["plate_height"], lw=1, color="C2")
     axes[3].set_ylabel("plate height (mm)")
-    axes[3].set_xlabel("time since the motor started (s)")
+    axes[3].set_xlabel("time since measuring started (s)")
     fig.suptitle(title or (f"omega0 = {omega0:g} rad/s, kappa = {trace.attrs['spring_constant']:g} N m/rad, "
                            f"I = {trace.attrs['moment_of_inertia']:.3g} kg m2"), fontsize=10)
     fig.tight_layout()

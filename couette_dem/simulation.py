@@ -89,14 +89,6 @@ def _write_json(path, data):
     tmp.replace(path)
 
 
-def _data_info(scene):
-    """The CellData of a scene without writing its file (for resuming)."""
-    layer = derived.plate_layer(scene)
-    return deck.CellData(n_plate=layer.n, n_floor=derived.n_floor_grains(scene), n_grains=derived.n_grains(scene),
-                         marker_id=layer.marker + 1, driver_ids=tuple(int(i) + 1 for i in layer.drivers),
-                         driver_radius=layer.driver_radius, plate_z=math.nan)
-
-
 def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, profile=None,
               progress=True, plot=True):
     """Run a scene end to end and leave ``trace.h5`` in ``out``.
@@ -213,7 +205,7 @@ def _resume(scene, out, scene_text, profile, progress, plot):
                            "run it again with --force")
     summary = derived.summary(scene)
     shear_end = summary["total_steps"]
-    data = _data_info(scene)
+    data = deck.cell_layout(scene)
     trace_txt = out / deck.TRACE_TEXT
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load

@@ -100,6 +100,7 @@ def test_deck_has_only_needed_blocks(tmp_path):
     assert "mesh/surface" in deck.build_deck(mesh, info, tmp_path)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # meshio probing for binary STL
 def test_wall_meshes_written(tmp_path):
     import meshio
 
