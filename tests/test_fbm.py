@@ -250,6 +250,7 @@ def test_healing_stick_slip_is_stationary_and_stronger():
 
 @pytest.mark.parametrize("spec, words", [
     ("foo", ["unknown family", "weibull"]),
+    ("weibul:shape=2", ["unknown family", "did you mean 'weibull'"]),
     ("weibull:scale=-1", ["weibull.scale", "-1", "> 0"]),
     ("lognormal:sigma=0", ["lognormal.sigma", "> 0"]),
     ("weibull:shap=2", ["shap", "shape"]),

@@ -22,6 +22,7 @@ sharing choices therefore do not depend on how the bundles are split into chunks
 order in which they are simulated, or on the number of threads.
 """
 
+import difflib
 import math
 from dataclasses import dataclass, field
 
@@ -197,7 +198,9 @@ def parse_thresholds(spec):
     family, _, rest = spec.strip().partition(":")
     family = family.strip().lower().replace("-", "_")
     if family not in FAMILIES:
-        raise ConfigError("thresholds", spec, f"family one of {sorted(FAMILIES)}", f"unknown family {family!r}")
+        close = difflib.get_close_matches(family, list(FAMILIES), n=1)
+        hint = f"unknown family {family!r}" + (f"; did you mean '{close[0]}'?" if close else "")
+        raise ConfigError("thresholds", spec, f"family one of {sorted(FAMILIES)}", hint)
     defaults = dict(FAMILIES[family])
     params = dict(defaults)
     for token in filter(None, (t.strip() for t in rest.split(","))):
