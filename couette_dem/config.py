@@ -115,8 +115,10 @@ class Numerics:
 
     timestep_fraction: float = _f(0.2, "-", "time step as a fraction of the Rayleigh time "
                                   "(ignored when 'timestep' is given)", "literature (EDEM practice 0.2)", FRACTION)
-    timestep: float = _f(None, "s", "explicit time step; must not exceed "
-                         f"{MAX_TIMESTEP_FRACTION} Rayleigh times", "assumption (derived by default)", POSITIVE)
+    timestep: float = _f(None, "s", "explicit time step; with grains it must not exceed "
+                         f"{MAX_TIMESTEP_FRACTION} Rayleigh times; default: timestep_fraction of the Rayleigh "
+                         "time, or with no grains a 2000th of the spring period", "assumption (derived by default)",
+                         POSITIVE)
     ranks: int = _f(1, "-", "MPI ranks (1: serial engine, no mpirun)", "assumption", RANKS, (int,))
     soft_particles: bool = _f(False, "-", "allow Young's moduli below the engine's 5 MPa limit "
                               "(LIGGGHTS 'soft_particles yes')", "engine default", None, (bool,))
@@ -270,7 +272,7 @@ def validate_scene(scene):
                           f"must be >= {ENGINE_MIN_YOUNGS_MODULUS:g} Pa, the engine's limit, "
                           "unless numerics.soft_particles = true")
     dt_r = derived.rayleigh_time(g)
-    if n.timestep is not None and n.timestep > MAX_TIMESTEP_FRACTION * dt_r:
+    if c.fill_height > 0 and n.timestep is not None and n.timestep > MAX_TIMESTEP_FRACTION * dt_r:
         raise ConfigError("numerics.timestep", n.timestep,
                           f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
                           f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)")

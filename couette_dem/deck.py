@@ -161,6 +161,21 @@ def _pair_matrix(grain_grain, grain_wall):
     return " ".join(_fmt(v) for v in m.ravel())
 
 
+#: Largest Young's modulus (Pa) the engine accepts in SI units without 'hard_particles yes'
+ENGINE_MAX_YOUNGS_MODULUS = 1.0e9
+
+
+def _stiffness_guard(scene):
+    """The engine refuses E outside [5e6, 1e9] Pa (a guard against unit mistakes). Below, the
+    scene must say ``soft_particles`` (validated in config); above, real glass (~70 GPa) is
+    meant, so 'hard_particles yes' is written."""
+    if scene.numerics.soft_particles:
+        return "soft_particles  yes"
+    if scene.grains.youngs_modulus > ENGINE_MAX_YOUNGS_MODULUS:
+        return "hard_particles  yes"
+    return ""
+
+
 def _processors(ranks):
     # split the annulus in the plane only: the bed is shallow compared with its width
     if ranks == 1:
@@ -179,7 +194,7 @@ def common_values(scene, data, run_dir):
     return {
         "processors": _processors(scene.numerics.ranks),
         "data_file": DATA_FILE,
-        "soft_particles_line": "soft_particles  yes" if scene.numerics.soft_particles else "",
+        "stiffness_guard_line": _stiffness_guard(scene),
         "skin": _fmt(scene.numerics.neighbor_skin or 0.25 * g.diameter),
         "E": _fmt(g.youngs_modulus),
         "nu": _fmt(g.poisson_ratio),

@@ -23,10 +23,20 @@ def rayleigh_time(grains):
     return math.pi * r * math.sqrt(grains.density / shear_modulus) / (0.1631 * grains.poisson_ratio + 0.8766)
 
 
+#: Time steps per spring period when there are no grains (no contacts limit the step): the
+#: velocity-Verlet oscillator then keeps its period to ~1e-7 and its amplitude to ~1e-6.
+STEPS_PER_SPRING_PERIOD = 2000
+
+
 def base_timestep(scene):
-    """Time step asked for (s): the explicit one or a fraction of the Rayleigh time."""
+    """Time step asked for (s): the explicit one, else a fraction of the Rayleigh time of the
+    grains, else (no grains) a 2000th of the spring period."""
     n = scene.numerics
-    return n.timestep if n.timestep is not None else n.timestep_fraction * rayleigh_time(scene.grains)
+    if n.timestep is not None:
+        return n.timestep
+    if scene.cell.fill_height <= 0:
+        return spring_period(scene) / STEPS_PER_SPRING_PERIOD
+    return n.timestep_fraction * rayleigh_time(scene.grains)
 
 
 def timestep(scene):

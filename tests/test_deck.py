@@ -98,6 +98,12 @@ def test_deck_has_only_needed_blocks(tmp_path):
     assert "soft_particles" not in text
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
     assert "mesh/surface" in deck.build_deck(mesh, info, tmp_path)
+    # the engine's stiffness guard: glass (70 GPa) needs hard_particles, 1 MPa soft_particles
+    glass, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=7e10, numerics__timestep_fraction=0.2)
+    assert "hard_particles  yes" in deck.build_deck(glass, info, tmp_path)
+    soft, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=1e6, numerics__soft_particles=True)
+    text = deck.build_deck(soft, info, tmp_path)
+    assert "soft_particles  yes" in text and "hard_particles" not in text
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # meshio probing for binary STL

@@ -38,27 +38,43 @@ def _zero_crossings(t, y):
     return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
 
 
-@pytest.mark.parametrize("mass,inertia,kappa", [(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)])
-def test_calibration_oscillator_period_and_amplitude(tmp_path, mass, inertia, kappa):
-    """No grains: the deflection is (omega0/w) sin(w t), w = sqrt(kappa/I), from rest."""
+def _check_oscillator(tr, inertia, kappa, omega0):
+    """Deflection (omega0/w) sin(w t), w = sqrt(kappa/I), from rest: period within 1 %, amplitude
+    steady within 1 % over five periods and equal to the analytic one within 1 %."""
     period = 2 * math.pi * math.sqrt(inertia / kappa)
-    scene, tr = _run(tmp_path, scenes.CALIBRATION, "cal", plate__mass=mass, plate__moment_of_inertia=inertia,
-                     drive__spring_constant=kappa, run__measure_time=round(5.3 * period, 3))
     t, d = tr["time"], tr["deflection"]
     zc = _zero_crossings(t, d)
     assert len(zc) >= 10  # five periods
     measured = 2 * np.mean(np.diff(zc))
     assert abs(measured / period - 1) < 0.01
-    # amplitude of each half period: the first and the tenth (five periods on) agree within 1 %, and both the analytic value
     edges = np.concatenate([[0.0], zc])  # the oscillation starts from rest at t = 0
     amps = [np.max(np.abs(d[(t >= a) & (t < b)])) for a, b in zip(edges[:-1], edges[1:])]
     assert len(amps) >= 10
-    assert abs(amps[9] / amps[0] - 1) < 0.01
-    expected = scene.drive.omega * math.sqrt(inertia / kappa)
-    assert abs(amps[0] / expected - 1) < 0.01
+    assert abs(amps[9] / amps[0] - 1) < 0.01  # the first and the tenth half period
+    assert abs(amps[0] / (omega0 * math.sqrt(inertia / kappa)) - 1) < 0.01
     # the stored inertia is the one asked for, and the plate did not move vertically
     assert tr.attrs["moment_of_inertia"] == pytest.approx(inertia)
     assert np.ptp(tr["plate_height"]) == 0.0
+
+
+@pytest.mark.parametrize("mass,inertia,kappa", [(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)])
+def test_calibration_oscillator_period_and_amplitude(tmp_path, mass, inertia, kappa):
+    """No grains: the plate on its spring is a torsional oscillator."""
+    period = 2 * math.pi * math.sqrt(inertia / kappa)
+    scene, tr = _run(tmp_path, scenes.CALIBRATION, "cal", plate__mass=mass, plate__moment_of_inertia=inertia,
+                     drive__spring_constant=kappa, run__measure_time=round(5.3 * period, 3))
+    _check_oscillator(tr, inertia, kappa, scene.drive.omega)
+
+
+def test_calibration_of_the_papers_plate(tmp_path):
+    """The default (paper) cell without grains: 19k plate beads, I = M (Ri^2 + Ro^2) / 2, with the
+    default time step for a grainless scene (a 2000th of the spring period)."""
+    scene, text = scenes.scene({"cell": {"fill_height": 0.0}, "drive": {"omega": 0.05}, "run": {"measure_time": 4.0}})
+    run_scene(scene, tmp_path / "paper", scene_text=text, progress=False, plot=False)
+    tr = storage.read_trace(tmp_path / "paper")
+    inertia = 0.5 * 1.3 * (0.10**2 + 0.18**2)
+    assert derived.spring_period(scene) * 5.3 < 4.0
+    _check_oscillator(tr, inertia, scene.drive.spring_constant, 0.05)
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,90 @@
+"""Print the figures behind the engine tests, measured in one run (about 2-3 min on 2 cores):
+
+    python scripts/engine_checks.py [--keep DIR]
+
+- calibration (no grains): period of the deflection against 2 pi sqrt(I/kappa) and the drift of
+  its amplitude over 5 periods, for two (I, kappa) pairs;
+- tiny sheared bed: eq. 1 (I theta'' + kappa (theta - omega0 t), theta'' from the sampled
+  angular velocity) against the directly summed contact torque;
+- the same bed on 2 MPI ranks: mean torques and their block standard errors, serial vs MPI;
+- wall time and atom-steps per second of each run.
+
+The scenes are those of tests/scenes.py.
+"""
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from couette_dem import storage  # noqa: E402
+from couette_dem.simulation import run_scene  # noqa: E402
+from tests import scenes  # noqa: E402
+
+
+def run(base, out, ranks=None, **overrides):
+    scene, text = scenes.scene(base, **overrides)
+    outcome = run_scene(scene, out, scene_text=text, ranks=ranks, progress=False, plot=False)
+    return scene, storage.read_trace(out), outcome
+
+
+def block_se(x, n_blocks=10):
+    means = [b.mean() for b in np.array_split(x, n_blocks)]
+    return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--keep", default=None, help="keep the run folders here")
+    args = parser.parse_args(argv)
+    root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="couette_checks_"))
+    root.mkdir(parents=True, exist_ok=True)
+    report = {"calibration": [], "runs": {}}
+    for k, (mass, inertia, kappa) in enumerate([(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)]):
+        period = 2 * math.pi * math.sqrt(inertia / kappa)
+        scene, tr, outcome = run(scenes.CALIBRATION, root / f"cal{k}", plate__mass=mass,
+                                 plate__moment_of_inertia=inertia, drive__spring_constant=kappa,
+                                 run__measure_time=round(5.3 * period, 3))
+        t, d = tr["time"], tr["deflection"]
+        s = np.signbit(d)
+        i = np.nonzero(s[1:] != s[:-1])[0]
+        zc = t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
+        edges = np.concatenate([[0.0], zc])
+        amps = [np.max(np.abs(d[(t >= a) & (t < b)])) for a, b in zip(edges[:-1], edges[1:])]
+        report["calibration"].append({
+            "I": inertia, "kappa": kappa, "period_expected_s": period,
+            "period_relative_error": 2 * np.mean(np.diff(zc)) / period - 1,
+            "amplitude_drift_5_periods": amps[9] / amps[0] - 1,
+            "amplitude_vs_analytic": amps[0] / (scene.drive.omega * math.sqrt(inertia / kappa)) - 1,
+        })
+        report["runs"][f"cal{k}"] = {"wall_s": outcome.wall_time, "atom_steps_per_s": outcome.atom_steps_per_second}
+    traces = {}
+    for name, ranks in (("serial", 1), ("mpi2", 2)):
+        scene, tr, outcome = run(scenes.TINY_BED, root / name, ranks=ranks)
+        traces[name] = tr
+        report["runs"][name] = {"wall_s": outcome.wall_time, "atom_steps_per_s": outcome.atom_steps_per_second}
+    tr = traces["serial"]
+    a = tr.attrs
+    fr = a["moment_of_inertia"] * np.gradient(tr["omega"], tr["time"]) + \
+        a["spring_constant"] * (tr["theta"] - a["drive_omega"] * tr["time"])
+    ct = tr["contact_torque"]
+    report["reconstruction"] = {"correlation": float(np.corrcoef(fr[1:-1], ct[1:-1])[0, 1]),
+                                "mean_eq1": float(fr[1:-1].mean()), "mean_contact": float(ct[1:-1].mean())}
+    report["serial_vs_mpi"] = {
+        name: {f"{k}_mean": float(v[name].mean()) for k, v in traces.items()}
+        | {f"{k}_block_se": block_se(v[name]) for k, v in traces.items()}
+        for name in ("contact_torque", "spring_torque", "plate_height")
+    }
+    print(json.dumps(report, indent=2, default=float))
+    print(f"run folders in {root}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
