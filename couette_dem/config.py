@@ -32,9 +32,9 @@ MAX_TIMESTEP_FRACTION = 0.3
 SETTLED_PACKING_FRACTION = 0.60
 
 
-def _f(default, unit, doc, source, check=None, types=(float, int)):
-    """Field with metadata: unit, doc, source of the default, and a range check."""
-    meta = {"unit": unit, "doc": doc, "source": source, "check": check, "types": types}
+def _f(default, unit, doc, source, check=None, types=(float, int), choices=None):
+    """Field with metadata: unit, doc, source of the default, a range check or a set of choices."""
+    meta = {"unit": unit, "doc": doc, "source": source, "check": check, "types": types, "choices": choices}
     return field(default=default, metadata=meta)
 
 
@@ -62,7 +62,8 @@ class Cell:
     rough_bottom: bool = _f(False, "-", "glue a layer of grains to the floor (a rough bottom)",
                             "assumption (the paper's floor is not described)", None, (bool,))
     walls: str = _f("primitive", "-", "channel walls as analytic cylinders ('primitive') or as "
-                    "triangle meshes written with meshio ('mesh')", "assumption", None, (str,))
+                    "triangle meshes written with meshio ('mesh')", "assumption", None, (str,),
+                    choices=("primitive", "mesh"))
 
 
 @dataclass
@@ -183,8 +184,10 @@ def _check_value(section, fld, value):
     check = fld.metadata["check"]
     if check is not None and not check[0](value):
         raise ConfigError(name, value, check[1])
-    if fld.name == "walls" and value not in ("primitive", "mesh"):
-        raise ConfigError(name, value, "must be one of 'primitive', 'mesh'", _suggest(value, ["primitive", "mesh"]))
+    choices = fld.metadata["choices"]
+    if choices is not None and value not in choices:
+        raise ConfigError(name, value, "must be one of " + ", ".join(f"'{c}'" for c in choices),
+                          _suggest(value, list(choices)))
     if float in types and isinstance(value, int):
         value = float(value)
     return value

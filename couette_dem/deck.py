@@ -183,7 +183,7 @@ def _processors(ranks):
     return "* * 1"
 
 
-def common_values(scene, data, run_dir):
+def common_values(scene, data):
     """Placeholder values shared by the blocks (all SI)."""
     g, c, d = scene.grains, scene.cell, scene.drive
     steps = derived.stage_steps(scene)
@@ -237,9 +237,9 @@ def _walls(scene, values):
     return render("walls_primitive", values)
 
 
-def build_deck(scene, data, run_dir):
+def build_deck(scene, data):
     """Text of the deck of a fresh run: fill, lay, shear and measure (only the stages needed)."""
-    v = common_values(scene, data, run_dir)
+    v = common_values(scene, data)
     grains = data.n_grains > 0
     blocks = [f"# couette_dem deck: {data.n_grains} grains, {data.n_plate} plate beads\n",
               render("init_data", v), render("physics", v)]
@@ -259,13 +259,13 @@ def build_deck(scene, data, run_dir):
     return "\n".join(blocks)
 
 
-def build_resume_deck(scene, data, run_dir, restart_file):
+def build_resume_deck(scene, data, restart_file):
     """Text of a deck that continues the measuring stage from ``restart_file`` up to its end.
 
     ``fix rigid`` and every other fix write nothing to restart files, so all are defined again;
     the body is rebuilt from the restored bead positions and velocities.
     """
-    v = common_values(scene, data, run_dir)
+    v = common_values(scene, data)
     v["restart_file"] = str(restart_file)
     grains = data.n_grains > 0
     blocks = ["# couette_dem resume deck\n", render("init_restart", v), render("physics", v)]

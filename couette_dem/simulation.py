@@ -27,7 +27,7 @@ import socket
 import sys
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -122,7 +122,7 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
     if ranks is not None:
         if not isinstance(ranks, int) or isinstance(ranks, bool) or not 1 <= ranks <= 4096:
             raise ConfigError("--np", ranks, "must be an integer in [1, 4096]")
-        scene.numerics.ranks = ranks
+        scene = replace(scene, numerics=replace(scene.numerics, ranks=ranks))  # the caller's scene is kept
     ranks = scene.numerics.ranks
     check_output_folder(out, force=force, resume=resume)
     profile.resolve(ranks)  # engine (and launcher) present, before anything is written
@@ -136,7 +136,7 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
     data = deck.write_data_file(out / deck.DATA_FILE, scene)
     if scene.cell.walls == "mesh" and data.n_grains:
         geometry.write_wall_meshes(out, scene.cell.inner_radius, scene.cell.outer_radius, data.box[5])
-    (out / deck.DECK_FILE).write_text(deck.build_deck(scene, data, out))
+    (out / deck.DECK_FILE).write_text(deck.build_deck(scene, data))
     summary = derived.summary(scene)
     prov = {
         "couette_dem_version": __version__,
@@ -210,7 +210,7 @@ def _resume(scene, out, scene_text, profile, progress, plot):
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
-        (out / deck.RESUME_DECK_FILE).write_text(deck.build_resume_deck(scene, data, out, path.relative_to(out)))
+        (out / deck.RESUME_DECK_FILE).write_text(deck.build_resume_deck(scene, data, path.relative_to(out)))
         try:
             result = launch(profile, deck.RESUME_DECK_FILE, out, ranks=scene.numerics.ranks,
                             timeout=scene.run.timeout, total_steps=shear_end - step, first_step=step,

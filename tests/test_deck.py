@@ -88,21 +88,21 @@ def test_templates_are_strict():
 def test_deck_has_only_needed_blocks(tmp_path):
     cal, _ = scenes.scene(scenes.CALIBRATION)
     info = deck.write_data_file(tmp_path / "a.data", cal)
-    text = deck.build_deck(cal, info, tmp_path)
+    text = deck.build_deck(cal, info)
     assert "wall/gran" not in text and "nve/sphere" not in text and "force 1 off off off" in text
     assert "@{" not in text
     bed, _ = scenes.scene(scenes.TINY_BED)
     info = deck.write_data_file(tmp_path / "b.data", bed)
-    text = deck.build_deck(bed, info, tmp_path)
+    text = deck.build_deck(bed, info)
     assert "zcylinder" in text and "force 1 off off on" in text and "mesh/surface" not in text
     assert "soft_particles" not in text
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
-    assert "mesh/surface" in deck.build_deck(mesh, info, tmp_path)
+    assert "mesh/surface" in deck.build_deck(mesh, info)
     # the engine's stiffness guard: glass (70 GPa) needs hard_particles, 1 MPa soft_particles
     glass, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=7e10, numerics__timestep_fraction=0.2)
-    assert "hard_particles  yes" in deck.build_deck(glass, info, tmp_path)
+    assert "hard_particles  yes" in deck.build_deck(glass, info)
     soft, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=1e6, numerics__soft_particles=True)
-    text = deck.build_deck(soft, info, tmp_path)
+    text = deck.build_deck(soft, info)
     assert "soft_particles  yes" in text and "hard_particles" not in text
 
 

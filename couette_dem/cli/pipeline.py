@@ -48,8 +48,6 @@ def cmd_check(args):
 def cmd_run(args):
     from ..simulation import run_scene
 
-    if args.ranks is not None and args.ranks < 1:
-        raise ConfigError("--np", args.ranks, "must be an integer >= 1")
     if args.resume and args.force:
         raise ConfigError("--force", True, "cannot be combined with --resume")
     scene = config.load_scene(args.scene)
