@@ -180,7 +180,14 @@ def _check_fill(markers, data, scene):
     if int(settled["n_grains"]) != data.n_grains:
         raise EngineError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
                           f"{data.n_grains} were inserted")
-    g = scene.grains
+    g, c = scene.grains, scene.cell
+    # a grain centre may come closer to a wall than its radius only by its (small) overlap
+    slack = 0.25 * g.diameter
+    if settled["r_min"] < c.inner_radius + 0.5 * g.diameter - slack or \
+            settled["r_max"] > c.outer_radius - 0.5 * g.diameter + slack:
+        raise EngineError(f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
+                          f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
+                          f"{c.outer_radius:g} m)")
     mass = g.density * math.pi * g.diameter**3 / 6
     # kinetic energy includes the (still) plate beads, whose speed is 0 during the fill
     speed = math.sqrt(2 * float(settled["ke"]) / (data.n_grains * mass))

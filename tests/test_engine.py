@@ -5,6 +5,7 @@ directly summed contact torque (a second method), serial against MPI statistics,
 uninterrupted time axis after a kill and a resume.
 """
 
+import json
 import math
 import os
 import signal
@@ -197,3 +198,31 @@ def _processes_in(folder):
             except OSError:
                 continue
     return found
+
+
+@pytest.mark.filterwarnings("ignore:the bed was still moving")  # a short settle suffices for containment
+def test_mesh_walls_and_rough_floor_hold_the_bed(tmp_path):
+    """STL walls (meshio) hold the same bed as the analytic walls: every grain stays in the cell
+    and the settled bed top agrees within half a grain; a rough floor keeps its glued grains."""
+    short = {"run__settle_time": 0.1, "run__lay_time": 0.02, "run__spinup_time": 0.0, "run__measure_time": 0.02}
+    tops = {}
+    for name, extra in (("primitive", {}), ("mesh", {"cell__walls": "mesh"}),
+                        ("rough", {"cell__rough_bottom": True})):
+        scene, text = scenes.scene(scenes.TINY_BED, **short, **extra)
+        out = tmp_path / name
+        run_scene(scene, out, scene_text=text, progress=False, plot=False)
+        prov = json.loads((out / "provenance.json").read_text())
+        settled = prov["stages"]["COUETTE_SETTLED"]
+        assert int(settled["n_grains"]) == derived.n_grains(scene)  # none lost through a wall
+        # every grain inside the channel, overlapping a wall by less than a tenth of a diameter
+        assert settled["r_min"] > scene.cell.inner_radius + 0.4 * scene.grains.diameter
+        assert settled["r_max"] < scene.cell.outer_radius - 0.4 * scene.grains.diameter
+        tops[name] = settled["bed_top"]
+        tr = storage.read_trace(out)
+        assert np.all(np.isfinite(tr["contact_torque"]))
+        if name == "mesh":
+            assert (out / "wall_outer.stl").is_file()
+    d = scenes.TINY_BED.get("grains", {}).get("diameter", 0.002)
+    assert abs(tops["mesh"] - tops["primitive"]) < 0.5 * d
+    # the rough floor lifts the bed by about one grain (fewer free grains fill to the same height)
+    assert abs(tops["rough"] - tops["primitive"]) < 1.0 * d
