@@ -214,7 +214,12 @@ def scene_from_dict(data, *, source="scene"):
     sections = {}
     for sec_name, values in data.items():
         if sec_name not in SECTIONS:
-            raise ConfigError(sec_name, "[section]", f"unknown section; allowed: {', '.join(SECTIONS)}",
+            if not isinstance(values, dict):  # a key outside any [section]
+                owners = [f"{n}.{sec_name}" for n, cls in SECTIONS.items() if sec_name in {f.name for f in fields(cls)}]
+                hint = f"did you mean '{owners[0]}' (under [{owners[0].split('.')[0]}])?" if owners else ""
+                raise ConfigError(sec_name, values, "keys must stand under a [section]: "
+                                  f"{', '.join(SECTIONS)}", hint)
+            raise ConfigError(f"[{sec_name}]", values, f"unknown section; allowed: {', '.join(SECTIONS)}",
                               _suggest(sec_name, list(SECTIONS)))
         if not isinstance(values, dict):
             raise ConfigError(sec_name, values, "must be a [section] table of keys")

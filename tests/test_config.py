@@ -21,7 +21,7 @@ BAD = [
     ({"plate__mass": -1.0}, "plate.mass", "-1.0", "must be > 0"),
     ({"cell__fill_height": -0.01}, "cell.fill_height", "-0.01", "must be >= 0"),
     ({"grains__frction": 0.3}, "grains.frction", "0.3", "did you mean 'friction'"),
-    ({"plates__mass": 1.0}, "plates", "[section]", "did you mean 'plate'"),
+    ({"plates__mass": 1.0}, "[plates]", "{'mass': 1.0}", "did you mean 'plate'"),
     ({"run__seed": "abc"}, "run.seed", "'abc'", "must be of type int"),
     ({"numerics__ranks": 1.5}, "numerics.ranks", "1.5", "must be of type int"),
     ({"cell__fill_height": True}, "cell.fill_height", "True", "not a boolean"),
@@ -55,6 +55,14 @@ def test_bad_scene_refused_before_engine(tmp_path, capsys, overrides, field, val
     assert "Traceback" not in err
     assert not out.exists()  # nothing written
     assert main(["check", str(path)]) == 2  # check refuses the same scene
+
+
+def test_key_outside_a_section(tmp_path, capsys):
+    path = tmp_path / "scene.toml"
+    path.write_text("seed = 3\n[cell]\nfill_height = 0.0\n")
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "seed = 3" in err and "did you mean 'run.seed'" in err
 
 
 def test_nan_and_broken_toml(tmp_path, capsys):
