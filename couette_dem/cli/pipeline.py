@@ -23,6 +23,21 @@ def register(sub):
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 
+    p = sub.add_parser("sweep", help="run and analyse a grid of drive velocities x spring constants")
+    p.add_argument("scene", help="base scene file (TOML); its drive.omega and drive.spring_constant vary")
+    p.add_argument("--omega", type=float, nargs="+", required=True, metavar="W", help="omega0 values (rad/s)")
+    p.add_argument("--spring-constant", type=float, nargs="+", required=True, metavar="K",
+                   help="kappa values (N m/rad)")
+    p.add_argument("--out", required=True, help="sweep folder (one run folder per point)")
+    p.add_argument("--jobs", type=int, default=1, help="points run at once (default 1)")
+    p.add_argument("--np", type=int, default=1, dest="ranks", help="MPI ranks per point (default 1)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the points on this Dask scheduler")
+    p.add_argument("--bootstrap", type=int, default=200, help="bootstrap resamples of each analysis")
+    p.add_argument("--resume", action="store_true", help="keep finished points, resume killed ones")
+    p.add_argument("--force", action="store_true", help="replace an existing sweep folder")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.set_defaults(func=cmd_sweep)
+
 
 #: units of the keys printed by ``check``
 UNITS = {
@@ -57,4 +72,26 @@ def cmd_run(args):
     print(f"trace: {outcome.trace_path}")
     if outcome.wall_time > 0:
         print(f"engine wall time {outcome.wall_time:.1f} s, {outcome.atom_steps_per_second:.3g} atom-steps/s")
+    return 0
+
+
+def cmd_sweep(args):
+    import tomllib
+
+    from ..sweep import COLUMNS, run_sweep
+
+    config.load_scene(args.scene)  # the base must be valid on its own
+    base = tomllib.loads(Path(args.scene).read_text())
+    rows = run_sweep(base, args.omega, args.spring_constant, args.out, jobs=args.jobs, ranks=args.ranks,
+                     force=args.force, resume=args.resume, scheduler=args.scheduler, bootstrap=args.bootstrap)
+    if args.json:
+        print(json.dumps(rows, indent=2, default=float))
+        return 0
+    keys = ["point", "mean_torque", "std_torque", "skewness", "lognormal_f0", "preferred", "n_slips"]
+    print("  ".join(f"{k:>14}" for k in keys))
+    for row in rows:
+        cells = [row[k] for k in keys]
+        print("  ".join(f"{c:>14.5g}" if isinstance(c, float) else f"{str(c):>14}" for c in cells))
+    print(f"table: {Path(args.out) / 'sweep.csv'} (units: " +
+          ", ".join(f"{k} {u}" for k, u in COLUMNS.items() if u != "-") + ")")
     return 0

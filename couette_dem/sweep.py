@@ -1,0 +1,205 @@
+"""Batch sweeps over the driving velocity omega0 and the spring constant kappa.
+
+A sweep expands one base scene into a grid of scenes (one per (omega0, kappa) pair), validates
+every one of them before any engine starts, runs each in its own run folder
+``OUT/w<omega0>_k<kappa>/``, analyses each trace (:mod:`couette_dem.analysis`), and collects
+one row per point into ``OUT/sweep.json`` and ``OUT/sweep.csv``: the quantities of Fig. 2 of
+Dalton et al. (mean torque, rigidity f0, skewness against omega0, one curve per spring).
+
+Points run concurrently, ``jobs`` at a time, in local worker processes or, given a Dask
+scheduler address, on a Dask cluster (``pip install 'couette_dem[sweep]'``). A point whose
+run folder already holds a finished trace is not run again with ``resume``; a killed point is
+resumed from its restart files.
+"""
+
+import copy
+import csv
+import json
+import math
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from . import config
+from .errors import ConfigError, CouetteError, OutputExistsError
+
+SWEEP_JSON = "sweep.json"
+SWEEP_CSV = "sweep.csv"
+
+#: columns of sweep.csv (and keys of each row of sweep.json), with units
+COLUMNS = {
+    "point": "-", "omega": "rad/s", "spring_constant": "N m/rad", "n_samples": "-",
+    "mean_torque": "N m", "std_torque": "N m", "skewness": "-", "lognormal_sigma": "-",
+    "lognormal_f0": "N m", "lognormal_fbar": "N m", "preferred": "-", "n_slips": "-",
+    "static_torque_mean": "N m", "dynamic_torque_mean": "N m", "wall_time_s": "s",
+}
+
+
+def point_name(omega, kappa):
+    """Folder name of a sweep point, e.g. 'w0.1_k5'."""
+    return f"w{omega:g}_k{kappa:g}"
+
+
+def expand(base, omegas, spring_constants):
+    """Scenes of the grid, as a list of (name, scene dict, Scene), all validated.
+
+    Parameters
+    ----------
+    base : dict
+        The base scene as read from TOML.
+    omegas : sequence of float
+        Motor angular velocities omega0 (rad/s).
+    spring_constants : sequence of float
+        Spring constants kappa (N m/rad).
+
+    Raises
+    ------
+    ConfigError
+        Naming the point and the field, for the first invalid point.
+    """
+    if not omegas or not spring_constants:
+        raise ConfigError("--omega / --spring-constant", (list(omegas), list(spring_constants)),
+                          "need at least one value each")
+    points = []
+    for omega in omegas:
+        for kappa in spring_constants:
+            data = copy.deepcopy(base)
+            data.setdefault("drive", {}).update({"omega": float(omega), "spring_constant": float(kappa)})
+            name = point_name(omega, kappa)
+            try:
+                scene = config.scene_from_dict(data, source=name)
+            except ConfigError as err:
+                raise ConfigError(f"sweep point {name}: {err.field}", err.value, err.allowed) from err
+            points.append((name, data, scene))
+    names = [p[0] for p in points]
+    if len(set(names)) != len(names):
+        raise ConfigError("--omega / --spring-constant", names, "values must be distinct")
+    return points
+
+
+def _run_point(folder, text, ranks, resume, bootstrap, seed):
+    """Run and analyse one point (in a worker process); returns its row."""
+    from . import analysis, readers, storage
+    from .deck import RESTART_DIR
+    from .simulation import run_scene
+
+    folder = Path(folder)
+    scene = config.scene_from_dict(tomllib.loads(text), source=folder.name)
+    done = (folder / "trace.h5").is_file()
+    if not (resume and done):
+        # resume a killed point from its restart files; one killed before measuring starts afresh
+        restartable = resume and bool(readers.restart_files(folder / RESTART_DIR))
+        outcome = run_scene(scene, folder, scene_text=text, ranks=ranks, resume=restartable,
+                            force=not restartable, progress=False, plot=True)
+        wall = outcome.wall_time
+    else:
+        wall = json.loads((folder / "provenance.json").read_text()).get("wall_time_s", math.nan)
+    result = analysis.analyze_trace(storage.read_trace(folder), bootstrap=bootstrap, seed=seed)
+    (folder / "analysis.json").write_text(json.dumps(analysis.to_json(result), indent=2) + "\n")
+    return _row(folder.name, scene, result, wall)
+
+
+def _row(name, scene, result, wall):
+    def get(d, *keys):
+        for k in keys:
+            if not isinstance(d, dict) or d.get(k) is None:
+                return None
+            d = d[k]
+        return d
+
+    return {
+        "point": name,
+        "omega": scene.drive.omega,
+        "spring_constant": scene.drive.spring_constant,
+        "n_samples": get(result, "n_samples"),
+        "mean_torque": get(result, "reaction_torque", "mean"),
+        "std_torque": get(result, "reaction_torque", "std"),
+        "skewness": get(result, "reaction_torque", "skewness"),
+        "lognormal_sigma": get(result, "lognormal", "sigma"),
+        "lognormal_f0": get(result, "lognormal", "f0"),
+        "lognormal_fbar": get(result, "lognormal", "fbar"),
+        "preferred": get(result, "preferred"),
+        "n_slips": get(result, "n_slips"),
+        "static_torque_mean": get(result, "static_torque", "mean"),
+        "dynamic_torque_mean": get(result, "dynamic_torque", "mean"),
+        "wall_time_s": wall,
+    }
+
+
+def run_sweep(base, omegas, spring_constants, out, *, jobs=1, ranks=1, force=False, resume=False,
+              scheduler=None, bootstrap=200, seed=0, plot=True):
+    """Run a sweep; returns the list of rows (one per point, grid order).
+
+    Parameters
+    ----------
+    base : dict
+        Base scene (TOML dict); its ``drive.omega`` and ``drive.spring_constant`` are replaced.
+    omegas, spring_constants : sequence of float
+        The grid (rad/s, N m/rad).
+    out : str or Path
+        Sweep folder.
+    jobs : int
+        Points run at once (each on ``ranks`` MPI ranks).
+    ranks : int
+        MPI ranks per point.
+    force, resume : bool
+        Replace an existing sweep folder / continue one (finished points are kept).
+    scheduler : str, optional
+        Address of a Dask scheduler; runs the points there instead of in local processes.
+    bootstrap, seed : int
+        Passed to the analysis of each point.
+    plot : bool
+        Write ``sweep.png`` (Fig. 2 of the paper: mean torque, f0, skewness against omega0).
+    """
+    out = Path(out)
+    for name, value in (("--jobs", jobs), ("--np", ranks)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise ConfigError(name, value, "must be an integer >= 1")
+    points = expand(base, omegas, spring_constants)
+    if out.exists() and any(out.iterdir()) and not resume:
+        if not force:
+            raise OutputExistsError(f"--out {out} exists and is not empty: give --force to replace it, "
+                                    "--resume to continue it, or another folder; nothing was changed")
+        if not (out / SWEEP_JSON).is_file() and not (out / "sweep_scene.toml").is_file():
+            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem sweep folder: "
+                                    "refusing to delete it even with --force; nothing was changed")
+        import shutil
+
+        shutil.rmtree(out)
+    from .runner import EngineProfile
+
+    EngineProfile().resolve(ranks)  # the engine is there before anything is written
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sweep_scene.toml").write_text(config.dumps_toml(base))
+    tasks = [(str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed)
+             for name, data, _ in points]
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError as err:
+            raise CouetteError("a Dask scheduler was given but dask.distributed is not installed: "
+                               "pip install 'couette_dem[sweep]'") from err
+        with Client(scheduler) as client:
+            futures = [client.submit(_run_point, *t, pure=False) for t in tasks]
+            rows = client.gather(futures)
+    elif jobs == 1:
+        rows = [_run_point(*t) for t in tasks]
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            rows = list(pool.map(_run_point, *zip(*tasks)))
+    write_table(rows, out)
+    if plot:
+        from . import reports
+
+        reports.plot_sweep(rows, out / "sweep.png")
+    return rows
+
+
+def write_table(rows, out):
+    """Write sweep.json (rows and units) and sweep.csv."""
+    out = Path(out)
+    (out / SWEEP_JSON).write_text(json.dumps({"units": COLUMNS, "points": rows}, indent=2, default=float) + "\n")
+    with open(out / SWEEP_CSV, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(COLUMNS))
+        writer.writeheader()
+        writer.writerows(rows)
