@@ -1,5 +1,11 @@
-"""Figures of the analysis (PNG, matplotlib's Agg backend: no display needed)."""
+"""Figures of the analysis (PNG, matplotlib's Agg backend: no display needed).
 
+Matplotlib is not thread-safe (pyplot's state, the mathtext parser): every figure function
+holds one lock while it draws, so runs analysed in threads (a Dask worker's) can plot at once.
+"""
+
+import functools
+import threading
 from pathlib import Path
 
 import matplotlib
@@ -8,6 +14,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
 import numpy as np  # noqa: E402
 from scipy import stats as sps  # noqa: E402
+
+_LOCK = threading.Lock()
+
+
+def _serialised(func):
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with _LOCK:
+            return func(*args, **kwargs)
+
+    return wrapper
 
 
 def _pdfs(grid, fits):
@@ -27,6 +44,7 @@ def _pdfs(grid, fits):
     return out
 
 
+@_serialised
 def plot_torque_distribution(values, fits, path, *, title=None, log_inset=True):
     """Histogram (density) of torque magnitudes with the fitted log-normal and Gaussian pdfs.
 
@@ -87,6 +105,7 @@ def plot_torque_distribution(values, fits, path, *, title=None, log_inset=True):
     return path
 
 
+@_serialised
 def plot_trace(trace, path, *, title=None):
     """Four stacked panels of a run's trace against time: plate angle and motor angle, spring
     deflection, torques (spring and summed contact), plate height.
@@ -129,6 +148,7 @@ def plot_trace(trace, path, *, title=None):
     return path
 
 
+@_serialised
 def plot_sweep(rows, path, *, title=None):
     """Fig. 2 of Dalton et al. for a sweep: mean |f_r| (with its standard deviation), the
     rigidity f0 of the log-normal fit and the skewness, against omega0, one curve per kappa.

@@ -94,3 +94,18 @@ def test_sweep_cli_errors(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "drive.spring_constant" in err and "-1.0" in err and "> 0" in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.engine
+def test_dask_scheduler_gives_the_same_traces(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        rows = run_sweep(BASE, OMEGAS[:1], KAPPAS, tmp_path / "d", scheduler=cluster.scheduler_address,
+                         bootstrap=0, plot=False)
+    run_sweep(BASE, OMEGAS[:1], KAPPAS, tmp_path / "l", bootstrap=0, plot=False)
+    assert [r["point"] for r in rows] == [point_name(OMEGAS[0], k) for k in KAPPAS]
+    for row in rows:
+        a = storage.read_trace(tmp_path / "d" / row["point"])["deflection"]
+        b = storage.read_trace(tmp_path / "l" / row["point"])["deflection"]
+        assert np.array_equal(a, b)
