@@ -21,6 +21,7 @@ run folder or empty) or ``resume``.
 import hashlib
 import json
 import math
+import os
 import platform
 import shutil
 import socket
@@ -60,15 +61,30 @@ def scene_hash(text):
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _is_run_folder(path):
-    return (path / PROVENANCE).is_file() or (path / SCENE_COPY).is_file()
+#: files that mark a folder as a couette_dem run folder
+RUN_MARKERS = (PROVENANCE, SCENE_COPY)
 
 
-def check_output_folder(out, *, force, resume):
-    """Refuse an output folder that would lose data; nothing is changed here."""
+def _is_ours(path, markers):
+    return any((path / m).is_file() for m in markers)
+
+
+def check_output_folder(out, *, force, resume, markers=RUN_MARKERS, kind="run"):
+    """Refuse an output folder that would lose data; nothing is changed here.
+
+    Parameters
+    ----------
+    out : str or Path
+    force, resume : bool
+        As the command line's ``--force`` / ``--resume``.
+    markers : sequence of str
+        Files whose presence marks the folder as ours (only such a folder is replaced by force).
+    kind : str
+        What the folder is, for the messages ('run', 'sweep').
+    """
     out = Path(out)
     if resume:
-        if not _is_run_folder(out):
+        if not _is_ours(out, markers):
             raise ConfigError("--out", str(out), "with --resume, must be the folder of an earlier run "
                               f"(holding {PROVENANCE})")
         return
@@ -78,8 +94,8 @@ def check_output_folder(out, *, force, resume):
         if not force:
             raise OutputExistsError(f"--out {out} exists and is not empty: give --force to replace it, "
                                     "--resume to continue it, or another folder; nothing was changed")
-        if not _is_run_folder(out):
-            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem run folder: "
+        if not _is_ours(out, markers):
+            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem {kind} folder: "
                                     "refusing to delete it even with --force; nothing was changed")
 
 
@@ -144,7 +160,7 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
         "engine_version": profile.version(),
         "host": socket.gethostname(),
         "platform": platform.platform(),
-        "cpu_count": __import__("os").cpu_count(),
+        "cpu_count": os.cpu_count(),
         "python": sys.version.split()[0],
         "ranks": ranks,
         "derived": summary,

@@ -16,15 +16,19 @@ import copy
 import csv
 import json
 import math
+import shutil
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from . import config
-from .errors import ConfigError, CouetteError, OutputExistsError
+from .errors import ConfigError, CouetteError
+from .runner import EngineProfile
+from .simulation import check_output_folder, run_scene
 
 SWEEP_JSON = "sweep.json"
 SWEEP_CSV = "sweep.csv"
+SWEEP_SCENE = "sweep_scene.toml"
 
 #: columns of sweep.csv (and keys of each row of sweep.json), with units
 COLUMNS = {
@@ -81,7 +85,6 @@ def _run_point(folder, text, ranks, resume, bootstrap, seed):
     """Run and analyse one point (in a worker process); returns its row."""
     from . import analysis, readers, storage
     from .deck import RESTART_DIR
-    from .simulation import run_scene
 
     folder = Path(folder)
     scene = config.scene_from_dict(tomllib.loads(text), source=folder.name)
@@ -156,21 +159,13 @@ def run_sweep(base, omegas, spring_constants, out, *, jobs=1, ranks=1, force=Fal
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             raise ConfigError(name, value, "must be an integer >= 1")
     points = expand(base, omegas, spring_constants)
-    if out.exists() and any(out.iterdir()) and not resume:
-        if not force:
-            raise OutputExistsError(f"--out {out} exists and is not empty: give --force to replace it, "
-                                    "--resume to continue it, or another folder; nothing was changed")
-        if not (out / SWEEP_JSON).is_file() and not (out / "sweep_scene.toml").is_file():
-            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem sweep folder: "
-                                    "refusing to delete it even with --force; nothing was changed")
-        import shutil
-
+    if not resume:  # a resumed sweep may also start in a new folder
+        check_output_folder(out, force=force, resume=False, markers=(SWEEP_JSON, SWEEP_SCENE), kind="sweep")
+    EngineProfile().resolve(ranks)  # the engine is there before anything is written or removed
+    if not resume and out.is_dir() and any(out.iterdir()):
         shutil.rmtree(out)
-    from .runner import EngineProfile
-
-    EngineProfile().resolve(ranks)  # the engine is there before anything is written
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep_scene.toml").write_text(config.dumps_toml(base))
+    (out / SWEEP_SCENE).write_text(config.dumps_toml(base))
     tasks = [(str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed)
              for name, data, _ in points]
     if scheduler:
