@@ -79,6 +79,11 @@ def read_trace_text(path, *, columns, timestep, start_step, upto_step=None):
     return out
 
 
+def is_error_line(line):
+    """True if one line of screen output is an engine ERROR line."""
+    return _ERROR.match(line.strip()) is not None
+
+
 def engine_error(text):
     """The engine's first ERROR message in ``text`` (screen output), or None."""
     for line in text.splitlines():

@@ -8,6 +8,19 @@ engine failure into :class:`~couette_dem.errors.EngineError` quoting the offendi
 
 The engine's stdout is line-buffered with ``stdbuf -oL``: through a pipe, the engine's
 "ERROR ..." line is otherwise lost when MPI_Abort kills it before its buffer is flushed.
+
+Three guards keep a run from waiting forever on an engine that has finished its work:
+
+- a serial engine runs as an *isolated* Open MPI singleton (``OMPI_MCA_ess_singleton_isolated=1``):
+  otherwise ``MPI_Init`` forks a supporting ``orted`` daemon that inherits the output pipe, and a
+  daemon that outlives the engine keeps that pipe open;
+- once the engine process has exited, its output is read for at most :data:`DRAIN_GRACE` seconds
+  more, then the process group is killed;
+- after an ``ERROR`` line the engine gets :data:`ERROR_GRACE` seconds to exit (an error raised on
+  one MPI rank only can leave the other ranks blocked in a collective call), then it is killed and
+  the error reported as usual.
+
+The engine never reads this process's standard input (it gets ``/dev/null``).
 """
 
 import os
@@ -22,6 +35,11 @@ from pathlib import Path
 
 from . import readers
 from .errors import EngineError, EngineNotFoundError, EngineTimeoutError
+
+#: Seconds the engine's output is still read after the engine process has exited.
+DRAIN_GRACE = 5.0
+#: Seconds an engine that has printed an ERROR line gets to exit before it is killed.
+ERROR_GRACE = 20.0
 
 
 @dataclass
@@ -68,20 +86,23 @@ class EngineProfile:
             return [launcher, "-np", str(ranks), "--oversubscribe"] + engine
         return engine
 
-    def environment(self):
+    def environment(self, ranks=1):
+        """The engine's environment: this process's, plus the Open MPI settings it needs."""
         env = dict(os.environ)
         if hasattr(os, "geteuid") and os.geteuid() == 0:
             env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
             env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        if ranks <= 1:
+            env.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
         env.update(self.extra_env)
         return env
 
     def version(self):
         """The engine's version string, from ``liggghts -h``."""
         exe, _ = self.resolve(1)
-        out = subprocess.run([exe, "-h"], capture_output=True, text=True, timeout=60,
-                             env=self.environment()).stdout
+        out = subprocess.run([exe, "-h"], stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                             timeout=60, env=self.environment()).stdout
         return readers.engine_version(out) or "unknown"
 
 
@@ -155,8 +176,9 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
     deck_path = Path(deck) if Path(deck).is_absolute() else cwd / deck
     lines_q = queue.Queue()
     start = time.monotonic()
-    proc = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=profile.environment(), start_new_session=True, bufsize=1)
+    proc = subprocess.Popen(argv, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=profile.environment(ranks),
+                            start_new_session=True, bufsize=1)
 
     def pump():
         for line in proc.stdout:
@@ -168,21 +190,33 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
     bar = _Progress(total_steps, first_step, timestep, desc, progress)
     out_lines = []
     timed_out = False
+    exited_at = error_at = None  # when the engine exited / printed an ERROR line (monotonic s)
+    end_of_output = False
     try:
         with open(cwd / screen_file, "a") as screen:
             while True:
-                remaining = None if timeout is None else timeout - (time.monotonic() - start)
+                now = time.monotonic()
+                remaining = None if timeout is None else timeout - (now - start)
                 if remaining is not None and remaining <= 0:
                     timed_out = True
                     break
+                if exited_at is None and proc.poll() is not None:
+                    exited_at = now
+                if exited_at is not None and now - exited_at > DRAIN_GRACE:
+                    break  # the engine is gone; something it started still holds the pipe open
+                if error_at is not None and now - error_at > ERROR_GRACE:
+                    break  # the engine reported an error but does not exit
                 try:
                     line = lines_q.get(timeout=0.5 if remaining is None else min(0.5, remaining))
                 except queue.Empty:
                     continue
                 if line is None:
+                    end_of_output = True
                     break
                 screen.write(line)
                 out_lines.append(line)
+                if error_at is None and readers.is_error_line(line):
+                    error_at = time.monotonic()
                 p = readers.progress(line)
                 if p:
                     bar.update(*p)
@@ -191,8 +225,8 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
         raise
     finally:
         bar.close()
-    if timed_out:
-        _kill(proc)
+    if not end_of_output:
+        _kill(proc)  # timed out, or the engine or a helper it started did not let go
     rc = proc.wait()
     wall = time.monotonic() - start
     output = "".join(out_lines)

@@ -168,7 +168,7 @@ def test_engine_error_quotes_deck_line(tmp_path):
     bad = tmp_path / "in.bad"
     bad.write_text("units si\natom_style granular\nfix broken all no_such_style 1 2 3\n")
     with pytest.raises(EngineError) as info:
-        launch(EngineProfile(), bad.name, tmp_path, progress=False)
+        launch(EngineProfile(), bad.name, tmp_path, progress=False, timeout=120)
     err = info.value
     assert err.deck_line is not None and "no_such_style" in err.deck_line
     assert err.engine_message  # the engine's own message survives the pipe
