@@ -213,7 +213,8 @@ def _fit_rows(x):
     f0 = xmin - gap * scale
     median = scale * gap * np.exp(gbar)  # exp(mu), mu = ln(s d) + mean(log1p(r / d))
     loglik = ll_best - n * np.log(scale)
-    return {"sigma": sigma, "f0": f0, "fbar": f0 + median, "loglik": loglik}
+    limit = found & (best == ng - 1)  # the profile rose all the way to the Gaussian end
+    return {"sigma": sigma, "f0": f0, "fbar": f0 + median, "loglik": loglik, "gaussian_limit": limit}
 
 
 def _information(loglik, k, n):
@@ -302,8 +303,10 @@ def fit_shifted_lognormal(x, *, bootstrap=0, confidence=0.95, seed=None, block=N
         ``sigma`` (shape, dimensionless), ``f0`` (threshold, unit of x), ``fbar`` (f0 + median
         of f - f0, unit of x; ``ln(fbar - f0)`` is the mean of ``ln(f - f0)``), ``skewness`` of
         the fitted law, ``loglik``, ``aic``, ``bic`` (k = 3), ``ks_pvalue``, ``ad_statistic``
-        and ``ci``: {"sigma", "f0", "fbar", "skewness"} -> [low, high] (empty when
-        ``bootstrap == 0``).
+        ``gaussian_limit`` (True when the likelihood grows all the way to sigma -> 0, f0 -> -inf:
+        the sample is fitted best by the Gaussian limit of eq. 2, and sigma ~ 1e-6 with a huge
+        negative f0 is only the parametrisation of that limit) and ``ci``: {"sigma", "f0",
+        "fbar", "skewness"} -> [low, high] (empty when ``bootstrap == 0``).
 
     Raises
     ------
@@ -313,7 +316,9 @@ def fit_shifted_lognormal(x, *, bootstrap=0, confidence=0.95, seed=None, block=N
     arr = _as_samples(x)
     if not 0.0 < confidence < 1.0:
         raise InputDataError(f"confidence = {confidence!r} is invalid: must lie in (0, 1)")
-    fit = {k: float(v[0]) for k, v in _fit_rows(arr[None, :]).items()}
+    rows = _fit_rows(arr[None, :])
+    limit = bool(rows.pop("gaussian_limit")[0])
+    fit = {k: float(v[0]) for k, v in rows.items()}
     n = arr.size
     aic, bic = _information(fit["loglik"], 3, n)
     dist = stats.lognorm(fit["sigma"], loc=fit["f0"], scale=fit["fbar"] - fit["f0"])
@@ -327,6 +332,7 @@ def fit_shifted_lognormal(x, *, bootstrap=0, confidence=0.95, seed=None, block=N
         "bic": float(bic),
         "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
         "ad_statistic": _anderson_darling(arr, dist),
+        "gaussian_limit": limit,
         "ci": {},
     }
     if bootstrap:

@@ -64,6 +64,19 @@ def test_gaussian_limit_is_smooth():
     assert gauss["std"] == pytest.approx(np.std(x))
 
 
+def test_gaussian_limit_is_flagged():
+    """A left-skewed sample has no interior maximum: the fit says it sits at the Gaussian limit."""
+    rng = np.random.default_rng(4)
+    left = 2.0 - np.exp(rng.normal(-1.0, 0.3, 2000))  # skewness < 0: eq. 2 cannot bend that way
+    fit = stats.fit_shifted_lognormal(left)
+    assert fit["gaussian_limit"] is True
+    assert fit["sigma"] < 1e-4 and fit["f0"] < left.min() - 1e3 * left.std()
+    right = 0.5 + np.exp(rng.normal(-1.0, 0.5, 2000))
+    fit = stats.fit_shifted_lognormal(right)
+    assert fit["gaussian_limit"] is False
+    assert fit["sigma"] == pytest.approx(0.5, abs=0.05)
+
+
 def test_bootstrap_coverage():
     """95 % percentile intervals cover the truth in >= ~90 % of 200 synthetic replications.
 

@@ -169,6 +169,8 @@ def _dist_rows(prefix, d):
             extra = f"   CI {_fmt(ci[key])}" if key in ci else ""
             rows.append((f"{prefix} log-normal {key}", _fmt(logn[key]) + extra))
         rows.append((f"{prefix} log-normal KS p / AD / BIC", _gof(logn)))
+        if logn.get("gaussian_limit"):
+            rows.append((f"{prefix} log-normal note", "Gaussian limit (sigma -> 0, f0 -> -inf)"))
     if gauss:
         rows.append((f"{prefix} Gaussian mean / std",
                      f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
