@@ -184,6 +184,24 @@ def test_fit_load_tail_recovers_parameters():
         assert fit["s0"] == pytest.approx(0.5, rel=0.05)
 
 
+def test_fit_load_tail_leaves_out_loads_at_the_mean():
+    """Fibers that never received a transfer carry the mean load to round-off: not a tail."""
+    rng = np.random.default_rng(5)
+    at_mean = 1.0 + rng.normal(0.0, 1e-15, 500_000)  # last-digit scatter of S / n
+    tail = 1.0 + rng.exponential(1 / 3.0, 20_000)
+    fit = fit_load_tail(np.concatenate([at_mean, tail]))
+    assert fit["n"] == 20_000 and fit["n_at_threshold"] == 500_000
+    assert fit["rate"] == pytest.approx(3.0, rel=0.03)
+    assert abs(fit["beta"] - 1) < 4 * fit["beta_stderr"] and not fit["beta_at_bound"]
+
+
+def test_fit_load_tail_flags_a_fit_on_its_bound():
+    rng = np.random.default_rng(6)
+    s = 1.0 + np.exp(rng.normal(-6.0, 3.0, 50_000))  # log-normal excess: far fatter than any beta
+    fit = fit_load_tail(s)
+    assert fit["beta_at_bound"] and np.isnan(fit["beta_stderr"])
+
+
 def test_fit_burst_exponent_recovers_exponent():
     rng = np.random.default_rng(1)
     d = np.arange(1, 5001)

@@ -12,6 +12,12 @@ by maximum likelihood with
   ``rate = 1 / s0``, so the two fits are nested and ``beta`` says how far from exponential
   the tail is (``beta < 1`` fatter, ``beta > 1`` thinner).
 
+Loads equal to the threshold to round-off (relative :data:`TIE_TOLERANCE`) are not in the tail:
+with narrow thresholds most fibers of a random-sharing bundle never receive a transfer and carry
+exactly the mean load, and their last-digit scatter would otherwise make a spike at ``s = t``.
+``beta`` is searched in [:data:`BETA_BOUNDS`]; a fit that ends on a bound (``beta_at_bound``)
+means the tail is not of either form, and its ``beta_stderr`` is NaN.
+
 Burst exponent
 --------------
 A discrete power law ``D(d) ~ d**(-a)`` on ``dmin <= d <= dmax`` fitted by maximum
@@ -25,6 +31,12 @@ import numpy as np
 from scipy import optimize, special, stats
 
 from ..errors import InputDataError
+
+
+#: relative distance from the threshold under which a load counts as equal to it
+TIE_TOLERANCE = 1e-9
+#: range searched for the stretched exponent beta
+BETA_BOUNDS = (0.05, 20.0)
 
 
 def _log_norm_stretched(s0, beta, t):
@@ -54,11 +66,14 @@ def fit_load_tail(loads, threshold=1.0):
         ``n`` (loads in the tail), ``threshold``, ``rate`` (exponential rate, in units of
         1/mean), ``rate_stderr``, ``ks_pvalue`` (of the exponential on ``s - t``),
         ``beta`` and ``s0`` (stretched exponential), ``beta_stderr``, ``loglik_exponential``,
-        ``loglik_stretched``.
+        ``loglik_stretched``, ``beta_at_bound`` (the fit ended on a bound of
+        :data:`BETA_BOUNDS`), ``n_at_threshold`` (loads equal to the threshold, left out).
     """
     s = np.asarray(loads, dtype=float)
     s = s[np.isfinite(s)]
-    tail = s[s > threshold]
+    cut = threshold + TIE_TOLERANCE * max(abs(threshold), 1.0)
+    tail = s[s > cut]
+    ties = int(np.count_nonzero(np.abs(s - threshold) <= cut - threshold))
     n = tail.size
     if n < 10:
         raise InputDataError(f"load tail fit: {n} loads above {threshold:g}, need at least 10")
@@ -69,7 +84,7 @@ def fit_load_tail(loads, threshold=1.0):
 
     def nll(theta):
         s0, beta = math.exp(theta[0]), math.exp(theta[1])
-        if not 0.05 < beta < 20:
+        if not BETA_BOUNDS[0] < beta < BETA_BOUNDS[1]:
             return 1e300
         return float(np.sum((tail / s0) ** beta)) + n * _log_norm_stretched(s0, beta, threshold)
 
@@ -88,7 +103,8 @@ def fit_load_tail(loads, threshold=1.0):
         var = np.linalg.inv(hess)[1, 1]
     except np.linalg.LinAlgError:
         var = math.nan
-    beta_se = beta * math.sqrt(var) if var > 0 else math.nan
+    at_bound = not BETA_BOUNDS[0] * 1.01 < beta < BETA_BOUNDS[1] / 1.01
+    beta_se = beta * math.sqrt(var) if var > 0 and not at_bound else math.nan
     return {
         "n": int(n),
         "threshold": float(threshold),
@@ -100,6 +116,8 @@ def fit_load_tail(loads, threshold=1.0):
         "beta_stderr": beta_se,
         "loglik_exponential": ll_exp,
         "loglik_stretched": -float(res.fun),
+        "beta_at_bound": bool(at_bound),
+        "n_at_threshold": ties,
     }
 
 
