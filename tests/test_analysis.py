@@ -63,6 +63,8 @@ def stick_slip():
 
 def test_stick_slip_levels_and_count(stick_slip):
     res, exact = stick_slip
+    print(f"\nslips {res['n_slips']} of 12; f_s {res['static_torque']['mean']:.5f} against {F_S}; "
+          f"kinetic {res['dynamic_torque']['mean']:.5f} against {F_K}")
     assert res["n_slips"] == 12
     assert res["static_torque"]["n"] == 12
     assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
@@ -176,6 +178,7 @@ def test_friction_law_refit():
     v = 10 ** rng.uniform(-3, 0.5, 400)
     f_d = analysis.friction_law(v, **truth) + rng.normal(0, 0.003, v.size)
     fit = analysis.fit_friction_law(v, f_d)
+    print("\neq. 3 refit: " + ", ".join(f"{k} {fit[k]:.5f} {fit['ci'][k]}" for k in truth))
     for key, value in truth.items():
         lo, hi = fit["ci"][key]
         assert lo <= value <= hi, (key, fit)

@@ -57,6 +57,8 @@ def test_els_against_daniels_and_smith(spec):
     s = run_bundles(n, m, spec, "equal", seed=12, keep_loads=0).strength
     assert abs(s.mean() - smith_mean(a, n)) < 3 * s.std(ddof=1) / np.sqrt(m)
     std_pred = a["std_sqrt_n"] / np.sqrt(n)
+    print(f"\n{spec}, N = 1e5: mean - Smith = {(s.mean() - smith_mean(a, n)) / (s.std(ddof=1) / np.sqrt(m)):+.2f} "
+          f"standard errors; std / Daniels = {s.std(ddof=1) / std_pred:.3f} +- {1 / np.sqrt(2 * (m - 1)):.3f}")
     assert abs(s.std(ddof=1) / std_pred - 1) < 3 / np.sqrt(2 * (m - 1))
 
 
@@ -102,6 +104,7 @@ def test_els_bursts_follow_five_halves(spec):
     x = parse_thresholds(spec).draw(3, 0, 4, 500_000)
     _, _, hist = els_cascade(x)
     fit = fit_burst_exponent(hist, 10, 1000)
+    print(f"\n{spec}: burst exponent {fit['exponent']:.3f} +- {fit['stderr']:.3f} over {fit['n']} bursts")
     assert fit["n"] > 5000
     assert abs(fit["exponent"] - 2.5) < 0.1
 
@@ -128,6 +131,7 @@ def test_rfbm_kernel_equals_plain_python(spec):
 @pytest.mark.parametrize("spec", ["weibull:shape=1.5", "exponential", "gumbel:loc=1,scale=1", "lognormal:sigma=0.5"])
 def test_rfbm_conserves_load_through_every_cascade(spec):
     res = run_bundles(100, 3000, spec, "random", seed=4, check=True)
+    print(f"\n{spec}: largest relative load error through any cascade {res.conservation_error:.2g}")
     # round-off: ~1e-16 per operation, a few hundred operations on the loads of a bundle; a lost
     # share (q != 1 - p, a dropped survivor) would show as an error of order 1e-2
     assert res.conservation_error < 1e-11

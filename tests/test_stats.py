@@ -22,6 +22,7 @@ def test_recovers_parameters(sigma):
     n = 5000
     x = lognormal_samples(n, sigma=sigma, seed=1)
     fit = stats.fit_shifted_lognormal(x)
+    print(f"\nsigma {sigma}: fitted sigma {fit['sigma']:.4f}, f0 {fit['f0']:.4f}, fbar {fit['fbar']:.4f}")
     # tolerances: ~4 asymptotic standard errors of the 3-parameter MLE at this n
     assert fit["sigma"] == pytest.approx(sigma, rel=0.08)
     assert fit["fbar"] == pytest.approx(TRUTH["fbar"], abs=0.04 * (TRUTH["fbar"] - TRUTH["f0"]))
@@ -94,6 +95,7 @@ def test_bootstrap_coverage():
             lo, hi = fit["ci"][key]
             covered[key] += lo <= value <= hi
     rates = {k: v / reps for k, v in covered.items()}
+    print(f"\n95 % bootstrap coverage over {reps} replications: {rates}")
     # binomial noise of a 95 % rate over 200 trials is 1.5 %: 0.88 allows ~4 sd of noise
     for key, rate in rates.items():
         assert rate >= 0.88, rates
