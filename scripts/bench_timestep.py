@@ -1,6 +1,6 @@
 """Time step against error: the cost and the accuracy of a run, fraction by fraction, in one run.
 
-    python scripts/bench_timestep.py [SCENE.toml] [--fractions 0.05 0.1 0.2 0.3] [--seeds 1 2]
+    python scripts/bench_timestep.py [SCENE.toml] [--fractions 0.05 0.1 0.2 0.3] [--seeds 1 2 3]
                                      [--measure-time 0.5] [--spinup-time 0.3]
 
 Runs the scene (default: scripts/demo.toml, shortened) at each time step, given as a fraction of
@@ -62,7 +62,7 @@ def main(argv=None):
     parser.add_argument("scene", nargs="?", default=str(HERE / "demo.toml"))
     parser.add_argument("--fractions", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.3],
                         help="time steps, in Rayleigh times (finest first is the reference)")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--measure-time", type=float, default=0.5, help="s measured per run")
     parser.add_argument("--spinup-time", type=float, default=0.3, help="s of spin-up per run")
     args = parser.parse_args(argv)
@@ -89,7 +89,8 @@ def main(argv=None):
                 r = measure(scenes[frac, seed], Path(tmp) / f"f{frac:g}_s{seed}")
                 r["dt"] = derived.timestep(scenes[frac, seed])
                 results[frac, seed] = r
-                print(f"  ran fraction {frac:g}, seed {seed}: {r['wall']:.1f} s", file=sys.stderr)
+                print(f"  ran fraction {frac:g}, seed {seed}: {r['wall']:.1f} s, mean torque "
+                      f"{r['torque']:.6f} +- {r['torque_se']:.2g} N m", file=sys.stderr)
     ref = fractions[0]
     ref_wall = statistics.median(results[ref, s]["wall"] for s in args.seeds)
     print(f"{'fraction':>8} {'dt (s)':>10} {'wall s':>8} {'cost':>6} {'torque N m':>11} {'+-':>9} "
