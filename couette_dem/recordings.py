@@ -5,7 +5,8 @@ the file, the column and the line (1-based, as an editor shows it) at fault. Fil
 ``.gz`` are decompressed transparently.
 
 Recording format (CSV with a header line; ``,`` ``;`` tab or blanks as separators; lines
-starting with ``#`` are comments)::
+starting with ``#`` are comments, except that a commented line of column names right above the
+first data line is the header, as ``numpy.savetxt`` writes it)::
 
     time,theta,deflection
     0.000,0.000000,0.000000
@@ -31,6 +32,11 @@ REQUIRED_COLUMNS = ("time", "theta")
 
 def _lines(path):
     """Non-blank, non-comment lines of a text file as (line number, text) pairs."""
+    return [(n, t) for n, t in _all_lines(path) if not t.startswith("#")]
+
+
+def _all_lines(path):
+    """Non-blank lines of a text file, comments included, as (line number, stripped text)."""
     path = Path(path)
     if not path.is_file():
         raise InputDataError(f"{path}: no such file")
@@ -43,9 +49,24 @@ def _lines(path):
     out = []
     for number, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
-        if stripped and not stripped.startswith("#"):
+        if stripped:
             out.append((number, stripped))
     return out
+
+
+def _commented_header(path, first_data_line):
+    """Column names from a comment line right above the first data line, or None.
+
+    ``numpy.savetxt(..., header="time,theta")`` writes its header as ``# time,theta``.
+    """
+    above = [t for n, t in _all_lines(path) if n < first_data_line]
+    if not above or not above[-1].startswith("#"):
+        return None
+    text = above[-1].lstrip("#").strip()
+    cells = _split(text, _delimiter(text))
+    if not cells or any(_is_number(c) for c in cells):
+        return None
+    return text
 
 
 def _delimiter(line):
@@ -128,6 +149,11 @@ def read_recording(path):
             f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})"
         )
     header_line, header = lines[0]
+    rows = lines[1:]
+    if all(_is_number(c) for c in _split(header, _delimiter(header))):
+        commented = _commented_header(path, header_line)
+        if commented is not None:
+            header, rows = commented, lines
     sep = _delimiter(header)
     names = [_column_name(c) for c in _split(header, sep)]
     if all(_is_number(c) for c in _split(header, sep)):
@@ -144,7 +170,6 @@ def read_recording(path):
     dup = sorted({c for c in names if names.count(c) > 1})
     if dup:
         raise InputDataError(f"{path}: column {dup[0]!r} appears more than once in the header")
-    rows = lines[1:]
     if not rows:
         raise InputDataError(f"{path}: header only, no data lines")
     table = _parse_table(path, rows, sep, names)
@@ -191,8 +216,11 @@ def read_values(path, column=None):
     sep = _delimiter(lines[0][1])
     first = _split(lines[0][1], sep)
     has_header = not all(_is_number(c) for c in first)
-    names = [_column_name(c) for c in first] if has_header else [str(j) for j in range(len(first))]
     rows = lines[1:] if has_header else lines
+    commented = None if has_header else _commented_header(path, lines[0][0])
+    if commented is not None and len(_split(commented, _delimiter(commented))) == len(first):
+        first, has_header = _split(commented, _delimiter(commented)), True
+    names = [_column_name(c) for c in first] if has_header else [str(j) for j in range(len(first))]
     if not rows:
         raise InputDataError(f"{path}: header only, no values")
     j = _pick_column(path, names, column, has_header)

@@ -31,6 +31,30 @@ def test_gzip_round_trip(tmp_path):
     np.testing.assert_array_equal(data["theta"], theta)
 
 
+def test_numpy_savetxt_header_is_read(tmp_path):
+    """numpy.savetxt writes its header as a comment ('# time,theta,deflection')."""
+    t = np.arange(1, 6) * 1e-3
+    path = tmp_path / "rec.csv"
+    np.savetxt(path, np.column_stack([t, 0.1 * t, 0.2 * t]), delimiter=",",
+               header="time,theta,deflection", fmt="%.17g")
+    assert path.read_text().startswith("# time,theta,deflection")
+    data = read_recording(path)
+    np.testing.assert_array_equal(data["time"], t)
+    np.testing.assert_array_equal(data["deflection"], 0.2 * t)
+    values = tmp_path / "values.txt"
+    np.savetxt(values, np.column_stack([t, 2 * t]), header="a b")
+    np.testing.assert_array_equal(read_values(values, column="b"), 2 * t)
+    # only the comment right above the data can be the header; here it is not one
+    other = tmp_path / "other.csv"
+    other.write_text("# time,theta\n# recorded on bench 2\n0.001,0.0\n0.002,0.1\n")
+    with pytest.raises(InputDataError, match="line 3: no header"):
+        read_recording(other)
+    numbers = tmp_path / "numbers.csv"
+    numbers.write_text("# 1,2\n0.001,0.0\n0.002,0.1\n")
+    with pytest.raises(InputDataError, match="no header"):
+        read_recording(numbers)
+
+
 @pytest.mark.parametrize(
     "name, fragments",
     [
