@@ -370,7 +370,7 @@ def _distribution(values, *, bootstrap, seed, block=None):
 
 def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_omega,
                    contact_torque=None, bootstrap=200, seed=0, window=None, angle_noise=None,
-                   omega_c=OMEGA_C, keep_series=False):
+                   omega_c=OMEGA_C, keep_series=False, skip=0.0):
     """Torque statistics of one trace (eqs. 1-3), as a JSON-ready dict.
 
     Parameters
@@ -400,6 +400,9 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
         White noise of the angle, rad; default estimated from the data.
     omega_c : float
         Velocity above which the power law of f_d is fitted, rad/s.
+    skip : float
+        Leave out the first ``skip`` seconds of the trace (from its first sample), e.g. the
+        transient before the first slip; s, >= 0. The result reports it as ``skipped_s``.
     keep_series : bool
         Also return numpy arrays under ``"series"`` (not JSON-serialisable): ``time``,
         ``velocity``, ``acceleration``, ``reaction_torque`` (f_r, signed), the fitted
@@ -409,7 +412,7 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
     Returns
     -------
     dict
-        Keys ``n_samples``, ``sample_interval`` (s), ``sign_convention``, ``derivative``,
+        Keys ``n_samples`` (analysed, after ``skip``), ``skipped_s``, ``sample_interval`` (s), ``sign_convention``, ``derivative``,
         ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted),
         ``autocorrelation_time`` (s), ``effective_sample_size``, ``lognormal``,
         ``gaussian``, ``preferred`` (fits of |f_r|), ``n_slips``, ``slips``,
@@ -428,7 +431,14 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
     cols = {"theta": theta, "deflection": deflection}
     if contact_torque is not None:
         cols["contact_torque"] = contact_torque
+    skip = _check_positive("skip", skip, allow_zero=True)
     arrays, dt = check_series(time, **cols)
+    if skip > 0:
+        t = arrays["time"]
+        keep = t >= t[0] + skip - 1e-9 * dt
+        if np.count_nonzero(keep) == 0:
+            raise ConfigError("skip", skip, f"must be shorter than the trace ({t[-1] - t[0]:g} s)")
+        arrays = {k: v[keep] for k, v in arrays.items()}
     theta, deflection = arrays["theta"], arrays["deflection"]
     n = theta.size
 
@@ -481,6 +491,7 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
 
     result = {
         "n_samples": int(n),
+        "skipped_s": skip,
         "sample_interval": dt,
         "sign_convention": "torques are magnitudes |f| = -f_r in N m (f_r <= 0 opposes the drive)",
         "derivative": {

@@ -113,6 +113,26 @@ def test_measured_deflection_with_its_own_noise():
     assert res["dynamic_torque"]["mean"] == pytest.approx(F_K, rel=0.02)
 
 
+def test_skip_leaves_out_the_start_exactly():
+    """skip = the same analysis on the trace cut at that time; a transient there is gone."""
+    t, theta, _, _ = spring_block(8, seed=7)
+    deflection = PLATE["drive_omega"] * t - theta
+    theta_t = theta.copy()
+    theta_t[: 2000] += 0.02 * np.exp(-t[:2000] / 0.3)  # a start-up transient, first 2 s only
+    cut = int(np.searchsorted(t, t[0] + 2.0))
+    skipped = analysis.analyze_arrays(t, theta_t, PLATE["drive_omega"] * t - theta_t, **PLATE,
+                                      bootstrap=0, skip=2.0)
+    sliced = analysis.analyze_arrays(t[cut:], theta[cut:], deflection[cut:], **PLATE, bootstrap=0)
+    assert skipped["skipped_s"] == 2.0 and skipped["n_samples"] == t.size - cut
+    for key in ("reaction_torque", "static_torque", "dynamic_torque"):
+        assert skipped[key] == sliced[key]
+    assert skipped["n_slips"] == sliced["n_slips"]
+    with pytest.raises(ConfigError, match="skip = 100.0"):
+        analysis.analyze_arrays(t, theta, deflection, **PLATE, bootstrap=0, skip=100.0)
+    with pytest.raises(ConfigError, match="skip = -1.0"):
+        analysis.analyze_arrays(t, theta, deflection, **PLATE, bootstrap=0, skip=-1.0)
+
+
 def test_sliding_regime_has_no_slips():
     rng = np.random.default_rng(5)
     t = np.arange(0.0, 20.0, 1e-3)

@@ -96,6 +96,13 @@ def test_analyze_run_dir_matches_analyze_trace(recording, tmp_path, capsys):
     assert from_run["lognormal"] == from_csv["lognormal"]
     code, out, _ = run(capsys, "analyze", str(tmp_path), "--bootstrap", "0")
     assert code == 0 and "slips" in out and "eq. 1 vs contact torque" in out
+    # --skip: the first slip of the recording is left out, by both commands alike
+    code, out, _ = run(capsys, "analyze", str(tmp_path), "--json", "--bootstrap", "0", "--skip", "3")
+    later = json.loads(out)
+    code, out, _ = run(capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json", "--bootstrap", "0",
+                       "--skip", "3")
+    assert json.loads(out)["n_slips"] == later["n_slips"] < 4
+    assert later["skipped_s"] == 3.0 and later["n_samples"] == int(np.count_nonzero(t >= t[0] + 3))
 
 
 @pytest.mark.parametrize(
@@ -113,6 +120,8 @@ def test_analyze_run_dir_matches_analyze_trace(recording, tmp_path, capsys):
         (["fit", str(DATA / "two_columns.csv")], "--column"),
         (["fit", str(DATA / "empty.csv")], "empty file"),
         (["analyze", str(DATA / "no_such_run")], "no trace file"),
+        (["analyze-trace", str(DATA / "units_semicolon.csv"), *PLATE_ARGS, "--skip", "-1"],
+         "skip = -1.0"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, fragment, capsys):

@@ -65,6 +65,9 @@ def _common(p):
                    help="white noise of the angle, rad (default: estimated from the data)")
     p.add_argument("--omega-c", type=float, default=analysis.OMEGA_C, metavar="W",
                    help=f"f_d power law above this velocity, rad/s (default {analysis.OMEGA_C})")
+    p.add_argument("--skip", type=float, default=0.0, metavar="SECONDS",
+                   help="leave out the first SECONDS of the trace, e.g. a loading transient "
+                        "(default 0)")
 
 
 def _check_bootstrap(args):
@@ -76,7 +79,7 @@ def _options(args):
     _check_bootstrap(args)
     return dict(bootstrap=args.bootstrap, seed=args.seed, window=args.window,
                 angle_noise=args.angle_noise, omega_c=args.omega_c,
-                keep_series=bool(args.plot))
+                keep_series=bool(args.plot), skip=args.skip)
 
 
 def cmd_analyze(args):
@@ -189,7 +192,8 @@ def _fit_rows(result):
 def _analysis_rows(r):
     der = r["derivative"]
     rows = [
-        ("samples", f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"),
+        ("samples", f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"
+                    + (f", after the first {_fmt(r['skipped_s'])} s" if r.get("skipped_s") else "")),
         ("sign", r["sign_convention"]),
         ("derivative", f"Savitzky-Golay, cubic, {der['window_samples']} samples "
                        f"({_fmt(der['window_s'])} s)"),
