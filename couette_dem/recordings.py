@@ -31,8 +31,13 @@ REQUIRED_COLUMNS = ("time", "theta")
 
 
 def _lines(path):
-    """Non-blank, non-comment lines of a text file as (line number, text) pairs."""
-    return [(n, t) for n, t in _all_lines(path) if not t.startswith("#")]
+    """Non-blank lines of a text file as (line number, stripped text), and which are data.
+
+    Returns ``(data, everything)``: the non-comment lines, and all of them, comments included
+    (for a header that ``numpy.savetxt`` writes as a comment).
+    """
+    everything = _all_lines(path)
+    return [(n, t) for n, t in everything if not t.startswith("#")], everything
 
 
 def _all_lines(path):
@@ -54,12 +59,13 @@ def _all_lines(path):
     return out
 
 
-def _commented_header(path, first_data_line):
-    """Column names from a comment line right above the first data line, or None.
+def _commented_header(everything, first_data_line):
+    """Header text from a comment line right above the first data line, or None.
 
-    ``numpy.savetxt(..., header="time,theta")`` writes its header as ``# time,theta``.
+    ``everything`` is the second value of :func:`_lines`. ``numpy.savetxt(..., header="time,theta")``
+    writes its header as ``# time,theta``.
     """
-    above = [t for n, t in _all_lines(path) if n < first_data_line]
+    above = [t for n, t in everything if n < first_data_line]
     if not above or not above[-1].startswith("#"):
         return None
     text = above[-1].lstrip("#").strip()
@@ -143,7 +149,7 @@ def read_recording(path):
         Missing or empty file, no data lines, a required column missing, a cell that is not a
         number or is NaN, or ``time`` not strictly increasing.
     """
-    lines = _lines(path)
+    lines, everything = _lines(path)
     if not lines:
         raise InputDataError(
             f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})"
@@ -151,7 +157,7 @@ def read_recording(path):
     header_line, header = lines[0]
     rows = lines[1:]
     if all(_is_number(c) for c in _split(header, _delimiter(header))):
-        commented = _commented_header(path, header_line)
+        commented = _commented_header(everything, header_line)
         if commented is not None:
             header, rows = commented, lines
     sep = _delimiter(header)
@@ -210,16 +216,17 @@ def read_values(path, column=None):
     path = Path(path)
     if path.suffix == ".npy":
         return _read_npy(path, column)
-    lines = _lines(path)
+    lines, everything = _lines(path)
     if not lines:
         raise InputDataError(f"{path}: empty file (expected one number a line)")
     sep = _delimiter(lines[0][1])
     first = _split(lines[0][1], sep)
     has_header = not all(_is_number(c) for c in first)
     rows = lines[1:] if has_header else lines
-    commented = None if has_header else _commented_header(path, lines[0][0])
-    if commented is not None and len(_split(commented, _delimiter(commented))) == len(first):
-        first, has_header = _split(commented, _delimiter(commented)), True
+    commented = None if has_header else _commented_header(everything, lines[0][0])
+    named = [] if commented is None else _split(commented, _delimiter(commented))
+    if len(named) == len(first):
+        first, has_header = named, True
     names = [_column_name(c) for c in first] if has_header else [str(j) for j in range(len(first))]
     if not rows:
         raise InputDataError(f"{path}: header only, no values")
