@@ -93,6 +93,14 @@ def lognormal_skewness(sigma):
     return (em1 + 3.0) * np.sqrt(em1)
 
 
+def block_standard_error(x, n_blocks=10):
+    """Standard error of the mean of a correlated series, from the spread of ``n_blocks``
+    consecutive block means (same unit as x). Honest while a block is much longer than the
+    series' correlation time."""
+    means = [b.mean() for b in np.array_split(np.asarray(x, dtype=float), n_blocks)]
+    return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
+
+
 def describe(x):
     """Sample size, mean, standard deviation and skewness.
 

@@ -31,14 +31,9 @@ import numpy as np
 from couette_dem import config, derived, storage
 from couette_dem.runner import EngineProfile
 from couette_dem.simulation import run_scene
+from couette_dem.stats import block_standard_error
 
 HERE = Path(__file__).resolve().parent
-
-
-def block_stderr(x, n_blocks=10):
-    """Standard error of the mean of a correlated series from ``n_blocks`` block means."""
-    means = [b.mean() for b in np.array_split(np.asarray(x, dtype=float), n_blocks)]
-    return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
 
 
 def measure(scene, out):
@@ -51,7 +46,7 @@ def measure(scene, out):
         "wall": outcome.wall_time,
         "rate": outcome.atom_steps_per_second,
         "torque": float(torque.mean()),
-        "torque_se": block_stderr(torque),
+        "torque_se": block_standard_error(torque),
         "torque_std": float(torque.std()),
         "height_mm": 1e3 * float(np.mean(tr["plate_height"])),
     }

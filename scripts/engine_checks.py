@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from couette_dem import storage  # noqa: E402
 from couette_dem.simulation import run_scene  # noqa: E402
+from couette_dem.stats import block_standard_error  # noqa: E402
 from tests import scenes  # noqa: E402
 
 
@@ -32,11 +33,6 @@ def run(base, out, ranks=None, **overrides):
     scene, text = scenes.scene(base, **overrides)
     outcome = run_scene(scene, out, scene_text=text, ranks=ranks, progress=False, plot=False)
     return scene, storage.read_trace(out), outcome
-
-
-def block_se(x, n_blocks=10):
-    means = [b.mean() for b in np.array_split(x, n_blocks)]
-    return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
 
 
 def main(argv=None):
@@ -78,7 +74,7 @@ def main(argv=None):
                                 "mean_eq1": float(fr[1:-1].mean()), "mean_contact": float(ct[1:-1].mean())}
     report["serial_vs_mpi"] = {
         name: {f"{k}_mean": float(v[name].mean()) for k, v in traces.items()}
-        | {f"{k}_block_se": block_se(v[name]) for k, v in traces.items()}
+        | {f"{k}_block_se": block_standard_error(v[name]) for k, v in traces.items()}
         for name in ("contact_torque", "spring_torque", "plate_height")
     }
     print(json.dumps(report, indent=2, default=float))

@@ -18,6 +18,7 @@ import pytest
 
 from couette_dem import deck, derived, readers, storage
 from couette_dem.errors import EngineError
+from couette_dem.stats import block_standard_error
 from couette_dem.runner import EngineProfile, launch
 from couette_dem.simulation import run_scene
 
@@ -104,11 +105,6 @@ def test_reconstruction_matches_contact_torque(tiny_serial):
     assert np.allclose(tr["deflection"], scene.drive.omega * tr["time"] - tr["theta"], atol=1e-9)
 
 
-def _block_se(x, n_blocks=10):
-    blocks = np.array_split(x, n_blocks)
-    return np.std([b.mean() for b in blocks], ddof=1) / math.sqrt(n_blocks)
-
-
 def test_mpi_two_ranks_matches_serial_statistics(tiny_serial, tmp_path):
     """Two ranks give a different trajectory but the same statistics.
 
@@ -123,7 +119,7 @@ def test_mpi_two_ranks_matches_serial_statistics(tiny_serial, tmp_path):
     assert summary["mpi_ghost_damping_error"] < 0.1
     for name in ("contact_torque", "spring_torque"):
         a, b = ser[name], par[name]
-        tol = 3 * math.hypot(_block_se(a), _block_se(b))
+        tol = 3 * math.hypot(block_standard_error(a), block_standard_error(b))
         assert abs(a.mean() - b.mean()) < tol, name
     assert par["plate_height"].mean() == pytest.approx(ser["plate_height"].mean(), rel=0.02)
 

@@ -156,6 +156,21 @@ def test_block_bootstrap_runs_and_widens():
     assert blk[1] - blk[0] > 2.0 * (iid[1] - iid[0])  # sqrt(20) ~ 4.5 wider in theory
 
 
+def test_block_standard_error_of_an_ar1_series():
+    """AR(1) with phi = 0.9: the standard error of the mean is sigma/sqrt(n) * sqrt((1+phi)/(1-phi))."""
+    rng = np.random.default_rng(8)
+    phi, n = 0.9, 200_000
+    e = rng.normal(size=n)
+    x = np.empty(n)
+    x[0] = e[0] / np.sqrt(1 - phi**2)
+    for i in range(1, n):
+        x[i] = phi * x[i - 1] + e[i]
+    exact = np.sqrt(1 / (1 - phi**2)) / np.sqrt(n) * np.sqrt((1 + phi) / (1 - phi))
+    se = stats.block_standard_error(x, n_blocks=50)
+    assert se == pytest.approx(exact, rel=0.35)  # 50 blocks: the estimate itself scatters by ~10 %
+    assert se > 3 * x.std() / np.sqrt(n)  # the naive error is far too small here
+
+
 def test_describe_matches_scipy():
     x = lognormal_samples(100, seed=9)
     d = stats.describe(x)
