@@ -1,0 +1,152 @@
+"""End of a transient (MSER-5) and the drift test, on synthetic series of known truth.
+
+The noise is AR(1), x_i = a x_{i-1} + e_i, of stationary standard deviation sigma. The "true
+end" of a transient is where its deviation from the final level falls to one sigma: for an
+exponential relaxation A exp(-t / tau), t_true = tau ln(A / sigma); for a linear ramp of slope s
+that ends at t_end, t_true = t_end - sigma / s.
+"""
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from couette_dem import stationarity as st
+from couette_dem.errors import InputDataError
+from couette_dem.storage import Trace
+
+DT = 1e-3  # s
+
+
+def ar1(n, a, sigma, rng):
+    """AR(1) noise of n samples, coefficient a, stationary standard deviation sigma."""
+    e = rng.normal(0.0, sigma * np.sqrt(1.0 - a * a), n)
+    e[0] = rng.normal(0.0, sigma)  # start in the stationary state
+    return lfilter([1.0], [1.0, -a], e)
+
+
+def test_mser_statistic_by_hand():
+    y = np.array([9.0] * 5 + [1.0, 2.0, 3.0, 1.0, 3.0] * 2 + [2.0] * 45)
+    stat = st.mser_statistic(y, batch=5)
+    means = y.reshape(-1, 5).mean(axis=1)
+    for d in (0, 1, 3):
+        kept = means[d:]
+        assert stat[d] == pytest.approx(np.sum((kept - kept.mean()) ** 2) / kept.size**2)
+    res = st.transient_end(y, dt=0.01, t0=2.0)
+    # batch means 9, 2, 2, 2, ...: only the first batch goes
+    assert res["index"] == 5 and res["time"] == pytest.approx(2.05)
+    assert res["mean"] == pytest.approx(2.0) and res["mser"] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("a", [0.0, 0.9])
+def test_exponential_relaxation_end(a):
+    """MSER-5 ends within [t_true - tau, t_true + 3 tau] for every seed, the median within
+    half a tau of t_true - 0.5 tau .. t_true + tau."""
+    n, tau, amp, sigma = 5000, 0.2, 10.0, 1.0
+    t = np.arange(n) * DT
+    t_true = tau * np.log(amp / sigma)
+    found = []
+    for seed in range(30):
+        y = 5.0 + amp * np.exp(-t / tau) + ar1(n, a, sigma, np.random.default_rng(seed))
+        res = st.transient_end(y, DT)
+        assert res["method"] == "mser5" and res["batch"] == 5
+        assert not res["at_search_limit"]
+        found.append(res["time"])
+    off = (np.array(found) - t_true) / tau
+    assert off.min() >= -1.0 and off.max() <= 3.0, off
+    assert -0.5 <= np.median(off) <= 1.0, np.median(off)
+
+
+def test_ramp_then_plateau_end():
+    """Ramp of slope s to t_end = 1.5 s: the end is found within [t_true - 1.5 u, t_true + 2 u],
+    u = sigma / s = 0.2 s (the time the ramp takes to change by one sigma)."""
+    n, t_end, slope, sigma = 6000, 1.5, 5.0, 1.0
+    t = np.arange(n) * DT
+    u = sigma / slope
+    t_true = t_end - u
+    found = []
+    for seed in range(30):
+        y = 3.0 + slope * np.clip(t_end - t, 0.0, None) + ar1(n, 0.9, sigma, np.random.default_rng(seed))
+        found.append(st.transient_end(y, DT)["time"])
+    off = (np.array(found) - t_true) / u
+    assert off.min() >= -1.5 and off.max() <= 2.0, off
+    assert abs(np.median(off)) <= 0.5
+
+
+def test_stationary_series_is_barely_truncated():
+    fractions = [st.transient_end(5.0 + ar1(5000, 0.9, 1.0, np.random.default_rng(100 + s)), DT)
+                 ["truncated_fraction"] for s in range(100)]
+    assert np.percentile(fractions, 95) < 0.03
+    assert max(fractions) < 0.1
+
+
+def test_transient_longer_than_half_is_flagged():
+    """A relaxation still far from its end at half the series: the truncation sits at the
+    search limit and says so."""
+    n = 2000
+    t = np.arange(n) * DT
+    y = 100.0 * np.exp(-t / 1.0) + ar1(n, 0.5, 0.1, np.random.default_rng(3))
+    res = st.transient_end(y, DT)
+    assert res["at_search_limit"]
+    assert res["index"] >= 0.95 * n // 2 - 5
+
+
+def test_trace_transient_end_takes_the_later():
+    n = 6000
+    t = (np.arange(n) + 1) * DT
+    rng = np.random.default_rng(7)
+    torque = -(0.1 + 0.05 * np.exp(-t / 0.05) + ar1(n, 0.8, 0.002, rng))  # ends ~0.16 s
+    height = 7e-3 + 2e-4 * (1.0 - np.exp(-t / 0.3)) + ar1(n, 0.9, 2e-6, rng)  # ends ~1.4 s
+    zeros = np.zeros(n)
+    trace = Trace(data={"time": t, "theta": zeros, "omega": zeros, "deflection": zeros,
+                        "spring_torque": zeros, "contact_torque": torque, "plate_height": height},
+                  attrs={"sample_rate": 1000.0})
+    res = st.trace_transient_end(trace)
+    assert res["limited_by"] == "plate_height"
+    true_height = 0.3 * np.log(2e-4 / 2e-6)
+    assert true_height - 0.3 <= res["time"] <= true_height + 0.9
+    assert 0.05 * np.log(0.05 / 0.002) - 0.05 <= res["torque"]["time"] <= 0.05 * np.log(25) + 0.15
+    assert res["time"] == pytest.approx(t[res["index"]])
+
+
+def test_drift_false_alarm_rate_and_power():
+    n = 4000
+    alarms = sum(not st.is_stationary(1.0 + ar1(n, 0.9, 0.05, np.random.default_rng(1000 + s)))
+                 ["stationary"] for s in range(400))
+    assert alarms / 400 <= 0.03  # ~1 % expected at z = 3
+    # a drift of 0.1 over the window (half-means 0.05 apart, ~6 standard errors): always seen
+    ramp = np.linspace(0.0, 0.1, n)
+    missed = sum(st.is_stationary(1.0 + ramp + ar1(n, 0.9, 0.05, np.random.default_rng(5000 + s)))
+                 ["stationary"] for s in range(100))
+    assert missed == 0
+
+
+def test_relative_tolerance_caps_a_noisy_window():
+    """Noise so large that the z-test cannot see a 10 % drift: the relative tolerance (2 %)
+    still refuses it; a looser tolerance lets it through."""
+    n = 400
+    y = 1.0 + np.r_[np.zeros(n // 2), np.full(n // 2, 0.1)] + ar1(n, 0.0, 2.0, np.random.default_rng(4))
+    res = st.is_stationary(y)
+    assert abs(res["z_score"]) < 3.0
+    assert not res["stationary"]
+    assert st.is_stationary(y, rtol=1.0)["stationary"]
+
+
+def test_drift_numbers_and_window():
+    y = np.r_[np.zeros(5000), np.ones(500), 2.0 + 0.01 * np.sin(np.arange(500))]
+    res = st.is_stationary(y, window=500, atol=0.1, dt=0.01)
+    assert res["n"] == 500 and res["stationary"]
+    res = st.is_stationary(y, window=1000, atol=0.1, dt=0.01)
+    assert res["drift"] == pytest.approx(1.0, abs=1e-3)
+    assert res["drift_rate"] == pytest.approx(1.0 / 5.0, rel=1e-3)
+    assert not res["stationary"]
+
+
+def test_bad_input():
+    with pytest.raises(InputDataError, match="too few"):
+        st.transient_end(np.ones(20), DT)
+    with pytest.raises(InputDataError, match="NaN"):
+        st.transient_end(np.r_[np.ones(100), np.nan], DT)
+    with pytest.raises(InputDataError, match="not a valid option"):
+        st.transient_end(np.ones(100), DT, method="welch")
+    with pytest.raises(InputDataError, match="longer than the series"):
+        st.is_stationary(np.ones(100), window=200)
