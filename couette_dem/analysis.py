@@ -41,35 +41,36 @@ noise) and a moving-block bootstrap with blocks of twice the integrated autocorr
 of that series; ``effective_sample_size`` is its length over that block.
 """
 
+from __future__ import annotations
+
 import math
+from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, signal, special
+from scipy import signal
 
 from . import stats
 from .errors import ConfigError, InputDataError
+from .friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law  # noqa: F401 (re-exported)
+from .stats import autocorrelation_time  # noqa: F401 (re-exported)
 
 POLYORDER = 3
 MIN_WINDOW = 7
 MAX_WINDOW = 1001
-#: fewest (f_d, v) points for the friction law and the power law
-MIN_LAW_POINTS = 10
-#: default critical velocity above which the power law of f_d is fitted, rad/s (paper: ~0.1)
-OMEGA_C = 0.1
 
 
 # ---------------------------------------------------------------- input checks and filter
-def _check_positive(name, value, allow_zero=False):
+def _check_positive(name: str, value, allow_zero: bool = False) -> float:
     try:
         value = float(value)
     except (TypeError, ValueError):
         raise ConfigError(name, value, "must be a number") from None
     if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        raise ConfigError(name, value, ">= 0 required" if allow_zero else "> 0 required")
+        raise ConfigError(name, value, "must be >= 0" if allow_zero else "must be > 0")
     return value
 
 
-def check_series(time, **columns):
+def check_series(time, **columns) -> tuple[dict, float]:
     """Validate equal-length finite 1-D arrays with strictly increasing, uniform ``time``.
 
     Returns the arrays as float64 and the sampling interval (s). Uniform means every interval
@@ -108,7 +109,7 @@ def check_series(time, **columns):
     return out, dt
 
 
-def default_window(dt, inertia, spring_constant):
+def default_window(dt: float, inertia: float, spring_constant: float) -> int:
     """Odd window (samples) nearest a tenth of the natural period 2 pi sqrt(I/kappa); >= 7.
 
     Parameters
@@ -126,7 +127,7 @@ def default_window(dt, inertia, spring_constant):
     return int(min(max(n, MIN_WINDOW), MAX_WINDOW))
 
 
-def savgol_derivatives(theta, dt, window):
+def savgol_derivatives(theta: np.ndarray, dt: float, window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Smoothed angle, velocity and acceleration by a cubic Savitzky-Golay filter.
 
     Parameters
@@ -151,7 +152,7 @@ def savgol_derivatives(theta, dt, window):
     )
 
 
-def noise_gains(window, dt):
+def noise_gains(window: int, dt: float) -> tuple[float, float]:
     """White-noise gains of the filter: (velocity, acceleration) noise per rad of angle noise.
 
     Returns ``||c1|| / dt`` (1/s) and ``||c2|| / dt**2`` (1/s2).
@@ -161,7 +162,7 @@ def noise_gains(window, dt):
     return float(np.linalg.norm(c1) / dt), float(np.linalg.norm(c2) / dt**2)
 
 
-def estimate_angle_noise(theta, theta_smooth, window):
+def estimate_angle_noise(theta: np.ndarray, theta_smooth: np.ndarray, window: int) -> float:
     """White angle noise (rad) from the residual of the smoothing, robust to slip edges.
 
     For white noise of std ``eps`` the residual has variance ``eps**2 (1 - c0)``, c0 being the
@@ -173,7 +174,7 @@ def estimate_angle_noise(theta, theta_smooth, window):
     return float(1.4826 * mad / math.sqrt(1.0 - c0))
 
 
-def reaction_torque(acceleration, deflection, inertia, spring_constant):
+def reaction_torque(acceleration, deflection, inertia: float, spring_constant: float) -> np.ndarray:
     """Eq. 1: ``f_r = I theta'' - kappa * deflection`` (N m; <= 0 when it opposes the drive).
 
     Parameters
@@ -191,7 +192,7 @@ def reaction_torque(acceleration, deflection, inertia, spring_constant):
 
 
 # ---------------------------------------------------------------- slips, f_s, f_d
-def detect_slips(velocity, v_stick, v_slip):
+def detect_slips(velocity: np.ndarray, v_stick: float, v_slip: float) -> np.ndarray:
     """Slips as (start, end) sample indices; see the module docstring for the rule.
 
     Parameters
@@ -221,7 +222,8 @@ def detect_slips(velocity, v_stick, v_slip):
     return np.unique(pairs, axis=0) if pairs.size else np.empty((0, 2), dtype=int)
 
 
-def static_torques(magnitude, velocity, slips, v_slip, begin=0):
+def static_torques(magnitude: np.ndarray, velocity: np.ndarray, slips: np.ndarray, v_slip: float,
+                   begin: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """``f_s`` of each slip: max ``|f_r|`` from the previous slip's end to the first fast sample.
 
     ``begin`` is where the search for the first slip starts (past the filter's edge samples).
@@ -239,7 +241,8 @@ def static_torques(magnitude, velocity, slips, v_slip, begin=0):
     return np.asarray(values, dtype=float), np.asarray(where, dtype=int)
 
 
-def dynamic_points(acceleration, velocity, magnitude, moving):
+def dynamic_points(acceleration: np.ndarray, velocity: np.ndarray, magnitude: np.ndarray,
+                   moving: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Zero crossings of ``theta''`` inside ``moving``; returns ``(f_d, v)`` (N m, rad/s)."""
     a0, a1 = acceleration[:-1], acceleration[1:]
     cross = np.flatnonzero((a0 * a1 < 0) & moving[:-1] & moving[1:])
@@ -251,112 +254,13 @@ def dynamic_points(acceleration, velocity, magnitude, moving):
     return f_d[order], v[order]
 
 
-# ---------------------------------------------------------------- friction laws
-def friction_law(v, f0, gamma, w_f):
-    """Eq. 3: ``f_d(v) = f0 + gamma (v - 2 w_f ln(1 + v / w_f))``.
-
-    Parameters
-    ----------
-    v : array_like
-        Plate velocity, rad/s (>= 0).
-    f0 : float
-        N m.
-    gamma : float
-        N m s/rad.
-    w_f : float
-        rad/s.
-    """
-    v = np.asarray(v, dtype=float)
-    return f0 + gamma * (v - 2.0 * w_f * np.log1p(v / w_f))
-
-
-def fit_friction_law(v, f_d, *, confidence=0.95):
-    """Least-squares fit of eq. 3 to ``f_d`` (N m) against ``v`` (rad/s).
-
-    Returns ``None`` when it cannot be fitted: fewer than :data:`MIN_LAW_POINTS` points with
-    ``v > 0``, a velocity range under one decade, or no convergence. Otherwise a dict with
-    ``f0`` (N m), ``gamma`` (N m s/rad), ``w_f`` (rad/s), ``ci`` (normal-approximation
-    intervals from the covariance at ``confidence``), ``residual_std`` (N m), ``n_points``.
-    """
-    v = np.asarray(v, dtype=float)
-    f_d = np.asarray(f_d, dtype=float)
-    keep = np.isfinite(v) & np.isfinite(f_d) & (v > 0)
-    v, f_d = v[keep], f_d[keep]
-    if v.size < MIN_LAW_POINTS or v.max() < 10.0 * v.min():
-        return None
-    vmed = float(np.median(v))
-    p0 = [float(np.median(f_d[v <= vmed])), 1.0, 0.3 * vmed]
-    p0[1] = max(float(np.ptp(f_d) / np.ptp(v)), 1e-12) if np.ptp(v) > 0 else 1.0
-    try:
-        popt, pcov = optimize.curve_fit(
-            friction_law, v, f_d, p0=p0,
-            bounds=([-np.inf, 0.0, 1e-6 * v.min()], [np.inf, np.inf, 10.0 * v.max()]),
-            maxfev=20000,
-        )
-    except (RuntimeError, ValueError, optimize.OptimizeWarning):
-        return None
-    err = np.sqrt(np.clip(np.diag(pcov), 0.0, np.inf))
-    if not np.all(np.isfinite(err)):
-        return None
-    z = float(special.ndtri(0.5 + 0.5 * confidence))
-    names = ("f0", "gamma", "w_f")
-    res = f_d - friction_law(v, *popt)
-    return {
-        **{k: float(p) for k, p in zip(names, popt)},
-        "ci": {k: [float(p - z * e), float(p + z * e)] for k, p, e in zip(names, popt, err)},
-        "residual_std": float(np.std(res, ddof=3)),
-        "n_points": int(v.size),
-    }
-
-
-def fit_power_law(v, f_d, omega_c=OMEGA_C):
-    """Exponent beta of ``f_d = A v**beta`` for ``v > omega_c`` (log-log least squares).
-
-    Returns ``None`` with fewer than :data:`MIN_LAW_POINTS` points above ``omega_c`` or a range
-    of v under a factor 2; else ``exponent``, ``exponent_std``, ``prefactor`` (N m (s/rad)^beta),
-    ``omega_c`` (rad/s), ``n_points``.
-    """
-    v = np.asarray(v, dtype=float)
-    f_d = np.asarray(f_d, dtype=float)
-    keep = (v > omega_c) & (f_d > 0)
-    if keep.sum() < MIN_LAW_POINTS or v[keep].max() < 2.0 * v[keep].min():
-        return None
-    lv, lf = np.log(v[keep]), np.log(f_d[keep])
-    (beta, lna), cov = np.polyfit(lv, lf, 1, cov=True)
-    return {
-        "exponent": float(beta),
-        "exponent_std": float(math.sqrt(max(cov[0, 0], 0.0))),
-        "prefactor": float(math.exp(lna)),
-        "omega_c": float(omega_c),
-        "n_points": int(keep.sum()),
-    }
-
-
-# ---------------------------------------------------------------- correlation
-def autocorrelation_time(x):
-    """Integrated autocorrelation time (samples) with Sokal's self-consistent window (c = 5)."""
-    x = np.asarray(x, dtype=float) - np.mean(x)
-    n = x.size
-    if n < 4 or not np.any(x):
-        return 1.0
-    size = 1 << (2 * n - 1).bit_length()
-    spec = np.fft.rfft(x, size)
-    acf = np.fft.irfft(spec * np.conj(spec), size)[:n]
-    acf /= acf[0]
-    tau = 2.0 * np.cumsum(acf) - 1.0
-    m = np.arange(n)
-    window = np.flatnonzero(m >= 5.0 * tau)
-    tau_int = tau[window[0]] if window.size else tau[-1]
-    return float(max(tau_int, 1.0))
-
-
 # ---------------------------------------------------------------- the analysis
-def _summary(values):
+def _summary(values: np.ndarray) -> dict:
     d = stats.describe(values)
     return {"n": d["n"], "mean": d["mean"], "std": d["std"], "skewness": d["skewness"]}
 
 
-def _distribution(values, *, bootstrap, seed, block=None):
+def _distribution(values: np.ndarray, *, bootstrap: int, seed: int, block: int | None = None) -> dict:
     """describe() plus compare_fits() when there are enough values, else fits set to None."""
     out = _summary(values)
     if len(values) >= stats.MIN_SAMPLES and np.ptp(values) > 0:
@@ -368,9 +272,10 @@ def _distribution(values, *, bootstrap, seed, block=None):
     return out
 
 
-def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_omega,
-                   contact_torque=None, bootstrap=200, seed=0, window=None, angle_noise=None,
-                   omega_c=OMEGA_C, keep_series=False, skip=0.0):
+def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: float, drive_omega: float,
+                   contact_torque=None, bootstrap: int = 200, seed: int = 0, window: int | None = None,
+                   angle_noise: float | None = None, omega_c: float = OMEGA_C, keep_series: bool = False,
+                   skip: float = 0.0) -> dict:
     """Torque statistics of one trace (eqs. 1-3), as a JSON-ready dict.
 
     Parameters
@@ -428,6 +333,50 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
     inertia = _check_positive("inertia", inertia, allow_zero=True)
     kappa = _check_positive("spring_constant", spring_constant)
     omega0 = _check_positive("drive_omega", drive_omega)
+    arrays, dt = _prepare(time, theta, deflection, contact_torque, skip)
+    der = _derivatives(arrays["theta"], dt, window, angle_noise, inertia, kappa)
+    f_r = reaction_torque(der.acceleration, arrays["deflection"], inertia, kappa)
+    mag = -f_r
+    fit = _fit_reaction_torque(mag[der.inner], der.window, dt, bootstrap, seed)
+    v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
+    v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
+    slips, f_s, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
+    theta_ = arrays["theta"]
+    result = {
+        "n_samples": int(theta_.size),
+        "skipped_s": skip,
+        "sample_interval": dt,
+        "sign_convention": "torques are magnitudes |f| = -f_r in N m (f_r <= 0 opposes the drive)",
+        "derivative": der.report(inertia),
+        **fit.report(),
+        "n_slips": int(len(slips)),
+        "slips": {
+            "v_stick": v_stick,
+            "v_slip": v_slip,
+            "size": _summary(theta_[slips[:, 1]] - theta_[slips[:, 0]]),
+            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])),
+        },
+        "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
+        "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
+        "friction_law": fit_friction_law(v_d, f_d),
+        "power_law": fit_power_law(v_d, f_d, omega_c),
+    }
+    if contact_torque is not None:
+        result["reconstruction"] = _reconstruction(mag[der.inner], -arrays["contact_torque"][der.inner])
+    result = to_json(result)
+    if keep_series:
+        result["series"] = {
+            "time": arrays["time"], "velocity": der.velocity, "acceleration": der.acceleration,
+            "reaction_torque": f_r, "fitted_reaction_torque": fit.thinned,
+            "slips": slips, "static_torque": f_s, "dynamic_torque": f_d, "dynamic_velocity": v_d,
+        }
+    return result
+
+
+# ---------------------------------------------------------------- the stages of the analysis
+def _prepare(time, theta, deflection, contact_torque, skip: float) -> tuple[dict, float]:
+    """Checked float64 columns (``time``, ``theta``, ``deflection`` [, ``contact_torque``]) from
+    ``skip`` seconds on, and the sampling interval (s)."""
     cols = {"theta": theta, "deflection": deflection}
     if contact_torque is not None:
         cols["contact_torque"] = contact_torque
@@ -439,9 +388,45 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
         if np.count_nonzero(keep) == 0:
             raise ConfigError("skip", skip, f"must be shorter than the trace ({t[-1] - t[0]:g} s)")
         arrays = {k: v[keep] for k, v in arrays.items()}
-    theta, deflection = arrays["theta"], arrays["deflection"]
-    n = theta.size
+    return arrays, dt
 
+
+@dataclass(frozen=True)
+class _Derivatives:
+    """Smoothed derivatives of the plate angle and the noise they carry."""
+
+    velocity: np.ndarray  # rad/s
+    acceleration: np.ndarray  # rad/s2
+    window: int  # samples
+    dt: float  # s
+    angle_noise: float  # rad
+    velocity_noise: float  # rad/s
+    acceleration_gain: float  # 1/s2 per rad of angle noise
+
+    @property
+    def half(self) -> int:
+        return self.window // 2
+
+    @property
+    def inner(self) -> slice:
+        """The samples away from the filter's edges."""
+        return slice(self.half, self.velocity.size - self.half)
+
+    def report(self, inertia: float) -> dict:
+        return {
+            "method": "savitzky-golay",
+            "polyorder": POLYORDER,
+            "window_samples": self.window,
+            "window_s": self.window * self.dt,
+            "angle_noise": self.angle_noise,
+            "velocity_noise": self.velocity_noise,
+            "torque_noise": inertia * self.angle_noise * self.acceleration_gain,
+        }
+
+
+def _derivatives(theta: np.ndarray, dt: float, window: int | None, angle_noise: float | None,
+                 inertia: float, kappa: float) -> _Derivatives:
+    n = theta.size
     if window is None:
         window = default_window(dt, inertia, kappa)
         if window > n // 3:
@@ -451,35 +436,61 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
             )
     window = int(window)
     if window < MIN_WINDOW or window % 2 == 0 or window > n // 3:
-        raise ConfigError("window", window, f"an odd number of samples in [{MIN_WINDOW}, {n // 3}]")
+        raise ConfigError("window", window, f"must be an odd number of samples in [{MIN_WINDOW}, {n // 3}]")
     smooth, vel, acc = savgol_derivatives(theta, dt, window)
     if angle_noise is None:
         angle_noise = estimate_angle_noise(theta, smooth, window)
     angle_noise = _check_positive("angle_noise", angle_noise, allow_zero=True)
     gain_v, gain_a = noise_gains(window, dt)
-    sigma_v = angle_noise * gain_v
-    v_stick = 0.5 * omega0 + 3.0 * sigma_v
-    v_slip = 2.0 * omega0 + 5.0 * sigma_v
+    return _Derivatives(vel, acc, window, dt, angle_noise, angle_noise * gain_v, gain_a)
 
-    f_r = reaction_torque(acc, deflection, inertia, kappa)
-    mag = -f_r
-    half = window // 2
-    inner = slice(half, n - half)  # drop the filter's edge samples
 
-    # |f_r| distribution: every window-th sample, block bootstrap over its correlation time
-    thinned = mag[inner][::window]
+@dataclass(frozen=True)
+class _TorqueFit:
+    """The distribution of |f_r|: statistics of every sample, fits of the thinned ones."""
+
+    summary: dict
+    fits: dict
+    thinned: np.ndarray
+    tau: float  # autocorrelation time of the thinned series, in thinned samples
+    window: int  # samples between thinned ones
+    dt: float  # sampling interval, s
+
+    def report(self) -> dict:
+        return {
+            "reaction_torque": self.summary,
+            "n_fit": int(self.thinned.size),
+            "autocorrelation_time": self.tau * self.window * self.dt,
+            "effective_sample_size": float(self.thinned.size / max(2.0 * self.tau, 1.0)),
+            "lognormal": self.fits["lognormal"],
+            "gaussian": self.fits["gaussian"],
+            "preferred": self.fits["preferred"],
+        }
+
+
+def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstrap: int,
+                         seed: int) -> _TorqueFit:
+    """Mean, std and skewness of every |f_r| sample (away from the filter's edges); eq. 2 and
+    the Gaussian fitted to every window-th one, block-bootstrapped over its correlation time."""
+    thinned = magnitude[::window]
     if thinned.size < stats.MIN_SAMPLES:
         raise InputDataError(
-            f"too few samples for a fit of |f_r|: {n} samples with a {window}-sample window "
-            f"leave {thinned.size} independent ones, at least {stats.MIN_SAMPLES} needed "
+            f"too few samples for a fit of |f_r|: {magnitude.size + window - 1} samples with a {window}-sample "
+            f"window leave {thinned.size} independent ones, at least {stats.MIN_SAMPLES} needed "
             f"(record longer or choose a smaller window)"
         )
     tau = autocorrelation_time(thinned)
     block = int(min(max(1, math.ceil(2.0 * tau)), max(1, thinned.size // 5)))
-    fr = _distribution(thinned, bootstrap=bootstrap, seed=seed, block=block)
+    fits = _distribution(thinned, bootstrap=bootstrap, seed=seed, block=block)
+    return _TorqueFit(_summary(magnitude), fits, thinned, tau, window, dt)
 
+
+def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick: float,
+                              v_slip: float) -> tuple:
+    """Slips (start, end), their static torques f_s, and the dynamic points (f_d, v)."""
+    vel, n, half = der.velocity, der.velocity.size, der.half
     slips = detect_slips(vel, v_stick, v_slip)
-    f_s, _ = static_torques(mag, vel, slips, v_slip, begin=half)
+    f_s, _ = static_torques(magnitude, vel, slips, v_slip, begin=half)
     moving = vel > v_stick
     if slips.size:
         # keep half a window clear of any stick sample (the kink at onset and arrest)
@@ -487,61 +498,20 @@ def analyze_arrays(time, theta, deflection, *, inertia, spring_constant, drive_o
         moving &= ~stuck
     moving[:half] = False
     moving[n - half:] = False
-    f_d, v_d = dynamic_points(acc, vel, mag, moving)
+    f_d, v_d = dynamic_points(der.acceleration, vel, magnitude, moving)
+    return slips, f_s, f_d, v_d
 
-    result = {
-        "n_samples": int(n),
-        "skipped_s": skip,
-        "sample_interval": dt,
-        "sign_convention": "torques are magnitudes |f| = -f_r in N m (f_r <= 0 opposes the drive)",
-        "derivative": {
-            "method": "savitzky-golay",
-            "polyorder": POLYORDER,
-            "window_samples": window,
-            "window_s": window * dt,
-            "angle_noise": angle_noise,
-            "velocity_noise": sigma_v,
-            "torque_noise": inertia * angle_noise * gain_a,
-        },
-        "reaction_torque": {k: fr[k] for k in ("mean", "std", "skewness")},
-        "n_fit": int(thinned.size),
-        "autocorrelation_time": tau * window * dt,
-        "effective_sample_size": float(thinned.size / max(2.0 * tau, 1.0)),
-        "lognormal": fr["lognormal"],
-        "gaussian": fr["gaussian"],
-        "preferred": fr["preferred"],
-        "n_slips": int(len(slips)),
-        "slips": {
-            "v_stick": v_stick,
-            "v_slip": v_slip,
-            "size": _summary(theta[slips[:, 1]] - theta[slips[:, 0]]),
-            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])),
-        },
-        "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
-        "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
-        "friction_law": fit_friction_law(v_d, f_d),
-        "power_law": fit_power_law(v_d, f_d, omega_c),
+
+def _reconstruction(eq1: np.ndarray, contact: np.ndarray) -> dict:
+    """Eq. 1 against the directly summed contact torque (both magnitudes, N m)."""
+    corr = float(np.corrcoef(eq1, contact)[0, 1]) if np.std(eq1) > 0 and np.std(contact) > 0 else math.nan
+    return {
+        "correlation": corr,
+        "relative_bias": (eq1.mean() - contact.mean()) / abs(contact.mean()) if contact.mean() else math.nan,
     }
-    result["reaction_torque"]["n"] = int(n - 2 * half)
-    if contact_torque is not None:
-        ct = -arrays["contact_torque"][inner]
-        m = mag[inner]
-        corr = float(np.corrcoef(m, ct)[0, 1]) if np.std(m) > 0 and np.std(ct) > 0 else math.nan
-        result["reconstruction"] = {
-            "correlation": corr,
-            "relative_bias": (m.mean() - ct.mean()) / abs(ct.mean()) if ct.mean() else math.nan,
-        }
-    result = to_json(result)
-    if keep_series:
-        result["series"] = {
-            "time": arrays["time"], "velocity": vel, "acceleration": acc, "reaction_torque": f_r,
-            "fitted_reaction_torque": thinned,
-            "slips": slips, "static_torque": f_s, "dynamic_torque": f_d, "dynamic_velocity": v_d,
-        }
-    return result
 
 
-def analyze_trace(trace, **kw):
+def analyze_trace(trace, **kw) -> dict:
     """:func:`analyze_arrays` on a :class:`couette_dem.storage.Trace` (uses its contact torque).
 
     Keyword arguments are passed on; ``inertia``, ``spring_constant``, ``drive_omega`` default

@@ -11,12 +11,20 @@ or any engine started. Every error is a :class:`~couette_dem.errors.ConfigError`
 field (``section.key``), the value and what is allowed; unknown keys get a spelling suggestion.
 """
 
+from __future__ import annotations
+
 import difflib
 import math
-import tomllib
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
+from typing import Any, Iterator
 
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
+    import tomli as tomllib
+
+from . import derived
 from .errors import ConfigError
 
 #: The engine refuses a Young's modulus below this (SI) unless ``soft_particles yes`` is set
@@ -26,11 +34,6 @@ ENGINE_MIN_YOUNGS_MODULUS = 5.0e6
 #: Largest allowed time step as a fraction of the Rayleigh time. LIGGGHTS examples use 0.1,
 #: EDEM users up to 0.2-0.4; beyond ~0.3 Hertzian contacts between grains go unstable.
 MAX_TIMESTEP_FRACTION = 0.3
-
-#: Volume fraction assumed for the settled bed when converting ``fill_height`` to a grain count
-#: (random packing of mono-disperse spheres against walls; assumption).
-SETTLED_PACKING_FRACTION = 0.60
-
 
 def _f(default, unit, doc, source, check=None, types=(float, int), choices=None):
     """Field with metadata: unit, doc, source of the default, a range check or a set of choices."""
@@ -89,7 +92,7 @@ class Plate:
 
     mass: float = _f(1.3, "kg", "plate mass; sets the normal load M g on the bed",
                      "assumption (f0 = 0.63 N m of the paper with friction ~0.35 at 0.14 m)", POSITIVE)
-    moment_of_inertia: float = _f(None, "kg m2", "moment of inertia about the cell axis; default: a "
+    moment_of_inertia: float | None = _f(None, "kg m2", "moment of inertia about the cell axis; default: a "
                                   "uniform annular disc of the plate's mass spanning the channel, "
                                   "M (Ri^2 + Ro^2) / 2", "assumption (not given in the paper)", POSITIVE)
     bead_diameter: float = _f(0.002, "m", "diameter of the beads glued under the plate",
@@ -97,7 +100,7 @@ class Plate:
     radial_clearance: float = _f(0.001, "m", "gap between the glued bead layer and each channel wall; "
                                  "smaller than a grain so that grains cannot climb over the plate",
                                  "assumption (the paper: the layer does not reach the full width)", NON_NEGATIVE)
-    gap: float = _f(None, "m", "height of the plate's bead centres above the bed top when laid; "
+    gap: float | None = _f(None, "m", "height of the plate's bead centres above the bed top when laid; "
                     "default one grain diameter", "assumption", POSITIVE)
 
 
@@ -116,14 +119,14 @@ class Numerics:
 
     timestep_fraction: float = _f(0.2, "-", "time step as a fraction of the Rayleigh time "
                                   "(ignored when 'timestep' is given)", "literature (EDEM practice 0.2)", FRACTION)
-    timestep: float = _f(None, "s", "explicit time step; with grains it must not exceed "
+    timestep: float | None = _f(None, "s", "explicit time step; with grains it must not exceed "
                          f"{MAX_TIMESTEP_FRACTION} Rayleigh times; default: timestep_fraction of the Rayleigh "
                          "time, or with no grains a 2000th of the spring period", "assumption (derived by default)",
                          POSITIVE)
     ranks: int = _f(1, "-", "MPI ranks (1: serial engine, no mpirun)", "assumption", RANKS, (int,))
     soft_particles: bool = _f(False, "-", "allow Young's moduli below the engine's 5 MPa limit "
                               "(LIGGGHTS 'soft_particles yes')", "engine default", None, (bool,))
-    neighbor_skin: float = _f(None, "m", "neighbour list skin; default a quarter grain diameter",
+    neighbor_skin: float | None = _f(None, "m", "neighbour list skin; default a quarter grain diameter",
                               "assumption", POSITIVE)
 
 
@@ -141,9 +144,9 @@ class Run:
     measure_time: float = _f(2.0, "s", "duration of the sheared, measured stage", "assumption", POSITIVE)
     sample_rate: float = _f(1000.0, "Hz", "rate at which the trace is written", "paper (1 kHz)", POSITIVE)
     seed: int = _f(12345, "-", "seed of the random grain placement", "assumption", SEED, (int,))
-    restart_interval: float = _f(None, "s", "simulated time between restart files while measuring; "
+    restart_interval: float | None = _f(None, "s", "simulated time between restart files while measuring; "
                                  "default a tenth of measure_time", "assumption", POSITIVE)
-    timeout: float = _f(None, "s", "wall-clock limit for the engine; none by default", "assumption", POSITIVE)
+    timeout: float | None = _f(None, "s", "wall-clock limit for the engine; none by default", "assumption", POSITIVE)
 
 
 SECTIONS = {"cell": Cell, "grains": Grains, "plate": Plate, "drive": Drive, "numerics": Numerics, "run": Run}
@@ -160,18 +163,18 @@ class Scene:
     numerics: Numerics = field(default_factory=Numerics)
     run: Run = field(default_factory=Run)
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """Plain nested dict (None values dropped), as a TOML file would hold it."""
         return {name: {k: v for k, v in asdict(getattr(self, name)).items() if v is not None}
                 for name in SECTIONS}
 
 
-def _suggest(word, choices):
+def _suggest(word: str, choices: list) -> str:
     close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else ""
 
 
-def _check_value(section, fld, value):
+def _check_value(section: str, fld: Any, value: Any) -> Any:
     name = f"{section}.{fld.name}"
     types = fld.metadata["types"]
     if isinstance(value, bool) and bool not in types:
@@ -193,7 +196,7 @@ def _check_value(section, fld, value):
     return value
 
 
-def scene_from_dict(data, *, source="scene"):
+def scene_from_dict(data: dict, *, source: str = "scene") -> Scene:
     """Build and validate a :class:`Scene` from a nested dict (as read from TOML).
 
     Parameters
@@ -237,22 +240,31 @@ def scene_from_dict(data, *, source="scene"):
     return scene
 
 
-def load_scene(path):
-    """Read a TOML scene file and validate it; see :func:`scene_from_dict`."""
+def parse_toml(text: str, *, source: str = "scene") -> dict:
+    """TOML text -> dict (tomllib, or tomli on Python 3.10); ConfigError naming ``source``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError("scene", source, f"must be valid TOML ({err})") from err
+
+
+def read_scene_file(path: str | Path) -> tuple[dict, str]:
+    """(dict, text) of a TOML scene file, not yet validated; ConfigError if missing or broken."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError("scene", str(path), "must be an existing TOML file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError("scene", str(path), f"must be valid TOML ({err})") from err
+    text = path.read_text()
+    return parse_toml(text, source=str(path)), text
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read a TOML scene file and validate it; see :func:`scene_from_dict`."""
+    data, _ = read_scene_file(path)
     return scene_from_dict(data, source=str(path))
 
 
-def validate_scene(scene):
+def validate_scene(scene: Scene) -> None:
     """Cross-field checks; raises :class:`ConfigError` on the first problem found."""
-    from . import derived  # late import: derived depends on this module
-
     c, g, p, d, n, r = scene.cell, scene.grains, scene.plate, scene.drive, scene.numerics, scene.run
     if c.inner_radius >= c.outer_radius:
         raise ConfigError("cell.inner_radius", c.inner_radius,
@@ -314,7 +326,7 @@ def validate_scene(scene):
                               f"{expected / (0.5 * math.pi):.3g} N m/rad")
 
 
-def field_docs():
+def field_docs() -> Iterator[tuple]:
     """Yield (section, key, default, unit, doc, source) for every scene field (for the README)."""
     for sec_name, cls in SECTIONS.items():
         for f in fields(cls):
@@ -322,7 +334,7 @@ def field_docs():
             yield sec_name, f.name, default, f.metadata["unit"], f.metadata["doc"], f.metadata["source"]
 
 
-def _toml_value(value):
+def _toml_value(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
@@ -332,7 +344,7 @@ def _toml_value(value):
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
-def dumps_toml(data):
+def dumps_toml(data: dict) -> str:
     """TOML text of a scene dict (sections of scalars), e.g. ``Scene.to_dict()``."""
     out = []
     for section, values in data.items():

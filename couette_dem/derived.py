@@ -1,22 +1,35 @@
 """Quantities derived from a scene: time step, stage lengths, counts, masses, periods.
 
-These are what ``couette-dem check`` prints before any run, and what the deck writer uses, so
-the two can never disagree.
+Pure formulas of a :class:`~couette_dem.config.Scene`. Scene validation uses them, and
+:func:`couette_dem.plan.make_plan` evaluates them once into the plan of a run, which is what
+``couette-dem check`` prints and the deck writer renders, so the two can never disagree.
+This module does not import :mod:`couette_dem.config` (which imports it).
 """
+
+from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 from . import geometry
 
-GRAVITY = 9.81  # m/s2
+if TYPE_CHECKING:  # annotations only: config imports this module
+    from .config import Grains, Scene
+
+#: Standard gravity (m/s2), the one value used by the deck and every estimate.
+GRAVITY = 9.81
+
+#: Volume fraction assumed for the settled bed when converting ``fill_height`` to a grain count
+#: (random packing of mono-disperse spheres against walls; assumption).
+SETTLED_PACKING_FRACTION = 0.60
 
 #: Effective friction of the sheared bed used only to estimate the sliding torque for the
 #: spring-range guard (glass beads, tan ~22 degrees; assumption).
 EFFECTIVE_BED_FRICTION = 0.4
 
 
-def rayleigh_time(grains):
+def rayleigh_time(grains: Grains) -> float:
     """Rayleigh time step (s) of the grains: pi r sqrt(rho/G) / (0.1631 nu + 0.8766)."""
     shear_modulus = grains.youngs_modulus / (2 * (1 + grains.poisson_ratio))
     r = grains.diameter / 2
@@ -28,7 +41,7 @@ def rayleigh_time(grains):
 STEPS_PER_SPRING_PERIOD = 2000
 
 
-def base_timestep(scene):
+def base_timestep(scene: Scene) -> float:
     """Time step asked for (s): the explicit one, else a fraction of the Rayleigh time of the
     grains, else (no grains) a 2000th of the spring period."""
     n = scene.numerics
@@ -39,7 +52,7 @@ def base_timestep(scene):
     return n.timestep_fraction * rayleigh_time(scene.grains)
 
 
-def timestep(scene):
+def timestep(scene: Scene) -> float:
     """Time step (s): :func:`base_timestep` rounded *down* so that a whole number of steps makes
     one sample interval 1/sample_rate."""
     base = base_timestep(scene)
@@ -48,23 +61,23 @@ def timestep(scene):
     return interval / steps
 
 
-def sample_every(scene):
+def sample_every(scene: Scene) -> int:
     """Time steps per sample."""
     return max(1, round(1.0 / (scene.run.sample_rate * timestep(scene))))
 
 
 @lru_cache(maxsize=32)
-def _layer(inner, outer, clearance, bead):
+def _layer(inner: float, outer: float, clearance: float, bead: float) -> geometry.PlateLayer:
     return geometry.plate_layer(inner, outer, clearance, bead)
 
 
-def plate_layer(scene):
+def plate_layer(scene: Scene) -> geometry.PlateLayer:
     """The plate's glued bead layer (:class:`geometry.PlateLayer`)."""
     c, p = scene.cell, scene.plate
     return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter)
 
 
-def moment_of_inertia(scene):
+def moment_of_inertia(scene: Scene) -> float:
     """Plate moment of inertia about the axis (kg m2): given, or M (Ri^2 + Ro^2) / 2."""
     p, c = scene.plate, scene.cell
     if p.moment_of_inertia is not None:
@@ -72,29 +85,35 @@ def moment_of_inertia(scene):
     return 0.5 * p.mass * (c.inner_radius**2 + c.outer_radius**2)
 
 
-def inertia_bounds(scene):
+def inertia_bounds(scene: Scene) -> tuple[float, float]:
     """Open range (kg m2) of moments of inertia this bead layer can take at the plate's mass."""
     return geometry.inertia_bounds(plate_layer(scene), scene.plate.mass)
 
 
-def spring_period(scene):
+def spring_period(scene: Scene) -> float:
     """Period (s) of the free plate on its spring, 2 pi sqrt(I / kappa)."""
     return 2 * math.pi * math.sqrt(moment_of_inertia(scene) / scene.drive.spring_constant)
 
 
-def expected_torque(scene):
-    """Rough sliding torque (N m): mu_eff M g times the load-weighted radius of the annulus."""
+def effective_radius(scene: Scene) -> float:
+    """Load-weighted radius r_eff (m) of the annulus, (2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2): the
+    torque of a uniform shear stress tau on the annulus is tau * area * r_eff, so that
+    mu_eff = |torque| / (M g r_eff). 0.142 m for the paper's cell."""
     ri, ro = scene.cell.inner_radius, scene.cell.outer_radius
-    r_eff = (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
-    return EFFECTIVE_BED_FRICTION * scene.plate.mass * GRAVITY * r_eff
+    return (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
 
 
-def floor_height(scene):
+def expected_torque(scene: Scene) -> float:
+    """Rough sliding torque (N m): mu_eff M g r_eff with mu_eff = :data:`EFFECTIVE_BED_FRICTION`."""
+    return EFFECTIVE_BED_FRICTION * scene.plate.mass * GRAVITY * effective_radius(scene)
+
+
+def floor_height(scene: Scene) -> float:
     """Top of the floor grains' centres plus a radius (m): 0 for a smooth floor."""
     return scene.grains.diameter if scene.cell.rough_bottom else 0.0
 
 
-def n_floor_grains(scene):
+def n_floor_grains(scene: Scene) -> int:
     """Number of grains glued to the floor."""
     if not scene.cell.rough_bottom or scene.cell.fill_height <= 0:
         return 0
@@ -102,16 +121,14 @@ def n_floor_grains(scene):
     return len(geometry.rough_floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed))
 
 
-def n_grains(scene):
+def n_grains(scene: Scene) -> int:
     """Number of free grains poured into the channel."""
-    from .config import SETTLED_PACKING_FRACTION
-
     c, g = scene.cell, scene.grains
     return geometry.bed_grain_count(c.inner_radius, c.outer_radius, c.fill_height, g.diameter,
                                     SETTLED_PACKING_FRACTION, floor_height(scene))
 
 
-def stage_steps(scene):
+def stage_steps(scene: Scene) -> dict[str, int]:
     """Time steps of each stage, in order: 'settle', 'lay', 'spinup', 'measure' (0 where skipped)."""
     dt = timestep(scene)
     every = sample_every(scene)
@@ -126,86 +143,8 @@ def stage_steps(scene):
     }
 
 
-def motor_start_step(scene):
-    """Step at which the motor starts turning (the end of the landing stage)."""
-    steps = stage_steps(scene)
-    return steps["settle"] + steps["lay"]
-
-
-def measure_start_step(scene):
-    """Step at which the trace's time is 0 (the end of the spin-up)."""
-    return motor_start_step(scene) + stage_steps(scene)["spinup"]
-
-
-def measure_end_step(scene):
-    """Last step of the run."""
-    return measure_start_step(scene) + stage_steps(scene)["measure"]
-
-
-def restart_every(scene):
+def restart_every(scene: Scene) -> int:
     """Time steps between restart files while measuring (a multiple of the sample interval)."""
     every = sample_every(scene)
     interval = scene.run.restart_interval or scene.run.measure_time / 10
     return every * max(1, round(interval / (every * timestep(scene))))
-
-
-def mpi_ghost_damping_error(scene):
-    """Relative error of the damping of plate-grain contacts across MPI rank boundaries.
-
-    LIGGGHTS 3.8's pair_gran sends the rigid body's mass of ghost atoms as an int: the body
-    mass M is truncated to floor(M), and where that is 0 (M < 1 kg) the bead's own mass is used.
-    Damping scales as sqrt(m_eff), m_eff = m_g m / (m_g + m): this returns
-    1 - sqrt(m_eff(truncated) / m_eff(M)) for the lightest bead (0 for serial-safe cases).
-    """
-    if n_grains(scene) == 0:
-        return 0.0
-    m_g = scene.grains.density * math.pi * scene.grains.diameter**3 / 6
-    big = scene.plate.mass
-    truncated = math.floor(big)
-    if truncated < 1:
-        truncated = float(geometry.bead_masses(plate_layer(scene), big, moment_of_inertia(scene)).min())
-
-    def m_eff(m):
-        return m_g * m / (m_g + m)
-
-    return 1.0 - math.sqrt(m_eff(truncated) / m_eff(big))
-
-
-def summary(scene):
-    """Derived quantities as a JSON-ready dict (SI units; see the keys' names)."""
-    layer = plate_layer(scene)
-    steps = stage_steps(scene)
-    ng, nf = n_grains(scene), n_floor_grains(scene)
-    n_atoms = ng + nf + layer.n
-    dt = timestep(scene)
-    inertia = moment_of_inertia(scene)
-    grain_mass = scene.grains.density * math.pi * scene.grains.diameter**3 / 6
-    return {
-        "n_grains": ng,
-        "n_floor_grains": nf,
-        "n_plate_beads": layer.n,
-        "n_atoms": n_atoms,
-        "grain_mass": grain_mass,
-        "rayleigh_time": rayleigh_time(scene.grains),
-        "timestep": dt,
-        "timestep_fraction_of_rayleigh": dt / rayleigh_time(scene.grains),
-        "sample_every_steps": sample_every(scene),
-        "settle_steps": steps["settle"],
-        "lay_steps": steps["lay"],
-        "spinup_steps": steps["spinup"],
-        "measure_steps": steps["measure"],
-        "motor_start_step": motor_start_step(scene),
-        "measure_start_step": measure_start_step(scene),
-        "total_steps": measure_end_step(scene),
-        "restart_every_steps": restart_every(scene),
-        "n_samples": steps["measure"] // sample_every(scene),
-        "plate_mass": scene.plate.mass,
-        "plate_moment_of_inertia": inertia,
-        "plate_bead_mass_mean": scene.plate.mass / layer.n,
-        "normal_load": scene.plate.mass * GRAVITY,
-        "spring_period": spring_period(scene),
-        "expected_sliding_torque": expected_torque(scene) if ng else 0.0,
-        "atom_steps": int(n_atoms * sum(steps.values())),
-        "ranks": scene.numerics.ranks,
-        "mpi_ghost_damping_error": mpi_ghost_damping_error(scene),
-    }

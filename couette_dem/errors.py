@@ -51,6 +51,12 @@ class EngineError(CouetteError):
         super().__init__(text)
 
 
+class RunCheckError(CouetteError):
+    """A run's output failed a check made after the engine ran without error: grains left the
+    channel, the trace is short or its deflection ambiguous. The engine did not fail; the run
+    is not fit for analysis."""
+
+
 class EngineTimeoutError(EngineError):
     """The engine ran past the time allowed to it and was stopped."""
 

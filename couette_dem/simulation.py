@@ -18,6 +18,8 @@ written; an existing folder is never touched without ``force`` (and even then on
 run folder or empty) or ``resume``.
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
 import math
@@ -33,9 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, config, deck, derived, geometry, readers, storage
-from .errors import ConfigError, CouetteError, EngineError, OutputExistsError
-from .runner import EngineProfile, launch
+from . import __version__, deck, derived, readers, storage
+from .config import Scene
+from .errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
+from .plan import Plan, make_plan
+from .runner import EngineProfile, LaunchResult, launch
 
 PROVENANCE = "provenance.json"
 SCENE_COPY = "scene.toml"
@@ -49,14 +53,14 @@ class RunOutcome:
     trace_path: Path
     wall_time: float
     atom_steps: int
-    resumed_from_step: int = None
+    resumed_from_step: int | None = None
 
     @property
-    def atom_steps_per_second(self):
+    def atom_steps_per_second(self) -> float:
         return self.atom_steps / self.wall_time if self.wall_time > 0 else math.nan
 
 
-def scene_hash(text):
+def scene_hash(text: str) -> str:
     """SHA-256 of the scene file's text."""
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -65,11 +69,12 @@ def scene_hash(text):
 RUN_MARKERS = (PROVENANCE, SCENE_COPY)
 
 
-def _is_ours(path, markers):
+def _is_ours(path: Path, markers: tuple) -> bool:
     return any((path / m).is_file() for m in markers)
 
 
-def check_output_folder(out, *, force, resume, markers=RUN_MARKERS, kind="run"):
+def check_output_folder(out: str | Path, *, force: bool, resume: bool, markers: tuple = RUN_MARKERS,
+                        kind: str = "run") -> None:
     """Refuse an output folder that would lose data; nothing is changed here.
 
     Parameters
@@ -99,14 +104,24 @@ def check_output_folder(out, *, force, resume, markers=RUN_MARKERS, kind="run"):
                                     "refusing to delete it even with --force; nothing was changed")
 
 
-def _write_json(path, data):
+def _write_json(path: Path, data: dict) -> None:
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(data, indent=2, default=str) + "\n")
     tmp.replace(path)
 
 
-def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, profile=None,
-              progress=True, plot=True):
+def with_ranks(scene: Scene, ranks: int | None) -> Scene:
+    """``scene`` with ``numerics.ranks`` replaced by ``ranks`` (checked); the caller's is kept."""
+    if ranks is None:
+        return scene
+    if not isinstance(ranks, int) or isinstance(ranks, bool) or not 1 <= ranks <= 4096:
+        raise ConfigError("--np", ranks, "must be an integer in [1, 4096]")
+    return replace(scene, numerics=replace(scene.numerics, ranks=ranks))
+
+
+def run_scene(scene: Scene, out: str | Path, *, scene_text: str, ranks: int | None = None, force: bool = False,
+              resume: bool = False, profile: EngineProfile | None = None, progress: bool = True,
+              plot: bool = True) -> RunOutcome:
     """Run a scene end to end and leave ``trace.h5`` in ``out``.
 
     Parameters
@@ -135,26 +150,34 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
     """
     out = Path(out)
     profile = profile or EngineProfile()
-    if ranks is not None:
-        if not isinstance(ranks, int) or isinstance(ranks, bool) or not 1 <= ranks <= 4096:
-            raise ConfigError("--np", ranks, "must be an integer in [1, 4096]")
-        scene = replace(scene, numerics=replace(scene.numerics, ranks=ranks))  # the caller's scene is kept
-    ranks = scene.numerics.ranks
+    plan = make_plan(with_ranks(scene, ranks))
     check_output_folder(out, force=force, resume=resume)
-    profile.resolve(ranks)  # engine (and launcher) present, before anything is written
+    profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
     if resume:
-        return _resume(scene, out, scene_text, profile, progress, plot)
+        return _resume(plan, out, scene_text, profile, progress, plot)
+    _new_folder(out, scene_text)
+    deck.render_inputs(plan).write(out)
+    prov = _provenance(plan, scene_text, profile)
+    _write_json(out / PROVENANCE, prov)
+    result = _launch(plan, profile, deck.DECK_FILE, out, progress)
+    markers = readers.stage_markers(result.output)
+    _check_fill(markers, plan)
+    _record(prov, result, first_step=0, atom_steps=plan.atom_steps)
+    prov["stages"] = markers
+    return _finish(plan, out, prov, plot, resumed_from=None)
+
+
+def _new_folder(out: Path, scene_text: str) -> None:
+    """Empty run folder holding the scene's copy (an existing one was checked replaceable)."""
     if out.is_dir() and any(out.iterdir()):
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / deck.RESTART_DIR).mkdir()
     (out / SCENE_COPY).write_text(scene_text)
-    data = deck.write_data_file(out / deck.DATA_FILE, scene)
-    if scene.cell.walls == "mesh" and data.n_grains:
-        geometry.write_wall_meshes(out, scene.cell.inner_radius, scene.cell.outer_radius, data.box[5])
-    (out / deck.DECK_FILE).write_text(deck.build_deck(scene, data))
-    summary = derived.summary(scene)
-    prov = {
+
+
+def _provenance(plan: Plan, scene_text: str, profile: EngineProfile) -> dict:
+    return {
         "couette_dem_version": __version__,
         "scene_sha256": scene_hash(scene_text),
         "engine_version": profile.version(),
@@ -162,51 +185,52 @@ def run_scene(scene, out, *, scene_text, ranks=None, force=False, resume=False, 
         "platform": platform.platform(),
         "cpu_count": os.cpu_count(),
         "python": sys.version.split()[0],
-        "ranks": ranks,
-        "derived": summary,
-        "cell_data": {"n_plate": data.n_plate, "n_floor": data.n_floor, "n_grains": data.n_grains,
-                      "marker_id": data.marker_id, "driver_ids": list(data.driver_ids),
-                      "driver_radius": data.driver_radius},
+        "ranks": plan.scene.numerics.ranks,
+        "derived": plan.summary(),
+        "cell_data": {"n_plate": plan.n_plate, "n_floor": plan.n_floor, "n_grains": plan.n_grains,
+                      "marker_id": plan.marker_id, "driver_ids": list(plan.driver_ids),
+                      "driver_radius": plan.driver_radius},
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "invocations": [],
     }
-    _write_json(out / PROVENANCE, prov)
-    total = summary["total_steps"]
-    result = launch(profile, deck.DECK_FILE, out, ranks=ranks, timeout=scene.run.timeout, total_steps=total,
-                    timestep=summary["timestep"], progress=progress)
-    markers = readers.stage_markers(result.output)
-    _check_fill(markers, data, scene)
-    prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": 0,
-                                "atom_steps": summary["atom_steps"]})
-    prov["stages"] = markers
-    return _finish(scene, out, prov, plot, resumed_from=None)
+
+
+def _launch(plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progress: bool,
+            first_step: int = 0) -> LaunchResult:
+    return launch(profile, deck_file, out, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
+                  total_steps=plan.measure_end_step - first_step, first_step=first_step,
+                  timestep=plan.timestep, progress=progress)
+
+
+def _record(prov: dict, result: LaunchResult, *, first_step: int, atom_steps: int) -> None:
+    prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": first_step,
+                                "atom_steps": atom_steps})
 
 
 #: a bed counts as settled when its grains' rms speed is below this fraction of sqrt(g d)
 SETTLED_SPEED_FRACTION = 0.05
 
 
-def _check_fill(markers, data, scene):
+def _check_fill(markers: dict, plan: Plan) -> None:
     """The bed holds every grain inserted; warn if it is not at rest when the plate is laid."""
-    if data.n_grains == 0:
+    if not plan.has_grains:
         return
     settled = markers.get("COUETTE_SETTLED")
     if settled is None:
-        raise EngineError("the fill stage did not report its grain count")
-    if int(settled["n_grains"]) != data.n_grains:
-        raise EngineError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
-                          f"{data.n_grains} were inserted")
-    g, c = scene.grains, scene.cell
+        raise RunCheckError("the fill stage did not report its grain count")
+    if int(settled["n_grains"]) != plan.n_grains:
+        raise RunCheckError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
+                            f"{plan.n_grains} were inserted")
+    g, c = plan.scene.grains, plan.scene.cell
     # a grain centre may come closer to a wall than its radius only by its (small) overlap
     slack = 0.25 * g.diameter
     if settled["r_min"] < c.inner_radius + 0.5 * g.diameter - slack or \
             settled["r_max"] > c.outer_radius - 0.5 * g.diameter + slack:
-        raise EngineError(f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
-                          f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
-                          f"{c.outer_radius:g} m)")
-    mass = g.density * math.pi * g.diameter**3 / 6
+        raise RunCheckError(f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
+                            f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
+                            f"{c.outer_radius:g} m)")
     # kinetic energy includes the (still) plate beads, whose speed is 0 during the fill
-    speed = math.sqrt(2 * float(settled["ke"]) / (data.n_grains * mass))
+    speed = math.sqrt(2 * float(settled["ke"]) / (plan.n_grains * plan.grain_mass))
     settled["rms_speed"] = speed
     limit = SETTLED_SPEED_FRACTION * math.sqrt(derived.GRAVITY * g.diameter)
     if speed > limit:
@@ -214,7 +238,8 @@ def _check_fill(markers, data, scene):
                       f"above {limit:.3g} m/s): consider a longer run.settle_time", stacklevel=3)
 
 
-def _resume(scene, out, scene_text, profile, progress, plot):
+def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool,
+            plot: bool) -> RunOutcome:
     prov = json.loads((out / PROVENANCE).read_text())
     stored = (out / SCENE_COPY).read_text()
     if scene_hash(stored) != scene_hash(scene_text):
@@ -226,31 +251,25 @@ def _resume(scene, out, scene_text, profile, progress, plot):
     if not restarts:
         raise CouetteError(f"{out} has no restart file yet (the run was stopped before measuring): "
                            "run it again with --force")
-    summary = derived.summary(scene)
-    shear_end = summary["total_steps"]
-    data = deck.cell_layout(scene)
     trace_txt = out / deck.TRACE_TEXT
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
-        (out / deck.RESUME_DECK_FILE).write_text(deck.build_resume_deck(scene, data, path.relative_to(out)))
+        inputs = deck.render_resume_inputs(plan, path.relative_to(out))
+        inputs.write(out)
         try:
-            result = launch(profile, deck.RESUME_DECK_FILE, out, ranks=scene.numerics.ranks,
-                            timeout=scene.run.timeout, total_steps=shear_end - step, first_step=step,
-                            timestep=summary["timestep"], progress=progress)
+            result = _launch(plan, profile, inputs.deck, out, progress, first_step=step)
         except EngineError as err:
             if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
                 last_error = err
                 continue
             raise
-        n_atoms = summary["n_atoms"]
-        prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": step,
-                                    "atom_steps": n_atoms * (shear_end - step)})
-        return _finish(scene, out, prov, plot, resumed_from=step)
+        _record(prov, result, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
+        return _finish(plan, out, prov, plot, resumed_from=step)
     raise last_error
 
 
-def _truncate_trace(path, step):
+def _truncate_trace(path: Path, step: int) -> None:
     """Keep the rows of trace.txt up to ``step`` (the restart's), so the resumed run continues it."""
     if not path.is_file():
         return
@@ -267,9 +286,8 @@ def _truncate_trace(path, step):
     tmp.replace(path)
 
 
-def trace_arrays(scene, raw):
-    """Trace datasets (storage schema) from the raw columns of trace.txt."""
-    kappa = scene.drive.spring_constant
+def trace_arrays(kappa: float, raw: dict) -> dict:
+    """Trace datasets (storage schema) from the raw columns of trace.txt; ``kappa`` in N m/rad."""
     return {
         "time": raw["time"],
         "theta": raw["theta"],
@@ -281,25 +299,29 @@ def trace_arrays(scene, raw):
     }
 
 
-def _finish(scene, out, prov, plot, resumed_from):
-    summary = prov["derived"]
-    raw = readers.read_trace_text(out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
-                                  timestep=summary["timestep"], start_step=summary["measure_start_step"])
-    n_expected = summary["measure_steps"] // summary["sample_every_steps"]
-    if len(raw["time"]) != n_expected:
-        raise EngineError(f"the trace holds {len(raw['time'])} samples, {n_expected} were expected")
+def _check_trace(plan: Plan, raw: dict) -> None:
+    """The trace is whole and its deflection unambiguous, or RunCheckError."""
+    if len(raw["time"]) != plan.n_samples:
+        raise RunCheckError(f"the trace holds {len(raw['time'])} samples, {plan.n_samples} were expected")
     if np.max(np.abs(raw["deflection"])) > 0.9 * math.pi:
-        raise EngineError("the spring deflection came within 10 % of pi, where it can no longer be told "
-                          "from its 2 pi images: use a stiffer spring (drive.spring_constant)")
+        raise RunCheckError("the spring deflection came within 10 % of pi, where it can no longer be told "
+                            "from its 2 pi images: use a stiffer spring (drive.spring_constant)")
+
+
+def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
+    scene = plan.scene
+    raw = readers.read_trace_text(out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
+                                  timestep=plan.timestep, start_step=plan.measure_start_step)
+    _check_trace(plan, raw)
     attrs = {
-        "moment_of_inertia": derived.moment_of_inertia(scene),
+        "moment_of_inertia": plan.inertia,
         "spring_constant": scene.drive.spring_constant,
         "drive_omega": scene.drive.omega,
         "sample_rate": scene.run.sample_rate,
         "plate_mass": scene.plate.mass,
         "scene_sha256": prov["scene_sha256"],
     }
-    trace_path = storage.write_trace(out / "trace.h5", trace_arrays(scene, raw), attrs)
+    trace_path = storage.write_trace(out / "trace.h5", trace_arrays(scene.drive.spring_constant, raw), attrs)
     wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
     steps = sum(inv["atom_steps"] for inv in prov["invocations"])
     prov["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")

@@ -101,6 +101,23 @@ def block_standard_error(x, n_blocks=10):
     return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
 
 
+def autocorrelation_time(x: np.ndarray) -> float:
+    """Integrated autocorrelation time (samples) with Sokal's self-consistent window (c = 5)."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    n = x.size
+    if n < 4 or not np.any(x):
+        return 1.0
+    size = 1 << (2 * n - 1).bit_length()
+    spec = np.fft.rfft(x, size)
+    acf = np.fft.irfft(spec * np.conj(spec), size)[:n]
+    acf /= acf[0]
+    tau = 2.0 * np.cumsum(acf) - 1.0
+    m = np.arange(n)
+    window = np.flatnonzero(m >= 5.0 * tau)
+    tau_int = tau[window[0]] if window.size else tau[-1]
+    return float(max(tau_int, 1.0))
+
+
 def describe(x):
     """Sample size, mean, standard deviation and skewness.
 

@@ -12,12 +12,13 @@ run folder already holds a finished trace is not run again with ``resume``; a ki
 resumed from its restart files.
 """
 
+from __future__ import annotations
+
 import copy
 import csv
 import json
 import math
 import shutil
-import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -39,12 +40,12 @@ COLUMNS = {
 }
 
 
-def point_name(omega, kappa):
+def point_name(omega: float, kappa: float) -> str:
     """Folder name of a sweep point, e.g. 'w0.1_k5'."""
     return f"w{omega:g}_k{kappa:g}"
 
 
-def expand(base, omegas, spring_constants):
+def expand(base: dict, omegas: list, spring_constants: list) -> list[tuple]:
     """Scenes of the grid, as a list of (name, scene dict, Scene), all validated.
 
     Parameters
@@ -81,13 +82,13 @@ def expand(base, omegas, spring_constants):
     return points
 
 
-def _run_point(folder, text, ranks, resume, bootstrap, seed):
+def _run_point(folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int) -> dict:
     """Run and analyse one point (in a worker process); returns its row."""
     from . import analysis, readers, storage
     from .deck import RESTART_DIR
 
     folder = Path(folder)
-    scene = config.scene_from_dict(tomllib.loads(text), source=folder.name)
+    scene = config.scene_from_dict(config.parse_toml(text, source=folder.name), source=folder.name)
     done = (folder / "trace.h5").is_file()
     if not (resume and done):
         # resume a killed point from its restart files; one killed before measuring starts afresh
@@ -102,7 +103,7 @@ def _run_point(folder, text, ranks, resume, bootstrap, seed):
     return _row(folder.name, scene, result, wall)
 
 
-def _row(name, scene, result, wall):
+def _row(name: str, scene: config.Scene, result: dict, wall: float) -> dict:
     def get(d, *keys):
         for k in keys:
             if not isinstance(d, dict) or d.get(k) is None:
@@ -129,8 +130,9 @@ def _row(name, scene, result, wall):
     }
 
 
-def run_sweep(base, omegas, spring_constants, out, *, jobs=1, ranks=1, force=False, resume=False,
-              scheduler=None, bootstrap=200, seed=0, plot=True):
+def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path, *, jobs: int = 1,
+              ranks: int | None = None, force: bool = False, resume: bool = False, scheduler: str | None = None,
+              bootstrap: int = 200, seed: int = 0, plot: bool = True) -> list[dict]:
     """Run a sweep; returns the list of rows (one per point, grid order).
 
     Parameters
@@ -143,8 +145,8 @@ def run_sweep(base, omegas, spring_constants, out, *, jobs=1, ranks=1, force=Fal
         Sweep folder.
     jobs : int
         Points run at once (each on ``ranks`` MPI ranks).
-    ranks : int
-        MPI ranks per point.
+    ranks : int, optional
+        MPI ranks per point; default each point's ``numerics.ranks``.
     force, resume : bool
         Replace an existing sweep folder / continue one (finished points are kept).
     scheduler : str, optional
@@ -155,13 +157,15 @@ def run_sweep(base, omegas, spring_constants, out, *, jobs=1, ranks=1, force=Fal
         Write ``sweep.png`` (Fig. 2 of the paper: mean torque, f0, skewness against omega0).
     """
     out = Path(out)
-    for name, value in (("--jobs", jobs), ("--np", ranks)):
-        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-            raise ConfigError(name, value, "must be an integer >= 1")
+    for name, value, minimum in (("--jobs", jobs, 1), ("--np", 1 if ranks is None else ranks, 1),
+                                 ("--bootstrap", bootstrap, 0)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            raise ConfigError(name, value, f"must be an integer >= {minimum}")
     points = expand(base, omegas, spring_constants)
     if not resume:  # a resumed sweep may also start in a new folder
         check_output_folder(out, force=force, resume=False, markers=(SWEEP_JSON, SWEEP_SCENE), kind="sweep")
-    EngineProfile().resolve(ranks)  # the engine is there before anything is written or removed
+    # the engine is there before anything is written or removed
+    EngineProfile().resolve(max(ranks or scene.numerics.ranks for _, _, scene in points))
     if not resume and out.is_dir() and any(out.iterdir()):
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -190,7 +194,7 @@ def run_sweep(base, omegas, spring_constants, out, *, jobs=1, ranks=1, force=Fal
     return rows
 
 
-def write_table(rows, out):
+def write_table(rows: list[dict], out: str | Path) -> None:
     """Write sweep.json (rows and units) and sweep.csv."""
     out = Path(out)
     (out / SWEEP_JSON).write_text(json.dumps({"units": COLUMNS, "points": rows}, indent=2, default=float) + "\n")

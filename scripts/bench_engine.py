@@ -18,8 +18,9 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from couette_dem import config, derived
+from couette_dem import config
 from couette_dem.runner import EngineProfile
+from couette_dem.plan import make_plan
 from couette_dem.simulation import run_scene
 
 HERE = Path(__file__).resolve().parent
@@ -36,7 +37,7 @@ def main(argv=None):
     scene = replace(scene, run=replace(scene.run, measure_time=args.measure_time, spinup_time=0.0))
     config.validate_scene(scene)
     text = config.dumps_toml(scene.to_dict())
-    summary = derived.summary(scene)
+    summary = make_plan(scene).summary()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}")
     print(f"engine: {EngineProfile().version()}")
     print(f"scene: {args.scene} ({summary['n_atoms']} atoms, {summary['total_steps']} steps, "

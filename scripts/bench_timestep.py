@@ -30,6 +30,7 @@ import numpy as np
 
 from couette_dem import config, derived, storage
 from couette_dem.runner import EngineProfile
+from couette_dem.plan import make_plan
 from couette_dem.simulation import run_scene
 from couette_dem.stats import block_standard_error
 
@@ -72,7 +73,7 @@ def main(argv=None):
             config.validate_scene(s)
             scenes[frac, seed] = s
     first = scenes[fractions[0], args.seeds[0]]
-    summary = derived.summary(first)
+    summary = make_plan(first).summary()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}")
     print(f"engine: {EngineProfile().version()}, {first.numerics.ranks} rank(s) per run")
     print(f"scene: {args.scene} ({summary['n_atoms']} atoms; Rayleigh time "

@@ -9,7 +9,7 @@
 - the same bed on 2 MPI ranks: mean torques and their block standard errors, serial vs MPI;
 - wall time and atom-steps per second of each run.
 
-The scenes are those of tests/scenes.py.
+The scenes are the shipped ones of couette_dem.scenes, which the engine tests run too.
 """
 
 import argparse
@@ -21,12 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from couette_dem import storage  # noqa: E402
-from couette_dem.simulation import run_scene  # noqa: E402
-from couette_dem.stats import block_standard_error  # noqa: E402
-from tests import scenes  # noqa: E402
+from couette_dem import checks, scenes, storage
+from couette_dem.simulation import run_scene
+from couette_dem.stats import block_standard_error
 
 
 def run(base, out, ranks=None, **overrides):
@@ -44,31 +41,22 @@ def main(argv=None):
     report = {"calibration": [], "runs": {}}
     for k, (mass, inertia, kappa) in enumerate([(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)]):
         period = 2 * math.pi * math.sqrt(inertia / kappa)
-        scene, tr, outcome = run(scenes.CALIBRATION, root / f"cal{k}", plate__mass=mass,
+        scene, tr, outcome = run("calibration", root / f"cal{k}", plate__mass=mass,
                                  plate__moment_of_inertia=inertia, drive__spring_constant=kappa,
                                  run__measure_time=round(5.3 * period, 3))
-        t, d = tr["time"], tr["deflection"]
-        s = np.signbit(d)
-        i = np.nonzero(s[1:] != s[:-1])[0]
-        zc = t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
-        edges = np.concatenate([[0.0], zc])
-        amps = [np.max(np.abs(d[(t >= a) & (t < b)])) for a, b in zip(edges[:-1], edges[1:])]
+        fig = checks.oscillator_figures(tr["time"], tr["deflection"], inertia, kappa, scene.drive.omega)
         report["calibration"].append({
             "I": inertia, "kappa": kappa, "period_expected_s": period,
-            "period_relative_error": 2 * np.mean(np.diff(zc)) / period - 1,
-            "amplitude_drift_5_periods": amps[9] / amps[0] - 1,
-            "amplitude_vs_analytic": amps[0] / (scene.drive.omega * math.sqrt(inertia / kappa)) - 1,
+            **{k_: fig[k_] for k_ in ("period_relative_error", "amplitude_drift", "amplitude_vs_analytic")},
         })
         report["runs"][f"cal{k}"] = {"wall_s": outcome.wall_time, "atom_steps_per_s": outcome.atom_steps_per_second}
     traces = {}
     for name, ranks in (("serial", 1), ("mpi2", 2)):
-        scene, tr, outcome = run(scenes.TINY_BED, root / name, ranks=ranks)
+        scene, tr, outcome = run("tiny_bed", root / name, ranks=ranks)
         traces[name] = tr
         report["runs"][name] = {"wall_s": outcome.wall_time, "atom_steps_per_s": outcome.atom_steps_per_second}
     tr = traces["serial"]
-    a = tr.attrs
-    fr = a["moment_of_inertia"] * np.gradient(tr["omega"], tr["time"]) + \
-        a["spring_constant"] * (tr["theta"] - a["drive_omega"] * tr["time"])
+    fr = checks.eq1_reaction_torque(tr)
     ct = tr["contact_torque"]
     report["reconstruction"] = {"correlation": float(np.corrcoef(fr[1:-1], ct[1:-1])[0, 1]),
                                 "mean_eq1": float(fr[1:-1].mean()), "mean_contact": float(ct[1:-1].mean())}

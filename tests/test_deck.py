@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from couette_dem import config, deck, derived, geometry, readers
+from couette_dem.plan import make_plan
 from couette_dem.errors import ReadError
 
 from . import scenes
@@ -63,8 +64,8 @@ def test_pour_positions_count_and_no_overlap():
 
 def test_data_file_masses(tmp_path):
     scene, _ = scenes.scene(scenes.TINY_BED)
-    info = deck.write_data_file(tmp_path / "cell.data", scene)
-    lines = (tmp_path / "cell.data").read_text().splitlines()
+    info = make_plan(scene)
+    lines = deck.data_file_text(info).splitlines()
     atoms = np.array([[float(x) for x in ln.split()] for ln in lines[lines.index("Atoms") + 2:]])
     plate = atoms[atoms[:, 1] == 1]
     grains = atoms[atoms[:, 1] == 2]
@@ -87,22 +88,20 @@ def test_templates_are_strict():
 
 def test_deck_has_only_needed_blocks(tmp_path):
     cal, _ = scenes.scene(scenes.CALIBRATION)
-    info = deck.write_data_file(tmp_path / "a.data", cal)
-    text = deck.build_deck(cal, info)
+    text = deck.build_deck(make_plan(cal))
     assert "wall/gran" not in text and "nve/sphere" not in text and "force 1 off off off" in text
     assert "@{" not in text
     bed, _ = scenes.scene(scenes.TINY_BED)
-    info = deck.write_data_file(tmp_path / "b.data", bed)
-    text = deck.build_deck(bed, info)
+    text = deck.build_deck(make_plan(bed))
     assert "zcylinder" in text and "force 1 off off on" in text and "mesh/surface" not in text
     assert "soft_particles" not in text
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
-    assert "mesh/surface" in deck.build_deck(mesh, info)
+    assert "mesh/surface" in deck.build_deck(make_plan(mesh))
     # the engine's stiffness guard: glass (70 GPa) needs hard_particles, 1 MPa soft_particles
     glass, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=7e10, numerics__timestep_fraction=0.2)
-    assert "hard_particles  yes" in deck.build_deck(glass, info)
+    assert "hard_particles  yes" in deck.build_deck(make_plan(glass))
     soft, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=1e6, numerics__soft_particles=True)
-    text = deck.build_deck(soft, info)
+    text = deck.build_deck(make_plan(soft))
     assert "soft_particles  yes" in text and "hard_particles" not in text
 
 

@@ -16,7 +16,8 @@ import time
 import numpy as np
 import pytest
 
-from couette_dem import deck, derived, readers, storage
+from couette_dem import checks, deck, derived, readers, storage
+from couette_dem.plan import make_plan
 from couette_dem.errors import EngineError
 from couette_dem.stats import block_standard_error
 from couette_dem.runner import EngineProfile, launch
@@ -34,26 +35,14 @@ def _run(tmp_path, base, name, ranks=None, **overrides):
     return scene, storage.read_trace(out)
 
 
-def _zero_crossings(t, y):
-    s = np.signbit(y)
-    idx = np.nonzero(s[1:] != s[:-1])[0]
-    return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
-
-
 def _check_oscillator(tr, inertia, kappa, omega0):
     """Deflection (omega0/w) sin(w t), w = sqrt(kappa/I), from rest: period within 1 %, amplitude
     steady within 1 % over five periods and equal to the analytic one within 1 %."""
-    period = 2 * math.pi * math.sqrt(inertia / kappa)
-    t, d = tr["time"], tr["deflection"]
-    zc = _zero_crossings(t, d)
-    assert len(zc) >= 10  # five periods
-    measured = 2 * np.mean(np.diff(zc))
-    assert abs(measured / period - 1) < 0.01
-    edges = np.concatenate([[0.0], zc])  # the oscillation starts from rest at t = 0
-    amps = [np.max(np.abs(d[(t >= a) & (t < b)])) for a, b in zip(edges[:-1], edges[1:])]
-    assert len(amps) >= 10
-    assert abs(amps[9] / amps[0] - 1) < 0.01  # the first and the tenth half period
-    assert abs(amps[0] / (omega0 * math.sqrt(inertia / kappa)) - 1) < 0.01
+    fig = checks.oscillator_figures(tr["time"], tr["deflection"], inertia, kappa, omega0)
+    assert fig["half_periods"] >= 10  # five periods
+    assert abs(fig["period_relative_error"]) < 0.01
+    assert abs(fig["amplitude_drift"]) < 0.01  # the first and the tenth half period
+    assert abs(fig["amplitude_vs_analytic"]) < 0.01
     # the stored inertia is the one asked for, and the plate did not move vertically
     assert tr.attrs["moment_of_inertia"] == pytest.approx(inertia)
     assert np.ptp(tr["plate_height"]) == 0.0
@@ -84,17 +73,10 @@ def tiny_serial(tmp_path_factory):
     return _run(tmp_path_factory.mktemp("serial"), scenes.TINY_BED, "bed")
 
 
-def _eq1(tr):
-    """Reaction torque by eq. 1, I theta'' + kappa (theta - omega0 t), theta'' from the sampled omega."""
-    a = tr.attrs
-    acc = np.gradient(tr["omega"], tr["time"])
-    return a["moment_of_inertia"] * acc + a["spring_constant"] * (tr["theta"] - a["drive_omega"] * tr["time"])
-
-
 def test_reconstruction_matches_contact_torque(tiny_serial):
     scene, tr = tiny_serial
-    assert len(tr) == derived.summary(scene)["n_samples"]
-    fr = _eq1(tr)[1:-1]
+    assert len(tr) == make_plan(scene).summary()["n_samples"]
+    fr = checks.eq1_reaction_torque(tr)[1:-1]
     ct = tr["contact_torque"][1:-1]
     assert np.corrcoef(fr, ct)[0, 1] >= 0.98
     assert abs(fr.mean() - ct.mean()) <= 0.05 * abs(ct.mean())
@@ -115,7 +97,7 @@ def test_mpi_two_ranks_matches_serial_statistics(tiny_serial, tmp_path):
     """
     scene, ser = tiny_serial
     _, par = _run(tmp_path, scenes.TINY_BED, "mpi", ranks=2)
-    summary = derived.summary(scene)
+    summary = make_plan(scene).summary()
     assert summary["mpi_ghost_damping_error"] < 0.1
     for name in ("contact_torque", "spring_torque"):
         a, b = ser[name], par[name]
@@ -129,7 +111,7 @@ def test_kill_and_resume_gives_continuous_trace(tmp_path):
     path = tmp_path / "scene.toml"
     path.write_text(text)
     out = tmp_path / "run"
-    summary = derived.summary(scene)
+    summary = make_plan(scene).summary()
     shear_start = summary["measure_start_step"]
     proc = subprocess.Popen([sys.executable, "-m", "couette_dem", "run", str(path), "--out", str(out),
                              "--no-progress"], start_new_session=True,

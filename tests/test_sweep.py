@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from couette_dem import storage
+from couette_dem import checks, storage
 from couette_dem.cli import main
 from couette_dem.errors import ConfigError, OutputExistsError
 from couette_dem.sweep import point_name, run_sweep
@@ -20,14 +20,6 @@ OMEGAS = [0.05, 0.1]
 KAPPAS = [0.15, 0.6]
 
 
-def _period(tr):
-    t, d = tr["time"], tr["deflection"]
-    s = np.signbit(d)
-    i = np.nonzero(s[1:] != s[:-1])[0]
-    zc = t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
-    return 2 * np.mean(np.diff(zc))
-
-
 @pytest.mark.engine
 def test_sweep_points_match_the_oscillator_and_jobs_do_not_matter(tmp_path):
     rows = run_sweep(BASE, OMEGAS, KAPPAS, tmp_path / "a", jobs=2, bootstrap=0)
@@ -36,8 +28,8 @@ def test_sweep_points_match_the_oscillator_and_jobs_do_not_matter(tmp_path):
     for row in rows:
         tr = storage.read_trace(tmp_path / "a" / row["point"])
         assert tr.attrs["drive_omega"] == row["omega"] and tr.attrs["spring_constant"] == row["spring_constant"]
-        expected = 2 * math.pi * math.sqrt(inertia / row["spring_constant"])
-        assert abs(_period(tr) / expected - 1) < 0.01
+        fig = checks.oscillator_figures(tr["time"], tr["deflection"], inertia, row["spring_constant"], row["omega"])
+        assert abs(fig["period_relative_error"]) < 0.01
         # amplitude omega0 sqrt(I/kappa): the drive of this point, not of the base scene
         amp = np.max(np.abs(tr["deflection"]))
         assert amp == pytest.approx(row["omega"] * math.sqrt(inertia / row["spring_constant"]), rel=0.01)

@@ -17,11 +17,18 @@ from ..errors import CouetteError
 COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a refused argument reported in one line (as every other refusal is)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser():
     """Return the top-level argument parser with every sub-command registered."""
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="couette-dem",
         description="Sheared granular Couette cell (LIGGGHTS), torque statistics, fiber bundles.",
     )
@@ -29,20 +36,17 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as err:
-            if err.name == f"{__name__}.{name}":
-                continue  # that command group is not installed in this build
-            raise
-        module.register(sub)
+        importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
 def main(argv=None):
     """Entry point of the console script; returns the process exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:  # --help, --version, or a refused argument (argparse's message printed)
+        return int(exit_.code or 0)
     try:
         return int(args.func(args) or 0)
     except CouetteError as err:

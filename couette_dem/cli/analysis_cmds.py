@@ -8,7 +8,8 @@ import json
 import numpy as np
 
 from .. import analysis, recordings, stats, storage
-from ..errors import ConfigError, InputDataError
+from ..errors import InputDataError
+from .args import count
 
 
 def register(subparsers):
@@ -50,7 +51,7 @@ def register(subparsers):
 
 def _output_options(p):
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--bootstrap", type=int, default=200, metavar="N",
+    p.add_argument("--bootstrap", type=count(0), default=200, metavar="N",
                    help="bootstrap resamples for the confidence intervals (default 200)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     p.add_argument("--plot", default=None, metavar="PNG",
@@ -70,13 +71,7 @@ def _common(p):
                         "(default 0)")
 
 
-def _check_bootstrap(args):
-    if args.bootstrap < 0:
-        raise ConfigError("--bootstrap", args.bootstrap, "must be >= 0")
-
-
 def _options(args):
-    _check_bootstrap(args)
     return dict(bootstrap=args.bootstrap, seed=args.seed, window=args.window,
                 angle_noise=args.angle_noise, omega_c=args.omega_c,
                 keep_series=bool(args.plot), skip=args.skip)
@@ -109,7 +104,6 @@ def cmd_analyze_trace(args):
 
 def cmd_fit(args):
     values = recordings.read_values(args.file, column=args.column)
-    _check_bootstrap(args)
     # reaction torques are <= 0; eq. 2 is a law of their magnitudes
     flipped = bool(values.size and np.all(values <= 0) and np.any(values < 0))
     if flipped:

@@ -1,14 +1,19 @@
-"""Sub-commands ``check`` and ``run``: derived quantities of a scene, and a whole run."""
+"""Sub-commands ``check``, ``run`` and ``sweep``: the plan of a scene, a run, a grid of runs."""
 
+from __future__ import annotations
+
+import argparse
 import json
 from pathlib import Path
 
-from .. import config, derived
-from ..errors import ConfigError
+from .. import config
+from ..plan import SUMMARY_UNITS, make_plan
+from .args import add_force_resume, count
 
 
-def register(sub):
-    p = sub.add_parser("check", help="validate a scene and print its derived quantities (no run)")
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``check``, ``run`` and ``sweep`` to the ``couette-dem`` parser."""
+    p = sub.add_parser("check", help="validate a scene and print its plan (derived quantities; no run)")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_check)
@@ -16,10 +21,10 @@ def register(sub):
     p = sub.add_parser("run", help="write the deck, run LIGGGHTS and leave DIR/trace.h5")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("--out", required=True, help="run folder")
-    p.add_argument("--np", type=int, default=None, dest="ranks",
-                   help="MPI ranks (overrides numerics.ranks; 1 runs without mpirun)")
-    p.add_argument("--resume", action="store_true", help="continue a killed run from its newest restart file")
-    p.add_argument("--force", action="store_true", help="replace an existing run folder")
+    p.add_argument("--np", type=count(1), default=None, dest="ranks",
+                   help="MPI ranks (default: the scene's numerics.ranks; 1 runs without mpirun)")
+    add_force_resume(p, force_help="replace an existing run folder",
+                     resume_help="continue a killed run from its newest restart file")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 
@@ -29,44 +34,34 @@ def register(sub):
     p.add_argument("--spring-constant", type=float, nargs="+", required=True, metavar="K",
                    help="kappa values (N m/rad)")
     p.add_argument("--out", required=True, help="sweep folder (one run folder per point)")
-    p.add_argument("--jobs", type=int, default=1, help="points run at once (default 1)")
-    p.add_argument("--np", type=int, default=1, dest="ranks", help="MPI ranks per point (default 1)")
+    p.add_argument("--jobs", type=count(1), default=1, help="points run at once (default 1)")
+    p.add_argument("--np", type=count(1), default=None, dest="ranks",
+                   help="MPI ranks per point (default: the scene's numerics.ranks)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the points on this Dask scheduler")
-    p.add_argument("--bootstrap", type=int, default=200, help="bootstrap resamples of each analysis")
-    p.add_argument("--resume", action="store_true", help="keep finished points, resume killed ones")
-    p.add_argument("--force", action="store_true", help="replace an existing sweep folder")
+    p.add_argument("--bootstrap", type=count(0), default=200, help="bootstrap resamples of each analysis")
+    add_force_resume(p, force_help="replace an existing sweep folder",
+                     resume_help="keep finished points, resume killed ones")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     p.set_defaults(func=cmd_sweep)
 
 
-#: units of the keys printed by ``check``
-UNITS = {
-    "grain_mass": "kg", "rayleigh_time": "s", "timestep": "s", "plate_mass": "kg",
-    "plate_moment_of_inertia": "kg m2", "plate_bead_mass_mean": "kg", "normal_load": "N",
-    "spring_period": "s", "expected_sliding_torque": "N m",
-}
-
-
-def cmd_check(args):
-    scene = config.load_scene(args.scene)
-    summary = derived.summary(scene)
+def cmd_check(args: argparse.Namespace) -> int:
+    summary = make_plan(config.load_scene(args.scene)).summary()
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         width = max(map(len, summary))
         for key, value in summary.items():
             shown = f"{value:.6g}" if isinstance(value, float) else str(value)
-            print(f"{key:<{width}}  {shown} {UNITS.get(key, '')}".rstrip())
+            print(f"{key:<{width}}  {shown} {SUMMARY_UNITS.get(key, '')}".rstrip())
     return 0
 
 
-def cmd_run(args):
+def cmd_run(args: argparse.Namespace) -> int:
     from ..simulation import run_scene
 
-    if args.resume and args.force:
-        raise ConfigError("--force", True, "cannot be combined with --resume")
-    scene = config.load_scene(args.scene)
-    text = Path(args.scene).read_text()
+    data, text = config.read_scene_file(args.scene)
+    scene = config.scene_from_dict(data, source=args.scene)
     outcome = run_scene(scene, args.out, scene_text=text, ranks=args.ranks, force=args.force,
                         resume=args.resume, progress=not args.no_progress)
     print(f"trace: {outcome.trace_path}")
@@ -75,13 +70,11 @@ def cmd_run(args):
     return 0
 
 
-def cmd_sweep(args):
-    import tomllib
-
+def cmd_sweep(args: argparse.Namespace) -> int:
     from ..sweep import COLUMNS, run_sweep
 
-    config.load_scene(args.scene)  # the base must be valid on its own
-    base = tomllib.loads(Path(args.scene).read_text())
+    base, _ = config.read_scene_file(args.scene)
+    config.scene_from_dict(base, source=args.scene)  # the base must be valid on its own
     rows = run_sweep(base, args.omega, args.spring_constant, args.out, jobs=args.jobs, ranks=args.ranks,
                      force=args.force, resume=args.resume, scheduler=args.scheduler, bootstrap=args.bootstrap)
     if args.json:

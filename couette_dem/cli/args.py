@@ -1,0 +1,52 @@
+"""Argument types shared by the sub-commands: one rule, one wording for every count and range.
+
+Each type converts the text and refuses a bad value at parse time, so that a command never
+starts its work (an engine, a sweep) on an argument it would reject later. argparse prints the
+message as ``couette-dem CMD: error: argument --NAME: ...`` and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Callable
+
+
+def count(minimum: int = 0) -> Callable[[str], int]:
+    """An integer >= ``minimum`` (e.g. ``count(1)`` for ranks, ``count(0)`` for bootstrap)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is invalid: must be an integer >= {minimum}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{value} is invalid: must be an integer >= {minimum}")
+        return value
+
+    parse.__name__ = f"integer >= {minimum}"
+    return parse
+
+
+def real(minimum: float = -math.inf, *, strict: bool = False) -> Callable[[str], float]:
+    """A finite number >= ``minimum`` (> with ``strict``)."""
+    rule = f"must be a finite number {'>' if strict else '>='} {minimum:g}"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is invalid: {rule}") from None
+        if not math.isfinite(value) or value < minimum or (strict and value == minimum):
+            raise argparse.ArgumentTypeError(f"{value!r} is invalid: {rule}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def add_force_resume(parser: argparse.ArgumentParser, *, force_help: str, resume_help: str) -> None:
+    """``--force`` and ``--resume``, which exclude each other."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--resume", action="store_true", help=resume_help)
+    group.add_argument("--force", action="store_true", help=force_help)

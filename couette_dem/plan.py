@@ -1,0 +1,268 @@
+"""The plan of a run: everything a validated scene implies, computed once.
+
+:func:`make_plan` turns a :class:`~couette_dem.config.Scene` into an immutable :class:`Plan`:
+the derived numbers (time step, stage lengths, sample and restart intervals, moment of
+inertia), the generated geometry (the plate's bead layer and its per-bead masses, the rough
+floor, the poured grains, the plate's starting height, the simulation box) and the step
+numbers at which each stage begins. ``couette-dem check`` prints :meth:`Plan.summary`;
+:mod:`couette_dem.deck` renders the same plan into the engine's input files, and
+:mod:`couette_dem.simulation` reads its steps and counts when it checks the run's output.
+Nothing downstream recomputes a scene's numbers.
+
+Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from . import derived, geometry
+from .config import Scene
+
+#: unit of each key of :meth:`Plan.summary` that has one (the others are counts or ratios)
+SUMMARY_UNITS = {
+    "grain_mass": "kg", "rayleigh_time": "s", "timestep": "s", "plate_mass": "kg",
+    "plate_moment_of_inertia": "kg m2", "plate_bead_mass_mean": "kg", "normal_load": "N",
+    "spring_period": "s", "expected_sliding_torque": "N m", "effective_radius": "m",
+    "plate_edge_velocity": "m/s", "plate_start_height": "m",
+}
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array = np.ascontiguousarray(array)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What a validated scene implies, computed once by :func:`make_plan` (SI units).
+
+    Attributes
+    ----------
+    scene : Scene
+        The validated scene.
+    rayleigh_time : float
+        Rayleigh time of the grains, s.
+    timestep : float
+        Engine time step, s (a whole number of steps makes one sample interval).
+    sample_every : int
+        Time steps per trace sample.
+    steps : Mapping[str, int]
+        Time steps of each stage in order: ``settle``, ``lay``, ``spinup``, ``measure``.
+    restart_every : int
+        Time steps between restart files while measuring.
+    inertia : float
+        Plate moment of inertia about the axis, kg m2.
+    layer : geometry.PlateLayer
+        The plate's glued bead layer.
+    bead_masses : numpy.ndarray
+        Mass of each plate bead, kg (sums to the plate's mass, gives ``inertia``).
+    floor : numpy.ndarray
+        Centres of the grains glued to the floor, m, shape (n_floor, 3).
+    grains : numpy.ndarray
+        Centres of the poured grains before settling, m, shape (n_grains, 3).
+    plate_z : float
+        Height of the plate's bead centres as written in the data file, m.
+    box : tuple of float
+        xlo, xhi, ylo, yhi, zlo, zhi of the simulation box, m.
+    """
+
+    scene: Scene
+    rayleigh_time: float
+    timestep: float
+    sample_every: int
+    steps: Mapping[str, int]
+    restart_every: int
+    inertia: float
+    layer: geometry.PlateLayer
+    bead_masses: np.ndarray
+    floor: np.ndarray
+    grains: np.ndarray
+    plate_z: float
+    box: tuple
+
+    # -- counts and IDs
+    @property
+    def n_plate(self) -> int:
+        """Plate beads."""
+        return self.layer.n
+
+    @property
+    def n_floor(self) -> int:
+        """Grains glued to the floor."""
+        return len(self.floor)
+
+    @property
+    def n_grains(self) -> int:
+        """Free grains."""
+        return len(self.grains)
+
+    @property
+    def n_atoms(self) -> int:
+        """All atoms of the data file."""
+        return self.n_plate + self.n_floor + self.n_grains
+
+    @property
+    def has_grains(self) -> bool:
+        """False for the calibration case (the plate on its spring alone)."""
+        return self.n_grains > 0
+
+    @property
+    def marker_id(self) -> int:
+        """Atom ID of the marker bead (on the +x axis at the start)."""
+        return int(self.layer.marker) + 1
+
+    @property
+    def driver_ids(self) -> tuple[int, int, int]:
+        """Atom IDs of the three beads carrying the spring force."""
+        return tuple(int(i) + 1 for i in self.layer.drivers)
+
+    @property
+    def driver_radius(self) -> float:
+        """Distance of the driver beads from the axis, m."""
+        return float(self.layer.driver_radius)
+
+    # -- stage boundaries (step numbers)
+    @property
+    def motor_start_step(self) -> int:
+        """Step at which the motor starts turning (the end of the landing stage)."""
+        return self.steps["settle"] + self.steps["lay"]
+
+    @property
+    def measure_start_step(self) -> int:
+        """Step at which the trace's time is 0 (the end of the spin-up)."""
+        return self.motor_start_step + self.steps["spinup"]
+
+    @property
+    def measure_end_step(self) -> int:
+        """Last step of the run."""
+        return self.measure_start_step + self.steps["measure"]
+
+    @property
+    def n_samples(self) -> int:
+        """Rows of the trace."""
+        return self.steps["measure"] // self.sample_every
+
+    @property
+    def atom_steps(self) -> int:
+        """Atoms times steps of the whole run (the engine's work)."""
+        return int(self.n_atoms * sum(self.steps.values()))
+
+    # -- derived physics
+    @property
+    def grain_mass(self) -> float:
+        """Mass of one grain, kg."""
+        g = self.scene.grains
+        return g.density * math.pi * g.diameter**3 / 6
+
+    @property
+    def spring_period(self) -> float:
+        """Period of the free plate on its spring, 2 pi sqrt(I / kappa), s."""
+        return 2 * math.pi * math.sqrt(self.inertia / self.scene.drive.spring_constant)
+
+    def mpi_ghost_damping_error(self) -> float:
+        """Relative error of the damping of plate-grain contacts across MPI rank boundaries.
+
+        LIGGGHTS 3.8's pair_gran sends the rigid body's mass of ghost atoms as an int: the body
+        mass M is truncated to floor(M), and where that is 0 (M < 1 kg) the bead's own mass is
+        used. Damping scales as sqrt(m_eff), m_eff = m_g m / (m_g + m): this returns
+        1 - sqrt(m_eff(truncated) / m_eff(M)) for the lightest bead (0 without grains).
+        """
+        if not self.has_grains:
+            return 0.0
+        m_g = self.grain_mass
+        big = self.scene.plate.mass
+        truncated = math.floor(big)
+        if truncated < 1:
+            truncated = float(self.bead_masses.min())
+
+        def m_eff(m):
+            return m_g * m / (m_g + m)
+
+        return 1.0 - math.sqrt(m_eff(truncated) / m_eff(big))
+
+    def summary(self) -> dict:
+        """Derived quantities as a JSON-ready dict (SI units: see :data:`SUMMARY_UNITS`)."""
+        s = self.scene
+        return {
+            "n_grains": self.n_grains,
+            "n_floor_grains": self.n_floor,
+            "n_plate_beads": self.n_plate,
+            "n_atoms": self.n_atoms,
+            "grain_mass": self.grain_mass,
+            "rayleigh_time": self.rayleigh_time,
+            "timestep": self.timestep,
+            "timestep_fraction_of_rayleigh": self.timestep / self.rayleigh_time,
+            "sample_every_steps": self.sample_every,
+            "settle_steps": self.steps["settle"],
+            "lay_steps": self.steps["lay"],
+            "spinup_steps": self.steps["spinup"],
+            "measure_steps": self.steps["measure"],
+            "motor_start_step": self.motor_start_step,
+            "measure_start_step": self.measure_start_step,
+            "total_steps": self.measure_end_step,
+            "restart_every_steps": self.restart_every,
+            "n_samples": self.n_samples,
+            "plate_mass": s.plate.mass,
+            "plate_moment_of_inertia": self.inertia,
+            "plate_bead_mass_mean": s.plate.mass / self.n_plate,
+            "plate_start_height": self.plate_z,
+            "normal_load": s.plate.mass * derived.GRAVITY,
+            "spring_period": self.spring_period,
+            "effective_radius": derived.effective_radius(s),
+            "plate_edge_velocity": s.drive.omega * s.cell.outer_radius,
+            "expected_sliding_torque": derived.expected_torque(s) if self.has_grains else 0.0,
+            "atom_steps": self.atom_steps,
+            "ranks": s.numerics.ranks,
+            "mpi_ghost_damping_error": self.mpi_ghost_damping_error(),
+        }
+
+
+def _start_height_and_box(scene: Scene, n_grains: int) -> tuple[float, tuple]:
+    """Height of the plate's bead centres above the loose pour, and the simulation box (m)."""
+    c, g, p = scene.cell, scene.grains, scene.plate
+    gap = p.gap if p.gap is not None else g.diameter
+    if n_grains:
+        top = geometry.pour_height(c.inner_radius, c.outer_radius, n_grains, g.diameter,
+                                   derived.floor_height(scene))
+        plate_z = top + gap + p.bead_diameter / 2
+    else:
+        plate_z = p.bead_diameter
+    margin = 2 * max(g.diameter, p.bead_diameter)
+    box = (-c.outer_radius - margin, c.outer_radius + margin, -c.outer_radius - margin,
+           c.outer_radius + margin, -margin, plate_z + max(0.5 * plate_z, 20 * g.diameter))
+    return plate_z, box
+
+
+def make_plan(scene: Scene) -> Plan:
+    """The plan of a validated scene (see :class:`Plan`); each quantity is computed once here."""
+    c, g, p = scene.cell, scene.grains, scene.plate
+    layer = derived.plate_layer(scene)
+    inertia = derived.moment_of_inertia(scene)
+    n_grains = derived.n_grains(scene)
+    floor = (geometry.rough_floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed)
+             if derived.n_floor_grains(scene) else np.zeros((0, 3)))
+    grains = geometry.pour_positions(c.inner_radius, c.outer_radius, n_grains, g.diameter, scene.run.seed,
+                                     derived.floor_height(scene))
+    plate_z, box = _start_height_and_box(scene, n_grains)
+    return Plan(
+        scene=scene,
+        rayleigh_time=derived.rayleigh_time(g),
+        timestep=derived.timestep(scene),
+        sample_every=derived.sample_every(scene),
+        steps=MappingProxyType(derived.stage_steps(scene)),
+        restart_every=derived.restart_every(scene),
+        inertia=inertia,
+        layer=layer,
+        bead_masses=_frozen(geometry.bead_masses(layer, p.mass, inertia)),
+        floor=_frozen(floor),
+        grains=_frozen(grains),
+        plate_z=plate_z,
+        box=box,
+    )
