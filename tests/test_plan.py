@@ -1,0 +1,168 @@
+"""The plan of a scene and the input files rendered from it, without the engine."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from couette_dem import deck, derived
+from couette_dem import scenes as shipped
+from couette_dem.cli import main
+from couette_dem.plan import make_plan
+
+from . import scenes
+
+
+def test_plan_is_computed_once_and_immutable():
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    plan = make_plan(scene)
+    with pytest.raises(AttributeError):
+        plan.timestep = 1.0
+    with pytest.raises(TypeError):
+        plan.steps["measure"] = 1
+    with pytest.raises(ValueError):
+        plan.grains[0, 0] = 0.0
+    # the plan's numbers are the scene's formulas, evaluated once
+    assert plan.timestep == derived.timestep(scene)
+    assert dict(plan.steps) == derived.stage_steps(scene)
+    assert plan.n_grains == derived.n_grains(scene) == len(plan.grains)
+    s = plan.summary()
+    assert s["total_steps"] == sum(plan.steps.values()) == plan.measure_end_step
+    assert s["measure_start_step"] == plan.steps["settle"] + plan.steps["lay"] + plan.steps["spinup"]
+    assert s["n_samples"] * plan.sample_every == plan.steps["measure"]
+    assert s["atom_steps"] == s["n_atoms"] * s["total_steps"]
+    # r_eff of the 3/5 cm annulus, and the plate's edge speed omega0 Ro
+    assert s["effective_radius"] == pytest.approx(2 / 3 * (0.05**3 - 0.03**3) / (0.05**2 - 0.03**2))
+    assert s["plate_edge_velocity"] == pytest.approx(0.2 * 0.05)
+    # the plate starts above every poured grain
+    assert plan.plate_z - scene.plate.bead_diameter / 2 > plan.grains[:, 2].max() + scene.grains.diameter / 2
+
+
+def test_rendered_deck_is_filled_and_consistent():
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    plan = make_plan(scene)
+    inputs = deck.render_inputs(plan)
+    assert set(inputs.files) == {deck.DATA_FILE, deck.DECK_FILE} and inputs.deck == deck.DECK_FILE
+    text = inputs[deck.DECK_FILE]
+    assert "@{" not in text
+    # stage lengths and sampling as planned
+    assert f"run             {plan.steps['settle']}\n" in text
+    assert f"run             {plan.steps['lay']}\n" in text
+    assert f"run             {plan.steps['measure']}\n" in text
+    assert f"fix             trace all print {plan.sample_every} " in text
+    # the trace line prints one variable per trace column, in the order the reader expects
+    line = next(ln for ln in text.splitlines() if ln.startswith("fix             trace"))
+    printed = line.split('"')[1].split()
+    assert printed == ["${" + v + "}" for v in deck.TRACE_VARIABLES.values()]
+    assert len(printed) == len(deck.TRACE_COLUMNS)
+    # gravity comes from the one constant
+    assert f"gravity {derived.GRAVITY!r} vector" in text
+    # the motor angle starts at the end of the landing stage
+    assert f"variable        a equal {scene.drive.omega!r}*(step-{plan.motor_start_step})*{plan.timestep!r}" in text
+    # the data file holds every atom of the plan, plate beads first
+    data = inputs[deck.DATA_FILE].splitlines()
+    assert f"{plan.n_atoms} atoms" in data
+    rows = data[data.index("Atoms") + 2:]
+    assert len(rows) == plan.n_atoms
+    assert all(r.split()[1] == "1" for r in rows[:plan.n_plate])
+
+
+def test_resume_deck_continues_the_measuring_stage(tmp_path):
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    plan = make_plan(scene)
+    inputs = deck.render_resume_inputs(plan, "restart/state.1000.restart")
+    assert inputs.deck == deck.RESUME_DECK_FILE and list(inputs.files) == [deck.RESUME_DECK_FILE]
+    text = inputs[deck.RESUME_DECK_FILE]
+    assert "@{" not in text
+    assert "read_restart    restart/state.1000.restart" in text and "read_data" not in text
+    # every fix is defined again (the engine stores none of them), and the run ends where planned
+    for fix in ("fix             plate_body plate rigid", "fix             spring drivers addforce",
+                "fix             integrate grains nve/sphere", "fix             trace all print"):
+        assert fix in text
+    assert f"run             {plan.measure_end_step} upto" in text
+    assert "thermo_modify   lost error" in text
+    written = inputs.write(tmp_path)
+    assert [p.name for p in written] == [deck.RESUME_DECK_FILE]
+    assert (tmp_path / deck.RESUME_DECK_FILE).read_text() == text
+
+
+def test_calibration_plan_has_no_grains_and_no_walls():
+    scene, _ = scenes.scene(scenes.CALIBRATION)
+    plan = make_plan(scene)
+    assert not plan.has_grains and plan.n_floor == 0
+    text = deck.render_inputs(plan)[deck.DECK_FILE]
+    assert "wall/gran" not in text and "COUETTE_SETTLED" not in text
+    # with no grains, a 2000th of the spring period at most, a whole number per sample
+    assert plan.timestep <= 2 * math.pi * math.sqrt(4e-4 / 0.15) / 2000 + 1e-15 or scene.numerics.timestep
+    assert 1e-3 / plan.timestep == pytest.approx(round(1e-3 / plan.timestep))
+
+
+def test_mesh_scene_renders_its_stl_files():
+    scene, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
+    inputs = deck.render_inputs(make_plan(scene))
+    assert set(deck.MESH_FILES.values()) <= set(inputs.files)
+    assert inputs["wall_inner.stl"].startswith("solid")
+
+
+def test_check_and_plan_agree(tmp_path, capsys):
+    import json
+
+    path = scenes.write(tmp_path, scenes.TINY_BED)
+    assert main(["check", str(path), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    assert printed == json.loads(json.dumps(make_plan(scene).summary()))
+
+
+# ---------------------------------------------------------------- the command line
+@pytest.mark.parametrize("argv, fragment", [
+    (["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--bootstrap", "-1"],
+     "--bootstrap: -1 is invalid: must be an integer >= 0"),
+    (["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--jobs", "0"],
+     "--jobs: 0 is invalid: must be an integer >= 1"),
+    (["run", "S", "--out", "o", "--np", "two"], "--np: 'two' is invalid: must be an integer >= 1"),
+    (["run", "S", "--out", "o", "--force", "--resume"], "not allowed with argument"),
+    (["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--force", "--resume"],
+     "not allowed with argument"),
+    (["analyze", "D", "--bootstrap", "-5"], "--bootstrap: -5 is invalid"),
+])
+def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys, argv, fragment):
+    path = scenes.write(tmp_path, scenes.CALIBRATION)
+    argv = [str(path) if a == "S" else str(tmp_path / a) if a in ("o", "D") else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and fragment in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_ranks_default_to_the_scene(tmp_path, monkeypatch):
+    from couette_dem import sweep
+
+    seen = []
+    monkeypatch.setattr(sweep.EngineProfile, "resolve", lambda self, ranks: seen.append(ranks) or ("x", None))
+    monkeypatch.setattr(sweep, "_run_point", lambda *task: seen.append(task[2]) or {})
+    monkeypatch.setattr(sweep, "write_table", lambda rows, out: None)
+    base = shipped.with_overrides(scenes.CALIBRATION, numerics__ranks=2)
+    sweep.run_sweep(base, [0.05], [0.15], tmp_path / "s", plot=False)
+    assert seen == [2, None]  # the engine checked for 2 ranks; the point runs on its scene's ranks
+    seen.clear()
+    sweep.run_sweep(base, [0.05], [0.15], tmp_path / "t", ranks=1, plot=False)
+    assert seen == [1, 1]
+
+
+def test_python_310_reads_scenes_with_tomli(tmp_path):
+    """Without tomllib (Python 3.10) the package reads scenes with tomli, everywhere."""
+    path = scenes.write(tmp_path, scenes.CALIBRATION)
+    code = (
+        "import sys; sys.modules['tomllib'] = None\n"  # import tomllib now fails as on 3.10
+        "from couette_dem import config, scenes, sweep\n"
+        f"s = config.load_scene({str(path)!r})\n"
+        "assert config.tomllib.__name__ == 'tomli', config.tomllib\n"
+        "assert scenes.data('tiny_bed')['cell']['fill_height'] == 0.004\n"
+        "print(s.plate.mass)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "0.3"
