@@ -1,0 +1,186 @@
+"""Sub-commands ``profile`` (where the bed shears, from particle snapshots) and
+``stationarity`` (end of the start-up transient, drift of the last window) of a run folder.
+
+``--json`` prints the result dict as JSON (NaN as null); otherwise an aligned table.
+"""
+
+import json
+import math
+from pathlib import Path
+
+from .. import profile, stationarity, storage
+from ..errors import ConfigError, InputDataError
+
+#: edge velocities of the paper's plate (Ro = 0.18 m), m/s: at its slow drive 0.01 rad/s and
+#: at omega_c ~ 0.1 rad/s
+PAPER_EDGE_VELOCITY = {"slow drive": 0.01 * 0.18, "omega_c": 0.1 * 0.18}
+
+
+def register(subparsers):
+    """Add ``profile`` and ``stationarity`` to the ``couette-dem`` parser."""
+    p = subparsers.add_parser(
+        "profile", help="velocity, packing and order profiles of a run's bed (particle snapshots)",
+        description="Time-averaged profiles against height of RUN_DIR/particles.dump (the scene "
+                    "asks for it with [output] particles_every = SECONDS): grain angular velocity "
+                    "over the plate's, packing fraction, granular temperature; the shear band's "
+                    "centre and width, slip at the floor and at the plate, inertial number, "
+                    "mu_eff from the trace, and the bed's order (bulk packing fraction, layering, "
+                    "Q6). See couette_dem.profile for the definitions.",
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (particles.dump, trace.h5, scene.toml)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="also draw velocity and packing fraction against height to this PNG")
+    p.add_argument("--vtk", default=None, metavar="DIR",
+                   help="also write each snapshot as a VTK point cloud (DIR/particles_<step>.vtu, "
+                        "DIR/particles.pvd for ParaView)")
+    p.add_argument("--bin-width", type=float, default=profile.BIN_WIDTH, metavar="D",
+                   help=f"bin height in grain diameters (default {profile.BIN_WIDTH})")
+    p.add_argument("--bulk-margin", type=float, default=2.0, metavar="D",
+                   help="distance of the bulk from floor, plate and walls in grain diameters "
+                        "(default 2)")
+    p.add_argument("--skip-snapshots", type=int, default=0, metavar="N",
+                   help="leave out the first N snapshots (default 0)")
+    p.add_argument("--skip", type=float, default=0.0, metavar="SECONDS",
+                   help="leave out the first SECONDS of the trace for mu_eff (default 0)")
+    p.set_defaults(func=cmd_profile)
+
+    p = subparsers.add_parser(
+        "stationarity", help="end of a run's start-up transient (MSER-5) and drift of its last window",
+        description="MSER-5 truncation point of |contact torque| and of the plate height (the "
+                    "later of the two), and a drift test of the last window: the two halves' "
+                    "means against their block standard error and a tolerance.",
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding trace.h5 (or the file)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--window", type=float, default=None, metavar="SECONDS",
+                   help="length of the tested window at the end (default: the whole trace)")
+    p.add_argument("--z", type=float, default=3.0, help="allowed drift in standard errors (default 3)")
+    p.add_argument("--rtol", type=float, default=0.02,
+                   help="largest relative drift of the torque accepted (default 0.02)")
+    p.add_argument("--height-tolerance", type=float, default=stationarity.HEIGHT_TOLERANCE,
+                   metavar="M", help="largest drift of the plate height accepted, m "
+                                     f"(default {stationarity.HEIGHT_TOLERANCE:g})")
+    p.set_defaults(func=cmd_stationarity)
+
+
+def cmd_profile(args):
+    if not (math.isfinite(args.bin_width) and args.bin_width > 0):
+        raise ConfigError("--bin-width", args.bin_width, "must be > 0 (grain diameters)")
+    if not (math.isfinite(args.bulk_margin) and args.bulk_margin >= 0):
+        raise ConfigError("--bulk-margin", args.bulk_margin, "must be >= 0 (grain diameters)")
+    if not args.skip >= 0:
+        raise ConfigError("--skip", args.skip, "must be >= 0 (seconds)")
+    if args.skip_snapshots < 0:
+        raise ConfigError("--skip-snapshots", args.skip_snapshots, "must be >= 0")
+    hook, written = None, []
+    if args.vtk:
+        vtk_dir = Path(args.vtk)
+        vtk_dir.mkdir(parents=True, exist_ok=True)
+
+        def hook(snap):
+            path = vtk_dir / f"particles_{snap.step:010d}.vtu"
+            profile.write_vtk_snapshot(snap, path)
+            written.append((snap.step, path))
+
+    result = profile.run_profile(args.run_dir, bin_width_d=args.bin_width,
+                                 bulk_margin=args.bulk_margin, skip=args.skip_snapshots,
+                                 trace_skip=args.skip, hook=hook)
+    diameter = result["diameter"]
+    if args.vtk:
+        result["vtk"] = str(profile.write_pvd(written, Path(args.vtk) / "particles.pvd"))
+    if args.plot:
+        from ..reports import plot_profile
+
+        plot_profile(result, args.plot, diameter=diameter, title=f"bed profile, {args.run_dir}")
+        result["plot"] = str(args.plot)
+    if args.json:
+        print(json.dumps(result, indent=2, allow_nan=False))
+    else:
+        _print_rows(_profile_rows(result, diameter))
+    return 0
+
+
+def cmd_stationarity(args):
+    trace = storage.read_trace(args.run_dir)
+    try:
+        result = {"transient": stationarity.trace_transient_end(trace),
+                  "drift": stationarity.trace_is_stationary(
+                      trace, window=args.window, z=args.z, rtol=args.rtol,
+                      height_tolerance=args.height_tolerance)}
+    except InputDataError as err:
+        raise InputDataError(f"{args.run_dir}: {err}") from err
+    if args.json:
+        print(json.dumps(result, indent=2, allow_nan=False))
+        return 0
+    tr, dr = result["transient"], result["drift"]
+    rows = [("transient end (MSER-5)", f"{_fmt(tr['time'])} s (sample {tr['index']}), set by "
+                                       f"{tr['limited_by']}"),
+            ("  torque / plate height", f"{_fmt(tr['torque']['time'])} s / "
+                                        f"{_fmt(tr['plate_height']['time'])} s")]
+    if tr["at_search_limit"]:
+        rows.append(("  note", "at the search limit (half the trace): the transient may last longer"))
+    rows.append(("last window", f"{_fmt(dr['window_s'])} s: "
+                                + ("stationary" if dr["stationary"] else "NOT stationary")))
+    for key, unit in (("torque", "N m"), ("plate_height", "m")):
+        d = dr[key]
+        rows.append((f"  {key} drift", f"{_fmt(d['drift'])} {unit} ({_fmt(d['z_score'])} se; "
+                                       f"tolerance {_fmt(d['tolerance'])} {unit})"))
+    _print_rows(rows)
+    return 0
+
+
+# ---------------------------------------------------------------- text output
+def _fmt(value):
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def _print_rows(rows):
+    width = max(len(label) for label, _ in rows)
+    for label, value in rows:
+        print(f"{label:<{width}}  {value}")
+
+
+def _profile_rows(r, diameter):
+    band = r["shear_band"]
+    edge = ", ".join(f"{_fmt(v)} m/s at the {k}" for k, v in PAPER_EDGE_VELOCITY.items())
+    rows = [
+        ("snapshots", f"{r['n_snapshots']} ({r['particle_file']}), {r['n_grains']} grains"),
+        ("bins", f"{_fmt(r['bin_width_d'])} d = {_fmt(r['bin_width'])} m, floor to "
+                 f"{_fmt(r['bed_top'] / diameter)} d (plate beads' bottom)"),
+        ("plate omega mean / std", f"{_fmt(r['plate_omega'])} / {_fmt(r['plate_omega_std'])} rad/s"),
+        ("shear band centre / width",
+         f"{_fmt(band['center'])} d / {_fmt(band['width'])} d from the floor "
+         f"(u falls to 0.9 / 0.5 / 0.1 of u_top = {_fmt(band['u_top'])})"),
+        ("floor slip / plate slip", f"{_fmt(r['floor_slip'])} / {_fmt(r['plate_slip'])}"),
+        ("granular temperature (band)", f"{_fmt(r['granular_temperature'])} m2/s2"),
+        ("shear rate / pressure (band)", f"{_fmt(r['shear_rate'])} 1/s / {_fmt(r['pressure'])} Pa"),
+        ("inertial number (band)", _fmt(r["inertial_number"])),
+        ("mu_eff", f"{_fmt(r['mu_eff'])} +- {_fmt(r['mu_eff_se'])} (r_eff {_fmt(r['r_eff'])} m)"),
+        ("plate edge velocity omega0 Ro", f"{_fmt(r['plate_edge_velocity'])} m/s (measured "
+                                          f"{_fmt(r['plate_edge_velocity_measured'])}; paper {edge})"),
+        ("bed packing fraction", f"{_fmt(r['bed_packing_fraction'])} (all grains, floor to plate)"),
+    ]
+    bulk = r["bulk"]
+    if r["packing_fraction"] is None:
+        rows.append(("bulk", f"none: the bed is thinner than twice the margin of "
+                             f"{_fmt(bulk['margin_d'])} d (or the channel narrower)"))
+    else:
+        rows += [
+            ("bulk packing fraction", _fmt(r["packing_fraction"])),
+            ("layering amplitude / period", f"{_fmt(r['layering_amplitude'])} / "
+                                            f"{_fmt(r['layering_period'])} d"),
+            ("Q6 global / local", f"{_fmt(r['q6'])} / {_fmt(r['q6_local'])} (fcc 0.5745, hcp 0.4848)"),
+        ]
+    if r.get("truncated_tail"):
+        rows.append(("note", "the dump's last snapshot is cut short (a run going on, or killed): "
+                             "left out"))
+    if r.get("vtk"):
+        rows.append(("VTK", r["vtk"]))
+    if r.get("plot"):
+        rows.append(("plot", r["plot"]))
+    return rows

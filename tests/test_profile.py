@@ -1,0 +1,462 @@
+"""Bed profiles against analytic references: synthetic beds with a prescribed velocity profile,
+a uniform random bed of known packing fraction, fcc and hcp lattices of known Q6."""
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from couette_dem import profile as pf
+from couette_dem.errors import InputDataError, ReadError
+
+RI, RO, D = 0.03, 0.05, 0.002  # m: the tiny test cell and 2 mm grains
+R = D / 2
+OMEGA = 1.0  # rad/s, plate
+AREA = math.pi * (RO**2 - RI**2)
+R_M = 2.0 / 3.0 * (RO**3 - RI**3) / (RO**2 - RI**2)
+
+
+def annulus_xy(n, rng, r_lo=RI + R, r_hi=RO - R):
+    """n points uniform in area in the annulus r_lo < r < r_hi."""
+    r = np.sqrt(rng.uniform(r_lo**2, r_hi**2, n))
+    t = rng.uniform(0.0, 2.0 * math.pi, n)
+    return r * np.cos(t), r * np.sin(t)
+
+
+def plate_ring(z, omega, vz=0.0):
+    """Plate beads on three rings at height z, turning rigidly at omega and moving at vz."""
+    r = np.repeat([0.035, 0.04, 0.045], 60)
+    t = np.tile(np.linspace(0.0, 2.0 * math.pi, 60, endpoint=False), 3)
+    x, y = r * np.cos(t), r * np.sin(t)
+    return x, y, np.full_like(x, z), -omega * y, omega * x, np.full_like(x, vz)
+
+
+def snapshot(z, omega_grains, rng, *, omega_plate=OMEGA, sigma=0.0, plate_z=None, xy=None,
+             floor=None):
+    """A dict snapshot: grains at heights z turning at omega_grains(z) (rad/s) with Gaussian
+    velocity noise sigma (m/s) per component, a plate at plate_z, optional glued floor grains
+    (x, y, z) at rest."""
+    n = len(z)
+    x, y = annulus_xy(n, rng) if xy is None else xy
+    om = omega_grains(z) if callable(omega_grains) else np.full(n, float(omega_grains))
+    noise = rng.normal(0.0, sigma, (n, 3)) if sigma else np.zeros((n, 3))
+    cols = {"x": x, "y": y, "z": np.asarray(z, float), "vx": -om * y + noise[:, 0],
+            "vy": om * x + noise[:, 1], "vz": noise[:, 2]}
+    kind = [np.full(n, 2.0)]
+    if plate_z is not None:
+        px, py, pz, pvx, pvy, pvz = plate_ring(plate_z, omega_plate)
+        for key, val in zip(("x", "y", "z", "vx", "vy", "vz"), (px, py, pz, pvx, pvy, pvz)):
+            cols[key] = np.r_[cols[key], val]
+        kind.append(np.full(px.size, 1.0))
+    if floor is not None:
+        fx, fy, fz = floor
+        for key, val in zip(("x", "y", "z", "vx", "vy", "vz"), (fx, fy, fz, 0 * fx, 0 * fx, 0 * fx)):
+            cols[key] = np.r_[cols[key], val]
+        kind.append(np.full(fx.size, 3.0))
+    cols["type"] = np.concatenate(kind)
+    cols["radius"] = np.full(cols["type"].size, R)
+    cols["id"] = np.arange(1, cols["type"].size + 1, dtype=float)
+    return cols
+
+
+def bed(omega_grains, *, height=12 * D, n=8000, snaps=5, sigma=0.0, seed=0, **kw):
+    """Snapshots of a bed of centres uniform in [R, height], plate beads one d above the top."""
+    rng = np.random.default_rng(seed)
+    return [snapshot(rng.uniform(R, height, n), omega_grains, rng, sigma=sigma,
+                     plate_z=height + D, **kw) for _ in range(snaps)]
+
+
+def profile_of(snaps, **kw):
+    kw.setdefault("density", 2500.0)
+    kw.setdefault("plate_mass", 0.3)
+    return pf.bed_profile(snaps, inner_radius=RI, outer_radius=RO, diameter=D, **kw)
+
+
+# ----------------------------------------------------------------- geometry
+def test_slab_volume_is_the_integral_of_the_cross_section():
+    def exact(zc, lo, hi):
+        lo, hi = max(lo, zc - R), min(hi, zc + R)
+        if hi <= lo:
+            return 0.0
+        return integrate.quad(lambda z: math.pi * (R * R - (z - zc) ** 2), lo, hi)[0]
+
+    for zc, lo, hi in [(1e-3, 0.0, 5e-4), (1e-3, 5e-4, 1.2e-3), (1e-3, 1.9e-3, 3e-3),
+                       (1e-3, -1.0, 1.0), (1e-3, 2.5e-3, 3e-3), (3.3e-3, 2.6e-3, 2.9e-3)]:
+        assert pf.slab_volume(zc, R, lo, hi) == pytest.approx(exact(zc, lo, hi), rel=1e-12, abs=1e-24)
+    edges = np.arange(0.0, 6e-3 + 1e-12, 5e-4)
+    z = np.array([1e-3, 1.37e-3, 4.21e-3])
+    total = pf.packing_fraction_profile(z, R, edges, 1.0).sum() * 5e-4
+    assert total == pytest.approx(3 * 4.0 / 3.0 * math.pi * R**3, rel=1e-12)
+
+
+def test_effective_radius_and_rigid_rotation():
+    torque = integrate.quad(lambda r: r * r, RI, RO)[0]  # uniform stress: int r dA / int dA
+    force = integrate.quad(lambda r: r, RI, RO)[0]
+    assert pf.effective_radius(RI, RO) == pytest.approx(torque / force, rel=1e-12)
+    x, y, _, vx, vy, _ = plate_ring(0.01, 0.37, vz=0.2)
+    assert pf.rigid_angular_velocity(x, y, vx, vy) == pytest.approx(0.37, rel=1e-12)
+    assert pf.azimuthal_velocity(x, y, vx, vy) == pytest.approx(0.37 * np.hypot(x, y), rel=1e-12)
+
+
+# ----------------------------------------------------------------- velocity profiles and band
+def test_exponential_band_under_the_plate():
+    """u = exp(-(H - z) / lambda): width lambda ln 9 whatever u_top, centre where
+    u = u_top / 2, floor at rest, top layer's mean between the analytic means over 1 and
+    1.25 d."""
+    height, lam = 12 * D, 1.5 * D
+    res = profile_of(bed(lambda z: OMEGA * np.exp(-(height - z) / lam), height=height, sigma=1e-4))
+    band = res["shear_band"]
+    assert band["width"] == pytest.approx(lam * math.log(9.0) / D, abs=0.02)
+    assert band["center"] * D == pytest.approx(height + lam * math.log(0.5 * band["u_top"]), abs=0.02 * D)
+
+    def top_mean(thick):
+        return lam / thick * (1.0 - math.exp(-thick / lam))
+
+    assert top_mean(1.25 * D) - 0.01 <= band["u_top"] <= top_mean(D) + 0.01
+    assert res["plate_slip"] == pytest.approx(1.0 - band["u_top"])
+    assert res["floor_slip"] < 0.01
+    assert res["n_snapshots"] == 5 and res["plate_omega"] == pytest.approx(OMEGA)
+    # the profile itself, bin by bin where grains are
+    z = np.array([np.nan if v is None else v for v in res["z_mean"]])
+    u = np.array([np.nan if v is None else v for v in res["v_theta"]])
+    ok = np.isfinite(u)
+    assert ok.sum() >= 45
+    assert np.max(np.abs(u[ok] - np.exp(-(height - z[ok]) / lam))) < 0.01
+
+
+def test_linear_profile():
+    """u = z / H: a band over the whole bed, width 0.8 u_top H / d, centre 0.5 u_top H / d,
+    shear rate Omega r_m / H, and the pressure of the plate and the grains above z50."""
+    height = 12 * D
+    snaps = bed(lambda z: OMEGA * z / height, height=height, sigma=1e-4)
+    res = profile_of(snaps)
+    band = res["shear_band"]
+    assert band["u_top"] == pytest.approx((height - D / 2) / height, abs=0.005)
+    assert band["width"] == pytest.approx(0.8 * band["u_top"] * height / D, abs=0.02)
+    assert band["center"] == pytest.approx(0.5 * band["u_top"] * height / D, abs=0.02)
+    assert res["shear_rate"] == pytest.approx(OMEGA * R_M / height, rel=0.005)
+    above = np.mean([np.sum(s["z"][s["type"] == 2] > band["z50"]) for s in snaps])
+    pressure = 0.3 * 9.81 / AREA + 2500.0 * 9.81 * above * 4.0 / 3.0 * math.pi * R**3 / AREA
+    assert res["pressure"] == pytest.approx(pressure, rel=0.02)
+    assert res["inertial_number"] == pytest.approx(
+        res["shear_rate"] * D / math.sqrt(pressure / 2500.0), rel=0.02)
+
+
+def test_bed_sliding_on_the_floor():
+    """Every grain turns with the plate: the band is the gap between the floor (u = 0 at
+    z = 0) and the lowest bin (centres uniform in [d/2, 3d/4), mean height 0.625 d): centre
+    0.3125 d, width 0.8 x 0.625 d."""
+    res = profile_of(bed(OMEGA, sigma=1e-4))
+    assert res["floor_slip"] == pytest.approx(1.0, abs=0.01)
+    assert res["plate_slip"] == pytest.approx(0.0, abs=0.01)
+    assert res["shear_band"]["width"] == pytest.approx(0.5, abs=0.01)
+    assert res["shear_band"]["center"] == pytest.approx(0.3125, abs=0.01)
+
+
+def test_rough_floor_is_the_rest_point():
+    """Glued floor grains at z = R: the band of a sliding bed lies between them and the lowest
+    free grains (centres at >= 1.5 d here)."""
+    rng = np.random.default_rng(5)
+    floor = (*annulus_xy(500, rng), np.full(500, R))
+    snaps = [snapshot(rng.uniform(3 * R, 12 * D, 6000), OMEGA, rng, plate_z=13 * D, floor=floor)
+             for _ in range(3)]
+    res = profile_of(snaps)
+    assert res["floor_height"] == pytest.approx(R)
+    band = res["shear_band"]
+    assert R < band["z10"] < band["z50"] < band["z90"] < 3.5 * R
+    assert res["floor_slip"] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_ratio_of_time_averages():
+    """A plate at rest in one snapshot and at 2 rad/s in the next, grains at 0 and 1 rad/s:
+    the profile is 0.5 (the mean of per-snapshot ratios would be undefined)."""
+    rng = np.random.default_rng(1)
+    z = rng.uniform(R, 6 * D, 3000)
+    snaps = [snapshot(z, 0.0, rng, omega_plate=0.0, plate_z=7 * D),
+             snapshot(z, 1.0, rng, omega_plate=2.0, plate_z=7 * D)]
+    res = profile_of(snaps)
+    u = [v for v in res["v_theta"] if v is not None]
+    assert np.allclose(u, 0.5, atol=1e-12)
+    assert res["plate_omega"] == pytest.approx(1.0)
+
+
+def test_granular_temperature():
+    """Gaussian velocity noise sigma per component about a rigid rotation: T = sigma^2."""
+    sigma = 0.01
+    res = profile_of(bed(OMEGA, sigma=sigma))
+    temp = np.array([v for v, c in zip(res["granular_temperature_profile"], res["counts"]) if c > 50])
+    assert temp.size > 40
+    assert np.mean(temp) == pytest.approx(sigma**2, rel=0.02)
+    assert np.max(np.abs(temp / sigma**2 - 1.0)) < 0.15
+    assert res["granular_temperature"] == pytest.approx(sigma**2, rel=0.1)
+
+
+def test_effective_friction_from_the_torque():
+    rng = np.random.default_rng(2)
+    torque = -0.05 + 0.004 * rng.normal(size=2000)
+    res = profile_of(bed(OMEGA, n=2000, snaps=1), contact_torque=torque, drive_omega=0.2)
+    assert res["mu_eff"] == pytest.approx(abs(torque.mean()) / (0.3 * 9.81 * R_M), rel=1e-12)
+    assert 0.3 * res["mu_eff"] * 0.004 / 0.05 / math.sqrt(2000) < res["mu_eff_se"]
+    assert res["mu_eff_se"] < 3.0 * res["mu_eff"] * 0.004 / 0.05 / math.sqrt(2000)
+    assert res["plate_edge_velocity"] == pytest.approx(0.2 * RO)
+    assert res["plate_edge_velocity_measured"] == pytest.approx(OMEGA * RO)
+
+
+# ----------------------------------------------------------------- packing and order
+def test_uniform_random_bed_packing_fraction():
+    """Centres uniform in the annulus RI + R < r < RO - R and in R < z < H: away from the
+    floor and the top phi = N V / (A (H - R)) (whole annulus area), and the bulk's
+    (centre count) N V / (A' (H - R)) with A' the centres' annulus."""
+    height, n = 20 * D, 7000
+    rng = np.random.default_rng(3)
+    snaps = [snapshot(rng.uniform(R, height, n), OMEGA, rng, plate_z=height + D) for _ in range(6)]
+    res = profile_of(snaps)
+    vol = n * 4.0 / 3.0 * math.pi * R**3
+    z = np.array(res["z"])
+    phi = np.array(res["phi"])
+    inner = (z > 1.5 * D) & (z < height - 1.5 * D)
+    assert np.mean(phi[inner]) == pytest.approx(vol / (AREA * (height - R)), rel=0.01)
+    area_c = math.pi * ((RO - R) ** 2 - (RI + R) ** 2)
+    assert res["packing_fraction"] == pytest.approx(vol / (area_c * (height - R)), rel=0.02)
+    assert res["bed_top"] == pytest.approx(height + D - R)
+    assert res["bed_packing_fraction"] == pytest.approx(vol / (AREA * (height + R)), rel=1e-9)
+    assert res["layering_amplitude"] < 0.03
+    assert res["q6"] < 0.05
+    assert res["bulk"]["margin_d"] == 2.0 and res["q6_snapshots"] == 6
+
+
+def fcc(n, d=1.0):
+    """fcc lattice, nearest neighbours at distance d, n^3 cubic cells."""
+    a = d * math.sqrt(2.0)
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    cells = np.array([[i, j, k] for i in range(n) for j in range(n) for k in range(n)])
+    return (cells[:, None, :] + basis[None]).reshape(-1, 3) * a
+
+
+def stacked(layers, order, d, size):
+    """Close-packed triangular layers (spacing d sqrt(2/3)) stacked in the order given
+    ('ABC' fcc, 'AB' hcp), each layer covering [-size, size]^2, the first at z = d / 2."""
+    shift = {"A": (0.0, 0.0), "B": (0.5, math.sqrt(3) / 6), "C": (1.0, math.sqrt(3) / 3)}
+    m = int(size / d) + 2
+    j, i = np.mgrid[-2 * m:2 * m, -m:m]
+    pts = []
+    for k in range(layers):
+        sx, sy = shift[order[k % len(order)]]
+        x = (i + 0.5 * (j % 2) + sx) * d
+        y = (j * math.sqrt(3) / 2 + sy) * d
+        z = np.full(x.shape, d / 2 + k * d * math.sqrt(2.0 / 3.0))
+        pts.append(np.column_stack([x.ravel(), y.ravel(), z.ravel()]))
+    pts = np.concatenate(pts)
+    return pts[np.all(np.abs(pts[:, :2]) <= size, axis=1)]
+
+
+def test_q6_of_lattices_and_random_points():
+    rng = np.random.default_rng(4)
+    pts = fcc(8)
+    inner = np.all((pts > pts.min(0) + 1.5) & (pts < pts.max(0) - 1.5), axis=1)
+    q = pf.bond_order_q6(pts, 1.2, centres=inner)
+    assert q["global"] == pytest.approx(0.5745, abs=5e-4)
+    assert q["local"] == pytest.approx(0.5745, abs=5e-4)
+    assert q["n_bonds"] == 12 * inner.sum()
+    rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))  # rotation invariance
+    assert pf.bond_order_q6(pts @ rot.T, 1.2, centres=inner)["global"] == pytest.approx(0.5745, abs=5e-4)
+    hcp = stacked(8, "AB", 1.0, 6.0)
+    inner = np.all((hcp > hcp.min(0) + 1.5) & (hcp < hcp.max(0) - 1.5), axis=1)
+    assert pf.bond_order_q6(hcp, 1.2, centres=inner)["global"] == pytest.approx(0.4848, abs=5e-4)
+    fcc_stack = stacked(8, "ABC", 1.0, 6.0)
+    inner = np.all((fcc_stack > fcc_stack.min(0) + 1.5) & (fcc_stack < fcc_stack.max(0) - 1.5), axis=1)
+    assert pf.bond_order_q6(fcc_stack, 1.2, centres=inner)["global"] == pytest.approx(0.5745, abs=5e-4)
+    random = rng.uniform(0.0, 20.0, (4500, 3))
+    inner = np.all((random > 1.5) & (random < 18.5), axis=1)
+    q = pf.bond_order_q6(random, 1.2, centres=inner)
+    assert q["n_bonds"] > 5000 and q["global"] < 0.04  # ~1/sqrt(bonds) from chance
+    assert pf.bond_order_q6(random[:1], 1.2)["global"] is None
+
+
+def test_crystalline_bed_is_flagged():
+    """An fcc bed poured as (111) layers: Q6 = 0.5745 in the bulk, packing fraction
+    pi / sqrt(18) = 0.7405 to within the centre count's edge error (one layer), and layering at the (111)
+    spacing lambda = 0.816 d of the analytic amplitude: the first Fourier coefficient of
+    stacked sphere cross-sections, 6 (sin x - x cos x) / x^3 with x = 2 pi R / lambda, times
+    the bin average sin(pi h / lambda) / (pi h / lambda)."""
+    pts = stacked(12, "ABC", D, RO)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    pts = pts[(r > RI + R) & (r < RO - R)]
+    rng = np.random.default_rng(6)
+    top = pts[:, 2].max()
+    res = profile_of([snapshot(pts[:, 2], OMEGA, rng, xy=(pts[:, 0], pts[:, 1]), plate_z=top + D)])
+    assert res["q6"] == pytest.approx(0.5745, abs=2e-3)
+    assert res["q6_local"] == pytest.approx(0.5745, abs=2e-3)
+    lam = D * math.sqrt(2.0 / 3.0)
+    x, b = 2 * math.pi * R / lam, math.pi * res["bin_width"] / lam
+    amplitude = 6.0 * (math.sin(x) - x * math.cos(x)) / x**3 * math.sin(b) / b
+    assert res["layering_amplitude"] == pytest.approx(amplitude, rel=0.03)
+    assert res["layering_period"] == pytest.approx(lam / D, abs=0.015)
+    # counting centres of a layered bulk is off by up to one layer of the bulk's height
+    layer_share = lam / (res["bulk"]["z_max"] - res["bulk"]["z_min"])
+    assert res["packing_fraction"] == pytest.approx(math.pi / math.sqrt(18.0), rel=layer_share)
+
+
+def test_layering_fit():
+    z = np.linspace(0.0, 5 * D, 41)
+    phi = 0.6 * (1.0 + 0.2 * np.cos(2 * math.pi * z / (0.9 * D) + 0.7))
+    lay = pf.layering(z, phi, D)
+    assert lay["amplitude"] == pytest.approx(0.2, rel=1e-6)
+    assert lay["period"] == pytest.approx(0.9)
+    assert pf.layering(z, np.full_like(z, 0.6), D)["amplitude"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_thin_bed_has_no_bulk():
+    res = profile_of(bed(OMEGA, height=3 * D, n=2000, snaps=1))
+    assert res["packing_fraction"] is None and res["q6"] is None and res["layering_amplitude"] is None
+    assert res["shear_band"]["center"] is not None
+
+
+# ----------------------------------------------------------------- input checks
+def test_bad_snapshots():
+    rng = np.random.default_rng(0)
+    snap = snapshot(rng.uniform(R, 5 * D, 100), OMEGA, rng, plate_z=6 * D)
+    del snap["vz"]
+    with pytest.raises(InputDataError, match=r"lacks columns \['vz'\]"):
+        profile_of([snap])
+    snap = snapshot(rng.uniform(R, 5 * D, 100), OMEGA, rng)  # no plate beads
+    with pytest.raises(InputDataError, match="no plate beads"):
+        profile_of([snap])
+    assert profile_of([snap], plate_omega=OMEGA)["plate_omega"] == OMEGA
+    with pytest.raises(InputDataError, match="no particle snapshots"):
+        profile_of([])
+
+
+def test_run_folder_without_snapshots(tmp_path):
+    with pytest.raises(ReadError, match=r"particles_every = SECONDS"):
+        pf.find_particle_dump(tmp_path)
+    (tmp_path / "particles.dump.gz").write_bytes(b"")
+    assert pf.find_particle_dump(tmp_path).name == "particles.dump.gz"
+
+
+# ----------------------------------------------------------------- run folders and the command
+DATA = Path(__file__).parent / "data" / "profile"
+
+SCENE = """\
+[cell]
+inner_radius = 0.03
+outer_radius = 0.05
+fill_height = 0.004
+
+[grains]
+youngs_modulus = 1e7
+
+[plate]
+mass = 0.3
+moment_of_inertia = 5e-4
+
+[drive]
+omega = 0.2
+spring_constant = 0.5
+"""
+
+
+def run_folder(path, dump="ring.dump", torque=-0.04):
+    """A run folder with scene.toml, a trace of constant contact torque and a particle dump."""
+    from couette_dem import storage
+
+    path.mkdir()
+    (path / "scene.toml").write_text(SCENE)
+    n = 2000
+    t = (np.arange(n) + 1) * 1e-3
+    rng = np.random.default_rng(0)
+    data = {k: np.zeros(n) for k in storage.TRACE_DATASETS}
+    data["time"] = t
+    data["contact_torque"] = torque + 1e-3 * rng.normal(size=n)
+    data["plate_height"] = 7e-3 + 1e-6 * rng.normal(size=n)
+    storage.write_trace(path / "trace.h5", data, {"moment_of_inertia": 5e-4, "spring_constant": 0.5,
+                                                 "drive_omega": 0.2, "sample_rate": 1000.0,
+                                                 "plate_mass": 0.3})
+    if dump:
+        shutil.copy(DATA / dump, path / "particles.dump")
+    return path, data
+
+
+def cli(capsys, *argv):
+    from couette_dem.cli import main
+
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_profile_command_on_the_ring_dump(tmp_path, capsys):
+    """The hand-computed values of tests/data/profile/README."""
+    pytest.importorskip("couette_dem.dumps")
+    import meshio
+
+    run, data = run_folder(tmp_path / "run")
+    png, vtk = tmp_path / "profile.png", tmp_path / "vtk"
+    code, out, err = cli(capsys, "profile", str(run), "--json", "--plot", str(png), "--vtk", str(vtk))
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["n_snapshots"] == 2 and res["steps"] == [100, 200] and not res["truncated_tail"]
+    assert res["plate_omega"] == pytest.approx(1.0, rel=1e-8)
+    u = [v for v in res["v_theta"] if v is not None]
+    assert u == pytest.approx([0.2, 0.5, 0.9], rel=1e-7)
+    band = res["shear_band"]
+    assert band["u_top"] == pytest.approx(0.7) and band["u_bottom"] == pytest.approx(0.35)
+    assert band["z90"] == pytest.approx(3.2525e-3, rel=1e-6)
+    assert band["z50"] == pytest.approx(1.85e-3, rel=1e-6)
+    assert band["z10"] == pytest.approx(0.35e-3, rel=1e-6)
+    assert band["center"] == pytest.approx(0.925, rel=1e-6)
+    assert band["width"] == pytest.approx(1.45125, rel=1e-6)
+    assert res["floor_slip"] == pytest.approx(0.35) and res["plate_slip"] == pytest.approx(0.3)
+    assert res["mu_eff"] == pytest.approx(abs(data["contact_torque"].mean()) / (0.3 * 9.81 * R_M))
+    assert res["plate_edge_velocity"] == pytest.approx(0.2 * RO)
+    assert res["bed_top"] == pytest.approx(4.5e-3)
+    for key in ("z", "v_theta", "phi", "shear_band", "floor_slip", "plate_slip", "mu_eff",
+                "inertial_number", "granular_temperature", "n_snapshots", "packing_fraction",
+                "layering_amplitude", "q6", "plate_edge_velocity"):
+        assert key in res
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    files = sorted(vtk.glob("*.vtu"))
+    assert len(files) == 2 and (vtk / "particles.pvd").is_file()
+    mesh = meshio.read(files[1])
+    assert mesh.points.shape == (18, 3)
+    vel = mesh.point_data["velocity"]
+    kind = mesh.point_data["type"]
+    x, y = mesh.points[kind == 1, 0], mesh.points[kind == 1, 1]
+    assert pf.rigid_angular_velocity(x, y, vel[kind == 1, 0], vel[kind == 1, 1]) == pytest.approx(1.5)
+    assert set(mesh.point_data) >= {"radius", "type", "velocity", "id"}
+    code, out, err = cli(capsys, "profile", str(run))
+    assert code == 0 and "shear band centre / width" in out and "0.925 d / 1.451 d" in out
+
+
+def test_profile_command_refusals(tmp_path, capsys):
+    pytest.importorskip("couette_dem.dumps")
+    run, _ = run_folder(tmp_path / "none", dump=None)
+    code, _, err = cli(capsys, "profile", str(run))
+    assert code == 2
+    assert "no particle snapshots" in err and "[output] particles_every = SECONDS" in err
+    run, _ = run_folder(tmp_path / "novel", dump="no_velocity.dump")
+    code, _, err = cli(capsys, "profile", str(run))
+    assert code == 2 and "lacks columns ['vx', 'vy', 'vz']" in err
+    run, _ = run_folder(tmp_path / "cut", dump="ring_cut.dump")
+    code, out, err = cli(capsys, "profile", str(run), "--json")
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["n_snapshots"] == 1 and res["truncated_tail"]
+    code, _, err = cli(capsys, "profile", str(run), "--bin-width", "0")
+    assert code == 2 and "--bin-width" in err
+
+
+def test_stationarity_command(tmp_path, capsys):
+    run, _ = run_folder(tmp_path / "run", dump=None)
+    code, out, err = cli(capsys, "stationarity", str(run), "--json")
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["transient"]["limited_by"] in ("torque", "plate_height")
+    assert res["transient"]["index"] < 100  # a stationary trace: little or nothing cut
+    assert res["drift"]["stationary"]
+    code, out, _ = cli(capsys, "stationarity", str(run))
+    assert code == 0 and "transient end (MSER-5)" in out and "stationary" in out
