@@ -4,6 +4,8 @@ output (stage markers, errors, version) and restart-file names.
 Each function takes a path or text and returns values; none writes anything.
 """
 
+from __future__ import annotations
+
 import re
 from pathlib import Path
 
@@ -84,13 +86,31 @@ def is_error_line(line):
     return _ERROR.match(line.strip()) is not None
 
 
-def engine_error(text):
+#: what some of the engine's terse messages mean in a Couette cell (message prefix -> text)
+ENGINE_MESSAGES = {
+    "Lost atoms": "atoms left the simulation box: a grain escaped the channel (through a wall, the floor "
+                  "or over the plate) or the bed blew up; check the time step, the walls and the "
+                  "plate's clearance",
+    "Invalid density in Atoms section": "a bead of the data file has a negative or zero density",
+}
+
+
+def engine_error(text: str) -> str | None:
     """The engine's first ERROR message in ``text`` (screen output), or None."""
     for line in text.splitlines():
         m = _ERROR.match(line.strip())
         if m:
             return m.group(1).strip()
     return None
+
+
+def explain(message: str) -> str:
+    """``message`` (the engine's), followed by what it means here if :data:`ENGINE_MESSAGES`
+    knows it."""
+    for prefix, meaning in ENGINE_MESSAGES.items():
+        if message.startswith(prefix):
+            return f"{message} ({meaning})"
+    return message
 
 
 def offending_line(output, deck_lines):

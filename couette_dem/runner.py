@@ -236,7 +236,9 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
                                  deck_path, rc, output[-2000:])
     message = readers.engine_error(output)
     if rc != 0 or message:
-        if message is None:
+        if message is not None:
+            message = readers.explain(message)
+        else:
             tail = [ln for ln in output.splitlines() if ln.strip()][-5:]
             message = "the engine stopped without an error message; last output: " + " | ".join(tail)
         raise EngineError(message, readers.offending_line(output, deck_lines), deck_path, rc, output[-2000:])

@@ -1,0 +1,95 @@
+"""Faults of the deck that change results silently, each checked with the real engine.
+
+- Lost atoms: a later ``thermo_style`` drops ``thermo_modify lost error``, and the engine's
+  default ignores lost atoms; a grain that leaves the box must stop the run.
+- Fix order: fixes are set up in the order they are defined and ``fix rigid`` sums the forces
+  on its beads in its setup, so a spring force fix defined after it is missing from the first
+  half-step of every ``run`` command. A run split in two, and a run resumed from a restart
+  file, must then equal the uninterrupted run to round-off.
+"""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from couette_dem import deck, readers, storage
+from couette_dem.errors import EngineError
+from couette_dem.plan import make_plan
+from couette_dem.runner import EngineProfile, launch
+from couette_dem.simulation import PROVENANCE, run_scene
+
+from . import scenes
+
+pytestmark = pytest.mark.engine
+
+
+def _run_deck(folder, plan, edit):
+    """Write the plan's inputs into ``folder`` with ``edit(deck_text)`` applied, run, read the trace."""
+    folder.mkdir(parents=True)
+    (folder / deck.RESTART_DIR).mkdir()
+    inputs = deck.render_inputs(plan)
+    inputs.files[deck.DECK_FILE] = edit(inputs.files[deck.DECK_FILE])
+    inputs.write(folder)
+    launch(EngineProfile(), deck.DECK_FILE, folder, progress=False, timeout=300)
+    return readers.read_trace_text(folder / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
+                                   timestep=plan.timestep, start_step=plan.measure_start_step)
+
+
+def _measure_line(plan):
+    return f"run             {plan.steps['measure']}\n"
+
+
+def test_a_grain_leaving_the_box_mid_run_stops_the_run(tmp_path):
+    scene, _ = scenes.scene(scenes.TINY_BED, run__settle_time=0.05, run__lay_time=0.01, run__spinup_time=0.0,
+                            run__measure_time=0.02)
+    plan = make_plan(scene)
+    n = plan.steps["measure"]
+    # the last grain is thrown down through the floor half-way through the measuring stage:
+    # 500 m/s carries it past the floor wall and out of the box within one step
+    throw = (f"run             {n // 2}\nset             atom {plan.n_atoms} vz -500.0\n"
+             f"run             {n - n // 2}\n")
+    with pytest.raises(EngineError) as info:
+        _run_deck(tmp_path / "run", plan, lambda text: text.replace(_measure_line(plan), throw))
+    err = info.value
+    assert "Lost atoms" in err.engine_message and "left the simulation box" in str(err)
+    assert err.deck_line == f"run             {n - n // 2}"
+
+
+def test_a_run_split_in_two_equals_the_uninterrupted_run(tmp_path):
+    scene, _ = scenes.scene(scenes.CALIBRATION, run__measure_time=0.6)
+    plan = make_plan(scene)
+    n = plan.steps["measure"]
+    whole = _run_deck(tmp_path / "whole", plan, lambda text: text)
+    split = _run_deck(tmp_path / "split", plan, lambda text: text.replace(
+        _measure_line(plan), f"run             {n // 2}\nrun             {n - n // 2}\n"))
+    assert len(split["deflection"]) == len(whole["deflection"]) == plan.n_samples
+    amplitude = np.max(np.abs(whole["deflection"]))
+    # the plate oscillates with the analytic amplitude omega0 sqrt(I / kappa)
+    assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5,
+                                      rel=0.01)
+    assert np.max(np.abs(split["deflection"] - whole["deflection"])) <= 1e-12 * amplitude
+    assert np.max(np.abs(split["omega"] - whole["omega"])) <= 1e-12 * np.max(np.abs(whole["omega"]))
+
+
+def test_a_resumed_run_equals_the_uninterrupted_run(tmp_path):
+    # restart files every 0.25 s of a 0.6 s run: the newest, at 0.5 s, is where a kill resumes
+    scene, text = scenes.scene(scenes.CALIBRATION, run__measure_time=0.6, run__restart_interval=0.25)
+    out = tmp_path / "run"
+    run_scene(scene, out, scene_text=text, progress=False, plot=False)
+    whole = storage.read_trace(out)
+    # what a kill after the last restart file leaves behind: no trace.h5, an unfinished provenance
+    (out / "trace.h5").unlink()
+    prov = json.loads((out / PROVENANCE).read_text())
+    del prov["finished"]
+    (out / PROVENANCE).write_text(json.dumps(prov))
+    restart_step = readers.restart_files(out / deck.RESTART_DIR)[-1][0]
+    plan = make_plan(scene)
+    assert plan.measure_start_step < restart_step < plan.measure_end_step
+    outcome = run_scene(scene, out, scene_text=text, resume=True, progress=False, plot=False)
+    assert outcome.resumed_from_step == restart_step
+    resumed = storage.read_trace(out)
+    assert np.array_equal(resumed["time"], whole["time"])
+    amplitude = np.max(np.abs(whole["deflection"]))
+    assert np.max(np.abs(resumed["deflection"] - whole["deflection"])) <= 1e-9 * amplitude
