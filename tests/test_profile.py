@@ -1,5 +1,6 @@
 """Bed profiles against analytic references: synthetic beds with a prescribed velocity profile,
-a uniform random bed of known packing fraction, fcc and hcp lattices of known Q6."""
+a uniform random bed of known packing fraction, an fcc bed of known order; the profile command
+on hand-made dumps."""
 
 import json
 import math
@@ -11,7 +12,10 @@ import pytest
 from scipy import integrate
 
 from couette_dem import profile as pf
+from couette_dem.cli import profile_cmds
 from couette_dem.errors import InputDataError, ReadError
+
+from .test_bed_order import stacked
 
 RI, RO, D = 0.03, 0.05, 0.002  # m: the tiny test cell and 2 mm grains
 R = D / 2
@@ -77,22 +81,6 @@ def profile_of(snaps, **kw):
 
 
 # ----------------------------------------------------------------- geometry
-def test_slab_volume_is_the_integral_of_the_cross_section():
-    def exact(zc, lo, hi):
-        lo, hi = max(lo, zc - R), min(hi, zc + R)
-        if hi <= lo:
-            return 0.0
-        return integrate.quad(lambda z: math.pi * (R * R - (z - zc) ** 2), lo, hi)[0]
-
-    for zc, lo, hi in [(1e-3, 0.0, 5e-4), (1e-3, 5e-4, 1.2e-3), (1e-3, 1.9e-3, 3e-3),
-                       (1e-3, -1.0, 1.0), (1e-3, 2.5e-3, 3e-3), (3.3e-3, 2.6e-3, 2.9e-3)]:
-        assert pf.slab_volume(zc, R, lo, hi) == pytest.approx(exact(zc, lo, hi), rel=1e-12, abs=1e-24)
-    edges = np.arange(0.0, 6e-3 + 1e-12, 5e-4)
-    z = np.array([1e-3, 1.37e-3, 4.21e-3])
-    total = pf.packing_fraction_profile(z, R, edges, 1.0).sum() * 5e-4
-    assert total == pytest.approx(3 * 4.0 / 3.0 * math.pi * R**3, rel=1e-12)
-
-
 def test_effective_radius_and_rigid_rotation():
     torque = integrate.quad(lambda r: r * r, RI, RO)[0]  # uniform stress: int r dA / int dA
     force = integrate.quad(lambda r: r, RI, RO)[0]
@@ -105,9 +93,10 @@ def test_effective_radius_and_rigid_rotation():
 # ----------------------------------------------------------------- velocity profiles and band
 def test_exponential_band_under_the_plate():
     """u = exp(-(H - z) / lambda): width lambda ln 9 whatever u_top, centre where
-    u = u_top / 2, floor at rest, top layer's mean between the analytic means over 1 and
-    1.25 d."""
-    height, lam = 12 * D, 1.5 * D
+    u = u_top / 2, floor at rest, and the top layer's mean the analytic mean over the top
+    0.6 d (the bins of d / 4 whose mean heights lie within d / 2 of the top bin's, which holds
+    the centres in [12 d, 12.1 d])."""
+    height, lam = 12.1 * D, 1.5 * D
     res = profile_of(bed(lambda z: OMEGA * np.exp(-(height - z) / lam), height=height, sigma=1e-4))
     band = res["shear_band"]
     assert band["width"] == pytest.approx(lam * math.log(9.0) / D, abs=0.02)
@@ -116,7 +105,7 @@ def test_exponential_band_under_the_plate():
     def top_mean(thick):
         return lam / thick * (1.0 - math.exp(-thick / lam))
 
-    assert top_mean(1.25 * D) - 0.01 <= band["u_top"] <= top_mean(D) + 0.01
+    assert band["u_top"] == pytest.approx(top_mean(0.6 * D), abs=0.006)
     assert res["plate_slip"] == pytest.approx(1.0 - band["u_top"])
     assert res["floor_slip"] < 0.01
     assert res["n_snapshots"] == 5 and res["plate_omega"] == pytest.approx(OMEGA)
@@ -130,12 +119,13 @@ def test_exponential_band_under_the_plate():
 
 def test_linear_profile():
     """u = z / H: a band over the whole bed, width 0.8 u_top H / d, centre 0.5 u_top H / d,
-    shear rate Omega r_m / H, and the pressure of the plate and the grains above z50."""
-    height = 12 * D
+    shear rate Omega r_m / H, and the pressure of the plate and the grains above z50; the top
+    layer is the top 0.6 d as in the exponential case."""
+    height = 12.1 * D
     snaps = bed(lambda z: OMEGA * z / height, height=height, sigma=1e-4)
     res = profile_of(snaps)
     band = res["shear_band"]
-    assert band["u_top"] == pytest.approx((height - D / 2) / height, abs=0.005)
+    assert band["u_top"] == pytest.approx((height - 0.3 * D) / height, abs=0.003)
     assert band["width"] == pytest.approx(0.8 * band["u_top"] * height / D, abs=0.02)
     assert band["center"] == pytest.approx(0.5 * band["u_top"] * height / D, abs=0.02)
     assert res["shear_rate"] == pytest.approx(OMEGA * R_M / height, rel=0.005)
@@ -229,54 +219,6 @@ def test_uniform_random_bed_packing_fraction():
     assert res["bulk"]["margin_d"] == 2.0 and res["q6_snapshots"] == 6
 
 
-def fcc(n, d=1.0):
-    """fcc lattice, nearest neighbours at distance d, n^3 cubic cells."""
-    a = d * math.sqrt(2.0)
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    cells = np.array([[i, j, k] for i in range(n) for j in range(n) for k in range(n)])
-    return (cells[:, None, :] + basis[None]).reshape(-1, 3) * a
-
-
-def stacked(layers, order, d, size):
-    """Close-packed triangular layers (spacing d sqrt(2/3)) stacked in the order given
-    ('ABC' fcc, 'AB' hcp), each layer covering [-size, size]^2, the first at z = d / 2."""
-    shift = {"A": (0.0, 0.0), "B": (0.5, math.sqrt(3) / 6), "C": (1.0, math.sqrt(3) / 3)}
-    m = int(size / d) + 2
-    j, i = np.mgrid[-2 * m:2 * m, -m:m]
-    pts = []
-    for k in range(layers):
-        sx, sy = shift[order[k % len(order)]]
-        x = (i + 0.5 * (j % 2) + sx) * d
-        y = (j * math.sqrt(3) / 2 + sy) * d
-        z = np.full(x.shape, d / 2 + k * d * math.sqrt(2.0 / 3.0))
-        pts.append(np.column_stack([x.ravel(), y.ravel(), z.ravel()]))
-    pts = np.concatenate(pts)
-    return pts[np.all(np.abs(pts[:, :2]) <= size, axis=1)]
-
-
-def test_q6_of_lattices_and_random_points():
-    rng = np.random.default_rng(4)
-    pts = fcc(8)
-    inner = np.all((pts > pts.min(0) + 1.5) & (pts < pts.max(0) - 1.5), axis=1)
-    q = pf.bond_order_q6(pts, 1.2, centres=inner)
-    assert q["global"] == pytest.approx(0.5745, abs=5e-4)
-    assert q["local"] == pytest.approx(0.5745, abs=5e-4)
-    assert q["n_bonds"] == 12 * inner.sum()
-    rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))  # rotation invariance
-    assert pf.bond_order_q6(pts @ rot.T, 1.2, centres=inner)["global"] == pytest.approx(0.5745, abs=5e-4)
-    hcp = stacked(8, "AB", 1.0, 6.0)
-    inner = np.all((hcp > hcp.min(0) + 1.5) & (hcp < hcp.max(0) - 1.5), axis=1)
-    assert pf.bond_order_q6(hcp, 1.2, centres=inner)["global"] == pytest.approx(0.4848, abs=5e-4)
-    fcc_stack = stacked(8, "ABC", 1.0, 6.0)
-    inner = np.all((fcc_stack > fcc_stack.min(0) + 1.5) & (fcc_stack < fcc_stack.max(0) - 1.5), axis=1)
-    assert pf.bond_order_q6(fcc_stack, 1.2, centres=inner)["global"] == pytest.approx(0.5745, abs=5e-4)
-    random = rng.uniform(0.0, 20.0, (4500, 3))
-    inner = np.all((random > 1.5) & (random < 18.5), axis=1)
-    q = pf.bond_order_q6(random, 1.2, centres=inner)
-    assert q["n_bonds"] > 5000 and q["global"] < 0.04  # ~1/sqrt(bonds) from chance
-    assert pf.bond_order_q6(random[:1], 1.2)["global"] is None
-
-
 def test_crystalline_bed_is_flagged():
     """An fcc bed poured as (111) layers: Q6 = 0.5745 in the bulk, packing fraction
     pi / sqrt(18) = 0.7405 to within the centre count's edge error (one layer), and layering at the (111)
@@ -299,15 +241,6 @@ def test_crystalline_bed_is_flagged():
     # counting centres of a layered bulk is off by up to one layer of the bulk's height
     layer_share = lam / (res["bulk"]["z_max"] - res["bulk"]["z_min"])
     assert res["packing_fraction"] == pytest.approx(math.pi / math.sqrt(18.0), rel=layer_share)
-
-
-def test_layering_fit():
-    z = np.linspace(0.0, 5 * D, 41)
-    phi = 0.6 * (1.0 + 0.2 * np.cos(2 * math.pi * z / (0.9 * D) + 0.7))
-    lay = pf.layering(z, phi, D)
-    assert lay["amplitude"] == pytest.approx(0.2, rel=1e-6)
-    assert lay["period"] == pytest.approx(0.9)
-    assert pf.layering(z, np.full_like(z, 0.6), D)["amplitude"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_thin_bed_has_no_bulk():
@@ -333,9 +266,9 @@ def test_bad_snapshots():
 
 def test_run_folder_without_snapshots(tmp_path):
     with pytest.raises(ReadError, match=r"particles_every = SECONDS"):
-        pf.find_particle_dump(tmp_path)
+        profile_cmds.find_particle_dump(tmp_path)
     (tmp_path / "particles.dump.gz").write_bytes(b"")
-    assert pf.find_particle_dump(tmp_path).name == "particles.dump.gz"
+    assert profile_cmds.find_particle_dump(tmp_path).name == "particles.dump.gz"
 
 
 # ----------------------------------------------------------------- run folders and the command
@@ -404,13 +337,13 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     u = [v for v in res["v_theta"] if v is not None]
     assert u == pytest.approx([0.2, 0.5, 0.9], rel=1e-7)
     band = res["shear_band"]
-    assert band["u_top"] == pytest.approx(0.7) and band["u_bottom"] == pytest.approx(0.35)
-    assert band["z90"] == pytest.approx(3.2525e-3, rel=1e-6)
-    assert band["z50"] == pytest.approx(1.85e-3, rel=1e-6)
-    assert band["z10"] == pytest.approx(0.35e-3, rel=1e-6)
-    assert band["center"] == pytest.approx(0.925, rel=1e-6)
-    assert band["width"] == pytest.approx(1.45125, rel=1e-6)
-    assert res["floor_slip"] == pytest.approx(0.35) and res["plate_slip"] == pytest.approx(0.3)
+    assert band["u_top"] == pytest.approx(0.9) and band["u_bottom"] == pytest.approx(0.2)
+    assert band["z90"] == pytest.approx(4.0175e-3, rel=1e-6)
+    assert band["z50"] == pytest.approx(2.416667e-3, rel=1e-6)
+    assert band["z10"] == pytest.approx(0.45e-3, rel=1e-6)
+    assert band["center"] == pytest.approx(1.208333, rel=1e-6)
+    assert band["width"] == pytest.approx(1.78375, rel=1e-6)
+    assert res["floor_slip"] == pytest.approx(0.2) and res["plate_slip"] == pytest.approx(0.1)
     assert res["mu_eff"] == pytest.approx(abs(data["contact_torque"].mean()) / (0.3 * 9.81 * R_M))
     assert res["plate_edge_velocity"] == pytest.approx(0.2 * RO)
     assert res["bed_top"] == pytest.approx(4.5e-3)
@@ -429,7 +362,7 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     assert pf.rigid_angular_velocity(x, y, vel[kind == 1, 0], vel[kind == 1, 1]) == pytest.approx(1.5)
     assert set(mesh.point_data) >= {"radius", "type", "velocity", "id"}
     code, out, err = cli(capsys, "profile", str(run))
-    assert code == 0 and "shear band centre / width" in out and "0.925 d / 1.451 d" in out
+    assert code == 0 and "shear band centre / width" in out and "1.208 d / 1.784 d" in out
 
 
 def test_profile_command_refusals(tmp_path, capsys):

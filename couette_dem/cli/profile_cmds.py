@@ -6,10 +6,16 @@
 
 import json
 import math
+import warnings
 from pathlib import Path
 
-from .. import profile, stationarity, storage
-from ..errors import ConfigError, InputDataError
+import numpy as np
+
+from .. import config, profile, stationarity, storage
+from ..errors import ConfigError, InputDataError, ReadError
+
+#: file names of the particle snapshots in a run folder, in the order looked for
+PARTICLE_FILES = ("particles.dump", "particles.dump.gz")
 
 #: edge velocities of the paper's plate (Ro = 0.18 m), m/s: at its slow drive 0.01 rad/s and
 #: at omega_c ~ 0.1 rad/s
@@ -80,15 +86,15 @@ def cmd_profile(args):
 
         def hook(snap):
             path = vtk_dir / f"particles_{snap.step:010d}.vtu"
-            profile.write_vtk_snapshot(snap, path)
+            write_vtk_snapshot(snap, path)
             written.append((snap.step, path))
 
-    result = profile.run_profile(args.run_dir, bin_width_d=args.bin_width,
+    result = run_profile(args.run_dir, bin_width_d=args.bin_width,
                                  bulk_margin=args.bulk_margin, skip=args.skip_snapshots,
                                  trace_skip=args.skip, hook=hook)
     diameter = result["diameter"]
     if args.vtk:
-        result["vtk"] = str(profile.write_pvd(written, Path(args.vtk) / "particles.pvd"))
+        result["vtk"] = str(write_pvd(written, Path(args.vtk) / "particles.pvd"))
     if args.plot:
         from ..reports import plot_profile
 
@@ -128,6 +134,110 @@ def cmd_stationarity(args):
                                        f"tolerance {_fmt(d['tolerance'])} {unit})"))
     _print_rows(rows)
     return 0
+
+
+# ----------------------------------------------------------------- run folders
+def find_particle_dump(run_dir):
+    """Path of a run's particle snapshots (``particles.dump`` or ``.gz``).
+
+    Raises
+    ------
+    ReadError
+        When the run folder holds none: the scene must ask for them.
+    """
+    run_dir = Path(run_dir)
+    for name in PARTICLE_FILES:
+        if (run_dir / name).is_file():
+            return run_dir / name
+    raise ReadError(f"{run_dir} has no particle snapshots ({' or '.join(PARTICLE_FILES)}): the "
+                    "scene must ask for them with [output] particles_every = SECONDS")
+
+
+def run_profile(run_dir, *, bin_width_d=profile.BIN_WIDTH, bulk_margin=2.0, skip=0,
+                trace_skip=0.0, hook=None):
+    """:func:`couette_dem.profile.bed_profile` of a run folder: ``particles.dump`` (or
+    ``.gz``), ``scene.toml`` (radii, grain diameter and density, plate mass) and ``trace.h5``
+    (contact torque for mu_eff after ``trace_skip`` seconds, drive omega0, plate mass). A
+    snapshot cut short at the end of the dump (a run still going, or killed) is left out, and
+    ``truncated_tail`` says so.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+    bin_width_d : float
+        Bin height, grain diameters (default 1/4).
+    bulk_margin : float
+        Grain diameters.
+    skip : int
+        Snapshots left out at the start.
+    trace_skip : float
+        Seconds of the trace left out at the start (for mu_eff).
+    hook : callable, optional
+        Called with each snapshot used.
+
+    Returns
+    -------
+    dict
+        As :func:`couette_dem.profile.bed_profile`, plus ``run_dir``, ``particle_file``,
+        ``trace_skip_s``, ``truncated_tail`` (bool).
+    """
+    from .. import dumps  # compiled reader: loaded only when needed
+
+    run_dir = Path(run_dir)
+    path = find_particle_dump(run_dir)
+    scene = config.load_scene(run_dir / "scene.toml")
+    trace = storage.read_trace(run_dir)
+    keep = trace["time"] >= trace["time"][0] + trace_skip
+    if not keep.any():
+        raise InputDataError(f"{run_dir}: trace_skip = {trace_skip} s leaves no trace samples")
+    mass = float(trace.attrs.get("plate_mass", scene.plate.mass))
+    diameter = scene.grains.diameter
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", dumps.TruncatedTailWarning)
+        snaps = dumps.iter_snapshots(path, allow_truncated_tail=True)
+        try:
+            out = profile.bed_profile(
+                snaps, inner_radius=scene.cell.inner_radius, outer_radius=scene.cell.outer_radius,
+                diameter=diameter, density=scene.grains.density, plate_mass=mass,
+                contact_torque=trace["contact_torque"][keep],
+                drive_omega=float(trace.attrs["drive_omega"]), bin_width=bin_width_d * diameter,
+                bulk_margin=bulk_margin, skip=skip, hook=hook)
+        except InputDataError as err:
+            raise InputDataError(f"{path}: {err}") from err
+    truncated = any(issubclass(w.category, dumps.TruncatedTailWarning) for w in caught)
+    out.update(run_dir=str(run_dir), particle_file=str(path), trace_skip_s=float(trace_skip),
+               truncated_tail=truncated)
+    return out
+
+
+# ----------------------------------------------------------------- VTK point clouds
+def write_vtk_snapshot(snapshot, path):
+    """Write one snapshot as a VTK point cloud (``.vtu``, one vertex cell per atom) with point
+    data ``radius`` (m), ``type``, ``id`` (when present) and ``velocity`` (m/s, 3 components),
+    for ParaView; returns the path."""
+    import meshio
+
+    cols = profile.snapshot_columns(snapshot)
+    pts = np.column_stack([cols["x"], cols["y"], cols["z"]])
+    data = {"radius": cols["radius"], "type": np.rint(cols["type"]).astype(np.int32),
+            "velocity": np.column_stack([cols["vx"], cols["vy"], cols["vz"]])}
+    try:
+        data["id"] = np.rint(np.asarray(snapshot["id"], float)).astype(np.int64)
+    except (KeyError, IndexError, ValueError):
+        pass
+    cells = [("vertex", np.arange(len(pts)).reshape(-1, 1))]
+    meshio.write(str(path), meshio.Mesh(pts, cells, point_data=data), binary=True)
+    return Path(path)
+
+
+def write_pvd(entries, path):
+    """Write a ParaView collection ``.pvd`` of (step, file) pairs (files relative to it)."""
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "<Collection>"]
+    lines += [f'  <DataSet timestep="{step}" part="0" file="{Path(f).name}"/>' for step, f in entries]
+    lines += ["</Collection>", "</VTKFile>", ""]
+    Path(path).write_text("\n".join(lines))
+    return Path(path)
 
 
 # ---------------------------------------------------------------- text output
