@@ -528,7 +528,7 @@ def _fill_holes(xy, band, domain, reach, diameter, rng, what):
 
 
 def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
-                       coverage=PLATE_COVERAGE, seed, grain_diameter=None):
+                       coverage=PLATE_COVERAGE, seed, grain_diameter=None, margin=PASSAGE_MARGIN):
     """A plate layer of beads glued at random: no periodicity in theta, no hole a grain passes.
 
     Three driver beads are placed first, on the middle radius of the band, 120 degrees apart,
@@ -558,6 +558,11 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
         Seed of the random placement: the same seed gives the same layer.
     grain_diameter : float, optional
         Diameter of the smallest grain the layer must hold back (m); default ``bead_diameter``.
+    margin : float
+        Safety margin m of the impassability rule, 0 <= m < 0.5, relative to (a + R): a grain
+        must overlap the beads round a hole by m (a + R) to pass it. Default
+        :data:`PASSAGE_MARGIN`; take a few times the largest contact overlap expected (soft
+        grains: delta / d ~ (F / (E* sqrt(d / 4) d^1.5))^(2/3) for a contact force F).
 
     Returns
     -------
@@ -573,11 +578,17 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
     Notes
     -----
     Guarantee: every point of the annulus a grain centre can reach is closer than
-    (1 - PASSAGE_MARGIN) (d + d_grain) / 2 to a bead centre, so no grain of diameter at least
+    (1 - margin) (d + d_grain) / 2 to a bead centre, so no grain of diameter at least
     ``grain_diameter`` passes through the layer, nor round its edges. RSA beads never overlap.
     A bead added in a hole overlaps its neighbours only where the hole is too narrow for a whole
-    bead: by at most d - (1 - PASSAGE_MARGIN) (d + d_grain) / 2 in the interior (2 % of d for
-    grains as large as the beads); near the edges the nearest free place in the band is taken.
+    bead: by at most d - (1 - margin) (d + d_grain) / 2 (2 % of d for grains as large as the
+    beads and the default margin). The edges are closed by two rim rows, at r_lo and r_hi, with
+    random gaps (see :func:`_rim`): the model's plate is its beads only, so the rims stand for
+    its solid edge. In a band narrower than a few beads the rims crowd the drivers and the
+    filling beads overlap more.
+
+    The filled layer covers ~0.58 of the band (ring layers ~0.91): a grain in the deepest pocket
+    sits with its centre only sqrt(1 - (1 - margin)^2) (a + R) above the beads' plane.
     """
     d = float(bead_diameter)
     a = d / 2
@@ -591,8 +602,9 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
         raise ValueError(f"plate.coverage = {coverage!r} is invalid: must be in [0, {PLATE_COVERAGE_MAX}] "
                          f"(area fraction of the band covered by beads before hole filling; random "
                          f"sequential addition saturates at {RSA_DISC_SATURATION})")
+    _check_margin(margin, "plate.passage_margin")
     R = dg / 2
-    reach = (1 - PASSAGE_MARGIN) * (a + R)
+    reach = (1 - margin) * (a + R)
     rims = _rims_gaps(inner_radius, outer_radius, clearance, a, R, reach)
     if rims is None:
         lo, hi = 0.0, dg
@@ -621,6 +633,12 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
     xy = _fill_holes(packer.pos[:packer.n].copy(), (r_lo, r_hi), (inner_radius + R, outer_radius - R),
                      reach, d, rng, "random plate layer")
     return PlateLayer(xy=xy, marker=0, drivers=np.arange(3), driver_radius=float(r_drive), bead_diameter=d)
+
+
+def _check_margin(margin, name):
+    if not 0.0 <= margin < 0.5:
+        raise ValueError(f"{name} = {margin!r} is invalid: must be in [0, 0.5) (fraction of the "
+                         "contact distance a grain must squeeze to pass a hole)")
 
 
 def layer_coverage(layer, inner_radius, outer_radius, clearance):
@@ -858,13 +876,14 @@ def rough_floor(inner_radius, outer_radius, diameter, seed):
     return np.column_stack([xy, z])
 
 
-def random_rough_floor(inner_radius, outer_radius, diameter, seed, coverage=None, *, grain_diameter=None):
+def random_rough_floor(inner_radius, outer_radius, diameter, seed, coverage=None, *, grain_diameter=None,
+                       margin=PASSAGE_MARGIN):
     """Grains glued to the floor at random, touching z = 0 (centres at z = a), as (n, 3) (m).
 
     Random sequential addition of non-overlapping grains in the annulus Ri + a <= r <= Ro - a
     up to ``coverage``, then hole filling (as for :func:`random_plate_layer`): wherever a free
     grain of radius R could touch the floor plane, that is wherever its centre would lie at least
-    (1 - PASSAGE_MARGIN) 2 sqrt(a R) from every floor grain in the plane, a floor grain is added.
+    (1 - margin) 2 sqrt(a R) from every floor grain in the plane, a floor grain is added.
 
     Parameters
     ----------
@@ -879,6 +898,8 @@ def random_rough_floor(inner_radius, outer_radius, diameter, seed, coverage=None
         default :data:`FLOOR_COVERAGE`.
     grain_diameter : float, optional
         Diameter of the smallest free grain (m); default ``diameter``.
+    margin : float
+        Safety margin of the rule, 0 <= margin < 0.5, as for :func:`random_plate_layer`.
 
     Returns
     -------
@@ -890,7 +911,7 @@ def random_rough_floor(inner_radius, outer_radius, diameter, seed, coverage=None
     z = 0; every grain that reaches the bottom rests on floor grains, so the bed sees a random
     rough boundary everywhere and no flat patch that could template a crystal. Floor grains
     placed by addition never overlap; those added in holes overlap their neighbours by at most
-    d - (1 - PASSAGE_MARGIN) 2 sqrt(a R) + 0.01 d (3 % of d for grains of the floor's size; the
+    d - (1 - margin) 2 sqrt(a R) + 0.01 d (3 % of d for grains of the floor's size; the
     0.01 d is the tolerance of the search along the walls, see :func:`largest_gaps`). Nothing stops
     a grain smaller than ``grain_diameter`` from reaching the floor plane, which is harmless: the
     floor wall is there.
@@ -915,7 +936,8 @@ def random_rough_floor(inner_radius, outer_radius, diameter, seed, coverage=None
     xy = packer.pos[:packer.n].copy()
     if len(xy) < 3:
         xy = np.vstack([xy, _annulus_points(rng, 3, r_lo, r_hi)])
-    reach = (1 - PASSAGE_MARGIN) * 2 * math.sqrt(a * R)
+    _check_margin(margin, "floor margin")
+    reach = (1 - margin) * 2 * math.sqrt(a * R)
     domain = (inner_radius + R, outer_radius - R)
     xy = _fill_holes(xy, (r_lo, r_hi), domain, reach, d, rng, "random rough floor")
     return np.column_stack([xy, np.full(len(xy), a)])

@@ -136,6 +136,16 @@ def test_random_layer_for_smaller_grains():
     assert layer.n > default.n  # smaller grains need a denser layer
 
 
+def test_random_layer_wider_margin():
+    """A larger margin (softer grains) closes the holes further, with more overlapping beads."""
+    layer = geometry.random_plate_layer(*SCALED, CLEARANCE, D, seed=1, margin=0.1)
+    assert _largest_hole(layer.xy, SCALED[0] + D / 2, SCALED[1] - D / 2) < 0.9 * D
+    dist, _ = cKDTree(layer.xy).query(layer.xy, k=2)
+    assert dist[:, 1].min() >= 0.9 * D * (1 - 1e-9)
+    with pytest.raises(ValueError, match=r"plate.passage_margin = 0.5 is invalid: must be in \[0, 0.5\)"):
+        geometry.random_plate_layer(*SCALED, CLEARANCE, D, seed=1, margin=0.5)
+
+
 @pytest.mark.parametrize("fixture", ["paper_random", "scaled_random"])
 def test_random_layer_overlaps_at_most_the_margin(request, fixture):
     layer = request.getfixturevalue(fixture)
