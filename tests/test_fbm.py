@@ -1,11 +1,14 @@
 """Fiber bundle models: ELS against Daniels/Smith and brute force, RFBM against the plain-Python
 loop and its conservation law, reproducibility, burst exponent, Fig. 3, healing, bad SPECs."""
 
+import functools
+import math
+
 import numpy as np
 import pytest
-from scipy import stats
+from scipy import optimize, special, stats
 
-from couette_dem.errors import ConfigError
+from couette_dem.errors import ConfigError, InputDataError
 from couette_dem.fbm import (daniels_asymptotics, drive_with_healing, els_cascade, els_strength,
                              figure3, fit_burst_exponent, fit_load_tail, parse_thresholds,
                              rfbm_run, run_bundles, smith_mean)
@@ -204,6 +207,114 @@ def test_fit_load_tail_flags_a_fit_on_its_bound():
     s = 1.0 + np.exp(rng.normal(-6.0, 3.0, 50_000))  # log-normal excess: far fatter than any beta
     fit = fit_load_tail(s)
     assert fit["beta_at_bound"] and np.isnan(fit["beta_stderr"])
+
+
+def _fit_stretched_nelder_mead(loads, threshold=1.0):
+    """The stretched-exponential fit as first written, kept as the independent reference: a
+    Nelder-Mead search in (ln s0, ln beta) on the -log-likelihood summed over every load."""
+    s = np.asarray(loads, dtype=float)
+    s = s[np.isfinite(s)]
+    tail = s[s > threshold + 1e-9 * max(abs(threshold), 1.0)]
+    n = tail.size
+
+    def log_norm(s0, beta):
+        a = 1.0 / beta
+        z = (threshold / s0) ** beta
+        q = special.gammaincc(a, z)
+        log_q = math.log(q) if q > 1e-290 else ((a - 1) * math.log(z) - z - special.gammaln(a)
+                                                 + math.log1p((a - 1) / z))
+        return math.log(s0) - math.log(beta) + special.gammaln(a) + log_q
+
+    def nll(theta):
+        s0, beta = math.exp(theta[0]), math.exp(theta[1])
+        if not 0.05 < beta < 20.0:
+            return 1e300
+        return float(np.sum((tail / s0) ** beta)) + n * log_norm(s0, beta)
+
+    start = np.array([math.log(float(np.mean(tail - threshold))), 0.0])
+    res = optimize.minimize(nll, start, method="Nelder-Mead",
+                            options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
+    h = 1e-3
+    hess = np.empty((2, 2))
+    for i in range(2):
+        for j in range(2):
+            ei, ej = np.eye(2)[i] * h, np.eye(2)[j] * h
+            hess[i, j] = (nll(res.x + ei + ej) - nll(res.x + ei - ej) - nll(res.x - ei + ej)
+                          + nll(res.x - ei - ej)) / (4 * h * h)
+    beta = math.exp(res.x[1])
+    return {"s0": math.exp(res.x[0]), "beta": beta, "loglik_stretched": -float(res.fun),
+            "beta_stderr": beta * math.sqrt(np.linalg.inv(hess)[1, 1]), "nll": nll}
+
+
+def _stretched_sample(rng, n, s0, beta, t):
+    """Exact draws of p(s) ~ exp(-(s/s0)^beta) on s > t: s = s0 Y^(1/beta), Y ~ Gamma(1/beta)
+    above (t/s0)^beta, by inversion of the regularised upper incomplete gamma function."""
+    a = 1.0 / beta
+    q_t = special.gammaincc(a, (t / s0) ** beta) if t > 0 else 1.0
+    return s0 * special.gammainccinv(a, rng.uniform(size=n) * q_t) ** a
+
+
+@functools.lru_cache(maxsize=1)
+def _tail_samples():
+    rng = np.random.default_rng(21)
+    x = parse_thresholds("weibull:shape=1.5").draw(4, 0, 2000, 100)
+    _, _, _, loads, _ = rfbm_run(x, np.uint64(4), keep=2000)
+    return {
+        "exponential": (1.0 + rng.exponential(1 / 2.5, 50_000), 1.0),
+        "beta 0.6": (_stretched_sample(rng, 50_000, 0.5, 0.6, 1.0), 1.0),
+        "beta 1.6": (_stretched_sample(rng, 50_000, 0.5, 1.6, 1.0), 1.0),
+        "threshold 0": (_stretched_sample(rng, 50_000, 0.5, 0.8, 0.0), 0.0),
+        "threshold 1.5": (_stretched_sample(rng, 30_000, 0.7, 1.2, 1.5), 1.5),
+        "with ties": (np.concatenate([1.0 + rng.normal(0.0, 1e-15, 100_000),
+                                      1.0 + rng.exponential(1 / 3.0, 20_000)]), 1.0),
+        "RFBM weibull 1.5": (loads[np.isfinite(loads)], 1.0),
+    }
+
+
+@pytest.mark.parametrize("name", list(_tail_samples()))
+def test_fit_load_tail_equals_the_nelder_mead_reference(name):
+    """The profile-likelihood fit finds the optimum of the direct two-parameter search, with
+    the same error bar, to far below that error bar, and is a stationary point of the full
+    -log-likelihood."""
+    loads, t = _tail_samples()[name]
+    new = fit_load_tail(loads, t)
+    old = _fit_stretched_nelder_mead(loads, t)
+    print(f"\n{name}: beta {new['beta']:.8f} (Nelder-Mead {old['beta']:.8f}) +- {new['beta_stderr']:.5f}, "
+          f"s0 {new['s0']:.8f} ({old['s0']:.8f})")
+    assert abs(new["beta"] - old["beta"]) < 1e-3 * new["beta_stderr"]
+    assert new["s0"] == pytest.approx(old["s0"], rel=1e-5)
+    assert new["beta_stderr"] == pytest.approx(old["beta_stderr"], rel=1e-4)
+    assert new["loglik_stretched"] >= old["loglik_stretched"] - 1e-9 * abs(old["loglik_stretched"])
+    assert new["loglik_stretched"] == pytest.approx(-old["nll"]([math.log(new["s0"]), math.log(new["beta"])]),
+                                                    rel=1e-12)
+    h = 1e-5
+    theta = np.array([math.log(new["s0"]), math.log(new["beta"])])
+    for e in np.eye(2) * h:
+        slope = (old["nll"](theta + e) - old["nll"](theta - e)) / (2 * h)
+        assert abs(slope) < 1e-3 * math.sqrt(new["n"])
+
+
+@pytest.mark.parametrize("beta, s0", [(0.9, 0.4), (1.5, 0.6)])
+def test_fit_load_tail_intervals_cover_the_truth(beta, s0):
+    """200 samples of 2000 stretched-exponential loads above the mean: beta +- 1.96 stderr holds
+    the true beta about 95 % of the time (0.94 measured for both), and s0 is unbiased."""
+    rng = np.random.default_rng(11)
+    fits = [fit_load_tail(_stretched_sample(rng, 2000, s0, beta, 1.0)) for _ in range(200)]
+    betas = np.array([f["beta"] for f in fits])
+    errors = np.array([f["beta_stderr"] for f in fits])
+    coverage = np.mean(np.abs(betas - beta) <= 1.96 * errors)
+    s0s = np.array([f["s0"] for f in fits])
+    print(f"\nbeta {beta}: coverage of the 95 % interval {coverage:.3f}; "
+          f"mean stderr {errors.mean():.4f}, spread of beta {betas.std(ddof=1):.4f}")
+    assert 0.90 <= coverage <= 0.99  # binomial sd 0.015 at 200 samples
+    assert errors.mean() == pytest.approx(betas.std(ddof=1), rel=0.2)
+    assert abs(s0s.mean() - s0) < 4 * s0s.std(ddof=1) / np.sqrt(s0s.size)
+    assert not any(f["beta_at_bound"] for f in fits)
+
+
+def test_fit_load_tail_refuses_a_negative_threshold():
+    with pytest.raises(InputDataError, match="threshold"):
+        fit_load_tail(np.linspace(1, 2, 100), -1.0)
 
 
 def test_fit_burst_exponent_recovers_exponent():
