@@ -48,7 +48,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import stats
+from . import stationarity, stats
+from .derived import GRAVITY
 from .errors import ConfigError, InputDataError
 from .friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law  # noqa: F401 (re-exported)
 from .smoothing import (MAX_WINDOW, MIN_WINDOW, POLYORDER, default_window,  # noqa: F401 (re-exported)
@@ -207,7 +208,7 @@ def _distribution(values: np.ndarray, *, bootstrap: int, seed: int, block: int |
 def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: float, drive_omega: float,
                    contact_torque=None, bootstrap: int = 200, seed: int = 0, window: int | None = None,
                    angle_noise: float | None = None, omega_c: float = OMEGA_C, keep_series: bool = False,
-                   skip: float = 0.0) -> dict:
+                   skip: float = 0.0, plate_mass: float | None = None, cell_radii: tuple | None = None) -> dict:
     """Torque statistics of one trace (eqs. 1-3), as a JSON-ready dict.
 
     Parameters
@@ -240,6 +241,10 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     skip : float
         Leave out the first ``skip`` seconds of the trace (from its first sample), e.g. the
         transient before the first slip; s, >= 0. The result reports it as ``skipped_s``.
+    plate_mass : float, optional
+        Plate mass M, kg; with ``cell_radii`` gives ``scaling`` ``mu_eff`` (see :func:`scaling`).
+    cell_radii : tuple of float, optional
+        Inner and outer channel radii, m.
     keep_series : bool
         Also return numpy arrays under ``"series"`` (not JSON-serialisable): ``time``,
         ``velocity``, ``acceleration``, ``reaction_torque`` (f_r, signed), the fitted
@@ -292,6 +297,7 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
         "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
         "friction_law": fit_friction_law(v_d, f_d),
         "power_law": fit_power_law(v_d, f_d, omega_c),
+        "scaling": scaling(float(np.mean(mag[der.inner])), plate_mass, cell_radii, omega0),
     }
     if contact_torque is not None:
         result["reconstruction"] = _reconstruction(mag[der.inner], -arrays["contact_torque"][der.inner])
@@ -443,11 +449,14 @@ def _reconstruction(eq1: np.ndarray, contact: np.ndarray) -> dict:
     }
 
 
-def analyze_trace(trace, **kw) -> dict:
+def analyze_trace(trace, *, skip: float | str = "auto", **kw) -> dict:
     """:func:`analyze_arrays` on a :class:`couette_dem.storage.Trace` (uses its contact torque).
 
-    Keyword arguments are passed on; ``inertia``, ``spring_constant``, ``drive_omega`` default
-    to the trace's attributes.
+    ``skip="auto"`` (the default) leaves out the start-up transient that MSER-5 finds in the
+    trace's torque magnitude and plate height (:func:`couette_dem.stationarity.trace_transient_end`,
+    the later of the two), reported under ``transient``; a number of seconds overrides it.
+    Other keyword arguments are passed on; ``inertia``, ``spring_constant``, ``drive_omega``,
+    ``plate_mass`` and the cell's radii default to the trace's attributes.
     """
     attrs = trace.attrs
     params = {
@@ -455,9 +464,43 @@ def analyze_trace(trace, **kw) -> dict:
         "spring_constant": attrs["spring_constant"],
         "drive_omega": attrs["drive_omega"],
         "contact_torque": trace["contact_torque"],
+        "plate_mass": attrs.get("plate_mass"),
+        "cell_radii": (attrs["inner_radius"], attrs["outer_radius"]) if "outer_radius" in attrs else None,
     }
     params.update(kw)
-    return analyze_arrays(trace["time"], trace["theta"], trace["deflection"], **params)
+    transient = None
+    if skip == "auto":
+        transient = stationarity.trace_transient_end(trace)
+        skip = float(transient["time"] - trace["time"][0])
+    result = analyze_arrays(trace["time"], trace["theta"], trace["deflection"], skip=skip, **params)
+    result["transient"] = to_json(_transient_report(transient)) if transient else None
+    return result
+
+
+def _transient_report(transient: dict) -> dict:
+    keys = ("index", "time", "truncated_fraction", "at_search_limit")
+    return {"method": "MSER-5 of |contact torque| and plate height, the later", "skipped_s_from": transient["time"],
+            "limited_by": transient["limited_by"], "at_search_limit": transient["at_search_limit"],
+            **{name: {k: transient[name][k] for k in keys} for name in ("torque", "plate_height")}}
+
+
+def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple | None, drive_omega: float) -> dict:
+    """Dimensionless numbers for comparing a scaled cell with the paper's.
+
+    ``mu_eff`` = mean |f_r| / (M g r_eff), r_eff = (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) (0.142 m in the
+    paper's cell); ``plate_edge_velocity`` = omega0 Ro (m/s). None where the mass or the radii
+    are not known (a recording analysed without them).
+    """
+    out = {"mu_eff": None, "effective_radius": None, "plate_edge_velocity": None, "normal_load": None}
+    if cell_radii is not None:
+        ri, ro = cell_radii
+        out["effective_radius"] = (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
+        out["plate_edge_velocity"] = drive_omega * ro
+    if plate_mass is not None:
+        out["normal_load"] = plate_mass * GRAVITY
+        if out["effective_radius"]:
+            out["mu_eff"] = magnitude_mean / (plate_mass * GRAVITY * out["effective_radius"])
+    return out
 
 
 def to_json(obj):

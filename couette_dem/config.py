@@ -62,8 +62,10 @@ class Cell:
     fill_height: float = _f(0.05, "m", "bed height before the plate is laid; 0 means no grains "
                             "(the plate on its spring alone: the calibration case)",
                             "paper ('typically 5 cm deep')", NON_NEGATIVE)
-    rough_bottom: bool = _f(False, "-", "glue a layer of grains to the floor (a rough bottom)",
-                            "assumption (the paper's floor is not described)", None, (bool,))
+    rough_bottom: bool = _f(True, "-", "glue a random layer of grains to the floor (a rough bottom), so that "
+                            "the bed shears in its bulk instead of sliding on the floor",
+                            "assumption (the paper's floor is not described; on a smooth floor a thin bed "
+                            "slides as a block)", None, (bool,))
     walls: str = _f("primitive", "-", "channel walls as analytic cylinders ('primitive') or as "
                     "triangle meshes written with meshio ('mesh')", "assumption", None, (str,),
                     choices=("primitive", "mesh"))
@@ -100,8 +102,10 @@ class Plate:
     radial_clearance: float = _f(0.001, "m", "gap between the glued bead layer and each channel wall; "
                                  "smaller than a grain so that grains cannot climb over the plate",
                                  "assumption (the paper: the layer does not reach the full width)", NON_NEGATIVE)
-    gap: float | None = _f(None, "m", "height of the plate's bead centres above the bed top when laid; "
-                    "default one grain diameter", "assumption", POSITIVE)
+    gap: float | None = _f(None, "m", "clearance between the bottom of the plate's beads and the top of the "
+                           "bed's top layer (mean height of the grains within one diameter of the highest, "
+                           "plus a radius) when the plate is laid; default a tenth of a grain diameter",
+                           "assumption", NON_NEGATIVE)
 
 
 @dataclass
@@ -149,7 +153,50 @@ class Run:
     timeout: float | None = _f(None, "s", "wall-clock limit for the engine; none by default", "assumption", POSITIVE)
 
 
-SECTIONS = {"cell": Cell, "grains": Grains, "plate": Plate, "drive": Drive, "numerics": Numerics, "run": Run}
+@dataclass
+class Prepare:
+    """Preparing the bed before it is measured: settling, landing the plate, pre-shear.
+
+    A prepared bed depends on the cell, grains, plate, numerics, seed and these keys, not on the
+    drive or the measuring schedule: runs and sweep points of the same cell start from the same
+    prepared bed, made once and kept (see the README, "Prepared beds").
+    """
+
+    settle_speed: float | None = _f(None, "m/s", "the poured bed counts as settled once its grains' rms speed "
+                                    "is below this (checked every twentieth of run.settle_time, which "
+                                    "is the maximum); default 0.01 sqrt(g d)", "assumption", POSITIVE)
+    preshear_time: float = _f(0.0, "s", "longest pre-shear of the laid bed before it is kept: the motor "
+                              "turns at prepare.omega through prepare.spring_constant, in chunks of "
+                              "prepare.chunk_time, until plate height and mean torque stop drifting "
+                              "(prepare.tolerance); 0: no pre-shear",
+                              "assumption (the paper pre-shears ~1000 turns)", NON_NEGATIVE)
+    chunk_time: float = _f(0.5, "s", "length of one pre-shear chunk; the drift test compares the last two",
+                           "assumption", POSITIVE)
+    omega: float | None = _f(None, "rad/s", "motor angular velocity while pre-shearing; default drive.omega "
+                             "(give a value to share one prepared bed between drives)", "assumption", POSITIVE)
+    spring_constant: float | None = _f(None, "N m/rad", "spring constant while pre-shearing (stiff: the plate "
+                                       "follows the motor, as if driven kinematically); default "
+                                       "drive.spring_constant", "assumption", POSITIVE)
+    tolerance: float = _f(0.02, "-", "largest relative drift of the mean torque between the last two "
+                          "chunks for the bed to count as steady (plate height: 1 % of a grain)",
+                          "assumption", (lambda v: 0 < v < 1, "must lie in (0, 1)"))
+
+
+@dataclass
+class Output:
+    """What a run writes besides its trace; nothing by default (each costs engine time and disk)."""
+
+    particles_every: float | None = _f(None, "s", "time between snapshots of every atom (id, type, position, "
+                                       "velocity, radius) while measuring, in particles.dump; none: no "
+                                       "snapshots (couette-dem profile needs them)", "assumption", POSITIVE)
+    contacts_every: float | None = _f(None, "s", "time between snapshots of the contact forces while measuring, "
+                                      "in contacts.dump (and wall_contacts.dump with cell.walls = 'mesh'); "
+                                      "none: no contacts computed (couette-dem contacts needs them)",
+                                      "assumption", POSITIVE)
+
+
+SECTIONS = {"cell": Cell, "grains": Grains, "plate": Plate, "drive": Drive, "numerics": Numerics, "run": Run,
+            "prepare": Prepare, "output": Output}
 
 
 @dataclass
@@ -162,6 +209,8 @@ class Scene:
     drive: Drive = field(default_factory=Drive)
     numerics: Numerics = field(default_factory=Numerics)
     run: Run = field(default_factory=Run)
+    prepare: Prepare = field(default_factory=Prepare)
+    output: Output = field(default_factory=Output)
 
     def to_dict(self) -> dict:
         """Plain nested dict (None values dropped), as a TOML file would hold it."""
@@ -308,6 +357,15 @@ def validate_scene(scene: Scene) -> None:
     if 1.0 / r.sample_rate > r.measure_time / 10:
         raise ConfigError("run.measure_time", r.measure_time,
                           f"must hold at least 10 samples at run.sample_rate = {r.sample_rate:g} Hz")
+    for key in ("particles_every", "contacts_every"):
+        every = getattr(scene.output, key)
+        if every is not None and every > r.measure_time:
+            raise ConfigError(f"output.{key}", every, f"must not exceed run.measure_time = {r.measure_time:g} s")
+    pre = scene.prepare
+    if c.fill_height > 0 and 0 < pre.preshear_time < 2 * pre.chunk_time:
+        raise ConfigError("prepare.preshear_time", pre.preshear_time,
+                          f"must be 0 (no pre-shear) or at least two chunks, 2 x prepare.chunk_time = "
+                          f"{2 * pre.chunk_time:g} s (the drift test compares the last two)")
     if r.restart_interval is not None and r.restart_interval > r.measure_time:
         raise ConfigError("run.restart_interval", r.restart_interval,
                           f"must not exceed run.measure_time = {r.measure_time:g} s")

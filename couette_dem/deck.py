@@ -21,15 +21,23 @@ import tempfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import derived, geometry
 from .plan import Plan
 
+if TYPE_CHECKING:
+    from .prepare import Bed
+
 DATA_FILE = "cell.data"
 DECK_FILE = "in.couette"
+PREPARE_DECK_FILE = "in.prepare"
 RESUME_DECK_FILE = "in.couette.resume"
+PARTICLES_FILE = "particles.dump"
+CONTACTS_FILE = "contacts.dump"
+WALL_CONTACTS_FILE = "wall_contacts.dump"
 TRACE_TEXT = "trace.txt"
 RESTART_DIR = "restart"
 RESTART_ROOT = "restart/state.*.restart"
@@ -195,10 +203,17 @@ def common_values(plan: Plan) -> dict:
         "gravity": _fmt(derived.GRAVITY),
         "inner_radius": _fmt(c.inner_radius),
         "outer_radius": _fmt(c.outer_radius),
-        "progress_every": max(1, plan.measure_end_step // 200),
-        "settle_steps": plan.steps["settle"],
+        "progress_every": max(1, max(plan.measure_end_step, plan.steps["settle"] + plan.steps["lay"]) // 200),
+        "settle_chunk": plan.settle_chunk,
+        "settle_chunks": derived.SETTLE_CHECKS,
+        "settle_speed": _fmt(plan.settle_speed),
         "lay_steps": plan.steps["lay"],
-        "gap": _fmt(scene.plate.gap if scene.plate.gap is not None else g.diameter),
+        "lay_speed": _fmt(derived.lay_speed(scene)),
+        "lay_drag": _fmt(scene.plate.mass * derived.GRAVITY / (plan.n_plate * derived.lay_speed(scene))),
+        "grain_diameter": _fmt(g.diameter),
+        "grain_radius": _fmt(g.diameter / 2),
+        "bead_radius": _fmt(scene.plate.bead_diameter / 2),
+        "gap": _fmt(scene.plate.gap if scene.plate.gap is not None else 0.1 * g.diameter),
         "vertical": "on" if plan.has_grains else "off",
         "vertical_text": " and moving vertically" if plan.has_grains else " (vertical motion held: no grains)",
         "driver1": plan.driver_ids[0],
@@ -228,46 +243,126 @@ def _walls(plan: Plan, values: dict) -> str:
     return render("walls_mesh" if plan.scene.cell.walls == "mesh" else "walls_primitive", values)
 
 
-def build_deck(plan: Plan) -> str:
-    """Text of the deck of a fresh run: fill, lay, shear and measure (only the stages needed)."""
-    v = common_values(plan)
-    blocks = [f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads\n",
-              render("init_data", v), render("physics", v)]
+def _motor(omega: float, start_angle: float, start_step: int, dt: float) -> str:
+    """The motor angle (rad) as an engine formula: ``start_angle`` at ``start_step``, then omega0 t."""
+    return f"{_fmt(start_angle)}+{_fmt(omega)}*(step-{start_step})*{_fmt(dt)}"
+
+
+def _from_restart(plan: Plan, v: dict, restart_file: str | Path) -> list[str]:
+    """Blocks that rebuild a cell from a restart file: every fix is defined again (the engine
+    stores none of them), the grains integrated, lost atoms an error."""
+    v = {**v, "restart_file": str(restart_file)}
+    blocks = [render("init_restart", v), render("physics", v)]
     if plan.has_grains:
-        blocks += [_walls(plan, v), render("fill", v),
-                   render("plate", {**v, "motor_angle": "0.0"}), render("lay", v),
-                   render("motor", v)]  # the motor starts: the angle is redefined
+        blocks += [_walls(plan, v), render("integrate", v)]
+    return blocks
+
+
+def _contact_blocks(plan: Plan, v: dict) -> list[str]:
+    """Contact computes and dumps, if the scene asks, dumped from the measuring stage on. The
+    engine accepts ``compute pair/gran/local`` only before a deck's first run."""
+    if not plan.contacts_every:
+        return []
+    cv = {**v, "contacts_every": plan.contacts_every, "contacts_after_step": plan.measure_start_step,
+          "contacts_file": CONTACTS_FILE, "wall_contacts_file": WALL_CONTACTS_FILE}
+    blocks = [render("contacts", cv)]
+    if plan.scene.cell.walls == "mesh":
+        blocks.append(render("wall_contacts", cv))
+    return blocks
+
+
+def _particle_blocks(plan: Plan, v: dict) -> list[str]:
+    """The particle dump, if the scene asks (defined where measuring starts)."""
+    if not plan.particles_every:
+        return []
+    return [render("particles", {**v, "particles_every": plan.particles_every, "particles_file": PARTICLES_FILE})]
+
+
+def build_prepare_deck(plan: Plan, bed_restart: str) -> str:
+    """Text of the deck that prepares a bed: fill and settle, lay the plate, keep the state."""
+    v = {**common_values(plan), "motor_angle": "0.0", "bed_restart": bed_restart}
+    return "\n".join([f"# couette_dem bed: {plan.n_grains} grains, {plan.n_plate} plate beads\n",
+                      render("init_data", v), render("physics", v), _walls(plan, v), render("fill", v),
+                      render("plate", v), render("lay", v), render("bed_out", v)])
+
+
+def build_preshear_deck(plan: Plan, restart_file: str, *, start_step: int, motor_angle: float,
+                        chunk_steps: int, trace_file: str, bed_restart: str) -> str:
+    """Text of one pre-shear chunk: from a bed's restart file, the motor turns at
+    ``prepare.omega`` through ``prepare.spring_constant`` for ``chunk_steps`` steps, the trace
+    is appended to ``trace_file`` and the state kept in ``bed_restart``."""
+    p = plan.scene.prepare
+    omega = p.omega if p.omega is not None else plan.scene.drive.omega
+    kappa = p.spring_constant if p.spring_constant is not None else plan.scene.drive.spring_constant
+    v = {**common_values(plan), "kappa": _fmt(kappa), "bed_restart": bed_restart, "trace_file": trace_file,
+         "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep), "theta_offset": "0.0",
+         "restart_every": 0, "run_steps": chunk_steps, "run_upto": "", "reset_line": ""}
+    return "\n".join(["# couette_dem pre-shear chunk\n", *_from_restart(plan, v, restart_file),
+                      render("plate", v), render("measure", v), render("bed_out", v)])
+
+
+def build_deck(plan: Plan, bed: Bed | None = None) -> str:
+    """Text of the measuring deck: from the prepared ``bed`` (a scene with grains; the clock
+    starts at 0), or from the data file (the calibration case), then spin-up and measure."""
+    v = common_values(plan)
+    spinup = plan.steps["spinup"]
+    if bed is None:
+        if plan.has_grains:
+            raise ValueError("a scene with grains is measured from a prepared bed")
+        blocks = [f"# couette_dem deck: {plan.n_plate} plate beads, no grains\n",
+                  render("init_data", v), render("physics", v)]
     else:
-        blocks.append(render("plate", v))
-    if plan.steps["spinup"]:
-        blocks.append(render("spinup", v))
-    blocks.append(render("measure", {**v, "run_steps": plan.steps["measure"], "run_upto": ""}))
+        v = {**v, "motor_angle": _motor(plan.scene.drive.omega, bed.plate_angle, 0, plan.timestep),
+             "theta_offset": _fmt(bed.plate_angle + plan.scene.drive.omega * spinup * plan.timestep)}
+        blocks = [f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
+                  *_from_restart(plan, v, bed.restart)]
+    blocks += [render("plate", v), *_contact_blocks(plan, v)]
+    # a run from a bed starts its clock at 0 (the engine wants reset_timestep right before a run)
+    reset = render("reset_clock", v).strip() if bed is not None else ""
+    if spinup:
+        blocks.append(render("spinup", {**v, "reset_line": reset}))
+        reset = ""
+    blocks += _particle_blocks(plan, v)
+    blocks.append(render("measure", {**v, "run_steps": plan.steps["measure"], "run_upto": "", "reset_line": reset}))
     return "\n".join(blocks)
 
 
-def build_resume_deck(plan: Plan, restart_file: str | Path) -> str:
+def build_resume_deck(plan: Plan, restart_file: str | Path, bed: Bed | None = None) -> str:
     """Text of a deck that continues the measuring stage from ``restart_file`` up to its end.
 
     ``fix rigid`` and every other fix write nothing to restart files, so all are defined again;
-    the body is rebuilt from the restored bead positions and velocities.
+    the body is rebuilt from the restored bead positions and velocities. ``bed`` is the run's
+    prepared bed (its plate angle sets the motor's phase), None for the calibration case.
     """
-    v = {**common_values(plan), "restart_file": str(restart_file)}
-    blocks = ["# couette_dem resume deck\n", render("init_restart", v), render("physics", v)]
-    if plan.has_grains:
-        blocks += [_walls(plan, v), render("integrate", v)]
-    blocks.append(render("plate", v))
-    blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto"}))
+    v = common_values(plan)
+    if bed is not None:
+        spinup = plan.steps["spinup"]
+        v = {**v, "motor_angle": _motor(plan.scene.drive.omega, bed.plate_angle, 0, plan.timestep),
+             "theta_offset": _fmt(bed.plate_angle + plan.scene.drive.omega * spinup * plan.timestep)}
+    blocks = ["# couette_dem resume deck\n", *_from_restart(plan, v, restart_file), render("plate", v),
+              *_contact_blocks(plan, v), *_particle_blocks(plan, v)]
+    blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto", "reset_line": ""}))
     return "\n".join(blocks)
 
 
-def render_inputs(plan: Plan) -> InputSet:
-    """The input files of a fresh run: data file, deck and (for mesh walls) the STL meshes."""
-    files = {DATA_FILE: data_file_text(plan), DECK_FILE: build_deck(plan)}
+def render_prepare_inputs(plan: Plan, bed_restart: str) -> InputSet:
+    """The input files that prepare a bed: data file, deck and (for mesh walls) the meshes."""
+    files = {DATA_FILE: data_file_text(plan), PREPARE_DECK_FILE: build_prepare_deck(plan, bed_restart)}
+    if plan.scene.cell.walls == "mesh":
+        files.update(mesh_texts(plan))
+    return InputSet(files=files, deck=PREPARE_DECK_FILE)
+
+
+def render_inputs(plan: Plan, bed: Bed | None = None) -> InputSet:
+    """The input files of a fresh measuring run (from ``bed`` when the scene has grains)."""
+    files = {DECK_FILE: build_deck(plan, bed)}
+    if bed is None:
+        files[DATA_FILE] = data_file_text(plan)
     if plan.scene.cell.walls == "mesh" and plan.has_grains:
         files.update(mesh_texts(plan))
     return InputSet(files=files, deck=DECK_FILE)
 
 
-def render_resume_inputs(plan: Plan, restart_file: str | Path) -> InputSet:
+def render_resume_inputs(plan: Plan, restart_file: str | Path, bed: Bed | None = None) -> InputSet:
     """The deck that resumes a run from ``restart_file`` (relative to the run folder)."""
-    return InputSet(files={RESUME_DECK_FILE: build_resume_deck(plan, restart_file)}, deck=RESUME_DECK_FILE)
+    return InputSet(files={RESUME_DECK_FILE: build_resume_deck(plan, restart_file, bed)}, deck=RESUME_DECK_FILE)

@@ -128,19 +128,66 @@ def n_grains(scene: Scene) -> int:
                                     SETTLED_PACKING_FRACTION, floor_height(scene))
 
 
+#: settling is checked this many times at most, evenly over ``run.settle_time``
+SETTLE_CHECKS = 20
+
+
+def settle_chunk(scene: Scene) -> int:
+    """Time steps between two checks of the settling bed's rms speed."""
+    return max(1, int(math.ceil(scene.run.settle_time / timestep(scene) / SETTLE_CHECKS)))
+
+
+def settle_speed(scene: Scene) -> float:
+    """rms grain speed (m/s) below which the poured bed counts as settled: ``prepare.settle_speed``,
+    or 0.01 sqrt(g d)."""
+    given = scene.prepare.settle_speed
+    return given if given is not None else 0.01 * math.sqrt(GRAVITY * scene.grains.diameter)
+
+
+def lay_speed(scene: Scene) -> float:
+    """Terminal speed (m/s) of the plate sinking onto the bed when laid: 0.1 sqrt(g d), a
+    fifteenth of its free fall from one grain diameter."""
+    return 0.1 * math.sqrt(GRAVITY * scene.grains.diameter)
+
+
+def preshear_chunk(scene: Scene) -> int:
+    """Time steps of one pre-shear chunk (a whole number of sample intervals)."""
+    every = sample_every(scene)
+    return every * max(1, round(scene.prepare.chunk_time / (every * timestep(scene))))
+
+
+def preshear_chunks(scene: Scene) -> int:
+    """Most pre-shear chunks: ``prepare.preshear_time`` over the chunk, rounded up (0: none)."""
+    if scene.prepare.preshear_time <= 0 or scene.cell.fill_height <= 0:
+        return 0
+    return int(math.ceil(scene.prepare.preshear_time / (preshear_chunk(scene) * timestep(scene)) - 1e-9))
+
+
 def stage_steps(scene: Scene) -> dict[str, int]:
-    """Time steps of each stage, in order: 'settle', 'lay', 'spinup', 'measure' (0 where skipped)."""
+    """Time steps of each stage, in order: 'settle' (at most), 'lay', 'preshear' (at most),
+    'spinup', 'measure' (0 where skipped). The first three prepare the bed; the measuring run
+    (spin-up and measure) starts its clock at 0."""
     dt = timestep(scene)
     every = sample_every(scene)
     r = scene.run
     grains = scene.cell.fill_height > 0
     measure = every * max(1, round(r.measure_time / (every * dt)))
     return {
-        "settle": int(math.ceil(r.settle_time / dt)) if grains else 0,
+        "settle": settle_chunk(scene) * SETTLE_CHECKS if grains else 0,
         "lay": int(math.ceil(r.lay_time / dt)) if grains else 0,
+        "preshear": preshear_chunk(scene) * preshear_chunks(scene),
         "spinup": int(round(r.spinup_time / dt)),
         "measure": int(measure),
     }
+
+
+def snapshot_every(scene: Scene, interval: float | None) -> int:
+    """Time steps between snapshots ``interval`` s apart (a whole number of sample intervals, at
+    least one), or 0 for none."""
+    if interval is None:
+        return 0
+    every = sample_every(scene)
+    return every * max(1, round(interval / (every * timestep(scene))))
 
 
 def restart_every(scene: Scene) -> int:

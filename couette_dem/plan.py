@@ -29,7 +29,7 @@ SUMMARY_UNITS = {
     "grain_mass": "kg", "rayleigh_time": "s", "timestep": "s", "plate_mass": "kg",
     "plate_moment_of_inertia": "kg m2", "plate_bead_mass_mean": "kg", "normal_load": "N",
     "spring_period": "s", "expected_sliding_torque": "N m", "effective_radius": "m",
-    "plate_edge_velocity": "m/s", "plate_start_height": "m",
+    "plate_edge_velocity": "m/s", "plate_start_height": "m", "settle_speed": "m/s",
 }
 
 
@@ -128,11 +128,12 @@ class Plan:
         """Distance of the driver beads from the axis, m."""
         return float(self.layer.driver_radius)
 
-    # -- stage boundaries (step numbers)
+    # -- stage boundaries (step numbers of the measuring run, whose clock starts at 0)
     @property
     def motor_start_step(self) -> int:
-        """Step at which the motor starts turning (the end of the landing stage)."""
-        return self.steps["settle"] + self.steps["lay"]
+        """Step at which the motor starts turning: 0 (the measuring run starts from a prepared
+        bed with its clock reset, or, without grains, from the data file)."""
+        return 0
 
     @property
     def measure_start_step(self) -> int:
@@ -150,9 +151,46 @@ class Plan:
         return self.steps["measure"] // self.sample_every
 
     @property
+    def total_steps(self) -> int:
+        """Steps of every stage at their longest: preparing the bed (settle, lay, pre-shear) and
+        measuring it (spin-up, measure)."""
+        return int(sum(self.steps.values()))
+
+    @property
+    def measure_run_steps(self) -> int:
+        """Steps of the measuring run alone (spin-up and measure)."""
+        return self.steps["spinup"] + self.steps["measure"]
+
+    @property
     def atom_steps(self) -> int:
-        """Atoms times steps of the whole run (the engine's work)."""
-        return int(self.n_atoms * sum(self.steps.values()))
+        """Atoms times steps of a run that also prepares its bed, at the stages' longest."""
+        return int(self.n_atoms * self.total_steps)
+
+    # -- what the bed preparation and the outputs need
+    @property
+    def settle_chunk(self) -> int:
+        """Steps between checks of the settling bed's rms speed."""
+        return derived.settle_chunk(self.scene)
+
+    @property
+    def settle_speed(self) -> float:
+        """rms grain speed below which the bed counts as settled, m/s."""
+        return derived.settle_speed(self.scene)
+
+    @property
+    def preshear_chunk(self) -> int:
+        """Steps of one pre-shear chunk."""
+        return derived.preshear_chunk(self.scene)
+
+    @property
+    def particles_every(self) -> int:
+        """Steps between particle snapshots while measuring (0: none)."""
+        return derived.snapshot_every(self.scene, self.scene.output.particles_every)
+
+    @property
+    def contacts_every(self) -> int:
+        """Steps between contact snapshots while measuring (0: none)."""
+        return derived.snapshot_every(self.scene, self.scene.output.contacts_every)
 
     # -- derived physics
     @property
@@ -201,12 +239,19 @@ class Plan:
             "timestep_fraction_of_rayleigh": self.timestep / self.rayleigh_time,
             "sample_every_steps": self.sample_every,
             "settle_steps": self.steps["settle"],
+            "settle_check_steps": self.settle_chunk,
+            "settle_speed": self.settle_speed,
             "lay_steps": self.steps["lay"],
+            "preshear_steps": self.steps["preshear"],
+            "preshear_chunk_steps": self.preshear_chunk if self.steps["preshear"] else 0,
             "spinup_steps": self.steps["spinup"],
             "measure_steps": self.steps["measure"],
             "motor_start_step": self.motor_start_step,
             "measure_start_step": self.measure_start_step,
-            "total_steps": self.measure_end_step,
+            "measure_end_step": self.measure_end_step,
+            "total_steps": self.total_steps,
+            "particles_every_steps": self.particles_every,
+            "contacts_every_steps": self.contacts_every,
             "restart_every_steps": self.restart_every,
             "n_samples": self.n_samples,
             "plate_mass": s.plate.mass,
@@ -227,7 +272,7 @@ class Plan:
 def _start_height_and_box(scene: Scene, n_grains: int) -> tuple[float, tuple]:
     """Height of the plate's bead centres above the loose pour, and the simulation box (m)."""
     c, g, p = scene.cell, scene.grains, scene.plate
-    gap = p.gap if p.gap is not None else g.diameter
+    gap = g.diameter  # the plate waits one grain above the loose pour; it is laid after settling
     if n_grains:
         top = geometry.pour_height(c.inner_radius, c.outer_radius, n_grains, g.diameter,
                                    derived.floor_height(scene))

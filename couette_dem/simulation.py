@@ -29,16 +29,16 @@ import shutil
 import socket
 import sys
 import time
-import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__, deck, derived, readers, storage
+from . import __version__, deck, readers, storage
 from .config import Scene
 from .errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
 from .plan import Plan, make_plan
+from .prepare import Bed, ensure_bed
 from .runner import EngineProfile, LaunchResult, launch
 
 PROVENANCE = "provenance.json"
@@ -121,7 +121,7 @@ def with_ranks(scene: Scene, ranks: int | None) -> Scene:
 
 def run_scene(scene: Scene, out: str | Path, *, scene_text: str, ranks: int | None = None, force: bool = False,
               resume: bool = False, profile: EngineProfile | None = None, progress: bool = True,
-              plot: bool = True) -> RunOutcome:
+              plot: bool = True, beds: str | Path | None = None) -> RunOutcome:
     """Run a scene end to end and leave ``trace.h5`` in ``out``.
 
     Parameters
@@ -143,6 +143,9 @@ def run_scene(scene: Scene, out: str | Path, *, scene_text: str, ranks: int | No
         Show a progress bar.
     plot : bool
         Write ``trace.png``.
+    beds : str or Path, optional
+        The store of prepared beds (default :func:`couette_dem.prepare.default_store`). A scene
+        with grains is measured from its prepared bed, made first if the store lacks it.
 
     Returns
     -------
@@ -155,15 +158,13 @@ def run_scene(scene: Scene, out: str | Path, *, scene_text: str, ranks: int | No
     profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
     if resume:
         return _resume(plan, out, scene_text, profile, progress, plot)
+    bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
     _new_folder(out, scene_text)
-    deck.render_inputs(plan).write(out)
-    prov = _provenance(plan, scene_text, profile)
+    deck.render_inputs(plan, bed).write(out)
+    prov = _provenance(plan, scene_text, profile, bed)
     _write_json(out / PROVENANCE, prov)
     result = _launch(plan, profile, deck.DECK_FILE, out, progress)
-    markers = readers.stage_markers(result.output)
-    _check_fill(markers, plan)
-    _record(prov, result, first_step=0, atom_steps=plan.atom_steps)
-    prov["stages"] = markers
+    _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
     return _finish(plan, out, prov, plot, resumed_from=None)
 
 
@@ -176,7 +177,22 @@ def _new_folder(out: Path, scene_text: str) -> None:
     (out / SCENE_COPY).write_text(scene_text)
 
 
-def _provenance(plan: Plan, scene_text: str, profile: EngineProfile) -> dict:
+def _bed_record(bed: Bed | None) -> dict | None:
+    if bed is None:
+        return None
+    return {"key": bed.key, "folder": str(bed.folder), "step": bed.step, "plate_angle": bed.plate_angle,
+            "report": bed.report}
+
+
+def _bed_of(prov: dict) -> Bed | None:
+    """The run's bed as recorded in its provenance (its store folder may be gone since)."""
+    rec = prov.get("bed")
+    if rec is None:
+        return None
+    return Bed(rec["key"], Path(rec["folder"]), int(rec["step"]), float(rec["plate_angle"]), rec["report"])
+
+
+def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | None) -> dict:
     return {
         "couette_dem_version": __version__,
         "scene_sha256": scene_hash(scene_text),
@@ -190,6 +206,8 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile) -> dict:
         "cell_data": {"n_plate": plan.n_plate, "n_floor": plan.n_floor, "n_grains": plan.n_grains,
                       "marker_id": plan.marker_id, "driver_ids": list(plan.driver_ids),
                       "driver_radius": plan.driver_radius},
+        "bed": _bed_record(bed),
+        "stages": bed.report if bed is not None else {},
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "invocations": [],
     }
@@ -199,43 +217,12 @@ def _launch(plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progr
             first_step: int = 0) -> LaunchResult:
     return launch(profile, deck_file, out, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
                   total_steps=plan.measure_end_step - first_step, first_step=first_step,
-                  timestep=plan.timestep, progress=progress)
+                  timestep=plan.timestep, progress=progress, desc="measuring")
 
 
 def _record(prov: dict, result: LaunchResult, *, first_step: int, atom_steps: int) -> None:
     prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": first_step,
                                 "atom_steps": atom_steps})
-
-
-#: a bed counts as settled when its grains' rms speed is below this fraction of sqrt(g d)
-SETTLED_SPEED_FRACTION = 0.05
-
-
-def _check_fill(markers: dict, plan: Plan) -> None:
-    """The bed holds every grain inserted; warn if it is not at rest when the plate is laid."""
-    if not plan.has_grains:
-        return
-    settled = markers.get("COUETTE_SETTLED")
-    if settled is None:
-        raise RunCheckError("the fill stage did not report its grain count")
-    if int(settled["n_grains"]) != plan.n_grains:
-        raise RunCheckError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
-                            f"{plan.n_grains} were inserted")
-    g, c = plan.scene.grains, plan.scene.cell
-    # a grain centre may come closer to a wall than its radius only by its (small) overlap
-    slack = 0.25 * g.diameter
-    if settled["r_min"] < c.inner_radius + 0.5 * g.diameter - slack or \
-            settled["r_max"] > c.outer_radius - 0.5 * g.diameter + slack:
-        raise RunCheckError(f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
-                            f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
-                            f"{c.outer_radius:g} m)")
-    # kinetic energy includes the (still) plate beads, whose speed is 0 during the fill
-    speed = math.sqrt(2 * float(settled["ke"]) / (plan.n_grains * plan.grain_mass))
-    settled["rms_speed"] = speed
-    limit = SETTLED_SPEED_FRACTION * math.sqrt(derived.GRAVITY * g.diameter)
-    if speed > limit:
-        warnings.warn(f"the bed was still moving when the plate was laid (rms grain speed {speed:.3g} m/s, "
-                      f"above {limit:.3g} m/s): consider a longer run.settle_time", stacklevel=3)
 
 
 def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool,
@@ -255,7 +242,7 @@ def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, prog
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
-        inputs = deck.render_resume_inputs(plan, path.relative_to(out))
+        inputs = deck.render_resume_inputs(plan, path.relative_to(out), _bed_of(prov))
         inputs.write(out)
         try:
             result = _launch(plan, profile, inputs.deck, out, progress, first_step=step)
@@ -319,6 +306,8 @@ def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | N
         "drive_omega": scene.drive.omega,
         "sample_rate": scene.run.sample_rate,
         "plate_mass": scene.plate.mass,
+        "inner_radius": scene.cell.inner_radius,
+        "outer_radius": scene.cell.outer_radius,
         "scene_sha256": prov["scene_sha256"],
     }
     trace_path = storage.write_trace(out / "trace.h5", trace_arrays(scene.drive.spring_constant, raw), attrs)

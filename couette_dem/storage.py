@@ -17,6 +17,7 @@ Layout (all datasets 1-D float64 of equal length, sampled at the scene's ``run.s
     spring_constant    N m/rad torsion spring constant kappa
     drive_omega        rad/s   motor angular velocity omega0
     sample_rate        Hz      sampling rate of the datasets
+    plate_mass, inner_radius, outer_radius (kg, m, m), scene_sha256: written by runs
 
 With eq. 1 of Dalton et al., the reaction torque is f_r = I theta'' + kappa (theta - omega0 t)
 = I theta'' - spring_torque; it equals ``contact_torque`` (both <= 0 while the drive is positive).
@@ -143,3 +144,87 @@ def read_trace(path):
     if missing:
         raise ReadError(f"{path}: /{TRACE_GROUP} lacks attributes {missing}")
     return Trace(data=data, attrs=attrs)
+
+
+# ----------------------------------------------------------------------------- contact forces
+#: HDF5 group names of the contact file ``contacts.h5``
+CONTACT_GROUPS = ("pairs", "walls")
+
+
+def write_contacts(path, pairs, walls=None, attrs=None):
+    """Write the contacts of a run, one HDF5 group per snapshot, atomically.
+
+    Layout::
+
+        /pairs/step_<step>   attrs: step; datasets (each with a 'unit' attribute):
+                             x1, x2 (n,3) m; id1, id2 (n,) int64; force (n,3) N (on atom 1);
+                             torque (n,3) N m (on atom 1); overlap (n,) m
+        /walls/step_<step>   point, centre (n,3) m; mesh, triangle, id (n,) int64;
+                             force (n,3) N (on the particle); torque (n,3) N m; overlap (n,) m
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination, normally ``RUN_DIR/contacts.h5``.
+    pairs : list of couette_dem.contacts.PairContacts
+    walls : list of couette_dem.contacts.WallContacts, optional
+    attrs : dict, optional
+        Stored as attributes of the root (provenance: source files, timestep, ...).
+    """
+    from .contacts import UNITS
+
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with h5py.File(tmp, "w") as h5:
+        for name, items in (("pairs", pairs), ("walls", walls or [])):
+            grp = h5.create_group(name)
+            for item in items:
+                g = grp.create_group(f"step_{item.step:012d}")
+                g.attrs["step"] = int(item.step)
+                for fld in item.__dataclass_fields__:
+                    if fld == "step":
+                        continue
+                    ds = g.create_dataset(fld, data=getattr(item, fld))
+                    ds.attrs["unit"] = UNITS[fld]
+        for key, value in (attrs or {}).items():
+            h5.attrs[key] = value
+    tmp.replace(path)
+    return path
+
+
+def read_contacts(path):
+    """Read a file written by :func:`write_contacts`.
+
+    Returns
+    -------
+    dict
+        ``pairs`` and ``walls``: lists of :class:`couette_dem.contacts.PairContacts` /
+        :class:`~couette_dem.contacts.WallContacts` in step order; ``attrs``.
+
+    Raises
+    ------
+    ReadError
+        If the file is missing, not HDF5 or not of this layout.
+    """
+    from .contacts import PairContacts, WallContacts
+
+    path = Path(path)
+    if not path.is_file():
+        raise ReadError(f"no contacts file at {path}")
+    out = {"pairs": [], "walls": [], "attrs": {}}
+    try:
+        with h5py.File(path, "r") as h5:
+            for name, cls in (("pairs", PairContacts), ("walls", WallContacts)):
+                if name not in h5:
+                    raise ReadError(f"{path}: no group /{name}")
+                for key in sorted(h5[name]):
+                    g = h5[name][key]
+                    fields_ = [f for f in cls.__dataclass_fields__ if f != "step"]
+                    missing = [f for f in fields_ if f not in g]
+                    if missing:
+                        raise ReadError(f"{path}: /{name}/{key} lacks datasets {missing}")
+                    out[name].append(cls(int(g.attrs["step"]), *(g[f][()] for f in fields_)))
+            out["attrs"] = {k: (v.item() if hasattr(v, "item") else v) for k, v in h5.attrs.items()}
+    except OSError as err:
+        raise ReadError(f"{path}: not a readable HDF5 file ({err})") from err
+    return out

@@ -82,7 +82,8 @@ def expand(base: dict, omegas: list, spring_constants: list) -> list[tuple]:
     return points
 
 
-def _run_point(folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int) -> dict:
+def _run_point(folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int,
+               beds: str | None = None) -> dict:
     """Run and analyse one point (in a worker process); returns its row."""
     from . import analysis, readers, storage
     from .deck import RESTART_DIR
@@ -94,7 +95,7 @@ def _run_point(folder: str, text: str, ranks: int | None, resume: bool, bootstra
         # resume a killed point from its restart files; one killed before measuring starts afresh
         restartable = resume and bool(readers.restart_files(folder / RESTART_DIR))
         outcome = run_scene(scene, folder, scene_text=text, ranks=ranks, resume=restartable,
-                            force=not restartable, progress=False, plot=True)
+                            force=not restartable, progress=False, plot=True, beds=beds)
         wall = outcome.wall_time
     else:
         wall = json.loads((folder / "provenance.json").read_text()).get("wall_time_s", math.nan)
@@ -132,7 +133,7 @@ def _row(name: str, scene: config.Scene, result: dict, wall: float) -> dict:
 
 def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path, *, jobs: int = 1,
               ranks: int | None = None, force: bool = False, resume: bool = False, scheduler: str | None = None,
-              bootstrap: int = 200, seed: int = 0, plot: bool = True) -> list[dict]:
+              bootstrap: int = 200, seed: int = 0, plot: bool = True, beds: str | Path | None = None) -> list[dict]:
     """Run a sweep; returns the list of rows (one per point, grid order).
 
     Parameters
@@ -153,6 +154,10 @@ def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path,
         Address of a Dask scheduler; runs the points there instead of in local processes.
     bootstrap, seed : int
         Passed to the analysis of each point.
+    beds : str or Path, optional
+        Store of prepared beds shared by the points (they differ in the drive only, so one bed
+        serves them all when the scene's pre-shear has its own drive, ``prepare.omega`` and
+        ``prepare.spring_constant``); default :func:`couette_dem.prepare.default_store`.
     plot : bool
         Write ``sweep.png`` (Fig. 2 of the paper: mean torque, f0, skewness against omega0).
     """
@@ -170,7 +175,8 @@ def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path,
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / SWEEP_SCENE).write_text(config.dumps_toml(base))
-    tasks = [(str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed)
+    store = str(beds) if beds is not None else None
+    tasks = [(str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed, store)
              for name, data, _ in points]
     if scheduler:
         try:

@@ -1,8 +1,14 @@
 """Shared fixtures. Tests marked ``engine`` run the real LIGGGHTS binary."""
 
+import os
 import shutil
+import tempfile
 
 import pytest
+
+# one store of prepared beds for the whole session, apart from the user's: tests of the same
+# cell share a bed, as runs do
+os.environ.setdefault("COUETTE_DEM_BEDS", tempfile.mkdtemp(prefix="couette_test_beds_"))
 
 
 def pytest_collection_modifyitems(config, items):

@@ -36,6 +36,11 @@ BAD = [
     ({"drive__spring_constant": 0.005}, "drive.spring_constant", "0.005", "more than pi/2"),
     ({"run__measure_time": 0.005}, "run.measure_time", "0.005", "at least 10 samples"),
     ({"drive__spring_constant": 1e5}, "drive.spring_constant", "100000.0", "at least 50"),
+    ({"output__particles_every": 1.0}, "output.particles_every", "1.0", "must not exceed run.measure_time"),
+    ({"output__contacts_every": -0.1}, "output.contacts_every", "-0.1", "must be > 0"),
+    ({"prepare__preshear_time": 0.6}, "prepare.preshear_time", "0.6", "at least two chunks"),
+    ({"prepare__tolerance": 1.5}, "prepare.tolerance", "1.5", "(0, 1)"),
+    ({"output__particle_every": 0.1}, "output.particle_every", "0.1", "did you mean 'particles_every'"),
 ]
 
 

@@ -7,6 +7,10 @@ import pytest
 
 from couette_dem import config, deck, derived, geometry, readers
 from couette_dem.plan import make_plan
+from couette_dem.prepare import Bed
+
+#: a prepared bed as the measuring deck sees it (no engine: the file is never read here)
+BED = Bed(key="k", folder=__import__("pathlib").Path("/beds/k"), step=1000, plate_angle=0.25, report={})
 from couette_dem.errors import ReadError
 
 from . import scenes
@@ -92,16 +96,16 @@ def test_deck_has_only_needed_blocks(tmp_path):
     assert "wall/gran" not in text and "nve/sphere" not in text and "force 1 off off off" in text
     assert "@{" not in text
     bed, _ = scenes.scene(scenes.TINY_BED)
-    text = deck.build_deck(make_plan(bed))
+    text = deck.build_deck(make_plan(bed), BED)
     assert "zcylinder" in text and "force 1 off off on" in text and "mesh/surface" not in text
     assert "soft_particles" not in text
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
-    assert "mesh/surface" in deck.build_deck(make_plan(mesh))
+    assert "mesh/surface" in deck.build_deck(make_plan(mesh), BED)
     # the engine's stiffness guard: glass (70 GPa) needs hard_particles, 1 MPa soft_particles
     glass, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=7e10, numerics__timestep_fraction=0.2)
-    assert "hard_particles  yes" in deck.build_deck(make_plan(glass))
+    assert "hard_particles  yes" in deck.build_deck(make_plan(glass), BED)
     soft, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=1e6, numerics__soft_particles=True)
-    text = deck.build_deck(make_plan(soft))
+    text = deck.build_deck(make_plan(soft), BED)
     assert "soft_particles  yes" in text and "hard_particles" not in text
 
 

@@ -11,6 +11,9 @@ from couette_dem import deck, derived
 from couette_dem import scenes as shipped
 from couette_dem.cli import main
 from couette_dem.plan import make_plan
+from couette_dem.prepare import Bed, bed_key
+
+from .test_deck import BED
 
 from . import scenes
 
@@ -29,8 +32,12 @@ def test_plan_is_computed_once_and_immutable():
     assert dict(plan.steps) == derived.stage_steps(scene)
     assert plan.n_grains == derived.n_grains(scene) == len(plan.grains)
     s = plan.summary()
-    assert s["total_steps"] == sum(plan.steps.values()) == plan.measure_end_step
-    assert s["measure_start_step"] == plan.steps["settle"] + plan.steps["lay"] + plan.steps["spinup"]
+    assert s["total_steps"] == sum(plan.steps.values())
+    # the measuring run's clock starts at 0 with the motor
+    assert s["motor_start_step"] == 0 and s["measure_start_step"] == plan.steps["spinup"]
+    assert s["measure_end_step"] == plan.steps["spinup"] + plan.steps["measure"]
+    # settling is checked every twentieth of its longest time
+    assert s["settle_steps"] == 20 * s["settle_check_steps"] >= scene.run.settle_time / plan.timestep
     assert s["n_samples"] * plan.sample_every == plan.steps["measure"]
     assert s["atom_steps"] == s["n_atoms"] * s["total_steps"]
     # r_eff of the 3/5 cm annulus, and the plate's edge speed omega0 Ro
@@ -40,39 +47,87 @@ def test_plan_is_computed_once_and_immutable():
     assert plan.plate_z - scene.plate.bead_diameter / 2 > plan.grains[:, 2].max() + scene.grains.diameter / 2
 
 
-def test_rendered_deck_is_filled_and_consistent():
+def test_rendered_decks_are_filled_and_consistent():
     scene, _ = scenes.scene(scenes.TINY_BED)
     plan = make_plan(scene)
-    inputs = deck.render_inputs(plan)
-    assert set(inputs.files) == {deck.DATA_FILE, deck.DECK_FILE} and inputs.deck == deck.DECK_FILE
-    text = inputs[deck.DECK_FILE]
+    prep = deck.render_prepare_inputs(plan, "bed.restart")
+    assert set(prep.files) == {deck.DATA_FILE, deck.PREPARE_DECK_FILE} and prep.deck == deck.PREPARE_DECK_FILE
+    text = prep[deck.PREPARE_DECK_FILE]
     assert "@{" not in text
-    # stage lengths and sampling as planned
-    assert f"run             {plan.steps['settle']}\n" in text
+    # settling: at most 20 checks of the rms speed, each after a chunk of the planned length
+    assert f"variable        settle_i loop 20\n" in text
+    assert f"run             {plan.settle_chunk}\n" in text
     assert f"run             {plan.steps['lay']}\n" in text
-    assert f"run             {plan.steps['measure']}\n" in text
-    assert f"fix             trace all print {plan.sample_every} " in text
-    # the trace line prints one variable per trace column, in the order the reader expects
-    line = next(ln for ln in text.splitlines() if ln.startswith("fix             trace"))
-    printed = line.split('"')[1].split()
-    assert printed == ["${" + v + "}" for v in deck.TRACE_VARIABLES.values()]
-    assert len(printed) == len(deck.TRACE_COLUMNS)
-    # gravity comes from the one constant
+    assert "write_restart   bed.restart" in text and text.index("write_restart") > text.index("COUETTE_LAID")
     assert f"gravity {derived.GRAVITY!r} vector" in text
-    # the motor angle starts at the end of the landing stage
-    assert f"variable        a equal {scene.drive.omega!r}*(step-{plan.motor_start_step})*{plan.timestep!r}" in text
     # the data file holds every atom of the plan, plate beads first
-    data = inputs[deck.DATA_FILE].splitlines()
+    data = prep[deck.DATA_FILE].splitlines()
     assert f"{plan.n_atoms} atoms" in data
     rows = data[data.index("Atoms") + 2:]
     assert len(rows) == plan.n_atoms
     assert all(r.split()[1] == "1" for r in rows[:plan.n_plate])
 
+    inputs = deck.render_inputs(plan, BED)
+    assert set(inputs.files) == {deck.DECK_FILE}  # the state comes from the bed
+    text = inputs[deck.DECK_FILE]
+    assert "@{" not in text and "read_restart    /beds/k/bed.restart" in text
+    # the clock starts at 0 right before the first run; spin-up and measure as planned
+    lines = text.splitlines()
+    first_run = next(i for i, ln in enumerate(lines) if ln.startswith("run "))
+    assert lines[first_run - 1] == "reset_timestep  0" and text.count("reset_timestep") == 1
+    assert lines[first_run] == f"run             {plan.steps['spinup']}"
+    assert f"run             {plan.steps['measure']}" in lines
+    assert f"fix             trace all print {plan.sample_every} " in text
+    # the trace line prints one variable per trace column, in the order the reader expects
+    line = next(ln for ln in lines if ln.startswith("fix             trace"))
+    printed = line.split('"')[1].split()
+    assert printed == ["${" + v + "}" for v in deck.TRACE_VARIABLES.values()]
+    # the motor starts from the bed's plate angle, so the spring starts relaxed
+    assert f"variable        a equal {BED.plate_angle!r}+{scene.drive.omega!r}*(step-0)*{plan.timestep!r}" in text
+    with pytest.raises(ValueError, match="prepared bed"):
+        deck.build_deck(plan)  # a scene with grains is never measured from its loose pour
+
+
+def test_outputs_only_when_asked():
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    text = deck.build_deck(make_plan(scene), BED)
+    assert "dump" not in text and "pair/gran/local" not in text
+    scene, _ = scenes.scene(scenes.TINY_BED, output__particles_every=0.01, output__contacts_every=0.05)
+    plan = make_plan(scene)
+    assert plan.particles_every == 10 * plan.sample_every and plan.contacts_every == 50 * plan.sample_every
+    lines = deck.build_deck(plan, BED).splitlines()
+    dump = next(i for i, ln in enumerate(lines) if ln.startswith("dump            particles"))
+    assert f"custom {plan.particles_every} particles.dump id type x y z vx vy vz radius" in lines[dump]
+    # particles are dumped from the measuring stage on (defined after the spin-up's run)
+    spinup = lines.index(f"run             {plan.steps['spinup']}")
+    assert spinup < dump < lines.index(f"run             {plan.steps['measure']}")
+    # contact computes stand before the first run (the engine takes them only there)
+    assert next(i for i, ln in enumerate(lines) if "pair/gran/local" in ln) < spinup
+    assert "wall/gran/local" not in "\n".join(lines)  # primitive walls have no wall contacts
+    mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh", output__contacts_every=0.05)
+    assert "wall/gran/local" in deck.build_deck(make_plan(mesh), BED)
+
+
+def test_bed_key_depends_on_the_bed_only():
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    key = bed_key(make_plan(scene))
+    for same in ({"drive__omega": 0.05}, {"drive__spring_constant": 2.0}, {"run__measure_time": 1.0},
+                 {"run__spinup_time": 0.5}, {"numerics__ranks": 2}, {"output__particles_every": 0.01}):
+        assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **same)[0])) == key, same
+    for other in ({"run__seed": 7}, {"grains__friction": 0.5}, {"plate__mass": 0.4}, {"cell__rough_bottom": True},
+                  {"run__settle_time": 0.2}, {"prepare__preshear_time": 1.0}, {"numerics__timestep_fraction": 0.1}):
+        assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **other)[0])) != key, other
+    # with pre-shear, the pre-shear's drive matters, the measuring drive does not
+    pre = dict(prepare__preshear_time=1.0, prepare__omega=0.3, prepare__spring_constant=1.0)
+    key = bed_key(make_plan(scenes.scene(scenes.TINY_BED, **pre)[0]))
+    assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **pre, drive__omega=0.05)[0])) == key
+    assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **{**pre, "prepare__omega": 0.2})[0])) != key
+
 
 def test_resume_deck_continues_the_measuring_stage(tmp_path):
     scene, _ = scenes.scene(scenes.TINY_BED)
     plan = make_plan(scene)
-    inputs = deck.render_resume_inputs(plan, "restart/state.1000.restart")
+    inputs = deck.render_resume_inputs(plan, "restart/state.1000.restart", BED)
     assert inputs.deck == deck.RESUME_DECK_FILE and list(inputs.files) == [deck.RESUME_DECK_FILE]
     text = inputs[deck.RESUME_DECK_FILE]
     assert "@{" not in text
@@ -82,7 +137,9 @@ def test_resume_deck_continues_the_measuring_stage(tmp_path):
                 "fix             integrate grains nve/sphere", "fix             trace all print"):
         assert fix in text
     assert f"run             {plan.measure_end_step} upto" in text
-    assert "thermo_modify   lost error" in text
+    assert "thermo_modify   lost error" in text and "reset_timestep" not in text
+    # the motor keeps the phase of the run's bed
+    assert f"variable        a equal {BED.plate_angle!r}+" in text
     written = inputs.write(tmp_path)
     assert [p.name for p in written] == [deck.RESUME_DECK_FILE]
     assert (tmp_path / deck.RESUME_DECK_FILE).read_text() == text
@@ -101,7 +158,9 @@ def test_calibration_plan_has_no_grains_and_no_walls():
 
 def test_mesh_scene_renders_its_stl_files():
     scene, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh")
-    inputs = deck.render_inputs(make_plan(scene))
+    plan = make_plan(scene)
+    assert set(deck.MESH_FILES.values()) <= set(deck.render_prepare_inputs(plan, "b").files)
+    inputs = deck.render_inputs(plan, BED)
     assert set(deck.MESH_FILES.values()) <= set(inputs.files)
     assert inputs["wall_inner.stl"].startswith("solid")
 

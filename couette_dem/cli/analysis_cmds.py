@@ -3,6 +3,7 @@
 ``--json`` prints the result dict as JSON (NaN as null) for scripts; otherwise an aligned table.
 """
 
+import argparse
 import json
 
 import numpy as np
@@ -20,7 +21,7 @@ def register(subparsers):
                     "trace. Torques are reported as magnitudes |f| = -f_r (N m).",
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding trace.h5 (or the file)")
-    _common(p)
+    _common(p, skip_default="auto")
     p.set_defaults(func=cmd_analyze)
 
     p = subparsers.add_parser(
@@ -58,7 +59,17 @@ def _output_options(p):
                    help="also write the histogram of |f| with both fits to this PNG")
 
 
-def _common(p):
+def _skip(text):
+    """--skip: seconds >= 0, or 'auto' (the end of the transient found by MSER-5)."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: must be a number of seconds >= 0 or 'auto'") from None
+
+
+def _common(p, skip_default=0.0):
     _output_options(p)
     p.add_argument("--window", type=int, default=None, metavar="SAMPLES",
                    help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))")
@@ -66,9 +77,14 @@ def _common(p):
                    help="white noise of the angle, rad (default: estimated from the data)")
     p.add_argument("--omega-c", type=float, default=analysis.OMEGA_C, metavar="W",
                    help=f"f_d power law above this velocity, rad/s (default {analysis.OMEGA_C})")
-    p.add_argument("--skip", type=float, default=0.0, metavar="SECONDS",
-                   help="leave out the first SECONDS of the trace, e.g. a loading transient "
-                        "(default 0)")
+    if skip_default == "auto":
+        p.add_argument("--skip", type=_skip, default="auto", metavar="SECONDS|auto",
+                       help="leave out the first SECONDS of the trace; default 'auto': the start-up "
+                            "transient that MSER-5 finds in the torque and the plate height")
+    else:
+        p.add_argument("--skip", type=float, default=0.0, metavar="SECONDS",
+                       help="leave out the first SECONDS of the trace, e.g. a loading transient "
+                            "(default 0)")
 
 
 def _options(args):
@@ -187,7 +203,9 @@ def _analysis_rows(r):
     der = r["derivative"]
     rows = [
         ("samples", f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"
-                    + (f", after the first {_fmt(r['skipped_s'])} s" if r.get("skipped_s") else "")),
+                    + (f", after the first {_fmt(r['skipped_s'])} s" if r.get("skipped_s") else "")
+                    + (f" (transient found by MSER-5, limited by the {r['transient']['limited_by']})"
+                       if r.get("transient") else "")),
         ("sign", r["sign_convention"]),
         ("derivative", f"Savitzky-Golay, cubic, {der['window_samples']} samples "
                        f"({_fmt(der['window_s'])} s)"),
@@ -228,4 +246,9 @@ def _analysis_rows(r):
         rows.append(("eq. 1 vs contact torque",
                      f"correlation {_fmt(rec['correlation'])}, relative bias "
                      f"{_fmt(rec['relative_bias'])}"))
+    sc = r.get("scaling") or {}
+    if sc.get("mu_eff") is not None:
+        rows.append(("mu_eff = |f| / (M g r_eff)", f"{_fmt(sc['mu_eff'])} (r_eff {_fmt(sc['effective_radius'])} m)"))
+    if sc.get("plate_edge_velocity") is not None:
+        rows.append(("drive's edge velocity omega0 Ro", f"{_fmt(sc['plate_edge_velocity'])} m/s"))
     return rows

@@ -26,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_force_resume(p, force_help="replace an existing run folder",
                      resume_help="continue a killed run from its newest restart file")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _beds_option(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("sweep", help="run and analyse a grid of drive velocities x spring constants")
@@ -42,7 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_force_resume(p, force_help="replace an existing sweep folder",
                      resume_help="keep finished points, resume killed ones")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
+    _beds_option(p)
     p.set_defaults(func=cmd_sweep)
+
+
+def _beds_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--beds", default=None, metavar="DIR",
+                   help="store of prepared beds (default: $COUETTE_DEM_BEDS or ~/.cache/couette_dem/beds)")
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -63,7 +70,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     data, text = config.read_scene_file(args.scene)
     scene = config.scene_from_dict(data, source=args.scene)
     outcome = run_scene(scene, args.out, scene_text=text, ranks=args.ranks, force=args.force,
-                        resume=args.resume, progress=not args.no_progress)
+                        resume=args.resume, progress=not args.no_progress, beds=args.beds)
     print(f"trace: {outcome.trace_path}")
     if outcome.wall_time > 0:
         print(f"engine wall time {outcome.wall_time:.1f} s, {outcome.atom_steps_per_second:.3g} atom-steps/s")
@@ -76,7 +83,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     base, _ = config.read_scene_file(args.scene)
     config.scene_from_dict(base, source=args.scene)  # the base must be valid on its own
     rows = run_sweep(base, args.omega, args.spring_constant, args.out, jobs=args.jobs, ranks=args.ranks,
-                     force=args.force, resume=args.resume, scheduler=args.scheduler, bootstrap=args.bootstrap)
+                     force=args.force, resume=args.resume, scheduler=args.scheduler, bootstrap=args.bootstrap,
+                     beds=args.beds)
     if args.json:
         print(json.dumps(rows, indent=2, default=float))
         return 0
