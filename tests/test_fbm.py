@@ -13,7 +13,8 @@ from couette_dem.fbm import (daniels_asymptotics, drive_with_healing, els_cascad
                              figure3, fit_burst_exponent, fit_load_tail, parse_thresholds,
                              rfbm_run, run_bundles, smith_mean)
 from couette_dem.fbm import reference as ref
-from couette_dem.fbm.thresholds import STREAM_SHARING, USES_ISF, bundle_uniforms
+from couette_dem.fbm.rfbm import load_step
+from couette_dem.fbm.thresholds import STREAM_SHARING, USES_ISF, bundle_uniforms, stream_key
 
 
 # ---------------------------------------------------------------- thresholds and streams
@@ -30,6 +31,17 @@ def test_closed_forms_match_scipy():
         # the drawn thresholds follow the distribution
         x = d.draw(3, 0, 20, 1000).ravel()
         assert stats.kstest(x, d.frozen.cdf).pvalue > 1e-3
+
+
+def test_draw_is_the_closed_form_of_the_same_uniforms_in_place():
+    for spec in ("uniform:low=-1,high=2", "exponential:scale=2,loc=0.1", "weibull:shape=1.5", "weibull:shape=2",
+                 "gumbel:loc=1,scale=0.2", "gumbel_min:loc=1,scale=0.3", "lognormal:sigma=0.7,scale=2"):
+        d = parse_thresholds(spec)
+        u = bundle_uniforms(3, 10, 50, 40)
+        kept = u.copy()
+        np.testing.assert_array_equal(d.draw(3, 10, 50, 40), d.from_uniform(u))
+        np.testing.assert_array_equal(u, kept)  # from_uniform leaves its argument alone
+        assert np.ndim(d.from_uniform(0.25)) == 0 and d.from_uniform(0.25) == d.from_uniform([0.25])[0]
 
 
 def test_uniform_streams_are_uniform_and_keyed_by_bundle():
@@ -129,6 +141,41 @@ def test_rfbm_kernel_equals_plain_python(spec):
         for force, total in record:  # the Python loop conserves the load as well
             assert total == pytest.approx(force, rel=1e-12)
     np.testing.assert_array_equal(hist, hist_py)
+
+
+def _bundle_by_steps(x, key):
+    """One bundle driven by :func:`load_step` step after step (the kernel writes the steps out
+    in one loop and cuts the final cascade short): strength, n_final, loads, bursts."""
+    n = x.size
+    slack, saved = x.copy(), np.empty(n)
+    ids, pos, queue = np.arange(n), np.arange(n), np.zeros(n, dtype=np.int64)
+    inq = np.zeros(n, dtype=np.bool_)
+    hist = np.zeros(n + 1, dtype=np.int64)
+    offset, force, counter = 0.0, 0.0, np.uint64(0)
+    while True:
+        n_start, n, offset, force, counter = load_step(x, slack, ids, pos, queue, inq, saved, n, offset,
+                                                      force, key, counter, True, True)
+        counter = np.uint64(counter)  # returned as a Python int: keep the stream's type
+        if n == 0:
+            return force, n_start, saved[:n_start] / (force / n_start), hist
+        hist[n_start - n] += 1
+
+
+@pytest.mark.parametrize("spec", ["exponential", "weibull:shape=5", "gumbel:loc=0.3,scale=0.5", "uniform",
+                                  "lognormal:sigma=1", "gumbel:loc=1,scale=0.2"])
+def test_rfbm_kernel_equals_load_step_bit_for_bit(spec):
+    """The compiled kernel gives the numbers of the step function the healing bundle uses, to
+    the last bit (thresholds below zero included: Gumbel loc 0.3)."""
+    x = parse_thresholds(spec).draw(13, 0, 400, 50)
+    s, k, _, loads, hist = rfbm_run(x, np.uint64(13), keep=400)
+    hist_steps = np.zeros_like(hist)
+    for b in range(400):
+        key = np.uint64(stream_key(np.uint64(13), np.uint64(STREAM_SHARING), np.uint64(b)))
+        s_b, k_b, loads_b, h_b = _bundle_by_steps(x[b].copy(), key)
+        assert s_b == s[b] and k_b == k[b]
+        np.testing.assert_array_equal(loads_b, loads[b, :k_b])
+        hist_steps += h_b
+    np.testing.assert_array_equal(hist, hist_steps)
 
 
 @pytest.mark.parametrize("spec", ["weibull:shape=1.5", "exponential", "gumbel:loc=1,scale=1", "lognormal:sigma=0.5"])

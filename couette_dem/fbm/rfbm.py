@@ -56,6 +56,10 @@ intact fiber received from driving): load ``l_i = x_i - slack_i + U``. Driving i
 minimum over a contiguous array and sets ``U`` to it exactly, so the triggering fiber is
 exactly at its threshold. Each bundle draws its own counter-based stream (see
 :mod:`couette_dem.fbm.thresholds`), so results do not depend on chunking or threads.
+:func:`load_step` is one step of the rule (the healing bundle drives with it);
+:func:`rfbm_bundle`, the kernel of :func:`rfbm_run`, runs the same steps in one loop, stops
+the final cascade once it cannot end, and gives the same numbers bit for bit (tested, as is
+its agreement with the plain-Python loop of :mod:`couette_dem.fbm.reference`).
 """
 
 import numpy as np
@@ -170,6 +174,20 @@ def total_load(x, slack, ids, n, offset):
 def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
     """Load one bundle with random sharing to complete failure (compiled kernel).
 
+    The rule of :func:`load_step` (``random=True``), written out in one loop: a call per step
+    would cost more than the step (array reference counts). Two shortcuts that change no
+    result:
+
+    * the weakest fiber is found with a four-way minimum, then located and its ties counted
+      in two passes that the compiler vectorises (the minimum of doubles is exact, so the
+      fiber, the ties and the queue are those of the single pass of :func:`load_step`);
+    * the final cascade stops as soon as it cannot end: a stable bundle carries ``F`` on its
+      intact fibers with every load below its threshold, so once ``F`` exceeds the sum of the
+      thresholds of the intact fibers not yet queued to break (by more than 1e-9 of
+      ``F + sum |x|``, far above the round-off of the loads), every fiber breaks. What that
+      cascade would still compute is used by nobody: the strength, ``n_final`` and the loads
+      before the rupture are known when it starts, and it is not a burst.
+
     Parameters
     ----------
     x : float64[N]
@@ -195,18 +213,108 @@ def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
         Largest ``|sum of loads - F| / F`` after any cascade (0 unless ``check``).
     """
     n = x.shape[0]
+    rest = 0.0  # sum of the thresholds of the intact fibers not queued
+    scale = 0.0
     for r in range(n):
         slack[r] = x[r]
         ids[r] = r
         pos[r] = r
         inq[r] = False
+        rest += x[r]
+        scale += abs(x[r])
     offset = 0.0
     force = 0.0
     counter = np.uint64(0)
     error = 0.0
     while True:
-        n_start, n, offset, force, counter = load_step(
-            x, slack, ids, pos, queue, inq, saved, n, offset, force, key, counter, True, save)
+        # drive: the smallest slack, where it is, and whether it is the only one
+        m0 = slack[0]
+        m1 = m0
+        m2 = m0
+        m3 = m0
+        r = 0
+        while r + 4 <= n:
+            v = slack[r]
+            m0 = v if v < m0 else m0
+            v = slack[r + 1]
+            m1 = v if v < m1 else m1
+            v = slack[r + 2]
+            m2 = v if v < m2 else m2
+            v = slack[r + 3]
+            m3 = v if v < m3 else m3
+            r += 4
+        while r < n:
+            v = slack[r]
+            m0 = v if v < m0 else m0
+            r += 1
+        m0 = m1 if m1 < m0 else m0
+        m2 = m3 if m3 < m2 else m2
+        m = m2 if m2 < m0 else m0
+        ties = 0
+        for r in range(n):
+            ties += slack[r] == m
+        arg = 0
+        while arg < n - 1 and slack[arg] != m:
+            arg += 1
+        single = m > offset and ties == 1
+        if m > offset:
+            force += (m - offset) * n
+            offset = m
+        head = 0
+        tail = 0
+        if save:
+            for r in range(n):
+                saved[r] = x[ids[r]] - slack[r] + offset
+        if single:
+            g = ids[arg]
+            queue[0] = g
+            inq[g] = True
+            rest -= x[g]
+            tail = 1
+        else:
+            for r in range(n):
+                if slack[r] <= offset:
+                    g = ids[r]
+                    queue[tail] = g
+                    inq[g] = True
+                    rest -= x[g]
+                    tail += 1
+        tol = 1e-9 * (force + scale)
+        n_start = n
+        # cascade at fixed force
+        while head < tail and n > 0:
+            if force - rest > tol:  # no stable state is left: this is the final cascade
+                return force, n_start, error
+            f = queue[head]
+            head += 1
+            r = pos[f]
+            load = x[f] - slack[r] + offset
+            n -= 1
+            slack[r] = slack[n]
+            ids[r] = ids[n]
+            pos[ids[r]] = r
+            if n == 0:
+                break
+            if n == 1:
+                slack[0] -= load
+                r1 = 0
+                r2 = 0
+            else:
+                r1 = int(uniform_at(key, counter) * n)
+                r2 = int(uniform_at(key, counter + np.uint64(1)) * (n - 1))
+                p = uniform_at(key, counter + np.uint64(2))
+                counter += np.uint64(3)
+                if r2 >= r1:
+                    r2 += 1
+                slack[r1] -= p * load
+                slack[r2] -= (1.0 - p) * load
+            for rr in (r1, r2):
+                g = ids[rr]
+                if slack[rr] <= offset and not inq[g]:
+                    inq[g] = True
+                    rest -= x[g]
+                    queue[tail] = g
+                    tail += 1
         if n == 0:
             return force, n_start, error
         hist[n_start - n] += 1
