@@ -149,25 +149,55 @@ class Thresholds:
         uniform, Gumbel of maxima, log-normal and scipy distributions use ``ppf``
         (see :data:`USES_ISF`).
         """
+        if self.family == "scipy":
+            return np.asarray(self.frozen.ppf(u), dtype=float)
+        out = self._transform(np.array(u, dtype=float))
+        return out[()] if out.ndim == 0 else out
+
+    def _transform(self, v):
+        """:meth:`from_uniform` of the float array ``v``, computed in place (``v`` is returned).
+
+        The same operations in the same order as the closed forms, so the same numbers, without
+        a temporary array per operation.
+        """
         p = self.params
-        if self.family == "uniform":
-            return p["low"] + (p["high"] - p["low"]) * u
-        if self.family == "exponential":
-            return p["loc"] - p["scale"] * np.log(u)
-        if self.family == "weibull":
-            y = -np.log(u)
-            return p["scale"] * (np.sqrt(y) if p["shape"] == 2.0 else y ** (1.0 / p["shape"]))
-        if self.family == "gumbel":
-            return p["loc"] - p["scale"] * np.log(-np.log(u))
-        if self.family == "gumbel_min":
-            return p["loc"] + p["scale"] * np.log(-np.log(u))
-        if self.family == "lognormal":
-            return p["scale"] * np.exp(p["sigma"] * special.ndtri(u))
-        return np.asarray(self.frozen.ppf(u), dtype=float)
+        if self.family == "uniform":  # low + (high - low) u
+            v *= p["high"] - p["low"]
+            v += p["low"]
+        elif self.family == "exponential":  # loc - scale ln u
+            np.log(v, out=v)
+            v *= p["scale"]
+            np.subtract(p["loc"], v, out=v)
+        elif self.family == "weibull":  # scale (-ln u)^(1/shape)
+            np.log(v, out=v)
+            np.negative(v, out=v)
+            if p["shape"] == 2.0:
+                np.sqrt(v, out=v)
+            else:
+                np.power(v, 1.0 / p["shape"], out=v)
+            v *= p["scale"]
+        elif self.family in ("gumbel", "gumbel_min"):  # loc -+ scale ln(-ln u)
+            np.log(v, out=v)
+            np.negative(v, out=v)
+            np.log(v, out=v)
+            v *= p["scale"]
+            if self.family == "gumbel":
+                np.subtract(p["loc"], v, out=v)
+            else:
+                v += p["loc"]
+        elif self.family == "lognormal":  # scale exp(sigma ndtri(u))
+            special.ndtri(v, out=v)
+            v *= p["sigma"]
+            np.exp(v, out=v)
+            v *= p["scale"]
+        else:
+            raise ValueError(f"unknown family {self.family!r}")
+        return v
 
     def draw(self, seed, start, count, n_fibers):
         """Thresholds of bundles ``start .. start+count-1``, shape ``(count, n_fibers)``."""
-        return self.from_uniform(bundle_uniforms(seed, start, count, n_fibers, STREAM_THRESHOLDS))
+        u = bundle_uniforms(seed, start, count, n_fibers, STREAM_THRESHOLDS)
+        return np.asarray(self.frozen.ppf(u), dtype=float) if self.family == "scipy" else self._transform(u)
 
 
 def _frozen(family, p):
