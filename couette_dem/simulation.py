@@ -242,6 +242,8 @@ def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, prog
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
+        for name in (deck.PARTICLES_FILE, deck.CONTACTS_FILE, deck.WALL_CONTACTS_FILE):
+            _truncate_dump(out / name, step)
         inputs = deck.render_resume_inputs(plan, path.relative_to(out), _bed_of(prov))
         inputs.write(out)
         try:
@@ -271,6 +273,37 @@ def _truncate_trace(path: Path, step: int) -> None:
     tmp = path.with_suffix(".tmp")
     tmp.write_text("".join(ln + "\n" for ln in keep))
     tmp.replace(path)
+
+
+def _truncate_dump(path: Path, step: int) -> None:
+    """Cut a text dump before its first snapshot at or after ``step`` (the resumed engine writes
+    that one again) or before a snapshot the kill left incomplete, whichever comes first."""
+    if not path.is_file():
+        return
+    cut = None
+    with open(path, "rb") as fh:
+        while True:
+            start = fh.tell()
+            head = fh.readline()
+            if not head:
+                break  # every snapshot complete and before the step
+            try:
+                if not head.startswith(b"ITEM: TIMESTEP") or int(fh.readline()) >= step:
+                    cut = start
+                    break
+                fh.readline()  # ITEM: NUMBER OF ...
+                rows = int(fh.readline())
+                lines = [fh.readline() for _ in range(5)]  # BOX BOUNDS + 3 bounds + ITEM: ATOMS/ENTRIES
+                data = [fh.readline() for _ in range(rows)]
+            except ValueError:
+                cut = start
+                break
+            if not lines[-1].startswith(b"ITEM:") or (rows and not data[-1].endswith(b"\n")):
+                cut = start
+                break
+    if cut is not None:
+        with open(path, "r+b") as fh:
+            fh.truncate(cut)
 
 
 def trace_arrays(kappa: float, raw: dict) -> dict:

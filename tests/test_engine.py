@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from couette_dem import checks, deck, derived, readers, storage
+from couette_dem import checks, deck, derived, dumps, readers, storage
 from couette_dem.plan import make_plan
 from couette_dem.errors import EngineError
 from couette_dem.stats import block_standard_error
@@ -181,16 +181,19 @@ def _processes_in(folder):
 @pytest.mark.filterwarnings("ignore:the bed was still moving")  # a short settle suffices for containment
 def test_mesh_walls_and_rough_floor_hold_the_bed(tmp_path):
     """STL walls (meshio) hold the same bed as the analytic walls: every grain stays in the cell
-    and the settled bed top agrees within half a grain; a rough floor keeps its glued grains."""
-    short = {"run__settle_time": 0.1, "run__lay_time": 0.02, "run__spinup_time": 0.0, "run__measure_time": 0.02}
-    tops = {}
+    and the settled bed top agrees within half a grain. A rough floor keeps its glued grains in
+    place and carries the bed: the free grains sit higher, on average, by half the floor layer
+    that the grain count leaves out (a floor the grains fell through would not lift them)."""
+    short = {"run__settle_time": 0.1, "run__lay_time": 0.02, "run__spinup_time": 0.0, "run__measure_time": 0.02,
+             "output__particles_every": 0.02}
+    tops, heights = {}, {}
     for name, extra in (("primitive", {}), ("mesh", {"cell__walls": "mesh"}),
                         ("rough", {"cell__rough_bottom": True})):
         scene, text = scenes.scene(scenes.TINY_BED, **short, **extra)
         out = tmp_path / name
         run_scene(scene, out, scene_text=text, progress=False, plot=False)
         prov = json.loads((out / "provenance.json").read_text())
-        settled = prov["stages"]["COUETTE_SETTLED"]
+        settled = prov["stages"]["settle"]
         assert int(settled["n_grains"]) == derived.n_grains(scene)  # none lost through a wall
         # every grain inside the channel, overlapping a wall by less than a tenth of a diameter
         assert settled["r_min"] > scene.cell.inner_radius + 0.4 * scene.grains.diameter
@@ -200,7 +203,16 @@ def test_mesh_walls_and_rough_floor_hold_the_bed(tmp_path):
         assert np.all(np.isfinite(tr["contact_torque"]))
         if name == "mesh":
             assert (out / "wall_outer.stl").is_file()
+        snap = dumps.read_snapshots(out / deck.PARTICLES_FILE)[-1]
+        kind = snap["type"].astype(int)
+        heights[name] = float(snap["z"][kind == 2].mean())
+        if name == "rough":
+            plan = make_plan(scene)
+            floor = np.column_stack([snap[c] for c in "xyz"])[kind == 3][np.argsort(snap["id"][kind == 3])]
+            assert plan.n_floor > 0 and len(floor) == plan.n_floor
+            assert np.max(np.abs(floor - plan.floor)) < 1e-9  # glued: not moved by a nanometre
     d = scenes.TINY_BED.get("grains", {}).get("diameter", 0.002)
     assert abs(tops["mesh"] - tops["primitive"]) < 0.5 * d
-    # the rough floor lifts the bed by about one grain (fewer free grains fill to the same height)
-    assert abs(tops["rough"] - tops["primitive"]) < 1.0 * d
+    # the free grains fill [floor height, fill height] instead of [0, fill height]
+    lift = heights["rough"] - heights["primitive"]
+    assert 0.25 * d < lift < 0.75 * d, lift
