@@ -86,6 +86,12 @@ class Grains:
                          "literature (glass 0.16-0.5)", FRICTION)
     wall_friction: float = _f(0.3, "-", "Coulomb friction coefficient grain-wall (channel walls, floor)",
                               "assumption (same as grain-grain)", FRICTION)
+    polydispersity: float = _f(0.0, "-", "relative half-width p of the grains' diameters, uniform in "
+                               "[d (1 - p), d (1 + p)] (mean d); a little (0.05-0.1) keeps a mono-disperse "
+                               "bed from crystallising against the walls and floor, at the price of a "
+                               "smaller time step (set by the smallest grain)",
+                               "paper (mono-disperse beads: 0)",
+                               (lambda v: 0 <= v <= 0.2, "must lie in [0, 0.2]"))
 
 
 @dataclass
@@ -102,6 +108,14 @@ class Plate:
     radial_clearance: float = _f(0.001, "m", "gap between the glued bead layer and each channel wall; "
                                  "smaller than a grain so that grains cannot climb over the plate",
                                  "assumption (the paper: the layer does not reach the full width)", NON_NEGATIVE)
+    arrangement: str = _f("random", "-", "how the beads are glued: 'random' (random sequential addition up to "
+                          "plate.coverage, holes a grain could pass filled; no periodicity in theta) or "
+                          "'rings' (concentric rings, whose registry repeats about every radian)",
+                          "paper (beads glued at random)", None, (str,), choices=("random", "rings"))
+    coverage: float = _f(0.5, "-", "with arrangement 'random': area fraction of the band covered by bead discs "
+                         "before the holes are filled (the achieved value is reported by check)",
+                         "assumption (random sequential addition saturates at 0.547)",
+                         (lambda v: 0 <= v <= 0.54, "must lie in [0, 0.54]"))
     gap: float | None = _f(None, "m", "clearance between the bottom of the plate's beads and the top of the "
                            "bed's top layer (mean height of the grains within one diameter of the highest, "
                            "plus a radius) when the plate is laid; default a tenth of a grain diameter",

@@ -141,9 +141,10 @@ def data_file_text(plan: Plan) -> str:
         rows.append(f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} "
                     f"{_fmt(plan.plate_z)}")
         atom_id += 1
-    for kind, pts in ((3, plan.floor), (2, plan.grains)):
-        for x, y, z in pts:
-            rows.append(f"{atom_id} {kind} {_fmt(g.diameter)} {_fmt(g.density)} {_fmt(x)} {_fmt(y)} {_fmt(z)}")
+    floor_diameters = np.full(plan.n_floor, g.diameter)
+    for kind, pts, diameters in ((3, plan.floor, floor_diameters), (2, plan.grains, plan.grain_diameters)):
+        for (x, y, z), d in zip(pts, diameters):
+            rows.append(f"{atom_id} {kind} {_fmt(d)} {_fmt(g.density)} {_fmt(x)} {_fmt(y)} {_fmt(z)}")
             atom_id += 1
     return "\n".join(header + rows) + "\n"
 

@@ -12,6 +12,8 @@ import math
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from . import geometry
 
 if TYPE_CHECKING:  # annotations only: config imports this module
@@ -29,10 +31,15 @@ SETTLED_PACKING_FRACTION = 0.60
 EFFECTIVE_BED_FRICTION = 0.4
 
 
+def smallest_grain(grains: Grains) -> float:
+    """Diameter of the smallest grain, m: d (1 - p)."""
+    return grains.diameter * (1.0 - grains.polydispersity)
+
+
 def rayleigh_time(grains: Grains) -> float:
-    """Rayleigh time step (s) of the grains: pi r sqrt(rho/G) / (0.1631 nu + 0.8766)."""
+    """Rayleigh time step (s) of the smallest grain: pi r sqrt(rho/G) / (0.1631 nu + 0.8766)."""
     shear_modulus = grains.youngs_modulus / (2 * (1 + grains.poisson_ratio))
-    r = grains.diameter / 2
+    r = smallest_grain(grains) / 2
     return math.pi * r * math.sqrt(grains.density / shear_modulus) / (0.1631 * grains.poisson_ratio + 0.8766)
 
 
@@ -67,14 +74,19 @@ def sample_every(scene: Scene) -> int:
 
 
 @lru_cache(maxsize=32)
-def _layer(inner: float, outer: float, clearance: float, bead: float) -> geometry.PlateLayer:
-    return geometry.plate_layer(inner, outer, clearance, bead)
+def _layer(inner: float, outer: float, clearance: float, bead: float, arrangement: str, coverage: float,
+           seed: int, grain: float) -> geometry.PlateLayer:
+    if arrangement == "rings":
+        return geometry.plate_layer(inner, outer, clearance, bead)
+    return geometry.random_plate_layer(inner, outer, clearance, bead, coverage=coverage, seed=seed,
+                                       grain_diameter=grain)
 
 
 def plate_layer(scene: Scene) -> geometry.PlateLayer:
-    """The plate's glued bead layer (:class:`geometry.PlateLayer`)."""
+    """The plate's glued bead layer (:class:`geometry.PlateLayer`), computed once per geometry."""
     c, p = scene.cell, scene.plate
-    return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter)
+    return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter, p.arrangement,
+                  p.coverage, scene.run.seed, smallest_grain(scene.grains))
 
 
 def moment_of_inertia(scene: Scene) -> float:
@@ -113,19 +125,34 @@ def floor_height(scene: Scene) -> float:
     return scene.grains.diameter if scene.cell.rough_bottom else 0.0
 
 
+@lru_cache(maxsize=32)
+def _floor(inner: float, outer: float, diameter: float, seed: int, grain: float) -> np.ndarray:
+    floor = geometry.random_rough_floor(inner, outer, diameter, seed, grain_diameter=grain)
+    floor.setflags(write=False)
+    return floor
+
+
+def rough_floor(scene: Scene) -> np.ndarray:
+    """Centres (m) of the grains glued to the floor at random, shape (n, 3); none without a rough
+    bottom or without grains."""
+    c, g = scene.cell, scene.grains
+    if not c.rough_bottom or c.fill_height <= 0:
+        return np.zeros((0, 3))
+    return _floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed, smallest_grain(g))
+
+
 def n_floor_grains(scene: Scene) -> int:
     """Number of grains glued to the floor."""
-    if not scene.cell.rough_bottom or scene.cell.fill_height <= 0:
-        return 0
-    c, g = scene.cell, scene.grains
-    return len(geometry.rough_floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed))
+    return len(rough_floor(scene))
 
 
 def n_grains(scene: Scene) -> int:
-    """Number of free grains poured into the channel."""
+    """Number of free grains poured into the channel: the bed to ``fill_height`` at
+    :data:`SETTLED_PACKING_FRACTION`, above the rough floor if there is one."""
     c, g = scene.cell, scene.grains
-    return geometry.bed_grain_count(c.inner_radius, c.outer_radius, c.fill_height, g.diameter,
-                                    SETTLED_PACKING_FRACTION, floor_height(scene))
+    return geometry.polydisperse_grain_count(c.inner_radius, c.outer_radius, c.fill_height, g.diameter,
+                                             SETTLED_PACKING_FRACTION, polydispersity=g.polydispersity,
+                                             floor_height=floor_height(scene))
 
 
 #: settling is checked this many times at most, evenly over ``run.settle_time``

@@ -67,6 +67,8 @@ class Plan:
         Centres of the grains glued to the floor, m, shape (n_floor, 3).
     grains : numpy.ndarray
         Centres of the poured grains before settling, m, shape (n_grains, 3).
+    grain_diameters : numpy.ndarray
+        Diameter of each poured grain, m, shape (n_grains,).
     plate_z : float
         Height of the plate's bead centres as written in the data file, m.
     box : tuple of float
@@ -84,6 +86,7 @@ class Plan:
     bead_masses: np.ndarray
     floor: np.ndarray
     grains: np.ndarray
+    grain_diameters: np.ndarray
     plate_z: float
     box: tuple
 
@@ -195,8 +198,10 @@ class Plan:
     # -- derived physics
     @property
     def grain_mass(self) -> float:
-        """Mass of one grain, kg."""
+        """Mean mass of a grain, kg (of a grain of the mean diameter when none is poured)."""
         g = self.scene.grains
+        if self.n_grains:
+            return float(g.density * math.pi * np.mean(self.grain_diameters**3) / 6)
         return g.density * math.pi * g.diameter**3 / 6
 
     @property
@@ -232,6 +237,8 @@ class Plan:
             "n_grains": self.n_grains,
             "n_floor_grains": self.n_floor,
             "n_plate_beads": self.n_plate,
+            "plate_coverage": geometry.layer_coverage(self.layer, s.cell.inner_radius, s.cell.outer_radius,
+                                                      s.plate.radial_clearance),
             "n_atoms": self.n_atoms,
             "grain_mass": self.grain_mass,
             "rayleigh_time": self.rayleigh_time,
@@ -269,20 +276,12 @@ class Plan:
         }
 
 
-def _start_height_and_box(scene: Scene, n_grains: int) -> tuple[float, tuple]:
-    """Height of the plate's bead centres above the loose pour, and the simulation box (m)."""
+def _box(scene: Scene, plate_z: float) -> tuple:
+    """The simulation box (m): the channel with a margin, up to well above the plate."""
     c, g, p = scene.cell, scene.grains, scene.plate
-    gap = g.diameter  # the plate waits one grain above the loose pour; it is laid after settling
-    if n_grains:
-        top = geometry.pour_height(c.inner_radius, c.outer_radius, n_grains, g.diameter,
-                                   derived.floor_height(scene))
-        plate_z = top + gap + p.bead_diameter / 2
-    else:
-        plate_z = p.bead_diameter
-    margin = 2 * max(g.diameter, p.bead_diameter)
-    box = (-c.outer_radius - margin, c.outer_radius + margin, -c.outer_radius - margin,
-           c.outer_radius + margin, -margin, plate_z + max(0.5 * plate_z, 20 * g.diameter))
-    return plate_z, box
+    margin = 2 * max(g.diameter * (1 + g.polydispersity), p.bead_diameter)
+    return (-c.outer_radius - margin, c.outer_radius + margin, -c.outer_radius - margin,
+            c.outer_radius + margin, -margin, plate_z + max(0.5 * plate_z, 20 * g.diameter))
 
 
 def make_plan(scene: Scene) -> Plan:
@@ -291,11 +290,13 @@ def make_plan(scene: Scene) -> Plan:
     layer = derived.plate_layer(scene)
     inertia = derived.moment_of_inertia(scene)
     n_grains = derived.n_grains(scene)
-    floor = (geometry.rough_floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed)
-             if derived.n_floor_grains(scene) else np.zeros((0, 3)))
-    grains = geometry.pour_positions(c.inner_radius, c.outer_radius, n_grains, g.diameter, scene.run.seed,
-                                     derived.floor_height(scene))
-    plate_z, box = _start_height_and_box(scene, n_grains)
+    diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, scene.run.seed)
+    if n_grains:
+        grains, top = geometry.random_pour_positions(c.inner_radius, c.outer_radius, n_grains, diameters,
+                                                     scene.run.seed, derived.floor_height(scene))
+        plate_z = top + g.diameter + p.bead_diameter / 2  # waits a grain above the loose pour
+    else:
+        grains, plate_z = np.zeros((0, 3)), p.bead_diameter
     return Plan(
         scene=scene,
         rayleigh_time=derived.rayleigh_time(g),
@@ -306,8 +307,9 @@ def make_plan(scene: Scene) -> Plan:
         inertia=inertia,
         layer=layer,
         bead_masses=_frozen(geometry.bead_masses(layer, p.mass, inertia)),
-        floor=_frozen(floor),
+        floor=_frozen(derived.rough_floor(scene)),
         grains=_frozen(grains),
+        grain_diameters=_frozen(np.asarray(diameters, dtype=float)),
         plate_z=plate_z,
-        box=box,
+        box=_box(scene, plate_z),
     )
