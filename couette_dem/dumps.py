@@ -17,8 +17,8 @@ A dump is a sequence of snapshots::
 :func:`iter_snapshots` yields one :class:`Snapshot` at a time (only one is held in memory);
 the row count may change from one snapshot to the next (contacts open and close, grains are
 inserted or lost). Each data block is parsed in one compiled pass over its bytes, correctly
-rounded (every value equals ``float(token)``), so ids written as integers stay exact integers
-in the float64 array. Files compressed with gzip are read directly (recognised by their first
+rounded (every value equals ``float(token)``; :mod:`couette_dem.numparse`), so ids written as
+integers stay exact integers in the float64 array. Files compressed with gzip are read directly (recognised by their first
 bytes, whatever their name).
 
 Errors
@@ -37,21 +37,21 @@ Readers are pure functions of a path: they never write. :func:`truncate_dump` (f
 run, which appends to its dumps) is the one writer here.
 """
 
-import math
 import warnings
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
-import numba
 import numpy as np
 
+from . import numparse
 from .errors import ReadError
 
 __all__ = ["Snapshot", "iter_snapshots", "read_snapshots", "scan_snapshots", "truncate_dump",
-           "TruncatedTailWarning"]
+           "TruncatedTailWarning", "parse_numbers"]
 
-NEWLINE = b"\n"
+parse_numbers = numparse.parse_numbers
+
 #: bytes read from the file (or produced by the decompressor) at a time
 CHUNK_BYTES = 1 << 22
 
@@ -98,340 +98,6 @@ class Snapshot:
 
     def __len__(self):
         return int(self.data.shape[0])
-
-
-# ---------------------------------------------------------------------------------------------
-# correctly rounded decimal -> float64, compiled
-#
-# Clinger's fast path when the significand w < 2**53 and the power of ten q is in [-22, 22]
-# (two exact doubles, one correctly rounded operation); otherwise the Eisel-Lemire algorithm
-# with a 128-bit truncated table of powers of five, as in the fast_float library (Lemire,
-# "Number parsing at a gigabyte per second", Softw. Pract. Exp. 51, 2021). Mushtak & Lemire,
-# "Fast number parsing without fallback" (Softw. Pract. Exp. 53, 2023), proved it correctly
-# rounded for every 19-digit significand, so it needs no slow path. Tokens neither handles
-# (more than 19 significant digits, subnormal results, nan / inf) go back to the caller, which
-# converts them with numpy's own string cast: they are rare in engine output.
-
-_OK, _ERR_EOF, _ERR_TOKEN, _ERR_TOO_MANY, _ERR_TOO_FEW, _ERR_FALLBACK_FULL = range(6)
-
-
-def _power_of_five_table():
-    """High, low 64-bit words of 5**q normalised to 128 bits (truncated), q in [-342, 308]."""
-    words = []
-    for q in range(-342, 0):
-        p = 5 ** -q
-        z = (p - 1).bit_length()  # smallest z with 2**z >= p
-        if q >= -27:
-            c = 2 ** (z + 127) // p + 1
-        else:
-            c = 2 ** (2 * z + 128) // p + 1
-            while c >= 1 << 128:
-                c //= 2
-        words.append(c)
-    for q in range(0, 309):
-        p = 5**q
-        while p < 1 << 127:
-            p *= 2
-        while p >= 1 << 128:
-            p //= 2
-        words.append(p)
-    table = np.empty(2 * len(words), dtype=np.uint64)
-    for k, c in enumerate(words):
-        table[2 * k] = c >> 64
-        table[2 * k + 1] = c & ((1 << 64) - 1)
-    return table
-
-
-_POW5 = _power_of_five_table()
-_POW10 = np.array([10.0**k for k in range(23)])
-
-
-@numba.njit(cache=True, inline="always")
-def _mul128(a, b):
-    m32 = np.uint64(0xFFFFFFFF)
-    s32 = np.uint64(32)
-    a_lo, a_hi = a & m32, a >> s32
-    b_lo, b_hi = b & m32, b >> s32
-    p0, p1, p2, p3 = a_lo * b_lo, a_lo * b_hi, a_hi * b_lo, a_hi * b_hi
-    mid = (p0 >> s32) + (p1 & m32) + (p2 & m32)
-    lo = (p0 & m32) | (mid << s32)
-    hi = p3 + (p1 >> s32) + (p2 >> s32) + (mid >> s32)
-    return hi, lo
-
-
-@numba.njit(cache=True, inline="always")
-def _leading_zeros(w):
-    n = 0
-    if w < (np.uint64(1) << np.uint64(32)):
-        n += 32
-        w = w << np.uint64(32)
-    if w < (np.uint64(1) << np.uint64(48)):
-        n += 16
-        w = w << np.uint64(16)
-    if w < (np.uint64(1) << np.uint64(56)):
-        n += 8
-        w = w << np.uint64(8)
-    if w < (np.uint64(1) << np.uint64(60)):
-        n += 4
-        w = w << np.uint64(4)
-    if w < (np.uint64(1) << np.uint64(62)):
-        n += 2
-        w = w << np.uint64(2)
-    if w < (np.uint64(1) << np.uint64(63)):
-        n += 1
-    return n
-
-
-_ASK = np.uint64(0xFFFFFFFFFFFFFFFF)  # not a result of _eisel_lemire: "convert it yourself"
-
-
-@numba.njit(cache=True, inline="always")
-def _eisel_lemire(w, q, pow5):
-    """IEEE bits of w * 10**q correctly rounded, 0 < w < 10**19, -342 <= q <= 308; or _ASK."""
-    lz = _leading_zeros(w)
-    w = w << np.uint64(lz)
-    idx = 2 * (q + 342)
-    hi, lo = _mul128(w, pow5[idx])
-    if (hi & np.uint64(0x1FF)) == np.uint64(0x1FF):
-        hi2, _ = _mul128(w, pow5[idx + 1])
-        lo = lo + hi2
-        if hi2 > lo:
-            hi = hi + np.uint64(1)
-    upperbit = hi >> np.uint64(63)
-    shift = upperbit + np.uint64(9)
-    mantissa = hi >> shift
-    power2 = (((152170 + 65536) * q) >> 16) + 63 + np.int64(upperbit) - lz + 1023
-    if power2 <= 0:
-        return _ASK  # subnormal
-    if lo <= np.uint64(1) and -4 <= q <= 23 and (mantissa & np.uint64(3)) == np.uint64(1):
-        if (mantissa << shift) == hi:
-            mantissa = mantissa & np.uint64(0xFFFFFFFFFFFFFFFE)  # exactly halfway: to even
-    mantissa = (mantissa + (mantissa & np.uint64(1))) >> np.uint64(1)
-    if mantissa >= (np.uint64(2) << np.uint64(52)):
-        mantissa = np.uint64(1) << np.uint64(52)
-        power2 += 1
-    if power2 >= 2047:
-        return np.uint64(0x7FF0000000000000)  # inf
-    return (mantissa & np.uint64(0x000FFFFFFFFFFFFF)) | (np.uint64(power2) << np.uint64(52))
-
-
-@numba.njit(cache=True)
-def _find_newlines(buf, pos, end, n):
-    """Position just past the ``n``-th newline from ``pos``, or -1; and how many were seen."""
-    seen = 0
-    while pos < end:
-        if buf[pos] == 10:
-            seen += 1
-            if seen == n:
-                return pos + 1, seen
-        pos += 1
-    return -1, seen
-
-
-@numba.njit(cache=True)
-def _parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
-    """Parse ``nrows`` lines of ``ncols`` numbers from ``buf[pos:end]`` into ``out``.
-
-    ``buf[end - 1]`` must be a newline: it stops every scan, so the inner loops need no bound
-    checks. ``bits`` is ``out`` viewed as uint64 (the Eisel-Lemire path writes IEEE bits).
-    Returns (status, pos, row, col, n_fallback): the row / column of the offending token on
-    error; the tokens to convert by the caller as rows (row, col, start, stop) of ``fallback``.
-    """
-    nfb = 0
-    for row in range(nrows):
-        col = 0
-        while True:
-            c = buf[pos]
-            while c == 32 or c == 9 or c == 13:
-                pos += 1
-                c = buf[pos]
-            if c == 10:
-                pos += 1
-                break
-            if col >= ncols:
-                return _ERR_TOO_MANY, pos, row, col, nfb
-            start = pos
-            neg = c == 45
-            if neg or c == 43:
-                pos += 1
-                c = buf[pos]
-            w = np.uint64(0)
-            ndig = 0  # significant digits kept in w; 99: a dropped digit was not 0
-            exp10 = 0
-            seen = 0
-            while c == 48:  # leading zeros
-                seen += 1
-                pos += 1
-                c = buf[pos]
-            while 48 <= c <= 57:
-                if ndig < 19:
-                    w = w * np.uint64(10) + np.uint64(c - 48)
-                    ndig += 1
-                else:
-                    exp10 += 1
-                    if c != 48:
-                        ndig = 99
-                seen += 1
-                pos += 1
-                c = buf[pos]
-            dot = c == 46
-            if dot:
-                pos += 1
-                c = buf[pos]
-                if w == np.uint64(0):
-                    while c == 48:
-                        exp10 -= 1
-                        seen += 1
-                        pos += 1
-                        c = buf[pos]
-                while 48 <= c <= 57:
-                    if ndig < 19:
-                        w = w * np.uint64(10) + np.uint64(c - 48)
-                        ndig += 1
-                        exp10 -= 1
-                    elif c != 48:
-                        ndig = 99
-                    seen += 1
-                    pos += 1
-                    c = buf[pos]
-            special = False
-            if seen == 0:
-                if dot:
-                    return _ERR_TOKEN, pos, row, col, nfb
-                body = pos  # nan / inf in any case, as printf writes them: for the caller
-                while (65 <= c <= 90) or (97 <= c <= 122):
-                    pos += 1
-                    c = buf[pos]
-                if pos == body:
-                    return _ERR_TOKEN, pos, row, col, nfb
-                special = True
-            elif c == 101 or c == 69:
-                pos += 1
-                c = buf[pos]
-                esign = 1
-                if c == 45 or c == 43:
-                    if c == 45:
-                        esign = -1
-                    pos += 1
-                    c = buf[pos]
-                edig = 0
-                e = 0
-                while 48 <= c <= 57:
-                    if e < 100000:
-                        e = e * 10 + (c - 48)
-                    edig += 1
-                    pos += 1
-                    c = buf[pos]
-                if edig == 0:
-                    return _ERR_TOKEN, pos, row, col, nfb
-                exp10 += esign * e
-            if not (c == 32 or c == 9 or c == 13 or c == 10):
-                return _ERR_TOKEN, pos, row, col, nfb
-            ok = True
-            value = 0.0
-            if special or ndig == 99:
-                ok = False
-            elif w != np.uint64(0):
-                if w <= (np.uint64(1) << np.uint64(53)) and -22 <= exp10 <= 22:
-                    if exp10 >= 0:
-                        value = float(w) * pow10[exp10]
-                    else:
-                        value = float(w) / pow10[-exp10]
-                elif exp10 < -342:
-                    ok = False
-                elif exp10 > 308:
-                    value = math.inf
-                else:
-                    b = _eisel_lemire(w, exp10, pow5)
-                    if b == _ASK:
-                        ok = False
-                    else:
-                        bits[row, col] = (b | (np.uint64(1) << np.uint64(63))) if neg else b
-                        col += 1
-                        continue
-            if ok:
-                out[row, col] = -value if neg else value
-            else:
-                if nfb >= fallback.shape[0]:
-                    return _ERR_FALLBACK_FULL, pos, row, col, nfb
-                fallback[nfb, 0] = row
-                fallback[nfb, 1] = col
-                fallback[nfb, 2] = start
-                fallback[nfb, 3] = pos
-                nfb += 1
-            col += 1
-        if col != ncols:
-            return _ERR_TOO_FEW, pos, row, col, nfb
-    return _OK, pos, nrows, 0, nfb
-
-
-def parse_numbers(text, ncols):
-    """Parse whitespace-separated numbers, ``ncols`` a line, into a float64 array.
-
-    The compiled parser of the dump readers on its own (for tests and other text formats):
-    every value equals ``float(token)``.
-
-    Parameters
-    ----------
-    text : bytes or str
-        Whole lines, each ending with a newline.
-    ncols : int
-
-    Returns
-    -------
-    numpy.ndarray of shape (n_lines, ncols)
-
-    Raises
-    ------
-    ValueError
-        On a token that is not a number or a line with another number of values.
-    """
-    raw = text.encode() if isinstance(text, str) else bytes(text)
-    end = raw.rfind(b"\n") + 1
-    if raw[end:].strip():
-        raise ValueError(f"line {raw.count(NEWLINE) + 1}: {_MESSAGES[_ERR_EOF]}")
-    buf = np.frombuffer(raw, dtype=np.uint8)
-    data, status, where = _parse_rows(buf, 0, end, raw.count(NEWLINE), ncols)
-    if status != _OK:
-        raise ValueError(f"line {where[0] + 1}: {_MESSAGES[status]}")
-    return data
-
-
-_MESSAGES = {
-    _ERR_TOKEN: "not a number",
-    _ERR_TOO_MANY: "more values than columns",
-    _ERR_TOO_FEW: "fewer values than columns",
-    _ERR_EOF: "cut short (no newline at its end)",
-}
-
-
-def _parse_rows(buf, pos, end, nrows, ncols):
-    """(data, status, (row, col, pos)) for a block; converts the fallback tokens."""
-    out = np.empty((nrows, ncols), dtype=np.float64)
-    cap = 1024
-    while True:
-        fallback = np.empty((cap, 4), dtype=np.int64)
-        status, stop, row, col, nfb = _parse_block(buf, pos, end, nrows, ncols, out, out.view(np.uint64),
-                                                   fallback, _POW5, _POW10)
-        if status != _ERR_FALLBACK_FULL:
-            break
-        cap = max(4 * cap, nrows * ncols)
-    if status != _OK:
-        return None, status, (row, col, stop)
-    if nfb:
-        fb = fallback[:nfb]
-        tokens = np.array([bytes(buf[a:b]) for a, b in fb[:, 2:]])
-        try:
-            with np.errstate(over="ignore"):
-                out[fb[:, 0], fb[:, 1]] = tokens.astype(np.float64)
-        except ValueError:
-            for (r, c, a, b), tok in zip(fb, tokens):
-                try:
-                    float(tok)
-                except ValueError:
-                    return None, _ERR_TOKEN, (int(r), int(c), int(b))
-            raise
-    return out, _OK, (nrows, 0, stop)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -521,7 +187,7 @@ class _Stream:
         while True:
             if need == 0:
                 return scan
-            stop, seen = _find_newlines(arr, scan, len(self.buf), need)
+            stop, seen = numparse.find_newlines(arr, scan, len(self.buf), need)
             if stop >= 0:
                 return stop
             need -= seen
@@ -618,13 +284,13 @@ def _read_block(stream, n, ncols, parse):
     data = None
     if parse:
         arr = np.frombuffer(stream.buf, dtype=np.uint8)
-        data, status, (row, col, at) = _parse_rows(arr, stream.pos, stop, n, ncols)
-        if status != _OK:
+        data, status, (row, col, _) = numparse.parse_rows(arr, stream.pos, stop, n, ncols)
+        if status != numparse.OK:
             line = first_line + row
             text = stream.buf[stream.pos:stop].split(b"\n")[row].decode("ascii", "replace").strip()
-            if status == _ERR_TOKEN:
+            if status == numparse.ERR_TOKEN:
                 what = f"value {col + 1} is not a number"
-            elif status == _ERR_TOO_MANY:
+            elif status == numparse.ERR_TOO_MANY:
                 what = f"more than {ncols} values"
             else:
                 what = f"{col} values, {ncols} expected"
