@@ -1,0 +1,491 @@
+"""Statistics of the contact forces over a run's snapshots: P(f/<f>) and its tail, the strong
+network, the comparison with the fiber bundle model, and :func:`analyze`, which puts together
+everything ``couette-dem contacts`` prints, for the whole bed and for the band under the plate.
+
+The rows, the conservation checks and the tensors of one snapshot are in
+:mod:`couette_dem.contacts` (its docstring states the conventions: signs, cylindrical
+components, the stress). SI units: m, N, N m, m3, Pa; normalised forces are dimensionless.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as sps
+
+from .contacts import (GRAVITY, annulus_volume, contact_stress, fabric, plate_torque, radii_by_id,
+                       vertical_support)
+from .errors import InputDataError
+
+
+# ---------------------------------------------------------------------- force distributions
+def normalised_forces(groups):
+    """``f / <f>`` of each group (snapshot) of positive normal forces, pooled.
+
+    Parameters
+    ----------
+    groups : sequence of array_like
+        Normal forces (N) of each snapshot; values <= 0 are left out.
+
+    Returns
+    -------
+    (x, labels) : ndarrays
+        The pooled normalised forces and the index of the group each came from.
+    """
+    xs, labels = [], []
+    for k, f in enumerate(groups):
+        f = np.asarray(f, dtype=float)
+        f = f[np.isfinite(f) & (f > 0)]
+        if f.size:
+            xs.append(f / f.mean())
+            labels.append(np.full(f.size, k))
+    if not xs:
+        return np.zeros(0), np.zeros(0, dtype=int)
+    return np.concatenate(xs), np.concatenate(labels)
+
+
+def log_histogram(x, bins=30, lo=None, hi=None):
+    """Probability density of ``x`` on logarithmically spaced bins.
+
+    Returns
+    -------
+    dict
+        ``edges``, ``centres`` (geometric), ``density`` (integrates to the fraction of ``x``
+        inside [lo, hi]).
+    """
+    x = np.asarray(x, dtype=float)
+    x = x[x > 0]
+    lo = lo if lo is not None else max(x.min(), 1e-4) if x.size else 1e-3
+    hi = hi if hi is not None else x.max() * 1.0001 if x.size else 10.0
+    edges = np.geomspace(lo, hi, bins + 1)
+    counts, _ = np.histogram(x, edges)
+    density = counts / (max(x.size, 1) * np.diff(edges))
+    return {"edges": edges, "centres": np.sqrt(edges[1:] * edges[:-1]), "density": density}
+
+
+#: fewest groups (snapshots) for a bootstrap over groups; with fewer the interval assumes
+#: independent contacts
+MIN_GROUPS_BOOTSTRAP = 5
+
+
+def tail_rate_interval(excess, labels=None, *, level=0.95, bootstrap=1000, seed=0):
+    """Exponential rate of ``excess`` (values of ``x - 1`` above 0) and its interval.
+
+    Maximum likelihood: ``rate = n / sum(excess)``. With independent values ``2 rate S``
+    follows chi2(2n), which gives an exact interval; contacts within a snapshot are
+    correlated (they share one force network), so with at least
+    :data:`MIN_GROUPS_BOOTSTRAP` groups the interval is a percentile bootstrap that resamples
+    whole groups.
+
+    Returns
+    -------
+    dict
+        ``rate``, ``ci`` (low, high), ``method`` ("snapshot bootstrap" or
+        "chi2 (independent contacts)"), ``n``, ``n_groups``.
+    """
+    e = np.asarray(excess, dtype=float)
+    n = e.size
+    if n < 2:
+        raise InputDataError(f"tail rate: {n} values above the mean, need at least 2")
+    s = float(e.sum())
+    rate = n / s
+    alpha = 1.0 - level
+    n_groups = 0 if labels is None else int(np.unique(labels).size)
+    if labels is not None and n_groups >= MIN_GROUPS_BOOTSTRAP and bootstrap > 0:
+        _, inv = np.unique(labels, return_inverse=True)
+        counts = np.bincount(inv, minlength=n_groups).astype(float)
+        sums = np.bincount(inv, weights=e, minlength=n_groups)
+        rng = np.random.default_rng(seed)
+        w = rng.multinomial(n_groups, np.full(n_groups, 1.0 / n_groups), size=bootstrap).astype(float)
+        den = w @ sums
+        rates = np.where(den > 0, (w @ counts) / np.where(den > 0, den, 1.0), np.nan)
+        lo, hi = np.nanquantile(rates, [alpha / 2, 1 - alpha / 2])
+        method = "snapshot bootstrap"
+    else:
+        lo = sps.chi2.ppf(alpha / 2, 2 * n) / (2 * s)
+        hi = sps.chi2.ppf(1 - alpha / 2, 2 * n) / (2 * s)
+        method = "chi2 (independent contacts)"
+    return {"rate": rate, "ci": [float(lo), float(hi)], "method": method, "n": int(n), "n_groups": n_groups}
+
+
+def fit_tail(x, labels=None, *, threshold=1.0, bootstrap=1000, seed=0):
+    """Tail of ``x = f/<f>`` above ``threshold``: exponential rate with interval, stretched beta.
+
+    ``p(x) ~ exp(-rate x)`` (rate by maximum likelihood of ``x - threshold``, interval by
+    :func:`tail_rate_interval`) and ``p(x) ~ exp(-(x/s0)**beta)`` (maximum likelihood,
+    normalised on ``x > threshold``, with the standard error of beta from the Hessian;
+    :func:`couette_dem.fbm.fits.fit_load_tail`, the fit used for the fiber loads too).
+    Reference: sheared 3D glass beads give rates ~1.4-1.9 (Mueth, Jaeger & Nagel 1998; Blair
+    et al. 2001).
+
+    Returns
+    -------
+    dict
+        ``n``, ``threshold``, ``rate``, ``rate_ci``, ``rate_ci_method``, ``beta``,
+        ``beta_stderr``, ``s0``, ``beta_at_bound``, ``ks_pvalue`` (of the exponential; not
+        corrected for correlations).
+    """
+    from .fbm.fits import fit_load_tail
+
+    x = np.asarray(x, dtype=float)
+    keep = x > threshold
+    interval = tail_rate_interval(x[keep] - threshold, None if labels is None else np.asarray(labels)[keep],
+                                  bootstrap=bootstrap, seed=seed)
+    fit = fit_load_tail(x, threshold)
+    return {
+        "n": fit["n"], "threshold": float(threshold), "rate": fit["rate"], "rate_ci": interval["ci"],
+        "rate_ci_method": interval["method"], "beta": fit["beta"], "beta_stderr": fit["beta_stderr"],
+        "s0": fit["s0"], "beta_at_bound": fit["beta_at_bound"], "ks_pvalue": fit["ks_pvalue"],
+    }
+
+
+def strong_network(f):
+    """Strong contacts (``f > <f>``): their fraction and their share of the total normal force.
+
+    Reference (Radjai et al. 1998): ~0.4 of the contacts carry ~0.7 of the force.
+
+    Parameters
+    ----------
+    f : array_like
+        Normal forces (N) of one snapshot (values <= 0 are left out).
+
+    Returns
+    -------
+    dict
+        ``fraction``, ``share``, ``mean_force`` (N), ``n``.
+    """
+    f = np.asarray(f, dtype=float)
+    f = f[f > 0]
+    if f.size == 0:
+        return {"fraction": math.nan, "share": math.nan, "mean_force": math.nan, "n": 0}
+    strong = f > f.mean()
+    return {"fraction": float(strong.mean()), "share": float(f[strong].sum() / f.sum()),
+            "mean_force": float(f.mean()), "n": int(f.size)}
+
+
+
+
+def effective_radius(inner_radius, outer_radius):
+    """``(2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2)`` (m): the torque arm of a uniform shear stress."""
+    return (2.0 / 3.0) * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
+
+
+def effective_friction(contact_torque, plate_mass, inner_radius, outer_radius, g=GRAVITY):
+    """``|mean contact torque| / (M g r_eff)`` of the plate (dimensionless)."""
+    t = np.asarray(contact_torque, dtype=float)
+    return float(abs(np.mean(t)) / (plate_mass * g * effective_radius(inner_radius, outer_radius)))
+
+
+
+# ------------------------------------------------------------------------- fiber bundles
+def rfbm_loads(n_fibers=100, n_bundles=2000, thresholds="exponential:scale=1", seed=2003):
+    """Fiber loads just before the final rupture of random-load-sharing bundles, over their
+    bundle's mean (:func:`couette_dem.fbm.run_bundles`, dimensionless)."""
+    from .fbm import run_bundles
+
+    result = run_bundles(n_fibers, n_bundles, thresholds, "random", seed, keep_loads=n_bundles)
+    loads = result.loads[np.isfinite(result.loads)]
+    return loads
+
+
+def compare_distributions(x, labels, loads, *, bootstrap=1000, seed=0):
+    """Contact forces ``x = f/<f>`` against RFBM loads and the paper's ``exp(-s/<s>)``.
+
+    Returns
+    -------
+    dict
+        ``ks_distance`` (two-sample Kolmogorov-Smirnov distance, contacts vs loads),
+        ``ks_distance_paper`` (contacts vs the unit exponential), ``loads_ks_distance_paper``,
+        ``tail_rate_contacts`` {rate, ci}, ``tail_rate_loads`` {rate, ci},
+        ``tail_rate_difference`` (contacts - loads) with ``tail_rate_difference_halfwidth``
+        (the two 95 % half-widths added in quadrature), ``n_loads``, ``loads_beta``.
+    """
+    from .fbm.fits import fit_load_tail
+
+    x = np.asarray(x, dtype=float)
+    loads = np.asarray(loads, dtype=float)
+    tail_c = tail_rate_interval(x[x > 1] - 1, labels[x > 1], bootstrap=bootstrap, seed=seed)
+    tail_l = tail_rate_interval(loads[loads > 1 + 1e-9] - 1)
+    half = math.hypot(0.5 * (tail_c["ci"][1] - tail_c["ci"][0]), 0.5 * (tail_l["ci"][1] - tail_l["ci"][0]))
+    fit_l = fit_load_tail(loads, 1.0)
+    return {
+        "ks_distance": float(sps.ks_2samp(x, loads).statistic),
+        "ks_distance_paper": float(sps.kstest(x, "expon").statistic),
+        "loads_ks_distance_paper": float(sps.kstest(loads, "expon").statistic),
+        "tail_rate_contacts": {"rate": tail_c["rate"], "ci": tail_c["ci"], "method": tail_c["method"]},
+        "tail_rate_loads": {"rate": tail_l["rate"], "ci": tail_l["ci"]},
+        "tail_rate_difference": tail_c["rate"] - tail_l["rate"],
+        "tail_rate_difference_halfwidth": half,
+        "n_loads": int(loads.size), "loads_beta": fit_l["beta"], "loads_beta_stderr": fit_l["beta_stderr"],
+    }
+
+
+# ------------------------------------------------------------------------------ a whole run
+#: default thickness of the shear band under the plate, in grain diameters
+BAND_DIAMETERS = 2.0
+
+
+@dataclass(frozen=True)
+class CellGeometry:
+    """What the analysis needs to know of the cell (SI units).
+
+    Attributes
+    ----------
+    inner_radius, outer_radius : float
+        Channel walls (m).
+    grain_diameter, plate_bead_diameter : float
+        m.
+    plate_mass : float
+        kg.
+    n_plate, n_floor, n_grains : int
+        Atom counts; ids are 1..n_plate for the plate beads, then the floor grains, then the
+        free grains.
+    grain_density : float
+        kg/m3 (for the bed's weight).
+    """
+
+    inner_radius: float
+    outer_radius: float
+    grain_diameter: float
+    plate_bead_diameter: float
+    plate_mass: float
+    n_plate: int
+    n_floor: int
+    n_grains: int
+    grain_density: float = 2500.0
+
+    @property
+    def radius_by_id(self):
+        return radii_by_id(self.n_plate, self.n_floor, self.n_grains, 0.5 * self.plate_bead_diameter,
+                           0.5 * self.grain_diameter)
+
+    @property
+    def weight(self):
+        """Weight of the free grains and the plate (N)."""
+        m_grain = self.grain_density * math.pi * self.grain_diameter**3 / 6
+        return (self.n_grains * m_grain + self.plate_mass) * GRAVITY
+
+
+def _force_block(groups, bootstrap, seed):
+    x, labels = normalised_forces(groups)
+    positive = np.concatenate([np.asarray(f)[np.asarray(f) > 0] for f in groups]) if groups else np.zeros(0)
+    n_all = int(sum(np.size(f) for f in groups))
+    out = {"mean": float(positive.mean()) if positive.size else math.nan, "n": n_all,
+           "n_tensile": int(n_all - positive.size)}
+    try:
+        tail = fit_tail(x, labels, bootstrap=bootstrap, seed=seed)
+    except InputDataError as err:
+        tail = None
+        out["tail_note"] = str(err)
+    out.update({"tail_rate": tail["rate"] if tail else None, "tail_rate_ci": tail["rate_ci"] if tail else None,
+                "tail_rate_ci_method": tail["rate_ci_method"] if tail else None,
+                "tail_beta": tail["beta"] if tail else None,
+                "tail_beta_stderr": tail["beta_stderr"] if tail else None,
+                "n_tail": tail["n"] if tail else 0})
+    return out, x, labels
+
+
+def _network_block(pair_sets, wall_sets, volumes, bootstrap, seed):
+    """Forces, strong network, fabric and stress of a list of (selected) snapshots."""
+    forces = [p.normal_force for p in pair_sets]
+    normal_force, x, labels = _force_block(forces, bootstrap, seed)
+    strong = [strong_network(f) for f in forces if np.any(np.asarray(f) > 0)]
+    frac = np.array([s["fraction"] for s in strong])
+    share = np.array([s["share"] for s in strong])
+    # fabric of pooled contacts, in the cylindrical frame of each contact
+    normals, points, is_strong = [], [], []
+    for p in pair_sets:
+        f = p.normal_force
+        keep = f > 0
+        normals.append(p.normal[keep])
+        points.append(p.midpoint[keep])
+        is_strong.append(f[keep] > f[keep].mean() if keep.any() else np.zeros(0, bool))
+    normals = np.concatenate(normals) if normals else np.zeros((0, 3))
+    points = np.concatenate(points) if points else np.zeros((0, 3))
+    is_strong = np.concatenate(is_strong) if is_strong else np.zeros(0, bool)
+    fab = {}
+    for name, sel in (("all", np.ones(len(normals), bool)), ("strong", is_strong), ("weak", ~is_strong)):
+        fab[name] = fabric(normals[sel], points[sel]) if sel.any() else None
+    # stress: mean over snapshots of the Love-Weber tensor of each
+    tensors = []
+    for p, w, v in zip(pair_sets, wall_sets, volumes):
+        branches, fs, pts = [p.branch], [p.force], [p.midpoint]
+        if w is not None and len(w):
+            branches.append(w.centre - w.point)
+            fs.append(w.force)
+            pts.append(0.5 * (w.centre + w.point))
+        tensors.append(np.array(contact_stress(np.concatenate(branches), np.concatenate(fs),
+                                               np.concatenate(pts), v)["tensor"]))
+    s = np.mean(tensors, axis=0) if tensors else np.full((3, 3), np.nan)
+    stress = {
+        "tensor": s.tolist(), "units": "Pa; components r, theta, z; compression positive",
+        "shear_to_normal": float(s[2, 1] / s[2, 2]),
+        "symmetric_shear_to_normal": float(0.5 * (s[2, 1] + s[1, 2]) / s[2, 2]),
+        "shear_to_normal_snapshots": [float(t[2, 1] / t[2, 2]) for t in tensors],
+        "pressure": float(np.trace(s) / 3), "volume_mean": float(np.mean(volumes)) if volumes else math.nan,
+    }
+    return {
+        "n_contacts_mean": float(np.mean([len(p) for p in pair_sets])) if pair_sets else 0.0,
+        "normal_force": normal_force,
+        "strong_fraction": float(frac.mean()) if frac.size else math.nan,
+        "strong_fraction_std": float(frac.std(ddof=1)) if frac.size > 1 else math.nan,
+        "strong_share": float(share.mean()) if share.size else math.nan,
+        "strong_share_std": float(share.std(ddof=1)) if share.size > 1 else math.nan,
+        "fabric": {"anisotropy": fab["all"]["anisotropy"] if fab["all"] else None,
+                   "direction": fab["all"]["direction"] if fab["all"] else None,
+                   "angle_from_vertical_deg": fab["all"]["angle_from_vertical_deg"] if fab["all"] else None,
+                   "tensor": fab["all"]["tensor"] if fab["all"] else None,
+                   "components": "r theta z", "strong": fab["strong"], "weak": fab["weak"]},
+        "stress": stress,
+    }, x, labels
+
+
+def analyze(pairs, geometry, *, walls=None, trace=None, band=None, rfbm=None, bootstrap=1000, seed=0):
+    """Contact-force statistics of a run's snapshots, for the whole bed and the band under the plate.
+
+    Parameters
+    ----------
+    pairs : list of PairContacts
+        One per snapshot.
+    geometry : CellGeometry
+    walls : list of WallContacts, optional
+        The wall contacts of the same steps (mesh walls); in the stress and the weight balance.
+    trace : dict, optional
+        ``step`` (int array), ``contact_torque`` (N m) and ``plate_height`` (m) of the run's
+        trace; needed for the torque check, the band and the control volumes (without it the
+        bed's top is the highest contact).
+    band : float, optional
+        Thickness of the band under the plate's bead centres (m); default
+        :data:`BAND_DIAMETERS` grain diameters.
+    rfbm : dict, optional
+        ``loads`` (RFBM loads over their mean) and a description (``n_fibers``,
+        ``n_bundles``, ``thresholds``, ``seed``); compared with the bed's forces.
+    bootstrap, seed : int
+        Resamples (over snapshots) for the tail-rate intervals.
+
+    Returns
+    -------
+    dict
+        ``n_snapshots``, ``steps``, ``n_contacts_mean``, ``normal_force`` {mean (N),
+        tail_rate, tail_rate_ci, tail_beta, ...}, ``strong_fraction``, ``strong_share``,
+        ``fabric`` {anisotropy, direction, strong, weak}, ``stress`` {tensor (Pa),
+        shear_to_normal, ...}, ``mu_eff``, ``torque_check`` {relative_error, ...}, ``band``
+        {the same for the contacts whose midpoint lies in the band}, ``weight_balance`` (with
+        walls), ``rfbm`` (with ``rfbm``), ``units``.
+    """
+    if not pairs:
+        raise InputDataError("contact analysis: no snapshots")
+    g = geometry
+    steps = [p.step for p in pairs]
+    walls = list(walls) if walls is not None else [None] * len(pairs)
+    if len(walls) != len(pairs) or any(w is not None and w.step != p.step for w, p in zip(walls, pairs)):
+        raise InputDataError("contact analysis: the wall-contact snapshots are not those of the pair "
+                             f"contacts (steps {[w.step if w else None for w in walls][:5]}... against "
+                             f"{steps[:5]}...)")
+    band = BAND_DIAMETERS * g.grain_diameter if band is None else float(band)
+    heights, torques = _trace_at(trace, steps)
+    tops = [heights.get(p.step, float(np.max(p.midpoint[:, 2])) if len(p) else 0.0) for p in pairs]
+    # whole bed: floor (z = 0) to the plate's bead centres
+    volumes = [annulus_volume(g.inner_radius, g.outer_radius, 0.0, top) for top in tops]
+    bed, x_bed, lab_bed = _network_block(pairs, walls, volumes, bootstrap, seed)
+    band_pairs, band_walls = _in_band(pairs, walls, tops, band)
+    band_volume = annulus_volume(g.inner_radius, g.outer_radius, 0.0, band)
+    band_out, x_band, lab_band = _network_block(band_pairs, band_walls, [band_volume] * len(pairs),
+                                                bootstrap, seed)
+    band_out["thickness"] = band
+    band_out["z_range"] = [[top - band, top] for top in tops]
+    out = {"n_snapshots": len(pairs), "steps": steps, **bed, "band": band_out,
+           "torque_check": torque_check(pairs, g.n_plate, g.radius_by_id, torques)}
+    if trace is not None:
+        out["mu_eff"] = effective_friction(trace["contact_torque"], g.plate_mass, g.inner_radius, g.outer_radius)
+        at = [torques[s] for s in steps if s in torques]
+        out["mu_eff_snapshots"] = (effective_friction(at, g.plate_mass, g.inner_radius, g.outer_radius)
+                                   if at else None)
+    if walls[0] is not None:
+        floor = (g.n_plate + 1, g.n_plate + g.n_floor) if g.n_floor else None
+        support = [vertical_support(w, p, floor) for w, p in zip(walls, pairs)]
+        out["weight_balance"] = {
+            "weight": g.weight, "support": support,
+            "relative_error": [float(s / g.weight - 1) for s in support],
+            "relative_error_mean": float(np.mean(support) / g.weight - 1),
+            "note": "support - weight = the bed's and plate's total m a_z at that instant (0 only at rest)",
+        }
+    if rfbm is not None:
+        cmp = compare_distributions(x_bed, lab_bed, rfbm["loads"], bootstrap=bootstrap, seed=seed)
+        cmp["band_ks_distance"] = float(sps.ks_2samp(x_band, rfbm["loads"]).statistic) if x_band.size else None
+        out["rfbm"] = {**{k: v for k, v in rfbm.items() if k != "loads"}, **cmp}
+    out["units"] = {"normal_force.mean": "N", "stress.tensor": "Pa", "band.thickness": "m",
+                    "torque": "N m", "weight_balance.weight": "N", "normalised forces": "f/<f> (1)"}
+    out["_series"] = {"x_bed": x_bed, "labels_bed": lab_bed, "x_band": x_band, "labels_band": lab_band}
+    return out
+
+
+def _trace_at(trace, steps):
+    """Plate height (m) and contact torque (N m) of the trace at the given steps."""
+    heights, torques = {}, {}
+    if trace is None:
+        return heights, torques
+    index = {int(s): k for k, s in enumerate(np.asarray(trace["step"], dtype=np.int64))}
+    for s in steps:
+        if s in index:
+            heights[s] = float(trace["plate_height"][index[s]])
+            torques[s] = float(trace["contact_torque"][index[s]])
+    return heights, torques
+
+
+def _in_band(pairs, walls, tops, band):
+    """The contacts whose midpoint lies in [top - band, top] of their snapshot."""
+    band_pairs, band_walls = [], []
+    for p, w, top in zip(pairs, walls, tops):
+        z = p.midpoint[:, 2]
+        band_pairs.append(p.select((z >= top - band) & (z <= top)))
+        if w is not None:
+            zw = 0.5 * (w.centre[:, 2] + w.point[:, 2])
+            band_walls.append(w.select((zw >= top - band) & (zw <= top)))
+        else:
+            band_walls.append(None)
+    return band_pairs, band_walls
+
+
+def torque_check(pairs, n_plate, radius, torques):
+    """The plate's torque summed from the contacts of each snapshot against the trace's.
+
+    Parameters
+    ----------
+    pairs : list of PairContacts
+    n_plate : int
+    radius : ndarray
+        Radius by atom id (m).
+    torques : dict of int -> float
+        The trace's ``contact_torque`` (N m) at the snapshots' steps.
+
+    Returns
+    -------
+    dict
+        ``relative_error`` (the largest in magnitude, signed), ``relative_errors``,
+        ``absolute_errors`` (N m), ``error_over_term_sum`` (largest ``|difference|`` over the sum of
+        the terms' magnitudes), ``contact_point_form_difference`` (``c x F`` against
+        ``x x F + tau``, relative), ``centres_only_relative_error`` (leaving out the contact
+        torques), ``n_plate_contacts_mean``, ``note``.
+    """
+    checks = [plate_torque(p, n_plate, radius) for p in pairs]
+    ref = [torques.get(p.step) for p in pairs]
+    diffs = [c["centre_torque"] - r if r is not None else None for c, r in zip(checks, ref)]
+    rel = [d / abs(r) if d is not None and r else None for d, r in zip(diffs, ref)]
+    known = [r for r in rel if r is not None]
+    scaled = [abs(d) / c["absolute_sum"] for d, c in zip(diffs, checks) if d is not None and c["absolute_sum"]]
+
+    def worst(key):
+        return float(max(abs(c[key] - c["centre_torque"]) / max(abs(c["centre_torque"]), 1e-300) for c in checks))
+
+    return {
+        "relative_error": float(max(known, key=abs)) if known else None,
+        "relative_errors": rel, "absolute_errors": diffs,
+        "error_over_term_sum": float(max(scaled)) if scaled else None,
+        "contact_torque_trace": ref, "contact_torque_contacts": [c["centre_torque"] for c in checks],
+        "contact_point_form_difference": worst("contact_point"),
+        "centres_only_relative_error": worst("centres_only"),
+        "n_plate_contacts_mean": float(np.mean([c["n_contacts"] for c in checks])),
+        "note": "the dump re-evaluates each contact with the step's final velocities, the trace sums the "
+                "forces integrated in the step (velocities half a step older): the damping differs",
+    }
