@@ -14,7 +14,7 @@ import sys
 from ..errors import CouetteError
 
 #: modules under couette_dem.cli that register sub-commands, in help order
-COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds")
+COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "contacts_cmds")
 
 
 class _Parser(argparse.ArgumentParser):
