@@ -12,7 +12,7 @@ Two families of arrangements:
   the rough floor a jittered hexagonal layer (:func:`rough_floor`). Adjacent rings hold
   different numbers of beads, so they drift in and out of registry: the roughness under the
   plate repeats n_{k+1} - n_k ~ 5-6 times a turn. The lattice pour settles into layers.
-- random (the default): beads glued at random (:func:`random_plate_layer`), a random loose pour
+- random (the faithful arrangement, meant as the scenes' default): beads glued at random (:func:`random_plate_layer`), a random loose pour
   of mono- or polydisperse grains (:func:`random_pour_positions`, :func:`grain_diameters`),
   a random rough floor (:func:`random_rough_floor`). The glued layers are made by random
   sequential addition (RSA) of non-overlapping discs, then hole filling, so that no grain passes
@@ -645,7 +645,21 @@ def layer_coverage(layer, inner_radius, outer_radius, clearance):
     """Area fraction of the band of bead centres covered by bead discs, n pi a^2 / band area.
 
     The band is r_lo = Ri + clearance + a <= r <= Ro - clearance - a = r_hi; overlaps of hole
-    filling beads are counted twice (it is a number density times a disc's area).
+    filling beads are counted twice (it is a number density times a disc's area), and the discs
+    of beads on the band's edges reach a radius beyond it, so narrow bands read high.
+
+    Parameters
+    ----------
+    layer : PlateLayer
+    inner_radius, outer_radius : float
+        Channel wall radii (m).
+    clearance : float
+        Gap between the bead surfaces and each wall (m).
+
+    Returns
+    -------
+    float
+        Coverage (dimensionless); RSA saturates at :data:`RSA_DISC_SATURATION`.
     """
     a = layer.bead_diameter / 2
     r_lo = inner_radius + clearance + a
@@ -687,8 +701,8 @@ def _extreme_second_moment(layer, sign):
 
     scale = float(np.sqrt(layer.radius2.max()))
     a_eq = np.vstack([np.ones(layer.n), layer.xy[:, 0] / scale, layer.xy[:, 1] / scale])
-    res = linprog(sign * (s - edge) / max(float(np.ptp(s)), 1e-300), A_eq=a_eq, b_eq=[1.0, 0.0, 0.0], bounds=(0, None),
-                  method="highs")
+    cost = sign * (s - edge) / max(float(np.ptp(s)), 1e-300)
+    res = linprog(cost, A_eq=a_eq, b_eq=[1.0, 0.0, 0.0], bounds=(0, None), method="highs")
     if res.status != 0:
         return float("nan")  # the beads cannot centre any mass on the axis
     basis = np.flatnonzero(res.x > 1e-9)
@@ -1027,7 +1041,7 @@ def grain_diameters(n, diameter, polydispersity, seed):
 
 def mean_grain_volume(diameter, polydispersity=0.0):
     """Mean volume (m3) of grains with diameters uniform in [d (1 - p), d (1 + p)]:
-    pi d^3 (1 + p^2) / 6."""
+    pi d^3 (1 + p^2) / 6 (d in m, p dimensionless)."""
     return math.pi * diameter**3 * (1.0 + polydispersity**2) / 6.0
 
 
@@ -1038,6 +1052,25 @@ def polydisperse_grain_count(inner_radius, outer_radius, fill_height, diameter, 
 
     packing x annulus volume / :func:`mean_grain_volume`; for p = 0 the same as
     :func:`bed_grain_count`.
+
+    Parameters
+    ----------
+    inner_radius, outer_radius : float
+        Channel wall radii (m).
+    fill_height : float
+        Height the bed fills to (m); 0 or less: no grains.
+    diameter : float
+        Mean grain diameter d (m).
+    packing : float
+        Volume fraction of the settled bed.
+    polydispersity : float
+        Relative half-width p of the diameter range (:func:`grain_diameters`).
+    floor_height : float
+        Height the bed starts from (m).
+
+    Returns
+    -------
+    int
     """
     if fill_height <= 0:
         return 0
@@ -1056,7 +1089,25 @@ def _diameter_array(n_grains, diameters_or_diameter):
 
 def random_pour_height(inner_radius, outer_radius, diameters, packing=POUR_PACKING, floor_height=0.0):
     """Top (m) of the column that holds grains of these ``diameters`` at volume fraction
-    ``packing`` over the annulus, from ``floor_height``: the box of :func:`random_pour_positions`.
+    ``packing`` over the annulus, from ``floor_height``: the box of :func:`random_pour_positions`
+    (the random pour's counterpart of :func:`pour_height`).
+
+    Parameters
+    ----------
+    inner_radius, outer_radius : float
+        Channel wall radii (m).
+    diameters : array_like
+        Grain diameters (m).
+    packing : float
+        Volume fraction of the column.
+    floor_height : float
+        Bottom of the column (m).
+
+    Returns
+    -------
+    float
+        floor_height + sum(pi d^3 / 6) / (packing pi (Ro^2 - Ri^2)), at least one largest grain
+        (and its gaps) high.
     """
     d = np.asarray(diameters, dtype=float)
     if d.size == 0:
@@ -1236,8 +1287,9 @@ def angular_density_spectrum(xy, n_bins, weights=None):
     w = np.ones(len(xy)) if weights is None else np.asarray(weights, dtype=float)
     theta = np.mod(np.arctan2(xy[:, 1], xy[:, 0]), 2 * math.pi)
     h, _ = np.histogram(theta, bins=n_bins, range=(0.0, 2 * math.pi), weights=w)
-    f = np.fft.rfft(h - h.mean())
-    return np.abs(f) ** 2 / np.sum(w**2)
+    power = np.abs(np.fft.rfft(h - h.mean())) ** 2 / np.sum(w**2)
+    power[0] = 0.0
+    return power
 
 
 def angular_roughness_spectrum(xy, inner_radius, outer_radius, bead_diameter, grain_diameter=None,
@@ -1251,7 +1303,8 @@ def angular_roughness_spectrum(xy, inner_radius, outer_radius, bead_diameter, gr
     ``inner_radius`` and ``outer_radius``, averaged into ``n_bins`` angular bins per circle; the
     power of each circle's profile is summed over the circles and divided by its median over
     k >= 1. Rings of different bead counts n_k drifting in and out of registry make the surface
-    repeat n_{k+1} - n_k times a turn: a peak at that k, which a random layer does not have.
+    repeat n_{k+1} - n_k times a turn: a peak at that k, which a random layer does not have (ring
+    layers also show their combs n_k aliased by the binning, at |n_k - m n_bins|).
 
     Parameters
     ----------
@@ -1277,7 +1330,8 @@ def angular_roughness_spectrum(xy, inner_radius, outer_radius, bead_diameter, gr
     R = a if grain_diameter is None else grain_diameter / 2
     step = 0.25 * bead_diameter if spacing is None else spacing
     tree = cKDTree(xy)
-    radii = np.linspace(inner_radius, outer_radius, max(2, int(round((outer_radius - inner_radius) / step)) + 1))
+    n_circles = max(2, int(round((outer_radius - inner_radius) / step)) + 1)
+    radii = np.linspace(inner_radius, outer_radius, n_circles)
     power = np.zeros(n_bins // 2 + 1)
     for radius in radii:
         per_bin = max(1, int(math.ceil(2 * math.pi * radius / step / n_bins)))

@@ -194,7 +194,8 @@ def test_random_layer_refuses_coverage(coverage):
 
 
 def test_random_layer_refuses_wide_clearance():
-    with pytest.raises(ValueError, match=r"plate.radial_clearance = 0.0019 is invalid: .* 0 <= clearance < 0.00"):
+    refusal = r"plate.radial_clearance = 0.0019 is invalid: .* 0 <= clearance < 0.00"
+    with pytest.raises(ValueError, match=refusal):
         geometry.random_plate_layer(*SCALED, 0.0019, D, seed=1)
     with pytest.raises(ValueError, match="does not fit"):
         geometry.random_plate_layer(0.03, 0.033, 0.001, D, seed=1)
