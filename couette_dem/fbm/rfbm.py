@@ -170,6 +170,60 @@ def total_load(x, slack, ids, n, offset):
     return total
 
 
+@njit(cache=True, inline="always")
+def _weakest(slack, n):
+    """Smallest of ``slack[:n]``, its first position, and how many fibers share it.
+
+    A four-way minimum (the minimum of doubles is exact in any order), then two passes the
+    compiler vectorises: the fiber and the ties of one pass with a running minimum (as in
+    :func:`load_step`), in half the time.
+    """
+    m0 = slack[0]
+    m1 = m0
+    m2 = m0
+    m3 = m0
+    r = 0
+    while r + 4 <= n:
+        v = slack[r]
+        m0 = v if v < m0 else m0
+        v = slack[r + 1]
+        m1 = v if v < m1 else m1
+        v = slack[r + 2]
+        m2 = v if v < m2 else m2
+        v = slack[r + 3]
+        m3 = v if v < m3 else m3
+        r += 4
+    while r < n:
+        v = slack[r]
+        m0 = v if v < m0 else m0
+        r += 1
+    m0 = m1 if m1 < m0 else m0
+    m2 = m3 if m3 < m2 else m2
+    m = m2 if m2 < m0 else m0
+    ties = 0
+    for r in range(n):
+        ties += slack[r] == m
+    arg = 0
+    while arg < n - 1 and slack[arg] != m:
+        arg += 1
+    return m, arg, ties
+
+
+@njit(cache=True)
+def _reset(x, slack, ids, pos, inq):
+    """Intact, unloaded bundle; returns the sum of the thresholds and of their magnitudes."""
+    total = 0.0
+    scale = 0.0
+    for r in range(x.shape[0]):
+        slack[r] = x[r]
+        ids[r] = r
+        pos[r] = r
+        inq[r] = False
+        total += x[r]
+        scale += abs(x[r])
+    return total, scale
+
+
 @njit(cache=True)
 def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
     """Load one bundle with random sharing to complete failure (compiled kernel).
@@ -178,9 +232,8 @@ def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
     would cost more than the step (array reference counts). Two shortcuts that change no
     result:
 
-    * the weakest fiber is found with a four-way minimum, then located and its ties counted
-      in two passes that the compiler vectorises (the minimum of doubles is exact, so the
-      fiber, the ties and the queue are those of the single pass of :func:`load_step`);
+    * the weakest fiber is found by :func:`_weakest` (the fiber and ties of
+      :func:`load_step`'s single pass, in half the time);
     * the final cascade stops as soon as it cannot end: a stable bundle carries ``F`` on its
       intact fibers with every load below its threshold, so once ``F`` exceeds the sum of the
       thresholds of the intact fibers not yet queued to break (by more than 1e-9 of
@@ -213,49 +266,13 @@ def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
         Largest ``|sum of loads - F| / F`` after any cascade (0 unless ``check``).
     """
     n = x.shape[0]
-    rest = 0.0  # sum of the thresholds of the intact fibers not queued
-    scale = 0.0
-    for r in range(n):
-        slack[r] = x[r]
-        ids[r] = r
-        pos[r] = r
-        inq[r] = False
-        rest += x[r]
-        scale += abs(x[r])
+    rest, scale = _reset(x, slack, ids, pos, inq)  # rest: thresholds of the intact, unqueued fibers
     offset = 0.0
     force = 0.0
     counter = np.uint64(0)
     error = 0.0
     while True:
-        # drive: the smallest slack, where it is, and whether it is the only one
-        m0 = slack[0]
-        m1 = m0
-        m2 = m0
-        m3 = m0
-        r = 0
-        while r + 4 <= n:
-            v = slack[r]
-            m0 = v if v < m0 else m0
-            v = slack[r + 1]
-            m1 = v if v < m1 else m1
-            v = slack[r + 2]
-            m2 = v if v < m2 else m2
-            v = slack[r + 3]
-            m3 = v if v < m3 else m3
-            r += 4
-        while r < n:
-            v = slack[r]
-            m0 = v if v < m0 else m0
-            r += 1
-        m0 = m1 if m1 < m0 else m0
-        m2 = m3 if m3 < m2 else m2
-        m = m2 if m2 < m0 else m0
-        ties = 0
-        for r in range(n):
-            ties += slack[r] == m
-        arg = 0
-        while arg < n - 1 and slack[arg] != m:
-            arg += 1
+        m, arg, ties = _weakest(slack, n)  # drive to the next failure
         single = m > offset and ties == 1
         if m > offset:
             force += (m - offset) * n
