@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Install everything on a fresh Debian machine and run the demo scene end to end:
-# deck -> LIGGGHTS -> trace.h5 + trace.png -> torque statistics + torque_distribution.png
+# deck -> LIGGGHTS (prepared bed, then the measuring run) -> trace.h5 + trace.png -> torque
+# statistics + torque_distribution.png -> shear profile of the bed + profile.png
 #
 #   bash scripts/demo.sh [RUN_DIR]        (default RUN_DIR: demo_run)
 set -euo pipefail
@@ -17,4 +18,5 @@ start=$(date +%s)
 python3 -m couette_dem check scripts/demo.toml
 python3 -m couette_dem run scripts/demo.toml --out "$out" --force
 python3 -m couette_dem analyze "$out" --plot "$out/torque_distribution.png"
-echo "demo finished in $(( $(date +%s) - start )) s: $out/trace.h5, $out/trace.png, $out/torque_distribution.png"
+python3 -m couette_dem profile "$out" --plot "$out/profile.png"
+echo "demo finished in $(( $(date +%s) - start )) s: $out/trace.h5, $out/trace.png, $out/torque_distribution.png, $out/profile.png"

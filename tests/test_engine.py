@@ -43,9 +43,11 @@ def _check_oscillator(tr, inertia, kappa, omega0):
     assert abs(fig["period_relative_error"]) < 0.01
     assert abs(fig["amplitude_drift"]) < 0.01  # the first and the tenth half period
     assert abs(fig["amplitude_vs_analytic"]) < 0.01
-    # the stored inertia is the one asked for, and the plate did not move vertically
+    # the stored inertia is the one asked for, and the plate did not move vertically: its height
+    # (a mass-weighted mean over beads of unequal masses, summed in the order the engine holds
+    # them) is constant to round-off
     assert tr.attrs["moment_of_inertia"] == pytest.approx(inertia)
-    assert np.ptp(tr["plate_height"]) == 0.0
+    assert np.ptp(tr["plate_height"]) <= 1e-12 * np.max(tr["plate_height"])
 
 
 @pytest.mark.parametrize("mass,inertia,kappa", [(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)])

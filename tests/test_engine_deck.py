@@ -17,6 +17,7 @@ import pytest
 from couette_dem import deck, readers, storage
 from couette_dem.errors import EngineError
 from couette_dem.plan import make_plan
+from couette_dem.prepare import ensure_bed
 from couette_dem.runner import EngineProfile, launch
 from couette_dem.simulation import PROVENANCE, run_scene
 
@@ -26,10 +27,12 @@ pytestmark = pytest.mark.engine
 
 
 def _run_deck(folder, plan, edit):
-    """Write the plan's inputs into ``folder`` with ``edit(deck_text)`` applied, run, read the trace."""
+    """Write the plan's inputs into ``folder`` with ``edit(deck_text)`` applied, run, read the trace.
+    A scene with grains is measured from its prepared bed (made first, in the session's store)."""
     folder.mkdir(parents=True)
     (folder / deck.RESTART_DIR).mkdir()
-    inputs = deck.render_inputs(plan)
+    bed = ensure_bed(plan, progress=False) if plan.has_grains else None
+    inputs = deck.render_inputs(plan, bed)
     inputs.files[deck.DECK_FILE] = edit(inputs.files[deck.DECK_FILE])
     inputs.write(folder)
     launch(EngineProfile(), deck.DECK_FILE, folder, progress=False, timeout=300)
@@ -41,6 +44,7 @@ def _measure_line(plan):
     return f"run             {plan.steps['measure']}\n"
 
 
+@pytest.mark.filterwarnings("ignore:the bed was still moving")  # a short settle: the test is the loss
 def test_a_grain_leaving_the_box_mid_run_stops_the_run(tmp_path):
     scene, _ = scenes.scene(scenes.TINY_BED, run__settle_time=0.05, run__lay_time=0.01, run__spinup_time=0.0,
                             run__measure_time=0.02)
