@@ -52,8 +52,8 @@ from . import stationarity, stats
 from .derived import GRAVITY
 from .errors import ConfigError, InputDataError
 from .friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law  # noqa: F401 (re-exported)
-from .smoothing import (MAX_WINDOW, MIN_WINDOW, POLYORDER, default_window,  # noqa: F401 (re-exported)
-                        estimate_angle_noise, noise_gains, savgol_derivatives)
+from .smoothing import (MAX_WINDOW, MIN_WINDOW, POLYORDER, check_series,  # noqa: F401 (re-exported)
+                        default_window, estimate_angle_noise, noise_gains, savgol_derivatives)
 from .stats import autocorrelation_time  # noqa: F401 (re-exported)
 
 
@@ -66,45 +66,6 @@ def _check_positive(name: str, value, allow_zero: bool = False) -> float:
     if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
         raise ConfigError(name, value, "must be >= 0" if allow_zero else "must be > 0")
     return value
-
-
-def check_series(time, **columns) -> tuple[dict, float]:
-    """Validate equal-length finite 1-D arrays with strictly increasing, uniform ``time``.
-
-    Returns the arrays as float64 and the sampling interval (s). Uniform means every interval
-    within 5 % of the mean one (Savitzky-Golay assumes a uniform grid).
-    """
-    time = np.asarray(time, dtype=np.float64)
-    out = {}
-    for name, arr in {"time": time, **columns}.items():
-        arr = np.asarray(arr, dtype=np.float64)
-        if arr.ndim != 1 or arr.size != time.size:
-            raise InputDataError(f"column {name!r} has shape {arr.shape}, expected ({time.size},)")
-        bad = np.flatnonzero(~np.isfinite(arr))
-        if bad.size:
-            raise InputDataError(
-                f"column {name!r}: {bad.size} NaN or infinite values (first at sample {bad[0]})"
-            )
-        out[name] = arr
-    if time.size < 3 * MIN_WINDOW:
-        raise InputDataError(f"too few samples: {time.size}, at least {3 * MIN_WINDOW} needed")
-    steps = np.diff(time)
-    back = np.flatnonzero(steps <= 0)
-    if back.size:
-        i = back[0] + 1
-        raise InputDataError(
-            f"column 'time' is not strictly increasing at sample {i} "
-            f"({float(time[i - 1])} s then {float(time[i])} s)"
-        )
-    dt = float(np.mean(steps))
-    off = np.flatnonzero(np.abs(steps - dt) > 0.05 * dt)
-    if off.size:
-        i = off[0] + 1
-        raise InputDataError(
-            f"column 'time' is not uniformly sampled: interval {float(steps[off[0]]):.6g} s at "
-            f"sample {i}, mean {dt:.6g} s (resample to a uniform grid first)"
-        )
-    return out, dt
 
 
 def reaction_torque(acceleration, deflection, inertia: float, spring_constant: float) -> np.ndarray:

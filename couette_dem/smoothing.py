@@ -14,6 +14,8 @@ import math
 import numpy as np
 from scipy import signal
 
+from .errors import InputDataError
+
 POLYORDER = 3
 MIN_WINDOW = 7
 MAX_WINDOW = 1001
@@ -82,3 +84,42 @@ def estimate_angle_noise(theta: np.ndarray, theta_smooth: np.ndarray, window: in
     res = theta - theta_smooth
     mad = np.median(np.abs(res - np.median(res)))
     return float(1.4826 * mad / math.sqrt(1.0 - c0))
+
+
+def check_series(time, **columns) -> tuple[dict, float]:
+    """Validate equal-length finite 1-D arrays with strictly increasing, uniform ``time``.
+
+    Returns the arrays as float64 and the sampling interval (s). Uniform means every interval
+    within 5 % of the mean one (Savitzky-Golay assumes a uniform grid).
+    """
+    time = np.asarray(time, dtype=np.float64)
+    out = {}
+    for name, arr in {"time": time, **columns}.items():
+        arr = np.asarray(arr, dtype=np.float64)
+        if arr.ndim != 1 or arr.size != time.size:
+            raise InputDataError(f"column {name!r} has shape {arr.shape}, expected ({time.size},)")
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise InputDataError(
+                f"column {name!r}: {bad.size} NaN or infinite values (first at sample {bad[0]})"
+            )
+        out[name] = arr
+    if time.size < 3 * MIN_WINDOW:
+        raise InputDataError(f"too few samples: {time.size}, at least {3 * MIN_WINDOW} needed")
+    steps = np.diff(time)
+    back = np.flatnonzero(steps <= 0)
+    if back.size:
+        i = back[0] + 1
+        raise InputDataError(
+            f"column 'time' is not strictly increasing at sample {i} "
+            f"({float(time[i - 1])} s then {float(time[i])} s)"
+        )
+    dt = float(np.mean(steps))
+    off = np.flatnonzero(np.abs(steps - dt) > 0.05 * dt)
+    if off.size:
+        i = off[0] + 1
+        raise InputDataError(
+            f"column 'time' is not uniformly sampled: interval {float(steps[off[0]]):.6g} s at "
+            f"sample {i}, mean {dt:.6g} s (resample to a uniform grid first)"
+        )
+    return out, dt
