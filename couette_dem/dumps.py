@@ -105,7 +105,8 @@ class Snapshot:
 
 
 class _Stream:
-    """Bytes of a plain or gzip file, buffered; tracks the line number of the read position."""
+    """Bytes of a plain or gzip file in a reused numpy buffer (``arr[pos:stop]`` not read yet);
+    tracks the line number of the read position."""
 
     def __init__(self, path):
         self.path = Path(path)
@@ -115,33 +116,64 @@ class _Stream:
         magic = self._file.read(2)
         self._file.seek(0)
         self._inflate = zlib.decompressobj(wbits=31) if magic == b"\x1f\x8b" else None
-        self.buf = b""
-        self.pos = 0
-        self.line = 1  # line number of buf[pos]
+        self.arr = np.empty(0, dtype=np.uint8)
+        self.pos = self.stop = 0
+        self.line = 1  # line number of arr[pos]
         self.eof = False
         self.cut = False  # a gzip stream that ends before its end-of-stream marker
+        self.line_bytes = 100.0  # bytes per data line of the last block (a guess at first)
 
     def close(self):
         self._file.close()
 
-    def more(self):
-        """Append the next chunk to the buffer; False at the end of the file."""
+    def offset(self):
+        """File offset of ``arr[pos]`` (plain files)."""
+        return self._file.tell() - (self.stop - self.pos)
+
+    def more(self, at_least=0):
+        """Move the unread bytes to the front and read at least ``at_least`` more (one chunk at
+        least), file permitting; False at the end of the file."""
         if self.eof:
             return False
-        chunk = self._read()
-        if not chunk:
+        rest = self.stop - self.pos
+        want = max(CHUNK_BYTES, at_least)
+        if self.arr.size < rest + want:
+            grown = np.empty(rest + want, dtype=np.uint8)
+            grown[:rest] = self.arr[self.pos:self.stop]
+            self.arr = grown
+        elif rest:
+            self.arr[:rest] = self.arr[self.pos:self.stop].copy()
+        self.pos, self.stop = 0, rest
+        got = self._fill(self.stop + want)
+        if not got:
             self.eof = True
-            return False
-        self.buf = self.buf[self.pos:] + chunk
-        self.pos = 0
-        return True
+        return got > 0
 
-    def _read(self):
-        if self._inflate is None:
-            return self._file.read(CHUNK_BYTES)
+    def _fill(self, upto):
+        """Read into ``arr[stop:upto]``; the number of bytes read (0 at the end)."""
+        view = memoryview(self.arr)
+        start = self.stop
+        while self.stop < upto:
+            if self._inflate is None:
+                n = self._file.readinto(view[self.stop:upto])
+            else:
+                chunk = self._inflate_some(upto - self.stop)
+                n = len(chunk)
+                if n > upto - self.stop:  # keep all of it: grow
+                    del view
+                    self.arr = np.concatenate([self.arr[:self.stop], np.zeros(n, np.uint8)])
+                    view = memoryview(self.arr)
+                    upto = self.stop + n
+                self.arr[self.stop:self.stop + n] = np.frombuffer(chunk, dtype=np.uint8)
+            if not n:
+                break
+            self.stop += n
+        return self.stop - start
+
+    def _inflate_some(self, size):
         out = b""
         while not out:
-            raw = self._file.read(CHUNK_BYTES // 4)
+            raw = self._file.read(max(1, size // 4))
             if not raw:
                 if not self._inflate.eof:
                     self.cut = True
@@ -160,10 +192,10 @@ class _Stream:
     def readline(self):
         """The next line without its newline; None at the end of the file (or of a cut line)."""
         while True:
-            k = self.buf.find(b"\n", self.pos)
+            k, _ = numparse.find_newlines(self.arr, self.pos, self.stop, 1)
             if k >= 0:
-                line = self.buf[self.pos:k]
-                self.pos = k + 1
+                line = self.arr[self.pos:k - 1].tobytes()
+                self.pos = k
                 self.line += 1
                 return line
             if not self.more():
@@ -172,30 +204,30 @@ class _Stream:
     def at_end(self):
         """True if only blank space is left."""
         while True:
-            rest = self.buf[self.pos:]
-            if rest.strip():
+            rest = self.arr[self.pos:self.stop]
+            if np.any((rest != 32) & (rest != 10) & (rest != 9) & (rest != 13)):
                 return False
-            self.pos = len(self.buf)
+            self.pos = self.stop
             if not self.more():
                 return True
 
+    def newlines_left(self):
+        """Newlines in the unread bytes."""
+        return int(np.count_nonzero(self.arr[self.pos:self.stop] == 10))
+
     def lines_ahead(self, n):
-        """End offset of the next ``n`` lines in ``buf`` (reading more as needed), or None."""
-        arr = np.frombuffer(self.buf, dtype=np.uint8)
-        start, need = self.pos, n
-        scan = self.pos
-        while True:
-            if need == 0:
-                return scan
-            stop, seen = numparse.find_newlines(arr, scan, len(self.buf), need)
+        """Offset in ``arr`` just after the next ``n`` lines (reading more as needed), or None."""
+        need, scan = n, self.pos
+        while need:
+            stop, seen = numparse.find_newlines(self.arr, scan, self.stop, need)
             if stop >= 0:
                 return stop
             need -= seen
-            consumed = len(self.buf) - start
+            done = self.stop - self.pos
             if not self.more():
                 return None
-            arr = np.frombuffer(self.buf, dtype=np.uint8)
-            start, scan = 0, consumed
+            scan = self.pos + done
+        return scan
 
 
 def _fail(stream, line, what):
@@ -277,26 +309,38 @@ def _read_header(stream):
 def _read_block(stream, n, ncols, parse):
     """Parse (or skip) the next ``n`` lines; returns the array or None when skipped."""
     first_line = stream.line
-    stop = stream.lines_ahead(n)
-    if stop is None:
-        where = stream.line + stream.buf.count(b"\n", stream.pos)
-        raise _Truncated(where, f"the snapshot ends after {where - first_line} of its {n} lines")
-    data = None
-    if parse:
-        arr = np.frombuffer(stream.buf, dtype=np.uint8)
-        data, status, (row, col, _) = numparse.parse_rows(arr, stream.pos, stop, n, ncols)
-        if status != numparse.OK:
-            line = first_line + row
-            text = stream.buf[stream.pos:stop].split(b"\n")[row].decode("ascii", "replace").strip()
-            if status == numparse.ERR_TOKEN:
-                what = f"value {col + 1} is not a number"
-            elif status == numparse.ERR_TOO_MANY:
-                what = f"more than {ncols} values"
-            else:
-                what = f"{col} values, {ncols} expected"
-            _fail(stream, line, f"{what} in {text[:80]!r}")
-    stream.pos = stop
-    stream.line += n
+    if not parse:
+        stop = stream.lines_ahead(n)
+        if stop is None:
+            where = stream.line + stream.newlines_left()
+            raise _Truncated(where, f"the snapshot ends after {where - first_line} of its {n} lines")
+        stream.pos, stream.line = stop, stream.line + n
+        return None
+    # read about as much as the block should take (from the last block's line length), then
+    # parse up to the last complete line; the parser says when that was not enough
+    want = int(n * stream.line_bytes * 1.05) + 256
+    if stream.stop - stream.pos < want:
+        stream.more(want - (stream.stop - stream.pos))
+    while True:
+        end = numparse.last_newline(stream.arr, stream.pos, stream.stop) + 1
+        data, status, (row, col, stop) = numparse.parse_rows(stream.arr, stream.pos, max(end, stream.pos), n, ncols)
+        if status != numparse.ERR_EOF:
+            break
+        if not stream.more(stream.stop - stream.pos):
+            raise _Truncated(first_line + row, f"the snapshot ends after {row} of its {n} lines")
+    if status != numparse.OK:
+        line = first_line + row
+        text = stream.arr[stream.pos:end].tobytes().split(b"\n")[row].decode("ascii", "replace").strip()
+        if status == numparse.ERR_TOKEN:
+            what = f"value {col + 1} is not a number"
+        elif status == numparse.ERR_TOO_MANY:
+            what = f"more than {ncols} values"
+        else:
+            what = f"{col} values, {ncols} expected"
+        _fail(stream, line, f"{what} in {text[:80]!r}")
+    if n:
+        stream.line_bytes = (stop - stream.pos) / n
+    stream.pos, stream.line = stop, stream.line + n
     return data
 
 
@@ -416,7 +460,7 @@ def truncate_dump(path, upto_step):
                 _read_block(stream, n, len(columns), False)
             except _Truncated:
                 break
-            offset_now = stream._file.tell() - len(stream.buf) + stream.pos
+            offset_now = stream.offset()
             if step > upto_step:
                 break
             offset = offset_now

@@ -127,55 +127,7 @@ def _eisel_lemire(w, q, pow5):
     return (mantissa & np.uint64(0x000FFFFFFFFFFFFF)) | (np.uint64(power2) << np.uint64(52))
 
 
-@numba.njit(cache=True)
-def _int_digits(buf, pos):
-    """Integer digits at ``pos``: (pos, w, ndig, exp10, seen); at most 19 significant digits
-    kept in ``w``, the others raise the exponent (ndig 99 if one of them was not 0)."""
-    w = np.uint64(0)
-    ndig = exp10 = seen = 0
-    c = buf[pos]
-    while c == 48:
-        seen += 1
-        pos += 1
-        c = buf[pos]
-    while 48 <= c <= 57:
-        if ndig < 19:
-            w = w * np.uint64(10) + np.uint64(c - 48)
-            ndig += 1
-        else:
-            exp10 += 1
-            if c != 48:
-                ndig = 99
-        seen += 1
-        pos += 1
-        c = buf[pos]
-    return pos, w, ndig, exp10, seen
-
-
-@numba.njit(cache=True)
-def _frac_digits(buf, pos, w, ndig, exp10, seen):
-    """Fraction digits at ``pos``, continuing the significand of :func:`_int_digits`."""
-    c = buf[pos]
-    if w == np.uint64(0):
-        while c == 48:
-            exp10 -= 1
-            seen += 1
-            pos += 1
-            c = buf[pos]
-    while 48 <= c <= 57:
-        if ndig < 19:
-            w = w * np.uint64(10) + np.uint64(c - 48)
-            ndig += 1
-            exp10 -= 1
-        elif c != 48:
-            ndig = 99
-        seen += 1
-        pos += 1
-        c = buf[pos]
-    return pos, w, ndig, exp10, seen
-
-
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _exponent(buf, pos):
     """Digits of an exponent after 'e' / 'E' and its sign: (pos, value, ok)."""
     esign = 1
@@ -191,6 +143,15 @@ def _exponent(buf, pos):
 
 
 @numba.njit(cache=True)
+def last_newline(buf, pos, end):
+    """Position of the last newline in ``buf[pos:end]``, or -1."""
+    k = end - 1
+    while k >= pos and buf[k] != 10:
+        k -= 1
+    return k if k >= pos else -1
+
+
+@numba.njit(cache=True)
 def find_newlines(buf, pos, end, n):
     """Position just past the ``n``-th newline from ``pos``, or -1; and how many were seen."""
     seen = 0
@@ -203,74 +164,117 @@ def find_newlines(buf, pos, end, n):
     return -1, seen
 
 
+@numba.njit(cache=True, inline="always")
+def _letters(buf, pos):
+    """Position after the ASCII letters at ``pos``."""
+    while (65 <= buf[pos] <= 90) or (97 <= buf[pos] <= 122):
+        pos += 1
+    return pos
+
+
+@numba.njit(cache=True, inline="always")
+def _convert(w, q, neg, pow5, pow10):
+    """+-w * 10**q as (0, value, 0), (1, 0.0, IEEE bits) or (2, 0.0, 0): the caller converts."""
+    if w == np.uint64(0):
+        return 0, (-0.0 if neg else 0.0), np.uint64(0)
+    if w <= (np.uint64(1) << np.uint64(53)) and -22 <= q <= 22:
+        v = float(w) * pow10[q] if q >= 0 else float(w) / pow10[-q]
+        return 0, (-v if neg else v), np.uint64(0)
+    if q > 308:
+        return 0, (-math.inf if neg else math.inf), np.uint64(0)
+    if q < -342:
+        return 2, 0.0, np.uint64(0)
+    b = _eisel_lemire(w, q, pow5)
+    if b == _ASK:
+        return 2, 0.0, np.uint64(0)
+    return 1, 0.0, (b | (np.uint64(1) << np.uint64(63))) if neg else b
+
+
 @numba.njit(cache=True)
 def parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
     """Parse ``nrows`` lines of ``ncols`` numbers from ``buf[pos:end]`` into ``out``.
 
-    ``buf[end - 1]`` must be a newline: it stops every scan, so the inner loops need no bound
-    checks. ``bits`` is ``out`` viewed as uint64 (the Eisel-Lemire path writes IEEE bits).
-    Returns (status, pos, row, col, n_fallback): the row / column of the offending token on
-    error; the tokens to convert by the caller as rows (row, col, start, stop) of ``fallback``
-    (nan, inf, over 19 digits, subnormal).
+    ``buf[end - 1]`` must be a newline: it stops every scan within a line, so the inner loops
+    need no bound checks; if ``end`` comes before ``nrows`` lines, the status is ERR_EOF with the
+    number of complete rows. ``bits`` is ``out`` viewed as uint64 (the Eisel-Lemire path writes
+    IEEE bits). Returns (status, pos, row, col, n_fallback): the row / column of the offending
+    token on error; the tokens to convert by the caller as rows (row, col, start, stop) of
+    ``fallback`` (nan, inf, over 19 digits, subnormal).
     """
     nfb = 0
     for row in range(nrows):
+        if pos >= end:
+            return ERR_EOF, pos, row, 0, nfb
         col = 0
         while True:
-            c = buf[pos]
-            while c == 32 or c == 9 or c == 13:
+            while buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13:
                 pos += 1
-                c = buf[pos]
+            c = buf[pos]
             if c == 10:
                 pos += 1
                 break
             if col >= ncols:
                 return ERR_TOO_MANY, pos, row, col, nfb
-            start = pos
-            neg = c == 45
-            if neg or c == 43:
+            start, neg = pos, c == 45
+            pos += 1 if neg or c == 43 else 0
+            c = buf[pos]
+            # <= 19 significant digits in w, the others shift the exponent q (ndig 99: not all 0)
+            w = np.uint64(0)
+            ndig = q = seen = 0
+            while c == 48:
+                seen, pos = seen + 1, pos + 1
+                c = buf[pos]
+            while 48 <= c <= 57:
+                if ndig < 19:
+                    w = w * np.uint64(10) + np.uint64(c - 48)
+                    ndig += 1
+                else:
+                    q += 1
+                    ndig = 99 if c != 48 else ndig
+                seen += 1
                 pos += 1
-            pos, w, ndig, q, seen = _int_digits(buf, pos)
-            dot = buf[pos] == 46
+                c = buf[pos]
+            dot = c == 46
             if dot:
-                pos, w, ndig, q, seen = _frac_digits(buf, pos + 1, w, ndig, q, seen)
-            ask = ndig == 99
-            if seen == 0:  # nan / inf in any case, as printf writes them: for the caller
-                body = pos
-                while (65 <= buf[pos] <= 90) or (97 <= buf[pos] <= 122):
+                pos += 1
+                c = buf[pos]
+                while c == 48 and w == np.uint64(0):
+                    q, seen, pos = q - 1, seen + 1, pos + 1
+                    c = buf[pos]
+                while 48 <= c <= 57:
+                    if ndig < 19:
+                        w = w * np.uint64(10) + np.uint64(c - 48)
+                        ndig += 1
+                        q -= 1
+                    elif c != 48:
+                        ndig = 99
+                    seen += 1
                     pos += 1
+                    c = buf[pos]
+            kind = 2 if ndig == 99 else 0
+            if seen == 0:  # nan / inf in any case, as printf writes them: for the caller
+                body, pos = pos, _letters(buf, pos)
                 if dot or pos == body:
                     return ERR_TOKEN, pos, row, col, nfb
-                ask = True
-            elif buf[pos] == 101 or buf[pos] == 69:
+                kind, c = 2, buf[pos]
+            elif c == 101 or c == 69:
                 pos, e, ok = _exponent(buf, pos + 1)
                 if not ok:
                     return ERR_TOKEN, pos, row, col, nfb
                 q += e
-            c = buf[pos]
+                c = buf[pos]
             if not (c == 32 or c == 9 or c == 13 or c == 10):
                 return ERR_TOKEN, pos, row, col, nfb
-            if not ask:
-                if w == np.uint64(0):
-                    out[row, col] = -0.0 if neg else 0.0
-                elif w <= (np.uint64(1) << np.uint64(53)) and -22 <= q <= 22:
-                    v = float(w) * pow10[q] if q >= 0 else float(w) / pow10[-q]
-                    out[row, col] = -v if neg else v
-                elif q > 308:
-                    out[row, col] = -math.inf if neg else math.inf
-                elif q < -342:
-                    ask = True
-                else:
-                    b = _eisel_lemire(w, q, pow5)
-                    if b == _ASK:
-                        ask = True
-                    else:
-                        bits[row, col] = (b | (np.uint64(1) << np.uint64(63))) if neg else b
-            if ask:
-                if nfb >= fallback.shape[0]:
+            if kind == 0:
+                kind, v, b = _convert(w, q, neg, pow5, pow10)
+                if kind == 0:
+                    out[row, col] = v
+                elif kind == 1:
+                    bits[row, col] = b
+            if kind == 2:
+                if nfb == fallback.shape[0]:
                     return ERR_FALLBACK_FULL, pos, row, col, nfb
-                fallback[nfb, 0], fallback[nfb, 1] = row, col
-                fallback[nfb, 2], fallback[nfb, 3] = start, pos
+                fallback[nfb, 0], fallback[nfb, 1], fallback[nfb, 2], fallback[nfb, 3] = row, col, start, pos
                 nfb += 1
             col += 1
         if col != ncols:
