@@ -230,8 +230,8 @@ def common_values(plan: Plan) -> dict:
         "sample_every": plan.sample_every,
         "trace_file": TRACE_TEXT,
         "trace_line": _trace_line(),
-        "restart_every": plan.restart_every,
-        "restart_root": RESTART_ROOT,
+        # restart files while measuring, so that a killed run resumes
+        "restart_line": f"restart         {plan.restart_every} {RESTART_ROOT}",
         "measure_end": plan.measure_end_step,
         "mesh_inner": MESH_FILES["inner"],
         "mesh_outer": MESH_FILES["outer"],
@@ -297,7 +297,7 @@ def build_preshear_deck(plan: Plan, restart_file: str, *, start_step: int, motor
     kappa = p.spring_constant if p.spring_constant is not None else plan.scene.drive.spring_constant
     v = {**common_values(plan), "kappa": _fmt(kappa), "bed_restart": bed_restart, "trace_file": trace_file,
          "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep), "theta_offset": "0.0",
-         "restart_every": 0, "run_steps": chunk_steps, "run_upto": "", "reset_line": ""}
+         "restart_line": "restart         0", "run_steps": chunk_steps, "run_upto": "", "reset_line": ""}
     return "\n".join(["# couette_dem pre-shear chunk\n", *_from_restart(plan, v, restart_file),
                       render("plate", v), render("measure", v), render("bed_out", v)])
 

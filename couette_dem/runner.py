@@ -177,13 +177,16 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
     lines_q = queue.Queue()
     start = time.monotonic()
     proc = subprocess.Popen(argv, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=profile.environment(ranks),
+                            stderr=subprocess.STDOUT, text=True, encoding="utf-8", errors="replace",
+                            env=profile.environment(ranks),
                             start_new_session=True, bufsize=1)
 
     def pump():
-        for line in proc.stdout:
-            lines_q.put(line)
-        lines_q.put(None)
+        try:  # bytes that are not UTF-8 arrive replaced, never stop the reading
+            for line in proc.stdout:
+                lines_q.put(line)
+        finally:
+            lines_q.put(None)
 
     reader = threading.Thread(target=pump, daemon=True)
     reader.start()

@@ -88,6 +88,24 @@ def test_rendered_decks_are_filled_and_consistent():
         deck.build_deck(plan)  # a scene with grains is never measured from its loose pour
 
 
+def test_preshear_chunk_deck_continues_the_bed():
+    scene, _ = scenes.scene(scenes.TINY_BED, prepare__preshear_time=1.0, prepare__omega=0.3,
+                            prepare__spring_constant=2.0)
+    plan = make_plan(scene)
+    text = deck.build_preshear_deck(plan, "bed.0.restart", start_step=12345, motor_angle=0.7,
+                                    chunk_steps=plan.preshear_chunk, trace_file="preshear.txt",
+                                    bed_restart="bed.restart")
+    assert "@{" not in text and "read_restart    bed.0.restart" in text
+    lines = text.splitlines()
+    # no restart files of its own, no clock reset; the pre-shear's drive, continuing its motor
+    assert "restart         0" in lines and "reset_timestep" not in text
+    assert "variable        a equal 0.7+0.3*(step-12345)*" + repr(plan.timestep) in lines
+    assert "variable        fs equal 2.0*v_delta/(3.0*" + repr(plan.driver_radius) + ")" in lines
+    assert f"run             {plan.preshear_chunk}" in lines
+    assert "append preshear.txt" in text
+    assert lines.index("write_restart   bed.restart") > lines.index(f"run             {plan.preshear_chunk}")
+
+
 def test_outputs_only_when_asked():
     scene, _ = scenes.scene(scenes.TINY_BED)
     text = deck.build_deck(make_plan(scene), BED)

@@ -65,3 +65,16 @@ def test_serial_engine_runs_as_isolated_singleton():
         pytest.skip("the variable is set in this environment")
     assert EngineProfile().environment(1)["OMPI_MCA_ess_singleton_isolated"] == "1"
     assert "OMPI_MCA_ess_singleton_isolated" not in EngineProfile().environment(2)  # mpirun is the daemon
+
+
+def test_output_that_is_not_utf8_is_read_through(tmp_path):
+    """A byte that is not UTF-8 in the engine's output (seen in a real run) must not stop the
+    reading: the lines after it, and the engine's exit, still arrive."""
+    profile = _script(tmp_path, "printf 'before \\277\\376 bytes\\n'\necho 'COUETTE_PROGRESS measure 5'\n"
+                                "echo 'ERROR: Illegal run command (x.cpp:1)'\nexit 1\n")
+    start = time.monotonic()
+    with pytest.raises(EngineError, match="Illegal run command"):
+        launch(profile, "in.deck", tmp_path, progress=False, timeout=60)
+    assert time.monotonic() - start < 30
+    screen = (tmp_path / "screen.txt").read_text()
+    assert "before \ufffd\ufffd bytes" in screen and "COUETTE_PROGRESS measure 5" in screen
