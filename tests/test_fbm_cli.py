@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -56,8 +57,11 @@ def test_fbm_bench_reports_ratio_and_machine(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["agree"] is True
     assert out["ratio"] > 10  # the compiled kernel beats the plain loop by far
-    assert out["machine"]["cpu_count"] >= 1
-    assert out["els_sorted_fibers_per_s"] > 0
+    # the machine is this one, and the figures are consistent with one another
+    assert out["machine"]["cpu_count"] == os.cpu_count()
+    assert out["els_fibers"] == 2000 * out["fibers"]
+    assert out["ratio"] == pytest.approx(out["rfbm_kernel_bundles_per_s"] / out["python_bundles_per_s"])
+    assert out["time_1e6_bundles_s"] == pytest.approx(1e6 / out["rfbm_run_bundles_per_s"])
 
 
 def test_figure3_script(tmp_path, capsys):
