@@ -261,7 +261,8 @@ def _from_restart(plan: Plan, v: dict, restart_file: str | Path) -> list[str]:
 
 def _contact_blocks(plan: Plan, v: dict) -> list[str]:
     """Contact computes and dumps, if the scene asks, dumped from the measuring stage on. The
-    engine accepts ``compute pair/gran/local`` only before a deck's first run."""
+    engine accepts ``compute pair/gran/local`` only before a deck's first run, and the dumps'
+    'every' variable only after a ``reset_timestep``."""
     if not plan.contacts_every:
         return []
     cv = {**v, "contacts_every": plan.contacts_every, "contacts_after_step": plan.measure_start_step,
@@ -317,9 +318,11 @@ def build_deck(plan: Plan, bed: Bed | None = None) -> str:
              "theta_offset": _fmt(bed.plate_angle + plan.scene.drive.omega * spinup * plan.timestep)}
         blocks = [f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
                   *_from_restart(plan, v, bed.restart)]
-    blocks += [render("plate", v), *_contact_blocks(plan, v)]
-    # a run from a bed starts its clock at 0 (the engine wants reset_timestep right before a run)
+    blocks.append(render("plate", v))
+    # a run from a bed starts its clock at 0: reset_timestep after the last fix and before the
+    # first run, the contact dumps after it (their 'every' variable is evaluated there)
     reset = render("reset_clock", v).strip() if bed is not None else ""
+    reset = "\n".join([reset, *_contact_blocks(plan, v)]).strip()
     if spinup:
         blocks.append(render("spinup", {**v, "reset_line": reset}))
         reset = ""
