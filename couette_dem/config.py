@@ -154,8 +154,8 @@ class Run:
 
     settle_time: float = _f(0.3, "s", "time for the poured bed to come to rest (plate held above)",
                             "assumption", POSITIVE)
-    lay_time: float = _f(0.1, "s", "time for the released plate to land and rest on the bed, motor off",
-                         "assumption", POSITIVE)
+    lay_time: float = _f(0.2, "s", "longest time for the released plate to sink onto the bed and land, "
+                         "motor off (checked every twentieth of it)", "assumption", POSITIVE)
     spinup_time: float = _f(0.0, "s", "time the motor runs before measuring starts (start-up transient "
                             "of the spring, not recorded)", "assumption (the paper pre-shears for ~1000 turns)",
                             NON_NEGATIVE)

@@ -172,9 +172,15 @@ def settle_speed(scene: Scene) -> float:
 
 
 def lay_speed(scene: Scene) -> float:
-    """Terminal speed (m/s) of the plate sinking onto the bed when laid: 0.1 sqrt(g d), a
-    fifteenth of its free fall from one grain diameter."""
-    return 0.1 * math.sqrt(GRAVITY * scene.grains.diameter)
+    """Terminal speed (m/s) of the plate sinking onto the bed when laid: 0.2 sqrt(g d), a
+    seventh of its free fall from one grain diameter."""
+    return 0.2 * math.sqrt(GRAVITY * scene.grains.diameter)
+
+
+def lay_chunk(scene: Scene) -> int:
+    """Time steps between two checks of whether the laid plate has landed (``run.lay_time``,
+    the longest landing, over :data:`SETTLE_CHECKS`)."""
+    return max(1, int(math.ceil(scene.run.lay_time / timestep(scene) / SETTLE_CHECKS)))
 
 
 def preshear_chunk(scene: Scene) -> int:
@@ -201,7 +207,7 @@ def stage_steps(scene: Scene) -> dict[str, int]:
     measure = every * max(1, round(r.measure_time / (every * dt)))
     return {
         "settle": settle_chunk(scene) * SETTLE_CHECKS if grains else 0,
-        "lay": int(math.ceil(r.lay_time / dt)) if grains else 0,
+        "lay": lay_chunk(scene) * SETTLE_CHECKS if grains else 0,
         "preshear": preshear_chunk(scene) * preshear_chunks(scene),
         "spinup": int(round(r.spinup_time / dt)),
         "measure": int(measure),

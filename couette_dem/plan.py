@@ -176,6 +176,11 @@ class Plan:
         return derived.settle_chunk(self.scene)
 
     @property
+    def lay_chunk(self) -> int:
+        """Steps between checks of whether the laid plate has landed."""
+        return derived.lay_chunk(self.scene)
+
+    @property
     def settle_speed(self) -> float:
         """rms grain speed below which the bed counts as settled, m/s."""
         return derived.settle_speed(self.scene)

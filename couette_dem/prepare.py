@@ -18,7 +18,8 @@ Preparation, in engine invocations:
 1. *fill*: the poured grains settle under gravity with the plate held above, until their rms
    speed falls below ``prepare.settle_speed`` (checked every twentieth of ``run.settle_time``,
    which is the longest it may take); then the plate is lowered to ``plate.gap`` above the top
-   layer's mean surface and released onto the bed, motor at rest, for ``run.lay_time``;
+   layer's mean surface (above the highest grain) and sinks onto the bed at a terminal speed
+   held by a drag, motor at rest, until it has landed (at most ``run.lay_time``);
 2. *pre-shear* (``prepare.preshear_time`` > 0): chunks of ``prepare.chunk_time``, the motor at
    ``prepare.omega`` through ``prepare.spring_constant``, each from the previous chunk's state,
    until the last two chunks' mean torque differ by less than ``prepare.tolerance`` (and by less
@@ -31,6 +32,7 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import json
+import math
 import os
 import shutil
 import warnings
@@ -45,7 +47,7 @@ from .plan import Plan
 from .runner import EngineProfile, launch
 
 #: bumped whenever the preparation decks change, so that old beds are not reused
-BED_FORMAT = 2
+BED_FORMAT = 3
 BED_JSON = "bed.json"
 BED_RESTART = "bed.restart"
 PRESHEAR_TRACE = "preshear.txt"
@@ -173,8 +175,13 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
     markers = readers.stage_markers(result.output)
     settled = check_fill(markers, plan)
     state = markers["COUETTE_BED"]
-    settled.update(lay={"plate_z": markers.get("COUETTE_LAID", {}).get("plate_z"),
-                        "steps": plan.steps["lay"]},
+    laid = markers.get("COUETTE_LAID", {})
+    landed = abs(laid.get("plate_vz", math.inf)) < 0.05 * derived.lay_speed(plan.scene)
+    if not landed:
+        warnings.warn(f"the plate had not landed at the end of the longest lay (vertical speed "
+                      f"{laid.get('plate_vz')} m/s): consider a longer run.lay_time", stacklevel=3)
+    settled.update(lay={"plate_z": laid.get("plate_z"), "plate_vz": laid.get("plate_vz"), "landed": landed,
+                        "steps": int(laid.get("step", 0) - settled["step"]), "terminal_speed": derived.lay_speed(plan.scene)},
                    state=state, wall_time_s=result.wall_time)
     return settled
 

@@ -57,7 +57,9 @@ def test_rendered_decks_are_filled_and_consistent():
     # settling: at most 20 checks of the rms speed, each after a chunk of the planned length
     assert f"variable        settle_i loop 20\n" in text
     assert f"run             {plan.settle_chunk}\n" in text
-    assert f"run             {plan.steps['lay']}\n" in text
+    # landing: the plate's speed checked every twentieth of the longest lay
+    assert f"run             {plan.lay_chunk}\n" in text and text.count("loop 20\n") == 2
+    assert plan.steps["lay"] == 20 * plan.lay_chunk
     assert "write_restart   bed.restart" in text and text.index("write_restart") > text.index("COUETTE_LAID")
     assert f"gravity {derived.GRAVITY!r} vector" in text
     # the data file holds every atom of the plan, plate beads first
