@@ -487,5 +487,6 @@ def torque_check(pairs, n_plate, radius, torques):
         "centres_only_relative_error": worst("centres_only"),
         "n_plate_contacts_mean": float(np.mean([c["n_contacts"] for c in checks])),
         "note": "the dump re-evaluates each contact with the step's final velocities, the trace sums the "
-                "forces integrated in the step (velocities half a step older): the damping differs",
+                "forces integrated in the step (velocities half a step older): the damping differs (with "
+                "restitution 1, no damping, the two agree to the trace's 15 digits)",
     }

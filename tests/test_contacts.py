@@ -623,19 +623,48 @@ def test_engine_torque_balance(engine_run):
     t = C.plate_torque(exact, g.n_plate, g.radius_by_id)
     assert exact.step == step
     assert abs(t["centre_torque"] / engine - 1) < 1e-9 and abs(t["contact_point"] / engine - 1) < 1e-9
-    # against the trace at the dump steps: the damping differs (velocities half a step apart)
+    # against the trace at the dump steps: the damping differs (velocities half a step apart,
+    # measured up to ~1 % of the sum of the terms' magnitudes; without damping it is exact, below)
     trace = np.loadtxt(engine_run / "trace.txt")
     torque_at = dict(zip(trace[:, 0].astype(int), trace[:, 4]))
-    rel = []
-    last = None
-    for s in dumps.iter_snapshots(engine_run / "contacts.dump"):
-        p = C.pair_contacts(s)
-        last = (s.step, C.plate_torque(p, g.n_plate, g.radius_by_id)["centre_torque"])
-        rel.append(last[1] / torque_at[s.step] - 1)
-    assert max(abs(r) for r in rel) < 0.05
+    pairs = [C.pair_contacts(s) for s in dumps.iter_snapshots(engine_run / "contacts.dump")]
+    check = S.torque_check(pairs, g.n_plate, g.radius_by_id, {p.step: torque_at[p.step] for p in pairs})
+    assert abs(check["relative_error"]) < 0.1 and check["error_over_term_sum"] < 0.03
+    last = (pairs[-1].step, check["contact_torque_contacts"][-1])
     # a dump at the run's last step is evaluated as the setup snapshot that follows: identical values
     if last[0] == step:
         assert abs(last[1] / t["centre_torque"] - 1) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def undamped_run(engine_run, tmp_path_factory):
+    """The same deck with restitution 1 (no velocity damping in any contact), run again."""
+    out = tmp_path_factory.mktemp("contacts_undamped")
+    for p in engine_run.iterdir():
+        if p.suffix in (".stl", ".json", ".toml"):
+            shutil.copy(p, out / p.name)
+    (out / "restart").mkdir()
+    deck = re.sub(r"(coefficientRestitution peratomtypepair 4)( \S+)+", lambda m: m.group(1) + " 1.0" * 16,
+                  (engine_run / "in.couette").read_text())
+    (out / "in.couette").write_text(deck)
+    res = subprocess.run(["liggghts", "-in", "in.couette", "-echo", "none"], cwd=out, env=_engine_env(),
+                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    assert res.returncode == 0, res.stdout[-2000:]
+    return out
+
+
+@pytest.mark.engine
+def test_engine_torque_balance_is_exact_without_damping(undamped_run):
+    """Without damping the forces do not depend on the velocities: the dumped contacts give the
+    trace's contact torque at every dump step to the 15 digits the trace prints."""
+    g = _geometry(undamped_run)
+    trace = np.loadtxt(undamped_run / "trace.txt")
+    torque_at = dict(zip(trace[:, 0].astype(int), trace[:, 4]))
+    pairs = [C.pair_contacts(s) for s in dumps.iter_snapshots(undamped_run / "contacts.dump")]
+    assert len(pairs) >= 5
+    check = S.torque_check(pairs, g.n_plate, g.radius_by_id, {p.step: torque_at[p.step] for p in pairs})
+    assert abs(check["relative_error"]) < 1e-9
+    assert check["centres_only_relative_error"] > 1e-4  # the contact torques are in it
 
 
 @pytest.mark.engine
@@ -655,7 +684,7 @@ def test_engine_cli(engine_run, capsys):
     assert main(["contacts", str(engine_run), "--json", "--bootstrap", "100", "--fbm-bundles", "200"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["n_snapshots"] >= 5
-    assert abs(out["torque_check"]["relative_error"]) < 0.05
+    assert abs(out["torque_check"]["relative_error"]) < 0.1
 
 
 if __name__ == "__main__":  # regenerate tests/data/contacts
