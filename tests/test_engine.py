@@ -218,3 +218,31 @@ def test_mesh_walls_and_rough_floor_hold_the_bed(tmp_path):
     # the free grains fill [floor height, fill height] instead of [0, fill height]
     lift = heights["rough"] - heights["primitive"]
     assert 0.25 * d < lift < 0.75 * d, lift
+
+
+@pytest.mark.filterwarnings("ignore:the bed was still moving")
+def test_contact_snapshots_of_a_run_balance_the_traced_torque(tmp_path, capsys):
+    """A scene that asks for contact snapshots gets them at its measured times only, and the
+    torque about the axis summed from the plate-grain contacts of each snapshot equals the
+    trace's contact torque at that step (the same forces, summed another way). The dump
+    re-evaluates each contact with the step's final velocities, the trace sums the forces of the
+    step (velocities half a step older): they differ by the damping, so the grains here are
+    elastic (restitution 1, no damping) and the two must agree to round-off."""
+    from couette_dem.cli import main
+
+    scene, text = scenes.scene(scenes.TINY_BED, output__contacts_every=0.1, grains__restitution=1.0)
+    out = tmp_path / "run"
+    run_scene(scene, out, scene_text=text, progress=False, plot=False)
+    plan = make_plan(scene)
+    snaps = dumps.read_snapshots(out / deck.CONTACTS_FILE)
+    steps = [s.step for s in snaps]
+    every = plan.contacts_every
+    # at the multiples of the interval within the measuring stage, each one a trace sample
+    first = (plan.measure_start_step // every + 1) * every
+    assert steps == list(range(first, plan.measure_end_step + 1, every))
+    assert all(step % plan.sample_every == 0 for step in steps)
+    assert main(["contacts", str(out), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["n_snapshots"] == len(steps) == 3
+    assert res["n_contacts_mean"] > plan.n_grains  # a bed under load: more contacts than grains
+    assert abs(res["torque_check"]["relative_error"]) < 1e-9
