@@ -7,6 +7,7 @@ Each function takes a path or text and returns values; none writes anything.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,8 @@ _MARKER = re.compile(r"^(COUETTE_SETTLED|COUETTE_LAID|COUETTE_BED|COUETTE_DONE)\
 _RESTART = re.compile(r"state\.(\d+)\.restart$")
 
 
-def read_trace_text(path, *, columns, timestep, start_step, upto_step=None):
+def read_trace_text(path: str | Path, *, columns: Sequence[str], timestep: float, start_step: int,
+                    upto_step: int | None = None) -> dict[str, np.ndarray]:
     """Read the text trace of the measuring stage.
 
     Parameters
@@ -81,7 +83,7 @@ def read_trace_text(path, *, columns, timestep, start_step, upto_step=None):
     return out
 
 
-def is_error_line(line):
+def is_error_line(line: str) -> bool:
     """True if one line of screen output is an engine ERROR line."""
     return _ERROR.match(line.strip()) is not None
 
@@ -113,7 +115,7 @@ def explain(message: str) -> str:
     return message
 
 
-def offending_line(output, deck_lines):
+def offending_line(output: str, deck_lines: Iterable[str]) -> str | None:
     """The last deck line echoed in ``output`` before its first ERROR line, or None.
 
     The engine echoes each input line before running it (``-echo screen``), so the last echo
@@ -130,7 +132,7 @@ def offending_line(output, deck_lines):
     return last
 
 
-def engine_version(text):
+def engine_version(text: str) -> str | None:
     """Engine version string from its banner, e.g. 'LIGGGHTS-PUBLIC 3.8.0, compiled ...'."""
     for line in text.splitlines():
         m = _VERSION.match(line.strip())
@@ -139,13 +141,13 @@ def engine_version(text):
     return None
 
 
-def progress(line):
+def progress(line: str) -> tuple[str, int] | None:
     """(stage, step) of a progress line printed by the deck, or None."""
     m = _PROGRESS.match(line.strip())
     return (m.group(1), int(m.group(2))) if m else None
 
 
-def stage_markers(text):
+def stage_markers(text: str) -> dict[str, dict[str, float | str]]:
     """Values printed at the end of each stage: {'COUETTE_SETTLED': {'n_grains': ..}, ...}."""
     out = {}
     for line in text.splitlines():
@@ -162,7 +164,7 @@ def stage_markers(text):
     return out
 
 
-def restart_files(folder):
+def restart_files(folder: str | Path) -> list[tuple[int, Path]]:
     """Restart files in ``folder`` as a list of (step, path), newest last."""
     folder = Path(folder)
     if not folder.is_dir():

@@ -23,6 +23,8 @@ Three guards keep a run from waiting forever on an engine that has finished its 
 The engine never reads this process's standard input (it gets ``/dev/null``).
 """
 
+from __future__ import annotations
+
 import os
 import queue
 import shutil
@@ -58,9 +60,9 @@ class EngineProfile:
 
     executable: str = field(default_factory=lambda: os.environ.get("COUETTE_DEM_LIGGGHTS", "liggghts"))
     mpirun: str = field(default_factory=lambda: os.environ.get("COUETTE_DEM_MPIRUN", "mpirun"))
-    extra_env: dict = field(default_factory=dict)
+    extra_env: dict[str, str] = field(default_factory=dict)
 
-    def resolve(self, ranks):
+    def resolve(self, ranks: int) -> tuple[str, str | None]:
         """Full paths of the executable (and launcher); raises EngineNotFoundError."""
         exe = shutil.which(self.executable)
         if exe is None:
@@ -75,7 +77,7 @@ class EngineProfile:
                                           "(it comes with the liggghts package; or set COUETTE_DEM_MPIRUN)")
         return exe, launcher
 
-    def argv(self, deck, ranks, log="log.liggghts"):
+    def argv(self, deck: str | Path, ranks: int, log: str = "log.liggghts") -> list[str]:
         """The command line that runs ``deck`` on ``ranks`` ranks."""
         exe, launcher = self.resolve(ranks)
         engine = [exe, "-echo", "screen", "-in", str(deck), "-log", log, "-nocite"]
@@ -86,7 +88,7 @@ class EngineProfile:
             return [launcher, "-np", str(ranks), "--oversubscribe"] + engine
         return engine
 
-    def environment(self, ranks=1):
+    def environment(self, ranks: int = 1) -> dict[str, str]:
         """The engine's environment: this process's, plus the Open MPI settings it needs."""
         env = dict(os.environ)
         if hasattr(os, "geteuid") and os.geteuid() == 0:
@@ -98,7 +100,7 @@ class EngineProfile:
         env.update(self.extra_env)
         return env
 
-    def version(self):
+    def version(self) -> str:
         """The engine's version string, from ``liggghts -h``."""
         exe, _ = self.resolve(1)
         out = subprocess.run([exe, "-h"], stdin=subprocess.DEVNULL, capture_output=True, text=True,
@@ -110,7 +112,7 @@ class EngineProfile:
 class LaunchResult:
     """Outcome of one engine invocation."""
 
-    argv: list
+    argv: list[str]
     returncode: int
     wall_time: float
     output: str
@@ -119,7 +121,7 @@ class LaunchResult:
 class _Progress:
     """tqdm bar over time steps, showing simulated time and stage."""
 
-    def __init__(self, total_steps, first_step, timestep, desc, enabled):
+    def __init__(self, total_steps: int, first_step: int, timestep: float, desc: str, enabled: bool) -> None:
         self.first = first_step
         self.dt = timestep
         self.bar = None
@@ -129,20 +131,21 @@ class _Progress:
             self.bar = tqdm(total=total_steps, desc=desc, unit="step", unit_scale=True, dynamic_ncols=True,
                             disable=None)
 
-    def update(self, stage, step):
+    def update(self, stage: str, step: int) -> None:
         if self.bar is None:
             return
         self.bar.n = max(0, min(step - self.first, self.bar.total))
         self.bar.set_postfix_str(f"{stage}, t = {step * self.dt:.4g} s", refresh=False)
         self.bar.refresh()
 
-    def close(self):
+    def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
 
 
-def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_step=0,
-           timestep=1.0, desc="LIGGGHTS", progress=True, screen_file="screen.txt"):
+def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: int = 1,
+           timeout: float | None = None, total_steps: int = 0, first_step: int = 0, timestep: float = 1.0,
+           desc: str = "LIGGGHTS", progress: bool = True, screen_file: str = "screen.txt") -> LaunchResult:
     """Run the engine on ``deck`` in folder ``cwd`` and wait for it.
 
     Parameters
@@ -181,7 +184,7 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
                             env=profile.environment(ranks),
                             start_new_session=True, bufsize=1)
 
-    def pump():
+    def pump() -> None:
         try:  # bytes that are not UTF-8 arrive replaced, never stop the reading
             for line in proc.stdout:
                 lines_q.put(line)
@@ -248,7 +251,7 @@ def launch(profile, deck, cwd, *, ranks=1, timeout=None, total_steps=0, first_st
     return LaunchResult(argv=argv, returncode=rc, wall_time=wall, output=output)
 
 
-def _kill(proc):
+def _kill(proc: subprocess.Popen) -> None:
     """Kill the engine and everything it started (its own process group)."""
     try:
         os.killpg(proc.pid, signal.SIGKILL)
