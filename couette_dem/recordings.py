@@ -17,6 +17,8 @@ deflection ``omega0 t - theta``) in rad, optional. Column names are case-insensi
 carry a unit in brackets (``time [s]``, ``theta (rad)``), which is ignored.
 """
 
+from __future__ import annotations
+
 import gzip
 import re
 from pathlib import Path
@@ -30,7 +32,7 @@ RECORDING_COLUMNS = {"time": "s", "theta": "rad", "deflection": "rad"}
 REQUIRED_COLUMNS = ("time", "theta")
 
 
-def _lines(path):
+def _lines(path: str | Path) -> tuple[list[tuple[int, str]], list[tuple[int, str]]]:
     """Non-blank lines of a text file as (line number, stripped text), and which are data.
 
     Returns ``(data, everything)``: the non-comment lines, and all of them, comments included
@@ -40,7 +42,7 @@ def _lines(path):
     return [(n, t) for n, t in everything if not t.startswith("#")], everything
 
 
-def _all_lines(path):
+def _all_lines(path: str | Path) -> list[tuple[int, str]]:
     """Non-blank lines of a text file, comments included, as (line number, stripped text)."""
     path = Path(path)
     if not path.is_file():
@@ -59,7 +61,7 @@ def _all_lines(path):
     return out
 
 
-def _commented_header(everything, first_data_line):
+def _commented_header(everything: list[tuple[int, str]], first_data_line: int) -> str | None:
     """Header text from a comment line right above the first data line, or None.
 
     ``everything`` is the second value of :func:`_lines`. ``numpy.savetxt(..., header="time,theta")``
@@ -75,23 +77,23 @@ def _commented_header(everything, first_data_line):
     return text
 
 
-def _delimiter(line):
+def _delimiter(line: str) -> str | None:
     for sep in (",", ";", "\t"):
         if sep in line:
             return sep
     return None  # blanks
 
 
-def _split(line, sep):
+def _split(line: str, sep: str | None) -> list[str]:
     return [c.strip() for c in (line.split(sep) if sep else line.split())]
 
 
-def _column_name(raw):
+def _column_name(raw: str) -> str:
     name = re.sub(r"[\[(].*?[\])]", "", raw).strip().strip('"').strip("'").strip()
     return name.lower()
 
 
-def _is_number(text):
+def _is_number(text: str) -> bool:
     try:
         float(text)
     except ValueError:
@@ -99,7 +101,8 @@ def _is_number(text):
     return True
 
 
-def _parse_table(path, rows, sep, names):
+def _parse_table(path: str | Path, rows: list[tuple[int, str]], sep: str | None,
+                 names: list[str]) -> np.ndarray:
     """Numbers of ``rows`` (list of (line, text)) as a 2-D float array, checked cell by cell."""
     width = len(names)
     try:
@@ -129,7 +132,7 @@ def _parse_table(path, rows, sep, names):
     return table
 
 
-def read_recording(path):
+def read_recording(path: str | Path) -> dict[str, np.ndarray]:
     """Read a measured recording (see the module docstring for the format).
 
     Parameters
@@ -191,7 +194,7 @@ def read_recording(path):
     return data
 
 
-def read_values(path, column=None):
+def read_values(path: str | Path, column: str | int | None = None) -> np.ndarray:
     """Read one column of values: a ``.npy`` array, or a text / CSV file.
 
     Parameters
@@ -235,7 +238,7 @@ def read_values(path, column=None):
     return table[:, j].copy()
 
 
-def _pick_column(path, names, column, has_header):
+def _pick_column(path: Path, names: list[str], column: str | int | None, has_header: bool) -> int:
     if column is None:
         if len(names) == 1:
             return 0
@@ -252,7 +255,7 @@ def _pick_column(path, names, column, has_header):
     return j
 
 
-def _read_npy(path, column):
+def _read_npy(path: Path, column: str | int | None) -> np.ndarray:
     if not path.is_file():
         raise InputDataError(f"{path}: no such file")
     try:

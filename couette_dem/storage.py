@@ -23,13 +23,21 @@ With eq. 1 of Dalton et al., the reaction torque is f_r = I theta'' + kappa (the
 = I theta'' - spring_torque; it equals ``contact_torque`` (both <= 0 while the drive is positive).
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import ReadError
+
+if TYPE_CHECKING:  # annotations only: contacts is imported when contacts are written or read
+    from .contacts import PairContacts, WallContacts
 
 TRACE_GROUP = "trace"
 
@@ -65,17 +73,17 @@ class Trace:
         The attributes of :data:`TRACE_ATTRS` (SI units), plus any extra provenance.
     """
 
-    data: dict
-    attrs: dict = field(default_factory=dict)
+    data: dict[str, np.ndarray]
+    attrs: dict[str, Any] = field(default_factory=dict)
 
-    def __getitem__(self, name):
+    def __getitem__(self, name: str) -> np.ndarray:
         return self.data[name]
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.data["time"])
 
 
-def write_trace(path, data, attrs):
+def write_trace(path: str | Path, data: Mapping[str, ArrayLike], attrs: Mapping[str, Any]) -> Path:
     """Write a trace to ``path`` (HDF5), atomically: a temporary file is renamed into place.
 
     Parameters
@@ -106,7 +114,7 @@ def write_trace(path, data, attrs):
     return path
 
 
-def read_trace(path):
+def read_trace(path: str | Path) -> Trace:
     """Read a trace written by :func:`write_trace`.
 
     Parameters
@@ -151,7 +159,9 @@ def read_trace(path):
 CONTACT_GROUPS = ("pairs", "walls")
 
 
-def write_contacts(path, pairs, walls=None, attrs=None):
+def write_contacts(path: str | Path, pairs: Sequence[PairContacts],
+                   walls: Sequence[WallContacts] | None = None,
+                   attrs: Mapping[str, Any] | None = None) -> Path:
     """Write the contacts of a run, one HDF5 group per snapshot, atomically.
 
     Layout::
@@ -192,7 +202,7 @@ def write_contacts(path, pairs, walls=None, attrs=None):
     return path
 
 
-def read_contacts(path):
+def read_contacts(path: str | Path) -> dict:
     """Read a file written by :func:`write_contacts`.
 
     Returns
