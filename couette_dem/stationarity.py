@@ -28,12 +28,19 @@ on a stationary series is ~1 % at z = 3 (Student t with ~18 degrees of freedom),
 block (a twentieth of the window) is much longer than the correlation time.
 """
 
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputDataError
 from .stats import block_standard_error
+
+if TYPE_CHECKING:  # annotations only: storage (and h5py) is not needed to test a series
+    from .storage import Trace
 
 #: batch size of MSER-5
 MSER_BATCH = 5
@@ -48,7 +55,7 @@ SEARCH_LIMIT_MARGIN = 0.05
 HEIGHT_TOLERANCE = 2e-5
 
 
-def _series(series, minimum):
+def _series(series: ArrayLike, minimum: int) -> np.ndarray:
     y = np.asarray(series, dtype=float).ravel()
     if y.size < minimum:
         raise InputDataError(f"too few samples: {y.size} given, at least {minimum} needed")
@@ -59,7 +66,7 @@ def _series(series, minimum):
     return y
 
 
-def mser_statistic(series, batch=MSER_BATCH):
+def mser_statistic(series: ArrayLike, batch: int = MSER_BATCH) -> np.ndarray:
     """MSER(d) for every truncation point d = 0..k-1 (in batches), unit of the series squared.
 
     Parameters
@@ -87,7 +94,8 @@ def mser_statistic(series, batch=MSER_BATCH):
     return ss / kept**2
 
 
-def transient_end(series, dt=1.0, *, method="mser5", batch=None, max_fraction=0.5, t0=0.0):
+def transient_end(series: ArrayLike, dt: float = 1.0, *, method: str = "mser5", batch: int | None = None,
+                  max_fraction: float = 0.5, t0: float = 0.0) -> dict:
     """Truncation point of a start-up transient by MSER (see the module docstring).
 
     Parameters
@@ -146,7 +154,8 @@ def transient_end(series, dt=1.0, *, method="mser5", batch=None, max_fraction=0.
     }
 
 
-def trace_transient_end(trace, *, method="mser5", batch=None, max_fraction=0.5):
+def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | None = None,
+                        max_fraction: float = 0.5) -> dict:
     """End of the transient of a run's trace: the later of the MSER truncation points of the
     torque magnitude |contact_torque| and of the plate height.
 
@@ -188,7 +197,8 @@ def trace_transient_end(trace, *, method="mser5", batch=None, max_fraction=0.5):
     }
 
 
-def is_stationary(series, *, window=None, z=3.0, rtol=0.02, atol=None, n_blocks=10, dt=None):
+def is_stationary(series: ArrayLike, *, window: int | None = None, z: float = 3.0, rtol: float | None = 0.02,
+                  atol: float | None = None, n_blocks: int = 10, dt: float | None = None) -> dict:
     """Drift test of the last ``window`` samples (see the module docstring).
 
     Parameters
@@ -199,7 +209,7 @@ def is_stationary(series, *, window=None, z=3.0, rtol=0.02, atol=None, n_blocks=
         Number of samples at the end to test; default all.
     z : float
         Allowed drift in standard errors.
-    rtol : float
+    rtol : float or None
         Largest drift accepted, relative to |mean| (used unless ``atol`` is given).
     atol : float, optional
         Largest drift accepted, unit of the series (e.g. m for a plate height, whose mean has
@@ -254,7 +264,8 @@ def is_stationary(series, *, window=None, z=3.0, rtol=0.02, atol=None, n_blocks=
     return out
 
 
-def trace_is_stationary(trace, *, window=None, z=3.0, rtol=0.02, height_tolerance=HEIGHT_TOLERANCE):
+def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float = 3.0, rtol: float = 0.02,
+                        height_tolerance: float = HEIGHT_TOLERANCE) -> dict:
     """Drift test of a trace's torque magnitude (relative tolerance) and plate height
     (absolute tolerance), over the last ``window`` seconds (default all).
 

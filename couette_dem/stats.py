@@ -48,9 +48,13 @@ pass ``block`` (a block length in samples) for a moving-block bootstrap.
 All returned numbers are plain Python floats; torques are in the unit of the input (N m).
 """
 
+from __future__ import annotations
+
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import special, stats
 
 from .errors import InputDataError
@@ -64,7 +68,7 @@ _GOLDEN_STEPS = 40
 _LN2PI = math.log(2.0 * math.pi)
 
 
-def _as_samples(x, minimum=MIN_SAMPLES):
+def _as_samples(x: ArrayLike, minimum: int = MIN_SAMPLES) -> np.ndarray:
     """Validate ``x`` as a 1-D array of finite, not all equal values; return float64 array."""
     try:
         arr = np.asarray(x, dtype=np.float64)
@@ -87,13 +91,13 @@ def _as_samples(x, minimum=MIN_SAMPLES):
     return arr
 
 
-def lognormal_skewness(sigma):
+def lognormal_skewness(sigma: float | np.ndarray) -> float | np.ndarray:
     """Skewness of a log-normal of shape ``sigma``: (e^s2 + 2) sqrt(e^s2 - 1), s2 = sigma**2."""
     em1 = np.expm1(np.square(sigma))
     return (em1 + 3.0) * np.sqrt(em1)
 
 
-def block_standard_error(x, n_blocks=10):
+def block_standard_error(x: ArrayLike, n_blocks: int = 10) -> float:
     """Standard error of the mean of a correlated series, from the spread of ``n_blocks``
     consecutive block means (same unit as x). Honest while a block is much longer than the
     series' correlation time."""
@@ -118,7 +122,7 @@ def autocorrelation_time(x: np.ndarray) -> float:
     return float(max(tau_int, 1.0))
 
 
-def describe(x):
+def describe(x: ArrayLike) -> dict:
     """Sample size, mean, standard deviation and skewness.
 
     Parameters
@@ -148,11 +152,11 @@ def describe(x):
     return {"n": n, "mean": float(np.mean(arr)), "std": std, "skewness": skew}
 
 
-def _profile(rows, gaps):
+def _profile(rows: np.ndarray, gaps: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Profile log-likelihood of standardised rows at gaps ``gaps`` (shape (B,) or (B, G)).
 
     ``rows`` is (B, n), ``r = (x - min x) / s`` (so ``min r = 0``). Returns ll without the
-    ``-n ln s`` term, and the variance of ``log1p(r / d)`` (= sigma**2).
+    ``-n ln s`` term, the mean of ``log1p(r / d)`` and its variance (= sigma**2).
     """
     n = rows.shape[1]
     gaps = np.asarray(gaps, dtype=np.float64)
@@ -165,7 +169,7 @@ def _profile(rows, gaps):
     return ll, gbar, var
 
 
-def _fit_rows(x):
+def _fit_rows(x: ArrayLike) -> dict[str, np.ndarray]:
     """Fit the shifted log-normal to each row of ``x`` (B, n); return arrays of parameters."""
     x = np.asarray(x, dtype=np.float64)
     b, n = x.shape
@@ -242,11 +246,11 @@ def _fit_rows(x):
     return {"sigma": sigma, "f0": f0, "fbar": f0 + median, "loglik": loglik, "gaussian_limit": limit}
 
 
-def _information(loglik, k, n):
+def _information(loglik: float, k: int, n: int) -> tuple[float, float]:
     return 2.0 * k - 2.0 * loglik, k * math.log(n) - 2.0 * loglik
 
 
-def _anderson_darling(x, dist):
+def _anderson_darling(x: ArrayLike, dist: Any) -> float:
     """Anderson-Darling statistic A^2 of sorted-able samples ``x`` against a frozen ``dist``."""
     xs = np.sort(x)
     n = xs.size
@@ -257,7 +261,8 @@ def _anderson_darling(x, dist):
     return float(-n - np.sum((2 * i - 1) * terms) / n)
 
 
-def _resample(x, reps, block, rng):
+def _resample(x: np.ndarray, reps: int, block: int | None,
+              rng: np.random.Generator) -> np.ndarray:
     """Bootstrap resamples (reps, n): i.i.d., or moving blocks of ``block`` samples."""
     n = x.size
     if block is None or block <= 1:
@@ -269,7 +274,9 @@ def _resample(x, reps, block, rng):
     return x[idx]
 
 
-def bootstrap_lognormal(x, reps, *, block=None, seed=None, chunk=50):
+def bootstrap_lognormal(x: ArrayLike, reps: int, *, block: int | None = None,
+                        seed: int | np.random.Generator | None = None,
+                        chunk: int = 50) -> dict[str, np.ndarray]:
     """Shifted log-normal fits of ``reps`` bootstrap resamples of ``x``.
 
     Parameters
@@ -306,7 +313,8 @@ def bootstrap_lognormal(x, reps, *, block=None, seed=None, chunk=50):
     return out
 
 
-def fit_shifted_lognormal(x, *, bootstrap=0, confidence=0.95, seed=None, block=None):
+def fit_shifted_lognormal(x: ArrayLike, *, bootstrap: int = 0, confidence: float = 0.95,
+                          seed: int | None = None, block: int | None = None) -> dict:
     """Maximum-likelihood fit of the shifted log-normal of eq. 2.
 
     Parameters
@@ -370,7 +378,7 @@ def fit_shifted_lognormal(x, *, bootstrap=0, confidence=0.95, seed=None, block=N
     return result
 
 
-def fit_gaussian(x):
+def fit_gaussian(x: ArrayLike) -> dict:
     """Maximum-likelihood Gaussian fit.
 
     Parameters
@@ -402,12 +410,13 @@ def fit_gaussian(x):
     }
 
 
-def choose_model(lognormal, gaussian):
+def choose_model(lognormal: dict, gaussian: dict) -> str:
     """``"lognormal"`` if its BIC is lower than the Gaussian's, else ``"gaussian"``."""
     return "lognormal" if lognormal["bic"] < gaussian["bic"] else "gaussian"
 
 
-def compare_fits(x, *, bootstrap=200, confidence=0.95, seed=None, block=None):
+def compare_fits(x: ArrayLike, *, bootstrap: int = 200, confidence: float = 0.95,
+                 seed: int | None = None, block: int | None = None) -> dict:
     """Fit both laws and choose one (lower BIC; see the module docstring).
 
     Parameters
