@@ -23,9 +23,13 @@ Q6
     reference. Y6m is even, so a bond's direction does not matter.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import special
 from scipy.spatial import cKDTree
 
@@ -36,20 +40,20 @@ Q6_CUTOFF = 1.2
 LAYER_PERIODS = np.linspace(0.7, 1.3, 61)
 
 
-def _volume_below(t, radius):
+def _volume_below(t: np.ndarray, radius: float | np.ndarray) -> np.ndarray:
     """Volume of a sphere of ``radius`` below a plane at height ``t`` above its centre, m3."""
     t = np.clip(t, -radius, radius)
     return math.pi * (radius + t) ** 2 * (2.0 * radius - t) / 3.0
 
 
-def slab_volume(zc, radius, z_lo, z_hi):
+def slab_volume(zc: ArrayLike, radius: float | np.ndarray, z_lo: ArrayLike, z_hi: ArrayLike) -> np.ndarray:
     """Volume of the spheres (centre heights ``zc``, radii ``radius``, m) between the planes
     ``z_lo`` and ``z_hi`` (m), exactly (spherical caps); m3, broadcast."""
     zc = np.asarray(zc, float)
     return _volume_below(np.asarray(z_hi) - zc, radius) - _volume_below(np.asarray(z_lo) - zc, radius)
 
 
-def packing_fraction_profile(z, radius, edges, area):
+def packing_fraction_profile(z: ArrayLike, radius: ArrayLike, edges: ArrayLike, area: float) -> np.ndarray:
     """Packing fraction in each horizontal slab of one configuration.
 
     Parameters
@@ -73,7 +77,7 @@ def packing_fraction_profile(z, radius, edges, area):
     return vol / (area * np.diff(edges))
 
 
-def _y6(theta, phi):
+def _y6(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """Y_6^m(theta polar, phi azimuth) for m = 0..6, shape (7, n)."""
     m = np.arange(7)[:, None]
     if hasattr(special, "sph_harm_y"):  # scipy >= 1.15: sph_harm_y(n, m, polar, azimuth)
@@ -81,13 +85,13 @@ def _y6(theta, phi):
     return special.sph_harm(m, 6, phi[None, :], theta[None, :])  # older: (m, n, azimuth, polar)
 
 
-def _q_from_qm(qm):
+def _q_from_qm(qm: np.ndarray) -> np.ndarray:
     """sqrt(4 pi / 13 sum_{m=-6..6} |q6m|^2) from the m >= 0 components (|q_-m| = |q_m|)."""
     power = np.abs(qm[0]) ** 2 + 2.0 * np.sum(np.abs(qm[1:]) ** 2, axis=0)
     return np.sqrt(4.0 * math.pi / 13.0 * power)
 
 
-def bond_order_q6(points, cutoff, centres=None):
+def bond_order_q6(points: ArrayLike, cutoff: float, centres: ArrayLike | None = None) -> dict:
     """Steinhardt bond-orientational order Q6 of a set of points (see the module docstring).
 
     Parameters
@@ -135,7 +139,8 @@ def bond_order_q6(points, cutoff, centres=None):
             "n_bonds": int(weight.sum()), "n_centres": int(own.sum())}
 
 
-def layering(z, phi, diameter, periods=LAYER_PERIODS):
+def layering(z: ArrayLike, phi: ArrayLike, diameter: float,
+             periods: Iterable[float] = LAYER_PERIODS) -> dict:
     """Relative amplitude of the density layering phi(z) = c + a cos(2 pi z / lambda + p).
 
     Parameters

@@ -12,12 +12,11 @@ Bins
     Horizontal slabs ``[k h, (k+1) h)`` from the floor up, ``h`` = ``bin_width`` (default a
     quarter of a grain diameter d). A grain belongs to the bin of its centre.
 Velocity profile ``v_theta``
-    Per bin, the mean angular velocity of the free grains, omega_g = v_theta / r with
-    v_theta = (x vy - y vx) / r, over all grains and snapshots in the bin, divided by the
-    plate's mean angular velocity over the same snapshots (a ratio of time averages, so that a
-    plate at rest in a stick phase does not blow the ratio up). The plate's angular velocity of
-    a snapshot is that of a rigid rotation fitted to its beads,
-    Omega = sum(x vy - y vx) / sum(x^2 + y^2).
+    Per bin, the mean angular velocity of the free grains, omega_g = v_theta / r with v_theta =
+    (x vy - y vx) / r, over all grains and snapshots in the bin, divided by the plate's mean
+    angular velocity over the same snapshots (a ratio of time averages, so that a plate at rest
+    in a stick phase does not blow the ratio up). The plate's angular velocity of a snapshot is
+    that of a rigid rotation fitted to its beads, Omega = sum(x vy - y vx) / sum(x^2 + y^2).
 Packing fraction ``phi``
     Per bin, the volume of the free grains' spheres that lies inside the slab (exact
     spherical-cap slices), over the annulus area pi (Ro^2 - Ri^2) times h, averaged over the
@@ -63,9 +62,13 @@ Order of the bed (:mod:`couette_dem.bed_order`)
     None when the bed is too thin (or the channel too narrow) to have a bulk.
 """
 
+from __future__ import annotations
+
 import math
+from typing import Any, Callable, Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .bed_order import Q6_CUTOFF, bond_order_q6, layering, slab_volume
 from .errors import InputDataError
@@ -93,24 +96,24 @@ MIN_BIN_SHARE = 0.02
 
 
 # ----------------------------------------------------------------- geometry and kinematics
-def annulus_area(inner_radius, outer_radius):
+def annulus_area(inner_radius: float, outer_radius: float) -> float:
     """Area pi (Ro^2 - Ri^2) of the channel's cross-section, m2 (radii in m)."""
     return math.pi * (outer_radius**2 - inner_radius**2)
 
 
-def effective_radius(inner_radius, outer_radius):
+def effective_radius(inner_radius: float, outer_radius: float) -> float:
     """Torque radius (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) of a uniform shear stress on the annulus,
     m; also the area-mean radius of the annulus (radii in m)."""
     return 2.0 / 3.0 * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
 
 
-def azimuthal_velocity(x, y, vx, vy):
+def azimuthal_velocity(x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayLike) -> np.ndarray:
     """Azimuthal velocity v_theta = (x vy - y vx) / r, m/s (positions m, velocities m/s)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     return (x * np.asarray(vy, float) - y * np.asarray(vx, float)) / np.hypot(x, y)
 
 
-def rigid_angular_velocity(x, y, vx, vy):
+def rigid_angular_velocity(x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayLike) -> float:
     """Angular velocity about z of the rigid rotation that fits the velocities best, rad/s:
     sum(x vy - y vx) / sum(x^2 + y^2) (exact for a rigid body turning about the axis)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
@@ -118,7 +121,7 @@ def rigid_angular_velocity(x, y, vx, vy):
 
 
 # ----------------------------------------------------------------- profile analyses
-def _crossing(z, u, level):
+def _crossing(z: np.ndarray, u: np.ndarray, level: float) -> float | None:
     """First height, scanning the points (z, u) in the order given, where u falls below
     ``level`` (linear interpolation); None if it never does."""
     below = np.flatnonzero(u < level)
@@ -131,7 +134,8 @@ def _crossing(z, u, level):
     return float(z0 + (level - u0) * (z1 - z0) / (u1 - u0))
 
 
-def shear_band(z, u, diameter, *, weights=None, floor_height=0.0, layer=SLIP_LAYER):
+def shear_band(z: ArrayLike, u: ArrayLike, diameter: float, *, weights: ArrayLike | None = None,
+               floor_height: float = 0.0, layer: float = SLIP_LAYER) -> dict:
     """Centre, width and slips of the shear band from a normalised velocity profile.
 
     Parameters
@@ -179,13 +183,14 @@ def shear_band(z, u, diameter, *, weights=None, floor_height=0.0, layer=SLIP_LAY
     return out
 
 
-def inertial_number(shear_rate, diameter, pressure, density):
+def inertial_number(shear_rate: float, diameter: float, pressure: float, density: float) -> float:
     """Inertial number I = gamma_dot d / sqrt(P / rho) (shear rate 1/s, diameter m, pressure
     Pa, density kg/m3); dimensionless."""
     return shear_rate * diameter / math.sqrt(pressure / density)
 
 
-def effective_friction(contact_torque, plate_mass, inner_radius, outer_radius, gravity=GRAVITY):
+def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float,
+                       gravity: float = GRAVITY) -> dict:
     """Effective friction of the bed under the plate from the trace.
 
     Parameters
@@ -219,7 +224,7 @@ def effective_friction(contact_torque, plate_mass, inner_radius, outer_radius, g
 
 
 # ----------------------------------------------------------------- accumulation over snapshots
-def snapshot_columns(snapshot):
+def snapshot_columns(snapshot: Any) -> dict[str, np.ndarray]:
     """The columns of :data:`COLUMNS` of one snapshot as float arrays (a dict)."""
     kind = getattr(snapshot, "kind", "atoms")
     if kind != "atoms":
@@ -256,8 +261,8 @@ class ProfileAccumulator:
         Plate angular velocity (rad/s) for snapshots without plate beads.
     """
 
-    def __init__(self, inner_radius, outer_radius, diameter, *, bin_width=None, bulk_margin=2.0,
-                 plate_omega=None):
+    def __init__(self, inner_radius: float, outer_radius: float, diameter: float, *, bin_width: float | None = None,
+                 bulk_margin: float = 2.0, plate_omega: float | None = None) -> None:
         if not 0 < inner_radius < outer_radius:
             raise InputDataError(f"channel radii {inner_radius}, {outer_radius} m: need 0 < Ri < Ro")
         if not diameter > 0:
@@ -273,7 +278,7 @@ class ProfileAccumulator:
         self.per_snapshot = {k: [] for k in ("plate_omega", "bed_top", "step", "floor_z",
                                              "grain_volume", "n_grains", "bulk_phi", "q6")}
 
-    def add(self, cols, step=None):
+    def add(self, cols: dict[str, np.ndarray], step: int | None = None) -> None:
         """Add one snapshot given as a dict of the :data:`COLUMNS` arrays (SI units)."""
         kind = np.rint(cols["type"]).astype(int)
         grain, plate, floor = kind == GRAIN, kind == PLATE_BEAD, kind == FLOOR_GRAIN
@@ -298,7 +303,7 @@ class ProfileAccumulator:
         self._add_bins(g)
         self._add_order(g, top)
 
-    def _add_bins(self, g):
+    def _add_bins(self, g: dict[str, np.ndarray]) -> None:
         x, y, z, vz, rad = g["x"], g["y"], g["z"], g["vz"], g["radius"]
         r = np.hypot(x, y)
         vr = (x * g["vx"] + y * g["vy"]) / r
@@ -314,7 +319,7 @@ class ProfileAccumulator:
         cnt = np.bincount(k, minlength=nb).astype(float)
         safe = np.where(cnt > 0, cnt, 1.0)
 
-        def mean(v):
+        def mean(v: np.ndarray) -> np.ndarray:
             return (np.bincount(k, v, nb) / safe)[k]
 
         # fluctuations about this snapshot's mean flow in the bin
@@ -330,7 +335,7 @@ class ProfileAccumulator:
             vol = slab_volume(z[sel], rad[sel], kb[sel] * self.h, (kb[sel] + 1) * self.h)
             s["volume"][:nb] += np.bincount(kb[sel], vol, nb)
 
-    def _add_order(self, g, top):
+    def _add_order(self, g: dict[str, np.ndarray], top: float) -> None:
         m, r = self.margin, np.hypot(g["x"], g["y"])
         bulk = (g["z"] >= m) & (g["z"] <= top - m) & (r >= self.ri + m) & (r <= self.ro - m)
         volume = math.pi * ((self.ro - m) ** 2 - (self.ri + m) ** 2) * (top - 2.0 * m)
@@ -342,7 +347,8 @@ class ProfileAccumulator:
             self.per_snapshot["q6"].append(bond_order_q6(pts, Q6_CUTOFF * self.d, centres=bulk))
 
     # ------------------------------------------------------------------ results
-    def result(self, *, density=None, plate_mass=None, gravity=GRAVITY):
+    def result(self, *, density: float | None = None, plate_mass: float | None = None,
+               gravity: float = GRAVITY) -> dict:
         """The profile and its measures, a JSON-ready dict (see :func:`bed_profile`)."""
         rec = self.per_snapshot
         ns = len(rec["plate_omega"])
@@ -375,7 +381,7 @@ class ProfileAccumulator:
         out.update(self._order(prof, top))
         return out
 
-    def _band(self, prof, n, om_p, floor_z, density, plate_mass, gravity):
+    def _band(self, prof, n, om_p, floor_z, density, plate_mass, gravity) -> dict:
         used = n >= max(1.0, MIN_BIN_SHARE * n.max())
         zu, nu = prof["z_mean"][used], n[used]
         band = shear_band(zu, prof["v_theta"][used], self.d, weights=nu, floor_height=floor_z)
@@ -401,7 +407,7 @@ class ProfileAccumulator:
                 out["inertial_number"] = inertial_number(out["shear_rate"], self.d, out["pressure"], density)
         return out
 
-    def _order(self, prof, top):
+    def _order(self, prof: dict, top: float) -> dict:
         rec, m = self.per_snapshot, self.margin
         bulk = (prof["z"] >= m) & (prof["z"] <= top - m)
         span = float(np.ptp(prof["z"][bulk])) if bulk.any() else 0.0
@@ -420,9 +426,11 @@ class ProfileAccumulator:
         }
 
 
-def bed_profile(snapshots, *, inner_radius, outer_radius, diameter, density=None, plate_mass=None,
-                contact_torque=None, drive_omega=None, plate_omega=None, bin_width=None,
-                bulk_margin=2.0, skip=0, hook=None, gravity=GRAVITY):
+def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: float, diameter: float,
+                density: float | None = None, plate_mass: float | None = None,
+                contact_torque: ArrayLike | None = None, drive_omega: float | None = None,
+                plate_omega: float | None = None, bin_width: float | None = None, bulk_margin: float = 2.0,
+                skip: int = 0, hook: Callable[[Any], object] | None = None, gravity: float = GRAVITY) -> dict:
     """Time-averaged profiles of the bed and where it shears.
 
     Parameters
@@ -458,19 +466,17 @@ def bed_profile(snapshots, *, inner_radius, outer_radius, diameter, density=None
     Returns
     -------
     dict
-        JSON-ready; lengths m, velocities m/s, angular velocities rad/s, temperature m2/s2,
-        pressure Pa, shear rate 1/s; band centre and width in grain diameters. Keys: ``z`` (bin
-        centres), ``z_mean`` (mean centre height of the bin's grains), ``counts`` (grains per
-        snapshot), ``v_theta`` (omega_grain / omega_plate), ``omega_grains``, ``phi``,
-        ``granular_temperature_profile``, ``shear_band`` {center, width, z10, z50, z90, u_top,
-        u_bottom}, ``floor_slip``, ``plate_slip``, ``granular_temperature`` (band),
-        ``shear_rate``, ``pressure``, ``inertial_number``, ``mu_eff``, ``mu_eff_se``,
-        ``r_eff``, ``mean_contact_torque``, ``plate_omega`` (mean), ``plate_omega_std``,
-        ``plate_edge_velocity`` (omega0 Ro), ``plate_edge_velocity_measured`` (|Omega| Ro),
-        ``bed_top``, ``floor_height``, ``n_grains``, ``bed_packing_fraction`` (grain volume
-        over annulus area times bed_top), ``bulk``, ``packing_fraction``,
-        ``layering_amplitude``, ``layering_period`` (d), ``q6``, ``q6_local``,
-        ``q6_snapshots``, ``q6_bonds``, ``n_snapshots``, ``steps``, ``bin_width``,
+        JSON-ready; lengths m, velocities m/s, angular velocities rad/s, temperature m2/s2, pressure Pa,
+        shear rate 1/s; band centre and width in grain diameters. Keys: ``z`` (bin centres), ``z_mean``
+        (mean centre height of the bin's grains), ``counts`` (grains per snapshot), ``v_theta``
+        (omega_grain / omega_plate), ``omega_grains``, ``phi``, ``granular_temperature_profile``,
+        ``shear_band`` {center, width, z10, z50, z90, u_top, u_bottom}, ``floor_slip``, ``plate_slip``,
+        ``granular_temperature`` (band), ``shear_rate``, ``pressure``, ``inertial_number``, ``mu_eff``,
+        ``mu_eff_se``, ``r_eff``, ``mean_contact_torque``, ``plate_omega`` (mean), ``plate_omega_std``,
+        ``plate_edge_velocity`` (omega0 Ro), ``plate_edge_velocity_measured`` (|Omega| Ro), ``bed_top``,
+        ``floor_height``, ``n_grains``, ``bed_packing_fraction`` (grain volume over annulus area times
+        bed_top), ``bulk``, ``packing_fraction``, ``layering_amplitude``, ``layering_period`` (d),
+        ``q6``, ``q6_local``, ``q6_snapshots``, ``q6_bonds``, ``n_snapshots``, ``steps``, ``bin_width``,
         ``bin_width_d``, ``diameter``. Undefined values are None. Definitions: see the module docstring.
     """
     acc = ProfileAccumulator(inner_radius, outer_radius, diameter, bin_width=bin_width,
