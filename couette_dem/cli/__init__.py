@@ -6,10 +6,14 @@ code). Errors raised on purpose (:class:`couette_dem.errors.CouetteError`) are p
 clear message with exit code 2; anything else is a bug and keeps its traceback.
 """
 
+from __future__ import annotations
+
 import argparse
 import importlib
 import os
 import sys
+from collections.abc import Sequence
+from typing import NoReturn
 
 from ..errors import CouetteError
 
@@ -20,11 +24,11 @@ COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "con
 class _Parser(argparse.ArgumentParser):
     """argparse, with a refused argument reported in one line (as every other refusal is)."""
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     """Return the top-level argument parser with every sub-command registered."""
     from .. import __version__
 
@@ -40,7 +44,7 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
     parser = build_parser()
     try:

@@ -3,6 +3,8 @@
 ``--json`` prints the result dict as JSON (NaN as null) for scripts; otherwise an aligned table.
 """
 
+from __future__ import annotations
+
 import argparse
 import json
 
@@ -13,7 +15,7 @@ from ..errors import InputDataError
 from .args import count
 
 
-def register(subparsers):
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``analyze``, ``analyze-trace`` and ``fit`` to the ``couette-dem`` parser."""
     p = subparsers.add_parser(
         "analyze", help="torque statistics of a run (RUN_DIR/trace.h5)",
@@ -50,7 +52,7 @@ def register(subparsers):
     p.set_defaults(func=cmd_fit)
 
 
-def _output_options(p):
+def _output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--bootstrap", type=count(0), default=200, metavar="N",
                    help="bootstrap resamples for the confidence intervals (default 200)")
@@ -59,7 +61,7 @@ def _output_options(p):
                    help="also write the histogram of |f| with both fits to this PNG")
 
 
-def _skip(text):
+def _skip(text: str) -> float | str:
     """--skip: seconds >= 0, or 'auto' (the end of the transient found by MSER-5)."""
     if text == "auto":
         return text
@@ -69,7 +71,7 @@ def _skip(text):
         raise argparse.ArgumentTypeError(f"{text!r} is invalid: must be a number of seconds >= 0 or 'auto'") from None
 
 
-def _common(p, skip_default=0.0):
+def _common(p: argparse.ArgumentParser, skip_default: float | str = 0.0) -> None:
     _output_options(p)
     p.add_argument("--window", type=int, default=None, metavar="SAMPLES",
                    help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))")
@@ -87,13 +89,13 @@ def _common(p, skip_default=0.0):
                             "(default 0)")
 
 
-def _options(args):
+def _options(args: argparse.Namespace) -> dict:
     return dict(bootstrap=args.bootstrap, seed=args.seed, window=args.window,
                 angle_noise=args.angle_noise, omega_c=args.omega_c,
                 keep_series=bool(args.plot), skip=args.skip)
 
 
-def cmd_analyze(args):
+def cmd_analyze(args: argparse.Namespace) -> int:
     trace = storage.read_trace(args.run_dir)
     try:
         result = analysis.analyze_trace(trace, **_options(args))
@@ -102,7 +104,7 @@ def cmd_analyze(args):
     return _finish(result, args, title=f"reaction torque, {args.run_dir}")
 
 
-def cmd_analyze_trace(args):
+def cmd_analyze_trace(args: argparse.Namespace) -> int:
     data = recordings.read_recording(args.file)
     deflection = data.get("deflection")
     if deflection is None:
@@ -118,7 +120,7 @@ def cmd_analyze_trace(args):
     return _finish(result, args, title=f"reaction torque, {args.file}")
 
 
-def cmd_fit(args):
+def cmd_fit(args: argparse.Namespace) -> int:
     values = recordings.read_values(args.file, column=args.column)
     # reaction torques are <= 0; eq. 2 is a law of their magnitudes
     flipped = bool(values.size and np.all(values <= 0) and np.any(values < 0))
@@ -138,7 +140,7 @@ def cmd_fit(args):
     return 0
 
 
-def _finish(result, args, title):
+def _finish(result: dict, args: argparse.Namespace, title: str) -> int:
     series = result.pop("series", None)
     if args.plot and series is not None and result["lognormal"]:
         from ..reports import plot_torque_distribution
@@ -149,7 +151,7 @@ def _finish(result, args, title):
 
 
 # ---------------------------------------------------------------- text output
-def _print(result, as_json, rows):
+def _print(result: dict, as_json: bool, rows: list[tuple[str, str]]) -> None:
     if as_json:
         print(json.dumps(result, indent=2, allow_nan=False))
         return
@@ -158,7 +160,7 @@ def _print(result, as_json, rows):
         print(f"{label:<{width}}  {value}" if label else "")
 
 
-def _fmt(value):
+def _fmt(value: object) -> str:
     if value is None:
         return "-"
     if isinstance(value, float):
@@ -168,11 +170,11 @@ def _fmt(value):
     return str(value)
 
 
-def _gof(fit):
+def _gof(fit: dict) -> str:
     return f"{_fmt(fit['ks_pvalue'])} / {_fmt(fit['ad_statistic'])} / {_fmt(fit['bic'])}"
 
 
-def _dist_rows(prefix, d):
+def _dist_rows(prefix: str, d: dict) -> list[tuple[str, str]]:
     rows = [(f"{prefix} mean / std / skewness",
              f"{_fmt(d.get('mean'))} / {_fmt(d.get('std'))} / {_fmt(d.get('skewness'))}")]
     logn, gauss = d.get("lognormal"), d.get("gaussian")
@@ -193,13 +195,13 @@ def _dist_rows(prefix, d):
     return rows
 
 
-def _fit_rows(result):
+def _fit_rows(result: dict) -> list[tuple[str, str]]:
     rows = [("samples", f"{result['n_samples']} ({result['values']})")]
     rows += _dist_rows("values", {**result["summary"], **result})
     return rows
 
 
-def _analysis_rows(r):
+def _analysis_rows(r: dict) -> list[tuple[str, str]]:
     der = r["derivative"]
     rows = [
         ("samples", f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"

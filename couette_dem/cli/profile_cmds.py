@@ -4,15 +4,22 @@
 ``--json`` prints the result dict as JSON (NaN as null); otherwise an aligned table.
 """
 
+from __future__ import annotations
+
+import argparse
 import json
 import math
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Iterable
 
 import numpy as np
 
 from .. import config, profile, stationarity, storage
 from ..errors import ConfigError, InputDataError, ReadError
+
+if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a run is read
+    from ..dumps import Snapshot
 
 #: file names of the particle snapshots in a run folder, in the order looked for
 PARTICLE_FILES = ("particles.dump", "particles.dump.gz")
@@ -22,7 +29,7 @@ PARTICLE_FILES = ("particles.dump", "particles.dump.gz")
 PAPER_EDGE_VELOCITY = {"slow drive": 0.01 * 0.18, "omega_c": 0.1 * 0.18}
 
 
-def register(subparsers):
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``profile`` and ``stationarity`` to the ``couette-dem`` parser."""
     p = subparsers.add_parser(
         "profile", help="velocity, packing and order profiles of a run's bed (particle snapshots)",
@@ -70,7 +77,7 @@ def register(subparsers):
     p.set_defaults(func=cmd_stationarity)
 
 
-def cmd_profile(args):
+def cmd_profile(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.bin_width) and args.bin_width > 0):
         raise ConfigError("--bin-width", args.bin_width, "must be > 0 (grain diameters)")
     if not (math.isfinite(args.bulk_margin) and args.bulk_margin >= 0):
@@ -84,7 +91,7 @@ def cmd_profile(args):
         vtk_dir = Path(args.vtk)
         vtk_dir.mkdir(parents=True, exist_ok=True)
 
-        def hook(snap):
+        def hook(snap: Snapshot) -> None:
             path = vtk_dir / f"particles_{snap.step:010d}.vtu"
             write_vtk_snapshot(snap, path)
             written.append((snap.step, path))
@@ -107,7 +114,7 @@ def cmd_profile(args):
     return 0
 
 
-def cmd_stationarity(args):
+def cmd_stationarity(args: argparse.Namespace) -> int:
     trace = storage.read_trace(args.run_dir)
     try:
         result = {"transient": stationarity.trace_transient_end(trace),
@@ -137,7 +144,7 @@ def cmd_stationarity(args):
 
 
 # ----------------------------------------------------------------- run folders
-def find_particle_dump(run_dir):
+def find_particle_dump(run_dir: str | Path) -> Path:
     """Path of a run's particle snapshots (``particles.dump`` or ``.gz``).
 
     Raises
@@ -153,8 +160,9 @@ def find_particle_dump(run_dir):
                     "scene must ask for them with [output] particles_every = SECONDS")
 
 
-def run_profile(run_dir, *, bin_width_d=profile.BIN_WIDTH, bulk_margin=2.0, skip=0,
-                trace_skip=0.0, hook=None):
+def run_profile(run_dir: str | Path, *, bin_width_d: float = profile.BIN_WIDTH, bulk_margin: float = 2.0,
+                skip: int = 0, trace_skip: float = 0.0,
+                hook: Callable[[Snapshot], object] | None = None) -> dict:
     """:func:`couette_dem.profile.bed_profile` of a run folder: ``particles.dump`` (or
     ``.gz``), ``scene.toml`` (radii, grain diameter and density, plate mass) and ``trace.h5``
     (contact torque for mu_eff after ``trace_skip`` seconds, drive omega0, plate mass). A
@@ -211,7 +219,7 @@ def run_profile(run_dir, *, bin_width_d=profile.BIN_WIDTH, bulk_margin=2.0, skip
 
 
 # ----------------------------------------------------------------- VTK point clouds
-def write_vtk_snapshot(snapshot, path):
+def write_vtk_snapshot(snapshot: Snapshot, path: str | Path) -> Path:
     """Write one snapshot as a VTK point cloud (``.vtu``, one vertex cell per atom) with point
     data ``radius`` (m), ``type``, ``id`` (when present) and ``velocity`` (m/s, 3 components),
     for ParaView; returns the path."""
@@ -230,7 +238,7 @@ def write_vtk_snapshot(snapshot, path):
     return Path(path)
 
 
-def write_pvd(entries, path):
+def write_pvd(entries: Iterable[tuple[int, str | Path]], path: str | Path) -> Path:
     """Write a ParaView collection ``.pvd`` of (step, file) pairs (files relative to it)."""
     lines = ['<?xml version="1.0"?>',
              '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "<Collection>"]
@@ -241,7 +249,7 @@ def write_pvd(entries, path):
 
 
 # ---------------------------------------------------------------- text output
-def _fmt(value):
+def _fmt(value: object) -> str:
     if value is None:
         return "-"
     if isinstance(value, float):
@@ -249,13 +257,13 @@ def _fmt(value):
     return str(value)
 
 
-def _print_rows(rows):
+def _print_rows(rows: list[tuple[str, str]]) -> None:
     width = max(len(label) for label, _ in rows)
     for label, value in rows:
         print(f"{label:<{width}}  {value}")
 
 
-def _profile_rows(r, diameter):
+def _profile_rows(r: dict, diameter: float) -> list[tuple[str, str]]:
     band = r["shear_band"]
     edge = ", ".join(f"{_fmt(v)} m/s at the {k}" for k, v in PAPER_EDGE_VELOCITY.items())
     rows = [
