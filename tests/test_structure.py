@@ -1,0 +1,143 @@
+"""The layout stays easy to see: no import cycle, short modules and functions, the README's
+layout and scene tables in step with the code."""
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+from couette_dem import config
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "couette_dem"
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 80  # body lines, docstring excluded
+
+
+def _modules():
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = path
+    return out
+
+
+def _is_type_checking(node):
+    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+
+
+def _imports(name, path, modules):
+    """Package modules imported by ``name`` at run time (``if TYPE_CHECKING`` blocks excluded)."""
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    found = set()
+
+    def visit(node):
+        for child in ast.iter_child_nodes(node):
+            if _is_type_checking(child):
+                continue
+            if isinstance(child, ast.ImportFrom):
+                if child.level:
+                    base = package.split(".")[:len(package.split(".")) - child.level + 1]
+                    target = ".".join(base + ([child.module] if child.module else []))
+                else:
+                    target = child.module or ""
+                for cand in [target] + [f"{target}.{a.name}" for a in child.names]:
+                    if cand in modules and cand != name:
+                        found.add(cand)
+            elif isinstance(child, ast.Import):
+                found.update(a.name for a in child.names if a.name in modules)
+            visit(child)
+
+    visit(ast.parse(path.read_text()))
+    # a package importing its own sub-modules (registration) is not a cycle
+    return {m for m in found if not m.startswith(name + ".")}
+
+
+def test_no_import_cycle():
+    modules = _modules()
+    graph = {m: _imports(m, p, modules) for m, p in modules.items()}
+    state, cycles = {}, []
+
+    def dfs(u, stack):
+        state[u] = "open"
+        stack.append(u)
+        for v in sorted(graph[u]):
+            if state.get(v) == "open":
+                cycles.append(stack[stack.index(v):] + [v])
+            elif v not in state:
+                dfs(v, stack)
+        stack.pop()
+        state[u] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            dfs(m, [])
+    # a sub-module importing its own package's __init__ (e.g. a version) is fine
+    real = [c for c in cycles if not all(a.startswith(c[0]) or c[0].startswith(a) for a in c)]
+    assert not real, "import cycles: " + "; ".join(" -> ".join(c) for c in real)
+
+
+def test_modules_and_functions_are_short():
+    long_modules, long_functions = [], []
+    for name, path in _modules().items():
+        text = path.read_text()
+        if len(text.splitlines()) > MAX_MODULE_LINES:
+            long_modules.append(f"{name} ({len(text.splitlines())} lines)")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                first = node.body[0]
+                doc = isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+                start = first.end_lineno + 1 if doc and len(node.body) > 1 else first.lineno
+                if node.end_lineno - start + 1 > MAX_FUNCTION_LINES:
+                    long_functions.append(f"{name}.{node.name} ({node.end_lineno - start + 1} lines)")
+    assert not long_modules, f"modules over {MAX_MODULE_LINES} lines: {long_modules}"
+    assert not long_functions, f"functions over {MAX_FUNCTION_LINES} lines: {long_functions}"
+
+
+def test_readme_layout_names_every_module():
+    readme = (ROOT / "README.md").read_text()
+    layout = readme[readme.index("Layout:"):]
+    top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    subpackages = sorted(p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file())
+    missing = [m for m in top if f"`{m}`" not in layout] + [p for p in subpackages if f"`{p}/`" not in layout]
+    assert not missing, f"README's layout does not describe {missing}"
+
+
+def _readme_tables():
+    """{(section, key): (default, unit, meaning, source)} from the README's scene tables."""
+    text = (ROOT / "README.md").read_text()
+    rows = {}
+    for sec in re.finditer(r"^\*\*\[(\w+)\]\*\*\n\n((?:\|.*\n)+)", text, re.M):
+        for line in sec.group(2).splitlines()[2:]:
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            rows[sec.group(1), cells[0].strip("`")] = tuple(cells[1:])
+    return rows
+
+
+def _shown(default):
+    if default is None:
+        return None
+    if isinstance(default, bool):
+        return "true" if default else "false"
+    if isinstance(default, str):
+        return f'"{default}"'
+    return f"{default:g}"
+
+
+def test_readme_scene_tables_match_the_field_docs():
+    tables = _readme_tables()
+    docs = list(config.field_docs())
+    assert set(tables) == {(sec, key) for sec, key, *_ in docs}
+    for sec, key, default, unit, doc, source in docs:
+        row_default, row_unit, row_doc, row_source = tables[sec, key]
+        if default is not None:
+            assert row_default == _shown(default), (sec, key)
+        assert row_unit == unit and row_doc == doc and row_source == source, (sec, key)
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")))
+def test_scripts_need_no_path_hack(script):
+    text = (ROOT / "scripts" / script).read_text()
+    assert "sys.path" not in text and "from tests" not in text
