@@ -173,21 +173,14 @@ def _letters(buf, pos):
 
 
 @numba.njit(cache=True, inline="always")
-def _convert(w, q, neg, pow5, pow10):
-    """+-w * 10**q as (0, value, 0), (1, 0.0, IEEE bits) or (2, 0.0, 0): the caller converts."""
-    if w == np.uint64(0):
-        return 0, (-0.0 if neg else 0.0), np.uint64(0)
-    if w <= (np.uint64(1) << np.uint64(53)) and -22 <= q <= 22:
-        v = float(w) * pow10[q] if q >= 0 else float(w) / pow10[-q]
-        return 0, (-v if neg else v), np.uint64(0)
+def _slow_bits(w, q, pow5):
+    """IEEE bits of w * 10**q (w > 0) off Clinger's fast path: infinity above 1e308, Eisel-Lemire
+    in range, _ASK below (or for a subnormal result)."""
     if q > 308:
-        return 0, (-math.inf if neg else math.inf), np.uint64(0)
+        return np.uint64(0x7FF0000000000000)
     if q < -342:
-        return 2, 0.0, np.uint64(0)
-    b = _eisel_lemire(w, q, pow5)
-    if b == _ASK:
-        return 2, 0.0, np.uint64(0)
-    return 1, 0.0, (b | (np.uint64(1) << np.uint64(63))) if neg else b
+        return _ASK
+    return _eisel_lemire(w, q, pow5)
 
 
 @numba.njit(cache=True)
@@ -197,9 +190,11 @@ def parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
     ``buf[end - 1]`` must be a newline: it stops every scan within a line, so the inner loops
     need no bound checks; if ``end`` comes before ``nrows`` lines, the status is ERR_EOF with the
     number of complete rows. ``bits`` is ``out`` viewed as uint64 (the Eisel-Lemire path writes
-    IEEE bits). Returns (status, pos, row, col, n_fallback): the row / column of the offending
-    token on error; the tokens to convert by the caller as rows (row, col, start, stop) of
-    ``fallback`` (nan, inf, over 19 digits, subnormal).
+    IEEE bits). A number's significand keeps at most 19 significant digits (in ``w``), the others
+    shift its power of ten ``q`` (``ndig`` 99 when one of them was not 0: then, as for nan, inf
+    and subnormal results, the caller converts the token). Returns (status, pos, row, col,
+    n_fallback): the row / column of the offending token on error; the tokens for the caller as
+    rows (row, col, start, stop) of ``fallback``.
     """
     nfb = 0
     for row in range(nrows):
@@ -218,7 +213,6 @@ def parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
             start, neg = pos, c == 45
             pos += 1 if neg or c == 43 else 0
             c = buf[pos]
-            # <= 19 significant digits in w, the others shift the exponent q (ndig 99: not all 0)
             w = np.uint64(0)
             ndig = q = seen = 0
             while c == 48:
@@ -231,13 +225,11 @@ def parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
                 else:
                     q += 1
                     ndig = 99 if c != 48 else ndig
-                seen += 1
-                pos += 1
+                seen, pos = seen + 1, pos + 1
                 c = buf[pos]
             dot = c == 46
             if dot:
-                pos += 1
-                c = buf[pos]
+                pos, c = pos + 1, buf[pos + 1]
                 while c == 48 and w == np.uint64(0):
                     q, seen, pos = q - 1, seen + 1, pos + 1
                     c = buf[pos]
@@ -248,8 +240,7 @@ def parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
                         q -= 1
                     elif c != 48:
                         ndig = 99
-                    seen += 1
-                    pos += 1
+                    seen, pos = seen + 1, pos + 1
                     c = buf[pos]
             kind = 2 if ndig == 99 else 0
             if seen == 0:  # nan / inf in any case, as printf writes them: for the caller
@@ -261,16 +252,21 @@ def parse_block(buf, pos, end, nrows, ncols, out, bits, fallback, pow5, pow10):
                 pos, e, ok = _exponent(buf, pos + 1)
                 if not ok:
                     return ERR_TOKEN, pos, row, col, nfb
-                q += e
-                c = buf[pos]
+                q, c = q + e, buf[pos]
             if not (c == 32 or c == 9 or c == 13 or c == 10):
                 return ERR_TOKEN, pos, row, col, nfb
             if kind == 0:
-                kind, v, b = _convert(w, q, neg, pow5, pow10)
-                if kind == 0:
-                    out[row, col] = v
-                elif kind == 1:
-                    bits[row, col] = b
+                if w == np.uint64(0):
+                    out[row, col] = -0.0 if neg else 0.0
+                elif w <= (np.uint64(1) << np.uint64(53)) and -22 <= q <= 22:
+                    v = float(w) * pow10[q] if q >= 0 else float(w) / pow10[-q]
+                    out[row, col] = -v if neg else v
+                else:
+                    b = _slow_bits(w, q, pow5)
+                    if b == _ASK:
+                        kind = 2
+                    else:
+                        bits[row, col] = (b | (np.uint64(1) << np.uint64(63))) if neg else b
             if kind == 2:
                 if nfb == fallback.shape[0]:
                     return ERR_FALLBACK_FULL, pos, row, col, nfb
