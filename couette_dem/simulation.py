@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, deck, readers, storage
+from . import __version__, deck, dumps, readers, storage
 from .config import Scene
 from .errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
 from .plan import Plan, make_plan
@@ -242,8 +242,7 @@ def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, prog
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
-        for name in (deck.PARTICLES_FILE, deck.CONTACTS_FILE, deck.WALL_CONTACTS_FILE):
-            _truncate_dump(out / name, step)
+        cut_dumps(out, step)
         inputs = deck.render_resume_inputs(plan, path.relative_to(out), _bed_of(prov))
         inputs.write(out)
         try:
@@ -275,35 +274,14 @@ def _truncate_trace(path: Path, step: int) -> None:
     tmp.replace(path)
 
 
-def _truncate_dump(path: Path, step: int) -> None:
-    """Cut a text dump before its first snapshot at or after ``step`` (the resumed engine writes
-    that one again) or before a snapshot the kill left incomplete, whichever comes first."""
-    if not path.is_file():
-        return
-    cut = None
-    with open(path, "rb") as fh:
-        while True:
-            start = fh.tell()
-            head = fh.readline()
-            if not head:
-                break  # every snapshot complete and before the step
-            try:
-                if not head.startswith(b"ITEM: TIMESTEP") or int(fh.readline()) >= step:
-                    cut = start
-                    break
-                fh.readline()  # ITEM: NUMBER OF ...
-                rows = int(fh.readline())
-                lines = [fh.readline() for _ in range(5)]  # BOX BOUNDS + 3 bounds + ITEM: ATOMS/ENTRIES
-                data = [fh.readline() for _ in range(rows)]
-            except ValueError:
-                cut = start
-                break
-            if not lines[-1].startswith(b"ITEM:") or (rows and not data[-1].endswith(b"\n")):
-                cut = start
-                break
-    if cut is not None:
-        with open(path, "r+b") as fh:
-            fh.truncate(cut)
+def cut_dumps(out: Path, step: int) -> None:
+    """Cut a run's snapshot dumps back for a resume from the restart at ``step``. The resumed
+    engine writes a particle snapshot at its first step if that is one of the snapshot steps
+    (a dump's setup), but contact snapshots only after it (their 'every' variable gives the
+    next multiple); incomplete snapshots are dropped (:func:`couette_dem.dumps.truncate_dump`)."""
+    dumps.truncate_dump(out / deck.PARTICLES_FILE, step - 1)
+    for name in (deck.CONTACTS_FILE, deck.WALL_CONTACTS_FILE):
+        dumps.truncate_dump(out / name, step)
 
 
 def trace_arrays(kappa: float, raw: dict) -> dict:

@@ -1,6 +1,7 @@
 """Run-folder mechanics without the engine: what a resume cuts back."""
 
-from couette_dem.simulation import _truncate_dump, _truncate_trace
+from couette_dem import deck
+from couette_dem.simulation import _truncate_trace, cut_dumps
 
 
 def _snapshot(step, rows=2):
@@ -9,22 +10,25 @@ def _snapshot(step, rows=2):
 
 
 def test_resume_cuts_dumps_back_to_the_restart_step(tmp_path):
-    path = tmp_path / "particles.dump"
+    """Particle snapshots at the restart's step are written again by the resumed engine, contact
+    snapshots are not; a snapshot the kill cut short goes in both."""
     whole = _snapshot(100) + _snapshot(200)
-    cases = [
-        (whole + _snapshot(300), 300, whole),               # the restart's step is written again
-        (whole + _snapshot(300), 250, whole),               # and everything after it
-        (whole + "ITEM: TIMESTEP\n30", 1000, whole),        # a snapshot cut short by the kill
-        (whole + _snapshot(300)[:-4], 1000, whole),         # cut inside its rows
-        (whole, 1000, whole),                               # nothing to cut
-        (whole, 100, ""),
+    particles, contacts = tmp_path / deck.PARTICLES_FILE, tmp_path / deck.CONTACTS_FILE
+    cases = [  # (dump text, restart step, particles kept, contacts kept)
+        (whole + _snapshot(300), 300, whole, whole + _snapshot(300)),
+        (whole + _snapshot(300), 250, whole, whole),
+        (whole + "ITEM: TIMESTEP\n30", 1000, whole, whole),
+        (whole + _snapshot(300)[:-4], 1000, whole, whole),
+        (whole, 1000, whole, whole),
+        (whole, 100, "", _snapshot(100)),
     ]
-    for text, step, expected in cases:
-        path.write_text(text)
-        _truncate_dump(path, step)
-        assert path.read_text() == expected, (step, text[-40:])
-    _truncate_dump(tmp_path / "absent.dump", 10)  # no file, nothing to do
-    assert not (tmp_path / "absent.dump").exists()
+    for text, step, kept_particles, kept_contacts in cases:
+        particles.write_text(text)
+        contacts.write_text(text)
+        cut_dumps(tmp_path, step)
+        assert particles.read_text() == kept_particles, (step, text[-40:])
+        assert contacts.read_text() == kept_contacts, (step, text[-40:])
+    cut_dumps(tmp_path / "nothing", 10)  # no dumps, nothing to do
 
 
 def test_resume_cuts_the_trace_back_to_the_restart_step(tmp_path):
