@@ -252,8 +252,11 @@ def plot_profile(result, path, *, diameter=None, title=None):
     bulk = result.get("bulk") or {}
     if result.get("packing_fraction") is not None:
         ax_p.axhspan(bulk["z_min"] / d, bulk["z_max"] / d, xmax=0.04, color="C2", alpha=0.5, lw=0)
-        order = (f"bulk: $\\phi$ = {result['packing_fraction']:.3f}, layering "
-                 f"{result['layering_amplitude']:.3f}, Q6 = {result['q6']:.3f}")
+        def shown(key):  # layering needs 2 d of bulk, Q6 bonds: either may be missing
+            return "-" if result.get(key) is None else f"{result[key]:.3f}"
+
+        order = (f"bulk: $\\phi$ = {shown('packing_fraction')}, layering "
+                 f"{shown('layering_amplitude')}, Q6 = {shown('q6')}")
     else:
         order = "no bulk (bed too thin)"
     ax_p.set_title(order, fontsize=8)

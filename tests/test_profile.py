@@ -249,6 +249,18 @@ def test_thin_bed_has_no_bulk():
     assert res["shear_band"]["center"] is not None
 
 
+def test_plot_of_a_bulk_too_thin_for_layering(tmp_path):
+    """A bulk of under two diameters has a packing fraction and Q6 but no layering (seen in the
+    demo's bed); the plot says so instead of failing."""
+    from couette_dem.reports import plot_profile
+
+    res = profile_of(bed(OMEGA, height=20 * D, n=7000, snaps=2))
+    res = {**res, "layering_amplitude": None, "layering_period": None}
+    assert res["packing_fraction"] is not None
+    path = plot_profile(res, tmp_path / "p.png", diameter=D)
+    assert path.stat().st_size > 10_000
+
+
 # ----------------------------------------------------------------- input checks
 def test_bad_snapshots():
     rng = np.random.default_rng(0)
