@@ -14,11 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import contact_stats, contacts, dumps, storage
+from .. import contact_stats, contacts, deck, dumps, storage
 from ..errors import ConfigError, InputDataError, ReadError
 
-CONTACTS_DUMP = "contacts.dump"
-WALL_CONTACTS_DUMP = "wall_contacts.dump"
+#: the dumps a run writes when its scene asks for contacts (names from the deck writer)
+CONTACTS_DUMP = deck.CONTACTS_FILE
+WALL_CONTACTS_DUMP = deck.WALL_CONTACTS_FILE
 CONTACTS_H5 = "contacts.h5"
 
 
