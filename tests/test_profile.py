@@ -359,6 +359,7 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     assert res["mu_eff"] == pytest.approx(abs(data["contact_torque"].mean()) / (0.3 * 9.81 * R_M))
     assert res["plate_edge_velocity"] == pytest.approx(0.2 * RO)
     assert res["bed_top"] == pytest.approx(4.5e-3)
+    assert res["grains_above_plate"] == [0, 0]  # every grain under the plate's beads
     for key in ("z", "v_theta", "phi", "shear_band", "floor_slip", "plate_slip", "mu_eff",
                 "inertial_number", "granular_temperature", "n_snapshots", "packing_fraction",
                 "layering_amplitude", "q6", "plate_edge_velocity"):
@@ -375,6 +376,23 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     assert set(mesh.point_data) >= {"radius", "type", "velocity", "id"}
     code, out, err = cli(capsys, "profile", str(run))
     assert code == 0 and "shear band centre / width" in out and "1.208 d / 1.784 d" in out
+
+
+def test_profile_counts_grains_that_got_over_the_plate(tmp_path, capsys):
+    """A grain above the plate beads' mean height (through or round the glued layer) is counted,
+    snapshot by snapshot: the sign of a leaking plate."""
+    run, _ = run_folder(tmp_path / "run")
+    text = (run / "particles.dump").read_text()
+    head, second = text.split("ITEM: TIMESTEP\n200\n")
+    lines = second.splitlines()
+    row = next(i for i, ln in enumerate(lines) if ln.startswith("11 2 "))
+    cells = lines[row].split()
+    cells[4] = "0.0068"  # grain 11 lifted over the beads (centres at 5.5 mm)
+    lines[row] = " ".join(cells)
+    (run / "particles.dump").write_text(head + "ITEM: TIMESTEP\n200\n" + "\n".join(lines) + "\n")
+    code, out, err = cli(capsys, "profile", str(run), "--json")
+    assert code == 0, err
+    assert json.loads(out)["grains_above_plate"] == [0, 1]
 
 
 def test_profile_command_refusals(tmp_path, capsys):

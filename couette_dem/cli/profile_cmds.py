@@ -187,7 +187,9 @@ def run_profile(run_dir: str | Path, *, bin_width_d: float = profile.BIN_WIDTH, 
     -------
     dict
         As :func:`couette_dem.profile.bed_profile`, plus ``run_dir``, ``particle_file``,
-        ``trace_skip_s``, ``truncated_tail`` (bool).
+        ``trace_skip_s``, ``truncated_tail`` (bool), ``grains_above_plate`` (per snapshot used:
+        free grains whose centre lies above the plate beads' mean height, i.e. that got through
+        or round the glued layer; 0 in a sound cell).
     """
     from .. import dumps  # compiled reader: loaded only when needed
 
@@ -200,6 +202,16 @@ def run_profile(run_dir: str | Path, *, bin_width_d: float = profile.BIN_WIDTH, 
         raise InputDataError(f"{run_dir}: trace_skip = {trace_skip} s leaves no trace samples")
     mass = float(trace.attrs.get("plate_mass", scene.plate.mass))
     diameter = scene.grains.diameter
+    above: list[int] = []
+
+    def watch(snap: Snapshot) -> None:  # grains that got over the plate (through or round it)
+        cols = profile.snapshot_columns(snap)
+        kind = np.rint(cols["type"]).astype(int)
+        if np.any(kind == 1):
+            above.append(int(np.count_nonzero((kind == 2) & (cols["z"] > cols["z"][kind == 1].mean()))))
+        if hook is not None:
+            hook(snap)
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", dumps.TruncatedTailWarning)
         snaps = dumps.iter_snapshots(path, allow_truncated_tail=True)
@@ -209,12 +221,12 @@ def run_profile(run_dir: str | Path, *, bin_width_d: float = profile.BIN_WIDTH, 
                 diameter=diameter, density=scene.grains.density, plate_mass=mass,
                 contact_torque=trace["contact_torque"][keep],
                 drive_omega=float(trace.attrs["drive_omega"]), bin_width=bin_width_d * diameter,
-                bulk_margin=bulk_margin, skip=skip, hook=hook)
+                bulk_margin=bulk_margin, skip=skip, hook=watch)
         except InputDataError as err:
             raise InputDataError(f"{path}: {err}") from err
     truncated = any(issubclass(w.category, dumps.TruncatedTailWarning) for w in caught)
     out.update(run_dir=str(run_dir), particle_file=str(path), trace_skip_s=float(trace_skip),
-               truncated_tail=truncated)
+               truncated_tail=truncated, grains_above_plate=above)
     return out
 
 
@@ -275,6 +287,8 @@ def _profile_rows(r: dict, diameter: float) -> list[tuple[str, str]]:
          f"{_fmt(band['center'])} d / {_fmt(band['width'])} d from the floor "
          f"(u falls to 0.9 / 0.5 / 0.1 of u_top = {_fmt(band['u_top'])})"),
         ("floor slip / plate slip", f"{_fmt(r['floor_slip'])} / {_fmt(r['plate_slip'])}"),
+        ("grains above the plate", "first / last snapshot: " + " / ".join(
+            str(v) for v in (r["grains_above_plate"][:1] + r["grains_above_plate"][-1:])) or "-"),
         ("granular temperature (band)", f"{_fmt(r['granular_temperature'])} m2/s2"),
         ("shear rate / pressure (band)", f"{_fmt(r['shear_rate'])} 1/s / {_fmt(r['pressure'])} Pa"),
         ("inertial number (band)", _fmt(r["inertial_number"])),
