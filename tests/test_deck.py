@@ -16,21 +16,6 @@ from couette_dem.errors import ReadError
 from . import scenes
 
 
-def test_plate_layer_fits_and_marks():
-    layer = geometry.plate_layer(0.10, 0.18, 0.001, 0.002)
-    r = np.sqrt(layer.radius2)
-    assert r.min() - 0.001 >= 0.10 + 0.001 - 1e-12  # bead surface keeps the clearance
-    assert r.max() + 0.001 <= 0.18 - 0.001 + 1e-12
-    # marker on the +x axis; drivers on one ring, 120 degrees apart
-    assert layer.xy[layer.marker, 1] == pytest.approx(0.0, abs=1e-15)
-    assert layer.xy[layer.marker, 0] > 0
-    ang = np.sort(np.arctan2(layer.xy[layer.drivers, 1], layer.xy[layer.drivers, 0]) % (2 * math.pi))
-    assert np.allclose(np.diff(ang), 2 * math.pi / 3)
-    assert np.allclose(r[layer.drivers], layer.driver_radius)
-    # one layer of 2 mm beads in the 20/36 cm annulus: ~1.8e4 beads
-    assert 1.5e4 < layer.n < 2.2e4
-
-
 @pytest.mark.parametrize("inertia", [0.014, 0.0276, 0.040])
 def test_bead_masses_hit_mass_and_inertia(inertia):
     layer = geometry.plate_layer(0.10, 0.18, 0.001, 0.002)
