@@ -186,6 +186,25 @@ def _trace_line() -> str:
     return " ".join(f"${{{var}}}" for var in TRACE_VARIABLES.values())
 
 
+def _spring_lines(plan: Plan) -> str:
+    """The spring's three force fixes (see ``plate.in``), of the spring constant ``v_kappa``.
+
+    Driver bead k sat at angle phi_k at plate angle 0; its deflection is the angle from the
+    motor's direction a + phi_k to its own position, an atom-style variable of its own x, y.
+    """
+    xy = np.asarray(plan.layer.xy)[list(plan.layer.drivers)]
+    r_d, k = _fmt(plan.driver_radius), "v_kappa"
+    lines = []
+    for n, (x, y) in enumerate(xy, start=1):
+        ph = _fmt(math.atan2(y, x))
+        c, s = f"cos(v_a+{ph})", f"sin(v_a+{ph})"
+        lines += [f"variable        d{n} atom atan2({s}*x-{c}*y,{c}*x+{s}*y)",
+                  f"variable        fx{n} atom -{k}*v_d{n}*y/(3.0*{r_d}*{r_d})",
+                  f"variable        fy{n} atom {k}*v_d{n}*x/(3.0*{r_d}*{r_d})",
+                  f"fix             spring{n} driver{n} addforce v_fx{n} v_fy{n} 0.0"]
+    return "\n".join(lines)
+
+
 def common_values(plan: Plan) -> dict:
     """Placeholder values shared by the blocks (all SI)."""
     scene = plan.scene
@@ -225,6 +244,7 @@ def common_values(plan: Plan) -> dict:
         "marker": plan.marker_id,
         "kappa": _fmt(d.spring_constant),
         "driver_radius": _fmt(plan.driver_radius),
+        "spring_lines": _spring_lines(plan),
         "motor_angle": f"{_fmt(d.omega)}*(step-{plan.motor_start_step})*{_fmt(dt)}",
         # theta's origin: deflection = omega0 t - theta with t = 0 when measuring starts
         "theta_offset": _fmt(d.omega * plan.steps["spinup"] * dt),

@@ -97,3 +97,33 @@ def test_a_resumed_run_equals_the_uninterrupted_run(tmp_path):
     assert np.array_equal(resumed["time"], whole["time"])
     amplitude = np.max(np.abs(whole["deflection"]))
     assert np.max(np.abs(resumed["deflection"] - whole["deflection"])) <= 1e-9 * amplitude
+
+
+#: the spring as it was: one force fix for the three drivers, reading the marker's position by
+#: ID (a global sum over the ranks) twice per force component every step
+GLOBAL_LOOKUP_SPRING = """group           drivers id {ids}
+variable        fs equal v_kappa*v_delta/(3.0*{r_d})
+variable        fx_spring atom -v_fs*y/{r_d}
+variable        fy_spring atom v_fs*x/{r_d}
+fix             spring drivers addforce v_fx_spring v_fy_spring 0.0
+"""
+
+
+def _global_lookup_spring(plan, text):
+    lines = text.splitlines(keepends=True)
+    first = next(i for i, ln in enumerate(lines) if ln.startswith("variable        d1 atom"))
+    last = next(i for i, ln in enumerate(lines) if ln.startswith("fix             spring3 driver3"))
+    old = GLOBAL_LOOKUP_SPRING.format(ids=" ".join(map(str, plan.driver_ids)), r_d=repr(plan.driver_radius))
+    return "".join(lines[:first]) + old + "".join(lines[last + 1:])
+
+
+def test_each_driver_reads_its_own_deflection_as_the_marker_lookup_did(tmp_path):
+    """The drivers' own positions give the spring force that the marker's looked-up position gave."""
+    scene, _ = scenes.scene(scenes.CALIBRATION, run__measure_time=0.6)
+    plan = make_plan(scene)
+    own = _run_deck(tmp_path / "own", plan, lambda text: text)
+    looked_up = _run_deck(tmp_path / "lookup", plan, lambda text: _global_lookup_spring(plan, text))
+    amplitude = np.max(np.abs(own["deflection"]))
+    assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5,
+                                      rel=0.01)
+    assert np.max(np.abs(own["deflection"] - looked_up["deflection"])) <= 1e-9 * amplitude

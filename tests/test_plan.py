@@ -102,7 +102,7 @@ def test_preshear_chunk_deck_continues_the_bed():
     # no restart files of its own, no clock reset; the pre-shear's drive, continuing its motor
     assert "restart         0" in lines and "reset_timestep" not in text
     assert "variable        a equal 0.7+0.3*(step-12345)*" + repr(plan.timestep) in lines
-    assert "variable        fs equal 2.0*v_delta/(3.0*" + repr(plan.driver_radius) + ")" in lines
+    assert "variable        kappa equal 2.0" in lines
     assert f"run             {plan.preshear_chunk}" in lines
     assert "append preshear.txt" in text
     assert lines.index("write_restart   bed.restart") > lines.index(f"run             {plan.preshear_chunk}")
@@ -181,7 +181,7 @@ def test_resume_deck_continues_the_measuring_stage(tmp_path):
     assert "@{" not in text
     assert "read_restart    restart/state.1000.restart" in text and "read_data" not in text
     # every fix is defined again (the engine stores none of them), and the run ends where planned
-    for fix in ("fix             plate_body plate rigid", "fix             spring drivers addforce",
+    for fix in ("fix             plate_body plate rigid", "fix             spring1 driver1 addforce", "fix             spring3 driver3 addforce",
                 "fix             integrate grains nve/sphere", "fix             trace all print"):
         assert fix in text
     assert f"run             {plan.measure_end_step} upto" in text
