@@ -24,16 +24,17 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
     import tomli as tomllib
 
-from . import derived
+from . import derived, stability
 from .errors import ConfigError
 
 #: The engine refuses a Young's modulus below this (SI) unless ``soft_particles yes`` is set
 #: (LIGGGHTS 3.8, normal_model_hertz.h).
 ENGINE_MIN_YOUNGS_MODULUS = 5.0e6
 
-#: Largest allowed time step as a fraction of the Rayleigh time. LIGGGHTS examples use 0.1,
-#: EDEM users up to 0.2-0.4; beyond ~0.3 Hertzian contacts between grains go unstable.
-MAX_TIMESTEP_FRACTION = 0.3
+#: Largest time step a scene may name, in Rayleigh times (the stability bench goes this far);
+#: beyond :data:`stability.STABLE_TIMESTEP_FRACTION` (measured) a scene must say
+#: ``numerics.allow_unmeasured_timestep = true``.
+MAX_TIMESTEP_FRACTION = 2.0
 
 def _f(default, unit, doc, source, check=None, types=(float, int), choices=None):
     """Field with metadata: unit, doc, source of the default, a range check or a set of choices."""
@@ -48,7 +49,7 @@ POISSON = (lambda v: -1 < v < 0.5, "must lie in (-1, 0.5)")
 RESTITUTION = (lambda v: 0.05 < v <= 1, "must lie in (0.05, 1] (the engine's range)")
 FRICTION = (lambda v: 0 <= v <= 10, "must lie in [0, 10]")
 FRACTION = (lambda v: 0 < v <= MAX_TIMESTEP_FRACTION,
-            f"must lie in (0, {MAX_TIMESTEP_FRACTION}] (larger steps are unstable for Hertz contacts)")
+            f"must lie in (0, {MAX_TIMESTEP_FRACTION}]")
 RANKS = (lambda v: 1 <= v <= 4096, "must be an integer in [1, 4096]")
 SEED = (lambda v: 1 <= v < 2**31, "must be an integer in [1, 2^31)")
 
@@ -144,7 +145,8 @@ class Numerics:
     timestep_fraction: float = _f(0.2, "-", "time step as a fraction of the Rayleigh time "
                                   "(ignored when 'timestep' is given)", "literature (EDEM practice 0.2)", FRACTION)
     timestep: float | None = _f(None, "s", "explicit time step; with grains it must not exceed "
-                         f"{MAX_TIMESTEP_FRACTION} Rayleigh times; default: timestep_fraction of the Rayleigh "
+                         f"{stability.STABLE_TIMESTEP_FRACTION} Rayleigh times (the stable region measured), "
+                         "unless allow_unmeasured_timestep; default: timestep_fraction of the Rayleigh "
                          "time, or with no grains a 2000th of the spring period", "assumption (derived by default)",
                          POSITIVE)
     ranks: int = _f(1, "-", "MPI ranks (1: serial engine, no mpirun)", "assumption", RANKS, (int,))
@@ -152,6 +154,16 @@ class Numerics:
                               "(LIGGGHTS 'soft_particles yes')", "engine default", None, (bool,))
     neighbor_skin: float | None = _f(None, "m", "neighbour list skin; default a quarter grain diameter",
                               "assumption", POSITIVE)
+    monitor_interval: float = _f(0.01, "s", "simulated time between stability checks of a running engine "
+                                 "(grain count, rms speed, largest overlap; a failed check stops the run); "
+                                 "0 turns them off", "assumption", NON_NEGATIVE)
+    max_overlap: float = _f(stability.MAX_OVERLAP, "-", "largest pair overlap a running engine may reach, in "
+                            "diameters of the smallest grain, before it is stopped as unstable",
+                            "assumption (Hertz contacts hold for small overlaps)",
+                            (lambda v: 0 < v < 1, "must lie in (0, 1)"))
+    allow_unmeasured_timestep: bool = _f(False, "-", "accept a time step beyond the stable region measured by "
+                                         "'couette-dem bench stability' (README, 'Numerical stability')",
+                                         "assumption", None, (bool,))
 
 
 @dataclass
@@ -360,11 +372,7 @@ def validate_scene(scene: Scene) -> None:
         raise ConfigError("grains.youngs_modulus", g.youngs_modulus,
                           f"must be >= {ENGINE_MIN_YOUNGS_MODULUS:g} Pa, the engine's limit, "
                           "unless numerics.soft_particles = true")
-    dt_r = derived.rayleigh_time(g)
-    if c.fill_height > 0 and n.timestep is not None and n.timestep > MAX_TIMESTEP_FRACTION * dt_r:
-        raise ConfigError("numerics.timestep", n.timestep,
-                          f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
-                          f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)")
+    _check_stable_timestep(scene)
     if r.sample_rate > 1.0 / derived.base_timestep(scene):
         raise ConfigError("run.sample_rate", r.sample_rate,
                           f"must not exceed 1/timestep = {1.0 / derived.base_timestep(scene):.6g} Hz")
@@ -402,6 +410,25 @@ def validate_scene(scene: Scene) -> None:
                               f"the expected sliding torque ~{expected:.3g} N m would deflect the spring by "
                               f"more than pi/2 (the deflection is measured modulo 2 pi): kappa >= "
                               f"{expected / (0.5 * math.pi):.3g} N m/rad")
+
+
+def _check_stable_timestep(scene: Scene) -> None:
+    """A step beyond the measured stable region (or the largest a scene may name) is refused."""
+    c, n = scene.cell, scene.numerics
+    if c.fill_height <= 0:
+        return
+    dt_r = derived.rayleigh_time(scene.grains)
+    key, value = ("numerics.timestep", n.timestep) if n.timestep is not None else \
+        ("numerics.timestep_fraction", n.timestep_fraction)
+    fraction = derived.base_timestep(scene) / dt_r
+    if fraction > MAX_TIMESTEP_FRACTION:
+        raise ConfigError(key, value, f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
+                          f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)")
+    limit = stability.STABLE_TIMESTEP_FRACTION
+    if fraction > limit and not n.allow_unmeasured_timestep:
+        raise ConfigError(key, value, f"the step is {fraction:.3g} Rayleigh times, beyond the {limit} measured "
+                          f"stable (README, 'Numerical stability'); allowed: <= {limit * dt_r:.4g} s for "
+                          "these grains, or numerics.allow_unmeasured_timestep = true")
 
 
 def field_docs() -> Iterator[tuple]:

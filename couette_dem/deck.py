@@ -277,8 +277,15 @@ def _from_restart(plan: Plan, v: dict, restart_file: str | Path) -> list[str]:
     v = {**v, "restart_file": str(restart_file)}
     blocks = [render("init_restart", v), render("physics", v)]
     if plan.has_grains:
-        blocks += [_walls(plan, v), render("integrate", v)]
+        blocks += [_walls(plan, v), render("integrate", v), *_monitor_blocks(plan, v)]
     return blocks
+
+
+def _monitor_blocks(plan: Plan, v: dict) -> list[str]:
+    """The stability monitor (``monitor.in``), unless the scene turns it off or has no grains."""
+    if not plan.monitor_every:
+        return []
+    return [render("monitor", {**v, "monitor_every": plan.monitor_every})]
 
 
 def _contact_blocks(plan: Plan, v: dict) -> list[str]:
@@ -306,7 +313,8 @@ def build_prepare_deck(plan: Plan, bed_restart: str) -> str:
     """Text of the deck that prepares a bed: fill and settle, lay the plate, keep the state."""
     v = {**common_values(plan), "motor_angle": "0.0", "bed_restart": bed_restart}
     return "\n".join([f"# couette_dem bed: {plan.n_grains} grains, {plan.n_plate} plate beads\n",
-                      render("init_data", v), render("physics", v), _walls(plan, v), render("fill", v),
+                      render("init_data", v), render("physics", v), _walls(plan, v), *_monitor_blocks(plan, v),
+                      render("fill", v),
                       render("plate", v), render("lay", v), render("bed_out", v)])
 
 

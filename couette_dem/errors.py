@@ -63,3 +63,16 @@ class EngineTimeoutError(EngineError):
 
 class ReadError(CouetteError):
     """An engine output file is missing, truncated or not of the expected format."""
+
+
+class UnstableRunError(CouetteError):
+    """A run went numerically unstable (grains lost, overlaps or kinetic energy beyond their
+    bounds, see :mod:`couette_dem.stability`) and was stopped; carries ``reason`` and ``step``."""
+
+    def __init__(self, reason, step=None, hint=""):
+        self.reason = reason
+        self.step = step
+        text = f"the run went unstable and was stopped: {reason}"
+        if hint:
+            text += f"; {hint}"
+        super().__init__(text)

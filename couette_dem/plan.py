@@ -21,7 +21,7 @@ from typing import Mapping
 
 import numpy as np
 
-from . import derived, geometry
+from . import derived, geometry, stability
 from .config import Scene
 
 #: unit of each key of :meth:`Plan.summary` that has one (the others are counts or ratios)
@@ -115,6 +115,31 @@ class Plan:
     def has_grains(self) -> bool:
         """False for the calibration case (the plate on its spring alone)."""
         return self.n_grains > 0
+
+    # -- stability monitor
+    @property
+    def monitor_every(self) -> int:
+        """Steps between the running engine's stability checks (0: none; no grains, none)."""
+        interval = self.scene.numerics.monitor_interval
+        if not self.has_grains or interval <= 0:
+            return 0
+        return max(1, round(interval / self.timestep))
+
+    def stability_watch(self) -> stability.Watch:
+        """A fresh :class:`stability.Watch` with this run's limits: its free grains, the largest
+        overlap ``numerics.max_overlap`` smallest-grain diameters, the rms speed of
+        :func:`stability.speed_bound` over the box's height."""
+        s = self.scene
+        limits = stability.Limits(
+            n_grains=self.n_grains,
+            max_overlap=s.numerics.max_overlap * derived.smallest_grain(s.grains),
+            max_rms_speed=stability.speed_bound(self.box[5] - self.box[4], s.drive.omega * s.cell.outer_radius,
+                                                derived.GRAVITY),
+            timestep=self.timestep)
+        fraction = self.timestep / self.rayleigh_time
+        hint = (f"the step is {fraction:.3g} Rayleigh times ({self.timestep:.4g} s): lower "
+                "numerics.timestep_fraction or numerics.timestep, or soften the grains (grains.youngs_modulus)")
+        return stability.Watch(limits, hint)
 
     @property
     def marker_id(self) -> int:
@@ -267,6 +292,7 @@ class Plan:
             "particles_every_steps": self.particles_every,
             "contacts_every_steps": self.contacts_every,
             "restart_every_steps": self.restart_every,
+            "monitor_every_steps": self.monitor_every,
             "n_samples": self.n_samples,
             "plate_mass": s.plate.mass,
             "plate_moment_of_inertia": self.inertia,

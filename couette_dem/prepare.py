@@ -171,7 +171,8 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
     inputs.write(work)
     result = launch(profile, inputs.deck, work, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
                     total_steps=plan.steps["settle"] + plan.steps["lay"], timestep=plan.timestep,
-                    progress=progress, screen_file="prepare.txt", desc="preparing the bed")
+                    progress=progress, screen_file="prepare.txt", desc="preparing the bed",
+                    watch=plan.stability_watch())
     markers = readers.stage_markers(result.output)
     settled = check_fill(markers, plan)
     state = markers["COUETTE_BED"]
@@ -182,7 +183,7 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
                       f"{laid.get('plate_vz')} m/s): consider a longer run.lay_time", stacklevel=3)
     settled.update(lay={"plate_z": laid.get("plate_z"), "plate_vz": laid.get("plate_vz"), "landed": landed,
                         "steps": int(laid.get("step", 0) - settled["step"]), "terminal_speed": derived.lay_speed(plan.scene)},
-                   state=state, wall_time_s=result.wall_time)
+                   state=state, wall_time_s=result.wall_time, monitor=result.monitor)
     return settled
 
 
@@ -236,12 +237,14 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
         (work / name).write_text(text)
         result = launch(profile, name, work, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
                         total_steps=n, first_step=int(state["step"]), timestep=plan.timestep,
-                        progress=progress, screen_file="prepare.txt", desc=f"pre-shear {k + 1}/{chunks}")
+                        progress=progress, screen_file="prepare.txt", desc=f"pre-shear {k + 1}/{chunks}",
+                        watch=plan.stability_watch())
         state = readers.stage_markers(result.output)["COUETTE_BED"]
         previous.unlink()
         report["chunks"] = k + 1
         report["time"] = (k + 1) * n * plan.timestep
         report["wall_time_s"] += result.wall_time
+        report["max_overlap"] = max(report.get("max_overlap", 0.0), result.monitor.get("max_overlap", 0.0))
         if k >= 1:
             steady = _steady(work / PRESHEAR_TRACE, plan, 2 * n // plan.sample_every, tolerance)
             report.update(steady)

@@ -34,9 +34,10 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from . import readers
-from .errors import EngineError, EngineNotFoundError, EngineTimeoutError
+from .errors import EngineError, EngineNotFoundError, EngineTimeoutError, UnstableRunError
 
 #: Seconds the engine's output is still read after the engine process has exited.
 DRAIN_GRACE = 5.0
@@ -116,6 +117,7 @@ class LaunchResult:
     returncode: int
     wall_time: float
     output: str
+    monitor: dict = field(default_factory=dict)
 
 
 class _Progress:
@@ -145,7 +147,8 @@ class _Progress:
 
 def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: int = 1,
            timeout: float | None = None, total_steps: int = 0, first_step: int = 0, timestep: float = 1.0,
-           desc: str = "LIGGGHTS", progress: bool = True, screen_file: str = "screen.txt") -> LaunchResult:
+           desc: str = "LIGGGHTS", progress: bool = True, screen_file: str = "screen.txt",
+           watch: Callable[[str], str | None] | None = None) -> LaunchResult:
     """Run the engine on ``deck`` in folder ``cwd`` and wait for it.
 
     Parameters
@@ -165,6 +168,10 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
         Engine time step (s), for the simulated time shown.
     screen_file : str
         File in ``cwd`` that receives the engine's screen output (appended).
+    watch : callable, optional
+        Fed every output line; a str it returns is the reason the run went bad (a
+        :class:`~couette_dem.stability.Watch` reads the deck's monitor lines): the engine is
+        stopped at once and UnstableRunError raised with that reason.
 
     Returns
     -------
@@ -172,7 +179,7 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
 
     Raises
     ------
-    EngineNotFoundError, EngineError, EngineTimeoutError
+    EngineNotFoundError, EngineError, EngineTimeoutError, UnstableRunError
     """
     cwd = Path(cwd)
     argv = profile.argv(deck, ranks)
@@ -197,6 +204,7 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
     out_lines = []
     timed_out = False
     exited_at = error_at = None  # when the engine exited / printed an ERROR line (monotonic s)
+    unstable = None  # the watch's reason to stop
     end_of_output = False
     try:
         with open(cwd / screen_file, "a") as screen:
@@ -226,6 +234,10 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
                 p = readers.progress(line)
                 if p:
                     bar.update(*p)
+                if watch is not None and error_at is None:
+                    unstable = watch(line)
+                    if unstable:
+                        break
     except BaseException:
         _kill(proc)
         raise
@@ -236,10 +248,20 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
     rc = proc.wait()
     wall = time.monotonic() - start
     output = "".join(out_lines)
+    if unstable:
+        raise UnstableRunError(unstable, hint=getattr(watch, "hint", ""))
+    _raise_on_failure(output, rc, deck_path, timeout if timed_out else None)
+    summary = getattr(watch, "summary", None)
+    return LaunchResult(argv=argv, returncode=rc, wall_time=wall, output=output,
+                        monitor=summary() if callable(summary) else {})
+
+
+def _raise_on_failure(output: str, rc: int, deck_path: Path, timed_out_after: float | None) -> None:
+    """EngineTimeoutError or EngineError (quoting the offending deck line) if the run failed."""
     deck_lines = deck_path.read_text().splitlines() if deck_path.is_file() else []
-    if timed_out:
-        raise EngineTimeoutError(f"stopped after the timeout of {timeout:g} s", readers.offending_line(output, deck_lines),
-                                 deck_path, rc, output[-2000:])
+    if timed_out_after is not None:
+        raise EngineTimeoutError(f"stopped after the timeout of {timed_out_after:g} s",
+                                 readers.offending_line(output, deck_lines), deck_path, rc, output[-2000:])
     message = readers.engine_error(output)
     if rc != 0 or message:
         if message is not None:
@@ -248,7 +270,6 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
             tail = [ln for ln in output.splitlines() if ln.strip()][-5:]
             message = "the engine stopped without an error message; last output: " + " | ".join(tail)
         raise EngineError(message, readers.offending_line(output, deck_lines), deck_path, rc, output[-2000:])
-    return LaunchResult(argv=argv, returncode=rc, wall_time=wall, output=output)
 
 
 def _kill(proc: subprocess.Popen) -> None:

@@ -217,12 +217,12 @@ def _launch(plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progr
             first_step: int = 0) -> LaunchResult:
     return launch(profile, deck_file, out, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
                   total_steps=plan.measure_end_step - first_step, first_step=first_step,
-                  timestep=plan.timestep, progress=progress, desc="measuring")
+                  timestep=plan.timestep, progress=progress, desc="measuring", watch=plan.stability_watch())
 
 
 def _record(prov: dict, result: LaunchResult, *, first_step: int, atom_steps: int) -> None:
     prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": first_step,
-                                "atom_steps": atom_steps})
+                                "atom_steps": atom_steps, "monitor": result.monitor})
 
 
 def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool,

@@ -1,4 +1,5 @@
-"""Faults of the deck that change results silently, each checked with the real engine.
+"""Faults of the deck that change results silently, each checked with the real engine; and the
+stability monitor that stops a run going bad.
 
 - Lost atoms: a later ``thermo_style`` drops ``thermo_modify lost error``, and the engine's
   default ignores lost atoms; a grain that leaves the box must stop the run.
@@ -15,9 +16,9 @@ import numpy as np
 import pytest
 
 from couette_dem import deck, readers, storage
-from couette_dem.errors import EngineError
+from couette_dem.errors import EngineError, UnstableRunError
 from couette_dem.plan import make_plan
-from couette_dem.prepare import ensure_bed
+from couette_dem.prepare import bed_key, ensure_bed
 from couette_dem.runner import EngineProfile, launch
 from couette_dem.simulation import PROVENANCE, run_scene
 
@@ -127,3 +128,35 @@ def test_each_driver_reads_its_own_deflection_as_the_marker_lookup_did(tmp_path)
     assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5,
                                       rel=0.01)
     assert np.max(np.abs(own["deflection"] - looked_up["deflection"])) <= 1e-9 * amplitude
+
+
+def test_a_step_beyond_the_stable_region_is_stopped_by_the_monitor(tmp_path):
+    """1.6 Rayleigh times blows the pour up within ~100 steps: the monitor (every step here)
+    stops the engine on the overlap, before the grains fly out of the box."""
+    scene, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.6,
+                            numerics__allow_unmeasured_timestep=True, numerics__monitor_interval=1e-6,
+                            run__sample_rate=500.0)
+    plan = make_plan(scene)
+    assert plan.monitor_every == 1
+    with pytest.raises(UnstableRunError) as info:
+        ensure_bed(plan, store=tmp_path / "beds", progress=False)
+    err = info.value
+    assert "largest overlap reached" in str(err) and "numerics.max_overlap" in str(err)
+    assert "1.57 Rayleigh times" in str(err) and "numerics.timestep_fraction" in str(err)
+    limit = scene.numerics.max_overlap * scene.grains.diameter
+    overlap = float(str(err).split("reached ")[1].split(" m")[0])
+    assert overlap > limit
+    assert not (tmp_path / "beds" / bed_key(plan)).exists()  # no bed is kept
+
+
+@pytest.mark.filterwarnings("ignore:the bed was still moving")  # the tiny bed's short settle
+def test_the_stable_default_step_passes_the_monitor_and_reports_its_overlaps(tmp_path):
+    """At the default step the same pour settles; the largest overlap the monitor saw is that of
+    soft grains (E = 10 MPa) landing: between 0.1 % and the limit of 10 % of a diameter."""
+    scene, _ = scenes.scene(scenes.TINY_BED, numerics__monitor_interval=0.002)
+    plan = make_plan(scene)
+    bed = ensure_bed(plan, store=tmp_path / "beds", progress=False)
+    monitor = bed.report["settle"]["monitor"]
+    assert monitor["samples"] >= plan.steps["settle"] // plan.monitor_every // 2
+    assert 1e-3 * scene.grains.diameter < monitor["max_overlap"] < scene.numerics.max_overlap * scene.grains.diameter
+    assert 0 < monitor["max_rms_speed"] < monitor["speed_limit"]

@@ -109,9 +109,14 @@ def test_preshear_chunk_deck_continues_the_bed():
 
 
 def test_outputs_only_when_asked():
-    scene, _ = scenes.scene(scenes.TINY_BED)
+    scene, _ = scenes.scene(scenes.TINY_BED, numerics__monitor_interval=0.0)
     text = deck.build_deck(make_plan(scene), BED)
-    assert "dump" not in text and "pair/gran/local" not in text
+    assert "dump" not in text and "pair/gran/local" not in text and "COUETTE_MONITOR" not in text
+    # the stability monitor is on by default, every monitor_interval, and dumps nothing
+    plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
+    text = deck.build_deck(plan, BED)
+    assert "dump" not in text and plan.monitor_every == round(0.01 / plan.timestep)
+    assert f"fix             monitor all print {plan.monitor_every} \"COUETTE_MONITOR" in text
     scene, _ = scenes.scene(scenes.TINY_BED, output__particles_every=0.01, output__contacts_every=0.05)
     plan = make_plan(scene)
     assert plan.particles_every == 10 * plan.sample_every and plan.contacts_every == 50 * plan.sample_every
@@ -122,7 +127,7 @@ def test_outputs_only_when_asked():
     spinup = lines.index(f"run             {plan.steps['spinup']}")
     assert spinup < dump < lines.index(f"run             {plan.steps['measure']}")
     # contact computes stand before the first run (the engine takes them only there)
-    assert next(i for i, ln in enumerate(lines) if "pair/gran/local" in ln) < spinup
+    assert next(i for i, ln in enumerate(lines) if ln.startswith("compute         contacts all pair/gran/local")) < spinup
     assert "wall/gran/local" not in "\n".join(lines)  # primitive walls have no wall contacts
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh", output__contacts_every=0.05)
     assert "wall/gran/local" in deck.build_deck(make_plan(mesh), BED)
