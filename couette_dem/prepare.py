@@ -91,10 +91,14 @@ class Bed:
         return self.folder / BED_RESTART
 
 
+#: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
+NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep")
+
+
 def bed_inputs(plan: Plan) -> dict:
     """What the bed of ``plan`` depends on, as a JSON-ready dict (hashed by :func:`bed_key`)."""
     s = plan.scene
-    numerics = {k: v for k, v in asdict(s.numerics).items() if k != "ranks"}
+    numerics = {k: v for k, v in asdict(s.numerics).items() if k not in NOT_IN_BED_KEY}
     prepare = asdict(s.prepare)
     if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
         prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega

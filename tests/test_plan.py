@@ -137,7 +137,8 @@ def test_bed_key_depends_on_the_bed_only():
     scene, _ = scenes.scene(scenes.TINY_BED)
     key = bed_key(make_plan(scene))
     for same in ({"drive__omega": 0.05}, {"drive__spring_constant": 2.0}, {"run__measure_time": 1.0},
-                 {"run__spinup_time": 0.5}, {"numerics__ranks": 2}, {"output__particles_every": 0.01}):
+                 {"run__spinup_time": 0.5}, {"numerics__ranks": 2}, {"output__particles_every": 0.01},
+                 {"numerics__monitor_interval": 0.001}, {"numerics__max_overlap": 0.2}):
         assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **same)[0])) == key, same
     for other in ({"run__seed": 7}, {"grains__friction": 0.5}, {"plate__mass": 0.4}, {"cell__rough_bottom": True},
                   {"run__settle_time": 0.2}, {"prepare__preshear_time": 1.0}, {"numerics__timestep_fraction": 0.1},
