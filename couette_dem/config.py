@@ -25,6 +25,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
     import tomli as tomllib
 
 from . import derived, stability
+from .geometry import constants as geometry_constants
 from .errors import ConfigError
 
 #: The engine refuses a Young's modulus below this (SI) unless ``soft_particles yes`` is set
@@ -117,12 +118,16 @@ class Plate:
                          "before the holes are filled (the achieved value is reported by check)",
                          "assumption (random sequential addition saturates at 0.547)",
                          (lambda v: 0 <= v <= 0.54, "must lie in [0, 0.54]"))
-    passage_margin: float | None = _f(None, "-", "with arrangement 'random': how far (fraction of the contact "
-                                      "distance) a grain must overlap the beads round a hole, or the rim "
-                                      "beads and the wall, to pass the layer; default twice the Hertz overlap "
-                                      "of a grain-bead contact carrying ten times the plate's weight per bead "
-                                      "(at least 0.02)", "assumption (soft grains overlap by a few % of d)",
-                                      (lambda v: 0 <= v < 0.5, "must lie in [0, 0.5)"))
+    passage_margin: float = _f(geometry_constants.PASSAGE_MARGIN, "-", "with arrangement 'random': how far "
+                               "(fraction of the contact distance) a grain must overlap the beads round a hole "
+                               "of the layer to pass it", "assumption (soft grains overlap by ~1 % of d under "
+                               "the plate)", (lambda v: 0 <= v < 0.5, "must lie in [0, 0.5)"))
+    rim_margin: float | None = _f(None, "-", "with arrangement 'random': the same at the layer's rims, where a "
+                                  "grain wedged between a rim bead and the wall overlaps both; default twice "
+                                  "the Hertz overlap of a grain-bead contact carrying ten times the plate's "
+                                  "weight per bead, and at least passage_margin",
+                                  "assumption (a grain wedged at the rim of the demo's plate got over it with 0.02)",
+                                  (lambda v: 0 <= v < 0.5, "must lie in [0, 0.5)"))
     gap: float | None = _f(None, "m", "clearance between the bottom of the plate's beads and the top of the "
                            "bed's top layer (mean height of the grains within one diameter of the highest, "
                            "plus a radius) when the plate is laid; default a tenth of a grain diameter",

@@ -91,38 +91,37 @@ def hertz_overlap(force: float, grains: Grains, radius_a: float, radius_b: float
     return (3 * force / (4 * e_star * math.sqrt(r_star))) ** (2.0 / 3.0)
 
 
-def passage_margin(scene: Scene) -> float:
-    """Safety margin of the random plate layer's impassability rule (fraction of the contact
-    distance a + R): ``plate.passage_margin``, else twice the Hertz overlap of a grain-bead
-    contact carrying :data:`PASSAGE_FORCE_FACTOR` times the plate's weight per bead, over a + R
-    (a grain squeezed through a hole, or between a rim bead and the wall, overlaps two bodies),
-    and at least :data:`geometry.PASSAGE_MARGIN`. 0.09 for the demo (E = 10 MPa), 0.02 (the
-    floor) for glass."""
+def rim_margin(scene: Scene) -> float:
+    """Safety margin of the random plate layer's rims (fraction of the contact distance a + R):
+    ``plate.rim_margin``, else twice the Hertz overlap of a grain-bead contact carrying
+    :data:`PASSAGE_FORCE_FACTOR` times the plate's weight per bead, over a + R (a grain wedged
+    between a rim bead and the wall overlaps both), and at least ``plate.passage_margin``.
+    0.089 for the demo (E = 10 MPa); for glass, ``passage_margin``."""
     p, c = scene.plate, scene.cell
-    if p.passage_margin is not None:
-        return p.passage_margin
+    if p.rim_margin is not None:
+        return p.rim_margin
     a, big_r = p.bead_diameter / 2, smallest_grain(scene.grains) / 2
     band = math.pi * ((c.outer_radius - p.radial_clearance - a) ** 2 - (c.inner_radius + p.radial_clearance + a) ** 2)
     beads = max(1.0, FILLED_PLATE_COVERAGE * band / (math.pi * a * a))
     force = PASSAGE_FORCE_FACTOR * p.mass * GRAVITY / beads
     margin = 2 * hertz_overlap(force, scene.grains, a, big_r) / (a + big_r)
-    return min(max(geometry.PASSAGE_MARGIN, margin), 0.49)
+    return min(max(p.passage_margin, margin), 0.49)
 
 
 @lru_cache(maxsize=32)
 def _layer(inner: float, outer: float, clearance: float, bead: float, arrangement: str, coverage: float,
-           seed: int, grain: float, margin: float) -> geometry.PlateLayer:
+           seed: int, grain: float, margin: float, rim: float) -> geometry.PlateLayer:
     if arrangement == "rings":
         return geometry.plate_layer(inner, outer, clearance, bead)
     return geometry.random_plate_layer(inner, outer, clearance, bead, coverage=coverage, seed=seed,
-                                       grain_diameter=grain, margin=margin)
+                                       grain_diameter=grain, margin=margin, rim_margin=rim)
 
 
 def plate_layer(scene: Scene) -> geometry.PlateLayer:
     """The plate's glued bead layer (:class:`geometry.PlateLayer`), computed once per geometry."""
     c, p = scene.cell, scene.plate
     return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter, p.arrangement,
-                  p.coverage, scene.run.seed, smallest_grain(scene.grains), passage_margin(scene))
+                  p.coverage, scene.run.seed, smallest_grain(scene.grains), p.passage_margin, rim_margin(scene))
 
 
 def moment_of_inertia(scene: Scene) -> float:

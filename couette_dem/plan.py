@@ -269,8 +269,7 @@ class Plan:
             "n_plate_beads": self.n_plate,
             "plate_coverage": geometry.layer_coverage(self.layer, s.cell.inner_radius, s.cell.outer_radius,
                                                       s.plate.radial_clearance),
-            "plate_passage_margin": (derived.passage_margin(s) if s.plate.arrangement == "random"
-                                     else None),
+            "plate_rim_margin": derived.rim_margin(s) if s.plate.arrangement == "random" else None,
             "n_atoms": self.n_atoms,
             "grain_mass": self.grain_mass,
             "rayleigh_time": self.rayleigh_time,

@@ -142,7 +142,7 @@ def test_bed_key_depends_on_the_bed_only():
         assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **same)[0])) == key, same
     for other in ({"run__seed": 7}, {"grains__friction": 0.5}, {"plate__mass": 0.4}, {"cell__rough_bottom": True},
                   {"run__settle_time": 0.2}, {"prepare__preshear_time": 1.0}, {"numerics__timestep_fraction": 0.1},
-                  {"plate__passage_margin": 0.15}):
+                  {"plate__passage_margin": 0.05}, {"plate__rim_margin": 0.15}):
         assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **other)[0])) != key, other
     # with pre-shear, the pre-shear's drive matters, the measuring drive does not
     pre = dict(prepare__preshear_time=1.0, prepare__omega=0.3, prepare__spring_constant=1.0)
@@ -151,9 +151,10 @@ def test_bed_key_depends_on_the_bed_only():
     assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **{**pre, "prepare__omega": 0.2})[0])) != key
 
 
-def test_passage_margin_follows_the_hertz_overlap_of_the_plates_load():
-    """The default margin is twice the Hertz overlap at ten times the weight per bead (soft grains
-    overlap more: delta ~ E^(-2/3)), never below the floor's 0.02, and the layer honours it."""
+def test_rim_margin_follows_the_hertz_overlap_of_the_plates_load():
+    """The rims' default margin is twice the Hertz overlap at ten times the weight per bead (soft
+    grains overlap more: delta ~ E^(-2/3)), never below the interior's passage_margin; the layer
+    honours both: no reachable point beyond the interior's reach, none at the walls beyond the rims'."""
     soft, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=3e6, numerics__soft_particles=True)
     g, p, c = soft.grains, soft.plate, soft.cell
     a = p.bead_diameter / 2
@@ -162,20 +163,21 @@ def test_passage_margin_follows_the_hertz_overlap_of_the_plates_load():
     e_star = g.youngs_modulus / (2 * (1 - g.poisson_ratio**2))
     # Hertz: F = (4/3) E* sqrt(R*) delta^(3/2), R* = a/2 for equal spheres
     delta = (force / (4 / 3 * e_star * math.sqrt(a / 2))) ** (2 / 3)
-    assert derived.passage_margin(soft) == pytest.approx(2 * delta / (2 * a), rel=1e-12)
+    assert derived.rim_margin(soft) == pytest.approx(2 * delta / (2 * a), rel=1e-12)
     stiff, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=3e7)
-    assert derived.passage_margin(stiff) == pytest.approx(max(0.02, derived.passage_margin(soft) * 10 ** (-2 / 3)))
-    glass, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=7e10, numerics__soft_particles=False)
-    assert derived.passage_margin(glass) == 0.02
-    given, _ = scenes.scene(scenes.TINY_BED, plate__passage_margin=0.2)
-    assert derived.passage_margin(given) == 0.2
+    assert derived.rim_margin(stiff) == pytest.approx(max(0.02, derived.rim_margin(soft) * 10 ** (-2 / 3)))
+    glass, _ = scenes.scene(scenes.TINY_BED, grains__youngs_modulus=7e10, numerics__timestep_fraction=0.1)
+    assert derived.rim_margin(glass) == glass.plate.passage_margin == 0.02
+    given, _ = scenes.scene(scenes.TINY_BED, plate__rim_margin=0.2, plate__passage_margin=0.05)
+    assert derived.rim_margin(given) == 0.2
     from couette_dem import geometry
     for sc in (soft, given):
-        layer, m = derived.plate_layer(sc), derived.passage_margin(sc)
+        layer, rim, inner = derived.plate_layer(sc), derived.rim_margin(sc), sc.plate.passage_margin
         rg = sc.grains.diameter / 2
-        _, dist, _ = geometry.largest_gaps(layer.xy, c.inner_radius + rg, c.outer_radius - rg, 1e-5)
-        assert dist.max() < (1 - m) * (a + rg) + 1e-5  # no reachable point beyond the margin's reach
-    assert make_plan(soft).summary()["plate_passage_margin"] == derived.passage_margin(soft)
+        points, dist, on_edge = geometry.largest_gaps(layer.xy, c.inner_radius + rg, c.outer_radius - rg, 1e-5)
+        assert dist.max() < (1 - inner) * (a + rg) + 1e-5
+        assert dist[on_edge].max() < (1 - rim) * (a + rg) + 1e-5  # at the walls: the rims' reach
+    assert make_plan(soft).summary()["plate_rim_margin"] == derived.rim_margin(soft)
 
 
 def test_resume_deck_continues_the_measuring_stage(tmp_path):

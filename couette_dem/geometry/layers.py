@@ -142,7 +142,8 @@ def _rim(rng, radius, smallest, largest):
 
 
 def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
-                       coverage=PLATE_COVERAGE, seed, grain_diameter=None, margin=PASSAGE_MARGIN):
+                       coverage=PLATE_COVERAGE, seed, grain_diameter=None, margin=PASSAGE_MARGIN,
+                       rim_margin=None):
     """A plate layer of beads glued at random: no periodicity in theta, no hole a grain passes.
 
     Three driver beads are placed first, on the middle radius of the band, 120 degrees apart,
@@ -177,6 +178,9 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
         must overlap the beads round a hole by m (a + R) to pass it. Default
         :data:`PASSAGE_MARGIN`; take a few times the largest contact overlap expected (soft
         grains: delta / d ~ (F / (E* sqrt(d / 4) d^1.5))^(2/3) for a contact force F).
+    rim_margin : float, optional
+        The margin at the two rims, between the rim rows and the walls, where a grain wedged
+        against the wall overlaps a bead and the wall at once (default ``margin``).
 
     Returns
     -------
@@ -217,14 +221,17 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
                          f"(area fraction of the band covered by beads before hole filling; random "
                          f"sequential addition saturates at {RSA_DISC_SATURATION})")
     _check_margin(margin, "plate.passage_margin")
+    rim_margin = margin if rim_margin is None else rim_margin
+    _check_margin(rim_margin, "plate.rim_margin")
     R = dg / 2
     reach = (1 - margin) * (a + R)
-    rims = _rims_gaps(inner_radius, outer_radius, clearance, a, R, reach)
+    rim_reach = (1 - rim_margin) * (a + R)
+    rims = _rims_gaps(inner_radius, outer_radius, clearance, a, R, rim_reach)
     if rims is None:
         lo, hi = 0.0, dg
         for _ in range(60):  # the largest clearance whose rims hold grains back
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _rims_gaps(inner_radius, outer_radius, mid, a, R, reach) else (lo, mid)
+            lo, hi = (mid, hi) if _rims_gaps(inner_radius, outer_radius, mid, a, R, rim_reach) else (lo, mid)
         raise ValueError(f"plate.radial_clearance = {clearance!r} is invalid: with beads of {d:g} m and "
                          f"grains of {dg:g} m the random layer holds grains back at the walls only for "
                          f"0 <= clearance < {lo:.4g} m")
