@@ -24,7 +24,7 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
     import tomli as tomllib
 
-from . import derived, stability
+from . import derived, presets, stability
 from .geometry import constants as geometry_constants
 from .errors import ConfigError
 
@@ -159,6 +159,10 @@ class Numerics:
                               "(LIGGGHTS 'soft_particles yes')", "engine default", None, (bool,))
     neighbor_skin: float | None = _f(None, "m", "neighbour list skin; default a quarter grain diameter",
                               "assumption", POSITIVE)
+    preset: str = _f(presets.NO_PRESET, "-", "'fast', 'balanced' or 'reference': sets grains.youngs_modulus "
+                     "and numerics.timestep_fraction (and soft_particles for 'fast') where the scene does not; "
+                     "measured cost and error in the README ('Run time against error'); 'none' sets nothing",
+                     "assumption", None, (str,), choices=(presets.NO_PRESET, *presets.PRESETS))
     monitor_interval: float = _f(0.01, "s", "simulated time between stability checks of a running engine "
                                  "(grain count, rms speed, largest overlap; a failed check stops the run); "
                                  "0 turns them off", "assumption", NON_NEGATIVE)
@@ -300,6 +304,7 @@ def scene_from_dict(data: dict, *, source: str = "scene") -> Scene:
     """
     if not isinstance(data, dict):
         raise ConfigError(source, data, "must be a table of sections")
+    data = presets.apply_preset(data)
     sections = {}
     for sec_name, values in data.items():
         if sec_name not in SECTIONS:

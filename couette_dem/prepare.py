@@ -92,7 +92,7 @@ class Bed:
 
 
 #: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
-NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep")
+NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "preset")
 
 
 def bed_inputs(plan: Plan) -> dict:

@@ -18,7 +18,7 @@ from typing import NoReturn
 from ..errors import CouetteError
 
 #: modules under couette_dem.cli that register sub-commands, in help order
-COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "contacts_cmds")
+COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "contacts_cmds", "bench_cmds")
 
 
 class _Parser(argparse.ArgumentParser):

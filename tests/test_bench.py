@@ -1,0 +1,145 @@
+"""The benchmarks' pure parts: presets, the monitor's checks, errors against noise, the tables."""
+
+import math
+
+import pytest
+
+from couette_dem import config, presets, speed_error, stability, stability_map
+from couette_dem import scenes as shipped
+from couette_dem.plan import make_plan
+
+from . import scenes
+
+
+# ------------------------------------------------------------------ presets
+def test_a_preset_fills_only_what_the_scene_leaves_out():
+    base = shipped.data("calibration")
+    base.get("grains", {}).pop("youngs_modulus", None)
+    fast = config.scene_from_dict(shipped.with_overrides(base, numerics__preset="fast"))
+    assert (fast.grains.youngs_modulus, fast.numerics.timestep_fraction, fast.numerics.soft_particles) == (3e6, 0.3, True)
+    # an explicit key wins over the preset
+    mine = config.scene_from_dict(shipped.with_overrides(base, numerics__preset="reference", grains__youngs_modulus=2e7))
+    assert mine.grains.youngs_modulus == 2e7 and mine.numerics.timestep_fraction == 0.1
+    none = config.scene_from_dict(base)
+    assert none.numerics.preset == "none" and none.grains.youngs_modulus == config.Grains().youngs_modulus
+    with pytest.raises(config.ConfigError, match=r"numerics.preset = 'quick' is invalid: must be one of 'none'"):
+        config.scene_from_dict(shipped.with_overrides(base, numerics__preset="quick"))
+    # the input dict is not changed
+    data = shipped.with_overrides(base, numerics__preset="fast")
+    presets.apply_preset(data)
+    assert "youngs_modulus" not in data.get("grains", {})
+
+
+def test_presets_order_cost_as_named():
+    """Cost per simulated second ~ 1 / time step ~ sqrt(E) / fraction: reference > balanced > fast."""
+    def steps_per_second(name):
+        scene, _ = scenes.scene(shipped.with_overrides(speed_error.QUICK_REFERENCE), numerics__preset=name,
+                                grains__youngs_modulus=presets.PRESETS[name][("grains", "youngs_modulus")],
+                                numerics__soft_particles=True)
+        return 1.0 / make_plan(scene).timestep
+
+    ref, bal, fast = (steps_per_second(n) for n in ("reference", "balanced", "fast"))
+    assert ref > bal > fast
+    assert ref / fast == pytest.approx(math.sqrt(1e8 / 3e6) * 3.0, rel=0.1)
+
+
+# ------------------------------------------------------------------ the monitor's checks
+LIMITS = stability.Limits(n_grains=100, max_overlap=2e-4, max_rms_speed=1.0, timestep=1e-5)
+
+
+@pytest.mark.parametrize("line,fragment", [
+    ("COUETTE_MONITOR 500 99 0.1 1e-5", "1 of 100 free grains were lost at step 500 (t = 0.005 s)"),
+    ("COUETTE_MONITOR 500 100 0.1 3e-4", "largest overlap reached 0.0003 m"),
+    ("COUETTE_MONITOR 500 100 2.5 1e-5", "rms speed reached 2.5 m/s"),
+    ("COUETTE_MONITOR 500 100 nan 1e-5", "no longer finite"),
+])
+def test_monitor_lines_beyond_the_limits_give_the_reason(line, fragment):
+    watch = stability.Watch(LIMITS, hint="lower the step")
+    reason = watch(line)
+    assert reason is not None and fragment in reason
+    assert watch.samples == 1
+
+
+def test_monitor_lines_within_the_limits_pass_and_the_worst_is_kept():
+    watch = stability.Watch(LIMITS)
+    assert watch("COUETTE_MONITOR 10 100 0.2 5e-5") is None
+    assert watch("COUETTE_MONITOR 20 100 0.1 -1e+20") is None  # no contact: the engine's max of nothing
+    assert watch("Step Atoms KinEng") is None and watch("COUETTE_PROGRESS measure 20") is None
+    assert watch.summary() == {"samples": 2, "max_overlap": 5e-5, "max_rms_speed": 0.2,
+                               "overlap_limit": 2e-4, "speed_limit": 1.0}
+
+
+def test_the_speed_bound_is_free_fall_over_the_box_plus_the_plate():
+    assert stability.speed_bound(0.05, 0.01, 9.81) == pytest.approx(3.0 * (math.sqrt(2 * 9.81 * 0.05) + 0.01))
+    plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
+    limits = plan.stability_watch().limits
+    assert limits.n_grains == plan.n_grains
+    assert limits.max_overlap == pytest.approx(0.1 * plan.scene.grains.diameter)
+
+
+# ------------------------------------------------------------------ errors against noise
+def _run(mean, std, skew, mu=0.3, f0=None, slip=None):
+    return {"stats": {"mean": mean, "std": std, "skewness": skew, "mu_eff": mu, "f0": f0, "slip_size": slip}}
+
+
+def test_errors_are_relative_except_skewness_and_read_against_the_noise():
+    ref = speed_error.reference_summary([_run(1.0, 0.1, 0.0), _run(1.1, 0.12, 0.2), _run(0.9, 0.08, -0.2)])
+    assert ref["mean"]["mean"] == pytest.approx(1.0) and ref["noise"]["mean"] == pytest.approx(0.1)
+    assert ref["noise"]["skewness"] == pytest.approx(0.2)  # absolute: the seeds' std
+    assert ref["mean"]["f0"] is None and ref["noise"]["slip_size"] is None
+    error, score = speed_error.compare(_run(1.05, 0.1, 0.5)["stats"], ref)
+    assert error["mean"] == pytest.approx(0.05) and error["skewness"] == pytest.approx(0.5)
+    assert error["f0"] is None
+    # skewness 0.5 is 2.5 noise units, the largest
+    assert score == pytest.approx(2.5)
+
+
+def test_statistics_take_f0_only_from_a_preferred_lognormal():
+    result = {"reaction_torque": {"mean": 0.1, "std": 0.01, "skewness": 0.3}, "scaling": {"mu_eff": 0.3},
+              "lognormal": {"f0": 0.05, "gaussian_limit": False}, "preferred": "lognormal",
+              "slips": {"size": {"n": 5, "mean": 0.02}}}
+    assert speed_error.statistics(result) == {"mean": 0.1, "std": 0.01, "skewness": 0.3, "mu_eff": 0.3,
+                                              "f0": 0.05, "slip_size": 0.02}
+    result.update(preferred="gaussian")
+    result["slips"]["size"]["n"] = 2
+    stats = speed_error.statistics(result)
+    assert stats["f0"] is None and stats["slip_size"] is None
+
+
+def test_knob_overrides_set_the_scene_keys():
+    base = speed_error.QUICK_REFERENCE
+    knobs = {k.name: k for k in speed_error.KNOBS}
+    assert speed_error.knob_overrides(knobs["bed_layers"], 3, base) == {"cell__fill_height": pytest.approx(0.006)}
+    assert speed_error.knob_overrides(knobs["neighbor_skin"], 0.5, base) == {"numerics__neighbor_skin": pytest.approx(0.001)}
+    assert speed_error.knob_overrides(knobs["youngs_modulus"], 3e6, base) == {
+        "grains__youngs_modulus": 3e6, "numerics__soft_particles": True}
+    # every variant of the full benchmark is a valid scene
+    for knob, value, scene_dict in speed_error._variants(base, quick=False):
+        config.scene_from_dict(scene_dict)
+    assert {k.name for k in speed_error.KNOBS} >= {"youngs_modulus", "timestep_fraction", "bed_layers",
+                                                   "plate_coverage", "neighbor_skin", "ranks"}
+
+
+def test_the_stability_map_points_are_valid_scenes_at_the_asked_step():
+    for modulus in stability_map.MODULI:
+        for fraction in stability_map.FRACTIONS:
+            scene = config.scene_from_dict(stability_map.point_scene(modulus, fraction))
+            plan = make_plan(scene)
+            assert plan.timestep / plan.rayleigh_time == pytest.approx(fraction, rel=0.05)
+            assert 1 <= plan.monitor_every <= stability_map.MONITOR_STEPS
+
+
+def test_the_tables_print_every_run():
+    noise = {k: 0.1 for k in speed_error.STATISTICS}
+    res = {"reference": {"wall_time": 10.0, "atom_steps_per_s": 5e6, "noise": noise},
+           "variants": [{"knob": "ranks", "value": 2, "wall_time": 6.0, "cost_ratio": 0.6, "atom_steps_per_s": 8e6,
+                         "error": {k: 0.01 for k in speed_error.STATISTICS}, "error_in_noise": 0.1}],
+           "presets": {"fast": {"wall_time": 1.0, "cost_ratio": 0.05, "error": dict.fromkeys(speed_error.STATISTICS),
+                                "error_in_noise": None}}}
+    text = speed_error.format_table(res)
+    assert "ranks" in text and "0.60" in text and "preset fast" in text and "1.0%" in text
+    smap = {"points": [{"youngs_modulus": 1e7, "fraction_asked": 0.2, "fraction": 0.2, "stable": True, "max_overlap_d": 0.03},
+                       {"youngs_modulus": 1e7, "fraction_asked": 0.6, "fraction": 0.6, "stable": False}],
+            "limits": {"1e+07": {"largest_stable": 0.2, "smallest_unstable": 0.6}}}
+    text = stability_map.format_map(smap)
+    assert "S  3.0%" in text and "U" in text and "0.2 / 0.6" in text
