@@ -31,8 +31,10 @@ _MONITOR = re.compile(r"^COUETTE_MONITOR (\d+) (\S+) (\S+) (\S+)\s*$")
 #: Factor of the kinetic-energy bound, on the speed a grain could gain from the cell.
 SPEED_FACTOR = 3.0
 
-#: Default largest overlap accepted, in smallest-grain diameters (``numerics.max_overlap``).
-MAX_OVERLAP = 0.1
+#: Default largest overlap accepted, in smallest-grain diameters (``numerics.max_overlap``): the
+#: demo's stable runs reach 8 % (its strongest chains, E = 10 MPa); a blow-up passes 20 % within
+#: a few steps.
+MAX_OVERLAP = 0.2
 
 #: Largest time step, in Rayleigh times, found stable across the stiffness range by
 #: ``couette-dem bench stability`` (README, "Numerical stability"): the scene check refuses larger

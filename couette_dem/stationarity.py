@@ -155,9 +155,14 @@ def transient_end(series: ArrayLike, dt: float = 1.0, *, method: str = "mser5", 
 
 
 def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | None = None,
-                        max_fraction: float = 0.5) -> dict:
+                        max_fraction: float = 0.5, height_tolerance: float = HEIGHT_TOLERANCE) -> dict:
     """End of the transient of a run's trace: the later of the MSER truncation points of the
     torque magnitude |contact_torque| and of the plate height.
+
+    A plate-height transient counts only if it matters: when the mean height before MSER's
+    truncation point differs from the mean after it by less than ``height_tolerance`` (the
+    plate wanders, it does not settle), the height is taken as level from the start (its
+    ``index`` 0, ``levelled_within_tolerance`` true).
 
     Parameters
     ----------
@@ -165,6 +170,9 @@ def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | Non
         With ``time`` (s), ``contact_torque`` (N m), ``plate_height`` (m).
     method, batch, max_fraction
         As :func:`transient_end`.
+    height_tolerance : float
+        Smallest settling of the plate height counted as a transient, m (default 1 % of a
+        2 mm grain).
 
     Returns
     -------
@@ -184,6 +192,13 @@ def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | Non
             res = transient_end(values, dt, method=method, batch=batch, max_fraction=max_fraction)
         except InputDataError as err:
             raise InputDataError(f"{name}: {err}") from err
+        if name == "plate_height":
+            y = np.asarray(values, dtype=float)
+            i = res["index"]
+            res["bias"] = float(abs(y[:i].mean() - y[i:].mean())) if i > 0 else 0.0
+            res["levelled_within_tolerance"] = res["bias"] < height_tolerance
+            if res["levelled_within_tolerance"]:
+                res.update(index=0, truncated_fraction=0.0, at_search_limit=False)
         res["time"] = float(t[res["index"]])
         parts[name] = res
     which = max(parts, key=lambda key: parts[key]["index"])

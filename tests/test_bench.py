@@ -74,7 +74,7 @@ def test_the_speed_bound_is_free_fall_over_the_box_plus_the_plate():
     plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
     limits = plan.stability_watch().limits
     assert limits.n_grains == plan.n_grains
-    assert limits.max_overlap == pytest.approx(0.1 * plan.scene.grains.diameter)
+    assert limits.max_overlap == pytest.approx(0.2 * plan.scene.grains.diameter)
 
 
 # ------------------------------------------------------------------ errors against noise

@@ -152,7 +152,7 @@ def test_a_step_beyond_the_stable_region_is_stopped_by_the_monitor(tmp_path):
 @pytest.mark.filterwarnings("ignore:the bed was still moving")  # the tiny bed's short settle
 def test_the_stable_default_step_passes_the_monitor_and_reports_its_overlaps(tmp_path):
     """At the default step the same pour settles; the largest overlap the monitor saw is that of
-    soft grains (E = 10 MPa) landing: between 0.1 % and the limit of 10 % of a diameter."""
+    soft grains (E = 10 MPa) landing: between 0.1 % of a diameter and the limit, 20 %."""
     scene, _ = scenes.scene(scenes.TINY_BED, numerics__monitor_interval=0.002)
     plan = make_plan(scene)
     bed = ensure_bed(plan, store=tmp_path / "beds", progress=False)

@@ -108,6 +108,32 @@ def test_trace_transient_end_takes_the_later():
     assert res["time"] == pytest.approx(t[res["index"]])
 
 
+def test_a_plate_that_wanders_within_the_tolerance_does_not_set_the_transient():
+    """A slow wander of the plate height (a random walk of 5 um steps per 0.1 s, ~15 um in all:
+    below 1 % of a grain) would let MSER cut at its search limit; it is not counted, and the
+    torque's transient sets the end. A 50 um settling is counted."""
+    n = 2000
+    t = (np.arange(n) + 1) * DT
+    rng = np.random.default_rng(3)
+    torque = -(0.15 + 0.01 * np.exp(-t / 0.1) + ar1(n, 0.8, 0.002, rng))  # ends ~0.16 s
+    wander = np.repeat(np.cumsum(rng.choice([-5e-6, 5e-6], n // 100)), 100)
+    zeros = np.zeros(n)
+
+    def trace(height):
+        return Trace(data={"time": t, "theta": zeros, "omega": zeros, "deflection": zeros, "spring_torque": zeros,
+                           "contact_torque": torque, "plate_height": height}, attrs={"sample_rate": 1000.0})
+
+    level = 0.0108 + wander + ar1(n, 0.9, 2e-6, rng)
+    res = st.trace_transient_end(trace(level))
+    assert res["limited_by"] == "torque" and res["plate_height"]["levelled_within_tolerance"]
+    assert res["plate_height"]["bias"] < st.HEIGHT_TOLERANCE and res["plate_height"]["index"] == 0
+    assert 0.1 * np.log(0.01 / 0.002) - 0.1 <= res["time"] <= 0.1 * np.log(5) + 0.25
+    settling = level + 5e-5 * np.exp(-t / 0.2)  # 50 um, ends ~0.2 ln(50e-6 / 2e-6) = 0.64 s
+    res = st.trace_transient_end(trace(settling))
+    assert res["limited_by"] == "plate_height" and not res["plate_height"]["levelled_within_tolerance"]
+    assert res["time"] > 0.3
+
+
 def test_drift_false_alarm_rate_and_power():
     n = 4000
     alarms = sum(not st.is_stationary(1.0 + ar1(n, 0.9, 0.05, np.random.default_rng(1000 + s)))
