@@ -30,6 +30,7 @@ SUMMARY_UNITS = {
     "plate_moment_of_inertia": "kg m2", "plate_bead_mass_mean": "kg", "normal_load": "N",
     "spring_period": "s", "expected_sliding_torque": "N m", "effective_radius": "m",
     "plate_edge_velocity": "m/s", "plate_start_height": "m", "settle_speed": "m/s",
+    "predicted_bed_wall_time": "s", "predicted_measure_wall_time": "s", "predicted_wall_time": "s",
 }
 
 

@@ -26,7 +26,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import analysis, config, storage
+from . import analysis, config, cost_model, storage
 from .plan import make_plan
 from .scenes import with_overrides
 
@@ -194,10 +194,14 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
                          "atom_steps_per_s": run["atom_steps_per_s"], "cost_ratio": run["wall_time"] / ref_wall,
                          "error": error, "noise": ref["noise"], "error_in_noise": score, "stats": run["stats"],
                          "max_overlap": run["monitor"].get("max_overlap")})
+    rates = {int(config.scene_from_dict(base).numerics.ranks): float(np.median([r["atom_steps_per_s"] for r in ref_runs]))}
+    rates.update({int(v["value"]): v["atom_steps_per_s"] for v in variants if v["knob"] == "ranks"})
+    calibration = cost_model.save_rates(rates, _machine())
+    say(f"throughput kept for the cost model of 'check': {calibration}")
     preset_out = {}
     if presets:
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
-    return {"machine": _machine(), "quick": quick,
+    return {"machine": _machine(), "quick": quick, "calibrated_rates": rates,
             "reference": {"wall_time": ref_wall, "atom_steps_per_s": float(np.median([r["atom_steps_per_s"] for r in ref_runs])),
                           "noise": ref["noise"], "mean": ref["mean"], "runs": ref_runs},
             "variants": variants, "presets": preset_out}

@@ -143,3 +143,24 @@ def test_the_tables_print_every_run():
             "limits": {"1e+07": {"largest_stable": 0.2, "smallest_unstable": 0.6}}}
     text = stability_map.format_map(smap)
     assert "S  3.0%" in text and "U" in text and "0.2 / 0.6" in text
+
+
+# ------------------------------------------------------------------ the cost model
+def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeypatch):
+    from couette_dem import cost_model
+
+    monkeypatch.setenv("COUETTE_DEM_CACHE", str(tmp_path))
+    plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
+    default = cost_model.predict(plan)
+    assert default["source"].startswith("default") and default["rate"] == cost_model.DEFAULT_RATES[1]
+    cost_model.save_rates({1: 5e6, 2: 9e6})
+    cost_model.save_rates({2: 8e6})  # merged: the 1-rank figure is kept
+    rates, source = cost_model.load_rates()
+    assert rates == {1: 5e6, 2: 8e6} and source.startswith("calibrated")
+    p = cost_model.predict(plan)
+    s = plan.steps
+    assert p["measure"] == pytest.approx(plan.n_atoms * (s["spinup"] + s["measure"]) / 5e6)
+    assert p["bed"] == pytest.approx(plan.n_atoms * (s["settle"] + s["lay"] + s["preshear"]) / 5e6)
+    assert cost_model.rate_for(4, rates) == pytest.approx(8e6 * 1.8)
+    (tmp_path / cost_model.CALIBRATION_FILE).write_text("not json")
+    assert cost_model.load_rates()[1].startswith("default")

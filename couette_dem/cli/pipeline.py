@@ -53,7 +53,14 @@ def _beds_option(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    summary = make_plan(config.load_scene(args.scene)).summary()
+    from ..cost_model import predict
+
+    plan = make_plan(config.load_scene(args.scene))
+    summary = plan.summary()
+    cost = predict(plan)
+    summary.update(predicted_bed_wall_time=cost["bed"], predicted_measure_wall_time=cost["measure"],
+                   predicted_wall_time=cost["total"], predicted_atom_steps_per_s=cost["rate"],
+                   cost_model=cost["source"])
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
