@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+import warnings
 from pathlib import Path
 from typing import Callable
 
@@ -35,14 +36,14 @@ MONITOR_STEPS = 5
 def point_scene(modulus: float, fraction: float, base: dict | None = None) -> dict:
     """The scene dict of one point: ``base`` (default the tiny bed) at this stiffness and step
     (20 steps per trace sample, so that the rounding to whole steps is small), settling for at most
-    0.1 s and laying for 0.05 s, watched every :data:`MONITOR_STEPS` steps."""
+    0.1 s and laying for 0.1 s, watched every :data:`MONITOR_STEPS` steps."""
     base = base if base is not None else QUICK_REFERENCE
     scene = config.scene_from_dict(with_overrides(base, grains__youngs_modulus=modulus, numerics__soft_particles=True))
     dt = fraction * derived.rayleigh_time(scene.grains)
     return with_overrides(base, grains__youngs_modulus=modulus, numerics__soft_particles=modulus < 5e6,
                           numerics__timestep_fraction=fraction, numerics__allow_unmeasured_timestep=True,
                           numerics__monitor_interval=MONITOR_STEPS * dt, run__settle_time=0.1,
-                          run__lay_time=0.05, run__sample_rate=1.0 / (20 * dt), prepare__preshear_time=0.0)
+                          run__lay_time=0.1, run__sample_rate=1.0 / (20 * dt), prepare__preshear_time=0.0)
 
 
 def run_point(modulus: float, fraction: float, store: Path, base: dict | None = None) -> dict:
@@ -55,7 +56,9 @@ def run_point(modulus: float, fraction: float, store: Path, base: dict | None = 
     out = {"youngs_modulus": modulus, "fraction_asked": fraction, "fraction": plan.timestep / plan.rayleigh_time,
            "timestep": plan.timestep}
     try:
-        bed = ensure_bed(plan, store=store, progress=False)
+        with warnings.catch_warnings():  # a short pour is still moving: that is not the question here
+            warnings.simplefilter("ignore", UserWarning)
+            bed = ensure_bed(plan, store=store, progress=False)
     except UnstableRunError as err:
         out.update(stable=False, reason=err.reason)
     except EngineError as err:  # the engine's own stop: a grain left the box
