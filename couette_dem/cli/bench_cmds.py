@@ -44,8 +44,9 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
     out = Path(args.out)
     seeds = args.seeds or (2 if args.quick else 3)
     res = speed_error.run_benchmark(out, quick=args.quick, seeds=seeds, presets=not args.no_presets, say=_say(False))
-    res["deck_speedup"] = speed_error.deck_speedup(speed_error.QUICK_REFERENCE, out, repeats=1 if args.quick else 2,
-                                                   say=_say(False))
+    deck = speed_error.deck_speedup(speed_error.QUICK_REFERENCE, out, repeats=1 if args.quick else 2, say=_say(False))
+    res["deck_speedup"] = deck["deck_speedup"]
+    res["deck"] = deck
     (out / "speed_error.json").write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")
     if args.plot:
         from ..bench_reports import plot_speed_error
@@ -55,7 +56,7 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
         print(json.dumps(_clean(res), indent=2, default=str))
     else:
         print(speed_error.format_table(res))
-        d = res["deck_speedup"]
+        d = res["deck"]
         print(f"deck_speedup {d['deck_speedup']:.3f} (all outputs and diagnostics on / none), monitor cost "
               f"{100 * d['monitor_cost']:.1f} %, traces differ by {d['trace_max_difference']:.3g} rad")
     return 0
