@@ -164,3 +164,13 @@ def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeyp
     assert cost_model.rate_for(4, rates) == pytest.approx(8e6 * 1.8)
     (tmp_path / cost_model.CALIBRATION_FILE).write_text("not json")
     assert cost_model.load_rates()[1].startswith("default")
+
+
+def test_bench_arguments_are_refused_in_one_line(capsys):
+    from couette_dem.cli import main
+
+    assert main(["bench", "speed-error", "--seeds", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds: 1 is invalid: must be an integer >= 2" in err and len(err.strip().splitlines()) == 1
+    assert main(["bench"]) == 2
+    assert "BENCH" in capsys.readouterr().err
