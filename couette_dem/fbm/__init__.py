@@ -27,6 +27,10 @@ benchmark
     Compiled kernels against the plain-Python loop.
 """
 
+from __future__ import annotations
+
+from typing import Any
+
 from .els import daniels_asymptotics, els_cascade, els_strength, smith_mean
 from .fits import fit_burst_exponent, fit_load_tail
 from .healing import HealingTrace, drive_with_healing
@@ -35,14 +39,14 @@ from .run import FBMResult, run_bundles, summarize
 from .thresholds import FAMILIES, Thresholds, as_thresholds, parse_thresholds
 
 
-def figure3(*args, **kwargs):
+def figure3(*args: Any, **kwargs: Any) -> list[dict]:
     """Reproduce Fig. 3 of the paper; see :func:`couette_dem.fbm.figure.figure3`."""
     from .figure import figure3 as _figure3
 
     return _figure3(*args, **kwargs)
 
 
-def benchmark(*args, **kwargs):
+def benchmark(*args: Any, **kwargs: Any) -> dict:
     """Benchmark the kernels; see :func:`couette_dem.fbm.bench.benchmark`."""
     from .bench import benchmark as _benchmark
 

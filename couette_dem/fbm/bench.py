@@ -6,6 +6,8 @@ not timed). The compiled random-sharing kernel and the plain-Python loop of
 benchmark checks that they agree before reporting the ratio.
 """
 
+from __future__ import annotations
+
 import os
 import platform
 import statistics
@@ -19,7 +21,7 @@ from .els import els_cascade, els_strength
 from .reference import rfbm_bundle_py, stream_key_py
 from .rfbm import rfbm_run
 from .run import run_bundles
-from .thresholds import STREAM_SHARING, as_seed, as_thresholds
+from .thresholds import STREAM_SHARING, Thresholds, as_seed, as_thresholds
 
 
 def _median_time(fn, repeats):
@@ -42,7 +44,7 @@ def _processor():
     return platform.processor() or "unknown processor"
 
 
-def machine():
+def machine() -> dict:
     """A short description of the machine: platform, processor, cores, numba threads."""
     return {
         "platform": platform.platform(),
@@ -54,8 +56,9 @@ def machine():
     }
 
 
-def benchmark(n_fibers=100, n_bundles=100_000, python_bundles=300, thresholds="weibull:shape=2",
-              seed=1, repeats=3, threads=1, els_bundles=100_000):
+def benchmark(n_fibers: int = 100, n_bundles: int = 100_000, python_bundles: int = 300,
+              thresholds: str | Thresholds | object = "weibull:shape=2", seed: int = 1, repeats: int = 3,
+              threads: int = 1, els_bundles: int = 100_000) -> dict:
     """Time the random-sharing kernel, the plain-Python loop and the ELS methods.
 
     Parameters
@@ -135,7 +138,7 @@ def benchmark(n_fibers=100, n_bundles=100_000, python_bundles=300, thresholds="w
     }
 
 
-def format_benchmark(res):
+def format_benchmark(res: dict) -> str:
     """Human-readable lines of a :func:`benchmark` result."""
     m = res["machine"]
     return "\n".join([

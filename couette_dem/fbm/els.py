@@ -21,14 +21,17 @@ reached at ``x*``; Gaussian with variance ``x*^2 P(x*) (1 - P(x*)) / N`` (Daniel
 1992).
 """
 
+from __future__ import annotations
+
 import numpy as np
 from numba import njit, prange
+from numpy.typing import ArrayLike
 from scipy import optimize
 
-from .thresholds import as_thresholds
+from .thresholds import Thresholds, as_thresholds
 
 
-def els_strength(x):
+def els_strength(x: ArrayLike) -> np.ndarray | float:
     """Exact ELS bundle strength ``S_N = max_k (N - k + 1) x_(k)`` of each row of ``x``.
 
     Parameters
@@ -88,7 +91,7 @@ def _cascade_rows(xs, n_blocks):
     return strength, final, hist.sum(axis=0)
 
 
-def els_cascade(x):
+def els_cascade(x: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Explicit quasi-static ELS loading with cascades, one bundle a row.
 
     Parameters
@@ -111,7 +114,7 @@ def els_cascade(x):
     return _cascade_rows(xs, n_blocks)
 
 
-def daniels_asymptotics(thresholds):
+def daniels_asymptotics(thresholds: str | Thresholds | object) -> dict:
     """Daniels' and Smith's large-N results for the ELS strength per fiber.
 
     Parameters
@@ -145,6 +148,6 @@ def daniels_asymptotics(thresholds):
     return {"x_star": xs, "sigma_c": xs * (1 - cdf), "std_sqrt_n": xs * np.sqrt(cdf * (1 - cdf)), "b": b}
 
 
-def smith_mean(asymptotics, n_fibers):
+def smith_mean(asymptotics: dict, n_fibers: int) -> float:
     """Smith's corrected mean of S/N, ``sigma_c + 0.996 b N^(-2/3)``."""
     return asymptotics["sigma_c"] + 0.996 * asymptotics["b"] * n_fibers ** (-2.0 / 3.0)

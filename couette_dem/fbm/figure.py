@@ -7,6 +7,11 @@ their mean with an exponential and a stretched exponential
 (:func:`couette_dem.fbm.fits.fit_load_tail`).
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
 import numpy as np
 
 from .run import run_bundles, summarize
@@ -24,8 +29,9 @@ FIGURE3_FAMILIES = (
 )
 
 
-def figure3(n_fibers=100, n_bundles=100_000, families=FIGURE3_FAMILIES, seed=2003, png=None,
-            keep_loads=20_000, threads=None):
+def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[str] = FIGURE3_FAMILIES,
+            seed: int = 2003, png: str | Path | None = None, keep_loads: int = 20_000,
+            threads: int | None = None) -> list[dict]:
     """Run the RFBM for several threshold families, fit, tabulate and (optionally) plot.
 
     Parameters
@@ -86,7 +92,7 @@ def figure3(n_fibers=100, n_bundles=100_000, families=FIGURE3_FAMILIES, seed=200
     return rows
 
 
-def format_table(rows):
+def format_table(rows: list[dict]) -> str:
     """The table of :func:`figure3` as text."""
     head = (f"{'thresholds':30s} {'mean':>7s} {'std':>7s} {'skew':>6s} {'preferred':>10s} {'sigma':>7s} "
             f"{'KS ln':>7s} {'KS gau':>8s} {'dBIC':>8s} {'rate':>6s} {'beta':>12s} {'KS exp':>7s}")
@@ -99,7 +105,7 @@ def format_table(rows):
     return "\n".join(lines)
 
 
-def plot_figure3(rows, png, n_fibers=100):
+def plot_figure3(rows: list[dict], png: str | Path, n_fibers: int = 100) -> None:
     """Two panels: S/N histograms with log-normal fits; loads before failure, semi-log."""
     import matplotlib
 

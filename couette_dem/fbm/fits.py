@@ -29,9 +29,12 @@ likelihood to a histogram of burst sizes; the standard error is the inverse squa
 the Fisher information, ``1 / sqrt(n Var(ln d))``.
 """
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import optimize, special, stats
 
 from ..errors import InputDataError
@@ -150,7 +153,7 @@ class _StretchedTail:
 _BETA_GRID = 25
 
 
-def fit_load_tail(loads, threshold=1.0):
+def fit_load_tail(loads: ArrayLike, threshold: float = 1.0) -> dict:
     """Exponential and stretched-exponential fits of the loads above ``threshold``.
 
     Parameters
@@ -233,7 +236,7 @@ def fit_load_tail(loads, threshold=1.0):
     }
 
 
-def fit_burst_exponent(hist, dmin=1, dmax=None):
+def fit_burst_exponent(hist: ArrayLike, dmin: int = 1, dmax: int | None = None) -> dict:
     """Maximum-likelihood exponent of a discrete power law fitted to a burst-size histogram.
 
     Parameters

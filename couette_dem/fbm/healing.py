@@ -25,6 +25,8 @@ The fresh thresholds come from their own stream (``STREAM_HEALING``), so healing
 the random numbers of the sharing rule.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +35,7 @@ from numba import njit
 from ..errors import ConfigError
 from .rfbm import load_step
 from .run import check_counts
-from .thresholds import (STREAM_HEALING, STREAM_SHARING, as_seed, as_thresholds,
+from .thresholds import (STREAM_HEALING, STREAM_SHARING, Thresholds, as_seed, as_thresholds,
                          bundle_uniforms, stream_key)
 
 
@@ -126,7 +128,8 @@ def _heal_kernel(x, pool, key, delay, t_start, n_steps, work, ring, ring_t, ints
     return t, used
 
 
-def drive_with_healing(n_fibers, thresholds, delay, n_steps, *, sharing="random", seed=0):
+def drive_with_healing(n_fibers: int, thresholds: str | Thresholds | object, delay: int | None, n_steps: int, *,
+                       sharing: str = "random", seed: int = 0) -> HealingTrace:
     """Drive one bundle with healing fibers through ``n_steps`` load steps.
 
     Parameters

@@ -7,31 +7,35 @@ the same random numbers in the same order as the compiled kernel
 round-off. :func:`els_bundle_py` loads an unsorted bundle with equal sharing by brute force.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
 _MASK = (1 << 64) - 1
 _GAMMA = 0x9E3779B97F4A7C15
 _SALT = 0xD1B54A32D192ED03
 
 
-def mix64_py(z):
+def mix64_py(z: int) -> int:
     """SplitMix64 finaliser on Python integers."""
     z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
     z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
     return z ^ (z >> 31)
 
 
-def stream_key_py(seed, stream, index):
+def stream_key_py(seed: int, stream: int, index: int) -> int:
     """Key of the stream ``stream`` of bundle ``index``."""
     inner = mix64_py(mix64_py(seed) ^ ((stream * _SALT) & _MASK))
     return mix64_py((inner + index * _GAMMA) & _MASK)
 
 
-def uniform_py(key, counter):
+def uniform_py(key: int, counter: int) -> float:
     """The ``counter``-th uniform in (0, 1) of the stream ``key``."""
     z = mix64_py((key + (counter + 1) * _GAMMA) & _MASK)
     return ((z >> 11) + 0.5) * 2.0**-53
 
 
-def rfbm_bundle_py(x, key, record=None):
+def rfbm_bundle_py(x: Sequence[float], key: int, record: list | None = None) -> tuple[float, list[float], list[int]]:
     """Random load sharing bundle, loaded quasi-statically to complete failure.
 
     Parameters
@@ -103,7 +107,7 @@ def rfbm_bundle_py(x, key, record=None):
             record.append((force, sum(load[i] for i in intact)))
 
 
-def els_bundle_py(x):
+def els_bundle_py(x: Iterable[float]) -> tuple[float, list[int]]:
     """Equal load sharing bundle by brute force: explicit loads, no sorting.
 
     Returns

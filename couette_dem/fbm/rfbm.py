@@ -62,8 +62,11 @@ the final cascade once it cannot end, and gives the same numbers bit for bit (te
 its agreement with the plain-Python loop of :mod:`couette_dem.fbm.reference`).
 """
 
+from __future__ import annotations
+
 import numpy as np
 from numba import njit, prange
+from numpy.typing import ArrayLike
 
 from .thresholds import STREAM_SHARING, stream_key, uniform_at
 
@@ -372,7 +375,8 @@ def _rfbm_rows(x, seed, start, n_blocks, keep, check):
     return strength, n_final, error, loads, hist.sum(axis=0)
 
 
-def rfbm_run(x, seed, start=0, keep=0, check=False):
+def rfbm_run(x: ArrayLike, seed: int | np.integer, start: int = 0, keep: int = 0,
+             check: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Load bundles with random load sharing to complete failure.
 
     Parameters

@@ -5,6 +5,8 @@ bundle draws from streams keyed by ``(seed, bundle index)``, the results do not 
 chunk size nor on the number of threads.
 """
 
+from __future__ import annotations
+
 import time
 from dataclasses import dataclass
 
@@ -15,7 +17,7 @@ from ..errors import ConfigError, InputDataError
 from .els import els_cascade
 from .fits import fit_burst_exponent, fit_load_tail
 from .rfbm import rfbm_run
-from .thresholds import as_seed, as_thresholds
+from .thresholds import Thresholds, as_seed, as_thresholds
 
 SHARING = ("equal", "random")
 
@@ -53,7 +55,7 @@ class FBMResult:
     elapsed_s: float = 0.0
 
 
-def check_counts(n_fibers, n_bundles):
+def check_counts(n_fibers: int, n_bundles: int) -> None:
     """Validate N and M (integers, N >= 2, M >= 1)."""
     if isinstance(n_fibers, bool) or not isinstance(n_fibers, (int, np.integer)) or n_fibers < 2:
         raise ConfigError("fibers", n_fibers, "an integer >= 2")
@@ -65,8 +67,9 @@ def check_counts(n_fibers, n_bundles):
 CHUNK_FIBERS = 2**20
 
 
-def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, chunk=None,
-                keep_loads=20_000, check=False, threads=None):
+def run_bundles(n_fibers: int, n_bundles: int, thresholds: str | Thresholds | object, sharing: str = "random",
+                seed: int = 0, *, chunk: int | None = None, keep_loads: int = 20_000, check: bool = False,
+                threads: int | None = None) -> FBMResult:
     """Load ``n_bundles`` bundles of ``n_fibers`` fibers to complete failure.
 
     Parameters
@@ -138,12 +141,12 @@ def run_bundles(n_fibers, n_bundles, thresholds, sharing="random", seed=0, *, ch
     )
 
 
-def burst_range(n_fibers):
+def burst_range(n_fibers: int) -> tuple[int, int]:
     """Default range of the burst-exponent fit: ``[2, max(10, N // 10)]``, capped at N - 1."""
     return 2, min(n_fibers - 1, max(10, n_fibers // 10))
 
 
-def summarize(result, *, bootstrap=0, seed=0):
+def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
     """The JSON-ready summary of a run (the keys of ``couette-dem fbm --json``).
 
     Parameters

@@ -22,12 +22,15 @@ sharing choices therefore do not depend on how the bundles are split into chunks
 order in which they are simulated, or on the number of threads.
 """
 
+from __future__ import annotations
+
 import difflib
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
+from numpy.typing import ArrayLike
 from scipy import special, stats
 
 from ..errors import ConfigError
@@ -92,7 +95,7 @@ def _uniform_rows(seed, stream, start, count, n):
     return out
 
 
-def as_seed(seed):
+def as_seed(seed: int | np.integer) -> np.uint64:
     """Check a seed (an integer in [0, 2**64)) and return it as ``numpy.uint64``."""
     if seed is None:
         raise ConfigError("seed", seed, "an integer in [0, 2**64)", "runs are reproducible by seed")
@@ -105,7 +108,8 @@ def as_seed(seed):
     return np.uint64(value)
 
 
-def bundle_uniforms(seed, start, count, n, stream=STREAM_THRESHOLDS):
+def bundle_uniforms(seed: int | np.integer, start: int, count: int, n: int,
+                    stream: int = STREAM_THRESHOLDS) -> np.ndarray:
     """Uniforms in (0, 1) of bundles ``start .. start+count-1``, shape ``(count, n)``.
 
     Row ``i`` depends only on ``(seed, stream, start + i)``.
@@ -132,7 +136,7 @@ class Thresholds:
     frozen: object = None
 
     @property
-    def spec(self):
+    def spec(self) -> str:
         """The SPEC string that gives this distribution back (or a description for scipy)."""
         if self.family == "scipy":
             dist = self.frozen.dist
@@ -140,7 +144,7 @@ class Thresholds:
         args = ",".join(f"{k}={v:g}" for k, v in self.params.items())
         return f"{self.family}:{args}"
 
-    def from_uniform(self, u):
+    def from_uniform(self, u: ArrayLike) -> np.ndarray | float:
         """Thresholds from uniforms ``u`` in (0, 1), by a monotone closed form (vectorised).
 
         Families whose inverse cdf needs ``log1p(-u)`` use the inverse survival function
@@ -194,7 +198,7 @@ class Thresholds:
             raise ValueError(f"unknown family {self.family!r}")
         return v
 
-    def draw(self, seed, start, count, n_fibers):
+    def draw(self, seed: int | np.integer, start: int, count: int, n_fibers: int) -> np.ndarray:
         """Thresholds of bundles ``start .. start+count-1``, shape ``(count, n_fibers)``."""
         u = bundle_uniforms(seed, start, count, n_fibers, STREAM_THRESHOLDS)
         return np.asarray(self.frozen.ppf(u), dtype=float) if self.family == "scipy" else self._transform(u)
@@ -214,7 +218,7 @@ def _frozen(family, p):
     return stats.lognorm(p["sigma"], scale=p["scale"])
 
 
-def parse_thresholds(spec):
+def parse_thresholds(spec: str) -> Thresholds:
     """Parse a SPEC string (``family`` or ``family:key=value,...``) into :class:`Thresholds`.
 
     Raises
@@ -254,7 +258,7 @@ def parse_thresholds(spec):
     return Thresholds(family, params, _frozen(family, params))
 
 
-def as_thresholds(thresholds):
+def as_thresholds(thresholds: str | Thresholds | object) -> Thresholds:
     """Accept a SPEC string, a :class:`Thresholds` or a frozen scipy.stats distribution."""
     if isinstance(thresholds, Thresholds):
         return thresholds
