@@ -2,9 +2,12 @@
 random loose pour of mono- or polydisperse grains (:func:`random_pour_positions`). Lengths in m,
 volumes in m3."""
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from .constants import POLYDISPERSITY_MAX, POUR_GAP, POUR_PACKING, POUR_PACKING_MAX, POUR_SPACING
@@ -17,7 +20,8 @@ _PUSH_ROUNDS = 500
 _PUSH_SKIN = 0.3  # neighbour-list skin of the push, in largest diameters
 
 
-def bed_grain_count(inner_radius, outer_radius, fill_height, diameter, packing, floor_height=0.0):
+def bed_grain_count(inner_radius: float, outer_radius: float, fill_height: float, diameter: float, packing: float,
+                    floor_height: float = 0.0) -> int:
     """Number of grains that fill the annulus to ``fill_height`` at volume fraction ``packing``."""
     if fill_height <= 0:
         return 0
@@ -25,7 +29,8 @@ def bed_grain_count(inner_radius, outer_radius, fill_height, diameter, packing, 
     return int(round(packing * volume / (math.pi * diameter**3 / 6)))
 
 
-def pour_positions(inner_radius, outer_radius, n_grains, diameter, seed, floor_height=0.0):
+def pour_positions(inner_radius: float, outer_radius: float, n_grains: int, diameter: float, seed: int,
+                   floor_height: float = 0.0) -> np.ndarray:
     """Grain centres (m), shape (n_grains, 3), on a loose jittered lattice ready to settle.
 
     Layers of a square lattice of spacing :data:`POUR_SPACING` d are stacked from the floor up;
@@ -53,7 +58,8 @@ def pour_positions(inner_radius, outer_radius, n_grains, diameter, seed, floor_h
     return pos
 
 
-def pour_height(inner_radius, outer_radius, n_grains, diameter, floor_height=0.0):
+def pour_height(inner_radius: float, outer_radius: float, n_grains: int, diameter: float,
+                floor_height: float = 0.0) -> float:
     """Height (m) of the top of the loose poured lattice of :func:`pour_positions`."""
     if n_grains == 0:
         return floor_height
@@ -64,7 +70,7 @@ def pour_height(inner_radius, outer_radius, n_grains, diameter, floor_height=0.0
     return floor_height + 0.55 * diameter + (n_layers - 1) * POUR_SPACING * diameter + 0.5 * diameter
 
 
-def grain_diameters(n, diameter, polydispersity, seed):
+def grain_diameters(n: int, diameter: float, polydispersity: float, seed: int) -> np.ndarray:
     """Diameters (m) of ``n`` grains, uniform in [d (1 - p), d (1 + p)].
 
     The mean diameter is ``diameter`` (the scene's grain diameter); the mean volume is then
@@ -98,14 +104,14 @@ def grain_diameters(n, diameter, polydispersity, seed):
     return diameter * (1.0 + polydispersity * (2.0 * u - 1.0))
 
 
-def mean_grain_volume(diameter, polydispersity=0.0):
+def mean_grain_volume(diameter: float, polydispersity: float = 0.0) -> float:
     """Mean volume (m3) of grains with diameters uniform in [d (1 - p), d (1 + p)]:
     pi d^3 (1 + p^2) / 6 (d in m, p dimensionless)."""
     return math.pi * diameter**3 * (1.0 + polydispersity**2) / 6.0
 
 
-def polydisperse_grain_count(inner_radius, outer_radius, fill_height, diameter, packing, *,
-                             polydispersity=0.0, floor_height=0.0):
+def polydisperse_grain_count(inner_radius: float, outer_radius: float, fill_height: float, diameter: float,
+                             packing: float, *, polydispersity: float = 0.0, floor_height: float = 0.0) -> int:
     """Expected number of grains (mean diameter d, relative half-width p) that fill the annulus
     from ``floor_height`` to ``fill_height`` (m) at volume fraction ``packing``.
 
@@ -146,7 +152,8 @@ def _diameter_array(n_grains, diameters_or_diameter):
     return d
 
 
-def random_pour_height(inner_radius, outer_radius, diameters, packing=POUR_PACKING, floor_height=0.0):
+def random_pour_height(inner_radius: float, outer_radius: float, diameters: ArrayLike, packing: float = POUR_PACKING,
+                       floor_height: float = 0.0) -> float:
     """Top (m) of the column that holds grains of these ``diameters`` at volume fraction
     ``packing`` over the annulus, from ``floor_height``: the box of :func:`random_pour_positions`
     (the random pour's counterpart of :func:`pour_height`).
@@ -177,8 +184,9 @@ def random_pour_height(inner_radius, outer_radius, diameters, packing=POUR_PACKI
     return max(top, float(floor_height) + float(d.max()) * (1 + POUR_GAP) * (1 + 1e-9))
 
 
-def random_pour_positions(inner_radius, outer_radius, n_grains, diameters_or_diameter, seed,
-                          floor_height=0.0, packing=POUR_PACKING):
+def random_pour_positions(inner_radius: float, outer_radius: float, n_grains: int,
+                          diameters_or_diameter: float | ArrayLike, seed: int, floor_height: float = 0.0,
+                          packing: float = POUR_PACKING) -> tuple[np.ndarray, float]:
     """Grain centres (m) at random, not touching, filling a column of the channel loosely.
 
     The column is the annulus from ``floor_height`` up to the height at which the grains' volume

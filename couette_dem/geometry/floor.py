@@ -1,6 +1,8 @@
 """Grains glued to the floor: a jittered hexagonal layer (:func:`rough_floor`) or a random layer
 that no free grain passes to touch the floor plane (:func:`random_rough_floor`). Lengths in m."""
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
@@ -9,7 +11,7 @@ from .constants import FLOOR_COVERAGE, PASSAGE_MARGIN, PLATE_COVERAGE_MAX
 from .packing import _Packer, _annulus_grid, _annulus_points, _check_margin, _fill_holes, _rsa_annulus
 
 
-def rough_floor(inner_radius, outer_radius, diameter, seed):
+def rough_floor(inner_radius: float, outer_radius: float, diameter: float, seed: int) -> np.ndarray:
     """Grains glued to the floor: a jittered hexagonal layer touching z = 0 (positions in m)."""
     rng = np.random.default_rng([seed, 1])
     a = diameter / 2
@@ -18,8 +20,9 @@ def rough_floor(inner_radius, outer_radius, diameter, seed):
     return np.column_stack([xy, z])
 
 
-def random_rough_floor(inner_radius, outer_radius, diameter, seed, coverage=None, *, grain_diameter=None,
-                       margin=PASSAGE_MARGIN):
+def random_rough_floor(inner_radius: float, outer_radius: float, diameter: float, seed: int,
+                       coverage: float | None = None, *, grain_diameter: float | None = None,
+                       margin: float = PASSAGE_MARGIN) -> np.ndarray:
     """Grains glued to the floor at random, touching z = 0 (centres at z = a), as (n, 3) (m).
 
     Random sequential addition of non-overlapping grains in the annulus Ri + a <= r <= Ro - a

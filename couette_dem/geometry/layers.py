@@ -2,6 +2,8 @@
 at random with rim rows and no hole a grain passes (:func:`random_plate_layer`), and its coverage
 (:func:`layer_coverage`). Lengths in m."""
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 
@@ -41,16 +43,16 @@ class PlateLayer:
     bead_diameter: float
 
     @property
-    def n(self):
+    def n(self) -> int:
         return len(self.xy)
 
     @property
-    def radius2(self):
+    def radius2(self) -> np.ndarray:
         """Squared distance of each bead from the axis (m2)."""
         return np.einsum("ij,ij->i", self.xy, self.xy)
 
 
-def plate_layer(inner_radius, outer_radius, clearance, bead_diameter):
+def plate_layer(inner_radius: float, outer_radius: float, clearance: float, bead_diameter: float) -> PlateLayer:
     """Lay the plate's beads on concentric rings that fill the channel less the clearance.
 
     Parameters
@@ -141,9 +143,9 @@ def _rim(rng, radius, smallest, largest):
     return np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
 
 
-def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
-                       coverage=PLATE_COVERAGE, seed, grain_diameter=None, margin=PASSAGE_MARGIN,
-                       rim_margin=None):
+def random_plate_layer(inner_radius: float, outer_radius: float, clearance: float, bead_diameter: float, *,
+                       coverage: float = PLATE_COVERAGE, seed: int, grain_diameter: float | None = None,
+                       margin: float = PASSAGE_MARGIN, rim_margin: float | None = None) -> PlateLayer:
     """A plate layer of beads glued at random: no periodicity in theta, no hole a grain passes.
 
     Three driver beads are placed first, on the middle radius of the band, 120 degrees apart,
@@ -256,7 +258,7 @@ def random_plate_layer(inner_radius, outer_radius, clearance, bead_diameter, *,
     return PlateLayer(xy=xy, marker=0, drivers=np.arange(3), driver_radius=float(r_drive), bead_diameter=d)
 
 
-def layer_coverage(layer, inner_radius, outer_radius, clearance):
+def layer_coverage(layer: PlateLayer, inner_radius: float, outer_radius: float, clearance: float) -> float:
     """Area fraction of the band of bead centres covered by bead discs, n pi a^2 / band area.
 
     The band is r_lo = Ri + clearance + a <= r <= Ro - clearance - a = r_hi; overlaps of hole

@@ -2,10 +2,16 @@
 its centre of mass on the axis (:func:`bead_masses`), and the range of moments of inertia
 positive masses can reach (:func:`inertia_bounds`). Masses in kg, lengths in m."""
 
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
+
+if TYPE_CHECKING:  # annotations only: masses stands alone
+    from .layers import PlateLayer
 
 # Tuning of the algorithms (not physics)
 _COM_TOLERANCE = 1e-14  # centre of mass on the axis, relative to the layer's radius
@@ -55,7 +61,7 @@ def _extreme_second_moment(layer, sign):
     return float(res.x @ s)
 
 
-def inertia_bounds(layer, mass):
+def inertia_bounds(layer: PlateLayer, mass: float) -> tuple[float, float]:
     """Open range of moments of inertia (kg m2) reachable with positive bead masses, the centre of
     mass on the axis.
 
@@ -78,7 +84,7 @@ def inertia_bounds(layer, mass):
     return (mass * _extreme_second_moment(layer, +1), mass * _extreme_second_moment(layer, -1))
 
 
-def bead_masses(layer, mass, moment_of_inertia):
+def bead_masses(layer: PlateLayer, mass: float, moment_of_inertia: float) -> np.ndarray:
     """Per-bead masses (kg) summing to ``mass`` whose moment of inertia is ``moment_of_inertia``,
     with the centre of mass on the axis.
 

@@ -1,12 +1,15 @@
 """Triangulated walls of the channel (:func:`cylinder_mesh`, :func:`annulus_mesh`) and their STL
 files (:func:`write_wall_meshes`). Lengths in m."""
 
+from __future__ import annotations
+
 import math
+from pathlib import Path
 
 import numpy as np
 
 
-def cylinder_mesh(radius, z_lo, z_hi, n_segments=96):
+def cylinder_mesh(radius: float, z_lo: float, z_hi: float, n_segments: int = 96) -> tuple[np.ndarray, np.ndarray]:
     """Triangulated open cylinder about z: (points (m), triangles) for meshio."""
     phi = 2 * math.pi * np.arange(n_segments) / n_segments
     ring = np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
@@ -19,7 +22,8 @@ def cylinder_mesh(radius, z_lo, z_hi, n_segments=96):
     return pts, tris
 
 
-def annulus_mesh(inner_radius, outer_radius, z, n_segments=96):
+def annulus_mesh(inner_radius: float, outer_radius: float, z: float,
+                 n_segments: int = 96) -> tuple[np.ndarray, np.ndarray]:
     """Triangulated flat annulus at height z: (points (m), triangles) for meshio."""
     phi = 2 * math.pi * np.arange(n_segments) / n_segments
     inner = np.column_stack([inner_radius * np.cos(phi), inner_radius * np.sin(phi), np.full(n_segments, z)])
@@ -32,7 +36,8 @@ def annulus_mesh(inner_radius, outer_radius, z, n_segments=96):
     return pts, tris
 
 
-def write_wall_meshes(folder, inner_radius, outer_radius, height, n_segments=96):
+def write_wall_meshes(folder: Path, inner_radius: float, outer_radius: float, height: float,
+                      n_segments: int = 96) -> dict[str, Path]:
     """Write the channel's inner wall, outer wall and floor as STL files (via meshio).
 
     Returns

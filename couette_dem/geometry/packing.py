@@ -8,6 +8,8 @@ layer, found (:func:`largest_gaps`) and filled (:func:`_fill_holes`) until no gr
 Lengths in m.
 """
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
@@ -267,7 +269,8 @@ def _circumcentres(xy):
     return p[good, 0] + np.column_stack([ux, uy])
 
 
-def largest_gaps(xy, inner_radius, outer_radius, spacing):
+def largest_gaps(xy: np.ndarray, inner_radius: float, outer_radius: float,
+                 spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points of the annulus farthest from every centre of ``xy``, and their distances (m).
 
     The distance to the nearest centre, f(p), is largest over the annulus

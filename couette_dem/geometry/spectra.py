@@ -2,13 +2,16 @@
 (:func:`angular_density_spectrum`) and of the surface a grain slides on
 (:func:`angular_roughness_spectrum`)."""
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 
-def angular_density_spectrum(xy, n_bins, weights=None):
+def angular_density_spectrum(xy: np.ndarray, n_bins: int, weights: ArrayLike | None = None) -> np.ndarray:
     """Power of the Fourier modes in theta of the bead density, normalised to 1 for random angles.
 
     The beads' angles are binned into ``n_bins`` equal bins; P_k = |sum_j (h_j - mean h)
@@ -39,8 +42,9 @@ def angular_density_spectrum(xy, n_bins, weights=None):
     return power
 
 
-def angular_roughness_spectrum(xy, inner_radius, outer_radius, bead_diameter, grain_diameter=None,
-                               n_bins=128, spacing=None):
+def angular_roughness_spectrum(xy: np.ndarray, inner_radius: float, outer_radius: float, bead_diameter: float,
+                               grain_diameter: float | None = None, n_bins: int = 128,
+                               spacing: float | None = None) -> np.ndarray:
     """Power of the Fourier modes in theta of the surface a grain slides on, relative to its
     median mode (the noise floor).
 
