@@ -7,19 +7,23 @@ The rows, the conservation checks and the tensors of one snapshot are in
 components, the stress). SI units: m, N, N m, m3, Pa; normalised forces are dimensionless.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import stats as sps
 
-from .contacts import (GRAVITY, annulus_volume, contact_stress, fabric, plate_torque, radii_by_id,
-                       vertical_support)
+from .contacts import (GRAVITY, PairContacts, WallContacts, annulus_volume, contact_stress, fabric, plate_torque,
+                       radii_by_id, vertical_support)
 from .errors import InputDataError
 
 
 # ---------------------------------------------------------------------- force distributions
-def normalised_forces(groups):
+def normalised_forces(groups: Sequence[ArrayLike]) -> tuple[np.ndarray, np.ndarray]:
     """``f / <f>`` of each group (snapshot) of positive normal forces, pooled.
 
     Parameters
@@ -44,7 +48,7 @@ def normalised_forces(groups):
     return np.concatenate(xs), np.concatenate(labels)
 
 
-def log_histogram(x, bins=30, lo=None, hi=None):
+def log_histogram(x: ArrayLike, bins: int = 30, lo: float | None = None, hi: float | None = None) -> dict:
     """Probability density of ``x`` on logarithmically spaced bins.
 
     Returns
@@ -68,7 +72,8 @@ def log_histogram(x, bins=30, lo=None, hi=None):
 MIN_GROUPS_BOOTSTRAP = 5
 
 
-def tail_rate_interval(excess, labels=None, *, level=0.95, bootstrap=1000, seed=0):
+def tail_rate_interval(excess: ArrayLike, labels: ArrayLike | None = None, *, level: float = 0.95,
+                       bootstrap: int = 1000, seed: int = 0) -> dict:
     """Exponential rate of ``excess`` (values of ``x - 1`` above 0) and its interval.
 
     Maximum likelihood: ``rate = n / sum(excess)``. With independent values ``2 rate S``
@@ -108,7 +113,8 @@ def tail_rate_interval(excess, labels=None, *, level=0.95, bootstrap=1000, seed=
     return {"rate": rate, "ci": [float(lo), float(hi)], "method": method, "n": int(n), "n_groups": n_groups}
 
 
-def fit_tail(x, labels=None, *, threshold=1.0, bootstrap=1000, seed=0):
+def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float = 1.0, bootstrap: int = 1000,
+             seed: int = 0) -> dict:
     """Tail of ``x = f/<f>`` above ``threshold``: exponential rate with interval, stretched beta.
 
     ``p(x) ~ exp(-rate x)`` (rate by maximum likelihood of ``x - threshold``, interval by
@@ -139,7 +145,7 @@ def fit_tail(x, labels=None, *, threshold=1.0, bootstrap=1000, seed=0):
     }
 
 
-def strong_network(f):
+def strong_network(f: ArrayLike) -> dict:
     """Strong contacts (``f > <f>``): their fraction and their share of the total normal force.
 
     Reference (Radjai et al. 1998): ~0.4 of the contacts carry ~0.7 of the force.
@@ -163,22 +169,21 @@ def strong_network(f):
             "mean_force": float(f.mean()), "n": int(f.size)}
 
 
-
-
-def effective_radius(inner_radius, outer_radius):
+def effective_radius(inner_radius: float, outer_radius: float) -> float:
     """``(2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2)`` (m): the torque arm of a uniform shear stress."""
     return (2.0 / 3.0) * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
 
 
-def effective_friction(contact_torque, plate_mass, inner_radius, outer_radius, g=GRAVITY):
+def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float,
+                       g: float = GRAVITY) -> float:
     """``|mean contact torque| / (M g r_eff)`` of the plate (dimensionless)."""
     t = np.asarray(contact_torque, dtype=float)
     return float(abs(np.mean(t)) / (plate_mass * g * effective_radius(inner_radius, outer_radius)))
 
 
-
 # ------------------------------------------------------------------------- fiber bundles
-def rfbm_loads(n_fibers=100, n_bundles=2000, thresholds="exponential:scale=1", seed=2003):
+def rfbm_loads(n_fibers: int = 100, n_bundles: int = 2000, thresholds: str = "exponential:scale=1",
+               seed: int = 2003) -> np.ndarray:
     """Fiber loads just before the final rupture of random-load-sharing bundles, over their
     bundle's mean (:func:`couette_dem.fbm.run_bundles`, dimensionless)."""
     from .fbm import run_bundles
@@ -188,7 +193,8 @@ def rfbm_loads(n_fibers=100, n_bundles=2000, thresholds="exponential:scale=1", s
     return loads
 
 
-def compare_distributions(x, labels, loads, *, bootstrap=1000, seed=0):
+def compare_distributions(x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *, bootstrap: int = 1000,
+                          seed: int = 0) -> dict:
     """Contact forces ``x = f/<f>`` against RFBM loads and the paper's ``exp(-s/<s>)``.
 
     Returns
@@ -255,12 +261,12 @@ class CellGeometry:
     grain_density: float = 2500.0
 
     @property
-    def radius_by_id(self):
+    def radius_by_id(self) -> np.ndarray:
         return radii_by_id(self.n_plate, self.n_floor, self.n_grains, 0.5 * self.plate_bead_diameter,
                            0.5 * self.grain_diameter)
 
     @property
-    def weight(self):
+    def weight(self) -> float:
         """Weight of the free grains and the plate (N)."""
         m_grain = self.grain_density * math.pi * self.grain_diameter**3 / 6
         return (self.n_grains * m_grain + self.plate_mass) * GRAVITY
@@ -340,7 +346,9 @@ def _network_block(pair_sets, wall_sets, volumes, bootstrap, seed):
     }, x, labels
 
 
-def analyze(pairs, geometry, *, walls=None, trace=None, band=None, rfbm=None, bootstrap=1000, seed=0):
+def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[WallContacts] | None = None,
+            trace: dict | None = None, band: float | None = None, rfbm: dict | None = None, bootstrap: int = 1000,
+            seed: int = 0) -> dict:
     """Contact-force statistics of a run's snapshots, for the whole bed and the band under the plate.
 
     Parameters
@@ -447,7 +455,7 @@ def _in_band(pairs, walls, tops, band):
     return band_pairs, band_walls
 
 
-def torque_check(pairs, n_plate, radius, torques):
+def torque_check(pairs: list[PairContacts], n_plate: int, radius: np.ndarray, torques: dict[int, float]) -> dict:
     """The plate's torque summed from the contacts of each snapshot against the trace's.
 
     Parameters

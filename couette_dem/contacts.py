@@ -35,12 +35,19 @@ Conventions
   plate's torque. Gravity and velocity fluctuations (the kinetic stress) are not included.
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputDataError, ReadError
+
+if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a run is read
+    from .dumps import Snapshot
 
 GRAVITY = 9.81
 
@@ -100,42 +107,42 @@ class PairContacts:
     torque: np.ndarray
     overlap: np.ndarray
 
-    def __len__(self):
+    def __len__(self) -> int:
         return int(self.id1.size)
 
     @property
-    def branch(self):
+    def branch(self) -> np.ndarray:
         """``x1 - x2`` (m)."""
         return self.x1 - self.x2
 
     @property
-    def distance(self):
+    def distance(self) -> np.ndarray:
         """Centre distance (m)."""
         return np.linalg.norm(self.branch, axis=1)
 
     @property
-    def normal(self):
+    def normal(self) -> np.ndarray:
         """Unit vector from atom 2 to atom 1."""
         b = self.branch
         return b / np.linalg.norm(b, axis=1)[:, None]
 
     @property
-    def normal_force(self):
+    def normal_force(self) -> np.ndarray:
         """``F . n`` (N), > 0 for a repulsive contact."""
         return np.einsum("ij,ij->i", self.force, self.normal)
 
     @property
-    def tangential_force(self):
+    def tangential_force(self) -> np.ndarray:
         """``F - (F . n) n`` (N)."""
         n = self.normal
         return self.force - np.einsum("ij,ij->i", self.force, n)[:, None] * n
 
     @property
-    def midpoint(self):
+    def midpoint(self) -> np.ndarray:
         """Midpoint of the two centres (m)."""
         return 0.5 * (self.x1 + self.x2)
 
-    def select(self, mask):
+    def select(self, mask: ArrayLike) -> PairContacts:
         """The contacts where ``mask`` is true."""
         return PairContacts(self.step, *(getattr(self, f.name)[mask] for f in fields(self)[1:]))
 
@@ -171,21 +178,21 @@ class WallContacts:
     torque: np.ndarray
     overlap: np.ndarray
 
-    def __len__(self):
+    def __len__(self) -> int:
         return int(self.id.size)
 
     @property
-    def normal(self):
+    def normal(self) -> np.ndarray:
         """Unit vector from the contact point to the particle centre."""
         b = self.centre - self.point
         return b / np.linalg.norm(b, axis=1)[:, None]
 
     @property
-    def normal_force(self):
+    def normal_force(self) -> np.ndarray:
         """``F . n`` (N), > 0 when the wall pushes the particle away."""
         return np.einsum("ij,ij->i", self.force, self.normal)
 
-    def select(self, mask):
+    def select(self, mask: ArrayLike) -> WallContacts:
         """The contacts where ``mask`` is true."""
         return WallContacts(self.step, *(getattr(self, f.name)[mask] for f in fields(self)[1:]))
 
@@ -198,7 +205,7 @@ def _ids(column, where):
     return ids.astype(np.int64)
 
 
-def pair_contacts(snapshot):
+def pair_contacts(snapshot: Snapshot) -> PairContacts:
     """:class:`PairContacts` of a snapshot of ``contacts.dump``.
 
     Raises
@@ -216,7 +223,7 @@ def pair_contacts(snapshot):
     )
 
 
-def wall_contacts(snapshot):
+def wall_contacts(snapshot: Snapshot) -> WallContacts:
     """:class:`WallContacts` of a snapshot of ``wall_contacts.dump``.
 
     Raises
@@ -235,7 +242,7 @@ def wall_contacts(snapshot):
 
 
 # ------------------------------------------------------------------------ conservation checks
-def radii_by_id(n_plate, n_floor, n_grains, plate_radius, grain_radius):
+def radii_by_id(n_plate: int, n_floor: int, n_grains: int, plate_radius: float, grain_radius: float) -> np.ndarray:
     """Radius of every atom id (index = id; index 0 unused), from the deck's id layout.
 
     Atom ids: plate beads 1..n_plate, then floor grains, then free grains (m).
@@ -247,7 +254,7 @@ def radii_by_id(n_plate, n_floor, n_grains, plate_radius, grain_radius):
     return r
 
 
-def lever_arms(pairs, radius):
+def lever_arms(pairs: PairContacts, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distances from each centre to the contact point, ``r - overlap/2`` (m), as the engine.
 
     Parameters
@@ -265,13 +272,14 @@ def lever_arms(pairs, radius):
     return c1, c2
 
 
-def contact_points(pairs, radius):
+def contact_points(pairs: PairContacts, radius: np.ndarray) -> np.ndarray:
     """Contact points ``x1 - c1 n`` (m), where the engine applies the tangential force."""
     c1, _ = lever_arms(pairs, radius)
     return pairs.x1 - c1[:, None] * pairs.normal
 
 
-def atom_loads(pairs, n_atoms, radius, walls=None):
+def atom_loads(pairs: PairContacts, n_atoms: int, radius: np.ndarray,
+               walls: WallContacts | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Force and torque on every atom summed from the contact rows (Newton's third law).
 
     Atom 1 of a row receives ``force`` and ``torque``; atom 2 receives ``-force`` and
@@ -304,7 +312,7 @@ def atom_loads(pairs, n_atoms, radius, walls=None):
     return f, t
 
 
-def duplicate_pairs(pairs):
+def duplicate_pairs(pairs: PairContacts) -> int:
     """Number of unordered pairs that appear in more than one row (0: one row per pair)."""
     if len(pairs) == 0:
         return 0
@@ -313,7 +321,7 @@ def duplicate_pairs(pairs):
     return int(key.shape[0] - unique.shape[0])
 
 
-def plate_torque(pairs, n_plate, radius):
+def plate_torque(pairs: PairContacts, n_plate: int, radius: np.ndarray) -> dict:
     """Torque about the cell axis of the grains on the plate (N m), three ways.
 
     The plate beads are the atoms with ids 1..``n_plate``. For each plate-grain contact the
@@ -353,7 +361,8 @@ def plate_torque(pairs, n_plate, radius):
     }
 
 
-def vertical_support(walls, pairs=None, floor_ids=None):
+def vertical_support(walls: WallContacts, pairs: PairContacts | None = None,
+                     floor_ids: tuple[int, int] | None = None) -> float:
     """Upward force of the walls (and of a glued floor) on the free particles (N).
 
     Parameters
@@ -380,7 +389,7 @@ def vertical_support(walls, pairs=None, floor_ids=None):
 
 
 # ---------------------------------------------------------------------------- tensors
-def cylindrical_basis(points):
+def cylindrical_basis(points: np.ndarray) -> np.ndarray:
     """Rows e_r, e_theta, e_z at each point's azimuth: ndarray (n, 3, 3)."""
     phi = np.arctan2(points[:, 1], points[:, 0])
     c, s = np.cos(phi), np.sin(phi)
@@ -391,12 +400,12 @@ def cylindrical_basis(points):
     return q
 
 
-def to_cylindrical(vectors, points):
+def to_cylindrical(vectors: ArrayLike, points: np.ndarray) -> np.ndarray:
     """Components (r, theta, z) of Cartesian ``vectors`` at the azimuths of ``points``."""
     return np.einsum("nij,nj->ni", cylindrical_basis(points), vectors)
 
 
-def fabric(normals, points=None):
+def fabric(normals: ArrayLike, points: ArrayLike | None = None) -> dict:
     """Fabric tensor ``<n_i n_j>`` of unit contact normals, its anisotropy and major direction.
 
     Parameters
@@ -436,12 +445,12 @@ def fabric(normals, points=None):
     }
 
 
-def annulus_volume(inner_radius, outer_radius, z_low, z_high):
+def annulus_volume(inner_radius: float, outer_radius: float, z_low: float, z_high: float) -> float:
     """Volume of the annular slab between two heights (m3)."""
     return math.pi * (outer_radius**2 - inner_radius**2) * (z_high - z_low)
 
 
-def contact_stress(branches, forces, points, volume):
+def contact_stress(branches: ArrayLike, forces: ArrayLike, points: np.ndarray, volume: float) -> dict:
     """Love-Weber stress ``(1/V) sum_c l_i f_j`` in cylindrical components (Pa).
 
     Parameters

@@ -4,16 +4,26 @@ Matplotlib is not thread-safe (pyplot's state, the mathtext parser): every figur
 holds one lock while it draws, so runs analysed in threads (a Dask worker's) can plot at once.
 """
 
+from __future__ import annotations
+
 import functools
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
 import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 from scipy import stats as sps  # noqa: E402
+
+if TYPE_CHECKING:  # annotations only: pyvista is loaded when a network is drawn; storage, contacts unneeded
+    import pyvista as pv
+
+    from .contacts import PairContacts
+    from .storage import Trace
 
 _LOCK = threading.Lock()
 
@@ -45,7 +55,8 @@ def _pdfs(grid, fits):
 
 
 @_serialised
-def plot_torque_distribution(values, fits, path, *, title=None, log_inset=True):
+def plot_torque_distribution(values: ArrayLike, fits: dict, path: str | Path, *, title: str | None = None,
+                             log_inset: bool = True) -> Path:
     """Histogram (density) of torque magnitudes with the fitted log-normal and Gaussian pdfs.
 
     Parameters
@@ -106,7 +117,7 @@ def plot_torque_distribution(values, fits, path, *, title=None, log_inset=True):
 
 
 @_serialised
-def plot_trace(trace, path, *, title=None):
+def plot_trace(trace: Trace, path: str | Path, *, title: str | None = None) -> Path:
     """Four stacked panels of a run's trace against time: plate angle and motor angle, spring
     deflection, torques (spring and summed contact), plate height.
 
@@ -149,7 +160,7 @@ def plot_trace(trace, path, *, title=None):
 
 
 @_serialised
-def plot_sweep(rows, path, *, title=None):
+def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) -> Path:
     """Fig. 2 of Dalton et al. for a sweep: mean |f_r| (with its standard deviation), the
     rigidity f0 of the log-normal fit and the skewness, against omega0, one curve per kappa.
 
@@ -194,7 +205,8 @@ def plot_sweep(rows, path, *, title=None):
 
 
 @_serialised
-def plot_profile(result, path, *, diameter=None, title=None):
+def plot_profile(result: dict, path: str | Path, *, diameter: float | None = None,
+                 title: str | None = None) -> Path:
     """Two panels against height (grain diameters): the grains' angular velocity over the
     plate's, and the packing fraction, with the shear band (z10 to z90, centre z50), the floor
     and the plate's bead bottoms marked.
@@ -274,7 +286,8 @@ def plot_profile(result, path, *, diameter=None, title=None):
 
 
 @_serialised
-def plot_contact_forces(x_bed, x_band, loads, result, path, *, title=None):
+def plot_contact_forces(x_bed: ArrayLike, x_band: ArrayLike, loads: ArrayLike | None, result: dict, path: str | Path,
+                        *, title: str | None = None) -> Path:
     """Normal contact forces against the fiber bundle model, two panels.
 
     Left: P(f/<f>) of the whole bed and of the band under the plate on log-log axes
@@ -361,7 +374,7 @@ def plot_contact_forces(x_bed, x_band, loads, result, path, *, title=None):
     return path
 
 
-def force_network_polydata(pairs):
+def force_network_polydata(pairs: PairContacts) -> pv.PolyData:
     """The contacts of a snapshot as VTK polydata: one line per contact between the two
     centres (m), cell data ``normal_force`` (N), ``force`` (N, vector on atom 1) and ids.
 
@@ -387,7 +400,8 @@ def force_network_polydata(pairs):
     return mesh
 
 
-def plot_force_network(pairs, path, *, vtk_path=None, title=None, window_size=(1200, 900)):
+def plot_force_network(pairs: PairContacts, path: str | Path | None, *, vtk_path: str | Path | None = None,
+                       title: str | None = None, window_size: tuple[int, int] = (1200, 900)) -> dict:
     """3D picture of the force network: each contact a tube between the two centres, its
     radius and colour growing with the normal force (off-screen rendering, PNG); optionally
     the contacts as ``.vtp`` polydata for ParaView.
