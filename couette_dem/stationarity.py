@@ -16,6 +16,10 @@ spread of the batch means, so the detected end is where the transient's bias has
 about the noise of one batch mean. ``at_search_limit`` says that d* lies in the last 5 % of
 the searched half: the transient may not be over, measure longer.
 
+For a run's trace (:func:`trace_transient_end`) the end is the later of the torque's and the
+plate height's; a plate-height cut that removes less than ``height_tolerance`` (1 % of a 2 mm
+grain) of bias is a wander of the plate, not a settling, and does not count.
+
 Drift test
 ----------
 For a bed prepared by pre-shear: the last ``window`` samples are split into two halves, whose
