@@ -228,7 +228,13 @@ def test_check_and_plan_agree(tmp_path, capsys):
     assert main(["check", str(path), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
     scene, _ = scenes.scene(scenes.TINY_BED)
-    assert printed == json.loads(json.dumps(make_plan(scene).summary()))
+    plan = make_plan(scene)
+    cost = {k: printed.pop(k) for k in [k for k in printed if k.startswith("predicted_") or k == "cost_model"]}
+    assert printed == json.loads(json.dumps(plan.summary()))
+    # the cost model's prediction: atom-steps over the throughput (the tests' cache holds none: defaults)
+    assert cost["cost_model"].startswith("default")
+    assert cost["predicted_measure_wall_time"] == pytest.approx(
+        plan.n_atoms * plan.measure_run_steps / cost["predicted_atom_steps_per_s"])
 
 
 # ---------------------------------------------------------------- the command line
