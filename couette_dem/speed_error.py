@@ -27,6 +27,7 @@ from typing import Callable
 import numpy as np
 
 from . import analysis, config, cost_model, storage
+from .errors import InputDataError
 from .plan import make_plan
 from .scenes import with_overrides
 
@@ -61,7 +62,7 @@ QUICK_REFERENCE = {"cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_he
                    "grains": {"youngs_modulus": 1.0e7},
                    "plate": {"mass": 0.3, "moment_of_inertia": 5.0e-4},
                    "drive": {"omega": 0.2, "spring_constant": 0.5},
-                   "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.25},
+                   "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.5},
                    "numerics": {"monitor_interval": 0.01}}
 
 
@@ -145,11 +146,14 @@ def measure(scene_dict: dict, folder: Path, beds: Path, *, progress: bool = Fals
     total = time.monotonic() - start
     prov = json.loads((folder / "provenance.json").read_text())
     wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
-    result = analysis.analyze_trace(storage.read_trace(folder), skip="auto", bootstrap=0)
     steps = plan.n_atoms * plan.measure_run_steps
-    return {"wall_time": wall, "prepare_time": max(0.0, total - wall), "atom_steps_per_s": steps / wall,
-            "stats": statistics(result), "monitor": prov["invocations"][-1].get("monitor", {}),
-            "transient_s": result.get("skipped_s")}
+    out = {"wall_time": wall, "prepare_time": max(0.0, total - wall), "atom_steps_per_s": steps / wall,
+           "monitor": prov["invocations"][-1].get("monitor", {})}
+    try:
+        result = analysis.analyze_trace(storage.read_trace(folder), skip="auto", bootstrap=0)
+    except InputDataError as err:  # a trace too short for the fits: its statistics are undefined
+        return {**out, "stats": dict.fromkeys(STATISTICS), "analysis_error": str(err), "transient_s": None}
+    return {**out, "stats": statistics(result), "transient_s": result.get("skipped_s")}
 
 
 def _variants(base: dict, quick: bool) -> list[tuple[Knob, float, dict]]:
