@@ -33,7 +33,7 @@ from .errors import ConfigError
 ENGINE_MIN_YOUNGS_MODULUS = 5.0e6
 
 #: Largest time step a scene may name, in Rayleigh times (the stability bench goes this far);
-#: beyond :data:`stability.STABLE_TIMESTEP_FRACTION` (measured) a scene must say
+#: beyond :func:`stability.stable_fraction` (measured) a scene must say
 #: ``numerics.allow_unmeasured_timestep = true``.
 MAX_TIMESTEP_FRACTION = 2.0
 
@@ -150,8 +150,8 @@ class Numerics:
     timestep_fraction: float = _f(0.2, "-", "time step as a fraction of the Rayleigh time "
                                   "(ignored when 'timestep' is given)", "literature (EDEM practice 0.2)", FRACTION)
     timestep: float | None = _f(None, "s", "explicit time step; with grains it must not exceed "
-                         f"{stability.STABLE_TIMESTEP_FRACTION} Rayleigh times (the stable region measured), "
-                         "unless allow_unmeasured_timestep; default: timestep_fraction of the Rayleigh "
+                         "the stable step measured at this stiffness (0.8 Rayleigh times at 3 MPa to 1.7 at "
+                         "1 GPa), unless allow_unmeasured_timestep; default: timestep_fraction of the Rayleigh "
                          "time, or with no grains a 2000th of the spring period", "assumption (derived by default)",
                          POSITIVE)
     ranks: int = _f(1, "-", "MPI ranks (1: serial engine, no mpirun)", "assumption", RANKS, (int,))
@@ -434,7 +434,7 @@ def _check_stable_timestep(scene: Scene) -> None:
     if fraction > MAX_TIMESTEP_FRACTION:
         raise ConfigError(key, value, f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
                           f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)")
-    limit = stability.STABLE_TIMESTEP_FRACTION
+    limit = stability.stable_fraction(scene.grains.youngs_modulus)
     if fraction > limit and not n.allow_unmeasured_timestep:
         raise ConfigError(key, value, f"the step is {fraction:.3g} Rayleigh times, beyond the {limit} measured "
                           f"stable (README, 'Numerical stability'); allowed: <= {limit * dt_r:.4g} s for "

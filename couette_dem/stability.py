@@ -36,10 +36,22 @@ SPEED_FACTOR = 3.0
 #: a few steps.
 MAX_OVERLAP = 0.2
 
-#: Largest time step, in Rayleigh times, found stable across the stiffness range by
-#: ``couette-dem bench stability`` (README, "Numerical stability"): the scene check refuses larger
-#: steps unless ``numerics.allow_unmeasured_timestep`` is true.
-STABLE_TIMESTEP_FRACTION = 0.3
+#: Largest time step, in Rayleigh times, found stable at each Young's modulus (Pa) by
+#: ``couette-dem bench stability`` on this project's VM (README, "Numerical stability"): the
+#: tiny bed poured and its plate landed, watched every 5 steps; the next step tried (0.2 more)
+#: blew up. Stiffer grains tolerate larger fractions (their contacts last longer in Rayleigh
+#: times). The scene check refuses larger steps unless ``numerics.allow_unmeasured_timestep``.
+STABLE_FRACTIONS = ((3e6, 0.8), (1e7, 1.0), (1e8, 1.2), (1e9, 1.7))
+
+
+def stable_fraction(youngs_modulus: float) -> float:
+    """Largest measured-stable step (Rayleigh times) for grains of ``youngs_modulus`` (Pa): the
+    value of the stiffest measured modulus not above it (the softest's below the map)."""
+    value = STABLE_FRACTIONS[0][1]
+    for modulus, fraction in STABLE_FRACTIONS:
+        if youngs_modulus >= modulus:
+            value = fraction
+    return value
 
 
 @dataclass(frozen=True)

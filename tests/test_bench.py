@@ -174,3 +174,14 @@ def test_bench_arguments_are_refused_in_one_line(capsys):
     assert "--seeds: 1 is invalid: must be an integer >= 2" in err and len(err.strip().splitlines()) == 1
     assert main(["bench"]) == 2
     assert "BENCH" in capsys.readouterr().err
+
+
+def test_check_refuses_a_step_beyond_the_measured_stable_region_unless_told():
+    assert [stability.stable_fraction(e) for e in (1e6, 3e6, 5e6, 1e7, 5e8, 1e9, 7e10)] == [
+        0.8, 0.8, 0.8, 1.0, 1.2, 1.7, 1.7]
+    with pytest.raises(config.ConfigError, match=r"numerics.timestep_fraction = 1.1 is invalid: the step is "
+                                                 r"1.1 Rayleigh times, beyond the 1.0 measured stable"):
+        scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1)
+    stiff, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, grains__youngs_modulus=1e8)
+    told, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, numerics__allow_unmeasured_timestep=True)
+    assert stiff.numerics.timestep_fraction == told.numerics.timestep_fraction == 1.1
