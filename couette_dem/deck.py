@@ -271,21 +271,34 @@ def _motor(omega: float, start_angle: float, start_step: int, dt: float) -> str:
     return f"{_fmt(start_angle)}+{_fmt(omega)}*(step-{start_step})*{_fmt(dt)}"
 
 
-def _from_restart(plan: Plan, v: dict, restart_file: str | Path) -> list[str]:
+def _from_restart(plan: Plan, v: dict, restart_file: str | Path, *, measuring: bool = True) -> list[str]:
     """Blocks that rebuild a cell from a restart file: every fix is defined again (the engine
     stores none of them), the grains integrated, lost atoms an error."""
     v = {**v, "restart_file": str(restart_file)}
     blocks = [render("init_restart", v), render("physics", v)]
     if plan.has_grains:
-        blocks += [_walls(plan, v), render("integrate", v), *_monitor_blocks(plan, v)]
+        blocks += [_walls(plan, v), render("integrate", v), *_monitor_blocks(plan, v, measuring=measuring)]
     return blocks
 
 
-def _monitor_blocks(plan: Plan, v: dict) -> list[str]:
-    """The stability monitor (``monitor.in``), unless the scene turns it off or has no grains."""
+#: The contact dump's compute: its columns, in the engine's fixed order (the overlap is the 16th).
+CONTACTS_COMPUTE = "compute         contacts all pair/gran/local pos id force torque delta"
+
+
+def _monitor_blocks(plan: Plan, v: dict, *, measuring: bool = False) -> list[str]:
+    """The stability monitor (``monitor.in``), unless the scene turns it off or has no grains.
+
+    The engine takes one ``compute pair/gran/local`` only: in a measuring deck with contact
+    dumps the monitor defines theirs and reads its overlap column, else a one-column compute.
+    """
     if not plan.monitor_every:
         return []
-    return [render("monitor", {**v, "monitor_every": plan.monitor_every})]
+    if measuring and plan.contacts_every:
+        pairs = {"pairs_compute_line": CONTACTS_COMPUTE, "pairs_compute": "contacts", "overlap_column": 16}
+    else:
+        pairs = {"pairs_compute_line": "compute         monitor_pairs all pair/gran/local delta",
+                 "pairs_compute": "monitor_pairs", "overlap_column": 1}
+    return [render("monitor", {**v, **pairs, "monitor_every": plan.monitor_every})]
 
 
 def _contact_blocks(plan: Plan, v: dict) -> list[str]:
@@ -295,7 +308,9 @@ def _contact_blocks(plan: Plan, v: dict) -> list[str]:
     if not plan.contacts_every:
         return []
     cv = {**v, "contacts_every": plan.contacts_every, "contacts_after_step": plan.measure_start_step,
-          "contacts_file": CONTACTS_FILE, "wall_contacts_file": WALL_CONTACTS_FILE}
+          "contacts_file": CONTACTS_FILE, "wall_contacts_file": WALL_CONTACTS_FILE,
+          # defined by the stability monitor when it runs (one pair/gran/local compute only)
+          "contacts_compute_line": "" if plan.monitor_every else CONTACTS_COMPUTE}
     blocks = [render("contacts", cv)]
     if plan.scene.cell.walls == "mesh":
         blocks.append(render("wall_contacts", cv))
@@ -329,7 +344,7 @@ def build_preshear_deck(plan: Plan, restart_file: str, *, start_step: int, motor
     v = {**common_values(plan), "kappa": _fmt(kappa), "bed_restart": bed_restart, "trace_file": trace_file,
          "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep), "theta_offset": "0.0",
          "restart_line": "restart         0", "run_steps": chunk_steps, "run_upto": "", "reset_line": ""}
-    return "\n".join(["# couette_dem pre-shear chunk\n", *_from_restart(plan, v, restart_file),
+    return "\n".join(["# couette_dem pre-shear chunk\n", *_from_restart(plan, v, restart_file, measuring=False),
                       render("plate", v), render("measure", v), render("bed_out", v)])
 
 

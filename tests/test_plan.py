@@ -128,6 +128,10 @@ def test_outputs_only_when_asked():
     assert spinup < dump < lines.index(f"run             {plan.steps['measure']}")
     # contact computes stand before the first run (the engine takes them only there)
     assert next(i for i, ln in enumerate(lines) if ln.startswith("compute         contacts all pair/gran/local")) < spinup
+    # the engine takes one pair/gran/local compute only: the monitor reads the contacts' overlaps
+    computes = [ln for ln in lines if ln.startswith("compute") and "pair/gran/local" in ln]
+    assert computes == [deck.CONTACTS_COMPUTE]
+    assert "compute         monitor_overlap all reduce max c_contacts[16]" in lines
     assert "wall/gran/local" not in "\n".join(lines)  # primitive walls have no wall contacts
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh", output__contacts_every=0.05)
     assert "wall/gran/local" in deck.build_deck(make_plan(mesh), BED)
