@@ -26,7 +26,7 @@ import pytest
 
 from couette_dem import contact_stats as S
 from couette_dem import contacts as C
-from couette_dem import dumps, storage
+from couette_dem import deck, dumps, storage
 from couette_dem.cli import main
 from couette_dem.errors import InputDataError, ReadError
 
@@ -60,6 +60,10 @@ settle_time = 0.15
 lay_time = 0.1
 spinup_time = 0.02
 measure_time = 0.06
+
+# the contact blocks are added to its deck by hand (contact_deck): no monitor's compute before them
+[numerics]
+monitor_interval = 0.0
 """
 
 F16 = " ".join(["%.17g"] * 16)
@@ -110,7 +114,7 @@ def contact_deck(deck_text, values, mesh):
               "undump          contacts"]
     if mesh:
         lines += ["undump          exact_walls", "undump          wall_contacts",
-                  "unfix           trace", "restart         0", "unfix           spring",
+                  "unfix           trace", "restart         0", "unfix           spring1", "unfix           spring2", "unfix           spring3",
                   "fix             damp all viscous 0.001 scale 1 80",
                   "thermo_style    custom step atoms ke", "run             3000", "unfix           damp",
                   f"dump            static_walls all local 1 static_wall_contacts.dump {_cols('wall_contacts')}",
@@ -153,7 +157,8 @@ def make_contact_run(base, every_samples=10):
     d = prov["derived"]
     values = {"contacts_every": every_samples * d["sample_every_steps"],
               "contacts_after_step": d["measure_start_step"],
-              "contacts_file": "contacts.dump", "wall_contacts_file": "wall_contacts.dump"}
+              "contacts_file": "contacts.dump", "wall_contacts_file": "wall_contacts.dump",
+              "contacts_compute_line": deck.CONTACTS_COMPUTE}
     text = (run / "in.couette").read_text()
     mesh = any("wall/gran" in ln and " mesh " in ln for ln in text.splitlines())
     (out / "in.couette").write_text(contact_deck(text, values, mesh))
