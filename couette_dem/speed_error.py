@@ -140,14 +140,12 @@ def measure(scene_dict: dict, folder: Path, beds: Path, *, progress: bool = Fals
 
     scene = config.scene_from_dict(scene_dict)
     text = config.dumps_toml(scene_dict)
-    plan = make_plan(scene)
     start = time.monotonic()
-    run_scene(scene, folder, scene_text=text, force=True, progress=progress, plot=False, beds=beds)
+    outcome = run_scene(scene, folder, scene_text=text, force=True, progress=progress, plot=False, beds=beds)
     total = time.monotonic() - start
     prov = json.loads((folder / "provenance.json").read_text())
-    wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
-    steps = plan.n_atoms * plan.measure_run_steps
-    out = {"wall_time": wall, "prepare_time": max(0.0, total - wall), "atom_steps_per_s": steps / wall,
+    wall = outcome.wall_time
+    out = {"wall_time": wall, "prepare_time": max(0.0, total - wall), "atom_steps_per_s": outcome.atom_steps_per_second,
            "monitor": prov["invocations"][-1].get("monitor", {})}
     try:
         result = analysis.analyze_trace(storage.read_trace(folder), skip="auto", bootstrap=0)
@@ -306,10 +304,9 @@ def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, say: Calla
         for name, scene_dict in variants.items():
             say(f"deck {name}, round {r + 1}/{repeats}")
             out = folder / f"deck_{name}"
-            run_scene(config.scene_from_dict(scene_dict), out, scene_text=config.dumps_toml(scene_dict), force=True,
-                      progress=False, plot=False, beds=beds)
-            prov = json.loads((out / "provenance.json").read_text())
-            walls[name].append(sum(inv["wall_time_s"] for inv in prov["invocations"]))
+            outcome = run_scene(config.scene_from_dict(scene_dict), out, scene_text=config.dumps_toml(scene_dict),
+                                force=True, progress=False, plot=False, beds=beds)
+            walls[name].append(outcome.wall_time)
             traces[name] = storage.read_trace(out)["deflection"]
     med = {k: float(np.median(v)) for k, v in walls.items()}
     diff = max(float(np.max(np.abs(traces[k] - traces["lean"]))) for k in ("monitor", "full"))
