@@ -65,6 +65,9 @@ MIN_SAMPLES = 10
 #: profile grid of the gap d = min(x) - f0, in sample standard deviations
 _GAP_GRID = np.geomspace(1e-10, 1e6, 129)
 _GOLDEN_STEPS = 40
+#: a single sample of over twice this size is profiled only near the maximum that an evenly
+#: strided subsample of this size finds (:func:`_climb_grid`)
+_GRID_SAMPLE = 100_000
 _LN2PI = math.log(2.0 * math.pi)
 
 
@@ -169,6 +172,36 @@ def _profile(rows: np.ndarray, gaps: ArrayLike) -> tuple[np.ndarray, np.ndarray,
     return ll, gbar, var
 
 
+def _climb_grid(r: np.ndarray, grid: np.ndarray, half: int = 4) -> np.ndarray:
+    """The profile over ``grid`` of one long standardised row ``r`` (1, n), computed only near
+    its maximum (elsewhere -inf), for :func:`_fit_rows`.
+
+    An evenly strided subsample of ~:data:`_GRID_SAMPLE` values locates the maximum on the
+    grid; the whole row is then evaluated on a window of ``half`` grid points either side,
+    moved or widened until its highest point is inside it (or at an end of the grid). The
+    maximum found is the whole row's, as in the full scan, for a fraction of the work.
+    """
+    ng = grid.size
+    coarse = r[:, :: -(-r.shape[1] // _GRID_SAMPLE)]
+    llc = np.array([_profile(coarse, np.array([g]))[0][0] for g in grid])
+    start = int(np.argmax(llc)) if np.isfinite(llc).any() else 0
+    ll = np.full((1, ng), -np.inf)
+    done = np.zeros(ng, dtype=bool)
+    lo, hi = max(0, start - half), min(ng - 1, start + half)
+    while True:
+        for j in range(lo, hi + 1):
+            if not done[j]:
+                ll[0, j] = _profile(r, np.array([grid[j]]))[0][0]
+                done[j] = True
+        top = lo + int(np.argmax(ll[0, lo:hi + 1]))
+        if top == lo and lo > 0:
+            lo = max(0, lo - half)
+        elif top == hi and hi < ng - 1:
+            hi = min(ng - 1, hi + half)
+        else:
+            return ll
+
+
 def _fit_rows(x: ArrayLike) -> dict[str, np.ndarray]:
     """Fit the shifted log-normal to each row of ``x`` (B, n); return arrays of parameters."""
     x = np.asarray(x, dtype=np.float64)
@@ -179,9 +212,12 @@ def _fit_rows(x: ArrayLike) -> dict[str, np.ndarray]:
     r = (x - xmin[:, None]) / scale[:, None]
     grid = _GAP_GRID
     ng = grid.size
-    ll = np.empty((b, ng))
-    for j, gap in enumerate(grid):
-        ll[:, j], _, _ = _profile(r, np.full(b, gap))
+    if b == 1 and n > 2 * _GRID_SAMPLE:
+        ll = _climb_grid(r, grid)
+    else:
+        ll = np.empty((b, ng))
+        for j, gap in enumerate(grid):
+            ll[:, j], _, _ = _profile(r, np.full(b, gap))
 
     interior = np.zeros((b, ng), dtype=bool)
     interior[:, 1:-1] = (ll[:, 1:-1] > ll[:, :-2]) & (ll[:, 1:-1] >= ll[:, 2:])

@@ -217,3 +217,19 @@ def test_no_interior_maximum_uses_modified_estimator():
     lhs = math.log(x.min() - fit["f0"])
     assert lhs == pytest.approx(mu + fit["sigma"] * special.ndtri(1.0 / 13), abs=1e-6)
     assert math.isfinite(fit["loglik"]) and 0.3 < fit["sigma"] < 3.0
+
+
+@pytest.mark.parametrize("kind", ["lognormal", "gaussian", "exponential"])
+def test_long_sample_fit_equals_the_full_grid_scan(kind, monkeypatch):
+    """A single long sample is profiled only near the maximum that a subsample finds; the fit
+    must be the full scan's (here forced by a subsample threshold above the sample size)."""
+    rng = np.random.default_rng(11)
+    n = 400_000
+    x = {"lognormal": 1.0 + np.exp(rng.normal(0.0, 0.3, n)), "gaussian": rng.normal(3.0, 0.2, n),
+         "exponential": rng.exponential(1.0, n)}[kind]
+    climbed = stats.fit_shifted_lognormal(x)
+    monkeypatch.setattr(stats, "_GRID_SAMPLE", 10 * n)
+    full = stats.fit_shifted_lognormal(x)
+    assert climbed["loglik"] == pytest.approx(full["loglik"], abs=1e-6)
+    for key in ("sigma", "f0", "fbar"):
+        assert climbed[key] == pytest.approx(full[key], rel=1e-6, abs=1e-9)

@@ -20,6 +20,14 @@ from ..errors import CouetteError
 #: modules under couette_dem.cli that register sub-commands, in help order
 COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "contacts_cmds", "bench_cmds")
 
+#: the module that registers each sub-command: a command line naming one imports only its
+#: module (the analysis stack costs ~1.5 s to import, a third of a small ``fbm`` run).
+#: ``tests/test_cli.py`` checks it against what the modules register.
+COMMANDS = {"check": "pipeline", "run": "pipeline", "sweep": "pipeline",
+            "analyze": "analysis_cmds", "analyze-trace": "analysis_cmds", "fit": "analysis_cmds",
+            "fbm": "fbm_cmds", "fbm-bench": "fbm_cmds", "profile": "profile_cmds",
+            "stationarity": "profile_cmds", "contacts": "contacts_cmds", "bench": "bench_cmds"}
+
 
 class _Parser(argparse.ArgumentParser):
     """argparse, with a refused argument reported in one line (as every other refusal is)."""
@@ -28,8 +36,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the top-level argument parser with every sub-command registered."""
+def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentParser:
+    """Return the top-level argument parser with the sub-commands of ``modules`` registered
+    (all of them by default)."""
     from .. import __version__
 
     parser = _Parser(
@@ -39,14 +48,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"couette-dem {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMAND_MODULES:
+    for name in modules:
         importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    first = next((a for a in argv if not a.startswith("-")), None)
+    only = argv and first == argv[0] and first in COMMANDS  # a command first: import its module only
+    parser = build_parser((COMMANDS[first],) if only else COMMAND_MODULES)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exit_:  # --help, --version, or a refused argument (argparse's message printed)
