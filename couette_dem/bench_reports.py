@@ -47,7 +47,7 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
     ax.set_xlabel("largest error of the torque statistics / reference's seed noise")
     ax.set_ylabel("wall time of the measuring run / reference's")
     m = res.get("machine", {})
-    ax.set_title(f"Run time against error ({'quick' if res.get('quick') else 'full'}; {m.get('cores')} cores)", fontsize=10)
+    ax.set_title(f"Run time against error ({'quick' if res.get('quick') else 'full'}; {m.get('cpu_count')} cores)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

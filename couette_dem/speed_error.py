@@ -27,6 +27,7 @@ from typing import Callable
 import numpy as np
 
 from . import analysis, config, cost_model, storage
+from .machine import describe
 from .errors import InputDataError
 from .plan import make_plan
 from .scenes import with_overrides
@@ -46,17 +47,18 @@ class Knob:
     unit: str
 
 
-#: The knobs (values are set on the reference scene; bed depth in grain layers of the fill).
+#: The knobs (values are set on the reference scene; bed depth in grain layers of the fill):
+#: the quick run takes one value of each, the full run two or three.
 KNOBS = (
-    Knob("youngs_modulus", "grains__youngs_modulus", (3e6, 3e7), (3e6, 3e7, 1e8), "Pa"),
-    Knob("timestep_fraction", "numerics__timestep_fraction", (0.1, 0.3), (0.05, 0.1, 0.3), "-"),
+    Knob("youngs_modulus", "grains__youngs_modulus", (3e6,), (3e6, 3e7, 1e8), "Pa"),
+    Knob("timestep_fraction", "numerics__timestep_fraction", (0.3,), (0.05, 0.1, 0.3), "-"),
     Knob("bed_layers", "cell__fill_height", (3,), (3, 8), "layers"),
     Knob("plate_coverage", "plate__coverage", (0.3,), (0.2, 0.4), "-"),
-    Knob("neighbor_skin", "numerics__neighbor_skin", (0.1, 0.5), (0.1, 0.5), "d"),
+    Knob("neighbor_skin", "numerics__neighbor_skin", (0.5,), (0.1, 0.5), "d"),
     Knob("ranks", "numerics__ranks", (2,), (2,), "-"),
 )
 
-#: The quick benchmark's reference: the tiny sheared bed of the engine tests, a few minutes in all.
+#: The benchmark's reference cell: the tiny sheared bed of the engine tests (2,880 grains).
 QUICK_REFERENCE = {"cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_height": 0.004,
                             "rough_bottom": False},
                    "grains": {"youngs_modulus": 1.0e7},
@@ -64,6 +66,15 @@ QUICK_REFERENCE = {"cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_he
                    "drive": {"omega": 0.2, "spring_constant": 0.5},
                    "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.5},
                    "numerics": {"monitor_interval": 0.01}}
+
+#: Measured time (s) of every run of the quick and of the full benchmark: the quick one is a
+#: check of a few minutes whose noise is large; the full one's noise is in the README.
+MEASURE_TIME = {True: 0.2, False: 0.5}
+
+
+def benchmark_base(quick: bool) -> dict:
+    """The reference scene dict of the quick (``quick=True``) or the full benchmark."""
+    return with_overrides(QUICK_REFERENCE, run__measure_time=MEASURE_TIME[bool(quick)])
 
 
 def knob_overrides(knob: Knob, value: float, base: dict) -> dict:
@@ -180,7 +191,7 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     beds = folder / "beds"
-    base = base if base is not None else QUICK_REFERENCE
+    base = base if base is not None else benchmark_base(quick)
     ref_runs = []
     for k in range(seeds):
         say(f"reference, seed {k + 1}/{seeds}")
@@ -198,12 +209,13 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
                          "max_overlap": run["monitor"].get("max_overlap")})
     rates = {int(config.scene_from_dict(base).numerics.ranks): float(np.median([r["atom_steps_per_s"] for r in ref_runs]))}
     rates.update({int(v["value"]): v["atom_steps_per_s"] for v in variants if v["knob"] == "ranks"})
-    calibration = cost_model.save_rates(rates, _machine())
+    calibration = cost_model.save_rates(rates, describe())
     say(f"throughput kept for the cost model of 'check': {calibration}")
     preset_out = {}
     if presets:
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
-    return {"machine": _machine(), "quick": quick, "calibrated_rates": rates,
+    return {"machine": describe(), "quick": quick, "measure_time": config.scene_from_dict(base).run.measure_time,
+            "calibrated_rates": rates,
             "reference": {"wall_time": ref_wall, "atom_steps_per_s": float(np.median([r["atom_steps_per_s"] for r in ref_runs])),
                           "noise": ref["noise"], "mean": ref["mean"], "runs": ref_runs},
             "variants": variants, "presets": preset_out}
@@ -230,22 +242,6 @@ def _run_presets(base: dict, folder: Path, beds: Path, noise: dict, say, presets
 
 #: Scene keys a preset sets, left out of the base scene when the presets are run.
 _PRESET_KEYS = {("grains", "youngs_modulus"), ("numerics", "timestep_fraction"), ("numerics", "soft_particles")}
-
-
-def _machine() -> dict:
-    import os
-    import platform
-
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None}
 
 
 def format_table(res: dict) -> str:

@@ -23,7 +23,8 @@ from .errors import EngineError, UnstableRunError
 from .plan import make_plan
 from .prepare import ensure_bed
 from .scenes import with_overrides
-from .speed_error import QUICK_REFERENCE, _machine
+from .machine import describe
+from .speed_error import QUICK_REFERENCE
 
 #: Moduli (Pa) and time-step fractions of the full map; the quick one takes every other fraction.
 MODULI = (3e6, 1e7, 1e8, 1e9)
@@ -100,7 +101,7 @@ def stability_map(*, quick: bool = True, moduli=MODULI, fractions=None, store: s
             limits[f"{modulus:g}"] = {"largest_stable": largest, "smallest_unstable": smallest_bad}
     stable = [v["largest_stable"] for v in limits.values()]
     return {"points": points, "limits": limits,
-            "stable_everywhere": min(stable) if stable and None not in stable else None, "machine": _machine()}
+            "stable_everywhere": min(stable) if stable and None not in stable else None, "machine": describe()}
 
 
 def format_map(res: dict) -> str:

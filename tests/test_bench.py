@@ -120,6 +120,15 @@ def test_knob_overrides_set_the_scene_keys():
                                                    "plate_coverage", "neighbor_skin", "ranks"}
 
 
+def test_quick_benchmark_takes_every_knob_once_on_a_shorter_run():
+    quick, full = speed_error.benchmark_base(True), speed_error.benchmark_base(False)
+    assert config.scene_from_dict(quick).run.measure_time < config.scene_from_dict(full).run.measure_time
+    assert quick["cell"] == full["cell"] == speed_error.QUICK_REFERENCE["cell"]
+    names = [knob.name for knob, _, _ in speed_error._variants(quick, quick=True)]
+    assert sorted(names) == sorted(k.name for k in speed_error.KNOBS)
+    assert len(speed_error._variants(full, quick=False)) > len(names)
+
+
 def test_the_stability_map_points_are_valid_scenes_at_the_asked_step():
     for modulus in stability_map.MODULI:
         for fraction in stability_map.FRACTIONS:

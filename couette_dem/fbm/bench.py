@@ -33,27 +33,11 @@ def _median_time(fn, repeats):
     return statistics.median(times)
 
 
-def _processor():
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown processor"
-
-
 def machine() -> dict:
     """A short description of the machine: platform, processor, cores, numba threads."""
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": _processor(),
-        "python": platform.python_version(),
-        "cpu_count": os.cpu_count(),
-        "numba_threads": numba.get_num_threads(),
-    }
+    from ..machine import describe
+
+    return {**describe(), "numba_threads": numba.get_num_threads()}
 
 
 def benchmark(n_fibers: int = 100, n_bundles: int = 100_000, python_bundles: int = 300,
