@@ -1,0 +1,122 @@
+"""Seed ensembles: one scene run with several seeds at once, each on its own core, slips pooled.
+
+A stick-slip answer is a distribution of slips (their static torques f_s), and its cost is
+the engine time per slip. Independent seeds, each a serial run on its own core, beat one run on
+several MPI ranks (no halo exchange), at the price of one transient and one prepared bed per seed,
+which :func:`run_ensemble` counts in the cost. :func:`pool` joins the runs' slips (each run's
+start-up transient left out, :func:`couette_dem.analysis.analyze_trace`), :func:`intervals`
+gives a reference's bootstrap intervals of the f_s statistics and :func:`compare` says whether
+another sample's statistics fall inside them.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import analysis, config, stats, storage
+from .errors import ConfigError
+
+#: The compared statistics of the static torques.
+STATISTICS = ("mean", "std", "skewness")
+
+
+def _run_seed(folder: str, text: str, beds: str | None) -> dict:
+    """Run one seed serially (in a worker process): wall times of the whole run and of its
+    measuring stage (s); the difference is the prepared bed's (0 when it was in the store)."""
+    from .simulation import run_scene
+
+    scene = config.scene_from_dict(config.parse_toml(text, source=folder), source=folder)
+    start = time.monotonic()
+    outcome = run_scene(scene, folder, scene_text=text, ranks=1, force=True, progress=False, plot=False, beds=beds)
+    return {"folder": folder, "seed": scene.run.seed, "total_time": time.monotonic() - start,
+            "measure_time": outcome.wall_time}
+
+
+def run_ensemble(base: dict, seeds: list[int], out: str | Path, *, jobs: int = 2, beds: str | Path | None = None,
+                 say: Callable[[str], None] = print) -> list[dict]:
+    """Run scene dict ``base`` once per seed (``run.seed``), ``jobs`` serial runs at a time.
+
+    Returns one dict per seed: ``folder``, ``seed``, ``total_time`` (s, bed preparation
+    included) and ``measure_time`` (s, the measuring run's engine time). Refuses repeated
+    seeds and an ``out`` folder that holds anything, before any engine starts.
+    """
+    seeds = [int(s) for s in seeds]
+    if len(set(seeds)) != len(seeds) or not seeds:
+        raise ConfigError("seeds", seeds, "one or more distinct integers")
+    if jobs < 1:
+        raise ConfigError("jobs", jobs, "an integer >= 1")
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError("out", str(out), "an empty or new folder (nothing on disk is overwritten)")
+    scenes = {}
+    for seed in seeds:
+        data = json.loads(json.dumps(base))
+        data.setdefault("run", {})["seed"] = seed
+        config.scene_from_dict(data)  # every seed's scene is valid before any engine starts
+        scenes[seed] = config.dumps_toml(data)
+    out.mkdir(parents=True, exist_ok=True)
+    tasks = [(str(out / f"seed_{seed}"), scenes[seed], None if beds is None else str(beds)) for seed in seeds]
+    say(f"{len(seeds)} seeds, {jobs} at a time, one core each")
+    if jobs == 1:
+        return [_run_seed(*t) for t in tasks]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(_run_seed, *zip(*tasks)))
+
+
+def slips(folder: str | Path) -> dict:
+    """The slips of one run folder after its transient: ``static_torque`` (N m, one per slip),
+    ``n_slips``, ``analysed_s`` (s of trace after the transient) and ``mu_eff``."""
+    result = analysis.analyze_trace(storage.read_trace(Path(folder)), skip="auto", keep_series=True)
+    series = result["series"]
+    return {"static_torque": np.asarray(series["static_torque"], dtype=float), "n_slips": int(result["n_slips"]),
+            "analysed_s": result["n_samples"] * result["sample_interval"],
+            "mu_eff": (result.get("scaling") or {}).get("mu_eff")}
+
+
+def pool(samples: list[dict]) -> dict:
+    """Join the slips of several runs: ``static_torque`` (all f_s, N m), ``n_slips``,
+    ``analysed_s`` (s) and the f_s statistics (:data:`STATISTICS`)."""
+    f_s = np.concatenate([s["static_torque"] for s in samples]) if samples else np.empty(0)
+    described = stats.describe(f_s)
+    return {"static_torque": f_s, "n_slips": int(f_s.size), "analysed_s": float(sum(s["analysed_s"] for s in samples)),
+            **{k: described[k] for k in STATISTICS}}
+
+
+def intervals(values: np.ndarray, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
+    """Percentile bootstrap intervals of the mean, std and skewness of ``values`` (slips are
+    treated as independent): {name: [low, high]}."""
+    x = np.asarray(values, dtype=float)
+    if x.size < 3:
+        raise ConfigError("values", int(x.size), "at least 3 slips for intervals")
+    rng = np.random.default_rng(seed)
+    draws = x[rng.integers(0, x.size, size=(resamples, x.size))]
+    mean = draws.mean(axis=1)
+    std = draws.std(axis=1, ddof=1)
+    dev = draws - mean[:, None]
+    m2 = np.mean(dev**2, axis=1)
+    n = x.size
+    with np.errstate(invalid="ignore", divide="ignore"):
+        skew = np.mean(dev**3, axis=1) / m2**1.5 * np.sqrt(n * (n - 1.0)) / (n - 2.0)
+    a = (1.0 - confidence) / 2.0
+    return {name: [float(np.nanquantile(v, a)), float(np.nanquantile(v, 1.0 - a))]
+            for name, v in (("mean", mean), ("std", std), ("skewness", skew))}
+
+
+def compare(sample: dict, reference: dict) -> dict:
+    """Whether each statistic of ``sample`` (:func:`pool`) lies inside the intervals of
+    ``reference`` (:func:`intervals`): {name: bool}, and ``all``."""
+    inside = {k: bool(reference[k][0] <= sample[k] <= reference[k][1]) for k in STATISTICS}
+    return {**inside, "all": all(inside.values())}
+
+
+def slips_per_core_hour(n_slips: int, core_seconds: float) -> float:
+    """Slips per hour of one core: ``n_slips`` over ``core_seconds`` (wall time x cores, s)."""
+    if core_seconds <= 0:
+        raise ConfigError("core_seconds", core_seconds, "a positive time")
+    return 3600.0 * n_slips / core_seconds

@@ -1,0 +1,106 @@
+"""Time to a statistical answer: slips per core-hour of a seed ensemble against a reference run.
+
+Runs a stick-slip scene once per seed, the seeds side by side on one core each
+(:func:`couette_dem.ensemble.run_ensemble`), pools their slips after each run's transient, and
+compares the pooled static torques f_s (mean, std, skewness) with the 95 % bootstrap intervals
+of a reference run's. Prints both costs as slips per core-hour (engine and preparation time x
+cores) and the hours on two cores that 500 slips would take.
+
+    python scripts/time_to_answer.py --reference stickslip_run --scene scripts/stickslip_fast.toml \\
+        --seeds 1 2 --jobs 2 --out tta_run [--json]
+
+``--analyse-only`` reads an ensemble already in ``--out`` instead of running it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from couette_dem import config, ensemble
+from couette_dem.machine import describe
+
+TARGET_SLIPS = 500
+TARGET_CORES = 2
+
+
+def reference_cost(folder: Path) -> dict:
+    """Core-seconds of a reference run folder: its engine wall time x ranks (provenance)."""
+    prov = json.loads((folder / "provenance.json").read_text())
+    wall = float(prov["wall_time_s"])
+    ranks = int(prov.get("ranks") or 1)
+    return {"wall_time": wall, "ranks": ranks, "core_seconds": wall * ranks}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--reference", required=True, help="run folder of the reference stick-slip run")
+    ap.add_argument("--scene", required=True, help="scene file of the ensemble")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="run.seed of each member")
+    ap.add_argument("--jobs", type=int, default=2, help="members run at a time, one core each")
+    ap.add_argument("--out", required=True, help="folder of the ensemble (new or empty)")
+    ap.add_argument("--beds", default=None, help="store of prepared beds (default the user's)")
+    ap.add_argument("--analyse-only", action="store_true", help="read the ensemble already in --out")
+    ap.add_argument("--json", action="store_true", help="print JSON")
+    args = ap.parse_args(argv)
+
+    out = Path(args.out)
+    ref_folder = Path(args.reference)
+    ref_slips = ensemble.slips(ref_folder)
+    ref_pool = ensemble.pool([ref_slips])
+    ref_iv = ensemble.intervals(ref_pool["static_torque"])
+    ref_cost = reference_cost(ref_folder)
+
+    base = config.parse_toml(Path(args.scene).read_text(), source=args.scene)
+    if args.analyse_only:
+        runs = json.loads((out / "ensemble.json").read_text())["runs"]
+    else:
+        runs = ensemble.run_ensemble(base, args.seeds, out, jobs=args.jobs, beds=args.beds,
+                                     say=lambda s: print(s, file=sys.stderr))
+        (out / "ensemble.json").write_text(json.dumps({"runs": runs, "machine": describe()}, indent=2) + "\n")
+    members = [ensemble.slips(r["folder"]) for r in runs]
+    pooled = ensemble.pool(members)
+    core_seconds = sum(r["total_time"] for r in runs)  # one core each
+    wall = max(r["total_time"] for r in runs) if args.jobs >= len(runs) else None
+    rate = ensemble.slips_per_core_hour(pooled["n_slips"], core_seconds)
+    ref_rate = ensemble.slips_per_core_hour(ref_pool["n_slips"], ref_cost["core_seconds"])
+    res = {
+        "machine": describe(),
+        "reference": {"folder": str(ref_folder), "n_slips": ref_pool["n_slips"], "analysed_s": ref_pool["analysed_s"],
+                      **{k: ref_pool[k] for k in ensemble.STATISTICS}, "intervals_95": ref_iv, **ref_cost,
+                      "slips_per_core_hour": ref_rate,
+                      "hours_for_500_on_2_cores": TARGET_SLIPS / ref_rate / TARGET_CORES},
+        "ensemble": {"scene": args.scene, "seeds": [r["seed"] for r in runs],
+                     "members": [{"seed": r["seed"], "n_slips": m["n_slips"], "analysed_s": m["analysed_s"],
+                                  "total_time": r["total_time"], "measure_time": r["measure_time"], "mu_eff": m["mu_eff"]}
+                                 for r, m in zip(runs, members)],
+                     "n_slips": pooled["n_slips"], "analysed_s": pooled["analysed_s"],
+                     **{k: pooled[k] for k in ensemble.STATISTICS}, "core_seconds": core_seconds, "wall_time": wall,
+                     "slips_per_core_hour": rate, "hours_for_500_on_2_cores": TARGET_SLIPS / rate / TARGET_CORES,
+                     "inside_reference_intervals": ensemble.compare(pooled, ref_iv)},
+        "speedup": rate / ref_rate,
+    }
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    r, e = res["reference"], res["ensemble"]
+    print(f"reference {r['folder']}: {r['n_slips']} slips in {r['analysed_s']:.1f} s analysed, "
+          f"{r['core_seconds']:.0f} core-s -> {r['slips_per_core_hour']:.1f} slips per core-hour "
+          f"({r['hours_for_500_on_2_cores']:.1f} h for 500 on 2 cores)")
+    for m in e["members"]:
+        print(f"  seed {m['seed']}: {m['n_slips']} slips in {m['analysed_s']:.1f} s analysed, "
+              f"{m['total_time']:.0f} s on one core (measuring {m['measure_time']:.0f} s), mu_eff {m['mu_eff']:.3f}")
+    print(f"ensemble {e['scene']}: {e['n_slips']} slips, {e['core_seconds']:.0f} core-s -> "
+          f"{e['slips_per_core_hour']:.1f} slips per core-hour ({e['hours_for_500_on_2_cores']:.2f} h for 500 "
+          f"on 2 cores), {res['speedup']:.1f}x the reference")
+    for k in ensemble.STATISTICS:
+        lo, hi = r["intervals_95"][k]
+        print(f"  f_s {k:<9} ensemble {e[k]:.4g}   reference {r[k]:.4g} [{lo:.4g}, {hi:.4g}]  "
+              f"{'inside' if e['inside_reference_intervals'][k] else 'OUTSIDE'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
