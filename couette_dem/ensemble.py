@@ -21,6 +21,7 @@ import numpy as np
 
 from . import analysis, config, stats, storage
 from .errors import ConfigError
+from .plan import make_plan
 
 #: The compared statistics of the static torques.
 STATISTICS = ("mean", "std", "skewness")
@@ -58,7 +59,7 @@ def run_ensemble(base: dict, seeds: list[int], out: str | Path, *, jobs: int = 2
     for seed in seeds:
         data = json.loads(json.dumps(base))
         data.setdefault("run", {})["seed"] = seed
-        config.scene_from_dict(data)  # every seed's scene is valid before any engine starts
+        make_plan(config.scene_from_dict(data))  # every seed's scene and plan hold before any engine starts
         scenes[seed] = config.dumps_toml(data)
     out.mkdir(parents=True, exist_ok=True)
     tasks = [(str(out / f"seed_{seed}"), scenes[seed], None if beds is None else str(beds)) for seed in seeds]

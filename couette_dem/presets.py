@@ -7,7 +7,9 @@ always wins). Their cost and error, measured against ``reference`` by
 - ``reference``: grains of 100 MPa, a tenth of a Rayleigh time per step; the stiffest and
   finest the benchmark affords, the standard the others are measured against.
 - ``balanced``: 10 MPa, a fifth of a Rayleigh time (the demo's settings).
-- ``fast``: 3 MPa (below the engine's 5 MPa floor: ``soft_particles``), 0.3 Rayleigh times.
+- ``fast``: 3 MPa (below the engine's 5 MPa floor: ``soft_particles``), 0.35 Rayleigh times
+  (measured stable to 0.8 at this stiffness): 20x fewer steps per simulated second than
+  ``reference``.
 
 This module imports no other of the package (the config imports it).
 """
@@ -18,7 +20,7 @@ from __future__ import annotations
 PRESETS: dict[str, dict[tuple[str, str], object]] = {
     "reference": {("grains", "youngs_modulus"): 1.0e8, ("numerics", "timestep_fraction"): 0.1},
     "balanced": {("grains", "youngs_modulus"): 1.0e7, ("numerics", "timestep_fraction"): 0.2},
-    "fast": {("grains", "youngs_modulus"): 3.0e6, ("numerics", "timestep_fraction"): 0.3,
+    "fast": {("grains", "youngs_modulus"): 3.0e6, ("numerics", "timestep_fraction"): 0.35,
              ("numerics", "soft_particles"): True},
 }
 

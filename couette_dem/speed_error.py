@@ -67,14 +67,22 @@ QUICK_REFERENCE = {"cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_he
                    "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.5},
                    "numerics": {"monitor_interval": 0.01}}
 
-#: Measured time (s) of every run of the quick and of the full benchmark: the quick one is a
-#: check of a few minutes whose noise is large; the full one's noise is in the README.
-MEASURE_TIME = {True: 0.2, False: 0.5}
+#: Measured time (s) of every run of the quick and of the full benchmark. The torque fits need
+#: ten independent windows (a tenth of the spring's period each) after the transient; the
+#: benchmark's spring (:data:`BENCH_SPRING`, period 0.1 s) makes 0.25 s enough for the quick one,
+#: a check of a few minutes whose noise is large; the full one's noise is in the README.
+MEASURE_TIME = {True: 0.25, False: 1.0}
+
+#: Spring constant of the benchmark's reference (N m/rad): four times the engine tests' tiny bed.
+BENCH_SPRING = 2.0
 
 
 def benchmark_base(quick: bool) -> dict:
-    """The reference scene dict of the quick (``quick=True``) or the full benchmark."""
-    return with_overrides(QUICK_REFERENCE, run__measure_time=MEASURE_TIME[bool(quick)])
+    """The reference scene dict of the quick (``quick=True``) or the full benchmark: the tiny
+    bed of :data:`QUICK_REFERENCE` through the benchmark's spring, measured for
+    :data:`MEASURE_TIME` seconds."""
+    return with_overrides(QUICK_REFERENCE, drive__spring_constant=BENCH_SPRING,
+                          run__measure_time=MEASURE_TIME[bool(quick)])
 
 
 def knob_overrides(knob: Knob, value: float, base: dict) -> dict:
@@ -174,8 +182,12 @@ def _variants(base: dict, quick: bool) -> list[tuple[Knob, float, dict]]:
 
 
 def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None = None, seeds: int = 3,
-                  presets: bool = True, say: Callable[[str], None] = print) -> dict:
+                  presets: bool = True, beds: str | Path | None = None, say: Callable[[str], None] = print) -> dict:
     """The speed-error benchmark (see the module's doc); every run is kept under ``folder``.
+
+    Prepared beds come from the store ``beds`` (default :func:`couette_dem.prepare.default_store`,
+    the one the runs use), made there when missing: a second benchmark prepares none. Wall
+    times and costs are those of the measuring runs; ``prepare_time`` says what each bed cost.
 
     Returns
     -------
@@ -189,8 +201,10 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
     from .presets import PRESETS
 
     folder = Path(folder)
+    from .prepare import default_store
+
     folder.mkdir(parents=True, exist_ok=True)
-    beds = folder / "beds"
+    beds = Path(beds) if beds is not None else default_store()
     base = base if base is not None else benchmark_base(quick)
     ref_runs = []
     for k in range(seeds):
@@ -269,7 +283,8 @@ def format_table(res: dict) -> str:
     return "\n".join(rows)
 
 
-def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, say: Callable[[str], None] = print) -> dict:
+def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, beds: str | Path | None = None,
+                 say: Callable[[str], None] = print) -> dict:
     """Wall time of the deck with every optional output and diagnostic on (particle and contact
     snapshots every 10 samples, the stability monitor every 10 steps) over the deck with none,
     same scene and bed, run alternately ``repeats`` times each (medians), and the traces compared.
@@ -284,8 +299,10 @@ def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, say: Calla
     """
     from .simulation import run_scene
 
+    from .prepare import default_store
+
     folder = Path(folder)
-    beds = folder / "beds"
+    beds = Path(beds) if beds is not None else default_store()
     sample = 1.0 / float(base.get("run", {}).get("sample_rate", 1000.0))
     variants = {
         "lean": with_overrides(base, numerics__monitor_interval=0.0),

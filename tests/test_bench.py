@@ -16,7 +16,7 @@ def test_a_preset_fills_only_what_the_scene_leaves_out():
     base = shipped.data("calibration")
     base.get("grains", {}).pop("youngs_modulus", None)
     fast = config.scene_from_dict(shipped.with_overrides(base, numerics__preset="fast"))
-    assert (fast.grains.youngs_modulus, fast.numerics.timestep_fraction, fast.numerics.soft_particles) == (3e6, 0.3, True)
+    assert (fast.grains.youngs_modulus, fast.numerics.timestep_fraction, fast.numerics.soft_particles) == (3e6, 0.35, True)
     # an explicit key wins over the preset
     mine = config.scene_from_dict(shipped.with_overrides(base, numerics__preset="reference", grains__youngs_modulus=2e7))
     assert mine.grains.youngs_modulus == 2e7 and mine.numerics.timestep_fraction == 0.1
@@ -40,7 +40,7 @@ def test_presets_order_cost_as_named():
 
     ref, bal, fast = (steps_per_second(n) for n in ("reference", "balanced", "fast"))
     assert ref > bal > fast
-    assert ref / fast == pytest.approx(math.sqrt(1e8 / 3e6) * 3.0, rel=0.1)
+    assert ref / fast == pytest.approx(math.sqrt(1e8 / 3e6) * 3.5, rel=0.1)
 
 
 # ------------------------------------------------------------------ the monitor's checks

@@ -1,6 +1,7 @@
 """The plan of a scene and the input files rendered from it, without the engine."""
 
 import math
+from pathlib import Path
 import subprocess
 import sys
 
@@ -291,3 +292,19 @@ def test_python_310_reads_scenes_with_tomli(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "0.3"
+
+
+def test_plate_masses_converge_where_the_line_search_used_to_stall():
+    """Seed 1 of the fast stick-slip scene: the bead masses' Newton iteration used to creep at
+    the dual's round-off floor and refuse a reachable moment of inertia."""
+    from couette_dem import config
+
+    path = Path(__file__).parents[1] / "scripts" / "stickslip_fast.toml"
+    data = config.parse_toml(path.read_text(), source=path.name)
+    data["run"]["seed"] = 1
+    plan = make_plan(config.scene_from_dict(data))
+    m, layer = np.asarray(plan.bead_masses), plan.layer
+    s = layer.radius2 + 0.4 * (layer.bead_diameter / 2) ** 2  # each bead's own 0.4 m a^2 included
+    assert np.all(m > 0) and m.sum() == pytest.approx(plan.scene.plate.mass, rel=1e-12)
+    assert np.abs(m @ layer.xy).max() < 1e-12  # centre of mass on the axis, kg m
+    assert m @ s == pytest.approx(plan.inertia, rel=1e-10)

@@ -19,10 +19,12 @@ def register(sub) -> None:
 
     p = inner.add_parser("speed-error", help="wall time and error of the torque statistics along each knob")
     p.add_argument("--quick", action="store_true",
-                   help="one value per knob, two seeds of noise, 0.2 s measured per run (a few minutes)")
+                   help="one value per knob, two seeds of noise, 0.25 s measured per run (a few minutes)")
     p.add_argument("--out", default="bench_speed_error", help="folder kept with every run (default bench_speed_error)")
     p.add_argument("--seeds", type=count(2), default=None, help="reference seeds for the noise (default 3; quick 2)")
     p.add_argument("--no-presets", action="store_true", help="skip the presets")
+    p.add_argument("--beds", default=None, metavar="DIR",
+                   help="store of prepared beds (default the runs' store: a second benchmark prepares none)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--plot", metavar="PNG", help="write the Pareto plot (wall time against error)")
     p.set_defaults(func=cmd_speed_error)
@@ -43,9 +45,10 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     seeds = args.seeds or (2 if args.quick else 3)
-    res = speed_error.run_benchmark(out, quick=args.quick, seeds=seeds, presets=not args.no_presets, say=_say(False))
-    deck = speed_error.deck_speedup(speed_error.benchmark_base(args.quick), out, repeats=1 if args.quick else 2,
+    res = speed_error.run_benchmark(out, quick=args.quick, seeds=seeds, presets=not args.no_presets, beds=args.beds,
                                     say=_say(False))
+    deck = speed_error.deck_speedup(speed_error.benchmark_base(args.quick), out, repeats=1 if args.quick else 2,
+                                    beds=args.beds, say=_say(False))
     res["deck_speedup"] = deck["deck_speedup"]
     res["deck"] = deck
     (out / "speed_error.json").write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")

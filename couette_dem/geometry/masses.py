@@ -158,6 +158,10 @@ def _out_of_reach(layer, mass, moment_of_inertia):
             f"{lo:.6g} < I < {hi:.6g} kg m2")
 
 
+#: largest moment error (scaled statistics) at which :func:`_balanced_weights` takes full Newton steps
+_NEWTON_ZONE = 1e-6
+
+
 def _balanced_weights(layer, s, target, c0, mass, moment_of_inertia):
     """Normalised weights exp(c u + b . xy / r_max) with mean s = target and mean xy = 0.
 
@@ -193,6 +197,12 @@ def _balanced_weights(layer, s, target, c0, mass, moment_of_inertia):
         except np.linalg.LinAlgError:
             break
         k = 1.0
+        if np.abs(grad).max() < _NEWTON_ZONE:
+            # close to the optimum the full Newton step converges quadratically, while the
+            # dual's decrease there (~grad**2) is below its round-off: no line search
+            lam = lam - step
+            g, w = dual(lam)
+            continue
         while k > 1e-10:
             g_new, w_new = dual(lam - k * step)
             if g_new <= g - 1e-4 * k * (grad @ step):
