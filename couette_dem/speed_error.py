@@ -50,9 +50,9 @@ class Knob:
 #: The knobs (values are set on the reference scene; bed depth in grain layers of the fill):
 #: the quick run takes one value of each, the full run two or three.
 KNOBS = (
-    Knob("youngs_modulus", "grains__youngs_modulus", (3e6,), (3e6, 3e7, 1e8), "Pa"),
-    Knob("timestep_fraction", "numerics__timestep_fraction", (0.3,), (0.05, 0.1, 0.3), "-"),
-    Knob("bed_layers", "cell__fill_height", (3,), (3, 8), "layers"),
+    Knob("youngs_modulus", "grains__youngs_modulus", (3e6,), (3e6, 3e7), "Pa"),
+    Knob("timestep_fraction", "numerics__timestep_fraction", (0.35,), (0.1, 0.3, 0.35), "-"),
+    Knob("bed_layers", "cell__fill_height", (3,), (3, 4), "layers"),
     Knob("plate_coverage", "plate__coverage", (0.3,), (0.2, 0.4), "-"),
     Knob("neighbor_skin", "numerics__neighbor_skin", (0.5,), (0.1, 0.5), "d"),
     Knob("ranks", "numerics__ranks", (2,), (2,), "-"),
@@ -250,8 +250,17 @@ def _run_presets(base: dict, folder: Path, beds: Path, noise: dict, say, presets
         out[name] = {"wall_time": run["wall_time"], "cost_ratio": run["wall_time"] / runs["reference"]["wall_time"],
                      "speedup": runs["reference"]["wall_time"] / run["wall_time"], "error": error,
                      "error_in_noise": score, "noise": noise, "stats": run["stats"],
-                     "atom_steps_per_s": run["atom_steps_per_s"]}
+                     "atom_steps_per_s": run["atom_steps_per_s"], "goal": preset_goal(error, noise)}
     return out
+
+
+def preset_goal(error: dict, noise: dict) -> dict:
+    """The presets' goal, read from a preset's errors against ``reference``: ``mean_within_5_percent``
+    (|relative error of the mean torque| <= 5 %) and ``skewness_inside_95`` (|error of the
+    skewness| <= 1.96 seed-to-seed noise, the reference's 95 % interval); None where undefined."""
+    mean, skew, skew_noise = error.get("mean"), error.get("skewness"), noise.get("skewness")
+    return {"mean_within_5_percent": None if mean is None else bool(abs(mean) <= 0.05),
+            "skewness_inside_95": None if skew is None or not skew_noise else bool(abs(skew) <= 1.96 * skew_noise)}
 
 
 #: Scene keys a preset sets, left out of the base scene when the presets are run.

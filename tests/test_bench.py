@@ -194,3 +194,13 @@ def test_check_refuses_a_step_beyond_the_measured_stable_region_unless_told():
     stiff, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, grains__youngs_modulus=1e8)
     told, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, numerics__allow_unmeasured_timestep=True)
     assert stiff.numerics.timestep_fraction == told.numerics.timestep_fraction == 1.1
+
+
+def test_preset_goal_reads_the_errors_against_the_noise():
+    noise = {"skewness": 0.2}
+    assert speed_error.preset_goal({"mean": 0.049, "skewness": -0.39}, noise) == {
+        "mean_within_5_percent": True, "skewness_inside_95": True}
+    assert speed_error.preset_goal({"mean": -0.051, "skewness": 0.40}, noise) == {
+        "mean_within_5_percent": False, "skewness_inside_95": False}
+    assert speed_error.preset_goal({"mean": None, "skewness": 0.1}, {"skewness": None}) == {
+        "mean_within_5_percent": None, "skewness_inside_95": None}

@@ -47,3 +47,24 @@ def test_run_ensemble_refuses_before_any_engine_starts(tmp_path):
     with pytest.raises(ConfigError, match="drive.omega"):
         ensemble.run_ensemble(bad, [1, 2], tmp_path / "c")
     assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.engine
+def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
+    """Two seeds side by side, one core each: each member's trace equals the same scene run
+    alone on one rank (runs are deterministic), and the two seeds give different beds."""
+    from couette_dem import config, storage
+    from couette_dem.simulation import run_scene
+
+    runs = ensemble.run_ensemble(TINY_BED, [12345, 7], tmp_path / "ens", jobs=2, say=lambda s: None)
+    assert [r["seed"] for r in runs] == [12345, 7]
+    assert all(r["total_time"] >= r["measure_time"] > 0 for r in runs)
+    lone = tmp_path / "lone"
+    run_scene(config.scene_from_dict(TINY_BED), lone, scene_text=config.dumps_toml(TINY_BED), ranks=1,
+              progress=False, plot=False)
+    a, b = (storage.read_trace(r["folder"])["deflection"] for r in runs)
+    alone = storage.read_trace(lone)["deflection"]
+    np.testing.assert_allclose(a, alone, rtol=0, atol=1e-12 * np.abs(alone).max())
+    assert np.abs(a - b).max() > 1e-3 * np.abs(a).max()
+    members = [ensemble.slips(r["folder"]) for r in runs]
+    assert ensemble.pool(members)["n_slips"] == sum(m["n_slips"] for m in members)
