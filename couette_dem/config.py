@@ -53,6 +53,7 @@ FRACTION = (lambda v: 0 < v <= MAX_TIMESTEP_FRACTION,
             f"must lie in (0, {MAX_TIMESTEP_FRACTION}]")
 RANKS = (lambda v: 1 <= v <= 4096, "must be an integer in [1, 4096]")
 SEED = (lambda v: 1 <= v < 2**31, "must be an integer in [1, 2^31)")
+PRELOAD = (lambda v: 0 <= v <= 0.95, "must lie in [0, 0.95] (a fraction of the expected sliding torque)")
 
 
 @dataclass
@@ -141,6 +142,9 @@ class Drive:
     omega: float = _f(0.01, "rad/s", "motor angular velocity omega0", "paper (slow drive ~0.01 rad/s)", NON_NEGATIVE)
     spring_constant: float = _f(2.0, "N m/rad", "torsion spring constant kappa",
                                 "assumption (not given in the paper; 0.3 rad deflection at 0.63 N m)", POSITIVE)
+    preload: float = _f(0.0, "-", "spring torque when the motor starts (a run from a prepared bed), as a fraction "
+                        "of the expected sliding torque 0.4 M g r_eff: the plate starts nearly loaded instead of "
+                        "waiting f_s / (kappa omega0) for its first slip; 0: unloaded", "assumption", PRELOAD)
 
 
 @dataclass

@@ -348,6 +348,17 @@ def build_preshear_deck(plan: Plan, restart_file: str, *, start_step: int, motor
                       render("plate", v), render("measure", v), render("bed_out", v)])
 
 
+def _bed_motor(plan: Plan, bed: Bed) -> dict:
+    """The motor of a run from ``bed``: it starts at the bed's plate angle plus the preload's
+    deflection delta0 (:func:`derived.preload_angle`). theta's origin absorbs delta0, so that
+    the trace keeps deflection = omega0 t - theta, t = 0 when measuring starts, with or
+    without a preload."""
+    omega, dt = plan.scene.drive.omega, plan.timestep
+    preload = derived.preload_angle(plan.scene)
+    return {"motor_angle": _motor(omega, bed.plate_angle + preload, 0, dt),
+            "theta_offset": _fmt(bed.plate_angle + preload + omega * plan.steps["spinup"] * dt)}
+
+
 def build_deck(plan: Plan, bed: Bed | None = None) -> str:
     """Text of the measuring deck: from the prepared ``bed`` (a scene with grains; the clock
     starts at 0), or from the data file (the calibration case), then spin-up and measure."""
@@ -359,8 +370,7 @@ def build_deck(plan: Plan, bed: Bed | None = None) -> str:
         blocks = [f"# couette_dem deck: {plan.n_plate} plate beads, no grains\n",
                   render("init_data", v), render("physics", v)]
     else:
-        v = {**v, "motor_angle": _motor(plan.scene.drive.omega, bed.plate_angle, 0, plan.timestep),
-             "theta_offset": _fmt(bed.plate_angle + plan.scene.drive.omega * spinup * plan.timestep)}
+        v = {**v, **_bed_motor(plan, bed)}
         blocks = [f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
                   *_from_restart(plan, v, bed.restart)]
     blocks.append(render("plate", v))
@@ -385,9 +395,7 @@ def build_resume_deck(plan: Plan, restart_file: str | Path, bed: Bed | None = No
     """
     v = common_values(plan)
     if bed is not None:
-        spinup = plan.steps["spinup"]
-        v = {**v, "motor_angle": _motor(plan.scene.drive.omega, bed.plate_angle, 0, plan.timestep),
-             "theta_offset": _fmt(bed.plate_angle + plan.scene.drive.omega * spinup * plan.timestep)}
+        v = {**v, **_bed_motor(plan, bed)}
     blocks = ["# couette_dem resume deck\n", *_from_restart(plan, v, restart_file), render("plate", v),
               *_contact_blocks(plan, v), *_particle_blocks(plan, v)]
     blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto", "reset_line": ""}))

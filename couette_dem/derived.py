@@ -155,6 +155,14 @@ def expected_torque(scene: Scene) -> float:
     return EFFECTIVE_BED_FRICTION * scene.plate.mass * GRAVITY * effective_radius(scene)
 
 
+def preload_angle(scene: Scene) -> float:
+    """Spring deflection (rad) when the motor starts: ``drive.preload`` x :func:`expected_torque`
+    / kappa (0 without grains, where there is no sliding torque)."""
+    if scene.cell.fill_height <= 0:
+        return 0.0
+    return scene.drive.preload * expected_torque(scene) / scene.drive.spring_constant
+
+
 def floor_height(scene: Scene) -> float:
     """Top of the floor grains' centres plus a radius (m): 0 for a smooth floor."""
     return scene.grains.diameter if scene.cell.rough_bottom else 0.0

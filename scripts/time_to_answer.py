@@ -26,12 +26,26 @@ TARGET_SLIPS = 500
 TARGET_CORES = 2
 
 
-def reference_cost(folder: Path) -> dict:
-    """Core-seconds of a reference run folder: its engine wall time x ranks (provenance)."""
-    prov = json.loads((folder / "provenance.json").read_text())
+def _bed_cost(prov: dict) -> tuple[float, float]:
+    """(wall s, atom-steps) of the prepared bed a run started from, from its report."""
+    bed = prov.get("bed") or {}
+    report = bed.get("report") or {}
+    wall = sum(float((report.get(stage) or {}).get("wall_time_s") or 0.0) for stage in ("settle", "preshear"))
+    atoms = int(prov["derived"]["n_atoms"])
+    return wall, float(bed.get("step") or 0) * atoms
+
+
+def run_cost(folder: Path) -> dict:
+    """A run folder's cost from its provenance: engine ``wall_time`` (s), ``ranks``,
+    ``atom_steps``, and its prepared bed's ``bed_wall_time`` (s, settle and pre-shear, on the
+    same ranks) and ``bed_atom_steps``; ``core_seconds`` = (wall + bed wall) x ranks."""
+    prov = json.loads((Path(folder) / "provenance.json").read_text())
     wall = float(prov["wall_time_s"])
     ranks = int(prov.get("ranks") or 1)
-    return {"wall_time": wall, "ranks": ranks, "core_seconds": wall * ranks}
+    bed_wall, bed_work = _bed_cost(prov)
+    work = float(sum(i.get("atom_steps") or 0 for i in prov["invocations"]))
+    return {"wall_time": wall, "ranks": ranks, "atom_steps": work, "bed_wall_time": bed_wall,
+            "bed_atom_steps": bed_work, "core_seconds": (wall + bed_wall) * ranks}
 
 
 def main(argv=None) -> int:
@@ -51,7 +65,7 @@ def main(argv=None) -> int:
     ref_slips = ensemble.slips(ref_folder)
     ref_pool = ensemble.pool([ref_slips])
     ref_iv = ensemble.intervals(ref_pool["static_torque"])
-    ref_cost = reference_cost(ref_folder)
+    ref_cost = run_cost(ref_folder)
 
     base = config.parse_toml(Path(args.scene).read_text(), source=args.scene)
     if args.analyse_only:
@@ -61,8 +75,11 @@ def main(argv=None) -> int:
                                      say=lambda s: print(s, file=sys.stderr))
         (out / "ensemble.json").write_text(json.dumps({"runs": runs, "machine": describe()}, indent=2) + "\n")
     members = [ensemble.slips(r["folder"]) for r in runs]
+    costs = [run_cost(Path(r["folder"])) for r in runs]
     pooled = ensemble.pool(members)
-    core_seconds = sum(r["total_time"] for r in runs)  # one core each
+    core_seconds = sum(r["total_time"] for r in runs)  # one core each, beds and Python included
+    work = sum(c["atom_steps"] + c["bed_atom_steps"] for c in costs)
+    ref_work = ref_cost["atom_steps"] + ref_cost["bed_atom_steps"]
     wall = max(r["total_time"] for r in runs) if args.jobs >= len(runs) else None
     rate = ensemble.slips_per_core_hour(pooled["n_slips"], core_seconds)
     ref_rate = ensemble.slips_per_core_hour(ref_pool["n_slips"], ref_cost["core_seconds"])
@@ -70,7 +87,7 @@ def main(argv=None) -> int:
         "machine": describe(),
         "reference": {"folder": str(ref_folder), "n_slips": ref_pool["n_slips"], "analysed_s": ref_pool["analysed_s"],
                       **{k: ref_pool[k] for k in ensemble.STATISTICS}, "intervals_95": ref_iv, **ref_cost,
-                      "slips_per_core_hour": ref_rate,
+                      "slips_per_core_hour": ref_rate, "atom_steps_per_slip": ref_work / max(ref_pool["n_slips"], 1),
                       "hours_for_500_on_2_cores": TARGET_SLIPS / ref_rate / TARGET_CORES},
         "ensemble": {"scene": args.scene, "seeds": [r["seed"] for r in runs],
                      "members": [{"seed": r["seed"], "n_slips": m["n_slips"], "analysed_s": m["analysed_s"],
@@ -79,8 +96,11 @@ def main(argv=None) -> int:
                      "n_slips": pooled["n_slips"], "analysed_s": pooled["analysed_s"],
                      **{k: pooled[k] for k in ensemble.STATISTICS}, "core_seconds": core_seconds, "wall_time": wall,
                      "slips_per_core_hour": rate, "hours_for_500_on_2_cores": TARGET_SLIPS / rate / TARGET_CORES,
+                     "atom_steps_per_slip": work / max(pooled["n_slips"], 1),
+                     "atom_steps_per_core_second": work / core_seconds,
                      "inside_reference_intervals": ensemble.compare(pooled, ref_iv)},
         "speedup": rate / ref_rate,
+        "work_ratio": (ref_work / max(ref_pool["n_slips"], 1)) / (work / max(pooled["n_slips"], 1)),
     }
     if args.json:
         print(json.dumps(res, indent=2))
@@ -88,13 +108,14 @@ def main(argv=None) -> int:
     r, e = res["reference"], res["ensemble"]
     print(f"reference {r['folder']}: {r['n_slips']} slips in {r['analysed_s']:.1f} s analysed, "
           f"{r['core_seconds']:.0f} core-s -> {r['slips_per_core_hour']:.1f} slips per core-hour "
-          f"({r['hours_for_500_on_2_cores']:.1f} h for 500 on 2 cores)")
+          f"({r['hours_for_500_on_2_cores']:.1f} h for 500 on 2 cores), {r['atom_steps_per_slip']:.3g} atom-steps per slip")
     for m in e["members"]:
         print(f"  seed {m['seed']}: {m['n_slips']} slips in {m['analysed_s']:.1f} s analysed, "
               f"{m['total_time']:.0f} s on one core (measuring {m['measure_time']:.0f} s), mu_eff {m['mu_eff']:.3f}")
     print(f"ensemble {e['scene']}: {e['n_slips']} slips, {e['core_seconds']:.0f} core-s -> "
           f"{e['slips_per_core_hour']:.1f} slips per core-hour ({e['hours_for_500_on_2_cores']:.2f} h for 500 "
-          f"on 2 cores), {res['speedup']:.1f}x the reference")
+          f"on 2 cores), {res['speedup']:.1f}x the reference; {e['atom_steps_per_slip']:.3g} atom-steps per slip "
+          f"({res['work_ratio']:.1f}x less work per slip)")
     for k in ensemble.STATISTICS:
         lo, hi = r["intervals_95"][k]
         print(f"  f_s {k:<9} ensemble {e[k]:.4g}   reference {r[k]:.4g} [{lo:.4g}, {hi:.4g}]  "

@@ -127,3 +127,20 @@ def test_engine_output_parsing():
     assert readers.engine_error("ERROR on proc 1: Lost atoms: original 10 current 9 (x.cpp:1)") \
         == "Lost atoms: original 10 current 9"
     assert readers.progress("COUETTE_PROGRESS measure 1200") == ("measure", 1200)
+
+
+def test_preload_starts_the_motor_ahead_and_keeps_the_deflection_identity():
+    """drive.preload = p: the motor starts p x 0.4 M g r_eff / kappa ahead of the bed's plate
+    angle, and theta's offset grows by the same angle, so that deflection = omega0 t - theta."""
+    plain = make_plan(scenes.scene(scenes.TINY_BED)[0])
+    loaded = make_plan(scenes.scene(scenes.TINY_BED, drive__preload=0.8)[0])
+    s = loaded.scene
+    delta0 = 0.8 * 0.4 * s.plate.mass * 9.81 * derived.effective_radius(s) / s.drive.spring_constant
+    assert derived.preload_angle(s) == pytest.approx(delta0, rel=1e-3)
+    a = deck._bed_motor(plain, BED)
+    b = deck._bed_motor(loaded, BED)
+    assert float(b["theta_offset"]) - float(a["theta_offset"]) == pytest.approx(delta0, rel=1e-6)
+    assert b["motor_angle"].startswith(deck._fmt(BED.plate_angle + derived.preload_angle(s)) + "+")
+    assert f'variable        a equal {b["motor_angle"]}' in deck.build_deck(loaded, BED)
+    with pytest.raises(config.ConfigError, match=r"drive.preload = 1.2 is invalid: must lie in \[0, 0.95\]"):
+        scenes.scene(scenes.TINY_BED, drive__preload=1.2)
