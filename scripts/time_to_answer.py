@@ -77,7 +77,13 @@ def main(argv=None) -> int:
     members = [ensemble.slips(r["folder"]) for r in runs]
     costs = [run_cost(Path(r["folder"])) for r in runs]
     pooled = ensemble.pool(members)
-    core_seconds = sum(r["total_time"] for r in runs)  # one core each, beds and Python included
+    # one core each: the engine's measuring and bed-making time (a bed found in the store is
+    # counted as if made here) and the Python around them (each run's total time less its engine's)
+    python_seconds = 0.0
+    for c, r in zip(costs, runs):
+        made_here = r["total_time"] - r["measure_time"] > 0.5 * c["bed_wall_time"]
+        python_seconds += max(0.0, r["total_time"] - r["measure_time"] - (c["bed_wall_time"] if made_here else 0.0))
+    core_seconds = sum(c["wall_time"] + c["bed_wall_time"] for c in costs) + python_seconds
     work = sum(c["atom_steps"] + c["bed_atom_steps"] for c in costs)
     ref_work = ref_cost["atom_steps"] + ref_cost["bed_atom_steps"]
     wall = max(r["total_time"] for r in runs) if args.jobs >= len(runs) else None
@@ -95,6 +101,7 @@ def main(argv=None) -> int:
                                  for r, m in zip(runs, members)],
                      "n_slips": pooled["n_slips"], "analysed_s": pooled["analysed_s"],
                      **{k: pooled[k] for k in ensemble.STATISTICS}, "core_seconds": core_seconds, "wall_time": wall,
+                     "python_seconds": python_seconds,
                      "slips_per_core_hour": rate, "hours_for_500_on_2_cores": TARGET_SLIPS / rate / TARGET_CORES,
                      "atom_steps_per_slip": work / max(pooled["n_slips"], 1),
                      "atom_steps_per_core_second": work / core_seconds,
