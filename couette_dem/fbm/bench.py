@@ -8,8 +8,6 @@ benchmark checks that they agree before reporting the ratio.
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 import time
 
