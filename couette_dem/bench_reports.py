@@ -20,11 +20,11 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
                if p["error_in_noise"] is not None]
     knobs = sorted({v["knob"] for v in res["variants"]})
     colours = dict(zip(knobs, plt.cm.tab10.colors))
-    for v in res["variants"]:
-        if v["error_in_noise"] is not None:
-            ax.scatter(v["error_in_noise"], v["cost_ratio"], color=colours[v["knob"]], s=40, zorder=3)
-            ax.annotate(f"{v['knob']} {v['value']:g}", (v["error_in_noise"], v["cost_ratio"]), fontsize=7,
-                        xytext=(4, 3), textcoords="offset points")
+    for k, v in enumerate(v for v in res["variants"] if v["error_in_noise"] is not None):
+        ax.scatter(v["error_in_noise"], v["cost_ratio"], color=colours[v["knob"]], s=40, zorder=3)
+        # labels alternate above and below their points, so that neighbours do not overprint
+        ax.annotate(f"{v['knob']} {v['value']:g}", (v["error_in_noise"], v["cost_ratio"]), fontsize=7,
+                    xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
     for name, p in res.get("presets", {}).items():
         if p["error_in_noise"] is not None:
             ax.scatter(p["error_in_noise"], p["cost_ratio"], marker="*", s=140, color="k", zorder=4)
