@@ -223,8 +223,13 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
                          "max_overlap": run["monitor"].get("max_overlap")})
     rates = {int(config.scene_from_dict(base).numerics.ranks): float(np.median([r["atom_steps_per_s"] for r in ref_runs]))}
     rates.update({int(v["value"]): v["atom_steps_per_s"] for v in variants if v["knob"] == "ranks"})
-    calibration = cost_model.save_rates(rates, describe())
-    say(f"throughput kept for the cost model of 'check': {calibration}")
+    # the quick run's 0.25 s runs carry the engine's start-up in their throughput (2.1e6 against
+    # the full run's 3.5e6 here): they calibrate the cost model only where nothing better is kept
+    if not quick or not cost_model.load_rates()[1].startswith("calibrated"):
+        calibration = cost_model.save_rates(rates, describe())
+        say(f"throughput kept for the cost model of 'check': {calibration}")
+    else:
+        say("throughput of the quick run not kept: the cost model keeps its calibration")
     preset_out = {}
     if presets:
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
