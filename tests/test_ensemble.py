@@ -54,13 +54,16 @@ def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
     """Two seeds side by side, one core each: each member's trace equals the same scene run
     alone on one rank (runs are deterministic), and the two seeds give different beds."""
     from couette_dem import config, storage
+    from couette_dem.scenes import with_overrides
     from couette_dem.simulation import run_scene
 
-    runs = ensemble.run_ensemble(TINY_BED, [12345, 7], tmp_path / "ens", jobs=2, say=lambda s: None)
+    # a stiffer spring (period 0.1 s) gives the torque fits enough windows in the tiny bed's 0.3 s
+    base = with_overrides(TINY_BED, drive__spring_constant=2.0)
+    runs = ensemble.run_ensemble(base, [12345, 7], tmp_path / "ens", jobs=2, say=lambda s: None)
     assert [r["seed"] for r in runs] == [12345, 7]
     assert all(r["total_time"] >= r["measure_time"] > 0 for r in runs)
     lone = tmp_path / "lone"
-    run_scene(config.scene_from_dict(TINY_BED), lone, scene_text=config.dumps_toml(TINY_BED), ranks=1,
+    run_scene(config.scene_from_dict(base), lone, scene_text=config.dumps_toml(base), ranks=1,
               progress=False, plot=False)
     a, b = (storage.read_trace(r["folder"])["deflection"] for r in runs)
     alone = storage.read_trace(lone)["deflection"]
