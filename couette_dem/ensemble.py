@@ -11,7 +11,6 @@ another sample's statistics fall inside them.
 
 from __future__ import annotations
 
-import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 from . import analysis, config, stats, storage
 from .errors import ConfigError
 from .plan import make_plan
+from .scenes import with_overrides
 
 #: The compared statistics of the static torques.
 STATISTICS = ("mean", "std", "skewness")
@@ -57,8 +57,7 @@ def run_ensemble(base: dict, seeds: list[int], out: str | Path, *, jobs: int = 2
         raise ConfigError("out", str(out), "an empty or new folder (nothing on disk is overwritten)")
     scenes = {}
     for seed in seeds:
-        data = json.loads(json.dumps(base))
-        data.setdefault("run", {})["seed"] = seed
+        data = with_overrides(base, run__seed=seed)
         make_plan(config.scene_from_dict(data))  # every seed's scene and plan hold before any engine starts
         scenes[seed] = config.dumps_toml(data)
     out.mkdir(parents=True, exist_ok=True)

@@ -27,9 +27,10 @@ from typing import Callable
 import numpy as np
 
 from . import analysis, config, cost_model, storage
-from .machine import describe
 from .errors import InputDataError
+from .machine import describe
 from .plan import make_plan
+from .presets import PRESETS
 from .scenes import with_overrides
 
 #: Statistics compared, and whether their error is relative (True) or absolute.
@@ -148,8 +149,9 @@ def compare(stats: dict, reference: dict) -> tuple[dict, float | None]:
     return errors, (max(ratios) if ratios else None)
 
 
-def measure(scene_dict: dict, folder: Path, beds: Path, *, progress: bool = False) -> dict:
-    """Run one scene dict in ``folder`` from its prepared bed (made in ``beds`` if missing).
+def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress: bool = False) -> dict:
+    """Run one scene dict in ``folder`` from its prepared bed (made in the store ``beds`` if
+    missing; None: the default store).
 
     Returns ``wall_time`` (s, the measuring run's engine time), ``prepare_time`` (s, the bed's,
     0 when it was in the store), ``atom_steps_per_s``, ``stats`` (:func:`statistics`) and the
@@ -198,13 +200,8 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
         ``error``, ``noise``, ``error_in_noise``}), ``presets`` ({name: {``cost_ratio``,
         ``error``, ``error_in_noise``, ``wall_time``}}).
     """
-    from .presets import PRESETS
-
     folder = Path(folder)
-    from .prepare import default_store
-
     folder.mkdir(parents=True, exist_ok=True)
-    beds = Path(beds) if beds is not None else default_store()
     base = base if base is not None else benchmark_base(quick)
     ref_runs = []
     for k in range(seeds):
@@ -221,7 +218,8 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
                          "atom_steps_per_s": run["atom_steps_per_s"], "cost_ratio": run["wall_time"] / ref_wall,
                          "error": error, "noise": ref["noise"], "error_in_noise": score, "stats": run["stats"],
                          "max_overlap": run["monitor"].get("max_overlap")})
-    rates = {int(config.scene_from_dict(base).numerics.ranks): float(np.median([r["atom_steps_per_s"] for r in ref_runs]))}
+    ref_rate = float(np.median([r["atom_steps_per_s"] for r in ref_runs]))
+    rates = {int(config.scene_from_dict(base).numerics.ranks): ref_rate}
     rates.update({int(v["value"]): v["atom_steps_per_s"] for v in variants if v["knob"] == "ranks"})
     # the quick run's 0.25 s runs carry the engine's start-up in their throughput (2.1e6 against
     # the full run's 3.5e6 here): they calibrate the cost model only where nothing better is kept
@@ -235,12 +233,12 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
     return {"machine": describe(), "quick": quick, "measure_time": config.scene_from_dict(base).run.measure_time,
             "calibrated_rates": rates,
-            "reference": {"wall_time": ref_wall, "atom_steps_per_s": float(np.median([r["atom_steps_per_s"] for r in ref_runs])),
+            "reference": {"wall_time": ref_wall, "atom_steps_per_s": ref_rate,
                           "noise": ref["noise"], "mean": ref["mean"], "runs": ref_runs},
             "variants": variants, "presets": preset_out}
 
 
-def _run_presets(base: dict, folder: Path, beds: Path, noise: dict, say, presets: dict) -> dict:
+def _run_presets(base: dict, folder: Path, beds: str | Path | None, noise: dict, say, presets: dict) -> dict:
     """Each preset once on the reference cell (seed 1), against the ``reference`` preset; the
     noise is the benchmark reference's seed-to-seed noise (relative, so it carries over)."""
     cell = {sec: {k: v for k, v in keys.items() if (sec, k) not in _PRESET_KEYS} for sec, keys in base.items()}
@@ -269,7 +267,7 @@ def preset_goal(error: dict, noise: dict) -> dict:
 
 
 #: Scene keys a preset sets, left out of the base scene when the presets are run.
-_PRESET_KEYS = {("grains", "youngs_modulus"), ("numerics", "timestep_fraction"), ("numerics", "soft_particles")}
+_PRESET_KEYS = {key for keys in PRESETS.values() for key in keys}
 
 
 def format_table(res: dict) -> str:
@@ -313,10 +311,7 @@ def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, beds: str 
     """
     from .simulation import run_scene
 
-    from .prepare import default_store
-
     folder = Path(folder)
-    beds = Path(beds) if beds is not None else default_store()
     sample = 1.0 / float(base.get("run", {}).get("sample_rate", 1000.0))
     variants = {
         "lean": with_overrides(base, numerics__monitor_interval=0.0),

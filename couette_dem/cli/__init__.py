@@ -56,9 +56,8 @@ def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentP
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    first = next((a for a in argv if not a.startswith("-")), None)
-    only = argv and first == argv[0] and first in COMMANDS  # a command first: import its module only
-    parser = build_parser((COMMANDS[first],) if only else COMMAND_MODULES)
+    first = argv[0] if argv else None  # a command first: import its module only
+    parser = build_parser((COMMANDS[first],) if first in COMMANDS else COMMAND_MODULES)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exit_:  # --help, --version, or a refused argument (argparse's message printed)
