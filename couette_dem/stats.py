@@ -125,6 +125,33 @@ def autocorrelation_time(x: np.ndarray) -> float:
     return float(max(tau_int, 1.0))
 
 
+def block_length(x: ArrayLike, tau: float | None = None) -> int:
+    """Block length (samples) for a moving-block bootstrap of the series ``x``: twice its
+    integrated autocorrelation time (:func:`autocorrelation_time`, or ``tau`` when given),
+    rounded up, at least 1 and at most a fifth of the series (so that a resample still mixes
+    five blocks). White noise gets 1 (the i.i.d. bootstrap)."""
+    arr = np.asarray(x, dtype=float).ravel()
+    tau = autocorrelation_time(arr) if tau is None else float(tau)
+    return int(min(max(1, math.ceil(2.0 * tau)), max(1, arr.size // 5)))
+
+
+def block_indices(n: int, reps: int, block: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices (reps, n) of moving-block bootstrap resamples of a series of ``n`` values.
+
+    Each resample joins ``ceil(n / block)`` blocks of ``block`` consecutive indices with
+    uniformly drawn starts and keeps the first ``n``; ``block <= 1`` is the i.i.d. bootstrap.
+    An interval from these resamples respects the series' correlation up to ``block`` lags
+    (Kuensch 1989); an i.i.d. bootstrap of a correlated series is too narrow by about the
+    square root of its autocorrelation time.
+    """
+    if block is None or block <= 1:
+        return rng.integers(0, n, size=(reps, n))
+    block = int(min(block, n))
+    nblocks = -(-n // block)
+    starts = rng.integers(0, n - block + 1, size=(reps, nblocks))
+    return (starts[:, :, None] + np.arange(block)[None, None, :]).reshape(reps, -1)[:, :n]
+
+
 def describe(x: ArrayLike) -> dict:
     """Sample size, mean, standard deviation and skewness.
 
@@ -300,14 +327,7 @@ def _anderson_darling(x: ArrayLike, dist: Any) -> float:
 def _resample(x: np.ndarray, reps: int, block: int | None,
               rng: np.random.Generator) -> np.ndarray:
     """Bootstrap resamples (reps, n): i.i.d., or moving blocks of ``block`` samples."""
-    n = x.size
-    if block is None or block <= 1:
-        return x[rng.integers(0, n, size=(reps, n))]
-    block = int(min(block, n))
-    nblocks = -(-n // block)
-    starts = rng.integers(0, n - block + 1, size=(reps, nblocks))
-    idx = (starts[:, :, None] + np.arange(block)[None, None, :]).reshape(reps, -1)[:, :n]
-    return x[idx]
+    return x[block_indices(x.size, reps, block or 1, rng)]
 
 
 def bootstrap_lognormal(x: ArrayLike, reps: int, *, block: int | None = None,
