@@ -22,9 +22,11 @@ Preparation, in engine invocations:
    held by a drag, motor at rest, until it has landed (at most ``run.lay_time``);
 2. *pre-shear* (``prepare.preshear_time`` > 0): chunks of ``prepare.chunk_time``, the motor at
    ``prepare.omega`` through ``prepare.spring_constant``, each from the previous chunk's state,
-   until the last two chunks' mean torque differ by less than ``prepare.tolerance`` (and by less
-   than the noise can explain), and their mean plate heights by less than 1 % of a grain
-   (:func:`couette_dem.stationarity.is_stationary`), or the longest pre-shear is reached.
+   until the last two chunks are shown to agree: their mean |torque| within ``prepare.tolerance``
+   and their mean plate heights within 1 % of a grain, each difference plus its one-sided 95 %
+   bound inside its tolerance (:func:`couette_dem.stationarity.is_stationary`, an equivalence
+   test: a small real drift passes, a window too noisy to tell is not steady yet), or the
+   longest pre-shear is reached (a warning says which test held it back, and why).
 """
 
 from __future__ import annotations
@@ -254,15 +256,37 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
             report.update(steady)
             if steady["steady"]:
                 break
+    if report["steady"] is False:
+        warnings.warn(_not_steady_message(report), stacklevel=3)
     return report, state
 
 
 def _steady(trace_file: Path, plan: Plan, window: int, tolerance: float) -> dict:
-    """The drift test on the last two pre-shear chunks: mean |torque| and mean plate height."""
+    """The drift test on the last two pre-shear chunks: mean |torque| (relative drift) and
+    mean plate height (m); ``steady`` when both are shown flat within their tolerances."""
     raw = readers.read_trace_text(trace_file, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=0)
     torque = np.abs(raw["contact_torque"][-window:])
     height = raw["plate_height"][-window:]
     t = stationarity.is_stationary(torque, rtol=tolerance)
     h = stationarity.is_stationary(height, atol=HEIGHT_TOLERANCE * plan.scene.grains.diameter)
     return {"steady": bool(t["stationary"] and h["stationary"]), "torque_drift": t["relative_drift"],
-            "height_drift": h["drift"], "torque_test": t, "height_test": h}
+            "height_drift": h["drift"], "torque_verdict": t["verdict"], "height_verdict": h["verdict"],
+            "torque_test": t, "height_test": h}
+
+
+def _not_steady_message(report: dict) -> str:
+    """Why the longest pre-shear ended with a bed not shown steady, and what would help."""
+    parts = []
+    for name, unit in (("torque", ""), ("height", " m")):
+        test = report[f"{name}_test"]
+        if test["stationary"]:
+            continue
+        scale = abs(test["mean"]) if name == "torque" and test["mean"] else 1.0
+        why = ("still drifting: consider a longer prepare.preshear_time" if test["verdict"] == "drifting" else
+               "undecided, the two chunks too noisy to show it flat: consider a longer prepare.chunk_time")
+        parts.append(f"{'mean |torque|' if name == 'torque' else 'plate height'} drift "
+                     f"{test['drift'] / scale:.3g}{unit}, bound {test['bound'] / scale:.3g}{unit} "
+                     f"(|drift| + {test['z']:.3g} se) against a tolerance of {test['tolerance'] / scale:.3g}{unit}"
+                     f"{' (relative)' if name == 'torque' else ''}: {why}")
+    return (f"the bed was not shown steady after the longest pre-shear ({report['chunks']} chunks, "
+            f"{report['time']:.3g} s): " + "; ".join(parts))

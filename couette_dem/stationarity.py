@@ -24,12 +24,31 @@ Drift test
 ----------
 For a bed prepared by pre-shear: the last ``window`` samples are split into two halves, whose
 means differ by ``drift``, with standard error ``se`` = sqrt(se_1^2 + se_2^2) from block means
-(:func:`couette_dem.stats.block_standard_error`, 10 blocks per half). The series is stationary
-when |drift| < z se (no drift the noise cannot explain) and |drift| < the tolerance (rtol times
-the mean, or ``atol``): the tolerance is the largest drift accepted however noisy the series,
-so a short, noisy window cannot pass on its large error bar alone. The z-part's false-alarm rate
-on a stationary series is ~1 % at z = 3 (Student t with ~18 degrees of freedom), as long as a
-block (a twentieth of the window) is much longer than the correlation time.
+(:func:`couette_dem.stats.block_standard_error`, 10 blocks per half; honest while a block, a
+twentieth of the window, is much longer than the correlation time). The tolerance is the
+largest drift accepted (rtol times |mean|, or ``atol``). The test is one of equivalence (two
+one-sided tests): the series is stationary when
+
+    |drift| + z se < tolerance ,
+
+i.e. when the one-sided upper confidence bound of |drift| lies inside the tolerance: the
+series is *shown* to be flat within the tolerance. z is the one-sided (1 - alpha) quantile of
+Student's t with the Welch-Satterthwaite degrees of freedom of the two block errors (18 for
+equal halves of 10 blocks: z = 1.734 at alpha = 5 %), so that a series whose true drift equals
+the tolerance is passed with probability <= alpha. A quiet series with a small real drift
+passes (a drift the noise cannot explain is not a failure when it is well inside the
+tolerance); a noisy window does not pass, however small its drift, until it is long enough
+for its bound to fit: its ``verdict`` is "undecided", not yet stationary. "drifting" means
+|drift| - z se >= tolerance (the drift is shown to exceed the tolerance).
+
+Measured on AR(1) series of 4000 samples, correlation time 19 samples (tests/test_stationarity.py):
+a drift of 0.3 tolerance with se ~0.08 tolerance is passed for every seed; a drift of 1.5
+tolerances never; a drift of 0.3 tolerance with se ~0.6 tolerance 2.75 % of the time
+(undecided); a drift equal to the tolerance 4.95 % (white noise 4.8 %). The level holds while a
+block is much longer than the correlation time: with blocks of 2 (1) correlation times the
+false-pass rate at the tolerance rises to ~7 % (~9.5 %). A ramp within the halves widens the
+block means' spread, and so the bound: a ramping series is passed less often than a step of the
+same drift (conservative).
 """
 
 from __future__ import annotations
@@ -39,6 +58,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import stats as _sps
 
 from .errors import InputDataError
 from .stats import block_standard_error
@@ -57,6 +77,10 @@ SEARCH_LIMIT_MARGIN = 0.05
 
 #: default tolerance of the plate height's drift, m (1 % of a 2 mm grain; assumption)
 HEIGHT_TOLERANCE = 2e-5
+
+#: one-sided level of the drift test: the largest chance of passing a series whose true drift
+#: equals the tolerance
+DRIFT_ALPHA = 0.05
 
 
 def _series(series: ArrayLike, minimum: int) -> np.ndarray:
@@ -216,9 +240,37 @@ def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | Non
     }
 
 
-def is_stationary(series: ArrayLike, *, window: int | None = None, z: float = 3.0, rtol: float | None = 0.02,
-                  atol: float | None = None, n_blocks: int = 10, dt: float | None = None) -> dict:
-    """Drift test of the last ``window`` samples (see the module docstring).
+def drift_bound_factor(se_first: float, se_second: float, n_blocks: int, alpha: float = DRIFT_ALPHA) -> float:
+    """One-sided (1 - alpha) quantile of Student's t for the difference of two block means.
+
+    Parameters
+    ----------
+    se_first, se_second : float
+        Block standard errors of the two halves' means (unit of the series).
+    n_blocks : int
+        Blocks per half (each error has n_blocks - 1 degrees of freedom).
+    alpha : float
+        One-sided level, in (0, 0.5).
+
+    Returns
+    -------
+    float
+        z with the Welch-Satterthwaite degrees of freedom (se^4 / sum se_i^4 / (n_blocks - 1)),
+        2 (n_blocks - 1) when both errors vanish; 1.734 for equal errors, 10 blocks, 5 %.
+    """
+    if not 0 < alpha < 0.5:
+        raise InputDataError(f"alpha = {alpha}: must lie in (0, 0.5)")
+    quartic = se_first**4 + se_second**4
+    dof = ((se_first**2 + se_second**2) ** 2 * (n_blocks - 1) / quartic if quartic > 0
+           else 2.0 * (n_blocks - 1))
+    return float(_sps.t.ppf(1.0 - alpha, dof))
+
+
+def is_stationary(series: ArrayLike, *, window: int | None = None, z: float | None = None,
+                  alpha: float = DRIFT_ALPHA, rtol: float | None = 0.02, atol: float | None = None,
+                  n_blocks: int = 10, dt: float | None = None) -> dict:
+    """Equivalence test of the drift of the last ``window`` samples (see the module docstring):
+    stationary when |drift| + z se < tolerance.
 
     Parameters
     ----------
@@ -226,8 +278,12 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float = 3.
         Samples, equally spaced in time (any unit).
     window : int, optional
         Number of samples at the end to test; default all.
-    z : float
-        Allowed drift in standard errors.
+    z : float, optional
+        Factor of the drift's confidence bound, in standard errors; default the one-sided
+        (1 - ``alpha``) Student t quantile (:func:`drift_bound_factor`, ~1.73).
+    alpha : float
+        One-sided level when ``z`` is not given: the chance of passing a series whose true
+        drift equals the tolerance (default 5 %).
     rtol : float or None
         Largest drift accepted, relative to |mean| (used unless ``atol`` is given).
     atol : float, optional
@@ -241,12 +297,15 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float = 3.
     Returns
     -------
     dict
-        ``stationary`` (bool), ``drift`` (mean of the second half minus the first's), ``se``
-        (its standard error), ``z_score`` (drift / se), ``tolerance`` (the drift accepted at
-        most), ``relative_drift`` (drift / |mean|, None for a zero mean), ``mean``, ``n``
-        (samples tested), ``z``, ``rtol``, ``atol``, and ``drift_rate`` with ``dt``.
+        ``stationary`` (bool: ``bound`` < ``tolerance``), ``verdict`` ("stationary",
+        "drifting" when |drift| - z se >= tolerance, else "undecided"), ``drift`` (mean of the
+        second half minus the first's), ``se`` (its standard error), ``bound`` (|drift| + z se),
+        ``z_score`` (drift / se), ``tolerance`` (the drift accepted at most), ``relative_drift``
+        (drift / |mean|, None for a zero mean), ``mean``, ``n`` (samples tested), ``z`` (as
+        used), ``alpha``, ``rtol``, ``atol``, and ``drift_rate`` with ``dt``; all in the unit of
+        the series except the dimensionless ratios.
     """
-    if not z > 0:
+    if z is not None and not z > 0:
         raise InputDataError(f"z = {z}: must be > 0")
     if atol is None and (rtol is None or not rtol > 0):
         raise InputDataError(f"rtol = {rtol}: must be > 0 (or give atol)")
@@ -262,19 +321,27 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float = 3.
     half = y.size // 2
     first, second = y[:half], y[-half:]
     drift = float(second.mean() - first.mean())
-    se = math.hypot(block_standard_error(first, n_blocks), block_standard_error(second, n_blocks))
+    se_first, se_second = block_standard_error(first, n_blocks), block_standard_error(second, n_blocks)
+    se = math.hypot(se_first, se_second)
+    z = drift_bound_factor(se_first, se_second, n_blocks, alpha) if z is None else float(z)
     mean = float(y.mean())
     tolerance = float(atol) if atol is not None else rtol * abs(mean)
+    bound = abs(drift) + z * se
+    verdict = ("stationary" if bound < tolerance else
+               "drifting" if abs(drift) - z * se >= tolerance else "undecided")
     out = {
-        "stationary": bool(abs(drift) < z * se and abs(drift) < tolerance),
+        "stationary": verdict == "stationary",
+        "verdict": verdict,
         "drift": drift,
         "se": se,
+        "bound": bound,
         "z_score": drift / se if se > 0 else (0.0 if drift == 0 else math.copysign(math.inf, drift)),
         "tolerance": tolerance,
         "relative_drift": drift / abs(mean) if mean != 0 else None,
         "mean": mean,
         "n": int(y.size),
-        "z": float(z),
+        "z": z,
+        "alpha": float(alpha),
         "rtol": rtol,
         "atol": atol,
     }
@@ -283,7 +350,8 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float = 3.
     return out
 
 
-def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float = 3.0, rtol: float = 0.02,
+def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float | None = None,
+                        alpha: float = DRIFT_ALPHA, rtol: float = 0.02,
                         height_tolerance: float = HEIGHT_TOLERANCE) -> dict:
     """Drift test of a trace's torque magnitude (relative tolerance) and plate height
     (absolute tolerance), over the last ``window`` seconds (default all).
@@ -293,7 +361,7 @@ def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float =
     trace : couette_dem.storage.Trace
     window : float, optional
         Seconds at the end of the trace.
-    z, rtol
+    z, alpha, rtol
         As :func:`is_stationary` (rtol for the torque).
     height_tolerance : float
         Largest drift of the plate height accepted, m.
@@ -309,7 +377,7 @@ def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float =
     n = t.size if window is None else int(round(window / dt))
     if window is not None and not window > 0:
         raise InputDataError(f"window = {window} s: must be > 0")
-    torque = is_stationary(np.abs(trace["contact_torque"]), window=n, z=z, rtol=rtol, dt=dt)
-    height = is_stationary(trace["plate_height"], window=n, z=z, atol=height_tolerance, dt=dt)
+    torque = is_stationary(np.abs(trace["contact_torque"]), window=n, z=z, alpha=alpha, rtol=rtol, dt=dt)
+    height = is_stationary(trace["plate_height"], window=n, z=z, alpha=alpha, atol=height_tolerance, dt=dt)
     return {"stationary": torque["stationary"] and height["stationary"], "window_s": n * dt,
             "torque": torque, "plate_height": height}

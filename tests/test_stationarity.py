@@ -134,21 +134,79 @@ def test_a_plate_that_wanders_within_the_tolerance_does_not_set_the_transient():
     assert res["time"] > 0.3
 
 
-def test_drift_false_alarm_rate_and_power():
-    n = 4000
-    alarms = sum(not st.is_stationary(1.0 + ar1(n, 0.9, 0.05, np.random.default_rng(1000 + s)))
-                 ["stationary"] for s in range(400))
-    assert alarms / 400 <= 0.03  # ~1 % expected at z = 3
-    # a drift of 0.1 over the window (half-means 0.05 apart, ~6 standard errors): always seen
-    ramp = np.linspace(0.0, 0.1, n)
-    missed = sum(st.is_stationary(1.0 + ramp + ar1(n, 0.9, 0.05, np.random.default_rng(5000 + s)))
-                 ["stationary"] for s in range(100))
-    assert missed == 0
+# The drift test is one of equivalence: a series passes when it is shown flat within the
+# tolerance. A noisy stationary series that cannot show it is "undecided", not a false alarm,
+# so its power and its false passes are tested, on series of known drift.
+TOL = 0.02  # the default rtol, of a series of mean ~1
+
+
+def drift_pass_rate(drift, sigma, seeds, *, shape="ramp", a=0.9, n=4000, base=0, **kw):
+    """Share of ``seeds`` AR(1) series (coefficient a, standard deviation sigma, mean 1) with a
+    trend whose half means differ by ``drift`` (a linear ramp, or a step between the halves)
+    that :func:`is_stationary` passes; and the last result."""
+    trend = (np.linspace(0.0, 2.0 * drift, n) if shape == "ramp"
+             else np.r_[np.zeros(n // 2), np.full(n - n // 2, drift)])
+    passed = []
+    for s in range(seeds):
+        res = st.is_stationary(1.0 + trend + ar1(n, a, sigma, np.random.default_rng(base + s)), **kw)
+        passed.append(res["stationary"])
+    return float(np.mean(passed)), res
+
+
+def test_drift_quiet_series_with_a_small_real_drift_is_stationary():
+    """Power: a quiet series (sigma 0.01, se of the drift ~0.08 tol) with a real drift of
+    0.3 tol, many standard errors but well inside the tolerance, is shown flat within it
+    (measured on these seeds: 100 %; the rule |drift| < min(3 se, tol) passed 22.5 %). So is
+    the same series without drift."""
+    rate, res = drift_pass_rate(0.3 * TOL, 0.01, 200)
+    assert rate >= 0.99, rate
+    assert res["verdict"] == "stationary" and res["bound"] < res["tolerance"]
+    assert abs(res["z_score"]) > 3.0  # a drift the noise cannot explain, yet small enough
+    assert drift_pass_rate(0.0, 0.01, 200, base=500)[0] == 1.0
+
+
+def test_drift_above_the_tolerance_is_never_passed():
+    """A drift of 1.5 tol is never passed, quiet (sigma 0.01) or noisy (sigma 0.05, se ~0.4
+    tol: the rule |drift| < min(3 se, tol) passed 7.5 % of these, whenever the noise pulled
+    the drift under the tolerance); nor is a ramp of 0.1 (half means 0.05 = 2.5 tol apart).
+    The quiet one is shown to drift."""
+    assert drift_pass_rate(1.5 * TOL, 0.05, 400, base=1000)[0] == 0.0
+    assert drift_pass_rate(0.05, 0.05, 100, base=5000)[0] == 0.0
+    rate, res = drift_pass_rate(1.5 * TOL, 0.01, 200)
+    assert rate == 0.0
+    assert res["verdict"] == "drifting"
+
+
+def test_noisy_window_is_undecided_not_stationary():
+    """A noisy series (sigma 0.1, se of the drift ~0.6 tol) whose drift, 0.3 tol, is inside
+    the tolerance: its bound does not fit, the window is undecided, not yet stationary
+    (measured on these seeds: passed 2.75 %; the rule |drift| < min(3 se, tol) passed 79 %)."""
+    rate, res = drift_pass_rate(0.3 * TOL, 0.1, 400, base=2000)
+    assert rate <= 0.05, rate
+    assert res["se"] > 0.4 * TOL
+    assert res["verdict"] == "undecided" and not res["stationary"]
+
+
+def test_false_pass_rate_at_the_tolerance_is_at_most_the_level():
+    """A true drift equal to the tolerance (a step between the halves, atol = 0.02, AR(1)
+    noise of correlation time 19 samples against blocks of 200) is passed at most at the
+    nominal one-sided level, 5 % (z = 1.734, Student t with 18 degrees of freedom), within two
+    binomial standard errors of the seeds: quiet (sigma 0.02, se ~0.1 tol; measured 4.95 % of
+    these 2000 seeds, white noise 4.8 %) or noisy (sigma 0.08, se ~0.45 tol; measured 3.0 %,
+    the bound then also reaches -tol; the rule |drift| < min(3 se, tol) passed 51 % of these,
+    all whose drift fell under the tolerance)."""
+    for sigma, seeds in ((0.08, 1000), (0.02, 2000)):
+        rate, res = drift_pass_rate(TOL, sigma, seeds, shape="step", base=7000, atol=TOL)
+        assert rate <= 0.05 + 2.0 * np.sqrt(0.05 * 0.95 / seeds), (sigma, rate)
+        if sigma == 0.02:
+            assert rate >= 0.02  # the bound is not so wide that it never decides
+    assert res["z"] == pytest.approx(1.734, abs=0.01) and res["alpha"] == 0.05
 
 
 def test_relative_tolerance_caps_a_noisy_window():
-    """Noise so large that the z-test cannot see a 10 % drift: the relative tolerance (2 %)
-    still refuses it; a looser tolerance lets it through."""
+    """Noise so large that a 10 % drift lies within 3 standard errors: the window is not shown
+    flat within the relative tolerance (2 %), so it is not stationary; a loose tolerance (100 %)
+    holds the drift's bound and lets it through."""
     n = 400
     y = 1.0 + np.r_[np.zeros(n // 2), np.full(n // 2, 0.1)] + ar1(n, 0.0, 2.0, np.random.default_rng(4))
     res = st.is_stationary(y)
@@ -176,3 +234,21 @@ def test_bad_input():
         st.transient_end(np.ones(100), DT, method="welch")
     with pytest.raises(InputDataError, match="longer than the series"):
         st.is_stationary(np.ones(100), window=200)
+
+
+def test_preshear_message_says_what_held_the_bed_back():
+    """The longest pre-shear ended without a steady bed: the warning names the test that held
+    it back, its bound against the tolerance, and the knob that would help (a longer chunk
+    for an undecided window, a longer pre-shear for a drift)."""
+    from couette_dem import prepare
+
+    rng = np.random.default_rng(1)
+    noisy = st.is_stationary(0.1 + ar1(400, 0.0, 0.02, rng), rtol=0.02)
+    flat = st.is_stationary(7e-3 + ar1(400, 0.0, 1e-7, rng), atol=2e-5)
+    ramp = st.is_stationary(7e-3 + np.linspace(0.0, 1e-4, 400) + ar1(400, 0.0, 1e-7, rng), atol=2e-5)
+    assert (noisy["verdict"], flat["verdict"], ramp["verdict"]) == ("undecided", "stationary", "drifting")
+    text = prepare._not_steady_message({"chunks": 3, "time": 1.5, "torque_test": noisy, "height_test": flat})
+    assert "3 chunks, 1.5 s" in text and "mean |torque|" in text and "prepare.chunk_time" in text
+    assert "plate height" not in text
+    text = prepare._not_steady_message({"chunks": 3, "time": 1.5, "torque_test": flat, "height_test": ramp})
+    assert "plate height drift 5" in text and "prepare.preshear_time" in text and "|torque|" not in text

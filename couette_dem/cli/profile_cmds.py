@@ -61,14 +61,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "stationarity", help="end of a run's start-up transient (MSER-5) and drift of its last window",
         description="MSER-5 truncation point of |contact torque| and of the plate height (the "
-                    "later of the two), and a drift test of the last window: the two halves' "
-                    "means against their block standard error and a tolerance.",
+                    "later of the two), and a drift test of the last window: stationary when the "
+                    "two halves' means are shown to agree within a tolerance (the difference plus "
+                    "z block standard errors inside it); a window too noisy to tell is undecided.",
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding trace.h5 (or the file)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--window", type=float, default=None, metavar="SECONDS",
                    help="length of the tested window at the end (default: the whole trace)")
-    p.add_argument("--z", type=float, default=3.0, help="allowed drift in standard errors (default 3)")
+    p.add_argument("--z", type=float, default=None,
+                   help="factor of the drift's confidence bound |drift| + z se, in standard errors "
+                        "(default: the one-sided 95 %% Student t quantile, ~1.73)")
     p.add_argument("--rtol", type=float, default=0.02,
                    help="largest relative drift of the torque accepted (default 0.02)")
     p.add_argument("--height-tolerance", type=float, default=stationarity.HEIGHT_TOLERANCE,
@@ -137,8 +140,9 @@ def cmd_stationarity(args: argparse.Namespace) -> int:
                                 + ("stationary" if dr["stationary"] else "NOT stationary")))
     for key, unit in (("torque", "N m"), ("plate_height", "m")):
         d = dr[key]
-        rows.append((f"  {key} drift", f"{_fmt(d['drift'])} {unit} ({_fmt(d['z_score'])} se; "
-                                       f"tolerance {_fmt(d['tolerance'])} {unit})"))
+        rows.append((f"  {key} drift", f"{_fmt(d['drift'])} {unit} ({_fmt(d['z_score'])} se), bound "
+                                       f"|drift| + {_fmt(d['z'])} se = {_fmt(d['bound'])} {unit}, "
+                                       f"tolerance {_fmt(d['tolerance'])} {unit}: {d['verdict']}"))
     _print_rows(rows)
     return 0
 
