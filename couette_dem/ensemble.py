@@ -5,8 +5,8 @@ the engine time per slip. Independent seeds, each a serial run on its own core, 
 several MPI ranks (no halo exchange), at the price of one transient and one prepared bed per seed,
 which :func:`run_ensemble` counts in the cost. :func:`pool` joins the runs' slips (each run's
 start-up transient left out, :func:`couette_dem.analysis.analyze_trace`), :func:`intervals`
-gives a reference's bootstrap intervals of the f_s statistics and :func:`compare` says whether
-another sample's statistics fall inside them.
+gives a sample's bootstrap intervals of the f_s statistics and :func:`compare` says whether two
+samples' statistics differ (a bootstrap interval of the difference that excludes 0).
 """
 
 from __future__ import annotations
@@ -88,31 +88,79 @@ def pool(samples: list[dict]) -> dict:
             **{k: described[k] for k in STATISTICS}}
 
 
-def intervals(values: np.ndarray, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
-    """Percentile bootstrap intervals of the mean, std and skewness of ``values`` (slips are
-    treated as independent): {name: [low, high]}."""
-    x = np.asarray(values, dtype=float)
+def _values(sample) -> np.ndarray:
+    """The f_s (N m) of a :func:`pool` dict, or ``sample`` itself as a float array."""
+    x = np.asarray(sample["static_torque"] if isinstance(sample, dict) else sample, dtype=float)
     if x.size < 3:
         raise ConfigError("values", int(x.size), "at least 3 slips for intervals")
-    rng = np.random.default_rng(seed)
-    draws = x[rng.integers(0, x.size, size=(resamples, x.size))]
+    return x
+
+
+def _bootstrap_statistics(x: np.ndarray, resamples: int, rng: np.random.Generator) -> dict:
+    """Mean, std (ddof 1) and adjusted skewness G1 (as :func:`couette_dem.stats.describe`) of
+    ``resamples`` resamples of ``x`` with replacement: {name: array (resamples,)}."""
+    n = x.size
+    draws = x[rng.integers(0, n, size=(resamples, n))]
     mean = draws.mean(axis=1)
-    std = draws.std(axis=1, ddof=1)
     dev = draws - mean[:, None]
     m2 = np.mean(dev**2, axis=1)
-    n = x.size
     with np.errstate(invalid="ignore", divide="ignore"):
         skew = np.mean(dev**3, axis=1) / m2**1.5 * np.sqrt(n * (n - 1.0)) / (n - 2.0)
+    return {"mean": mean, "std": np.sqrt(m2 * n / (n - 1.0)), "skewness": skew}
+
+
+def _percentiles(values: np.ndarray, confidence: float) -> list[float]:
     a = (1.0 - confidence) / 2.0
-    return {name: [float(np.nanquantile(v, a)), float(np.nanquantile(v, 1.0 - a))]
-            for name, v in (("mean", mean), ("std", std), ("skewness", skew))}
+    return [float(np.nanquantile(values, a)), float(np.nanquantile(values, 1.0 - a))]
 
 
-def compare(sample: dict, reference: dict) -> dict:
-    """Whether each statistic of ``sample`` (:func:`pool`) lies inside the intervals of
-    ``reference`` (:func:`intervals`): {name: bool}, and ``all``."""
-    inside = {k: bool(reference[k][0] <= sample[k] <= reference[k][1]) for k in STATISTICS}
-    return {**inside, "all": all(inside.values())}
+def intervals(values: np.ndarray, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
+    """Percentile bootstrap intervals of the mean, std and skewness of ``values`` (slips are
+    treated as independent): {name: [low, high]}, in the unit of ``values`` (skewness
+    dimensionless). To ask whether two samples differ, use :func:`compare` instead: whether
+    one sample's estimate falls in the other's interval is not a test of equal laws."""
+    boot = _bootstrap_statistics(_values(values), resamples, np.random.default_rng(seed))
+    return {name: _percentiles(boot[name], confidence) for name in STATISTICS}
+
+
+def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
+    """Whether the f_s statistics of ``sample`` and ``reference`` differ.
+
+    Both samples are bootstrapped independently (slips treated as independent) and the
+    percentile interval of the difference of each statistic, sample minus reference, is
+    taken at ``confidence``; a difference is flagged only when that interval excludes 0.
+    Asking instead whether the sample's estimate lies inside the reference's own interval
+    flags two samples of the same law ~17 % of the time at 95 % (the difference of two equal
+    estimates spreads sqrt(2) times wider than either): see ``tests/test_ensemble.py``.
+
+    Parameters
+    ----------
+    sample, reference : dict or array_like
+        :func:`pool` dicts (their ``static_torque``, N m) or the f_s themselves; at least
+        3 slips each.
+    confidence : float
+        Level of the difference intervals.
+    resamples : int
+        Bootstrap resamples of each sample.
+    seed : int
+        Seed of the two (independent) bootstrap streams.
+
+    Returns
+    -------
+    dict
+        {name: bool} for each of :data:`STATISTICS`, True when no difference is detected
+        (the interval holds 0); ``all`` (True when none differs); ``difference`` {name:
+        sample minus reference estimate} and ``difference_intervals`` {name: [low, high]},
+        N m for the mean and std, dimensionless for the skewness.
+    """
+    x, y = _values(sample), _values(reference)
+    rng_x, rng_y = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    bx, by = _bootstrap_statistics(x, resamples, rng_x), _bootstrap_statistics(y, resamples, rng_y)
+    dx, dy = stats.describe(x), stats.describe(y)
+    iv = {k: _percentiles(bx[k] - by[k], confidence) for k in STATISTICS}
+    same = {k: bool(iv[k][0] <= 0.0 <= iv[k][1]) for k in STATISTICS}
+    return {**same, "all": all(same.values()), "difference": {k: dx[k] - dy[k] for k in STATISTICS},
+            "difference_intervals": iv}
 
 
 def slips_per_core_hour(n_slips: int, core_seconds: float) -> float:

@@ -2,9 +2,11 @@
 
 Runs a stick-slip scene once per seed, the seeds side by side on one core each
 (:func:`couette_dem.ensemble.run_ensemble`), pools their slips after each run's transient, and
-compares the pooled static torques f_s (mean, std, skewness) with the 95 % bootstrap intervals
-of a reference run's. Prints both costs as slips per core-hour (engine and preparation time x
-cores) and the hours on two cores that 500 slips would take.
+compares the pooled static torques f_s (mean, std, skewness) with a reference run's (a
+statistic differs when the 95 % bootstrap interval of the difference, ensemble minus
+reference, excludes 0: :func:`couette_dem.ensemble.compare`). Prints both costs as slips per
+core-hour (engine and preparation time x cores) and the hours on two cores that 500 slips
+would take.
 
     python scripts/time_to_answer.py --reference stickslip_run --scene scripts/stickslip_fast.toml \\
         --seeds 1 2 --jobs 2 --out tta_run [--json]
@@ -105,7 +107,7 @@ def main(argv=None) -> int:
                      "slips_per_core_hour": rate, "hours_for_500_on_2_cores": TARGET_SLIPS / rate / TARGET_CORES,
                      "atom_steps_per_slip": work / max(pooled["n_slips"], 1),
                      "atom_steps_per_core_second": work / core_seconds,
-                     "inside_reference_intervals": ensemble.compare(pooled, ref_iv)},
+                     "against_reference": ensemble.compare(pooled, ref_pool)},
         "speedup": rate / ref_rate,
         "work_ratio": (ref_work / max(ref_pool["n_slips"], 1)) / (work / max(pooled["n_slips"], 1)),
     }
@@ -123,10 +125,12 @@ def main(argv=None) -> int:
           f"{e['slips_per_core_hour']:.1f} slips per core-hour ({e['hours_for_500_on_2_cores']:.2f} h for 500 "
           f"on 2 cores), {res['speedup']:.1f}x the reference; {e['atom_steps_per_slip']:.3g} atom-steps per slip "
           f"({res['work_ratio']:.1f}x less work per slip)")
+    against = e["against_reference"]
     for k in ensemble.STATISTICS:
         lo, hi = r["intervals_95"][k]
-        print(f"  f_s {k:<9} ensemble {e[k]:.4g}   reference {r[k]:.4g} [{lo:.4g}, {hi:.4g}]  "
-              f"{'inside' if e['inside_reference_intervals'][k] else 'OUTSIDE'}")
+        dlo, dhi = against["difference_intervals"][k]
+        print(f"  f_s {k:<9} ensemble {e[k]:.4g}   reference {r[k]:.4g} [{lo:.4g}, {hi:.4g}]   difference "
+              f"{against['difference'][k]:+.3g} [{dlo:+.3g}, {dhi:+.3g}]  {'same' if against[k] else 'DIFFERENT'}")
     return 0
 
 

@@ -22,16 +22,65 @@ def test_bootstrap_interval_of_the_mean_has_the_normal_width():
     assert iv["skewness"][0] < 0 < iv["skewness"][1]
 
 
-def test_pool_joins_runs_and_compare_reads_the_intervals():
+def test_pool_joins_runs():
     a = {"static_torque": np.array([1.0, 2.0, 3.0]), "analysed_s": 2.0, "n_slips": 3}
     b = {"static_torque": np.array([4.0, 5.0]), "analysed_s": 1.5, "n_slips": 2}
     p = ensemble.pool([a, b])
     assert p["n_slips"] == 5 and p["analysed_s"] == 3.5 and p["mean"] == 3.0
     assert p["std"] == pytest.approx(np.std([1, 2, 3, 4, 5], ddof=1))
-    ref = {"mean": [2.5, 3.5], "std": [1.0, 1.2], "skewness": [-1.0, 1.0]}
-    out = ensemble.compare(p, ref)
-    assert out["mean"] and not out["std"] and out["skewness"] and not out["all"]
     assert ensemble.slips_per_core_hour(30, 1800.0) == 60.0
+
+
+def _f_s(rng, n, shift=0.0, spread=1.0):
+    """Static torques like a slip sample's (N m): a shifted, mildly skewed log-normal (eq. 2)."""
+    return 0.14 + shift + spread * 0.01 * rng.lognormal(0.0, 0.2, n)
+
+
+def test_compare_flags_equal_laws_at_the_nominal_rate():
+    """Two samples of the same law, many times over: a statistic is flagged as different about
+    5 % of the time (95 % intervals of the difference), where asking whether one sample's
+    estimate lies inside the other's own 95 % interval flags it ~17 % of the time."""
+    rng = np.random.default_rng(2024)
+    trials, n = 400, 50
+    old = dict.fromkeys(ensemble.STATISTICS, 0)
+    new = dict.fromkeys(ensemble.STATISTICS, 0)
+    for i in range(trials):
+        a, b = _f_s(rng, n), _f_s(rng, n)
+        inside = ensemble.intervals(b, resamples=1000, seed=i)  # the rule this replaces
+        est = ensemble.pool([{"static_torque": a, "analysed_s": 1.0}])
+        out = ensemble.compare(a, b, resamples=1000, seed=i)
+        for k in ensemble.STATISTICS:
+            old[k] += not inside[k][0] <= est[k] <= inside[k][1]
+            new[k] += not out[k]
+    old_rate = {k: v / trials for k, v in old.items()}
+    new_rate = {k: v / trials for k, v in new.items()}
+    print("\nfalse flags, estimate in the other's interval:", old_rate, " difference interval:", new_rate)
+    # binomial standard error ~0.011 at 5 % over 400 trials; over 1000 trials of this law the
+    # difference interval flagged 5.0 % (mean), 6.6 % (std), 7.2 % (skewness): the percentile
+    # bootstrap of a spread or a skewness is a little narrow at 50 slips
+    assert all(r >= 0.12 for r in old_rate.values())
+    assert all(r <= 0.08 for r in new_rate.values())
+
+
+def test_compare_flags_a_real_shift_and_reports_the_difference():
+    rng = np.random.default_rng(5)
+    flagged = {"mean": 0, "std": 0}
+    for i in range(40):
+        ref = _f_s(rng, 50)
+        flagged["mean"] += not ensemble.compare(_f_s(rng, 50, shift=0.002), ref, resamples=1000, seed=i)["mean"]
+        flagged["std"] += not ensemble.compare(_f_s(rng, 50, spread=2.0), ref, resamples=1000, seed=i)["std"]
+    # a mean shift of ~5 standard errors of the difference (f_s std ~0.002 N m), a std twice as large
+    assert flagged["mean"] >= 38 and flagged["std"] >= 38
+    a = {"static_torque": _f_s(rng, 60, shift=0.003)}
+    b = {"static_torque": _f_s(rng, 60)}
+    out = ensemble.compare(a, b)
+    assert not out["mean"] and not out["all"]
+    lo, hi = out["difference_intervals"]["mean"]
+    assert 0 < lo < out["difference"]["mean"] < hi
+    assert out["difference"]["mean"] == pytest.approx(a["static_torque"].mean() - b["static_torque"].mean())
+    assert ensemble.compare(a, b) == out  # seeded
+    with pytest.raises(ConfigError, match="at least 3 slips"):
+        ensemble.compare(a, [0.1, 0.2])
 
 
 def test_run_ensemble_refuses_before_any_engine_starts(tmp_path):
