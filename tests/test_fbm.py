@@ -55,6 +55,51 @@ def test_uniform_streams_are_uniform_and_keyed_by_bundle():
     assert abs(np.corrcoef(u[:-1].ravel(), u[1:].ravel())[0, 1]) < 0.01
 
 
+def _unmix64(z):
+    """Inverse of the SplitMix64 finaliser (:func:`couette_dem.fbm.reference.mix64_py`)."""
+    mask = (1 << 64) - 1
+
+    def unshift(y, s):
+        x = y
+        for _ in range(64 // s + 1):
+            x = y ^ (x >> s)
+        return x
+
+    z = unshift(z, 31) * pow(0x94D049BB133111EB, -1, 1 << 64) & mask
+    z = unshift(z, 27) * pow(0xBF58476D1CE4E5B9, -1, 1 << 64) & mask
+    return unshift(z, 30)
+
+
+def _seed_whose_first_draw_is_the_last(stream):
+    """The run seed whose bundle 0 mixes its first counter of ``stream`` to 2**64 - 1, the top
+    of the 53-bit lattice: key = mix64(mix64(mix64(seed) ^ stream*salt) + 0) and draw 0 mixes
+    key + gamma, each step inverted."""
+    mask, gamma, salt = (1 << 64) - 1, 0x9E3779B97F4A7C15, 0xD1B54A32D192ED03
+    key = (_unmix64(mask) - gamma) & mask
+    return _unmix64(_unmix64(_unmix64(key)) ^ (stream * salt & mask))
+
+
+def test_no_uniform_is_one_at_the_top_of_the_lattice():
+    """(k + 1/2) 2**-53 rounds to exactly 1.0 for k = 2**53 - 1 (the half is below the spacing
+    of doubles above 2**52): a draw of 1.0 would make a threshold exactly ``high`` (uniform) or
+    loc (exponential), and the RFBM's pick int(u * n) = n a slot past the intact fibers, whose
+    share of the load is then lost. The crafted seeds make that draw the first of bundle 0."""
+    assert ((2**53 - 1) + 0.5) * 2.0**-53 == 1.0
+    seed = _seed_whose_first_draw_is_the_last(0)
+    assert seed == 9433806330880340045
+    assert ref.mix64_py((stream_key(np.uint64(seed), np.uint64(0), np.uint64(0)) + 0x9E3779B97F4A7C15)
+                        % 2**64) == 2**64 - 1
+    u = bundle_uniforms(seed, 0, 1, 3)
+    assert u[0, 0] == 1.0 - 2.0**-53 and u.max() < 1.0 and u.min() > 0.0
+    assert int(u[0, 0] * 1000) == 999
+    # the sharing stream: the first failure of bundle 0 draws the last value
+    seed = _seed_whose_first_draw_is_the_last(STREAM_SHARING)
+    x = bundle_uniforms(3, 0, 1, 50)
+    strength, _, error, _, _ = rfbm_run(x, seed, check=True)
+    assert error[0] < 1e-12, error  # all the load stays on the intact fibers
+    assert strength[0] > 0
+
+
 # ---------------------------------------------------------------- equal load sharing
 
 @pytest.mark.parametrize("spec", ["uniform", "weibull:shape=2,scale=1"])
@@ -383,7 +428,7 @@ def test_figure3_small(tmp_path):
     for r in rows:
         assert r["preferred"] == "lognormal", r["thresholds"]
         assert r["skewness"] > 0.1
-        assert r["delta_bic"] > 0
+        assert r["shape_statistic"] > r["shape_threshold"]
         assert 0.8 < r["tail_beta"] < 1.05, r["thresholds"]
         assert 1.5 < r["tail_rate"] < 2.5
 

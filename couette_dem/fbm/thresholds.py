@@ -49,6 +49,8 @@ _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _STREAM_SALT = np.uint64(0xD1B54A32D192ED03)
 _TWO_M53 = 2.0**-53
+#: the largest double below 1, 1 - 2**-53
+_BELOW_ONE = 1.0 - 2.0**-53
 
 #: family -> ordered (parameter, default) pairs
 FAMILIES = {
@@ -80,9 +82,18 @@ def stream_key(seed, stream, index):
 
 @njit(cache=True, inline="always")
 def uniform_at(key, counter):
-    """The ``counter``-th uniform of the stream ``key``, in the open interval (0, 1)."""
+    """The ``counter``-th uniform of the stream ``key``, in the open interval (0, 1).
+
+    ``(k + 1/2) 2**-53`` for the top 53 bits ``k`` of the mixed counter. Above ``k = 2**52``
+    the half is not representable and rounds to even, so the last ``k = 2**53 - 1`` would give
+    exactly 1.0 (once in 2**53 draws; a seed that does it is in ``tests/test_fbm.py``), and then
+    ``int(u * n) = n`` picks a slot past the intact fibers of the RFBM kernel. That draw is
+    returned as the largest double below 1 instead; every other draw is unchanged, and
+    ``int(u * n) < n`` for every ``n < 2**53``.
+    """
     z = mix64(key + (counter + np.uint64(1)) * _GAMMA)
-    return (float(z >> _S11) + 0.5) * _TWO_M53
+    u = (float(z >> _S11) + 0.5) * _TWO_M53
+    return u if u < 1.0 else _BELOW_ONE
 
 
 @njit(cache=True, parallel=True)
