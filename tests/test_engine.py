@@ -16,7 +16,9 @@ import time
 import numpy as np
 import pytest
 
-from couette_dem import checks, deck, derived, dumps, readers, storage
+from scipy.integrate import cumulative_trapezoid
+
+from couette_dem import analysis, checks, deck, derived, dumps, readers, smoothing, storage
 from couette_dem.plan import make_plan
 from couette_dem.errors import EngineError
 from couette_dem.stats import block_standard_error
@@ -75,6 +77,35 @@ def tiny_serial(tmp_path_factory):
     return _run(tmp_path_factory.mktemp("serial"), scenes.TINY_BED, "bed")
 
 
+def _inertia_figures(tr, inertia):
+    """Eq. 1 of the analysis, run with moment of inertia ``inertia`` (kg m2), against the contact
+    torque, on the fluctuations that I multiplies.
+
+    The plate obeys I theta'' = contact torque + kappa * deflection (eq. 1, f_r the contact
+    torque; deflection = omega0 t - theta). Integrated twice over time (trapezoids), the right
+    side is I theta plus a line, which the cubic filter's second derivative removes: that
+    derivative is I theta'' as the analysis sees it through its filter, with the engine's I and
+    no I put in. The analysis's own I theta'' is its f_r + kappa * deflection. Returns ``slope``
+    (least squares, analysis against contact torque: inertia / the engine's I), ``residual`` (std
+    of the difference over the std of the contact side) and ``mean_bias`` (|mean f_r - mean
+    contact torque| over |mean contact torque|), over the samples half a window from either end.
+    """
+    res = analysis.analyze_trace(tr, skip=0.0, inertia=inertia, keep_series=True, bootstrap=0)
+    series, window = res["series"], res["derivative"]["window_samples"]
+    t, kappa = tr["time"], tr.attrs["spring_constant"]
+    assert np.array_equal(series["time"], t)
+    rhs = tr["contact_torque"] + kappa * tr["deflection"]
+    angle_torque = cumulative_trapezoid(cumulative_trapezoid(rhs, t, initial=0.0), t, initial=0.0)
+    expected = smoothing.savgol_derivatives(angle_torque, t[1] - t[0], window)[2]
+    got = series["reaction_torque"] + kappa * tr["deflection"]
+    inner = slice(window // 2, -(window // 2))
+    expected, got = expected[inner], got[inner]
+    fr, ct = series["reaction_torque"][inner], tr["contact_torque"][inner]
+    return {"slope": float(np.sum(expected * got) / np.sum(expected**2)),
+            "residual": float(np.std(got - expected) / np.std(expected)),
+            "mean_bias": float(abs(fr.mean() - ct.mean()) / abs(ct.mean()))}
+
+
 def test_reconstruction_matches_contact_torque(tiny_serial):
     scene, tr = tiny_serial
     assert len(tr) == make_plan(scene).summary()["n_samples"]
@@ -87,6 +118,25 @@ def test_reconstruction_matches_contact_torque(tiny_serial):
     # the spring torque column is kappa times the deflection, the deflection omega0 t - theta
     assert np.allclose(tr["spring_torque"], scene.drive.spring_constant * tr["deflection"])
     assert np.allclose(tr["deflection"], scene.drive.omega * tr["time"] - tr["theta"], atol=1e-9)
+
+
+def test_reconstruction_sees_the_moment_of_inertia(tiny_serial):
+    """The analysis's I theta'' (from the plate angle) follows the contact torque's: slope 1
+    within 3 %, difference under 5 % of its spread (measured: 1.004 and 1 %). The mean and the
+    correlation of f_r cannot see I (the I theta'' term averages out and is ~5 % of the torque's
+    spread on this bed): the negative control, the analysis run with 1.5 I, passes them but
+    fails this one (measured: slope 1.506, difference 51 %, means within 0.7 %)."""
+    _, tr = tiny_serial
+    inertia = tr.attrs["moment_of_inertia"]
+    right = _inertia_figures(tr, inertia)
+    print("\nI:", right)
+    assert right["slope"] == pytest.approx(1.0, abs=0.03)
+    assert right["residual"] < 0.05
+    assert right["mean_bias"] < 0.05
+    wrong = _inertia_figures(tr, 1.5 * inertia)
+    print("1.5 I:", wrong)
+    assert wrong["mean_bias"] < 0.05  # the means agree all the same
+    assert wrong["slope"] == pytest.approx(1.5, abs=0.05) and wrong["residual"] > 0.3
 
 
 def test_mpi_two_ranks_matches_serial_statistics(tiny_serial, tmp_path):
