@@ -31,12 +31,11 @@ skewed samples), f0 is set by the modified estimator of Cohen & Whitten (1980),
 
 Model choice
 ------------
-``preferred`` is ``"lognormal"`` when the log-normal's BIC is lower than the Gaussian's, else
-``"gaussian"``. The log-normal contains the Gaussian as its ``sigma -> 0`` limit, so this is a
-likelihood-ratio rule: the log-normal wins when ``2 (ll_lognormal - ll_gaussian) > ln n``. AIC,
-the Kolmogorov-Smirnov p-value and the Anderson-Darling statistic of both fits are reported as
-well, but do not enter the rule. The KS p-values use fitted parameters and are therefore
-optimistic (Lilliefors): read them as goodness-of-fit indices, not exact tests.
+The choice between the two laws is :mod:`couette_dem.shape`'s (on the effective sample size of
+a correlated series). AIC, BIC, the Kolmogorov-Smirnov p-value and the Anderson-Darling
+statistic of both fits are reported here as goodness-of-fit indices only; the KS p-values use
+fitted parameters and are therefore optimistic (Lilliefors), and the information criteria count
+correlated samples as independent.
 
 Bootstrap
 ---------
@@ -58,6 +57,8 @@ from numpy.typing import ArrayLike
 from scipy import special, stats
 
 from .errors import InputDataError
+from .timeseries import (autocorrelation_time, block_indices, block_length,  # noqa: F401 (re-exported)
+                         block_standard_error)
 
 #: fewest samples accepted by the fits
 MIN_SAMPLES = 10
@@ -98,58 +99,6 @@ def lognormal_skewness(sigma: float | np.ndarray) -> float | np.ndarray:
     """Skewness of a log-normal of shape ``sigma``: (e^s2 + 2) sqrt(e^s2 - 1), s2 = sigma**2."""
     em1 = np.expm1(np.square(sigma))
     return (em1 + 3.0) * np.sqrt(em1)
-
-
-def block_standard_error(x: ArrayLike, n_blocks: int = 10) -> float:
-    """Standard error of the mean of a correlated series, from the spread of ``n_blocks``
-    consecutive block means (same unit as x). Honest while a block is much longer than the
-    series' correlation time."""
-    means = [b.mean() for b in np.array_split(np.asarray(x, dtype=float), n_blocks)]
-    return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
-
-
-def autocorrelation_time(x: np.ndarray) -> float:
-    """Integrated autocorrelation time (samples) with Sokal's self-consistent window (c = 5)."""
-    x = np.asarray(x, dtype=float) - np.mean(x)
-    n = x.size
-    if n < 4 or not np.any(x):
-        return 1.0
-    size = 1 << (2 * n - 1).bit_length()
-    spec = np.fft.rfft(x, size)
-    acf = np.fft.irfft(spec * np.conj(spec), size)[:n]
-    acf /= acf[0]
-    tau = 2.0 * np.cumsum(acf) - 1.0
-    m = np.arange(n)
-    window = np.flatnonzero(m >= 5.0 * tau)
-    tau_int = tau[window[0]] if window.size else tau[-1]
-    return float(max(tau_int, 1.0))
-
-
-def block_length(x: ArrayLike, tau: float | None = None) -> int:
-    """Block length (samples) for a moving-block bootstrap of the series ``x``: twice its
-    integrated autocorrelation time (:func:`autocorrelation_time`, or ``tau`` when given),
-    rounded up, at least 1 and at most a fifth of the series (so that a resample still mixes
-    five blocks). White noise gets 1 (the i.i.d. bootstrap)."""
-    arr = np.asarray(x, dtype=float).ravel()
-    tau = autocorrelation_time(arr) if tau is None else float(tau)
-    return int(min(max(1, math.ceil(2.0 * tau)), max(1, arr.size // 5)))
-
-
-def block_indices(n: int, reps: int, block: int, rng: np.random.Generator) -> np.ndarray:
-    """Indices (reps, n) of moving-block bootstrap resamples of a series of ``n`` values.
-
-    Each resample joins ``ceil(n / block)`` blocks of ``block`` consecutive indices with
-    uniformly drawn starts and keeps the first ``n``; ``block <= 1`` is the i.i.d. bootstrap.
-    An interval from these resamples respects the series' correlation up to ``block`` lags
-    (Kuensch 1989); an i.i.d. bootstrap of a correlated series is too narrow by about the
-    square root of its autocorrelation time.
-    """
-    if block is None or block <= 1:
-        return rng.integers(0, n, size=(reps, n))
-    block = int(min(block, n))
-    nblocks = -(-n // block)
-    starts = rng.integers(0, n - block + 1, size=(reps, nblocks))
-    return (starts[:, :, None] + np.arange(block)[None, None, :]).reshape(reps, -1)[:, :n]
 
 
 def describe(x: ArrayLike) -> dict:
@@ -350,23 +299,32 @@ def bootstrap_lognormal(x: ArrayLike, reps: int, *, block: int | None = None,
     Returns
     -------
     dict of str -> numpy.ndarray
-        ``sigma``, ``f0``, ``fbar``, ``skewness``, each of length ``reps``.
+        ``sigma``, ``f0``, ``fbar``, ``skewness``, ``loglik``, ``gaussian_limit`` (bool: the
+        resample's fit is the Gaussian limit), ``gaussian_loglik`` (the Gaussian fit's), one
+        value per resample (a constant resample is dropped).
     """
     arr = _as_samples(x)
     rng = np.random.default_rng(seed)
-    out = {k: [] for k in ("sigma", "f0", "fbar")}
+    out: dict[str, list] = {k: [] for k in ("sigma", "f0", "fbar", "loglik", "gaussian_limit",
+                                            "gaussian_loglik")}
     done = 0
     while done < reps:
         m = min(chunk, reps - done)
         res = _resample(arr, m, block, rng)
-        ok = res.std(axis=1) > 0
-        fit = _fit_rows(res[ok])
+        res = res[res.std(axis=1) > 0]
+        fit = _fit_rows(res)
+        fit["gaussian_loglik"] = _gaussian_loglik(res.std(axis=1), res.shape[1])
         for k in out:
             out[k].append(fit[k])
         done += m
-    out = {k: np.concatenate(v) for k, v in out.items()}
-    out["skewness"] = lognormal_skewness(out["sigma"])
-    return out
+    arrays = {k: np.concatenate(v) for k, v in out.items()}
+    arrays["skewness"] = lognormal_skewness(arrays["sigma"])
+    return arrays
+
+
+def _gaussian_loglik(std: np.ndarray | float, n: int) -> np.ndarray:
+    """Maximum log-likelihood of a Gaussian with maximum-likelihood ``std`` (ddof 0)."""
+    return -0.5 * n * (_LN2PI + 2.0 * np.log(std) + 1.0)
 
 
 def fit_shifted_lognormal(x: ArrayLike, *, bootstrap: int = 0, confidence: float = 0.95,
@@ -426,12 +384,27 @@ def fit_shifted_lognormal(x: ArrayLike, *, bootstrap: int = 0, confidence: float
     }
     if bootstrap:
         boot = bootstrap_lognormal(arr, int(bootstrap), block=block, seed=seed)
-        alpha = 0.5 * (1.0 - confidence)
-        result["ci"] = {
-            k: [float(np.quantile(v, alpha)), float(np.quantile(v, 1.0 - alpha))]
-            for k, v in boot.items()
-        }
+        result["ci"] = lognormal_intervals(boot, confidence)
     return result
+
+
+def lognormal_intervals(boot: dict[str, np.ndarray], confidence: float) -> dict:
+    """Percentile intervals of ``sigma``, ``f0``, ``fbar`` and ``skewness`` from the resampled
+    fits of :func:`bootstrap_lognormal`.
+
+    Resamples fitted by the Gaussian limit have f0 -> -inf and sigma -> 0 (their values are only
+    the grid's end): when more than ``(1 - confidence) / 2`` of them are, the interval of f0 is
+    open below (``None``) and that of sigma and the skewness starts at 0, i.e. the interval does
+    not exclude the Gaussian limit.
+    """
+    alpha = 0.5 * (1.0 - confidence)
+    ci = {k: [float(np.quantile(boot[k], alpha)), float(np.quantile(boot[k], 1.0 - alpha))]
+          for k in ("sigma", "f0", "fbar", "skewness")}
+    if np.mean(boot["gaussian_limit"]) > alpha:
+        ci["f0"][0] = None
+        ci["sigma"][0] = 0.0
+        ci["skewness"][0] = 0.0
+    return ci
 
 
 def fit_gaussian(x: ArrayLike) -> dict:
@@ -452,7 +425,7 @@ def fit_gaussian(x: ArrayLike) -> dict:
     n = arr.size
     mean = float(arr.mean())
     std = float(arr.std())
-    loglik = float(-0.5 * n * (_LN2PI + 2.0 * math.log(std) + 1.0))
+    loglik = float(_gaussian_loglik(std, n))
     aic, bic = _information(loglik, 2, n)
     dist = stats.norm(mean, std)
     return {
@@ -463,39 +436,4 @@ def fit_gaussian(x: ArrayLike) -> dict:
         "bic": float(bic),
         "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
         "ad_statistic": _anderson_darling(arr, dist),
-    }
-
-
-def choose_model(lognormal: dict, gaussian: dict) -> str:
-    """``"lognormal"`` if its BIC is lower than the Gaussian's, else ``"gaussian"``."""
-    return "lognormal" if lognormal["bic"] < gaussian["bic"] else "gaussian"
-
-
-def compare_fits(x: ArrayLike, *, bootstrap: int = 200, confidence: float = 0.95,
-                 seed: int | None = None, block: int | None = None) -> dict:
-    """Fit both laws and choose one (lower BIC; see the module docstring).
-
-    Parameters
-    ----------
-    x : array_like
-        Samples, e.g. torque magnitudes in N m.
-    bootstrap, confidence, seed, block
-        As in :func:`fit_shifted_lognormal`.
-
-    Returns
-    -------
-    dict
-        ``n_samples``, ``lognormal`` (see :func:`fit_shifted_lognormal`), ``gaussian`` (see
-        :func:`fit_gaussian`), ``preferred`` ("lognormal" or "gaussian").
-    """
-    arr = _as_samples(x)
-    logn = fit_shifted_lognormal(
-        arr, bootstrap=bootstrap, confidence=confidence, seed=seed, block=block
-    )
-    gauss = fit_gaussian(arr)
-    return {
-        "n_samples": int(arr.size),
-        "lognormal": logn,
-        "gaussian": gauss,
-        "preferred": choose_model(logn, gauss),
     }

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from couette_dem import stats
+from couette_dem import shape, stats
 from couette_dem.errors import InputDataError
 
 TRUTH = {"sigma": 0.5, "f0": 0.30, "fbar": 0.63}  # N m, the order of the paper's torques
@@ -28,7 +28,8 @@ def test_recovers_parameters(sigma):
     assert fit["fbar"] == pytest.approx(TRUTH["fbar"], abs=0.04 * (TRUTH["fbar"] - TRUTH["f0"]))
     assert fit["f0"] == pytest.approx(TRUTH["f0"], abs=0.1 * (TRUTH["fbar"] - TRUTH["f0"]))
     assert fit["f0"] < x.min()
-    assert fit["skewness"] == pytest.approx(float(stats.lognormal_skewness(fit["sigma"])))
+    # the skewness of the fitted law, against scipy's moments of that law
+    assert fit["skewness"] == pytest.approx(float(sps.lognorm(fit["sigma"]).stats(moments="s")), rel=1e-9)
 
 
 def test_is_a_local_maximum_of_scipys_likelihood():
@@ -101,25 +102,26 @@ def test_bootstrap_coverage():
         assert rate >= 0.88, rates
 
 
-def test_model_choice():
+def test_model_choice_on_independent_draws():
     n = 500
     gauss = sum(
-        stats.compare_fits(np.random.default_rng(s).normal(0.63, 0.05, n), bootstrap=0)[
-            "preferred"] == "gaussian"
+        shape.compare_fits(np.random.default_rng(s).normal(0.63, 0.05, n), bootstrap=0,
+                           independent=True)["preferred"] == "gaussian"
         for s in range(20)
     )
     logn = sum(
-        stats.compare_fits(lognormal_samples(n, sigma=0.2, seed=s), bootstrap=0)["preferred"]
-        == "lognormal"
+        shape.compare_fits(lognormal_samples(n, sigma=0.2, seed=s), bootstrap=0,
+                           independent=True)["preferred"] == "lognormal"
         for s in range(20)
     )
-    assert gauss >= 19  # BIC rule: ~1 % false log-normal at n = 500
-    assert logn == 20  # sigma = 0.2 (skewness 0.6) is detected at n = 500
+    assert gauss >= 17  # the power table: ~0.95 at 500 effective samples
+    assert logn >= 19  # sigma = 0.2 (skewness 0.6): ~0.97 at 500
 
 
 def test_compare_fits_keys_and_json():
-    res = stats.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1)
-    assert set(res) == {"n_samples", "lognormal", "gaussian", "preferred"}
+    res = shape.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1, independent=True)
+    assert set(res) == {"n_samples", "lognormal", "gaussian", "preferred", "effective_sample_size",
+                        "autocorrelation_time", "evidence", "rigidity", "resampling"}
     assert res["n_samples"] == 400
     for key in ("sigma", "f0", "fbar", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic"):
         assert type(res["lognormal"][key]) is float
@@ -129,7 +131,7 @@ def test_compare_fits_keys_and_json():
     json.dumps(res, allow_nan=False)
     assert stats.fit_shifted_lognormal(lognormal_samples(50))["ci"] == {}
     # same seed, same intervals
-    again = stats.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1)
+    again = shape.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1, independent=True)
     assert again["lognormal"]["ci"] == res["lognormal"]["ci"]
 
 
@@ -191,7 +193,7 @@ def test_describe_matches_scipy():
     ],
 )
 def test_bad_input(values, fragment):
-    for fit in (stats.fit_shifted_lognormal, stats.fit_gaussian, stats.compare_fits):
+    for fit in (stats.fit_shifted_lognormal, stats.fit_gaussian, shape.compare_fits):
         with pytest.raises(InputDataError, match=fragment):
             fit(values)
 

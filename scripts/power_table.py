@@ -1,0 +1,55 @@
+"""The shape decision's power: how often the rule of :mod:`couette_dem.shape` decides right.
+
+For each shape sigma of a log-normal (sigma = 0: a Gaussian) and each effective sample size,
+draws ``--reps`` independent samples and applies the rule; writes the verdict rates with the
+machine and the date to ``couette_dem/data/shape_power.json`` (the table ``analyze`` reads to
+say how many more effective samples an undecided verdict needs) and prints the README's table:
+the probability of the correct verdict (Gaussian for sigma = 0, log-normal otherwise).
+
+Usage::
+
+    python scripts/power_table.py [--reps 500] [--seed 0] [--out couette_dem/data/shape_power.json]
+"""
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from couette_dem import machine, shape, stats
+
+SIGMAS = [0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
+SIZES = [10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000, 3000]
+
+
+def markdown(table: dict) -> str:
+    """The correct-verdict rates as a markdown table (rows sigma, columns effective samples)."""
+    head = "| sigma (skewness) | " + " | ".join(str(n) for n in table["sizes"]) + " |"
+    lines = [head, "|" + "---|" * (len(table["sizes"]) + 1)]
+    for i, sigma in enumerate(table["sigmas"]):
+        key = "gaussian" if sigma == 0 else "lognormal"
+        skew = float(stats.lognormal_skewness(sigma))
+        cells = " | ".join(f"{r:.2f}" for r in table[key][i])
+        lines.append(f"| {sigma:g} ({skew:.2f}) | {cells} |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--reps", type=int, default=500, help="draws per cell (default 500)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=str(shape.POWER_TABLE))
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    table = shape.power_table(SIGMAS, SIZES, reps=args.reps, seed=args.seed)
+    table["elapsed_s"] = time.perf_counter() - start
+    table["machine"] = machine.describe()
+    table["date"] = time.strftime("%Y-%m-%d")
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(table, indent=1) + "\n")
+    print(markdown(table))
+    print(f"\n{args.reps} draws a cell, {table['elapsed_s']:.0f} s; written to {args.out}")
+
+
+if __name__ == "__main__":
+    main()
