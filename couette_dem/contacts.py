@@ -405,8 +405,20 @@ def to_cylindrical(vectors: ArrayLike, points: np.ndarray) -> np.ndarray:
     return np.einsum("nij,nj->ni", cylindrical_basis(points), vectors)
 
 
+#: how :func:`fabric` turns the eigenvalues into one anisotropy
+FABRIC_CONVENTION = "3D: a = (5/2) (l1 - l3), P(n) = [1 + a (3 cos^2 chi - 1)] / (4 pi)"
+
+
 def fabric(normals: ArrayLike, points: ArrayLike | None = None) -> dict:
     """Fabric tensor ``<n_i n_j>`` of unit contact normals, its anisotropy and major direction.
+
+    The anisotropy is the 3D one (:data:`FABRIC_CONVENTION`): for normals distributed as
+    ``P(n) = [1 + a (3 cos^2 chi - 1)] / (4 pi)`` about an axis (``chi`` the angle from it;
+    ``-1/2 <= a <= 1``), ``<cos^2 chi> = 1/3 + 4a/15`` and the other two eigenvalues are
+    ``1/3 - 2a/15``: ``a = (5/2) (l1 - l3)`` exactly. With ``1 + a' P2(cos chi)`` (Legendre)
+    instead, ``a' = 5 (l1 - l3)``; the 2D ``2 (l1 - l2)`` (of ``1 + a cos 2 theta``) is not a 3D
+    measure. For ``a < 0`` it gives ``|a|``, the major direction then normal to the axis.
+    Isotropic normals give 0, parallel ones 5/2.
 
     Parameters
     ----------
@@ -420,7 +432,7 @@ def fabric(normals: ArrayLike, points: ArrayLike | None = None) -> dict:
     -------
     dict
         ``tensor`` (3x3, trace 1), ``eigenvalues`` (descending), ``anisotropy``
-        ``2 (l1 - l3) / (l1 + l2 + l3)`` (0 for isotropic normals, 2 for parallel ones),
+        ``(5/2) (l1 - l3) / (l1 + l2 + l3)`` (dimensionless), ``anisotropy_convention``,
         ``direction`` (unit eigenvector of l1, sign chosen with a non-negative z component),
         ``angle_from_vertical_deg``, ``components`` ("r theta z" or "x y z"), ``n``.
     """
@@ -438,7 +450,7 @@ def fabric(normals: ArrayLike, points: ArrayLike | None = None) -> dict:
         major = -major
     return {
         "tensor": tensor.tolist(), "eigenvalues": vals.tolist(),
-        "anisotropy": float(2 * (vals[0] - vals[2]) / vals.sum()),
+        "anisotropy": float(2.5 * (vals[0] - vals[2]) / vals.sum()), "anisotropy_convention": FABRIC_CONVENTION,
         "direction": major.tolist(),
         "angle_from_vertical_deg": float(np.degrees(np.arccos(min(1.0, abs(major[2]))))),
         "components": "r theta z" if points is not None else "x y z", "n": int(n.shape[0]),

@@ -273,15 +273,45 @@ def test_fabric_isotropic_and_aligned_normals():
     iso = C.fabric(n)
     assert iso["anisotropy"] < 0.03
     assert abs(np.trace(np.array(iso["tensor"])) - 1) < 1e-12
-    # a fraction p along +-z on top of isotropic: tensor p e_z e_z + (1-p) I/3, anisotropy 2p
+    # a fraction p along +-z on top of isotropic: tensor p e_z e_z + (1-p) I/3, l1 - l3 = p
     p = 0.3
     k = int(p * len(n))
     m = n.copy()
     m[:k] = [0, 0, 1]
     m[: k // 2] = [0, 0, -1]
     al = C.fabric(m)
-    assert abs(al["anisotropy"] - 2 * p) < 0.03
+    assert abs(al["anisotropy"] - 2.5 * p) < 0.03
     assert abs(al["direction"][2]) > 0.999 and al["angle_from_vertical_deg"] < 3
+
+
+def _sample_axisymmetric(rng, n, a, axis):
+    """Unit vectors from P(n) = [1 + a (3 cos^2 chi - 1)] / (4 pi), chi the angle from ``axis``
+    (rejection from the uniform sphere)."""
+    top = 1 + 2 * a if a > 0 else 1 - a
+    out, have = [], 0
+    while have < n:
+        v = rng.normal(size=(2 * n, 3))
+        v /= np.linalg.norm(v, axis=1)[:, None]
+        c = v @ axis
+        keep = v[rng.uniform(size=len(v)) * top < 1 + a * (3 * c**2 - 1)]
+        out.append(keep)
+        have += len(keep)
+    return np.concatenate(out)[:n]
+
+
+@pytest.mark.parametrize("a", [0.4, 0.9])
+def test_fabric_anisotropy_recovers_a_of_a_sampled_3d_distribution(a):
+    """For P(n) ~ 1 + a (3 cos^2 chi - 1): <cos^2 chi> = 1/3 + 4a/15, the other eigenvalues
+    1/3 - 2a/15, so (5/2)(l1 - l3) = a (the 2D 2 (l1 - l3) gives 0.8 a); about a tilted axis,
+    200000 normals (measured scatter ~0.002)."""
+    rng = np.random.default_rng(12)
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    fab = C.fabric(_sample_axisymmetric(rng, 200000, a, axis))
+    assert abs(fab["anisotropy"] - a) < 0.015
+    assert "5/2" in fab["anisotropy_convention"] and "3 cos^2" in fab["anisotropy_convention"]
+    assert abs(abs(np.dot(fab["direction"], axis)) - 1) < 1e-3
+    l1, l2, l3 = fab["eigenvalues"]
+    assert abs(l1 - (1 / 3 + 4 * a / 15)) < 0.004 and abs(l3 - (1 / 3 - 2 * a / 15)) < 0.004
 
 
 def test_fabric_in_cylindrical_components_follows_the_azimuth():
@@ -290,9 +320,10 @@ def test_fabric_in_cylindrical_components_follows_the_azimuth():
     phi = rng.uniform(0, 2 * np.pi, 5000)
     pts = np.column_stack([0.04 * np.cos(phi), 0.04 * np.sin(phi), np.zeros_like(phi)])
     e_theta = np.column_stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)])
-    assert C.fabric(e_theta)["anisotropy"] < 1.1  # Cartesian: spread over the plane
+    # Cartesian: spread over the plane, eigenvalues (1/2, 1/2, 0)
+    assert abs(C.fabric(e_theta)["anisotropy"] - 2.5 * 0.5) < 0.05
     cyl = C.fabric(e_theta, pts)
-    assert abs(cyl["anisotropy"] - 2.0) < 1e-9
+    assert abs(cyl["anisotropy"] - 2.5) < 1e-9  # parallel normals: (5/2) (1 - 0)
     assert abs(abs(cyl["direction"][1]) - 1) < 1e-9
 
 
