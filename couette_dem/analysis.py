@@ -27,8 +27,10 @@ With ``sigma_v = eps ||c1|| / dt`` the velocity noise of the filter, the plate *
 5 sigma_v``. A slip runs from the last stick sample before the velocity exceeds ``v_slip`` to
 the first stick sample after; slips cut by the start or end of the trace are not counted. A
 plate that never sticks is sliding: ``n_slips = 0`` and the static torque statistics are
-``None`` (NaN in Python). ``f_s`` is the largest ``|f_r|`` from the end of the previous slip
-(or the start of the trace) to the first sample above ``v_slip``. ``f_d`` is ``|f_r|`` at the
+``None`` (NaN in Python). ``f_s`` is ``kappa`` times the deflection at the slip's onset,
+found on the raw angle (:func:`static_torques`): while stuck ``theta'' = 0``, so no derivative
+enters, and the smoothed velocity, which rises up to half a window early, only brackets it.
+``f_d`` is ``|f_r|`` at the
 zero crossings of ``theta''`` (linear interpolation; there ``|f_r| = kappa * deflection``)
 where the plate moves (``theta' > v_stick``), at least half a window away from a stick sample,
 so that the kink at slip onset and arrest does not enter.
@@ -36,9 +38,14 @@ so that the kink at slip onset and arrest does not enter.
 Correlation
 -----------
 Consecutive samples are correlated (by the filter over one window, by the dynamics over
-longer). The distribution fits of ``|f_r|`` use every ``window``-th sample (independent
-noise) and a moving-block bootstrap with blocks of twice the integrated autocorrelation time
-of that series; ``effective_sample_size`` is its length over that block.
+longer). The shape of ``|f_r|`` is decided (:mod:`couette_dem.shape`) on every ``window``-th
+sample (independent filter noise), taken as a series: its autocorrelation time
+(``autocorrelation_time``, s) makes its ``n_fit`` values worth ``effective_sample_size``
+independent ones, and the decision and the moving-block bootstrap of the intervals count
+those. ``f_s`` (in slip order) and ``f_d`` (in time order) are decided the same way, their
+autocorrelation times in slips and points. An undecided verdict says how many more effective
+samples, and for ``|f_r|`` how many more simulated seconds (``evidence["needed_time"]``), a
+decision at 90 % power would need.
 """
 
 from __future__ import annotations
@@ -48,13 +55,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import stationarity, stats
+from . import shape, stationarity, stats
 from .derived import GRAVITY
 from .errors import ConfigError, InputDataError
-from .friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law  # noqa: F401 (re-exported)
+from .friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
+from .friction import effective_radius as friction_effective_radius
 from .smoothing import (MAX_WINDOW, MIN_WINDOW, POLYORDER, check_series,  # noqa: F401 (re-exported)
                         default_window, estimate_angle_noise, noise_gains, savgol_derivatives)
-from .stats import autocorrelation_time  # noqa: F401 (re-exported)
+from .slips import detect_slips, dynamic_points, static_torques  # noqa: F401 (re-exported)
+from .timeseries import autocorrelation_time  # noqa: F401 (re-exported)
 
 
 # ---------------------------------------------------------------- input checks and filter
@@ -85,90 +94,32 @@ def reaction_torque(acceleration, deflection, inertia: float, spring_constant: f
     return inertia * np.asarray(acceleration) - spring_constant * np.asarray(deflection)
 
 
-# ---------------------------------------------------------------- slips, f_s, f_d
-def detect_slips(velocity: np.ndarray, v_stick: float, v_slip: float) -> np.ndarray:
-    """Slips as (start, end) sample indices; see the module docstring for the rule.
-
-    Parameters
-    ----------
-    velocity : numpy.ndarray
-        ``theta'``, rad/s.
-    v_stick, v_slip : float
-        Thresholds, rad/s, ``v_stick < v_slip``.
-
-    Returns
-    -------
-    numpy.ndarray of int, shape (n_slips, 2)
-        ``start`` is the last stick sample before the slip, ``end`` the first one after.
-    """
-    stick = np.flatnonzero(velocity < v_stick)
-    fast = velocity > v_slip
-    edges = np.diff(fast.astype(np.int8))
-    run_starts = np.flatnonzero(edges == 1) + 1
-    if fast[0]:
-        run_starts = np.r_[0, run_starts]
-    if stick.size == 0 or run_starts.size == 0:
-        return np.empty((0, 2), dtype=int)
-    before = np.searchsorted(stick, run_starts) - 1
-    after = np.searchsorted(stick, run_starts)
-    ok = (before >= 0) & (after < stick.size)
-    pairs = np.column_stack([stick[before[ok]], stick[after[ok]]])
-    return np.unique(pairs, axis=0) if pairs.size else np.empty((0, 2), dtype=int)
-
-
-def static_torques(magnitude: np.ndarray, velocity: np.ndarray, slips: np.ndarray, v_slip: float,
-                   begin: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """``f_s`` of each slip: max ``|f_r|`` from the previous slip's end to the first fast sample.
-
-    ``begin`` is where the search for the first slip starts (past the filter's edge samples).
-    Returns ``(f_s, index)`` arrays (N m, sample index of the maximum).
-    """
-    values, where = [], []
-    prev_end = begin
-    for start, end in slips:
-        fast = np.flatnonzero(velocity[start:end] > v_slip)
-        stop = start + (fast[0] if fast.size else 0) + 1
-        k = prev_end + int(np.argmax(magnitude[prev_end:stop]))
-        values.append(magnitude[k])
-        where.append(k)
-        prev_end = end
-    return np.asarray(values, dtype=float), np.asarray(where, dtype=int)
-
-
-def dynamic_points(acceleration: np.ndarray, velocity: np.ndarray, magnitude: np.ndarray,
-                   moving: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Zero crossings of ``theta''`` inside ``moving``; returns ``(f_d, v)`` (N m, rad/s)."""
-    a0, a1 = acceleration[:-1], acceleration[1:]
-    cross = np.flatnonzero((a0 * a1 < 0) & moving[:-1] & moving[1:])
-    exact = np.flatnonzero((acceleration == 0) & moving)
-    w = a0[cross] / (a0[cross] - a1[cross])
-    f_d = np.r_[magnitude[cross] + w * (magnitude[cross + 1] - magnitude[cross]), magnitude[exact]]
-    v = np.r_[velocity[cross] + w * (velocity[cross + 1] - velocity[cross]), velocity[exact]]
-    order = np.argsort(np.r_[cross + w, exact])
-    return f_d[order], v[order]
-
-
 # ---------------------------------------------------------------- the analysis
 def _summary(values: np.ndarray) -> dict:
     d = stats.describe(values)
     return {"n": d["n"], "mean": d["mean"], "std": d["std"], "skewness": d["skewness"]}
 
 
-def _distribution(values: np.ndarray, *, bootstrap: int, seed: int, block: int | None = None) -> dict:
-    """describe() plus compare_fits() when there are enough values, else fits set to None."""
+_SHAPE_KEYS = ("preferred", "effective_sample_size", "autocorrelation_time", "evidence", "rigidity",
+               "resampling", "lognormal", "gaussian")
+
+
+def _distribution(values: np.ndarray, *, bootstrap: int, seed: int) -> dict:
+    """describe() plus the shape decision (:func:`couette_dem.shape.compare_fits`, the values
+    taken as a series in their order) when there are enough values, else its keys set to None.
+    ``autocorrelation_time`` is in values (slips for f_s, dynamic points for f_d)."""
     out = _summary(values)
     if len(values) >= stats.MIN_SAMPLES and np.ptp(values) > 0:
-        fits = stats.compare_fits(values, bootstrap=bootstrap, seed=seed, block=block)
-        out.update(lognormal=fits["lognormal"], gaussian=fits["gaussian"],
-                   preferred=fits["preferred"])
+        fits = shape.compare_fits(values, bootstrap=bootstrap, seed=seed)
+        out.update({k: fits[k] for k in _SHAPE_KEYS})
     else:
-        out.update(lognormal=None, gaussian=None, preferred=None)
+        out.update(dict.fromkeys(_SHAPE_KEYS))
     return out
 
 
 def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: float, drive_omega: float,
                    contact_torque=None, bootstrap: int = 200, seed: int = 0, window: int | None = None,
-                   angle_noise: float | None = None, omega_c: float = OMEGA_C, keep_series: bool = False,
+                   angle_noise: float | None = None, omega_c: float | None = None, keep_series: bool = False,
                    skip: float = 0.0, plate_mass: float | None = None, cell_radii: tuple | None = None) -> dict:
     """Torque statistics of one trace (eqs. 1-3), as a JSON-ready dict.
 
@@ -197,8 +148,11 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
         Savitzky-Golay window, samples (odd, >= 7); default :func:`default_window`.
     angle_noise : float, optional
         White noise of the angle, rad; default estimated from the data.
-    omega_c : float
-        Velocity above which the power law of f_d is fitted, rad/s.
+    omega_c : float, optional
+        Velocity above which the power law of f_d is fitted, rad/s. Default: the paper's
+        0.1 rad/s at equal plate-edge velocity, i.e. scaled by the paper's effective radius
+        over the cell's (:func:`couette_dem.friction.scaled_omega_c`) when ``cell_radii`` are
+        given, else 0.1. Reported as ``omega_c``.
     skip : float
         Leave out the first ``skip`` seconds of the trace (from its first sample), e.g. the
         transient before the first slip; s, >= 0. The result reports it as ``skipped_s``.
@@ -216,9 +170,11 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     -------
     dict
         Keys ``n_samples`` (analysed, after ``skip``), ``skipped_s``, ``sample_interval`` (s), ``sign_convention``, ``derivative``,
-        ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted),
-        ``autocorrelation_time`` (s), ``effective_sample_size``, ``lognormal``,
-        ``gaussian``, ``preferred`` (fits of |f_r|), ``n_slips``, ``slips``,
+        ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted, one every
+        ``fit_spacing`` s), ``autocorrelation_time`` (s), ``effective_sample_size``,
+        ``preferred`` ("lognormal", "gaussian" or "undecided"), ``evidence``, ``rigidity``,
+        ``resampling``, ``lognormal``, ``gaussian`` (the shape of |f_r|, see
+        :func:`couette_dem.shape.compare_fits`), ``n_slips``, ``slips``,
         ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
         ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
         ``contact_torque``). Torques in N m, magnitudes.
@@ -228,6 +184,8 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     InputDataError, ConfigError
         Bad arrays (NaN, non-monotonic time, too short) or parameters.
     """
+    if omega_c is None:
+        omega_c = scaled_omega_c(friction_effective_radius(*cell_radii)) if cell_radii else OMEGA_C
     inertia = _check_positive("inertia", inertia, allow_zero=True)
     kappa = _check_positive("spring_constant", spring_constant)
     omega0 = _check_positive("drive_omega", drive_omega)
@@ -238,7 +196,10 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     fit = _fit_reaction_torque(mag[der.inner], der.window, dt, bootstrap, seed)
     v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
     v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
-    slips, f_s, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
+    slips, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
+    f_s, _ = static_torques(arrays["theta"], arrays["deflection"], der.velocity, slips, v_slip=v_slip,
+                            spring_constant=kappa, drive_omega=omega0, dt=dt,
+                            angle_noise=der.angle_noise, half=der.half, begin=der.half)
     theta_ = arrays["theta"]
     result = {
         "n_samples": int(theta_.size),
@@ -258,6 +219,7 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
         "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
         "friction_law": fit_friction_law(v_d, f_d),
         "power_law": fit_power_law(v_d, f_d, omega_c),
+        "omega_c": omega_c,
         "scaling": scaling(float(np.mean(mag[der.inner])), plate_mass, cell_radii, omega0),
     }
     if contact_torque is not None:
@@ -351,26 +313,31 @@ class _TorqueFit:
     summary: dict
     fits: dict
     thinned: np.ndarray
-    tau: float  # autocorrelation time of the thinned series, in thinned samples
     window: int  # samples between thinned ones
     dt: float  # sampling interval, s
 
     def report(self) -> dict:
+        """The |f_r| keys of :func:`analyze_arrays`; times in seconds of the trace."""
+        spacing = self.window * self.dt
+        fits = {k: self.fits[k] for k in _SHAPE_KEYS}
+        tau = fits["autocorrelation_time"]
+        evidence = fits["evidence"]
+        if evidence and "needed_samples" in evidence:
+            evidence["needed_time"] = evidence["needed_samples"] * spacing
         return {
             "reaction_torque": self.summary,
             "n_fit": int(self.thinned.size),
-            "autocorrelation_time": self.tau * self.window * self.dt,
-            "effective_sample_size": float(self.thinned.size / max(2.0 * self.tau, 1.0)),
-            "lognormal": self.fits["lognormal"],
-            "gaussian": self.fits["gaussian"],
-            "preferred": self.fits["preferred"],
+            "fit_spacing": spacing,
+            **fits,
+            "autocorrelation_time": None if tau is None else tau * spacing,
         }
 
 
 def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstrap: int,
                          seed: int) -> _TorqueFit:
-    """Mean, std and skewness of every |f_r| sample (away from the filter's edges); eq. 2 and
-    the Gaussian fitted to every window-th one, block-bootstrapped over its correlation time."""
+    """Mean, std and skewness of every |f_r| sample (away from the filter's edges); the shape
+    decision on every window-th one (independent filter noise), whose autocorrelation sets the
+    effective sample size and the bootstrap's blocks."""
     thinned = magnitude[::window]
     if thinned.size < stats.MIN_SAMPLES:
         raise InputDataError(
@@ -378,18 +345,15 @@ def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstra
             f"window leave {thinned.size} independent ones, at least {stats.MIN_SAMPLES} needed "
             f"(record longer or choose a smaller window)"
         )
-    tau = autocorrelation_time(thinned)
-    block = int(min(max(1, math.ceil(2.0 * tau)), max(1, thinned.size // 5)))
-    fits = _distribution(thinned, bootstrap=bootstrap, seed=seed, block=block)
-    return _TorqueFit(_summary(magnitude), fits, thinned, tau, window, dt)
+    fits = _distribution(thinned, bootstrap=bootstrap, seed=seed)
+    return _TorqueFit(_summary(magnitude), fits, thinned, window, dt)
 
 
 def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick: float,
                               v_slip: float) -> tuple:
-    """Slips (start, end), their static torques f_s, and the dynamic points (f_d, v)."""
+    """Slips (start, end) and the dynamic points (f_d, v)."""
     vel, n, half = der.velocity, der.velocity.size, der.half
     slips = detect_slips(vel, v_stick, v_slip)
-    f_s, _ = static_torques(magnitude, vel, slips, v_slip, begin=half)
     moving = vel > v_stick
     if slips.size:
         # keep half a window clear of any stick sample (the kink at onset and arrest)
@@ -398,7 +362,7 @@ def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick:
     moving[:half] = False
     moving[n - half:] = False
     f_d, v_d = dynamic_points(der.acceleration, vel, magnitude, moving)
-    return slips, f_s, f_d, v_d
+    return slips, f_d, v_d
 
 
 def _reconstruction(eq1: np.ndarray, contact: np.ndarray) -> dict:
@@ -448,7 +412,7 @@ def _transient_report(transient: dict) -> dict:
 def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple | None, drive_omega: float) -> dict:
     """Dimensionless numbers for comparing a scaled cell with the paper's.
 
-    ``mu_eff`` = mean |f_r| / (M g r_eff), r_eff = (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) (0.142 m in the
+    ``mu_eff`` = mean |f_r| / (M g r_eff), r_eff = (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) (0.1438 m in the
     paper's cell); ``plate_edge_velocity`` = omega0 Ro (m/s). None where the mass or the radii
     are not known (a recording analysed without them).
     """

@@ -145,7 +145,7 @@ def spring_period(scene: Scene) -> float:
 def effective_radius(scene: Scene) -> float:
     """Load-weighted radius r_eff (m) of the annulus, (2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2): the
     torque of a uniform shear stress tau on the annulus is tau * area * r_eff, so that
-    mu_eff = |torque| / (M g r_eff). 0.142 m for the paper's cell."""
+    mu_eff = |torque| / (M g r_eff). 0.1438 m for the paper's cell."""
     ri, ro = scene.cell.inner_radius, scene.cell.outer_radius
     return (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
 

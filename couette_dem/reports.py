@@ -162,7 +162,9 @@ def plot_trace(trace: Trace, path: str | Path, *, title: str | None = None) -> P
 @_serialised
 def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) -> Path:
     """Fig. 2 of Dalton et al. for a sweep: mean |f_r| (with its standard deviation), the
-    rigidity f0 of the log-normal fit and the skewness, against omega0, one curve per kappa.
+    rigidity f0 and the skewness, against omega0, one curve per kappa. f0 is drawn only where
+    it exists (the log-normal preferred with an interval that excludes the Gaussian limit,
+    :func:`couette_dem.shape.rigidity`); the panel says how many points have none.
 
     Parameters
     ----------
@@ -192,6 +194,10 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
         axes[2].plot(w, col("skewness"), **style)
     axes[0].set_ylabel("mean |f_r| (N m)")
     axes[1].set_ylabel("rigidity f0 (N m)")
+    n_absent = sum(r.get("lognormal_f0") is None for r in rows)
+    if n_absent:
+        axes[1].text(0.02, 0.95, f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)",
+                     transform=axes[1].transAxes, va="top", fontsize=8)
     axes[2].set_ylabel("skewness")
     axes[2].set_xlabel("drive omega0 (rad/s)")
     if len({r["omega"] for r in rows}) > 1 and min(r["omega"] for r in rows) > 0:

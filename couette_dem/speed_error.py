@@ -101,15 +101,13 @@ def knob_overrides(knob: Knob, value: float, base: dict) -> dict:
 
 def statistics(result: dict) -> dict:
     """The compared torque statistics of an :func:`analysis.analyze_trace` result: ``mean``,
-    ``std``, ``skewness`` of |f_r| (N m, N m, -), ``mu_eff`` (-), ``f0`` (N m; None unless the
-    log-normal is preferred) and ``slip_size`` (mean slip, rad; None below 3 slips)."""
+    ``std``, ``skewness`` of |f_r| (N m, N m, -), ``mu_eff`` (-), ``f0`` (N m; None where the rigidity
+    does not exist: :func:`couette_dem.shape.rigidity`) and ``slip_size`` (mean slip, rad; None below 3 slips)."""
     rt = result["reaction_torque"]
-    lognormal = result.get("lognormal") or {}
-    preferred = result.get("preferred")
     slips = result["slips"]["size"]
     return {"mean": rt["mean"], "std": rt["std"], "skewness": rt["skewness"],
             "mu_eff": (result.get("scaling") or {}).get("mu_eff"),
-            "f0": lognormal.get("f0") if preferred == "lognormal" and not lognormal.get("gaussian_limit") else None,
+            "f0": (result.get("rigidity") or {}).get("f0"),
             "slip_size": slips["mean"] if slips["n"] >= 3 else None}
 
 

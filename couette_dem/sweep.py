@@ -35,7 +35,8 @@ SWEEP_SCENE = "sweep_scene.toml"
 COLUMNS = {
     "point": "-", "omega": "rad/s", "spring_constant": "N m/rad", "n_samples": "-",
     "mean_torque": "N m", "std_torque": "N m", "skewness": "-", "lognormal_sigma": "-",
-    "lognormal_f0": "N m", "lognormal_fbar": "N m", "preferred": "-", "n_slips": "-",
+    "lognormal_f0": "N m", "lognormal_fbar": "N m", "preferred": "-", "f0_absent": "-",
+    "effective_sample_size": "-", "n_slips": "-",
     "static_torque_mean": "N m", "dynamic_torque_mean": "N m", "wall_time_s": "s",
 }
 
@@ -121,9 +122,11 @@ def _row(name: str, scene: config.Scene, result: dict, wall: float) -> dict:
         "std_torque": get(result, "reaction_torque", "std"),
         "skewness": get(result, "reaction_torque", "skewness"),
         "lognormal_sigma": get(result, "lognormal", "sigma"),
-        "lognormal_f0": get(result, "lognormal", "f0"),
+        "lognormal_f0": get(result, "rigidity", "f0"),
+        "f0_absent": get(result, "rigidity", "reason"),
         "lognormal_fbar": get(result, "lognormal", "fbar"),
         "preferred": get(result, "preferred"),
+        "effective_sample_size": get(result, "effective_sample_size"),
         "n_slips": get(result, "n_slips"),
         "static_torque_mean": get(result, "static_torque", "mean"),
         "dynamic_torque_mean": get(result, "dynamic_torque", "mean"),

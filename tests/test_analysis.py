@@ -211,7 +211,7 @@ def test_power_law_exponent():
     rng = np.random.default_rng(7)
     v = 10 ** rng.uniform(-1, 0.5, 200)
     f_d = 0.8 * v**1.9 * np.exp(rng.normal(0, 0.02, v.size))
-    fit = analysis.fit_power_law(np.r_[v, 0.01 * v], np.r_[f_d, f_d], omega_c=0.1)
+    fit = analysis.fit_power_law(np.r_[v, 0.01 * v], np.r_[f_d, f_d], omega_c=0.1, f0=0.0)
     assert fit["n_points"] == 200
     assert fit["exponent"] == pytest.approx(1.9, abs=4 * fit["exponent_std"] + 0.01)
     assert fit["prefactor"] == pytest.approx(0.8, rel=0.05)
@@ -303,3 +303,50 @@ def test_dynamic_points_interpolate_each_zero_once():
     np.testing.assert_allclose(f_d, 10.0 * v)
     moving[3] = False  # a crossing touching a still sample does not count
     assert analysis.dynamic_points(acc, vel, 10.0 * vel, moving)[1].tolist() == [2.0]
+
+
+@pytest.mark.parametrize("omega0", [0.001, 0.003, 0.01, 0.03, 0.1, 0.3])
+def test_static_torque_is_unbiased_at_every_drive(omega0):
+    """f_s is kappa times the deflection at the onset: on the exact trace it is F_S whatever the
+    drive (the largest smoothed |f_r| before the slip was low by up to kappa omega0 W dt / 2,
+    -1 % at 0.1 rad/s, and read as velocity weakening)."""
+    t, theta, _, _ = spring_block(6, omega0=omega0, noise=0.0)
+    res = analysis.analyze_arrays(t, theta, omega0 * t - theta, inertia=0.03, spring_constant=2.0,
+                                  drive_omega=omega0, bootstrap=0, keep_series=True)
+    f_s = res["series"]["static_torque"]
+    assert f_s.size == 6
+    assert np.max(np.abs(f_s / F_S - 1.0)) < 2e-3
+
+
+def test_static_torque_with_the_experiments_angle_noise():
+    """1e-4 rad of white angle noise (the paper's): f_s within 0.5 % at 0.001-0.1 rad/s."""
+    for omega0 in (0.001, 0.01, 0.1):
+        t, theta, _, _ = spring_block(6, omega0=omega0, noise=1e-4, seed=3)
+        res = analysis.analyze_arrays(t, theta, omega0 * t - theta, inertia=0.03, spring_constant=2.0,
+                                      drive_omega=omega0, bootstrap=0, keep_series=True)
+        assert abs(res["series"]["static_torque"].mean() / F_S - 1.0) < 5e-3, omega0
+
+
+def test_effective_sample_size_of_white_torque_noise_is_the_sample_count():
+    """A sliding plate whose spring torque is white noise: the fitted samples are independent,
+    so their effective number is their number (the old n / (2 tau) gave half)."""
+    rng = np.random.default_rng(12)
+    t = np.arange(0.0, 20.0, 1e-3)
+    deflection = 0.3 + 0.01 * rng.standard_normal(t.size)
+    theta = 0.5 * t - deflection
+    res = analysis.analyze_arrays(t, theta, deflection, inertia=0.0, spring_constant=2.0, drive_omega=0.5,
+                                  bootstrap=0, window=7)
+    assert res["effective_sample_size"] == pytest.approx(res["n_fit"], rel=0.1)
+    assert res["autocorrelation_time"] == pytest.approx(res["fit_spacing"], rel=0.1)
+    assert res["preferred"] == "gaussian"
+
+
+def test_omega_c_defaults_to_the_papers_at_equal_plate_edge_velocity():
+    t, theta, _, _ = spring_block(3, noise=0.0)
+    res = analysis.analyze_arrays(t, theta, PLATE["drive_omega"] * t - theta, **PLATE, bootstrap=0,
+                                  plate_mass=1.0, cell_radii=(0.03, 0.05))
+    r_eff = (2 / 3) * (0.05**3 - 0.03**3) / (0.05**2 - 0.03**2)
+    paper = (2 / 3) * (0.18**3 - 0.10**3) / (0.18**2 - 0.10**2)
+    assert res["omega_c"] == pytest.approx(0.1 * paper / r_eff)
+    unscaled = analysis.analyze_arrays(t, theta, PLATE["drive_omega"] * t - theta, **PLATE, bootstrap=0)
+    assert unscaled["omega_c"] == 0.1

@@ -47,7 +47,7 @@ def test_fit_json_and_table(tmp_path, capsys):
     code, out, _ = run(capsys, "fit", str(path), "--bootstrap", "0", "--plot",
                        str(tmp_path / "fit.png"))
     assert code == 0
-    assert "preferred" in out and "lognormal" in out
+    assert "shape" in out and "lognormal" in out
     assert (tmp_path / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # signed reaction torques (all <= 0) are fitted as magnitudes, and the output says so
     np.savetxt(tmp_path / "signed.txt", -values)
@@ -70,7 +70,8 @@ def test_analyze_trace_json(recording, tmp_path, capsys):
     assert res["dynamic_torque"]["mean"] == pytest.approx(F_K, rel=0.02)
     for key in ("mean", "std", "skewness"):
         assert key in res["reaction_torque"]
-    assert res["preferred"] in ("lognormal", "gaussian")
+    assert res["preferred"] in ("lognormal", "gaussian", "undecided")
+    assert res["evidence"]["decision_effective_sample_size"] <= res["n_fit"]
     assert "reconstruction" not in res
     assert png.stat().st_size > 1000
 

@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 
-from .. import analysis, recordings, stats, storage
+from .. import analysis, recordings, shape, stats, storage
 from ..errors import InputDataError
 from .args import count
 
@@ -44,10 +44,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "fit", help="shifted log-normal (eq. 2) and Gaussian fits of one column of values",
         description="Fit eq. 2 and a Gaussian to the values of FILE (text, CSV or .npy) and "
-                    "choose by BIC.",
+                    "decide: lognormal, gaussian or undecided. The values are read in file order "
+                    "as a time series: their autocorrelation sets the effective sample size the "
+                    "decision counts (--independent for independent draws).",
     )
     p.add_argument("file", metavar="FILE", help="values: one a line, a CSV column, or .npy")
     p.add_argument("--column", default=None, help="column name or 0-based index, if several")
+    p.add_argument("--independent", action="store_true",
+                   help="the values are independent draws (autocorrelation time 1), not a series")
     _output_options(p)
     p.set_defaults(func=cmd_fit)
 
@@ -55,7 +59,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--bootstrap", type=count(0), default=200, metavar="N",
-                   help="bootstrap resamples for the confidence intervals (default 200)")
+                   help="bootstrap resamples for the confidence intervals only (default 200; "
+                        "0: none); the shape decision does not use them")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="also write the histogram of |f| with both fits to this PNG")
@@ -77,8 +82,10 @@ def _common(p: argparse.ArgumentParser, skip_default: float | str = 0.0) -> None
                    help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))")
     p.add_argument("--angle-noise", type=float, default=None, metavar="RAD",
                    help="white noise of the angle, rad (default: estimated from the data)")
-    p.add_argument("--omega-c", type=float, default=analysis.OMEGA_C, metavar="W",
-                   help=f"f_d power law above this velocity, rad/s (default {analysis.OMEGA_C})")
+    p.add_argument("--omega-c", type=float, default=None, metavar="W",
+                   help=f"f_d power law above this velocity, rad/s (default: the paper's {analysis.OMEGA_C} "
+                        "at equal plate-edge velocity, scaled by the paper's effective radius over the "
+                        "cell's when the radii are known)")
     if skip_default == "auto":
         p.add_argument("--skip", type=_skip, default="auto", metavar="SECONDS|auto",
                        help="leave out the first SECONDS of the trace; default 'auto': the start-up "
@@ -127,7 +134,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
     if flipped:
         values = -values
     try:
-        result = stats.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed)
+        result = shape.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed,
+                                    independent=args.independent)
     except InputDataError as err:
         raise InputDataError(f"{args.file}: {err}") from err
     result = analysis.to_json({"summary": stats.describe(values), **result})
@@ -174,7 +182,7 @@ def _gof(fit: dict) -> str:
     return f"{_fmt(fit['ks_pvalue'])} / {_fmt(fit['ad_statistic'])} / {_fmt(fit['bic'])}"
 
 
-def _dist_rows(prefix: str, d: dict) -> list[tuple[str, str]]:
+def _dist_rows(prefix: str, d: dict, unit: str = "samples") -> list[tuple[str, str]]:
     rows = [(f"{prefix} mean / std / skewness",
              f"{_fmt(d.get('mean'))} / {_fmt(d.get('std'))} / {_fmt(d.get('skewness'))}")]
     logn, gauss = d.get("lognormal"), d.get("gaussian")
@@ -191,7 +199,30 @@ def _dist_rows(prefix: str, d: dict) -> list[tuple[str, str]]:
                      f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
         rows.append((f"{prefix} Gaussian KS p / AD / BIC", _gof(gauss)))
     if d.get("preferred"):
-        rows.append((f"{prefix} preferred", d["preferred"]))
+        rows += _verdict_rows(prefix, d, unit)
+    return rows
+
+
+def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list:
+    """The shape verdict with its evidence and, when undecided, what a decision needs."""
+    ev = d["evidence"]
+    rows = [(f"{prefix} shape", f"{d['preferred']} (D = {_fmt(ev['statistic'])} against "
+                                f"{_fmt(ev['threshold'])}; |skewness| bound {_fmt(ev['skewness_bound'])} "
+                                f"against {_fmt(ev['gaussian_skewness'])}; level {_fmt(ev['level'])})"),
+            (f"{prefix} effective samples", f"{_fmt(d['effective_sample_size'])} (autocorrelation time "
+                                            f"{_fmt(d['autocorrelation_time'])} {unit}; decision on "
+                                            f"{_fmt(ev['decision_effective_sample_size'])})")]
+    if "needed_effective_samples" in ev:
+        more = f"needs ~{ev['needed_effective_samples']:.3g} more effective samples toward {ev['needed_toward']}"
+        if ev.get("needed_time") is not None:
+            more += f" (~{ev['needed_time']:.3g} s simulated)"
+        rows.append((f"{prefix} to decide", more))
+    if ev.get("note"):
+        rows.append((f"{prefix} shape note", ev["note"]))
+    rig = d.get("rigidity") or {}
+    if rig:
+        rows.append((f"{prefix} rigidity f0", _fmt(rig["f0"]) + (f"   CI {_fmt(rig['ci'])}" if rig.get("ci") else "")
+                     if rig["f0"] is not None else f"absent: {rig['reason']}"))
     return rows
 
 
@@ -214,10 +245,10 @@ def _analysis_rows(r: dict) -> list[tuple[str, str]]:
         ("angle / velocity / torque noise",
          f"{_fmt(der['angle_noise'])} rad / {_fmt(der['velocity_noise'])} rad/s / "
          f"{_fmt(der['torque_noise'])} N m"),
-        ("fitted samples / effective", f"{r['n_fit']} / {_fmt(r['effective_sample_size'])}"),
+        ("fitted samples", f"{r['n_fit']}, one every {_fmt(r['fit_spacing'])} s"),
         ("", ""),
     ]
-    rows += _dist_rows("|f_r|", {**r["reaction_torque"], **r})
+    rows += _dist_rows("|f_r|", {**r["reaction_torque"], **r}, "s")
     slips = r["slips"]
     rows += [
         ("", ""),
@@ -228,9 +259,9 @@ def _analysis_rows(r: dict) -> list[tuple[str, str]]:
         ("slip duration mean / std (s)",
          f"{_fmt(slips['duration']['mean'])} / {_fmt(slips['duration']['std'])}"),
     ]
-    rows += _dist_rows("f_s", r["static_torque"])
+    rows += _dist_rows("f_s", r["static_torque"], "slips")
     rows += [("f_d points", _fmt(r["dynamic_torque"]["n"]))]
-    rows += _dist_rows("f_d", r["dynamic_torque"])
+    rows += _dist_rows("f_d", r["dynamic_torque"], "points")
     law = r.get("friction_law")
     rows.append(("", ""))
     if law:
@@ -240,7 +271,7 @@ def _analysis_rows(r: dict) -> list[tuple[str, str]]:
     else:
         rows.append(("eq. 3", "not fitted (too few f_d points or under a decade of velocity)"))
     power = r.get("power_law")
-    rows.append(("f_d power law above omega_c",
+    rows.append((f"f_d power law above omega_c = {_fmt(r.get('omega_c'))} rad/s",
                  f"exponent {_fmt(power['exponent'])} +- {_fmt(power['exponent_std'])}"
                  if power else "not fitted"))
     rec = r.get("reconstruction")

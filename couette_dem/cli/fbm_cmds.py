@@ -70,7 +70,8 @@ def cmd_fbm(args):
     if ln:
         print(f"shifted log-normal: sigma {ln['sigma']:.4g}, f0 {ln['f0']:.5g}, fbar {ln['fbar']:.5g}, "
               f"KS p {ln['ks_pvalue']:.3g}; Gaussian KS p {summ['gaussian']['ks_pvalue']:.3g}; "
-              f"preferred (BIC): {summ['preferred']}")
+              f"shape: {summ['preferred']} (D = {summ['evidence']['statistic']:.3g}, "
+              f"threshold {summ['evidence']['threshold']:.3g})")
     if tail:
         print(f"loads before final rupture, above their mean ({tail['n']} loads): exponential rate "
               f"{tail['rate']:.4g}/mean; stretched exponential beta {tail['beta']:.4g} "

@@ -1,7 +1,8 @@
 """Fig. 3 of Dalton et al. reproduced: RFBM strengths and loads before failure, N = 100.
 
 For each threshold family the bundle strengths S/N are fitted with the shifted log-normal and
-a Gaussian (:func:`couette_dem.stats.compare_fits`, choice by BIC), and the loads of the fibers
+a Gaussian and the shape decided (:func:`couette_dem.shape.compare_fits`, on independent
+bundles), and the loads of the fibers
 intact just before the final rupture, in units of their bundle's mean load, are fitted above
 their mean with an exponential and a stretched exponential
 (:func:`couette_dem.fbm.fits.fit_load_tail`).
@@ -56,7 +57,8 @@ def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[st
     list of dict
         One row per family: ``thresholds``, ``mean``, ``std``, ``skewness`` (of S/N),
         ``preferred``, ``sigma``, ``f0``, ``fbar``, ``ks_lognormal``, ``ks_gaussian``,
-        ``delta_bic`` (Gaussian minus log-normal; > 0 favours the log-normal),
+        ``shape_statistic`` (the decision's likelihood-ratio statistic D: log-normal above
+        its ``shape_threshold``),
         ``tail_rate``, ``tail_beta``, ``tail_beta_stderr``, ``tail_ks`` (exponential),
         ``n_final_mean``, and the arrays ``strength`` and ``loads`` for plotting.
     """
@@ -76,7 +78,8 @@ def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[st
             "fbar": ln["fbar"],
             "ks_lognormal": ln["ks_pvalue"],
             "ks_gaussian": ga["ks_pvalue"],
-            "delta_bic": ga["bic"] - ln["bic"],
+            "shape_statistic": summ["evidence"]["statistic"],
+            "shape_threshold": summ["evidence"]["threshold"],
             "tail_rate": tail["rate"],
             "tail_beta": tail["beta"],
             "tail_beta_stderr": tail["beta_stderr"],
@@ -95,12 +98,12 @@ def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[st
 def format_table(rows: list[dict]) -> str:
     """The table of :func:`figure3` as text."""
     head = (f"{'thresholds':30s} {'mean':>7s} {'std':>7s} {'skew':>6s} {'preferred':>10s} {'sigma':>7s} "
-            f"{'KS ln':>7s} {'KS gau':>8s} {'dBIC':>8s} {'rate':>6s} {'beta':>12s} {'KS exp':>7s}")
+            f"{'KS ln':>7s} {'KS gau':>8s} {'D':>8s} {'rate':>6s} {'beta':>12s} {'KS exp':>7s}")
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(
             f"{r['thresholds']:30s} {r['mean']:7.4f} {r['std']:7.4f} {r['skewness']:6.3f} {r['preferred']:>10s} "
-            f"{r['sigma']:7.4f} {r['ks_lognormal']:7.3f} {r['ks_gaussian']:8.2g} {r['delta_bic']:8.1f} "
+            f"{r['sigma']:7.4f} {r['ks_lognormal']:7.3f} {r['ks_gaussian']:8.2g} {r['shape_statistic']:8.1f} "
             f"{r['tail_rate']:6.3f} {r['tail_beta']:6.3f}+-{r['tail_beta_stderr']:.3f} {r['tail_ks']:7.3f}")
     return "\n".join(lines)
 

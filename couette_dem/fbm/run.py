@@ -161,11 +161,13 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
     -------
     dict
         ``strength`` {mean, std, skewness, n} of S/N; ``lognormal`` {sigma, f0, fbar,
-        ks_pvalue, ...} and ``gaussian`` {mean, std, ks_pvalue}; ``preferred`` (by BIC, see
-        :mod:`couette_dem.stats`); ``load_tail`` {rate, beta, s0, n, ...} of the loads before
+        ks_pvalue, ...} and ``gaussian`` {mean, std, ks_pvalue}; ``preferred`` ("lognormal", "gaussian" or
+        "undecided": :func:`couette_dem.shape.compare_fits` on independent bundles) with its
+        ``evidence`` and ``rigidity``; ``load_tail`` {rate, beta, s0, n, ...} of the loads before
         the final rupture above their mean (null with equal sharing, where all loads are
         equal); ``bursts`` {exponent, stderr, dmin, dmax, n}; run parameters; ``elapsed_s``.
     """
+    from .. import shape
     from .. import stats as tstats
 
     s = result.strength
@@ -178,7 +180,7 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
         "strength": tstats.describe(s),
     }
     if np.ptp(s) > 0 and s.size >= 10:
-        cmp = tstats.compare_fits(s, bootstrap=bootstrap, seed=seed)
+        cmp = shape.compare_fits(s, bootstrap=bootstrap, seed=seed, independent=True)
         ln, ga = cmp["lognormal"], cmp["gaussian"]
         keys_ln = ("sigma", "f0", "fbar", "ks_pvalue", "ad_statistic", "loglik", "bic")
         out["lognormal"] = {k: ln[k] for k in keys_ln if k in ln}
@@ -186,8 +188,10 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
             out["lognormal"]["ci"] = ln["ci"]
         out["gaussian"] = {k: ga[k] for k in ("mean", "std", "ks_pvalue", "loglik", "bic") if k in ga}
         out["preferred"] = cmp["preferred"]
+        out["evidence"] = cmp["evidence"]
+        out["rigidity"] = cmp["rigidity"]
     else:
-        out["lognormal"] = out["gaussian"] = out["preferred"] = None
+        out["lognormal"] = out["gaussian"] = out["preferred"] = out["evidence"] = out["rigidity"] = None
     out["load_tail"] = None
     if result.sharing == "random" and np.count_nonzero(result.loads > 1) >= 10:
         out["load_tail"] = fit_load_tail(result.loads, 1.0)
