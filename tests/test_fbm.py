@@ -92,6 +92,8 @@ def test_no_uniform_is_one_at_the_top_of_the_lattice():
     u = bundle_uniforms(seed, 0, 1, 3)
     assert u[0, 0] == 1.0 - 2.0**-53 and u.max() < 1.0 and u.min() > 0.0
     assert int(u[0, 0] * 1000) == 999
+    # the pure-Python reference draws the same value
+    assert ref.uniform_py(int(stream_key(np.uint64(seed), np.uint64(0), np.uint64(0))), 0) == u[0, 0]
     # the sharing stream: the first failure of bundle 0 draws the last value
     seed = _seed_whose_first_draw_is_the_last(STREAM_SHARING)
     x = bundle_uniforms(3, 0, 1, 50)

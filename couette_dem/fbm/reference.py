@@ -30,9 +30,11 @@ def stream_key_py(seed: int, stream: int, index: int) -> int:
 
 
 def uniform_py(key: int, counter: int) -> float:
-    """The ``counter``-th uniform in (0, 1) of the stream ``key``."""
+    """The ``counter``-th uniform in (0, 1) of the stream ``key``, the same draw as the
+    compiled :func:`couette_dem.fbm.thresholds.uniform_at` (its top value, which rounds to 1.0,
+    is the largest double below 1)."""
     z = mix64_py((key + (counter + 1) * _GAMMA) & _MASK)
-    return ((z >> 11) + 0.5) * 2.0**-53
+    return min(((z >> 11) + 0.5) * 2.0**-53, 1.0 - 2.0**-53)
 
 
 def rfbm_bundle_py(x: Sequence[float], key: int, record: list | None = None) -> tuple[float, list[float], list[int]]:
