@@ -1,6 +1,8 @@
-"""Statistics of the contact forces over a run's snapshots: P(f/<f>) and its tail, the strong
-network, the comparison with the fiber bundle model, and :func:`analyze`, which puts together
-everything ``couette-dem contacts`` prints, for the whole bed and for the band under the plate.
+"""Statistics of the contact forces over a run's snapshots: P(f/<f>) and its tail, the
+comparison with the fiber bundle model, and :func:`analyze`, which puts together everything
+``couette-dem contacts`` prints, for the whole bed and for the band under the plate. The strong
+network, the fabric and the stress of a set of snapshots are in
+:mod:`couette_dem.contact_network`.
 
 The rows, the conservation checks and the tensors of one snapshot are in
 :mod:`couette_dem.contacts` (its docstring states the conventions: signs, cylindrical
@@ -17,8 +19,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats as sps
 
-from .contacts import (GRAVITY, PairContacts, WallContacts, annulus_volume, contact_stress, fabric, plate_torque,
-                       radii_by_id, vertical_support)
+from .contact_network import network_measures, strong_network  # noqa: F401 (strong_network: part of this API)
+from .contacts import GRAVITY, PairContacts, WallContacts, annulus_volume, plate_torque, radii_by_id, vertical_support
 from .errors import InputDataError
 
 
@@ -145,30 +147,6 @@ def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float 
     }
 
 
-def strong_network(f: ArrayLike) -> dict:
-    """Strong contacts (``f > <f>``): their fraction and their share of the total normal force.
-
-    Reference (Radjai et al. 1998): ~0.4 of the contacts carry ~0.7 of the force.
-
-    Parameters
-    ----------
-    f : array_like
-        Normal forces (N) of one snapshot (values <= 0 are left out).
-
-    Returns
-    -------
-    dict
-        ``fraction``, ``share``, ``mean_force`` (N), ``n``.
-    """
-    f = np.asarray(f, dtype=float)
-    f = f[f > 0]
-    if f.size == 0:
-        return {"fraction": math.nan, "share": math.nan, "mean_force": math.nan, "n": 0}
-    strong = f > f.mean()
-    return {"fraction": float(strong.mean()), "share": float(f[strong].sum() / f.sum()),
-            "mean_force": float(f.mean()), "n": int(f.size)}
-
-
 def effective_radius(inner_radius: float, outer_radius: float) -> float:
     """``(2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2)`` (m): the torque arm of a uniform shear stress."""
     return (2.0 / 3.0) * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
@@ -293,57 +271,8 @@ def _force_block(groups, bootstrap, seed):
 
 def _network_block(pair_sets, wall_sets, volumes, bootstrap, seed):
     """Forces, strong network, fabric and stress of a list of (selected) snapshots."""
-    forces = [p.normal_force for p in pair_sets]
-    normal_force, x, labels = _force_block(forces, bootstrap, seed)
-    strong = [strong_network(f) for f in forces if np.any(np.asarray(f) > 0)]
-    frac = np.array([s["fraction"] for s in strong])
-    share = np.array([s["share"] for s in strong])
-    # fabric of pooled contacts, in the cylindrical frame of each contact
-    normals, points, is_strong = [], [], []
-    for p in pair_sets:
-        f = p.normal_force
-        keep = f > 0
-        normals.append(p.normal[keep])
-        points.append(p.midpoint[keep])
-        is_strong.append(f[keep] > f[keep].mean() if keep.any() else np.zeros(0, bool))
-    normals = np.concatenate(normals) if normals else np.zeros((0, 3))
-    points = np.concatenate(points) if points else np.zeros((0, 3))
-    is_strong = np.concatenate(is_strong) if is_strong else np.zeros(0, bool)
-    fab = {}
-    for name, sel in (("all", np.ones(len(normals), bool)), ("strong", is_strong), ("weak", ~is_strong)):
-        fab[name] = fabric(normals[sel], points[sel]) if sel.any() else None
-    # stress: mean over snapshots of the Love-Weber tensor of each
-    tensors = []
-    for p, w, v in zip(pair_sets, wall_sets, volumes):
-        branches, fs, pts = [p.branch], [p.force], [p.midpoint]
-        if w is not None and len(w):
-            branches.append(w.centre - w.point)
-            fs.append(w.force)
-            pts.append(0.5 * (w.centre + w.point))
-        tensors.append(np.array(contact_stress(np.concatenate(branches), np.concatenate(fs),
-                                               np.concatenate(pts), v)["tensor"]))
-    s = np.mean(tensors, axis=0) if tensors else np.full((3, 3), np.nan)
-    stress = {
-        "tensor": s.tolist(), "units": "Pa; components r, theta, z; compression positive",
-        "shear_to_normal": float(s[2, 1] / s[2, 2]),
-        "symmetric_shear_to_normal": float(0.5 * (s[2, 1] + s[1, 2]) / s[2, 2]),
-        "shear_to_normal_snapshots": [float(t[2, 1] / t[2, 2]) for t in tensors],
-        "pressure": float(np.trace(s) / 3), "volume_mean": float(np.mean(volumes)) if volumes else math.nan,
-    }
-    return {
-        "n_contacts_mean": float(np.mean([len(p) for p in pair_sets])) if pair_sets else 0.0,
-        "normal_force": normal_force,
-        "strong_fraction": float(frac.mean()) if frac.size else math.nan,
-        "strong_fraction_std": float(frac.std(ddof=1)) if frac.size > 1 else math.nan,
-        "strong_share": float(share.mean()) if share.size else math.nan,
-        "strong_share_std": float(share.std(ddof=1)) if share.size > 1 else math.nan,
-        "fabric": {"anisotropy": fab["all"]["anisotropy"] if fab["all"] else None,
-                   "direction": fab["all"]["direction"] if fab["all"] else None,
-                   "angle_from_vertical_deg": fab["all"]["angle_from_vertical_deg"] if fab["all"] else None,
-                   "tensor": fab["all"]["tensor"] if fab["all"] else None,
-                   "components": "r theta z", "strong": fab["strong"], "weak": fab["weak"]},
-        "stress": stress,
-    }, x, labels
+    normal_force, x, labels = _force_block([p.normal_force for p in pair_sets], bootstrap, seed)
+    return {"normal_force": normal_force, **network_measures(pair_sets, wall_sets, volumes)}, x, labels
 
 
 def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[WallContacts] | None = None,
@@ -375,8 +304,10 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
     -------
     dict
         ``n_snapshots``, ``steps``, ``n_contacts_mean``, ``normal_force`` {mean (N),
-        tail_rate, tail_rate_ci, tail_beta, ...}, ``strong_fraction``, ``strong_share``,
-        ``fabric`` {anisotropy, direction, strong, weak}, ``stress`` {tensor (Pa),
+        tail_rate, tail_rate_ci, tail_beta, ...}, ``strong_fraction``, ``strong_force_share``,
+        ``strong_shear_stress_share``, ``strong_pressure_share``
+        (:func:`couette_dem.contact_network.network_measures`), ``fabric`` {anisotropy,
+        anisotropy_convention, direction, strong, weak}, ``stress`` {tensor (Pa),
         shear_to_normal, ...}, ``mu_eff``, ``torque_check`` {relative_error, ...}, ``band``
         {the same for the contacts whose midpoint lies in the band}, ``weight_balance`` (with
         walls), ``rfbm`` (with ``rfbm``), ``units``.

@@ -262,8 +262,46 @@ def test_strong_network_of_an_exponential_distribution():
     f = np.random.default_rng(0).exponential(1.0, size=400000)
     s = S.strong_network(f * 3e-3)
     assert abs(s["fraction"] - math.exp(-1)) < 0.003
-    assert abs(s["share"] - 2 * math.exp(-1)) < 0.004
+    assert abs(s["force_share"] - 2 * math.exp(-1)) < 0.004
     assert abs(s["mean_force"] - 3e-3) < 3e-5
+
+
+def test_strong_network_stress_shares_of_a_hand_built_contact_set():
+    """Four contacts, d = 2 mm: mean normal force 2 N, only the 5 N one is strong.
+    Force share 5/8. Trace of the stress: sum |l| f_n = d + d + d + 1.5 d 5 = 10.5 d, the strong
+    one's 7.5 d: pressure share 5/7. sigma_z,theta: sum l_z f_theta = 0.2 d - 0.1 d + 1.5 d 1.0,
+    the strong one's 1.5 d: shear share 15/16. The same set turned to another azimuth gives the
+    same shares (cylindrical components)."""
+    from couette_dem import contact_network as N
+
+    g = S.CellGeometry(inner_radius=0.03, outer_radius=0.036, grain_diameter=0.002, plate_bead_diameter=0.002,
+                       plate_mass=0.05, n_plate=0, n_floor=0, n_grains=10)
+    d, vol = 0.002, 1e-6
+    branch = np.array([[0, 0, d], [d, 0, 0], [0, 0, d], [0, 0, 1.5 * d]])
+    force = np.array([[0, 0.2, 1.0], [1.0, 0, 0], [0, -0.1, 1.0], [0, 1.0, 5.0]])
+    mid = np.tile([0.033, 0.0, 0.002], (4, 1))
+    for angle in (0.0, 2.1):
+        c, s_ = math.cos(angle), math.sin(angle)
+        rot = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
+        x1 = (mid + 0.5 * branch) @ rot.T
+        x2 = (mid - 0.5 * branch) @ rot.T
+        pairs = _pairs_from(x1, x2, force @ rot.T)
+        assert np.allclose(pairs.normal_force, [1, 1, 1, 5])
+        res = S.analyze([pairs], g, bootstrap=0)  # what the command prints
+        assert abs(res["strong_shear_stress_share"] - 1.5 / 1.6) < 1e-12
+        assert abs(res["strong_pressure_share"] - 7.5 / 10.5) < 1e-12
+        assert abs(res["strong_force_share"] - 5 / 8) < 1e-12
+        sh = N.strong_stress_shares(pairs, vol)
+        assert abs(sh["fraction"] - 0.25) < 1e-12
+        assert abs(sh["force_share"] - 5 / 8) < 1e-12
+        assert abs(sh["pressure_share"] - 7.5 / 10.5) < 1e-12
+        assert abs(sh["shear_stress_share"] - 1.5 / 1.6) < 1e-12
+        assert abs(sh["tensor"][2][1] - 1.6 * d / vol) < 1e-9 * 1.6 * d / vol
+        # two snapshots through the run-level measures: the shares of the mean tensors
+        net = N.network_measures([pairs, pairs], [None, None], [vol, 2 * vol])
+        assert abs(net["strong_shear_stress_share"] - 1.5 / 1.6) < 1e-12
+        assert abs(net["strong_pressure_share"] - 7.5 / 10.5) < 1e-12
+        assert abs(net["strong_force_share"] - 5 / 8) < 1e-12
 
 
 def test_fabric_isotropic_and_aligned_normals():
@@ -494,7 +532,11 @@ def test_real_run_analysis(tmp_path):
     res = S.analyze(run["pairs"], run["geometry"], walls=run["walls"], trace=run["trace"], bootstrap=200,
                     band=0.0015)
     assert res["n_snapshots"] == 3
-    assert 0 < res["strong_fraction"] < 0.6 and 0.4 < res["strong_share"] < 1
+    assert 0 < res["strong_fraction"] < 0.6 and 0.4 < res["strong_force_share"] < 1
+    # one bead size: every branch vector is ~d long, so the trace's share is the force share
+    for block in (res, res["band"]):
+        assert abs(block["strong_pressure_share"] - block["strong_force_share"]) < 0.01
+        assert 0.5 < block["strong_shear_stress_share"] < 1.2
     tc = res["torque_check"]
     # against the trace: the dump evaluates the damping with the step's final velocities, the
     # trace sums the forces of the step (velocities half a step older): ~1e-3 of the sum of the
@@ -522,7 +564,7 @@ def test_cli_contacts_json_h5_and_plots(tmp_path, capsys):
     assert main(["contacts", str(folder), "--json", "--plot", str(png), "--bootstrap", "100",
                  "--fbm-bundles", "300", "--vtk", str(tmp_path / "net.vtp")]) == 0
     out = json.loads(capsys.readouterr().out)
-    for key in ("n_snapshots", "n_contacts_mean", "normal_force", "strong_fraction", "strong_share", "fabric",
+    for key in ("n_snapshots", "n_contacts_mean", "normal_force", "strong_fraction", "strong_force_share", "fabric",
                 "stress", "torque_check", "band", "rfbm"):
         assert key in out
     for key in ("mean", "tail_rate", "tail_rate_ci", "tail_beta"):

@@ -210,8 +210,11 @@ def _block_rows(prefix, r):
         (f"{prefix}tail rate of f/<f> above 1", f"{_fmt(nf['tail_rate'])}   95 % CI {_fmt(nf['tail_rate_ci'])} "
                                                 f"({nf['tail_rate_ci_method']}; {nf['n_tail']} contacts)"),
         (f"{prefix}stretched exponent beta", f"{_fmt(nf['tail_beta'])} +- {_fmt(nf['tail_beta_stderr'])}"),
-        (f"{prefix}strong contacts: fraction / share", f"{_fmt(r['strong_fraction'])} / {_fmt(r['strong_share'])}"),
-        (f"{prefix}fabric anisotropy (all/strong/weak)",
+        (f"{prefix}strong contacts: fraction", _fmt(r["strong_fraction"])),
+        (f"{prefix}strong share of force / shear stress / pressure",
+         f"{_fmt(r['strong_force_share'])} / {_fmt(r['strong_shear_stress_share'])} / "
+         f"{_fmt(r['strong_pressure_share'])}"),
+        (f"{prefix}fabric anisotropy (all/strong/weak), 3D (5/2)(l1-l3)",
          f"{_fmt(fab['anisotropy'])} / {_fmt((fab['strong'] or {}).get('anisotropy'))} / "
          f"{_fmt((fab['weak'] or {}).get('anisotropy'))}"),
         (f"{prefix}fabric major direction (r, theta, z)", f"{_fmt(fab['direction'])}, "
