@@ -22,6 +22,7 @@ from scipy import stats as sps
 from .contact_network import network_measures, strong_network  # noqa: F401 (strong_network: part of this API)
 from .contacts import GRAVITY, PairContacts, WallContacts, annulus_volume, plate_torque, radii_by_id, vertical_support
 from .errors import InputDataError
+from .stats import block_indices, block_length
 
 
 # ---------------------------------------------------------------------- force distributions
@@ -79,16 +80,33 @@ def tail_rate_interval(excess: ArrayLike, labels: ArrayLike | None = None, *, le
     """Exponential rate of ``excess`` (values of ``x - 1`` above 0) and its interval.
 
     Maximum likelihood: ``rate = n / sum(excess)``. With independent values ``2 rate S``
-    follows chi2(2n), which gives an exact interval; contacts within a snapshot are
-    correlated (they share one force network), so with at least
-    :data:`MIN_GROUPS_BOOTSTRAP` groups the interval is a percentile bootstrap that resamples
-    whole groups.
+    follows chi2(2n), which gives an exact interval. Contacts within a snapshot are
+    correlated (they share one force network), and so are the snapshots of one run, taken a
+    few strain units apart at most: with at least :data:`MIN_GROUPS_BOOTSTRAP` groups the
+    interval is a percentile bootstrap that resamples whole snapshots in moving blocks
+    (:func:`couette_dem.stats.block_indices`), the block twice the integrated
+    autocorrelation time of the snapshots' mean excess in snapshot order
+    (:func:`couette_dem.stats.block_length`; 1, the i.i.d. bootstrap of snapshots, for an
+    uncorrelated series). An i.i.d. resampling of a series with autocorrelation time tau
+    gives an interval too narrow by about sqrt(tau).
+
+    Parameters
+    ----------
+    excess : array_like
+        ``x - 1`` of the values above the mean (dimensionless).
+    labels : array_like of int, optional
+        The snapshot of each value; snapshots are ordered in time by their label.
+    level : float
+        Confidence level.
+    bootstrap, seed : int
+        Resamples and their seed.
 
     Returns
     -------
     dict
-        ``rate``, ``ci`` (low, high), ``method`` ("snapshot bootstrap" or
-        "chi2 (independent contacts)"), ``n``, ``n_groups``.
+        ``rate``, ``ci`` (low, high), ``method`` ("snapshot bootstrap" or "chi2 (independent
+        contacts)"), ``resampling`` ("moving-block over snapshots" or "none"), ``block``
+        (snapshots per block; None with chi2), ``n``, ``n_groups``.
     """
     e = np.asarray(excess, dtype=float)
     n = e.size
@@ -98,21 +116,23 @@ def tail_rate_interval(excess: ArrayLike, labels: ArrayLike | None = None, *, le
     rate = n / s
     alpha = 1.0 - level
     n_groups = 0 if labels is None else int(np.unique(labels).size)
+    block = None
     if labels is not None and n_groups >= MIN_GROUPS_BOOTSTRAP and bootstrap > 0:
         _, inv = np.unique(labels, return_inverse=True)
         counts = np.bincount(inv, minlength=n_groups).astype(float)
         sums = np.bincount(inv, weights=e, minlength=n_groups)
-        rng = np.random.default_rng(seed)
-        w = rng.multinomial(n_groups, np.full(n_groups, 1.0 / n_groups), size=bootstrap).astype(float)
-        den = w @ sums
-        rates = np.where(den > 0, (w @ counts) / np.where(den > 0, den, 1.0), np.nan)
+        block = block_length(sums / counts)
+        idx = block_indices(n_groups, bootstrap, block, np.random.default_rng(seed))
+        den = sums[idx].sum(axis=1)
+        rates = np.where(den > 0, counts[idx].sum(axis=1) / np.where(den > 0, den, 1.0), np.nan)
         lo, hi = np.nanquantile(rates, [alpha / 2, 1 - alpha / 2])
-        method = "snapshot bootstrap"
+        method, resampling = "snapshot bootstrap", "moving-block over snapshots"
     else:
         lo = sps.chi2.ppf(alpha / 2, 2 * n) / (2 * s)
         hi = sps.chi2.ppf(1 - alpha / 2, 2 * n) / (2 * s)
-        method = "chi2 (independent contacts)"
-    return {"rate": rate, "ci": [float(lo), float(hi)], "method": method, "n": int(n), "n_groups": n_groups}
+        method, resampling = "chi2 (independent contacts)", "none"
+    return {"rate": rate, "ci": [float(lo), float(hi)], "method": method, "resampling": resampling,
+            "block": block, "n": int(n), "n_groups": n_groups}
 
 
 def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float = 1.0, bootstrap: int = 1000,
@@ -129,7 +149,8 @@ def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float 
     Returns
     -------
     dict
-        ``n``, ``threshold``, ``rate``, ``rate_ci``, ``rate_ci_method``, ``beta``,
+        ``n``, ``threshold``, ``rate``, ``rate_ci``, ``rate_ci_method``, ``rate_ci_resampling``,
+        ``rate_ci_block`` (snapshots), ``beta``,
         ``beta_stderr``, ``s0``, ``beta_at_bound``, ``ks_pvalue`` (of the exponential; not
         corrected for correlations).
     """
@@ -142,7 +163,8 @@ def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float 
     fit = fit_load_tail(x, threshold)
     return {
         "n": fit["n"], "threshold": float(threshold), "rate": fit["rate"], "rate_ci": interval["ci"],
-        "rate_ci_method": interval["method"], "beta": fit["beta"], "beta_stderr": fit["beta_stderr"],
+        "rate_ci_method": interval["method"], "rate_ci_resampling": interval["resampling"],
+        "rate_ci_block": interval["block"], "beta": fit["beta"], "beta_stderr": fit["beta_stderr"],
         "s0": fit["s0"], "beta_at_bound": fit["beta_at_bound"], "ks_pvalue": fit["ks_pvalue"],
     }
 
@@ -263,6 +285,8 @@ def _force_block(groups, bootstrap, seed):
         out["tail_note"] = str(err)
     out.update({"tail_rate": tail["rate"] if tail else None, "tail_rate_ci": tail["rate_ci"] if tail else None,
                 "tail_rate_ci_method": tail["rate_ci_method"] if tail else None,
+                "tail_rate_ci_resampling": tail["rate_ci_resampling"] if tail else None,
+                "tail_rate_ci_block": tail["rate_ci_block"] if tail else None,
                 "tail_beta": tail["beta"] if tail else None,
                 "tail_beta_stderr": tail["beta_stderr"] if tail else None,
                 "n_tail": tail["n"] if tail else 0})

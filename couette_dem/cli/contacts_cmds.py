@@ -200,6 +200,12 @@ def _fmt(v):
     return str(v)
 
 
+def _ci_scheme(nf):
+    if nf.get("tail_rate_ci_block") is None:
+        return nf["tail_rate_ci_method"]
+    return f"{nf['tail_rate_ci_resampling']}, blocks of {nf['tail_rate_ci_block']}"
+
+
 def _block_rows(prefix, r):
     nf = r["normal_force"]
     fab = r["fabric"]
@@ -208,7 +214,7 @@ def _block_rows(prefix, r):
         (f"{prefix}contacts per snapshot", _fmt(r["n_contacts_mean"])),
         (f"{prefix}mean normal force (N)", f"{_fmt(nf['mean'])} ({nf['n_tensile']} of {nf['n']} <= 0 left out)"),
         (f"{prefix}tail rate of f/<f> above 1", f"{_fmt(nf['tail_rate'])}   95 % CI {_fmt(nf['tail_rate_ci'])} "
-                                                f"({nf['tail_rate_ci_method']}; {nf['n_tail']} contacts)"),
+                                                f"({_ci_scheme(nf)}; {nf['n_tail']} contacts)"),
         (f"{prefix}stretched exponent beta", f"{_fmt(nf['tail_beta'])} +- {_fmt(nf['tail_beta_stderr'])}"),
         (f"{prefix}strong contacts: fraction", _fmt(r["strong_fraction"])),
         (f"{prefix}strong share of force / shear stress / pressure",
