@@ -193,35 +193,56 @@ def rfbm_loads(n_fibers: int = 100, n_bundles: int = 2000, thresholds: str = "ex
     return loads
 
 
+#: the decay rate of the two-receiver q-model's P(v) = 4 v exp(-2 v) (Coppersmith et al. 1996),
+#: the load sharing the paper's random fiber bundle follows: its loads' tail decays at ~2
+Q_MODEL_TAIL_RATE = 2.0
+
+
 def compare_distributions(x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *, bootstrap: int = 1000,
                           seed: int = 0) -> dict:
-    """Contact forces ``x = f/<f>`` against RFBM loads and the paper's ``exp(-s/<s>)``.
+    """Tails of the contact forces ``x = f/<f>`` and of the RFBM loads, above their mean.
+
+    The paper's statement (its eq. 4, ``n(s) ~ exp(-s/<s>)`` for ``s > <s>``) and the fiber
+    bundle model's are about the tail: what is compared is the distribution of ``x - 1`` given
+    ``x > 1`` (of ``loads - 1`` given ``loads > 1``), never the whole P(f/<f>), whose body below
+    the mean neither claims anything about. The reference is the RFBM's own tail, whose rate is
+    ~:data:`Q_MODEL_TAIL_RATE` (as the two-receiver q-model predicts), not the paper's
+    ``exp(-x)`` with rate 1, which is reported beside it.
 
     Returns
     -------
     dict
-        ``ks_distance`` (two-sample Kolmogorov-Smirnov distance, contacts vs loads),
-        ``ks_distance_paper`` (contacts vs the unit exponential), ``loads_ks_distance_paper``,
-        ``tail_rate_contacts`` {rate, ci}, ``tail_rate_loads`` {rate, ci},
-        ``tail_rate_difference`` (contacts - loads) with ``tail_rate_difference_halfwidth``
-        (the two 95 % half-widths added in quadrature), ``n_loads``, ``loads_beta``.
+        ``ks_distance`` (two-sample Kolmogorov-Smirnov distance of the two excesses),
+        ``ks_distance_paper`` (contacts' excess against the unit exponential of eq. 4),
+        ``loads_ks_distance_paper``, ``tail_rate_contacts`` {rate, ci, method, resampling,
+        block}, ``tail_rate_loads`` {rate, ci}, ``tail_rate_difference`` (contacts - loads)
+        with ``tail_rate_difference_halfwidth`` (the two 95 % half-widths in quadrature),
+        ``tail_fraction_contacts`` and ``tail_fraction_loads`` (shares above the mean),
+        ``compared`` and ``reference`` (what is compared, against what), ``q_model_tail_rate``,
+        ``paper_tail_rate`` (1), ``n_loads``, ``loads_beta``, ``loads_beta_stderr``.
     """
     from .fbm.fits import fit_load_tail
 
     x = np.asarray(x, dtype=float)
     loads = np.asarray(loads, dtype=float)
-    tail_c = tail_rate_interval(x[x > 1] - 1, labels[x > 1], bootstrap=bootstrap, seed=seed)
-    tail_l = tail_rate_interval(loads[loads > 1 + 1e-9] - 1)
+    ex_c, ex_l = x[x > 1] - 1, loads[loads > 1 + 1e-9] - 1
+    tail_c = tail_rate_interval(ex_c, np.asarray(labels)[x > 1], bootstrap=bootstrap, seed=seed)
+    tail_l = tail_rate_interval(ex_l)
     half = math.hypot(0.5 * (tail_c["ci"][1] - tail_c["ci"][0]), 0.5 * (tail_l["ci"][1] - tail_l["ci"][0]))
     fit_l = fit_load_tail(loads, 1.0)
     return {
-        "ks_distance": float(sps.ks_2samp(x, loads).statistic),
-        "ks_distance_paper": float(sps.kstest(x, "expon").statistic),
-        "loads_ks_distance_paper": float(sps.kstest(loads, "expon").statistic),
-        "tail_rate_contacts": {"rate": tail_c["rate"], "ci": tail_c["ci"], "method": tail_c["method"]},
+        "compared": "tails above the mean: x - 1 given x > 1 (forces and loads over their means)",
+        "reference": f"the RFBM loads' own tail (rate {tail_l['rate']:.3g}; the two-receiver q-model gives "
+                     f"{Q_MODEL_TAIL_RATE:g}), not the paper's exp(-x) (rate 1)",
+        "q_model_tail_rate": Q_MODEL_TAIL_RATE, "paper_tail_rate": 1.0,
+        "ks_distance": float(sps.ks_2samp(ex_c, ex_l).statistic),
+        "ks_distance_paper": float(sps.kstest(ex_c, "expon").statistic),
+        "loads_ks_distance_paper": float(sps.kstest(ex_l, "expon").statistic),
+        "tail_rate_contacts": {k: tail_c[k] for k in ("rate", "ci", "method", "resampling", "block")},
         "tail_rate_loads": {"rate": tail_l["rate"], "ci": tail_l["ci"]},
         "tail_rate_difference": tail_c["rate"] - tail_l["rate"],
         "tail_rate_difference_halfwidth": half,
+        "tail_fraction_contacts": float(np.mean(x > 1)), "tail_fraction_loads": float(np.mean(loads > 1 + 1e-9)),
         "n_loads": int(loads.size), "loads_beta": fit_l["beta"], "loads_beta_stderr": fit_l["beta_stderr"],
     }
 
@@ -375,7 +396,9 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
         }
     if rfbm is not None:
         cmp = compare_distributions(x_bed, lab_bed, rfbm["loads"], bootstrap=bootstrap, seed=seed)
-        cmp["band_ks_distance"] = float(sps.ks_2samp(x_band, rfbm["loads"]).statistic) if x_band.size else None
+        loads = np.asarray(rfbm["loads"], dtype=float)
+        cmp["band_ks_distance"] = (float(sps.ks_2samp(x_band[x_band > 1] - 1, loads[loads > 1 + 1e-9] - 1).statistic)
+                                   if np.count_nonzero(x_band > 1) else None)
         out["rfbm"] = {**{k: v for k, v in rfbm.items() if k != "loads"}, **cmp}
     out["units"] = {"normal_force.mean": "N", "stress.tensor": "Pa", "band.thickness": "m",
                     "torque": "N m", "weight_balance.weight": "N", "normalised forces": "f/<f> (1)"}

@@ -519,6 +519,33 @@ def test_rfbm_loads_and_comparison():
     assert far["ks_distance"] > 0.3
 
 
+def test_rfbm_comparison_is_of_the_tails_above_the_mean():
+    """Contacts and loads with the same tail above the mean (excess exponential of rate 2, the
+    RFBM's) but different bodies below it (uniform against a narrow peak at 0.9): the tails are
+    the same (KS distance ~0), however far apart the whole distributions are (KS ~0.5). Against
+    the paper's exp(-x), the excess of rate 2 is at KS distance max(e^-y - e^-2y) = 1/4."""
+    rng = np.random.default_rng(21)
+    n = 40000
+    tail_c = rng.uniform(size=n) < 0.35
+    x = np.where(tail_c, 1 + rng.exponential(0.5, n), rng.uniform(0, 1, n))
+    tail_l = rng.uniform(size=n) < 0.35
+    loads = np.where(tail_l, 1 + rng.exponential(0.5, n), rng.normal(0.9, 0.02, n).clip(0, 0.99))
+    labels = np.repeat(np.arange(40), n // 40)
+    cmp = S.compare_distributions(x, labels, loads, bootstrap=200)
+    from scipy import stats as sps
+
+    assert sps.ks_2samp(x, loads).statistic > 0.4  # the whole distributions differ
+    assert cmp["ks_distance"] < 0.03
+    assert abs(cmp["ks_distance_paper"] - 0.25) < 0.015
+    assert abs(cmp["loads_ks_distance_paper"] - 0.25) < 0.015
+    assert abs(cmp["tail_rate_contacts"]["rate"] - 2) < 0.06 and abs(cmp["tail_rate_loads"]["rate"] - 2) < 0.06
+    assert "tail" in cmp["compared"] and "RFBM" in cmp["reference"] and "q-model" in cmp["reference"]
+    assert cmp["q_model_tail_rate"] == 2.0 and cmp["paper_tail_rate"] == 1.0
+    # a different tail (rate 1.3) is told apart by the tail distance
+    other = np.where(tail_l, 1 + rng.exponential(1 / 1.3, n), 0.5)
+    assert S.compare_distributions(x, labels, other, bootstrap=50)["ks_distance"] > 0.1
+
+
 # ======================================================= the small real files (tests/data/contacts)
 def _data_geometry():
     return _geometry(DATA)

@@ -253,8 +253,10 @@ def _print(result, as_json):
     if rf:
         rows.append(("", ""))
         rows.append(("RFBM", f"N = {rf['n_fibers']}, {rf['n_bundles']} bundles, {rf['thresholds']}"))
-        rows.append(("KS distance contacts / RFBM loads", _fmt(rf["ks_distance"])))
-        rows.append(("KS distance contacts / exp(-x)", _fmt(rf["ks_distance_paper"])))
+        rows.append(("compared", rf["compared"]))
+        rows.append(("reference", rf["reference"]))
+        rows.append(("tail KS distance contacts / RFBM loads", _fmt(rf["ks_distance"])))
+        rows.append(("tail KS distance contacts / exp(-x), rate 1", _fmt(rf["ks_distance_paper"])))
         rows.append(("tail rate contacts - loads",
                      f"{_fmt(rf['tail_rate_difference'])} +- {_fmt(rf['tail_rate_difference_halfwidth'])}"))
     rows.append(("contacts file", result["contacts_h5"]))
