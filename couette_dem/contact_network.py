@@ -1,6 +1,7 @@
 """The force network of a run's snapshots: the strong network (``f > <f>``) and its shares of
 the normal force, of the shear stress and of the pressure; the fabric of all, strong and weak
-contacts; the contact stress tensor averaged over snapshots.
+contacts; the contact stress tensor averaged over snapshots; the band (a height range per
+snapshot) whose contacts are analysed apart.
 
 Radjai et al. (PRL 80, 61, 1998) split the contacts at the mean normal force: the strong
 contacts (~0.4 of them) carry ~0.7 of the force sum and nearly all the deviatoric (shear)
@@ -21,6 +22,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .contacts import PairContacts, WallContacts, contact_stress, fabric
+
+#: thickness of the band under the plate when no measured shear band is given, grain diameters
+BAND_DIAMETERS = 2.0
+
 
 def strong_network(f: ArrayLike) -> dict:
     """Strong contacts (``f > <f>``): their fraction and their share of the normal-force sum.
@@ -175,3 +180,54 @@ def network_measures(pair_sets: Sequence[PairContacts], wall_sets: Sequence[Wall
         "fabric": _fabrics(pair_sets), "stress": stress,
     }
 
+
+# ----------------------------------------------------------------- where: the band
+def band_ranges(tops: Sequence[float], diameter: float, band: float | None = None,
+                shear_band: dict | None = None) -> tuple[list[tuple[float, float]], str, str]:
+    """Height range (m) of the band of each snapshot, and where it comes from.
+
+    Parameters
+    ----------
+    tops : sequence of float
+        The plate's bead centres of each snapshot (m).
+    diameter : float
+        Grain diameter (m).
+    band : float, optional
+        A given thickness under the plate (m): first choice.
+    shear_band : dict, optional
+        ``z10``, ``z90`` (m from the floor plane) of the measured velocity profile, where the
+        grains' velocity over the plate's falls to 0.1 and 0.9 of its value at the plate
+        (:func:`couette_dem.profile.shear_band`): [z10, z90] in every snapshot.
+
+    Returns
+    -------
+    (ranges, source, note)
+        ``[(low, high), ...]`` (m), ``source`` "given", "profile" or "fixed", and a sentence.
+    """
+    if band is not None:
+        return ([(top - float(band), top) for top in tops], "given",
+                "a given thickness under the plate's bead centres")
+    z10, z90 = (shear_band or {}).get("z10"), (shear_band or {}).get("z90")
+    if z10 is not None and z90 is not None and z90 > z10:
+        return ([(float(z10), float(z90))] * len(tops), "profile",
+                "z10 to z90 of the grains' velocity profile (particle snapshots)")
+    why = "no particle snapshots" if shear_band is None else "the velocity profile has no band"
+    thickness = BAND_DIAMETERS * diameter
+    return ([(top - thickness, top) for top in tops], "fixed",
+            f"{BAND_DIAMETERS:g} grain diameters under the plate's bead centres ({why})")
+
+
+def in_band(pairs: Sequence[PairContacts], walls: Sequence[WallContacts | None],
+            ranges: Sequence[tuple[float, float]]) -> tuple[list[PairContacts], list[WallContacts | None]]:
+    """The contacts of each snapshot whose midpoint (pairs: of the two centres; walls: of the
+    centre and the contact point) lies in the snapshot's (low, high) height range (m)."""
+    band_pairs, band_walls = [], []
+    for p, w, (lo, hi) in zip(pairs, walls, ranges):
+        z = p.midpoint[:, 2]
+        band_pairs.append(p.select((z >= lo) & (z <= hi)))
+        if w is not None:
+            zw = 0.5 * (w.centre[:, 2] + w.point[:, 2])
+            band_walls.append(w.select((zw >= lo) & (zw <= hi)))
+        else:
+            band_walls.append(None)
+    return band_pairs, band_walls

@@ -1,8 +1,8 @@
 """Statistics of the contact forces over a run's snapshots: P(f/<f>) and its tail, the
-comparison with the fiber bundle model, and :func:`analyze`, which puts together everything
-``couette-dem contacts`` prints, for the whole bed and for the band under the plate. The strong
-network, the fabric and the stress of a set of snapshots are in
-:mod:`couette_dem.contact_network`.
+comparison of the tail with the fiber bundle model's, and :func:`analyze`, which puts together
+everything ``couette-dem contacts`` prints, for the whole bed and for the shear band (measured
+from particle snapshots, or a fixed layer under the plate). The strong network, the fabric and
+the stress of a set of snapshots are in :mod:`couette_dem.contact_network`.
 
 The rows, the conservation checks and the tensors of one snapshot are in
 :mod:`couette_dem.contacts` (its docstring states the conventions: signs, cylindrical
@@ -19,7 +19,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats as sps
 
-from .contact_network import network_measures, strong_network  # noqa: F401 (strong_network: part of this API)
+from .contact_network import (BAND_DIAMETERS, band_ranges, in_band, network_measures,  # noqa: F401
+                              strong_network)  # BAND_DIAMETERS and strong_network: part of this module's API
 from .contacts import GRAVITY, PairContacts, WallContacts, annulus_volume, plate_torque, radii_by_id, vertical_support
 from .errors import InputDataError
 from .stats import block_indices, block_length
@@ -248,10 +249,6 @@ def compare_distributions(x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *,
 
 
 # ------------------------------------------------------------------------------ a whole run
-#: default thickness of the shear band under the plate, in grain diameters
-BAND_DIAMETERS = 2.0
-
-
 @dataclass(frozen=True)
 class CellGeometry:
     """What the analysis needs to know of the cell (SI units).
@@ -321,8 +318,8 @@ def _network_block(pair_sets, wall_sets, volumes, bootstrap, seed):
 
 
 def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[WallContacts] | None = None,
-            trace: dict | None = None, band: float | None = None, rfbm: dict | None = None, bootstrap: int = 1000,
-            seed: int = 0) -> dict:
+            trace: dict | None = None, band: float | None = None, shear_band: dict | None = None,
+            rfbm: dict | None = None, bootstrap: int = 1000, seed: int = 0) -> dict:
     """Contact-force statistics of a run's snapshots, for the whole bed and the band under the plate.
 
     Parameters
@@ -337,8 +334,13 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
         trace; needed for the torque check, the band and the control volumes (without it the
         bed's top is the highest contact).
     band : float, optional
-        Thickness of the band under the plate's bead centres (m); default
-        :data:`BAND_DIAMETERS` grain diameters.
+        Thickness of a band under the plate's bead centres (m); overrides ``shear_band``.
+    shear_band : dict, optional
+        The measured shear band, ``z10`` and ``z90`` (m, from the floor plane): the
+        ``shear_band`` of :func:`couette_dem.profile.bed_profile` (particle snapshots). The
+        band is then [z10, z90], where the normalised velocity falls from 0.9 to 0.1 of the
+        plate's; without it (or with no band in it), :data:`BAND_DIAMETERS` grain diameters
+        under the plate's bead centres. ``band_source`` says which.
     rfbm : dict, optional
         ``loads`` (RFBM loads over their mean) and a description (``n_fibers``,
         ``n_bundles``, ``thresholds``, ``seed``); compared with the bed's forces.
@@ -349,13 +351,15 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
     -------
     dict
         ``n_snapshots``, ``steps``, ``n_contacts_mean``, ``normal_force`` {mean (N),
-        tail_rate, tail_rate_ci, tail_beta, ...}, ``strong_fraction``, ``strong_force_share``,
-        ``strong_shear_stress_share``, ``strong_pressure_share``
-        (:func:`couette_dem.contact_network.network_measures`), ``fabric`` {anisotropy,
-        anisotropy_convention, direction, strong, weak}, ``stress`` {tensor (Pa),
-        shear_to_normal, ...}, ``mu_eff``, ``torque_check`` {relative_error, ...}, ``band``
-        {the same for the contacts whose midpoint lies in the band}, ``weight_balance`` (with
-        walls), ``rfbm`` (with ``rfbm``), ``units``.
+        tail_rate, tail_rate_ci, tail_rate_ci_resampling, tail_rate_ci_block, tail_beta, ...},
+        ``strong_fraction``, ``strong_force_share``, ``strong_shear_stress_share``,
+        ``strong_pressure_share`` (:func:`couette_dem.contact_network.network_measures`),
+        ``fabric`` {anisotropy, anisotropy_convention, direction, strong, weak}, ``stress``
+        {tensor (Pa), shear_to_normal, ...}, ``mu_eff``, ``torque_check`` {relative_error,
+        ...}, ``band`` {the same for the contacts whose midpoint lies in the band, with
+        ``thickness`` (m) and ``z_range`` (m, per snapshot)}, ``band_source`` ("given",
+        "profile" or "fixed") and ``band_note``, ``weight_balance`` (with walls), ``rfbm``
+        (with ``rfbm``: :func:`compare_distributions`, tails only), ``units``.
     """
     if not pairs:
         raise InputDataError("contact analysis: no snapshots")
@@ -366,20 +370,20 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
         raise InputDataError("contact analysis: the wall-contact snapshots are not those of the pair "
                              f"contacts (steps {[w.step if w else None for w in walls][:5]}... against "
                              f"{steps[:5]}...)")
-    band = BAND_DIAMETERS * g.grain_diameter if band is None else float(band)
     heights, torques = _trace_at(trace, steps)
     tops = [heights.get(p.step, float(np.max(p.midpoint[:, 2])) if len(p) else 0.0) for p in pairs]
     # whole bed: floor (z = 0) to the plate's bead centres
     volumes = [annulus_volume(g.inner_radius, g.outer_radius, 0.0, top) for top in tops]
     bed, x_bed, lab_bed = _network_block(pairs, walls, volumes, bootstrap, seed)
-    band_pairs, band_walls = _in_band(pairs, walls, tops, band)
-    band_volume = annulus_volume(g.inner_radius, g.outer_radius, 0.0, band)
-    band_out, x_band, lab_band = _network_block(band_pairs, band_walls, [band_volume] * len(pairs),
-                                                bootstrap, seed)
-    band_out["thickness"] = band
-    band_out["z_range"] = [[top - band, top] for top in tops]
-    out = {"n_snapshots": len(pairs), "steps": steps, **bed, "band": band_out,
-           "torque_check": torque_check(pairs, g.n_plate, g.radius_by_id, torques)}
+    ranges, source, note = band_ranges(tops, g.grain_diameter, band, shear_band)
+    band_pairs, band_walls = in_band(pairs, walls, ranges)
+    band_out, x_band, lab_band = _network_block(
+        band_pairs, band_walls, [annulus_volume(g.inner_radius, g.outer_radius, lo, hi) for lo, hi in ranges],
+        bootstrap, seed)
+    band_out["thickness"] = float(np.mean([hi - lo for lo, hi in ranges]))
+    band_out["z_range"] = [list(r) for r in ranges]
+    out = {"n_snapshots": len(pairs), "steps": steps, **bed, "band": band_out, "band_source": source,
+           "band_note": note, "torque_check": torque_check(pairs, g.n_plate, g.radius_by_id, torques)}
     if trace is not None:
         out["mu_eff"] = effective_friction(trace["contact_torque"], g.plate_mass, g.inner_radius, g.outer_radius)
         at = [torques[s] for s in steps if s in torques]
@@ -417,20 +421,6 @@ def _trace_at(trace, steps):
             heights[s] = float(trace["plate_height"][index[s]])
             torques[s] = float(trace["contact_torque"][index[s]])
     return heights, torques
-
-
-def _in_band(pairs, walls, tops, band):
-    """The contacts whose midpoint lies in [top - band, top] of their snapshot."""
-    band_pairs, band_walls = [], []
-    for p, w, top in zip(pairs, walls, tops):
-        z = p.midpoint[:, 2]
-        band_pairs.append(p.select((z >= top - band) & (z <= top)))
-        if w is not None:
-            zw = 0.5 * (w.centre[:, 2] + w.point[:, 2])
-            band_walls.append(w.select((zw >= top - band) & (zw <= top)))
-        else:
-            band_walls.append(None)
-    return band_pairs, band_walls
 
 
 def torque_check(pairs: list[PairContacts], n_plate: int, radius: np.ndarray, torques: dict[int, float]) -> dict:

@@ -614,6 +614,7 @@ def test_real_run_analysis(tmp_path):
     for block in (res, res["band"]):
         assert abs(block["strong_pressure_share"] - block["strong_force_share"]) < 0.01
         assert 0.5 < block["strong_shear_stress_share"] < 1.2
+    assert res["band_source"] == "given"
     tc = res["torque_check"]
     # against the trace: the dump evaluates the damping with the step's final velocities, the
     # trace sums the forces of the step (velocities half a step older): ~1e-3 of the sum of the
@@ -663,6 +664,86 @@ def test_cli_contacts_json_h5_and_plots(tmp_path, capsys):
     net = pv.read(str(tmp_path / "net.vtp"))
     assert net.n_cells == len(dumps.read_snapshots(folder / "contacts.dump")[-1])
     assert "normal_force" in net.cell_data
+
+
+def _layered_pairs(rng, step, n=90):
+    """Vertical contacts at uniform heights 0.5-4.5 mm, exponential normal forces, at random
+    azimuths of the annulus."""
+    phi = rng.uniform(0, 2 * np.pi, n)
+    z = rng.uniform(0.0005, 0.0045, n)
+    mid = np.column_stack([0.033 * np.cos(phi), 0.033 * np.sin(phi), z])
+    half = np.array([0, 0, 0.001])
+    force = np.column_stack([np.zeros(n), np.zeros(n), rng.exponential(1e-3, n)])
+    return _pairs_from(mid + half, mid - half, force, step=step)
+
+
+def test_band_comes_from_the_measured_shear_profile():
+    """With a measured shear band the contacts analysed apart are those between its z10 and z90,
+    in the annulus volume between them; without one, 2 d under the plate; a given thickness wins."""
+    rng = np.random.default_rng(3)
+    pairs = [_layered_pairs(rng, step) for step in (10, 20, 30)]
+    g = S.CellGeometry(inner_radius=0.03, outer_radius=0.036, grain_diameter=0.002, plate_bead_diameter=0.002,
+                       plate_mass=0.05, n_plate=0, n_floor=0, n_grains=10)
+    z10, z90 = 0.00124, 0.00316
+    res = S.analyze(pairs, g, shear_band={"z10": z10, "z90": z90, "center": 1.1, "width": 0.96}, bootstrap=0)
+    assert res["band_source"] == "profile" and "z10" in res["band_note"]
+    assert abs(res["band"]["thickness"] - (z90 - z10)) < 1e-15
+    assert res["band"]["z_range"] == [[z10, z90]] * 3
+    inside = [(p.midpoint[:, 2] >= z10) & (p.midpoint[:, 2] <= z90) for p in pairs]
+    assert res["band"]["n_contacts_mean"] == np.mean([m.sum() for m in inside])
+    volume = math.pi * (0.036**2 - 0.03**2) * (z90 - z10)
+    szz = np.mean([np.sum(p.branch[m, 2] * p.force[m, 2]) / volume for p, m in zip(pairs, inside)])
+    assert abs(res["band"]["stress"]["tensor"][2][2] / szz - 1) < 1e-12
+    # no profile (or one without a band): the fixed 2 d under the plate (here the highest contact)
+    for shear_band, why in ((None, "no particle snapshots"), ({"z10": None, "z90": None}, "no band")):
+        fixed = S.analyze(pairs, g, shear_band=shear_band, bootstrap=0)
+        assert fixed["band_source"] == "fixed" and why in fixed["band_note"]
+        assert abs(fixed["band"]["thickness"] - 0.004) < 1e-15
+        top = float(pairs[0].midpoint[:, 2].max())
+        assert np.allclose(fixed["band"]["z_range"][0], [top - 0.004, top])
+    given = S.analyze(pairs, g, band=0.001, shear_band={"z10": z10, "z90": z90}, bootstrap=0)
+    assert given["band_source"] == "given" and abs(given["band"]["thickness"] - 0.001) < 1e-15
+
+
+def _particle_dump(path, layers, omega_plate=0.2, plate_z=0.00443, n_per=80, seed=0):
+    """Two snapshots of a hand-made bed: plate beads (type 1) at ``plate_z`` turning at
+    ``omega_plate`` (rad/s), and layers (height m, angular velocity over the plate's) of free
+    grains turning rigidly, ``n_per`` atoms each at random places in the annulus."""
+    rng = np.random.default_rng(seed)
+    rows, pid = [], 1
+    for z, u, kind in [(plate_z, 1.0, 1)] + [(z, u, 2) for z, u in layers]:
+        phi, r = rng.uniform(0, 2 * np.pi, n_per), rng.uniform(0.031, 0.035, n_per)
+        x, y, om = r * np.cos(phi), r * np.sin(phi), u * omega_plate
+        for k in range(n_per):
+            rows.append(" ".join(f"{v:.17g}" for v in (pid, kind, x[k], y[k], z, -om * y[k], om * x[k], 0.0, 0.001)))
+            pid += 1
+    head = "ITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff\n-0.04 0.04\n-0.04 0.04\n0 0.01\n"
+    Path(path).write_text("".join(f"ITEM: TIMESTEP\n{step}\n" + head.format(len(rows))
+                                  + "ITEM: ATOMS id type x y z vx vy vz radius\n" + "\n".join(rows) + "\n"
+                                  for step in (100, 200)))
+
+
+def test_cli_contacts_band_from_particle_snapshots(tmp_path, capsys):
+    """A run folder with particle snapshots: three layers of grains at 1.0, 2.2 and 3.4 mm turning
+    at 0, 0.5 and 1 times the plate. From the top, u falls to 0.9 at 3.4 - 1.2 (0.1/0.5) = 3.16 mm
+    and to 0.1 at 2.2 - 1.2 (0.4/0.5) = 1.24 mm: the band holds the contacts between those heights.
+    Without the snapshots: 2 d under the plate."""
+    folder = _data_run_folder(tmp_path)
+    _particle_dump(folder / "particles.dump", [(0.001, 0.0), (0.0022, 0.5), (0.0034, 1.0)])
+    assert main(["contacts", str(folder), "--json", "--bootstrap", "20", "--fbm-bundles", "0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["band_source"] == "profile"
+    assert abs(out["band"]["thickness"] - 0.00192) < 1e-12
+    assert np.allclose(out["band"]["z_range"][0], [0.00124, 0.00316], rtol=0, atol=1e-12)
+    assert out["band"]["profile"]["particle_file"].endswith("particles.dump")
+    pairs = [C.pair_contacts(sn) for sn in dumps.read_snapshots(folder / "contacts.dump")]
+    inside = [np.count_nonzero((p.midpoint[:, 2] >= 0.00124) & (p.midpoint[:, 2] <= 0.00316)) for p in pairs]
+    assert abs(out["band"]["n_contacts_mean"] - np.mean(inside)) < 1e-9
+    assert 50 < np.mean(inside) < 0.9 * np.mean([len(p) for p in pairs])  # a real selection
+    (folder / "particles.dump").unlink()
+    assert main(["contacts", str(folder), "--json", "--bootstrap", "20", "--fbm-bundles", "0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["band_source"] == "fixed" and abs(out["band"]["thickness"] - 0.004) < 1e-12
 
 
 def test_force_network_png(tmp_path):

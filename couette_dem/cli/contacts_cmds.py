@@ -2,7 +2,9 @@
 
 Reads ``RUN_DIR/contacts.dump`` (and ``RUN_DIR/wall_contacts.dump`` if present), the trace,
 the scene and ``provenance.json``; writes ``RUN_DIR/contacts.h5``; prints the statistics of
-:func:`couette_dem.contact_stats.analyze` (``--json`` for scripts), optionally the force
+:func:`couette_dem.contact_stats.analyze` (``--json`` for scripts), for the whole bed and for
+the shear band, which the velocity profile of the particle snapshots gives when the folder has
+them (``couette-dem profile``, :func:`measured_shear_band`), optionally the force
 distributions against the fiber bundle model (``--plot``), a 3D picture of the force network
 (``--network``) and VTK files of it for ParaView (``--vtk``).
 """
@@ -41,8 +43,9 @@ def register(subparsers):
     p.add_argument("--vtk", default=None, metavar="VTP",
                    help="the last snapshot's contacts as VTK polydata (force as cell data)")
     p.add_argument("--band", type=float, default=None, metavar="M",
-                   help=f"thickness of the band under the plate, m (default "
-                        f"{contact_stats.BAND_DIAMETERS:g} grain diameters)")
+                   help="thickness of a band under the plate's bead centres, m (default: the shear band "
+                        "z10..z90 of the velocity profile when RUN_DIR has particle snapshots, else "
+                        f"{contact_stats.BAND_DIAMETERS:g} grain diameters under the plate)")
     p.add_argument("--bootstrap", type=int, default=1000, metavar="N",
                    help="resamples over snapshots for the tail-rate intervals (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
@@ -136,6 +139,33 @@ def load_run(run_dir, *, allow_truncated_tail=False):
                       "plate_height": trace["plate_height"]}}
 
 
+def measured_shear_band(run_dir):
+    """The shear band of a run folder's particle snapshots, or None when it has none.
+
+    Runs :func:`couette_dem.cli.profile_cmds.run_profile` (what ``couette-dem profile``
+    prints) when :func:`~couette_dem.cli.profile_cmds.find_particle_dump` finds snapshots.
+
+    Returns
+    -------
+    dict or None
+        The profile's ``shear_band`` (``z10``, ``z50``, ``z90`` in m from the floor plane,
+        ``center`` and ``width`` in grain diameters, ...) with ``particle_file`` and
+        ``n_snapshots``; None without particle snapshots.
+    """
+    from .profile_cmds import find_particle_dump, run_profile
+
+    try:
+        find_particle_dump(run_dir)
+    except ReadError:
+        return None
+    try:
+        prof = run_profile(run_dir)
+    except InputDataError as err:
+        raise InputDataError(f"{err} (the band under the plate comes from the particle snapshots; "
+                             "give --band M to use a fixed one)") from err
+    return {**prof["shear_band"], "particle_file": prof["particle_file"], "n_snapshots": prof["n_snapshots"]}
+
+
 def cmd_contacts(args):
     if args.bootstrap < 0:
         raise ConfigError("--bootstrap", args.bootstrap, "must be >= 0")
@@ -150,8 +180,12 @@ def cmd_contacts(args):
         loads = contact_stats.rfbm_loads(args.fbm_fibers, args.fbm_bundles, args.fbm_thresholds, args.fbm_seed)
         rfbm = {"loads": loads, "n_fibers": args.fbm_fibers, "n_bundles": args.fbm_bundles,
                 "thresholds": args.fbm_thresholds, "seed": args.fbm_seed}
+    shear_band = measured_shear_band(run_dir) if args.band is None else None
     result = contact_stats.analyze(run["pairs"], run["geometry"], walls=run["walls"], trace=run["trace"],
-                              band=args.band, rfbm=rfbm, bootstrap=args.bootstrap, seed=args.seed)
+                                   band=args.band, shear_band=shear_band, rfbm=rfbm, bootstrap=args.bootstrap,
+                                   seed=args.seed)
+    if shear_band is not None:
+        result["band"]["profile"] = shear_band
     series = result.pop("_series")
     storage.write_contacts(run_dir / CONTACTS_H5, run["pairs"], run["walls"] or [],
                            {"source": CONTACTS_DUMP, "timestep_s": run["provenance"]["derived"]["timestep"],
@@ -240,7 +274,7 @@ def _print(result, as_json):
     rows += _block_rows("bed: ", result)
     rows.append(("", ""))
     band = result["band"]
-    rows.append(("band under the plate (m)", _fmt(band["thickness"])))
+    rows.append(("band thickness (m)", f"{_fmt(band['thickness'])} ({result['band_source']}: {result['band_note']})"))
     rows += _block_rows("band: ", band)
     rows.append(("", ""))
     rows.append(("mu_eff = |<contact torque>| / (M g r_eff)", _fmt(result.get("mu_eff"))))
