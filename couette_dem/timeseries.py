@@ -82,13 +82,14 @@ def effective_sample_size(x: ArrayLike, tau: float | None = None) -> float:
 
 
 def block_length(x: ArrayLike, tau: float | None = None) -> int:
-    """Block length (samples) for a moving-block bootstrap of the series ``x``: twice its
-    integrated autocorrelation time (:func:`autocorrelation_time`, or ``tau`` when given),
-    rounded up, at least 1 and at most a fifth of the series (so that a resample still mixes
-    five blocks). White noise gets 1 (the i.i.d. bootstrap)."""
+    """Block length (samples) for a moving-block bootstrap of the series ``x``: ``2 tau - 1``
+    rounded up, with ``tau`` its integrated autocorrelation time (:func:`autocorrelation_time`,
+    or given), i.e. the span ``1 + 2 (tau - 1)`` lags over which it is correlated; at least 1
+    and at most a fifth of the series (so that a resample still mixes five blocks). White
+    noise (tau = 1) gets 1, the i.i.d. bootstrap."""
     arr = np.asarray(x, dtype=float).ravel()
     tau = autocorrelation_time(arr) if tau is None else float(tau)
-    return int(min(max(1, math.ceil(2.0 * tau)), max(1, arr.size // 5)))
+    return int(min(max(1, math.ceil(2.0 * tau - 1.0 - 1e-9)), max(1, arr.size // 5)))
 
 
 def block_indices(n: int, reps: int, block: int, rng: np.random.Generator) -> np.ndarray:

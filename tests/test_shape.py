@@ -136,3 +136,10 @@ def test_the_shipped_power_table_matches_a_fresh_simulation():
 def test_bad_input(values):
     with pytest.raises(InputDataError):
         shape.compare_fits(values)
+
+
+def test_block_length_is_one_for_white_noise_and_spans_the_correlation():
+    rng = np.random.default_rng(9)
+    assert timeseries.block_length(rng.standard_normal(5000), tau=1.0) == 1
+    assert timeseries.block_length(rng.standard_normal(5000), tau=10.0) == 19
+    assert timeseries.block_length(rng.standard_normal(50), tau=30.0) == 10  # a fifth of the series
