@@ -363,7 +363,7 @@ def plot_contact_forces(x_bed: ArrayLike, x_band: ArrayLike, loads: ArrayLike | 
     grid = np.linspace(0.0, top, 100)
     ax_r.semilogy(grid, np.exp(-grid), color="k", lw=1, ls="--", label=r"paper: $n(s)\sim e^{-s/\langle s\rangle}$")
     if rf:
-        text = (f"KS distance contacts/RFBM {rf['ks_distance']:.3f}, contacts/exp {rf['ks_distance_paper']:.3f}\n"
+        text = (f"tail KS distance (x - 1 | x > 1) contacts/RFBM {rf['ks_distance']:.3f}, contacts/exp {rf['ks_distance_paper']:.3f}\n"
                 f"tail rates: contacts {rf['tail_rate_contacts']['rate']:.2f}, RFBM {rf['tail_rate_loads']['rate']:.2f}"
                 f" (difference {rf['tail_rate_difference']:.2f} +- {rf['tail_rate_difference_halfwidth']:.2f})")
         ax_r.text(0.02, 0.02, text, transform=ax_r.transAxes, fontsize=7, va="bottom")
