@@ -171,7 +171,13 @@ def test_lognormal_torque_is_recovered_end_to_end():
     for key, value in truth.items():
         lo, hi = res["lognormal"]["ci"][key]
         assert lo <= value <= hi, (key, res["lognormal"])
-    assert res["effective_sample_size"] < res["n_fit"]  # the correlation is seen
+    # the correlation is seen: z's autocorrelation is exp(-k^2 / (4 s^2)) (s = 50 samples), the
+    # log-normal's (exp(sigma^2 rho) - 1) / (exp(sigma^2) - 1); its integral is the truth
+    k = np.arange(-2000, 2001)
+    rho = np.exp(-(k**2) / (4 * 50.0**2))
+    tau_true = np.sum(np.expm1(0.4**2 * rho) / np.expm1(0.4**2)) * dt
+    assert res["autocorrelation_time"] == pytest.approx(tau_true, rel=0.2)
+    assert res["effective_sample_size"] == pytest.approx(res["n_fit"] * res["fit_spacing"] / tau_true, rel=0.2)
 
 
 def test_reaction_torque_of_a_smooth_motion():
