@@ -23,6 +23,8 @@ import math
 import numpy as np
 from scipy import optimize, special
 
+from .timeseries import autocorrelation_time
+
 #: fewest (f_d, v) points for the friction law and the power law
 MIN_LAW_POINTS = 10
 #: default critical velocity above which the power law of f_d is fitted, rad/s (paper: ~0.1)
@@ -55,7 +57,9 @@ def fit_friction_law(v: np.ndarray, f_d: np.ndarray, *, confidence: float = 0.95
     Returns ``None`` when it cannot be fitted: fewer than :data:`MIN_LAW_POINTS` points with
     ``v > 0``, a velocity range under one decade, or no convergence. Otherwise a dict with
     ``f0`` (N m), ``gamma`` (N m s/rad), ``w_f`` (rad/s), ``ci`` (normal-approximation
-    intervals from the covariance at ``confidence``), ``residual_std`` (N m), ``n_points``.
+    intervals at ``confidence`` from the least-squares covariance, inflated by the integrated
+    autocorrelation time of the residuals in the points' order: the dynamic points of a trace
+    are in time order and neighbours are correlated), ``residual_std`` (N m), ``n_points``.
     """
     v = np.asarray(v, dtype=float)
     f_d = np.asarray(f_d, dtype=float)
@@ -74,15 +78,18 @@ def fit_friction_law(v: np.ndarray, f_d: np.ndarray, *, confidence: float = 0.95
         )
     except (RuntimeError, ValueError, optimize.OptimizeWarning):
         return None
-    err = np.sqrt(np.clip(np.diag(pcov), 0.0, np.inf))
+    res = f_d - friction_law(v, *popt)
+    tau = autocorrelation_time(res)
+    err = np.sqrt(np.clip(np.diag(pcov), 0.0, np.inf) * tau)
     if not np.all(np.isfinite(err)):
         return None
     z = float(special.ndtri(0.5 + 0.5 * confidence))
     names = ("f0", "gamma", "w_f")
-    res = f_d - friction_law(v, *popt)
     return {
         **{k: float(p) for k, p in zip(names, popt)},
         "ci": {k: [float(p - z * e), float(p + z * e)] for k, p, e in zip(names, popt, err)},
+        "interval": "least-squares covariance times the residuals' autocorrelation time (points in time order)",
+        "residual_autocorrelation_time": tau,
         "residual_std": float(np.std(res, ddof=3)),
         "n_points": int(v.size),
     }
@@ -190,9 +197,11 @@ def fit_power_law(v: np.ndarray, f_d: np.ndarray, omega_c: float = OMEGA_C, *,
     excess = f_d[keep] - f0_value
     lv, lf = np.log(v[keep]), np.log(excess)
     (beta, lna), cov = np.polyfit(lv, lf, 1, w=excess / f_d[keep], cov=True)
+    tau = autocorrelation_time(lf - (beta * lv + lna))
     return {
         "exponent": float(beta),
-        "exponent_std": float(math.sqrt(max(cov[0, 0], 0.0))),
+        "exponent_std": float(math.sqrt(max(cov[0, 0], 0.0) * tau)),
+        "residual_autocorrelation_time": tau,
         "prefactor": float(math.exp(lna)),
         "f0": float(f0_value),
         "f0_source": source,

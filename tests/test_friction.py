@@ -69,3 +69,22 @@ def test_omega_c_scales_with_the_effective_radius():
     for bad in (0.0, -0.1, float("nan")):
         with pytest.raises(ValueError, match="effective_radius"):
             friction.scaled_omega_c(bad)
+
+
+def test_eq3_intervals_respect_correlated_residuals():
+    """Dynamic points come in time order with correlated scatter (AR(1), tau = 19): the
+    intervals widen by ~sqrt(tau) and cover the truth near the nominal 95 %."""
+    from scipy.signal import lfilter
+
+    truth = dict(f0=0.63, gamma=0.19, w_f=0.043)
+    rho, covered, taus = 0.9, 0, []
+    for seed in range(100):
+        rng = np.random.default_rng(seed)
+        v = np.sort(10 ** rng.uniform(-3, -0.5, 400))
+        noise = lfilter([1.0], [1.0, -rho], rng.normal(0.0, 0.01 * np.sqrt(1 - rho**2), 400 + 100))[100:]
+        fit = friction.fit_friction_law(v, friction.friction_law(v, **truth) + noise)
+        lo, hi = fit["ci"]["f0"]
+        covered += lo <= truth["f0"] <= hi
+        taus.append(fit["residual_autocorrelation_time"])
+    assert np.median(taus) == pytest.approx((1 + rho) / (1 - rho), rel=0.3)
+    assert covered >= 85  # the covariance alone, ignoring the correlation, covered 38 of 100
