@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import analysis, config, stats, storage
+from . import analysis, config, stats, storage, timeseries
 from .errors import ConfigError
 from .plan import make_plan
 from .scenes import with_overrides
@@ -98,9 +98,11 @@ def _values(sample) -> np.ndarray:
 
 def _bootstrap_statistics(x: np.ndarray, resamples: int, rng: np.random.Generator) -> dict:
     """Mean, std (ddof 1) and adjusted skewness G1 (as :func:`couette_dem.stats.describe`) of
-    ``resamples`` resamples of ``x`` with replacement: {name: array (resamples,)}."""
+    ``resamples`` moving-block resamples of the slips ``x`` in their order, blocks of
+    :func:`couette_dem.timeseries.block_length` (1, i.e. i.i.d., for uncorrelated slips):
+    {name: array (resamples,)}."""
     n = x.size
-    draws = x[rng.integers(0, n, size=(resamples, n))]
+    draws = x[timeseries.block_indices(n, resamples, timeseries.block_length(x), rng)]
     mean = draws.mean(axis=1)
     dev = draws - mean[:, None]
     m2 = np.mean(dev**2, axis=1)
@@ -116,17 +118,26 @@ def _percentiles(values: np.ndarray, confidence: float) -> list[float]:
 
 def intervals(values: np.ndarray, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
     """Percentile bootstrap intervals of the mean, std and skewness of ``values`` (slips are
-    treated as independent): {name: [low, high]}, in the unit of ``values`` (skewness
+    resampled in blocks over their serial correlation): {name: [low, high]} and ``resampling``, in the unit of ``values`` (skewness
     dimensionless). To ask whether two samples differ, use :func:`compare` instead: whether
     one sample's estimate falls in the other's interval is not a test of equal laws."""
-    boot = _bootstrap_statistics(_values(values), resamples, np.random.default_rng(seed))
-    return {name: _percentiles(boot[name], confidence) for name in STATISTICS}
+    x = _values(values)
+    boot = _bootstrap_statistics(x, resamples, np.random.default_rng(seed))
+    return {**{name: _percentiles(boot[name], confidence) for name in STATISTICS}, "resampling": _scheme(x)}
+
+
+def _scheme(x: np.ndarray) -> dict:
+    """The resampling of :func:`_bootstrap_statistics` for the slips ``x``."""
+    block = timeseries.block_length(x)
+    return {"scheme": "moving-block bootstrap of the slips in order" if block > 1 else "i.i.d. bootstrap",
+            "block": block}
 
 
 def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
     """Whether the f_s statistics of ``sample`` and ``reference`` differ.
 
-    Both samples are bootstrapped independently (slips treated as independent) and the
+    Both samples are bootstrapped independently (moving blocks of slips in their order,
+    i.i.d. where the slips are uncorrelated) and the
     percentile interval of the difference of each statistic, sample minus reference, is
     taken at ``confidence``; a difference is flagged only when that interval excludes 0.
     Asking instead whether the sample's estimate lies inside the reference's own interval
@@ -160,7 +171,7 @@ def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 400
     iv = {k: _percentiles(bx[k] - by[k], confidence) for k in STATISTICS}
     same = {k: bool(iv[k][0] <= 0.0 <= iv[k][1]) for k in STATISTICS}
     return {**same, "all": all(same.values()), "difference": {k: dx[k] - dy[k] for k in STATISTICS},
-            "difference_intervals": iv}
+            "difference_intervals": iv, "resampling": {"sample": _scheme(x), "reference": _scheme(y)}}
 
 
 def slips_per_core_hour(n_slips: int, core_seconds: float) -> float:
