@@ -36,6 +36,12 @@ Slips
     ``floor_slip`` = u of the bottom layer (bins within half a d of the lowest populated bin):
     ~1 when the whole bed slides on the floor, 0 when the floor holds it. ``plate_slip`` =
     1 - u_top: 0 when the top grains move with the plate.
+Intervals (:mod:`couette_dem.profile_stats`)
+    ``plate_slip_ci``, ``floor_slip_ci``, ``band_centre_ci``, ``band_width_ci``: 95 % intervals
+    over the snapshots (over time in one run, not between beds): Student t intervals from the
+    spread of the band of 5-10 batches of consecutive snapshots, each about four correlation
+    times of the snapshots long when there are enough of them; ``resampling`` says how
+    (batches, their length, the correlation time), or why there is none (under 10 snapshots).
 Granular temperature
     T = <|v - <v>_bin|^2> / 3 (m2/s2), the fluctuation about the bin's mean flow of the same
     snapshot (mean radial and vertical velocity and mean angular velocity times r), averaged
@@ -72,6 +78,8 @@ from numpy.typing import ArrayLike
 
 from .bed_order import Q6_CUTOFF, bond_order_q6, layering, slab_volume
 from .errors import InputDataError
+# the band and its intervals live in profile_stats; its names stay importable from here
+from .profile_stats import BAND_LEVELS, MIN_BIN_SHARE, SLIP_LAYER, band_intervals, shear_band, used_bins  # noqa: F401
 
 #: gravitational acceleration, m/s2 (the deck's ``fix gravity``)
 GRAVITY = 9.81
@@ -84,15 +92,6 @@ COLUMNS = ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
 #: default bin width, grain diameters
 BIN_WIDTH = 0.25
 
-#: the band fractions of u_top that define z90, z50, z10
-BAND_LEVELS = (0.9, 0.5, 0.1)
-
-#: thickness of the top and bottom layers of grains (the grains at the plate, at the floor),
-#: grain diameters: a layer of one d would reach into the band of a bed sheared at the plate
-SLIP_LAYER = 0.5
-
-#: smallest share of the fullest bin's grain count that a bin needs to enter the band analysis
-MIN_BIN_SHARE = 0.02
 
 
 # ----------------------------------------------------------------- geometry and kinematics
@@ -121,68 +120,6 @@ def rigid_angular_velocity(x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayL
 
 
 # ----------------------------------------------------------------- profile analyses
-def _crossing(z: np.ndarray, u: np.ndarray, level: float) -> float | None:
-    """First height, scanning the points (z, u) in the order given, where u falls below
-    ``level`` (linear interpolation); None if it never does."""
-    below = np.flatnonzero(u < level)
-    if below.size == 0:
-        return None
-    i = int(below[0])
-    if i == 0:
-        return float(z[0])
-    z0, z1, u0, u1 = z[i - 1], z[i], u[i - 1], u[i]
-    return float(z0 + (level - u0) * (z1 - z0) / (u1 - u0))
-
-
-def shear_band(z: ArrayLike, u: ArrayLike, diameter: float, *, weights: ArrayLike | None = None,
-               floor_height: float = 0.0, layer: float = SLIP_LAYER) -> dict:
-    """Centre, width and slips of the shear band from a normalised velocity profile.
-
-    Parameters
-    ----------
-    z : array_like
-        Heights of the profile points (populated bins), m, increasing, measured from the
-        floor plane.
-    u : array_like
-        Grain angular velocity over the plate's at those heights (dimensionless).
-    diameter : float
-        Grain diameter d, m.
-    weights : array_like, optional
-        Weights of the points in the layer means (grain counts); default equal.
-    floor_height : float
-        Height of the floor's rest point (u = 0), m: 0 for a flat floor, the glued grains'
-        centre height for a rough one.
-    layer : float
-        Thickness of the top and bottom layers, grain diameters (default 1/2).
-
-    Returns
-    -------
-    dict
-        ``center`` (z50 / d) and ``width`` ((z90 - z10) / d), grain diameters, both from the
-        floor plane; ``z90``, ``z50``, ``z10`` (m); ``u_top``, ``u_bottom`` (the layer means);
-        ``plate_slip`` = 1 - u_top; ``floor_slip`` = u_bottom. See the module's definitions.
-        Band values are None when u_top <= 0 (nothing moves with the plate).
-    """
-    z = np.asarray(z, float)
-    u = np.asarray(u, float)
-    w = np.ones_like(z) if weights is None else np.asarray(weights, float)
-    if z.size == 0:
-        raise InputDataError("no populated bins: no velocity profile to analyse")
-    top = z >= z[-1] - layer * diameter
-    bottom = z <= z[0] + layer * diameter
-    u_top = float(np.average(u[top], weights=w[top]))
-    u_bottom = float(np.average(u[bottom], weights=w[bottom]))
-    out = {"center": None, "width": None, "z90": None, "z50": None, "z10": None,
-           "u_top": u_top, "u_bottom": u_bottom, "plate_slip": 1.0 - u_top, "floor_slip": u_bottom}
-    if not u_top > 0:
-        return out
-    zs = np.append(z[::-1], floor_height)
-    us = np.append(u[::-1], 0.0)
-    z90, z50, z10 = (_crossing(zs, us, f * u_top) for f in BAND_LEVELS)
-    out.update(z90=z90, z50=z50, z10=z10, center=z50 / diameter, width=(z90 - z10) / diameter)
-    return out
-
-
 def inertial_number(shear_rate: float, diameter: float, pressure: float, density: float) -> float:
     """Inertial number I = gamma_dot d / sqrt(P / rho) (shear rate 1/s, diameter m, pressure
     Pa, density kg/m3); dimensionless."""
@@ -276,7 +213,7 @@ class ProfileAccumulator:
         self.area = annulus_area(self.ri, self.ro)
         self.sums = {k: np.zeros(0) for k in ("n", "z", "omega", "fluct2", "volume")}
         self.per_snapshot = {k: [] for k in ("plate_omega", "bed_top", "step", "floor_z",
-                                             "grain_volume", "n_grains", "bulk_phi", "q6")}
+                                             "grain_volume", "n_grains", "bulk_phi", "q6", "bins")}
 
     def add(self, cols: dict[str, np.ndarray], step: int | None = None) -> None:
         """Add one snapshot given as a dict of the :data:`COLUMNS` arrays (SI units)."""
@@ -325,9 +262,11 @@ class ProfileAccumulator:
         # fluctuations about this snapshot's mean flow in the bin
         fl2 = (vr - mean(vr)) ** 2 + (vt - mean(om) * r) ** 2 + (vz - mean(vz)) ** 2
         s = self.sums
+        z_sum, om_sum = np.bincount(k, z, nb), np.bincount(k, om, nb)
+        self.per_snapshot["bins"].append((cnt, z_sum, om_sum))  # for the intervals over snapshots
         s["n"][:nb] += cnt
-        s["z"][:nb] += np.bincount(k, z, nb)
-        s["omega"][:nb] += np.bincount(k, om, nb)
+        s["z"][:nb] += z_sum
+        s["omega"][:nb] += om_sum
         s["fluct2"][:nb] += np.bincount(k, fl2, nb)
         for j in range(int((k_hi - k_lo).max()) + 1):
             kb = k_lo + j
@@ -348,7 +287,7 @@ class ProfileAccumulator:
 
     # ------------------------------------------------------------------ results
     def result(self, *, density: float | None = None, plate_mass: float | None = None,
-               gravity: float = GRAVITY) -> dict:
+               gravity: float = GRAVITY, confidence: float = 0.95) -> dict:
         """The profile and its measures, a JSON-ready dict (see :func:`bed_profile`)."""
         rec = self.per_snapshot
         ns = len(rec["plate_omega"])
@@ -378,11 +317,12 @@ class ProfileAccumulator:
             "bed_packing_fraction": float(np.mean(rec["grain_volume"])) / (self.area * top),
         })
         out.update(self._band(prof, n, om_p, out["floor_height"], density, plate_mass, gravity))
+        out.update(band_intervals(rec["bins"], rec["plate_omega"], rec["floor_z"], self.d, confidence=confidence))
         out.update(self._order(prof, top))
         return out
 
     def _band(self, prof, n, om_p, floor_z, density, plate_mass, gravity) -> dict:
-        used = n >= max(1.0, MIN_BIN_SHARE * n.max())
+        used = used_bins(n)
         zu, nu = prof["z_mean"][used], n[used]
         band = shear_band(zu, prof["v_theta"][used], self.d, weights=nu, floor_height=floor_z)
         out = {"shear_band": {k: band[k] for k in ("center", "width", "z10", "z50", "z90", "u_top", "u_bottom")},
@@ -430,7 +370,8 @@ def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: 
                 density: float | None = None, plate_mass: float | None = None,
                 contact_torque: ArrayLike | None = None, drive_omega: float | None = None,
                 plate_omega: float | None = None, bin_width: float | None = None, bulk_margin: float = 2.0,
-                skip: int = 0, hook: Callable[[Any], object] | None = None, gravity: float = GRAVITY) -> dict:
+                skip: int = 0, hook: Callable[[Any], object] | None = None, gravity: float = GRAVITY,
+                confidence: float = 0.95) -> dict:
     """Time-averaged profiles of the bed and where it shears.
 
     Parameters
@@ -462,6 +403,9 @@ def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: 
         Called with each snapshot used (e.g. to write it out).
     gravity : float
         m/s2.
+    confidence : float
+        Of the intervals of the slips and of the band over snapshots (t-intervals of batches of
+        consecutive snapshots; :func:`couette_dem.profile_stats.band_intervals`).
 
     Returns
     -------
@@ -471,6 +415,8 @@ def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: 
         (mean centre height of the bin's grains), ``counts`` (grains per snapshot), ``v_theta``
         (omega_grain / omega_plate), ``omega_grains``, ``phi``, ``granular_temperature_profile``,
         ``shear_band`` {center, width, z10, z50, z90, u_top, u_bottom}, ``floor_slip``, ``plate_slip``,
+        their intervals over snapshots ``plate_slip_ci``, ``floor_slip_ci``, ``band_centre_ci``,
+        ``band_width_ci`` ([low, high] or None) and how they were made, ``resampling``,
         ``granular_temperature`` (band), ``shear_rate``, ``pressure``, ``inertial_number``, ``mu_eff``,
         ``mu_eff_se``, ``r_eff``, ``mean_contact_torque``, ``plate_omega`` (mean), ``plate_omega_std``,
         ``plate_edge_velocity`` (omega0 Ro), ``plate_edge_velocity_measured`` (|Omega| Ro), ``bed_top``,
@@ -489,7 +435,7 @@ def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: 
             hook(snap)
     if not acc.per_snapshot["plate_omega"]:
         raise InputDataError(f"no particle snapshots to analyse (skip = {skip})")
-    out = acc.result(density=density, plate_mass=plate_mass, gravity=gravity)
+    out = acc.result(density=density, plate_mass=plate_mass, gravity=gravity, confidence=confidence)
     out["mu_eff"] = out["mu_eff_se"] = out["mean_contact_torque"] = None
     out["r_eff"] = effective_radius(inner_radius, outer_radius)
     if contact_torque is not None and plate_mass is not None:

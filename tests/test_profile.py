@@ -4,12 +4,14 @@ on hand-made dumps."""
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import integrate
+from scipy import signal as scipy_signal
 
 from couette_dem import profile as pf
 from couette_dem.cli import profile_cmds
@@ -172,6 +174,73 @@ def test_ratio_of_time_averages():
     u = [v for v in res["v_theta"] if v is not None]
     assert np.allclose(u, 0.5, atol=1e-12)
     assert res["plate_omega"] == pytest.approx(1.0)
+
+
+# ----------------------------------------------------------------- intervals over snapshots
+BAND_H, BAND_LAM, P0, Q0 = 8 * D, 1.5 * D, 0.75, 0.03
+MEASURES = ("plate_slip", "floor_slip", "band_centre", "band_width")
+
+
+def fluctuating_run(n_snapshots, seed, *, a=0.5, n=1200):
+    """Snapshots of a bed of fixed grains whose profile u = p exp(-(H - z) / lambda) + q
+    fluctuates: p = 0.75 and q = 0.03 (the floor slip) plus AR(1) noise across snapshots
+    (coefficient a, standard deviations 0.1 and 0.02: correlated consecutive snapshots), the
+    plate at OMEGA; and the truth. The grains and the plate do not move, so the run's bin sums
+    are linear in the snapshots' p and q, and the run's estimator tends to the band of the mean
+    profile P0 f + Q0: the truth is that profile's band, from one noise-free snapshot."""
+    rng = np.random.default_rng(seed)
+    z, xy = rng.uniform(R, BAND_H, n), annulus_xy(n, rng)
+
+    def ar1(sd):
+        e = rng.normal(0.0, sd * math.sqrt(1.0 - a * a), n_snapshots)
+        e[0] = rng.normal(0.0, sd)
+        return scipy_signal.lfilter([1.0], [1.0, -a], e)
+
+    def shape(p, q):
+        return lambda zz: OMEGA * (p * np.exp(-(BAND_H - zz) / BAND_LAM) + q)
+
+    snaps = [snapshot(z, shape(p, q), rng, sigma=1e-4, plate_z=BAND_H + D, xy=xy)
+             for p, q in zip(P0 + ar1(0.1), Q0 + ar1(0.02))]
+    truth = profile_of([snapshot(z, shape(P0, Q0), rng, plate_z=BAND_H + D, xy=xy)], bulk_margin=10)
+    return snaps, measures(truth)
+
+
+def measures(res):
+    """The slips and the band's centre and width of a profile result."""
+    return {"plate_slip": res["plate_slip"], "floor_slip": res["floor_slip"],
+            "band_centre": res["shear_band"]["center"], "band_width": res["shear_band"]["width"]}
+
+
+def test_slip_and_band_intervals_cover_the_truth_and_shrink():
+    """Over 20 seeds of a run whose slips and band fluctuate between correlated snapshots
+    (correlation time 3 snapshots), the 95 % intervals cover the truth (at least 17 of 20 for
+    each measure, 40 and 160 snapshots; measured on 100 seeds: 96-99 % and 91-96 %), and are
+    about half as wide with four times the snapshots (median width ratio < 0.7; measured
+    0.46-0.48)."""
+    cover = {ns: dict.fromkeys(MEASURES, 0) for ns in (40, 160)}
+    width = {ns: {k: [] for k in MEASURES} for ns in (40, 160)}
+    for seed in range(20):
+        for ns in (40, 160):
+            snaps, truth = fluctuating_run(ns, seed)
+            res = profile_of(snaps, bulk_margin=10)
+            for key in MEASURES:
+                lo, hi = res[f"{key}_ci"]
+                assert lo <= measures(res)[key] <= hi  # the run's own estimate inside
+                cover[ns][key] += lo <= truth[key] <= hi
+                width[ns][key].append(hi - lo)
+    assert res["resampling"]["method"] == "t-interval of batch estimates"
+    assert res["resampling"]["batches"] == 10 and not res["resampling"]["short_batches"]
+    for ns in (40, 160):
+        assert min(cover[ns].values()) >= 17, cover
+    for key in MEASURES:
+        assert np.median(width[160][key]) < 0.7 * np.median(width[40][key]), (key, width)
+
+
+def test_no_interval_from_a_few_snapshots():
+    """Under 10 snapshots there are no intervals, and the result says why."""
+    res = profile_of(bed(OMEGA, n=2000, snaps=5, sigma=1e-4), bulk_margin=10)
+    assert all(res[f"{key}_ci"] is None for key in MEASURES)
+    assert res["resampling"]["method"] is None and "at least 10" in res["resampling"]["scheme"]
 
 
 def test_granular_temperature():
@@ -374,8 +443,45 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     x, y = mesh.points[kind == 1, 0], mesh.points[kind == 1, 1]
     assert pf.rigid_angular_velocity(x, y, vel[kind == 1, 0], vel[kind == 1, 1]) == pytest.approx(1.5)
     assert set(mesh.point_data) >= {"radius", "type", "velocity", "id"}
+    assert res["plate_slip_ci"] is None and res["resampling"]["method"] is None  # 2 snapshots: none
     code, out, err = cli(capsys, "profile", str(run))
     assert code == 0 and "shear band centre / width" in out and "1.208 d / 1.784 d" in out
+    assert "none: 2 snapshots" in out
+
+
+def write_dump(path, snaps):
+    """Dict snapshots as a LIGGGHTS text dump (steps 100, 200, ...)."""
+    with open(path, "w") as out:
+        for i, snap in enumerate(snaps):
+            n = snap["type"].size
+            out.write(f"ITEM: TIMESTEP\n{100 * (i + 1)}\nITEM: NUMBER OF ATOMS\n{n}\n"
+                      "ITEM: BOX BOUNDS ff ff ff\n-0.054 0.054\n-0.054 0.054\n-0.004 0.05\n"
+                      "ITEM: ATOMS id type x y z vx vy vz radius \n")
+            cols = np.column_stack([snap[k] for k in ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")])
+            np.savetxt(out, cols, fmt=["%d", "%d"] + ["%.10g"] * 7)
+
+
+def test_profile_command_shows_the_intervals(tmp_path, capsys):
+    """With enough snapshots the text output gives each slip and the band's centre and width
+    with its 95 % interval, and says how it was made; the JSON holds the same."""
+    pytest.importorskip("couette_dem.dumps")
+    run, _ = run_folder(tmp_path / "run", dump=None)
+    snaps, _ = fluctuating_run(20, 3, n=400)
+    write_dump(run / "particles.dump", snaps)
+    code, out, err = cli(capsys, "profile", str(run), "--json")
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["n_snapshots"] == 20 and res["resampling"]["method"] == "t-interval of batch estimates"
+    lo, hi = res["plate_slip_ci"]
+    assert lo < res["plate_slip"] < hi
+    code, out, err = cli(capsys, "profile", str(run))
+    assert code == 0, err
+    rows = {re.split(r"\s{2,}", line.strip(), maxsplit=1)[0]: line for line in out.splitlines()}
+    f = profile_cmds._fmt
+    assert f"{f(res['plate_slip'])} [{f(lo)}, {f(hi)}]" in rows["floor slip / plate slip"]
+    lo, hi = res["band_width_ci"]
+    assert f"{f(res['shear_band']['width'])} d [{f(lo)}, {f(hi)}]" in rows["shear band centre / width"]
+    assert "95 % Student t interval from" in rows["intervals"] and "consecutive snapshots" in rows["intervals"]
 
 
 def test_profile_counts_grains_that_got_over_the_plate(tmp_path, capsys):

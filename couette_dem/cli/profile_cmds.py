@@ -273,6 +273,12 @@ def _fmt(value: object) -> str:
     return str(value)
 
 
+def _ci(interval: list[float] | None) -> str:
+    """`` [low, high]`` of an interval (in the unit of its value) for the text output, or
+    nothing without one."""
+    return "" if interval is None else f" [{_fmt(interval[0])}, {_fmt(interval[1])}]"
+
+
 def _print_rows(rows: list[tuple[str, str]]) -> None:
     width = max(len(label) for label, _ in rows)
     for label, value in rows:
@@ -288,9 +294,12 @@ def _profile_rows(r: dict, diameter: float) -> list[tuple[str, str]]:
                  f"{_fmt(r['bed_top'] / diameter)} d (plate beads' bottom)"),
         ("plate omega mean / std", f"{_fmt(r['plate_omega'])} / {_fmt(r['plate_omega_std'])} rad/s"),
         ("shear band centre / width",
-         f"{_fmt(band['center'])} d / {_fmt(band['width'])} d from the floor "
+         f"{_fmt(band['center'])} d{_ci(r.get('band_centre_ci'))} / {_fmt(band['width'])} d"
+         f"{_ci(r.get('band_width_ci'))} from the floor "
          f"(u falls to 0.9 / 0.5 / 0.1 of u_top = {_fmt(band['u_top'])})"),
-        ("floor slip / plate slip", f"{_fmt(r['floor_slip'])} / {_fmt(r['plate_slip'])}"),
+        ("floor slip / plate slip", f"{_fmt(r['floor_slip'])}{_ci(r.get('floor_slip_ci'))} / "
+                                    f"{_fmt(r['plate_slip'])}{_ci(r.get('plate_slip_ci'))}"),
+        ("  intervals", r["resampling"]["scheme"] if r.get("resampling") else "-"),
         ("grains above the plate", "first / last snapshot: " + " / ".join(
             str(v) for v in (r["grains_above_plate"][:1] + r["grains_above_plate"][-1:])) or "-"),
         ("granular temperature (band)", f"{_fmt(r['granular_temperature'])} m2/s2"),
