@@ -322,8 +322,10 @@ class _TorqueFit:
         fits = {k: self.fits[k] for k in _SHAPE_KEYS}
         tau = fits["autocorrelation_time"]
         evidence = fits["evidence"]
-        if evidence and "needed_samples" in evidence:
-            evidence["needed_time"] = evidence["needed_samples"] * spacing
+        if evidence:
+            evidence["power_time"] = evidence["power_samples"] * spacing
+            if "needed_samples" in evidence:
+                evidence["needed_time"] = evidence["needed_samples"] * spacing
         return {
             "reaction_torque": self.summary,
             "n_fit": int(self.thinned.size),

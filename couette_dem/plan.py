@@ -31,6 +31,7 @@ SUMMARY_UNITS = {
     "spring_period": "s", "expected_sliding_torque": "N m", "effective_radius": "m",
     "plate_edge_velocity": "m/s", "plate_start_height": "m", "settle_speed": "m/s",
     "predicted_bed_wall_time": "s", "predicted_measure_wall_time": "s", "predicted_wall_time": "s",
+    "shape_decision_time": "s (simulated)",
 }
 
 

@@ -154,9 +154,11 @@ def decide(x: ArrayLike, lognormal: dict, gaussian: dict, *, independent: bool =
         ``threshold``, ``p_value`` (of D under a Gaussian), ``lr_per_effective_sample``
         (``2 (ll_lognormal - ll_gaussian) / n``: D per effective sample), ``skewness`` (g1),
         ``skewness_se``, ``skewness_bound``, ``gaussian_skewness``, ``level``,
-        ``score_autocorrelation_time`` (tau_s), ``decision_effective_sample_size`` and, when
-        undecided, ``needed_effective_samples`` and ``needed_samples`` (the same in samples
-        of ``x``: times tau).
+        ``score_autocorrelation_time`` (tau_s), ``decision_effective_sample_size``,
+        ``power_effective_samples`` and ``power_samples`` (what a decision at 90 % power needs
+        in all if the law is the fitted one, effective and in samples of ``x``) and, when
+        undecided, ``needed_toward``, ``needed_effective_samples`` and ``needed_samples`` (how
+        many more).
     """
     arr = np.asarray(x, dtype=float).ravel()
     n = arr.size
@@ -181,12 +183,14 @@ def decide(x: ArrayLike, lognormal: dict, gaussian: dict, *, independent: bool =
         "within_gaussian_tolerance": bool(bound < gaussian_skewness),
         "score_autocorrelation_time": tau_s, "decision_effective_sample_size": n_eff,
     }
+    need = None
+    if level == LEVEL and gaussian_skewness == GAUSSIAN_SKEWNESS:
+        need = needed_from_table(0.0 if lognormal.get("gaussian_limit") else float(lognormal["sigma"]))
+    if need is None:
+        need = needed_effective_samples(lr, g1, level=level, gaussian_skewness=gaussian_skewness)
+    # what a decision at 90 % power takes if the law is the fitted one, in all
+    evidence.update(power_effective_samples=need["effective_samples"], power_samples=need["effective_samples"] * tau)
     if preferred == "undecided":
-        need = None
-        if level == LEVEL and gaussian_skewness == GAUSSIAN_SKEWNESS:
-            need = needed_from_table(0.0 if lognormal.get("gaussian_limit") else float(lognormal["sigma"]))
-        if need is None:
-            need = needed_effective_samples(lr, g1, level=level, gaussian_skewness=gaussian_skewness)
         more = max(need["effective_samples"] - n_eff, 0.0)
         evidence.update(needed_toward=need["toward"], needed_effective_samples=more,
                         needed_samples=more * tau)
@@ -318,6 +322,24 @@ def needed_from_table(sigma: float, table: dict | None = None, power_goal: float
         if n is not None:
             return {"toward": toward, "effective_samples": n, "source": "simulated power table"}
     return None
+
+
+#: integrated autocorrelation time of the torque |f_r| of a sheared bed, in spring periods
+#: 2 pi sqrt(I / kappa): 0.32 s against a 0.116 s period on the demo's sliding plate
+#: (``couette-dem analyze`` of ``bash scripts/demo.sh``, 86 fitted samples, so uncertain by tens
+#: of per cent); the planning figure of :func:`decision_time`
+TORQUE_CORRELATION_PERIODS = 2.8
+
+
+def decision_time(spring_period: float, sigma: float = 0.2) -> dict:
+    """Simulated seconds a shape decision at 90 % power needs, predicted for a scene before it
+    runs: the effective samples of the power table for telling a log-normal of shape
+    ``sigma`` from a Gaussian (the larger of the two directions), one every
+    :data:`TORQUE_CORRELATION_PERIODS` spring periods (s). Returns ``{"effective_samples",
+    "time", "sigma"}``."""
+    needs = [needed_from_table(x) for x in (sigma, 0.0)]
+    n = max(nd["effective_samples"] for nd in needs if nd is not None)
+    return {"effective_samples": n, "time": n * TORQUE_CORRELATION_PERIODS * spring_period, "sigma": sigma}
 
 
 def power(sigma: float, n_eff: int, *, reps: int = 1000, seed: int = 0, level: float = LEVEL,

@@ -143,3 +143,13 @@ def test_block_length_is_one_for_white_noise_and_spans_the_correlation():
     assert timeseries.block_length(rng.standard_normal(5000), tau=1.0) == 1
     assert timeseries.block_length(rng.standard_normal(5000), tau=10.0) == 19
     assert timeseries.block_length(rng.standard_normal(50), tau=30.0) == 10  # a fifth of the series
+
+
+def test_a_scenes_decision_time_is_the_power_tables_samples_over_the_torques_correlation():
+    need = shape.decision_time(0.1, sigma=0.2)
+    table = json.loads(shape.POWER_TABLE.read_text())
+    gauss = shape.needed_from_table(0.0, table)["effective_samples"]
+    logn = shape.needed_from_table(0.2, table)["effective_samples"]
+    assert need["effective_samples"] == max(gauss, logn)
+    assert need["time"] == pytest.approx(max(gauss, logn) * shape.TORQUE_CORRELATION_PERIODS * 0.1)
+    assert 300 < gauss < 500 and 150 < logn < 300  # the table: 0.80 / 0.97 at 300 / 500, 0.88 / 0.94 at 200 / 300

@@ -61,6 +61,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     summary.update(predicted_bed_wall_time=cost["bed"], predicted_measure_wall_time=cost["measure"],
                    predicted_wall_time=cost["total"], predicted_atom_steps_per_s=cost["rate"],
                    cost_model=cost["source"])
+    if plan.has_grains:
+        from ..shape import decision_time
+
+        need = decision_time(plan.spring_period)
+        summary.update(shape_decision_effective_samples=need["effective_samples"],
+                       shape_decision_time=need["time"])
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
