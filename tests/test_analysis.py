@@ -356,3 +356,22 @@ def test_omega_c_defaults_to_the_papers_at_equal_plate_edge_velocity():
     assert res["omega_c"] == pytest.approx(0.1 * paper / r_eff)
     unscaled = analysis.analyze_arrays(t, theta, PLATE["drive_omega"] * t - theta, **PLATE, bootstrap=0)
     assert unscaled["omega_c"] == 0.1
+
+
+def test_a_short_correlated_trace_is_undecided_and_says_how_long_to_run():
+    """Like the demo: a sliding plate with a slowly varying Gaussian torque (~0.2 s correlation),
+    2 s long: too few effective samples for any verdict, and the time a decision needs is
+    the missing effective samples at the measured autocorrelation time."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(21)
+    t = np.arange(0.0, 2.0, 1e-3)
+    z = ndimage.gaussian_filter1d(rng.normal(size=t.size), 60)
+    deflection = (0.15 + 0.005 * z / z.std()) / 2.0
+    res = analysis.analyze_arrays(t, 0.1 * t - deflection, deflection, inertia=0.0, spring_constant=2.0,
+                                  drive_omega=0.1, bootstrap=0, window=13)
+    assert res["preferred"] == "undecided"
+    ev = res["evidence"]
+    tau = max(res["autocorrelation_time"], ev["score_autocorrelation_time"] * res["fit_spacing"])
+    assert ev["needed_time"] == pytest.approx(ev["needed_effective_samples"] * tau, rel=1e-6)
+    assert ev["needed_time"] > 2.0
