@@ -282,11 +282,13 @@ def _not_steady_message(report: dict) -> str:
         if test["stationary"]:
             continue
         scale = abs(test["mean"]) if name == "torque" and test["mean"] else 1.0
-        why = ("still drifting: consider a longer prepare.preshear_time" if test["verdict"] == "drifting" else
-               "undecided, the two chunks too noisy to show it flat: consider a longer prepare.chunk_time")
+        why = ("drifting beyond the tolerance: consider a longer prepare.preshear_time"
+               if test["verdict"] == "drifting" else
+               "undecided, drift +- z se straddles the tolerance: consider a longer prepare.chunk_time "
+               "(a tighter bound) or prepare.preshear_time")
         parts.append(f"{'mean |torque|' if name == 'torque' else 'plate height'} drift "
-                     f"{test['drift'] / scale:.3g}{unit}, bound {test['bound'] / scale:.3g}{unit} "
-                     f"(|drift| + {test['z']:.3g} se) against a tolerance of {test['tolerance'] / scale:.3g}{unit}"
-                     f"{' (relative)' if name == 'torque' else ''}: {why}")
+                     f"{test['drift'] / scale:.3g}{unit}, bound |drift| + {test['z']:.3g} se = "
+                     f"{test['bound'] / scale:.3g}{unit}, tolerance {test['tolerance'] / scale:.3g}{unit}"
+                     f"{' (relative)' if name == 'torque' else ''}, {why}")
     return (f"the bed was not shown steady after the longest pre-shear ({report['chunks']} chunks, "
             f"{report['time']:.3g} s): " + "; ".join(parts))
