@@ -210,7 +210,9 @@ def band_intervals(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]], plate_
         ``method`` ("t-interval of batch estimates", or None), ``confidence``,
         ``n_snapshots``, ``tau`` (the largest integrated autocorrelation time of the
         per-snapshot series, snapshots), ``batches``, ``batch_snapshots`` (the shortest batch),
-        ``short_batches`` (batches shorter than 2 tau: the interval may be too narrow)}.
+        ``short_batches`` (batches shorter than 2 tau: the interval may be too narrow),
+        ``undefined_batches`` (per measure, the batches where it is undefined, e.g. a plate at
+        rest)}.
     """
     if not 0 < confidence < 1:
         raise InputDataError(f"confidence = {confidence}: must lie in (0, 1)")
@@ -240,8 +242,12 @@ def band_intervals(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]], plate_
             out[f"{key}_ci"] = [float(run[j] - half[j]), float(run[j] + half[j])]
     short = ns // k < 2.0 * tau
     note = "; the batches are shorter than twice that: it may be too narrow" if short else ""
+    undefined = {key: int(np.sum(~np.isfinite(batches[:, j]))) for j, key in enumerate(MEASURES)}
+    if any(undefined.values()):
+        note += "; no interval for " + ", ".join(f"the {key.replace('_', ' ')} (undefined in {n} of {k} batches)"
+                                                 for key, n in undefined.items() if n)
     info.update(method="t-interval of batch estimates", tau=float(tau), batches=k, batch_snapshots=ns // k,
-                short_batches=bool(short),
+                short_batches=bool(short), undefined_batches=undefined,
                 scheme=f"{100 * confidence:g} % Student t interval from {k} batches of {ns // k}"
                        f"{'+' if ns % k else ''} consecutive snapshots (correlation time {tau:.2g} "
                        f"snapshot{'' if tau == 1 else 's'}{note})")

@@ -236,6 +236,22 @@ def test_slip_and_band_intervals_cover_the_truth_and_shrink():
         assert np.median(width[160][key]) < 0.7 * np.median(width[40][key]), (key, width)
 
 
+def test_no_interval_where_a_batch_has_the_plate_at_rest():
+    """A stick phase: the plate and the grains at rest in the last 4 of 20 snapshots. The run
+    has a band, but the last batch has none, so no measure gets an interval, and the result
+    says why."""
+    rng = np.random.default_rng(4)
+    z = rng.uniform(R, 6 * D, 1500)
+    snaps = [snapshot(z, OMEGA * 0.8, rng, sigma=1e-4, plate_z=7 * D) for _ in range(16)]
+    snaps += [snapshot(z, 0.0, rng, omega_plate=0.0, plate_z=7 * D) for _ in range(4)]
+    res = profile_of(snaps, bulk_margin=10)
+    assert res["shear_band"]["center"] is not None
+    info = res["resampling"]
+    assert info["batches"] == 5 and info["undefined_batches"]["plate_slip"] == 1
+    assert all(res[f"{key}_ci"] is None for key in MEASURES)
+    assert "no interval for the plate slip (undefined in 1 of 5 batches)" in info["scheme"]
+
+
 def test_no_interval_from_a_few_snapshots():
     """Under 10 snapshots there are no intervals, and the result says why."""
     res = profile_of(bed(OMEGA, n=2000, snaps=5, sigma=1e-4), bulk_margin=10)
