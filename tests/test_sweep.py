@@ -101,3 +101,21 @@ def test_dask_scheduler_gives_the_same_traces(tmp_path):
         a = storage.read_trace(tmp_path / "d" / row["point"])["deflection"]
         b = storage.read_trace(tmp_path / "l" / row["point"])["deflection"]
         assert np.array_equal(a, b)
+
+
+def test_a_rows_rigidity_is_absent_where_the_shape_is_not_a_resolved_lognormal():
+    """A sliding plate with white Gaussian torque noise: its log-normal fit sits at (or near)
+    the Gaussian limit, f0 ~ -1e4 N m. The row carries no f0 and says why."""
+    from couette_dem import analysis, config
+    from couette_dem.sweep import _row
+
+    rng = np.random.default_rng(12)
+    t = np.arange(0.0, 20.0, 1e-3)
+    deflection = 0.3 + 0.01 * rng.standard_normal(t.size)
+    result = analysis.analyze_arrays(t, 0.5 * t - deflection, deflection, inertia=0.0, spring_constant=2.0,
+                                     drive_omega=0.5, bootstrap=50, window=7)
+    assert result["preferred"] == "gaussian"
+    row = _row("p", config.scene_from_dict(BASE), result, 1.0)
+    assert row["lognormal_f0"] is None
+    assert "gaussian" in row["f0_absent"]
+    assert row["effective_sample_size"] == pytest.approx(result["n_fit"], rel=0.1)
