@@ -94,13 +94,14 @@ def test_errors_are_relative_except_skewness_and_read_against_the_noise():
     assert score == pytest.approx(2.5)
 
 
-def test_statistics_take_f0_only_from_a_preferred_lognormal():
+def test_statistics_take_f0_only_where_the_rigidity_exists():
     result = {"reaction_torque": {"mean": 0.1, "std": 0.01, "skewness": 0.3}, "scaling": {"mu_eff": 0.3},
               "lognormal": {"f0": 0.05, "gaussian_limit": False}, "preferred": "lognormal",
+              "rigidity": {"f0": 0.05, "ci": [0.04, 0.06], "reason": None},
               "slips": {"size": {"n": 5, "mean": 0.02}}}
     assert speed_error.statistics(result) == {"mean": 0.1, "std": 0.01, "skewness": 0.3, "mu_eff": 0.3,
                                               "f0": 0.05, "slip_size": 0.02}
-    result.update(preferred="gaussian")
+    result.update(preferred="undecided", rigidity={"f0": None, "ci": None, "reason": "shape is undecided"})
     result["slips"]["size"]["n"] = 2
     stats = speed_error.statistics(result)
     assert stats["f0"] is None and stats["slip_size"] is None

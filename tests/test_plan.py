@@ -235,6 +235,12 @@ def test_check_and_plan_agree(tmp_path, capsys):
     scene, _ = scenes.scene(scenes.TINY_BED)
     plan = make_plan(scene)
     cost = {k: printed.pop(k) for k in [k for k in printed if k.startswith("predicted_") or k == "cost_model"]}
+    # the shape decision's planning figure: the power table's effective samples, one per
+    # TORQUE_CORRELATION_PERIODS spring periods
+    from couette_dem import shape
+
+    assert printed.pop("shape_decision_time") == pytest.approx(
+        printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period)
     assert printed == json.loads(json.dumps(plan.summary()))
     # the cost model's prediction: atom-steps over the throughput (the tests' cache holds none: defaults)
     assert cost["cost_model"].startswith("default")
