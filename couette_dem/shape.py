@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -303,15 +304,21 @@ def _crossing(sizes: np.ndarray, rate: np.ndarray, target: float) -> float | Non
     return float(math.exp(x0 + (target - y0) * (x1 - x0) / (y1 - y0)))
 
 
+@lru_cache(maxsize=1)
+def _shipped_power_table() -> dict | None:
+    """:data:`POWER_TABLE`, read once per process (every shape decision consults it)."""
+    return json.loads(POWER_TABLE.read_text()) if POWER_TABLE.exists() else None
+
+
 def needed_from_table(sigma: float, table: dict | None = None, power_goal: float = POWER) -> dict | None:
     """Effective samples at which the simulated rule decides at ``power_goal`` for a law of
     shape ``sigma``: toward log-normal where that row's log-normal rate reaches the goal,
     else toward Gaussian where its Gaussian rate does (the rows' nearest ``sigma``,
     interpolated in between). None outside the table."""
     if table is None:
-        if not POWER_TABLE.exists():
+        table = _shipped_power_table()
+        if table is None:
             return None
-        table = json.loads(POWER_TABLE.read_text())
     sigmas, sizes = np.asarray(table["sigmas"]), np.asarray(table["sizes"], dtype=float)
     i = int(np.clip(np.searchsorted(sigmas, sigma), 1, sigmas.size - 1))
     w = float(np.clip((sigma - sigmas[i - 1]) / (sigmas[i] - sigmas[i - 1]), 0.0, 1.0))
