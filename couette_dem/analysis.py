@@ -420,9 +420,8 @@ def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple |
     """
     out = {"mu_eff": None, "effective_radius": None, "plate_edge_velocity": None, "normal_load": None}
     if cell_radii is not None:
-        ri, ro = cell_radii
-        out["effective_radius"] = (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
-        out["plate_edge_velocity"] = drive_omega * ro
+        out["effective_radius"] = friction_effective_radius(*cell_radii)
+        out["plate_edge_velocity"] = drive_omega * cell_radii[1]
     if plate_mass is not None:
         out["normal_load"] = plate_mass * GRAVITY
         if out["effective_radius"]:
