@@ -96,13 +96,12 @@ def _values(sample) -> np.ndarray:
     return x
 
 
-def _bootstrap_statistics(x: np.ndarray, resamples: int, rng: np.random.Generator) -> dict:
+def _bootstrap_statistics(x: np.ndarray, resamples: int, rng: np.random.Generator, block: int) -> dict:
     """Mean, std (ddof 1) and adjusted skewness G1 (as :func:`couette_dem.stats.describe`) of
-    ``resamples`` moving-block resamples of the slips ``x`` in their order, blocks of
-    :func:`couette_dem.timeseries.block_length` (1, i.e. i.i.d., for uncorrelated slips):
-    {name: array (resamples,)}."""
+    ``resamples`` moving-block resamples of the slips ``x`` in their order, blocks of ``block``
+    slips (:func:`_scheme`; 1, i.e. i.i.d., for uncorrelated slips): {name: array (resamples,)}."""
     n = x.size
-    draws = x[timeseries.block_indices(n, resamples, timeseries.block_length(x), rng)]
+    draws = x[timeseries.block_indices(n, resamples, block, rng)]
     mean = draws.mean(axis=1)
     dev = draws - mean[:, None]
     m2 = np.mean(dev**2, axis=1)
@@ -118,12 +117,14 @@ def _percentiles(values: np.ndarray, confidence: float) -> list[float]:
 
 def intervals(values: np.ndarray, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
     """Percentile bootstrap intervals of the mean, std and skewness of ``values`` (slips are
-    resampled in blocks over their serial correlation): {name: [low, high]} and ``resampling``, in the unit of ``values`` (skewness
-    dimensionless). To ask whether two samples differ, use :func:`compare` instead: whether
-    one sample's estimate falls in the other's interval is not a test of equal laws."""
+    resampled in blocks over their serial correlation): {name: [low, high]}, in the unit of
+    ``values`` (skewness dimensionless), and ``resampling``. To ask whether two samples differ,
+    use :func:`compare` instead: whether one sample's estimate falls in the other's interval is
+    not a test of equal laws."""
     x = _values(values)
-    boot = _bootstrap_statistics(x, resamples, np.random.default_rng(seed))
-    return {**{name: _percentiles(boot[name], confidence) for name in STATISTICS}, "resampling": _scheme(x)}
+    scheme = _scheme(x)
+    boot = _bootstrap_statistics(x, resamples, np.random.default_rng(seed), scheme["block"])
+    return {**{name: _percentiles(boot[name], confidence) for name in STATISTICS}, "resampling": scheme}
 
 
 def _scheme(x: np.ndarray) -> dict:
@@ -166,12 +167,14 @@ def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 400
     """
     x, y = _values(sample), _values(reference)
     rng_x, rng_y = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    bx, by = _bootstrap_statistics(x, resamples, rng_x), _bootstrap_statistics(y, resamples, rng_y)
+    sx, sy = _scheme(x), _scheme(y)
+    bx = _bootstrap_statistics(x, resamples, rng_x, sx["block"])
+    by = _bootstrap_statistics(y, resamples, rng_y, sy["block"])
     dx, dy = stats.describe(x), stats.describe(y)
     iv = {k: _percentiles(bx[k] - by[k], confidence) for k in STATISTICS}
     same = {k: bool(iv[k][0] <= 0.0 <= iv[k][1]) for k in STATISTICS}
     return {**same, "all": all(same.values()), "difference": {k: dx[k] - dy[k] for k in STATISTICS},
-            "difference_intervals": iv, "resampling": {"sample": _scheme(x), "reference": _scheme(y)}}
+            "difference_intervals": iv, "resampling": {"sample": sx, "reference": sy}}
 
 
 def slips_per_core_hour(n_slips: int, core_seconds: float) -> float:
