@@ -196,8 +196,9 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
     axes[1].set_ylabel("rigidity f0 (N m)")
     n_absent = sum(r.get("lognormal_f0") is None for r in rows)
     if n_absent:
-        axes[1].text(0.02, 0.95, f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)",
-                     transform=axes[1].transAxes, va="top", fontsize=8)
+        # above the panel, where no data point can sit under it
+        axes[1].set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)",
+                          fontsize=8, loc="left")
     axes[2].set_ylabel("skewness")
     axes[2].set_xlabel("drive omega0 (rad/s)")
     if len({r["omega"] for r in rows}) > 1 and min(r["omega"] for r in rows) > 0:
