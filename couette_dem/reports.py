@@ -364,10 +364,13 @@ def plot_contact_forces(x_bed: ArrayLike, x_band: ArrayLike, loads: ArrayLike | 
     grid = np.linspace(0.0, top, 100)
     ax_r.semilogy(grid, np.exp(-grid), color="k", lw=1, ls="--", label=r"paper: $n(s)\sim e^{-s/\langle s\rangle}$")
     if rf:
-        text = (f"tail KS distance (x - 1 | x > 1) contacts/RFBM {rf['ks_distance']:.3f}, contacts/exp {rf['ks_distance_paper']:.3f}\n"
-                f"tail rates: contacts {rf['tail_rate_contacts']['rate']:.2f}, RFBM {rf['tail_rate_loads']['rate']:.2f}"
-                f" (difference {rf['tail_rate_difference']:.2f} +- {rf['tail_rate_difference_halfwidth']:.2f})")
-        ax_r.text(0.02, 0.02, text, transform=ax_r.transAxes, fontsize=7, va="bottom")
+        text = (f"tails (x - 1 | x > 1), KS distance:\n"
+                f"contacts/RFBM {rf['ks_distance']:.3f}, contacts/exp {rf['ks_distance_paper']:.3f}\n"
+                f"tail rates: contacts {rf['tail_rate_contacts']['rate']:.2f}, RFBM {rf['tail_rate_loads']['rate']:.2f}\n"
+                f"(difference {rf['tail_rate_difference']:.2f} +- {rf['tail_rate_difference_halfwidth']:.2f})")
+        # upper right, under the legend: the tails fall away from that corner, the paper's line
+        # and the first bins run through the lower left
+        ax_r.text(0.98, 0.78, text, transform=ax_r.transAxes, fontsize=7, va="top", ha="right")
     if lowest:
         ax_r.set_ylim(0.2 * min(lowest), 3.0)
     ax_r.set_xlabel("force or load / mean")
