@@ -65,8 +65,9 @@ def plot_torque_distribution(values: ArrayLike, fits: dict, path: str | Path, *,
         Torque magnitudes ``|f|``, N m (the values that were fitted).
     fits : dict
         With ``lognormal`` {"sigma", "f0", "fbar"} and / or ``gaussian`` {"mean", "std"}, and
-        optionally ``preferred``, as returned by :func:`couette_dem.stats.compare_fits` or
-        :func:`couette_dem.analysis.analyze_arrays`. Missing or None entries are skipped.
+        optionally ``preferred`` and ``effective_sample_size`` (named in the legend), as returned
+        by :func:`couette_dem.shape.compare_fits` or :func:`couette_dem.analysis.analyze_arrays`.
+        Missing or None entries are skipped.
     path : str or Path
         Output PNG file.
     title : str, optional
@@ -83,8 +84,12 @@ def plot_torque_distribution(values: ArrayLike, fits: dict, path: str | Path, *,
     path = Path(path)
     fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
     bins = int(np.clip(np.sqrt(values.size), 10, 80))
-    dens, edges, _ = ax.hist(values, bins=bins, density=True, color="0.8", edgecolor="0.5",
-                             label=f"|f| ({values.size} samples)")
+    label = f"|f| ({values.size} samples"
+    if fits.get("effective_sample_size") is not None:
+        label += f", {fits['effective_sample_size']:.3g} effective"
+    if fits.get("preferred"):
+        label += f"; shape: {fits['preferred']}"
+    dens, edges, _ = ax.hist(values, bins=bins, density=True, color="0.8", edgecolor="0.5", label=label + ")")
     span = edges[-1] - edges[0]
     grid = np.linspace(edges[0] - 0.05 * span, edges[-1] + 0.05 * span, 400)
     styles = {"lognormal": dict(color="C3", lw=2), "gaussian": dict(color="C0", lw=1.5, ls="--")}
