@@ -1,4 +1,4 @@
-"""Throughput of the dump reader (couette_dem.dumps) against numpy.loadtxt on the same file.
+"""Throughput of the dump reader (couette_dem.engine.dumps) against numpy.loadtxt on the same file.
 
     python scripts/bench_dumps.py [--file DUMP] [--snapshots 50] [--rows 20000] [--repeats 3]
 
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem import dumps
+from couette_dem.engine import dumps
 
 
 def write_dump(path, snapshots, rows, seed=0):
@@ -98,9 +98,9 @@ def main(argv=None):
         size = path.stat().st_size
         read_with_dumps(path)  # compile (or load the cache) and warm the page cache
         expected = read_with_loadtxt(path)
-        timings = {"couette_dem.dumps": [], "numpy.loadtxt": []}
+        timings = {"couette_dem.engine.dumps": [], "numpy.loadtxt": []}
         for _ in range(args.repeats):
-            for name, func in (("couette_dem.dumps", read_with_dumps), ("numpy.loadtxt", read_with_loadtxt)):
+            for name, func in (("couette_dem.engine.dumps", read_with_dumps), ("numpy.loadtxt", read_with_loadtxt)):
                 w, c = time.perf_counter(), time.process_time()
                 got = func(path)
                 timings[name].append((time.perf_counter() - w, time.process_time() - c))
@@ -115,8 +115,8 @@ def main(argv=None):
             cpu = statistics.median(x[1] for x in t)
             med[name] = (wall, cpu)
             print(f"{name:<20} {size / 1e6 / wall:>10.1f} {size / 1e6 / cpu:>10.1f}")
-        r_wall = med["numpy.loadtxt"][0] / med["couette_dem.dumps"][0]
-        r_cpu = med["numpy.loadtxt"][1] / med["couette_dem.dumps"][1]
+        r_wall = med["numpy.loadtxt"][0] / med["couette_dem.engine.dumps"][0]
+        r_cpu = med["numpy.loadtxt"][1] / med["couette_dem.engine.dumps"][1]
         print(f"{'ratio':<20} {r_wall:>9.1f}x {r_cpu:>9.1f}x   (goal >= 5x)")
 
 

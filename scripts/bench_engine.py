@@ -18,10 +18,10 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from couette_dem import config
-from couette_dem.runner import EngineProfile
-from couette_dem.plan import make_plan
-from couette_dem.simulation import run_scene
+from couette_dem.scene import config
+from couette_dem.engine.runner import EngineProfile
+from couette_dem.scene.plan import make_plan
+from couette_dem.runs.run import run_scene
 
 HERE = Path(__file__).resolve().parent
 

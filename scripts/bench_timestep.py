@@ -28,11 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem import config, derived, storage
-from couette_dem.runner import EngineProfile
-from couette_dem.plan import make_plan
-from couette_dem.simulation import run_scene
-from couette_dem.stats import block_standard_error
+from couette_dem.scene import config
+from couette_dem.scene import derived
+from couette_dem.analysis import storage
+from couette_dem.engine.runner import EngineProfile
+from couette_dem.scene.plan import make_plan
+from couette_dem.runs.run import run_scene
+from couette_dem.stats.fits import block_standard_error
 
 HERE = Path(__file__).resolve().parent
 

@@ -9,7 +9,7 @@
 - the same bed on 2 MPI ranks: mean torques and their block standard errors, serial vs MPI;
 - wall time and atom-steps per second of each run.
 
-The scenes are the shipped ones of couette_dem.scenes, which the engine tests run too.
+The scenes are the shipped ones of couette_dem.scene.library, which the engine tests run too.
 """
 
 import argparse
@@ -21,9 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem import checks, scenes, storage
-from couette_dem.simulation import run_scene
-from couette_dem.stats import block_standard_error
+from couette_dem.analysis.torque import checks
+from couette_dem.scene import library as scenes
+from couette_dem.analysis import storage
+from couette_dem.runs.run import run_scene
+from couette_dem.stats.fits import block_standard_error
 
 
 def run(base, out, ranks=None, **overrides):

@@ -13,7 +13,7 @@ import json
 import sys
 import time
 
-from couette_dem.errors import CouetteError
+from couette_dem.common.errors import CouetteError
 from couette_dem.fbm.figure import FIGURE3_FAMILIES, figure3, format_table
 
 

@@ -1,14 +1,14 @@
-"""The shape decision's power: how often the rule of :mod:`couette_dem.shape` decides right.
+"""The shape decision's power: how often the rule of :mod:`couette_dem.stats.shape` decides right.
 
 For each shape sigma of a log-normal (sigma = 0: a Gaussian) and each effective sample size,
 draws ``--reps`` independent samples and applies the rule; writes the verdict rates with the
-machine and the date to ``couette_dem/data/shape_power.json`` (the table ``analyze`` reads to
+machine and the date to ``couette_dem/stats/shape_power.json`` (the table ``analyze`` reads to
 say how many more effective samples an undecided verdict needs) and prints the README's table:
 the probability of the correct verdict (Gaussian for sigma = 0, log-normal otherwise).
 
 Usage::
 
-    python scripts/power_table.py [--reps 500] [--seed 0] [--out couette_dem/data/shape_power.json]
+    python scripts/power_table.py [--reps 500] [--seed 0] [--out couette_dem/stats/shape_power.json]
 """
 
 import argparse
@@ -16,7 +16,9 @@ import json
 import time
 from pathlib import Path
 
-from couette_dem import machine, shape, stats
+from couette_dem.common import machine
+from couette_dem.stats import shape
+from couette_dem.stats import fits as stats
 
 SIGMAS = [0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
 SIZES = [10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000, 3000]

@@ -1,10 +1,10 @@
 """Time to a statistical answer: slips per core-hour of a seed ensemble against a reference run.
 
 Runs a stick-slip scene once per seed, the seeds side by side on one core each
-(:func:`couette_dem.ensemble.run_ensemble`), pools their slips after each run's transient, and
+(:func:`couette_dem.studies.ensemble.run_ensemble`), pools their slips after each run's transient, and
 compares the pooled static torques f_s (mean, std, skewness) with a reference run's (a
 statistic differs when the 95 % bootstrap interval of the difference, ensemble minus
-reference, excludes 0: :func:`couette_dem.ensemble.compare`). Prints both costs as slips per
+reference, excludes 0: :func:`couette_dem.studies.ensemble.compare`). Prints both costs as slips per
 core-hour (engine and preparation time x cores) and the hours on two cores that 500 slips
 would take.
 
@@ -21,8 +21,9 @@ import json
 import sys
 from pathlib import Path
 
-from couette_dem import config, ensemble
-from couette_dem.machine import describe
+from couette_dem.scene import config
+from couette_dem.studies import ensemble
+from couette_dem.common.machine import describe
 
 TARGET_SLIPS = 500
 TARGET_CORES = 2

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 import pyvista as pv
 
-from couette_dem import config, derived, geometry
+from couette_dem import geometry
+from couette_dem.scene import config
+from couette_dem.scene import derived
 
 
 def main(argv=None):

@@ -12,8 +12,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from couette_dem import config, deck, plan as plans, scenes
-from couette_dem.prepare import BED_RESTART, PRESHEAR_TRACE, Bed
+from couette_dem.scene import config
+from couette_dem.engine import deck
+from couette_dem.scene import plan as plans
+from couette_dem.scene import library as scenes
+from couette_dem.beds.prepare import BED_RESTART, PRESHEAR_TRACE, Bed
 
 ROOT = Path(__file__).resolve().parent.parent
 STORED = Path(__file__).resolve().parent / "data" / "decks"

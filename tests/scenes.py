@@ -1,11 +1,11 @@
-"""Tiny scenes for tests with the real engine: the shipped scenes of :mod:`couette_dem.scenes`
+"""Tiny scenes for tests with the real engine: the shipped scenes of :mod:`couette_dem.scene.library`
 (each runs in seconds to a minute on one core).
 
 All use a small annulus (a scaled version of the paper's 20/36 cm channel) and softened grains
 (E = 1e7 Pa) so that the time step is ~17 us.
 """
 
-from couette_dem import scenes as shipped
+from couette_dem.scene import library as shipped
 
 #: the plate on its spring alone, no grains: a pure torsional oscillator
 CALIBRATION = shipped.data("calibration")

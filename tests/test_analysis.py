@@ -13,8 +13,9 @@ import re
 import numpy as np
 import pytest
 
-from couette_dem import analysis, storage
-from couette_dem.errors import ConfigError, InputDataError
+from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.analysis import storage
+from couette_dem.common.errors import ConfigError, InputDataError
 
 #: plate and drive of the synthetic experiment (inertia kg m2, kappa N m/rad, omega0 rad/s)
 PLATE = dict(inertia=0.03, spring_constant=2.0, drive_omega=0.03)

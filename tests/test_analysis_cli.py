@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from couette_dem import storage
+from couette_dem.analysis import storage
 from couette_dem.cli import main
 from .test_analysis import F_K, F_S, PLATE, spring_block
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from couette_dem import bed_order
+from couette_dem.analysis.bed import order as bed_order
 
 R = 0.001  # m, sphere radius
 

@@ -4,9 +4,13 @@ import math
 
 import pytest
 
-from couette_dem import config, presets, speed_error, stability, stability_map
-from couette_dem import scenes as shipped
-from couette_dem.plan import make_plan
+from couette_dem.scene import config
+from couette_dem.scene import presets
+from couette_dem.bench import speed_error
+from couette_dem.scene import stability
+from couette_dem.bench import stability_map
+from couette_dem.scene import library as shipped
+from couette_dem.scene.plan import make_plan
 
 from . import scenes
 
@@ -157,7 +161,7 @@ def test_the_tables_print_every_run():
 
 # ------------------------------------------------------------------ the cost model
 def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeypatch):
-    from couette_dem import cost_model
+    from couette_dem.bench import cost_model
 
     monkeypatch.setenv("COUETTE_DEM_CACHE", str(tmp_path))
     plan = make_plan(scenes.scene(scenes.TINY_BED)[0])

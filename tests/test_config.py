@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from couette_dem import config, derived
+from couette_dem.scene import config
+from couette_dem.scene import derived
 from couette_dem.cli import main
 
 from . import scenes

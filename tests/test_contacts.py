@@ -1,4 +1,4 @@
-"""Contact-force analysis (couette_dem.contacts, couette_dem.contact_stats), its HDF5 file,
+"""Contact-force analysis (couette_dem.analysis.contacts.pairs, couette_dem.analysis.contacts.statistics), its HDF5 file,
 figures and command.
 
 Physics tests compare with independent references: analytic samples (an exponential tail of
@@ -24,11 +24,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from couette_dem import contact_stats as S
-from couette_dem import contacts as C
-from couette_dem import deck, dumps, storage
+from couette_dem.analysis.contacts import statistics as S
+from couette_dem.analysis.contacts import pairs as C
+from couette_dem.engine import deck
+from couette_dem.engine import dumps
+from couette_dem.analysis import storage
 from couette_dem.cli import main
-from couette_dem.errors import InputDataError, ReadError
+from couette_dem.common.errors import InputDataError, ReadError
 
 DATA = Path(__file__).parent / "data" / "contacts"
 
@@ -89,7 +91,7 @@ def contact_deck(deck_text, values, mesh):
     velocities they act with) and the engine's own sum of the plate's contact torque at that
     moment; then, drive off, the motion damped out and the damping removed, a static snapshot.
     """
-    from couette_dem import deck
+    from couette_dem.engine import deck
 
     lines = deck_text.splitlines()
     if not any("pair/gran/local" in ln for ln in lines):
@@ -262,7 +264,7 @@ def test_tail_rate_interval_follows_the_snapshots_correlation_in_time():
     it, coverage 0.49); the moving-block bootstrap, with its block from the series' own
     autocorrelation (median 14), is ~sqrt(tau) wider (measured: 2.3 times, 0.80 of the true
     spread, coverage 0.89 of a nominal 0.95: a block of 2 tau and a finite series cost a little)."""
-    from couette_dem.stats import block_indices
+    from couette_dem.stats.fits import block_indices
 
     rng = np.random.default_rng(7)
     rate, sigma, phi, n_snap, per, reps = 1.5, 0.3, 0.8, 400, 100, 150
@@ -322,7 +324,7 @@ def test_strong_network_stress_shares_of_a_hand_built_contact_set():
     one's 7.5 d: pressure share 5/7. sigma_z,theta: sum l_z f_theta = 0.2 d - 0.1 d + 1.5 d 1.0,
     the strong one's 1.5 d: shear share 15/16. The same set turned to another azimuth gives the
     same shares (cylindrical components)."""
-    from couette_dem import contact_network as N
+    from couette_dem.analysis.contacts import network as N
 
     g = S.CellGeometry(inner_radius=0.03, outer_radius=0.036, grain_diameter=0.002, plate_bead_diameter=0.002,
                        plate_mass=0.05, n_plate=0, n_floor=0, n_grains=10)
@@ -747,7 +749,7 @@ def test_cli_contacts_band_from_particle_snapshots(tmp_path, capsys):
 
 
 def test_force_network_png(tmp_path):
-    from couette_dem import reports
+    from couette_dem.reports import figures as reports
 
     pairs = C.pair_contacts(dumps.read_snapshots(DATA / "exact_contacts.dump")[0])
     png = tmp_path / "network.png"

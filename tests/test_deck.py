@@ -5,13 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from couette_dem import config, deck, derived, geometry, readers
-from couette_dem.plan import make_plan
-from couette_dem.prepare import Bed
+from couette_dem import geometry
+from couette_dem.scene import config
+from couette_dem.engine import deck
+from couette_dem.scene import derived
+from couette_dem.engine import readers
+from couette_dem.scene.plan import make_plan
+from couette_dem.beds.prepare import Bed
 
 #: a prepared bed as the measuring deck sees it (no engine: the file is never read here)
 BED = Bed(key="k", folder=__import__("pathlib").Path("/beds/k"), step=1000, plate_angle=0.25, report={})
-from couette_dem.errors import ReadError
+from couette_dem.common.errors import ReadError
 
 from . import scenes
 

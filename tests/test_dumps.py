@@ -1,4 +1,4 @@
-"""Dump readers (couette_dem.dumps) on small real LIGGGHTS files (tests/data/contacts, see its
+"""Dump readers (couette_dem.engine.dumps) on small real LIGGGHTS files (tests/data/contacts, see its
 README) and on their truncated, malformed and compressed versions."""
 
 import gzip
@@ -7,8 +7,8 @@ import random
 import numpy as np
 import pytest
 
-from couette_dem import dumps
-from couette_dem.errors import ReadError
+from couette_dem.engine import dumps
+from couette_dem.common.errors import ReadError
 
 from .test_contacts import DATA
 

@@ -18,12 +18,19 @@ import pytest
 
 from scipy.integrate import cumulative_trapezoid
 
-from couette_dem import analysis, checks, deck, derived, dumps, readers, smoothing, storage
-from couette_dem.plan import make_plan
-from couette_dem.errors import EngineError
-from couette_dem.stats import block_standard_error
-from couette_dem.runner import EngineProfile, launch
-from couette_dem.simulation import run_scene
+from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.analysis.torque import checks
+from couette_dem.engine import deck
+from couette_dem.scene import derived
+from couette_dem.engine import dumps
+from couette_dem.engine import readers
+from couette_dem.analysis.torque import smoothing
+from couette_dem.analysis import storage
+from couette_dem.scene.plan import make_plan
+from couette_dem.common.errors import EngineError
+from couette_dem.stats.fits import block_standard_error
+from couette_dem.engine.runner import EngineProfile, launch
+from couette_dem.runs.run import run_scene
 
 from . import scenes
 
@@ -206,7 +213,7 @@ def test_engine_error_quotes_deck_line(tmp_path):
 
 
 def test_timeout_stops_the_engine(tmp_path):
-    from couette_dem.errors import EngineTimeoutError
+    from couette_dem.common.errors import EngineTimeoutError
 
     scene, text = scenes.scene(scenes.CALIBRATION, run__measure_time=60.0, run__timeout=2.0)
     start = time.monotonic()

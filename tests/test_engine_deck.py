@@ -15,12 +15,14 @@ import shutil
 import numpy as np
 import pytest
 
-from couette_dem import deck, readers, storage
-from couette_dem.errors import EngineError, UnstableRunError
-from couette_dem.plan import make_plan
-from couette_dem.prepare import bed_key, ensure_bed
-from couette_dem.runner import EngineProfile, launch
-from couette_dem.simulation import PROVENANCE, run_scene
+from couette_dem.engine import deck
+from couette_dem.engine import readers
+from couette_dem.analysis import storage
+from couette_dem.common.errors import EngineError, UnstableRunError
+from couette_dem.scene.plan import make_plan
+from couette_dem.beds.prepare import bed_key, ensure_bed
+from couette_dem.engine.runner import EngineProfile, launch
+from couette_dem.runs.run import PROVENANCE, run_scene
 
 from . import scenes
 

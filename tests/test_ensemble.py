@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from couette_dem import ensemble
-from couette_dem.errors import ConfigError
+from couette_dem.studies import ensemble
+from couette_dem.common.errors import ConfigError
 
 from .scenes import TINY_BED
 
@@ -102,9 +102,10 @@ def test_run_ensemble_refuses_before_any_engine_starts(tmp_path):
 def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
     """Two seeds side by side, one core each: each member's trace equals the same scene run
     alone on one rank (runs are deterministic), and the two seeds give different beds."""
-    from couette_dem import config, storage
-    from couette_dem.scenes import with_overrides
-    from couette_dem.simulation import run_scene
+    from couette_dem.scene import config
+    from couette_dem.analysis import storage
+    from couette_dem.scene.library import with_overrides
+    from couette_dem.runs.run import run_scene
 
     # a stiffer spring (period 0.1 s) gives the torque fits enough windows in the tiny bed's 0.3 s
     base = with_overrides(TINY_BED, drive__spring_constant=2.0)

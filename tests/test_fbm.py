@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import optimize, special, stats
 
-from couette_dem.errors import ConfigError, InputDataError
+from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.fbm import (daniels_asymptotics, drive_with_healing, els_cascade, els_strength,
                              figure3, fit_burst_exponent, fit_load_tail, parse_thresholds,
                              rfbm_run, run_bundles, smith_mean)

@@ -4,7 +4,7 @@ scales with the cell."""
 import numpy as np
 import pytest
 
-from couette_dem import friction
+from couette_dem.analysis.torque import friction
 
 #: the paper's eq. 3 (N m, N m s/rad, rad/s) and a prefactor of the v^1.9 rise (N m (s/rad)^1.9)
 F0, GAMMA, W_F, C = 0.63, 0.19, 0.043, 0.8

@@ -8,11 +8,12 @@ import sys
 import numpy as np
 import pytest
 
-from couette_dem import deck, derived
-from couette_dem import scenes as shipped
+from couette_dem.engine import deck
+from couette_dem.scene import derived
+from couette_dem.scene import library as shipped
 from couette_dem.cli import main
-from couette_dem.plan import make_plan
-from couette_dem.prepare import Bed, bed_key
+from couette_dem.scene.plan import make_plan
+from couette_dem.beds.prepare import Bed, bed_key
 
 from .test_deck import BED
 
@@ -237,7 +238,7 @@ def test_check_and_plan_agree(tmp_path, capsys):
     cost = {k: printed.pop(k) for k in [k for k in printed if k.startswith("predicted_") or k == "cost_model"]}
     # the shape decision's planning figure: the power table's effective samples, one per
     # TORQUE_CORRELATION_PERIODS spring periods
-    from couette_dem import shape
+    from couette_dem.stats import shape
 
     assert printed.pop("shape_decision_time") == pytest.approx(
         printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period)
@@ -270,7 +271,7 @@ def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys, argv, fragment)
 
 
 def test_sweep_ranks_default_to_the_scene(tmp_path, monkeypatch):
-    from couette_dem import sweep
+    from couette_dem.studies import sweep
 
     seen = []
     monkeypatch.setattr(sweep.EngineProfile, "resolve", lambda self, ranks: seen.append(ranks) or ("x", None))
@@ -289,7 +290,8 @@ def test_python_310_reads_scenes_with_tomli(tmp_path):
     path = scenes.write(tmp_path, scenes.CALIBRATION)
     code = (
         "import sys; sys.modules['tomllib'] = None\n"  # import tomllib now fails as on 3.10
-        "from couette_dem import config, scenes, sweep\n"
+        "from couette_dem.scene import config, library as scenes\n"
+        "from couette_dem.studies import sweep\n"
         f"s = config.load_scene({str(path)!r})\n"
         "assert config.tomllib.__name__ == 'tomli', config.tomllib\n"
         "assert scenes.data('tiny_bed')['cell']['fill_height'] == 0.004\n"
@@ -303,7 +305,7 @@ def test_python_310_reads_scenes_with_tomli(tmp_path):
 def test_plate_masses_converge_where_the_line_search_used_to_stall():
     """Seed 1 of the fast stick-slip scene: the bead masses' Newton iteration used to creep at
     the dual's round-off floor and refuse a reachable moment of inertia."""
-    from couette_dem import config
+    from couette_dem.scene import config
 
     path = Path(__file__).parents[1] / "scripts" / "stickslip_fast.toml"
     data = config.parse_toml(path.read_text(), source=path.name)

@@ -13,9 +13,9 @@ import pytest
 from scipy import integrate
 from scipy import signal as scipy_signal
 
-from couette_dem import profile as pf
+from couette_dem.analysis.bed import profile as pf
 from couette_dem.cli import profile_cmds
-from couette_dem.errors import InputDataError, ReadError
+from couette_dem.common.errors import InputDataError, ReadError
 
 from .test_bed_order import stacked
 
@@ -337,7 +337,7 @@ def test_thin_bed_has_no_bulk():
 def test_plot_of_a_bulk_too_thin_for_layering(tmp_path):
     """A bulk of under two diameters has a packing fraction and Q6 but no layering (seen in the
     demo's bed); the plot says so instead of failing."""
-    from couette_dem.reports import plot_profile
+    from couette_dem.reports.figures import plot_profile
 
     res = profile_of(bed(OMEGA, height=20 * D, n=7000, snaps=2))
     res = {**res, "layering_amplitude": None, "layering_period": None}
@@ -392,7 +392,7 @@ spring_constant = 0.5
 
 def run_folder(path, dump="ring.dump", torque=-0.04):
     """A run folder with scene.toml, a trace of constant contact torque and a particle dump."""
-    from couette_dem import storage
+    from couette_dem.analysis import storage
 
     path.mkdir()
     (path / "scene.toml").write_text(SCENE)
@@ -421,7 +421,7 @@ def cli(capsys, *argv):
 
 def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     """The hand-computed values of tests/data/profile/README."""
-    pytest.importorskip("couette_dem.dumps")
+    pytest.importorskip("couette_dem.engine.dumps")
     import meshio
 
     run, data = run_folder(tmp_path / "run")
@@ -480,7 +480,7 @@ def write_dump(path, snaps):
 def test_profile_command_shows_the_intervals(tmp_path, capsys):
     """With enough snapshots the text output gives each slip and the band's centre and width
     with its 95 % interval, and says how it was made; the JSON holds the same."""
-    pytest.importorskip("couette_dem.dumps")
+    pytest.importorskip("couette_dem.engine.dumps")
     run, _ = run_folder(tmp_path / "run", dump=None)
     snaps, _ = fluctuating_run(20, 3, n=400)
     write_dump(run / "particles.dump", snaps)
@@ -518,7 +518,7 @@ def test_profile_counts_grains_that_got_over_the_plate(tmp_path, capsys):
 
 
 def test_profile_command_refusals(tmp_path, capsys):
-    pytest.importorskip("couette_dem.dumps")
+    pytest.importorskip("couette_dem.engine.dumps")
     run, _ = run_folder(tmp_path / "none", dump=None)
     code, _, err = cli(capsys, "profile", str(run))
     assert code == 2

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from couette_dem.errors import InputDataError
-from couette_dem.recordings import read_recording, read_values
+from couette_dem.common.errors import InputDataError
+from couette_dem.analysis.torque.recordings import read_recording, read_values
 
 DATA = Path(__file__).parent / "data" / "analysis"
 

@@ -10,9 +10,9 @@ import time
 
 import pytest
 
-from couette_dem import runner
-from couette_dem.errors import EngineError
-from couette_dem.runner import EngineProfile, launch
+from couette_dem.engine import runner
+from couette_dem.common.errors import EngineError
+from couette_dem.engine.runner import EngineProfile, launch
 
 
 def _script(tmp_path, body):

@@ -13,8 +13,10 @@ import pytest
 from scipy import stats as sps
 from scipy.signal import lfilter
 
-from couette_dem import shape, stats, timeseries
-from couette_dem.errors import InputDataError
+from couette_dem.stats import shape
+from couette_dem.stats import fits as stats
+from couette_dem.stats import timeseries
+from couette_dem.common.errors import InputDataError
 
 N = 30_000
 

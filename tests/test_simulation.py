@@ -1,7 +1,7 @@
 """Run-folder mechanics without the engine: what a resume cuts back."""
 
-from couette_dem import deck
-from couette_dem.simulation import _truncate_trace, cut_dumps
+from couette_dem.engine import deck
+from couette_dem.runs.run import _truncate_trace, cut_dumps
 
 
 def _snapshot(step, rows=2):

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from couette_dem import stationarity as st
-from couette_dem.errors import InputDataError
-from couette_dem.storage import Trace
+from couette_dem.analysis.torque import stationarity as st
+from couette_dem.common.errors import InputDataError
+from couette_dem.analysis.storage import Trace
 
 DT = 1e-3  # s
 
@@ -240,7 +240,7 @@ def test_preshear_message_says_what_held_the_bed_back():
     """The longest pre-shear ended without a steady bed: the warning names the test that held
     it back, its bound against the tolerance, and the knob that would help (a longer chunk
     for an undecided window, a longer pre-shear for a drift)."""
-    from couette_dem import prepare
+    from couette_dem.beds import prepare
 
     rng = np.random.default_rng(1)
     noisy = st.is_stationary(0.1 + ar1(400, 0.0, 0.02, rng), rtol=0.02)

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from couette_dem import shape, stats
-from couette_dem.errors import InputDataError
+from couette_dem.stats import shape
+from couette_dem.stats import fits as stats
+from couette_dem.common.errors import InputDataError
 
 TRUTH = {"sigma": 0.5, "f0": 0.30, "fbar": 0.63}  # N m, the order of the paper's torques
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from couette_dem import config
+from couette_dem.scene import config
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "couette_dem"

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from couette_dem import checks, storage
+from couette_dem.analysis.torque import checks
+from couette_dem.analysis import storage
 from couette_dem.cli import main
-from couette_dem.errors import ConfigError, OutputExistsError
-from couette_dem.sweep import point_name, run_sweep
+from couette_dem.common.errors import ConfigError, OutputExistsError
+from couette_dem.studies.sweep import point_name, run_sweep
 
 from . import scenes
 
@@ -106,8 +107,9 @@ def test_dask_scheduler_gives_the_same_traces(tmp_path):
 def test_a_rows_rigidity_is_absent_where_the_shape_is_not_a_resolved_lognormal():
     """A sliding plate with white Gaussian torque noise: its log-normal fit sits at (or near)
     the Gaussian limit, f0 ~ -1e4 N m. The row carries no f0 and says why."""
-    from couette_dem import analysis, config
-    from couette_dem.sweep import _row
+    from couette_dem.analysis.torque import analyze as analysis
+    from couette_dem.scene import config
+    from couette_dem.studies.sweep import _row
 
     rng = np.random.default_rng(12)
     t = np.arange(0.0, 20.0, 1e-3)

@@ -2,7 +2,7 @@
 
 Each group of sub-commands lives in its own module with a ``register(subparsers)`` function
 that adds its parsers and sets ``func`` (called with the parsed namespace, returns an exit
-code). Errors raised on purpose (:class:`couette_dem.errors.CouetteError`) are printed as one
+code). Errors raised on purpose (:class:`couette_dem.common.errors.CouetteError`) are printed as one
 clear message with exit code 2; anything else is a bug and keeps its traceback.
 """
 
@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ..errors import CouetteError
+from couette_dem.common.errors import CouetteError
 
 #: modules under couette_dem.cli that register sub-commands, in help order
 COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "contacts_cmds", "bench_cmds")

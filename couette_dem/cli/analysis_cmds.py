@@ -10,8 +10,12 @@ import json
 
 import numpy as np
 
-from .. import analysis, recordings, shape, stats, storage
-from ..errors import InputDataError
+from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.analysis.torque import recordings
+from couette_dem.stats import shape
+from couette_dem.stats import fits as stats
+from couette_dem.analysis import storage
+from couette_dem.common.errors import InputDataError
 from .args import count
 
 
@@ -141,7 +145,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     result = analysis.to_json({"summary": stats.describe(values), **result})
     result["values"] = "magnitudes of the values (all were <= 0)" if flipped else "as read"
     if args.plot:
-        from ..reports import plot_torque_distribution
+        from couette_dem.reports.figures import plot_torque_distribution
 
         plot_torque_distribution(values, result, args.plot, title=str(args.file))
     _print(result, args.json, _fit_rows(result))
@@ -151,7 +155,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 def _finish(result: dict, args: argparse.Namespace, title: str) -> int:
     series = result.pop("series", None)
     if args.plot and series is not None and result["lognormal"]:
-        from ..reports import plot_torque_distribution
+        from couette_dem.reports.figures import plot_torque_distribution
 
         plot_torque_distribution(series["fitted_reaction_torque"], result, args.plot, title=title)
     _print(result, args.json, _analysis_rows(result))

@@ -41,7 +41,7 @@ def _say(quiet: bool):
 
 
 def cmd_speed_error(args: argparse.Namespace) -> int:
-    from .. import speed_error
+    from couette_dem.bench import speed_error
 
     out = Path(args.out)
     seeds = args.seeds or (2 if args.quick else 3)
@@ -53,7 +53,7 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
     res["deck"] = deck
     (out / "speed_error.json").write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")
     if args.plot:
-        from ..bench_reports import plot_speed_error
+        from couette_dem.reports.bench_figures import plot_speed_error
 
         plot_speed_error(res, args.plot)
     if args.json:
@@ -67,11 +67,11 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    from .. import stability_map
+    from couette_dem.bench import stability_map
 
     res = stability_map.stability_map(quick=args.quick, say=_say(args.json))
     if args.plot:
-        from ..bench_reports import plot_stability_map
+        from couette_dem.reports.bench_figures import plot_stability_map
 
         plot_stability_map(res, args.plot)
     if args.json:

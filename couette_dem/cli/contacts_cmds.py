@@ -2,7 +2,7 @@
 
 Reads ``RUN_DIR/contacts.dump`` (and ``RUN_DIR/wall_contacts.dump`` if present), the trace,
 the scene and ``provenance.json``; writes ``RUN_DIR/contacts.h5``; prints the statistics of
-:func:`couette_dem.contact_stats.analyze` (``--json`` for scripts), for the whole bed and for
+:func:`couette_dem.analysis.contacts.statistics.analyze` (``--json`` for scripts), for the whole bed and for
 the shear band, which the velocity profile of the particle snapshots gives when the folder has
 them (``couette-dem profile``, :func:`measured_shear_band`), optionally the force
 distributions against the fiber bundle model (``--plot``), a 3D picture of the force network
@@ -16,8 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import contact_stats, contacts, deck, dumps, storage
-from ..errors import ConfigError, InputDataError, ReadError
+from couette_dem.analysis.contacts import statistics as contact_stats
+from couette_dem.analysis.contacts import pairs as contacts
+from couette_dem.engine import deck
+from couette_dem.engine import dumps
+from couette_dem.analysis import storage
+from couette_dem.common.errors import ConfigError, InputDataError, ReadError
 
 #: the dumps a run writes when its scene asks for contacts (names from the deck writer)
 CONTACTS_DUMP = deck.CONTACTS_FILE
@@ -86,7 +90,7 @@ def _snapshots(path, convert, allow_truncated_tail):
 
 
 def load_run(run_dir, *, allow_truncated_tail=False):
-    """Everything :func:`couette_dem.contact_stats.analyze` needs from a run folder.
+    """Everything :func:`couette_dem.analysis.contacts.statistics.analyze` needs from a run folder.
 
     Returns
     -------
@@ -99,7 +103,7 @@ def load_run(run_dir, *, allow_truncated_tail=False):
     ReadError, InputDataError
         Naming the missing or unusable file.
     """
-    from .. import config
+    from couette_dem.scene import config
 
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -192,7 +196,7 @@ def cmd_contacts(args):
                             "n_plate": run["geometry"].n_plate})
     result["contacts_h5"] = str(run_dir / CONTACTS_H5)
     result["notes"] = run["notes"]
-    from .. import reports
+    from couette_dem.reports import figures as reports
 
     if args.plot:
         reports.plot_contact_forces(series["x_bed"], series["x_band"], None if rfbm is None else rfbm["loads"],

@@ -50,7 +50,7 @@ def _fmt(value, spec=".4g"):
 
 
 def cmd_fbm(args):
-    from ..errors import ConfigError
+    from couette_dem.common.errors import ConfigError
     from ..fbm import run_bundles, summarize
 
     if args.keep_loads < 0:

@@ -6,8 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
-from .. import config
-from ..plan import SUMMARY_UNITS, make_plan
+from couette_dem.scene import config
+from couette_dem.scene.plan import SUMMARY_UNITS, make_plan
 from .args import add_force_resume, count
 
 
@@ -53,7 +53,7 @@ def _beds_option(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from ..cost_model import predict
+    from couette_dem.bench.cost_model import predict
 
     plan = make_plan(config.load_scene(args.scene))
     summary = plan.summary()
@@ -62,7 +62,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                    predicted_wall_time=cost["total"], predicted_atom_steps_per_s=cost["rate"],
                    cost_model=cost["source"])
     if plan.has_grains:
-        from ..shape import decision_time
+        from couette_dem.stats.shape import decision_time
 
         need = decision_time(plan.spring_period)
         summary.update(shape_decision_effective_samples=need["effective_samples"],
@@ -78,7 +78,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from ..simulation import run_scene
+    from couette_dem.runs.run import run_scene
 
     data, text = config.read_scene_file(args.scene)
     scene = config.scene_from_dict(data, source=args.scene)
@@ -91,7 +91,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ..sweep import COLUMNS, run_sweep
+    from couette_dem.studies.sweep import COLUMNS, run_sweep
 
     base, _ = config.read_scene_file(args.scene)
     config.scene_from_dict(base, source=args.scene)  # the base must be valid on its own

@@ -15,11 +15,14 @@ from typing import TYPE_CHECKING, Callable, Iterable
 
 import numpy as np
 
-from .. import config, profile, stationarity, storage
-from ..errors import ConfigError, InputDataError, ReadError
+from couette_dem.scene import config
+from couette_dem.analysis.bed import profile
+from couette_dem.analysis.torque import stationarity
+from couette_dem.analysis import storage
+from couette_dem.common.errors import ConfigError, InputDataError, ReadError
 
 if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a run is read
-    from ..dumps import Snapshot
+    from couette_dem.engine.dumps import Snapshot
 
 #: file names of the particle snapshots in a run folder, in the order looked for
 PARTICLE_FILES = ("particles.dump", "particles.dump.gz")
@@ -38,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "over the plate's, packing fraction, granular temperature; the shear band's "
                     "centre and width, slip at the floor and at the plate, inertial number, "
                     "mu_eff from the trace, and the bed's order (bulk packing fraction, layering, "
-                    "Q6). See couette_dem.profile for the definitions.",
+                    "Q6). See couette_dem.analysis.bed.profile for the definitions.",
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (particles.dump, trace.h5, scene.toml)")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -106,7 +109,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
     if args.vtk:
         result["vtk"] = str(write_pvd(written, Path(args.vtk) / "particles.pvd"))
     if args.plot:
-        from ..reports import plot_profile
+        from couette_dem.reports.figures import plot_profile
 
         plot_profile(result, args.plot, diameter=diameter, title=f"bed profile, {args.run_dir}")
         result["plot"] = str(args.plot)
@@ -167,7 +170,7 @@ def find_particle_dump(run_dir: str | Path) -> Path:
 def run_profile(run_dir: str | Path, *, bin_width_d: float = profile.BIN_WIDTH, bulk_margin: float = 2.0,
                 skip: int = 0, trace_skip: float = 0.0,
                 hook: Callable[[Snapshot], object] | None = None) -> dict:
-    """:func:`couette_dem.profile.bed_profile` of a run folder: ``particles.dump`` (or
+    """:func:`couette_dem.analysis.bed.profile.bed_profile` of a run folder: ``particles.dump`` (or
     ``.gz``), ``scene.toml`` (radii, grain diameter and density, plate mass) and ``trace.h5``
     (contact torque for mu_eff after ``trace_skip`` seconds, drive omega0, plate mass). A
     snapshot cut short at the end of the dump (a run still going, or killed) is left out, and
@@ -190,12 +193,12 @@ def run_profile(run_dir: str | Path, *, bin_width_d: float = profile.BIN_WIDTH, 
     Returns
     -------
     dict
-        As :func:`couette_dem.profile.bed_profile`, plus ``run_dir``, ``particle_file``,
+        As :func:`couette_dem.analysis.bed.profile.bed_profile`, plus ``run_dir``, ``particle_file``,
         ``trace_skip_s``, ``truncated_tail`` (bool), ``grains_above_plate`` (per snapshot used:
         free grains whose centre lies above the plate beads' mean height, i.e. that got through
         or round the glued layer; 0 in a sound cell).
     """
-    from .. import dumps  # compiled reader: loaded only when needed
+    from couette_dem.engine import dumps  # compiled reader: loaded only when needed
 
     run_dir = Path(run_dir)
     path = find_particle_dump(run_dir)

@@ -14,7 +14,7 @@ import time
 import numba
 import numpy as np
 
-from ..errors import ConfigError
+from couette_dem.common.errors import ConfigError
 from .els import els_cascade, els_strength
 from .reference import rfbm_bundle_py, stream_key_py
 from .rfbm import rfbm_run
@@ -33,7 +33,7 @@ def _median_time(fn, repeats):
 
 def machine() -> dict:
     """A short description of the machine: platform, processor, cores, numba threads."""
-    from ..machine import describe
+    from couette_dem.common.machine import describe
 
     return {**describe(), "numba_threads": numba.get_num_threads()}
 

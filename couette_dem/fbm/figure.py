@@ -1,7 +1,7 @@
 """Fig. 3 of Dalton et al. reproduced: RFBM strengths and loads before failure, N = 100.
 
 For each threshold family the bundle strengths S/N are fitted with the shifted log-normal and
-a Gaussian and the shape decided (:func:`couette_dem.shape.compare_fits`, on independent
+a Gaussian and the shape decided (:func:`couette_dem.stats.shape.compare_fits`, on independent
 bundles), and the loads of the fibers
 intact just before the final rupture, in units of their bundle's mean load, are fitted above
 their mean with an exponential and a stretched exponential

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import optimize, special, stats
 
-from ..errors import InputDataError
+from couette_dem.common.errors import InputDataError
 
 
 #: relative distance from the threshold under which a load counts as equal to it

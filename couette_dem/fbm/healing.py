@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import ConfigError
+from couette_dem.common.errors import ConfigError
 from .rfbm import load_step
 from .run import check_counts
 from .thresholds import (STREAM_HEALING, STREAM_SHARING, Thresholds, as_seed, as_thresholds,

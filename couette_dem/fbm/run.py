@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import numba
 
-from ..errors import ConfigError, InputDataError
+from couette_dem.common.errors import ConfigError, InputDataError
 from .els import els_cascade
 from .fits import fit_burst_exponent, fit_load_tail
 from .rfbm import rfbm_run
@@ -162,13 +162,13 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
     dict
         ``strength`` {mean, std, skewness, n} of S/N; ``lognormal`` {sigma, f0, fbar,
         ks_pvalue, ...} and ``gaussian`` {mean, std, ks_pvalue}; ``preferred`` ("lognormal", "gaussian" or
-        "undecided": :func:`couette_dem.shape.compare_fits` on independent bundles) with its
+        "undecided": :func:`couette_dem.stats.shape.compare_fits` on independent bundles) with its
         ``evidence`` and ``rigidity``; ``load_tail`` {rate, beta, s0, n, ...} of the loads before
         the final rupture above their mean (null with equal sharing, where all loads are
         equal); ``bursts`` {exponent, stderr, dmin, dmax, n}; run parameters; ``elapsed_s``.
     """
-    from .. import shape
-    from .. import stats as tstats
+    from couette_dem.stats import shape
+    from couette_dem.stats import fits as tstats
 
     s = result.strength
     out = {

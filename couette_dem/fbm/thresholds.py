@@ -33,7 +33,7 @@ from numba import njit, prange
 from numpy.typing import ArrayLike
 from scipy import special, stats
 
-from ..errors import ConfigError
+from couette_dem.common.errors import ConfigError
 
 #: stream numbers: thresholds, sharing choices (p and the two survivors), healed thresholds
 STREAM_THRESHOLDS = 0

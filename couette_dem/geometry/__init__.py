@@ -1,7 +1,7 @@
 """Generated geometry: the plate's glued bead layer, the poured bed, the rough floor, wall meshes.
 
 All functions are pure: they take numbers (SI units) and return arrays; writing files is left to
-:mod:`couette_dem.deck` (data files) and :func:`write_wall_meshes` (STL via meshio).
+:mod:`couette_dem.engine.deck` (data files) and :func:`write_wall_meshes` (STL via meshio).
 
 Coordinates: the cell axis is the z axis, the floor is z = 0.
 

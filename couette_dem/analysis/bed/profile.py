@@ -1,0 +1,446 @@
+"""Where the bed shears: velocity, packing and order profiles of the bed from particle snapshots.
+
+Input are snapshots of all atoms (``dump custom`` columns ``id type x y z vx vy vz radius``,
+SI units; atom types 1 plate bead, 2 free grain, 3 glued floor grain), e.g. from
+:func:`couette_dem.engine.dumps.iter_snapshots`; any object ``s`` with ``s["x"]`` etc. will do (a
+dict of arrays too). The cell axis is z, the floor the plane z = 0. Everything is
+time-averaged over the snapshots given.
+
+Definitions
+-----------
+Bins
+    Horizontal slabs ``[k h, (k+1) h)`` from the floor up, ``h`` = ``bin_width`` (default a
+    quarter of a grain diameter d). A grain belongs to the bin of its centre.
+Velocity profile ``v_theta``
+    Per bin, the mean angular velocity of the free grains, omega_g = v_theta / r with v_theta =
+    (x vy - y vx) / r, over all grains and snapshots in the bin, divided by the plate's mean
+    angular velocity over the same snapshots (a ratio of time averages, so that a plate at rest
+    in a stick phase does not blow the ratio up). The plate's angular velocity of a snapshot is
+    that of a rigid rotation fitted to its beads, Omega = sum(x vy - y vx) / sum(x^2 + y^2).
+Packing fraction ``phi``
+    Per bin, the volume of the free grains' spheres that lies inside the slab (exact
+    spherical-cap slices), over the annulus area pi (Ro^2 - Ri^2) times h, averaged over the
+    snapshots.
+Shear band
+    From the normalised profile u(z) of the populated bins (mean height of their grain centres)
+    and the floor point (z_f, 0): z_f = 0 on a flat floor, the mean height of the glued grains'
+    centres on a rough one, both at rest. ``u_top`` is the grain-weighted mean of u over the
+    top layer (bins within half a d of the highest populated bin: the grains at the plate).
+    Scanning down from the top, z90, z50 and z10 are the first heights where u falls below
+    0.9, 0.5 and 0.1 u_top (linear interpolation). ``center`` = z50 / d, measured from the
+    floor plane z = 0; ``width`` = (z90 - z10) / d. An exponential decay below the plate,
+    u = exp(-(H - z) / lambda), gives width = lambda ln 9 / d whatever u_top; a linear profile
+    u = z / H gives 0.8 u_top H / d; a bed that slides on a flat floor as a block gives a band
+    between the floor and the lowest grains (width 0.5, centre 0.31).
+Slips
+    ``floor_slip`` = u of the bottom layer (bins within half a d of the lowest populated bin):
+    ~1 when the whole bed slides on the floor, 0 when the floor holds it. ``plate_slip`` =
+    1 - u_top: 0 when the top grains move with the plate.
+Intervals (:mod:`couette_dem.analysis.bed.profile_stats`)
+    ``plate_slip_ci``, ``floor_slip_ci``, ``band_centre_ci``, ``band_width_ci``: 95 % intervals
+    over the snapshots (over time in one run, not between beds): Student t intervals from the
+    spread of the band of 5-10 batches of consecutive snapshots, each about four correlation
+    times of the snapshots long when there are enough of them; ``resampling`` says how
+    (batches, their length, the correlation time), or why there is none (under 10 snapshots).
+Granular temperature
+    T = <|v - <v>_bin|^2> / 3 (m2/s2), the fluctuation about the bin's mean flow of the same
+    snapshot (mean radial and vertical velocity and mean angular velocity times r), averaged
+    over grains and snapshots; ``granular_temperature`` is the grain-weighted mean over the
+    bins between z10 and z90 (the bin nearest z50 if none lies there).
+Inertial number
+    I = gamma_dot d / sqrt(P / rho) in the band, gamma_dot = 0.8 u_top |Omega| r_m / (z90 - z10)
+    (the mean velocity gradient across the band at the area-mean radius r_m =
+    (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2), time-averaged), P = M g / A + rho g int_{z50} phi dz at
+    the band centre: the plate's weight over the annulus area plus the grains above (no wall
+    friction, i.e. no Janssen screening), rho the grains' material density.
+Effective friction
+    mu_eff = |mean contact torque| / (M g r_eff), r_eff = (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2): a
+    uniform shear stress mu_eff M g / A over the plate gives exactly this torque. From the
+    trace, with a block standard error (10 blocks).
+Order of the bed (:mod:`couette_dem.analysis.bed.order`)
+    The bulk is the part of the channel at least ``bulk_margin`` (default 2 d) from the floor
+    plane, from the plate's bead bottoms (or the top of the bed without a plate) and from both
+    walls. ``packing_fraction``: the volume of the grains centred in the bulk over its volume
+    (unbiased for a homogeneous bulk). ``layering_amplitude`` (and ``layering_period``, d): of
+    phi(z) over the bins in the bulk's height range, at least 2 d of them. ``q6``: the global
+    Steinhardt Q6 of all bonds (neighbours within 1.2 d) of the bulk's grains per snapshot,
+    averaged (fcc 0.5745, hcp 0.4848, random ~0); ``q6_local``: the mean of the grains' own q6.
+    None when the bed is too thin (or the channel too narrow) to have a bulk.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Iterable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from couette_dem.analysis.bed.order import Q6_CUTOFF, bond_order_q6, layering, slab_volume
+from couette_dem.common.errors import InputDataError
+# the band and its intervals live in profile_stats; its names stay importable from here
+from couette_dem.analysis.bed.profile_stats import BAND_LEVELS, MIN_BIN_SHARE, SLIP_LAYER, band_intervals, shear_band, used_bins  # noqa: F401
+
+#: gravitational acceleration, m/s2 (the deck's ``fix gravity``)
+GRAVITY = 9.81
+
+PLATE_BEAD, GRAIN, FLOOR_GRAIN = 1, 2, 3
+
+#: columns every snapshot must have
+COLUMNS = ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
+
+#: default bin width, grain diameters
+BIN_WIDTH = 0.25
+
+
+
+# ----------------------------------------------------------------- geometry and kinematics
+def annulus_area(inner_radius: float, outer_radius: float) -> float:
+    """Area pi (Ro^2 - Ri^2) of the channel's cross-section, m2 (radii in m)."""
+    return math.pi * (outer_radius**2 - inner_radius**2)
+
+
+def effective_radius(inner_radius: float, outer_radius: float) -> float:
+    """Torque radius (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) of a uniform shear stress on the annulus,
+    m; also the area-mean radius of the annulus (radii in m)."""
+    return 2.0 / 3.0 * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
+
+
+def azimuthal_velocity(x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayLike) -> np.ndarray:
+    """Azimuthal velocity v_theta = (x vy - y vx) / r, m/s (positions m, velocities m/s)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    return (x * np.asarray(vy, float) - y * np.asarray(vx, float)) / np.hypot(x, y)
+
+
+def rigid_angular_velocity(x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayLike) -> float:
+    """Angular velocity about z of the rigid rotation that fits the velocities best, rad/s:
+    sum(x vy - y vx) / sum(x^2 + y^2) (exact for a rigid body turning about the axis)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    return float(np.sum(x * np.asarray(vy, float) - y * np.asarray(vx, float)) / np.sum(x * x + y * y))
+
+
+# ----------------------------------------------------------------- profile analyses
+def inertial_number(shear_rate: float, diameter: float, pressure: float, density: float) -> float:
+    """Inertial number I = gamma_dot d / sqrt(P / rho) (shear rate 1/s, diameter m, pressure
+    Pa, density kg/m3); dimensionless."""
+    return shear_rate * diameter / math.sqrt(pressure / density)
+
+
+def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float,
+                       gravity: float = GRAVITY) -> dict:
+    """Effective friction of the bed under the plate from the trace.
+
+    Parameters
+    ----------
+    contact_torque : array_like
+        Torque of the grains on the plate, N m (<= 0 on average).
+    plate_mass : float
+        Plate mass M, kg.
+    inner_radius, outer_radius : float
+        Channel radii Ri, Ro, m.
+    gravity : float
+        m/s2.
+
+    Returns
+    -------
+    dict
+        ``mu_eff`` = |mean torque| / (M g r_eff) and its block standard error ``mu_eff_se``
+        (10 blocks; None under 20 samples), ``r_eff`` (m), ``mean_torque`` (N m, signed).
+    """
+    from couette_dem.stats.fits import block_standard_error
+
+    tq = np.asarray(contact_torque, float)
+    tq = tq[np.isfinite(tq)]
+    if tq.size == 0:
+        raise InputDataError("no finite contact torque samples")
+    r_eff = effective_radius(inner_radius, outer_radius)
+    scale = plate_mass * gravity * r_eff
+    se = block_standard_error(tq) / scale if tq.size >= 20 else None
+    return {"mu_eff": abs(float(tq.mean())) / scale, "mu_eff_se": se, "r_eff": r_eff,
+            "mean_torque": float(tq.mean())}
+
+
+# ----------------------------------------------------------------- accumulation over snapshots
+def snapshot_columns(snapshot: Any) -> dict[str, np.ndarray]:
+    """The columns of :data:`COLUMNS` of one snapshot as float arrays (a dict)."""
+    kind = getattr(snapshot, "kind", "atoms")
+    if kind != "atoms":
+        raise InputDataError(f"snapshot at step {getattr(snapshot, 'step', '?')} holds {kind!r}, "
+                             "not atoms: particle snapshots are needed")
+    out, missing = {}, []
+    for name in COLUMNS:
+        try:
+            out[name] = np.asarray(snapshot[name], dtype=float)
+        except (KeyError, IndexError, ValueError):
+            missing.append(name)
+    if missing:
+        have = getattr(snapshot, "columns", None)
+        raise InputDataError(f"snapshot at step {getattr(snapshot, 'step', '?')} lacks columns "
+                             f"{missing}" + (f" (it has {list(have)})" if have is not None else "")
+                             + f"; needed: {' '.join(COLUMNS)}")
+    return out
+
+
+class ProfileAccumulator:
+    """Sums over snapshots for :func:`bed_profile` (bins grow upwards as needed).
+
+    Parameters
+    ----------
+    inner_radius, outer_radius : float
+        Channel radii, m.
+    diameter : float
+        Grain diameter d, m.
+    bin_width : float, optional
+        Bin height, m; default d / 4.
+    bulk_margin : float
+        Distance of the bulk from the floor plane, the plate and the walls, grain diameters.
+    plate_omega : float, optional
+        Plate angular velocity (rad/s) for snapshots without plate beads.
+    """
+
+    def __init__(self, inner_radius: float, outer_radius: float, diameter: float, *, bin_width: float | None = None,
+                 bulk_margin: float = 2.0, plate_omega: float | None = None) -> None:
+        if not 0 < inner_radius < outer_radius:
+            raise InputDataError(f"channel radii {inner_radius}, {outer_radius} m: need 0 < Ri < Ro")
+        if not diameter > 0:
+            raise InputDataError(f"grain diameter {diameter} m: must be > 0")
+        self.ri, self.ro, self.d = float(inner_radius), float(outer_radius), float(diameter)
+        self.h = float(bin_width) if bin_width else BIN_WIDTH * self.d
+        if not self.h > 0:
+            raise InputDataError(f"bin width {bin_width} m: must be > 0")
+        self.margin = float(bulk_margin) * self.d
+        self.fallback_omega = plate_omega
+        self.area = annulus_area(self.ri, self.ro)
+        self.sums = {k: np.zeros(0) for k in ("n", "z", "omega", "fluct2", "volume")}
+        self.per_snapshot = {k: [] for k in ("plate_omega", "bed_top", "step", "floor_z",
+                                             "grain_volume", "n_grains", "bulk_phi", "q6", "bins")}
+
+    def add(self, cols: dict[str, np.ndarray], step: int | None = None) -> None:
+        """Add one snapshot given as a dict of the :data:`COLUMNS` arrays (SI units)."""
+        kind = np.rint(cols["type"]).astype(int)
+        grain, plate, floor = kind == GRAIN, kind == PLATE_BEAD, kind == FLOOR_GRAIN
+        if not grain.any():
+            raise InputDataError(f"snapshot at step {step}: no free grains (type {GRAIN})")
+        g = {k: cols[k][grain] for k in COLUMNS if k != "type"}
+        if plate.any():
+            om_p = rigid_angular_velocity(*(cols[k][plate] for k in ("x", "y", "vx", "vy")))
+            top = float(np.min(cols["z"][plate] - cols["radius"][plate]))
+        elif self.fallback_omega is not None:
+            om_p, top = float(self.fallback_omega), float(np.max(g["z"] + g["radius"]))
+        else:
+            raise InputDataError(f"snapshot at step {step}: no plate beads (type {PLATE_BEAD}) to "
+                                 "take the plate's angular velocity from, and none given")
+        rec = self.per_snapshot
+        rec["plate_omega"].append(om_p)
+        rec["bed_top"].append(top)
+        rec["step"].append(step)
+        rec["floor_z"].append(float(np.mean(cols["z"][floor])) if floor.any() else 0.0)
+        rec["grain_volume"].append(float(np.sum(4.0 / 3.0 * math.pi * g["radius"] ** 3)))
+        rec["n_grains"].append(int(grain.sum()))
+        self._add_bins(g)
+        self._add_order(g, top)
+
+    def _add_bins(self, g: dict[str, np.ndarray]) -> None:
+        x, y, z, vz, rad = g["x"], g["y"], g["z"], g["vz"], g["radius"]
+        r = np.hypot(x, y)
+        vr = (x * g["vx"] + y * g["vy"]) / r
+        vt = (x * g["vy"] - y * g["vx"]) / r
+        om = vt / r
+        k = np.floor(np.maximum(z, 0.0) / self.h).astype(int)
+        k_lo = np.floor(np.maximum(z - rad, 0.0) / self.h).astype(int)
+        k_hi = np.floor(np.maximum(z + rad, 0.0) / self.h).astype(int)
+        nb = int(max(k.max(), k_hi.max())) + 1
+        for key, arr in self.sums.items():
+            if arr.size < nb:
+                self.sums[key] = np.concatenate([arr, np.zeros(nb - arr.size)])
+        cnt = np.bincount(k, minlength=nb).astype(float)
+        safe = np.where(cnt > 0, cnt, 1.0)
+
+        def mean(v: np.ndarray) -> np.ndarray:
+            return (np.bincount(k, v, nb) / safe)[k]
+
+        # fluctuations about this snapshot's mean flow in the bin
+        fl2 = (vr - mean(vr)) ** 2 + (vt - mean(om) * r) ** 2 + (vz - mean(vz)) ** 2
+        s = self.sums
+        z_sum, om_sum = np.bincount(k, z, nb), np.bincount(k, om, nb)
+        self.per_snapshot["bins"].append((cnt, z_sum, om_sum))  # for the intervals over snapshots
+        s["n"][:nb] += cnt
+        s["z"][:nb] += z_sum
+        s["omega"][:nb] += om_sum
+        s["fluct2"][:nb] += np.bincount(k, fl2, nb)
+        for j in range(int((k_hi - k_lo).max()) + 1):
+            kb = k_lo + j
+            sel = kb <= k_hi
+            vol = slab_volume(z[sel], rad[sel], kb[sel] * self.h, (kb[sel] + 1) * self.h)
+            s["volume"][:nb] += np.bincount(kb[sel], vol, nb)
+
+    def _add_order(self, g: dict[str, np.ndarray], top: float) -> None:
+        m, r = self.margin, np.hypot(g["x"], g["y"])
+        bulk = (g["z"] >= m) & (g["z"] <= top - m) & (r >= self.ri + m) & (r <= self.ro - m)
+        volume = math.pi * ((self.ro - m) ** 2 - (self.ri + m) ** 2) * (top - 2.0 * m)
+        if volume > 0 and self.ro - self.ri > 2.0 * m:
+            grains = float(np.sum(4.0 / 3.0 * math.pi * g["radius"][bulk] ** 3))
+            self.per_snapshot["bulk_phi"].append(grains / volume)
+        if bulk.any():
+            pts = np.column_stack([g["x"], g["y"], g["z"]])
+            self.per_snapshot["q6"].append(bond_order_q6(pts, Q6_CUTOFF * self.d, centres=bulk))
+
+    # ------------------------------------------------------------------ results
+    def result(self, *, density: float | None = None, plate_mass: float | None = None,
+               gravity: float = GRAVITY, confidence: float = 0.95) -> dict:
+        """The profile and its measures, a JSON-ready dict (see :func:`bed_profile`)."""
+        rec = self.per_snapshot
+        ns = len(rec["plate_omega"])
+        if ns == 0:
+            raise InputDataError("no snapshots to average")
+        s = self.sums
+        nb = int(np.flatnonzero(s["volume"] > 0).max()) + 1
+        n = s["n"][:nb]
+        safe = np.where(n > 0, n, 1.0)
+        om_p = float(np.mean(rec["plate_omega"]))
+        prof = {"z": (np.arange(nb) + 0.5) * self.h,
+                "z_mean": np.where(n > 0, s["z"][:nb] / safe, np.nan),
+                "counts": n / ns,
+                "omega_grains": np.where(n > 0, s["omega"][:nb] / safe, np.nan),
+                "phi": s["volume"][:nb] / (self.area * self.h * ns),
+                "granular_temperature_profile": np.where(n > 0, s["fluct2"][:nb] / (3.0 * safe), np.nan)}
+        prof["v_theta"] = prof["omega_grains"] / om_p if om_p != 0 else np.full(nb, np.nan)
+        top = float(np.mean(rec["bed_top"]))
+        out = {"n_snapshots": ns, "steps": [None if v is None else int(v) for v in rec["step"]],
+               "bin_width": self.h, "bin_width_d": self.h / self.d}
+        out.update({key: [float(v) if np.isfinite(v) else None for v in arr] for key, arr in prof.items()})
+        out.update({
+            "plate_omega": om_p, "plate_omega_std": float(np.std(rec["plate_omega"])),
+            "plate_edge_velocity_measured": abs(om_p) * self.ro,
+            "bed_top": top, "floor_height": float(np.mean(rec["floor_z"])),
+            "n_grains": int(round(np.mean(rec["n_grains"]))),
+            "bed_packing_fraction": float(np.mean(rec["grain_volume"])) / (self.area * top),
+        })
+        out.update(self._band(prof, n, om_p, out["floor_height"], density, plate_mass, gravity))
+        out.update(band_intervals(rec["bins"], rec["plate_omega"], rec["floor_z"], self.d, confidence=confidence))
+        out.update(self._order(prof, top))
+        return out
+
+    def _band(self, prof, n, om_p, floor_z, density, plate_mass, gravity) -> dict:
+        used = used_bins(n)
+        zu, nu = prof["z_mean"][used], n[used]
+        band = shear_band(zu, prof["v_theta"][used], self.d, weights=nu, floor_height=floor_z)
+        out = {"shear_band": {k: band[k] for k in ("center", "width", "z10", "z50", "z90", "u_top", "u_bottom")},
+               "floor_slip": band["floor_slip"], "plate_slip": band["plate_slip"],
+               "granular_temperature": None, "shear_rate": None, "pressure": None, "inertial_number": None}
+        if band["z50"] is None:
+            return out
+        inside = (zu >= band["z10"]) & (zu <= band["z90"])
+        if not inside.any():
+            inside = np.arange(zu.size) == int(np.argmin(np.abs(zu - band["z50"])))
+        temp = prof["granular_temperature_profile"][used]
+        out["granular_temperature"] = float(np.average(temp[inside], weights=nu[inside]))
+        if band["z90"] > band["z10"]:
+            r_m = effective_radius(self.ri, self.ro)
+            out["shear_rate"] = 0.8 * band["u_top"] * abs(om_p) * r_m / (band["z90"] - band["z10"])
+        if density is not None and plate_mass is not None:
+            lo = np.clip(prof["z"] - self.h / 2, band["z50"], None)
+            hi = np.clip(prof["z"] + self.h / 2, band["z50"], None)
+            overburden = density * gravity * float(np.sum(prof["phi"] * (hi - lo)))
+            out["pressure"] = plate_mass * gravity / self.area + overburden
+            if out["shear_rate"] is not None:
+                out["inertial_number"] = inertial_number(out["shear_rate"], self.d, out["pressure"], density)
+        return out
+
+    def _order(self, prof: dict, top: float) -> dict:
+        rec, m = self.per_snapshot, self.margin
+        bulk = (prof["z"] >= m) & (prof["z"] <= top - m)
+        span = float(np.ptp(prof["z"][bulk])) if bulk.any() else 0.0
+        layer = (layering(prof["z"][bulk], prof["phi"][bulk], self.d) if span >= 2 * self.d
+                 else {"amplitude": None, "period": None})
+        q6g = [q["global"] for q in rec["q6"] if q["global"] is not None]
+        q6l = [q["local"] for q in rec["q6"] if q["local"] is not None]
+        return {
+            "bulk": {"z_min": m, "z_max": top - m, "r_min": self.ri + m, "r_max": self.ro - m,
+                     "margin_d": m / self.d, "n_bins": int(bulk.sum()), "n_snapshots": len(rec["bulk_phi"])},
+            "packing_fraction": float(np.mean(rec["bulk_phi"])) if rec["bulk_phi"] else None,
+            "layering_amplitude": layer["amplitude"], "layering_period": layer["period"],
+            "q6": float(np.mean(q6g)) if q6g else None,
+            "q6_local": float(np.mean(q6l)) if q6l else None, "q6_snapshots": len(q6g),
+            "q6_bonds": int(np.mean([q["n_bonds"] for q in rec["q6"]])) if rec["q6"] else 0,
+        }
+
+
+def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: float, diameter: float,
+                density: float | None = None, plate_mass: float | None = None,
+                contact_torque: ArrayLike | None = None, drive_omega: float | None = None,
+                plate_omega: float | None = None, bin_width: float | None = None, bulk_margin: float = 2.0,
+                skip: int = 0, hook: Callable[[Any], object] | None = None, gravity: float = GRAVITY,
+                confidence: float = 0.95) -> dict:
+    """Time-averaged profiles of the bed and where it shears.
+
+    Parameters
+    ----------
+    snapshots : iterable
+        Particle snapshots (:class:`couette_dem.engine.dumps.Snapshot` or dicts of arrays with the
+        columns of :data:`COLUMNS`, SI units); read once, in order.
+    inner_radius, outer_radius : float
+        Channel radii Ri, Ro, m.
+    diameter : float
+        Grain diameter d, m.
+    density : float, optional
+        Grain material density, kg/m3 (for the pressure and the inertial number).
+    plate_mass : float, optional
+        Plate mass M, kg (for the pressure and mu_eff).
+    contact_torque : array_like, optional
+        The trace's contact torque, N m (for mu_eff).
+    drive_omega : float, optional
+        Motor angular velocity omega0, rad/s (for ``plate_edge_velocity`` = omega0 Ro).
+    plate_omega : float, optional
+        Plate angular velocity, rad/s, for snapshots without plate beads.
+    bin_width : float, optional
+        Bin height, m (default d / 4).
+    bulk_margin : float
+        Distance of the bulk from the floor plane and the plate, grain diameters (default 2).
+    skip : int
+        Leave out the first ``skip`` snapshots.
+    hook : callable, optional
+        Called with each snapshot used (e.g. to write it out).
+    gravity : float
+        m/s2.
+    confidence : float
+        Of the intervals of the slips and of the band over snapshots (t-intervals of batches of
+        consecutive snapshots; :func:`couette_dem.analysis.bed.profile_stats.band_intervals`).
+
+    Returns
+    -------
+    dict
+        JSON-ready; lengths m, velocities m/s, angular velocities rad/s, temperature m2/s2, pressure Pa,
+        shear rate 1/s; band centre and width in grain diameters. Keys: ``z`` (bin centres), ``z_mean``
+        (mean centre height of the bin's grains), ``counts`` (grains per snapshot), ``v_theta``
+        (omega_grain / omega_plate), ``omega_grains``, ``phi``, ``granular_temperature_profile``,
+        ``shear_band`` {center, width, z10, z50, z90, u_top, u_bottom}, ``floor_slip``, ``plate_slip``,
+        their intervals over snapshots ``plate_slip_ci``, ``floor_slip_ci``, ``band_centre_ci``,
+        ``band_width_ci`` ([low, high] or None) and how they were made, ``resampling``,
+        ``granular_temperature`` (band), ``shear_rate``, ``pressure``, ``inertial_number``, ``mu_eff``,
+        ``mu_eff_se``, ``r_eff``, ``mean_contact_torque``, ``plate_omega`` (mean), ``plate_omega_std``,
+        ``plate_edge_velocity`` (omega0 Ro), ``plate_edge_velocity_measured`` (|Omega| Ro), ``bed_top``,
+        ``floor_height``, ``n_grains``, ``bed_packing_fraction`` (grain volume over annulus area times
+        bed_top), ``bulk``, ``packing_fraction``, ``layering_amplitude``, ``layering_period`` (d),
+        ``q6``, ``q6_local``, ``q6_snapshots``, ``q6_bonds``, ``n_snapshots``, ``steps``, ``bin_width``,
+        ``bin_width_d``, ``diameter``. Undefined values are None. Definitions: see the module docstring.
+    """
+    acc = ProfileAccumulator(inner_radius, outer_radius, diameter, bin_width=bin_width,
+                             bulk_margin=bulk_margin, plate_omega=plate_omega)
+    for i, snap in enumerate(snapshots):
+        if i < skip:
+            continue
+        acc.add(snapshot_columns(snap), step=getattr(snap, "step", None))
+        if hook is not None:
+            hook(snap)
+    if not acc.per_snapshot["plate_omega"]:
+        raise InputDataError(f"no particle snapshots to analyse (skip = {skip})")
+    out = acc.result(density=density, plate_mass=plate_mass, gravity=gravity, confidence=confidence)
+    out["mu_eff"] = out["mu_eff_se"] = out["mean_contact_torque"] = None
+    out["r_eff"] = effective_radius(inner_radius, outer_radius)
+    if contact_torque is not None and plate_mass is not None:
+        fr = effective_friction(contact_torque, plate_mass, inner_radius, outer_radius, gravity)
+        out.update(mu_eff=fr["mu_eff"], mu_eff_se=fr["mu_eff_se"], mean_contact_torque=fr["mean_torque"])
+    out["plate_edge_velocity"] = None if drive_omega is None else abs(drive_omega) * outer_radius
+    out["diameter"] = float(diameter)
+    return out

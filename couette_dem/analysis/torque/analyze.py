@@ -1,0 +1,443 @@
+"""From a trace (plate angle, spring deflection) to the torque statistics of Dalton et al.
+
+The same function serves a simulated trace and a measured 1 kHz recording.
+
+Sign convention
+---------------
+Eq. 1, ``f_r = I theta'' + kappa (theta - omega0 t) = I theta'' - kappa * deflection``, is the
+reaction torque of the medium on the plate; it opposes the drive, ``f_r <= 0``. Every torque
+statistic and fit reported here is of the **magnitude** ``|f| = -f_r`` (N m), as the paper's
+eq. 2 (``f > f0``) requires.
+
+Derivatives
+-----------
+``theta'`` and ``theta''`` come from a cubic Savitzky-Golay filter (least-squares cubic over a
+sliding window of ``window`` samples; uniform sampling required). The default window is the
+odd number of samples closest to a tenth of the plate's natural period ``2 pi sqrt(I/kappa)``
+(at least 7): that loses less than 1 % of the amplitude of ``theta''`` at the natural
+frequency, while the white angle noise ``eps`` (1e-4 rad at 1 kHz in the experiment) reaches
+``theta''`` multiplied by the filter's noise gain ``||c2|| / dt**2`` (reported in
+``derivative``). The deflection term needs no derivative. ``eps`` is estimated from the data
+(robust spread of ``theta`` minus its smoothed value) unless given.
+
+Slips
+-----
+With ``sigma_v = eps ||c1|| / dt`` the velocity noise of the filter, the plate *sticks* where
+``theta' < v_stick = omega0 / 2 + 3 sigma_v`` and *slips* where ``theta' > v_slip = 2 omega0 +
+5 sigma_v``. A slip runs from the last stick sample before the velocity exceeds ``v_slip`` to
+the first stick sample after; slips cut by the start or end of the trace are not counted. A
+plate that never sticks is sliding: ``n_slips = 0`` and the static torque statistics are
+``None`` (NaN in Python). ``f_s`` is ``kappa`` times the deflection at the slip's onset,
+found on the raw angle (:func:`static_torques`): while stuck ``theta'' = 0``, so no derivative
+enters, and the smoothed velocity, which rises up to half a window early, only brackets it.
+``f_d`` is ``|f_r|`` at the
+zero crossings of ``theta''`` (linear interpolation; there ``|f_r| = kappa * deflection``)
+where the plate moves (``theta' > v_stick``), at least half a window away from a stick sample,
+so that the kink at slip onset and arrest does not enter.
+
+Correlation
+-----------
+Consecutive samples are correlated (by the filter over one window, by the dynamics over
+longer). The shape of ``|f_r|`` is decided (:mod:`couette_dem.stats.shape`) on every ``window``-th
+sample (independent filter noise), taken as a series: its autocorrelation time
+(``autocorrelation_time``, s) makes its ``n_fit`` values worth ``effective_sample_size``
+independent ones, and the decision and the moving-block bootstrap of the intervals count
+those. ``f_s`` (in slip order) and ``f_d`` (in time order) are decided the same way, their
+autocorrelation times in slips and points. An undecided verdict says how many more effective
+samples, and for ``|f_r|`` how many more simulated seconds (``evidence["needed_time"]``), a
+decision at 90 % power would need.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from couette_dem.stats import shape
+from couette_dem.analysis.torque import stationarity
+from couette_dem.stats import fits as stats
+from couette_dem.scene.derived import GRAVITY
+from couette_dem.common.errors import ConfigError, InputDataError
+from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
+from couette_dem.analysis.torque.friction import effective_radius as friction_effective_radius
+from couette_dem.analysis.torque.smoothing import MAX_WINDOW, MIN_WINDOW, POLYORDER, check_series, default_window, estimate_angle_noise, noise_gains, savgol_derivatives
+from couette_dem.analysis.torque.slips import detect_slips, dynamic_points, static_torques  # noqa: F401 (re-exported)
+from couette_dem.stats.timeseries import autocorrelation_time  # noqa: F401 (re-exported)
+
+
+# ---------------------------------------------------------------- input checks and filter
+def _check_positive(name: str, value, allow_zero: bool = False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "must be a number") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        raise ConfigError(name, value, "must be >= 0" if allow_zero else "must be > 0")
+    return value
+
+
+def reaction_torque(acceleration, deflection, inertia: float, spring_constant: float) -> np.ndarray:
+    """Eq. 1: ``f_r = I theta'' - kappa * deflection`` (N m; <= 0 when it opposes the drive).
+
+    Parameters
+    ----------
+    acceleration : array_like
+        ``theta''``, rad/s2.
+    deflection : array_like
+        Spring deflection ``omega0 t - theta``, rad.
+    inertia : float
+        kg m2.
+    spring_constant : float
+        N m/rad.
+    """
+    return inertia * np.asarray(acceleration) - spring_constant * np.asarray(deflection)
+
+
+# ---------------------------------------------------------------- the analysis
+def _summary(values: np.ndarray) -> dict:
+    d = stats.describe(values)
+    return {"n": d["n"], "mean": d["mean"], "std": d["std"], "skewness": d["skewness"]}
+
+
+_SHAPE_KEYS = ("preferred", "effective_sample_size", "autocorrelation_time", "evidence", "rigidity",
+               "resampling", "lognormal", "gaussian")
+
+
+def _distribution(values: np.ndarray, *, bootstrap: int, seed: int) -> dict:
+    """describe() plus the shape decision (:func:`couette_dem.stats.shape.compare_fits`, the values
+    taken as a series in their order) when there are enough values, else its keys set to None.
+    ``autocorrelation_time`` is in values (slips for f_s, dynamic points for f_d)."""
+    out = _summary(values)
+    if len(values) >= stats.MIN_SAMPLES and np.ptp(values) > 0:
+        fits = shape.compare_fits(values, bootstrap=bootstrap, seed=seed)
+        out.update({k: fits[k] for k in _SHAPE_KEYS})
+    else:
+        out.update(dict.fromkeys(_SHAPE_KEYS))
+    return out
+
+
+def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: float, drive_omega: float,
+                   contact_torque=None, bootstrap: int = 200, seed: int = 0, window: int | None = None,
+                   angle_noise: float | None = None, omega_c: float | None = None, keep_series: bool = False,
+                   skip: float = 0.0, plate_mass: float | None = None, cell_radii: tuple | None = None) -> dict:
+    """Torque statistics of one trace (eqs. 1-3), as a JSON-ready dict.
+
+    Parameters
+    ----------
+    time : array_like
+        Time, s; strictly increasing and uniform.
+    theta : array_like
+        Plate angle in the laboratory frame, rad.
+    deflection : array_like
+        Spring deflection ``omega0 t - theta``, rad.
+    inertia : float
+        Plate moment of inertia I, kg m2 (>= 0).
+    spring_constant : float
+        Spring constant kappa, N m/rad (> 0).
+    drive_omega : float
+        Motor angular velocity omega0, rad/s (> 0).
+    contact_torque : array_like, optional
+        Directly summed torque of the grains on the plate, N m (simulations): adds
+        ``reconstruction``.
+    bootstrap : int
+        Bootstrap resamples for the confidence intervals of the fits.
+    seed : int
+        Seed of the bootstrap.
+    window : int, optional
+        Savitzky-Golay window, samples (odd, >= 7); default :func:`default_window`.
+    angle_noise : float, optional
+        White noise of the angle, rad; default estimated from the data.
+    omega_c : float, optional
+        Velocity above which the power law of f_d is fitted, rad/s. Default: the paper's
+        0.1 rad/s at equal plate-edge velocity, i.e. scaled by the paper's effective radius
+        over the cell's (:func:`couette_dem.analysis.torque.friction.scaled_omega_c`) when ``cell_radii`` are
+        given, else 0.1. Reported as ``omega_c``.
+    skip : float
+        Leave out the first ``skip`` seconds of the trace (from its first sample), e.g. the
+        transient before the first slip; s, >= 0. The result reports it as ``skipped_s``.
+    plate_mass : float, optional
+        Plate mass M, kg; with ``cell_radii`` gives ``scaling`` ``mu_eff`` (see :func:`scaling`).
+    cell_radii : tuple of float, optional
+        Inner and outer channel radii, m.
+    keep_series : bool
+        Also return numpy arrays under ``"series"`` (not JSON-serialisable): ``time``,
+        ``velocity``, ``acceleration``, ``reaction_torque`` (f_r, signed), the fitted
+        ``fitted_reaction_torque`` magnitudes, ``slips`` (start, end indices),
+        ``static_torque``, ``dynamic_torque`` and ``dynamic_velocity``.
+
+    Returns
+    -------
+    dict
+        Keys ``n_samples`` (analysed, after ``skip``), ``skipped_s``, ``sample_interval`` (s), ``sign_convention``, ``derivative``,
+        ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted, one every
+        ``fit_spacing`` s), ``autocorrelation_time`` (s), ``effective_sample_size``,
+        ``preferred`` ("lognormal", "gaussian" or "undecided"), ``evidence``, ``rigidity``,
+        ``resampling``, ``lognormal``, ``gaussian`` (the shape of |f_r|, see
+        :func:`couette_dem.stats.shape.compare_fits`), ``n_slips``, ``slips``,
+        ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
+        ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
+        ``contact_torque``). Torques in N m, magnitudes.
+
+    Raises
+    ------
+    InputDataError, ConfigError
+        Bad arrays (NaN, non-monotonic time, too short) or parameters.
+    """
+    if omega_c is None:
+        omega_c = scaled_omega_c(friction_effective_radius(*cell_radii)) if cell_radii else OMEGA_C
+    inertia = _check_positive("inertia", inertia, allow_zero=True)
+    kappa = _check_positive("spring_constant", spring_constant)
+    omega0 = _check_positive("drive_omega", drive_omega)
+    arrays, dt = _prepare(time, theta, deflection, contact_torque, skip)
+    der = _derivatives(arrays["theta"], dt, window, angle_noise, inertia, kappa)
+    f_r = reaction_torque(der.acceleration, arrays["deflection"], inertia, kappa)
+    mag = -f_r
+    fit = _fit_reaction_torque(mag[der.inner], der.window, dt, bootstrap, seed)
+    v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
+    v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
+    slips, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
+    f_s, _ = static_torques(arrays["theta"], arrays["deflection"], der.velocity, slips, v_slip=v_slip,
+                            spring_constant=kappa, drive_omega=omega0, dt=dt,
+                            angle_noise=der.angle_noise, half=der.half, begin=der.half)
+    theta_ = arrays["theta"]
+    result = {
+        "n_samples": int(theta_.size),
+        "skipped_s": skip,
+        "sample_interval": dt,
+        "sign_convention": "torques are magnitudes |f| = -f_r in N m (f_r <= 0 opposes the drive)",
+        "derivative": der.report(inertia),
+        **fit.report(),
+        "n_slips": int(len(slips)),
+        "slips": {
+            "v_stick": v_stick,
+            "v_slip": v_slip,
+            "size": _summary(theta_[slips[:, 1]] - theta_[slips[:, 0]]),
+            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])),
+        },
+        "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
+        "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
+        "friction_law": fit_friction_law(v_d, f_d),
+        "power_law": fit_power_law(v_d, f_d, omega_c),
+        "omega_c": omega_c,
+        "scaling": scaling(float(np.mean(mag[der.inner])), plate_mass, cell_radii, omega0),
+    }
+    if contact_torque is not None:
+        result["reconstruction"] = _reconstruction(mag[der.inner], -arrays["contact_torque"][der.inner])
+    result = to_json(result)
+    if keep_series:
+        result["series"] = {
+            "time": arrays["time"], "velocity": der.velocity, "acceleration": der.acceleration,
+            "reaction_torque": f_r, "fitted_reaction_torque": fit.thinned,
+            "slips": slips, "static_torque": f_s, "dynamic_torque": f_d, "dynamic_velocity": v_d,
+        }
+    return result
+
+
+# ---------------------------------------------------------------- the stages of the analysis
+def _prepare(time, theta, deflection, contact_torque, skip: float) -> tuple[dict, float]:
+    """Checked float64 columns (``time``, ``theta``, ``deflection`` [, ``contact_torque``]) from
+    ``skip`` seconds on, and the sampling interval (s)."""
+    cols = {"theta": theta, "deflection": deflection}
+    if contact_torque is not None:
+        cols["contact_torque"] = contact_torque
+    skip = _check_positive("skip", skip, allow_zero=True)
+    arrays, dt = check_series(time, **cols)
+    if skip > 0:
+        t = arrays["time"]
+        keep = t >= t[0] + skip - 1e-9 * dt
+        if np.count_nonzero(keep) == 0:
+            raise ConfigError("skip", skip, f"must be shorter than the trace ({t[-1] - t[0]:g} s)")
+        arrays = {k: v[keep] for k, v in arrays.items()}
+    return arrays, dt
+
+
+@dataclass(frozen=True)
+class _Derivatives:
+    """Smoothed derivatives of the plate angle and the noise they carry."""
+
+    velocity: np.ndarray  # rad/s
+    acceleration: np.ndarray  # rad/s2
+    window: int  # samples
+    dt: float  # s
+    angle_noise: float  # rad
+    velocity_noise: float  # rad/s
+    acceleration_gain: float  # 1/s2 per rad of angle noise
+
+    @property
+    def half(self) -> int:
+        return self.window // 2
+
+    @property
+    def inner(self) -> slice:
+        """The samples away from the filter's edges."""
+        return slice(self.half, self.velocity.size - self.half)
+
+    def report(self, inertia: float) -> dict:
+        return {
+            "method": "savitzky-golay",
+            "polyorder": POLYORDER,
+            "window_samples": self.window,
+            "window_s": self.window * self.dt,
+            "angle_noise": self.angle_noise,
+            "velocity_noise": self.velocity_noise,
+            "torque_noise": inertia * self.angle_noise * self.acceleration_gain,
+        }
+
+
+def _derivatives(theta: np.ndarray, dt: float, window: int | None, angle_noise: float | None,
+                 inertia: float, kappa: float) -> _Derivatives:
+    n = theta.size
+    if window is None:
+        window = default_window(dt, inertia, kappa)
+        if window > n // 3:
+            raise InputDataError(
+                f"too few samples: {n}, the default {window}-sample derivative window (a tenth "
+                f"of the natural period 2 pi sqrt(I/kappa)) needs at least {3 * window}"
+            )
+    window = int(window)
+    if window < MIN_WINDOW or window % 2 == 0 or window > n // 3:
+        raise ConfigError("window", window, f"must be an odd number of samples in [{MIN_WINDOW}, {n // 3}]")
+    smooth, vel, acc = savgol_derivatives(theta, dt, window)
+    if angle_noise is None:
+        angle_noise = estimate_angle_noise(theta, smooth, window)
+    angle_noise = _check_positive("angle_noise", angle_noise, allow_zero=True)
+    gain_v, gain_a = noise_gains(window, dt)
+    return _Derivatives(vel, acc, window, dt, angle_noise, angle_noise * gain_v, gain_a)
+
+
+@dataclass(frozen=True)
+class _TorqueFit:
+    """The distribution of |f_r|: statistics of every sample, fits of the thinned ones."""
+
+    summary: dict
+    fits: dict
+    thinned: np.ndarray
+    window: int  # samples between thinned ones
+    dt: float  # sampling interval, s
+
+    def report(self) -> dict:
+        """The |f_r| keys of :func:`analyze_arrays`; times in seconds of the trace."""
+        spacing = self.window * self.dt
+        fits = {k: self.fits[k] for k in _SHAPE_KEYS}
+        tau = fits["autocorrelation_time"]
+        evidence = fits["evidence"]
+        if evidence:
+            evidence["power_time"] = evidence["power_samples"] * spacing
+            if "needed_samples" in evidence:
+                evidence["needed_time"] = evidence["needed_samples"] * spacing
+        return {
+            "reaction_torque": self.summary,
+            "n_fit": int(self.thinned.size),
+            "fit_spacing": spacing,
+            **fits,
+            "autocorrelation_time": None if tau is None else tau * spacing,
+        }
+
+
+def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstrap: int,
+                         seed: int) -> _TorqueFit:
+    """Mean, std and skewness of every |f_r| sample (away from the filter's edges); the shape
+    decision on every window-th one (independent filter noise), whose autocorrelation sets the
+    effective sample size and the bootstrap's blocks."""
+    thinned = magnitude[::window]
+    if thinned.size < stats.MIN_SAMPLES:
+        raise InputDataError(
+            f"too few samples for a fit of |f_r|: {magnitude.size + window - 1} samples with a {window}-sample "
+            f"window leave {thinned.size} independent ones, at least {stats.MIN_SAMPLES} needed "
+            f"(record longer or choose a smaller window)"
+        )
+    fits = _distribution(thinned, bootstrap=bootstrap, seed=seed)
+    return _TorqueFit(_summary(magnitude), fits, thinned, window, dt)
+
+
+def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick: float,
+                              v_slip: float) -> tuple:
+    """Slips (start, end) and the dynamic points (f_d, v)."""
+    vel, n, half = der.velocity, der.velocity.size, der.half
+    slips = detect_slips(vel, v_stick, v_slip)
+    moving = vel > v_stick
+    if slips.size:
+        # keep half a window clear of any stick sample (the kink at onset and arrest)
+        stuck = np.convolve((~moving).astype(float), np.ones(2 * half + 1), mode="same") > 0
+        moving &= ~stuck
+    moving[:half] = False
+    moving[n - half:] = False
+    f_d, v_d = dynamic_points(der.acceleration, vel, magnitude, moving)
+    return slips, f_d, v_d
+
+
+def _reconstruction(eq1: np.ndarray, contact: np.ndarray) -> dict:
+    """Eq. 1 against the directly summed contact torque (both magnitudes, N m)."""
+    corr = float(np.corrcoef(eq1, contact)[0, 1]) if np.std(eq1) > 0 and np.std(contact) > 0 else math.nan
+    return {
+        "correlation": corr,
+        "relative_bias": (eq1.mean() - contact.mean()) / abs(contact.mean()) if contact.mean() else math.nan,
+    }
+
+
+def analyze_trace(trace, *, skip: float | str = "auto", **kw) -> dict:
+    """:func:`analyze_arrays` on a :class:`couette_dem.analysis.storage.Trace` (uses its contact torque).
+
+    ``skip="auto"`` (the default) leaves out the start-up transient that MSER-5 finds in the
+    trace's torque magnitude and plate height (:func:`couette_dem.analysis.torque.stationarity.trace_transient_end`,
+    the later of the two), reported under ``transient``; a number of seconds overrides it.
+    Other keyword arguments are passed on; ``inertia``, ``spring_constant``, ``drive_omega``,
+    ``plate_mass`` and the cell's radii default to the trace's attributes.
+    """
+    attrs = trace.attrs
+    params = {
+        "inertia": attrs["moment_of_inertia"],
+        "spring_constant": attrs["spring_constant"],
+        "drive_omega": attrs["drive_omega"],
+        "contact_torque": trace["contact_torque"],
+        "plate_mass": attrs.get("plate_mass"),
+        "cell_radii": (attrs["inner_radius"], attrs["outer_radius"]) if "outer_radius" in attrs else None,
+    }
+    params.update(kw)
+    transient = None
+    if skip == "auto":
+        transient = stationarity.trace_transient_end(trace)
+        skip = float(transient["time"] - trace["time"][0])
+    result = analyze_arrays(trace["time"], trace["theta"], trace["deflection"], skip=skip, **params)
+    result["transient"] = to_json(_transient_report(transient)) if transient else None
+    return result
+
+
+def _transient_report(transient: dict) -> dict:
+    keys = ("index", "time", "truncated_fraction", "at_search_limit")
+    return {"method": "MSER-5 of |contact torque| and plate height, the later", "skipped_s_from": transient["time"],
+            "limited_by": transient["limited_by"], "at_search_limit": transient["at_search_limit"],
+            **{name: {k: transient[name][k] for k in keys} for name in ("torque", "plate_height")}}
+
+
+def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple | None, drive_omega: float) -> dict:
+    """Dimensionless numbers for comparing a scaled cell with the paper's.
+
+    ``mu_eff`` = mean |f_r| / (M g r_eff), r_eff = (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) (0.1438 m in the
+    paper's cell); ``plate_edge_velocity`` = omega0 Ro (m/s). None where the mass or the radii
+    are not known (a recording analysed without them).
+    """
+    out = {"mu_eff": None, "effective_radius": None, "plate_edge_velocity": None, "normal_load": None}
+    if cell_radii is not None:
+        out["effective_radius"] = friction_effective_radius(*cell_radii)
+        out["plate_edge_velocity"] = drive_omega * cell_radii[1]
+    if plate_mass is not None:
+        out["normal_load"] = plate_mass * GRAVITY
+        if out["effective_radius"]:
+            out["mu_eff"] = magnitude_mean / (plate_mass * GRAVITY * out["effective_radius"])
+    return out
+
+
+def to_json(obj):
+    """Recursively turn numpy scalars into Python numbers and NaN / inf into None."""
+    if isinstance(obj, dict):
+        return {k: to_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_json(v) for v in obj]
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj

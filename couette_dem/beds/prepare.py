@@ -1,0 +1,298 @@
+"""Prepared beds: a settled, laid and (optionally) pre-sheared cell, made once and reused.
+
+A bed depends on the cell, the grains, the plate, the numerics (the time step itself, the
+stiffness and the skin, not the ranks), the seed, the fill and landing times and the
+``[prepare]`` keys, but not on the drive or the measuring schedule. :func:`bed_key` hashes
+exactly those; :func:`ensure_bed` returns the bed of that key from the bed store, preparing it
+first if the store lacks it, so that the runs and sweep points of one cell fill, settle and
+pre-shear once. The store is ``COUETTE_DEM_BEDS`` (default ``~/.cache/couette_dem/beds``), one
+folder per key::
+
+    bed.json        what the bed is: its key, the scene parts it depends on, the reports of
+                    settling, landing and pre-shear, the step and plate angle it ends at
+    bed.restart     the engine's state (positions, velocities, contact history)
+    prepare.txt     the engine's screen output; preshear.txt the pre-shear trace
+
+Preparation, in engine invocations:
+
+1. *fill*: the poured grains settle under gravity with the plate held above, until their rms
+   speed falls below ``prepare.settle_speed`` (checked every twentieth of ``run.settle_time``,
+   which is the longest it may take); then the plate is lowered to ``plate.gap`` above the top
+   layer's mean surface (above the highest grain) and sinks onto the bed at a terminal speed
+   held by a drag, motor at rest, until it has landed (at most ``run.lay_time``);
+2. *pre-shear* (``prepare.preshear_time`` > 0): chunks of ``prepare.chunk_time``, the motor at
+   ``prepare.omega`` through ``prepare.spring_constant``, each from the previous chunk's state,
+   until the last two chunks are shown to agree: their mean |torque| within ``prepare.tolerance``
+   and their mean plate heights within 1 % of a grain, each difference plus its one-sided 95 %
+   bound inside its tolerance (:func:`couette_dem.analysis.torque.stationarity.is_stationary`, an equivalence
+   test: a small real drift passes, a window too noisy to tell is not steady yet), or the
+   longest pre-shear is reached (a warning says which test held it back, and why).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import math
+import os
+import shutil
+import warnings
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from couette_dem import __version__
+from couette_dem.engine import deck
+from couette_dem.scene import derived
+from couette_dem.engine import readers
+from couette_dem.analysis.torque import stationarity
+from couette_dem.common.errors import RunCheckError
+from couette_dem.scene.plan import Plan
+from couette_dem.engine.runner import EngineProfile, launch
+
+#: bumped whenever the preparation decks change, so that old beds are not reused
+BED_FORMAT = 3
+BED_JSON = "bed.json"
+BED_RESTART = "bed.restart"
+PRESHEAR_TRACE = "preshear.txt"
+#: the two last pre-shear chunks' mean plate heights may differ by this fraction of a grain
+HEIGHT_TOLERANCE = 0.01
+
+
+def default_store() -> Path:
+    """The bed store: ``COUETTE_DEM_BEDS``, else ``~/.cache/couette_dem/beds``."""
+    given = os.environ.get("COUETTE_DEM_BEDS")
+    return Path(given) if given else Path.home() / ".cache" / "couette_dem" / "beds"
+
+
+@dataclass(frozen=True)
+class Bed:
+    """A prepared bed in the store.
+
+    Attributes
+    ----------
+    key : str
+        Hash of what the bed depends on (:func:`bed_key`).
+    folder : Path
+        Its folder in the store.
+    step : int
+        Engine step of its state.
+    plate_angle : float
+        Angle of the plate's marker bead about the axis at that step, rad.
+    report : dict
+        ``settle``, ``lay`` and ``preshear`` reports (see :func:`ensure_bed`).
+    """
+
+    key: str
+    folder: Path
+    step: int
+    plate_angle: float
+    report: dict
+
+    @property
+    def restart(self) -> Path:
+        """The restart file holding the bed's state."""
+        return self.folder / BED_RESTART
+
+
+#: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
+NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "preset")
+
+
+def bed_inputs(plan: Plan) -> dict:
+    """What the bed of ``plan`` depends on, as a JSON-ready dict (hashed by :func:`bed_key`)."""
+    s = plan.scene
+    numerics = {k: v for k, v in asdict(s.numerics).items() if k not in NOT_IN_BED_KEY}
+    prepare = asdict(s.prepare)
+    if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
+        prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega
+        prepare["spring_constant"] = (s.prepare.spring_constant if s.prepare.spring_constant is not None
+                                      else s.drive.spring_constant)
+    else:
+        for key in ("omega", "spring_constant", "chunk_time", "tolerance"):
+            prepare.pop(key)
+    return {
+        "format": BED_FORMAT,
+        "cell": asdict(s.cell), "grains": asdict(s.grains), "plate": asdict(s.plate),
+        "numerics": numerics, "timestep": plan.timestep, "seed": s.run.seed,
+        "settle_time": s.run.settle_time, "lay_time": s.run.lay_time, "prepare": prepare,
+    }
+
+
+def bed_key(plan: Plan) -> str:
+    """SHA-256 (first 20 hex digits) of :func:`bed_inputs`."""
+    text = json.dumps(bed_inputs(plan), sort_keys=True, default=float)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def load_bed(folder: Path) -> Bed | None:
+    """The bed kept in ``folder``, or None if it is not complete."""
+    meta = folder / BED_JSON
+    if not (meta.is_file() and (folder / BED_RESTART).is_file()):
+        return None
+    data = json.loads(meta.read_text())
+    return Bed(data["key"], folder, int(data["step"]), float(data["plate_angle"]), data["report"])
+
+
+def ensure_bed(plan: Plan, *, store: str | Path | None = None, profile: EngineProfile | None = None,
+               progress: bool = True) -> Bed:
+    """The prepared bed of ``plan``: from the store if it is there, else prepared now and kept.
+
+    Concurrent callers (sweep points) wait for each other on a lock, so a bed is made once.
+
+    Returns
+    -------
+    Bed
+        Its ``report`` holds ``settle`` (grain count, rms speed, steps taken, bed top, top-layer
+        height, the drop of the plate), ``lay`` (plate height) and ``preshear`` (chunks run,
+        whether the bed reached a steady state, the last drifts of torque and plate height).
+    """
+    if not plan.has_grains:
+        raise ValueError("a scene without grains has no bed")
+    store = Path(store) if store is not None else default_store()
+    store.mkdir(parents=True, exist_ok=True)
+    key = bed_key(plan)
+    folder = store / key
+    with open(store / f"{key}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        bed = load_bed(folder)
+        if bed is not None:
+            return bed
+        work = store / f"{key}.partial"
+        shutil.rmtree(work, ignore_errors=True)
+        work.mkdir()
+        profile = profile or EngineProfile()
+        report = {"settle": _fill(plan, work, profile, progress)}
+        report["lay"], state = report["settle"].pop("lay"), report["settle"].pop("state")
+        report["preshear"], state = _preshear(plan, work, profile, progress, state)
+        meta = {"key": key, "couette_dem_version": __version__, "inputs": bed_inputs(plan),
+                "step": state["step"], "plate_angle": state["plate_angle"], "report": report}
+        (work / BED_JSON).write_text(json.dumps(meta, indent=2, default=float) + "\n")
+        shutil.rmtree(folder, ignore_errors=True)
+        work.rename(folder)
+        return load_bed(folder)
+
+
+def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dict:
+    """Fill, settle and lay (one invocation); the settle report with the lay and end state."""
+    inputs = deck.render_prepare_inputs(plan, BED_RESTART)
+    inputs.write(work)
+    result = launch(profile, inputs.deck, work, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
+                    total_steps=plan.steps["settle"] + plan.steps["lay"], timestep=plan.timestep,
+                    progress=progress, screen_file="prepare.txt", desc="preparing the bed",
+                    watch=plan.stability_watch())
+    markers = readers.stage_markers(result.output)
+    settled = check_fill(markers, plan)
+    state = markers["COUETTE_BED"]
+    laid = markers.get("COUETTE_LAID", {})
+    landed = abs(laid.get("plate_vz", math.inf)) < 0.05 * derived.lay_speed(plan.scene)
+    if not landed:
+        warnings.warn(f"the plate had not landed at the end of the longest lay (vertical speed "
+                      f"{laid.get('plate_vz')} m/s): consider a longer run.lay_time", stacklevel=3)
+    settled.update(lay={"plate_z": laid.get("plate_z"), "plate_vz": laid.get("plate_vz"), "landed": landed,
+                        "steps": int(laid.get("step", 0) - settled["step"]), "terminal_speed": derived.lay_speed(plan.scene)},
+                   state=state, wall_time_s=result.wall_time, monitor=result.monitor)
+    return settled
+
+
+def check_fill(markers: dict, plan: Plan) -> dict:
+    """The settle report, after checking that the bed holds every grain inserted, inside the
+    channel; RunCheckError otherwise. A bed still moving at the longest settle is reported
+    (``settled`` false) with a warning."""
+    settled = markers.get("COUETTE_SETTLED")
+    if settled is None or "COUETTE_BED" not in markers:
+        raise RunCheckError("the bed's preparation did not report its grains (the engine stopped early)")
+    if int(settled["n_grains"]) != plan.n_grains:
+        raise RunCheckError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
+                            f"{plan.n_grains} were inserted")
+    g, c = plan.scene.grains, plan.scene.cell
+    # a grain centre may come closer to a wall than its radius only by its (small) overlap
+    slack = 0.25 * g.diameter
+    if settled["r_min"] < c.inner_radius + 0.5 * g.diameter - slack or \
+            settled["r_max"] > c.outer_radius - 0.5 * g.diameter + slack:
+        raise RunCheckError(f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
+                            f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
+                            f"{c.outer_radius:g} m)")
+    report = dict(settled)
+    report["n_grains"] = int(settled["n_grains"])
+    report["steps"] = int(settled["step"])
+    report["time"] = settled["step"] * plan.timestep
+    report["threshold"] = plan.settle_speed
+    report["settled"] = bool(settled["rms_speed"] < plan.settle_speed)
+    if not report["settled"]:
+        warnings.warn(f"the bed was still moving after the longest settle (rms grain speed "
+                      f"{settled['rms_speed']:.3g} m/s, threshold {plan.settle_speed:.3g} m/s): consider a "
+                      "longer run.settle_time", stacklevel=3)
+    return report
+
+
+def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, state: dict) -> tuple[dict, dict]:
+    """Pre-shear chunk by chunk until steady (or the longest pre-shear); the report and end state."""
+    chunks = derived.preshear_chunks(plan.scene)
+    report = {"chunks": 0, "time": 0.0, "steady": None, "torque_drift": None, "height_drift": None,
+              "wall_time_s": 0.0}
+    if chunks == 0:
+        return report, state
+    n = plan.preshear_chunk
+    tolerance = plan.scene.prepare.tolerance
+    for k in range(chunks):
+        previous = work / f"bed.{k}.restart"
+        (work / BED_RESTART).rename(previous)
+        text = deck.build_preshear_deck(plan, previous.name, start_step=int(state["step"]),
+                                        motor_angle=state["motor_angle"], chunk_steps=n,
+                                        trace_file=PRESHEAR_TRACE, bed_restart=BED_RESTART)
+        name = f"in.preshear.{k}"
+        (work / name).write_text(text)
+        result = launch(profile, name, work, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
+                        total_steps=n, first_step=int(state["step"]), timestep=plan.timestep,
+                        progress=progress, screen_file="prepare.txt", desc=f"pre-shear {k + 1}/{chunks}",
+                        watch=plan.stability_watch())
+        state = readers.stage_markers(result.output)["COUETTE_BED"]
+        previous.unlink()
+        report["chunks"] = k + 1
+        report["time"] = (k + 1) * n * plan.timestep
+        report["wall_time_s"] += result.wall_time
+        report["max_overlap"] = max(report.get("max_overlap", 0.0), result.monitor.get("max_overlap", 0.0))
+        if k >= 1:
+            steady = _steady(work / PRESHEAR_TRACE, plan, 2 * n // plan.sample_every, tolerance)
+            report.update(steady)
+            if steady["steady"]:
+                break
+    if report["steady"] is False:
+        warnings.warn(_not_steady_message(report), stacklevel=3)
+    return report, state
+
+
+def _steady(trace_file: Path, plan: Plan, window: int, tolerance: float) -> dict:
+    """The drift test on the last two pre-shear chunks: mean |torque| (relative drift) and
+    mean plate height (m); ``steady`` when both are shown flat within their tolerances."""
+    raw = readers.read_trace_text(trace_file, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=0)
+    torque = np.abs(raw["contact_torque"][-window:])
+    height = raw["plate_height"][-window:]
+    t = stationarity.is_stationary(torque, rtol=tolerance)
+    h = stationarity.is_stationary(height, atol=HEIGHT_TOLERANCE * plan.scene.grains.diameter)
+    return {"steady": bool(t["stationary"] and h["stationary"]), "torque_drift": t["relative_drift"],
+            "height_drift": h["drift"], "torque_verdict": t["verdict"], "height_verdict": h["verdict"],
+            "torque_test": t, "height_test": h}
+
+
+def _not_steady_message(report: dict) -> str:
+    """Why the longest pre-shear ended with a bed not shown steady, and what would help."""
+    parts = []
+    for name, unit in (("torque", ""), ("height", " m")):
+        test = report[f"{name}_test"]
+        if test["stationary"]:
+            continue
+        scale = abs(test["mean"]) if name == "torque" and test["mean"] else 1.0
+        why = ("drifting beyond the tolerance: consider a longer prepare.preshear_time"
+               if test["verdict"] == "drifting" else
+               "undecided, drift +- z se straddles the tolerance: consider a longer prepare.chunk_time "
+               "(a tighter bound) or prepare.preshear_time")
+        parts.append(f"{'mean |torque|' if name == 'torque' else 'plate height'} drift "
+                     f"{test['drift'] / scale:.3g}{unit}, bound |drift| + {test['z']:.3g} se = "
+                     f"{test['bound'] / scale:.3g}{unit}, tolerance {test['tolerance'] / scale:.3g}{unit}"
+                     f"{' (relative)' if name == 'torque' else ''}, {why}")
+    return (f"the bed was not shown steady after the longest pre-shear ({report['chunks']} chunks, "
+            f"{report['time']:.3g} s): " + "; ".join(parts))

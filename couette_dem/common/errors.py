@@ -1,0 +1,78 @@
+"""Exception tree of couette_dem.
+
+Every error the package raises on purpose derives from :class:`CouetteError`, so a caller (and
+the command line) can tell our messages from bugs.
+"""
+
+
+class CouetteError(Exception):
+    """Base class of all errors raised on purpose by couette_dem."""
+
+
+class ConfigError(CouetteError, ValueError):
+    """A scene or parameter is invalid. The message names the field, the value and what is allowed."""
+
+    def __init__(self, field, value, allowed, hint=""):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        msg = f"{field} = {value!r} is invalid: {allowed}"
+        if hint:
+            msg += f" ({hint})"
+        super().__init__(msg)
+
+
+class InputDataError(CouetteError, ValueError):
+    """A data file given by the user (trace, CSV, column of values) cannot be used as is."""
+
+
+class OutputExistsError(CouetteError):
+    """The output folder exists already and ``--force`` (or ``--resume``) was not given."""
+
+
+class EngineNotFoundError(CouetteError):
+    """The LIGGGHTS executable (or the MPI launcher) is not on PATH."""
+
+
+class EngineError(CouetteError):
+    """LIGGGHTS stopped with an error; carries the engine's message and the offending deck line."""
+
+    def __init__(self, message, deck_line=None, deck_path=None, returncode=None, log_tail=""):
+        self.engine_message = message
+        self.deck_line = deck_line
+        self.deck_path = deck_path
+        self.returncode = returncode
+        self.log_tail = log_tail
+        text = f"LIGGGHTS failed: {message}"
+        if deck_line:
+            text += f"\n  offending input line ({deck_path}): {deck_line}"
+        if returncode is not None:
+            text += f"\n  exit code: {returncode}"
+        super().__init__(text)
+
+
+class RunCheckError(CouetteError):
+    """A run's output failed a check made after the engine ran without error: grains left the
+    channel, the trace is short or its deflection ambiguous. The engine did not fail; the run
+    is not fit for analysis."""
+
+
+class EngineTimeoutError(EngineError):
+    """The engine ran past the time allowed to it and was stopped."""
+
+
+class ReadError(CouetteError):
+    """An engine output file is missing, truncated or not of the expected format."""
+
+
+class UnstableRunError(CouetteError):
+    """A run went numerically unstable (grains lost, overlaps or kinetic energy beyond their
+    bounds, see :mod:`couette_dem.scene.stability`) and was stopped; carries ``reason`` and ``step``."""
+
+    def __init__(self, reason, step=None, hint=""):
+        self.reason = reason
+        self.step = step
+        text = f"the run went unstable and was stopped: {reason}"
+        if hint:
+            text += f"; {hint}"
+        super().__init__(text)

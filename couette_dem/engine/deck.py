@@ -1,0 +1,426 @@
+"""LIGGGHTS input files of a run, rendered from its :class:`~couette_dem.scene.plan.Plan`.
+
+:func:`render_inputs` turns a plan into an :class:`InputSet` (file name -> content, in memory),
+written to a run folder by :meth:`InputSet.write`; :func:`render_resume_inputs` gives the deck
+that continues a killed run from a restart file. The deck is assembled from the templates in
+``liggghts_inputs/``, each filled by strict substitution: a placeholder ``@{name}`` without a
+value is an error (:class:`DeckTemplateError`), never silently left in the deck. ``@`` is the
+delimiter because LIGGGHTS itself expands ``$name`` and ``${name}``. Only the blocks a scene
+needs are written: no walls, fill or landing stage for the calibration case (no grains), meshes
+only when the scene asks for them.
+
+Atom types: 1 plate bead, 2 free grain, 3 floor grain (glued), 4 wall material.
+Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
+"""
+
+from __future__ import annotations
+
+import math
+import string
+import tempfile
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from couette_dem import geometry
+from couette_dem.scene import derived
+from couette_dem.scene.plan import Plan
+
+if TYPE_CHECKING:
+    from couette_dem.beds.prepare import Bed
+
+DATA_FILE = "cell.data"
+DECK_FILE = "in.couette"
+PREPARE_DECK_FILE = "in.prepare"
+RESUME_DECK_FILE = "in.couette.resume"
+PARTICLES_FILE = "particles.dump"
+CONTACTS_FILE = "contacts.dump"
+WALL_CONTACTS_FILE = "wall_contacts.dump"
+TRACE_TEXT = "trace.txt"
+RESTART_DIR = "restart"
+RESTART_ROOT = "restart/state.*.restart"
+MESH_FILES = {"inner": "wall_inner.stl", "outer": "wall_outer.stl", "floor": "wall_floor.stl"}
+
+#: trace.txt columns, in order, each with the deck variable the measure block prints for it
+TRACE_VARIABLES = {
+    "step": "nstep",
+    "theta": "theta",
+    "omega": "omega_plate",
+    "deflection": "delta",
+    "contact_torque": "contact_torque",
+    "plate_height": "plate_z",
+}
+TRACE_COLUMNS = tuple(TRACE_VARIABLES)
+
+#: Largest Young's modulus (Pa) the engine accepts in SI units without 'hard_particles yes'
+ENGINE_MAX_YOUNGS_MODULUS = 1.0e9
+
+
+class DeckTemplateError(KeyError):
+    """A template placeholder has no value (a bug in the deck writer, never a user error)."""
+
+
+class _AtTemplate(string.Template):
+    delimiter = "@"
+
+
+def template_text(name: str) -> str:
+    """Text of the template ``liggghts_inputs/<name>.in``."""
+    return resources.files("couette_dem.liggghts_inputs").joinpath(f"{name}.in").read_text()
+
+
+def render(name: str, values: dict) -> str:
+    """Fill template ``name`` strictly: every ``@{key}`` must be in ``values``."""
+    try:
+        return _AtTemplate(template_text(name)).substitute(values)
+    except KeyError as err:
+        raise DeckTemplateError(f"template {name}.in needs a value for @{{{err.args[0]}}}") from None
+
+
+@dataclass
+class InputSet:
+    """The engine's input files of one invocation, in memory.
+
+    Attributes
+    ----------
+    files : dict of str -> str
+        File name (relative to the run folder) -> text.
+    deck : str
+        Name of the deck among ``files``: the file the engine is started on.
+    """
+
+    files: dict = field(default_factory=dict)
+    deck: str = DECK_FILE
+
+    def __getitem__(self, name: str) -> str:
+        return self.files[name]
+
+    def write(self, folder: str | Path) -> list[Path]:
+        """Write every file into ``folder`` (which must exist); returns the paths written."""
+        folder = Path(folder)
+        paths = []
+        for name, text in self.files.items():
+            path = folder / name
+            path.write_text(text)
+            paths.append(path)
+        return paths
+
+
+def _fmt(x: float) -> str:
+    return repr(float(x))
+
+
+# ---------------------------------------------------------------- the data file
+def data_file_text(plan: Plan) -> str:
+    """The LIGGGHTS data file (atom_style granular) of the plan's initial state.
+
+    Plate beads carry per-bead densities chosen so that the rigid body has exactly the scene's
+    mass and moment of inertia (:func:`geometry.bead_masses`).
+    """
+    g, p = plan.scene.grains, plan.scene.plate
+    box = plan.box
+    bead_volume = math.pi * p.bead_diameter**3 / 6
+    header = [
+        "couette_dem cell: plate beads, floor grains, free grains (SI units)",
+        "",
+        f"{plan.n_atoms} atoms",
+        "4 atom types",
+        "",
+        f"{_fmt(box[0])} {_fmt(box[1])} xlo xhi",
+        f"{_fmt(box[2])} {_fmt(box[3])} ylo yhi",
+        f"{_fmt(box[4])} {_fmt(box[5])} zlo zhi",
+        "",
+        "Atoms",
+        "",
+    ]
+    rows = []
+    atom_id = 1
+    for (x, y), m in zip(plan.layer.xy, plan.bead_masses):
+        rows.append(f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} "
+                    f"{_fmt(plan.plate_z)}")
+        atom_id += 1
+    floor_diameters = np.full(plan.n_floor, g.diameter)
+    for kind, pts, diameters in ((3, plan.floor, floor_diameters), (2, plan.grains, plan.grain_diameters)):
+        for (x, y, z), d in zip(pts, diameters):
+            rows.append(f"{atom_id} {kind} {_fmt(d)} {_fmt(g.density)} {_fmt(x)} {_fmt(y)} {_fmt(z)}")
+            atom_id += 1
+    return "\n".join(header + rows) + "\n"
+
+
+def mesh_texts(plan: Plan) -> dict[str, str]:
+    """The channel's wall meshes (ASCII STL written by meshio), file name -> text."""
+    c = plan.scene.cell
+    with tempfile.TemporaryDirectory(prefix="couette_mesh_") as tmp:
+        paths = geometry.write_wall_meshes(Path(tmp), c.inner_radius, c.outer_radius, plan.box[5])
+        return {MESH_FILES[name]: path.read_text() for name, path in paths.items()}
+
+
+# ---------------------------------------------------------------- placeholder values
+def _pair_matrix(grain_grain: float, grain_wall: float) -> str:
+    """4x4 per-type-pair values: glass everywhere except pairs with the wall material (type 4)."""
+    m = np.full((4, 4), grain_grain, dtype=float)
+    m[3, :] = m[:, 3] = grain_wall
+    return " ".join(_fmt(v) for v in m.ravel())
+
+
+def _stiffness_guard(plan: Plan) -> str:
+    """The engine refuses E outside [5e6, 1e9] Pa (a guard against unit mistakes). Below, the
+    scene must say ``soft_particles`` (validated in config); above, real glass (~70 GPa) is
+    meant, so 'hard_particles yes' is written."""
+    if plan.scene.numerics.soft_particles:
+        return "soft_particles  yes"
+    if plan.scene.grains.youngs_modulus > ENGINE_MAX_YOUNGS_MODULUS:
+        return "hard_particles  yes"
+    return ""
+
+
+def _processors(ranks: int) -> str:
+    # split the annulus in the plane only: the bed is shallow compared with its width
+    return "1 1 1" if ranks == 1 else "* * 1"
+
+
+def _trace_line() -> str:
+    """The ``fix print`` line of the trace: one ``${variable}`` per trace column, in order."""
+    return " ".join(f"${{{var}}}" for var in TRACE_VARIABLES.values())
+
+
+def _spring_lines(plan: Plan) -> str:
+    """The spring's three force fixes (see ``plate.in``), of the spring constant ``v_kappa``.
+
+    Driver bead k sat at angle phi_k at plate angle 0; its deflection is the angle from the
+    motor's direction a + phi_k to its own position, an atom-style variable of its own x, y.
+    """
+    xy = np.asarray(plan.layer.xy)[list(plan.layer.drivers)]
+    r_d, k = _fmt(plan.driver_radius), "v_kappa"
+    lines = []
+    for n, (x, y) in enumerate(xy, start=1):
+        ph = _fmt(math.atan2(y, x))
+        c, s = f"cos(v_a+{ph})", f"sin(v_a+{ph})"
+        lines += [f"variable        d{n} atom atan2({s}*x-{c}*y,{c}*x+{s}*y)",
+                  f"variable        fx{n} atom -{k}*v_d{n}*y/(3.0*{r_d}*{r_d})",
+                  f"variable        fy{n} atom {k}*v_d{n}*x/(3.0*{r_d}*{r_d})",
+                  f"fix             spring{n} driver{n} addforce v_fx{n} v_fy{n} 0.0"]
+    return "\n".join(lines)
+
+
+def common_values(plan: Plan) -> dict:
+    """Placeholder values shared by the blocks (all SI)."""
+    scene = plan.scene
+    g, c, d = scene.grains, scene.cell, scene.drive
+    dt = plan.timestep
+    return {
+        "processors": _processors(scene.numerics.ranks),
+        "data_file": DATA_FILE,
+        "stiffness_guard_line": _stiffness_guard(plan),
+        "skin": _fmt(scene.numerics.neighbor_skin or 0.25 * g.diameter),
+        "E": _fmt(g.youngs_modulus),
+        "nu": _fmt(g.poisson_ratio),
+        "restitution_matrix": _pair_matrix(g.restitution, g.restitution),
+        "friction_matrix": _pair_matrix(g.friction, g.wall_friction),
+        "dt": _fmt(dt),
+        "gravity": _fmt(derived.GRAVITY),
+        "inner_radius": _fmt(c.inner_radius),
+        "outer_radius": _fmt(c.outer_radius),
+        "progress_every": max(1, max(plan.measure_end_step, plan.steps["settle"] + plan.steps["lay"]) // 200),
+        "settle_chunk": plan.settle_chunk,
+        "settle_chunks": derived.SETTLE_CHECKS,
+        "settle_speed": _fmt(plan.settle_speed),
+        "lay_chunk": plan.lay_chunk,
+        "lay_chunks": derived.SETTLE_CHECKS,
+        "lay_speed": _fmt(derived.lay_speed(scene)),
+        "landed_speed": _fmt(0.05 * derived.lay_speed(scene)),
+        "lay_drag": _fmt(scene.plate.mass * derived.GRAVITY / (plan.n_plate * derived.lay_speed(scene))),
+        "grain_diameter": _fmt(g.diameter),
+        "grain_radius": _fmt(g.diameter / 2),
+        "bead_radius": _fmt(scene.plate.bead_diameter / 2),
+        "gap": _fmt(scene.plate.gap if scene.plate.gap is not None else 0.1 * g.diameter),
+        "vertical": "on" if plan.has_grains else "off",
+        "vertical_text": " and moving vertically" if plan.has_grains else " (vertical motion held: no grains)",
+        "driver1": plan.driver_ids[0],
+        "driver2": plan.driver_ids[1],
+        "driver3": plan.driver_ids[2],
+        "marker": plan.marker_id,
+        "kappa": _fmt(d.spring_constant),
+        "driver_radius": _fmt(plan.driver_radius),
+        "spring_lines": _spring_lines(plan),
+        "motor_angle": f"{_fmt(d.omega)}*(step-{plan.motor_start_step})*{_fmt(dt)}",
+        # theta's origin: deflection = omega0 t - theta with t = 0 when measuring starts
+        "theta_offset": _fmt(d.omega * plan.steps["spinup"] * dt),
+        "spinup_steps": plan.steps["spinup"],
+        "sample_every": plan.sample_every,
+        "trace_file": TRACE_TEXT,
+        "trace_line": _trace_line(),
+        # restart files while measuring, so that a killed run resumes
+        "restart_line": f"restart         {plan.restart_every} {RESTART_ROOT}",
+        "measure_end": plan.measure_end_step,
+        "mesh_inner": MESH_FILES["inner"],
+        "mesh_outer": MESH_FILES["outer"],
+        "mesh_floor": MESH_FILES["floor"],
+    }
+
+
+# ---------------------------------------------------------------- decks
+def _walls(plan: Plan, values: dict) -> str:
+    return render("walls_mesh" if plan.scene.cell.walls == "mesh" else "walls_primitive", values)
+
+
+def _motor(omega: float, start_angle: float, start_step: int, dt: float) -> str:
+    """The motor angle (rad) as an engine formula: ``start_angle`` at ``start_step``, then omega0 t."""
+    return f"{_fmt(start_angle)}+{_fmt(omega)}*(step-{start_step})*{_fmt(dt)}"
+
+
+def _from_restart(plan: Plan, v: dict, restart_file: str | Path, *, measuring: bool = True) -> list[str]:
+    """Blocks that rebuild a cell from a restart file: every fix is defined again (the engine
+    stores none of them), the grains integrated, lost atoms an error."""
+    v = {**v, "restart_file": str(restart_file)}
+    blocks = [render("init_restart", v), render("physics", v)]
+    if plan.has_grains:
+        blocks += [_walls(plan, v), render("integrate", v), *_monitor_blocks(plan, v, measuring=measuring)]
+    return blocks
+
+
+#: The contact dump's compute: its columns, in the engine's fixed order (the overlap is the 16th).
+CONTACTS_COMPUTE = "compute         contacts all pair/gran/local pos id force torque delta"
+
+
+def _monitor_blocks(plan: Plan, v: dict, *, measuring: bool = False) -> list[str]:
+    """The stability monitor (``monitor.in``), unless the scene turns it off or has no grains.
+
+    The engine takes one ``compute pair/gran/local`` only: in a measuring deck with contact
+    dumps the monitor defines theirs and reads its overlap column, else a one-column compute.
+    """
+    if not plan.monitor_every:
+        return []
+    if measuring and plan.contacts_every:
+        pairs = {"pairs_compute_line": CONTACTS_COMPUTE, "pairs_compute": "contacts", "overlap_column": 16}
+    else:
+        pairs = {"pairs_compute_line": "compute         monitor_pairs all pair/gran/local delta",
+                 "pairs_compute": "monitor_pairs", "overlap_column": 1}
+    return [render("monitor", {**v, **pairs, "monitor_every": plan.monitor_every})]
+
+
+def _contact_blocks(plan: Plan, v: dict) -> list[str]:
+    """Contact computes and dumps, if the scene asks, dumped from the measuring stage on. The
+    engine accepts ``compute pair/gran/local`` only before a deck's first run, and the dumps'
+    'every' variable only after a ``reset_timestep``."""
+    if not plan.contacts_every:
+        return []
+    cv = {**v, "contacts_every": plan.contacts_every, "contacts_after_step": plan.measure_start_step,
+          "contacts_file": CONTACTS_FILE, "wall_contacts_file": WALL_CONTACTS_FILE,
+          # defined by the stability monitor when it runs (one pair/gran/local compute only)
+          "contacts_compute_line": "" if plan.monitor_every else CONTACTS_COMPUTE}
+    blocks = [render("contacts", cv)]
+    if plan.scene.cell.walls == "mesh":
+        blocks.append(render("wall_contacts", cv))
+    return blocks
+
+
+def _particle_blocks(plan: Plan, v: dict) -> list[str]:
+    """The particle dump, if the scene asks (defined where measuring starts)."""
+    if not plan.particles_every:
+        return []
+    return [render("particles", {**v, "particles_every": plan.particles_every, "particles_file": PARTICLES_FILE})]
+
+
+def build_prepare_deck(plan: Plan, bed_restart: str) -> str:
+    """Text of the deck that prepares a bed: fill and settle, lay the plate, keep the state."""
+    v = {**common_values(plan), "motor_angle": "0.0", "bed_restart": bed_restart}
+    return "\n".join([f"# couette_dem bed: {plan.n_grains} grains, {plan.n_plate} plate beads\n",
+                      render("init_data", v), render("physics", v), _walls(plan, v), *_monitor_blocks(plan, v),
+                      render("fill", v),
+                      render("plate", v), render("lay", v), render("bed_out", v)])
+
+
+def build_preshear_deck(plan: Plan, restart_file: str, *, start_step: int, motor_angle: float,
+                        chunk_steps: int, trace_file: str, bed_restart: str) -> str:
+    """Text of one pre-shear chunk: from a bed's restart file, the motor turns at
+    ``prepare.omega`` through ``prepare.spring_constant`` for ``chunk_steps`` steps, the trace
+    is appended to ``trace_file`` and the state kept in ``bed_restart``."""
+    p = plan.scene.prepare
+    omega = p.omega if p.omega is not None else plan.scene.drive.omega
+    kappa = p.spring_constant if p.spring_constant is not None else plan.scene.drive.spring_constant
+    v = {**common_values(plan), "kappa": _fmt(kappa), "bed_restart": bed_restart, "trace_file": trace_file,
+         "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep), "theta_offset": "0.0",
+         "restart_line": "restart         0", "run_steps": chunk_steps, "run_upto": "", "reset_line": ""}
+    return "\n".join(["# couette_dem pre-shear chunk\n", *_from_restart(plan, v, restart_file, measuring=False),
+                      render("plate", v), render("measure", v), render("bed_out", v)])
+
+
+def _bed_motor(plan: Plan, bed: Bed) -> dict:
+    """The motor of a run from ``bed``: it starts at the bed's plate angle plus the preload's
+    deflection delta0 (:func:`derived.preload_angle`). theta's origin absorbs delta0, so that
+    the trace keeps deflection = omega0 t - theta, t = 0 when measuring starts, with or
+    without a preload."""
+    omega, dt = plan.scene.drive.omega, plan.timestep
+    preload = derived.preload_angle(plan.scene)
+    return {"motor_angle": _motor(omega, bed.plate_angle + preload, 0, dt),
+            "theta_offset": _fmt(bed.plate_angle + preload + omega * plan.steps["spinup"] * dt)}
+
+
+def build_deck(plan: Plan, bed: Bed | None = None) -> str:
+    """Text of the measuring deck: from the prepared ``bed`` (a scene with grains; the clock
+    starts at 0), or from the data file (the calibration case), then spin-up and measure."""
+    v = common_values(plan)
+    spinup = plan.steps["spinup"]
+    if bed is None:
+        if plan.has_grains:
+            raise ValueError("a scene with grains is measured from a prepared bed")
+        blocks = [f"# couette_dem deck: {plan.n_plate} plate beads, no grains\n",
+                  render("init_data", v), render("physics", v)]
+    else:
+        v = {**v, **_bed_motor(plan, bed)}
+        blocks = [f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
+                  *_from_restart(plan, v, bed.restart)]
+    blocks.append(render("plate", v))
+    # a run from a bed starts its clock at 0: reset_timestep after the last fix and before the
+    # first run, the contact dumps after it (their 'every' variable is evaluated there)
+    reset = render("reset_clock", v).strip() if bed is not None else ""
+    reset = "\n".join([reset, *_contact_blocks(plan, v)]).strip()
+    if spinup:
+        blocks.append(render("spinup", {**v, "reset_line": reset}))
+        reset = ""
+    blocks += _particle_blocks(plan, v)
+    blocks.append(render("measure", {**v, "run_steps": plan.steps["measure"], "run_upto": "", "reset_line": reset}))
+    return "\n".join(blocks)
+
+
+def build_resume_deck(plan: Plan, restart_file: str | Path, bed: Bed | None = None) -> str:
+    """Text of a deck that continues the measuring stage from ``restart_file`` up to its end.
+
+    ``fix rigid`` and every other fix write nothing to restart files, so all are defined again;
+    the body is rebuilt from the restored bead positions and velocities. ``bed`` is the run's
+    prepared bed (its plate angle sets the motor's phase), None for the calibration case.
+    """
+    v = common_values(plan)
+    if bed is not None:
+        v = {**v, **_bed_motor(plan, bed)}
+    blocks = ["# couette_dem resume deck\n", *_from_restart(plan, v, restart_file), render("plate", v),
+              *_contact_blocks(plan, v), *_particle_blocks(plan, v)]
+    blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto", "reset_line": ""}))
+    return "\n".join(blocks)
+
+
+def render_prepare_inputs(plan: Plan, bed_restart: str) -> InputSet:
+    """The input files that prepare a bed: data file, deck and (for mesh walls) the meshes."""
+    files = {DATA_FILE: data_file_text(plan), PREPARE_DECK_FILE: build_prepare_deck(plan, bed_restart)}
+    if plan.scene.cell.walls == "mesh":
+        files.update(mesh_texts(plan))
+    return InputSet(files=files, deck=PREPARE_DECK_FILE)
+
+
+def render_inputs(plan: Plan, bed: Bed | None = None) -> InputSet:
+    """The input files of a fresh measuring run (from ``bed`` when the scene has grains)."""
+    files = {DECK_FILE: build_deck(plan, bed)}
+    if bed is None:
+        files[DATA_FILE] = data_file_text(plan)
+    if plan.scene.cell.walls == "mesh" and plan.has_grains:
+        files.update(mesh_texts(plan))
+    return InputSet(files=files, deck=DECK_FILE)
+
+
+def render_resume_inputs(plan: Plan, restart_file: str | Path, bed: Bed | None = None) -> InputSet:
+    """The deck that resumes a run from ``restart_file`` (relative to the run folder)."""
+    return InputSet(files={RESUME_DECK_FILE: build_resume_deck(plan, restart_file, bed)}, deck=RESUME_DECK_FILE)

@@ -1,0 +1,1 @@
+"""Figures (PNG) of runs, sweeps, profiles, contacts and benchmarks."""

@@ -1,0 +1,341 @@
+"""One simulated experiment in a run folder: write the inputs, run the engine, read the trace.
+
+A run folder holds::
+
+    scene.toml          copy of the scene file as given
+    provenance.json     scene hash, engine version, host, argv, timings, throughput
+    cell.data           initial atoms (plate beads, floor grains, poured grains)
+    in.couette          the deck; in.couette.resume after a --resume
+    screen.txt          the engine's screen output (all invocations, appended)
+    log.liggghts        the engine's log
+    restart/            restart files written while measuring
+    trace.txt           raw samples printed by the engine
+    trace.h5            the trace (schema in :mod:`couette_dem.analysis.storage`)
+    trace.png           plot of the trace
+
+Everything that can be refused (scene, output folder, engine) is refused before anything is
+written; an existing folder is never touched without ``force`` (and even then only if it is a
+run folder or empty) or ``resume``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import platform
+import shutil
+import socket
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from couette_dem import __version__
+from couette_dem.engine import deck
+from couette_dem.engine import dumps
+from couette_dem.engine import readers
+from couette_dem.analysis import storage
+from couette_dem.scene.config import Scene
+from couette_dem.common.errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
+from couette_dem.scene.plan import Plan, make_plan
+from couette_dem.beds.prepare import Bed, ensure_bed
+from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
+
+PROVENANCE = "provenance.json"
+SCENE_COPY = "scene.toml"
+
+
+@dataclass
+class RunOutcome:
+    """What :func:`run_scene` leaves behind."""
+
+    folder: Path
+    trace_path: Path
+    wall_time: float
+    atom_steps: int
+    resumed_from_step: int | None = None
+
+    @property
+    def atom_steps_per_second(self) -> float:
+        return self.atom_steps / self.wall_time if self.wall_time > 0 else math.nan
+
+
+def scene_hash(text: str) -> str:
+    """SHA-256 of the scene file's text."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: files that mark a folder as a couette_dem run folder
+RUN_MARKERS = (PROVENANCE, SCENE_COPY)
+
+
+def _is_ours(path: Path, markers: tuple) -> bool:
+    return any((path / m).is_file() for m in markers)
+
+
+def check_output_folder(out: str | Path, *, force: bool, resume: bool, markers: tuple = RUN_MARKERS,
+                        kind: str = "run") -> None:
+    """Refuse an output folder that would lose data; nothing is changed here.
+
+    Parameters
+    ----------
+    out : str or Path
+    force, resume : bool
+        As the command line's ``--force`` / ``--resume``.
+    markers : sequence of str
+        Files whose presence marks the folder as ours (only such a folder is replaced by force).
+    kind : str
+        What the folder is, for the messages ('run', 'sweep').
+    """
+    out = Path(out)
+    if resume:
+        if not _is_ours(out, markers):
+            raise ConfigError("--out", str(out), "with --resume, must be the folder of an earlier run "
+                              f"(holding {PROVENANCE})")
+        return
+    if out.exists() and not out.is_dir():
+        raise OutputExistsError(f"--out {out} is a file, not a folder; nothing was changed")
+    if out.is_dir() and any(out.iterdir()):
+        if not force:
+            raise OutputExistsError(f"--out {out} exists and is not empty: give --force to replace it, "
+                                    "--resume to continue it, or another folder; nothing was changed")
+        if not _is_ours(out, markers):
+            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem {kind} folder: "
+                                    "refusing to delete it even with --force; nothing was changed")
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=str) + "\n")
+    tmp.replace(path)
+
+
+def with_ranks(scene: Scene, ranks: int | None) -> Scene:
+    """``scene`` with ``numerics.ranks`` replaced by ``ranks`` (checked); the caller's is kept."""
+    if ranks is None:
+        return scene
+    if not isinstance(ranks, int) or isinstance(ranks, bool) or not 1 <= ranks <= 4096:
+        raise ConfigError("--np", ranks, "must be an integer in [1, 4096]")
+    return replace(scene, numerics=replace(scene.numerics, ranks=ranks))
+
+
+def run_scene(scene: Scene, out: str | Path, *, scene_text: str, ranks: int | None = None, force: bool = False,
+              resume: bool = False, profile: EngineProfile | None = None, progress: bool = True,
+              plot: bool = True, beds: str | Path | None = None) -> RunOutcome:
+    """Run a scene end to end and leave ``trace.h5`` in ``out``.
+
+    Parameters
+    ----------
+    scene : config.Scene
+        The validated scene.
+    out : str or Path
+        Run folder.
+    scene_text : str
+        The scene file's text (copied into the folder and hashed).
+    ranks : int, optional
+        MPI ranks; overrides ``scene.numerics.ranks``.
+    force : bool
+        Replace an existing run folder.
+    resume : bool
+        Continue a killed run from its newest restart file.
+    profile : EngineProfile, optional
+    progress : bool
+        Show a progress bar.
+    plot : bool
+        Write ``trace.png``.
+    beds : str or Path, optional
+        The store of prepared beds (default :func:`couette_dem.beds.prepare.default_store`). A scene
+        with grains is measured from its prepared bed, made first if the store lacks it.
+
+    Returns
+    -------
+    RunOutcome
+    """
+    out = Path(out)
+    profile = profile or EngineProfile()
+    plan = make_plan(with_ranks(scene, ranks))
+    check_output_folder(out, force=force, resume=resume)
+    profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
+    if resume:
+        return _resume(plan, out, scene_text, profile, progress, plot)
+    bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
+    _new_folder(out, scene_text)
+    deck.render_inputs(plan, bed).write(out)
+    prov = _provenance(plan, scene_text, profile, bed)
+    _write_json(out / PROVENANCE, prov)
+    result = _launch(plan, profile, deck.DECK_FILE, out, progress)
+    _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
+    return _finish(plan, out, prov, plot, resumed_from=None)
+
+
+def _new_folder(out: Path, scene_text: str) -> None:
+    """Empty run folder holding the scene's copy (an existing one was checked replaceable)."""
+    if out.is_dir() and any(out.iterdir()):
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / deck.RESTART_DIR).mkdir()
+    (out / SCENE_COPY).write_text(scene_text)
+
+
+def _bed_record(bed: Bed | None) -> dict | None:
+    if bed is None:
+        return None
+    return {"key": bed.key, "folder": str(bed.folder), "step": bed.step, "plate_angle": bed.plate_angle,
+            "report": bed.report}
+
+
+def _bed_of(prov: dict) -> Bed | None:
+    """The run's bed as recorded in its provenance (its store folder may be gone since)."""
+    rec = prov.get("bed")
+    if rec is None:
+        return None
+    return Bed(rec["key"], Path(rec["folder"]), int(rec["step"]), float(rec["plate_angle"]), rec["report"])
+
+
+def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | None) -> dict:
+    return {
+        "couette_dem_version": __version__,
+        "scene_sha256": scene_hash(scene_text),
+        "engine_version": profile.version(),
+        "host": socket.gethostname(),
+        "platform": platform.platform(),
+        "cpu_count": os.cpu_count(),
+        "python": sys.version.split()[0],
+        "ranks": plan.scene.numerics.ranks,
+        "derived": plan.summary(),
+        "cell_data": {"n_plate": plan.n_plate, "n_floor": plan.n_floor, "n_grains": plan.n_grains,
+                      "marker_id": plan.marker_id, "driver_ids": list(plan.driver_ids),
+                      "driver_radius": plan.driver_radius},
+        "bed": _bed_record(bed),
+        "stages": bed.report if bed is not None else {},
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "invocations": [],
+    }
+
+
+def _launch(plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progress: bool,
+            first_step: int = 0) -> LaunchResult:
+    return launch(profile, deck_file, out, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
+                  total_steps=plan.measure_end_step - first_step, first_step=first_step,
+                  timestep=plan.timestep, progress=progress, desc="measuring", watch=plan.stability_watch())
+
+
+def _record(prov: dict, result: LaunchResult, *, first_step: int, atom_steps: int) -> None:
+    prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": first_step,
+                                "atom_steps": atom_steps, "monitor": result.monitor})
+
+
+def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool,
+            plot: bool) -> RunOutcome:
+    prov = json.loads((out / PROVENANCE).read_text())
+    stored = (out / SCENE_COPY).read_text()
+    if scene_hash(stored) != scene_hash(scene_text):
+        raise ConfigError("scene", "(given file)", f"must be the scene of the run in {out} to resume it "
+                          "(its text differs from scene.toml there)")
+    if (out / "trace.h5").is_file() and prov.get("finished"):
+        return RunOutcome(out, out / "trace.h5", 0.0, 0)
+    restarts = readers.restart_files(out / deck.RESTART_DIR)
+    if not restarts:
+        raise CouetteError(f"{out} has no restart file yet (the run was stopped before measuring): "
+                           "run it again with --force")
+    trace_txt = out / deck.TRACE_TEXT
+    last_error = None
+    for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
+        _truncate_trace(trace_txt, step)
+        cut_dumps(out, step)
+        inputs = deck.render_resume_inputs(plan, path.relative_to(out), _bed_of(prov))
+        inputs.write(out)
+        try:
+            result = _launch(plan, profile, inputs.deck, out, progress, first_step=step)
+        except EngineError as err:
+            if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
+                last_error = err
+                continue
+            raise
+        _record(prov, result, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
+        return _finish(plan, out, prov, plot, resumed_from=step)
+    raise last_error
+
+
+def _truncate_trace(path: Path, step: int) -> None:
+    """Keep the rows of trace.txt up to ``step`` (the restart's), so the resumed run continues it."""
+    if not path.is_file():
+        return
+    keep = []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        try:
+            if int(float(parts[0])) <= step and len(parts) == len(deck.TRACE_COLUMNS):
+                keep.append(line)
+        except (ValueError, IndexError):
+            continue
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text("".join(ln + "\n" for ln in keep))
+    tmp.replace(path)
+
+
+def cut_dumps(out: Path, step: int) -> None:
+    """Cut a run's snapshot dumps back for a resume from the restart at ``step``. The resumed
+    engine writes a particle snapshot at its first step if that is one of the snapshot steps
+    (a dump's setup), but contact snapshots only after it (their 'every' variable gives the
+    next multiple); incomplete snapshots are dropped (:func:`couette_dem.engine.dumps.truncate_dump`)."""
+    dumps.truncate_dump(out / deck.PARTICLES_FILE, step - 1)
+    for name in (deck.CONTACTS_FILE, deck.WALL_CONTACTS_FILE):
+        dumps.truncate_dump(out / name, step)
+
+
+def trace_arrays(kappa: float, raw: dict) -> dict:
+    """Trace datasets (storage schema) from the raw columns of trace.txt; ``kappa`` in N m/rad."""
+    return {
+        "time": raw["time"],
+        "theta": raw["theta"],
+        "omega": raw["omega"],
+        "deflection": raw["deflection"],
+        "spring_torque": kappa * raw["deflection"],
+        "contact_torque": raw["contact_torque"],
+        "plate_height": raw["plate_height"],
+    }
+
+
+def _check_trace(plan: Plan, raw: dict) -> None:
+    """The trace is whole and its deflection unambiguous, or RunCheckError."""
+    if len(raw["time"]) != plan.n_samples:
+        raise RunCheckError(f"the trace holds {len(raw['time'])} samples, {plan.n_samples} were expected")
+    if np.max(np.abs(raw["deflection"])) > 0.9 * math.pi:
+        raise RunCheckError("the spring deflection came within 10 % of pi, where it can no longer be told "
+                            "from its 2 pi images: use a stiffer spring (drive.spring_constant)")
+
+
+def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
+    scene = plan.scene
+    raw = readers.read_trace_text(out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
+                                  timestep=plan.timestep, start_step=plan.measure_start_step)
+    _check_trace(plan, raw)
+    attrs = {
+        "moment_of_inertia": plan.inertia,
+        "spring_constant": scene.drive.spring_constant,
+        "drive_omega": scene.drive.omega,
+        "sample_rate": scene.run.sample_rate,
+        "plate_mass": scene.plate.mass,
+        "inner_radius": scene.cell.inner_radius,
+        "outer_radius": scene.cell.outer_radius,
+        "scene_sha256": prov["scene_sha256"],
+    }
+    trace_path = storage.write_trace(out / "trace.h5", trace_arrays(scene.drive.spring_constant, raw), attrs)
+    wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
+    steps = sum(inv["atom_steps"] for inv in prov["invocations"])
+    prov["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    prov["wall_time_s"] = wall
+    prov["atom_steps_per_s"] = steps / wall if wall > 0 else None
+    _write_json(out / PROVENANCE, prov)
+    for _, path in readers.restart_files(out / deck.RESTART_DIR)[:-1]:
+        path.unlink()  # the newest is kept, the rest only cost disk
+    if plot:
+        from couette_dem.reports import figures as reports
+
+        reports.plot_trace(storage.read_trace(trace_path), out / "trace.png")
+    return RunOutcome(out, trace_path, wall, steps, resumed_from)

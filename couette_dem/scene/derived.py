@@ -1,0 +1,273 @@
+"""Quantities derived from a scene: time step, stage lengths, counts, masses, periods.
+
+Pure formulas of a :class:`~couette_dem.scene.config.Scene`. Scene validation uses them, and
+:func:`couette_dem.scene.plan.make_plan` evaluates them once into the plan of a run, which is what
+``couette-dem check`` prints and the deck writer renders, so the two can never disagree.
+This module does not import :mod:`couette_dem.scene.config` (which imports it).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from couette_dem import geometry
+
+if TYPE_CHECKING:  # annotations only: config imports this module
+    from couette_dem.scene.config import Grains, Scene
+
+#: Standard gravity (m/s2), the one value used by the deck and every estimate.
+GRAVITY = 9.81
+
+#: Volume fraction assumed for the settled bed when converting ``fill_height`` to a grain count
+#: (random packing of mono-disperse spheres against walls; assumption).
+SETTLED_PACKING_FRACTION = 0.60
+
+#: Effective friction of the sheared bed used only to estimate the sliding torque for the
+#: spring-range guard (glass beads, tan ~22 degrees; assumption).
+EFFECTIVE_BED_FRICTION = 0.4
+
+
+def smallest_grain(grains: Grains) -> float:
+    """Diameter of the smallest grain, m: d (1 - p)."""
+    return grains.diameter * (1.0 - grains.polydispersity)
+
+
+def rayleigh_time(grains: Grains) -> float:
+    """Rayleigh time step (s) of the smallest grain: pi r sqrt(rho/G) / (0.1631 nu + 0.8766)."""
+    shear_modulus = grains.youngs_modulus / (2 * (1 + grains.poisson_ratio))
+    r = smallest_grain(grains) / 2
+    return math.pi * r * math.sqrt(grains.density / shear_modulus) / (0.1631 * grains.poisson_ratio + 0.8766)
+
+
+#: Time steps per spring period when there are no grains (no contacts limit the step): the
+#: velocity-Verlet oscillator then keeps its period to ~1e-7 and its amplitude to ~1e-6.
+STEPS_PER_SPRING_PERIOD = 2000
+
+
+def base_timestep(scene: Scene) -> float:
+    """Time step asked for (s): the explicit one, else a fraction of the Rayleigh time of the
+    grains, else (no grains) a 2000th of the spring period."""
+    n = scene.numerics
+    if n.timestep is not None:
+        return n.timestep
+    if scene.cell.fill_height <= 0:
+        return spring_period(scene) / STEPS_PER_SPRING_PERIOD
+    return n.timestep_fraction * rayleigh_time(scene.grains)
+
+
+def timestep(scene: Scene) -> float:
+    """Time step (s): :func:`base_timestep` rounded *down* so that a whole number of steps makes
+    one sample interval 1/sample_rate."""
+    base = base_timestep(scene)
+    interval = 1.0 / scene.run.sample_rate
+    steps = max(1, math.ceil(interval / base - 1e-9))
+    return interval / steps
+
+
+def sample_every(scene: Scene) -> int:
+    """Time steps per sample."""
+    return max(1, round(1.0 / (scene.run.sample_rate * timestep(scene))))
+
+
+#: Filled coverage of the random plate layer (see :func:`geometry.layer_coverage`), used only to
+#: estimate the beads' count, hence the load per bead, before the layer is built.
+FILLED_PLATE_COVERAGE = 0.58
+
+#: Contact force of :func:`passage_margin`, in units of the plate's weight per bead: the strong
+#: chains under the plate carry several times the mean load (exponential tail of the loads).
+PASSAGE_FORCE_FACTOR = 10.0
+
+
+def hertz_overlap(force: float, grains: Grains, radius_a: float, radius_b: float) -> float:
+    """Overlap (m) of a Hertz contact between two spheres of the grains' material carrying
+    ``force`` (N): delta = (3 F / (4 E* sqrt(R*)))^(2/3), E* = E / (2 (1 - nu^2)),
+    R* = a b / (a + b)."""
+    e_star = grains.youngs_modulus / (2 * (1 - grains.poisson_ratio**2))
+    r_star = radius_a * radius_b / (radius_a + radius_b)
+    return (3 * force / (4 * e_star * math.sqrt(r_star))) ** (2.0 / 3.0)
+
+
+def rim_margin(scene: Scene) -> float:
+    """Safety margin of the random plate layer's rims (fraction of the contact distance a + R):
+    ``plate.rim_margin``, else twice the Hertz overlap of a grain-bead contact carrying
+    :data:`PASSAGE_FORCE_FACTOR` times the plate's weight per bead, over a + R (a grain wedged
+    between a rim bead and the wall overlaps both), and at least ``plate.passage_margin``.
+    0.089 for the demo (E = 10 MPa); for glass, ``passage_margin``."""
+    p, c = scene.plate, scene.cell
+    if p.rim_margin is not None:
+        return p.rim_margin
+    a, big_r = p.bead_diameter / 2, smallest_grain(scene.grains) / 2
+    band = math.pi * ((c.outer_radius - p.radial_clearance - a) ** 2 - (c.inner_radius + p.radial_clearance + a) ** 2)
+    beads = max(1.0, FILLED_PLATE_COVERAGE * band / (math.pi * a * a))
+    force = PASSAGE_FORCE_FACTOR * p.mass * GRAVITY / beads
+    margin = 2 * hertz_overlap(force, scene.grains, a, big_r) / (a + big_r)
+    return min(max(p.passage_margin, margin), 0.49)
+
+
+@lru_cache(maxsize=32)
+def _layer(inner: float, outer: float, clearance: float, bead: float, arrangement: str, coverage: float,
+           seed: int, grain: float, margin: float, rim: float) -> geometry.PlateLayer:
+    if arrangement == "rings":
+        return geometry.plate_layer(inner, outer, clearance, bead)
+    return geometry.random_plate_layer(inner, outer, clearance, bead, coverage=coverage, seed=seed,
+                                       grain_diameter=grain, margin=margin, rim_margin=rim)
+
+
+def plate_layer(scene: Scene) -> geometry.PlateLayer:
+    """The plate's glued bead layer (:class:`geometry.PlateLayer`), computed once per geometry."""
+    c, p = scene.cell, scene.plate
+    return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter, p.arrangement,
+                  p.coverage, scene.run.seed, smallest_grain(scene.grains), p.passage_margin, rim_margin(scene))
+
+
+def moment_of_inertia(scene: Scene) -> float:
+    """Plate moment of inertia about the axis (kg m2): given, or M (Ri^2 + Ro^2) / 2."""
+    p, c = scene.plate, scene.cell
+    if p.moment_of_inertia is not None:
+        return p.moment_of_inertia
+    return 0.5 * p.mass * (c.inner_radius**2 + c.outer_radius**2)
+
+
+def inertia_bounds(scene: Scene) -> tuple[float, float]:
+    """Open range (kg m2) of moments of inertia this bead layer can take at the plate's mass."""
+    return geometry.inertia_bounds(plate_layer(scene), scene.plate.mass)
+
+
+def spring_period(scene: Scene) -> float:
+    """Period (s) of the free plate on its spring, 2 pi sqrt(I / kappa)."""
+    return 2 * math.pi * math.sqrt(moment_of_inertia(scene) / scene.drive.spring_constant)
+
+
+def effective_radius(scene: Scene) -> float:
+    """Load-weighted radius r_eff (m) of the annulus, (2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2): the
+    torque of a uniform shear stress tau on the annulus is tau * area * r_eff, so that
+    mu_eff = |torque| / (M g r_eff). 0.1438 m for the paper's cell."""
+    ri, ro = scene.cell.inner_radius, scene.cell.outer_radius
+    return (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
+
+
+def expected_torque(scene: Scene) -> float:
+    """Rough sliding torque (N m): mu_eff M g r_eff with mu_eff = :data:`EFFECTIVE_BED_FRICTION`."""
+    return EFFECTIVE_BED_FRICTION * scene.plate.mass * GRAVITY * effective_radius(scene)
+
+
+def preload_angle(scene: Scene) -> float:
+    """Spring deflection (rad) when the motor starts: ``drive.preload`` x :func:`expected_torque`
+    / kappa (0 without grains, where there is no sliding torque)."""
+    if scene.cell.fill_height <= 0:
+        return 0.0
+    return scene.drive.preload * expected_torque(scene) / scene.drive.spring_constant
+
+
+def floor_height(scene: Scene) -> float:
+    """Top of the floor grains' centres plus a radius (m): 0 for a smooth floor."""
+    return scene.grains.diameter if scene.cell.rough_bottom else 0.0
+
+
+@lru_cache(maxsize=32)
+def _floor(inner: float, outer: float, diameter: float, seed: int, grain: float) -> np.ndarray:
+    floor = geometry.random_rough_floor(inner, outer, diameter, seed, grain_diameter=grain)
+    floor.setflags(write=False)
+    return floor
+
+
+def rough_floor(scene: Scene) -> np.ndarray:
+    """Centres (m) of the grains glued to the floor at random, shape (n, 3); none without a rough
+    bottom or without grains."""
+    c, g = scene.cell, scene.grains
+    if not c.rough_bottom or c.fill_height <= 0:
+        return np.zeros((0, 3))
+    return _floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed, smallest_grain(g))
+
+
+def n_floor_grains(scene: Scene) -> int:
+    """Number of grains glued to the floor."""
+    return len(rough_floor(scene))
+
+
+def n_grains(scene: Scene) -> int:
+    """Number of free grains poured into the channel: the bed to ``fill_height`` at
+    :data:`SETTLED_PACKING_FRACTION`, above the rough floor if there is one."""
+    c, g = scene.cell, scene.grains
+    return geometry.polydisperse_grain_count(c.inner_radius, c.outer_radius, c.fill_height, g.diameter,
+                                             SETTLED_PACKING_FRACTION, polydispersity=g.polydispersity,
+                                             floor_height=floor_height(scene))
+
+
+#: settling is checked this many times at most, evenly over ``run.settle_time``
+SETTLE_CHECKS = 20
+
+
+def settle_chunk(scene: Scene) -> int:
+    """Time steps between two checks of the settling bed's rms speed."""
+    return max(1, int(math.ceil(scene.run.settle_time / timestep(scene) / SETTLE_CHECKS)))
+
+
+def settle_speed(scene: Scene) -> float:
+    """rms grain speed (m/s) below which the poured bed counts as settled: ``prepare.settle_speed``,
+    or 0.01 sqrt(g d)."""
+    given = scene.prepare.settle_speed
+    return given if given is not None else 0.01 * math.sqrt(GRAVITY * scene.grains.diameter)
+
+
+def lay_speed(scene: Scene) -> float:
+    """Terminal speed (m/s) of the plate sinking onto the bed when laid: 0.2 sqrt(g d), a
+    seventh of its free fall from one grain diameter."""
+    return 0.2 * math.sqrt(GRAVITY * scene.grains.diameter)
+
+
+def lay_chunk(scene: Scene) -> int:
+    """Time steps between two checks of whether the laid plate has landed (``run.lay_time``,
+    the longest landing, over :data:`SETTLE_CHECKS`)."""
+    return max(1, int(math.ceil(scene.run.lay_time / timestep(scene) / SETTLE_CHECKS)))
+
+
+def preshear_chunk(scene: Scene) -> int:
+    """Time steps of one pre-shear chunk (a whole number of sample intervals)."""
+    every = sample_every(scene)
+    return every * max(1, round(scene.prepare.chunk_time / (every * timestep(scene))))
+
+
+def preshear_chunks(scene: Scene) -> int:
+    """Most pre-shear chunks: ``prepare.preshear_time`` over the chunk, rounded up (0: none)."""
+    if scene.prepare.preshear_time <= 0 or scene.cell.fill_height <= 0:
+        return 0
+    return int(math.ceil(scene.prepare.preshear_time / (preshear_chunk(scene) * timestep(scene)) - 1e-9))
+
+
+def stage_steps(scene: Scene) -> dict[str, int]:
+    """Time steps of each stage, in order: 'settle' (at most), 'lay', 'preshear' (at most),
+    'spinup', 'measure' (0 where skipped). The first three prepare the bed; the measuring run
+    (spin-up and measure) starts its clock at 0."""
+    dt = timestep(scene)
+    every = sample_every(scene)
+    r = scene.run
+    grains = scene.cell.fill_height > 0
+    measure = every * max(1, round(r.measure_time / (every * dt)))
+    return {
+        "settle": settle_chunk(scene) * SETTLE_CHECKS if grains else 0,
+        "lay": lay_chunk(scene) * SETTLE_CHECKS if grains else 0,
+        "preshear": preshear_chunk(scene) * preshear_chunks(scene),
+        "spinup": int(round(r.spinup_time / dt)),
+        "measure": int(measure),
+    }
+
+
+def snapshot_every(scene: Scene, interval: float | None) -> int:
+    """Time steps between snapshots ``interval`` s apart (a whole number of sample intervals, at
+    least one), or 0 for none."""
+    if interval is None:
+        return 0
+    every = sample_every(scene)
+    return every * max(1, round(interval / (every * timestep(scene))))
+
+
+def restart_every(scene: Scene) -> int:
+    """Time steps between restart files while measuring (a multiple of the sample interval)."""
+    every = sample_every(scene)
+    interval = scene.run.restart_interval or scene.run.measure_time / 10
+    return every * max(1, round(interval / (every * timestep(scene))))
