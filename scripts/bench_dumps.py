@@ -43,9 +43,11 @@ def write_dump(path, snapshots, rows, seed=0):
     with open(path, "w") as f:
         for s in range(snapshots):
             count = rows + int(rng.integers(-rows // 10, rows // 10 + 1))
-            f.write(f"ITEM: TIMESTEP\n{1000 * (s + 1)}\nITEM: NUMBER OF ENTRIES\n{count}\n"
-                    "ITEM: BOX BOUNDS ff ff ff\n-0.054 0.054\n-0.054 0.054\n-0.004 0.05158\n"
-                    f"ITEM: ENTRIES {cols} \n")
+            f.write(
+                f"ITEM: TIMESTEP\n{1000 * (s + 1)}\nITEM: NUMBER OF ENTRIES\n{count}\n"
+                "ITEM: BOX BOUNDS ff ff ff\n-0.054 0.054\n-0.054 0.054\n-0.004 0.05158\n"
+                f"ITEM: ENTRIES {cols} \n"
+            )
             f.writelines(lines[:count])
     return path
 
@@ -80,8 +82,10 @@ def machine():
     except OSError:
         pass
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (f"{model}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}, load average "
-            f"{load:.2f}; Python {platform.python_version()}, numpy {np.__version__}")
+    return (
+        f"{model}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}, load average "
+        f"{load:.2f}; Python {platform.python_version()}, numpy {np.__version__}"
+    )
 
 
 def main(argv=None):

@@ -18,10 +18,10 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from couette_dem.scene import config
 from couette_dem.engine.runner import EngineProfile
-from couette_dem.scene.plan import make_plan
 from couette_dem.runs.run import run_scene
+from couette_dem.scene import config
+from couette_dem.scene.plan import make_plan
 
 HERE = Path(__file__).resolve().parent
 
@@ -40,15 +40,18 @@ def main(argv=None):
     summary = make_plan(scene).summary()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}")
     print(f"engine: {EngineProfile().version()}")
-    print(f"scene: {args.scene} ({summary['n_atoms']} atoms, {summary['total_steps']} steps, "
-          f"{summary['atom_steps']:.3g} atom-steps per run)")
+    print(
+        f"scene: {args.scene} ({summary['n_atoms']} atoms, {summary['total_steps']} steps, "
+        f"{summary['atom_steps']:.3g} atom-steps per run)"
+    )
     results = {n: [] for n in args.ranks}
     with tempfile.TemporaryDirectory(prefix="couette_bench_") as tmp:
         for rep in range(args.repeats):
             for n in args.ranks:  # alternate, so that a slow spell of the machine hits both
                 before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-                outcome = run_scene(scene, Path(tmp) / f"r{n}_{rep}", scene_text=text, ranks=n,
-                                    progress=False, plot=False)
+                outcome = run_scene(
+                    scene, Path(tmp) / f"r{n}_{rep}", scene_text=text, ranks=n, progress=False, plot=False
+                )
                 peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
                 results[n].append((outcome.wall_time, outcome.atom_steps_per_second, max(peak, before)))
     base = statistics.median(r[1] for r in results[args.ranks[0]])

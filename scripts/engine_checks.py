@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.analysis.torque import checks
-from couette_dem.scene import library as scenes
 from couette_dem.analysis import storage
+from couette_dem.analysis.torque import checks
 from couette_dem.runs.run import run_scene
-from couette_dem.stats.fits import block_standard_error
+from couette_dem.scene import library as scenes
+from couette_dem.stats.timeseries import block_standard_error
 
 
 def run(base, out, ranks=None, **overrides):
@@ -43,14 +43,23 @@ def main(argv=None):
     report = {"calibration": [], "runs": {}}
     for k, (mass, inertia, kappa) in enumerate([(0.3, 4e-4, 0.15), (0.2, 2.5e-4, 0.4)]):
         period = 2 * math.pi * math.sqrt(inertia / kappa)
-        scene, tr, outcome = run("calibration", root / f"cal{k}", plate__mass=mass,
-                                 plate__moment_of_inertia=inertia, drive__spring_constant=kappa,
-                                 run__measure_time=round(5.3 * period, 3))
+        scene, tr, outcome = run(
+            "calibration",
+            root / f"cal{k}",
+            plate__mass=mass,
+            plate__moment_of_inertia=inertia,
+            drive__spring_constant=kappa,
+            run__measure_time=round(5.3 * period, 3),
+        )
         fig = checks.oscillator_figures(tr["time"], tr["deflection"], inertia, kappa, scene.drive.omega)
-        report["calibration"].append({
-            "I": inertia, "kappa": kappa, "period_expected_s": period,
-            **{k_: fig[k_] for k_ in ("period_relative_error", "amplitude_drift", "amplitude_vs_analytic")},
-        })
+        report["calibration"].append(
+            {
+                "I": inertia,
+                "kappa": kappa,
+                "period_expected_s": period,
+                **{k_: fig[k_] for k_ in ("period_relative_error", "amplitude_drift", "amplitude_vs_analytic")},
+            }
+        )
         report["runs"][f"cal{k}"] = {"wall_s": outcome.wall_time, "atom_steps_per_s": outcome.atom_steps_per_second}
     traces = {}
     for name, ranks in (("serial", 1), ("mpi2", 2)):
@@ -60,8 +69,11 @@ def main(argv=None):
     tr = traces["serial"]
     fr = checks.eq1_reaction_torque(tr)
     ct = tr["contact_torque"]
-    report["reconstruction"] = {"correlation": float(np.corrcoef(fr[1:-1], ct[1:-1])[0, 1]),
-                                "mean_eq1": float(fr[1:-1].mean()), "mean_contact": float(ct[1:-1].mean())}
+    report["reconstruction"] = {
+        "correlation": float(np.corrcoef(fr[1:-1], ct[1:-1])[0, 1]),
+        "mean_eq1": float(fr[1:-1].mean()),
+        "mean_contact": float(ct[1:-1].mean()),
+    }
     report["serial_vs_mpi"] = {
         name: {f"{k}_mean": float(v[name].mean()) for k, v in traces.items()}
         | {f"{k}_block_se": block_standard_error(v[name]) for k, v in traces.items()}

@@ -22,8 +22,13 @@ def main(argv=None):
     parser.add_argument("--fibers", type=int, default=100, help="fibers per bundle (paper: 100)")
     parser.add_argument("--bundles", type=int, default=100_000, help="bundles per family")
     parser.add_argument("--seed", type=int, default=2003, help="run seed")
-    parser.add_argument("--families", nargs="+", default=list(FIGURE3_FAMILIES), metavar="SPEC",
-                        help="threshold SPECs (default: the four of the figure)")
+    parser.add_argument(
+        "--families",
+        nargs="+",
+        default=list(FIGURE3_FAMILIES),
+        metavar="SPEC",
+        help="threshold SPECs (default: the four of the figure)",
+    )
     parser.add_argument("--out", default="fbm_figure3.png", help="PNG to write")
     parser.add_argument("--json", default=None, help="also write the table as JSON here")
     args = parser.parse_args(argv)

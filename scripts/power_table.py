@@ -17,8 +17,8 @@ import time
 from pathlib import Path
 
 from couette_dem.common import machine
-from couette_dem.stats import shape
 from couette_dem.stats import fits as stats
+from couette_dem.stats import shape
 
 SIGMAS = [0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
 SIZES = [10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000, 3000]

@@ -50,9 +50,13 @@ def case(label, make, tau, args, folder):
         ess.append(res.get("effective_sample_size"))
     counts = {v: verdicts.count(v) for v in sorted(set(verdicts))}
     ratio = [e / (args.samples / tau) for e in ess if e is not None]
-    return {"case": label, "tau": tau, "verdicts": counts,
-            "ess_ratio_median": float(np.median(ratio)) if ratio else None,
-            "ess_within_20pct": float(np.mean(np.abs(np.array(ratio) - 1) < 0.2)) if ratio else None}
+    return {
+        "case": label,
+        "tau": tau,
+        "verdicts": counts,
+        "ess_ratio_median": float(np.median(ratio)) if ratio else None,
+        "ess_within_20pct": float(np.mean(np.abs(np.array(ratio) - 1) < 0.2)) if ratio else None,
+    }
 
 
 def main(argv=None):
@@ -68,17 +72,28 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for tau in args.taus:
-            rows.append(case(f"gaussian_tau{tau:g}", lambda r, t=tau: 0.63 + 0.05 * ar1(args.samples, t, r), tau, args, folder))
+            rows.append(
+                case(f"gaussian_tau{tau:g}", lambda r, t=tau: 0.63 + 0.05 * ar1(args.samples, t, r), tau, args, folder)
+            )
         tau = args.samples / 300.0  # ~300 effective samples
-        rows.append(case(f"lognormal_sigma{args.sigma:g}", lambda r: 0.3 + 0.33 * np.exp(args.sigma * ar1(args.samples, tau, r)),
-                         tau, args, folder))
+        rows.append(
+            case(
+                f"lognormal_sigma{args.sigma:g}",
+                lambda r: 0.3 + 0.33 * np.exp(args.sigma * ar1(args.samples, tau, r)),
+                tau,
+                args,
+                folder,
+            )
+        )
     if args.json:
         print(json.dumps({"rows": rows, "elapsed_s": time.perf_counter() - start}, indent=1))
         return
     for r in rows:
-        print(f"{r['case']:22s} tau {r['tau']:6.1f}  verdicts {r['verdicts']}  ESS/true median "
-              f"{r['ess_ratio_median'] if r['ess_ratio_median'] is None else round(r['ess_ratio_median'], 3)}"
-              f"  within 20 %: {r['ess_within_20pct']}")
+        print(
+            f"{r['case']:22s} tau {r['tau']:6.1f}  verdicts {r['verdicts']}  ESS/true median "
+            f"{r['ess_ratio_median'] if r['ess_ratio_median'] is None else round(r['ess_ratio_median'], 3)}"
+            f"  within 20 %: {r['ess_within_20pct']}"
+        )
     print(f"{time.perf_counter() - start:.0f} s")
 
 

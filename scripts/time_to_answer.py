@@ -21,9 +21,9 @@ import json
 import sys
 from pathlib import Path
 
+from couette_dem.common.machine import describe
 from couette_dem.scene import config
 from couette_dem.studies import ensemble
-from couette_dem.common.machine import describe
 
 TARGET_SLIPS = 500
 TARGET_CORES = 2
@@ -47,8 +47,14 @@ def run_cost(folder: Path) -> dict:
     ranks = int(prov.get("ranks") or 1)
     bed_wall, bed_work = _bed_cost(prov)
     work = float(sum(i.get("atom_steps") or 0 for i in prov["invocations"]))
-    return {"wall_time": wall, "ranks": ranks, "atom_steps": work, "bed_wall_time": bed_wall,
-            "bed_atom_steps": bed_work, "core_seconds": (wall + bed_wall) * ranks}
+    return {
+        "wall_time": wall,
+        "ranks": ranks,
+        "atom_steps": work,
+        "bed_wall_time": bed_wall,
+        "bed_atom_steps": bed_work,
+        "core_seconds": (wall + bed_wall) * ranks,
+    }
 
 
 def main(argv=None) -> int:
@@ -74,8 +80,9 @@ def main(argv=None) -> int:
     if args.analyse_only:
         runs = json.loads((out / "ensemble.json").read_text())["runs"]
     else:
-        runs = ensemble.run_ensemble(base, args.seeds, out, jobs=args.jobs, beds=args.beds,
-                                     say=lambda s: print(s, file=sys.stderr))
+        runs = ensemble.run_ensemble(
+            base, args.seeds, out, jobs=args.jobs, beds=args.beds, say=lambda s: print(s, file=sys.stderr)
+        )
         (out / "ensemble.json").write_text(json.dumps({"runs": runs, "machine": describe()}, indent=2) + "\n")
     members = [ensemble.slips(r["folder"]) for r in runs]
     costs = [run_cost(Path(r["folder"])) for r in runs]
@@ -94,21 +101,43 @@ def main(argv=None) -> int:
     ref_rate = ensemble.slips_per_core_hour(ref_pool["n_slips"], ref_cost["core_seconds"])
     res = {
         "machine": describe(),
-        "reference": {"folder": str(ref_folder), "n_slips": ref_pool["n_slips"], "analysed_s": ref_pool["analysed_s"],
-                      **{k: ref_pool[k] for k in ensemble.STATISTICS}, "intervals_95": ref_iv, **ref_cost,
-                      "slips_per_core_hour": ref_rate, "atom_steps_per_slip": ref_work / max(ref_pool["n_slips"], 1),
-                      "hours_for_500_on_2_cores": TARGET_SLIPS / ref_rate / TARGET_CORES},
-        "ensemble": {"scene": args.scene, "seeds": [r["seed"] for r in runs],
-                     "members": [{"seed": r["seed"], "n_slips": m["n_slips"], "analysed_s": m["analysed_s"],
-                                  "total_time": r["total_time"], "measure_time": r["measure_time"], "mu_eff": m["mu_eff"]}
-                                 for r, m in zip(runs, members)],
-                     "n_slips": pooled["n_slips"], "analysed_s": pooled["analysed_s"],
-                     **{k: pooled[k] for k in ensemble.STATISTICS}, "core_seconds": core_seconds, "wall_time": wall,
-                     "python_seconds": python_seconds,
-                     "slips_per_core_hour": rate, "hours_for_500_on_2_cores": TARGET_SLIPS / rate / TARGET_CORES,
-                     "atom_steps_per_slip": work / max(pooled["n_slips"], 1),
-                     "atom_steps_per_core_second": work / core_seconds,
-                     "against_reference": ensemble.compare(pooled, ref_pool)},
+        "reference": {
+            "folder": str(ref_folder),
+            "n_slips": ref_pool["n_slips"],
+            "analysed_s": ref_pool["analysed_s"],
+            **{k: ref_pool[k] for k in ensemble.STATISTICS},
+            "intervals_95": ref_iv,
+            **ref_cost,
+            "slips_per_core_hour": ref_rate,
+            "atom_steps_per_slip": ref_work / max(ref_pool["n_slips"], 1),
+            "hours_for_500_on_2_cores": TARGET_SLIPS / ref_rate / TARGET_CORES,
+        },
+        "ensemble": {
+            "scene": args.scene,
+            "seeds": [r["seed"] for r in runs],
+            "members": [
+                {
+                    "seed": r["seed"],
+                    "n_slips": m["n_slips"],
+                    "analysed_s": m["analysed_s"],
+                    "total_time": r["total_time"],
+                    "measure_time": r["measure_time"],
+                    "mu_eff": m["mu_eff"],
+                }
+                for r, m in zip(runs, members)
+            ],
+            "n_slips": pooled["n_slips"],
+            "analysed_s": pooled["analysed_s"],
+            **{k: pooled[k] for k in ensemble.STATISTICS},
+            "core_seconds": core_seconds,
+            "wall_time": wall,
+            "python_seconds": python_seconds,
+            "slips_per_core_hour": rate,
+            "hours_for_500_on_2_cores": TARGET_SLIPS / rate / TARGET_CORES,
+            "atom_steps_per_slip": work / max(pooled["n_slips"], 1),
+            "atom_steps_per_core_second": work / core_seconds,
+            "against_reference": ensemble.compare(pooled, ref_pool),
+        },
         "speedup": rate / ref_rate,
         "work_ratio": (ref_work / max(ref_pool["n_slips"], 1)) / (work / max(pooled["n_slips"], 1)),
     }
@@ -116,22 +145,31 @@ def main(argv=None) -> int:
         print(json.dumps(res, indent=2))
         return 0
     r, e = res["reference"], res["ensemble"]
-    print(f"reference {r['folder']}: {r['n_slips']} slips in {r['analysed_s']:.1f} s analysed, "
-          f"{r['core_seconds']:.0f} core-s -> {r['slips_per_core_hour']:.1f} slips per core-hour "
-          f"({r['hours_for_500_on_2_cores']:.1f} h for 500 on 2 cores), {r['atom_steps_per_slip']:.3g} atom-steps per slip")
+    print(
+        f"reference {r['folder']}: {r['n_slips']} slips in {r['analysed_s']:.1f} s analysed, "
+        f"{r['core_seconds']:.0f} core-s -> {r['slips_per_core_hour']:.1f} slips per core-hour "
+        f"({r['hours_for_500_on_2_cores']:.1f} h for 500 on 2 cores), "
+        f"{r['atom_steps_per_slip']:.3g} atom-steps per slip"
+    )
     for m in e["members"]:
-        print(f"  seed {m['seed']}: {m['n_slips']} slips in {m['analysed_s']:.1f} s analysed, "
-              f"{m['total_time']:.0f} s on one core (measuring {m['measure_time']:.0f} s), mu_eff {m['mu_eff']:.3f}")
-    print(f"ensemble {e['scene']}: {e['n_slips']} slips, {e['core_seconds']:.0f} core-s -> "
-          f"{e['slips_per_core_hour']:.1f} slips per core-hour ({e['hours_for_500_on_2_cores']:.2f} h for 500 "
-          f"on 2 cores), {res['speedup']:.1f}x the reference; {e['atom_steps_per_slip']:.3g} atom-steps per slip "
-          f"({res['work_ratio']:.1f}x less work per slip)")
+        print(
+            f"  seed {m['seed']}: {m['n_slips']} slips in {m['analysed_s']:.1f} s analysed, "
+            f"{m['total_time']:.0f} s on one core (measuring {m['measure_time']:.0f} s), mu_eff {m['mu_eff']:.3f}"
+        )
+    print(
+        f"ensemble {e['scene']}: {e['n_slips']} slips, {e['core_seconds']:.0f} core-s -> "
+        f"{e['slips_per_core_hour']:.1f} slips per core-hour ({e['hours_for_500_on_2_cores']:.2f} h for 500 "
+        f"on 2 cores), {res['speedup']:.1f}x the reference; {e['atom_steps_per_slip']:.3g} atom-steps per slip "
+        f"({res['work_ratio']:.1f}x less work per slip)"
+    )
     against = e["against_reference"]
     for k in ensemble.STATISTICS:
         lo, hi = r["intervals_95"][k]
         dlo, dhi = against["difference_intervals"][k]
-        print(f"  f_s {k:<9} ensemble {e[k]:.4g}   reference {r[k]:.4g} [{lo:.4g}, {hi:.4g}]   difference "
-              f"{against['difference'][k]:+.3g} [{dlo:+.3g}, {dhi:+.3g}]  {'same' if against[k] else 'DIFFERENT'}")
+        print(
+            f"  f_s {k:<9} ensemble {e[k]:.4g}   reference {r[k]:.4g} [{lo:.4g}, {hi:.4g}]   difference "
+            f"{against['difference'][k]:+.3g} [{dlo:+.3g}, {dhi:+.3g}]  {'same' if against[k] else 'DIFFERENT'}"
+        )
     return 0
 
 

@@ -15,8 +15,7 @@ import numpy as np
 import pyvista as pv
 
 from couette_dem import geometry
-from couette_dem.scene import config
-from couette_dem.scene import derived
+from couette_dem.scene import config, derived
 
 
 def main(argv=None):
@@ -43,8 +42,10 @@ def main(argv=None):
     if c.rough_bottom:
         floor = geometry.rough_floor(c.inner_radius, c.outer_radius, scene.grains.diameter, scene.run.seed)
         pv.PolyData(floor).save(out / "floor_grains.vtp")
-    print(f"{layer.n} plate beads (marker {layer.marker}, drivers {[int(i) for i in layer.drivers]}), "
-          f"walls {', '.join(p.name for p in paths.values())} in {out}")
+    print(
+        f"{layer.n} plate beads (marker {layer.marker}, drivers {[int(i) for i in layer.drivers]}), "
+        f"walls {', '.join(p.name for p in paths.values())} in {out}"
+    )
     return 0
 
 

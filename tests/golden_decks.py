@@ -12,22 +12,31 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from couette_dem.scene import config
-from couette_dem.engine import deck
-from couette_dem.scene import plan as plans
-from couette_dem.scene import library as scenes
 from couette_dem.beds.prepare import BED_RESTART, PRESHEAR_TRACE, Bed
+from couette_dem.engine import deck
+from couette_dem.scene import config
+from couette_dem.scene import library as scenes
+from couette_dem.scene import plan as plans
 
 ROOT = Path(__file__).resolve().parent.parent
 STORED = Path(__file__).resolve().parent / "data" / "decks"
 
 #: scene name -> its TOML (a path under the project, or a shipped scene's name)
-SCENES = {"demo": "scripts/demo.toml", "stickslip": "scripts/stickslip.toml",
-          "tiny_bed": "tiny_bed", "calibration": "calibration"}
+SCENES = {
+    "demo": "scripts/demo.toml",
+    "stickslip": "scripts/stickslip.toml",
+    "tiny_bed": "tiny_bed",
+    "calibration": "calibration",
+}
 
 #: what only a run knows, fixed
-BED = {"key": "0123456789abcdef0123", "folder": Path("/beds/0123456789abcdef0123"), "step": 123456,
-       "plate_angle": 0.0123456789, "report": {}}
+BED = {
+    "key": "0123456789abcdef0123",
+    "folder": Path("/beds/0123456789abcdef0123"),
+    "step": 123456,
+    "plate_angle": 0.0123456789,
+    "report": {},
+}
 RESTART = "restart/state.150000.restart"
 
 
@@ -47,9 +56,17 @@ def render_all() -> dict[str, str]:
         if plan.has_grains:
             bed = Bed(**BED)
             sets["prepare"] = deck.render_prepare_inputs(plan, BED_RESTART).files
-            sets["preshear"] = {"in.preshear.0": deck.build_preshear_deck(
-                plan, "bed.0.restart", start_step=BED["step"], motor_angle=BED["plate_angle"],
-                chunk_steps=plan.preshear_chunk, trace_file=PRESHEAR_TRACE, bed_restart=BED_RESTART)}
+            sets["preshear"] = {
+                "in.preshear.0": deck.build_preshear_deck(
+                    plan,
+                    "bed.0.restart",
+                    start_step=BED["step"],
+                    motor_angle=BED["plate_angle"],
+                    chunk_steps=plan.preshear_chunk,
+                    trace_file=PRESHEAR_TRACE,
+                    bed_restart=BED_RESTART,
+                )
+            }
         sets["measure"] = deck.render_inputs(plan, bed).files
         sets["resume"] = deck.render_resume_inputs(plan, RESTART, bed).files
         for kind, files in sets.items():

@@ -13,8 +13,8 @@ import re
 import numpy as np
 import pytest
 
-from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis import storage
+from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.common.errors import ConfigError, InputDataError
 
 #: plate and drive of the synthetic experiment (inertia kg m2, kappa N m/rad, omega0 rad/s)
@@ -22,8 +22,7 @@ PLATE = dict(inertia=0.03, spring_constant=2.0, drive_omega=0.03)
 F_S, F_K = 0.70, 0.55  # N m
 
 
-def spring_block(n_slips, *, f_s=F_S, f_k=F_K, inertia=0.03, kappa=2.0, omega0=0.03,
-                 rate=1000.0, noise=1e-4, seed=0):
+def spring_block(n_slips, *, f_s=F_S, f_k=F_K, inertia=0.03, kappa=2.0, omega0=0.03, rate=1000.0, noise=1e-4, seed=0):
     """Exact Coulomb spring-block trace with white angle noise.
 
     Returns time (s), noisy theta (rad), the exact friction torque of the medium (N m, <= 0)
@@ -47,8 +46,7 @@ def spring_block(n_slips, *, f_s=F_S, f_k=F_K, inertia=0.03, kappa=2.0, omega0=0
     u = u0 * np.cos(w * ph) + omega0 / w * np.sin(w * ph)
     theta_slip = omega0 * t - (u + f_k / kappa)
     theta_stuck = omega0 * (t_on + t_slip) - d_end
-    theta = np.where(tau < 0, omega0 * t_first - f_s / kappa,
-                     np.where(in_slip, theta_slip, theta_stuck))
+    theta = np.where(tau < 0, omega0 * t_first - f_s / kappa, np.where(in_slip, theta_slip, theta_stuck))
     friction = np.where(in_slip, -f_k, -kappa * (omega0 * t - theta))
     noisy = theta + np.random.default_rng(seed).normal(0.0, noise, t.size)
     return t, noisy, friction, {"duration": t_slip, "size": omega0 * t_slip + 2.0 * u0}
@@ -57,15 +55,18 @@ def spring_block(n_slips, *, f_s=F_S, f_k=F_K, inertia=0.03, kappa=2.0, omega0=0
 @pytest.fixture(scope="module")
 def stick_slip():
     t, theta, friction, exact = spring_block(12)
-    res = analysis.analyze_arrays(t, theta, PLATE["drive_omega"] * t - theta, **PLATE,
-                                  contact_torque=friction, bootstrap=50, seed=1)
+    res = analysis.analyze_arrays(
+        t, theta, PLATE["drive_omega"] * t - theta, **PLATE, contact_torque=friction, bootstrap=50, seed=1
+    )
     return res, exact
 
 
 def test_stick_slip_levels_and_count(stick_slip):
     res, exact = stick_slip
-    print(f"\nslips {res['n_slips']} of 12; f_s {res['static_torque']['mean']:.5f} against {F_S}; "
-          f"kinetic {res['dynamic_torque']['mean']:.5f} against {F_K}")
+    print(
+        f"\nslips {res['n_slips']} of 12; f_s {res['static_torque']['mean']:.5f} against {F_S}; "
+        f"kinetic {res['dynamic_torque']['mean']:.5f} against {F_K}"
+    )
     assert res["n_slips"] == 12
     assert res["static_torque"]["n"] == 12
     assert res["static_torque"]["mean"] == pytest.approx(F_S, rel=0.02)
@@ -97,8 +98,18 @@ def test_json_serialisable_and_keys(stick_slip):
     res, _ = stick_slip
     text = json.dumps(res, allow_nan=False)
     back = json.loads(text)
-    for key in ("n_samples", "reaction_torque", "lognormal", "gaussian", "preferred", "n_slips",
-                "static_torque", "dynamic_torque", "friction_law", "reconstruction"):
+    for key in (
+        "n_samples",
+        "reaction_torque",
+        "lognormal",
+        "gaussian",
+        "preferred",
+        "n_slips",
+        "static_torque",
+        "dynamic_torque",
+        "friction_law",
+        "reconstruction",
+    ):
         assert key in back
     assert set(back["lognormal"]["ci"]) == {"sigma", "f0", "fbar", "skewness"}
     assert back["friction_law"] is None  # all f_d at one velocity: eq. 3 is not identifiable
@@ -119,10 +130,9 @@ def test_skip_leaves_out_the_start_exactly():
     t, theta, _, _ = spring_block(8, seed=7)
     deflection = PLATE["drive_omega"] * t - theta
     theta_t = theta.copy()
-    theta_t[: 2000] += 0.02 * np.exp(-t[:2000] / 0.3)  # a start-up transient, first 2 s only
+    theta_t[:2000] += 0.02 * np.exp(-t[:2000] / 0.3)  # a start-up transient, first 2 s only
     cut = int(np.searchsorted(t, t[0] + 2.0))
-    skipped = analysis.analyze_arrays(t, theta_t, PLATE["drive_omega"] * t - theta_t, **PLATE,
-                                      bootstrap=0, skip=2.0)
+    skipped = analysis.analyze_arrays(t, theta_t, PLATE["drive_omega"] * t - theta_t, **PLATE, bootstrap=0, skip=2.0)
     sliced = analysis.analyze_arrays(t[cut:], theta[cut:], deflection[cut:], **PLATE, bootstrap=0)
     assert skipped["skipped_s"] == 2.0 and skipped["n_samples"] == t.size - cut
     for key in ("reaction_torque", "static_torque", "dynamic_torque"):
@@ -140,8 +150,9 @@ def test_sliding_regime_has_no_slips():
     omega0 = 0.5
     velocity = omega0 * (1 + 0.2 * np.sin(2 * np.pi * 0.7 * t) + 0.1 * np.sin(2 * np.pi * 1.9 * t))
     theta = np.cumsum(velocity) * 1e-3 + rng.normal(0, 1e-4, t.size)
-    res = analysis.analyze_arrays(t, theta, omega0 * t - theta, inertia=0.03,
-                                  spring_constant=2.0, drive_omega=omega0, bootstrap=0)
+    res = analysis.analyze_arrays(
+        t, theta, omega0 * t - theta, inertia=0.03, spring_constant=2.0, drive_omega=omega0, bootstrap=0
+    )
     assert res["n_slips"] == 0
     assert res["static_torque"]["mean"] is None and res["static_torque"]["lognormal"] is None
     assert res["dynamic_torque"]["n"] > 30  # both kinds of velocity extrema are theta'' = 0
@@ -165,8 +176,9 @@ def test_lognormal_torque_is_recovered_end_to_end():
     theta = omega0 * t + 0.02 * np.sin(w * t)
     deflection = (inertia * -0.02 * w**2 * np.sin(w * t) + magnitude) / kappa
     noisy = theta + rng.normal(0.0, 1e-4, t.size)
-    res = analysis.analyze_arrays(t, noisy, deflection, inertia=inertia, spring_constant=kappa,
-                                  drive_omega=omega0, bootstrap=200, seed=0)
+    res = analysis.analyze_arrays(
+        t, noisy, deflection, inertia=inertia, spring_constant=kappa, drive_omega=omega0, bootstrap=200, seed=0
+    )
     assert res["preferred"] == "lognormal"
     assert res["n_slips"] == 0
     for key, value in truth.items():
@@ -239,12 +251,15 @@ def test_analyze_trace_reads_attributes(tmp_path):
     t, theta, friction, _ = spring_block(4, noise=0.0)
     omega0 = PLATE["drive_omega"]
     data = {
-        "time": t, "theta": theta, "omega": np.gradient(theta, t),
-        "deflection": omega0 * t - theta, "spring_torque": 2.0 * (omega0 * t - theta),
-        "contact_torque": friction, "plate_height": np.zeros_like(t),
+        "time": t,
+        "theta": theta,
+        "omega": np.gradient(theta, t),
+        "deflection": omega0 * t - theta,
+        "spring_torque": 2.0 * (omega0 * t - theta),
+        "contact_torque": friction,
+        "plate_height": np.zeros_like(t),
     }
-    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": omega0,
-             "sample_rate": 1000.0}
+    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": omega0, "sample_rate": 1000.0}
     storage.write_trace(tmp_path / "trace.h5", data, attrs)
     res = analysis.analyze_trace(storage.read_trace(tmp_path), bootstrap=0)
     assert res["n_slips"] == 4
@@ -256,12 +271,14 @@ def _shorten(n):
     def change(d):
         for key in ("time", "theta", "deflection"):
             d[key] = d[key][:n]
+
     return change
 
 
 def _set(key, index, value):
     def change(d):
         d[key][index] = value(d) if callable(value) else value
+
     return change
 
 
@@ -269,10 +286,8 @@ def _set(key, index, value):
     "change, error, fragment",
     [
         (_set("theta", 100, np.nan), InputDataError, "'theta': 1 NaN"),
-        (_set("time", 50, lambda d: d["time"][48]), InputDataError,
-         "not strictly increasing at sample 50"),
-        (_set("time", slice(500, None), lambda d: d["time"][500:] + 0.01), InputDataError,
-         "not uniformly sampled"),
+        (_set("time", 50, lambda d: d["time"][48]), InputDataError, "not strictly increasing at sample 50"),
+        (_set("time", slice(500, None), lambda d: d["time"][500:] + 0.01), InputDataError, "not uniformly sampled"),
         (lambda d: d.update(inertia=-1.0), ConfigError, "inertia = -1.0"),
         (lambda d: d.update(spring_constant=0.0), ConfigError, "spring_constant"),
         (lambda d: d.update(window=8), ConfigError, "window = 8"),
@@ -286,8 +301,7 @@ def test_bad_input(change, error, fragment):
     args = {"time": t.copy(), "theta": 0.01 * t, "deflection": 0.02 * t, **PLATE}
     change(args)
     with pytest.raises(error, match=re.escape(fragment)):
-        analysis.analyze_arrays(args.pop("time"), args.pop("theta"), args.pop("deflection"),
-                                bootstrap=0, **args)
+        analysis.analyze_arrays(args.pop("time"), args.pop("theta"), args.pop("deflection"), bootstrap=0, **args)
 
 
 @pytest.mark.parametrize("seed", range(1, 6))
@@ -318,8 +332,16 @@ def test_static_torque_is_unbiased_at_every_drive(omega0):
     drive (the largest smoothed |f_r| before the slip was low by up to kappa omega0 W dt / 2,
     -1 % at 0.1 rad/s, and read as velocity weakening)."""
     t, theta, _, _ = spring_block(6, omega0=omega0, noise=0.0)
-    res = analysis.analyze_arrays(t, theta, omega0 * t - theta, inertia=0.03, spring_constant=2.0,
-                                  drive_omega=omega0, bootstrap=0, keep_series=True)
+    res = analysis.analyze_arrays(
+        t,
+        theta,
+        omega0 * t - theta,
+        inertia=0.03,
+        spring_constant=2.0,
+        drive_omega=omega0,
+        bootstrap=0,
+        keep_series=True,
+    )
     f_s = res["series"]["static_torque"]
     assert f_s.size == 6
     assert np.max(np.abs(f_s / F_S - 1.0)) < 2e-3
@@ -329,8 +351,16 @@ def test_static_torque_with_the_experiments_angle_noise():
     """1e-4 rad of white angle noise (the paper's): f_s within 0.5 % at 0.001-0.1 rad/s."""
     for omega0 in (0.001, 0.01, 0.1):
         t, theta, _, _ = spring_block(6, omega0=omega0, noise=1e-4, seed=3)
-        res = analysis.analyze_arrays(t, theta, omega0 * t - theta, inertia=0.03, spring_constant=2.0,
-                                      drive_omega=omega0, bootstrap=0, keep_series=True)
+        res = analysis.analyze_arrays(
+            t,
+            theta,
+            omega0 * t - theta,
+            inertia=0.03,
+            spring_constant=2.0,
+            drive_omega=omega0,
+            bootstrap=0,
+            keep_series=True,
+        )
         assert abs(res["series"]["static_torque"].mean() / F_S - 1.0) < 5e-3, omega0
 
 
@@ -341,8 +371,9 @@ def test_effective_sample_size_of_white_torque_noise_is_the_sample_count():
     t = np.arange(0.0, 20.0, 1e-3)
     deflection = 0.3 + 0.01 * rng.standard_normal(t.size)
     theta = 0.5 * t - deflection
-    res = analysis.analyze_arrays(t, theta, deflection, inertia=0.0, spring_constant=2.0, drive_omega=0.5,
-                                  bootstrap=0, window=7)
+    res = analysis.analyze_arrays(
+        t, theta, deflection, inertia=0.0, spring_constant=2.0, drive_omega=0.5, bootstrap=0, window=7
+    )
     assert res["effective_sample_size"] == pytest.approx(res["n_fit"], rel=0.1)
     assert res["autocorrelation_time"] == pytest.approx(res["fit_spacing"], rel=0.1)
     assert res["preferred"] == "gaussian"
@@ -350,8 +381,9 @@ def test_effective_sample_size_of_white_torque_noise_is_the_sample_count():
 
 def test_omega_c_defaults_to_the_papers_at_equal_plate_edge_velocity():
     t, theta, _, _ = spring_block(3, noise=0.0)
-    res = analysis.analyze_arrays(t, theta, PLATE["drive_omega"] * t - theta, **PLATE, bootstrap=0,
-                                  plate_mass=1.0, cell_radii=(0.03, 0.05))
+    res = analysis.analyze_arrays(
+        t, theta, PLATE["drive_omega"] * t - theta, **PLATE, bootstrap=0, plate_mass=1.0, cell_radii=(0.03, 0.05)
+    )
     r_eff = (2 / 3) * (0.05**3 - 0.03**3) / (0.05**2 - 0.03**2)
     paper = (2 / 3) * (0.18**3 - 0.10**3) / (0.18**2 - 0.10**2)
     assert res["omega_c"] == pytest.approx(0.1 * paper / r_eff)
@@ -369,8 +401,9 @@ def test_a_short_correlated_trace_is_undecided_and_says_how_long_to_run():
     t = np.arange(0.0, 2.0, 1e-3)
     z = ndimage.gaussian_filter1d(rng.normal(size=t.size), 60)
     deflection = (0.15 + 0.005 * z / z.std()) / 2.0
-    res = analysis.analyze_arrays(t, 0.1 * t - deflection, deflection, inertia=0.0, spring_constant=2.0,
-                                  drive_omega=0.1, bootstrap=0, window=13)
+    res = analysis.analyze_arrays(
+        t, 0.1 * t - deflection, deflection, inertia=0.0, spring_constant=2.0, drive_omega=0.1, bootstrap=0, window=13
+    )
     assert res["preferred"] == "undecided"
     ev = res["evidence"]
     tau = max(res["autocorrelation_time"], ev["score_autocorrelation_time"] * res["fit_spacing"])

@@ -9,6 +9,7 @@ from scipy import stats as sps
 
 from couette_dem.analysis import storage
 from couette_dem.cli import main
+
 from .test_analysis import F_K, F_S, PLATE, spring_block
 
 DATA = Path(__file__).parent / "data" / "analysis"
@@ -21,8 +22,7 @@ def recording(tmp_path_factory):
     """A 1 kHz CSV recording of 4 slips, angle only (deflection derived)."""
     t, theta, friction, _ = spring_block(4, seed=2)
     path = tmp_path_factory.mktemp("rec") / "recording.csv"
-    np.savetxt(path, np.column_stack([t, theta]), delimiter=",", header="time,theta",
-               comments="", fmt="%.7f")
+    np.savetxt(path, np.column_stack([t, theta]), delimiter=",", header="time,theta", comments="", fmt="%.7f")
     return path, (t, theta, friction)
 
 
@@ -44,8 +44,7 @@ def test_fit_json_and_table(tmp_path, capsys):
     assert res["lognormal"]["sigma"] == pytest.approx(0.5, rel=0.2)
     assert set(res["lognormal"]["ci"]) == {"sigma", "f0", "fbar", "skewness"}
     assert {"mean", "std", "ks_pvalue"} <= set(res["gaussian"])
-    code, out, _ = run(capsys, "fit", str(path), "--bootstrap", "0", "--plot",
-                       str(tmp_path / "fit.png"))
+    code, out, _ = run(capsys, "fit", str(path), "--bootstrap", "0", "--plot", str(tmp_path / "fit.png"))
     assert code == 0
     assert "shape" in out and "lognormal" in out
     assert (tmp_path / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -60,8 +59,9 @@ def test_fit_json_and_table(tmp_path, capsys):
 def test_analyze_trace_json(recording, tmp_path, capsys):
     path, _ = recording
     png = tmp_path / "fr.png"
-    code, out, err = run(capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json",
-                         "--bootstrap", "20", "--plot", str(png))
+    code, out, err = run(
+        capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json", "--bootstrap", "20", "--plot", str(png)
+    )
     assert code == 0, err
     res = json.loads(out)
     assert res["n_slips"] == 4
@@ -80,18 +80,22 @@ def test_analyze_run_dir_matches_analyze_trace(recording, tmp_path, capsys):
     path, (_, _, friction) = recording
     t, theta = np.loadtxt(path, delimiter=",", skiprows=1).T  # the rounded values of the CSV
     deflection = OMEGA0 * t - theta
-    data = {"time": t, "theta": theta, "omega": np.gradient(theta, t), "deflection": deflection,
-            "spring_torque": 2.0 * deflection, "contact_torque": friction,
-            "plate_height": np.zeros_like(t)}
-    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": OMEGA0,
-             "sample_rate": 1000.0}
+    data = {
+        "time": t,
+        "theta": theta,
+        "omega": np.gradient(theta, t),
+        "deflection": deflection,
+        "spring_torque": 2.0 * deflection,
+        "contact_torque": friction,
+        "plate_height": np.zeros_like(t),
+    }
+    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": OMEGA0, "sample_rate": 1000.0}
     storage.write_trace(tmp_path / "trace.h5", data, attrs)
     code, out, err = run(capsys, "analyze", str(tmp_path), "--json", "--bootstrap", "20")
     assert code == 0, err
     from_run = json.loads(out)
     assert from_run["reconstruction"]["correlation"] > 0.98
-    code, out, _ = run(capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json",
-                       "--bootstrap", "20")
+    code, out, _ = run(capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json", "--bootstrap", "20")
     from_csv = json.loads(out)
     assert from_run["n_slips"] == from_csv["n_slips"] == 4
     assert from_run["lognormal"] == from_csv["lognormal"]
@@ -100,8 +104,7 @@ def test_analyze_run_dir_matches_analyze_trace(recording, tmp_path, capsys):
     # --skip: the first slip of the recording is left out, by both commands alike
     code, out, _ = run(capsys, "analyze", str(tmp_path), "--json", "--bootstrap", "0", "--skip", "3")
     later = json.loads(out)
-    code, out, _ = run(capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json", "--bootstrap", "0",
-                       "--skip", "3")
+    code, out, _ = run(capsys, "analyze-trace", str(path), *PLATE_ARGS, "--json", "--bootstrap", "0", "--skip", "3")
     assert json.loads(out)["n_slips"] == later["n_slips"] < 4
     assert later["skipped_s"] == 3.0 and later["n_samples"] == int(np.count_nonzero(t >= t[0] + 3))
 
@@ -114,15 +117,25 @@ def test_analyze_run_dir_matches_analyze_trace(recording, tmp_path, capsys):
         (["analyze-trace", str(DATA / "nonmonotonic_time.csv"), *PLATE_ARGS], "line 4"),
         (["analyze-trace", str(DATA / "nan_theta.csv"), *PLATE_ARGS], "line 3, column 'theta'"),
         (["analyze-trace", str(DATA / "units_semicolon.csv"), *PLATE_ARGS], "too few samples"),
-        (["analyze-trace", str(DATA / "units_semicolon.csv"), "--inertia", "0.03",
-          "--spring-constant", "-2", "--omega", "0.03"], "spring_constant = -2.0"),
+        (
+            [
+                "analyze-trace",
+                str(DATA / "units_semicolon.csv"),
+                "--inertia",
+                "0.03",
+                "--spring-constant",
+                "-2",
+                "--omega",
+                "0.03",
+            ],
+            "spring_constant = -2.0",
+        ),
         (["fit", str(DATA / "few_values.txt")], "too few samples for a fit"),
         (["fit", str(DATA / "values_nan.txt")], "line 5"),
         (["fit", str(DATA / "two_columns.csv")], "--column"),
         (["fit", str(DATA / "empty.csv")], "empty file"),
         (["analyze", str(DATA / "no_such_run")], "no trace file"),
-        (["analyze-trace", str(DATA / "units_semicolon.csv"), *PLATE_ARGS, "--skip", "-1"],
-         "skip = -1.0"),
+        (["analyze-trace", str(DATA / "units_semicolon.csv"), *PLATE_ARGS, "--skip", "-1"], "skip = -1.0"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, fragment, capsys):
@@ -141,8 +154,7 @@ def test_analyze_run_with_nan(tmp_path, capsys):
     data = {k: np.zeros_like(t) for k in storage.TRACE_DATASETS}
     data["time"] = t
     data["theta"][10] = np.nan
-    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": 0.03,
-             "sample_rate": 1000.0}
+    attrs = {"moment_of_inertia": 0.03, "spring_constant": 2.0, "drive_omega": 0.03, "sample_rate": 1000.0}
     storage.write_trace(tmp_path / "trace.h5", data, attrs)
     code, _, err = run(capsys, "analyze", str(tmp_path))
     assert code == 2

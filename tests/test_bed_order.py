@@ -19,8 +19,14 @@ def test_slab_volume_is_the_integral_of_the_cross_section():
             return 0.0
         return integrate.quad(lambda z: math.pi * (R * R - (z - zc) ** 2), lo, hi)[0]
 
-    for zc, lo, hi in [(1e-3, 0.0, 5e-4), (1e-3, 5e-4, 1.2e-3), (1e-3, 1.9e-3, 3e-3),
-                       (1e-3, -1.0, 1.0), (1e-3, 2.5e-3, 3e-3), (3.3e-3, 2.6e-3, 2.9e-3)]:
+    for zc, lo, hi in [
+        (1e-3, 0.0, 5e-4),
+        (1e-3, 5e-4, 1.2e-3),
+        (1e-3, 1.9e-3, 3e-3),
+        (1e-3, -1.0, 1.0),
+        (1e-3, 2.5e-3, 3e-3),
+        (3.3e-3, 2.6e-3, 2.9e-3),
+    ]:
         assert bed_order.slab_volume(zc, R, lo, hi) == pytest.approx(exact(zc, lo, hi), rel=1e-12, abs=1e-24)
     edges = np.arange(0.0, 6e-3 + 1e-12, 5e-4)
     z = np.array([1e-3, 1.37e-3, 4.21e-3])
@@ -41,7 +47,7 @@ def stacked(layers, order, d, size):
     ('ABC' fcc, 'AB' hcp), each layer covering [-size, size]^2, the first at z = d / 2."""
     shift = {"A": (0.0, 0.0), "B": (0.5, math.sqrt(3) / 6), "C": (1.0, math.sqrt(3) / 3)}
     m = int(size / d) + 2
-    j, i = np.mgrid[-2 * m:2 * m, -m:m]
+    j, i = np.mgrid[-2 * m : 2 * m, -m:m]
     pts = []
     for k in range(layers):
         sx, sy = shift[order[k % len(order)]]

@@ -4,11 +4,8 @@ import math
 
 import pytest
 
-from couette_dem.scene import config
-from couette_dem.scene import presets
-from couette_dem.bench import speed_error
-from couette_dem.scene import stability
-from couette_dem.bench import stability_map
+from couette_dem.bench import speed_error, stability_map
+from couette_dem.scene import config, presets, stability
 from couette_dem.scene import library as shipped
 from couette_dem.scene.plan import make_plan
 
@@ -20,9 +17,15 @@ def test_a_preset_fills_only_what_the_scene_leaves_out():
     base = shipped.data("calibration")
     base.get("grains", {}).pop("youngs_modulus", None)
     fast = config.scene_from_dict(shipped.with_overrides(base, numerics__preset="fast"))
-    assert (fast.grains.youngs_modulus, fast.numerics.timestep_fraction, fast.numerics.soft_particles) == (3e6, 0.35, True)
+    assert (fast.grains.youngs_modulus, fast.numerics.timestep_fraction, fast.numerics.soft_particles) == (
+        3e6,
+        0.35,
+        True,
+    )
     # an explicit key wins over the preset
-    mine = config.scene_from_dict(shipped.with_overrides(base, numerics__preset="reference", grains__youngs_modulus=2e7))
+    mine = config.scene_from_dict(
+        shipped.with_overrides(base, numerics__preset="reference", grains__youngs_modulus=2e7)
+    )
     assert mine.grains.youngs_modulus == 2e7 and mine.numerics.timestep_fraction == 0.1
     none = config.scene_from_dict(base)
     assert none.numerics.preset == "none" and none.grains.youngs_modulus == config.Grains().youngs_modulus
@@ -36,10 +39,14 @@ def test_a_preset_fills_only_what_the_scene_leaves_out():
 
 def test_presets_order_cost_as_named():
     """Cost per simulated second ~ 1 / time step ~ sqrt(E) / fraction: reference > balanced > fast."""
+
     def steps_per_second(name):
-        scene, _ = scenes.scene(shipped.with_overrides(speed_error.QUICK_REFERENCE), numerics__preset=name,
-                                grains__youngs_modulus=presets.PRESETS[name][("grains", "youngs_modulus")],
-                                numerics__soft_particles=True)
+        scene, _ = scenes.scene(
+            shipped.with_overrides(speed_error.QUICK_REFERENCE),
+            numerics__preset=name,
+            grains__youngs_modulus=presets.PRESETS[name][("grains", "youngs_modulus")],
+            numerics__soft_particles=True,
+        )
         return 1.0 / make_plan(scene).timestep
 
     ref, bal, fast = (steps_per_second(n) for n in ("reference", "balanced", "fast"))
@@ -51,12 +58,15 @@ def test_presets_order_cost_as_named():
 LIMITS = stability.Limits(n_grains=100, max_overlap=2e-4, max_rms_speed=1.0, timestep=1e-5)
 
 
-@pytest.mark.parametrize("line,fragment", [
-    ("COUETTE_MONITOR 500 99 0.1 1e-5", "1 of 100 free grains were lost at step 500 (t = 0.005 s)"),
-    ("COUETTE_MONITOR 500 100 0.1 3e-4", "largest overlap reached 0.0003 m"),
-    ("COUETTE_MONITOR 500 100 2.5 1e-5", "rms speed reached 2.5 m/s"),
-    ("COUETTE_MONITOR 500 100 nan 1e-5", "no longer finite"),
-])
+@pytest.mark.parametrize(
+    "line,fragment",
+    [
+        ("COUETTE_MONITOR 500 99 0.1 1e-5", "1 of 100 free grains were lost at step 500 (t = 0.005 s)"),
+        ("COUETTE_MONITOR 500 100 0.1 3e-4", "largest overlap reached 0.0003 m"),
+        ("COUETTE_MONITOR 500 100 2.5 1e-5", "rms speed reached 2.5 m/s"),
+        ("COUETTE_MONITOR 500 100 nan 1e-5", "no longer finite"),
+    ],
+)
 def test_monitor_lines_beyond_the_limits_give_the_reason(line, fragment):
     watch = stability.Watch(LIMITS, hint="lower the step")
     reason = watch(line)
@@ -69,8 +79,13 @@ def test_monitor_lines_within_the_limits_pass_and_the_worst_is_kept():
     assert watch("COUETTE_MONITOR 10 100 0.2 5e-5") is None
     assert watch("COUETTE_MONITOR 20 100 0.1 -1e+20") is None  # no contact: the engine's max of nothing
     assert watch("Step Atoms KinEng") is None and watch("COUETTE_PROGRESS measure 20") is None
-    assert watch.summary() == {"samples": 2, "max_overlap": 5e-5, "max_rms_speed": 0.2,
-                               "overlap_limit": 2e-4, "speed_limit": 1.0}
+    assert watch.summary() == {
+        "samples": 2,
+        "max_overlap": 5e-5,
+        "max_rms_speed": 0.2,
+        "overlap_limit": 2e-4,
+        "speed_limit": 1.0,
+    }
 
 
 def test_the_speed_bound_is_free_fall_over_the_box_plus_the_plate():
@@ -99,12 +114,22 @@ def test_errors_are_relative_except_skewness_and_read_against_the_noise():
 
 
 def test_statistics_take_f0_only_where_the_rigidity_exists():
-    result = {"reaction_torque": {"mean": 0.1, "std": 0.01, "skewness": 0.3}, "scaling": {"mu_eff": 0.3},
-              "lognormal": {"f0": 0.05, "gaussian_limit": False}, "preferred": "lognormal",
-              "rigidity": {"f0": 0.05, "ci": [0.04, 0.06], "reason": None},
-              "slips": {"size": {"n": 5, "mean": 0.02}}}
-    assert speed_error.statistics(result) == {"mean": 0.1, "std": 0.01, "skewness": 0.3, "mu_eff": 0.3,
-                                              "f0": 0.05, "slip_size": 0.02}
+    result = {
+        "reaction_torque": {"mean": 0.1, "std": 0.01, "skewness": 0.3},
+        "scaling": {"mu_eff": 0.3},
+        "lognormal": {"f0": 0.05, "gaussian_limit": False},
+        "preferred": "lognormal",
+        "rigidity": {"f0": 0.05, "ci": [0.04, 0.06], "reason": None},
+        "slips": {"size": {"n": 5, "mean": 0.02}},
+    }
+    assert speed_error.statistics(result) == {
+        "mean": 0.1,
+        "std": 0.01,
+        "skewness": 0.3,
+        "mu_eff": 0.3,
+        "f0": 0.05,
+        "slip_size": 0.02,
+    }
     result.update(preferred="undecided", rigidity={"f0": None, "ci": None, "reason": "shape is undecided"})
     result["slips"]["size"]["n"] = 2
     stats = speed_error.statistics(result)
@@ -115,14 +140,24 @@ def test_knob_overrides_set_the_scene_keys():
     base = speed_error.QUICK_REFERENCE
     knobs = {k.name: k for k in speed_error.KNOBS}
     assert speed_error.knob_overrides(knobs["bed_layers"], 3, base) == {"cell__fill_height": pytest.approx(0.006)}
-    assert speed_error.knob_overrides(knobs["neighbor_skin"], 0.5, base) == {"numerics__neighbor_skin": pytest.approx(0.001)}
+    assert speed_error.knob_overrides(knobs["neighbor_skin"], 0.5, base) == {
+        "numerics__neighbor_skin": pytest.approx(0.001)
+    }
     assert speed_error.knob_overrides(knobs["youngs_modulus"], 3e6, base) == {
-        "grains__youngs_modulus": 3e6, "numerics__soft_particles": True}
+        "grains__youngs_modulus": 3e6,
+        "numerics__soft_particles": True,
+    }
     # every variant of the full benchmark is a valid scene
-    for knob, value, scene_dict in speed_error._variants(base, quick=False):
+    for _knob, _value, scene_dict in speed_error._variants(base, quick=False):
         config.scene_from_dict(scene_dict)
-    assert {k.name for k in speed_error.KNOBS} >= {"youngs_modulus", "timestep_fraction", "bed_layers",
-                                                   "plate_coverage", "neighbor_skin", "ranks"}
+    assert {k.name for k in speed_error.KNOBS} >= {
+        "youngs_modulus",
+        "timestep_fraction",
+        "bed_layers",
+        "plate_coverage",
+        "neighbor_skin",
+        "ranks",
+    }
 
 
 def test_quick_benchmark_takes_every_knob_once_on_a_shorter_run():
@@ -145,16 +180,37 @@ def test_the_stability_map_points_are_valid_scenes_at_the_asked_step():
 
 def test_the_tables_print_every_run():
     noise = {k: 0.1 for k in speed_error.STATISTICS}
-    res = {"reference": {"wall_time": 10.0, "atom_steps_per_s": 5e6, "noise": noise},
-           "variants": [{"knob": "ranks", "value": 2, "wall_time": 6.0, "cost_ratio": 0.6, "atom_steps_per_s": 8e6,
-                         "error": {k: 0.01 for k in speed_error.STATISTICS}, "error_in_noise": 0.1}],
-           "presets": {"fast": {"wall_time": 1.0, "cost_ratio": 0.05, "error": dict.fromkeys(speed_error.STATISTICS),
-                                "error_in_noise": None}}}
+    res = {
+        "reference": {"wall_time": 10.0, "atom_steps_per_s": 5e6, "noise": noise},
+        "variants": [
+            {
+                "knob": "ranks",
+                "value": 2,
+                "wall_time": 6.0,
+                "cost_ratio": 0.6,
+                "atom_steps_per_s": 8e6,
+                "error": {k: 0.01 for k in speed_error.STATISTICS},
+                "error_in_noise": 0.1,
+            }
+        ],
+        "presets": {
+            "fast": {
+                "wall_time": 1.0,
+                "cost_ratio": 0.05,
+                "error": dict.fromkeys(speed_error.STATISTICS),
+                "error_in_noise": None,
+            }
+        },
+    }
     text = speed_error.format_table(res)
     assert "ranks" in text and "0.60" in text and "preset fast" in text and "1.0%" in text
-    smap = {"points": [{"youngs_modulus": 1e7, "fraction_asked": 0.2, "fraction": 0.2, "stable": True, "max_overlap_d": 0.03},
-                       {"youngs_modulus": 1e7, "fraction_asked": 0.6, "fraction": 0.6, "stable": False}],
-            "limits": {"1e+07": {"largest_stable": 0.2, "smallest_unstable": 0.6}}}
+    smap = {
+        "points": [
+            {"youngs_modulus": 1e7, "fraction_asked": 0.2, "fraction": 0.2, "stable": True, "max_overlap_d": 0.03},
+            {"youngs_modulus": 1e7, "fraction_asked": 0.6, "fraction": 0.6, "stable": False},
+        ],
+        "limits": {"1e+07": {"largest_stable": 0.2, "smallest_unstable": 0.6}},
+    }
     text = stability_map.format_map(smap)
     assert "S  3.0%" in text and "U" in text and "0.2 / 0.6" in text
 
@@ -192,9 +248,19 @@ def test_bench_arguments_are_refused_in_one_line(capsys):
 
 def test_check_refuses_a_step_beyond_the_measured_stable_region_unless_told():
     assert [stability.stable_fraction(e) for e in (1e6, 3e6, 5e6, 1e7, 5e8, 1e9, 7e10)] == [
-        0.8, 0.8, 0.8, 1.0, 1.2, 1.7, 1.7]
-    with pytest.raises(config.ConfigError, match=r"numerics.timestep_fraction = 1.1 is invalid: the step is "
-                                                 r"1.1 Rayleigh times, beyond the 1.0 measured stable"):
+        0.8,
+        0.8,
+        0.8,
+        1.0,
+        1.2,
+        1.7,
+        1.7,
+    ]
+    with pytest.raises(
+        config.ConfigError,
+        match=r"numerics.timestep_fraction = 1.1 is invalid: the step is "
+        r"1.1 Rayleigh times, beyond the 1.0 measured stable",
+    ):
         scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1)
     stiff, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, grains__youngs_modulus=1e8)
     told, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, numerics__allow_unmeasured_timestep=True)
@@ -204,8 +270,14 @@ def test_check_refuses_a_step_beyond_the_measured_stable_region_unless_told():
 def test_preset_goal_reads_the_errors_against_the_noise():
     noise = {"skewness": 0.2}
     assert speed_error.preset_goal({"mean": 0.049, "skewness": -0.39}, noise) == {
-        "mean_within_5_percent": True, "skewness_inside_95": True}
+        "mean_within_5_percent": True,
+        "skewness_inside_95": True,
+    }
     assert speed_error.preset_goal({"mean": -0.051, "skewness": 0.40}, noise) == {
-        "mean_within_5_percent": False, "skewness_inside_95": False}
+        "mean_within_5_percent": False,
+        "skewness_inside_95": False,
+    }
     assert speed_error.preset_goal({"mean": None, "skewness": 0.1}, {"skewness": None}) == {
-        "mean_within_5_percent": None, "skewness_inside_95": None}
+        "mean_within_5_percent": None,
+        "skewness_inside_95": None,
+    }

@@ -20,9 +20,12 @@ def test_command_table_matches_what_each_module_registers():
 
 
 def test_fbm_command_does_not_import_the_analysis_stack():
-    code = ("import sys; from couette_dem.cli import main; "
-            "rc = main(['fbm', '--bundles', '200', '--fibers', '10', '--json']); "
-            "print('LOADED', 'couette_dem.analysis.torque.analyze' in sys.modules, 'couette_dem.scene.config' in sys.modules, rc)")
+    code = (
+        "import sys; from couette_dem.cli import main; "
+        "rc = main(['fbm', '--bundles', '200', '--fibers', '10', '--json']); "
+        "print('LOADED', 'couette_dem.analysis.torque.analyze' in sys.modules,"
+        " 'couette_dem.scene.config' in sys.modules, rc)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "LOADED False False 0"
 

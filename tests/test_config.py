@@ -6,9 +6,8 @@ import math
 
 import pytest
 
-from couette_dem.scene import config
-from couette_dem.scene import derived
 from couette_dem.cli import main
+from couette_dem.scene import config, derived
 
 from . import scenes
 
@@ -28,8 +27,7 @@ BAD = [
     ({"cell__fill_height": True}, "cell.fill_height", "True", "not a boolean"),
     ({"numerics__timestep": 1e-3}, "numerics.timestep", "0.001", "must not exceed 2.0 Rayleigh times"),
     ({"numerics__timestep": 1e-4}, "numerics.timestep", "0.0001", "beyond the 1.0 measured stable"),
-    ({"numerics__timestep_fraction": 1.1}, "numerics.timestep_fraction", "1.1",
-     "beyond the 1.0 measured stable"),
+    ({"numerics__timestep_fraction": 1.1}, "numerics.timestep_fraction", "1.1", "beyond the 1.0 measured stable"),
     ({"run__sample_rate": 1e6}, "run.sample_rate", "1000000.0", "must not exceed 1/timestep"),
     ({"grains__youngs_modulus": 1e6}, "grains.youngs_modulus", "1000000.0", "soft_particles"),
     ({"grains__poisson_ratio": 0.6}, "grains.poisson_ratio", "0.6", "(-1, 0.5)"),
@@ -109,8 +107,15 @@ def test_check_json_keys_and_values(tmp_path, capsys):
     path = scenes.write(tmp_path, scenes.TINY_BED)
     assert main(["check", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    for key in ("n_grains", "rayleigh_time", "timestep", "plate_mass", "plate_moment_of_inertia",
-                "spring_period", "atom_steps"):
+    for key in (
+        "n_grains",
+        "rayleigh_time",
+        "timestep",
+        "plate_mass",
+        "plate_moment_of_inertia",
+        "spring_period",
+        "atom_steps",
+    ):
         assert key in out
     assert out["spring_period"] == pytest.approx(2 * math.pi * math.sqrt(5e-4 / 0.5))
     # Rayleigh time of 2 mm glass at E = 1e7 Pa, nu = 0.22, by hand

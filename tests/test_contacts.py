@@ -1,4 +1,5 @@
-"""Contact-force analysis (couette_dem.analysis.contacts.pairs, couette_dem.analysis.contacts.statistics), its HDF5 file,
+"""Contact-force analysis (couette_dem.analysis.contacts.pairs,
+couette_dem.analysis.contacts.statistics), its HDF5 file,
 figures and command.
 
 Physics tests compare with independent references: analytic samples (an exponential tail of
@@ -24,13 +25,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from couette_dem.analysis.contacts import statistics as S
-from couette_dem.analysis.contacts import pairs as C
-from couette_dem.engine import deck
-from couette_dem.engine import dumps
 from couette_dem.analysis import storage
+from couette_dem.analysis.contacts import network
+from couette_dem.analysis.contacts import pairs as C
+from couette_dem.analysis.contacts import statistics as S
 from couette_dem.cli import main
 from couette_dem.common.errors import InputDataError, ReadError
+from couette_dem.engine import deck, dumps
 
 DATA = Path(__file__).parent / "data" / "contacts"
 
@@ -77,9 +78,11 @@ def _cols(compute):
 
 
 def _atoms_dump(name, path, every="1"):
-    return [f"dump            {name} all custom 1 {path} {ATOM_COLUMNS}",
-            f'dump_modify     {name} sort id format "%d %d {" ".join(["%.17g"] * 14)}"'
-            + (f" every {every}" if every != "1" else "")]
+    return [
+        f"dump            {name} all custom 1 {path} {ATOM_COLUMNS}",
+        f'dump_modify     {name} sort id format "%d %d {" ".join(["%.17g"] * 14)}"'
+        + (f" every {every}" if every != "1" else ""),
+    ]
 
 
 def contact_deck(deck_text, values, mesh):
@@ -104,23 +107,43 @@ def contact_deck(deck_text, values, mesh):
     else:
         first_run = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["run"])
     lines = lines[:first_run] + _atoms_dump("atoms", "atoms.dump", "v_contacts_next") + lines[first_run:]
-    lines += [f"dump            exact_pairs all local 1 exact_contacts.dump {_cols('contacts')}",
-              f'dump_modify     exact_pairs format "{F16}"']
+    lines += [
+        f"dump            exact_pairs all local 1 exact_contacts.dump {_cols('contacts')}",
+        f'dump_modify     exact_pairs format "{F16}"',
+    ]
     if mesh:
-        lines += [f"dump            exact_walls all local 1 exact_wall_contacts.dump {_cols('wall_contacts')}",
-                  f'dump_modify     exact_walls format "{F16}"']
+        lines += [
+            f"dump            exact_walls all local 1 exact_wall_contacts.dump {_cols('wall_contacts')}",
+            f'dump_modify     exact_walls format "{F16}"',
+        ]
     lines += _atoms_dump("exact_atoms", "exact_atoms.dump")
-    lines += ["thermo_style    custom step atoms v_contact_torque", "run             0",
-              'print           "COUETTE_EXACT_TORQUE ${nstep} ${contact_torque}"']
-    lines += ["undump          exact_pairs", "undump          exact_atoms", "undump          atoms",
-              "undump          contacts"]
+    lines += [
+        "thermo_style    custom step atoms v_contact_torque",
+        "run             0",
+        'print           "COUETTE_EXACT_TORQUE ${nstep} ${contact_torque}"',
+    ]
+    lines += [
+        "undump          exact_pairs",
+        "undump          exact_atoms",
+        "undump          atoms",
+        "undump          contacts",
+    ]
     if mesh:
-        lines += ["undump          exact_walls", "undump          wall_contacts",
-                  "unfix           trace", "restart         0", "unfix           spring1", "unfix           spring2", "unfix           spring3",
-                  "fix             damp all viscous 0.001 scale 1 80",
-                  "thermo_style    custom step atoms ke", "run             3000", "unfix           damp",
-                  f"dump            static_walls all local 1 static_wall_contacts.dump {_cols('wall_contacts')}",
-                  f'dump_modify     static_walls format "{F16}"']
+        lines += [
+            "undump          exact_walls",
+            "undump          wall_contacts",
+            "unfix           trace",
+            "restart         0",
+            "unfix           spring1",
+            "unfix           spring2",
+            "unfix           spring3",
+            "fix             damp all viscous 0.001 scale 1 80",
+            "thermo_style    custom step atoms ke",
+            "run             3000",
+            "unfix           damp",
+            f"dump            static_walls all local 1 static_wall_contacts.dump {_cols('wall_contacts')}",
+            f'dump_modify     static_walls format "{F16}"',
+        ]
         lines += _atoms_dump("static_atoms", "static_atoms.dump")
         lines += ["run             0"]
     return "\n".join(lines) + "\n"
@@ -145,8 +168,24 @@ def make_contact_run(base, every_samples=10):
     scene = base / "scene.toml"
     scene.write_text(ENGINE_SCENE)
     run = base / "run"
-    subprocess.run([sys.executable, "-m", "couette_dem", "run", str(scene), "--out", str(run), "--np", "1",
-                    "--no-progress", "--force"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "couette_dem",
+            "run",
+            str(scene),
+            "--out",
+            str(run),
+            "--np",
+            "1",
+            "--no-progress",
+            "--force",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     out = base / "contacts_run"
     if out.exists():
         shutil.rmtree(out)
@@ -157,15 +196,24 @@ def make_contact_run(base, every_samples=10):
     (out / "restart").mkdir()
     prov = json.loads((run / "provenance.json").read_text())
     d = prov["derived"]
-    values = {"contacts_every": every_samples * d["sample_every_steps"],
-              "contacts_after_step": d["measure_start_step"],
-              "contacts_file": "contacts.dump", "wall_contacts_file": "wall_contacts.dump",
-              "contacts_compute_line": deck.CONTACTS_COMPUTE}
+    values = {
+        "contacts_every": every_samples * d["sample_every_steps"],
+        "contacts_after_step": d["measure_start_step"],
+        "contacts_file": "contacts.dump",
+        "wall_contacts_file": "wall_contacts.dump",
+        "contacts_compute_line": deck.CONTACTS_COMPUTE,
+    }
     text = (run / "in.couette").read_text()
     mesh = any("wall/gran" in ln and " mesh " in ln for ln in text.splitlines())
     (out / "in.couette").write_text(contact_deck(text, values, mesh))
-    res = subprocess.run(["liggghts", "-in", "in.couette", "-echo", "none"], cwd=out, env=_engine_env(),
-                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    res = subprocess.run(
+        ["liggghts", "-in", "in.couette", "-echo", "none"],
+        cwd=out,
+        env=_engine_env(),
+        capture_output=True,
+        text=True,
+        stdin=subprocess.DEVNULL,
+    )
     (out / "screen.txt").write_text(res.stdout + res.stderr)
     if res.returncode != 0:
         raise RuntimeError(f"engine failed in {out}: {res.stdout[-2000:]}")
@@ -184,8 +232,16 @@ def _exact_torque(folder):
 def _geometry(folder):
     prov = json.loads((Path(folder) / "provenance.json").read_text())
     cd = prov["cell_data"]
-    return S.CellGeometry(inner_radius=0.03, outer_radius=0.036, grain_diameter=0.002, plate_bead_diameter=0.002,
-                          plate_mass=0.05, n_plate=cd["n_plate"], n_floor=cd["n_floor"], n_grains=cd["n_grains"])
+    return S.CellGeometry(
+        inner_radius=0.03,
+        outer_radius=0.036,
+        grain_diameter=0.002,
+        plate_bead_diameter=0.002,
+        plate_mass=0.05,
+        n_plate=cd["n_plate"],
+        n_floor=cd["n_floor"],
+        n_grains=cd["n_grains"],
+    )
 
 
 def _atom_arrays(snapshot):
@@ -201,8 +257,16 @@ def _pairs_from(x1, x2, force, torque=None, ids=None, step=0):
     ids = ids if ids is not None else (np.arange(n) * 2 + 1000, np.arange(n) * 2 + 1001)
     torque = np.zeros((n, 3)) if torque is None else torque
     overlap = np.full(n, 1e-6)
-    return C.PairContacts(step, np.asarray(x1, float), np.asarray(x2, float), np.asarray(ids[0]),
-                          np.asarray(ids[1]), np.asarray(force, float), np.asarray(torque, float), overlap)
+    return C.PairContacts(
+        step,
+        np.asarray(x1, float),
+        np.asarray(x2, float),
+        np.asarray(ids[0]),
+        np.asarray(ids[1]),
+        np.asarray(force, float),
+        np.asarray(torque, float),
+        overlap,
+    )
 
 
 def test_tail_rate_interval_covers_the_true_rate():
@@ -233,7 +297,7 @@ def test_snapshot_bootstrap_covers_snapshot_to_snapshot_scatter():
     blocks of 1 drops to 0.78, as stats.block_length gives white noise blocks of 2)."""
     rng = np.random.default_rng(5)
     rate, sigma, reps, cov_chi2, cov_boot = 1.5, 0.3, 200, 0, 0
-    true = rate * math.exp(-sigma**2 / 2)
+    true = rate * math.exp(-(sigma**2) / 2)
     for k in range(reps):
         per = rate * np.exp(rng.normal(0, sigma, size=30))
         groups = np.repeat(np.arange(30), 120)
@@ -269,7 +333,7 @@ def test_tail_rate_interval_follows_the_snapshots_correlation_in_time():
     rng = np.random.default_rng(7)
     rate, sigma, phi, n_snap, per, reps = 1.5, 0.3, 0.8, 400, 100, 150
     tau = (1 + phi) / (1 - phi)
-    true = rate * math.exp(-sigma**2 / 2)  # 1 / E[1 / rate_k], what sum(counts) / sum(excess) estimates
+    true = rate * math.exp(-(sigma**2) / 2)  # 1 / E[1 / rate_k], what sum(counts) / sum(excess) estimates
     labels = np.repeat(np.arange(n_snap), per)
     estimates, widths, iid_widths, covered, blocks = [], [], [], 0, []
     for k in range(reps):
@@ -305,6 +369,7 @@ def test_fit_tail_recovers_rate_and_beta_of_an_exponential():
     assert abs(fit["beta"] - 1.0) < 3 * fit["beta_stderr"] + 0.02
     # a stretched tail (beta = 0.6) is told apart
     from scipy import stats as sps
+
     y = 1 + sps.weibull_min(0.6).rvs(20000, random_state=1)
     assert S.fit_tail(y, None, bootstrap=0)["beta"] < 0.8
 
@@ -312,7 +377,7 @@ def test_fit_tail_recovers_rate_and_beta_of_an_exponential():
 def test_strong_network_of_an_exponential_distribution():
     """For p(f) = exp(-f): P(f > 1) = 1/e and the strong share = 2/e (mean of f over f > 1 is 2)."""
     f = np.random.default_rng(0).exponential(1.0, size=400000)
-    s = S.strong_network(f * 3e-3)
+    s = network.strong_network(f * 3e-3)
     assert abs(s["fraction"] - math.exp(-1)) < 0.003
     assert abs(s["force_share"] - 2 * math.exp(-1)) < 0.004
     assert abs(s["mean_force"] - 3e-3) < 3e-5
@@ -326,8 +391,16 @@ def test_strong_network_stress_shares_of_a_hand_built_contact_set():
     same shares (cylindrical components)."""
     from couette_dem.analysis.contacts import network as N
 
-    g = S.CellGeometry(inner_radius=0.03, outer_radius=0.036, grain_diameter=0.002, plate_bead_diameter=0.002,
-                       plate_mass=0.05, n_plate=0, n_floor=0, n_grains=10)
+    g = S.CellGeometry(
+        inner_radius=0.03,
+        outer_radius=0.036,
+        grain_diameter=0.002,
+        plate_bead_diameter=0.002,
+        plate_mass=0.05,
+        n_plate=0,
+        n_floor=0,
+        n_grains=10,
+    )
     d, vol = 0.002, 1e-6
     branch = np.array([[0, 0, d], [d, 0, 0], [0, 0, d], [0, 0, 1.5 * d]])
     force = np.array([[0, 0.2, 1.0], [1.0, 0, 0], [0, -0.1, 1.0], [0, 1.0, 5.0]])
@@ -400,7 +473,7 @@ def test_fabric_anisotropy_recovers_a_of_a_sampled_3d_distribution(a):
     assert abs(fab["anisotropy"] - a) < 0.015
     assert "5/2" in fab["anisotropy_convention"] and "3 cos^2" in fab["anisotropy_convention"]
     assert abs(abs(np.dot(fab["direction"], axis)) - 1) < 1e-3
-    l1, l2, l3 = fab["eigenvalues"]
+    l1, _l2, l3 = fab["eigenvalues"]
     assert abs(l1 - (1 / 3 + 4 * a / 15)) < 0.004 and abs(l3 - (1 / 3 - 2 * a / 15)) < 0.004
 
 
@@ -458,8 +531,9 @@ def test_plate_torque_of_known_contacts_and_both_orderings():
     rng = np.random.default_rng(1)
     n = 50
     radius = C.radii_by_id(5, 0, 200, 0.0012, 0.001)  # plate beads bigger than grains
-    bead = np.column_stack([0.033 * np.cos(np.linspace(0, 6, n)), 0.033 * np.sin(np.linspace(0, 6, n)),
-                            np.full(n, 0.006)])
+    bead = np.column_stack(
+        [0.033 * np.cos(np.linspace(0, 6, n)), 0.033 * np.sin(np.linspace(0, 6, n)), np.full(n, 0.006)]
+    )
     normal = rng.normal(size=(n, 3))
     normal[:, 2] = -np.abs(normal[:, 2]) - 1
     normal /= np.linalg.norm(normal, axis=1)[:, None]  # from the bead towards the grain, downwards
@@ -496,8 +570,15 @@ def test_atom_loads_newton_third_law_and_duplicates():
     assert np.allclose(force[1:], [[-1.0, 0.2, 0], [0.5, -0.2, 0.1], [0.5, 0, -0.1]])
     assert np.allclose(force.sum(axis=0), 0)
     assert C.duplicate_pairs(p) == 0
-    q = C.PairContacts(0, *(np.concatenate([a, a[:1]]) for a in (x1, x2)), np.array([1, 2, 2]),
-                       np.array([2, 3, 1]), np.concatenate([f, f[:1]]), np.zeros((3, 3)), np.zeros(3))
+    q = C.PairContacts(
+        0,
+        *(np.concatenate([a, a[:1]]) for a in (x1, x2)),
+        np.array([1, 2, 2]),
+        np.array([2, 3, 1]),
+        np.concatenate([f, f[:1]]),
+        np.zeros((3, 3)),
+        np.zeros(3),
+    )
     assert C.duplicate_pairs(q) == 1
 
 
@@ -608,8 +689,7 @@ def test_real_run_analysis(tmp_path):
     run = load_run(folder)
     # the bed is ~2 layers: a band of 1.5 mm under the plate's bead centres holds the plate's
     # contacts and those of the top layer
-    res = S.analyze(run["pairs"], run["geometry"], walls=run["walls"], trace=run["trace"], bootstrap=200,
-                    band=0.0015)
+    res = S.analyze(run["pairs"], run["geometry"], walls=run["walls"], trace=run["trace"], bootstrap=200, band=0.0015)
     assert res["n_snapshots"] == 3
     assert 0 < res["strong_fraction"] < 0.6 and 0.4 < res["strong_force_share"] < 1
     # one bead size: every branch vector is ~d long, so the trace's share is the force share
@@ -641,11 +721,37 @@ def _data_run_folder(tmp_path):
 def test_cli_contacts_json_h5_and_plots(tmp_path, capsys):
     folder = _data_run_folder(tmp_path)
     png = tmp_path / "forces.png"
-    assert main(["contacts", str(folder), "--json", "--plot", str(png), "--bootstrap", "100",
-                 "--fbm-bundles", "300", "--vtk", str(tmp_path / "net.vtp")]) == 0
+    assert (
+        main(
+            [
+                "contacts",
+                str(folder),
+                "--json",
+                "--plot",
+                str(png),
+                "--bootstrap",
+                "100",
+                "--fbm-bundles",
+                "300",
+                "--vtk",
+                str(tmp_path / "net.vtp"),
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
-    for key in ("n_snapshots", "n_contacts_mean", "normal_force", "strong_fraction", "strong_force_share", "fabric",
-                "stress", "torque_check", "band", "rfbm"):
+    for key in (
+        "n_snapshots",
+        "n_contacts_mean",
+        "normal_force",
+        "strong_fraction",
+        "strong_force_share",
+        "fabric",
+        "stress",
+        "torque_check",
+        "band",
+        "rfbm",
+    ):
         assert key in out
     for key in ("mean", "tail_rate", "tail_rate_ci", "tail_beta"):
         assert key in out["normal_force"] and key in out["band"]["normal_force"]
@@ -684,8 +790,16 @@ def test_band_comes_from_the_measured_shear_profile():
     in the annulus volume between them; without one, 2 d under the plate; a given thickness wins."""
     rng = np.random.default_rng(3)
     pairs = [_layered_pairs(rng, step) for step in (10, 20, 30)]
-    g = S.CellGeometry(inner_radius=0.03, outer_radius=0.036, grain_diameter=0.002, plate_bead_diameter=0.002,
-                       plate_mass=0.05, n_plate=0, n_floor=0, n_grains=10)
+    g = S.CellGeometry(
+        inner_radius=0.03,
+        outer_radius=0.036,
+        grain_diameter=0.002,
+        plate_bead_diameter=0.002,
+        plate_mass=0.05,
+        n_plate=0,
+        n_floor=0,
+        n_grains=10,
+    )
     z10, z90 = 0.00124, 0.00316
     res = S.analyze(pairs, g, shear_band={"z10": z10, "z90": z90, "center": 1.1, "width": 0.96}, bootstrap=0)
     assert res["band_source"] == "profile" and "z10" in res["band_note"]
@@ -720,9 +834,16 @@ def _particle_dump(path, layers, omega_plate=0.2, plate_z=0.00443, n_per=80, see
             rows.append(" ".join(f"{v:.17g}" for v in (pid, kind, x[k], y[k], z, -om * y[k], om * x[k], 0.0, 0.001)))
             pid += 1
     head = "ITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff\n-0.04 0.04\n-0.04 0.04\n0 0.01\n"
-    Path(path).write_text("".join(f"ITEM: TIMESTEP\n{step}\n" + head.format(len(rows))
-                                  + "ITEM: ATOMS id type x y z vx vy vz radius\n" + "\n".join(rows) + "\n"
-                                  for step in (100, 200)))
+    Path(path).write_text(
+        "".join(
+            f"ITEM: TIMESTEP\n{step}\n"
+            + head.format(len(rows))
+            + "ITEM: ATOMS id type x y z vx vy vz radius\n"
+            + "\n".join(rows)
+            + "\n"
+            for step in (100, 200)
+        )
+    )
 
 
 def test_cli_contacts_band_from_particle_snapshots(tmp_path, capsys):
@@ -792,11 +913,18 @@ def test_layout_errors():
     walls = dumps.read_snapshots(DATA / "exact_wall_contacts.dump")[0]
     pairs = C.pair_contacts(dumps.read_snapshots(DATA / "exact_contacts.dump")[0])
     assert len(C.wall_contacts(walls)) == len(walls)
-    fake = dumps.Snapshot(step=1, kind="entries", columns=tuple(f"c_x[{k}]" for k in range(1, 13)),
-                          data=np.zeros((2, 12)), box=np.zeros((3, 2)))
+    fake = dumps.Snapshot(
+        step=1,
+        kind="entries",
+        columns=tuple(f"c_x[{k}]" for k in range(1, 13)),
+        data=np.zeros((2, 12)),
+        box=np.zeros((3, 2)),
+    )
     with pytest.raises(ReadError, match="16 columns"):
         C.pair_contacts(fake)
-    bad = dumps.Snapshot(step=1, kind="entries", columns=C.PAIR_COLUMNS, data=np.full((1, 16), 0.5), box=np.zeros((3, 2)))
+    bad = dumps.Snapshot(
+        step=1, kind="entries", columns=C.PAIR_COLUMNS, data=np.full((1, 16), 0.5), box=np.zeros((3, 2))
+    )
     with pytest.raises(ReadError, match="not integers"):
         C.pair_contacts(bad)
     assert len(pairs) > 100
@@ -848,8 +976,9 @@ def test_engine_newton_third_law_row_by_row(engine_run):
     free = atoms["type"] == 2
     assert np.abs(fa[free] - f[ids[free]]).max() < 1e-12 * np.abs(pairs.force).max()
     assert np.abs(ta[free] - t[ids[free]]).max() < 1e-12 * np.abs(pairs.torque).max()
-    plate = (atoms["type"] == 1) & ~np.isin(ids, json.loads((engine_run / "provenance.json").read_text())
-                                             ["cell_data"]["driver_ids"])
+    plate = (atoms["type"] == 1) & ~np.isin(
+        ids, json.loads((engine_run / "provenance.json").read_text())["cell_data"]["driver_ids"]
+    )
     assert np.abs(fa[plate] - f[ids[plate]]).max() < 1e-12 * np.abs(pairs.force).max()
 
 
@@ -882,11 +1011,20 @@ def undamped_run(engine_run, tmp_path_factory):
         if p.suffix in (".stl", ".json", ".toml"):
             shutil.copy(p, out / p.name)
     (out / "restart").mkdir()
-    deck = re.sub(r"(coefficientRestitution peratomtypepair 4)( \S+)+", lambda m: m.group(1) + " 1.0" * 16,
-                  (engine_run / "in.couette").read_text())
+    deck = re.sub(
+        r"(coefficientRestitution peratomtypepair 4)( \S+)+",
+        lambda m: m.group(1) + " 1.0" * 16,
+        (engine_run / "in.couette").read_text(),
+    )
     (out / "in.couette").write_text(deck)
-    res = subprocess.run(["liggghts", "-in", "in.couette", "-echo", "none"], cwd=out, env=_engine_env(),
-                         capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    res = subprocess.run(
+        ["liggghts", "-in", "in.couette", "-echo", "none"],
+        cwd=out,
+        env=_engine_env(),
+        capture_output=True,
+        text=True,
+        stdin=subprocess.DEVNULL,
+    )
     assert res.returncode == 0, res.stdout[-2000:]
     return out
 
@@ -935,16 +1073,26 @@ if __name__ == "__main__":  # regenerate tests/data/contacts
     target.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         folder = make_contact_run(tmp, every_samples=20)
-        for name in ("contacts.dump", "wall_contacts.dump", "exact_contacts.dump", "exact_wall_contacts.dump",
-                     "exact_atoms.dump", "static_wall_contacts.dump", "trace.h5", "provenance.json", "scene.toml"):
+        for name in (
+            "contacts.dump",
+            "wall_contacts.dump",
+            "exact_contacts.dump",
+            "exact_wall_contacts.dump",
+            "exact_atoms.dump",
+            "static_wall_contacts.dump",
+            "trace.h5",
+            "provenance.json",
+            "scene.toml",
+        ):
             shutil.copy(folder / name, target / name)
         step, torque = _exact_torque(folder)
         (target / "exact_torque.txt").write_text(f"COUETTE_EXACT_TORQUE {step} {torque!r}\n")
     # the broken files: see the README
     lines = (target / "contacts.dump").read_bytes().split(b"\n")
     second = [i for i, ln in enumerate(lines) if ln == b"ITEM: TIMESTEP"][1]
-    (target / "contacts_truncated.dump").write_bytes(b"\n".join(lines[:second + 9 + 300]) + b"\n"
-                                                     + lines[second + 9 + 300][:37])
+    (target / "contacts_truncated.dump").write_bytes(
+        b"\n".join(lines[: second + 9 + 300]) + b"\n" + lines[second + 9 + 300][:37]
+    )
     first = lines[:second]
     row = first[208].split(b" ")
     row[9] = b"1.0.5e-3"

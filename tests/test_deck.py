@@ -6,18 +6,16 @@ import numpy as np
 import pytest
 
 from couette_dem import geometry
-from couette_dem.scene import config
-from couette_dem.engine import deck
-from couette_dem.scene import derived
-from couette_dem.engine import readers
-from couette_dem.scene.plan import make_plan
 from couette_dem.beds.prepare import Bed
+from couette_dem.common.errors import ReadError
+from couette_dem.engine import deck, readers
+from couette_dem.scene import config, derived
+from couette_dem.scene.plan import make_plan
+
+from . import scenes
 
 #: a prepared bed as the measuring deck sees it (no engine: the file is never read here)
 BED = Bed(key="k", folder=__import__("pathlib").Path("/beds/k"), step=1000, plate_angle=0.25, report={})
-from couette_dem.common.errors import ReadError
-
-from . import scenes
 
 
 @pytest.mark.parametrize("inertia", [0.014, 0.0276, 0.040])
@@ -59,7 +57,7 @@ def test_data_file_masses(tmp_path):
     scene, _ = scenes.scene(scenes.TINY_BED)
     info = make_plan(scene)
     lines = deck.data_file_text(info).splitlines()
-    atoms = np.array([[float(x) for x in ln.split()] for ln in lines[lines.index("Atoms") + 2:]])
+    atoms = np.array([[float(x) for x in ln.split()] for ln in lines[lines.index("Atoms") + 2 :]])
     plate = atoms[atoms[:, 1] == 1]
     grains = atoms[atoms[:, 1] == 2]
     assert len(plate) == info.n_plate and len(grains) == info.n_grains == derived.n_grains(scene)
@@ -123,13 +121,17 @@ def test_read_trace_text(tmp_path):
 
 
 def test_engine_output_parsing():
-    out = "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled x)\nunits si\nfix a all bogus\n" \
-          "ERROR: Invalid fix style (./src/modify.cpp:123)\n"
+    out = (
+        "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled x)\nunits si\nfix a all bogus\n"
+        "ERROR: Invalid fix style (./src/modify.cpp:123)\n"
+    )
     assert readers.engine_error(out) == "Invalid fix style"
     assert readers.offending_line(out, ["units si", "fix a all bogus"]) == "fix a all bogus"
     assert readers.engine_version(out).startswith("LIGGGHTS-PUBLIC 3.8.0")
-    assert readers.engine_error("ERROR on proc 1: Lost atoms: original 10 current 9 (x.cpp:1)") \
+    assert (
+        readers.engine_error("ERROR on proc 1: Lost atoms: original 10 current 9 (x.cpp:1)")
         == "Lost atoms: original 10 current 9"
+    )
     assert readers.progress("COUETTE_PROGRESS measure 1200") == ("measure", 1200)
 
 
@@ -145,6 +147,6 @@ def test_preload_starts_the_motor_ahead_and_keeps_the_deflection_identity():
     b = deck._bed_motor(loaded, BED)
     assert float(b["theta_offset"]) - float(a["theta_offset"]) == pytest.approx(delta0, rel=1e-6)
     assert b["motor_angle"].startswith(deck._fmt(BED.plate_angle + derived.preload_angle(s)) + "+")
-    assert f'variable        a equal {b["motor_angle"]}' in deck.build_deck(loaded, BED)
+    assert f"variable        a equal {b['motor_angle']}" in deck.build_deck(loaded, BED)
     with pytest.raises(config.ConfigError, match=r"drive.preload = 1.2 is invalid: must lie in \[0, 0.95\]"):
         scenes.scene(scenes.TINY_BED, drive__preload=1.2)

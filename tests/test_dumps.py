@@ -7,8 +7,8 @@ import random
 import numpy as np
 import pytest
 
-from couette_dem.engine import dumps
 from couette_dem.common.errors import ReadError
+from couette_dem.engine import dumps
 
 from .test_contacts import DATA
 
@@ -39,7 +39,7 @@ def test_real_local_dump_equals_float_of_every_token():
     ref = _reference(CONTACTS)
     assert [s.step for s in snaps] == [r[0] for r in ref] == [16520, 17700, 18880]
     assert [len(s) for s in snaps] == [597, 602, 610]  # the row count changes
-    for s, (step, cols, data, box) in zip(snaps, ref):
+    for s, (_step, cols, data, box) in zip(snaps, ref):
         assert s.kind == "entries"
         assert s.columns == tuple(cols) == tuple(f"c_contacts[{k}]" for k in range(1, 17))
         assert s.data.dtype == np.float64 and s.data.shape == (len(s), 16)
@@ -175,9 +175,11 @@ def test_wrong_number_of_values_and_bad_headers(tmp_path):
     long.write_text("".join(lines_long))
     with pytest.raises(ReadError, match=r"long.dump:31: more than 16 values"):
         dumps.read_snapshots(long)
-    for bad, where in (("ITEM: TIMESTEP\n16520\n", "ITEM: TIMESTEP\nabc\n"),
-                       ("ITEM: BOX BOUNDS ff ff ff\n", "ITEM: BOX\n"),
-                       ("ITEM: ENTRIES c_contacts[1]", "ITEM: ATOMS c_contacts[1]")):
+    for bad, where in (
+        ("ITEM: TIMESTEP\n16520\n", "ITEM: TIMESTEP\nabc\n"),
+        ("ITEM: BOX BOUNDS ff ff ff\n", "ITEM: BOX\n"),
+        ("ITEM: ENTRIES c_contacts[1]", "ITEM: ATOMS c_contacts[1]"),
+    ):
         path = _edit(tmp_path, bad, where)
         with pytest.raises(ReadError, match="edited.dump:[0-9]+: expected"):
             dumps.read_snapshots(path)
@@ -194,9 +196,11 @@ def test_empty_missing_and_zero_row_snapshots(tmp_path):
     empty.write_text("")
     assert dumps.read_snapshots(empty) == []
     zero = tmp_path / "zero.dump"
-    zero.write_text("ITEM: TIMESTEP\n5\nITEM: NUMBER OF ENTRIES\n0\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\n"
-                    "ITEM: ENTRIES a b\nITEM: TIMESTEP\n6\nITEM: NUMBER OF ENTRIES\n1\n"
-                    "ITEM: BOX BOUNDS xy xz yz ff ff ff\n0 1 0\n0 1 0\n0 2 0\nITEM: ENTRIES a b\n1 -2e3\n")
+    zero.write_text(
+        "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ENTRIES\n0\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\n"
+        "ITEM: ENTRIES a b\nITEM: TIMESTEP\n6\nITEM: NUMBER OF ENTRIES\n1\n"
+        "ITEM: BOX BOUNDS xy xz yz ff ff ff\n0 1 0\n0 1 0\n0 2 0\nITEM: ENTRIES a b\n1 -2e3\n"
+    )
     a, b = dumps.read_snapshots(zero)
     assert a.data.shape == (0, 2) and len(a) == 0
     assert b.data.tolist() == [[1.0, -2000.0]] and b.box.tolist() == [[0, 1], [0, 1], [0, 2]]
@@ -229,12 +233,30 @@ def test_parser_is_correctly_rounded():
     for _ in range(20000):
         digits = "".join(rnd.choice("0123456789") for _ in range(rnd.randint(1, 25)))
         k = rnd.randint(0, len(digits))
-        toks.append(rnd.choice(["", "-", "+"]) + digits[:k] + "." + digits[k:]
-                    + (f"e{rnd.randint(-350, 330)}" if rnd.random() < 0.8 else ""))
+        toks.append(
+            rnd.choice(["", "-", "+"])
+            + digits[:k]
+            + "."
+            + digits[k:]
+            + (f"e{rnd.randint(-350, 330)}" if rnd.random() < 0.8 else "")
+        )
     got = dumps.parse_numbers(" ".join(toks) + "\n", len(toks))[0]
     assert np.array_equal(_bits(got), _bits(np.array([float(t) for t in toks])))
-    special = ["nan", "-inf", "inf", "-0", "1e-400", "4.9406564584124654e-324", "2.2250738585072011e-308",
-               "1.7976931348623159e308", "9007199254740993", "1e23", ".5", "5.", "-nan"]
+    special = [
+        "nan",
+        "-inf",
+        "inf",
+        "-0",
+        "1e-400",
+        "4.9406564584124654e-324",
+        "2.2250738585072011e-308",
+        "1.7976931348623159e308",
+        "9007199254740993",
+        "1e23",
+        ".5",
+        "5.",
+        "-nan",
+    ]
     got = dumps.parse_numbers(" ".join(special) + "\n", len(special))[0]
     ref = np.array([float(t) for t in special])
     assert np.array_equal(np.isnan(got), np.isnan(ref))

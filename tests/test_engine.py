@@ -15,22 +15,18 @@ import time
 
 import numpy as np
 import pytest
-
 from scipy.integrate import cumulative_trapezoid
 
-from couette_dem.analysis.torque import analyze as analysis
-from couette_dem.analysis.torque import checks
-from couette_dem.engine import deck
-from couette_dem.scene import derived
-from couette_dem.engine import dumps
-from couette_dem.engine import readers
-from couette_dem.analysis.torque import smoothing
 from couette_dem.analysis import storage
-from couette_dem.scene.plan import make_plan
+from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.analysis.torque import checks, smoothing
 from couette_dem.common.errors import EngineError
-from couette_dem.stats.fits import block_standard_error
+from couette_dem.engine import deck, dumps, readers
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.runs.run import run_scene
+from couette_dem.scene import derived
+from couette_dem.scene.plan import make_plan
+from couette_dem.stats.timeseries import block_standard_error
 
 from . import scenes
 
@@ -63,8 +59,15 @@ def _check_oscillator(tr, inertia, kappa, omega0):
 def test_calibration_oscillator_period_and_amplitude(tmp_path, mass, inertia, kappa):
     """No grains: the plate on its spring is a torsional oscillator."""
     period = 2 * math.pi * math.sqrt(inertia / kappa)
-    scene, tr = _run(tmp_path, scenes.CALIBRATION, "cal", plate__mass=mass, plate__moment_of_inertia=inertia,
-                     drive__spring_constant=kappa, run__measure_time=round(5.3 * period, 3))
+    scene, tr = _run(
+        tmp_path,
+        scenes.CALIBRATION,
+        "cal",
+        plate__mass=mass,
+        plate__moment_of_inertia=inertia,
+        drive__spring_constant=kappa,
+        run__measure_time=round(5.3 * period, 3),
+    )
     _check_oscillator(tr, inertia, kappa, scene.drive.omega)
 
 
@@ -108,9 +111,11 @@ def _inertia_figures(tr, inertia):
     inner = slice(window // 2, -(window // 2))
     expected, got = expected[inner], got[inner]
     fr, ct = series["reaction_torque"][inner], tr["contact_torque"][inner]
-    return {"slope": float(np.sum(expected * got) / np.sum(expected**2)),
-            "residual": float(np.std(got - expected) / np.std(expected)),
-            "mean_bias": float(abs(fr.mean() - ct.mean()) / abs(ct.mean()))}
+    return {
+        "slope": float(np.sum(expected * got) / np.sum(expected**2)),
+        "residual": float(np.std(got - expected) / np.std(expected)),
+        "mean_bias": float(abs(fr.mean() - ct.mean()) / abs(ct.mean())),
+    }
 
 
 def test_reconstruction_matches_contact_torque(tiny_serial):
@@ -172,9 +177,12 @@ def test_kill_and_resume_gives_continuous_trace(tmp_path):
     out = tmp_path / "run"
     summary = make_plan(scene).summary()
     shear_start = summary["measure_start_step"]
-    proc = subprocess.Popen([sys.executable, "-m", "couette_dem", "run", str(path), "--out", str(out),
-                             "--no-progress"], start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "couette_dem", "run", str(path), "--out", str(out), "--no-progress"],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 600
     killed_at = None
     while time.monotonic() < deadline and proc.poll() is None:
@@ -198,7 +206,7 @@ def test_kill_and_resume_gives_continuous_trace(tmp_path):
     # the state carries over: no jump in the plate angle where the run was resumed
     k = int(round((outcome.resumed_from_step - shear_start) / summary["sample_every_steps"]))
     steps = np.abs(np.diff(tr["theta"]))
-    assert steps[k - 1] < 3 * np.max(steps[max(0, k - 6):k - 1]) + 1e-9
+    assert steps[k - 1] < 3 * np.max(steps[max(0, k - 6) : k - 1]) + 1e-9
 
 
 def test_engine_error_quotes_deck_line(tmp_path):
@@ -243,11 +251,15 @@ def test_mesh_walls_and_rough_floor_hold_the_bed(tmp_path):
     and the settled bed top agrees within half a grain. A rough floor keeps its glued grains in
     place and carries the bed: the free grains sit higher, on average, by half the floor layer
     that the grain count leaves out (a floor the grains fell through would not lift them)."""
-    short = {"run__settle_time": 0.1, "run__lay_time": 0.02, "run__spinup_time": 0.0, "run__measure_time": 0.02,
-             "output__particles_every": 0.02}
+    short = {
+        "run__settle_time": 0.1,
+        "run__lay_time": 0.02,
+        "run__spinup_time": 0.0,
+        "run__measure_time": 0.02,
+        "output__particles_every": 0.02,
+    }
     tops, heights = {}, {}
-    for name, extra in (("primitive", {}), ("mesh", {"cell__walls": "mesh"}),
-                        ("rough", {"cell__rough_bottom": True})):
+    for name, extra in (("primitive", {}), ("mesh", {"cell__walls": "mesh"}), ("rough", {"cell__rough_bottom": True})):
         scene, text = scenes.scene(scenes.TINY_BED, **short, **extra)
         out = tmp_path / name
         run_scene(scene, out, scene_text=text, progress=False, plot=False)

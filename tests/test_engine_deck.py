@@ -10,19 +10,17 @@ stability monitor that stops a run going bad.
 """
 
 import json
-import shutil
 
 import numpy as np
 import pytest
 
-from couette_dem.engine import deck
-from couette_dem.engine import readers
 from couette_dem.analysis import storage
-from couette_dem.common.errors import EngineError, UnstableRunError
-from couette_dem.scene.plan import make_plan
 from couette_dem.beds.prepare import bed_key, ensure_bed
+from couette_dem.common.errors import EngineError, UnstableRunError
+from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.runs.run import PROVENANCE, run_scene
+from couette_dem.scene.plan import make_plan
 
 from . import scenes
 
@@ -39,8 +37,9 @@ def _run_deck(folder, plan, edit):
     inputs.files[deck.DECK_FILE] = edit(inputs.files[deck.DECK_FILE])
     inputs.write(folder)
     launch(EngineProfile(), deck.DECK_FILE, folder, progress=False, timeout=300)
-    return readers.read_trace_text(folder / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
-                                   timestep=plan.timestep, start_step=plan.measure_start_step)
+    return readers.read_trace_text(
+        folder / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
+    )
 
 
 def _measure_line(plan):
@@ -49,14 +48,14 @@ def _measure_line(plan):
 
 @pytest.mark.filterwarnings("ignore:the bed was still moving")  # a short settle: the test is the loss
 def test_a_grain_leaving_the_box_mid_run_stops_the_run(tmp_path):
-    scene, _ = scenes.scene(scenes.TINY_BED, run__settle_time=0.05, run__lay_time=0.01, run__spinup_time=0.0,
-                            run__measure_time=0.02)
+    scene, _ = scenes.scene(
+        scenes.TINY_BED, run__settle_time=0.05, run__lay_time=0.01, run__spinup_time=0.0, run__measure_time=0.02
+    )
     plan = make_plan(scene)
     n = plan.steps["measure"]
     # the last grain is thrown down through the floor half-way through the measuring stage:
     # 500 m/s carries it past the floor wall and out of the box within one step
-    throw = (f"run             {n // 2}\nset             atom {plan.n_atoms} vz -500.0\n"
-             f"run             {n - n // 2}\n")
+    throw = f"run             {n // 2}\nset             atom {plan.n_atoms} vz -500.0\nrun             {n - n // 2}\n"
     with pytest.raises(EngineError) as info:
         _run_deck(tmp_path / "run", plan, lambda text: text.replace(_measure_line(plan), throw))
     err = info.value
@@ -69,13 +68,15 @@ def test_a_run_split_in_two_equals_the_uninterrupted_run(tmp_path):
     plan = make_plan(scene)
     n = plan.steps["measure"]
     whole = _run_deck(tmp_path / "whole", plan, lambda text: text)
-    split = _run_deck(tmp_path / "split", plan, lambda text: text.replace(
-        _measure_line(plan), f"run             {n // 2}\nrun             {n - n // 2}\n"))
+    split = _run_deck(
+        tmp_path / "split",
+        plan,
+        lambda text: text.replace(_measure_line(plan), f"run             {n // 2}\nrun             {n - n // 2}\n"),
+    )
     assert len(split["deflection"]) == len(whole["deflection"]) == plan.n_samples
     amplitude = np.max(np.abs(whole["deflection"]))
     # the plate oscillates with the analytic amplitude omega0 sqrt(I / kappa)
-    assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5,
-                                      rel=0.01)
+    assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5, rel=0.01)
     assert np.max(np.abs(split["deflection"] - whole["deflection"])) <= 1e-12 * amplitude
     assert np.max(np.abs(split["omega"] - whole["omega"])) <= 1e-12 * np.max(np.abs(whole["omega"]))
 
@@ -117,7 +118,7 @@ def _global_lookup_spring(plan, text):
     first = next(i for i, ln in enumerate(lines) if ln.startswith("variable        d1 atom"))
     last = next(i for i, ln in enumerate(lines) if ln.startswith("fix             spring3 driver3"))
     old = GLOBAL_LOOKUP_SPRING.format(ids=" ".join(map(str, plan.driver_ids)), r_d=repr(plan.driver_radius))
-    return "".join(lines[:first]) + old + "".join(lines[last + 1:])
+    return "".join(lines[:first]) + old + "".join(lines[last + 1 :])
 
 
 def test_each_driver_reads_its_own_deflection_as_the_marker_lookup_did(tmp_path):
@@ -127,17 +128,20 @@ def test_each_driver_reads_its_own_deflection_as_the_marker_lookup_did(tmp_path)
     own = _run_deck(tmp_path / "own", plan, lambda text: text)
     looked_up = _run_deck(tmp_path / "lookup", plan, lambda text: _global_lookup_spring(plan, text))
     amplitude = np.max(np.abs(own["deflection"]))
-    assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5,
-                                      rel=0.01)
+    assert amplitude == pytest.approx(scene.drive.omega * (plan.inertia / scene.drive.spring_constant) ** 0.5, rel=0.01)
     assert np.max(np.abs(own["deflection"] - looked_up["deflection"])) <= 1e-9 * amplitude
 
 
 def test_a_step_beyond_the_stable_region_is_stopped_by_the_monitor(tmp_path):
     """1.6 Rayleigh times blows the pour up within ~100 steps: the monitor (every step here)
     stops the engine on the overlap, before the grains fly out of the box."""
-    scene, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.6,
-                            numerics__allow_unmeasured_timestep=True, numerics__monitor_interval=1e-6,
-                            run__sample_rate=500.0)
+    scene, _ = scenes.scene(
+        scenes.TINY_BED,
+        numerics__timestep_fraction=1.6,
+        numerics__allow_unmeasured_timestep=True,
+        numerics__monitor_interval=1e-6,
+        run__sample_rate=500.0,
+    )
     plan = make_plan(scene)
     assert plan.monitor_every == 1
     with pytest.raises(UnstableRunError) as info:

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from couette_dem.studies import ensemble
 from couette_dem.common.errors import ConfigError
+from couette_dem.studies import ensemble
 
 from .scenes import TINY_BED
 
@@ -102,10 +102,10 @@ def test_run_ensemble_refuses_before_any_engine_starts(tmp_path):
 def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
     """Two seeds side by side, one core each: each member's trace equals the same scene run
     alone on one rank (runs are deterministic), and the two seeds give different beds."""
-    from couette_dem.scene import config
     from couette_dem.analysis import storage
-    from couette_dem.scene.library import with_overrides
     from couette_dem.runs.run import run_scene
+    from couette_dem.scene import config
+    from couette_dem.scene.library import with_overrides
 
     # a stiffer spring (period 0.1 s) gives the torque fits enough windows in the tiny bed's 0.3 s
     base = with_overrides(TINY_BED, drive__spring_constant=2.0)
@@ -113,8 +113,9 @@ def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
     assert [r["seed"] for r in runs] == [12345, 7]
     assert all(r["total_time"] >= r["measure_time"] > 0 for r in runs)
     lone = tmp_path / "lone"
-    run_scene(config.scene_from_dict(base), lone, scene_text=config.dumps_toml(base), ranks=1,
-              progress=False, plot=False)
+    run_scene(
+        config.scene_from_dict(base), lone, scene_text=config.dumps_toml(base), ranks=1, progress=False, plot=False
+    )
     a, b = (storage.read_trace(r["folder"])["deflection"] for r in runs)
     alone = storage.read_trace(lone)["deflection"]
     np.testing.assert_allclose(a, alone, rtol=0, atol=1e-12 * np.abs(alone).max())

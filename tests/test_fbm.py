@@ -9,21 +9,37 @@ import pytest
 from scipy import optimize, special, stats
 
 from couette_dem.common.errors import ConfigError, InputDataError
-from couette_dem.fbm import (daniels_asymptotics, drive_with_healing, els_cascade, els_strength,
-                             figure3, fit_burst_exponent, fit_load_tail, parse_thresholds,
-                             rfbm_run, run_bundles, smith_mean)
+from couette_dem.fbm import (
+    daniels_asymptotics,
+    drive_with_healing,
+    els_cascade,
+    els_strength,
+    figure3,
+    fit_burst_exponent,
+    fit_load_tail,
+    parse_thresholds,
+    rfbm_run,
+    run_bundles,
+    smith_mean,
+)
 from couette_dem.fbm import reference as ref
 from couette_dem.fbm.rfbm import load_step
 from couette_dem.fbm.thresholds import STREAM_SHARING, USES_ISF, bundle_uniforms, stream_key
 
-
 # ---------------------------------------------------------------- thresholds and streams
+
 
 def test_closed_forms_match_scipy():
     u = np.concatenate([np.geomspace(1e-300, 1e-3, 300), np.linspace(0.001, 0.999, 999)])
-    for spec in ("uniform:low=0.5,high=2", "exponential:scale=2,loc=0.1", "weibull:shape=1.5,scale=3",
-                 "weibull:shape=2,scale=3", "gumbel:loc=1,scale=0.2", "gumbel_min:loc=1,scale=0.3",
-                 "lognormal:sigma=0.7,scale=2"):
+    for spec in (
+        "uniform:low=0.5,high=2",
+        "exponential:scale=2,loc=0.1",
+        "weibull:shape=1.5,scale=3",
+        "weibull:shape=2,scale=3",
+        "gumbel:loc=1,scale=0.2",
+        "gumbel_min:loc=1,scale=0.3",
+        "lognormal:sigma=0.7,scale=2",
+    ):
         d = parse_thresholds(spec)
         expected = d.frozen.isf(u) if d.family in USES_ISF else d.frozen.ppf(u)
         np.testing.assert_allclose(d.from_uniform(u), expected, rtol=1e-12, atol=1e-12)
@@ -34,8 +50,15 @@ def test_closed_forms_match_scipy():
 
 
 def test_draw_is_the_closed_form_of_the_same_uniforms_in_place():
-    for spec in ("uniform:low=-1,high=2", "exponential:scale=2,loc=0.1", "weibull:shape=1.5", "weibull:shape=2",
-                 "gumbel:loc=1,scale=0.2", "gumbel_min:loc=1,scale=0.3", "lognormal:sigma=0.7,scale=2"):
+    for spec in (
+        "uniform:low=-1,high=2",
+        "exponential:scale=2,loc=0.1",
+        "weibull:shape=1.5",
+        "weibull:shape=2",
+        "gumbel:loc=1,scale=0.2",
+        "gumbel_min:loc=1,scale=0.3",
+        "lognormal:sigma=0.7,scale=2",
+    ):
         d = parse_thresholds(spec)
         u = bundle_uniforms(3, 10, 50, 40)
         kept = u.copy()
@@ -87,8 +110,10 @@ def test_no_uniform_is_one_at_the_top_of_the_lattice():
     assert ((2**53 - 1) + 0.5) * 2.0**-53 == 1.0
     seed = _seed_whose_first_draw_is_the_last(0)
     assert seed == 9433806330880340045
-    assert ref.mix64_py((stream_key(np.uint64(seed), np.uint64(0), np.uint64(0)) + 0x9E3779B97F4A7C15)
-                        % 2**64) == 2**64 - 1
+    assert (
+        ref.mix64_py((stream_key(np.uint64(seed), np.uint64(0), np.uint64(0)) + 0x9E3779B97F4A7C15) % 2**64)
+        == 2**64 - 1
+    )
     u = bundle_uniforms(seed, 0, 1, 3)
     assert u[0, 0] == 1.0 - 2.0**-53 and u.max() < 1.0 and u.min() > 0.0
     assert int(u[0, 0] * 1000) == 999
@@ -103,6 +128,7 @@ def test_no_uniform_is_one_at_the_top_of_the_lattice():
 
 
 # ---------------------------------------------------------------- equal load sharing
+
 
 @pytest.mark.parametrize("spec", ["uniform", "weibull:shape=2,scale=1"])
 def test_els_against_daniels_and_smith(spec):
@@ -119,8 +145,10 @@ def test_els_against_daniels_and_smith(spec):
     s = run_bundles(n, m, spec, "equal", seed=12, keep_loads=0).strength
     assert abs(s.mean() - smith_mean(a, n)) < 3 * s.std(ddof=1) / np.sqrt(m)
     std_pred = a["std_sqrt_n"] / np.sqrt(n)
-    print(f"\n{spec}, N = 1e5: mean - Smith = {(s.mean() - smith_mean(a, n)) / (s.std(ddof=1) / np.sqrt(m)):+.2f} "
-          f"standard errors; std / Daniels = {s.std(ddof=1) / std_pred:.3f} +- {1 / np.sqrt(2 * (m - 1)):.3f}")
+    print(
+        f"\n{spec}, N = 1e5: mean - Smith = {(s.mean() - smith_mean(a, n)) / (s.std(ddof=1) / np.sqrt(m)):+.2f} "
+        f"standard errors; std / Daniels = {s.std(ddof=1) / std_pred:.3f} +- {1 / np.sqrt(2 * (m - 1)):.3f}"
+    )
     assert abs(s.std(ddof=1) / std_pred - 1) < 3 / np.sqrt(2 * (m - 1))
 
 
@@ -173,17 +201,20 @@ def test_els_bursts_follow_five_halves(spec):
 
 # ---------------------------------------------------------------- random load sharing
 
-@pytest.mark.parametrize("spec", ["weibull:shape=2", "exponential", "gumbel_min:loc=0.5,scale=0.3", "lognormal:sigma=1"])
+
+@pytest.mark.parametrize(
+    "spec", ["weibull:shape=2", "exponential", "gumbel_min:loc=0.5,scale=0.3", "lognormal:sigma=1"]
+)
 def test_rfbm_kernel_equals_plain_python(spec):
     x = parse_thresholds(spec).draw(9, 0, 150, 40)
-    s, k, err, loads, hist = rfbm_run(x, np.uint64(9), keep=150, check=True)
+    s, k, _err, loads, hist = rfbm_run(x, np.uint64(9), keep=150, check=True)
     hist_py = np.zeros_like(hist)
     for b in range(150):
         record = []
         s_py, before, bursts = ref.rfbm_bundle_py(list(x[b]), ref.stream_key_py(9, STREAM_SHARING, b), record)
         assert s_py == pytest.approx(s[b], rel=1e-12)
         assert len(before) == k[b]
-        np.testing.assert_allclose(np.sort(np.array(before) / (s_py / k[b])), np.sort(loads[b, :k[b]]), rtol=1e-9)
+        np.testing.assert_allclose(np.sort(np.array(before) / (s_py / k[b])), np.sort(loads[b, : k[b]]), rtol=1e-9)
         np.add.at(hist_py, bursts, 1)
         for force, total in record:  # the Python loop conserves the load as well
             assert total == pytest.approx(force, rel=1e-12)
@@ -200,16 +231,26 @@ def _bundle_by_steps(x, key):
     hist = np.zeros(n + 1, dtype=np.int64)
     offset, force, counter = 0.0, 0.0, np.uint64(0)
     while True:
-        n_start, n, offset, force, counter = load_step(x, slack, ids, pos, queue, inq, saved, n, offset,
-                                                      force, key, counter, True, True)
+        n_start, n, offset, force, counter = load_step(
+            x, slack, ids, pos, queue, inq, saved, n, offset, force, key, counter, True, True
+        )
         counter = np.uint64(counter)  # returned as a Python int: keep the stream's type
         if n == 0:
             return force, n_start, saved[:n_start] / (force / n_start), hist
         hist[n_start - n] += 1
 
 
-@pytest.mark.parametrize("spec", ["exponential", "weibull:shape=5", "gumbel:loc=0.3,scale=0.5", "uniform",
-                                  "lognormal:sigma=1", "gumbel:loc=1,scale=0.2"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "exponential",
+        "weibull:shape=5",
+        "gumbel:loc=0.3,scale=0.5",
+        "uniform",
+        "lognormal:sigma=1",
+        "gumbel:loc=1,scale=0.2",
+    ],
+)
 def test_rfbm_kernel_equals_load_step_bit_for_bit(spec):
     """The compiled kernel gives the numbers of the step function the healing bundle uses, to
     the last bit (thresholds below zero included: Gumbel loc 0.3)."""
@@ -264,11 +305,12 @@ def test_rfbm_two_fibers_exact():
     # two fibers: the weaker breaks at F = 2 x1 and hands everything to the other, which holds
     # iff x1 + (x1) <= x2, i.e. 2 x1 < x2; then F grows to x2
     x = np.array([[0.3, 1.0], [0.4, 0.7]])
-    s, k, _, _, _ = rfbm_run(x, np.uint64(0))
+    s, _k, _, _, _ = rfbm_run(x, np.uint64(0))
     np.testing.assert_allclose(s, [1.0, 0.8])
 
 
 # ---------------------------------------------------------------- fits
+
 
 def test_fit_load_tail_recovers_parameters():
     rng = np.random.default_rng(0)
@@ -315,8 +357,9 @@ def _fit_stretched_nelder_mead(loads, threshold=1.0):
         a = 1.0 / beta
         z = (threshold / s0) ** beta
         q = special.gammaincc(a, z)
-        log_q = math.log(q) if q > 1e-290 else ((a - 1) * math.log(z) - z - special.gammaln(a)
-                                                 + math.log1p((a - 1) / z))
+        log_q = (
+            math.log(q) if q > 1e-290 else ((a - 1) * math.log(z) - z - special.gammaln(a) + math.log1p((a - 1) / z))
+        )
         return math.log(s0) - math.log(beta) + special.gammaln(a) + log_q
 
     def nll(theta):
@@ -326,18 +369,23 @@ def _fit_stretched_nelder_mead(loads, threshold=1.0):
         return float(np.sum((tail / s0) ** beta)) + n * log_norm(s0, beta)
 
     start = np.array([math.log(float(np.mean(tail - threshold))), 0.0])
-    res = optimize.minimize(nll, start, method="Nelder-Mead",
-                            options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
+    res = optimize.minimize(nll, start, method="Nelder-Mead", options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
     h = 1e-3
     hess = np.empty((2, 2))
     for i in range(2):
         for j in range(2):
             ei, ej = np.eye(2)[i] * h, np.eye(2)[j] * h
-            hess[i, j] = (nll(res.x + ei + ej) - nll(res.x + ei - ej) - nll(res.x - ei + ej)
-                          + nll(res.x - ei - ej)) / (4 * h * h)
+            hess[i, j] = (nll(res.x + ei + ej) - nll(res.x + ei - ej) - nll(res.x - ei + ej) + nll(res.x - ei - ej)) / (
+                4 * h * h
+            )
     beta = math.exp(res.x[1])
-    return {"s0": math.exp(res.x[0]), "beta": beta, "loglik_stretched": -float(res.fun),
-            "beta_stderr": beta * math.sqrt(np.linalg.inv(hess)[1, 1]), "nll": nll}
+    return {
+        "s0": math.exp(res.x[0]),
+        "beta": beta,
+        "loglik_stretched": -float(res.fun),
+        "beta_stderr": beta * math.sqrt(np.linalg.inv(hess)[1, 1]),
+        "nll": nll,
+    }
 
 
 def _stretched_sample(rng, n, s0, beta, t):
@@ -359,8 +407,10 @@ def _tail_samples():
         "beta 1.6": (_stretched_sample(rng, 50_000, 0.5, 1.6, 1.0), 1.0),
         "threshold 0": (_stretched_sample(rng, 50_000, 0.5, 0.8, 0.0), 0.0),
         "threshold 1.5": (_stretched_sample(rng, 30_000, 0.7, 1.2, 1.5), 1.5),
-        "with ties": (np.concatenate([1.0 + rng.normal(0.0, 1e-15, 100_000),
-                                      1.0 + rng.exponential(1 / 3.0, 20_000)]), 1.0),
+        "with ties": (
+            np.concatenate([1.0 + rng.normal(0.0, 1e-15, 100_000), 1.0 + rng.exponential(1 / 3.0, 20_000)]),
+            1.0,
+        ),
         "RFBM weibull 1.5": (loads[np.isfinite(loads)], 1.0),
     }
 
@@ -373,14 +423,17 @@ def test_fit_load_tail_equals_the_nelder_mead_reference(name):
     loads, t = _tail_samples()[name]
     new = fit_load_tail(loads, t)
     old = _fit_stretched_nelder_mead(loads, t)
-    print(f"\n{name}: beta {new['beta']:.8f} (Nelder-Mead {old['beta']:.8f}) +- {new['beta_stderr']:.5f}, "
-          f"s0 {new['s0']:.8f} ({old['s0']:.8f})")
+    print(
+        f"\n{name}: beta {new['beta']:.8f} (Nelder-Mead {old['beta']:.8f}) +- {new['beta_stderr']:.5f}, "
+        f"s0 {new['s0']:.8f} ({old['s0']:.8f})"
+    )
     assert abs(new["beta"] - old["beta"]) < 1e-3 * new["beta_stderr"]
     assert new["s0"] == pytest.approx(old["s0"], rel=1e-5)
     assert new["beta_stderr"] == pytest.approx(old["beta_stderr"], rel=1e-4)
     assert new["loglik_stretched"] >= old["loglik_stretched"] - 1e-9 * abs(old["loglik_stretched"])
-    assert new["loglik_stretched"] == pytest.approx(-old["nll"]([math.log(new["s0"]), math.log(new["beta"])]),
-                                                    rel=1e-12)
+    assert new["loglik_stretched"] == pytest.approx(
+        -old["nll"]([math.log(new["s0"]), math.log(new["beta"])]), rel=1e-12
+    )
     h = 1e-5
     theta = np.array([math.log(new["s0"]), math.log(new["beta"])])
     for e in np.eye(2) * h:
@@ -398,8 +451,10 @@ def test_fit_load_tail_intervals_cover_the_truth(beta, s0):
     errors = np.array([f["beta_stderr"] for f in fits])
     coverage = np.mean(np.abs(betas - beta) <= 1.96 * errors)
     s0s = np.array([f["s0"] for f in fits])
-    print(f"\nbeta {beta}: coverage of the 95 % interval {coverage:.3f}; "
-          f"mean stderr {errors.mean():.4f}, spread of beta {betas.std(ddof=1):.4f}")
+    print(
+        f"\nbeta {beta}: coverage of the 95 % interval {coverage:.3f}; "
+        f"mean stderr {errors.mean():.4f}, spread of beta {betas.std(ddof=1):.4f}"
+    )
     assert 0.90 <= coverage <= 0.99  # binomial sd 0.015 at 200 samples
     assert errors.mean() == pytest.approx(betas.std(ddof=1), rel=0.2)
     assert abs(s0s.mean() - s0) < 4 * s0s.std(ddof=1) / np.sqrt(s0s.size)
@@ -414,13 +469,14 @@ def test_fit_load_tail_refuses_a_negative_threshold():
 def test_fit_burst_exponent_recovers_exponent():
     rng = np.random.default_rng(1)
     d = np.arange(1, 5001)
-    p = d ** -2.5
+    p = d**-2.5
     sizes = rng.choice(d, size=100_000, p=p / p.sum())
     fit = fit_burst_exponent(np.bincount(sizes), 1, 5000)
     assert abs(fit["exponent"] - 2.5) < 3 * fit["stderr"]
 
 
 # ---------------------------------------------------------------- Fig. 3
+
 
 def test_figure3_small(tmp_path):
     png = tmp_path / "fig3.png"
@@ -436,6 +492,7 @@ def test_figure3_small(tmp_path):
 
 
 # ---------------------------------------------------------------- healing
+
 
 def test_healing_never_is_the_plain_bundle():
     spec = "weibull:shape=2"
@@ -475,18 +532,22 @@ def test_healing_stick_slip_is_stationary_and_stronger():
 
 # ---------------------------------------------------------------- errors
 
-@pytest.mark.parametrize("spec, words", [
-    ("foo", ["unknown family", "weibull"]),
-    ("weibul:shape=2", ["unknown family", "did you mean 'weibull'"]),
-    ("weibull:scale=-1", ["weibull.scale", "-1", "> 0"]),
-    ("lognormal:sigma=0", ["lognormal.sigma", "> 0"]),
-    ("weibull:shap=2", ["shap", "shape"]),
-    ("gumbel:loc=abc", ["gumbel.loc", "abc", "finite"]),
-    ("exponential:scale=nan", ["finite"]),
-    ("uniform:low=2,high=1", ["high", "low"]),
-    ("weibull:shape", ["key=value"]),
-    ("", ["SPEC"]),
-])
+
+@pytest.mark.parametrize(
+    "spec, words",
+    [
+        ("foo", ["unknown family", "weibull"]),
+        ("weibul:shape=2", ["unknown family", "did you mean 'weibull'"]),
+        ("weibull:scale=-1", ["weibull.scale", "-1", "> 0"]),
+        ("lognormal:sigma=0", ["lognormal.sigma", "> 0"]),
+        ("weibull:shap=2", ["shap", "shape"]),
+        ("gumbel:loc=abc", ["gumbel.loc", "abc", "finite"]),
+        ("exponential:scale=nan", ["finite"]),
+        ("uniform:low=2,high=1", ["high", "low"]),
+        ("weibull:shape", ["key=value"]),
+        ("", ["SPEC"]),
+    ],
+)
 def test_bad_specs_are_named(spec, words):
     with pytest.raises(ConfigError) as err:
         parse_thresholds(spec)

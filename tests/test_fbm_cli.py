@@ -14,8 +14,25 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_fbm_json_keys_and_values(capsys):
-    assert main(["fbm", "--fibers", "100", "--bundles", "3000", "--thresholds", "weibull:shape=1.5",
-                 "--sharing", "random", "--seed", "7", "--json"]) == 0
+    assert (
+        main(
+            [
+                "fbm",
+                "--fibers",
+                "100",
+                "--bundles",
+                "3000",
+                "--thresholds",
+                "weibull:shape=1.5",
+                "--sharing",
+                "random",
+                "--seed",
+                "7",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     for key in ("mean", "std", "skewness"):
         assert key in out["strength"]
@@ -36,13 +53,16 @@ def test_fbm_equal_sharing_text(capsys):
     assert "equal sharing, N = 50" in text and "strength S/N" in text
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--fibers", "1"], ["fibers = 1", ">= 2"]),
-    (["--thresholds", "cauchy"], ["unknown family", "weibull"]),
-    (["--thresholds", "weibull:scale=-2"], ["weibull.scale", "> 0"]),
-    (["--thresholds", "gumbel:loc=1,width=2"], ["width", "scale"]),
-    (["--bundles", "0"], ["bundles = 0"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--fibers", "1"], ["fibers = 1", ">= 2"]),
+        (["--thresholds", "cauchy"], ["unknown family", "weibull"]),
+        (["--thresholds", "weibull:scale=-2"], ["weibull.scale", "> 0"]),
+        (["--thresholds", "gumbel:loc=1,width=2"], ["width", "scale"]),
+        (["--bundles", "0"], ["bundles = 0"]),
+    ],
+)
 def test_fbm_bad_arguments_exit_2_with_message(capsys, argv, words):
     assert main(["fbm", *argv]) == 2
     err = capsys.readouterr().err
@@ -52,8 +72,23 @@ def test_fbm_bad_arguments_exit_2_with_message(capsys, argv, words):
 
 
 def test_fbm_bench_reports_ratio_and_machine(capsys):
-    assert main(["fbm-bench", "--bundles", "2000", "--python-bundles", "20", "--repeats", "1",
-                 "--els-bundles", "2000", "--json"]) == 0
+    assert (
+        main(
+            [
+                "fbm-bench",
+                "--bundles",
+                "2000",
+                "--python-bundles",
+                "20",
+                "--repeats",
+                "1",
+                "--els-bundles",
+                "2000",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["agree"] is True
     assert out["ratio"] > 10  # the compiled kernel beats the plain loop by far

@@ -238,8 +238,9 @@ def test_density_spectrum_normalisation():
     p = geometry.angular_density_spectrum(xy, 512)
     assert p[0] == 0.0
     assert np.mean(p[1:]) == pytest.approx(1.0, abs=0.15)
-    comb = np.column_stack([np.cos(2 * math.pi * np.arange(100) / 100 + 1e-3),
-                            np.sin(2 * math.pi * np.arange(100) / 100 + 1e-3)])
+    comb = np.column_stack(
+        [np.cos(2 * math.pi * np.arange(100) / 100 + 1e-3), np.sin(2 * math.pi * np.arange(100) / 100 + 1e-3)]
+    )
     q = geometry.angular_density_spectrum(comb, 1000)
     assert q[100] == pytest.approx(100, rel=1e-9)  # N^2 / N; the histogram repeats every 10 bins
     k = np.arange(len(q))
@@ -250,7 +251,7 @@ def test_largest_gaps_of_a_square_lattice():
     s = 0.001
     g = np.arange(-60, 61) * s
     xy = np.array(np.meshgrid(g, g)).reshape(2, -1).T
-    points, dist, on_edge = geometry.largest_gaps(xy, 0.02, 0.05, s / 50)
+    _points, dist, on_edge = geometry.largest_gaps(xy, 0.02, 0.05, s / 50)
     inside = dist[~on_edge]
     assert inside.max() == pytest.approx(s / math.sqrt(2), rel=1e-9)
     assert dist[on_edge].max() <= s / math.sqrt(2) + 1e-12
@@ -367,8 +368,7 @@ def test_grain_diameters_refuse_spread(p):
 
 def test_polydisperse_grain_count():
     for ri, ro, h in ((0.03, 0.05, 0.006), (0.1, 0.18, 0.05), (0.03, 0.05, 0.0)):
-        assert (geometry.polydisperse_grain_count(ri, ro, h, D, 0.6)
-                == geometry.bed_grain_count(ri, ro, h, D, 0.6))
+        assert geometry.polydisperse_grain_count(ri, ro, h, D, 0.6) == geometry.bed_grain_count(ri, ro, h, D, 0.6)
     mono = geometry.polydisperse_grain_count(0.03, 0.05, 0.01, D, 0.6)
     poly = geometry.polydisperse_grain_count(0.03, 0.05, 0.01, D, 0.6, polydispersity=0.2)
     assert poly == round(mono * 1.0 / 1.04) or abs(poly - mono / 1.04) <= 1

@@ -1,23 +1,22 @@
 """The plan of a scene and the input files rendered from it, without the engine."""
 
 import math
-from pathlib import Path
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from couette_dem.beds.prepare import bed_key
+from couette_dem.cli import main
 from couette_dem.engine import deck
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
-from couette_dem.cli import main
 from couette_dem.scene.plan import make_plan
-from couette_dem.beds.prepare import Bed, bed_key
-
-from .test_deck import BED
 
 from . import scenes
+from .test_deck import BED
 
 
 def test_plan_is_computed_once_and_immutable():
@@ -57,7 +56,7 @@ def test_rendered_decks_are_filled_and_consistent():
     text = prep[deck.PREPARE_DECK_FILE]
     assert "@{" not in text
     # settling: at most 20 checks of the rms speed, each after a chunk of the planned length
-    assert f"variable        settle_i loop 20\n" in text
+    assert "variable        settle_i loop 20\n" in text
     assert f"run             {plan.settle_chunk}\n" in text
     # landing: the plate's speed checked every twentieth of the longest lay
     assert f"run             {plan.lay_chunk}\n" in text and text.count("loop 20\n") == 2
@@ -67,9 +66,9 @@ def test_rendered_decks_are_filled_and_consistent():
     # the data file holds every atom of the plan, plate beads first
     data = prep[deck.DATA_FILE].splitlines()
     assert f"{plan.n_atoms} atoms" in data
-    rows = data[data.index("Atoms") + 2:]
+    rows = data[data.index("Atoms") + 2 :]
     assert len(rows) == plan.n_atoms
-    assert all(r.split()[1] == "1" for r in rows[:plan.n_plate])
+    assert all(r.split()[1] == "1" for r in rows[: plan.n_plate])
 
     inputs = deck.render_inputs(plan, BED)
     assert set(inputs.files) == {deck.DECK_FILE}  # the state comes from the bed
@@ -93,12 +92,19 @@ def test_rendered_decks_are_filled_and_consistent():
 
 
 def test_preshear_chunk_deck_continues_the_bed():
-    scene, _ = scenes.scene(scenes.TINY_BED, prepare__preshear_time=1.0, prepare__omega=0.3,
-                            prepare__spring_constant=2.0)
+    scene, _ = scenes.scene(
+        scenes.TINY_BED, prepare__preshear_time=1.0, prepare__omega=0.3, prepare__spring_constant=2.0
+    )
     plan = make_plan(scene)
-    text = deck.build_preshear_deck(plan, "bed.0.restart", start_step=12345, motor_angle=0.7,
-                                    chunk_steps=plan.preshear_chunk, trace_file="preshear.txt",
-                                    bed_restart="bed.restart")
+    text = deck.build_preshear_deck(
+        plan,
+        "bed.0.restart",
+        start_step=12345,
+        motor_angle=0.7,
+        chunk_steps=plan.preshear_chunk,
+        trace_file="preshear.txt",
+        bed_restart="bed.restart",
+    )
     assert "@{" not in text and "read_restart    bed.0.restart" in text
     lines = text.splitlines()
     # no restart files of its own, no clock reset; the pre-shear's drive, continuing its motor
@@ -118,7 +124,7 @@ def test_outputs_only_when_asked():
     plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
     text = deck.build_deck(plan, BED)
     assert "dump" not in text and plan.monitor_every == round(0.01 / plan.timestep)
-    assert f"fix             monitor all print {plan.monitor_every} \"COUETTE_MONITOR" in text
+    assert f'fix             monitor all print {plan.monitor_every} "COUETTE_MONITOR' in text
     scene, _ = scenes.scene(scenes.TINY_BED, output__particles_every=0.01, output__contacts_every=0.05)
     plan = make_plan(scene)
     assert plan.particles_every == 10 * plan.sample_every and plan.contacts_every == 50 * plan.sample_every
@@ -129,7 +135,9 @@ def test_outputs_only_when_asked():
     spinup = lines.index(f"run             {plan.steps['spinup']}")
     assert spinup < dump < lines.index(f"run             {plan.steps['measure']}")
     # contact computes stand before the first run (the engine takes them only there)
-    assert next(i for i, ln in enumerate(lines) if ln.startswith("compute         contacts all pair/gran/local")) < spinup
+    assert (
+        next(i for i, ln in enumerate(lines) if ln.startswith("compute         contacts all pair/gran/local")) < spinup
+    )
     # the engine takes one pair/gran/local compute only: the monitor reads the contacts' overlaps
     computes = [ln for ln in lines if ln.startswith("compute") and "pair/gran/local" in ln]
     assert computes == [deck.CONTACTS_COMPUTE]
@@ -142,13 +150,28 @@ def test_outputs_only_when_asked():
 def test_bed_key_depends_on_the_bed_only():
     scene, _ = scenes.scene(scenes.TINY_BED)
     key = bed_key(make_plan(scene))
-    for same in ({"drive__omega": 0.05}, {"drive__spring_constant": 2.0}, {"run__measure_time": 1.0},
-                 {"run__spinup_time": 0.5}, {"numerics__ranks": 2}, {"output__particles_every": 0.01},
-                 {"numerics__monitor_interval": 0.001}, {"numerics__max_overlap": 0.2}):
+    for same in (
+        {"drive__omega": 0.05},
+        {"drive__spring_constant": 2.0},
+        {"run__measure_time": 1.0},
+        {"run__spinup_time": 0.5},
+        {"numerics__ranks": 2},
+        {"output__particles_every": 0.01},
+        {"numerics__monitor_interval": 0.001},
+        {"numerics__max_overlap": 0.2},
+    ):
         assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **same)[0])) == key, same
-    for other in ({"run__seed": 7}, {"grains__friction": 0.5}, {"plate__mass": 0.4}, {"cell__rough_bottom": True},
-                  {"run__settle_time": 0.2}, {"prepare__preshear_time": 1.0}, {"numerics__timestep_fraction": 0.1},
-                  {"plate__passage_margin": 0.05}, {"plate__rim_margin": 0.15}):
+    for other in (
+        {"run__seed": 7},
+        {"grains__friction": 0.5},
+        {"plate__mass": 0.4},
+        {"cell__rough_bottom": True},
+        {"run__settle_time": 0.2},
+        {"prepare__preshear_time": 1.0},
+        {"numerics__timestep_fraction": 0.1},
+        {"plate__passage_margin": 0.05},
+        {"plate__rim_margin": 0.15},
+    ):
         assert bed_key(make_plan(scenes.scene(scenes.TINY_BED, **other)[0])) != key, other
     # with pre-shear, the pre-shear's drive matters, the measuring drive does not
     pre = dict(prepare__preshear_time=1.0, prepare__omega=0.3, prepare__spring_constant=1.0)
@@ -177,10 +200,11 @@ def test_rim_margin_follows_the_hertz_overlap_of_the_plates_load():
     given, _ = scenes.scene(scenes.TINY_BED, plate__rim_margin=0.2, plate__passage_margin=0.05)
     assert derived.rim_margin(given) == 0.2
     from couette_dem import geometry
+
     for sc in (soft, given):
         layer, rim, inner = derived.plate_layer(sc), derived.rim_margin(sc), sc.plate.passage_margin
         rg = sc.grains.diameter / 2
-        points, dist, on_edge = geometry.largest_gaps(layer.xy, c.inner_radius + rg, c.outer_radius - rg, 1e-5)
+        _points, dist, on_edge = geometry.largest_gaps(layer.xy, c.inner_radius + rg, c.outer_radius - rg, 1e-5)
         assert dist.max() < (1 - inner) * (a + rg) + 1e-5
         assert dist[on_edge].max() < (1 - rim) * (a + rg) + 1e-5  # at the walls: the rims' reach
     assert make_plan(soft).summary()["plate_rim_margin"] == derived.rim_margin(soft)
@@ -195,8 +219,13 @@ def test_resume_deck_continues_the_measuring_stage(tmp_path):
     assert "@{" not in text
     assert "read_restart    restart/state.1000.restart" in text and "read_data" not in text
     # every fix is defined again (the engine stores none of them), and the run ends where planned
-    for fix in ("fix             plate_body plate rigid", "fix             spring1 driver1 addforce", "fix             spring3 driver3 addforce",
-                "fix             integrate grains nve/sphere", "fix             trace all print"):
+    for fix in (
+        "fix             plate_body plate rigid",
+        "fix             spring1 driver1 addforce",
+        "fix             spring3 driver3 addforce",
+        "fix             integrate grains nve/sphere",
+        "fix             trace all print",
+    ):
         assert fix in text
     assert f"run             {plan.measure_end_step} upto" in text
     assert "thermo_modify   lost error" in text and "reset_timestep" not in text
@@ -241,26 +270,37 @@ def test_check_and_plan_agree(tmp_path, capsys):
     from couette_dem.stats import shape
 
     assert printed.pop("shape_decision_time") == pytest.approx(
-        printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period)
+        printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period
+    )
     assert printed == json.loads(json.dumps(plan.summary()))
     # the cost model's prediction: atom-steps over the throughput (the tests' cache holds none: defaults)
     assert cost["cost_model"].startswith("default")
     assert cost["predicted_measure_wall_time"] == pytest.approx(
-        plan.n_atoms * plan.measure_run_steps / cost["predicted_atom_steps_per_s"])
+        plan.n_atoms * plan.measure_run_steps / cost["predicted_atom_steps_per_s"]
+    )
 
 
 # ---------------------------------------------------------------- the command line
-@pytest.mark.parametrize("argv, fragment", [
-    (["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--bootstrap", "-1"],
-     "--bootstrap: -1 is invalid: must be an integer >= 0"),
-    (["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--jobs", "0"],
-     "--jobs: 0 is invalid: must be an integer >= 1"),
-    (["run", "S", "--out", "o", "--np", "two"], "--np: 'two' is invalid: must be an integer >= 1"),
-    (["run", "S", "--out", "o", "--force", "--resume"], "not allowed with argument"),
-    (["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--force", "--resume"],
-     "not allowed with argument"),
-    (["analyze", "D", "--bootstrap", "-5"], "--bootstrap: -5 is invalid"),
-])
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (
+            ["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--bootstrap", "-1"],
+            "--bootstrap: -1 is invalid: must be an integer >= 0",
+        ),
+        (
+            ["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--jobs", "0"],
+            "--jobs: 0 is invalid: must be an integer >= 1",
+        ),
+        (["run", "S", "--out", "o", "--np", "two"], "--np: 'two' is invalid: must be an integer >= 1"),
+        (["run", "S", "--out", "o", "--force", "--resume"], "not allowed with argument"),
+        (
+            ["sweep", "S", "--omega", "0.1", "--spring-constant", "1", "--out", "o", "--force", "--resume"],
+            "not allowed with argument",
+        ),
+        (["analyze", "D", "--bootstrap", "-5"], "--bootstrap: -5 is invalid"),
+    ],
+)
 def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys, argv, fragment):
     path = scenes.write(tmp_path, scenes.CALIBRATION)
     argv = [str(path) if a == "S" else str(tmp_path / a) if a in ("o", "D") else a for a in argv]

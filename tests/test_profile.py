@@ -41,8 +41,7 @@ def plate_ring(z, omega, vz=0.0):
     return x, y, np.full_like(x, z), -omega * y, omega * x, np.full_like(x, vz)
 
 
-def snapshot(z, omega_grains, rng, *, omega_plate=OMEGA, sigma=0.0, plate_z=None, xy=None,
-             floor=None):
+def snapshot(z, omega_grains, rng, *, omega_plate=OMEGA, sigma=0.0, plate_z=None, xy=None, floor=None):
     """A dict snapshot: grains at heights z turning at omega_grains(z) (rad/s) with Gaussian
     velocity noise sigma (m/s) per component, a plate at plate_z, optional glued floor grains
     (x, y, z) at rest."""
@@ -50,8 +49,14 @@ def snapshot(z, omega_grains, rng, *, omega_plate=OMEGA, sigma=0.0, plate_z=None
     x, y = annulus_xy(n, rng) if xy is None else xy
     om = omega_grains(z) if callable(omega_grains) else np.full(n, float(omega_grains))
     noise = rng.normal(0.0, sigma, (n, 3)) if sigma else np.zeros((n, 3))
-    cols = {"x": x, "y": y, "z": np.asarray(z, float), "vx": -om * y + noise[:, 0],
-            "vy": om * x + noise[:, 1], "vz": noise[:, 2]}
+    cols = {
+        "x": x,
+        "y": y,
+        "z": np.asarray(z, float),
+        "vx": -om * y + noise[:, 0],
+        "vy": om * x + noise[:, 1],
+        "vz": noise[:, 2],
+    }
     kind = [np.full(n, 2.0)]
     if plate_z is not None:
         px, py, pz, pvx, pvy, pvz = plate_ring(plate_z, omega_plate)
@@ -72,8 +77,10 @@ def snapshot(z, omega_grains, rng, *, omega_plate=OMEGA, sigma=0.0, plate_z=None
 def bed(omega_grains, *, height=12 * D, n=8000, snaps=5, sigma=0.0, seed=0, **kw):
     """Snapshots of a bed of centres uniform in [R, height], plate beads one d above the top."""
     rng = np.random.default_rng(seed)
-    return [snapshot(rng.uniform(R, height, n), omega_grains, rng, sigma=sigma,
-                     plate_z=height + D, **kw) for _ in range(snaps)]
+    return [
+        snapshot(rng.uniform(R, height, n), omega_grains, rng, sigma=sigma, plate_z=height + D, **kw)
+        for _ in range(snaps)
+    ]
 
 
 def profile_of(snaps, **kw):
@@ -134,8 +141,7 @@ def test_linear_profile():
     above = np.mean([np.sum(s["z"][s["type"] == 2] > band["z50"]) for s in snaps])
     pressure = 0.3 * 9.81 / AREA + 2500.0 * 9.81 * above * 4.0 / 3.0 * math.pi * R**3 / AREA
     assert res["pressure"] == pytest.approx(pressure, rel=0.02)
-    assert res["inertial_number"] == pytest.approx(
-        res["shear_rate"] * D / math.sqrt(pressure / 2500.0), rel=0.02)
+    assert res["inertial_number"] == pytest.approx(res["shear_rate"] * D / math.sqrt(pressure / 2500.0), rel=0.02)
 
 
 def test_bed_sliding_on_the_floor():
@@ -154,8 +160,7 @@ def test_rough_floor_is_the_rest_point():
     free grains (centres at >= 1.5 d here)."""
     rng = np.random.default_rng(5)
     floor = (*annulus_xy(500, rng), np.full(500, R))
-    snaps = [snapshot(rng.uniform(3 * R, 12 * D, 6000), OMEGA, rng, plate_z=13 * D, floor=floor)
-             for _ in range(3)]
+    snaps = [snapshot(rng.uniform(3 * R, 12 * D, 6000), OMEGA, rng, plate_z=13 * D, floor=floor) for _ in range(3)]
     res = profile_of(snaps)
     assert res["floor_height"] == pytest.approx(R)
     band = res["shear_band"]
@@ -168,8 +173,10 @@ def test_ratio_of_time_averages():
     the profile is 0.5 (the mean of per-snapshot ratios would be undefined)."""
     rng = np.random.default_rng(1)
     z = rng.uniform(R, 6 * D, 3000)
-    snaps = [snapshot(z, 0.0, rng, omega_plate=0.0, plate_z=7 * D),
-             snapshot(z, 1.0, rng, omega_plate=2.0, plate_z=7 * D)]
+    snaps = [
+        snapshot(z, 0.0, rng, omega_plate=0.0, plate_z=7 * D),
+        snapshot(z, 1.0, rng, omega_plate=2.0, plate_z=7 * D),
+    ]
     res = profile_of(snaps)
     u = [v for v in res["v_theta"] if v is not None]
     assert np.allclose(u, 0.5, atol=1e-12)
@@ -199,16 +206,22 @@ def fluctuating_run(n_snapshots, seed, *, a=0.5, n=1200):
     def shape(p, q):
         return lambda zz: OMEGA * (p * np.exp(-(BAND_H - zz) / BAND_LAM) + q)
 
-    snaps = [snapshot(z, shape(p, q), rng, sigma=1e-4, plate_z=BAND_H + D, xy=xy)
-             for p, q in zip(P0 + ar1(0.1), Q0 + ar1(0.02))]
+    snaps = [
+        snapshot(z, shape(p, q), rng, sigma=1e-4, plate_z=BAND_H + D, xy=xy)
+        for p, q in zip(P0 + ar1(0.1), Q0 + ar1(0.02))
+    ]
     truth = profile_of([snapshot(z, shape(P0, Q0), rng, plate_z=BAND_H + D, xy=xy)], bulk_margin=10)
     return snaps, measures(truth)
 
 
 def measures(res):
     """The slips and the band's centre and width of a profile result."""
-    return {"plate_slip": res["plate_slip"], "floor_slip": res["floor_slip"],
-            "band_centre": res["shear_band"]["center"], "band_width": res["shear_band"]["width"]}
+    return {
+        "plate_slip": res["plate_slip"],
+        "floor_slip": res["floor_slip"],
+        "band_centre": res["shear_band"]["center"],
+        "band_width": res["shear_band"]["width"],
+    }
 
 
 def test_slip_and_band_intervals_cover_the_truth_and_shrink():
@@ -403,9 +416,17 @@ def run_folder(path, dump="ring.dump", torque=-0.04):
     data["time"] = t
     data["contact_torque"] = torque + 1e-3 * rng.normal(size=n)
     data["plate_height"] = 7e-3 + 1e-6 * rng.normal(size=n)
-    storage.write_trace(path / "trace.h5", data, {"moment_of_inertia": 5e-4, "spring_constant": 0.5,
-                                                 "drive_omega": 0.2, "sample_rate": 1000.0,
-                                                 "plate_mass": 0.3})
+    storage.write_trace(
+        path / "trace.h5",
+        data,
+        {
+            "moment_of_inertia": 5e-4,
+            "spring_constant": 0.5,
+            "drive_omega": 0.2,
+            "sample_rate": 1000.0,
+            "plate_mass": 0.3,
+        },
+    )
     if dump:
         shutil.copy(DATA / dump, path / "particles.dump")
     return path, data
@@ -445,9 +466,22 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     assert res["plate_edge_velocity"] == pytest.approx(0.2 * RO)
     assert res["bed_top"] == pytest.approx(4.5e-3)
     assert res["grains_above_plate"] == [0, 0]  # every grain under the plate's beads
-    for key in ("z", "v_theta", "phi", "shear_band", "floor_slip", "plate_slip", "mu_eff",
-                "inertial_number", "granular_temperature", "n_snapshots", "packing_fraction",
-                "layering_amplitude", "q6", "plate_edge_velocity"):
+    for key in (
+        "z",
+        "v_theta",
+        "phi",
+        "shear_band",
+        "floor_slip",
+        "plate_slip",
+        "mu_eff",
+        "inertial_number",
+        "granular_temperature",
+        "n_snapshots",
+        "packing_fraction",
+        "layering_amplitude",
+        "q6",
+        "plate_edge_velocity",
+    ):
         assert key in res
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     files = sorted(vtk.glob("*.vtu"))
@@ -470,9 +504,11 @@ def write_dump(path, snaps):
     with open(path, "w") as out:
         for i, snap in enumerate(snaps):
             n = snap["type"].size
-            out.write(f"ITEM: TIMESTEP\n{100 * (i + 1)}\nITEM: NUMBER OF ATOMS\n{n}\n"
-                      "ITEM: BOX BOUNDS ff ff ff\n-0.054 0.054\n-0.054 0.054\n-0.004 0.05\n"
-                      "ITEM: ATOMS id type x y z vx vy vz radius \n")
+            out.write(
+                f"ITEM: TIMESTEP\n{100 * (i + 1)}\nITEM: NUMBER OF ATOMS\n{n}\n"
+                "ITEM: BOX BOUNDS ff ff ff\n-0.054 0.054\n-0.054 0.054\n-0.004 0.05\n"
+                "ITEM: ATOMS id type x y z vx vy vz radius \n"
+            )
             cols = np.column_stack([snap[k] for k in ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")])
             np.savetxt(out, cols, fmt=["%d", "%d"] + ["%.10g"] * 7)
 

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from couette_dem.common.errors import InputDataError
 from couette_dem.analysis.torque.recordings import read_recording, read_values
+from couette_dem.common.errors import InputDataError
 
 DATA = Path(__file__).parent / "data" / "analysis"
 
@@ -35,8 +35,7 @@ def test_numpy_savetxt_header_is_read(tmp_path):
     """numpy.savetxt writes its header as a comment ('# time,theta,deflection')."""
     t = np.arange(1, 6) * 1e-3
     path = tmp_path / "rec.csv"
-    np.savetxt(path, np.column_stack([t, 0.1 * t, 0.2 * t]), delimiter=",",
-               header="time,theta,deflection", fmt="%.17g")
+    np.savetxt(path, np.column_stack([t, 0.1 * t, 0.2 * t]), delimiter=",", header="time,theta,deflection", fmt="%.17g")
     assert path.read_text().startswith("# time,theta,deflection")
     data = read_recording(path)
     np.testing.assert_array_equal(data["time"], t)

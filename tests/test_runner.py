@@ -10,8 +10,8 @@ import time
 
 import pytest
 
-from couette_dem.engine import runner
 from couette_dem.common.errors import EngineError
+from couette_dem.engine import runner
 from couette_dem.engine.runner import EngineProfile, launch
 
 
@@ -70,8 +70,11 @@ def test_serial_engine_runs_as_isolated_singleton():
 def test_output_that_is_not_utf8_is_read_through(tmp_path):
     """A byte that is not UTF-8 in the engine's output (seen in a real run) must not stop the
     reading: the lines after it, and the engine's exit, still arrive."""
-    profile = _script(tmp_path, "printf 'before \\277\\376 bytes\\n'\necho 'COUETTE_PROGRESS measure 5'\n"
-                                "echo 'ERROR: Illegal run command (x.cpp:1)'\nexit 1\n")
+    profile = _script(
+        tmp_path,
+        "printf 'before \\277\\376 bytes\\n'\necho 'COUETTE_PROGRESS measure 5'\n"
+        "echo 'ERROR: Illegal run command (x.cpp:1)'\nexit 1\n",
+    )
     start = time.monotonic()
     with pytest.raises(EngineError, match="Illegal run command"):
         launch(profile, "in.deck", tmp_path, progress=False, timeout=60)

@@ -13,10 +13,9 @@ import pytest
 from scipy import stats as sps
 from scipy.signal import lfilter
 
-from couette_dem.stats import shape
-from couette_dem.stats import fits as stats
-from couette_dem.stats import timeseries
 from couette_dem.common.errors import InputDataError
+from couette_dem.stats import fits as stats
+from couette_dem.stats import shape, timeseries
 
 N = 30_000
 
@@ -32,8 +31,7 @@ def ar1(n, tau, rng):
 @pytest.mark.parametrize("tau", [1, 10, 99])
 def test_gaussian_series_are_called_lognormal_at_most_at_the_nominal_rate(tau):
     rng = np.random.default_rng(tau)
-    verdicts = [shape.compare_fits(0.63 + 0.05 * ar1(N, tau, rng), bootstrap=0)["preferred"]
-                for _ in range(30)]
+    verdicts = [shape.compare_fits(0.63 + 0.05 * ar1(N, tau, rng), bootstrap=0)["preferred"] for _ in range(30)]
     # level 1 %: 30 draws hold 0 or 1 false calls with probability 0.96; the raw-n BIC rule
     # called 7 of 30 log-normal at tau = 99
     assert verdicts.count("lognormal") <= 1, verdicts
@@ -49,8 +47,7 @@ def test_lognormal_series_of_300_effective_samples_are_called_lognormal():
 @pytest.mark.parametrize("tau", [1, 10, 99, 300])
 def test_effective_sample_size_is_within_20_percent_of_the_true_one(tau):
     rng = np.random.default_rng(100 + tau)
-    ess = np.array([shape.compare_fits(ar1(N, tau, rng), bootstrap=0)["effective_sample_size"]
-                    for _ in range(20)])
+    ess = np.array([shape.compare_fits(ar1(N, tau, rng), bootstrap=0)["effective_sample_size"] for _ in range(20)])
     ratio = ess / (N / tau)
     assert np.all(np.abs(ratio - 1.0) < 0.2), ratio
     assert abs(np.median(ratio) - 1.0) < 0.06
@@ -59,12 +56,13 @@ def test_effective_sample_size_is_within_20_percent_of_the_true_one(tau):
 def test_autocorrelation_time_of_arma_and_oscillating_series():
     """tau = S(0) / variance, from the exact impulse response of each filter."""
     rng = np.random.default_rng(3)
-    for b, a in (([1.0, 0.5], [1.0, -0.9]),
-                 ([1.0], [1.0, -2 * math.exp(-1 / 30) * math.cos(2 * math.pi / 40), math.exp(-2 / 30)])):
+    for b, a in (
+        ([1.0, 0.5], [1.0, -0.9]),
+        ([1.0], [1.0, -2 * math.exp(-1 / 30) * math.cos(2 * math.pi / 40), math.exp(-2 / 30)]),
+    ):
         impulse = lfilter(b, a, np.r_[1.0, np.zeros(20_000)])
         truth = (np.sum(b) / np.sum(a)) ** 2 / np.sum(impulse**2)
-        est = [timeseries.autocorrelation_time(lfilter(b, a, rng.standard_normal(N + 3000))[3000:])
-               for _ in range(10)]
+        est = [timeseries.autocorrelation_time(lfilter(b, a, rng.standard_normal(N + 3000))[3000:]) for _ in range(10)]
         assert np.median(est) == pytest.approx(truth, rel=0.1)
 
 
@@ -94,7 +92,8 @@ def test_a_short_series_is_undecided_and_says_what_it_needs():
     ev = res["evidence"]
     assert ev["needed_effective_samples"] > 0
     assert ev["needed_samples"] == pytest.approx(
-        ev["needed_effective_samples"] * max(res["autocorrelation_time"], ev["score_autocorrelation_time"]))
+        ev["needed_effective_samples"] * max(res["autocorrelation_time"], ev["score_autocorrelation_time"])
+    )
 
 
 def test_independent_values_have_unit_autocorrelation_time():
@@ -106,12 +105,12 @@ def test_independent_values_have_unit_autocorrelation_time():
 
 
 def test_rigidity_exists_only_for_a_resolved_lognormal():
-    logn = shape.compare_fits(sps.lognorm(0.5, loc=0.3, scale=0.33).rvs(2000, random_state=1),
-                              bootstrap=100, independent=True)
+    logn = shape.compare_fits(
+        sps.lognorm(0.5, loc=0.3, scale=0.33).rvs(2000, random_state=1), bootstrap=100, independent=True
+    )
     assert logn["preferred"] == "lognormal"
     assert logn["rigidity"]["f0"] == pytest.approx(0.3, abs=0.05) and logn["rigidity"]["reason"] is None
-    gauss = shape.compare_fits(np.random.default_rng(0).normal(0.63, 0.05, 2000), bootstrap=100,
-                               independent=True)
+    gauss = shape.compare_fits(np.random.default_rng(0).normal(0.63, 0.05, 2000), bootstrap=100, independent=True)
     assert gauss["preferred"] == "gaussian"
     assert gauss["rigidity"]["f0"] is None and "gaussian" in gauss["rigidity"]["reason"]
     json.dumps(logn, allow_nan=False)
@@ -130,8 +129,9 @@ def test_the_shipped_power_table_matches_a_fresh_simulation():
     assert fresh == pytest.approx(table["lognormal"][i][j], abs=0.08)
     need = shape.needed_from_table(0.3, table)
     assert need["toward"] == "lognormal"
-    assert shape.power(0.3, int(round(need["effective_samples"])), reps=400, seed=78)["lognormal"] \
-        == pytest.approx(shape.POWER, abs=0.06)
+    assert shape.power(0.3, int(round(need["effective_samples"])), reps=400, seed=78)["lognormal"] == pytest.approx(
+        shape.POWER, abs=0.06
+    )
 
 
 @pytest.mark.parametrize("values", [[1.0] * 20, [1.0, 2.0], [1.0, math.nan] * 10])

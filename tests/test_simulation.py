@@ -5,8 +5,10 @@ from couette_dem.runs.run import _truncate_trace, cut_dumps
 
 
 def _snapshot(step, rows=2):
-    return (f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{rows}\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\n"
-            "ITEM: ATOMS id type\n" + "".join(f"{i + 1} 2\n" for i in range(rows)))
+    return (
+        f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{rows}\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\n"
+        "ITEM: ATOMS id type\n" + "".join(f"{i + 1} 2\n" for i in range(rows))
+    )
 
 
 def test_resume_cuts_dumps_back_to_the_restart_step(tmp_path):

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
+from couette_dem.analysis.storage import Trace
 from couette_dem.analysis.torque import stationarity as st
 from couette_dem.common.errors import InputDataError
-from couette_dem.analysis.storage import Trace
 
 DT = 1e-3  # s
 
@@ -73,8 +73,10 @@ def test_ramp_then_plateau_end():
 
 
 def test_stationary_series_is_barely_truncated():
-    fractions = [st.transient_end(5.0 + ar1(5000, 0.9, 1.0, np.random.default_rng(100 + s)), DT)
-                 ["truncated_fraction"] for s in range(100)]
+    fractions = [
+        st.transient_end(5.0 + ar1(5000, 0.9, 1.0, np.random.default_rng(100 + s)), DT)["truncated_fraction"]
+        for s in range(100)
+    ]
     assert np.percentile(fractions, 95) < 0.03
     assert max(fractions) < 0.1
 
@@ -97,9 +99,18 @@ def test_trace_transient_end_takes_the_later():
     torque = -(0.1 + 0.05 * np.exp(-t / 0.05) + ar1(n, 0.8, 0.002, rng))  # ends ~0.16 s
     height = 7e-3 + 2e-4 * (1.0 - np.exp(-t / 0.3)) + ar1(n, 0.9, 2e-6, rng)  # ends ~1.4 s
     zeros = np.zeros(n)
-    trace = Trace(data={"time": t, "theta": zeros, "omega": zeros, "deflection": zeros,
-                        "spring_torque": zeros, "contact_torque": torque, "plate_height": height},
-                  attrs={"sample_rate": 1000.0})
+    trace = Trace(
+        data={
+            "time": t,
+            "theta": zeros,
+            "omega": zeros,
+            "deflection": zeros,
+            "spring_torque": zeros,
+            "contact_torque": torque,
+            "plate_height": height,
+        },
+        attrs={"sample_rate": 1000.0},
+    )
     res = st.trace_transient_end(trace)
     assert res["limited_by"] == "plate_height"
     true_height = 0.3 * np.log(2e-4 / 2e-6)
@@ -120,8 +131,18 @@ def test_a_plate_that_wanders_within_the_tolerance_does_not_set_the_transient():
     zeros = np.zeros(n)
 
     def trace(height):
-        return Trace(data={"time": t, "theta": zeros, "omega": zeros, "deflection": zeros, "spring_torque": zeros,
-                           "contact_torque": torque, "plate_height": height}, attrs={"sample_rate": 1000.0})
+        return Trace(
+            data={
+                "time": t,
+                "theta": zeros,
+                "omega": zeros,
+                "deflection": zeros,
+                "spring_torque": zeros,
+                "contact_torque": torque,
+                "plate_height": height,
+            },
+            attrs={"sample_rate": 1000.0},
+        )
 
     level = 0.0108 + wander + ar1(n, 0.9, 2e-6, rng)
     res = st.trace_transient_end(trace(level))
@@ -144,8 +165,7 @@ def drift_pass_rate(drift, sigma, seeds, *, shape="ramp", a=0.9, n=4000, base=0,
     """Share of ``seeds`` AR(1) series (coefficient a, standard deviation sigma, mean 1) with a
     trend whose half means differ by ``drift`` (a linear ramp, or a step between the halves)
     that :func:`is_stationary` passes; and the last result."""
-    trend = (np.linspace(0.0, 2.0 * drift, n) if shape == "ramp"
-             else np.r_[np.zeros(n // 2), np.full(n - n // 2, drift)])
+    trend = np.linspace(0.0, 2.0 * drift, n) if shape == "ramp" else np.r_[np.zeros(n // 2), np.full(n - n // 2, drift)]
     passed = []
     for s in range(seeds):
         res = st.is_stationary(1.0 + trend + ar1(n, a, sigma, np.random.default_rng(base + s)), **kw)

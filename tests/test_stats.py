@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from couette_dem.stats import shape
-from couette_dem.stats import fits as stats
 from couette_dem.common.errors import InputDataError
+from couette_dem.stats import fits as stats
+from couette_dem.stats import shape, timeseries
 
 TRUTH = {"sigma": 0.5, "f0": 0.30, "fbar": 0.63}  # N m, the order of the paper's torques
 
@@ -47,8 +47,7 @@ def test_is_a_local_maximum_of_scipys_likelihood():
     for ds, df0, dfb in [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, -1)]:
         for sign in (-1, 1):
             h = sign * 0.02
-            trial = loglik(fit["sigma"] * (1 + h * ds), fit["f0"] - h * df0 * gap,
-                           fit["fbar"] * (1 + h * dfb))
+            trial = loglik(fit["sigma"] * (1 + h * ds), fit["f0"] - h * df0 * gap, fit["fbar"] * (1 + h * dfb))
             assert trial < best
 
 
@@ -99,20 +98,20 @@ def test_bootstrap_coverage():
     rates = {k: v / reps for k, v in covered.items()}
     print(f"\n95 % bootstrap coverage over {reps} replications: {rates}")
     # binomial noise of a 95 % rate over 200 trials is 1.5 %: 0.88 allows ~4 sd of noise
-    for key, rate in rates.items():
+    for rate in rates.values():
         assert rate >= 0.88, rates
 
 
 def test_model_choice_on_independent_draws():
     n = 500
     gauss = sum(
-        shape.compare_fits(np.random.default_rng(s).normal(0.63, 0.05, n), bootstrap=0,
-                           independent=True)["preferred"] == "gaussian"
+        shape.compare_fits(np.random.default_rng(s).normal(0.63, 0.05, n), bootstrap=0, independent=True)["preferred"]
+        == "gaussian"
         for s in range(20)
     )
     logn = sum(
-        shape.compare_fits(lognormal_samples(n, sigma=0.2, seed=s), bootstrap=0,
-                           independent=True)["preferred"] == "lognormal"
+        shape.compare_fits(lognormal_samples(n, sigma=0.2, seed=s), bootstrap=0, independent=True)["preferred"]
+        == "lognormal"
         for s in range(20)
     )
     assert gauss >= 17  # the power table: ~0.95 at 500 effective samples
@@ -121,8 +120,17 @@ def test_model_choice_on_independent_draws():
 
 def test_compare_fits_keys_and_json():
     res = shape.compare_fits(lognormal_samples(400, seed=5), bootstrap=30, seed=1, independent=True)
-    assert set(res) == {"n_samples", "lognormal", "gaussian", "preferred", "effective_sample_size",
-                        "autocorrelation_time", "evidence", "rigidity", "resampling"}
+    assert set(res) == {
+        "n_samples",
+        "lognormal",
+        "gaussian",
+        "preferred",
+        "effective_sample_size",
+        "autocorrelation_time",
+        "evidence",
+        "rigidity",
+        "resampling",
+    }
     assert res["n_samples"] == 400
     for key in ("sigma", "f0", "fbar", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic"):
         assert type(res["lognormal"][key]) is float
@@ -169,7 +177,7 @@ def test_block_standard_error_of_an_ar1_series():
     for i in range(1, n):
         x[i] = phi * x[i - 1] + e[i]
     exact = np.sqrt(1 / (1 - phi**2)) / np.sqrt(n) * np.sqrt((1 + phi) / (1 - phi))
-    se = stats.block_standard_error(x, n_blocks=50)
+    se = timeseries.block_standard_error(x, n_blocks=50)
     assert se == pytest.approx(exact, rel=0.35)  # 50 blocks: the estimate itself scatters by ~10 %
     assert se > 3 * x.std() / np.sqrt(n)  # the naive error is far too small here
 
@@ -228,8 +236,11 @@ def test_long_sample_fit_equals_the_full_grid_scan(kind, monkeypatch):
     must be the full scan's (here forced by a subsample threshold above the sample size)."""
     rng = np.random.default_rng(11)
     n = 400_000
-    x = {"lognormal": 1.0 + np.exp(rng.normal(0.0, 0.3, n)), "gaussian": rng.normal(3.0, 0.2, n),
-         "exponential": rng.exponential(1.0, n)}[kind]
+    x = {
+        "lognormal": 1.0 + np.exp(rng.normal(0.0, 0.3, n)),
+        "gaussian": rng.normal(3.0, 0.2, n),
+        "exponential": rng.exponential(1.0, n),
+    }[kind]
     climbed = stats.fit_shifted_lognormal(x)
     monkeypatch.setattr(stats, "_GRID_SAMPLE", 10 * n)
     full = stats.fit_shifted_lognormal(x)

@@ -39,7 +39,7 @@ def _imports(name, path, modules):
                 continue
             if isinstance(child, ast.ImportFrom):
                 if child.level:
-                    base = package.split(".")[:len(package.split(".")) - child.level + 1]
+                    base = package.split(".")[: len(package.split(".")) - child.level + 1]
                     target = ".".join(base + ([child.module] if child.module else []))
                 else:
                     target = child.module or ""
@@ -65,7 +65,7 @@ def test_no_import_cycle():
         stack.append(u)
         for v in sorted(graph[u]):
             if state.get(v) == "open":
-                cycles.append(stack[stack.index(v):] + [v])
+                cycles.append(stack[stack.index(v) :] + [v])
             elif v not in state:
                 dfs(v, stack)
         stack.pop()
@@ -98,7 +98,7 @@ def test_modules_and_functions_are_short():
 
 def test_readme_layout_names_every_module():
     readme = (ROOT / "README.md").read_text()
-    layout = readme[readme.index("Layout:"):]
+    layout = readme[readme.index("Layout:") :]
     top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "__main__"))
     subpackages = sorted(p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file())
     missing = [m for m in top if f"`{m}`" not in layout] + [p for p in subpackages if f"`{p}/`" not in layout]

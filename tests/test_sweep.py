@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from couette_dem.analysis.torque import checks
 from couette_dem.analysis import storage
+from couette_dem.analysis.torque import checks
 from couette_dem.cli import main
 from couette_dem.common.errors import ConfigError, OutputExistsError
 from couette_dem.studies.sweep import point_name, run_sweep
@@ -92,10 +92,12 @@ def test_sweep_cli_errors(tmp_path, capsys):
 @pytest.mark.engine
 def test_dask_scheduler_gives_the_same_traces(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
-        rows = run_sweep(BASE, OMEGAS[:1], KAPPAS, tmp_path / "d", scheduler=cluster.scheduler_address,
-                         bootstrap=0, plot=False)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        rows = run_sweep(
+            BASE, OMEGAS[:1], KAPPAS, tmp_path / "d", scheduler=cluster.scheduler_address, bootstrap=0, plot=False
+        )
     run_sweep(BASE, OMEGAS[:1], KAPPAS, tmp_path / "l", bootstrap=0, plot=False)
     assert [r["point"] for r in rows] == [point_name(OMEGAS[0], k) for k in KAPPAS]
     for row in rows:
@@ -114,8 +116,9 @@ def test_a_rows_rigidity_is_absent_where_the_shape_is_not_a_resolved_lognormal()
     rng = np.random.default_rng(12)
     t = np.arange(0.0, 20.0, 1e-3)
     deflection = 0.3 + 0.01 * rng.standard_normal(t.size)
-    result = analysis.analyze_arrays(t, 0.5 * t - deflection, deflection, inertia=0.0, spring_constant=2.0,
-                                     drive_omega=0.5, bootstrap=50, window=7)
+    result = analysis.analyze_arrays(
+        t, 0.5 * t - deflection, deflection, inertia=0.0, spring_constant=2.0, drive_omega=0.5, bootstrap=50, window=7
+    )
     assert result["preferred"] == "gaussian"
     row = _row("p", config.scene_from_dict(BASE), result, 1.0)
     assert row["lognormal_f0"] is None

@@ -159,9 +159,12 @@ def read_trace(path: str | Path) -> Trace:
 CONTACT_GROUPS = ("pairs", "walls")
 
 
-def write_contacts(path: str | Path, pairs: Sequence[PairContacts],
-                   walls: Sequence[WallContacts] | None = None,
-                   attrs: Mapping[str, Any] | None = None) -> Path:
+def write_contacts(
+    path: str | Path,
+    pairs: Sequence[PairContacts],
+    walls: Sequence[WallContacts] | None = None,
+    attrs: Mapping[str, Any] | None = None,
+) -> Path:
     """Write the contacts of a run, one HDF5 group per snapshot, atomically.
 
     Layout::

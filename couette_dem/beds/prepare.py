@@ -44,13 +44,12 @@ from pathlib import Path
 import numpy as np
 
 from couette_dem import __version__
-from couette_dem.engine import deck
-from couette_dem.scene import derived
-from couette_dem.engine import readers
 from couette_dem.analysis.torque import stationarity
 from couette_dem.common.errors import RunCheckError
-from couette_dem.scene.plan import Plan
+from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, launch
+from couette_dem.scene import derived
+from couette_dem.scene.plan import Plan
 
 #: bumped whenever the preparation decks change, so that old beds are not reused
 BED_FORMAT = 3
@@ -108,16 +107,23 @@ def bed_inputs(plan: Plan) -> dict:
     prepare = asdict(s.prepare)
     if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
         prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega
-        prepare["spring_constant"] = (s.prepare.spring_constant if s.prepare.spring_constant is not None
-                                      else s.drive.spring_constant)
+        prepare["spring_constant"] = (
+            s.prepare.spring_constant if s.prepare.spring_constant is not None else s.drive.spring_constant
+        )
     else:
         for key in ("omega", "spring_constant", "chunk_time", "tolerance"):
             prepare.pop(key)
     return {
         "format": BED_FORMAT,
-        "cell": asdict(s.cell), "grains": asdict(s.grains), "plate": asdict(s.plate),
-        "numerics": numerics, "timestep": plan.timestep, "seed": s.run.seed,
-        "settle_time": s.run.settle_time, "lay_time": s.run.lay_time, "prepare": prepare,
+        "cell": asdict(s.cell),
+        "grains": asdict(s.grains),
+        "plate": asdict(s.plate),
+        "numerics": numerics,
+        "timestep": plan.timestep,
+        "seed": s.run.seed,
+        "settle_time": s.run.settle_time,
+        "lay_time": s.run.lay_time,
+        "prepare": prepare,
     }
 
 
@@ -136,8 +142,9 @@ def load_bed(folder: Path) -> Bed | None:
     return Bed(data["key"], folder, int(data["step"]), float(data["plate_angle"]), data["report"])
 
 
-def ensure_bed(plan: Plan, *, store: str | Path | None = None, profile: EngineProfile | None = None,
-               progress: bool = True) -> Bed:
+def ensure_bed(
+    plan: Plan, *, store: str | Path | None = None, profile: EngineProfile | None = None, progress: bool = True
+) -> Bed:
     """The prepared bed of ``plan``: from the store if it is there, else prepared now and kept.
 
     Concurrent callers (sweep points) wait for each other on a lock, so a bed is made once.
@@ -167,8 +174,14 @@ def ensure_bed(plan: Plan, *, store: str | Path | None = None, profile: EnginePr
         report = {"settle": _fill(plan, work, profile, progress)}
         report["lay"], state = report["settle"].pop("lay"), report["settle"].pop("state")
         report["preshear"], state = _preshear(plan, work, profile, progress, state)
-        meta = {"key": key, "couette_dem_version": __version__, "inputs": bed_inputs(plan),
-                "step": state["step"], "plate_angle": state["plate_angle"], "report": report}
+        meta = {
+            "key": key,
+            "couette_dem_version": __version__,
+            "inputs": bed_inputs(plan),
+            "step": state["step"],
+            "plate_angle": state["plate_angle"],
+            "report": report,
+        }
         (work / BED_JSON).write_text(json.dumps(meta, indent=2, default=float) + "\n")
         shutil.rmtree(folder, ignore_errors=True)
         work.rename(folder)
@@ -179,21 +192,42 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
     """Fill, settle and lay (one invocation); the settle report with the lay and end state."""
     inputs = deck.render_prepare_inputs(plan, BED_RESTART)
     inputs.write(work)
-    result = launch(profile, inputs.deck, work, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
-                    total_steps=plan.steps["settle"] + plan.steps["lay"], timestep=plan.timestep,
-                    progress=progress, screen_file="prepare.txt", desc="preparing the bed",
-                    watch=plan.stability_watch())
+    result = launch(
+        profile,
+        inputs.deck,
+        work,
+        ranks=plan.scene.numerics.ranks,
+        timeout=plan.scene.run.timeout,
+        total_steps=plan.steps["settle"] + plan.steps["lay"],
+        timestep=plan.timestep,
+        progress=progress,
+        screen_file="prepare.txt",
+        desc="preparing the bed",
+        watch=plan.stability_watch(),
+    )
     markers = readers.stage_markers(result.output)
     settled = check_fill(markers, plan)
     state = markers["COUETTE_BED"]
     laid = markers.get("COUETTE_LAID", {})
     landed = abs(laid.get("plate_vz", math.inf)) < 0.05 * derived.lay_speed(plan.scene)
     if not landed:
-        warnings.warn(f"the plate had not landed at the end of the longest lay (vertical speed "
-                      f"{laid.get('plate_vz')} m/s): consider a longer run.lay_time", stacklevel=3)
-    settled.update(lay={"plate_z": laid.get("plate_z"), "plate_vz": laid.get("plate_vz"), "landed": landed,
-                        "steps": int(laid.get("step", 0) - settled["step"]), "terminal_speed": derived.lay_speed(plan.scene)},
-                   state=state, wall_time_s=result.wall_time, monitor=result.monitor)
+        warnings.warn(
+            f"the plate had not landed at the end of the longest lay (vertical speed "
+            f"{laid.get('plate_vz')} m/s): consider a longer run.lay_time",
+            stacklevel=3,
+        )
+    settled.update(
+        lay={
+            "plate_z": laid.get("plate_z"),
+            "plate_vz": laid.get("plate_vz"),
+            "landed": landed,
+            "steps": int(laid.get("step", 0) - settled["step"]),
+            "terminal_speed": derived.lay_speed(plan.scene),
+        },
+        state=state,
+        wall_time_s=result.wall_time,
+        monitor=result.monitor,
+    )
     return settled
 
 
@@ -205,16 +239,21 @@ def check_fill(markers: dict, plan: Plan) -> dict:
     if settled is None or "COUETTE_BED" not in markers:
         raise RunCheckError("the bed's preparation did not report its grains (the engine stopped early)")
     if int(settled["n_grains"]) != plan.n_grains:
-        raise RunCheckError(f"{int(settled['n_grains'])} grains are in the cell after settling, "
-                            f"{plan.n_grains} were inserted")
+        raise RunCheckError(
+            f"{int(settled['n_grains'])} grains are in the cell after settling, {plan.n_grains} were inserted"
+        )
     g, c = plan.scene.grains, plan.scene.cell
     # a grain centre may come closer to a wall than its radius only by its (small) overlap
     slack = 0.25 * g.diameter
-    if settled["r_min"] < c.inner_radius + 0.5 * g.diameter - slack or \
-            settled["r_max"] > c.outer_radius - 0.5 * g.diameter + slack:
-        raise RunCheckError(f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
-                            f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
-                            f"{c.outer_radius:g} m)")
+    if (
+        settled["r_min"] < c.inner_radius + 0.5 * g.diameter - slack
+        or settled["r_max"] > c.outer_radius - 0.5 * g.diameter + slack
+    ):
+        raise RunCheckError(
+            f"grains left the channel while settling (centres from {settled['r_min']:.5g} m to "
+            f"{settled['r_max']:.5g} m from the axis; the walls are at {c.inner_radius:g} and "
+            f"{c.outer_radius:g} m)"
+        )
     report = dict(settled)
     report["n_grains"] = int(settled["n_grains"])
     report["steps"] = int(settled["step"])
@@ -222,17 +261,19 @@ def check_fill(markers: dict, plan: Plan) -> dict:
     report["threshold"] = plan.settle_speed
     report["settled"] = bool(settled["rms_speed"] < plan.settle_speed)
     if not report["settled"]:
-        warnings.warn(f"the bed was still moving after the longest settle (rms grain speed "
-                      f"{settled['rms_speed']:.3g} m/s, threshold {plan.settle_speed:.3g} m/s): consider a "
-                      "longer run.settle_time", stacklevel=3)
+        warnings.warn(
+            f"the bed was still moving after the longest settle (rms grain speed "
+            f"{settled['rms_speed']:.3g} m/s, threshold {plan.settle_speed:.3g} m/s): consider a "
+            "longer run.settle_time",
+            stacklevel=3,
+        )
     return report
 
 
 def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, state: dict) -> tuple[dict, dict]:
     """Pre-shear chunk by chunk until steady (or the longest pre-shear); the report and end state."""
     chunks = derived.preshear_chunks(plan.scene)
-    report = {"chunks": 0, "time": 0.0, "steady": None, "torque_drift": None, "height_drift": None,
-              "wall_time_s": 0.0}
+    report = {"chunks": 0, "time": 0.0, "steady": None, "torque_drift": None, "height_drift": None, "wall_time_s": 0.0}
     if chunks == 0:
         return report, state
     n = plan.preshear_chunk
@@ -240,15 +281,31 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
     for k in range(chunks):
         previous = work / f"bed.{k}.restart"
         (work / BED_RESTART).rename(previous)
-        text = deck.build_preshear_deck(plan, previous.name, start_step=int(state["step"]),
-                                        motor_angle=state["motor_angle"], chunk_steps=n,
-                                        trace_file=PRESHEAR_TRACE, bed_restart=BED_RESTART)
+        text = deck.build_preshear_deck(
+            plan,
+            previous.name,
+            start_step=int(state["step"]),
+            motor_angle=state["motor_angle"],
+            chunk_steps=n,
+            trace_file=PRESHEAR_TRACE,
+            bed_restart=BED_RESTART,
+        )
         name = f"in.preshear.{k}"
         (work / name).write_text(text)
-        result = launch(profile, name, work, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
-                        total_steps=n, first_step=int(state["step"]), timestep=plan.timestep,
-                        progress=progress, screen_file="prepare.txt", desc=f"pre-shear {k + 1}/{chunks}",
-                        watch=plan.stability_watch())
+        result = launch(
+            profile,
+            name,
+            work,
+            ranks=plan.scene.numerics.ranks,
+            timeout=plan.scene.run.timeout,
+            total_steps=n,
+            first_step=int(state["step"]),
+            timestep=plan.timestep,
+            progress=progress,
+            screen_file="prepare.txt",
+            desc=f"pre-shear {k + 1}/{chunks}",
+            watch=plan.stability_watch(),
+        )
         state = readers.stage_markers(result.output)["COUETTE_BED"]
         previous.unlink()
         report["chunks"] = k + 1
@@ -273,9 +330,15 @@ def _steady(trace_file: Path, plan: Plan, window: int, tolerance: float) -> dict
     height = raw["plate_height"][-window:]
     t = stationarity.is_stationary(torque, rtol=tolerance)
     h = stationarity.is_stationary(height, atol=HEIGHT_TOLERANCE * plan.scene.grains.diameter)
-    return {"steady": bool(t["stationary"] and h["stationary"]), "torque_drift": t["relative_drift"],
-            "height_drift": h["drift"], "torque_verdict": t["verdict"], "height_verdict": h["verdict"],
-            "torque_test": t, "height_test": h}
+    return {
+        "steady": bool(t["stationary"] and h["stationary"]),
+        "torque_drift": t["relative_drift"],
+        "height_drift": h["drift"],
+        "torque_verdict": t["verdict"],
+        "height_verdict": h["verdict"],
+        "torque_test": t,
+        "height_test": h,
+    }
 
 
 def _not_steady_message(report: dict) -> str:
@@ -286,13 +349,19 @@ def _not_steady_message(report: dict) -> str:
         if test["stationary"]:
             continue
         scale = abs(test["mean"]) if name == "torque" and test["mean"] else 1.0
-        why = ("drifting beyond the tolerance: consider a longer prepare.preshear_time"
-               if test["verdict"] == "drifting" else
-               "undecided, drift +- z se straddles the tolerance: consider a longer prepare.chunk_time "
-               "(a tighter bound) or prepare.preshear_time")
-        parts.append(f"{'mean |torque|' if name == 'torque' else 'plate height'} drift "
-                     f"{test['drift'] / scale:.3g}{unit}, bound |drift| + {test['z']:.3g} se = "
-                     f"{test['bound'] / scale:.3g}{unit}, tolerance {test['tolerance'] / scale:.3g}{unit}"
-                     f"{' (relative)' if name == 'torque' else ''}, {why}")
-    return (f"the bed was not shown steady after the longest pre-shear ({report['chunks']} chunks, "
-            f"{report['time']:.3g} s): " + "; ".join(parts))
+        why = (
+            "drifting beyond the tolerance: consider a longer prepare.preshear_time"
+            if test["verdict"] == "drifting"
+            else "undecided, drift +- z se straddles the tolerance: consider a longer prepare.chunk_time "
+            "(a tighter bound) or prepare.preshear_time"
+        )
+        parts.append(
+            f"{'mean |torque|' if name == 'torque' else 'plate height'} drift "
+            f"{test['drift'] / scale:.3g}{unit}, bound |drift| + {test['z']:.3g} se = "
+            f"{test['bound'] / scale:.3g}{unit}, tolerance {test['tolerance'] / scale:.3g}{unit}"
+            f"{' (relative)' if name == 'torque' else ''}, {why}"
+        )
+    return (
+        f"the bed was not shown steady after the longest pre-shear ({report['chunks']} chunks, "
+        f"{report['time']:.3g} s): " + "; ".join(parts)
+    )

@@ -20,21 +20,21 @@ import json
 import math
 import statistics as pystats
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from couette_dem.analysis.torque import analyze as analysis
-from couette_dem.scene import config
-from couette_dem.bench import cost_model
 from couette_dem.analysis import storage
+from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.bench import cost_model
 from couette_dem.common.errors import InputDataError
 from couette_dem.common.machine import describe
+from couette_dem.scene import config
+from couette_dem.scene.library import with_overrides
 from couette_dem.scene.plan import make_plan
 from couette_dem.scene.presets import PRESETS
-from couette_dem.scene.library import with_overrides
 
 #: Statistics compared, and whether their error is relative (True) or absolute.
 STATISTICS = {"mean": True, "std": True, "skewness": False, "mu_eff": True, "f0": True, "slip_size": True}
@@ -63,13 +63,14 @@ KNOBS = (
 )
 
 #: The benchmark's reference cell: the tiny sheared bed of the engine tests (2,880 grains).
-QUICK_REFERENCE = {"cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_height": 0.004,
-                            "rough_bottom": False},
-                   "grains": {"youngs_modulus": 1.0e7},
-                   "plate": {"mass": 0.3, "moment_of_inertia": 5.0e-4},
-                   "drive": {"omega": 0.2, "spring_constant": 0.5},
-                   "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.5},
-                   "numerics": {"monitor_interval": 0.01}}
+QUICK_REFERENCE = {
+    "cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_height": 0.004, "rough_bottom": False},
+    "grains": {"youngs_modulus": 1.0e7},
+    "plate": {"mass": 0.3, "moment_of_inertia": 5.0e-4},
+    "drive": {"omega": 0.2, "spring_constant": 0.5},
+    "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.5},
+    "numerics": {"monitor_interval": 0.01},
+}
 
 #: Measured time (s) of every run of the quick and of the full benchmark. The torque fits need
 #: ten independent windows (a tenth of the spring's period each) after the transient; the
@@ -85,8 +86,9 @@ def benchmark_base(quick: bool) -> dict:
     """The reference scene dict of the quick (``quick=True``) or the full benchmark: the tiny
     bed of :data:`QUICK_REFERENCE` through the benchmark's spring, measured for
     :data:`MEASURE_TIME` seconds."""
-    return with_overrides(QUICK_REFERENCE, drive__spring_constant=BENCH_SPRING,
-                          run__measure_time=MEASURE_TIME[bool(quick)])
+    return with_overrides(
+        QUICK_REFERENCE, drive__spring_constant=BENCH_SPRING, run__measure_time=MEASURE_TIME[bool(quick)]
+    )
 
 
 def knob_overrides(knob: Knob, value: float, base: dict) -> dict:
@@ -108,10 +110,14 @@ def statistics(result: dict) -> dict:
     does not exist: :func:`couette_dem.stats.shape.rigidity`) and ``slip_size`` (mean slip, rad; None below 3 slips)."""
     rt = result["reaction_torque"]
     slips = result["slips"]["size"]
-    return {"mean": rt["mean"], "std": rt["std"], "skewness": rt["skewness"],
-            "mu_eff": (result.get("scaling") or {}).get("mu_eff"),
-            "f0": (result.get("rigidity") or {}).get("f0"),
-            "slip_size": slips["mean"] if slips["n"] >= 3 else None}
+    return {
+        "mean": rt["mean"],
+        "std": rt["std"],
+        "skewness": rt["skewness"],
+        "mu_eff": (result.get("scaling") or {}).get("mu_eff"),
+        "f0": (result.get("rigidity") or {}).get("f0"),
+        "slip_size": slips["mean"] if slips["n"] >= 3 else None,
+    }
 
 
 def _spread(values: list) -> float | None:
@@ -167,8 +173,12 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
     total = time.monotonic() - start
     prov = json.loads((folder / "provenance.json").read_text())
     wall = outcome.wall_time
-    out = {"wall_time": wall, "prepare_time": max(0.0, total - wall), "atom_steps_per_s": outcome.atom_steps_per_second,
-           "monitor": prov["invocations"][-1].get("monitor", {})}
+    out = {
+        "wall_time": wall,
+        "prepare_time": max(0.0, total - wall),
+        "atom_steps_per_s": outcome.atom_steps_per_second,
+        "monitor": prov["invocations"][-1].get("monitor", {}),
+    }
     try:
         result = analysis.analyze_trace(storage.read_trace(folder), skip="auto", bootstrap=0)
     except InputDataError as err:  # a trace too short for the fits: its statistics are undefined
@@ -179,13 +189,21 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
 def _variants(base: dict, quick: bool) -> list[tuple[Knob, float, dict]]:
     out = []
     for knob in KNOBS:
-        for value in (knob.quick if quick else knob.full):
+        for value in knob.quick if quick else knob.full:
             out.append((knob, value, with_overrides(base, **knob_overrides(knob, value, base))))
     return out
 
 
-def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None = None, seeds: int = 3,
-                  presets: bool = True, beds: str | Path | None = None, say: Callable[[str], None] = print) -> dict:
+def run_benchmark(
+    folder: str | Path,
+    *,
+    quick: bool = True,
+    base: dict | None = None,
+    seeds: int = 3,
+    presets: bool = True,
+    beds: str | Path | None = None,
+    say: Callable[[str], None] = print,
+) -> dict:
     """The speed-error benchmark (see the module's doc); every run is kept under ``folder``.
 
     Prepared beds come from the store ``beds`` (default :func:`couette_dem.beds.prepare.default_store`,
@@ -215,10 +233,21 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
         say(f"{knob.name} = {value:g} {knob.unit}")
         run = measure(scene_dict, folder / f"{knob.name}_{value:g}", beds)
         error, score = compare(run["stats"], ref)
-        variants.append({"knob": knob.name, "value": value, "unit": knob.unit, "wall_time": run["wall_time"],
-                         "atom_steps_per_s": run["atom_steps_per_s"], "cost_ratio": run["wall_time"] / ref_wall,
-                         "error": error, "noise": ref["noise"], "error_in_noise": score, "stats": run["stats"],
-                         "max_overlap": run["monitor"].get("max_overlap")})
+        variants.append(
+            {
+                "knob": knob.name,
+                "value": value,
+                "unit": knob.unit,
+                "wall_time": run["wall_time"],
+                "atom_steps_per_s": run["atom_steps_per_s"],
+                "cost_ratio": run["wall_time"] / ref_wall,
+                "error": error,
+                "noise": ref["noise"],
+                "error_in_noise": score,
+                "stats": run["stats"],
+                "max_overlap": run["monitor"].get("max_overlap"),
+            }
+        )
     ref_rate = float(np.median([r["atom_steps_per_s"] for r in ref_runs]))
     rates = {int(config.scene_from_dict(base).numerics.ranks): ref_rate}
     rates.update({int(v["value"]): v["atom_steps_per_s"] for v in variants if v["knob"] == "ranks"})
@@ -232,11 +261,21 @@ def run_benchmark(folder: str | Path, *, quick: bool = True, base: dict | None =
     preset_out = {}
     if presets:
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
-    return {"machine": describe(), "quick": quick, "measure_time": config.scene_from_dict(base).run.measure_time,
-            "calibrated_rates": rates,
-            "reference": {"wall_time": ref_wall, "atom_steps_per_s": ref_rate,
-                          "noise": ref["noise"], "mean": ref["mean"], "runs": ref_runs},
-            "variants": variants, "presets": preset_out}
+    return {
+        "machine": describe(),
+        "quick": quick,
+        "measure_time": config.scene_from_dict(base).run.measure_time,
+        "calibrated_rates": rates,
+        "reference": {
+            "wall_time": ref_wall,
+            "atom_steps_per_s": ref_rate,
+            "noise": ref["noise"],
+            "mean": ref["mean"],
+            "runs": ref_runs,
+        },
+        "variants": variants,
+        "presets": preset_out,
+    }
 
 
 def _run_presets(base: dict, folder: Path, beds: str | Path | None, noise: dict, say, presets: dict) -> dict:
@@ -251,10 +290,17 @@ def _run_presets(base: dict, folder: Path, beds: str | Path | None, noise: dict,
     out = {}
     for name, run in runs.items():
         error, score = compare(run["stats"], ref)
-        out[name] = {"wall_time": run["wall_time"], "cost_ratio": run["wall_time"] / runs["reference"]["wall_time"],
-                     "speedup": runs["reference"]["wall_time"] / run["wall_time"], "error": error,
-                     "error_in_noise": score, "noise": noise, "stats": run["stats"],
-                     "atom_steps_per_s": run["atom_steps_per_s"], "goal": preset_goal(error, noise)}
+        out[name] = {
+            "wall_time": run["wall_time"],
+            "cost_ratio": run["wall_time"] / runs["reference"]["wall_time"],
+            "speedup": runs["reference"]["wall_time"] / run["wall_time"],
+            "error": error,
+            "error_in_noise": score,
+            "noise": noise,
+            "stats": run["stats"],
+            "atom_steps_per_s": run["atom_steps_per_s"],
+            "goal": preset_goal(error, noise),
+        }
     return out
 
 
@@ -263,8 +309,10 @@ def preset_goal(error: dict, noise: dict) -> dict:
     (|relative error of the mean torque| <= 5 %) and ``skewness_inside_95`` (|error of the
     skewness| <= 1.96 seed-to-seed noise, the reference's 95 % interval); None where undefined."""
     mean, skew, skew_noise = error.get("mean"), error.get("skewness"), noise.get("skewness")
-    return {"mean_within_5_percent": None if mean is None else bool(abs(mean) <= 0.05),
-            "skewness_inside_95": None if skew is None or not skew_noise else bool(abs(skew) <= 1.96 * skew_noise)}
+    return {
+        "mean_within_5_percent": None if mean is None else bool(abs(mean) <= 0.05),
+        "skewness_inside_95": None if skew is None or not skew_noise else bool(abs(skew) <= 1.96 * skew_noise),
+    }
 
 
 #: Scene keys a preset sets, left out of the base scene when the presets are run.
@@ -274,7 +322,11 @@ _PRESET_KEYS = {key for keys in PRESETS.values() for key in keys}
 def format_table(res: dict) -> str:
     """The benchmark as a text table: one line per run, errors in % (skewness absolute)."""
     names = list(STATISTICS)
-    head = f"{'knob':<20}{'value':>10}{'wall s':>9}{'x ref':>7}{'Matom-st/s':>11}" + "".join(f"{n:>10}" for n in names) + f"{'err/noise':>10}"
+    head = (
+        f"{'knob':<20}{'value':>10}{'wall s':>9}{'x ref':>7}{'Matom-st/s':>11}"
+        + "".join(f"{n:>10}" for n in names)
+        + f"{'err/noise':>10}"
+    )
     rows = [head]
 
     def fmt(name, v):
@@ -283,21 +335,35 @@ def format_table(res: dict) -> str:
         return f"{v:>10.3f}" if not STATISTICS[name] else f"{100 * v:>9.1f}%"
 
     r = res["reference"]
-    rows.append(f"{'reference (noise)':<20}{'':>10}{r['wall_time']:>9.1f}{1.0:>7.2f}{r['atom_steps_per_s'] / 1e6:>11.2f}"
-                + "".join(fmt(n, r["noise"][n]) for n in names) + f"{'':>10}")
+    rows.append(
+        f"{'reference (noise)':<20}{'':>10}{r['wall_time']:>9.1f}{1.0:>7.2f}{r['atom_steps_per_s'] / 1e6:>11.2f}"
+        + "".join(fmt(n, r["noise"][n]) for n in names)
+        + f"{'':>10}"
+    )
     for v in res["variants"]:
         score = "-" if v["error_in_noise"] is None else f"{v['error_in_noise']:.2f}"
-        rows.append(f"{v['knob']:<20}{v['value']:>10g}{v['wall_time']:>9.1f}{v['cost_ratio']:>7.2f}"
-                    f"{v['atom_steps_per_s'] / 1e6:>11.2f}" + "".join(fmt(n, v["error"][n]) for n in names) + f"{score:>10}")
+        rows.append(
+            f"{v['knob']:<20}{v['value']:>10g}{v['wall_time']:>9.1f}{v['cost_ratio']:>7.2f}"
+            f"{v['atom_steps_per_s'] / 1e6:>11.2f}" + "".join(fmt(n, v["error"][n]) for n in names) + f"{score:>10}"
+        )
     for name, p in res.get("presets", {}).items():
         score = "-" if p["error_in_noise"] is None else f"{p['error_in_noise']:.2f}"
-        rows.append(f"{'preset ' + name:<20}{'':>10}{p['wall_time']:>9.1f}{p['cost_ratio']:>7.2f}{'':>11}"
-                    + "".join(fmt(n, p["error"][n]) for n in names) + f"{score:>10}")
+        rows.append(
+            f"{'preset ' + name:<20}{'':>10}{p['wall_time']:>9.1f}{p['cost_ratio']:>7.2f}{'':>11}"
+            + "".join(fmt(n, p["error"][n]) for n in names)
+            + f"{score:>10}"
+        )
     return "\n".join(rows)
 
 
-def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, beds: str | Path | None = None,
-                 say: Callable[[str], None] = print) -> dict:
+def deck_speedup(
+    base: dict,
+    folder: str | Path,
+    *,
+    repeats: int = 2,
+    beds: str | Path | None = None,
+    say: Callable[[str], None] = print,
+) -> dict:
     """Wall time of the deck with every optional output and diagnostic on (particle and contact
     snapshots every 10 samples, the stability monitor every 10 steps) over the deck with none,
     same scene and bed, run alternately ``repeats`` times each (medians), and the traces compared.
@@ -327,12 +393,25 @@ def deck_speedup(base: dict, folder: str | Path, *, repeats: int = 2, beds: str 
         for name, scene_dict in variants.items():
             say(f"deck {name}, round {r + 1}/{repeats}")
             out = folder / f"deck_{name}"
-            outcome = run_scene(config.scene_from_dict(scene_dict), out, scene_text=config.dumps_toml(scene_dict),
-                                force=True, progress=False, plot=False, beds=beds)
+            outcome = run_scene(
+                config.scene_from_dict(scene_dict),
+                out,
+                scene_text=config.dumps_toml(scene_dict),
+                force=True,
+                progress=False,
+                plot=False,
+                beds=beds,
+            )
             walls[name].append(outcome.wall_time)
             traces[name] = storage.read_trace(out)["deflection"]
     med = {k: float(np.median(v)) for k, v in walls.items()}
     diff = max(float(np.max(np.abs(traces[k] - traces["lean"]))) for k in ("monitor", "full"))
-    return {"deck_speedup": med["full"] / med["lean"], "monitor_cost": med["monitor"] / med["lean"] - 1.0,
-            "wall_lean": walls["lean"], "wall_monitor": walls["monitor"], "wall_full": walls["full"],
-            "trace_max_difference": diff, "trace_amplitude": float(np.max(np.abs(traces["lean"])))}
+    return {
+        "deck_speedup": med["full"] / med["lean"],
+        "monitor_cost": med["monitor"] / med["lean"] - 1.0,
+        "wall_lean": walls["lean"],
+        "wall_monitor": walls["monitor"],
+        "wall_full": walls["full"],
+        "trace_max_difference": diff,
+        "trace_amplitude": float(np.max(np.abs(traces["lean"]))),
+    }

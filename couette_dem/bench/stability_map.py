@@ -15,17 +15,16 @@ from __future__ import annotations
 import tempfile
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
-from couette_dem.scene import config
-from couette_dem.scene import derived
-from couette_dem.common.errors import EngineError, UnstableRunError
-from couette_dem.scene.plan import make_plan
 from couette_dem.beds.prepare import ensure_bed
-from couette_dem.scene.library import with_overrides
-from couette_dem.common.machine import describe
 from couette_dem.bench.speed_error import QUICK_REFERENCE
+from couette_dem.common.errors import EngineError, UnstableRunError
+from couette_dem.common.machine import describe
+from couette_dem.scene import config, derived
+from couette_dem.scene.library import with_overrides
+from couette_dem.scene.plan import make_plan
 
 #: Moduli (Pa) and time-step fractions of the full map; the quick one takes every other fraction.
 MODULI = (3e6, 1e7, 1e8, 1e9)
@@ -42,10 +41,18 @@ def point_scene(modulus: float, fraction: float, base: dict | None = None) -> di
     base = base if base is not None else QUICK_REFERENCE
     scene = config.scene_from_dict(with_overrides(base, grains__youngs_modulus=modulus, numerics__soft_particles=True))
     dt = fraction * derived.rayleigh_time(scene.grains)
-    return with_overrides(base, grains__youngs_modulus=modulus, numerics__soft_particles=modulus < 5e6,
-                          numerics__timestep_fraction=fraction, numerics__allow_unmeasured_timestep=True,
-                          numerics__monitor_interval=MONITOR_STEPS * dt, run__settle_time=0.1,
-                          run__lay_time=0.1, run__sample_rate=1.0 / (20 * dt), prepare__preshear_time=0.0)
+    return with_overrides(
+        base,
+        grains__youngs_modulus=modulus,
+        numerics__soft_particles=modulus < 5e6,
+        numerics__timestep_fraction=fraction,
+        numerics__allow_unmeasured_timestep=True,
+        numerics__monitor_interval=MONITOR_STEPS * dt,
+        run__settle_time=0.1,
+        run__lay_time=0.1,
+        run__sample_rate=1.0 / (20 * dt),
+        prepare__preshear_time=0.0,
+    )
 
 
 def run_point(modulus: float, fraction: float, store: Path, base: dict | None = None) -> dict:
@@ -55,8 +62,12 @@ def run_point(modulus: float, fraction: float, store: Path, base: dict | None = 
     scene = config.scene_from_dict(point_scene(modulus, fraction, base))
     plan = make_plan(scene)
     start = time.monotonic()
-    out = {"youngs_modulus": modulus, "fraction_asked": fraction, "fraction": plan.timestep / plan.rayleigh_time,
-           "timestep": plan.timestep}
+    out = {
+        "youngs_modulus": modulus,
+        "fraction_asked": fraction,
+        "fraction": plan.timestep / plan.rayleigh_time,
+        "timestep": plan.timestep,
+    }
     try:
         with warnings.catch_warnings():  # a short pour is still moving: that is not the question here
             warnings.simplefilter("ignore", UserWarning)
@@ -67,14 +78,24 @@ def run_point(modulus: float, fraction: float, store: Path, base: dict | None = 
         out.update(stable=False, reason=f"engine: {err.engine_message}")
     else:
         monitor = bed.report["settle"].get("monitor", {})
-        out.update(stable=True, reason=None, max_overlap_d=monitor.get("max_overlap", 0.0) / scene.grains.diameter,
-                   max_rms_speed=monitor.get("max_rms_speed"))
+        out.update(
+            stable=True,
+            reason=None,
+            max_overlap_d=monitor.get("max_overlap", 0.0) / scene.grains.diameter,
+            max_rms_speed=monitor.get("max_rms_speed"),
+        )
     out["wall_time"] = time.monotonic() - start
     return out
 
 
-def stability_map(*, quick: bool = True, moduli=MODULI, fractions=None, store: str | Path | None = None,
-                  say: Callable[[str], None] = print) -> dict:
+def stability_map(
+    *,
+    quick: bool = True,
+    moduli=MODULI,
+    fractions=None,
+    store: str | Path | None = None,
+    say: Callable[[str], None] = print,
+) -> dict:
     """The map (see the module's doc).
 
     Returns
@@ -93,29 +114,47 @@ def stability_map(*, quick: bool = True, moduli=MODULI, fractions=None, store: s
             for fraction in sorted(fractions):
                 p = run_point(modulus, fraction, store)
                 points.append(p)
-                say(f"E = {modulus:.3g} Pa, {p['fraction']:.3g} Rayleigh times: "
-                    + ("stable" if p["stable"] else f"unstable ({p['reason']})") + f", {p['wall_time']:.1f} s")
+                say(
+                    f"E = {modulus:.3g} Pa, {p['fraction']:.3g} Rayleigh times: "
+                    + ("stable" if p["stable"] else f"unstable ({p['reason']})")
+                    + f", {p['wall_time']:.1f} s"
+                )
                 if not p["stable"]:
                     smallest_bad = p["fraction"]
                     break
                 largest = p["fraction"]
             limits[f"{modulus:g}"] = {"largest_stable": largest, "smallest_unstable": smallest_bad}
     stable = [v["largest_stable"] for v in limits.values()]
-    return {"points": points, "limits": limits,
-            "stable_everywhere": min(stable) if stable and None not in stable else None, "machine": describe()}
+    return {
+        "points": points,
+        "limits": limits,
+        "stable_everywhere": min(stable) if stable and None not in stable else None,
+        "machine": describe(),
+    }
 
 
 def format_map(res: dict) -> str:
     """The map as text: one row per modulus, one column per fraction (S stable with its largest
     overlap in % of d, U unstable, . not run)."""
     fractions = sorted({round(p["fraction_asked"], 6) for p in res["points"]})
-    rows = [f"{'E (Pa)':>10} " + "".join(f"{f:>9.2f}" for f in fractions) + "   largest stable / first unstable (Rayleigh times)"]
+    rows = [
+        f"{'E (Pa)':>10} "
+        + "".join(f"{f:>9.2f}" for f in fractions)
+        + "   largest stable / first unstable (Rayleigh times)"
+    ]
     for key, lim in res["limits"].items():
         cells = []
         for f in fractions:
-            p = next((q for q in res["points"] if f"{q['youngs_modulus']:g}" == key and round(q["fraction_asked"], 6) == f), None)
-            cells.append("        ." if p is None else (f"  S {100 * p['max_overlap_d']:4.1f}%" if p["stable"] else "        U"))
+            p = next(
+                (q for q in res["points"] if f"{q['youngs_modulus']:g}" == key and round(q["fraction_asked"], 6) == f),
+                None,
+            )
+            cells.append(
+                "        ." if p is None else (f"  S {100 * p['max_overlap_d']:4.1f}%" if p["stable"] else "        U")
+            )
         ls, su = lim["largest_stable"], lim["smallest_unstable"]
-        rows.append(f"{float(key):>10.3g} " + "".join(cells) + f"   {ls if ls is None else round(ls, 3)} / "
-                    f"{su if su is None else round(su, 3)}")
+        rows.append(
+            f"{float(key):>10.3g} " + "".join(cells) + f"   {ls if ls is None else round(ls, 3)} / "
+            f"{su if su is None else round(su, 3)}"
+        )
     return "\n".join(rows)

@@ -23,10 +23,20 @@ COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "con
 #: the module that registers each sub-command: a command line naming one imports only its
 #: module (the analysis stack costs ~1.5 s to import, a third of a small ``fbm`` run).
 #: ``tests/test_cli.py`` checks it against what the modules register.
-COMMANDS = {"check": "pipeline", "run": "pipeline", "sweep": "pipeline",
-            "analyze": "analysis_cmds", "analyze-trace": "analysis_cmds", "fit": "analysis_cmds",
-            "fbm": "fbm_cmds", "fbm-bench": "fbm_cmds", "profile": "profile_cmds",
-            "stationarity": "profile_cmds", "contacts": "contacts_cmds", "bench": "bench_cmds"}
+COMMANDS = {
+    "check": "pipeline",
+    "run": "pipeline",
+    "sweep": "pipeline",
+    "analyze": "analysis_cmds",
+    "analyze-trace": "analysis_cmds",
+    "fit": "analysis_cmds",
+    "fbm": "fbm_cmds",
+    "fbm-bench": "fbm_cmds",
+    "profile": "profile_cmds",
+    "stationarity": "profile_cmds",
+    "contacts": "contacts_cmds",
+    "bench": "bench_cmds",
+}
 
 
 class _Parser(argparse.ArgumentParser):

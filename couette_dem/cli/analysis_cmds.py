@@ -10,64 +10,76 @@ import json
 
 import numpy as np
 
+from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis.torque import recordings
-from couette_dem.stats import shape
-from couette_dem.stats import fits as stats
-from couette_dem.analysis import storage
 from couette_dem.common.errors import InputDataError
+from couette_dem.stats import fits as stats
+from couette_dem.stats import shape
+
 from .args import count
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``analyze``, ``analyze-trace`` and ``fit`` to the ``couette-dem`` parser."""
     p = subparsers.add_parser(
-        "analyze", help="torque statistics of a run (RUN_DIR/trace.h5)",
+        "analyze",
+        help="torque statistics of a run (RUN_DIR/trace.h5)",
         description="Reaction torque (eq. 1), slips, f_s, f_d, eq. 2 and eq. 3 fits of a run's "
-                    "trace. Torques are reported as magnitudes |f| = -f_r (N m).",
+        "trace. Torques are reported as magnitudes |f| = -f_r (N m).",
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding trace.h5 (or the file)")
     _common(p, skip_default="auto")
     p.set_defaults(func=cmd_analyze)
 
     p = subparsers.add_parser(
-        "analyze-trace", help="torque statistics of a measured recording (CSV)",
+        "analyze-trace",
+        help="torque statistics of a measured recording (CSV)",
         description="Same analysis as 'analyze' on a CSV with columns time (s), theta (rad) and, "
-                    "if measured, deflection (rad; else omega0*t - theta).",
+        "if measured, deflection (rad; else omega0*t - theta).",
     )
     p.add_argument("file", metavar="FILE", help="CSV recording with a header line")
-    p.add_argument("--inertia", type=float, required=True, metavar="I",
-                   help="plate moment of inertia, kg m2")
-    p.add_argument("--spring-constant", type=float, required=True, metavar="K",
-                   help="torsion spring constant kappa, N m/rad")
-    p.add_argument("--omega", type=float, required=True, metavar="W",
-                   help="driving angular velocity omega0, rad/s")
+    p.add_argument("--inertia", type=float, required=True, metavar="I", help="plate moment of inertia, kg m2")
+    p.add_argument(
+        "--spring-constant", type=float, required=True, metavar="K", help="torsion spring constant kappa, N m/rad"
+    )
+    p.add_argument("--omega", type=float, required=True, metavar="W", help="driving angular velocity omega0, rad/s")
     _common(p)
     p.set_defaults(func=cmd_analyze_trace)
 
     p = subparsers.add_parser(
-        "fit", help="shifted log-normal (eq. 2) and Gaussian fits of one column of values",
+        "fit",
+        help="shifted log-normal (eq. 2) and Gaussian fits of one column of values",
         description="Fit eq. 2 and a Gaussian to the values of FILE (text, CSV or .npy) and "
-                    "decide: lognormal, gaussian or undecided. The values are read in file order "
-                    "as a time series: their autocorrelation sets the effective sample size the "
-                    "decision counts (--independent for independent draws).",
+        "decide: lognormal, gaussian or undecided. The values are read in file order "
+        "as a time series: their autocorrelation sets the effective sample size the "
+        "decision counts (--independent for independent draws).",
     )
     p.add_argument("file", metavar="FILE", help="values: one a line, a CSV column, or .npy")
     p.add_argument("--column", default=None, help="column name or 0-based index, if several")
-    p.add_argument("--independent", action="store_true",
-                   help="the values are independent draws (autocorrelation time 1), not a series")
+    p.add_argument(
+        "--independent",
+        action="store_true",
+        help="the values are independent draws (autocorrelation time 1), not a series",
+    )
     _output_options(p)
     p.set_defaults(func=cmd_fit)
 
 
 def _output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--bootstrap", type=count(0), default=200, metavar="N",
-                   help="bootstrap resamples for the confidence intervals only (default 200; "
-                        "0: none); the shape decision does not use them")
+    p.add_argument(
+        "--bootstrap",
+        type=count(0),
+        default=200,
+        metavar="N",
+        help="bootstrap resamples for the confidence intervals only (default 200; "
+        "0: none); the shape decision does not use them",
+    )
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
-    p.add_argument("--plot", default=None, metavar="PNG",
-                   help="also write the histogram of |f| with both fits to this PNG")
+    p.add_argument(
+        "--plot", default=None, metavar="PNG", help="also write the histogram of |f| with both fits to this PNG"
+    )
 
 
 def _skip(text: str) -> float | str:
@@ -82,28 +94,58 @@ def _skip(text: str) -> float | str:
 
 def _common(p: argparse.ArgumentParser, skip_default: float | str = 0.0) -> None:
     _output_options(p)
-    p.add_argument("--window", type=int, default=None, metavar="SAMPLES",
-                   help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))")
-    p.add_argument("--angle-noise", type=float, default=None, metavar="RAD",
-                   help="white noise of the angle, rad (default: estimated from the data)")
-    p.add_argument("--omega-c", type=float, default=None, metavar="W",
-                   help=f"f_d power law above this velocity, rad/s (default: the paper's {analysis.OMEGA_C} "
-                        "at equal plate-edge velocity, scaled by the paper's effective radius over the "
-                        "cell's when the radii are known)")
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        metavar="SAMPLES",
+        help="Savitzky-Golay window, odd (default: a tenth of 2 pi sqrt(I/kappa))",
+    )
+    p.add_argument(
+        "--angle-noise",
+        type=float,
+        default=None,
+        metavar="RAD",
+        help="white noise of the angle, rad (default: estimated from the data)",
+    )
+    p.add_argument(
+        "--omega-c",
+        type=float,
+        default=None,
+        metavar="W",
+        help=f"f_d power law above this velocity, rad/s (default: the paper's {analysis.OMEGA_C} "
+        "at equal plate-edge velocity, scaled by the paper's effective radius over the "
+        "cell's when the radii are known)",
+    )
     if skip_default == "auto":
-        p.add_argument("--skip", type=_skip, default="auto", metavar="SECONDS|auto",
-                       help="leave out the first SECONDS of the trace; default 'auto': the start-up "
-                            "transient that MSER-5 finds in the torque and the plate height")
+        p.add_argument(
+            "--skip",
+            type=_skip,
+            default="auto",
+            metavar="SECONDS|auto",
+            help="leave out the first SECONDS of the trace; default 'auto': the start-up "
+            "transient that MSER-5 finds in the torque and the plate height",
+        )
     else:
-        p.add_argument("--skip", type=float, default=0.0, metavar="SECONDS",
-                       help="leave out the first SECONDS of the trace, e.g. a loading transient "
-                            "(default 0)")
+        p.add_argument(
+            "--skip",
+            type=float,
+            default=0.0,
+            metavar="SECONDS",
+            help="leave out the first SECONDS of the trace, e.g. a loading transient (default 0)",
+        )
 
 
 def _options(args: argparse.Namespace) -> dict:
-    return dict(bootstrap=args.bootstrap, seed=args.seed, window=args.window,
-                angle_noise=args.angle_noise, omega_c=args.omega_c,
-                keep_series=bool(args.plot), skip=args.skip)
+    return dict(
+        bootstrap=args.bootstrap,
+        seed=args.seed,
+        window=args.window,
+        angle_noise=args.angle_noise,
+        omega_c=args.omega_c,
+        keep_series=bool(args.plot),
+        skip=args.skip,
+    )
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
@@ -122,8 +164,13 @@ def cmd_analyze_trace(args: argparse.Namespace) -> int:
         deflection = args.omega * data["time"] - data["theta"]
     try:
         result = analysis.analyze_arrays(
-            data["time"], data["theta"], deflection, inertia=args.inertia,
-            spring_constant=args.spring_constant, drive_omega=args.omega, **_options(args),
+            data["time"],
+            data["theta"],
+            deflection,
+            inertia=args.inertia,
+            spring_constant=args.spring_constant,
+            drive_omega=args.omega,
+            **_options(args),
         )
     except InputDataError as err:
         raise InputDataError(f"{args.file}: {err}") from err
@@ -138,8 +185,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     if flipped:
         values = -values
     try:
-        result = shape.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed,
-                                    independent=args.independent)
+        result = shape.compare_fits(values, bootstrap=args.bootstrap, seed=args.seed, independent=args.independent)
     except InputDataError as err:
         raise InputDataError(f"{args.file}: {err}") from err
     result = analysis.to_json({"summary": stats.describe(values), **result})
@@ -187,8 +233,9 @@ def _gof(fit: dict) -> str:
 
 
 def _dist_rows(prefix: str, d: dict, unit: str = "samples") -> list[tuple[str, str]]:
-    rows = [(f"{prefix} mean / std / skewness",
-             f"{_fmt(d.get('mean'))} / {_fmt(d.get('std'))} / {_fmt(d.get('skewness'))}")]
+    rows = [
+        (f"{prefix} mean / std / skewness", f"{_fmt(d.get('mean'))} / {_fmt(d.get('std'))} / {_fmt(d.get('skewness'))}")
+    ]
     logn, gauss = d.get("lognormal"), d.get("gaussian")
     if logn:
         ci = logn.get("ci") or {}
@@ -199,8 +246,7 @@ def _dist_rows(prefix: str, d: dict, unit: str = "samples") -> list[tuple[str, s
         if logn.get("gaussian_limit"):
             rows.append((f"{prefix} log-normal note", "Gaussian limit (sigma -> 0, f0 -> -inf)"))
     if gauss:
-        rows.append((f"{prefix} Gaussian mean / std",
-                     f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
+        rows.append((f"{prefix} Gaussian mean / std", f"{_fmt(gauss['mean'])} / {_fmt(gauss['std'])}"))
         rows.append((f"{prefix} Gaussian KS p / AD / BIC", _gof(gauss)))
     if d.get("preferred"):
         rows += _verdict_rows(prefix, d, unit)
@@ -210,12 +256,20 @@ def _dist_rows(prefix: str, d: dict, unit: str = "samples") -> list[tuple[str, s
 def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list:
     """The shape verdict with its evidence and, when undecided, what a decision needs."""
     ev = d["evidence"]
-    rows = [(f"{prefix} shape", f"{d['preferred']} (D = {_fmt(ev['statistic'])} against "
-                                f"{_fmt(ev['threshold'])}; |skewness| bound {_fmt(ev['skewness_bound'])} "
-                                f"against {_fmt(ev['gaussian_skewness'])}; level {_fmt(ev['level'])})"),
-            (f"{prefix} effective samples", f"{_fmt(d['effective_sample_size'])} (autocorrelation time "
-                                            f"{_fmt(d['autocorrelation_time'])} {unit}; decision on "
-                                            f"{_fmt(ev['decision_effective_sample_size'])})")]
+    rows = [
+        (
+            f"{prefix} shape",
+            f"{d['preferred']} (D = {_fmt(ev['statistic'])} against "
+            f"{_fmt(ev['threshold'])}; |skewness| bound {_fmt(ev['skewness_bound'])} "
+            f"against {_fmt(ev['gaussian_skewness'])}; level {_fmt(ev['level'])})",
+        ),
+        (
+            f"{prefix} effective samples",
+            f"{_fmt(d['effective_sample_size'])} (autocorrelation time "
+            f"{_fmt(d['autocorrelation_time'])} {unit}; decision on "
+            f"{_fmt(ev['decision_effective_sample_size'])})",
+        ),
+    ]
     if "needed_effective_samples" in ev:
         more = f"needs ~{ev['needed_effective_samples']:.3g} more effective samples toward {ev['needed_toward']}"
         if ev.get("needed_time") is not None:
@@ -225,8 +279,14 @@ def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list:
         rows.append((f"{prefix} shape note", ev["note"]))
     rig = d.get("rigidity") or {}
     if rig:
-        rows.append((f"{prefix} rigidity f0", _fmt(rig["f0"]) + (f"   CI {_fmt(rig['ci'])}" if rig.get("ci") else "")
-                     if rig["f0"] is not None else f"absent: {rig['reason']}"))
+        rows.append(
+            (
+                f"{prefix} rigidity f0",
+                _fmt(rig["f0"]) + (f"   CI {_fmt(rig['ci'])}" if rig.get("ci") else "")
+                if rig["f0"] is not None
+                else f"absent: {rig['reason']}",
+            )
+        )
     return rows
 
 
@@ -239,16 +299,22 @@ def _fit_rows(result: dict) -> list[tuple[str, str]]:
 def _analysis_rows(r: dict) -> list[tuple[str, str]]:
     der = r["derivative"]
     rows = [
-        ("samples", f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"
-                    + (f", after the first {_fmt(r['skipped_s'])} s" if r.get("skipped_s") else "")
-                    + (f" (transient found by MSER-5, limited by the {r['transient']['limited_by']})"
-                       if r.get("transient") else "")),
+        (
+            "samples",
+            f"{r['n_samples']} at {_fmt(1.0 / r['sample_interval'])} Hz"
+            + (f", after the first {_fmt(r['skipped_s'])} s" if r.get("skipped_s") else "")
+            + (
+                f" (transient found by MSER-5, limited by the {r['transient']['limited_by']})"
+                if r.get("transient")
+                else ""
+            ),
+        ),
         ("sign", r["sign_convention"]),
-        ("derivative", f"Savitzky-Golay, cubic, {der['window_samples']} samples "
-                       f"({_fmt(der['window_s'])} s)"),
-        ("angle / velocity / torque noise",
-         f"{_fmt(der['angle_noise'])} rad / {_fmt(der['velocity_noise'])} rad/s / "
-         f"{_fmt(der['torque_noise'])} N m"),
+        ("derivative", f"Savitzky-Golay, cubic, {der['window_samples']} samples ({_fmt(der['window_s'])} s)"),
+        (
+            "angle / velocity / torque noise",
+            f"{_fmt(der['angle_noise'])} rad / {_fmt(der['velocity_noise'])} rad/s / {_fmt(der['torque_noise'])} N m",
+        ),
         ("fitted samples", f"{r['n_fit']}, one every {_fmt(r['fit_spacing'])} s"),
         ("", ""),
     ]
@@ -256,12 +322,12 @@ def _analysis_rows(r: dict) -> list[tuple[str, str]]:
     slips = r["slips"]
     rows += [
         ("", ""),
-        ("slips", f"{r['n_slips']} (stick below {_fmt(slips['v_stick'])} rad/s, "
-                  f"slip above {_fmt(slips['v_slip'])} rad/s)"),
-        ("slip size mean / std (rad)",
-         f"{_fmt(slips['size']['mean'])} / {_fmt(slips['size']['std'])}"),
-        ("slip duration mean / std (s)",
-         f"{_fmt(slips['duration']['mean'])} / {_fmt(slips['duration']['std'])}"),
+        (
+            "slips",
+            f"{r['n_slips']} (stick below {_fmt(slips['v_stick'])} rad/s, slip above {_fmt(slips['v_slip'])} rad/s)",
+        ),
+        ("slip size mean / std (rad)", f"{_fmt(slips['size']['mean'])} / {_fmt(slips['size']['std'])}"),
+        ("slip duration mean / std (s)", f"{_fmt(slips['duration']['mean'])} / {_fmt(slips['duration']['std'])}"),
     ]
     rows += _dist_rows("f_s", r["static_torque"], "slips")
     rows += [("f_d points", _fmt(r["dynamic_torque"]["n"]))]
@@ -269,20 +335,30 @@ def _analysis_rows(r: dict) -> list[tuple[str, str]]:
     law = r.get("friction_law")
     rows.append(("", ""))
     if law:
-        rows.append(("eq. 3 f0 / gamma / w_f",
-                     f"{_fmt(law['f0'])} N m / {_fmt(law['gamma'])} N m s/rad / "
-                     f"{_fmt(law['w_f'])} rad/s ({law['n_points']} points)"))
+        rows.append(
+            (
+                "eq. 3 f0 / gamma / w_f",
+                f"{_fmt(law['f0'])} N m / {_fmt(law['gamma'])} N m s/rad / "
+                f"{_fmt(law['w_f'])} rad/s ({law['n_points']} points)",
+            )
+        )
     else:
         rows.append(("eq. 3", "not fitted (too few f_d points or under a decade of velocity)"))
     power = r.get("power_law")
-    rows.append((f"f_d power law above omega_c = {_fmt(r.get('omega_c'))} rad/s",
-                 f"exponent {_fmt(power['exponent'])} +- {_fmt(power['exponent_std'])}"
-                 if power else "not fitted"))
+    rows.append(
+        (
+            f"f_d power law above omega_c = {_fmt(r.get('omega_c'))} rad/s",
+            f"exponent {_fmt(power['exponent'])} +- {_fmt(power['exponent_std'])}" if power else "not fitted",
+        )
+    )
     rec = r.get("reconstruction")
     if rec:
-        rows.append(("eq. 1 vs contact torque",
-                     f"correlation {_fmt(rec['correlation'])}, relative bias "
-                     f"{_fmt(rec['relative_bias'])}"))
+        rows.append(
+            (
+                "eq. 1 vs contact torque",
+                f"correlation {_fmt(rec['correlation'])}, relative bias {_fmt(rec['relative_bias'])}",
+            )
+        )
     sc = r.get("scaling") or {}
     if sc.get("mu_eff") is not None:
         rows.append(("mu_eff = |f| / (M g r_eff)", f"{_fmt(sc['mu_eff'])} (r_eff {_fmt(sc['effective_radius'])} m)"))

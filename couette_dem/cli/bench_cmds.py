@@ -18,13 +18,20 @@ def register(sub) -> None:
     inner.required = True
 
     p = inner.add_parser("speed-error", help="wall time and error of the torque statistics along each knob")
-    p.add_argument("--quick", action="store_true",
-                   help="one value per knob, two seeds of noise, 0.25 s measured per run (a few minutes)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="one value per knob, two seeds of noise, 0.25 s measured per run (a few minutes)",
+    )
     p.add_argument("--out", default="bench_speed_error", help="folder kept with every run (default bench_speed_error)")
     p.add_argument("--seeds", type=count(2), default=None, help="reference seeds for the noise (default 3; quick 2)")
     p.add_argument("--no-presets", action="store_true", help="skip the presets")
-    p.add_argument("--beds", default=None, metavar="DIR",
-                   help="store of prepared beds (default the runs' store: a second benchmark prepares none)")
+    p.add_argument(
+        "--beds",
+        default=None,
+        metavar="DIR",
+        help="store of prepared beds (default the runs' store: a second benchmark prepares none)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--plot", metavar="PNG", help="write the Pareto plot (wall time against error)")
     p.set_defaults(func=cmd_speed_error)
@@ -45,10 +52,12 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     seeds = args.seeds or (2 if args.quick else 3)
-    res = speed_error.run_benchmark(out, quick=args.quick, seeds=seeds, presets=not args.no_presets, beds=args.beds,
-                                    say=_say(False))
-    deck = speed_error.deck_speedup(speed_error.benchmark_base(args.quick), out, repeats=1 if args.quick else 2,
-                                    beds=args.beds, say=_say(False))
+    res = speed_error.run_benchmark(
+        out, quick=args.quick, seeds=seeds, presets=not args.no_presets, beds=args.beds, say=_say(False)
+    )
+    deck = speed_error.deck_speedup(
+        speed_error.benchmark_base(args.quick), out, repeats=1 if args.quick else 2, beds=args.beds, say=_say(False)
+    )
     res["deck_speedup"] = deck["deck_speedup"]
     res["deck"] = deck
     (out / "speed_error.json").write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")
@@ -61,8 +70,10 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
     else:
         print(speed_error.format_table(res))
         d = res["deck"]
-        print(f"deck_speedup {d['deck_speedup']:.3f} (all outputs and diagnostics on / none), monitor cost "
-              f"{100 * d['monitor_cost']:.1f} %, traces differ by {d['trace_max_difference']:.3g} rad")
+        print(
+            f"deck_speedup {d['deck_speedup']:.3f} (all outputs and diagnostics on / none), monitor cost "
+            f"{100 * d['monitor_cost']:.1f} %, traces differ by {d['trace_max_difference']:.3g} rad"
+        )
     return 0
 
 

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.analysis.contacts import statistics as contact_stats
-from couette_dem.analysis.contacts import pairs as contacts
-from couette_dem.engine import deck
-from couette_dem.engine import dumps
 from couette_dem.analysis import storage
+from couette_dem.analysis.contacts import pairs as contacts
+from couette_dem.analysis.contacts import statistics as contact_stats
+from couette_dem.analysis.contacts.network import BAND_DIAMETERS
 from couette_dem.common.errors import ConfigError, InputDataError, ReadError
+from couette_dem.engine import deck, dumps
 
 #: the dumps a run writes when its scene asks for contacts (names from the deck writer)
 CONTACTS_DUMP = deck.CONTACTS_FILE
@@ -32,35 +32,64 @@ CONTACTS_H5 = "contacts.h5"
 def register(subparsers):
     """Add ``contacts`` to the ``couette-dem`` parser."""
     p = subparsers.add_parser(
-        "contacts", help="contact-force statistics of a run (RUN_DIR/contacts.dump)",
+        "contacts",
+        help="contact-force statistics of a run (RUN_DIR/contacts.dump)",
         description="Normal-force distribution P(f/<f>) and its tail, strong network, fabric, "
-                    "contact stress, torque balance with the trace, for the whole bed and the band "
-                    "under the plate, against the fiber bundle model's loads. Writes "
-                    "RUN_DIR/contacts.h5.",
+        "contact stress, torque balance with the trace, for the whole bed and the band "
+        "under the plate, against the fiber bundle model's loads. Writes "
+        "RUN_DIR/contacts.h5.",
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding contacts.dump")
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--plot", default=None, metavar="PNG",
-                   help="force distributions (bed, band, RFBM loads, exp(-x)) to this PNG")
-    p.add_argument("--network", default=None, metavar="PNG",
-                   help="3D picture of the force network of the last snapshot to this PNG")
-    p.add_argument("--vtk", default=None, metavar="VTP",
-                   help="the last snapshot's contacts as VTK polydata (force as cell data)")
-    p.add_argument("--band", type=float, default=None, metavar="M",
-                   help="thickness of a band under the plate's bead centres, m (default: the shear band "
-                        "z10..z90 of the velocity profile when RUN_DIR has particle snapshots, else "
-                        f"{contact_stats.BAND_DIAMETERS:g} grain diameters under the plate)")
-    p.add_argument("--bootstrap", type=int, default=1000, metavar="N",
-                   help="resamples over snapshots for the tail-rate intervals (default 1000)")
+    p.add_argument(
+        "--plot", default=None, metavar="PNG", help="force distributions (bed, band, RFBM loads, exp(-x)) to this PNG"
+    )
+    p.add_argument(
+        "--network",
+        default=None,
+        metavar="PNG",
+        help="3D picture of the force network of the last snapshot to this PNG",
+    )
+    p.add_argument(
+        "--vtk", default=None, metavar="VTP", help="the last snapshot's contacts as VTK polydata (force as cell data)"
+    )
+    p.add_argument(
+        "--band",
+        type=float,
+        default=None,
+        metavar="M",
+        help="thickness of a band under the plate's bead centres, m (default: the shear band "
+        "z10..z90 of the velocity profile when RUN_DIR has particle snapshots, else "
+        f"{BAND_DIAMETERS:g} grain diameters under the plate)",
+    )
+    p.add_argument(
+        "--bootstrap",
+        type=int,
+        default=1000,
+        metavar="N",
+        help="resamples over snapshots for the tail-rate intervals (default 1000)",
+    )
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
-    p.add_argument("--fbm-thresholds", default="exponential:scale=1", metavar="SPEC",
-                   help="threshold distribution of the RFBM compared with (default exponential:scale=1)")
+    p.add_argument(
+        "--fbm-thresholds",
+        default="exponential:scale=1",
+        metavar="SPEC",
+        help="threshold distribution of the RFBM compared with (default exponential:scale=1)",
+    )
     p.add_argument("--fbm-fibers", type=int, default=100, metavar="N", help="fibers per bundle (default 100)")
-    p.add_argument("--fbm-bundles", type=int, default=2000, metavar="M",
-                   help="bundles whose loads before rupture are pooled (default 2000; 0: no comparison)")
+    p.add_argument(
+        "--fbm-bundles",
+        type=int,
+        default=2000,
+        metavar="M",
+        help="bundles whose loads before rupture are pooled (default 2000; 0: no comparison)",
+    )
     p.add_argument("--fbm-seed", type=int, default=2003, help="RFBM seed (default 2003)")
-    p.add_argument("--allow-truncated-tail", action="store_true",
-                   help="drop a last snapshot cut short (a killed run) instead of stopping")
+    p.add_argument(
+        "--allow-truncated-tail",
+        action="store_true",
+        help="drop a last snapshot cut short (a killed run) instead of stopping",
+    )
     p.set_defaults(func=cmd_contacts)
 
 
@@ -72,8 +101,10 @@ def _provenance(run_dir):
         prov = json.loads(path.read_text())
     except json.JSONDecodeError as err:
         raise ReadError(f"{path}: not valid JSON ({err})") from err
-    need = {"derived": ("timestep", "measure_start_step", "sample_every_steps"),
-            "cell_data": ("n_plate", "n_floor", "n_grains")}
+    need = {
+        "derived": ("timestep", "measure_start_step", "sample_every_steps"),
+        "cell_data": ("n_plate", "n_floor", "n_grains"),
+    }
     for section, keys in need.items():
         for key in keys:
             if key not in prov.get(section, {}):
@@ -133,14 +164,24 @@ def load_run(run_dir, *, allow_truncated_tail=False):
     d, cd = prov["derived"], prov["cell_data"]
     steps = d["measure_start_step"] + np.rint(np.asarray(trace["time"]) / d["timestep"]).astype(np.int64)
     geometry = contact_stats.CellGeometry(
-        inner_radius=scene.cell.inner_radius, outer_radius=scene.cell.outer_radius,
-        grain_diameter=scene.grains.diameter, plate_bead_diameter=scene.plate.bead_diameter,
-        plate_mass=scene.plate.mass, n_plate=int(cd["n_plate"]), n_floor=int(cd["n_floor"]),
-        n_grains=int(cd["n_grains"]), grain_density=scene.grains.density,
+        inner_radius=scene.cell.inner_radius,
+        outer_radius=scene.cell.outer_radius,
+        grain_diameter=scene.grains.diameter,
+        plate_bead_diameter=scene.plate.bead_diameter,
+        plate_mass=scene.plate.mass,
+        n_plate=int(cd["n_plate"]),
+        n_floor=int(cd["n_floor"]),
+        n_grains=int(cd["n_grains"]),
+        grain_density=scene.grains.density,
     )
-    return {"pairs": pairs, "walls": walls, "geometry": geometry, "provenance": prov, "notes": notes,
-            "trace": {"step": steps, "contact_torque": trace["contact_torque"],
-                      "plate_height": trace["plate_height"]}}
+    return {
+        "pairs": pairs,
+        "walls": walls,
+        "geometry": geometry,
+        "provenance": prov,
+        "notes": notes,
+        "trace": {"step": steps, "contact_torque": trace["contact_torque"], "plate_height": trace["plate_height"]},
+    }
 
 
 def measured_shear_band(run_dir):
@@ -165,8 +206,9 @@ def measured_shear_band(run_dir):
     try:
         prof = run_profile(run_dir)
     except InputDataError as err:
-        raise InputDataError(f"{err} (the band under the plate comes from the particle snapshots; "
-                             "give --band M to use a fixed one)") from err
+        raise InputDataError(
+            f"{err} (the band under the plate comes from the particle snapshots; give --band M to use a fixed one)"
+        ) from err
     return {**prof["shear_band"], "particle_file": prof["particle_file"], "n_snapshots": prof["n_snapshots"]}
 
 
@@ -182,30 +224,55 @@ def cmd_contacts(args):
     rfbm = None
     if args.fbm_bundles:
         loads = contact_stats.rfbm_loads(args.fbm_fibers, args.fbm_bundles, args.fbm_thresholds, args.fbm_seed)
-        rfbm = {"loads": loads, "n_fibers": args.fbm_fibers, "n_bundles": args.fbm_bundles,
-                "thresholds": args.fbm_thresholds, "seed": args.fbm_seed}
+        rfbm = {
+            "loads": loads,
+            "n_fibers": args.fbm_fibers,
+            "n_bundles": args.fbm_bundles,
+            "thresholds": args.fbm_thresholds,
+            "seed": args.fbm_seed,
+        }
     shear_band = measured_shear_band(run_dir) if args.band is None else None
-    result = contact_stats.analyze(run["pairs"], run["geometry"], walls=run["walls"], trace=run["trace"],
-                                   band=args.band, shear_band=shear_band, rfbm=rfbm, bootstrap=args.bootstrap,
-                                   seed=args.seed)
+    result = contact_stats.analyze(
+        run["pairs"],
+        run["geometry"],
+        walls=run["walls"],
+        trace=run["trace"],
+        band=args.band,
+        shear_band=shear_band,
+        rfbm=rfbm,
+        bootstrap=args.bootstrap,
+        seed=args.seed,
+    )
     if shear_band is not None:
         result["band"]["profile"] = shear_band
     series = result.pop("_series")
-    storage.write_contacts(run_dir / CONTACTS_H5, run["pairs"], run["walls"] or [],
-                           {"source": CONTACTS_DUMP, "timestep_s": run["provenance"]["derived"]["timestep"],
-                            "n_plate": run["geometry"].n_plate})
+    storage.write_contacts(
+        run_dir / CONTACTS_H5,
+        run["pairs"],
+        run["walls"] or [],
+        {
+            "source": CONTACTS_DUMP,
+            "timestep_s": run["provenance"]["derived"]["timestep"],
+            "n_plate": run["geometry"].n_plate,
+        },
+    )
     result["contacts_h5"] = str(run_dir / CONTACTS_H5)
     result["notes"] = run["notes"]
     from couette_dem.reports import figures as reports
 
     if args.plot:
-        reports.plot_contact_forces(series["x_bed"], series["x_band"], None if rfbm is None else rfbm["loads"],
-                                    result, args.plot, title=f"contact forces, {run_dir}")
+        reports.plot_contact_forces(
+            series["x_bed"],
+            series["x_band"],
+            None if rfbm is None else rfbm["loads"],
+            result,
+            args.plot,
+            title=f"contact forces, {run_dir}",
+        )
         result["plot"] = str(args.plot)
     if args.network or args.vtk:
         last = run["pairs"][-1]
-        reports.plot_force_network(last, args.network, vtk_path=args.vtk,
-                                   title=f"normal forces, step {last.step}")
+        reports.plot_force_network(last, args.network, vtk_path=args.vtk, title=f"normal forces, step {last.step}")
     _print(_clean(result), args.json)
     return 0
 
@@ -251,18 +318,26 @@ def _block_rows(prefix, r):
     rows = [
         (f"{prefix}contacts per snapshot", _fmt(r["n_contacts_mean"])),
         (f"{prefix}mean normal force (N)", f"{_fmt(nf['mean'])} ({nf['n_tensile']} of {nf['n']} <= 0 left out)"),
-        (f"{prefix}tail rate of f/<f> above 1", f"{_fmt(nf['tail_rate'])}   95 % CI {_fmt(nf['tail_rate_ci'])} "
-                                                f"({_ci_scheme(nf)}; {nf['n_tail']} contacts)"),
+        (
+            f"{prefix}tail rate of f/<f> above 1",
+            f"{_fmt(nf['tail_rate'])}   95 % CI {_fmt(nf['tail_rate_ci'])} ({_ci_scheme(nf)}; {nf['n_tail']} contacts)",
+        ),
         (f"{prefix}stretched exponent beta", f"{_fmt(nf['tail_beta'])} +- {_fmt(nf['tail_beta_stderr'])}"),
         (f"{prefix}strong contacts: fraction", _fmt(r["strong_fraction"])),
-        (f"{prefix}strong share of force / shear stress / pressure",
-         f"{_fmt(r['strong_force_share'])} / {_fmt(r['strong_shear_stress_share'])} / "
-         f"{_fmt(r['strong_pressure_share'])}"),
-        (f"{prefix}fabric anisotropy (all/strong/weak), 3D (5/2)(l1-l3)",
-         f"{_fmt(fab['anisotropy'])} / {_fmt((fab['strong'] or {}).get('anisotropy'))} / "
-         f"{_fmt((fab['weak'] or {}).get('anisotropy'))}"),
-        (f"{prefix}fabric major direction (r, theta, z)", f"{_fmt(fab['direction'])}, "
-                                                         f"{_fmt(fab['angle_from_vertical_deg'])} deg from vertical"),
+        (
+            f"{prefix}strong share of force / shear stress / pressure",
+            f"{_fmt(r['strong_force_share'])} / {_fmt(r['strong_shear_stress_share'])} / "
+            f"{_fmt(r['strong_pressure_share'])}",
+        ),
+        (
+            f"{prefix}fabric anisotropy (all/strong/weak), 3D (5/2)(l1-l3)",
+            f"{_fmt(fab['anisotropy'])} / {_fmt((fab['strong'] or {}).get('anisotropy'))} / "
+            f"{_fmt((fab['weak'] or {}).get('anisotropy'))}",
+        ),
+        (
+            f"{prefix}fabric major direction (r, theta, z)",
+            f"{_fmt(fab['direction'])}, {_fmt(fab['angle_from_vertical_deg'])} deg from vertical",
+        ),
         (f"{prefix}stress zz / z-theta (Pa)", f"{_fmt(st['tensor'][2][2])} / {_fmt(st['tensor'][2][1])}"),
         (f"{prefix}shear-to-normal sigma_z,theta/sigma_zz", _fmt(st["shear_to_normal"])),
     ]
@@ -295,8 +370,12 @@ def _print(result, as_json):
         rows.append(("reference", rf["reference"]))
         rows.append(("tail KS distance contacts / RFBM loads", _fmt(rf["ks_distance"])))
         rows.append(("tail KS distance contacts / exp(-x), rate 1", _fmt(rf["ks_distance_paper"])))
-        rows.append(("tail rate contacts - loads",
-                     f"{_fmt(rf['tail_rate_difference'])} +- {_fmt(rf['tail_rate_difference_halfwidth'])}"))
+        rows.append(
+            (
+                "tail rate contacts - loads",
+                f"{_fmt(rf['tail_rate_difference'])} +- {_fmt(rf['tail_rate_difference_halfwidth'])}",
+            )
+        )
     rows.append(("contacts file", result["contacts_h5"]))
     for note in result.get("notes", []):
         rows.append(("note", note))

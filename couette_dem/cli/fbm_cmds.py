@@ -8,14 +8,22 @@ def register(sub):
     p = sub.add_parser("fbm", help="fiber bundles (equal or random load sharing) loaded to failure, with fits")
     p.add_argument("--fibers", type=int, default=100, help="fibers per bundle N (>= 2; default 100)")
     p.add_argument("--bundles", type=int, default=10_000, help="bundles M (default 10000)")
-    p.add_argument("--thresholds", default="exponential", metavar="SPEC",
-                   help="threshold distribution: uniform, exponential, weibull:shape=2,scale=1, "
-                        "gumbel:loc=1,scale=0.5, gumbel_min:..., lognormal:sigma=0.5,scale=1")
+    p.add_argument(
+        "--thresholds",
+        default="exponential",
+        metavar="SPEC",
+        help="threshold distribution: uniform, exponential, weibull:shape=2,scale=1, "
+        "gumbel:loc=1,scale=0.5, gumbel_min:..., lognormal:sigma=0.5,scale=1",
+    )
     p.add_argument("--sharing", choices=("equal", "random"), default="random", help="load sharing rule")
     p.add_argument("--seed", type=int, default=0, help="run seed (the result depends on nothing else)")
     p.add_argument("--threads", type=int, default=None, help="numba threads (results do not depend on it)")
-    p.add_argument("--keep-loads", type=int, default=20_000,
-                   help="bundles whose loads before failure enter the tail fit (default 20000)")
+    p.add_argument(
+        "--keep-loads",
+        type=int,
+        default=20_000,
+        help="bundles whose loads before failure enter the tail fit (default 20000)",
+    )
     p.add_argument("--bootstrap", type=int, default=0, help="bootstrap resamples for the log-normal intervals")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_fbm)
@@ -51,34 +59,50 @@ def _fmt(value, spec=".4g"):
 
 def cmd_fbm(args):
     from couette_dem.common.errors import ConfigError
+
     from ..fbm import run_bundles, summarize
 
     if args.keep_loads < 0:
         raise ConfigError("--keep-loads", args.keep_loads, "an integer >= 0")
     if args.bootstrap < 0:
         raise ConfigError("--bootstrap", args.bootstrap, "an integer >= 0")
-    res = run_bundles(args.fibers, args.bundles, args.thresholds, args.sharing, args.seed,
-                      keep_loads=args.keep_loads, threads=args.threads)
+    res = run_bundles(
+        args.fibers,
+        args.bundles,
+        args.thresholds,
+        args.sharing,
+        args.seed,
+        keep_loads=args.keep_loads,
+        threads=args.threads,
+    )
     summ = _clean(summarize(res, bootstrap=args.bootstrap, seed=args.seed))
     if args.json:
         print(json.dumps(summ, indent=2))
         return 0
     st, ln, tail, bursts = summ["strength"], summ["lognormal"], summ["load_tail"], summ["bursts"]
-    print(f"{summ['sharing']} sharing, N = {summ['fibers']}, M = {summ['bundles']}, "
-          f"thresholds {summ['thresholds']}, seed {summ['seed']}")
+    print(
+        f"{summ['sharing']} sharing, N = {summ['fibers']}, M = {summ['bundles']}, "
+        f"thresholds {summ['thresholds']}, seed {summ['seed']}"
+    )
     print(f"strength S/N: mean {st['mean']:.5g}, std {st['std']:.4g}, skewness {_fmt(st['skewness'], '.3f')}")
     if ln:
-        print(f"shifted log-normal: sigma {ln['sigma']:.4g}, f0 {ln['f0']:.5g}, fbar {ln['fbar']:.5g}, "
-              f"KS p {ln['ks_pvalue']:.3g}; Gaussian KS p {summ['gaussian']['ks_pvalue']:.3g}; "
-              f"shape: {summ['preferred']} (D = {summ['evidence']['statistic']:.3g}, "
-              f"threshold {summ['evidence']['threshold']:.3g})")
+        print(
+            f"shifted log-normal: sigma {ln['sigma']:.4g}, f0 {ln['f0']:.5g}, fbar {ln['fbar']:.5g}, "
+            f"KS p {ln['ks_pvalue']:.3g}; Gaussian KS p {summ['gaussian']['ks_pvalue']:.3g}; "
+            f"shape: {summ['preferred']} (D = {summ['evidence']['statistic']:.3g}, "
+            f"threshold {summ['evidence']['threshold']:.3g})"
+        )
     if tail:
-        print(f"loads before final rupture, above their mean ({tail['n']} loads): exponential rate "
-              f"{tail['rate']:.4g}/mean; stretched exponential beta {tail['beta']:.4g} "
-              f"+- {_fmt(tail['beta_stderr'], '.2g')}")
+        print(
+            f"loads before final rupture, above their mean ({tail['n']} loads): exponential rate "
+            f"{tail['rate']:.4g}/mean; stretched exponential beta {tail['beta']:.4g} "
+            f"+- {_fmt(tail['beta_stderr'], '.2g')}"
+        )
     exponent = bursts.get("exponent")
-    print(f"bursts: exponent {_fmt(exponent, '.3f')} over sizes [{bursts['dmin']}, {bursts['dmax']}]"
-          f", mean final cascade {bursts['final_mean']:.1f} fibers")
+    print(
+        f"bursts: exponent {_fmt(exponent, '.3f')} over sizes [{bursts['dmin']}, {bursts['dmax']}]"
+        f", mean final cascade {bursts['final_mean']:.1f} fibers"
+    )
     print(f"elapsed {summ['elapsed_s']:.2f} s")
     return 0
 
@@ -86,8 +110,14 @@ def cmd_fbm(args):
 def cmd_bench(args):
     from ..fbm.bench import benchmark, format_benchmark
 
-    res = benchmark(n_fibers=args.fibers, n_bundles=args.bundles, python_bundles=args.python_bundles,
-                    thresholds=args.thresholds, repeats=args.repeats, threads=args.threads,
-                    els_bundles=args.els_bundles)
+    res = benchmark(
+        n_fibers=args.fibers,
+        n_bundles=args.bundles,
+        python_bundles=args.python_bundles,
+        thresholds=args.thresholds,
+        repeats=args.repeats,
+        threads=args.threads,
+        els_bundles=args.els_bundles,
+    )
     print(json.dumps(_clean(res), indent=2) if args.json else format_benchmark(res))
     return 0

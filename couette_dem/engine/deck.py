@@ -139,8 +139,9 @@ def data_file_text(plan: Plan) -> str:
     rows = []
     atom_id = 1
     for (x, y), m in zip(plan.layer.xy, plan.bead_masses):
-        rows.append(f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} "
-                    f"{_fmt(plan.plate_z)}")
+        rows.append(
+            f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} {_fmt(plan.plate_z)}"
+        )
         atom_id += 1
     floor_diameters = np.full(plan.n_floor, g.diameter)
     for kind, pts, diameters in ((3, plan.floor, floor_diameters), (2, plan.grains, plan.grain_diameters)):
@@ -199,10 +200,12 @@ def _spring_lines(plan: Plan) -> str:
     for n, (x, y) in enumerate(xy, start=1):
         ph = _fmt(math.atan2(y, x))
         c, s = f"cos(v_a+{ph})", f"sin(v_a+{ph})"
-        lines += [f"variable        d{n} atom atan2({s}*x-{c}*y,{c}*x+{s}*y)",
-                  f"variable        fx{n} atom -{k}*v_d{n}*y/(3.0*{r_d}*{r_d})",
-                  f"variable        fy{n} atom {k}*v_d{n}*x/(3.0*{r_d}*{r_d})",
-                  f"fix             spring{n} driver{n} addforce v_fx{n} v_fy{n} 0.0"]
+        lines += [
+            f"variable        d{n} atom atan2({s}*x-{c}*y,{c}*x+{s}*y)",
+            f"variable        fx{n} atom -{k}*v_d{n}*y/(3.0*{r_d}*{r_d})",
+            f"variable        fy{n} atom {k}*v_d{n}*x/(3.0*{r_d}*{r_d})",
+            f"fix             spring{n} driver{n} addforce v_fx{n} v_fy{n} 0.0",
+        ]
     return "\n".join(lines)
 
 
@@ -297,8 +300,11 @@ def _monitor_blocks(plan: Plan, v: dict, *, measuring: bool = False) -> list[str
     if measuring and plan.contacts_every:
         pairs = {"pairs_compute_line": CONTACTS_COMPUTE, "pairs_compute": "contacts", "overlap_column": 16}
     else:
-        pairs = {"pairs_compute_line": "compute         monitor_pairs all pair/gran/local delta",
-                 "pairs_compute": "monitor_pairs", "overlap_column": 1}
+        pairs = {
+            "pairs_compute_line": "compute         monitor_pairs all pair/gran/local delta",
+            "pairs_compute": "monitor_pairs",
+            "overlap_column": 1,
+        }
     return [render("monitor", {**v, **pairs, "monitor_every": plan.monitor_every})]
 
 
@@ -308,10 +314,15 @@ def _contact_blocks(plan: Plan, v: dict) -> list[str]:
     'every' variable only after a ``reset_timestep``."""
     if not plan.contacts_every:
         return []
-    cv = {**v, "contacts_every": plan.contacts_every, "contacts_after_step": plan.measure_start_step,
-          "contacts_file": CONTACTS_FILE, "wall_contacts_file": WALL_CONTACTS_FILE,
-          # defined by the stability monitor when it runs (one pair/gran/local compute only)
-          "contacts_compute_line": "" if plan.monitor_every else CONTACTS_COMPUTE}
+    cv = {
+        **v,
+        "contacts_every": plan.contacts_every,
+        "contacts_after_step": plan.measure_start_step,
+        "contacts_file": CONTACTS_FILE,
+        "wall_contacts_file": WALL_CONTACTS_FILE,
+        # defined by the stability monitor when it runs (one pair/gran/local compute only)
+        "contacts_compute_line": "" if plan.monitor_every else CONTACTS_COMPUTE,
+    }
     blocks = [render("contacts", cv)]
     if plan.scene.cell.walls == "mesh":
         blocks.append(render("wall_contacts", cv))
@@ -328,25 +339,58 @@ def _particle_blocks(plan: Plan, v: dict) -> list[str]:
 def build_prepare_deck(plan: Plan, bed_restart: str) -> str:
     """Text of the deck that prepares a bed: fill and settle, lay the plate, keep the state."""
     v = {**common_values(plan), "motor_angle": "0.0", "bed_restart": bed_restart}
-    return "\n".join([f"# couette_dem bed: {plan.n_grains} grains, {plan.n_plate} plate beads\n",
-                      render("init_data", v), render("physics", v), _walls(plan, v), *_monitor_blocks(plan, v),
-                      render("fill", v),
-                      render("plate", v), render("lay", v), render("bed_out", v)])
+    return "\n".join(
+        [
+            f"# couette_dem bed: {plan.n_grains} grains, {plan.n_plate} plate beads\n",
+            render("init_data", v),
+            render("physics", v),
+            _walls(plan, v),
+            *_monitor_blocks(plan, v),
+            render("fill", v),
+            render("plate", v),
+            render("lay", v),
+            render("bed_out", v),
+        ]
+    )
 
 
-def build_preshear_deck(plan: Plan, restart_file: str, *, start_step: int, motor_angle: float,
-                        chunk_steps: int, trace_file: str, bed_restart: str) -> str:
+def build_preshear_deck(
+    plan: Plan,
+    restart_file: str,
+    *,
+    start_step: int,
+    motor_angle: float,
+    chunk_steps: int,
+    trace_file: str,
+    bed_restart: str,
+) -> str:
     """Text of one pre-shear chunk: from a bed's restart file, the motor turns at
     ``prepare.omega`` through ``prepare.spring_constant`` for ``chunk_steps`` steps, the trace
     is appended to ``trace_file`` and the state kept in ``bed_restart``."""
     p = plan.scene.prepare
     omega = p.omega if p.omega is not None else plan.scene.drive.omega
     kappa = p.spring_constant if p.spring_constant is not None else plan.scene.drive.spring_constant
-    v = {**common_values(plan), "kappa": _fmt(kappa), "bed_restart": bed_restart, "trace_file": trace_file,
-         "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep), "theta_offset": "0.0",
-         "restart_line": "restart         0", "run_steps": chunk_steps, "run_upto": "", "reset_line": ""}
-    return "\n".join(["# couette_dem pre-shear chunk\n", *_from_restart(plan, v, restart_file, measuring=False),
-                      render("plate", v), render("measure", v), render("bed_out", v)])
+    v = {
+        **common_values(plan),
+        "kappa": _fmt(kappa),
+        "bed_restart": bed_restart,
+        "trace_file": trace_file,
+        "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep),
+        "theta_offset": "0.0",
+        "restart_line": "restart         0",
+        "run_steps": chunk_steps,
+        "run_upto": "",
+        "reset_line": "",
+    }
+    return "\n".join(
+        [
+            "# couette_dem pre-shear chunk\n",
+            *_from_restart(plan, v, restart_file, measuring=False),
+            render("plate", v),
+            render("measure", v),
+            render("bed_out", v),
+        ]
+    )
 
 
 def _bed_motor(plan: Plan, bed: Bed) -> dict:
@@ -356,8 +400,10 @@ def _bed_motor(plan: Plan, bed: Bed) -> dict:
     without a preload."""
     omega, dt = plan.scene.drive.omega, plan.timestep
     preload = derived.preload_angle(plan.scene)
-    return {"motor_angle": _motor(omega, bed.plate_angle + preload, 0, dt),
-            "theta_offset": _fmt(bed.plate_angle + preload + omega * plan.steps["spinup"] * dt)}
+    return {
+        "motor_angle": _motor(omega, bed.plate_angle + preload, 0, dt),
+        "theta_offset": _fmt(bed.plate_angle + preload + omega * plan.steps["spinup"] * dt),
+    }
 
 
 def build_deck(plan: Plan, bed: Bed | None = None) -> str:
@@ -368,12 +414,17 @@ def build_deck(plan: Plan, bed: Bed | None = None) -> str:
     if bed is None:
         if plan.has_grains:
             raise ValueError("a scene with grains is measured from a prepared bed")
-        blocks = [f"# couette_dem deck: {plan.n_plate} plate beads, no grains\n",
-                  render("init_data", v), render("physics", v)]
+        blocks = [
+            f"# couette_dem deck: {plan.n_plate} plate beads, no grains\n",
+            render("init_data", v),
+            render("physics", v),
+        ]
     else:
         v = {**v, **_bed_motor(plan, bed)}
-        blocks = [f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
-                  *_from_restart(plan, v, bed.restart)]
+        blocks = [
+            f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
+            *_from_restart(plan, v, bed.restart),
+        ]
     blocks.append(render("plate", v))
     # a run from a bed starts its clock at 0: reset_timestep after the last fix and before the
     # first run, the contact dumps after it (their 'every' variable is evaluated there)
@@ -397,8 +448,13 @@ def build_resume_deck(plan: Plan, restart_file: str | Path, bed: Bed | None = No
     v = common_values(plan)
     if bed is not None:
         v = {**v, **_bed_motor(plan, bed)}
-    blocks = ["# couette_dem resume deck\n", *_from_restart(plan, v, restart_file), render("plate", v),
-              *_contact_blocks(plan, v), *_particle_blocks(plan, v)]
+    blocks = [
+        "# couette_dem resume deck\n",
+        *_from_restart(plan, v, restart_file),
+        render("plate", v),
+        *_contact_blocks(plan, v),
+        *_particle_blocks(plan, v),
+    ]
     blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto", "reset_line": ""}))
     return "\n".join(blocks)
 

@@ -18,7 +18,8 @@ A dump is a sequence of snapshots::
 the row count may change from one snapshot to the next (contacts open and close, grains are
 inserted or lost). Each data block is parsed in one compiled pass over its bytes, correctly
 rounded (every value equals ``float(token)``; :mod:`couette_dem.engine.numparse`), so ids written as
-integers stay exact integers in the float64 array. Files compressed with gzip are read directly (recognised by their first
+integers stay exact integers in the float64 array. Files compressed with gzip
+are read directly (recognised by their first
 bytes, whatever their name).
 
 Errors
@@ -44,11 +45,18 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.engine import numparse
 from couette_dem.common.errors import ReadError
+from couette_dem.engine import numparse
 
-__all__ = ["Snapshot", "iter_snapshots", "read_snapshots", "scan_snapshots", "truncate_dump",
-           "TruncatedTailWarning", "parse_numbers"]
+__all__ = [
+    "Snapshot",
+    "TruncatedTailWarning",
+    "iter_snapshots",
+    "parse_numbers",
+    "read_snapshots",
+    "scan_snapshots",
+    "truncate_dump",
+]
 
 parse_numbers = numparse.parse_numbers
 
@@ -92,8 +100,9 @@ class Snapshot:
         try:
             k = self.columns.index(name)
         except ValueError:
-            raise KeyError(f"no column {name!r} in the snapshot of step {self.step}; "
-                           f"columns: {', '.join(self.columns)}") from None
+            raise KeyError(
+                f"no column {name!r} in the snapshot of step {self.step}; columns: {', '.join(self.columns)}"
+            ) from None
         return self.data[:, k]
 
     def __len__(self):
@@ -139,10 +148,10 @@ class _Stream:
         want = max(CHUNK_BYTES, at_least)
         if self.arr.size < rest + want:
             grown = np.empty(rest + want, dtype=np.uint8)
-            grown[:rest] = self.arr[self.pos:self.stop]
+            grown[:rest] = self.arr[self.pos : self.stop]
             self.arr = grown
         elif rest:
-            self.arr[:rest] = self.arr[self.pos:self.stop].copy()
+            self.arr[:rest] = self.arr[self.pos : self.stop].copy()
         self.pos, self.stop = 0, rest
         got = self._fill(self.stop + want)
         if not got:
@@ -155,16 +164,16 @@ class _Stream:
         start = self.stop
         while self.stop < upto:
             if self._inflate is None:
-                n = self._file.readinto(view[self.stop:upto])
+                n = self._file.readinto(view[self.stop : upto])
             else:
                 chunk = self._inflate_some(upto - self.stop)
                 n = len(chunk)
                 if n > upto - self.stop:  # keep all of it: grow
                     del view
-                    self.arr = np.concatenate([self.arr[:self.stop], np.zeros(n, np.uint8)])
+                    self.arr = np.concatenate([self.arr[: self.stop], np.zeros(n, np.uint8)])
                     view = memoryview(self.arr)
                     upto = self.stop + n
-                self.arr[self.stop:self.stop + n] = np.frombuffer(chunk, dtype=np.uint8)
+                self.arr[self.stop : self.stop + n] = np.frombuffer(chunk, dtype=np.uint8)
             if not n:
                 break
             self.stop += n
@@ -194,7 +203,7 @@ class _Stream:
         while True:
             k, _ = numparse.find_newlines(self.arr, self.pos, self.stop, 1)
             if k >= 0:
-                line = self.arr[self.pos:k - 1].tobytes()
+                line = self.arr[self.pos : k - 1].tobytes()
                 self.pos = k
                 self.line += 1
                 return line
@@ -204,7 +213,7 @@ class _Stream:
     def at_end(self):
         """True if only blank space is left."""
         while True:
-            rest = self.arr[self.pos:self.stop]
+            rest = self.arr[self.pos : self.stop]
             if np.any((rest != 32) & (rest != 10) & (rest != 9) & (rest != 13)):
                 return False
             self.pos = self.stop
@@ -213,7 +222,7 @@ class _Stream:
 
     def newlines_left(self):
         """Newlines in the unread bytes."""
-        return int(np.count_nonzero(self.arr[self.pos:self.stop] == 10))
+        return int(np.count_nonzero(self.arr[self.pos : self.stop] == 10))
 
     def lines_ahead(self, n):
         """Offset in ``arr`` just after the next ``n`` lines (reading more as needed), or None."""
@@ -276,7 +285,7 @@ def _read_header(stream):
         item = _header_line(stream, "ITEM: NUMBER OF ...")
     if not item.startswith("ITEM: NUMBER OF "):
         _fail(stream, n1, f"expected 'ITEM: NUMBER OF ATOMS' or 'ENTRIES', found {item[:60]!r}")
-    label = item[len("ITEM: NUMBER OF "):].strip()
+    label = item[len("ITEM: NUMBER OF ") :].strip()
     n = _int_line(stream, f"the number of {label.lower()}")
     if n < 0:
         _fail(stream, stream.line - 1, f"negative number of {label.lower()} ({n})")
@@ -330,7 +339,7 @@ def _read_block(stream, n, ncols, parse):
             raise _Truncated(first_line + row, f"the snapshot ends after {row} of its {n} lines")
     if status != numparse.OK:
         line = first_line + row
-        text = stream.arr[stream.pos:end].tobytes().split(b"\n")[row].decode("ascii", "replace").strip()
+        text = stream.arr[stream.pos : end].tobytes().split(b"\n")[row].decode("ascii", "replace").strip()
         if status == numparse.ERR_TOKEN:
             what = f"value {col + 1} is not a number"
         elif status == numparse.ERR_TOO_MANY:

@@ -17,8 +17,6 @@ Every value equals ``float(token)`` (round to nearest, ties to even):
 A block is parsed in one pass over its bytes, without a Python call per line or per value.
 """
 
-import math
-
 import numba
 import numpy as np
 
@@ -38,7 +36,7 @@ def _power_of_five_table():
     """High, low 64-bit words of 5**q normalised to 128 bits (truncated), q in [-342, 308]."""
     words = []
     for q in range(-342, 0):
-        p = 5 ** -q
+        p = 5**-q
         z = (p - 1).bit_length()  # smallest z with 2**z >= p
         if q >= -27:
             c = 2 ** (z + 127) // p + 1
@@ -47,7 +45,7 @@ def _power_of_five_table():
             while c >= 1 << 128:
                 c //= 2
         words.append(c)
-    for q in range(0, 309):
+    for q in range(309):
         p = 5**q
         while p < 1 << 127:
             p *= 2
@@ -285,8 +283,9 @@ def parse_rows(buf, pos, end, nrows, ncols):
     cap = 1024
     while True:
         fallback = np.empty((cap, 4), dtype=np.int64)
-        status, stop, row, col, nfb = parse_block(buf, pos, end, nrows, ncols, out, out.view(np.uint64),
-                                                  fallback, POW5, POW10)
+        status, stop, row, col, nfb = parse_block(
+            buf, pos, end, nrows, ncols, out, out.view(np.uint64), fallback, POW5, POW10
+        )
         if status != ERR_FALLBACK_FULL:
             break
         cap = max(4 * cap, nrows * ncols)

@@ -21,8 +21,9 @@ _MARKER = re.compile(r"^(COUETTE_SETTLED|COUETTE_LAID|COUETTE_BED|COUETTE_DONE)\
 _RESTART = re.compile(r"state\.(\d+)\.restart$")
 
 
-def read_trace_text(path: str | Path, *, columns: Sequence[str], timestep: float, start_step: int,
-                    upto_step: int | None = None) -> dict[str, np.ndarray]:
+def read_trace_text(
+    path: str | Path, *, columns: Sequence[str], timestep: float, start_step: int, upto_step: int | None = None
+) -> dict[str, np.ndarray]:
     """Read the text trace of the measuring stage.
 
     Parameters
@@ -66,8 +67,7 @@ def read_trace_text(path: str | Path, *, columns: Sequence[str], timestep: float
         except ValueError:
             if i == len(lines) - 1:
                 break  # a row cut short by a kill: dropped
-            raise ReadError(f"{path}:{i + 1}: malformed trace row {line!r} "
-                            f"(expected {len(columns)} numbers)") from None
+            raise ReadError(f"{path}:{i + 1}: malformed trace row {line!r} (expected {len(columns)} numbers)") from None
     data = np.array(rows, dtype=float).reshape(-1, len(columns))
     out = {name: data[:, k] for k, name in enumerate(columns)}
     step = out.pop("step").astype(np.int64)
@@ -91,8 +91,8 @@ def is_error_line(line: str) -> bool:
 #: what some of the engine's terse messages mean in a Couette cell (message prefix -> text)
 ENGINE_MESSAGES = {
     "Lost atoms": "atoms left the simulation box: a grain escaped the channel (through a wall, the floor "
-                  "or over the plate) or the bed blew up; check the time step, the walls and the "
-                  "plate's clearance",
+    "or over the plate) or the bed blew up; check the time step, the walls and the "
+    "plate's clearance",
     "Invalid density in Atoms section": "a bead of the data file has a negative or zero density",
 }
 

@@ -32,12 +32,12 @@ import signal
 import subprocess
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
-from couette_dem.engine import readers
 from couette_dem.common.errors import EngineError, EngineNotFoundError, EngineTimeoutError, UnstableRunError
+from couette_dem.engine import readers
 
 #: Seconds the engine's output is still read after the engine process has exited.
 DRAIN_GRACE = 5.0
@@ -69,13 +69,16 @@ class EngineProfile:
         if exe is None:
             raise EngineNotFoundError(
                 f"the LIGGGHTS executable '{self.executable}' is not on PATH "
-                "(install it with 'apt-get install liggghts', or set COUETTE_DEM_LIGGGHTS)")
+                "(install it with 'apt-get install liggghts', or set COUETTE_DEM_LIGGGHTS)"
+            )
         launcher = None
         if ranks > 1:
             launcher = shutil.which(self.mpirun)
             if launcher is None:
-                raise EngineNotFoundError(f"the MPI launcher '{self.mpirun}' is not on PATH "
-                                          "(it comes with the liggghts package; or set COUETTE_DEM_MPIRUN)")
+                raise EngineNotFoundError(
+                    f"the MPI launcher '{self.mpirun}' is not on PATH "
+                    "(it comes with the liggghts package; or set COUETTE_DEM_MPIRUN)"
+                )
         return exe, launcher
 
     def argv(self, deck: str | Path, ranks: int, log: str = "log.liggghts") -> list[str]:
@@ -104,8 +107,9 @@ class EngineProfile:
     def version(self) -> str:
         """The engine's version string, from ``liggghts -h``."""
         exe, _ = self.resolve(1)
-        out = subprocess.run([exe, "-h"], stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                             timeout=60, env=self.environment()).stdout
+        out = subprocess.run(
+            [exe, "-h"], stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=60, env=self.environment()
+        ).stdout
         return readers.engine_version(out) or "unknown"
 
 
@@ -130,8 +134,9 @@ class _Progress:
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total_steps, desc=desc, unit="step", unit_scale=True, dynamic_ncols=True,
-                            disable=None)
+            self.bar = tqdm(
+                total=total_steps, desc=desc, unit="step", unit_scale=True, dynamic_ncols=True, disable=None
+            )
 
     def update(self, stage: str, step: int) -> None:
         if self.bar is None:
@@ -145,10 +150,21 @@ class _Progress:
             self.bar.close()
 
 
-def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: int = 1,
-           timeout: float | None = None, total_steps: int = 0, first_step: int = 0, timestep: float = 1.0,
-           desc: str = "LIGGGHTS", progress: bool = True, screen_file: str = "screen.txt",
-           watch: Callable[[str], str | None] | None = None) -> LaunchResult:
+def launch(
+    profile: EngineProfile,
+    deck: str | Path,
+    cwd: str | Path,
+    *,
+    ranks: int = 1,
+    timeout: float | None = None,
+    total_steps: int = 0,
+    first_step: int = 0,
+    timestep: float = 1.0,
+    desc: str = "LIGGGHTS",
+    progress: bool = True,
+    screen_file: str = "screen.txt",
+    watch: Callable[[str], str | None] | None = None,
+) -> LaunchResult:
     """Run the engine on ``deck`` in folder ``cwd`` and wait for it.
 
     Parameters
@@ -186,10 +202,19 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
     deck_path = Path(deck) if Path(deck).is_absolute() else cwd / deck
     lines_q = queue.Queue()
     start = time.monotonic()
-    proc = subprocess.Popen(argv, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, encoding="utf-8", errors="replace",
-                            env=profile.environment(ranks),
-                            start_new_session=True, bufsize=1)
+    proc = subprocess.Popen(
+        argv,
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        encoding="utf-8",
+        errors="replace",
+        env=profile.environment(ranks),
+        start_new_session=True,
+        bufsize=1,
+    )
 
     def pump() -> None:
         try:  # bytes that are not UTF-8 arrive replaced, never stop the reading
@@ -252,16 +277,22 @@ def launch(profile: EngineProfile, deck: str | Path, cwd: str | Path, *, ranks: 
         raise UnstableRunError(unstable, hint=getattr(watch, "hint", ""))
     _raise_on_failure(output, rc, deck_path, timeout if timed_out else None)
     summary = getattr(watch, "summary", None)
-    return LaunchResult(argv=argv, returncode=rc, wall_time=wall, output=output,
-                        monitor=summary() if callable(summary) else {})
+    return LaunchResult(
+        argv=argv, returncode=rc, wall_time=wall, output=output, monitor=summary() if callable(summary) else {}
+    )
 
 
 def _raise_on_failure(output: str, rc: int, deck_path: Path, timed_out_after: float | None) -> None:
     """EngineTimeoutError or EngineError (quoting the offending deck line) if the run failed."""
     deck_lines = deck_path.read_text().splitlines() if deck_path.is_file() else []
     if timed_out_after is not None:
-        raise EngineTimeoutError(f"stopped after the timeout of {timed_out_after:g} s",
-                                 readers.offending_line(output, deck_lines), deck_path, rc, output[-2000:])
+        raise EngineTimeoutError(
+            f"stopped after the timeout of {timed_out_after:g} s",
+            readers.offending_line(output, deck_lines),
+            deck_path,
+            rc,
+            output[-2000:],
+        )
     message = readers.engine_error(output)
     if rc != 0 or message:
         if message is not None:

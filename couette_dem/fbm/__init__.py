@@ -54,8 +54,22 @@ def benchmark(*args: Any, **kwargs: Any) -> dict:
 
 
 __all__ = [
-    "FAMILIES", "FBMResult", "HealingTrace", "Thresholds", "as_thresholds", "benchmark",
-    "daniels_asymptotics", "drive_with_healing", "els_cascade", "els_strength", "figure3",
-    "fit_burst_exponent", "fit_load_tail", "parse_thresholds", "rfbm_run", "run_bundles",
-    "smith_mean", "summarize",
+    "FAMILIES",
+    "FBMResult",
+    "HealingTrace",
+    "Thresholds",
+    "as_thresholds",
+    "benchmark",
+    "daniels_asymptotics",
+    "drive_with_healing",
+    "els_cascade",
+    "els_strength",
+    "figure3",
+    "fit_burst_exponent",
+    "fit_load_tail",
+    "parse_thresholds",
+    "rfbm_run",
+    "run_bundles",
+    "smith_mean",
+    "summarize",
 ]

@@ -15,6 +15,7 @@ import numba
 import numpy as np
 
 from couette_dem.common.errors import ConfigError
+
 from .els import els_cascade, els_strength
 from .reference import rfbm_bundle_py, stream_key_py
 from .rfbm import rfbm_run
@@ -38,9 +39,16 @@ def machine() -> dict:
     return {**describe(), "numba_threads": numba.get_num_threads()}
 
 
-def benchmark(n_fibers: int = 100, n_bundles: int = 100_000, python_bundles: int = 300,
-              thresholds: str | Thresholds | object = "weibull:shape=2", seed: int = 1, repeats: int = 3,
-              threads: int = 1, els_bundles: int = 100_000) -> dict:
+def benchmark(
+    n_fibers: int = 100,
+    n_bundles: int = 100_000,
+    python_bundles: int = 300,
+    thresholds: str | Thresholds | object = "weibull:shape=2",
+    seed: int = 1,
+    repeats: int = 3,
+    threads: int = 1,
+    els_bundles: int = 100_000,
+) -> dict:
     """Time the random-sharing kernel, the plain-Python loop and the ELS methods.
 
     Parameters
@@ -71,9 +79,14 @@ def benchmark(n_fibers: int = 100, n_bundles: int = 100_000, python_bundles: int
         ``els_cascade_fibers_per_s``, ``agree`` (kernel == Python on the timed bundles),
         ``machine`` and the parameters.
     """
-    for name, value, low in (("fibers", n_fibers, 2), ("bundles", n_bundles, 1),
-                             ("python_bundles", python_bundles, 1), ("repeats", repeats, 1),
-                             ("threads", threads, 1), ("els_bundles", els_bundles, 1)):
+    for name, value, low in (
+        ("fibers", n_fibers, 2),
+        ("bundles", n_bundles, 1),
+        ("python_bundles", python_bundles, 1),
+        ("repeats", repeats, 1),
+        ("threads", threads, 1),
+        ("els_bundles", els_bundles, 1),
+    ):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise ConfigError(name, value, f"an integer >= {low}")
     if threads > numba.config.NUMBA_NUM_THREADS:
@@ -123,17 +136,18 @@ def benchmark(n_fibers: int = 100, n_bundles: int = 100_000, python_bundles: int
 def format_benchmark(res: dict) -> str:
     """Human-readable lines of a :func:`benchmark` result."""
     m = res["machine"]
-    return "\n".join([
-        f"machine: {m['platform']}, {m['processor']}, {m['cpu_count']} logical CPUs, "
-        f"Python {m['python']}; numba threads used: {res['threads']}",
-        f"random sharing, N = {res['fibers']}, thresholds {res['thresholds']} "
-        f"(median of {res['repeats']}):",
-        f"  compiled kernel   {res['rfbm_kernel_bundles_per_s']:12,.0f} bundles/s ({res['bundles']:,} bundles)",
-        f"  kernel + draws    {res['rfbm_run_bundles_per_s']:12,.0f} bundles/s "
-        f"-> 1e6 bundles in {res['time_1e6_bundles_s']:.1f} s",
-        f"  plain Python loop {res['python_bundles_per_s']:12,.0f} bundles/s ({res['python_bundles']:,} bundles)",
-        f"  ratio compiled / Python: {res['ratio']:,.0f}x; same strengths: {res['agree']}",
-        f"equal sharing, {res['els_fibers']:,} fibers:",
-        f"  sorted formula    {res['els_sorted_fibers_per_s']:12,.3g} fibers/s",
-        f"  cascade kernel    {res['els_cascade_fibers_per_s']:12,.3g} fibers/s (sort included)",
-    ])
+    return "\n".join(
+        [
+            f"machine: {m['platform']}, {m['processor']}, {m['cpu_count']} logical CPUs, "
+            f"Python {m['python']}; numba threads used: {res['threads']}",
+            f"random sharing, N = {res['fibers']}, thresholds {res['thresholds']} (median of {res['repeats']}):",
+            f"  compiled kernel   {res['rfbm_kernel_bundles_per_s']:12,.0f} bundles/s ({res['bundles']:,} bundles)",
+            f"  kernel + draws    {res['rfbm_run_bundles_per_s']:12,.0f} bundles/s "
+            f"-> 1e6 bundles in {res['time_1e6_bundles_s']:.1f} s",
+            f"  plain Python loop {res['python_bundles_per_s']:12,.0f} bundles/s ({res['python_bundles']:,} bundles)",
+            f"  ratio compiled / Python: {res['ratio']:,.0f}x; same strengths: {res['agree']}",
+            f"equal sharing, {res['els_fibers']:,} fibers:",
+            f"  sorted formula    {res['els_sorted_fibers_per_s']:12,.3g} fibers/s",
+            f"  cascade kernel    {res['els_cascade_fibers_per_s']:12,.3g} fibers/s (sort included)",
+        ]
+    )

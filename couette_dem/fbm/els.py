@@ -137,8 +137,9 @@ def daniels_asymptotics(thresholds: str | Thresholds | object) -> dict:
     g = grid * dist.sf(grid)
     i = int(np.argmax(g))
     a, c = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = optimize.minimize_scalar(lambda t: -t * dist.sf(t), bounds=(a, c), method="bounded",
-                                   options={"xatol": 1e-13 * max(1.0, abs(c))})
+    res = optimize.minimize_scalar(
+        lambda t: -t * dist.sf(t), bounds=(a, c), method="bounded", options={"xatol": 1e-13 * max(1.0, abs(c))}
+    )
     xs = float(res.x)
     cdf = float(dist.cdf(xs))
     pdf = float(dist.pdf(xs))

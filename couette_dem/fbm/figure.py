@@ -30,9 +30,15 @@ FIGURE3_FAMILIES = (
 )
 
 
-def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[str] = FIGURE3_FAMILIES,
-            seed: int = 2003, png: str | Path | None = None, keep_loads: int = 20_000,
-            threads: int | None = None) -> list[dict]:
+def figure3(
+    n_fibers: int = 100,
+    n_bundles: int = 100_000,
+    families: Sequence[str] = FIGURE3_FAMILIES,
+    seed: int = 2003,
+    png: str | Path | None = None,
+    keep_loads: int = 20_000,
+    threads: int | None = None,
+) -> list[dict]:
     """Run the RFBM for several threshold families, fit, tabulate and (optionally) plot.
 
     Parameters
@@ -67,29 +73,31 @@ def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[st
         res = run_bundles(n_fibers, n_bundles, spec, "random", seed, keep_loads=keep_loads, threads=threads)
         summ = summarize(res)
         ln, ga, tail = summ["lognormal"], summ["gaussian"], summ["load_tail"]
-        rows.append({
-            "thresholds": res.thresholds,
-            "mean": summ["strength"]["mean"],
-            "std": summ["strength"]["std"],
-            "skewness": summ["strength"]["skewness"],
-            "preferred": summ["preferred"],
-            "sigma": ln["sigma"],
-            "f0": ln["f0"],
-            "fbar": ln["fbar"],
-            "ks_lognormal": ln["ks_pvalue"],
-            "ks_gaussian": ga["ks_pvalue"],
-            "shape_statistic": summ["evidence"]["statistic"],
-            "shape_threshold": summ["evidence"]["threshold"],
-            "tail_rate": tail["rate"],
-            "tail_beta": tail["beta"],
-            "tail_beta_stderr": tail["beta_stderr"],
-            "tail_s0": tail["s0"],
-            "tail_ks": tail["ks_pvalue"],
-            "tail_fraction": tail["n"] / res.loads.size,
-            "n_final_mean": float(np.mean(res.n_final)),
-            "strength": res.strength,
-            "loads": res.loads,
-        })
+        rows.append(
+            {
+                "thresholds": res.thresholds,
+                "mean": summ["strength"]["mean"],
+                "std": summ["strength"]["std"],
+                "skewness": summ["strength"]["skewness"],
+                "preferred": summ["preferred"],
+                "sigma": ln["sigma"],
+                "f0": ln["f0"],
+                "fbar": ln["fbar"],
+                "ks_lognormal": ln["ks_pvalue"],
+                "ks_gaussian": ga["ks_pvalue"],
+                "shape_statistic": summ["evidence"]["statistic"],
+                "shape_threshold": summ["evidence"]["threshold"],
+                "tail_rate": tail["rate"],
+                "tail_beta": tail["beta"],
+                "tail_beta_stderr": tail["beta_stderr"],
+                "tail_s0": tail["s0"],
+                "tail_ks": tail["ks_pvalue"],
+                "tail_fraction": tail["n"] / res.loads.size,
+                "n_final_mean": float(np.mean(res.n_final)),
+                "strength": res.strength,
+                "loads": res.loads,
+            }
+        )
     if png is not None:
         plot_figure3(rows, png, n_fibers)
     return rows
@@ -97,14 +105,17 @@ def figure3(n_fibers: int = 100, n_bundles: int = 100_000, families: Sequence[st
 
 def format_table(rows: list[dict]) -> str:
     """The table of :func:`figure3` as text."""
-    head = (f"{'thresholds':30s} {'mean':>7s} {'std':>7s} {'skew':>6s} {'preferred':>10s} {'sigma':>7s} "
-            f"{'KS ln':>7s} {'KS gau':>8s} {'D':>8s} {'rate':>6s} {'beta':>12s} {'KS exp':>7s}")
+    head = (
+        f"{'thresholds':30s} {'mean':>7s} {'std':>7s} {'skew':>6s} {'preferred':>10s} {'sigma':>7s} "
+        f"{'KS ln':>7s} {'KS gau':>8s} {'D':>8s} {'rate':>6s} {'beta':>12s} {'KS exp':>7s}"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(
             f"{r['thresholds']:30s} {r['mean']:7.4f} {r['std']:7.4f} {r['skewness']:6.3f} {r['preferred']:>10s} "
             f"{r['sigma']:7.4f} {r['ks_lognormal']:7.3f} {r['ks_gaussian']:8.2g} {r['shape_statistic']:8.1f} "
-            f"{r['tail_rate']:6.3f} {r['tail_beta']:6.3f}+-{r['tail_beta_stderr']:.3f} {r['tail_ks']:7.3f}")
+            f"{r['tail_rate']:6.3f} {r['tail_beta']:6.3f}+-{r['tail_beta_stderr']:.3f} {r['tail_ks']:7.3f}"
+        )
     return "\n".join(lines)
 
 

@@ -39,7 +39,6 @@ from scipy import optimize, special, stats
 
 from couette_dem.common.errors import InputDataError
 
-
 #: relative distance from the threshold under which a load counts as equal to it
 TIE_TOLERANCE = 1e-9
 #: range searched for the stretched exponent beta
@@ -134,7 +133,8 @@ class _StretchedTail:
             u = self.solve_z(beta)  # here c = t, so lam = z
             log_m = self.log_moment(beta)[0]
             value = n * math.exp(u + log_m) + n * (
-                self.log_c - math.log(beta) - u * a + special.gammaln(a) + _log_q(a, math.exp(u)))
+                self.log_c - math.log(beta) - u * a + special.gammaln(a) + _log_q(a, math.exp(u))
+            )
             return value, math.exp(self.log_c - u * a)
         log_sum = math.log(n) + self.log_moment(beta)[0]
         log_lam = math.log(n) - math.log(beta) - log_sum
@@ -145,8 +145,9 @@ class _StretchedTail:
         """-log-likelihood at ``(ln s0, ln beta)``."""
         beta = math.exp(log_beta)
         log_sum = math.log(self.n) + self.log_moment(beta)[0]
-        return (math.exp(beta * (self.log_c - log_s0) + log_sum)
-                + self.n * _log_norm_stretched(math.exp(log_s0), beta, self.t))
+        return math.exp(beta * (self.log_c - log_s0) + log_sum) + self.n * _log_norm_stretched(
+            math.exp(log_s0), beta, self.t
+        )
 
 
 #: points of the coarse grid in ln(beta) that brackets the profile minimum
@@ -200,9 +201,12 @@ def fit_load_tail(loads: ArrayLike, threshold: float = 1.0) -> dict:
     grid = np.linspace(math.log(BETA_BOUNDS[0]), math.log(BETA_BOUNDS[1]), _BETA_GRID)
     values = [like.profile(math.exp(g))[0] for g in grid]
     k = int(np.argmin(values))
-    res = optimize.minimize_scalar(lambda g: like.profile(math.exp(g))[0], method="bounded",
-                                   bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
-                                   options={"xatol": 1e-10})
+    res = optimize.minimize_scalar(
+        lambda g: like.profile(math.exp(g))[0],
+        method="bounded",
+        bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
+        options={"xatol": 1e-10},
+    )
     beta = math.exp(res.x)
     s0 = like.profile(beta)[1]
     theta = np.array([math.log(s0), math.log(beta)])
@@ -212,8 +216,12 @@ def fit_load_tail(loads: ArrayLike, threshold: float = 1.0) -> dict:
     for i in range(2):
         for j in range(2):
             ei, ej = np.eye(2)[i] * h, np.eye(2)[j] * h
-            hess[i, j] = (like.nll(*(theta + ei + ej)) - like.nll(*(theta + ei - ej))
-                          - like.nll(*(theta - ei + ej)) + like.nll(*(theta - ei - ej))) / (4 * h * h)
+            hess[i, j] = (
+                like.nll(*(theta + ei + ej))
+                - like.nll(*(theta + ei - ej))
+                - like.nll(*(theta - ei + ej))
+                + like.nll(*(theta - ei - ej))
+            ) / (4 * h * h)
     try:
         var = np.linalg.inv(hess)[1, 1]
     except np.linalg.LinAlgError:

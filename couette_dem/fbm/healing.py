@@ -33,10 +33,10 @@ import numpy as np
 from numba import njit
 
 from couette_dem.common.errors import ConfigError
+
 from .rfbm import load_step
 from .run import check_counts
-from .thresholds import (STREAM_HEALING, STREAM_SHARING, Thresholds, as_seed, as_thresholds,
-                         bundle_uniforms, stream_key)
+from .thresholds import STREAM_HEALING, STREAM_SHARING, Thresholds, as_seed, as_thresholds, bundle_uniforms, stream_key
 
 
 @dataclass
@@ -66,8 +66,9 @@ class HealingTrace:
 
 
 @njit(cache=True)
-def _heal_kernel(x, pool, key, delay, t_start, n_steps, work, ring, ring_t, ints, floats, counter,
-                 force_tr, n_tr, burst_tr):
+def _heal_kernel(
+    x, pool, key, delay, t_start, n_steps, work, ring, ring_t, ints, floats, counter, force_tr, n_tr, burst_tr
+):
     """Advance the healing bundle from step ``t_start``; returns the step reached.
 
     Stops early (returning that step) when ``pool`` runs out of fresh thresholds; all state
@@ -101,7 +102,8 @@ def _heal_kernel(x, pool, key, delay, t_start, n_steps, work, ring, ring_t, ints
             break  # pool exhausted
         if n > 0:
             n_start, n, offset, force, ctr = load_step(
-                x, slack, ids, pos, queue, inq, saved, n, offset, force, key, ctr, random, False)
+                x, slack, ids, pos, queue, inq, saved, n, offset, force, key, ctr, random, False
+            )
             force_tr[t] = force
             n_tr[t] = n
             burst_tr[t] = n_start - n
@@ -128,8 +130,15 @@ def _heal_kernel(x, pool, key, delay, t_start, n_steps, work, ring, ring_t, ints
     return t, used
 
 
-def drive_with_healing(n_fibers: int, thresholds: str | Thresholds | object, delay: int | None, n_steps: int, *,
-                       sharing: str = "random", seed: int = 0) -> HealingTrace:
+def drive_with_healing(
+    n_fibers: int,
+    thresholds: str | Thresholds | object,
+    delay: int | None,
+    n_steps: int,
+    *,
+    sharing: str = "random",
+    seed: int = 0,
+) -> HealingTrace:
     """Drive one bundle with healing fibers through ``n_steps`` load steps.
 
     Parameters
@@ -179,9 +188,25 @@ def drive_with_healing(n_fibers: int, thresholds: str | Thresholds | object, del
     t, refill = 0, 0
     while t < n_steps:
         pool = dist.from_uniform(bundle_uniforms(seed64, refill, 1, size, STREAM_HEALING)[0])
-        t, _ = _heal_kernel(x, pool, key, 0 if delay is None else int(delay), t, int(n_steps), work,
-                            ring, ring_t, ints, floats, counter, force, n_tr, burst)
+        t, _ = _heal_kernel(
+            x,
+            pool,
+            key,
+            0 if delay is None else int(delay),
+            t,
+            int(n_steps),
+            work,
+            ring,
+            ring_t,
+            ints,
+            floats,
+            counter,
+            force,
+            n_tr,
+            burst,
+        )
         refill += 1
     slips = np.flatnonzero((n_tr == 0) & (burst > 0))
-    return HealingTrace(force=force / n_fibers, n_intact=n_tr, burst=burst,
-                        slip_steps=slips, slip_strength=force[slips] / n_fibers)
+    return HealingTrace(
+        force=force / n_fibers, n_intact=n_tr, burst=burst, slip_steps=slips, slip_strength=force[slips] / n_fibers
+    )

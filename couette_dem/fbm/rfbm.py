@@ -379,8 +379,9 @@ def _rfbm_rows(x, seed, start, n_blocks, keep, check):
     return strength, n_final, error, loads, hist.sum(axis=0)
 
 
-def rfbm_run(x: ArrayLike, seed: int | np.integer, start: int = 0, keep: int = 0,
-             check: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def rfbm_run(
+    x: ArrayLike, seed: int | np.integer, start: int = 0, keep: int = 0, check: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Load bundles with random load sharing to complete failure.
 
     Parameters

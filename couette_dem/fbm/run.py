@@ -10,10 +10,11 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import numpy as np
 import numba
+import numpy as np
 
 from couette_dem.common.errors import ConfigError, InputDataError
+
 from .els import els_cascade
 from .fits import fit_burst_exponent, fit_load_tail
 from .rfbm import rfbm_run
@@ -67,9 +68,18 @@ def check_counts(n_fibers: int, n_bundles: int) -> None:
 CHUNK_FIBERS = 2**20
 
 
-def run_bundles(n_fibers: int, n_bundles: int, thresholds: str | Thresholds | object, sharing: str = "random",
-                seed: int = 0, *, chunk: int | None = None, keep_loads: int = 20_000, check: bool = False,
-                threads: int | None = None) -> FBMResult:
+def run_bundles(
+    n_fibers: int,
+    n_bundles: int,
+    thresholds: str | Thresholds | object,
+    sharing: str = "random",
+    seed: int = 0,
+    *,
+    chunk: int | None = None,
+    keep_loads: int = 20_000,
+    check: bool = False,
+    threads: int | None = None,
+) -> FBMResult:
     """Load ``n_bundles`` bundles of ``n_fibers`` fibers to complete failure.
 
     Parameters
@@ -133,9 +143,15 @@ def run_bundles(n_fibers: int, n_bundles: int, thresholds: str | Thresholds | ob
         numba.set_num_threads(old_threads)
     elapsed = time.perf_counter() - t0
     return FBMResult(
-        n_fibers=int(n_fibers), n_bundles=int(n_bundles), sharing=sharing, thresholds=dist.spec,
-        seed=int(seed), strength=np.concatenate(strength), n_final=np.concatenate(n_final),
-        loads=np.concatenate(loads), burst_hist=hist,
+        n_fibers=int(n_fibers),
+        n_bundles=int(n_bundles),
+        sharing=sharing,
+        thresholds=dist.spec,
+        seed=int(seed),
+        strength=np.concatenate(strength),
+        n_final=np.concatenate(n_final),
+        loads=np.concatenate(loads),
+        burst_hist=hist,
         conservation_error=float(max(errors)) if (errors and check) else float("nan"),
         elapsed_s=elapsed,
     )
@@ -167,8 +183,8 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
         the final rupture above their mean (null with equal sharing, where all loads are
         equal); ``bursts`` {exponent, stderr, dmin, dmax, n}; run parameters; ``elapsed_s``.
     """
-    from couette_dem.stats import shape
     from couette_dem.stats import fits as tstats
+    from couette_dem.stats import shape
 
     s = result.strength
     out = {

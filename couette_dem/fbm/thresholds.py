@@ -119,8 +119,9 @@ def as_seed(seed: int | np.integer) -> np.uint64:
     return np.uint64(value)
 
 
-def bundle_uniforms(seed: int | np.integer, start: int, count: int, n: int,
-                    stream: int = STREAM_THRESHOLDS) -> np.ndarray:
+def bundle_uniforms(
+    seed: int | np.integer, start: int, count: int, n: int, stream: int = STREAM_THRESHOLDS
+) -> np.ndarray:
     """Uniforms in (0, 1) of bundles ``start .. start+count-1``, shape ``(count, n)``.
 
     Row ``i`` depends only on ``(seed, stream, start + i)``.

@@ -76,22 +76,44 @@ from .spectra import angular_density_spectrum, angular_roughness_spectrum
 
 __all__ = [
     # constants
-    "FLOOR_COVERAGE", "PASSAGE_MARGIN", "PLATE_COVERAGE", "PLATE_COVERAGE_MAX", "POLYDISPERSITY_MAX",
-    "POUR_GAP", "POUR_PACKING", "POUR_PACKING_MAX", "POUR_SPACING", "RING_SPACING",
+    "FLOOR_COVERAGE",
+    "PASSAGE_MARGIN",
+    "PLATE_COVERAGE",
+    "PLATE_COVERAGE_MAX",
+    "POLYDISPERSITY_MAX",
+    "POUR_GAP",
+    "POUR_PACKING",
+    "POUR_PACKING_MAX",
+    "POUR_SPACING",
+    "RING_SPACING",
     "RSA_DISC_SATURATION",
     # layers
-    "PlateLayer", "plate_layer", "random_plate_layer", "layer_coverage",
+    "PlateLayer",
+    # spectra
+    "angular_density_spectrum",
+    "angular_roughness_spectrum",
+    "annulus_mesh",
     # masses
-    "bead_masses", "inertia_bounds",
+    "bead_masses",
+    # bed
+    "bed_grain_count",
+    # meshes
+    "cylinder_mesh",
+    "grain_diameters",
+    "inertia_bounds",
     # packing
     "largest_gaps",
+    "layer_coverage",
+    "mean_grain_volume",
+    "plate_layer",
+    "polydisperse_grain_count",
+    "pour_height",
+    "pour_positions",
+    "random_plate_layer",
+    "random_pour_height",
+    "random_pour_positions",
+    "random_rough_floor",
     # floor
-    "rough_floor", "random_rough_floor",
-    # bed
-    "bed_grain_count", "grain_diameters", "mean_grain_volume", "polydisperse_grain_count",
-    "pour_height", "pour_positions", "random_pour_height", "random_pour_positions",
-    # spectra
-    "angular_density_spectrum", "angular_roughness_spectrum",
-    # meshes
-    "cylinder_mesh", "annulus_mesh", "write_wall_meshes",
+    "rough_floor",
+    "write_wall_meshes",
 ]

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from .constants import POLYDISPERSITY_MAX, POUR_GAP, POUR_PACKING, POUR_PACKING_MAX, POUR_SPACING
-from .packing import _Packer, _annulus_grid
+from .packing import _annulus_grid, _Packer
 
 # Tuning of the algorithms (not physics)
 _POUR_RSA_MIN_RATE = 0.05  # the pour's RSA stops when fewer candidates than this are kept
@@ -20,8 +20,14 @@ _PUSH_ROUNDS = 500
 _PUSH_SKIN = 0.3  # neighbour-list skin of the push, in largest diameters
 
 
-def bed_grain_count(inner_radius: float, outer_radius: float, fill_height: float, diameter: float, packing: float,
-                    floor_height: float = 0.0) -> int:
+def bed_grain_count(
+    inner_radius: float,
+    outer_radius: float,
+    fill_height: float,
+    diameter: float,
+    packing: float,
+    floor_height: float = 0.0,
+) -> int:
     """Number of grains that fill the annulus to ``fill_height`` at volume fraction ``packing``."""
     if fill_height <= 0:
         return 0
@@ -29,8 +35,9 @@ def bed_grain_count(inner_radius: float, outer_radius: float, fill_height: float
     return int(round(packing * volume / (math.pi * diameter**3 / 6)))
 
 
-def pour_positions(inner_radius: float, outer_radius: float, n_grains: int, diameter: float, seed: int,
-                   floor_height: float = 0.0) -> np.ndarray:
+def pour_positions(
+    inner_radius: float, outer_radius: float, n_grains: int, diameter: float, seed: int, floor_height: float = 0.0
+) -> np.ndarray:
     """Grain centres (m), shape (n_grains, 3), on a loose jittered lattice ready to settle.
 
     Layers of a square lattice of spacing :data:`POUR_SPACING` d are stacked from the floor up;
@@ -58,14 +65,22 @@ def pour_positions(inner_radius: float, outer_radius: float, n_grains: int, diam
     return pos
 
 
-def pour_height(inner_radius: float, outer_radius: float, n_grains: int, diameter: float,
-                floor_height: float = 0.0) -> float:
+def pour_height(
+    inner_radius: float, outer_radius: float, n_grains: int, diameter: float, floor_height: float = 0.0
+) -> float:
     """Height (m) of the top of the loose poured lattice of :func:`pour_positions`."""
     if n_grains == 0:
         return floor_height
     rng = np.random.default_rng(0)
-    per_layer = len(_annulus_grid(inner_radius + 0.55 * diameter, outer_radius - 0.55 * diameter,
-                                  POUR_SPACING * diameter, rng, hexagonal=False))
+    per_layer = len(
+        _annulus_grid(
+            inner_radius + 0.55 * diameter,
+            outer_radius - 0.55 * diameter,
+            POUR_SPACING * diameter,
+            rng,
+            hexagonal=False,
+        )
+    )
     n_layers = -(-n_grains // max(per_layer, 1))
     return floor_height + 0.55 * diameter + (n_layers - 1) * POUR_SPACING * diameter + 0.5 * diameter
 
@@ -95,8 +110,10 @@ def grain_diameters(n: int, diameter: float, polydispersity: float, seed: int) -
     ndarray, shape (n,)
     """
     if not 0.0 <= polydispersity <= POLYDISPERSITY_MAX:
-        raise ValueError(f"grains.polydispersity = {polydispersity!r} is invalid: must be in "
-                         f"[0, {POLYDISPERSITY_MAX}] (relative half-width of the diameter range)")
+        raise ValueError(
+            f"grains.polydispersity = {polydispersity!r} is invalid: must be in "
+            f"[0, {POLYDISPERSITY_MAX}] (relative half-width of the diameter range)"
+        )
     if polydispersity == 0.0:
         return np.full(n, float(diameter))
     rng = np.random.default_rng([seed, 5])
@@ -110,8 +127,16 @@ def mean_grain_volume(diameter: float, polydispersity: float = 0.0) -> float:
     return math.pi * diameter**3 * (1.0 + polydispersity**2) / 6.0
 
 
-def polydisperse_grain_count(inner_radius: float, outer_radius: float, fill_height: float, diameter: float,
-                             packing: float, *, polydispersity: float = 0.0, floor_height: float = 0.0) -> int:
+def polydisperse_grain_count(
+    inner_radius: float,
+    outer_radius: float,
+    fill_height: float,
+    diameter: float,
+    packing: float,
+    *,
+    polydispersity: float = 0.0,
+    floor_height: float = 0.0,
+) -> int:
     """Expected number of grains (mean diameter d, relative half-width p) that fill the annulus
     from ``floor_height`` to ``fill_height`` (m) at volume fraction ``packing``.
 
@@ -152,8 +177,13 @@ def _diameter_array(n_grains, diameters_or_diameter):
     return d
 
 
-def random_pour_height(inner_radius: float, outer_radius: float, diameters: ArrayLike, packing: float = POUR_PACKING,
-                       floor_height: float = 0.0) -> float:
+def random_pour_height(
+    inner_radius: float,
+    outer_radius: float,
+    diameters: ArrayLike,
+    packing: float = POUR_PACKING,
+    floor_height: float = 0.0,
+) -> float:
     """Top (m) of the column that holds grains of these ``diameters`` at volume fraction
     ``packing`` over the annulus, from ``floor_height``: the box of :func:`random_pour_positions`
     (the random pour's counterpart of :func:`pour_height`).
@@ -184,9 +214,15 @@ def random_pour_height(inner_radius: float, outer_radius: float, diameters: Arra
     return max(top, float(floor_height) + float(d.max()) * (1 + POUR_GAP) * (1 + 1e-9))
 
 
-def random_pour_positions(inner_radius: float, outer_radius: float, n_grains: int,
-                          diameters_or_diameter: float | ArrayLike, seed: int, floor_height: float = 0.0,
-                          packing: float = POUR_PACKING) -> tuple[np.ndarray, float]:
+def random_pour_positions(
+    inner_radius: float,
+    outer_radius: float,
+    n_grains: int,
+    diameters_or_diameter: float | ArrayLike,
+    seed: int,
+    floor_height: float = 0.0,
+    packing: float = POUR_PACKING,
+) -> tuple[np.ndarray, float]:
     """Grain centres (m) at random, not touching, filling a column of the channel loosely.
 
     The column is the annulus from ``floor_height`` up to the height at which the grains' volume
@@ -231,8 +267,10 @@ def random_pour_positions(inner_radius: float, outer_radius: float, n_grains: in
     """
     d = _diameter_array(n_grains, diameters_or_diameter)
     if not 0.0 < packing <= POUR_PACKING_MAX:
-        raise ValueError(f"pour packing = {packing!r} is invalid: must be in (0, {POUR_PACKING_MAX}] "
-                         "(volume fraction of the loose random pour)")
+        raise ValueError(
+            f"pour packing = {packing!r} is invalid: must be in (0, {POUR_PACKING_MAX}] "
+            "(volume fraction of the loose random pour)"
+        )
     if n_grains == 0:
         return np.zeros((0, 3)), float(floor_height)
     top = random_pour_height(inner_radius, outer_radius, d, packing, floor_height)
@@ -316,8 +354,9 @@ def _push_apart(pos, r, gap, walls, rng):
         moved = np.unique(np.concatenate([i, j]))
         move = np.zeros((len(pos), 3))
         for axis in range(3):
-            move[:, axis] = (np.bincount(j, push[:, axis], minlength=len(pos))
-                             - np.bincount(i, push[:, axis], minlength=len(pos)))
+            move[:, axis] = np.bincount(j, push[:, axis], minlength=len(pos)) - np.bincount(
+                i, push[:, axis], minlength=len(pos)
+            )
         pos[moved] += move[moved]
         rad = np.hypot(pos[moved, 0], pos[moved, 1])
         scale = np.clip(rad, lo_r[moved], hi_r[moved]) / np.maximum(rad, 1e-300)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from .constants import FLOOR_COVERAGE, PASSAGE_MARGIN, PLATE_COVERAGE_MAX
-from .packing import _Packer, _annulus_grid, _annulus_points, _check_margin, _fill_holes, _rsa_annulus
+from .packing import _annulus_grid, _annulus_points, _check_margin, _fill_holes, _Packer, _rsa_annulus
 
 
 def rough_floor(inner_radius: float, outer_radius: float, diameter: float, seed: int) -> np.ndarray:
@@ -20,9 +20,16 @@ def rough_floor(inner_radius: float, outer_radius: float, diameter: float, seed:
     return np.column_stack([xy, z])
 
 
-def random_rough_floor(inner_radius: float, outer_radius: float, diameter: float, seed: int,
-                       coverage: float | None = None, *, grain_diameter: float | None = None,
-                       margin: float = PASSAGE_MARGIN) -> np.ndarray:
+def random_rough_floor(
+    inner_radius: float,
+    outer_radius: float,
+    diameter: float,
+    seed: int,
+    coverage: float | None = None,
+    *,
+    grain_diameter: float | None = None,
+    margin: float = PASSAGE_MARGIN,
+) -> np.ndarray:
     """Grains glued to the floor at random, touching z = 0 (centres at z = a), as (n, 3) (m).
 
     Random sequential addition of non-overlapping grains in the annulus Ri + a <= r <= Ro - a
@@ -76,9 +83,11 @@ def random_rough_floor(inner_radius: float, outer_radius: float, diameter: float
     packer = _Packer((-box, -box), (box, box), a, a, 1.0, n_target + 16)
     if not _rsa_annulus(packer, rng, r_lo, r_hi, n_target, a):
         reached = packer.n * a**2 / (r_hi**2 - r_lo**2)
-        raise ValueError(f"floor coverage = {cov!r} is invalid: random sequential addition saturates "
-                         f"at {reached:.4f} in this channel; allowed: 0 <= coverage < {reached:.4f}")
-    xy = packer.pos[:packer.n].copy()
+        raise ValueError(
+            f"floor coverage = {cov!r} is invalid: random sequential addition saturates "
+            f"at {reached:.4f} in this channel; allowed: 0 <= coverage < {reached:.4f}"
+        )
+    xy = packer.pos[: packer.n].copy()
     if len(xy) < 3:
         xy = np.vstack([xy, _annulus_points(rng, 3, r_lo, r_hi)])
     _check_margin(margin, "floor margin")

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constants import PASSAGE_MARGIN, PLATE_COVERAGE, PLATE_COVERAGE_MAX, RING_SPACING, RSA_DISC_SATURATION
-from .packing import _Packer, _check_margin, _fill_holes, _rsa_annulus
+from .packing import _check_margin, _fill_holes, _Packer, _rsa_annulus
 
 # Tuning of the algorithms (not physics)
 _RIM_SPREAD_MIN = 0.05  # rim rows need gaps that may vary by at least 5 %
@@ -90,8 +90,9 @@ def plate_layer(inner_radius: float, outer_radius: float, clearance: float, bead
         start += n_k
     xy = np.vstack(blocks)
     drivers = drive_start + np.array([0, drive_n // 3, 2 * drive_n // 3])
-    return PlateLayer(xy=xy, marker=int(drive_start), drivers=drivers,
-                      driver_radius=float(radii[k_drive]), bead_diameter=d)
+    return PlateLayer(
+        xy=xy, marker=int(drive_start), drivers=drivers, driver_radius=float(radii[k_drive]), bead_diameter=d
+    )
 
 
 # ------------------------------------------------------------------ the random plate layer
@@ -143,9 +144,18 @@ def _rim(rng, radius, smallest, largest):
     return np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
 
 
-def random_plate_layer(inner_radius: float, outer_radius: float, clearance: float, bead_diameter: float, *,
-                       coverage: float = PLATE_COVERAGE, seed: int, grain_diameter: float | None = None,
-                       margin: float = PASSAGE_MARGIN, rim_margin: float | None = None) -> PlateLayer:
+def random_plate_layer(
+    inner_radius: float,
+    outer_radius: float,
+    clearance: float,
+    bead_diameter: float,
+    *,
+    coverage: float = PLATE_COVERAGE,
+    seed: int,
+    grain_diameter: float | None = None,
+    margin: float = PASSAGE_MARGIN,
+    rim_margin: float | None = None,
+) -> PlateLayer:
     """A plate layer of beads glued at random: no periodicity in theta, no hole a grain passes.
 
     Three driver beads are placed first, on the middle radius of the band, 120 degrees apart,
@@ -219,9 +229,11 @@ def random_plate_layer(inner_radius: float, outer_radius: float, clearance: floa
         raise ValueError("the bead layer does not fit between the walls")
     r_hi = max(r_hi, r_lo)
     if not 0.0 <= coverage <= PLATE_COVERAGE_MAX:
-        raise ValueError(f"plate.coverage = {coverage!r} is invalid: must be in [0, {PLATE_COVERAGE_MAX}] "
-                         f"(area fraction of the band covered by beads before hole filling; random "
-                         f"sequential addition saturates at {RSA_DISC_SATURATION})")
+        raise ValueError(
+            f"plate.coverage = {coverage!r} is invalid: must be in [0, {PLATE_COVERAGE_MAX}] "
+            f"(area fraction of the band covered by beads before hole filling; random "
+            f"sequential addition saturates at {RSA_DISC_SATURATION})"
+        )
     _check_margin(margin, "plate.passage_margin")
     rim_margin = margin if rim_margin is None else rim_margin
     _check_margin(rim_margin, "plate.rim_margin")
@@ -234,9 +246,11 @@ def random_plate_layer(inner_radius: float, outer_radius: float, clearance: floa
         for _ in range(60):  # the largest clearance whose rims hold grains back
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if _rims_gaps(inner_radius, outer_radius, mid, a, R, rim_reach) else (lo, mid)
-        raise ValueError(f"plate.radial_clearance = {clearance!r} is invalid: with beads of {d:g} m and "
-                         f"grains of {dg:g} m the random layer holds grains back at the walls only for "
-                         f"0 <= clearance < {lo:.4g} m")
+        raise ValueError(
+            f"plate.radial_clearance = {clearance!r} is invalid: with beads of {d:g} m and "
+            f"grains of {dg:g} m the random layer holds grains back at the walls only for "
+            f"0 <= clearance < {lo:.4g} m"
+        )
     rng = np.random.default_rng([seed, 3])
     r_drive = 0.5 * (r_lo + r_hi)
     phi = 2 * math.pi * np.arange(3) / 3
@@ -251,10 +265,19 @@ def random_plate_layer(inner_radius: float, outer_radius: float, clearance: floa
         packer.add(rim, np.full(len(rim), a))
     if not _rsa_annulus(packer, rng, r_lo, r_hi, max(n_target, packer.n), a):
         reached = packer.n * a**2 / (r_hi**2 - r_lo**2)
-        raise ValueError(f"plate.coverage = {coverage!r} is invalid: random sequential addition "
-                         f"saturates at {reached:.4f} in this band; allowed: 0 <= coverage < {reached:.4f}")
-    xy = _fill_holes(packer.pos[:packer.n].copy(), (r_lo, r_hi), (inner_radius + R, outer_radius - R),
-                     reach, d, rng, "random plate layer")
+        raise ValueError(
+            f"plate.coverage = {coverage!r} is invalid: random sequential addition "
+            f"saturates at {reached:.4f} in this band; allowed: 0 <= coverage < {reached:.4f}"
+        )
+    xy = _fill_holes(
+        packer.pos[: packer.n].copy(),
+        (r_lo, r_hi),
+        (inner_radius + R, outer_radius - R),
+        reach,
+        d,
+        rng,
+        "random plate layer",
+    )
     return PlateLayer(xy=xy, marker=0, drivers=np.arange(3), driver_radius=float(r_drive), bead_diameter=d)
 
 

@@ -153,9 +153,11 @@ def bead_masses(layer: PlateLayer, mass: float, moment_of_inertia: float) -> np.
 
 def _out_of_reach(layer, mass, moment_of_inertia):
     lo, hi = inertia_bounds(layer, mass)
-    return (f"moment of inertia out of reach: I = {moment_of_inertia:.6g} kg m2, but a plate of "
-            f"{mass:g} kg made of these beads, its centre of mass on the axis, has "
-            f"{lo:.6g} < I < {hi:.6g} kg m2")
+    return (
+        f"moment of inertia out of reach: I = {moment_of_inertia:.6g} kg m2, but a plate of "
+        f"{mass:g} kg made of these beads, its centre of mass on the axis, has "
+        f"{lo:.6g} < I < {hi:.6g} kg m2"
+    )
 
 
 #: largest moment error (scaled statistics) at which :func:`_balanced_weights` takes full Newton steps

@@ -113,11 +113,11 @@ class _Packer:
             return ok
         cells = self.grid.flat(cand)
         # the nearest cells reject most candidates: the farther ones only for the survivors
-        near, far = self.grid.offsets[:self.grid.n_near], self.grid.offsets[self.grid.n_near:]
+        near, far = self.grid.offsets[: self.grid.n_near], self.grid.offsets[self.grid.n_near :]
         for offsets in (near, far):
             idx = np.flatnonzero(ok)
             for start in range(0, len(idx), self.batch_limit):
-                sel = idx[start:start + self.batch_limit]
+                sel = idx[start : start + self.batch_limit]
                 nb = self.grid.cells[cells[sel, None] + offsets[None, :]]
                 occupied = nb >= 0
                 j = np.where(occupied, nb, 0)
@@ -150,7 +150,7 @@ class _Packer:
     def truncate(self, n):
         """Forget every centre after the first ``n`` (the last batch may overshoot a count)."""
         if n < self.n:
-            self.grid.cells[self.grid.flat(self.pos[n:self.n])] = -1
+            self.grid.cells[self.grid.flat(self.pos[n : self.n])] = -1
             self.n = n
 
     def place(self, pts, r):
@@ -160,8 +160,8 @@ class _Packer:
             grow = max(k, len(self.pos))
             self.pos = np.vstack([self.pos, np.zeros((grow, self.pos.shape[1]))])
             self.rad = np.concatenate([self.rad, np.zeros(grow)])
-        self.pos[self.n:self.n + k] = pts
-        self.rad[self.n:self.n + k] = r
+        self.pos[self.n : self.n + k] = pts
+        self.rad[self.n : self.n + k] = r
         cells = self.grid.flat(pts)
         if np.any(self.grid.cells[cells] >= 0) or len(np.unique(cells)) < k:
             raise AssertionError("two centres in one cell: they overlap")
@@ -226,7 +226,7 @@ def _rsa_annulus(packer, rng, r_lo, r_hi, n_target, radius):
     saturated below the target.
     """
     voids = _Voids(r_lo, r_hi, 2 * radius, _VOID_SQUARE * 2 * radius)
-    voids.close(packer.pos[:packer.n])
+    voids.close(packer.pos[: packer.n])
     rate, attempts = 1.0, 0
     while packer.n < n_target:
         if attempts > _RSA_MAX_ATTEMPTS * n_target:
@@ -242,7 +242,7 @@ def _rsa_annulus(packer, rng, r_lo, r_hi, n_target, radius):
         cand = cand[(r >= r_lo) & (r <= r_hi)]
         before = packer.n
         got = packer.add(cand, np.full(len(cand), radius))
-        voids.close(packer.pos[before:packer.n])
+        voids.close(packer.pos[before : packer.n])
         rate = max(len(got) / k, 1e-4)
     packer.truncate(n_target)
     return True
@@ -251,8 +251,10 @@ def _rsa_annulus(packer, rng, r_lo, r_hi, n_target, radius):
 # ------------------------------------------------------------------ holes of a glued layer
 def _check_margin(margin, name):
     if not 0.0 <= margin < 0.5:
-        raise ValueError(f"{name} = {margin!r} is invalid: must be in [0, 0.5) (fraction of the "
-                         "contact distance a grain must squeeze to pass a hole)")
+        raise ValueError(
+            f"{name} = {margin!r} is invalid: must be in [0, 0.5) (fraction of the "
+            "contact distance a grain must squeeze to pass a hole)"
+        )
 
 
 def _circumcentres(xy):
@@ -269,8 +271,9 @@ def _circumcentres(xy):
     return p[good, 0] + np.column_stack([ux, uy])
 
 
-def largest_gaps(xy: np.ndarray, inner_radius: float, outer_radius: float,
-                 spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def largest_gaps(
+    xy: np.ndarray, inner_radius: float, outer_radius: float, spacing: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points of the annulus farthest from every centre of ``xy``, and their distances (m).
 
     The distance to the nearest centre, f(p), is largest over the annulus
@@ -307,7 +310,7 @@ def largest_gaps(xy: np.ndarray, inner_radius: float, outer_radius: float,
     points = np.vstack([cc] + edges)
     distance, _ = cKDTree(xy).query(points)
     on_edge = np.zeros(len(points), dtype=bool)
-    on_edge[len(cc):] = True
+    on_edge[len(cc) :] = True
     return points, distance, on_edge
 
 

@@ -42,9 +42,15 @@ def angular_density_spectrum(xy: np.ndarray, n_bins: int, weights: ArrayLike | N
     return power
 
 
-def angular_roughness_spectrum(xy: np.ndarray, inner_radius: float, outer_radius: float, bead_diameter: float,
-                               grain_diameter: float | None = None, n_bins: int = 128,
-                               spacing: float | None = None) -> np.ndarray:
+def angular_roughness_spectrum(
+    xy: np.ndarray,
+    inner_radius: float,
+    outer_radius: float,
+    bead_diameter: float,
+    grain_diameter: float | None = None,
+    n_bins: int = 128,
+    spacing: float | None = None,
+) -> np.ndarray:
     """Power of the Fourier modes in theta of the surface a grain slides on, relative to its
     median mode (the noise floor).
 

@@ -14,22 +14,38 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
     """Wall time of each run (over the reference's) against its error in units of the
     reference's seed-to-seed noise; the runs no other beats on both (the Pareto front) joined."""
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
-    points = [(v["cost_ratio"], v["error_in_noise"], f"{v['knob']} {v['value']:g}") for v in res["variants"]
-              if v["error_in_noise"] is not None]
-    points += [(p["cost_ratio"], p["error_in_noise"], f"preset {name}") for name, p in res.get("presets", {}).items()
-               if p["error_in_noise"] is not None]
+    points = [
+        (v["cost_ratio"], v["error_in_noise"], f"{v['knob']} {v['value']:g}")
+        for v in res["variants"]
+        if v["error_in_noise"] is not None
+    ]
+    points += [
+        (p["cost_ratio"], p["error_in_noise"], f"preset {name}")
+        for name, p in res.get("presets", {}).items()
+        if p["error_in_noise"] is not None
+    ]
     knobs = sorted({v["knob"] for v in res["variants"]})
     colours = dict(zip(knobs, plt.cm.tab10.colors))
     for k, v in enumerate(v for v in res["variants"] if v["error_in_noise"] is not None):
         ax.scatter(v["error_in_noise"], v["cost_ratio"], color=colours[v["knob"]], s=40, zorder=3)
         # labels alternate above and below their points, so that neighbours do not overprint
-        ax.annotate(f"{v['knob']} {v['value']:g}", (v["error_in_noise"], v["cost_ratio"]), fontsize=7,
-                    xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
+        ax.annotate(
+            f"{v['knob']} {v['value']:g}",
+            (v["error_in_noise"], v["cost_ratio"]),
+            fontsize=7,
+            xytext=(4, 4 if k % 2 == 0 else -10),
+            textcoords="offset points",
+        )
     for name, p in res.get("presets", {}).items():
         if p["error_in_noise"] is not None:
             ax.scatter(p["error_in_noise"], p["cost_ratio"], marker="*", s=140, color="k", zorder=4)
-            ax.annotate(f"preset {name}", (p["error_in_noise"], p["cost_ratio"]), fontsize=8,
-                        xytext=(5, -9), textcoords="offset points")
+            ax.annotate(
+                f"preset {name}",
+                (p["error_in_noise"], p["cost_ratio"]),
+                fontsize=8,
+                xytext=(5, -9),
+                textcoords="offset points",
+            )
     ax.scatter([0.0], [1.0], marker="s", color="k", s=50, zorder=4)
     ax.annotate("reference", (0.0, 1.0), fontsize=8, xytext=(5, 3), textcoords="offset points")
     front = sorted(points + [(1.0, 0.0, "reference")], key=lambda p: (p[1], p[0]))
@@ -47,7 +63,9 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
     ax.set_xlabel("largest error of the torque statistics / reference's seed noise")
     ax.set_ylabel("wall time of the measuring run / reference's")
     m = res.get("machine", {})
-    ax.set_title(f"Run time against error ({'quick' if res.get('quick') else 'full'}; {m.get('cpu_count')} cores)", fontsize=10)
+    ax.set_title(
+        f"Run time against error ({'quick' if res.get('quick') else 'full'}; {m.get('cpu_count')} cores)", fontsize=10
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -62,12 +80,25 @@ def plot_stability_map(res: dict, path: str | Path) -> Path:
     stable = [p for p in res["points"] if p["stable"]]
     bad = [p for p in res["points"] if not p["stable"]]
     if stable:
-        sc = ax.scatter([p["youngs_modulus"] for p in stable], [p["fraction"] for p in stable],
-                        c=[100 * p["max_overlap_d"] for p in stable], cmap="viridis", s=70, zorder=3)
+        sc = ax.scatter(
+            [p["youngs_modulus"] for p in stable],
+            [p["fraction"] for p in stable],
+            c=[100 * p["max_overlap_d"] for p in stable],
+            cmap="viridis",
+            s=70,
+            zorder=3,
+        )
         fig.colorbar(sc, ax=ax, label="largest overlap (% of d)")
     if bad:
-        ax.scatter([p["youngs_modulus"] for p in bad], [p["fraction"] for p in bad], marker="x", color="r", s=70,
-                   label="blew up", zorder=3)
+        ax.scatter(
+            [p["youngs_modulus"] for p in bad],
+            [p["fraction"] for p in bad],
+            marker="x",
+            color="r",
+            s=70,
+            label="blew up",
+            zorder=3,
+        )
         ax.legend(fontsize=8)
     if res.get("stable_everywhere"):
         ax.axhline(res["stable_everywhere"], color="0.5", ls="--", lw=1)

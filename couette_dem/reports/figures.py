@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
-import numpy as np  # noqa: E402
-from numpy.typing import ArrayLike  # noqa: E402
-from scipy import stats as sps  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats as sps
 
 if TYPE_CHECKING:  # annotations only: pyvista is loaded when a network is drawn; storage, contacts unneeded
     import pyvista as pv
@@ -43,8 +43,9 @@ def _pdfs(grid, fits):
     logn = fits.get("lognormal")
     if logn:
         dist = sps.lognorm(logn["sigma"], loc=logn["f0"], scale=logn["fbar"] - logn["f0"])
-        label = (f"log-normal (eq. 2): $\\sigma$={logn['sigma']:.3g}, $f_0$={logn['f0']:.3g}, "
-                 f"$\\bar f$={logn['fbar']:.3g}")
+        label = (
+            f"log-normal (eq. 2): $\\sigma$={logn['sigma']:.3g}, $f_0$={logn['f0']:.3g}, $\\bar f$={logn['fbar']:.3g}"
+        )
         out.append(("lognormal", label, dist.pdf(grid)))
     gauss = fits.get("gaussian")
     if gauss:
@@ -55,8 +56,9 @@ def _pdfs(grid, fits):
 
 
 @_serialised
-def plot_torque_distribution(values: ArrayLike, fits: dict, path: str | Path, *, title: str | None = None,
-                             log_inset: bool = True) -> Path:
+def plot_torque_distribution(
+    values: ArrayLike, fits: dict, path: str | Path, *, title: str | None = None, log_inset: bool = True
+) -> Path:
     """Histogram (density) of torque magnitudes with the fitted log-normal and Gaussian pdfs.
 
     Parameters
@@ -96,8 +98,7 @@ def plot_torque_distribution(values: ArrayLike, fits: dict, path: str | Path, *,
     curves = _pdfs(grid, fits)
     preferred = fits.get("preferred")
     for key, label, pdf in curves:
-        ax.plot(grid, pdf, label=label + (" (preferred)" if key == preferred else ""),
-                **styles[key])
+        ax.plot(grid, pdf, label=label + (" (preferred)" if key == preferred else ""), **styles[key])
     top = max([dens.max() if dens.size else 1.0] + [np.nanmax(c[2]) for c in curves])
     ax.set_ylim(0.0, 1.5 * top)  # room for the legend and the inset above the bars
     ax.set_xlabel("torque magnitude |f| (N m)")
@@ -156,8 +157,14 @@ def plot_trace(trace: Trace, path: str | Path, *, title: str | None = None) -> P
     axes[3].plot(t, 1e3 * trace["plate_height"], lw=1, color="C2")
     axes[3].set_ylabel("plate height (mm)")
     axes[3].set_xlabel("time since measuring started (s)")
-    fig.suptitle(title or (f"omega0 = {omega0:g} rad/s, kappa = {trace.attrs['spring_constant']:g} N m/rad, "
-                           f"I = {trace.attrs['moment_of_inertia']:.3g} kg m2"), fontsize=10)
+    fig.suptitle(
+        title
+        or (
+            f"omega0 = {omega0:g} rad/s, kappa = {trace.attrs['spring_constant']:g} N m/rad, "
+            f"I = {trace.attrs['moment_of_inertia']:.3g} kg m2"
+        ),
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -190,7 +197,7 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
         pts = sorted((r for r in rows if r["spring_constant"] == kappa), key=lambda r: r["omega"])
         w = np.array([r["omega"] for r in pts], dtype=float)
 
-        def col(key):
+        def col(key, pts=pts):
             return np.array([np.nan if r[key] is None else r[key] for r in pts], dtype=float)
 
         style = dict(marker="os^vD<>"[k % 7], lw=1, label=f"kappa = {kappa:g} N m/rad")
@@ -202,8 +209,9 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
     n_absent = sum(r.get("lognormal_f0") is None for r in rows)
     if n_absent:
         # above the panel, where no data point can sit under it
-        axes[1].set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)",
-                          fontsize=8, loc="left")
+        axes[1].set_title(
+            f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", fontsize=8, loc="left"
+        )
     axes[2].set_ylabel("skewness")
     axes[2].set_xlabel("drive omega0 (rad/s)")
     if len({r["omega"] for r in rows}) > 1 and min(r["omega"] for r in rows) > 0:
@@ -217,8 +225,7 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
 
 
 @_serialised
-def plot_profile(result: dict, path: str | Path, *, diameter: float | None = None,
-                 title: str | None = None) -> Path:
+def plot_profile(result: dict, path: str | Path, *, diameter: float | None = None, title: str | None = None) -> Path:
     """Two panels against height (grain diameters): the grains' angular velocity over the
     plate's, and the packing fraction, with the shear band (z10 to z90, centre z50), the floor
     and the plate's bead bottoms marked.
@@ -255,13 +262,20 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
         ax.axhline(0.0, color="0.3", lw=1.5)
         ax.axhline(result["bed_top"] / d, color="0.5", lw=1, ls=":")
     ok = np.isfinite(u) & (counts > 0)
-    ax_u.plot(u[ok], z_mean[ok], "o-", ms=3, lw=1, color="C0",
-              label=r"$\omega_{grain} / \omega_{plate}$ (bin mean heights)")
+    ax_u.plot(
+        u[ok], z_mean[ok], "o-", ms=3, lw=1, color="C0", label=r"$\omega_{grain} / \omega_{plate}$ (bin mean heights)"
+    )
     ax_u.plot([0.0], [result["floor_height"] / d], "s", ms=5, color="0.3", label="floor, at rest")
     ax_u.axvline(1.0, color="0.7", lw=0.8)
     if band.get("z10") is not None:
-        ax_u.plot([], [], color="C1", lw=6, alpha=0.3,
-                  label=f"band: centre {band['center']:.2f} d, width {band['width']:.2f} d")
+        ax_u.plot(
+            [],
+            [],
+            color="C1",
+            lw=6,
+            alpha=0.3,
+            label=f"band: centre {band['center']:.2f} d, width {band['width']:.2f} d",
+        )
     slips = f"floor slip {result['floor_slip']:.2f}, plate slip {result['plate_slip']:.2f}"
     ax_u.set_title(slips, fontsize=8)
     ax_u.set_xlabel("grain angular velocity / plate's")
@@ -271,16 +285,17 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
     ax_u.legend(fontsize=7, loc="best", framealpha=0.8)
     h = result["bin_width"] / d
     edges = np.r_[z_bin - h / 2, z_bin[-1:] + h / 2] if z_bin.size else np.zeros(1)
-    ax_p.plot(np.repeat(phi, 2), np.repeat(edges, 2)[1:-1], color="C2", lw=1.2,
-              label=r"$\phi(z)$ per bin")
+    ax_p.plot(np.repeat(phi, 2), np.repeat(edges, 2)[1:-1], color="C2", lw=1.2, label=r"$\phi(z)$ per bin")
     bulk = result.get("bulk") or {}
     if result.get("packing_fraction") is not None:
         ax_p.axhspan(bulk["z_min"] / d, bulk["z_max"] / d, xmax=0.04, color="C2", alpha=0.5, lw=0)
+
         def shown(key):  # layering needs 2 d of bulk, Q6 bonds: either may be missing
             return "-" if result.get(key) is None else f"{result[key]:.3f}"
 
-        order = (f"bulk: $\\phi$ = {shown('packing_fraction')}, layering "
-                 f"{shown('layering_amplitude')}, Q6 = {shown('q6')}")
+        order = (
+            f"bulk: $\\phi$ = {shown('packing_fraction')}, layering {shown('layering_amplitude')}, Q6 = {shown('q6')}"
+        )
     else:
         order = "no bulk (bed too thin)"
     ax_p.set_title(order, fontsize=8)
@@ -298,8 +313,15 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
 
 
 @_serialised
-def plot_contact_forces(x_bed: ArrayLike, x_band: ArrayLike, loads: ArrayLike | None, result: dict, path: str | Path,
-                        *, title: str | None = None) -> Path:
+def plot_contact_forces(
+    x_bed: ArrayLike,
+    x_band: ArrayLike,
+    loads: ArrayLike | None,
+    result: dict,
+    path: str | Path,
+    *,
+    title: str | None = None,
+) -> Path:
     """Normal contact forces against the fiber bundle model, two panels.
 
     Left: P(f/<f>) of the whole bed and of the band under the plate on log-log axes
@@ -369,10 +391,12 @@ def plot_contact_forces(x_bed: ArrayLike, x_band: ArrayLike, loads: ArrayLike | 
     grid = np.linspace(0.0, top, 100)
     ax_r.semilogy(grid, np.exp(-grid), color="k", lw=1, ls="--", label=r"paper: $n(s)\sim e^{-s/\langle s\rangle}$")
     if rf:
-        text = (f"tails (x - 1 | x > 1), KS distance:\n"
-                f"contacts/RFBM {rf['ks_distance']:.3f}, contacts/exp {rf['ks_distance_paper']:.3f}\n"
-                f"tail rates: contacts {rf['tail_rate_contacts']['rate']:.2f}, RFBM {rf['tail_rate_loads']['rate']:.2f}\n"
-                f"(difference {rf['tail_rate_difference']:.2f} +- {rf['tail_rate_difference_halfwidth']:.2f})")
+        text = (
+            f"tails (x - 1 | x > 1), KS distance:\n"
+            f"contacts/RFBM {rf['ks_distance']:.3f}, contacts/exp {rf['ks_distance_paper']:.3f}\n"
+            f"tail rates: contacts {rf['tail_rate_contacts']['rate']:.2f}, RFBM {rf['tail_rate_loads']['rate']:.2f}\n"
+            f"(difference {rf['tail_rate_difference']:.2f} +- {rf['tail_rate_difference_halfwidth']:.2f})"
+        )
         # upper right, under the legend: the tails fall away from that corner, the paper's line
         # and the first bins run through the lower left
         ax_r.text(0.98, 0.78, text, transform=ax_r.transAxes, fontsize=7, va="top", ha="right")
@@ -415,8 +439,14 @@ def force_network_polydata(pairs: PairContacts) -> pv.PolyData:
     return mesh
 
 
-def plot_force_network(pairs: PairContacts, path: str | Path | None, *, vtk_path: str | Path | None = None,
-                       title: str | None = None, window_size: tuple[int, int] = (1200, 900)) -> dict:
+def plot_force_network(
+    pairs: PairContacts,
+    path: str | Path | None,
+    *,
+    vtk_path: str | Path | None = None,
+    title: str | None = None,
+    window_size: tuple[int, int] = (1200, 900),
+) -> dict:
     """3D picture of the force network: each contact a tube between the two centres, its
     radius and colour growing with the normal force (off-screen rendering, PNG); optionally
     the contacts as ``.vtp`` polydata for ParaView.
@@ -456,9 +486,13 @@ def plot_force_network(pairs: PairContacts, path: str | Path | None, *, vtk_path
     with _LOCK, pv.vtk_verbosity("off"):  # no 'bad X server connection' before the EGL fallback
         plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
         plotter.set_background("white")
-        plotter.add_mesh(tubes, scalars="normal_force", cmap="inferno_r", clim=[0.0, fmax],
-                         scalar_bar_args={"title": "normal force (N)", "color": "black", "vertical": True,
-                                          "fmt": "%.2g"})
+        plotter.add_mesh(
+            tubes,
+            scalars="normal_force",
+            cmap="inferno_r",
+            clim=[0.0, fmax],
+            scalar_bar_args={"title": "normal force (N)", "color": "black", "vertical": True, "fmt": "%.2g"},
+        )
         if title:
             plotter.add_text(title, font_size=10, color="black")
         plotter.camera_position = "iso"

@@ -35,15 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from couette_dem import __version__
-from couette_dem.engine import deck
-from couette_dem.engine import dumps
-from couette_dem.engine import readers
 from couette_dem.analysis import storage
-from couette_dem.scene.config import Scene
-from couette_dem.common.errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
-from couette_dem.scene.plan import Plan, make_plan
 from couette_dem.beds.prepare import Bed, ensure_bed
+from couette_dem.common.errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
+from couette_dem.engine import deck, dumps, readers
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
+from couette_dem.scene.config import Scene
+from couette_dem.scene.plan import Plan, make_plan
 
 PROVENANCE = "provenance.json"
 SCENE_COPY = "scene.toml"
@@ -77,8 +75,9 @@ def _is_ours(path: Path, markers: tuple) -> bool:
     return any((path / m).is_file() for m in markers)
 
 
-def check_output_folder(out: str | Path, *, force: bool, resume: bool, markers: tuple = RUN_MARKERS,
-                        kind: str = "run") -> None:
+def check_output_folder(
+    out: str | Path, *, force: bool, resume: bool, markers: tuple = RUN_MARKERS, kind: str = "run"
+) -> None:
     """Refuse an output folder that would lose data; nothing is changed here.
 
     Parameters
@@ -94,18 +93,23 @@ def check_output_folder(out: str | Path, *, force: bool, resume: bool, markers: 
     out = Path(out)
     if resume:
         if not _is_ours(out, markers):
-            raise ConfigError("--out", str(out), "with --resume, must be the folder of an earlier run "
-                              f"(holding {PROVENANCE})")
+            raise ConfigError(
+                "--out", str(out), f"with --resume, must be the folder of an earlier run (holding {PROVENANCE})"
+            )
         return
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"--out {out} is a file, not a folder; nothing was changed")
     if out.is_dir() and any(out.iterdir()):
         if not force:
-            raise OutputExistsError(f"--out {out} exists and is not empty: give --force to replace it, "
-                                    "--resume to continue it, or another folder; nothing was changed")
+            raise OutputExistsError(
+                f"--out {out} exists and is not empty: give --force to replace it, "
+                "--resume to continue it, or another folder; nothing was changed"
+            )
         if not _is_ours(out, markers):
-            raise OutputExistsError(f"--out {out} holds files but is not a couette_dem {kind} folder: "
-                                    "refusing to delete it even with --force; nothing was changed")
+            raise OutputExistsError(
+                f"--out {out} holds files but is not a couette_dem {kind} folder: "
+                "refusing to delete it even with --force; nothing was changed"
+            )
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -123,9 +127,19 @@ def with_ranks(scene: Scene, ranks: int | None) -> Scene:
     return replace(scene, numerics=replace(scene.numerics, ranks=ranks))
 
 
-def run_scene(scene: Scene, out: str | Path, *, scene_text: str, ranks: int | None = None, force: bool = False,
-              resume: bool = False, profile: EngineProfile | None = None, progress: bool = True,
-              plot: bool = True, beds: str | Path | None = None) -> RunOutcome:
+def run_scene(
+    scene: Scene,
+    out: str | Path,
+    *,
+    scene_text: str,
+    ranks: int | None = None,
+    force: bool = False,
+    resume: bool = False,
+    profile: EngineProfile | None = None,
+    progress: bool = True,
+    plot: bool = True,
+    beds: str | Path | None = None,
+) -> RunOutcome:
     """Run a scene end to end and leave ``trace.h5`` in ``out``.
 
     Parameters
@@ -184,8 +198,13 @@ def _new_folder(out: Path, scene_text: str) -> None:
 def _bed_record(bed: Bed | None) -> dict | None:
     if bed is None:
         return None
-    return {"key": bed.key, "folder": str(bed.folder), "step": bed.step, "plate_angle": bed.plate_angle,
-            "report": bed.report}
+    return {
+        "key": bed.key,
+        "folder": str(bed.folder),
+        "step": bed.step,
+        "plate_angle": bed.plate_angle,
+        "report": bed.report,
+    }
 
 
 def _bed_of(prov: dict) -> Bed | None:
@@ -207,9 +226,14 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | 
         "python": sys.version.split()[0],
         "ranks": plan.scene.numerics.ranks,
         "derived": plan.summary(),
-        "cell_data": {"n_plate": plan.n_plate, "n_floor": plan.n_floor, "n_grains": plan.n_grains,
-                      "marker_id": plan.marker_id, "driver_ids": list(plan.driver_ids),
-                      "driver_radius": plan.driver_radius},
+        "cell_data": {
+            "n_plate": plan.n_plate,
+            "n_floor": plan.n_floor,
+            "n_grains": plan.n_grains,
+            "marker_id": plan.marker_id,
+            "driver_ids": list(plan.driver_ids),
+            "driver_radius": plan.driver_radius,
+        },
         "bed": _bed_record(bed),
         "stages": bed.report if bed is not None else {},
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -217,31 +241,52 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | 
     }
 
 
-def _launch(plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progress: bool,
-            first_step: int = 0) -> LaunchResult:
-    return launch(profile, deck_file, out, ranks=plan.scene.numerics.ranks, timeout=plan.scene.run.timeout,
-                  total_steps=plan.measure_end_step - first_step, first_step=first_step,
-                  timestep=plan.timestep, progress=progress, desc="measuring", watch=plan.stability_watch())
+def _launch(
+    plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progress: bool, first_step: int = 0
+) -> LaunchResult:
+    return launch(
+        profile,
+        deck_file,
+        out,
+        ranks=plan.scene.numerics.ranks,
+        timeout=plan.scene.run.timeout,
+        total_steps=plan.measure_end_step - first_step,
+        first_step=first_step,
+        timestep=plan.timestep,
+        progress=progress,
+        desc="measuring",
+        watch=plan.stability_watch(),
+    )
 
 
 def _record(prov: dict, result: LaunchResult, *, first_step: int, atom_steps: int) -> None:
-    prov["invocations"].append({"argv": result.argv, "wall_time_s": result.wall_time, "first_step": first_step,
-                                "atom_steps": atom_steps, "monitor": result.monitor})
+    prov["invocations"].append(
+        {
+            "argv": result.argv,
+            "wall_time_s": result.wall_time,
+            "first_step": first_step,
+            "atom_steps": atom_steps,
+            "monitor": result.monitor,
+        }
+    )
 
 
-def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool,
-            plot: bool) -> RunOutcome:
+def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool, plot: bool) -> RunOutcome:
     prov = json.loads((out / PROVENANCE).read_text())
     stored = (out / SCENE_COPY).read_text()
     if scene_hash(stored) != scene_hash(scene_text):
-        raise ConfigError("scene", "(given file)", f"must be the scene of the run in {out} to resume it "
-                          "(its text differs from scene.toml there)")
+        raise ConfigError(
+            "scene",
+            "(given file)",
+            f"must be the scene of the run in {out} to resume it (its text differs from scene.toml there)",
+        )
     if (out / "trace.h5").is_file() and prov.get("finished"):
         return RunOutcome(out, out / "trace.h5", 0.0, 0)
     restarts = readers.restart_files(out / deck.RESTART_DIR)
     if not restarts:
-        raise CouetteError(f"{out} has no restart file yet (the run was stopped before measuring): "
-                           "run it again with --force")
+        raise CouetteError(
+            f"{out} has no restart file yet (the run was stopped before measuring): run it again with --force"
+        )
     trace_txt = out / deck.TRACE_TEXT
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
@@ -306,14 +351,17 @@ def _check_trace(plan: Plan, raw: dict) -> None:
     if len(raw["time"]) != plan.n_samples:
         raise RunCheckError(f"the trace holds {len(raw['time'])} samples, {plan.n_samples} were expected")
     if np.max(np.abs(raw["deflection"])) > 0.9 * math.pi:
-        raise RunCheckError("the spring deflection came within 10 % of pi, where it can no longer be told "
-                            "from its 2 pi images: use a stiffer spring (drive.spring_constant)")
+        raise RunCheckError(
+            "the spring deflection came within 10 % of pi, where it can no longer be told "
+            "from its 2 pi images: use a stiffer spring (drive.spring_constant)"
+        )
 
 
 def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
     scene = plan.scene
-    raw = readers.read_trace_text(out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS,
-                                  timestep=plan.timestep, start_step=plan.measure_start_step)
+    raw = readers.read_trace_text(
+        out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
+    )
     _check_trace(plan, raw)
     attrs = {
         "moment_of_inertia": plan.inertia,

@@ -109,19 +109,40 @@ def rim_margin(scene: Scene) -> float:
 
 
 @lru_cache(maxsize=32)
-def _layer(inner: float, outer: float, clearance: float, bead: float, arrangement: str, coverage: float,
-           seed: int, grain: float, margin: float, rim: float) -> geometry.PlateLayer:
+def _layer(
+    inner: float,
+    outer: float,
+    clearance: float,
+    bead: float,
+    arrangement: str,
+    coverage: float,
+    seed: int,
+    grain: float,
+    margin: float,
+    rim: float,
+) -> geometry.PlateLayer:
     if arrangement == "rings":
         return geometry.plate_layer(inner, outer, clearance, bead)
-    return geometry.random_plate_layer(inner, outer, clearance, bead, coverage=coverage, seed=seed,
-                                       grain_diameter=grain, margin=margin, rim_margin=rim)
+    return geometry.random_plate_layer(
+        inner, outer, clearance, bead, coverage=coverage, seed=seed, grain_diameter=grain, margin=margin, rim_margin=rim
+    )
 
 
 def plate_layer(scene: Scene) -> geometry.PlateLayer:
     """The plate's glued bead layer (:class:`geometry.PlateLayer`), computed once per geometry."""
     c, p = scene.cell, scene.plate
-    return _layer(c.inner_radius, c.outer_radius, p.radial_clearance, p.bead_diameter, p.arrangement,
-                  p.coverage, scene.run.seed, smallest_grain(scene.grains), p.passage_margin, rim_margin(scene))
+    return _layer(
+        c.inner_radius,
+        c.outer_radius,
+        p.radial_clearance,
+        p.bead_diameter,
+        p.arrangement,
+        p.coverage,
+        scene.run.seed,
+        smallest_grain(scene.grains),
+        p.passage_margin,
+        rim_margin(scene),
+    )
 
 
 def moment_of_inertia(scene: Scene) -> float:
@@ -193,9 +214,15 @@ def n_grains(scene: Scene) -> int:
     """Number of free grains poured into the channel: the bed to ``fill_height`` at
     :data:`SETTLED_PACKING_FRACTION`, above the rough floor if there is one."""
     c, g = scene.cell, scene.grains
-    return geometry.polydisperse_grain_count(c.inner_radius, c.outer_radius, c.fill_height, g.diameter,
-                                             SETTLED_PACKING_FRACTION, polydispersity=g.polydispersity,
-                                             floor_height=floor_height(scene))
+    return geometry.polydisperse_grain_count(
+        c.inner_radius,
+        c.outer_radius,
+        c.fill_height,
+        g.diameter,
+        SETTLED_PACKING_FRACTION,
+        polydispersity=g.polydispersity,
+        floor_height=floor_height(scene),
+    )
 
 
 #: settling is checked this many times at most, evenly over ``run.settle_time``

@@ -15,24 +15,34 @@ Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 
 from couette_dem import geometry
-from couette_dem.scene import derived
-from couette_dem.scene import stability
+from couette_dem.scene import derived, stability
 from couette_dem.scene.config import Scene
 
 #: unit of each key of :meth:`Plan.summary` that has one (the others are counts or ratios)
 SUMMARY_UNITS = {
-    "grain_mass": "kg", "rayleigh_time": "s", "timestep": "s", "plate_mass": "kg",
-    "plate_moment_of_inertia": "kg m2", "plate_bead_mass_mean": "kg", "normal_load": "N",
-    "spring_period": "s", "expected_sliding_torque": "N m", "effective_radius": "m",
-    "plate_edge_velocity": "m/s", "plate_start_height": "m", "settle_speed": "m/s",
-    "predicted_bed_wall_time": "s", "predicted_measure_wall_time": "s", "predicted_wall_time": "s",
+    "grain_mass": "kg",
+    "rayleigh_time": "s",
+    "timestep": "s",
+    "plate_mass": "kg",
+    "plate_moment_of_inertia": "kg m2",
+    "plate_bead_mass_mean": "kg",
+    "normal_load": "N",
+    "spring_period": "s",
+    "expected_sliding_torque": "N m",
+    "effective_radius": "m",
+    "plate_edge_velocity": "m/s",
+    "plate_start_height": "m",
+    "settle_speed": "m/s",
+    "predicted_bed_wall_time": "s",
+    "predicted_measure_wall_time": "s",
+    "predicted_wall_time": "s",
     "shape_decision_time": "s (simulated)",
 }
 
@@ -137,12 +147,16 @@ class Plan:
         limits = stability.Limits(
             n_grains=self.n_grains,
             max_overlap=s.numerics.max_overlap * derived.smallest_grain(s.grains),
-            max_rms_speed=stability.speed_bound(self.box[5] - self.box[4], s.drive.omega * s.cell.outer_radius,
-                                                derived.GRAVITY),
-            timestep=self.timestep)
+            max_rms_speed=stability.speed_bound(
+                self.box[5] - self.box[4], s.drive.omega * s.cell.outer_radius, derived.GRAVITY
+            ),
+            timestep=self.timestep,
+        )
         fraction = self.timestep / self.rayleigh_time
-        hint = (f"the step is {fraction:.3g} Rayleigh times ({self.timestep:.4g} s): lower "
-                "numerics.timestep_fraction or numerics.timestep, or soften the grains (grains.youngs_modulus)")
+        hint = (
+            f"the step is {fraction:.3g} Rayleigh times ({self.timestep:.4g} s): lower "
+            "numerics.timestep_fraction or numerics.timestep, or soften the grains (grains.youngs_modulus)"
+        )
         return stability.Watch(limits, hint)
 
     @property
@@ -271,8 +285,9 @@ class Plan:
             "n_grains": self.n_grains,
             "n_floor_grains": self.n_floor,
             "n_plate_beads": self.n_plate,
-            "plate_coverage": geometry.layer_coverage(self.layer, s.cell.inner_radius, s.cell.outer_radius,
-                                                      s.plate.radial_clearance),
+            "plate_coverage": geometry.layer_coverage(
+                self.layer, s.cell.inner_radius, s.cell.outer_radius, s.plate.radial_clearance
+            ),
             "plate_rim_margin": derived.rim_margin(s) if s.plate.arrangement == "random" else None,
             "n_atoms": self.n_atoms,
             "grain_mass": self.grain_mass,
@@ -316,8 +331,14 @@ def _box(scene: Scene, plate_z: float) -> tuple:
     """The simulation box (m): the channel with a margin, up to well above the plate."""
     c, g, p = scene.cell, scene.grains, scene.plate
     margin = 2 * max(g.diameter * (1 + g.polydispersity), p.bead_diameter)
-    return (-c.outer_radius - margin, c.outer_radius + margin, -c.outer_radius - margin,
-            c.outer_radius + margin, -margin, plate_z + max(0.5 * plate_z, 20 * g.diameter))
+    return (
+        -c.outer_radius - margin,
+        c.outer_radius + margin,
+        -c.outer_radius - margin,
+        c.outer_radius + margin,
+        -margin,
+        plate_z + max(0.5 * plate_z, 20 * g.diameter),
+    )
 
 
 def make_plan(scene: Scene) -> Plan:
@@ -328,8 +349,9 @@ def make_plan(scene: Scene) -> Plan:
     n_grains = derived.n_grains(scene)
     diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, scene.run.seed)
     if n_grains:
-        grains, top = geometry.random_pour_positions(c.inner_radius, c.outer_radius, n_grains, diameters,
-                                                     scene.run.seed, derived.floor_height(scene))
+        grains, top = geometry.random_pour_positions(
+            c.inner_radius, c.outer_radius, n_grains, diameters, scene.run.seed, derived.floor_height(scene)
+        )
         plate_z = top + g.diameter + p.bead_diameter / 2  # waits a grain above the loose pour
     else:
         grains, plate_z = np.zeros((0, 3)), p.bead_diameter

@@ -20,8 +20,11 @@ from __future__ import annotations
 PRESETS: dict[str, dict[tuple[str, str], object]] = {
     "reference": {("grains", "youngs_modulus"): 1.0e8, ("numerics", "timestep_fraction"): 0.1},
     "balanced": {("grains", "youngs_modulus"): 1.0e7, ("numerics", "timestep_fraction"): 0.2},
-    "fast": {("grains", "youngs_modulus"): 3.0e6, ("numerics", "timestep_fraction"): 0.35,
-             ("numerics", "soft_particles"): True},
+    "fast": {
+        ("grains", "youngs_modulus"): 3.0e6,
+        ("numerics", "timestep_fraction"): 0.35,
+        ("numerics", "soft_particles"): True,
+    },
 }
 
 #: The value of ``numerics.preset`` that sets nothing.

@@ -112,15 +112,21 @@ def check_sample(limits: Limits, sample: Sample) -> str | None:
     t = sample.step * limits.timestep
     at = f"at step {sample.step} (t = {t:.4g} s)"
     if sample.n_grains < limits.n_grains:
-        return (f"{limits.n_grains - sample.n_grains} of {limits.n_grains} free grains were lost {at}")
+        return f"{limits.n_grains - sample.n_grains} of {limits.n_grains} free grains were lost {at}"
     if not math.isfinite(sample.rms_speed) or not math.isfinite(sample.max_overlap):
-        return f"the grains' state is no longer finite {at} (rms speed {sample.rms_speed}, overlap {sample.max_overlap})"
+        return (
+            f"the grains' state is no longer finite {at} (rms speed {sample.rms_speed}, overlap {sample.max_overlap})"
+        )
     if sample.max_overlap > limits.max_overlap:
-        return (f"the largest overlap reached {sample.max_overlap:.4g} m {at}, beyond the "
-                f"{limits.max_overlap:.4g} m allowed (numerics.max_overlap)")
+        return (
+            f"the largest overlap reached {sample.max_overlap:.4g} m {at}, beyond the "
+            f"{limits.max_overlap:.4g} m allowed (numerics.max_overlap)"
+        )
     if sample.rms_speed > limits.max_rms_speed:
-        return (f"the grains' rms speed reached {sample.rms_speed:.4g} m/s {at}, beyond the "
-                f"{limits.max_rms_speed:.4g} m/s the cell can give them (kinetic energy from nowhere)")
+        return (
+            f"the grains' rms speed reached {sample.rms_speed:.4g} m/s {at}, beyond the "
+            f"{limits.max_rms_speed:.4g} m/s the cell can give them (kinetic energy from nowhere)"
+        )
     return None
 
 
@@ -154,5 +160,10 @@ class Watch:
     def summary(self) -> dict:
         """``samples`` (monitor lines read), the largest ``max_overlap`` (m) and
         ``max_rms_speed`` (m/s) seen, and the limits ``overlap_limit`` (m), ``speed_limit`` (m/s)."""
-        return {"samples": self.samples, "max_overlap": self.worst_overlap, "max_rms_speed": self.worst_speed,
-                "overlap_limit": self.limits.max_overlap, "speed_limit": self.limits.max_rms_speed}
+        return {
+            "samples": self.samples,
+            "max_overlap": self.worst_overlap,
+            "max_rms_speed": self.worst_speed,
+            "overlap_limit": self.limits.max_overlap,
+            "speed_limit": self.limits.max_rms_speed,
+        }

@@ -1,1 +1,3 @@
-"""Statistics of a series: distribution fits, autocorrelation and effective sample size, the shape decision between log-normal and Gaussian."""
+"""Statistics of a series: distribution fits, autocorrelation and effective sample size, the shape
+decision between log-normal and Gaussian.
+"""

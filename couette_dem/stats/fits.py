@@ -27,7 +27,8 @@ Gaussian one; the fit then returns the largest grid value of d (sigma ~ 1e-6), w
 log-likelihood differs from the Gaussian's by O(n sigma skewness), i.e. ~1e-3 at n ~ 1e3.
 When the profile has no interior maximum and rises towards ``f0 = min(x)`` (small or extremely
 skewed samples), f0 is set by the modified estimator of Cohen & Whitten (1980),
-``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``; f0 is never ``min(x)`` itself. All of this is vectorised over bootstrap resamples.
+``ln(min x - f0) = mu + sigma * Phi^-1(1 / (n + 1))``; f0 is never ``min(x)`` itself.
+All of this is vectorised over bootstrap resamples.
 
 Model choice
 ------------
@@ -41,7 +42,8 @@ Bootstrap
 ---------
 Percentile intervals from resampled fits. Measured coverage of the truth for a nominal 95 %
 (sigma = 0.5, n = 300, 200 resamples; tests/test_stats.py): ~91 % for sigma, f0 and the
-skewness, ~95 % for fbar, the usual shortfall of a threshold parameter. For a time series (consecutive samples correlated),
+skewness, ~95 % for fbar, the usual shortfall of a threshold parameter. For a time series (consecutive samples
+correlated),
 pass ``block`` (a block length in samples) for a moving-block bootstrap.
 
 All returned numbers are plain Python floats; torques are in the unit of the input (N m).
@@ -57,7 +59,7 @@ from numpy.typing import ArrayLike
 from scipy import special, stats
 
 from couette_dem.common.errors import InputDataError
-from couette_dem.stats.timeseries import autocorrelation_time, block_indices, block_length, block_standard_error
+from couette_dem.stats.timeseries import block_indices
 
 #: fewest samples accepted by the fits
 MIN_SAMPLES = 10
@@ -82,13 +84,9 @@ def _as_samples(x: ArrayLike, minimum: int = MIN_SAMPLES) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if bad.any():
         first = int(np.flatnonzero(bad)[0])
-        raise InputDataError(
-            f"{int(bad.sum())} of {arr.size} values are NaN or infinite (first at index {first})"
-        )
+        raise InputDataError(f"{int(bad.sum())} of {arr.size} values are NaN or infinite (first at index {first})")
     if arr.size < minimum:
-        raise InputDataError(
-            f"too few samples for a fit: {arr.size} given, at least {minimum} needed"
-        )
+        raise InputDataError(f"too few samples for a fit: {arr.size} given, at least {minimum} needed")
     if np.ptp(arr) == 0.0:
         raise InputDataError(f"all {arr.size} values are equal ({arr[0]!r}): nothing to fit")
     return arr
@@ -168,7 +166,7 @@ def _climb_grid(r: np.ndarray, grid: np.ndarray, half: int = 4) -> np.ndarray:
             if not done[j]:
                 ll[0, j] = _profile(r, np.array([grid[j]]))[0][0]
                 done[j] = True
-        top = lo + int(np.argmax(ll[0, lo:hi + 1]))
+        top = lo + int(np.argmax(ll[0, lo : hi + 1]))
         if top == lo and lo > 0:
             lo = max(0, lo - half)
         elif top == hi and hi < ng - 1:
@@ -272,15 +270,14 @@ def _anderson_darling(x: ArrayLike, dist: Any) -> float:
     return float(-n - np.sum((2 * i - 1) * terms) / n)
 
 
-def _resample(x: np.ndarray, reps: int, block: int | None,
-              rng: np.random.Generator) -> np.ndarray:
+def _resample(x: np.ndarray, reps: int, block: int | None, rng: np.random.Generator) -> np.ndarray:
     """Bootstrap resamples (reps, n): i.i.d., or moving blocks of ``block`` samples."""
     return x[block_indices(x.size, reps, block or 1, rng)]
 
 
-def bootstrap_lognormal(x: ArrayLike, reps: int, *, block: int | None = None,
-                        seed: int | np.random.Generator | None = None,
-                        chunk: int = 50) -> dict[str, np.ndarray]:
+def bootstrap_lognormal(
+    x: ArrayLike, reps: int, *, block: int | None = None, seed: int | np.random.Generator | None = None, chunk: int = 50
+) -> dict[str, np.ndarray]:
     """Shifted log-normal fits of ``reps`` bootstrap resamples of ``x``.
 
     Parameters
@@ -304,8 +301,7 @@ def bootstrap_lognormal(x: ArrayLike, reps: int, *, block: int | None = None,
     """
     arr = _as_samples(x)
     rng = np.random.default_rng(seed)
-    out: dict[str, list] = {k: [] for k in ("sigma", "f0", "fbar", "loglik", "gaussian_limit",
-                                            "gaussian_loglik")}
+    out: dict[str, list] = {k: [] for k in ("sigma", "f0", "fbar", "loglik", "gaussian_limit", "gaussian_loglik")}
     done = 0
     while done < reps:
         m = min(chunk, reps - done)
@@ -326,8 +322,9 @@ def _gaussian_loglik(std: np.ndarray | float, n: int) -> np.ndarray:
     return -0.5 * n * (_LN2PI + 2.0 * np.log(std) + 1.0)
 
 
-def fit_shifted_lognormal(x: ArrayLike, *, bootstrap: int = 0, confidence: float = 0.95,
-                          seed: int | None = None, block: int | None = None) -> dict:
+def fit_shifted_lognormal(
+    x: ArrayLike, *, bootstrap: int = 0, confidence: float = 0.95, seed: int | None = None, block: int | None = None
+) -> dict:
     """Maximum-likelihood fit of the shifted log-normal of eq. 2.
 
     Parameters
@@ -397,8 +394,10 @@ def lognormal_intervals(boot: dict[str, np.ndarray], confidence: float) -> dict:
     not exclude the Gaussian limit.
     """
     alpha = 0.5 * (1.0 - confidence)
-    ci = {k: [float(np.quantile(boot[k], alpha)), float(np.quantile(boot[k], 1.0 - alpha))]
-          for k in ("sigma", "f0", "fbar", "skewness")}
+    ci = {
+        k: [float(np.quantile(boot[k], alpha)), float(np.quantile(boot[k], 1.0 - alpha))]
+        for k in ("sigma", "f0", "fbar", "skewness")
+    }
     if np.mean(boot["gaussian_limit"]) > alpha:
         ci["f0"][0] = None
         ci["sigma"][0] = 0.0

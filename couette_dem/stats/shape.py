@@ -81,8 +81,9 @@ def _threshold(level: float) -> float:
     return float(sps.chi2.isf(2.0 * level, 1))
 
 
-def _verdicts(lr_per_sample: np.ndarray, skewness: np.ndarray, n_eff: np.ndarray | float,
-              level: float, gaussian_skewness: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _verdicts(
+    lr_per_sample: np.ndarray, skewness: np.ndarray, n_eff: np.ndarray | float, level: float, gaussian_skewness: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vectorised rule: (verdict index into :data:`VERDICTS`, D, the skewness' bound)."""
     d = 2.0 * np.maximum(lr_per_sample, 0.0) * n_eff
     bound = np.abs(skewness) + special.ndtri(1.0 - level) * _skewness_se(n_eff)
@@ -105,9 +106,14 @@ def autocorrelation_times(x: np.ndarray) -> tuple[float, float]:
     return autocorrelation_time(x), autocorrelation_time(z**3 - 3.0 * z)
 
 
-def needed_effective_samples(lr_per_sample: float, skewness: float, *, level: float = LEVEL,
-                             gaussian_skewness: float = GAUSSIAN_SKEWNESS,
-                             power: float = POWER) -> dict:
+def needed_effective_samples(
+    lr_per_sample: float,
+    skewness: float,
+    *,
+    level: float = LEVEL,
+    gaussian_skewness: float = GAUSSIAN_SKEWNESS,
+    power: float = POWER,
+) -> dict:
     """Effective samples for a decision at ``power``, if the law is what the data suggest.
 
     Toward log-normal when ``|skewness| >= gaussian_skewness / 2`` and the likelihood ratio is
@@ -126,9 +132,16 @@ def needed_effective_samples(lr_per_sample: float, skewness: float, *, level: fl
     return {"toward": "gaussian", "effective_samples": float(6.0 * zsum**2 / gap**2)}
 
 
-def decide(x: ArrayLike, lognormal: dict, gaussian: dict, *, independent: bool = False,
-           autocorrelation_time: float | None = None, level: float = LEVEL,
-           gaussian_skewness: float = GAUSSIAN_SKEWNESS) -> dict:
+def decide(
+    x: ArrayLike,
+    lognormal: dict,
+    gaussian: dict,
+    *,
+    independent: bool = False,
+    autocorrelation_time: float | None = None,
+    level: float = LEVEL,
+    gaussian_skewness: float = GAUSSIAN_SKEWNESS,
+) -> dict:
     """The shape verdict of the values ``x`` given both fits (see the module docstring).
 
     Parameters
@@ -176,13 +189,18 @@ def decide(x: ArrayLike, lognormal: dict, gaussian: dict, *, independent: bool =
     verdict, d, bound = _verdicts(np.array(lr), np.array(g1), n_eff, level, gaussian_skewness)
     preferred = VERDICTS[int(verdict)]
     evidence = {
-        "statistic": float(d), "threshold": _threshold(level),
+        "statistic": float(d),
+        "threshold": _threshold(level),
         "p_value": float(0.5 * sps.chi2.sf(d, 1)) if d > 0 else 1.0,
-        "lr_per_effective_sample": 2.0 * lr, "skewness": g1,
-        "skewness_se": float(_skewness_se(n_eff)), "skewness_bound": float(bound),
-        "gaussian_skewness": gaussian_skewness, "level": level,
+        "lr_per_effective_sample": 2.0 * lr,
+        "skewness": g1,
+        "skewness_se": float(_skewness_se(n_eff)),
+        "skewness_bound": float(bound),
+        "gaussian_skewness": gaussian_skewness,
+        "level": level,
         "within_gaussian_tolerance": bool(bound < gaussian_skewness),
-        "score_autocorrelation_time": tau_s, "decision_effective_sample_size": n_eff,
+        "score_autocorrelation_time": tau_s,
+        "decision_effective_sample_size": n_eff,
     }
     need = None
     if level == LEVEL and gaussian_skewness == GAUSSIAN_SKEWNESS:
@@ -193,18 +211,28 @@ def decide(x: ArrayLike, lognormal: dict, gaussian: dict, *, independent: bool =
     evidence.update(power_effective_samples=need["effective_samples"], power_samples=need["effective_samples"] * tau)
     if preferred == "undecided":
         more = max(need["effective_samples"] - n_eff, 0.0)
-        evidence.update(needed_toward=need["toward"], needed_effective_samples=more,
-                        needed_samples=more * tau)
+        evidence.update(needed_toward=need["toward"], needed_effective_samples=more, needed_samples=more * tau)
         if g1 < -0.5 * gaussian_skewness:
             evidence["note"] = "negatively skewed: neither law fits; more data will not make it log-normal"
-    return {"preferred": preferred, "effective_sample_size": n / tau_x,
-            "autocorrelation_time": tau_x, "evidence": evidence}
+    return {
+        "preferred": preferred,
+        "effective_sample_size": n / tau_x,
+        "autocorrelation_time": tau_x,
+        "evidence": evidence,
+    }
 
 
-def compare_fits(x: ArrayLike, *, bootstrap: int = 200, confidence: float = 0.95,
-                 seed: int | None = None, independent: bool = False,
-                 autocorrelation_time: float | None = None, level: float = LEVEL,
-                 gaussian_skewness: float = GAUSSIAN_SKEWNESS) -> dict:
+def compare_fits(
+    x: ArrayLike,
+    *,
+    bootstrap: int = 200,
+    confidence: float = 0.95,
+    seed: int | None = None,
+    independent: bool = False,
+    autocorrelation_time: float | None = None,
+    level: float = LEVEL,
+    gaussian_skewness: float = GAUSSIAN_SKEWNESS,
+) -> dict:
     """Fit both laws to ``x`` and decide between them (:func:`decide`).
 
     Parameters
@@ -235,19 +263,34 @@ def compare_fits(x: ArrayLike, *, bootstrap: int = 200, confidence: float = 0.95
     logn = stats.fit_shifted_lognormal(arr)
     gauss = stats.fit_gaussian(arr)
     out = {"n_samples": int(arr.size)}
-    out.update(decide(arr, logn, gauss, independent=independent, level=level,
-                      autocorrelation_time=autocorrelation_time, gaussian_skewness=gaussian_skewness))
+    out.update(
+        decide(
+            arr,
+            logn,
+            gauss,
+            independent=independent,
+            level=level,
+            autocorrelation_time=autocorrelation_time,
+            gaussian_skewness=gaussian_skewness,
+        )
+    )
     tau = max(out["autocorrelation_time"], out["evidence"]["score_autocorrelation_time"])
     block = 1 if independent else block_length(arr, tau)
-    out["resampling"] = {"scheme": "i.i.d. bootstrap" if block <= 1 else "moving-block bootstrap",
-                         "block": block, "resamples": int(bootstrap), "confidence": confidence}
+    out["resampling"] = {
+        "scheme": "i.i.d. bootstrap" if block <= 1 else "moving-block bootstrap",
+        "block": block,
+        "resamples": int(bootstrap),
+        "confidence": confidence,
+    }
     if bootstrap:
         boot = stats.bootstrap_lognormal(arr, int(bootstrap), block=block, seed=seed)
         logn["ci"] = stats.lognormal_intervals(boot, confidence)
         lr = 2.0 * np.maximum(boot["loglik"] - boot["gaussian_loglik"], 0.0) / arr.size
         alpha = 0.5 * (1.0 - confidence)
-        out["evidence"]["lr_per_effective_sample_ci"] = [float(np.quantile(lr, alpha)),
-                                                        float(np.quantile(lr, 1.0 - alpha))]
+        out["evidence"]["lr_per_effective_sample_ci"] = [
+            float(np.quantile(lr, alpha)),
+            float(np.quantile(lr, 1.0 - alpha)),
+        ]
     out.update(lognormal=logn, gaussian=gauss)
     out["rigidity"] = rigidity(out)
     return out
@@ -288,8 +331,14 @@ def power_table(sigmas: list[float], sizes: list[int], *, reps: int = 500, seed:
             r = power(sigma, n, reps=reps, seed=seed + 1000 * i + j)
             for k in VERDICTS:
                 rates[k][i][j] = r[k]
-    return {"sigmas": list(sigmas), "sizes": list(sizes), "reps": reps, "level": LEVEL,
-            "gaussian_skewness": GAUSSIAN_SKEWNESS, **rates}
+    return {
+        "sigmas": list(sigmas),
+        "sizes": list(sizes),
+        "reps": reps,
+        "level": LEVEL,
+        "gaussian_skewness": GAUSSIAN_SKEWNESS,
+        **rates,
+    }
 
 
 def _crossing(sizes: np.ndarray, rate: np.ndarray, target: float) -> float | None:
@@ -349,8 +398,16 @@ def decision_time(spring_period: float, sigma: float = 0.2) -> dict:
     return {"effective_samples": n, "time": n * TORQUE_CORRELATION_PERIODS * spring_period, "sigma": sigma}
 
 
-def power(sigma: float, n_eff: int, *, reps: int = 1000, seed: int = 0, level: float = LEVEL,
-          gaussian_skewness: float = GAUSSIAN_SKEWNESS, chunk: int = 200) -> dict:
+def power(
+    sigma: float,
+    n_eff: int,
+    *,
+    reps: int = 1000,
+    seed: int = 0,
+    level: float = LEVEL,
+    gaussian_skewness: float = GAUSSIAN_SKEWNESS,
+    chunk: int = 200,
+) -> dict:
     """Simulated verdict rates of the rule on ``n_eff`` independent values of a log-normal of
     shape ``sigma`` (0: a Gaussian).
 

@@ -60,7 +60,7 @@ def autocorrelation_time(x: ArrayLike, method: str = "ar") -> float:
     phi, var = np.zeros(0), acov[0]
     best = (n * math.log(var), phi, var)
     for p in range(1, order + 1):  # Levinson-Durbin: every order's innovation variance
-        k = (acov[p] - np.dot(phi, acov[p - 1:0:-1])) / var
+        k = (acov[p] - np.dot(phi, acov[p - 1 : 0 : -1])) / var
         phi = np.r_[phi - k * phi[::-1], k]
         var *= 1.0 - k * k
         if var <= 0:

@@ -12,20 +12,20 @@ samples' statistics differ (a bootstrap interval of the difference that excludes
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from couette_dem.analysis.torque import analyze as analysis
-from couette_dem.scene import config
-from couette_dem.stats import fits as stats
 from couette_dem.analysis import storage
-from couette_dem.stats import timeseries
+from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.common.errors import ConfigError
-from couette_dem.scene.plan import make_plan
+from couette_dem.scene import config
 from couette_dem.scene.library import with_overrides
+from couette_dem.scene.plan import make_plan
+from couette_dem.stats import fits as stats
+from couette_dem.stats import timeseries
 
 #: The compared statistics of the static torques.
 STATISTICS = ("mean", "std", "skewness")
@@ -39,12 +39,23 @@ def _run_seed(folder: str, text: str, beds: str | None) -> dict:
     scene = config.scene_from_dict(config.parse_toml(text, source=folder), source=folder)
     start = time.monotonic()
     outcome = run_scene(scene, folder, scene_text=text, ranks=1, force=True, progress=False, plot=False, beds=beds)
-    return {"folder": folder, "seed": scene.run.seed, "total_time": time.monotonic() - start,
-            "measure_time": outcome.wall_time}
+    return {
+        "folder": folder,
+        "seed": scene.run.seed,
+        "total_time": time.monotonic() - start,
+        "measure_time": outcome.wall_time,
+    }
 
 
-def run_ensemble(base: dict, seeds: list[int], out: str | Path, *, jobs: int = 2, beds: str | Path | None = None,
-                 say: Callable[[str], None] = print) -> list[dict]:
+def run_ensemble(
+    base: dict,
+    seeds: list[int],
+    out: str | Path,
+    *,
+    jobs: int = 2,
+    beds: str | Path | None = None,
+    say: Callable[[str], None] = print,
+) -> list[dict]:
     """Run scene dict ``base`` once per seed (``run.seed``), ``jobs`` serial runs at a time.
 
     Returns one dict per seed: ``folder``, ``seed``, ``total_time`` (s, bed preparation
@@ -78,9 +89,12 @@ def slips(folder: str | Path) -> dict:
     ``n_slips``, ``analysed_s`` (s of trace after the transient) and ``mu_eff``."""
     result = analysis.analyze_trace(storage.read_trace(Path(folder)), skip="auto", keep_series=True)
     series = result["series"]
-    return {"static_torque": np.asarray(series["static_torque"], dtype=float), "n_slips": int(result["n_slips"]),
-            "analysed_s": result["n_samples"] * result["sample_interval"],
-            "mu_eff": (result.get("scaling") or {}).get("mu_eff")}
+    return {
+        "static_torque": np.asarray(series["static_torque"], dtype=float),
+        "n_slips": int(result["n_slips"]),
+        "analysed_s": result["n_samples"] * result["sample_interval"],
+        "mu_eff": (result.get("scaling") or {}).get("mu_eff"),
+    }
 
 
 def pool(samples: list[dict]) -> dict:
@@ -88,8 +102,12 @@ def pool(samples: list[dict]) -> dict:
     ``analysed_s`` (s) and the f_s statistics (:data:`STATISTICS`)."""
     f_s = np.concatenate([s["static_torque"] for s in samples]) if samples else np.empty(0)
     described = stats.describe(f_s)
-    return {"static_torque": f_s, "n_slips": int(f_s.size), "analysed_s": float(sum(s["analysed_s"] for s in samples)),
-            **{k: described[k] for k in STATISTICS}}
+    return {
+        "static_torque": f_s,
+        "n_slips": int(f_s.size),
+        "analysed_s": float(sum(s["analysed_s"] for s in samples)),
+        **{k: described[k] for k in STATISTICS},
+    }
 
 
 def _values(sample) -> np.ndarray:
@@ -134,8 +152,10 @@ def intervals(values: np.ndarray, *, confidence: float = 0.95, resamples: int = 
 def _scheme(x: np.ndarray) -> dict:
     """The resampling of :func:`_bootstrap_statistics` for the slips ``x``."""
     block = timeseries.block_length(x)
-    return {"scheme": "moving-block bootstrap of the slips in order" if block > 1 else "i.i.d. bootstrap",
-            "block": block}
+    return {
+        "scheme": "moving-block bootstrap of the slips in order" if block > 1 else "i.i.d. bootstrap",
+        "block": block,
+    }
 
 
 def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> dict:
@@ -177,8 +197,13 @@ def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 400
     dx, dy = stats.describe(x), stats.describe(y)
     iv = {k: _percentiles(bx[k] - by[k], confidence) for k in STATISTICS}
     same = {k: bool(iv[k][0] <= 0.0 <= iv[k][1]) for k in STATISTICS}
-    return {**same, "all": all(same.values()), "difference": {k: dx[k] - dy[k] for k in STATISTICS},
-            "difference_intervals": iv, "resampling": {"sample": sx, "reference": sy}}
+    return {
+        **same,
+        "all": all(same.values()),
+        "difference": {k: dx[k] - dy[k] for k in STATISTICS},
+        "difference_intervals": iv,
+        "resampling": {"sample": sx, "reference": sy},
+    }
 
 
 def slips_per_core_hour(n_slips: int, core_seconds: float) -> float:

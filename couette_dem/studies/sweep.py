@@ -22,10 +22,10 @@ import shutil
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from couette_dem.scene import config
 from couette_dem.common.errors import ConfigError, CouetteError
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.run import check_output_folder, run_scene
+from couette_dem.scene import config
 
 SWEEP_JSON = "sweep.json"
 SWEEP_CSV = "sweep.csv"
@@ -33,11 +33,23 @@ SWEEP_SCENE = "sweep_scene.toml"
 
 #: columns of sweep.csv (and keys of each row of sweep.json), with units
 COLUMNS = {
-    "point": "-", "omega": "rad/s", "spring_constant": "N m/rad", "n_samples": "-",
-    "mean_torque": "N m", "std_torque": "N m", "skewness": "-", "lognormal_sigma": "-",
-    "lognormal_f0": "N m", "lognormal_fbar": "N m", "preferred": "-", "f0_absent": "-",
-    "effective_sample_size": "-", "n_slips": "-",
-    "static_torque_mean": "N m", "dynamic_torque_mean": "N m", "wall_time_s": "s",
+    "point": "-",
+    "omega": "rad/s",
+    "spring_constant": "N m/rad",
+    "n_samples": "-",
+    "mean_torque": "N m",
+    "std_torque": "N m",
+    "skewness": "-",
+    "lognormal_sigma": "-",
+    "lognormal_f0": "N m",
+    "lognormal_fbar": "N m",
+    "preferred": "-",
+    "f0_absent": "-",
+    "effective_sample_size": "-",
+    "n_slips": "-",
+    "static_torque_mean": "N m",
+    "dynamic_torque_mean": "N m",
+    "wall_time_s": "s",
 }
 
 
@@ -64,8 +76,9 @@ def expand(base: dict, omegas: list, spring_constants: list) -> list[tuple]:
         Naming the point and the field, for the first invalid point.
     """
     if not omegas or not spring_constants:
-        raise ConfigError("--omega / --spring-constant", (list(omegas), list(spring_constants)),
-                          "need at least one value each")
+        raise ConfigError(
+            "--omega / --spring-constant", (list(omegas), list(spring_constants)), "need at least one value each"
+        )
     points = []
     for omega in omegas:
         for kappa in spring_constants:
@@ -83,12 +96,13 @@ def expand(base: dict, omegas: list, spring_constants: list) -> list[tuple]:
     return points
 
 
-def _run_point(folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int,
-               beds: str | None = None) -> dict:
+def _run_point(
+    folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int, beds: str | None = None
+) -> dict:
     """Run and analyse one point (in a worker process); returns its row."""
+    from couette_dem.analysis import storage
     from couette_dem.analysis.torque import analyze as analysis
     from couette_dem.engine import readers
-    from couette_dem.analysis import storage
     from couette_dem.engine.deck import RESTART_DIR
 
     folder = Path(folder)
@@ -97,8 +111,17 @@ def _run_point(folder: str, text: str, ranks: int | None, resume: bool, bootstra
     if not (resume and done):
         # resume a killed point from its restart files; one killed before measuring starts afresh
         restartable = resume and bool(readers.restart_files(folder / RESTART_DIR))
-        outcome = run_scene(scene, folder, scene_text=text, ranks=ranks, resume=restartable,
-                            force=not restartable, progress=False, plot=True, beds=beds)
+        outcome = run_scene(
+            scene,
+            folder,
+            scene_text=text,
+            ranks=ranks,
+            resume=restartable,
+            force=not restartable,
+            progress=False,
+            plot=True,
+            beds=beds,
+        )
         wall = outcome.wall_time
     else:
         wall = json.loads((folder / "provenance.json").read_text()).get("wall_time_s", math.nan)
@@ -136,9 +159,22 @@ def _row(name: str, scene: config.Scene, result: dict, wall: float) -> dict:
     }
 
 
-def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path, *, jobs: int = 1,
-              ranks: int | None = None, force: bool = False, resume: bool = False, scheduler: str | None = None,
-              bootstrap: int = 200, seed: int = 0, plot: bool = True, beds: str | Path | None = None) -> list[dict]:
+def run_sweep(
+    base: dict,
+    omegas: list,
+    spring_constants: list,
+    out: str | Path,
+    *,
+    jobs: int = 1,
+    ranks: int | None = None,
+    force: bool = False,
+    resume: bool = False,
+    scheduler: str | None = None,
+    bootstrap: int = 200,
+    seed: int = 0,
+    plot: bool = True,
+    beds: str | Path | None = None,
+) -> list[dict]:
     """Run a sweep; returns the list of rows (one per point, grid order).
 
     Parameters
@@ -167,8 +203,11 @@ def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path,
         Write ``sweep.png`` (Fig. 2 of the paper: mean torque, f0, skewness against omega0).
     """
     out = Path(out)
-    for name, value, minimum in (("--jobs", jobs, 1), ("--np", 1 if ranks is None else ranks, 1),
-                                 ("--bootstrap", bootstrap, 0)):
+    for name, value, minimum in (
+        ("--jobs", jobs, 1),
+        ("--np", 1 if ranks is None else ranks, 1),
+        ("--bootstrap", bootstrap, 0),
+    ):
         if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
             raise ConfigError(name, value, f"must be an integer >= {minimum}")
     points = expand(base, omegas, spring_constants)
@@ -181,14 +220,16 @@ def run_sweep(base: dict, omegas: list, spring_constants: list, out: str | Path,
     out.mkdir(parents=True, exist_ok=True)
     (out / SWEEP_SCENE).write_text(config.dumps_toml(base))
     store = str(beds) if beds is not None else None
-    tasks = [(str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed, store)
-             for name, data, _ in points]
+    tasks = [
+        (str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed, store) for name, data, _ in points
+    ]
     if scheduler:
         try:
             from dask.distributed import Client
         except ImportError as err:
-            raise CouetteError("a Dask scheduler was given but dask.distributed is not installed: "
-                               "pip install 'couette_dem[sweep]'") from err
+            raise CouetteError(
+                "a Dask scheduler was given but dask.distributed is not installed: pip install 'couette_dem[sweep]'"
+            ) from err
         with Client(scheduler) as client:
             futures = [client.submit(_run_point, *t, pure=False) for t in tasks]
             rows = client.gather(futures)

@@ -130,17 +130,21 @@ def bond_order_q6(points: ArrayLike, cutoff: float, centres: ArrayLike | None = 
     sums = np.zeros((7, n), complex)  # per point: sum of Y6m over its bonds (both ends)
     for idx in (pairs[:, 0], pairs[:, 1]):
         for m in range(7):
-            sums[m] += (np.bincount(idx, weights=y[m].real, minlength=n)
-                        + 1j * np.bincount(idx, weights=y[m].imag, minlength=n))
+            sums[m] += np.bincount(idx, weights=y[m].real, minlength=n) + 1j * np.bincount(
+                idx, weights=y[m].imag, minlength=n
+            )
     nb = np.bincount(pairs.ravel(), minlength=n)
     own = centres & (nb > 0)
     q_local = _q_from_qm(sums[:, own] / nb[own])
-    return {"global": float(_q_from_qm(qm_global[:, None])[0]), "local": float(q_local.mean()),
-            "n_bonds": int(weight.sum()), "n_centres": int(own.sum())}
+    return {
+        "global": float(_q_from_qm(qm_global[:, None])[0]),
+        "local": float(q_local.mean()),
+        "n_bonds": int(weight.sum()),
+        "n_centres": int(own.sum()),
+    }
 
 
-def layering(z: ArrayLike, phi: ArrayLike, diameter: float,
-             periods: Iterable[float] = LAYER_PERIODS) -> dict:
+def layering(z: ArrayLike, phi: ArrayLike, diameter: float, periods: Iterable[float] = LAYER_PERIODS) -> dict:
     """Relative amplitude of the density layering phi(z) = c + a cos(2 pi z / lambda + p).
 
     Parameters

@@ -71,15 +71,19 @@ Order of the bed (:mod:`couette_dem.analysis.bed.order`)
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from couette_dem.analysis.bed.order import Q6_CUTOFF, bond_order_q6, layering, slab_volume
+from couette_dem.analysis.bed.profile_stats import (
+    band_intervals,
+    shear_band,
+    used_bins,
+)
 from couette_dem.common.errors import InputDataError
-# the band and its intervals live in profile_stats; its names stay importable from here
-from couette_dem.analysis.bed.profile_stats import BAND_LEVELS, MIN_BIN_SHARE, SLIP_LAYER, band_intervals, shear_band, used_bins  # noqa: F401
 
 #: gravitational acceleration, m/s2 (the deck's ``fix gravity``)
 GRAVITY = 9.81
@@ -91,7 +95,6 @@ COLUMNS = ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
 
 #: default bin width, grain diameters
 BIN_WIDTH = 0.25
-
 
 
 # ----------------------------------------------------------------- geometry and kinematics
@@ -126,8 +129,9 @@ def inertial_number(shear_rate: float, diameter: float, pressure: float, density
     return shear_rate * diameter / math.sqrt(pressure / density)
 
 
-def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float,
-                       gravity: float = GRAVITY) -> dict:
+def effective_friction(
+    contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float, gravity: float = GRAVITY
+) -> dict:
     """Effective friction of the bed under the plate from the trace.
 
     Parameters
@@ -147,7 +151,7 @@ def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radiu
         ``mu_eff`` = |mean torque| / (M g r_eff) and its block standard error ``mu_eff_se``
         (10 blocks; None under 20 samples), ``r_eff`` (m), ``mean_torque`` (N m, signed).
     """
-    from couette_dem.stats.fits import block_standard_error
+    from couette_dem.stats.timeseries import block_standard_error
 
     tq = np.asarray(contact_torque, float)
     tq = tq[np.isfinite(tq)]
@@ -156,8 +160,7 @@ def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radiu
     r_eff = effective_radius(inner_radius, outer_radius)
     scale = plate_mass * gravity * r_eff
     se = block_standard_error(tq) / scale if tq.size >= 20 else None
-    return {"mu_eff": abs(float(tq.mean())) / scale, "mu_eff_se": se, "r_eff": r_eff,
-            "mean_torque": float(tq.mean())}
+    return {"mu_eff": abs(float(tq.mean())) / scale, "mu_eff_se": se, "r_eff": r_eff, "mean_torque": float(tq.mean())}
 
 
 # ----------------------------------------------------------------- accumulation over snapshots
@@ -165,8 +168,10 @@ def snapshot_columns(snapshot: Any) -> dict[str, np.ndarray]:
     """The columns of :data:`COLUMNS` of one snapshot as float arrays (a dict)."""
     kind = getattr(snapshot, "kind", "atoms")
     if kind != "atoms":
-        raise InputDataError(f"snapshot at step {getattr(snapshot, 'step', '?')} holds {kind!r}, "
-                             "not atoms: particle snapshots are needed")
+        raise InputDataError(
+            f"snapshot at step {getattr(snapshot, 'step', '?')} holds {kind!r}, "
+            "not atoms: particle snapshots are needed"
+        )
     out, missing = {}, []
     for name in COLUMNS:
         try:
@@ -175,9 +180,10 @@ def snapshot_columns(snapshot: Any) -> dict[str, np.ndarray]:
             missing.append(name)
     if missing:
         have = getattr(snapshot, "columns", None)
-        raise InputDataError(f"snapshot at step {getattr(snapshot, 'step', '?')} lacks columns "
-                             f"{missing}" + (f" (it has {list(have)})" if have is not None else "")
-                             + f"; needed: {' '.join(COLUMNS)}")
+        raise InputDataError(
+            f"snapshot at step {getattr(snapshot, 'step', '?')} lacks columns "
+            f"{missing}" + (f" (it has {list(have)})" if have is not None else "") + f"; needed: {' '.join(COLUMNS)}"
+        )
     return out
 
 
@@ -198,8 +204,16 @@ class ProfileAccumulator:
         Plate angular velocity (rad/s) for snapshots without plate beads.
     """
 
-    def __init__(self, inner_radius: float, outer_radius: float, diameter: float, *, bin_width: float | None = None,
-                 bulk_margin: float = 2.0, plate_omega: float | None = None) -> None:
+    def __init__(
+        self,
+        inner_radius: float,
+        outer_radius: float,
+        diameter: float,
+        *,
+        bin_width: float | None = None,
+        bulk_margin: float = 2.0,
+        plate_omega: float | None = None,
+    ) -> None:
         if not 0 < inner_radius < outer_radius:
             raise InputDataError(f"channel radii {inner_radius}, {outer_radius} m: need 0 < Ri < Ro")
         if not diameter > 0:
@@ -212,8 +226,10 @@ class ProfileAccumulator:
         self.fallback_omega = plate_omega
         self.area = annulus_area(self.ri, self.ro)
         self.sums = {k: np.zeros(0) for k in ("n", "z", "omega", "fluct2", "volume")}
-        self.per_snapshot = {k: [] for k in ("plate_omega", "bed_top", "step", "floor_z",
-                                             "grain_volume", "n_grains", "bulk_phi", "q6", "bins")}
+        self.per_snapshot = {
+            k: []
+            for k in ("plate_omega", "bed_top", "step", "floor_z", "grain_volume", "n_grains", "bulk_phi", "q6", "bins")
+        }
 
     def add(self, cols: dict[str, np.ndarray], step: int | None = None) -> None:
         """Add one snapshot given as a dict of the :data:`COLUMNS` arrays (SI units)."""
@@ -228,8 +244,10 @@ class ProfileAccumulator:
         elif self.fallback_omega is not None:
             om_p, top = float(self.fallback_omega), float(np.max(g["z"] + g["radius"]))
         else:
-            raise InputDataError(f"snapshot at step {step}: no plate beads (type {PLATE_BEAD}) to "
-                                 "take the plate's angular velocity from, and none given")
+            raise InputDataError(
+                f"snapshot at step {step}: no plate beads (type {PLATE_BEAD}) to "
+                "take the plate's angular velocity from, and none given"
+            )
         rec = self.per_snapshot
         rec["plate_omega"].append(om_p)
         rec["bed_top"].append(top)
@@ -286,8 +304,14 @@ class ProfileAccumulator:
             self.per_snapshot["q6"].append(bond_order_q6(pts, Q6_CUTOFF * self.d, centres=bulk))
 
     # ------------------------------------------------------------------ results
-    def result(self, *, density: float | None = None, plate_mass: float | None = None,
-               gravity: float = GRAVITY, confidence: float = 0.95) -> dict:
+    def result(
+        self,
+        *,
+        density: float | None = None,
+        plate_mass: float | None = None,
+        gravity: float = GRAVITY,
+        confidence: float = 0.95,
+    ) -> dict:
         """The profile and its measures, a JSON-ready dict (see :func:`bed_profile`)."""
         rec = self.per_snapshot
         ns = len(rec["plate_omega"])
@@ -298,24 +322,34 @@ class ProfileAccumulator:
         n = s["n"][:nb]
         safe = np.where(n > 0, n, 1.0)
         om_p = float(np.mean(rec["plate_omega"]))
-        prof = {"z": (np.arange(nb) + 0.5) * self.h,
-                "z_mean": np.where(n > 0, s["z"][:nb] / safe, np.nan),
-                "counts": n / ns,
-                "omega_grains": np.where(n > 0, s["omega"][:nb] / safe, np.nan),
-                "phi": s["volume"][:nb] / (self.area * self.h * ns),
-                "granular_temperature_profile": np.where(n > 0, s["fluct2"][:nb] / (3.0 * safe), np.nan)}
+        prof = {
+            "z": (np.arange(nb) + 0.5) * self.h,
+            "z_mean": np.where(n > 0, s["z"][:nb] / safe, np.nan),
+            "counts": n / ns,
+            "omega_grains": np.where(n > 0, s["omega"][:nb] / safe, np.nan),
+            "phi": s["volume"][:nb] / (self.area * self.h * ns),
+            "granular_temperature_profile": np.where(n > 0, s["fluct2"][:nb] / (3.0 * safe), np.nan),
+        }
         prof["v_theta"] = prof["omega_grains"] / om_p if om_p != 0 else np.full(nb, np.nan)
         top = float(np.mean(rec["bed_top"]))
-        out = {"n_snapshots": ns, "steps": [None if v is None else int(v) for v in rec["step"]],
-               "bin_width": self.h, "bin_width_d": self.h / self.d}
+        out = {
+            "n_snapshots": ns,
+            "steps": [None if v is None else int(v) for v in rec["step"]],
+            "bin_width": self.h,
+            "bin_width_d": self.h / self.d,
+        }
         out.update({key: [float(v) if np.isfinite(v) else None for v in arr] for key, arr in prof.items()})
-        out.update({
-            "plate_omega": om_p, "plate_omega_std": float(np.std(rec["plate_omega"])),
-            "plate_edge_velocity_measured": abs(om_p) * self.ro,
-            "bed_top": top, "floor_height": float(np.mean(rec["floor_z"])),
-            "n_grains": int(round(np.mean(rec["n_grains"]))),
-            "bed_packing_fraction": float(np.mean(rec["grain_volume"])) / (self.area * top),
-        })
+        out.update(
+            {
+                "plate_omega": om_p,
+                "plate_omega_std": float(np.std(rec["plate_omega"])),
+                "plate_edge_velocity_measured": abs(om_p) * self.ro,
+                "bed_top": top,
+                "floor_height": float(np.mean(rec["floor_z"])),
+                "n_grains": int(round(np.mean(rec["n_grains"]))),
+                "bed_packing_fraction": float(np.mean(rec["grain_volume"])) / (self.area * top),
+            }
+        )
         out.update(self._band(prof, n, om_p, out["floor_height"], density, plate_mass, gravity))
         out.update(band_intervals(rec["bins"], rec["plate_omega"], rec["floor_z"], self.d, confidence=confidence))
         out.update(self._order(prof, top))
@@ -325,9 +359,15 @@ class ProfileAccumulator:
         used = used_bins(n)
         zu, nu = prof["z_mean"][used], n[used]
         band = shear_band(zu, prof["v_theta"][used], self.d, weights=nu, floor_height=floor_z)
-        out = {"shear_band": {k: band[k] for k in ("center", "width", "z10", "z50", "z90", "u_top", "u_bottom")},
-               "floor_slip": band["floor_slip"], "plate_slip": band["plate_slip"],
-               "granular_temperature": None, "shear_rate": None, "pressure": None, "inertial_number": None}
+        out = {
+            "shear_band": {k: band[k] for k in ("center", "width", "z10", "z50", "z90", "u_top", "u_bottom")},
+            "floor_slip": band["floor_slip"],
+            "plate_slip": band["plate_slip"],
+            "granular_temperature": None,
+            "shear_rate": None,
+            "pressure": None,
+            "inertial_number": None,
+        }
         if band["z50"] is None:
             return out
         inside = (zu >= band["z10"]) & (zu <= band["z90"])
@@ -351,27 +391,51 @@ class ProfileAccumulator:
         rec, m = self.per_snapshot, self.margin
         bulk = (prof["z"] >= m) & (prof["z"] <= top - m)
         span = float(np.ptp(prof["z"][bulk])) if bulk.any() else 0.0
-        layer = (layering(prof["z"][bulk], prof["phi"][bulk], self.d) if span >= 2 * self.d
-                 else {"amplitude": None, "period": None})
+        layer = (
+            layering(prof["z"][bulk], prof["phi"][bulk], self.d)
+            if span >= 2 * self.d
+            else {"amplitude": None, "period": None}
+        )
         q6g = [q["global"] for q in rec["q6"] if q["global"] is not None]
         q6l = [q["local"] for q in rec["q6"] if q["local"] is not None]
         return {
-            "bulk": {"z_min": m, "z_max": top - m, "r_min": self.ri + m, "r_max": self.ro - m,
-                     "margin_d": m / self.d, "n_bins": int(bulk.sum()), "n_snapshots": len(rec["bulk_phi"])},
+            "bulk": {
+                "z_min": m,
+                "z_max": top - m,
+                "r_min": self.ri + m,
+                "r_max": self.ro - m,
+                "margin_d": m / self.d,
+                "n_bins": int(bulk.sum()),
+                "n_snapshots": len(rec["bulk_phi"]),
+            },
             "packing_fraction": float(np.mean(rec["bulk_phi"])) if rec["bulk_phi"] else None,
-            "layering_amplitude": layer["amplitude"], "layering_period": layer["period"],
+            "layering_amplitude": layer["amplitude"],
+            "layering_period": layer["period"],
             "q6": float(np.mean(q6g)) if q6g else None,
-            "q6_local": float(np.mean(q6l)) if q6l else None, "q6_snapshots": len(q6g),
+            "q6_local": float(np.mean(q6l)) if q6l else None,
+            "q6_snapshots": len(q6g),
             "q6_bonds": int(np.mean([q["n_bonds"] for q in rec["q6"]])) if rec["q6"] else 0,
         }
 
 
-def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: float, diameter: float,
-                density: float | None = None, plate_mass: float | None = None,
-                contact_torque: ArrayLike | None = None, drive_omega: float | None = None,
-                plate_omega: float | None = None, bin_width: float | None = None, bulk_margin: float = 2.0,
-                skip: int = 0, hook: Callable[[Any], object] | None = None, gravity: float = GRAVITY,
-                confidence: float = 0.95) -> dict:
+def bed_profile(
+    snapshots: Iterable[Any],
+    *,
+    inner_radius: float,
+    outer_radius: float,
+    diameter: float,
+    density: float | None = None,
+    plate_mass: float | None = None,
+    contact_torque: ArrayLike | None = None,
+    drive_omega: float | None = None,
+    plate_omega: float | None = None,
+    bin_width: float | None = None,
+    bulk_margin: float = 2.0,
+    skip: int = 0,
+    hook: Callable[[Any], object] | None = None,
+    gravity: float = GRAVITY,
+    confidence: float = 0.95,
+) -> dict:
     """Time-averaged profiles of the bed and where it shears.
 
     Parameters
@@ -425,8 +489,9 @@ def bed_profile(snapshots: Iterable[Any], *, inner_radius: float, outer_radius: 
         ``q6``, ``q6_local``, ``q6_snapshots``, ``q6_bonds``, ``n_snapshots``, ``steps``, ``bin_width``,
         ``bin_width_d``, ``diameter``. Undefined values are None. Definitions: see the module docstring.
     """
-    acc = ProfileAccumulator(inner_radius, outer_radius, diameter, bin_width=bin_width,
-                             bulk_margin=bulk_margin, plate_omega=plate_omega)
+    acc = ProfileAccumulator(
+        inner_radius, outer_radius, diameter, bin_width=bin_width, bulk_margin=bulk_margin, plate_omega=plate_omega
+    )
     for i, snap in enumerate(snapshots):
         if i < skip:
             continue

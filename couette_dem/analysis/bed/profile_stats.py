@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike
 from scipy import stats as _sps
 
 from couette_dem.common.errors import InputDataError
-from couette_dem.stats.fits import autocorrelation_time
+from couette_dem.stats.timeseries import autocorrelation_time
 
 #: the band fractions of u_top that define z90, z50, z10
 BAND_LEVELS = (0.9, 0.5, 0.1)
@@ -69,8 +69,7 @@ MIN_SNAPSHOTS = 2 * MIN_BATCHES
 BATCH_TAUS = 4.0
 
 #: the measures with an interval: output key -> key of :func:`shear_band`
-MEASURES = {"plate_slip": "plate_slip", "floor_slip": "floor_slip", "band_centre": "center",
-            "band_width": "width"}
+MEASURES = {"plate_slip": "plate_slip", "floor_slip": "floor_slip", "band_centre": "center", "band_width": "width"}
 
 
 def _crossing(z: np.ndarray, u: np.ndarray, level: float) -> float | None:
@@ -86,8 +85,15 @@ def _crossing(z: np.ndarray, u: np.ndarray, level: float) -> float | None:
     return float(z0 + (level - u0) * (z1 - z0) / (u1 - u0))
 
 
-def shear_band(z: ArrayLike, u: ArrayLike, diameter: float, *, weights: ArrayLike | None = None,
-               floor_height: float = 0.0, layer: float = SLIP_LAYER) -> dict:
+def shear_band(
+    z: ArrayLike,
+    u: ArrayLike,
+    diameter: float,
+    *,
+    weights: ArrayLike | None = None,
+    floor_height: float = 0.0,
+    layer: float = SLIP_LAYER,
+) -> dict:
     """Centre, width and slips of the shear band from a normalised velocity profile.
 
     Parameters
@@ -125,8 +131,17 @@ def shear_band(z: ArrayLike, u: ArrayLike, diameter: float, *, weights: ArrayLik
     bottom = z <= z[0] + layer * diameter
     u_top = float(np.average(u[top], weights=w[top]))
     u_bottom = float(np.average(u[bottom], weights=w[bottom]))
-    out = {"center": None, "width": None, "z90": None, "z50": None, "z10": None,
-           "u_top": u_top, "u_bottom": u_bottom, "plate_slip": 1.0 - u_top, "floor_slip": u_bottom}
+    out = {
+        "center": None,
+        "width": None,
+        "z90": None,
+        "z50": None,
+        "z10": None,
+        "u_top": u_top,
+        "u_bottom": u_bottom,
+        "plate_slip": 1.0 - u_top,
+        "floor_slip": u_bottom,
+    }
     if not u_top > 0:
         return out
     zs = np.append(z[::-1], floor_height)
@@ -142,8 +157,14 @@ def used_bins(counts: np.ndarray) -> np.ndarray:
     return counts >= max(1.0, MIN_BIN_SHARE * float(counts.max()))
 
 
-def band_of_sums(counts: np.ndarray, z_sum: np.ndarray, omega_sum: np.ndarray, plate_omega: float,
-                 floor_height: float, diameter: float) -> dict | None:
+def band_of_sums(
+    counts: np.ndarray,
+    z_sum: np.ndarray,
+    omega_sum: np.ndarray,
+    plate_omega: float,
+    floor_height: float,
+    diameter: float,
+) -> dict | None:
     """:func:`shear_band` of a profile given by its bin sums over snapshots.
 
     Parameters
@@ -167,8 +188,9 @@ def band_of_sums(counts: np.ndarray, z_sum: np.ndarray, omega_sum: np.ndarray, p
         return None
     used = used_bins(counts)
     n = counts[used]
-    return shear_band(z_sum[used] / n, omega_sum[used] / n / plate_omega, diameter, weights=n,
-                      floor_height=floor_height)
+    return shear_band(
+        z_sum[used] / n, omega_sum[used] / n / plate_omega, diameter, weights=n, floor_height=floor_height
+    )
 
 
 def _measures(band: dict | None) -> list[float]:
@@ -184,8 +206,14 @@ def _bin_arrays(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> list[n
     return [np.array([np.pad(b[j], (0, nb - b[j].size)) for b in bins]) for j in range(3)]
 
 
-def band_intervals(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]], plate_omega: ArrayLike,
-                   floor_height: ArrayLike, diameter: float, *, confidence: float = CONFIDENCE) -> dict:
+def band_intervals(
+    bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    plate_omega: ArrayLike,
+    floor_height: ArrayLike,
+    diameter: float,
+    *,
+    confidence: float = CONFIDENCE,
+) -> dict:
     """Intervals of the slips and of the band's centre and width over snapshots (see the
     module docstring).
 
@@ -218,8 +246,15 @@ def band_intervals(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]], plate_
         raise InputDataError(f"confidence = {confidence}: must lie in (0, 1)")
     ns = len(bins)
     out = {f"{key}_ci": None for key in MEASURES}
-    info = {"method": None, "confidence": float(confidence), "n_snapshots": ns, "tau": None,
-            "batches": 0, "batch_snapshots": 0, "short_batches": False}
+    info = {
+        "method": None,
+        "confidence": float(confidence),
+        "n_snapshots": ns,
+        "tau": None,
+        "batches": 0,
+        "batch_snapshots": 0,
+        "short_batches": False,
+    }
     if ns < MIN_SNAPSHOTS:
         info["scheme"] = f"none: {ns} snapshots, an interval needs at least {MIN_SNAPSHOTS}"
         return {**out, "resampling": info}
@@ -227,8 +262,16 @@ def band_intervals(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]], plate_
     om_p, floor = np.asarray(plate_omega, float), np.asarray(floor_height, float)
 
     def estimate(sel: np.ndarray | slice) -> list[float]:
-        return _measures(band_of_sums(counts[sel].sum(axis=0), z_sum[sel].sum(axis=0), om_sum[sel].sum(axis=0),
-                                      float(om_p[sel].mean()), float(floor[sel].mean()), diameter))
+        return _measures(
+            band_of_sums(
+                counts[sel].sum(axis=0),
+                z_sum[sel].sum(axis=0),
+                om_sum[sel].sum(axis=0),
+                float(om_p[sel].mean()),
+                float(floor[sel].mean()),
+                diameter,
+            )
+        )
 
     own = np.array([estimate(slice(i, i + 1)) for i in range(ns)])
     series = [om_p] + [own[:, j] for j in range(own.shape[1]) if np.isfinite(own[:, j]).all()]
@@ -244,11 +287,18 @@ def band_intervals(bins: list[tuple[np.ndarray, np.ndarray, np.ndarray]], plate_
     note = "; the batches are shorter than twice that: it may be too narrow" if short else ""
     undefined = {key: int(np.sum(~np.isfinite(batches[:, j]))) for j, key in enumerate(MEASURES)}
     if any(undefined.values()):
-        note += "; no interval for " + ", ".join(f"the {key.replace('_', ' ')} (undefined in {n} of {k} batches)"
-                                                 for key, n in undefined.items() if n)
-    info.update(method="t-interval of batch estimates", tau=float(tau), batches=k, batch_snapshots=ns // k,
-                short_batches=bool(short), undefined_batches=undefined,
-                scheme=f"{100 * confidence:g} % Student t interval from {k} batches of {ns // k}"
-                       f"{'+' if ns % k else ''} consecutive snapshots (correlation time {tau:.2g} "
-                       f"snapshot{'' if tau == 1 else 's'}{note})")
+        note += "; no interval for " + ", ".join(
+            f"the {key.replace('_', ' ')} (undefined in {n} of {k} batches)" for key, n in undefined.items() if n
+        )
+    info.update(
+        method="t-interval of batch estimates",
+        tau=float(tau),
+        batches=k,
+        batch_snapshots=ns // k,
+        short_batches=bool(short),
+        undefined_batches=undefined,
+        scheme=f"{100 * confidence:g} % Student t interval from {k} batches of {ns // k}"
+        f"{'+' if ns % k else ''} consecutive snapshots (correlation time {tau:.2g} "
+        f"snapshot{'' if tau == 1 else 's'}{note})",
+    )
     return {**out, "resampling": info}

@@ -49,8 +49,12 @@ def strong_network(f: ArrayLike) -> dict:
     if f.size == 0:
         return {"fraction": math.nan, "force_share": math.nan, "mean_force": math.nan, "n": 0}
     strong = f > f.mean()
-    return {"fraction": float(strong.mean()), "force_share": float(f[strong].sum() / f.sum()),
-            "mean_force": float(f.mean()), "n": int(f.size)}
+    return {
+        "fraction": float(strong.mean()),
+        "force_share": float(f[strong].sum() / f.sum()),
+        "mean_force": float(f.mean()),
+        "n": int(f.size),
+    }
 
 
 def strong_mask(pairs: PairContacts) -> np.ndarray:
@@ -63,8 +67,10 @@ def strong_mask(pairs: PairContacts) -> np.ndarray:
 def _shares(strong: np.ndarray, total: np.ndarray) -> dict:
     """Shares of sigma_z,theta and of the trace of ``strong`` in ``total`` (3x3 tensors)."""
     shear, trace = total[2, 1], np.trace(total)
-    return {"shear_stress_share": float(strong[2, 1] / shear) if shear != 0 else math.nan,
-            "pressure_share": float(np.trace(strong) / trace) if trace != 0 else math.nan}
+    return {
+        "shear_stress_share": float(strong[2, 1] / shear) if shear != 0 else math.nan,
+        "pressure_share": float(np.trace(strong) / trace) if trace != 0 else math.nan,
+    }
 
 
 def strong_stress_shares(pairs: PairContacts, volume: float) -> dict:
@@ -93,8 +99,13 @@ def strong_stress_shares(pairs: PairContacts, volume: float) -> dict:
         s = pairs.select(strong)
         part = np.array(contact_stress(s.branch, s.force, s.midpoint, volume)["tensor"])
     net = strong_network(pairs.normal_force)
-    return {"fraction": net["fraction"], "force_share": net["force_share"], **_shares(part, total),
-            "tensor": total.tolist(), "strong_tensor": part.tolist()}
+    return {
+        "fraction": net["fraction"],
+        "force_share": net["force_share"],
+        **_shares(part, total),
+        "tensor": total.tolist(),
+        "strong_tensor": part.tolist(),
+    }
 
 
 def _fabrics(pair_sets: Sequence[PairContacts]) -> dict:
@@ -112,8 +123,12 @@ def _fabrics(pair_sets: Sequence[PairContacts]) -> dict:
     for name, sel in (("all", np.ones(len(normals), bool)), ("strong", is_strong), ("weak", ~is_strong)):
         fab[name] = fabric(normals[sel], points[sel]) if sel.any() else None
     keys = ("anisotropy", "anisotropy_convention", "direction", "angle_from_vertical_deg", "tensor")
-    return {**{k: fab["all"][k] if fab["all"] else None for k in keys},
-            "components": "r theta z", "strong": fab["strong"], "weak": fab["weak"]}
+    return {
+        **{k: fab["all"][k] if fab["all"] else None for k in keys},
+        "components": "r theta z",
+        "strong": fab["strong"],
+        "weak": fab["weak"],
+    }
 
 
 def _snapshot_stress(p: PairContacts, w: WallContacts | None, volume: float) -> np.ndarray:
@@ -123,8 +138,7 @@ def _snapshot_stress(p: PairContacts, w: WallContacts | None, volume: float) -> 
         branches.append(w.centre - w.point)
         fs.append(w.force)
         pts.append(0.5 * (w.centre + w.point))
-    return np.array(contact_stress(np.concatenate(branches), np.concatenate(fs), np.concatenate(pts),
-                                   volume)["tensor"])
+    return np.array(contact_stress(np.concatenate(branches), np.concatenate(fs), np.concatenate(pts), volume)["tensor"])
 
 
 def _mean_std(values: list[float]) -> tuple[float, float]:
@@ -132,8 +146,9 @@ def _mean_std(values: list[float]) -> tuple[float, float]:
     return (float(a.mean()) if a.size else math.nan, float(a.std(ddof=1)) if a.size > 1 else math.nan)
 
 
-def network_measures(pair_sets: Sequence[PairContacts], wall_sets: Sequence[WallContacts | None],
-                     volumes: Sequence[float]) -> dict:
+def network_measures(
+    pair_sets: Sequence[PairContacts], wall_sets: Sequence[WallContacts | None], volumes: Sequence[float]
+) -> dict:
     """Strong network, fabric and stress of a list of (selected) snapshots.
 
     Parameters
@@ -162,28 +177,34 @@ def network_measures(pair_sets: Sequence[PairContacts], wall_sets: Sequence[Wall
     tensors = [_snapshot_stress(p, w, v) for p, w, v in zip(pair_sets, wall_sets, volumes)]
     s = np.mean(tensors, axis=0) if tensors else np.full((3, 3), np.nan)
     stress = {
-        "tensor": s.tolist(), "units": "Pa; components r, theta, z; compression positive",
+        "tensor": s.tolist(),
+        "units": "Pa; components r, theta, z; compression positive",
         "shear_to_normal": float(s[2, 1] / s[2, 2]),
         "symmetric_shear_to_normal": float(0.5 * (s[2, 1] + s[1, 2]) / s[2, 2]),
         "shear_to_normal_snapshots": [float(t[2, 1] / t[2, 2]) for t in tensors],
-        "pressure": float(np.trace(s) / 3), "volume_mean": float(np.mean(volumes)) if len(volumes) else math.nan,
+        "pressure": float(np.trace(s) / 3),
+        "volume_mean": float(np.mean(volumes)) if len(volumes) else math.nan,
     }
     shares = _shares(strong_mean, pair_mean)
     return {
         "n_contacts_mean": float(np.mean([len(p) for p in pair_sets])) if pair_sets else 0.0,
-        "strong_fraction": frac, "strong_fraction_std": frac_std,
-        "strong_force_share": share, "strong_force_share_std": share_std,
+        "strong_fraction": frac,
+        "strong_fraction_std": frac_std,
+        "strong_force_share": share,
+        "strong_force_share_std": share_std,
         "strong_shear_stress_share": shares["shear_stress_share"],
         "strong_pressure_share": shares["pressure_share"],
         "strong_stress_note": "shares of the pair contacts' sigma_z,theta and trace (wall contacts left out); "
-                              "strong: f > <f> of the snapshot",
-        "fabric": _fabrics(pair_sets), "stress": stress,
+        "strong: f > <f> of the snapshot",
+        "fabric": _fabrics(pair_sets),
+        "stress": stress,
     }
 
 
 # ----------------------------------------------------------------- where: the band
-def band_ranges(tops: Sequence[float], diameter: float, band: float | None = None,
-                shear_band: dict | None = None) -> tuple[list[tuple[float, float]], str, str]:
+def band_ranges(
+    tops: Sequence[float], diameter: float, band: float | None = None, shear_band: dict | None = None
+) -> tuple[list[tuple[float, float]], str, str]:
     """Height range (m) of the band of each snapshot, and where it comes from.
 
     Parameters
@@ -205,20 +226,26 @@ def band_ranges(tops: Sequence[float], diameter: float, band: float | None = Non
         ``[(low, high), ...]`` (m), ``source`` "given", "profile" or "fixed", and a sentence.
     """
     if band is not None:
-        return ([(top - float(band), top) for top in tops], "given",
-                "a given thickness under the plate's bead centres")
+        return ([(top - float(band), top) for top in tops], "given", "a given thickness under the plate's bead centres")
     z10, z90 = (shear_band or {}).get("z10"), (shear_band or {}).get("z90")
     if z10 is not None and z90 is not None and z90 > z10:
-        return ([(float(z10), float(z90))] * len(tops), "profile",
-                "z10 to z90 of the grains' velocity profile (particle snapshots)")
+        return (
+            [(float(z10), float(z90))] * len(tops),
+            "profile",
+            "z10 to z90 of the grains' velocity profile (particle snapshots)",
+        )
     why = "no particle snapshots" if shear_band is None else "the velocity profile has no band"
     thickness = BAND_DIAMETERS * diameter
-    return ([(top - thickness, top) for top in tops], "fixed",
-            f"{BAND_DIAMETERS:g} grain diameters under the plate's bead centres ({why})")
+    return (
+        [(top - thickness, top) for top in tops],
+        "fixed",
+        f"{BAND_DIAMETERS:g} grain diameters under the plate's bead centres ({why})",
+    )
 
 
-def in_band(pairs: Sequence[PairContacts], walls: Sequence[WallContacts | None],
-            ranges: Sequence[tuple[float, float]]) -> tuple[list[PairContacts], list[WallContacts | None]]:
+def in_band(
+    pairs: Sequence[PairContacts], walls: Sequence[WallContacts | None], ranges: Sequence[tuple[float, float]]
+) -> tuple[list[PairContacts], list[WallContacts | None]]:
     """The contacts of each snapshot whose midpoint (pairs: of the two centres; walls: of the
     centre and the contact point) lies in the snapshot's (low, high) height range (m)."""
     band_pairs, band_walls = [], []

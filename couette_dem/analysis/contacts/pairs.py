@@ -52,21 +52,67 @@ if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a
 GRAVITY = 9.81
 
 #: columns of a pair-contact snapshot (dump of ``pos id force torque delta``), in order
-PAIR_COLUMNS = ("x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic",
-                "fx", "fy", "fz", "tx", "ty", "tz", "overlap")
+PAIR_COLUMNS = (
+    "x1",
+    "y1",
+    "z1",
+    "x2",
+    "y2",
+    "z2",
+    "id1",
+    "id2",
+    "periodic",
+    "fx",
+    "fy",
+    "fz",
+    "tx",
+    "ty",
+    "tz",
+    "overlap",
+)
 #: columns of a wall-contact snapshot (same keywords, ``compute wall/gran/local``)
-WALL_COLUMNS = ("cx", "cy", "cz", "x", "y", "z", "mesh", "triangle", "id",
-                "fx", "fy", "fz", "tx", "ty", "tz", "overlap")
+WALL_COLUMNS = (
+    "cx",
+    "cy",
+    "cz",
+    "x",
+    "y",
+    "z",
+    "mesh",
+    "triangle",
+    "id",
+    "fx",
+    "fy",
+    "fz",
+    "tx",
+    "ty",
+    "tz",
+    "overlap",
+)
 #: units of the arrays of :class:`PairContacts` and :class:`WallContacts`
-UNITS = {"x1": "m", "x2": "m", "point": "m", "centre": "m", "id1": "-", "id2": "-", "id": "-",
-         "mesh": "-", "triangle": "-", "force": "N", "torque": "N m", "overlap": "m"}
+UNITS = {
+    "x1": "m",
+    "x2": "m",
+    "point": "m",
+    "centre": "m",
+    "id1": "-",
+    "id2": "-",
+    "id": "-",
+    "mesh": "-",
+    "triangle": "-",
+    "force": "N",
+    "torque": "N m",
+    "overlap": "m",
+}
 
 
 def _check_layout(snapshot, expected, what):
     cols = tuple(snapshot.columns)
     if snapshot.kind != "entries":
-        raise ReadError(f"step {snapshot.step}: a {what} snapshot is a dump local (ITEM: ENTRIES), "
-                        f"this one is of kind {snapshot.kind!r}")
+        raise ReadError(
+            f"step {snapshot.step}: a {what} snapshot is a dump local (ITEM: ENTRIES), "
+            f"this one is of kind {snapshot.kind!r}"
+        )
     if cols == expected:
         return
     # dump local of a compute names its columns c_ID[1] ... c_ID[k]
@@ -74,9 +120,11 @@ def _check_layout(snapshot, expected, what):
         ident = cols[0][2:-3]
         if cols == tuple(f"c_{ident}[{k}]" for k in range(1, len(expected) + 1)):
             return
-    raise ReadError(f"step {snapshot.step}: a {what} snapshot must have the {len(expected)} columns of "
-                    f"'pos id force torque delta' ({' '.join(expected)}), found {len(cols)}: "
-                    f"{' '.join(cols[:20])}")
+    raise ReadError(
+        f"step {snapshot.step}: a {what} snapshot must have the {len(expected)} columns of "
+        f"'pos id force torque delta' ({' '.join(expected)}), found {len(cols)}: "
+        f"{' '.join(cols[:20])}"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,8 +248,10 @@ class WallContacts:
 def _ids(column, where):
     ids = np.rint(column)
     if column.size and (np.any(ids != column) or np.any(ids < 0) or np.any(ids > 2**53)):
-        raise ReadError(f"{where}: ids that are not integers (the dump must write them with a float "
-                        "format such as %.17g, never %d or a 6-digit %g)")
+        raise ReadError(
+            f"{where}: ids that are not integers (the dump must write them with a float "
+            "format such as %.17g, never %d or a 6-digit %g)"
+        )
     return ids.astype(np.int64)
 
 
@@ -218,8 +268,14 @@ def pair_contacts(snapshot: Snapshot) -> PairContacts:
     d = snapshot.data
     where = f"pair contacts of step {snapshot.step}"
     return PairContacts(
-        step=int(snapshot.step), x1=d[:, 0:3], x2=d[:, 3:6], id1=_ids(d[:, 6], where),
-        id2=_ids(d[:, 7], where), force=d[:, 9:12], torque=d[:, 12:15], overlap=d[:, 15],
+        step=int(snapshot.step),
+        x1=d[:, 0:3],
+        x2=d[:, 3:6],
+        id1=_ids(d[:, 6], where),
+        id2=_ids(d[:, 7], where),
+        force=d[:, 9:12],
+        torque=d[:, 12:15],
+        overlap=d[:, 15],
     )
 
 
@@ -235,9 +291,15 @@ def wall_contacts(snapshot: Snapshot) -> WallContacts:
     d = snapshot.data
     where = f"wall contacts of step {snapshot.step}"
     return WallContacts(
-        step=int(snapshot.step), point=d[:, 0:3], centre=d[:, 3:6], mesh=_ids(d[:, 6], where),
-        triangle=_ids(d[:, 7], where), id=_ids(d[:, 8], where), force=d[:, 9:12],
-        torque=d[:, 12:15], overlap=d[:, 15],
+        step=int(snapshot.step),
+        point=d[:, 0:3],
+        centre=d[:, 3:6],
+        mesh=_ids(d[:, 6], where),
+        triangle=_ids(d[:, 7], where),
+        id=_ids(d[:, 8], where),
+        force=d[:, 9:12],
+        torque=d[:, 12:15],
+        overlap=d[:, 15],
     )
 
 
@@ -278,8 +340,9 @@ def contact_points(pairs: PairContacts, radius: np.ndarray) -> np.ndarray:
     return pairs.x1 - c1[:, None] * pairs.normal
 
 
-def atom_loads(pairs: PairContacts, n_atoms: int, radius: np.ndarray,
-               walls: WallContacts | None = None) -> tuple[np.ndarray, np.ndarray]:
+def atom_loads(
+    pairs: PairContacts, n_atoms: int, radius: np.ndarray, walls: WallContacts | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Force and torque on every atom summed from the contact rows (Newton's third law).
 
     Atom 1 of a row receives ``force`` and ``torque``; atom 2 receives ``-force`` and
@@ -340,8 +403,10 @@ def plate_torque(pairs: PairContacts, n_plate: int, radius: np.ndarray) -> dict:
     p2 = pairs.id2 <= n_plate
     both = p1 & p2
     if np.any(both):
-        raise InputDataError(f"step {pairs.step}: {int(both.sum())} plate-plate contacts in the dump "
-                             "(the deck excludes them with neigh_modify; is n_plate right?)")
+        raise InputDataError(
+            f"step {pairs.step}: {int(both.sum())} plate-plate contacts in the dump "
+            "(the deck excludes them with neigh_modify; is n_plate right?)"
+        )
     sel = p1 | p2
     sub = pairs.select(sel)
     s = np.where(p1[sel], 1.0, -1.0)
@@ -361,8 +426,9 @@ def plate_torque(pairs: PairContacts, n_plate: int, radius: np.ndarray) -> dict:
     }
 
 
-def vertical_support(walls: WallContacts, pairs: PairContacts | None = None,
-                     floor_ids: tuple[int, int] | None = None) -> float:
+def vertical_support(
+    walls: WallContacts, pairs: PairContacts | None = None, floor_ids: tuple[int, int] | None = None
+) -> float:
     """Upward force of the walls (and of a glued floor) on the free particles (N).
 
     Parameters
@@ -449,11 +515,14 @@ def fabric(normals: ArrayLike, points: ArrayLike | None = None) -> dict:
     if major[2] < 0 or (major[2] == 0 and major[np.argmax(np.abs(major))] < 0):
         major = -major
     return {
-        "tensor": tensor.tolist(), "eigenvalues": vals.tolist(),
-        "anisotropy": float(2.5 * (vals[0] - vals[2]) / vals.sum()), "anisotropy_convention": FABRIC_CONVENTION,
+        "tensor": tensor.tolist(),
+        "eigenvalues": vals.tolist(),
+        "anisotropy": float(2.5 * (vals[0] - vals[2]) / vals.sum()),
+        "anisotropy_convention": FABRIC_CONVENTION,
         "direction": major.tolist(),
         "angle_from_vertical_deg": float(np.degrees(np.arccos(min(1.0, abs(major[2]))))),
-        "components": "r theta z" if points is not None else "x y z", "n": int(n.shape[0]),
+        "components": "r theta z" if points is not None else "x y z",
+        "n": int(n.shape[0]),
     }
 
 
@@ -496,5 +565,7 @@ def contact_stress(branches: ArrayLike, forces: ArrayLike, points: np.ndarray, v
         "tensor": s.tolist(),
         "shear_to_normal": float(s[2, 1] / szz) if szz != 0 else math.nan,
         "symmetric_shear_to_normal": float(0.5 * (s[2, 1] + s[1, 2]) / szz) if szz != 0 else math.nan,
-        "pressure": float(np.trace(s) / 3), "volume": float(volume), "n": int(l_c.shape[0]),
+        "pressure": float(np.trace(s) / 3),
+        "volume": float(volume),
+        "n": int(l_c.shape[0]),
     }

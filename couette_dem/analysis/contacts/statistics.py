@@ -19,10 +19,18 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats as sps
 
-from couette_dem.analysis.contacts.network import BAND_DIAMETERS, band_ranges, in_band, network_measures, strong_network  # BAND_DIAMETERS and strong_network: part of this module's API
-from couette_dem.analysis.contacts.pairs import GRAVITY, PairContacts, WallContacts, annulus_volume, plate_torque, radii_by_id, vertical_support
+from couette_dem.analysis.contacts.network import band_ranges, in_band, network_measures
+from couette_dem.analysis.contacts.pairs import (
+    GRAVITY,
+    PairContacts,
+    WallContacts,
+    annulus_volume,
+    plate_torque,
+    radii_by_id,
+    vertical_support,
+)
 from couette_dem.common.errors import InputDataError
-from couette_dem.stats.fits import block_indices, block_length
+from couette_dem.stats.timeseries import block_indices, block_length
 
 
 # ---------------------------------------------------------------------- force distributions
@@ -75,8 +83,9 @@ def log_histogram(x: ArrayLike, bins: int = 30, lo: float | None = None, hi: flo
 MIN_GROUPS_BOOTSTRAP = 5
 
 
-def tail_rate_interval(excess: ArrayLike, labels: ArrayLike | None = None, *, level: float = 0.95,
-                       bootstrap: int = 1000, seed: int = 0) -> dict:
+def tail_rate_interval(
+    excess: ArrayLike, labels: ArrayLike | None = None, *, level: float = 0.95, bootstrap: int = 1000, seed: int = 0
+) -> dict:
     """Exponential rate of ``excess`` (values of ``x - 1`` above 0) and its interval.
 
     Maximum likelihood: ``rate = n / sum(excess)``. With independent values ``2 rate S``
@@ -131,12 +140,20 @@ def tail_rate_interval(excess: ArrayLike, labels: ArrayLike | None = None, *, le
         lo = sps.chi2.ppf(alpha / 2, 2 * n) / (2 * s)
         hi = sps.chi2.ppf(1 - alpha / 2, 2 * n) / (2 * s)
         method, resampling = "chi2 (independent contacts)", "none"
-    return {"rate": rate, "ci": [float(lo), float(hi)], "method": method, "resampling": resampling,
-            "block": block, "n": int(n), "n_groups": n_groups}
+    return {
+        "rate": rate,
+        "ci": [float(lo), float(hi)],
+        "method": method,
+        "resampling": resampling,
+        "block": block,
+        "n": int(n),
+        "n_groups": n_groups,
+    }
 
 
-def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float = 1.0, bootstrap: int = 1000,
-             seed: int = 0) -> dict:
+def fit_tail(
+    x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float = 1.0, bootstrap: int = 1000, seed: int = 0
+) -> dict:
     """Tail of ``x = f/<f>`` above ``threshold``: exponential rate with interval, stretched beta.
 
     ``p(x) ~ exp(-rate x)`` (rate by maximum likelihood of ``x - threshold``, interval by
@@ -158,14 +175,23 @@ def fit_tail(x: ArrayLike, labels: ArrayLike | None = None, *, threshold: float 
 
     x = np.asarray(x, dtype=float)
     keep = x > threshold
-    interval = tail_rate_interval(x[keep] - threshold, None if labels is None else np.asarray(labels)[keep],
-                                  bootstrap=bootstrap, seed=seed)
+    interval = tail_rate_interval(
+        x[keep] - threshold, None if labels is None else np.asarray(labels)[keep], bootstrap=bootstrap, seed=seed
+    )
     fit = fit_load_tail(x, threshold)
     return {
-        "n": fit["n"], "threshold": float(threshold), "rate": fit["rate"], "rate_ci": interval["ci"],
-        "rate_ci_method": interval["method"], "rate_ci_resampling": interval["resampling"],
-        "rate_ci_block": interval["block"], "beta": fit["beta"], "beta_stderr": fit["beta_stderr"],
-        "s0": fit["s0"], "beta_at_bound": fit["beta_at_bound"], "ks_pvalue": fit["ks_pvalue"],
+        "n": fit["n"],
+        "threshold": float(threshold),
+        "rate": fit["rate"],
+        "rate_ci": interval["ci"],
+        "rate_ci_method": interval["method"],
+        "rate_ci_resampling": interval["resampling"],
+        "rate_ci_block": interval["block"],
+        "beta": fit["beta"],
+        "beta_stderr": fit["beta_stderr"],
+        "s0": fit["s0"],
+        "beta_at_bound": fit["beta_at_bound"],
+        "ks_pvalue": fit["ks_pvalue"],
     }
 
 
@@ -174,16 +200,18 @@ def effective_radius(inner_radius: float, outer_radius: float) -> float:
     return (2.0 / 3.0) * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
 
 
-def effective_friction(contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float,
-                       g: float = GRAVITY) -> float:
+def effective_friction(
+    contact_torque: ArrayLike, plate_mass: float, inner_radius: float, outer_radius: float, g: float = GRAVITY
+) -> float:
     """``|mean contact torque| / (M g r_eff)`` of the plate (dimensionless)."""
     t = np.asarray(contact_torque, dtype=float)
     return float(abs(np.mean(t)) / (plate_mass * g * effective_radius(inner_radius, outer_radius)))
 
 
 # ------------------------------------------------------------------------- fiber bundles
-def rfbm_loads(n_fibers: int = 100, n_bundles: int = 2000, thresholds: str = "exponential:scale=1",
-               seed: int = 2003) -> np.ndarray:
+def rfbm_loads(
+    n_fibers: int = 100, n_bundles: int = 2000, thresholds: str = "exponential:scale=1", seed: int = 2003
+) -> np.ndarray:
     """Fiber loads just before the final rupture of random-load-sharing bundles, over their
     bundle's mean (:func:`couette_dem.fbm.run_bundles`, dimensionless)."""
     from couette_dem.fbm import run_bundles
@@ -198,8 +226,9 @@ def rfbm_loads(n_fibers: int = 100, n_bundles: int = 2000, thresholds: str = "ex
 Q_MODEL_TAIL_RATE = 2.0
 
 
-def compare_distributions(x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *, bootstrap: int = 1000,
-                          seed: int = 0) -> dict:
+def compare_distributions(
+    x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *, bootstrap: int = 1000, seed: int = 0
+) -> dict:
     """Tails of the contact forces ``x = f/<f>`` and of the RFBM loads, above their mean.
 
     The paper's statement (its eq. 4, ``n(s) ~ exp(-s/<s>)`` for ``s > <s>``) and the fiber
@@ -233,8 +262,9 @@ def compare_distributions(x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *,
     return {
         "compared": "tails above the mean: x - 1 given x > 1 (forces and loads over their means)",
         "reference": f"the RFBM loads' own tail (rate {tail_l['rate']:.3g}; the two-receiver q-model gives "
-                     f"{Q_MODEL_TAIL_RATE:g}), not the paper's exp(-x) (rate 1)",
-        "q_model_tail_rate": Q_MODEL_TAIL_RATE, "paper_tail_rate": 1.0,
+        f"{Q_MODEL_TAIL_RATE:g}), not the paper's exp(-x) (rate 1)",
+        "q_model_tail_rate": Q_MODEL_TAIL_RATE,
+        "paper_tail_rate": 1.0,
         "ks_distance": float(sps.ks_2samp(ex_c, ex_l).statistic),
         "ks_distance_paper": float(sps.kstest(ex_c, "expon").statistic),
         "loads_ks_distance_paper": float(sps.kstest(ex_l, "expon").statistic),
@@ -242,8 +272,11 @@ def compare_distributions(x: ArrayLike, labels: np.ndarray, loads: ArrayLike, *,
         "tail_rate_loads": {"rate": tail_l["rate"], "ci": tail_l["ci"]},
         "tail_rate_difference": tail_c["rate"] - tail_l["rate"],
         "tail_rate_difference_halfwidth": half,
-        "tail_fraction_contacts": float(np.mean(x > 1)), "tail_fraction_loads": float(np.mean(loads > 1 + 1e-9)),
-        "n_loads": int(loads.size), "loads_beta": fit_l["beta"], "loads_beta_stderr": fit_l["beta_stderr"],
+        "tail_fraction_contacts": float(np.mean(x > 1)),
+        "tail_fraction_loads": float(np.mean(loads > 1 + 1e-9)),
+        "n_loads": int(loads.size),
+        "loads_beta": fit_l["beta"],
+        "loads_beta_stderr": fit_l["beta_stderr"],
     }
 
 
@@ -279,8 +312,9 @@ class CellGeometry:
 
     @property
     def radius_by_id(self) -> np.ndarray:
-        return radii_by_id(self.n_plate, self.n_floor, self.n_grains, 0.5 * self.plate_bead_diameter,
-                           0.5 * self.grain_diameter)
+        return radii_by_id(
+            self.n_plate, self.n_floor, self.n_grains, 0.5 * self.plate_bead_diameter, 0.5 * self.grain_diameter
+        )
 
     @property
     def weight(self) -> float:
@@ -293,20 +327,28 @@ def _force_block(groups, bootstrap, seed):
     x, labels = normalised_forces(groups)
     positive = np.concatenate([np.asarray(f)[np.asarray(f) > 0] for f in groups]) if groups else np.zeros(0)
     n_all = int(sum(np.size(f) for f in groups))
-    out = {"mean": float(positive.mean()) if positive.size else math.nan, "n": n_all,
-           "n_tensile": int(n_all - positive.size)}
+    out = {
+        "mean": float(positive.mean()) if positive.size else math.nan,
+        "n": n_all,
+        "n_tensile": int(n_all - positive.size),
+    }
     try:
         tail = fit_tail(x, labels, bootstrap=bootstrap, seed=seed)
     except InputDataError as err:
         tail = None
         out["tail_note"] = str(err)
-    out.update({"tail_rate": tail["rate"] if tail else None, "tail_rate_ci": tail["rate_ci"] if tail else None,
-                "tail_rate_ci_method": tail["rate_ci_method"] if tail else None,
-                "tail_rate_ci_resampling": tail["rate_ci_resampling"] if tail else None,
-                "tail_rate_ci_block": tail["rate_ci_block"] if tail else None,
-                "tail_beta": tail["beta"] if tail else None,
-                "tail_beta_stderr": tail["beta_stderr"] if tail else None,
-                "n_tail": tail["n"] if tail else 0})
+    out.update(
+        {
+            "tail_rate": tail["rate"] if tail else None,
+            "tail_rate_ci": tail["rate_ci"] if tail else None,
+            "tail_rate_ci_method": tail["rate_ci_method"] if tail else None,
+            "tail_rate_ci_resampling": tail["rate_ci_resampling"] if tail else None,
+            "tail_rate_ci_block": tail["rate_ci_block"] if tail else None,
+            "tail_beta": tail["beta"] if tail else None,
+            "tail_beta_stderr": tail["beta_stderr"] if tail else None,
+            "n_tail": tail["n"] if tail else 0,
+        }
+    )
     return out, x, labels
 
 
@@ -316,9 +358,18 @@ def _network_block(pair_sets, wall_sets, volumes, bootstrap, seed):
     return {"normal_force": normal_force, **network_measures(pair_sets, wall_sets, volumes)}, x, labels
 
 
-def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[WallContacts] | None = None,
-            trace: dict | None = None, band: float | None = None, shear_band: dict | None = None,
-            rfbm: dict | None = None, bootstrap: int = 1000, seed: int = 0) -> dict:
+def analyze(
+    pairs: list[PairContacts],
+    geometry: CellGeometry,
+    *,
+    walls: list[WallContacts] | None = None,
+    trace: dict | None = None,
+    band: float | None = None,
+    shear_band: dict | None = None,
+    rfbm: dict | None = None,
+    bootstrap: int = 1000,
+    seed: int = 0,
+) -> dict:
     """Contact-force statistics of a run's snapshots, for the whole bed and the band under the plate.
 
     Parameters
@@ -366,9 +417,11 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
     steps = [p.step for p in pairs]
     walls = list(walls) if walls is not None else [None] * len(pairs)
     if len(walls) != len(pairs) or any(w is not None and w.step != p.step for w, p in zip(walls, pairs)):
-        raise InputDataError("contact analysis: the wall-contact snapshots are not those of the pair "
-                             f"contacts (steps {[w.step if w else None for w in walls][:5]}... against "
-                             f"{steps[:5]}...)")
+        raise InputDataError(
+            "contact analysis: the wall-contact snapshots are not those of the pair "
+            f"contacts (steps {[w.step if w else None for w in walls][:5]}... against "
+            f"{steps[:5]}...)"
+        )
     heights, torques = _trace_at(trace, steps)
     tops = [heights.get(p.step, float(np.max(p.midpoint[:, 2])) if len(p) else 0.0) for p in pairs]
     # whole bed: floor (z = 0) to the plate's bead centres
@@ -377,22 +430,33 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
     ranges, source, note = band_ranges(tops, g.grain_diameter, band, shear_band)
     band_pairs, band_walls = in_band(pairs, walls, ranges)
     band_out, x_band, lab_band = _network_block(
-        band_pairs, band_walls, [annulus_volume(g.inner_radius, g.outer_radius, lo, hi) for lo, hi in ranges],
-        bootstrap, seed)
+        band_pairs,
+        band_walls,
+        [annulus_volume(g.inner_radius, g.outer_radius, lo, hi) for lo, hi in ranges],
+        bootstrap,
+        seed,
+    )
     band_out["thickness"] = float(np.mean([hi - lo for lo, hi in ranges]))
     band_out["z_range"] = [list(r) for r in ranges]
-    out = {"n_snapshots": len(pairs), "steps": steps, **bed, "band": band_out, "band_source": source,
-           "band_note": note, "torque_check": torque_check(pairs, g.n_plate, g.radius_by_id, torques)}
+    out = {
+        "n_snapshots": len(pairs),
+        "steps": steps,
+        **bed,
+        "band": band_out,
+        "band_source": source,
+        "band_note": note,
+        "torque_check": torque_check(pairs, g.n_plate, g.radius_by_id, torques),
+    }
     if trace is not None:
         out["mu_eff"] = effective_friction(trace["contact_torque"], g.plate_mass, g.inner_radius, g.outer_radius)
         at = [torques[s] for s in steps if s in torques]
-        out["mu_eff_snapshots"] = (effective_friction(at, g.plate_mass, g.inner_radius, g.outer_radius)
-                                   if at else None)
+        out["mu_eff_snapshots"] = effective_friction(at, g.plate_mass, g.inner_radius, g.outer_radius) if at else None
     if walls[0] is not None:
         floor = (g.n_plate + 1, g.n_plate + g.n_floor) if g.n_floor else None
         support = [vertical_support(w, p, floor) for w, p in zip(walls, pairs)]
         out["weight_balance"] = {
-            "weight": g.weight, "support": support,
+            "weight": g.weight,
+            "support": support,
             "relative_error": [float(s / g.weight - 1) for s in support],
             "relative_error_mean": float(np.mean(support) / g.weight - 1),
             "note": "support - weight = the bed's and plate's total m a_z at that instant (0 only at rest)",
@@ -400,11 +464,20 @@ def analyze(pairs: list[PairContacts], geometry: CellGeometry, *, walls: list[Wa
     if rfbm is not None:
         cmp = compare_distributions(x_bed, lab_bed, rfbm["loads"], bootstrap=bootstrap, seed=seed)
         loads = np.asarray(rfbm["loads"], dtype=float)
-        cmp["band_ks_distance"] = (float(sps.ks_2samp(x_band[x_band > 1] - 1, loads[loads > 1 + 1e-9] - 1).statistic)
-                                   if np.count_nonzero(x_band > 1) else None)
+        cmp["band_ks_distance"] = (
+            float(sps.ks_2samp(x_band[x_band > 1] - 1, loads[loads > 1 + 1e-9] - 1).statistic)
+            if np.count_nonzero(x_band > 1)
+            else None
+        )
         out["rfbm"] = {**{k: v for k, v in rfbm.items() if k != "loads"}, **cmp}
-    out["units"] = {"normal_force.mean": "N", "stress.tensor": "Pa", "band.thickness": "m",
-                    "torque": "N m", "weight_balance.weight": "N", "normalised forces": "f/<f> (1)"}
+    out["units"] = {
+        "normal_force.mean": "N",
+        "stress.tensor": "Pa",
+        "band.thickness": "m",
+        "torque": "N m",
+        "weight_balance.weight": "N",
+        "normalised forces": "f/<f> (1)",
+    }
     out["_series"] = {"x_bed": x_bed, "labels_bed": lab_bed, "x_band": x_band, "labels_band": lab_band}
     return out
 
@@ -455,13 +528,15 @@ def torque_check(pairs: list[PairContacts], n_plate: int, radius: np.ndarray, to
 
     return {
         "relative_error": float(max(known, key=abs)) if known else None,
-        "relative_errors": rel, "absolute_errors": diffs,
+        "relative_errors": rel,
+        "absolute_errors": diffs,
         "error_over_term_sum": float(max(scaled)) if scaled else None,
-        "contact_torque_trace": ref, "contact_torque_contacts": [c["centre_torque"] for c in checks],
+        "contact_torque_trace": ref,
+        "contact_torque_contacts": [c["centre_torque"] for c in checks],
         "contact_point_form_difference": worst("contact_point"),
         "centres_only_relative_error": worst("centres_only"),
         "n_plate_contacts_mean": float(np.mean([c["n_contacts"] for c in checks])),
         "note": "the dump re-evaluates each contact with the step's final velocities, the trace sums the "
-                "forces integrated in the step (velocities half a step older): the damping differs (with "
-                "restitution 1, no damping, the two agree to the trace's 15 digits)",
+        "forces integrated in the step (velocities half a step older): the damping differs (with "
+        "restitution 1, no damping, the two agree to the trace's 15 digits)",
     }

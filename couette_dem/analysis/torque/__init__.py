@@ -1,1 +1,3 @@
-"""Analysis of a torque trace: eq. 1, smoothing, the distribution and its shape, slips, the friction law, stationarity; readers of measured recordings."""
+"""Analysis of a torque trace: eq. 1, smoothing, the distribution and its shape, slips, the
+friction law, stationarity; readers of measured recordings.
+"""

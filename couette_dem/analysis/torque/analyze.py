@@ -55,15 +55,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from couette_dem.stats import shape
 from couette_dem.analysis.torque import stationarity
-from couette_dem.stats import fits as stats
-from couette_dem.scene.derived import GRAVITY
-from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
 from couette_dem.analysis.torque.friction import effective_radius as friction_effective_radius
-from couette_dem.analysis.torque.smoothing import MAX_WINDOW, MIN_WINDOW, POLYORDER, check_series, default_window, estimate_angle_noise, noise_gains, savgol_derivatives
-from couette_dem.analysis.torque.slips import detect_slips, dynamic_points, static_torques  # noqa: F401 (re-exported)
+from couette_dem.analysis.torque.slips import detect_slips, dynamic_points, static_torques
+from couette_dem.analysis.torque.smoothing import (
+    MIN_WINDOW,
+    POLYORDER,
+    check_series,
+    default_window,
+    estimate_angle_noise,
+    noise_gains,
+    savgol_derivatives,
+)
+from couette_dem.common.errors import ConfigError, InputDataError
+from couette_dem.scene.derived import GRAVITY
+from couette_dem.stats import fits as stats
+from couette_dem.stats import shape
 from couette_dem.stats.timeseries import autocorrelation_time  # noqa: F401 (re-exported)
 
 
@@ -101,8 +109,16 @@ def _summary(values: np.ndarray) -> dict:
     return {"n": d["n"], "mean": d["mean"], "std": d["std"], "skewness": d["skewness"]}
 
 
-_SHAPE_KEYS = ("preferred", "effective_sample_size", "autocorrelation_time", "evidence", "rigidity",
-               "resampling", "lognormal", "gaussian")
+_SHAPE_KEYS = (
+    "preferred",
+    "effective_sample_size",
+    "autocorrelation_time",
+    "evidence",
+    "rigidity",
+    "resampling",
+    "lognormal",
+    "gaussian",
+)
 
 
 def _distribution(values: np.ndarray, *, bootstrap: int, seed: int) -> dict:
@@ -118,10 +134,25 @@ def _distribution(values: np.ndarray, *, bootstrap: int, seed: int) -> dict:
     return out
 
 
-def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: float, drive_omega: float,
-                   contact_torque=None, bootstrap: int = 200, seed: int = 0, window: int | None = None,
-                   angle_noise: float | None = None, omega_c: float | None = None, keep_series: bool = False,
-                   skip: float = 0.0, plate_mass: float | None = None, cell_radii: tuple | None = None) -> dict:
+def analyze_arrays(
+    time,
+    theta,
+    deflection,
+    *,
+    inertia: float,
+    spring_constant: float,
+    drive_omega: float,
+    contact_torque=None,
+    bootstrap: int = 200,
+    seed: int = 0,
+    window: int | None = None,
+    angle_noise: float | None = None,
+    omega_c: float | None = None,
+    keep_series: bool = False,
+    skip: float = 0.0,
+    plate_mass: float | None = None,
+    cell_radii: tuple | None = None,
+) -> dict:
     """Torque statistics of one trace (eqs. 1-3), as a JSON-ready dict.
 
     Parameters
@@ -170,7 +201,8 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     Returns
     -------
     dict
-        Keys ``n_samples`` (analysed, after ``skip``), ``skipped_s``, ``sample_interval`` (s), ``sign_convention``, ``derivative``,
+        Keys ``n_samples`` (analysed, after ``skip``), ``skipped_s``, ``sample_interval`` (s),
+        ``sign_convention``, ``derivative``,
         ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted, one every
         ``fit_spacing`` s), ``autocorrelation_time`` (s), ``effective_sample_size``,
         ``preferred`` ("lognormal", "gaussian" or "undecided"), ``evidence``, ``rigidity``,
@@ -198,9 +230,19 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
     v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
     slips, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
-    f_s, _ = static_torques(arrays["theta"], arrays["deflection"], der.velocity, slips, v_slip=v_slip,
-                            spring_constant=kappa, drive_omega=omega0, dt=dt,
-                            angle_noise=der.angle_noise, half=der.half, begin=der.half)
+    f_s, _ = static_torques(
+        arrays["theta"],
+        arrays["deflection"],
+        der.velocity,
+        slips,
+        v_slip=v_slip,
+        spring_constant=kappa,
+        drive_omega=omega0,
+        dt=dt,
+        angle_noise=der.angle_noise,
+        half=der.half,
+        begin=der.half,
+    )
     theta_ = arrays["theta"]
     result = {
         "n_samples": int(theta_.size),
@@ -228,9 +270,15 @@ def analyze_arrays(time, theta, deflection, *, inertia: float, spring_constant: 
     result = to_json(result)
     if keep_series:
         result["series"] = {
-            "time": arrays["time"], "velocity": der.velocity, "acceleration": der.acceleration,
-            "reaction_torque": f_r, "fitted_reaction_torque": fit.thinned,
-            "slips": slips, "static_torque": f_s, "dynamic_torque": f_d, "dynamic_velocity": v_d,
+            "time": arrays["time"],
+            "velocity": der.velocity,
+            "acceleration": der.acceleration,
+            "reaction_torque": f_r,
+            "fitted_reaction_torque": fit.thinned,
+            "slips": slips,
+            "static_torque": f_s,
+            "dynamic_torque": f_d,
+            "dynamic_velocity": v_d,
         }
     return result
 
@@ -286,8 +334,9 @@ class _Derivatives:
         }
 
 
-def _derivatives(theta: np.ndarray, dt: float, window: int | None, angle_noise: float | None,
-                 inertia: float, kappa: float) -> _Derivatives:
+def _derivatives(
+    theta: np.ndarray, dt: float, window: int | None, angle_noise: float | None, inertia: float, kappa: float
+) -> _Derivatives:
     n = theta.size
     if window is None:
         window = default_window(dt, inertia, kappa)
@@ -336,8 +385,7 @@ class _TorqueFit:
         }
 
 
-def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstrap: int,
-                         seed: int) -> _TorqueFit:
+def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstrap: int, seed: int) -> _TorqueFit:
     """Mean, std and skewness of every |f_r| sample (away from the filter's edges); the shape
     decision on every window-th one (independent filter noise), whose autocorrelation sets the
     effective sample size and the bootstrap's blocks."""
@@ -352,8 +400,7 @@ def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstra
     return _TorqueFit(_summary(magnitude), fits, thinned, window, dt)
 
 
-def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick: float,
-                              v_slip: float) -> tuple:
+def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick: float, v_slip: float) -> tuple:
     """Slips (start, end) and the dynamic points (f_d, v)."""
     vel, n, half = der.velocity, der.velocity.size, der.half
     slips = detect_slips(vel, v_stick, v_slip)
@@ -363,7 +410,7 @@ def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick:
         stuck = np.convolve((~moving).astype(float), np.ones(2 * half + 1), mode="same") > 0
         moving &= ~stuck
     moving[:half] = False
-    moving[n - half:] = False
+    moving[n - half :] = False
     f_d, v_d = dynamic_points(der.acceleration, vel, magnitude, moving)
     return slips, f_d, v_d
 
@@ -407,9 +454,13 @@ def analyze_trace(trace, *, skip: float | str = "auto", **kw) -> dict:
 
 def _transient_report(transient: dict) -> dict:
     keys = ("index", "time", "truncated_fraction", "at_search_limit")
-    return {"method": "MSER-5 of |contact torque| and plate height, the later", "skipped_s_from": transient["time"],
-            "limited_by": transient["limited_by"], "at_search_limit": transient["at_search_limit"],
-            **{name: {k: transient[name][k] for k in keys} for name in ("torque", "plate_height")}}
+    return {
+        "method": "MSER-5 of |contact torque| and plate height, the later",
+        "skipped_s_from": transient["time"],
+        "limited_by": transient["limited_by"],
+        "at_search_limit": transient["at_search_limit"],
+        **{name: {k: transient[name][k] for k in keys} for name in ("torque", "plate_height")},
+    }
 
 
 def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple | None, drive_omega: float) -> dict:

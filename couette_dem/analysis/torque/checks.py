@@ -9,6 +9,7 @@ torque. The engine tests and ``scripts/engine_checks.py`` both use these functio
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -21,8 +22,9 @@ def zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
 
 
-def oscillator_figures(time: np.ndarray, deflection: np.ndarray, inertia: float, spring_constant: float,
-                       drive_omega: float) -> dict:
+def oscillator_figures(
+    time: np.ndarray, deflection: np.ndarray, inertia: float, spring_constant: float, drive_omega: float
+) -> dict:
     """Period and amplitude of a grainless plate's deflection against the analytic oscillator.
 
     Parameters
@@ -52,7 +54,7 @@ def oscillator_figures(time: np.ndarray, deflection: np.ndarray, inertia: float,
     expected = 2 * math.pi * math.sqrt(inertia / spring_constant)
     zc = zero_crossings(t, d)
     edges = np.concatenate([[0.0], zc])  # the oscillation starts from rest at t = 0
-    amps = [float(np.max(np.abs(d[(t >= a) & (t < b)]))) for a, b in zip(edges[:-1], edges[1:])]
+    amps = [float(np.max(np.abs(d[(t >= a) & (t < b)]))) for a, b in itertools.pairwise(edges)]
     period = 2 * float(np.mean(np.diff(zc))) if zc.size > 1 else math.nan
     last = min(len(amps), 10) - 1
     return {
@@ -62,8 +64,9 @@ def oscillator_figures(time: np.ndarray, deflection: np.ndarray, inertia: float,
         "half_periods": len(amps),
         "amplitudes": amps,
         "amplitude_drift": amps[last] / amps[0] - 1 if amps else math.nan,
-        "amplitude_vs_analytic": (amps[0] / (drive_omega * math.sqrt(inertia / spring_constant)) - 1
-                                  if amps else math.nan),
+        "amplitude_vs_analytic": (
+            amps[0] / (drive_omega * math.sqrt(inertia / spring_constant)) - 1 if amps else math.nan
+        ),
     }
 
 

@@ -72,7 +72,10 @@ def fit_friction_law(v: np.ndarray, f_d: np.ndarray, *, confidence: float = 0.95
     p0[1] = max(float(np.ptp(f_d) / np.ptp(v)), 1e-12) if np.ptp(v) > 0 else 1.0
     try:
         popt, pcov = optimize.curve_fit(
-            friction_law, v, f_d, p0=p0,
+            friction_law,
+            v,
+            f_d,
+            p0=p0,
             bounds=([-np.inf, 0.0, 1e-6 * v.min()], [np.inf, np.inf, 10.0 * v.max()]),
             maxfev=20000,
         )
@@ -146,8 +149,7 @@ def _yield_offset(v: np.ndarray, f_d: np.ndarray, omega_c: float, f0: float | No
     return law["f0"], "eq. 3 fitted to the points with v <= omega_c"
 
 
-def fit_power_law(v: np.ndarray, f_d: np.ndarray, omega_c: float = OMEGA_C, *,
-                  f0: float | None = None) -> dict | None:
+def fit_power_law(v: np.ndarray, f_d: np.ndarray, omega_c: float = OMEGA_C, *, f0: float | None = None) -> dict | None:
     """Exponent beta of ``f_d - f0 = A v**beta`` for ``v > omega_c`` (log-log least squares).
 
     Parameters

@@ -101,8 +101,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _parse_table(path: str | Path, rows: list[tuple[int, str]], sep: str | None,
-                 names: list[str]) -> np.ndarray:
+def _parse_table(path: str | Path, rows: list[tuple[int, str]], sep: str | None, names: list[str]) -> np.ndarray:
     """Numbers of ``rows`` (list of (line, text)) as a 2-D float array, checked cell by cell."""
     width = len(names)
     try:
@@ -113,14 +112,10 @@ def _parse_table(path: str | Path, rows: list[tuple[int, str]], sep: str | None,
         for number, text in rows:  # find the first bad cell to name it
             cells = _split(text, sep)
             if len(cells) != width:
-                raise InputDataError(
-                    f"{path}, line {number}: {len(cells)} fields, the header has {width}"
-                ) from None
+                raise InputDataError(f"{path}, line {number}: {len(cells)} fields, the header has {width}") from None
             for name, cell in zip(names, cells):
                 if not _is_number(cell):
-                    raise InputDataError(
-                        f"{path}, line {number}, column {name!r}: {cell!r} is not a number"
-                    ) from None
+                    raise InputDataError(f"{path}, line {number}, column {name!r}: {cell!r} is not a number") from None
         raise
     bad = ~np.isfinite(table)
     if bad.any():
@@ -154,9 +149,7 @@ def read_recording(path: str | Path) -> dict[str, np.ndarray]:
     """
     lines, everything = _lines(path)
     if not lines:
-        raise InputDataError(
-            f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})"
-        )
+        raise InputDataError(f"{path}: empty file (expected a header line naming {', '.join(REQUIRED_COLUMNS)})")
     header_line, header = lines[0]
     rows = lines[1:]
     if all(_is_number(c) for c in _split(header, _delimiter(header))):
@@ -280,7 +273,5 @@ def _read_npy(path: Path, column: str | int | None) -> np.ndarray:
         raise InputDataError(f"{path}: empty array")
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
-        raise InputDataError(
-            f"{path}: {bad.size} NaN or infinite values (first at index {int(bad[0])})"
-        )
+        raise InputDataError(f"{path}: {bad.size} NaN or infinite values (first at index {int(bad[0])})")
     return arr

@@ -40,9 +40,20 @@ def detect_slips(velocity: np.ndarray, v_stick: float, v_slip: float) -> np.ndar
     return np.unique(pairs, axis=0) if pairs.size else np.empty((0, 2), dtype=int)
 
 
-def static_torques(theta: np.ndarray, deflection: np.ndarray, velocity: np.ndarray, slips: np.ndarray,
-                   *, v_slip: float, spring_constant: float, drive_omega: float, dt: float,
-                   angle_noise: float, half: int, begin: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def static_torques(
+    theta: np.ndarray,
+    deflection: np.ndarray,
+    velocity: np.ndarray,
+    slips: np.ndarray,
+    *,
+    v_slip: float,
+    spring_constant: float,
+    drive_omega: float,
+    dt: float,
+    angle_noise: float,
+    half: int,
+    begin: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
     """``f_s`` of each slip: ``kappa`` times the deflection at the slip's onset.
 
     While the plate sticks ``theta'' = 0``, so ``|f_r| = kappa * deflection`` needs no
@@ -111,8 +122,9 @@ def _takeoff_time(excess: np.ndarray, moved: np.ndarray, threshold: float, point
     return float(-intercept / slope) if slope > 0 else float(first - 1)
 
 
-def dynamic_points(acceleration: np.ndarray, velocity: np.ndarray, magnitude: np.ndarray,
-                   moving: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def dynamic_points(
+    acceleration: np.ndarray, velocity: np.ndarray, magnitude: np.ndarray, moving: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Zero crossings of ``theta''`` inside ``moving``; returns ``(f_d, v)`` (N m, rad/s)."""
     a0, a1 = acceleration[:-1], acceleration[1:]
     cross = np.flatnonzero((a0 * a1 < 0) & moving[:-1] & moving[1:])

@@ -100,9 +100,7 @@ def check_series(time, **columns) -> tuple[dict, float]:
             raise InputDataError(f"column {name!r} has shape {arr.shape}, expected ({time.size},)")
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
-            raise InputDataError(
-                f"column {name!r}: {bad.size} NaN or infinite values (first at sample {bad[0]})"
-            )
+            raise InputDataError(f"column {name!r}: {bad.size} NaN or infinite values (first at sample {bad[0]})")
         out[name] = arr
     if time.size < 3 * MIN_WINDOW:
         raise InputDataError(f"too few samples: {time.size}, at least {3 * MIN_WINDOW} needed")
@@ -111,8 +109,7 @@ def check_series(time, **columns) -> tuple[dict, float]:
     if back.size:
         i = back[0] + 1
         raise InputDataError(
-            f"column 'time' is not strictly increasing at sample {i} "
-            f"({float(time[i - 1])} s then {float(time[i])} s)"
+            f"column 'time' is not strictly increasing at sample {i} ({float(time[i - 1])} s then {float(time[i])} s)"
         )
     dt = float(np.mean(steps))
     off = np.flatnonzero(np.abs(steps - dt) > 0.05 * dt)

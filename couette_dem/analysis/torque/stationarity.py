@@ -61,7 +61,7 @@ from numpy.typing import ArrayLike
 from scipy import stats as _sps
 
 from couette_dem.common.errors import InputDataError
-from couette_dem.stats.fits import block_standard_error
+from couette_dem.stats.timeseries import block_standard_error
 
 if TYPE_CHECKING:  # annotations only: storage (and h5py) is not needed to test a series
     from couette_dem.analysis.storage import Trace
@@ -89,8 +89,9 @@ def _series(series: ArrayLike, minimum: int) -> np.ndarray:
         raise InputDataError(f"too few samples: {y.size} given, at least {minimum} needed")
     bad = ~np.isfinite(y)
     if bad.any():
-        raise InputDataError(f"{int(bad.sum())} of {y.size} values are NaN or infinite "
-                             f"(first at index {int(np.flatnonzero(bad)[0])})")
+        raise InputDataError(
+            f"{int(bad.sum())} of {y.size} values are NaN or infinite (first at index {int(np.flatnonzero(bad)[0])})"
+        )
     return y
 
 
@@ -122,8 +123,15 @@ def mser_statistic(series: ArrayLike, batch: int = MSER_BATCH) -> np.ndarray:
     return ss / kept**2
 
 
-def transient_end(series: ArrayLike, dt: float = 1.0, *, method: str = "mser5", batch: int | None = None,
-                  max_fraction: float = 0.5, t0: float = 0.0) -> dict:
+def transient_end(
+    series: ArrayLike,
+    dt: float = 1.0,
+    *,
+    method: str = "mser5",
+    batch: int | None = None,
+    max_fraction: float = 0.5,
+    t0: float = 0.0,
+) -> dict:
     """Truncation point of a start-up transient by MSER (see the module docstring).
 
     Parameters
@@ -182,8 +190,14 @@ def transient_end(series: ArrayLike, dt: float = 1.0, *, method: str = "mser5", 
     }
 
 
-def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | None = None,
-                        max_fraction: float = 0.5, height_tolerance: float = HEIGHT_TOLERANCE) -> dict:
+def trace_transient_end(
+    trace: Trace,
+    *,
+    method: str = "mser5",
+    batch: int | None = None,
+    max_fraction: float = 0.5,
+    height_tolerance: float = HEIGHT_TOLERANCE,
+) -> dict:
     """End of the transient of a run's trace: the later of the MSER truncation points of the
     torque magnitude |contact_torque| and of the plate height.
 
@@ -214,8 +228,7 @@ def trace_transient_end(trace: Trace, *, method: str = "mser5", batch: int | Non
         raise InputDataError(f"a trace of {t.size} samples has no time step")
     dt = float(np.median(np.diff(t)))
     parts = {}
-    for name, values in (("torque", np.abs(trace["contact_torque"])),
-                         ("plate_height", trace["plate_height"])):
+    for name, values in (("torque", np.abs(trace["contact_torque"])), ("plate_height", trace["plate_height"])):
         try:
             res = transient_end(values, dt, method=method, batch=batch, max_fraction=max_fraction)
         except InputDataError as err:
@@ -261,14 +274,21 @@ def drift_bound_factor(se_first: float, se_second: float, n_blocks: int, alpha: 
     if not 0 < alpha < 0.5:
         raise InputDataError(f"alpha = {alpha}: must lie in (0, 0.5)")
     quartic = se_first**4 + se_second**4
-    dof = ((se_first**2 + se_second**2) ** 2 * (n_blocks - 1) / quartic if quartic > 0
-           else 2.0 * (n_blocks - 1))
+    dof = (se_first**2 + se_second**2) ** 2 * (n_blocks - 1) / quartic if quartic > 0 else 2.0 * (n_blocks - 1)
     return float(_sps.t.ppf(1.0 - alpha, dof))
 
 
-def is_stationary(series: ArrayLike, *, window: int | None = None, z: float | None = None,
-                  alpha: float = DRIFT_ALPHA, rtol: float | None = 0.02, atol: float | None = None,
-                  n_blocks: int = 10, dt: float | None = None) -> dict:
+def is_stationary(
+    series: ArrayLike,
+    *,
+    window: int | None = None,
+    z: float | None = None,
+    alpha: float = DRIFT_ALPHA,
+    rtol: float | None = 0.02,
+    atol: float | None = None,
+    n_blocks: int = 10,
+    dt: float | None = None,
+) -> dict:
     """Equivalence test of the drift of the last ``window`` samples (see the module docstring):
     stationary when |drift| + z se < tolerance.
 
@@ -317,7 +337,7 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float | No
             raise InputDataError(f"window = {window!r}: must be an integer >= {4 * n_blocks}")
         if window > y.size:
             raise InputDataError(f"window = {window} samples is longer than the series ({y.size})")
-        y = y[-int(window):]
+        y = y[-int(window) :]
     half = y.size // 2
     first, second = y[:half], y[-half:]
     drift = float(second.mean() - first.mean())
@@ -327,8 +347,7 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float | No
     mean = float(y.mean())
     tolerance = float(atol) if atol is not None else rtol * abs(mean)
     bound = abs(drift) + z * se
-    verdict = ("stationary" if bound < tolerance else
-               "drifting" if abs(drift) - z * se >= tolerance else "undecided")
+    verdict = "stationary" if bound < tolerance else "drifting" if abs(drift) - z * se >= tolerance else "undecided"
     out = {
         "stationary": verdict == "stationary",
         "verdict": verdict,
@@ -350,9 +369,15 @@ def is_stationary(series: ArrayLike, *, window: int | None = None, z: float | No
     return out
 
 
-def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float | None = None,
-                        alpha: float = DRIFT_ALPHA, rtol: float = 0.02,
-                        height_tolerance: float = HEIGHT_TOLERANCE) -> dict:
+def trace_is_stationary(
+    trace: Trace,
+    *,
+    window: float | None = None,
+    z: float | None = None,
+    alpha: float = DRIFT_ALPHA,
+    rtol: float = 0.02,
+    height_tolerance: float = HEIGHT_TOLERANCE,
+) -> dict:
     """Drift test of a trace's torque magnitude (relative tolerance) and plate height
     (absolute tolerance), over the last ``window`` seconds (default all).
 
@@ -379,5 +404,9 @@ def trace_is_stationary(trace: Trace, *, window: float | None = None, z: float |
         raise InputDataError(f"window = {window} s: must be > 0")
     torque = is_stationary(np.abs(trace["contact_torque"]), window=n, z=z, alpha=alpha, rtol=rtol, dt=dt)
     height = is_stationary(trace["plate_height"], window=n, z=z, alpha=alpha, atol=height_tolerance, dt=dt)
-    return {"stationary": torque["stationary"] and height["stationary"], "window_s": n * dt,
-            "torque": torque, "plate_height": height}
+    return {
+        "stationary": torque["stationary"] and height["stationary"],
+        "window_s": n * dt,
+        "torque": torque,
+        "plate_height": height,
+    }

@@ -10,8 +10,8 @@ from __future__ import annotations
 import copy
 from importlib import resources
 
-from couette_dem.scene import config
 from couette_dem.common.errors import ConfigError
+from couette_dem.scene import config
 
 #: names of the shipped scenes
 NAMES = ("calibration", "tiny_bed")
