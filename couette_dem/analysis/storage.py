@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from couette_dem.common.errors import ReadError
+from couette_dem.common.files import TRACE
 
 if TYPE_CHECKING:  # annotations only: contacts is imported when contacts are written or read
     from couette_dem.analysis.contacts.pairs import PairContacts, WallContacts
@@ -133,7 +134,7 @@ def read_trace(path: str | Path) -> Trace:
     """
     path = Path(path)
     if path.is_dir():
-        path = path / "trace.h5"
+        path = path / TRACE
     if not path.is_file():
         raise ReadError(f"no trace file at {path}")
     try:

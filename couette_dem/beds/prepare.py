@@ -46,6 +46,14 @@ import numpy as np
 from couette_dem import __version__
 from couette_dem.analysis.torque import stationarity
 from couette_dem.common.errors import RunCheckError
+from couette_dem.common.files import (
+    BED_JSON,
+    BED_RESTART,
+    PREPARE_SCREEN,
+    PRESHEAR_TRACE,
+    preshear_deck,
+    preshear_restart,
+)
 from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.scene import derived
@@ -53,9 +61,6 @@ from couette_dem.scene.plan import Plan
 
 #: bumped whenever the preparation decks change, so that old beds are not reused
 BED_FORMAT = 3
-BED_JSON = "bed.json"
-BED_RESTART = "bed.restart"
-PRESHEAR_TRACE = "preshear.txt"
 #: the two last pre-shear chunks' mean plate heights may differ by this fraction of a grain
 HEIGHT_TOLERANCE = 0.01
 
@@ -201,7 +206,7 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
         total_steps=plan.steps["settle"] + plan.steps["lay"],
         timestep=plan.timestep,
         progress=progress,
-        screen_file="prepare.txt",
+        screen_file=PREPARE_SCREEN,
         desc="preparing the bed",
         watch=plan.stability_watch(),
     )
@@ -279,7 +284,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
     n = plan.preshear_chunk
     tolerance = plan.scene.prepare.tolerance
     for k in range(chunks):
-        previous = work / f"bed.{k}.restart"
+        previous = work / preshear_restart(k)
         (work / BED_RESTART).rename(previous)
         text = deck.build_preshear_deck(
             plan,
@@ -290,7 +295,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
             trace_file=PRESHEAR_TRACE,
             bed_restart=BED_RESTART,
         )
-        name = f"in.preshear.{k}"
+        name = preshear_deck(k)
         (work / name).write_text(text)
         result = launch(
             profile,
@@ -302,7 +307,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
             first_step=int(state["step"]),
             timestep=plan.timestep,
             progress=progress,
-            screen_file="prepare.txt",
+            screen_file=PREPARE_SCREEN,
             desc=f"pre-shear {k + 1}/{chunks}",
             watch=plan.stability_watch(),
         )

@@ -15,13 +15,15 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from couette_dem.common.files import THROUGHPUT
+
 if TYPE_CHECKING:
     from couette_dem.scene.plan import Plan
 
 #: atom-steps per second of the demo's cell on this project's VM, by ranks (bench_engine.py)
 DEFAULT_RATES = {1: 6.3e6, 2: 1.14e7}
 
-CALIBRATION_FILE = "throughput.json"
+CALIBRATION_FILE = THROUGHPUT
 
 
 def cache_folder() -> Path:

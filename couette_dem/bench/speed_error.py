@@ -30,6 +30,7 @@ from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import cost_model
 from couette_dem.common.errors import InputDataError
+from couette_dem.common.files import PROVENANCE
 from couette_dem.common.machine import describe
 from couette_dem.scene import config
 from couette_dem.scene.library import with_overrides
@@ -171,7 +172,7 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
     start = time.monotonic()
     outcome = run_scene(scene, folder, scene_text=text, force=True, progress=progress, plot=False, beds=beds)
     total = time.monotonic() - start
-    prov = json.loads((folder / "provenance.json").read_text())
+    prov = json.loads((folder / PROVENANCE).read_text())
     wall = outcome.wall_time
     out = {
         "wall_time": wall,

@@ -8,6 +8,8 @@ import json
 import sys
 from pathlib import Path
 
+from couette_dem.common.files import SPEED_ERROR_JSON
+
 from .args import count
 from .fbm_cmds import _clean
 
@@ -60,7 +62,7 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
     )
     res["deck_speedup"] = deck["deck_speedup"]
     res["deck"] = deck
-    (out / "speed_error.json").write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")
+    (out / SPEED_ERROR_JSON).write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")
     if args.plot:
         from couette_dem.reports.bench_figures import plot_speed_error
 

@@ -21,12 +21,12 @@ from couette_dem.analysis.contacts import pairs as contacts
 from couette_dem.analysis.contacts import statistics as contact_stats
 from couette_dem.analysis.contacts.network import BAND_DIAMETERS
 from couette_dem.common.errors import ConfigError, InputDataError, ReadError
-from couette_dem.engine import deck, dumps
+from couette_dem.common.files import CONTACTS_FILE, CONTACTS_H5, PROVENANCE, SCENE_COPY, TRACE, WALL_CONTACTS_FILE
+from couette_dem.engine import dumps
 
 #: the dumps a run writes when its scene asks for contacts (names from the deck writer)
-CONTACTS_DUMP = deck.CONTACTS_FILE
-WALL_CONTACTS_DUMP = deck.WALL_CONTACTS_FILE
-CONTACTS_H5 = "contacts.h5"
+CONTACTS_DUMP = CONTACTS_FILE
+WALL_CONTACTS_DUMP = WALL_CONTACTS_FILE
 
 
 def register(subparsers):
@@ -94,7 +94,7 @@ def register(subparsers):
 
 
 def _provenance(run_dir):
-    path = run_dir / "provenance.json"
+    path = run_dir / PROVENANCE
     if not path.is_file():
         raise ReadError(f"no provenance file at {path}")
     try:
@@ -143,11 +143,11 @@ def load_run(run_dir, *, allow_truncated_tail=False):
     if not dump.is_file():
         raise ReadError(f"no contact dump at {dump} (the run was made without contact snapshots)")
     prov = _provenance(run_dir)
-    scene_path = run_dir / "scene.toml"
+    scene_path = run_dir / SCENE_COPY
     if not scene_path.is_file():
         raise ReadError(f"no scene file at {scene_path}")
     scene = config.load_scene(scene_path)
-    trace = storage.read_trace(run_dir / "trace.h5")
+    trace = storage.read_trace(run_dir / TRACE)
     pairs, notes = _snapshots(dump, contacts.pair_contacts, allow_truncated_tail)
     if not pairs:
         raise InputDataError(f"{dump}: no snapshots")

@@ -20,13 +20,13 @@ from couette_dem.analysis import storage
 from couette_dem.analysis.bed import profile
 from couette_dem.analysis.torque import stationarity
 from couette_dem.common.errors import ConfigError, InputDataError, ReadError
+from couette_dem.common.files import PARTICLE_FILES, SCENE_COPY
 from couette_dem.scene import config
 
 if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a run is read
     from couette_dem.engine.dumps import Snapshot
 
 #: file names of the particle snapshots in a run folder, in the order looked for
-PARTICLE_FILES = ("particles.dump", "particles.dump.gz")
 
 #: edge velocities of the paper's plate (Ro = 0.18 m), m/s: at its slow drive 0.01 rad/s and
 #: at omega_c ~ 0.1 rad/s
@@ -259,7 +259,7 @@ def run_profile(
 
     run_dir = Path(run_dir)
     path = find_particle_dump(run_dir)
-    scene = config.load_scene(run_dir / "scene.toml")
+    scene = config.load_scene(run_dir / SCENE_COPY)
     trace = storage.read_trace(run_dir)
     keep = trace["time"] >= trace["time"][0] + trace_skip
     if not keep.any():

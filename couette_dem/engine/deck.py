@@ -26,23 +26,24 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from couette_dem import geometry
+from couette_dem.common.files import (
+    CONTACTS_FILE,
+    DATA_FILE,
+    DECK_FILE,
+    MESH_FILES,
+    PARTICLES_FILE,
+    PREPARE_DECK_FILE,
+    RESTART_ROOT,
+    RESUME_DECK_FILE,
+    TRACE_TEXT,
+    WALL_CONTACTS_FILE,
+)
 from couette_dem.scene import derived
 from couette_dem.scene.plan import Plan
 
 if TYPE_CHECKING:
     from couette_dem.beds.prepare import Bed
 
-DATA_FILE = "cell.data"
-DECK_FILE = "in.couette"
-PREPARE_DECK_FILE = "in.prepare"
-RESUME_DECK_FILE = "in.couette.resume"
-PARTICLES_FILE = "particles.dump"
-CONTACTS_FILE = "contacts.dump"
-WALL_CONTACTS_FILE = "wall_contacts.dump"
-TRACE_TEXT = "trace.txt"
-RESTART_DIR = "restart"
-RESTART_ROOT = "restart/state.*.restart"
-MESH_FILES = {"inner": "wall_inner.stl", "outer": "wall_outer.stl", "floor": "wall_floor.stl"}
 
 #: trace.txt columns, in order, each with the deck variable the measure block prints for it
 TRACE_VARIABLES = {

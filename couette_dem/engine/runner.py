@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from couette_dem.common.errors import EngineError, EngineNotFoundError, EngineTimeoutError, UnstableRunError
+from couette_dem.common.files import SCREEN_FILE
 from couette_dem.engine import readers
 
 #: Seconds the engine's output is still read after the engine process has exited.
@@ -162,7 +163,7 @@ def launch(
     timestep: float = 1.0,
     desc: str = "LIGGGHTS",
     progress: bool = True,
-    screen_file: str = "screen.txt",
+    screen_file: str = SCREEN_FILE,
     watch: Callable[[str], str | None] | None = None,
 ) -> LaunchResult:
     """Run the engine on ``deck`` in folder ``cwd`` and wait for it.

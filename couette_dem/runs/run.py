@@ -38,13 +38,22 @@ from couette_dem import __version__
 from couette_dem.analysis import storage
 from couette_dem.beds.prepare import Bed, ensure_bed
 from couette_dem.common.errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
+from couette_dem.common.files import (
+    CONTACTS_FILE,
+    DECK_FILE,
+    PARTICLES_FILE,
+    PROVENANCE,
+    RESTART_DIR,
+    SCENE_COPY,
+    TRACE,
+    TRACE_PLOT,
+    TRACE_TEXT,
+    WALL_CONTACTS_FILE,
+)
 from couette_dem.engine import deck, dumps, readers
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import Plan, make_plan
-
-PROVENANCE = "provenance.json"
-SCENE_COPY = "scene.toml"
 
 
 @dataclass
@@ -181,7 +190,7 @@ def run_scene(
     deck.render_inputs(plan, bed).write(out)
     prov = _provenance(plan, scene_text, profile, bed)
     _write_json(out / PROVENANCE, prov)
-    result = _launch(plan, profile, deck.DECK_FILE, out, progress)
+    result = _launch(plan, profile, DECK_FILE, out, progress)
     _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
     return _finish(plan, out, prov, plot, resumed_from=None)
 
@@ -191,7 +200,7 @@ def _new_folder(out: Path, scene_text: str) -> None:
     if out.is_dir() and any(out.iterdir()):
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / deck.RESTART_DIR).mkdir()
+    (out / RESTART_DIR).mkdir()
     (out / SCENE_COPY).write_text(scene_text)
 
 
@@ -280,14 +289,14 @@ def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, prog
             "(given file)",
             f"must be the scene of the run in {out} to resume it (its text differs from scene.toml there)",
         )
-    if (out / "trace.h5").is_file() and prov.get("finished"):
-        return RunOutcome(out, out / "trace.h5", 0.0, 0)
-    restarts = readers.restart_files(out / deck.RESTART_DIR)
+    if (out / TRACE).is_file() and prov.get("finished"):
+        return RunOutcome(out, out / TRACE, 0.0, 0)
+    restarts = readers.restart_files(out / RESTART_DIR)
     if not restarts:
         raise CouetteError(
             f"{out} has no restart file yet (the run was stopped before measuring): run it again with --force"
         )
-    trace_txt = out / deck.TRACE_TEXT
+    trace_txt = out / TRACE_TEXT
     last_error = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
@@ -328,8 +337,8 @@ def cut_dumps(out: Path, step: int) -> None:
     engine writes a particle snapshot at its first step if that is one of the snapshot steps
     (a dump's setup), but contact snapshots only after it (their 'every' variable gives the
     next multiple); incomplete snapshots are dropped (:func:`couette_dem.engine.dumps.truncate_dump`)."""
-    dumps.truncate_dump(out / deck.PARTICLES_FILE, step - 1)
-    for name in (deck.CONTACTS_FILE, deck.WALL_CONTACTS_FILE):
+    dumps.truncate_dump(out / PARTICLES_FILE, step - 1)
+    for name in (CONTACTS_FILE, WALL_CONTACTS_FILE):
         dumps.truncate_dump(out / name, step)
 
 
@@ -360,7 +369,7 @@ def _check_trace(plan: Plan, raw: dict) -> None:
 def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
     scene = plan.scene
     raw = readers.read_trace_text(
-        out / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
+        out / TRACE_TEXT, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
     )
     _check_trace(plan, raw)
     attrs = {
@@ -373,17 +382,17 @@ def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | N
         "outer_radius": scene.cell.outer_radius,
         "scene_sha256": prov["scene_sha256"],
     }
-    trace_path = storage.write_trace(out / "trace.h5", trace_arrays(scene.drive.spring_constant, raw), attrs)
+    trace_path = storage.write_trace(out / TRACE, trace_arrays(scene.drive.spring_constant, raw), attrs)
     wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
     steps = sum(inv["atom_steps"] for inv in prov["invocations"])
     prov["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     prov["wall_time_s"] = wall
     prov["atom_steps_per_s"] = steps / wall if wall > 0 else None
     _write_json(out / PROVENANCE, prov)
-    for _, path in readers.restart_files(out / deck.RESTART_DIR)[:-1]:
+    for _, path in readers.restart_files(out / RESTART_DIR)[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
         from couette_dem.reports import figures as reports
 
-        reports.plot_trace(storage.read_trace(trace_path), out / "trace.png")
+        reports.plot_trace(storage.read_trace(trace_path), out / TRACE_PLOT)
     return RunOutcome(out, trace_path, wall, steps, resumed_from)

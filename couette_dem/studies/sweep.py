@@ -23,13 +23,19 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from couette_dem.common.errors import ConfigError, CouetteError
+from couette_dem.common.files import (
+    ANALYSIS_JSON,
+    PROVENANCE,
+    RESTART_DIR,
+    SWEEP_CSV,
+    SWEEP_JSON,
+    SWEEP_PLOT,
+    SWEEP_SCENE,
+    TRACE,
+)
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.run import check_output_folder, run_scene
 from couette_dem.scene import config
-
-SWEEP_JSON = "sweep.json"
-SWEEP_CSV = "sweep.csv"
-SWEEP_SCENE = "sweep_scene.toml"
 
 #: columns of sweep.csv (and keys of each row of sweep.json), with units
 COLUMNS = {
@@ -103,11 +109,10 @@ def _run_point(
     from couette_dem.analysis import storage
     from couette_dem.analysis.torque import analyze as analysis
     from couette_dem.engine import readers
-    from couette_dem.engine.deck import RESTART_DIR
 
     folder = Path(folder)
     scene = config.scene_from_dict(config.parse_toml(text, source=folder.name), source=folder.name)
-    done = (folder / "trace.h5").is_file()
+    done = (folder / TRACE).is_file()
     if not (resume and done):
         # resume a killed point from its restart files; one killed before measuring starts afresh
         restartable = resume and bool(readers.restart_files(folder / RESTART_DIR))
@@ -124,9 +129,9 @@ def _run_point(
         )
         wall = outcome.wall_time
     else:
-        wall = json.loads((folder / "provenance.json").read_text()).get("wall_time_s", math.nan)
+        wall = json.loads((folder / PROVENANCE).read_text()).get("wall_time_s", math.nan)
     result = analysis.analyze_trace(storage.read_trace(folder), bootstrap=bootstrap, seed=seed)
-    (folder / "analysis.json").write_text(json.dumps(analysis.to_json(result), indent=2) + "\n")
+    (folder / ANALYSIS_JSON).write_text(json.dumps(analysis.to_json(result), indent=2) + "\n")
     return _row(folder.name, scene, result, wall)
 
 
@@ -242,7 +247,7 @@ def run_sweep(
     if plot:
         from couette_dem.reports import figures as reports
 
-        reports.plot_sweep(rows, out / "sweep.png")
+        reports.plot_sweep(rows, out / SWEEP_PLOT)
     return rows
 
 

@@ -1,0 +1,79 @@
+"""Every file name the project writes or reads in its folders, in one place.
+
+A run folder (:class:`couette_dem.runs.folder.RunFolder` opens one)::
+
+    scene.toml          copy of the scene file as given
+    provenance.json     scene hash, engine version, host, argv, timings, throughput
+    cell.data           LIGGGHTS data file (plate beads; the calibration case only)
+    in.couette          the measuring deck (in.couette.resume: the deck that resumes it)
+    wall_*.stl          wall meshes (cell.walls = "mesh")
+    screen.txt          the engine's screen output (all invocations, appended)
+    restart/            restart files written while measuring
+    trace.txt           raw samples printed by the engine
+    trace.h5            the trace (schema in :mod:`couette_dem.analysis.storage`)
+    trace.png           plot of the trace
+    particles.dump      particle snapshots (output.particles), read by ``profile``
+    contacts.dump       contact snapshots (output.contacts), with wall_contacts.dump
+    contacts.h5         the contact snapshots in HDF5, written by ``contacts``
+    analysis.json       the torque statistics (a sweep's points)
+
+A prepared bed in the bed store (:mod:`couette_dem.beds`)::
+
+    bed.json            what the bed is: key, the scene parts it depends on, reports
+    bed.restart         the engine's state
+    in.prepare          the deck that fills, settles and lays it; in.preshear.K its chunks
+    prepare.txt         the engine's screen output; preshear.txt the pre-shear trace
+
+A sweep's folder (:mod:`couette_dem.studies.sweep`): ``sweep.json``, ``sweep.csv``,
+``sweep.png``, ``sweep_scene.toml`` and one run folder per point. The cache folder holds the
+measured engine throughput, ``throughput.json``.
+"""
+
+from __future__ import annotations
+
+# --- a run folder
+SCENE_COPY = "scene.toml"
+PROVENANCE = "provenance.json"
+DATA_FILE = "cell.data"
+DECK_FILE = "in.couette"
+RESUME_DECK_FILE = "in.couette.resume"
+SCREEN_FILE = "screen.txt"
+RESTART_DIR = "restart"
+RESTART_ROOT = f"{RESTART_DIR}/state.*.restart"
+TRACE_TEXT = "trace.txt"
+TRACE = "trace.h5"
+TRACE_PLOT = "trace.png"
+PARTICLES_FILE = "particles.dump"
+#: the particle snapshots, as written or compressed afterwards
+PARTICLE_FILES = (PARTICLES_FILE, PARTICLES_FILE + ".gz")
+CONTACTS_FILE = "contacts.dump"
+WALL_CONTACTS_FILE = "wall_contacts.dump"
+CONTACTS_H5 = "contacts.h5"
+ANALYSIS_JSON = "analysis.json"
+MESH_FILES = {"inner": "wall_inner.stl", "outer": "wall_outer.stl", "floor": "wall_floor.stl"}
+
+# --- a prepared bed
+BED_JSON = "bed.json"
+BED_RESTART = "bed.restart"
+PREPARE_DECK_FILE = "in.prepare"
+PREPARE_SCREEN = "prepare.txt"
+PRESHEAR_TRACE = "preshear.txt"
+
+
+def preshear_deck(chunk: int) -> str:
+    """Name of the deck of pre-shear chunk ``chunk`` (0-based)."""
+    return f"in.preshear.{chunk}"
+
+
+def preshear_restart(chunk: int) -> str:
+    """Name of the restart file that pre-shear chunk ``chunk`` (0-based) starts from."""
+    return f"bed.{chunk}.restart"
+
+
+# --- a sweep, the cache
+SWEEP_JSON = "sweep.json"
+SWEEP_CSV = "sweep.csv"
+SWEEP_PLOT = "sweep.png"
+SWEEP_SCENE = "sweep_scene.toml"
+THROUGHPUT = "throughput.json"
+SPEED_ERROR_JSON = "speed_error.json"
