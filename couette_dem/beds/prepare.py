@@ -35,16 +35,16 @@ import fcntl
 import hashlib
 import json
 import math
-import os
 import shutil
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from couette_dem import __version__
 from couette_dem.analysis.torque import stationarity
+from couette_dem.common import settings
 from couette_dem.common.errors import RunCheckError
 from couette_dem.common.files import (
     BED_JSON,
@@ -56,6 +56,7 @@ from couette_dem.common.files import (
 )
 from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, launch
+from couette_dem.engine.state import Bed
 from couette_dem.scene import derived
 from couette_dem.scene.plan import Plan
 
@@ -66,39 +67,8 @@ HEIGHT_TOLERANCE = 0.01
 
 
 def default_store() -> Path:
-    """The bed store: ``COUETTE_DEM_BEDS``, else ``~/.cache/couette_dem/beds``."""
-    given = os.environ.get("COUETTE_DEM_BEDS")
-    return Path(given) if given else Path.home() / ".cache" / "couette_dem" / "beds"
-
-
-@dataclass(frozen=True)
-class Bed:
-    """A prepared bed in the store.
-
-    Attributes
-    ----------
-    key : str
-        Hash of what the bed depends on (:func:`bed_key`).
-    folder : Path
-        Its folder in the store.
-    step : int
-        Engine step of its state.
-    plate_angle : float
-        Angle of the plate's marker bead about the axis at that step, rad.
-    report : dict
-        ``settle``, ``lay`` and ``preshear`` reports (see :func:`ensure_bed`).
-    """
-
-    key: str
-    folder: Path
-    step: int
-    plate_angle: float
-    report: dict
-
-    @property
-    def restart(self) -> Path:
-        """The restart file holding the bed's state."""
-        return self.folder / BED_RESTART
+    """The bed store of this machine's settings (:mod:`couette_dem.common.settings`)."""
+    return settings.current().beds
 
 
 #: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine

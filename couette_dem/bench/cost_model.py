@@ -11,10 +11,10 @@ bed already in the store costs nothing.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from couette_dem.common import settings
 from couette_dem.common.files import THROUGHPUT
 
 if TYPE_CHECKING:
@@ -27,8 +27,8 @@ CALIBRATION_FILE = THROUGHPUT
 
 
 def cache_folder() -> Path:
-    """Where the calibration is kept: ``COUETTE_DEM_CACHE``, else ``~/.cache/couette_dem``."""
-    return Path(os.environ.get("COUETTE_DEM_CACHE", Path.home() / ".cache" / "couette_dem"))
+    """Where the calibration is kept: the cache folder of :mod:`couette_dem.common.settings`."""
+    return settings.current().cache
 
 
 def load_rates() -> tuple[dict[int, float], str]:

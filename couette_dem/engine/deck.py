@@ -42,7 +42,7 @@ from couette_dem.scene import derived
 from couette_dem.scene.plan import Plan
 
 if TYPE_CHECKING:
-    from couette_dem.beds.prepare import Bed
+    from couette_dem.engine.state import Bed
 
 
 #: trace.txt columns, in order, each with the deck variable the measure block prints for it

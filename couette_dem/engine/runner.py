@@ -36,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from couette_dem.common import settings
 from couette_dem.common.errors import EngineError, EngineNotFoundError, EngineTimeoutError, UnstableRunError
 from couette_dem.common.files import SCREEN_FILE
 from couette_dem.engine import readers
@@ -60,8 +61,8 @@ class EngineProfile:
         Variables added to the engine's environment.
     """
 
-    executable: str = field(default_factory=lambda: os.environ.get("COUETTE_DEM_LIGGGHTS", "liggghts"))
-    mpirun: str = field(default_factory=lambda: os.environ.get("COUETTE_DEM_MPIRUN", "mpirun"))
+    executable: str = field(default_factory=lambda: settings.current().liggghts)
+    mpirun: str = field(default_factory=lambda: settings.current().mpirun)
     extra_env: dict[str, str] = field(default_factory=dict)
 
     def resolve(self, ranks: int) -> tuple[str, str | None]:
