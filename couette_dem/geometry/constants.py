@@ -1,5 +1,7 @@
 """Defaults and limits of the generated geometry: spacings, coverages, margins and packings
-(dimensionless: in diameters, or area and volume fractions), each with its source."""
+(dimensionless: in diameters, or area and volume fractions), each with its source; and the two
+physical quantities every layer shares, the gravitational acceleration :data:`GRAVITY` (m/s^2)
+and the effective radius of the annulus :func:`effective_radius` (m)."""
 
 import math
 
@@ -42,3 +44,31 @@ POUR_PACKING_MAX = 0.35
 
 #: Relative gap kept between poured grains, and between grains and walls: no contact at t = 0.
 POUR_GAP = 0.02
+
+#: Gravitational acceleration, m/s^2 (standard gravity rounded to 9.81; the value of the deck's
+#: ``fix gravity`` and of every weight M g in the analysis).
+GRAVITY = 9.81
+
+
+def effective_radius(inner_radius: float, outer_radius: float) -> float:
+    """Load-weighted (torque) radius of the annulus, m.
+
+    ``r_eff = (2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2)``: the torque of a uniform shear stress tau on
+    the annulus Ri < r < Ro is ``tau * pi (Ro^2 - Ri^2) * r_eff`` (integrate ``tau r 2 pi r dr``),
+    so that the effective friction is ``mu_eff = |torque| / (M g r_eff)``. 0.1438 m for the
+    paper's cell.
+
+    Parameters
+    ----------
+    inner_radius : float
+        Inner radius Ri of the annulus, m.
+    outer_radius : float
+        Outer radius Ro of the annulus, m (> Ri).
+
+    Returns
+    -------
+    float
+        The effective radius r_eff, m.
+    """
+    ri, ro = float(inner_radius), float(outer_radius)
+    return (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
