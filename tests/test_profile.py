@@ -350,7 +350,7 @@ def test_thin_bed_has_no_bulk():
 def test_plot_of_a_bulk_too_thin_for_layering(tmp_path):
     """A bulk of under two diameters has a packing fraction and Q6 but no layering (seen in the
     demo's bed); the plot says so instead of failing."""
-    from couette_dem.reports.figures import plot_profile
+    from couette_dem.reports.profile_figures import plot_profile
 
     res = profile_of(bed(OMEGA, height=20 * D, n=7000, snaps=2))
     res = {**res, "layering_amplitude": None, "layering_period": None}

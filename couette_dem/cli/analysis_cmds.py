@@ -191,7 +191,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     result = analysis.to_json({"summary": stats.describe(values), **result})
     result["values"] = "magnitudes of the values (all were <= 0)" if flipped else "as read"
     if args.plot:
-        from couette_dem.reports.figures import plot_torque_distribution
+        from couette_dem.reports.trace_figures import plot_torque_distribution
 
         plot_torque_distribution(values, result, args.plot, title=str(args.file))
     _print(result, args.json, _fit_rows(result))
@@ -201,7 +201,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 def _finish(result: dict, args: argparse.Namespace, title: str) -> int:
     series = result.pop("series", None)
     if args.plot and series is not None and result["lognormal"]:
-        from couette_dem.reports.figures import plot_torque_distribution
+        from couette_dem.reports.trace_figures import plot_torque_distribution
 
         plot_torque_distribution(series["fitted_reaction_torque"], result, args.plot, title=title)
     _print(result, args.json, _analysis_rows(result))

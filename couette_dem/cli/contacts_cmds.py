@@ -258,7 +258,7 @@ def cmd_contacts(args):
     )
     result["contacts_h5"] = str(run_dir / CONTACTS_H5)
     result["notes"] = run["notes"]
-    from couette_dem.reports import figures as reports
+    from couette_dem.reports import contact_figures as reports
 
     if args.plot:
         reports.plot_contact_forces(

@@ -150,7 +150,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
     if args.vtk:
         result["vtk"] = str(write_pvd(written, Path(args.vtk) / "particles.pvd"))
     if args.plot:
-        from couette_dem.reports.figures import plot_profile
+        from couette_dem.reports.profile_figures import plot_profile
 
         plot_profile(result, args.plot, diameter=diameter, title=f"bed profile, {args.run_dir}")
         result["plot"] = str(args.plot)

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.figures import _serialised, plt
+from couette_dem.reports.plotting import plt, serialised
 
 
-@_serialised
+@serialised
 def plot_speed_error(res: dict, path: str | Path) -> Path:
     """Wall time of each run (over the reference's) against its error in units of the
     reference's seed-to-seed noise; the runs no other beats on both (the Pareto front) joined."""
@@ -25,7 +25,7 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
         if p["error_in_noise"] is not None
     ]
     knobs = sorted({v["knob"] for v in res["variants"]})
-    colours = dict(zip(knobs, plt.cm.tab10.colors))
+    colours = {knob: f"C{k % 10}" for k, knob in enumerate(knobs)}
     for k, v in enumerate(v for v in res["variants"] if v["error_in_noise"] is not None):
         ax.scatter(v["error_in_noise"], v["cost_ratio"], color=colours[v["knob"]], s=40, zorder=3)
         # labels alternate above and below their points, so that neighbours do not overprint
@@ -72,7 +72,7 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
     return Path(path)
 
 
-@_serialised
+@serialised
 def plot_stability_map(res: dict, path: str | Path) -> Path:
     """Each run of the map: time step (Rayleigh times) against Young's modulus, stable runs
     coloured by their largest overlap (% of d), unstable ones as crosses."""

@@ -245,9 +245,9 @@ def run_sweep(
             rows = list(pool.map(_run_point, *zip(*tasks)))
     write_table(rows, out)
     if plot:
-        from couette_dem.reports import figures as reports
+        from couette_dem.reports.sweep_figures import plot_sweep
 
-        reports.plot_sweep(rows, out / SWEEP_PLOT)
+        plot_sweep(rows, out / SWEEP_PLOT)
     return rows
 
 
