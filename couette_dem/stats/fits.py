@@ -52,7 +52,7 @@ All returned numbers are plain Python floats; torques are in the unit of the inp
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -92,6 +92,10 @@ def _as_samples(x: ArrayLike, minimum: int = MIN_SAMPLES) -> np.ndarray:
     return arr
 
 
+@overload
+def lognormal_skewness(sigma: float) -> float: ...
+@overload
+def lognormal_skewness(sigma: np.ndarray) -> np.ndarray: ...
 def lognormal_skewness(sigma: float | np.ndarray) -> float | np.ndarray:
     """Skewness of a log-normal of shape ``sigma``: (e^s2 + 2) sqrt(e^s2 - 1), s2 = sigma**2."""
     em1 = np.expm1(np.square(sigma))
@@ -394,7 +398,7 @@ def lognormal_intervals(boot: dict[str, np.ndarray], confidence: float) -> dict:
     not exclude the Gaussian limit.
     """
     alpha = 0.5 * (1.0 - confidence)
-    ci = {
+    ci: dict[str, list[float | None]] = {
         k: [float(np.quantile(boot[k], alpha)), float(np.quantile(boot[k], 1.0 - alpha))]
         for k in ("sigma", "f0", "fbar", "skewness")
     }

@@ -51,6 +51,7 @@ import json
 import math
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -188,7 +189,7 @@ def decide(
     g1 = float(_sample_skewness(arr))
     verdict, d, bound = _verdicts(np.array(lr), np.array(g1), n_eff, level, gaussian_skewness)
     preferred = VERDICTS[int(verdict)]
-    evidence = {
+    evidence: dict[str, Any] = {
         "statistic": float(d),
         "threshold": _threshold(level),
         "p_value": float(0.5 * sps.chi2.sf(d, 1)) if d > 0 else 1.0,
@@ -262,7 +263,7 @@ def compare_fits(
     arr = stats._as_samples(x)
     logn = stats.fit_shifted_lognormal(arr)
     gauss = stats.fit_gaussian(arr)
-    out = {"n_samples": int(arr.size)}
+    out: dict[str, Any] = {"n_samples": int(arr.size)}
     out.update(
         decide(
             arr,

@@ -41,23 +41,23 @@ def autocorrelation_time(x: ArrayLike, method: str = "ar") -> float:
     window, the first lag ``m >= 5 tau(m)``; its relative standard error is about
     ``sqrt(2 (2 m + 1) / n)``.
     """
-    x = np.asarray(x, dtype=float).ravel()
-    n = x.size
+    arr = np.asarray(x, dtype=float).ravel()
+    n = arr.size
     if n < 4:
         return 1.0
-    x = x - x.mean()
-    if not np.any(x):
+    arr = arr - arr.mean()
+    if not np.any(arr):
         return 1.0
     if method == "sokal":
-        acf = _autocovariance(x, n - 1)
-        tau = 2.0 * np.cumsum(acf / acf[0]) - 1.0
-        stop = np.flatnonzero(np.arange(n) >= SOKAL_WINDOW * tau)
-        return float(min(max(tau[stop[0]] if stop.size else tau[-1], 1.0), n))
+        acf = _autocovariance(arr, n - 1)
+        taus = 2.0 * np.cumsum(acf / acf[0]) - 1.0
+        stop = np.flatnonzero(np.arange(n) >= SOKAL_WINDOW * taus)
+        return float(min(max(taus[stop[0]] if stop.size else taus[-1], 1.0), n))
     if method != "ar":
         raise ValueError(f"method = {method!r} is invalid: must be 'ar' or 'sokal'")
     order = int(min(n // 4, 10.0 * math.log10(n)))
-    acov = _autocovariance(x, order)
-    phi, var = np.zeros(0), acov[0]
+    acov = _autocovariance(arr, order)
+    phi, var = np.zeros(0), float(acov[0])
     best = (n * math.log(var), phi, var)
     for p in range(1, order + 1):  # Levinson-Durbin: every order's innovation variance
         k = (acov[p] - np.dot(phi, acov[p - 1 : 0 : -1])) / var
