@@ -89,8 +89,9 @@ def benchmark(
     ):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise ConfigError(name, value, f"an integer >= {low}")
-    if threads > numba.config.NUMBA_NUM_THREADS:
-        raise ConfigError("threads", threads, f"at most {numba.config.NUMBA_NUM_THREADS} on this machine")
+    most = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # numba.config sets its NUMBA_* names at run time
+    if threads > most:
+        raise ConfigError("threads", threads, f"at most {most} on this machine")
     dist = as_thresholds(thresholds)
     seed64 = as_seed(seed)
     old = numba.get_num_threads()

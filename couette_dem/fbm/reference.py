@@ -64,7 +64,7 @@ def rfbm_bundle_py(x: Sequence[float], key: int, record: list | None = None) -> 
     load = [0.0] * n_total
     force = 0.0
     counter = 0
-    bursts = []
+    bursts: list[int] = []
     while True:
         gap = min(x[i] - load[i] for i in intact)
         if gap > 0:
@@ -121,7 +121,7 @@ def els_bundle_py(x: Iterable[float]) -> tuple[float, list[int]]:
     """
     intact = list(x)
     force = 0.0
-    bursts = []
+    bursts: list[int] = []
     while True:
         weakest = min(intact)
         force = max(force, len(intact) * weakest)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -117,8 +118,9 @@ def run_bundles(
     seed64 = as_seed(seed)
     old_threads = numba.get_num_threads()
     if threads is not None:
-        if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
-            raise ConfigError("threads", threads, f"an integer in [1, {numba.config.NUMBA_NUM_THREADS}]")
+        most = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # numba.config sets its NUMBA_* names at run time
+        if not 1 <= int(threads) <= most:
+            raise ConfigError("threads", threads, f"an integer in [1, {most}]")
         numba.set_num_threads(int(threads))
     t0 = time.perf_counter()
     strength, n_final, loads, errors = [], [], [], []
@@ -187,7 +189,7 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
     from couette_dem.stats import shape
 
     s = result.strength
-    out = {
+    out: dict[str, Any] = {
         "fibers": result.n_fibers,
         "bundles": result.n_bundles,
         "sharing": result.sharing,

@@ -27,6 +27,7 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
@@ -145,7 +146,7 @@ class Thresholds:
 
     family: str
     params: dict = field(default_factory=dict)
-    frozen: object = None
+    frozen: Any = None  # a frozen scipy.stats distribution (scipy ships no type information)
 
     @property
     def spec(self) -> str:
