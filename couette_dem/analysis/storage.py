@@ -32,7 +32,6 @@ from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
-from numpy.typing import ArrayLike
 
 from couette_dem.common.errors import ReadError
 from couette_dem.common.files import TRACE
@@ -84,7 +83,7 @@ class Trace:
         return len(self.data["time"])
 
 
-def write_trace(path: str | Path, data: Mapping[str, ArrayLike], attrs: Mapping[str, Any]) -> Path:
+def write_trace(path: str | Path, data: Mapping[str, np.ndarray | Sequence[float]], attrs: Mapping[str, Any]) -> Path:
     """Write a trace to ``path`` (HDF5), atomically: a temporary file is renamed into place.
 
     Parameters
@@ -225,7 +224,7 @@ def read_contacts(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise ReadError(f"no contacts file at {path}")
-    out = {"pairs": [], "walls": [], "attrs": {}}
+    out: dict[str, Any] = {"pairs": [], "walls": [], "attrs": {}}
     try:
         with h5py.File(path, "r") as h5:
             for name, cls in (("pairs", PairContacts), ("walls", WallContacts)):

@@ -165,7 +165,7 @@ def layering(z: ArrayLike, phi: ArrayLike, diameter: float, periods: Iterable[fl
     z, phi = np.asarray(z, float), np.asarray(phi, float)
     if z.size < 5:
         return {"amplitude": None, "period": None}
-    best = (-1.0, None)
+    best: tuple[float, float | None] = (-1.0, None)
     for lam in periods:
         arg = 2.0 * math.pi * z / (lam * diameter)
         basis = np.column_stack([np.ones_like(z), np.cos(arg), np.sin(arg)])

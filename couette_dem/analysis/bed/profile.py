@@ -226,7 +226,7 @@ class ProfileAccumulator:
         self.fallback_omega = plate_omega
         self.area = annulus_area(self.ri, self.ro)
         self.sums = {k: np.zeros(0) for k in ("n", "z", "omega", "fluct2", "volume")}
-        self.per_snapshot = {
+        self.per_snapshot: dict[str, list[Any]] = {
             k: []
             for k in ("plate_omega", "bed_top", "step", "floor_z", "grain_volume", "n_grains", "bulk_phi", "q6", "bins")
         }

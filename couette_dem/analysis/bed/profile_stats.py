@@ -37,6 +37,7 @@ beds poured from different seeds is not in it (compare runs for that).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -131,7 +132,7 @@ def shear_band(
     bottom = z <= z[0] + layer * diameter
     u_top = float(np.average(u[top], weights=w[top]))
     u_bottom = float(np.average(u[bottom], weights=w[bottom]))
-    out = {
+    out: dict[str, float | None] = {
         "center": None,
         "width": None,
         "z90": None,
@@ -147,6 +148,8 @@ def shear_band(
     zs = np.append(z[::-1], floor_height)
     us = np.append(u[::-1], 0.0)
     z90, z50, z10 = (_crossing(zs, us, f * u_top) for f in BAND_LEVELS)
+    # every level is > 0 and the floor point has u = 0: the profile crosses each of them
+    assert z90 is not None and z50 is not None and z10 is not None
     out.update(z90=z90, z50=z50, z10=z10, center=z50 / diameter, width=(z90 - z10) / diameter)
     return out
 
@@ -245,8 +248,8 @@ def band_intervals(
     if not 0 < confidence < 1:
         raise InputDataError(f"confidence = {confidence}: must lie in (0, 1)")
     ns = len(bins)
-    out = {f"{key}_ci": None for key in MEASURES}
-    info = {
+    out: dict[str, list[float] | None] = {f"{key}_ci": None for key in MEASURES}
+    info: dict[str, Any] = {
         "method": None,
         "confidence": float(confidence),
         "n_snapshots": ns,

@@ -110,15 +110,15 @@ def strong_stress_shares(pairs: PairContacts, volume: float) -> dict:
 
 def _fabrics(pair_sets: Sequence[PairContacts]) -> dict:
     """Fabric of the pooled contacts with ``f > 0``, all, strong and weak, in r theta z."""
-    normals, points, is_strong = [], [], []
+    normal_sets, point_sets, strong_sets = [], [], []
     for p in pair_sets:
         keep = p.normal_force > 0
-        normals.append(p.normal[keep])
-        points.append(p.midpoint[keep])
-        is_strong.append(strong_mask(p)[keep])
-    normals = np.concatenate(normals) if normals else np.zeros((0, 3))
-    points = np.concatenate(points) if points else np.zeros((0, 3))
-    is_strong = np.concatenate(is_strong) if is_strong else np.zeros(0, bool)
+        normal_sets.append(p.normal[keep])
+        point_sets.append(p.midpoint[keep])
+        strong_sets.append(strong_mask(p)[keep])
+    normals = np.concatenate(normal_sets) if normal_sets else np.zeros((0, 3))
+    points = np.concatenate(point_sets) if point_sets else np.zeros((0, 3))
+    is_strong = np.concatenate(strong_sets) if strong_sets else np.zeros(0, bool)
     fab = {}
     for name, sel in (("all", np.ones(len(normals), bool)), ("strong", is_strong), ("weak", ~is_strong)):
         fab[name] = fabric(normals[sel], points[sel]) if sel.any() else None
@@ -248,7 +248,8 @@ def in_band(
 ) -> tuple[list[PairContacts], list[WallContacts | None]]:
     """The contacts of each snapshot whose midpoint (pairs: of the two centres; walls: of the
     centre and the contact point) lies in the snapshot's (low, high) height range (m)."""
-    band_pairs, band_walls = [], []
+    band_pairs: list[PairContacts] = []
+    band_walls: list[WallContacts | None] = []
     for p, w, (lo, hi) in zip(pairs, walls, ranges):
         z = p.midpoint[:, 2]
         band_pairs.append(p.select((z >= lo) & (z <= hi)))

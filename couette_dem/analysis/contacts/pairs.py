@@ -466,7 +466,7 @@ def cylindrical_basis(points: np.ndarray) -> np.ndarray:
     return q
 
 
-def to_cylindrical(vectors: ArrayLike, points: np.ndarray) -> np.ndarray:
+def to_cylindrical(vectors: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Components (r, theta, z) of Cartesian ``vectors`` at the azimuths of ``points``."""
     return np.einsum("nij,nj->ni", cylindrical_basis(points), vectors)
 

@@ -415,20 +415,20 @@ def analyze(
         raise InputDataError("contact analysis: no snapshots")
     g = geometry
     steps = [p.step for p in pairs]
-    walls = list(walls) if walls is not None else [None] * len(pairs)
-    if len(walls) != len(pairs) or any(w is not None and w.step != p.step for w, p in zip(walls, pairs)):
+    wall_sets: list[WallContacts | None] = list(walls) if walls is not None else [None] * len(pairs)
+    if len(wall_sets) != len(pairs) or any(w is not None and w.step != p.step for w, p in zip(wall_sets, pairs)):
         raise InputDataError(
             "contact analysis: the wall-contact snapshots are not those of the pair "
-            f"contacts (steps {[w.step if w else None for w in walls][:5]}... against "
+            f"contacts (steps {[w.step if w else None for w in wall_sets][:5]}... against "
             f"{steps[:5]}...)"
         )
     heights, torques = _trace_at(trace, steps)
     tops = [heights.get(p.step, float(np.max(p.midpoint[:, 2])) if len(p) else 0.0) for p in pairs]
     # whole bed: floor (z = 0) to the plate's bead centres
     volumes = [annulus_volume(g.inner_radius, g.outer_radius, 0.0, top) for top in tops]
-    bed, x_bed, lab_bed = _network_block(pairs, walls, volumes, bootstrap, seed)
+    bed, x_bed, lab_bed = _network_block(pairs, wall_sets, volumes, bootstrap, seed)
     ranges, source, note = band_ranges(tops, g.grain_diameter, band, shear_band)
-    band_pairs, band_walls = in_band(pairs, walls, ranges)
+    band_pairs, band_walls = in_band(pairs, wall_sets, ranges)
     band_out, x_band, lab_band = _network_block(
         band_pairs,
         band_walls,
@@ -451,7 +451,7 @@ def analyze(
         out["mu_eff"] = effective_friction(trace["contact_torque"], g.plate_mass, g.inner_radius, g.outer_radius)
         at = [torques[s] for s in steps if s in torques]
         out["mu_eff_snapshots"] = effective_friction(at, g.plate_mass, g.inner_radius, g.outer_radius) if at else None
-    if walls[0] is not None:
+    if walls is not None:
         floor = (g.n_plate + 1, g.n_plate + g.n_floor) if g.n_floor else None
         support = [vertical_support(w, p, floor) for w, p in zip(walls, pairs)]
         out["weight_balance"] = {

@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -424,7 +425,7 @@ def _reconstruction(eq1: np.ndarray, contact: np.ndarray) -> dict:
     }
 
 
-def analyze_trace(trace, *, skip: float | str = "auto", **kw) -> dict:
+def analyze_trace(trace, *, skip: float | Literal["auto"] = "auto", **kw) -> dict:
     """:func:`analyze_arrays` on a :class:`couette_dem.analysis.storage.Trace` (uses its contact torque).
 
     ``skip="auto"`` (the default) leaves out the start-up transient that MSER-5 finds in the
@@ -470,7 +471,12 @@ def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple |
     paper's cell); ``plate_edge_velocity`` = omega0 Ro (m/s). None where the mass or the radii
     are not known (a recording analysed without them).
     """
-    out = {"mu_eff": None, "effective_radius": None, "plate_edge_velocity": None, "normal_load": None}
+    out: dict[str, float | None] = {
+        "mu_eff": None,
+        "effective_radius": None,
+        "plate_edge_velocity": None,
+        "normal_load": None,
+    }
     if cell_radii is not None:
         out["effective_radius"] = friction_effective_radius(*cell_radii)
         out["plate_edge_velocity"] = drive_omega * cell_radii[1]

@@ -345,7 +345,11 @@ def is_stationary(
     se = math.hypot(se_first, se_second)
     z = drift_bound_factor(se_first, se_second, n_blocks, alpha) if z is None else float(z)
     mean = float(y.mean())
-    tolerance = float(atol) if atol is not None else rtol * abs(mean)
+    if atol is not None:
+        tolerance = float(atol)
+    else:
+        assert rtol is not None  # checked on entry: without atol, rtol > 0
+        tolerance = rtol * abs(mean)
     bound = abs(drift) + z * se
     verdict = "stationary" if bound < tolerance else "drifting" if abs(drift) - z * se >= tolerance else "undecided"
     out = {
