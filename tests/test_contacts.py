@@ -32,6 +32,7 @@ from couette_dem.analysis.contacts import statistics as S
 from couette_dem.cli import main
 from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.engine import deck, dumps
+from couette_dem.geometry.constants import effective_radius
 
 DATA = Path(__file__).parent / "data" / "contacts"
 
@@ -586,7 +587,7 @@ def test_effective_radius_and_friction():
     ri, ro = 0.03, 0.05
     r = np.linspace(ri, ro, 200001)
     numeric = np.trapezoid(r**2, r) / np.trapezoid(r, r)
-    assert abs(S.effective_radius(ri, ro) - numeric) < 1e-9
+    assert abs(effective_radius(ri, ro) - numeric) < 1e-9
     assert abs(S.effective_friction([-0.1, -0.3], 1.0, ri, ro) - 0.2 / (9.81 * numeric)) < 1e-9
 
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from couette_dem.analysis.torque import friction
+from couette_dem.geometry.constants import effective_radius
 
 #: the paper's eq. 3 (N m, N m s/rad, rad/s) and a prefactor of the v^1.9 rise (N m (s/rad)^1.9)
 F0, GAMMA, W_F, C = 0.63, 0.19, 0.043, 0.8
@@ -63,7 +64,7 @@ def test_omega_c_scales_with_the_effective_radius():
     assert friction.PAPER_EFFECTIVE_RADIUS == pytest.approx(2 / 3 * (0.18**3 - 0.10**3) / (0.18**2 - 0.10**2))
     assert friction.PAPER_EFFECTIVE_RADIUS == pytest.approx(0.1438, abs=5e-5)
     assert friction.scaled_omega_c(friction.PAPER_EFFECTIVE_RADIUS) == pytest.approx(friction.OMEGA_C)
-    half = friction.effective_radius(0.05, 0.09)
+    half = effective_radius(0.05, 0.09)
     assert friction.scaled_omega_c(half) == pytest.approx(0.2)
     assert friction.scaled_omega_c(half, omega_c=0.12) == pytest.approx(0.24)
     for bad in (0.0, -0.1, float("nan")):

@@ -16,6 +16,7 @@ from scipy import signal as scipy_signal
 from couette_dem.analysis.bed import profile as pf
 from couette_dem.cli import profile_cmds
 from couette_dem.common.errors import InputDataError, ReadError
+from couette_dem.geometry.constants import effective_radius
 
 from .test_bed_order import stacked
 
@@ -93,7 +94,7 @@ def profile_of(snaps, **kw):
 def test_effective_radius_and_rigid_rotation():
     torque = integrate.quad(lambda r: r * r, RI, RO)[0]  # uniform stress: int r dA / int dA
     force = integrate.quad(lambda r: r, RI, RO)[0]
-    assert pf.effective_radius(RI, RO) == pytest.approx(torque / force, rel=1e-12)
+    assert effective_radius(RI, RO) == pytest.approx(torque / force, rel=1e-12)
     x, y, _, vx, vy, _ = plate_ring(0.01, 0.37, vz=0.2)
     assert pf.rigid_angular_velocity(x, y, vx, vy) == pytest.approx(0.37, rel=1e-12)
     assert pf.azimuthal_velocity(x, y, vx, vy) == pytest.approx(0.37 * np.hypot(x, y), rel=1e-12)

@@ -84,9 +84,7 @@ from couette_dem.analysis.bed.profile_stats import (
     used_bins,
 )
 from couette_dem.common.errors import InputDataError
-
-#: gravitational acceleration, m/s2 (the deck's ``fix gravity``)
-GRAVITY = 9.81
+from couette_dem.geometry.constants import GRAVITY, effective_radius
 
 PLATE_BEAD, GRAIN, FLOOR_GRAIN = 1, 2, 3
 
@@ -101,12 +99,6 @@ BIN_WIDTH = 0.25
 def annulus_area(inner_radius: float, outer_radius: float) -> float:
     """Area pi (Ro^2 - Ri^2) of the channel's cross-section, m2 (radii in m)."""
     return math.pi * (outer_radius**2 - inner_radius**2)
-
-
-def effective_radius(inner_radius: float, outer_radius: float) -> float:
-    """Torque radius (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) of a uniform shear stress on the annulus,
-    m; also the area-mean radius of the annulus (radii in m)."""
-    return 2.0 / 3.0 * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
 
 
 def azimuthal_velocity(x: ArrayLike, y: ArrayLike, vx: ArrayLike, vy: ArrayLike) -> np.ndarray:

@@ -49,8 +49,6 @@ from couette_dem.common.errors import InputDataError, ReadError
 if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a run is read
     from couette_dem.engine.dumps import Snapshot
 
-GRAVITY = 9.81
-
 #: columns of a pair-contact snapshot (dump of ``pos id force torque delta``), in order
 PAIR_COLUMNS = (
     "x1",

@@ -21,7 +21,6 @@ from scipy import stats as sps
 
 from couette_dem.analysis.contacts.network import band_ranges, in_band, network_measures
 from couette_dem.analysis.contacts.pairs import (
-    GRAVITY,
     PairContacts,
     WallContacts,
     annulus_volume,
@@ -30,6 +29,7 @@ from couette_dem.analysis.contacts.pairs import (
     vertical_support,
 )
 from couette_dem.common.errors import InputDataError
+from couette_dem.geometry.constants import GRAVITY, effective_radius
 from couette_dem.stats.timeseries import block_indices, block_length
 
 
@@ -193,11 +193,6 @@ def fit_tail(
         "beta_at_bound": fit["beta_at_bound"],
         "ks_pvalue": fit["ks_pvalue"],
     }
-
-
-def effective_radius(inner_radius: float, outer_radius: float) -> float:
-    """``(2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2)`` (m): the torque arm of a uniform shear stress."""
-    return (2.0 / 3.0) * (outer_radius**3 - inner_radius**3) / (outer_radius**2 - inner_radius**2)
 
 
 def effective_friction(

@@ -58,7 +58,6 @@ import numpy as np
 
 from couette_dem.analysis.torque import stationarity
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
-from couette_dem.analysis.torque.friction import effective_radius as friction_effective_radius
 from couette_dem.analysis.torque.slips import detect_slips, dynamic_points, static_torques
 from couette_dem.analysis.torque.smoothing import (
     MIN_WINDOW,
@@ -70,7 +69,7 @@ from couette_dem.analysis.torque.smoothing import (
     savgol_derivatives,
 )
 from couette_dem.common.errors import ConfigError, InputDataError
-from couette_dem.scene.derived import GRAVITY
+from couette_dem.geometry.constants import GRAVITY, effective_radius
 from couette_dem.stats import fits as stats
 from couette_dem.stats import shape
 from couette_dem.stats.timeseries import autocorrelation_time  # noqa: F401 (re-exported)
@@ -219,7 +218,7 @@ def analyze_arrays(
         Bad arrays (NaN, non-monotonic time, too short) or parameters.
     """
     if omega_c is None:
-        omega_c = scaled_omega_c(friction_effective_radius(*cell_radii)) if cell_radii else OMEGA_C
+        omega_c = scaled_omega_c(effective_radius(*cell_radii)) if cell_radii else OMEGA_C
     inertia = _check_positive("inertia", inertia, allow_zero=True)
     kappa = _check_positive("spring_constant", spring_constant)
     omega0 = _check_positive("drive_omega", drive_omega)
@@ -478,7 +477,7 @@ def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple |
         "normal_load": None,
     }
     if cell_radii is not None:
-        out["effective_radius"] = friction_effective_radius(*cell_radii)
+        out["effective_radius"] = effective_radius(*cell_radii)
         out["plate_edge_velocity"] = drive_omega * cell_radii[1]
     if plate_mass is not None:
         out["normal_load"] = plate_mass * GRAVITY

@@ -23,6 +23,7 @@ import math
 import numpy as np
 from scipy import optimize, special
 
+from couette_dem.geometry.constants import effective_radius
 from couette_dem.stats.timeseries import autocorrelation_time
 
 #: fewest (f_d, v) points for the friction law and the power law
@@ -98,17 +99,7 @@ def fit_friction_law(v: np.ndarray, f_d: np.ndarray, *, confidence: float = 0.95
     }
 
 
-def effective_radius(inner_radius: float, outer_radius: float) -> float:
-    """Load-weighted radius of the annulus, ``(2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2)``, m.
-
-    The torque arm of a uniform shear stress on the plate (as in :mod:`couette_dem.scene.derived`);
-    0.1438 m for the paper's cell (:data:`PAPER_RADII`).
-    """
-    ri, ro = float(inner_radius), float(outer_radius)
-    return (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
-
-
-#: effective radius of the paper's cell, m (0.1438)
+#: effective radius of the paper's cell (:data:`PAPER_RADII`), m (0.1438)
 PAPER_EFFECTIVE_RADIUS = effective_radius(*PAPER_RADII)
 
 
@@ -123,7 +114,7 @@ def scaled_omega_c(effective_radius: float, omega_c: float = OMEGA_C) -> float:
     Parameters
     ----------
     effective_radius : float
-        r_eff of the simulated cell, m (> 0); see :func:`effective_radius`.
+        r_eff of the simulated cell, m (> 0); see :func:`couette_dem.geometry.constants.effective_radius`.
     omega_c : float
         Critical velocity of the paper's cell, rad/s.
 
