@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from couette_dem.beds.prepare import BED_RESTART, PRESHEAR_TRACE, Bed
+from couette_dem.common.files import BED_RESTART, PRESHEAR_TRACE
 from couette_dem.engine import deck
+from couette_dem.engine.state import Bed
 from couette_dem.scene import config
 from couette_dem.scene import library as scenes
 from couette_dem.scene import plan as plans

@@ -21,6 +21,7 @@ from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis.torque import checks, smoothing
 from couette_dem.common.errors import EngineError
+from couette_dem.common.files import RESTART_DIR
 from couette_dem.engine import deck, dumps, readers
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.runs.run import run_scene
@@ -186,7 +187,7 @@ def test_kill_and_resume_gives_continuous_trace(tmp_path):
     deadline = time.monotonic() + 600
     killed_at = None
     while time.monotonic() < deadline and proc.poll() is None:
-        restarts = readers.restart_files(out / deck.RESTART_DIR)
+        restarts = readers.restart_files(out / RESTART_DIR)
         if len(restarts) >= 2:  # two restart files written while measuring: kill mid-stage
             killed_at = restarts[-1][0]
             os.killpg(proc.pid, signal.SIGKILL)

@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 
 from couette_dem.analysis import storage
-from couette_dem.beds.prepare import bed_key, ensure_bed
+from couette_dem.beds.prepare import ensure_bed
+from couette_dem.beds.store import bed_key
 from couette_dem.common.errors import EngineError, UnstableRunError
+from couette_dem.common.files import RESTART_DIR
 from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.runs.run import PROVENANCE, run_scene
@@ -31,7 +33,7 @@ def _run_deck(folder, plan, edit):
     """Write the plan's inputs into ``folder`` with ``edit(deck_text)`` applied, run, read the trace.
     A scene with grains is measured from its prepared bed (made first, in the session's store)."""
     folder.mkdir(parents=True)
-    (folder / deck.RESTART_DIR).mkdir()
+    (folder / RESTART_DIR).mkdir()
     bed = ensure_bed(plan, progress=False) if plan.has_grains else None
     inputs = deck.render_inputs(plan, bed)
     inputs.files[deck.DECK_FILE] = edit(inputs.files[deck.DECK_FILE])
@@ -92,7 +94,7 @@ def test_a_resumed_run_equals_the_uninterrupted_run(tmp_path):
     prov = json.loads((out / PROVENANCE).read_text())
     del prov["finished"]
     (out / PROVENANCE).write_text(json.dumps(prov))
-    restart_step = readers.restart_files(out / deck.RESTART_DIR)[-1][0]
+    restart_step = readers.restart_files(out / RESTART_DIR)[-1][0]
     plan = make_plan(scene)
     assert plan.measure_start_step < restart_step < plan.measure_end_step
     outcome = run_scene(scene, out, scene_text=text, resume=True, progress=False, plot=False)

@@ -1,17 +1,8 @@
-"""Prepared beds: a settled, laid and (optionally) pre-sheared cell, made once and reused.
+"""Preparing a bed: a settled, laid and (optionally) pre-sheared cell, made once and reused.
 
-A bed depends on the cell, the grains, the plate, the numerics (the time step itself, the
-stiffness and the skin, not the ranks), the seed, the fill and landing times and the
-``[prepare]`` keys, but not on the drive or the measuring schedule. :func:`bed_key` hashes
-exactly those; :func:`ensure_bed` returns the bed of that key from the bed store, preparing it
-first if the store lacks it, so that the runs and sweep points of one cell fill, settle and
-pre-shear once. The store is ``COUETTE_DEM_BEDS`` (default ``~/.cache/couette_dem/beds``), one
-folder per key::
-
-    bed.json        what the bed is: its key, the scene parts it depends on, the reports of
-                    settling, landing and pre-shear, the step and plate angle it ends at
-    bed.restart     the engine's state (positions, velocities, contact history)
-    prepare.txt     the engine's screen output; preshear.txt the pre-shear trace
+:func:`ensure_bed` returns the bed of a plan's key from the bed store
+(:mod:`couette_dem.beds.store`), preparing it first if the store lacks it, so that the runs and
+sweep points of one cell fill, settle and pre-shear once.
 
 Preparation, in engine invocations:
 
@@ -32,19 +23,18 @@ Preparation, in engine invocations:
 from __future__ import annotations
 
 import fcntl
-import hashlib
 import json
 import math
 import shutil
 import warnings
-from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from couette_dem import __version__
 from couette_dem.analysis.torque import stationarity
-from couette_dem.common import settings
+from couette_dem.beds.store import bed_inputs, bed_key, default_store, load_bed
 from couette_dem.common.errors import RunCheckError
 from couette_dem.common.files import (
     BED_JSON,
@@ -55,66 +45,14 @@ from couette_dem.common.files import (
     preshear_restart,
 )
 from couette_dem.engine import deck, readers
-from couette_dem.engine.runner import EngineProfile, launch
+from couette_dem.engine.job import EngineJob
+from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
 from couette_dem.scene import derived
 from couette_dem.scene.plan import Plan
 
-#: bumped whenever the preparation decks change, so that old beds are not reused
-BED_FORMAT = 3
 #: the two last pre-shear chunks' mean plate heights may differ by this fraction of a grain
 HEIGHT_TOLERANCE = 0.01
-
-
-def default_store() -> Path:
-    """The bed store of this machine's settings (:mod:`couette_dem.common.settings`)."""
-    return settings.current().beds
-
-
-#: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
-NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "preset")
-
-
-def bed_inputs(plan: Plan) -> dict:
-    """What the bed of ``plan`` depends on, as a JSON-ready dict (hashed by :func:`bed_key`)."""
-    s = plan.scene
-    numerics = {k: v for k, v in asdict(s.numerics).items() if k not in NOT_IN_BED_KEY}
-    prepare = asdict(s.prepare)
-    if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
-        prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega
-        prepare["spring_constant"] = (
-            s.prepare.spring_constant if s.prepare.spring_constant is not None else s.drive.spring_constant
-        )
-    else:
-        for key in ("omega", "spring_constant", "chunk_time", "tolerance"):
-            prepare.pop(key)
-    return {
-        "format": BED_FORMAT,
-        "cell": asdict(s.cell),
-        "grains": asdict(s.grains),
-        "plate": asdict(s.plate),
-        "numerics": numerics,
-        "timestep": plan.timestep,
-        "seed": s.run.seed,
-        "settle_time": s.run.settle_time,
-        "lay_time": s.run.lay_time,
-        "prepare": prepare,
-    }
-
-
-def bed_key(plan: Plan) -> str:
-    """SHA-256 (first 20 hex digits) of :func:`bed_inputs`."""
-    text = json.dumps(bed_inputs(plan), sort_keys=True, default=float)
-    return hashlib.sha256(text.encode()).hexdigest()[:20]
-
-
-def load_bed(folder: Path) -> Bed | None:
-    """The bed kept in ``folder``, or None if it is not complete."""
-    meta = folder / BED_JSON
-    if not (meta.is_file() and (folder / BED_RESTART).is_file()):
-        return None
-    data = json.loads(meta.read_text())
-    return Bed(data["key"], folder, int(data["step"]), float(data["plate_angle"]), data["report"])
 
 
 def ensure_bed(
@@ -160,27 +98,22 @@ def ensure_bed(
         (work / BED_JSON).write_text(json.dumps(meta, indent=2, default=float) + "\n")
         shutil.rmtree(folder, ignore_errors=True)
         work.rename(folder)
-        return load_bed(folder)
+        bed = load_bed(folder)
+        assert bed is not None, f"the bed just kept in {folder} cannot be read back"
+        return bed
 
 
 def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dict:
     """Fill, settle and lay (one invocation); the settle report with the lay and end state."""
-    inputs = deck.render_prepare_inputs(plan, BED_RESTART)
-    inputs.write(work)
-    result = launch(
-        profile,
-        inputs.deck,
-        work,
-        ranks=plan.scene.numerics.ranks,
-        timeout=plan.scene.run.timeout,
+    job = EngineJob.of(
+        plan,
+        deck.render_prepare_inputs(plan, BED_RESTART),
         total_steps=plan.steps["settle"] + plan.steps["lay"],
-        timestep=plan.timestep,
-        progress=progress,
-        screen_file=PREPARE_SCREEN,
         desc="preparing the bed",
-        watch=plan.stability_watch(),
+        screen_file=PREPARE_SCREEN,
     )
-    markers = readers.stage_markers(result.output)
+    result = job.run(work, profile, progress=progress)
+    markers = result.markers
     settled = check_fill(markers, plan)
     state = markers["COUETTE_BED"]
     laid = markers.get("COUETTE_LAID", {})
@@ -248,7 +181,14 @@ def check_fill(markers: dict, plan: Plan) -> dict:
 def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, state: dict) -> tuple[dict, dict]:
     """Pre-shear chunk by chunk until steady (or the longest pre-shear); the report and end state."""
     chunks = derived.preshear_chunks(plan.scene)
-    report = {"chunks": 0, "time": 0.0, "steady": None, "torque_drift": None, "height_drift": None, "wall_time_s": 0.0}
+    report: dict[str, Any] = {
+        "chunks": 0,
+        "time": 0.0,
+        "steady": None,
+        "torque_drift": None,
+        "height_drift": None,
+        "wall_time_s": 0.0,
+    }
     if chunks == 0:
         return report, state
     n = plan.preshear_chunk
@@ -265,23 +205,16 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
             trace_file=PRESHEAR_TRACE,
             bed_restart=BED_RESTART,
         )
-        name = preshear_deck(k)
-        (work / name).write_text(text)
-        result = launch(
-            profile,
-            name,
-            work,
-            ranks=plan.scene.numerics.ranks,
-            timeout=plan.scene.run.timeout,
+        job = EngineJob.of(
+            plan,
+            deck.InputSet(files={preshear_deck(k): text}, deck=preshear_deck(k)),
             total_steps=n,
             first_step=int(state["step"]),
-            timestep=plan.timestep,
-            progress=progress,
-            screen_file=PREPARE_SCREEN,
             desc=f"pre-shear {k + 1}/{chunks}",
-            watch=plan.stability_watch(),
+            screen_file=PREPARE_SCREEN,
         )
-        state = readers.stage_markers(result.output)["COUETTE_BED"]
+        result = job.run(work, profile, progress=progress)
+        state = result.markers["COUETTE_BED"]
         previous.unlink()
         report["chunks"] = k + 1
         report["time"] = (k + 1) * n * plan.timestep

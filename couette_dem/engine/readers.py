@@ -9,6 +9,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -147,14 +148,15 @@ def progress(line: str) -> tuple[str, int] | None:
     return (m.group(1), int(m.group(2))) if m else None
 
 
-def stage_markers(text: str) -> dict[str, dict[str, float | str]]:
-    """Values printed at the end of each stage: {'COUETTE_SETTLED': {'n_grains': ..}, ...}."""
-    out = {}
+def stage_markers(text: str) -> dict[str, dict[str, Any]]:
+    """Values printed at the end of each stage: {'COUETTE_SETTLED': {'n_grains': ..}, ...}; each
+    value a float, or the word as printed where it is not a number."""
+    out: dict[str, dict[str, Any]] = {}
     for line in text.splitlines():
         m = _MARKER.match(line.strip())
         if m:
             words = m.group(2).split()
-            vals = {}
+            vals: dict[str, Any] = {}
             for key, value in zip(words[::2], words[1::2]):
                 try:
                     vals[key] = float(value)

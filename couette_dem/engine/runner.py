@@ -202,7 +202,7 @@ def launch(
     cwd = Path(cwd)
     argv = profile.argv(deck, ranks)
     deck_path = Path(deck) if Path(deck).is_absolute() else cwd / deck
-    lines_q = queue.Queue()
+    lines_q: queue.Queue[str | None] = queue.Queue()
     start = time.monotonic()
     proc = subprocess.Popen(
         argv,
@@ -219,6 +219,7 @@ def launch(
     )
 
     def pump() -> None:
+        assert proc.stdout is not None  # stdout=PIPE
         try:  # bytes that are not UTF-8 arrive replaced, never stop the reading
             for line in proc.stdout:
                 lines_q.put(line)

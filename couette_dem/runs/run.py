@@ -36,11 +36,10 @@ import numpy as np
 
 from couette_dem import __version__
 from couette_dem.analysis import storage
-from couette_dem.beds.prepare import Bed, ensure_bed
+from couette_dem.beds.prepare import ensure_bed
 from couette_dem.common.errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
 from couette_dem.common.files import (
     CONTACTS_FILE,
-    DECK_FILE,
     PARTICLES_FILE,
     PROVENANCE,
     RESTART_DIR,
@@ -51,7 +50,9 @@ from couette_dem.common.files import (
     WALL_CONTACTS_FILE,
 )
 from couette_dem.engine import deck, dumps, readers
-from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
+from couette_dem.engine.job import EngineJob, JobResult
+from couette_dem.engine.runner import EngineProfile
+from couette_dem.engine.state import Bed
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import Plan, make_plan
 
@@ -171,7 +172,7 @@ def run_scene(
     plot : bool
         Write ``trace.png``.
     beds : str or Path, optional
-        The store of prepared beds (default :func:`couette_dem.beds.prepare.default_store`). A scene
+        The store of prepared beds (default :func:`couette_dem.beds.store.default_store`). A scene
         with grains is measured from its prepared bed, made first if the store lacks it.
 
     Returns
@@ -187,10 +188,10 @@ def run_scene(
         return _resume(plan, out, scene_text, profile, progress, plot)
     bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
     _new_folder(out, scene_text)
-    deck.render_inputs(plan, bed).write(out)
+    inputs = deck.render_inputs(plan, bed)
     prov = _provenance(plan, scene_text, profile, bed)
     _write_json(out / PROVENANCE, prov)
-    result = _launch(plan, profile, DECK_FILE, out, progress)
+    result = _measure(plan, inputs, out, profile, progress)
     _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
     return _finish(plan, out, prov, plot, resumed_from=None)
 
@@ -250,28 +251,20 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | 
     }
 
 
-def _launch(
-    plan: Plan, profile: EngineProfile, deck_file: str, out: Path, progress: bool, first_step: int = 0
-) -> LaunchResult:
-    return launch(
-        profile,
-        deck_file,
-        out,
-        ranks=plan.scene.numerics.ranks,
-        timeout=plan.scene.run.timeout,
-        total_steps=plan.measure_end_step - first_step,
-        first_step=first_step,
-        timestep=plan.timestep,
-        progress=progress,
-        desc="measuring",
-        watch=plan.stability_watch(),
+def _measure(
+    plan: Plan, inputs: deck.InputSet, out: Path, profile: EngineProfile, progress: bool, first_step: int = 0
+) -> JobResult:
+    """Run the measuring stage (from ``first_step`` when it resumes) in the run folder ``out``."""
+    job = EngineJob.of(
+        plan, inputs, total_steps=plan.measure_end_step - first_step, first_step=first_step, desc="measuring"
     )
+    return job.run(out, profile, progress=progress)
 
 
-def _record(prov: dict, result: LaunchResult, *, first_step: int, atom_steps: int) -> None:
+def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) -> None:
     prov["invocations"].append(
         {
-            "argv": result.argv,
+            "argv": result.launch.argv,
             "wall_time_s": result.wall_time,
             "first_step": first_step,
             "atom_steps": atom_steps,
@@ -297,14 +290,13 @@ def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, prog
             f"{out} has no restart file yet (the run was stopped before measuring): run it again with --force"
         )
     trace_txt = out / TRACE_TEXT
-    last_error = None
+    last_error: EngineError | None = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(trace_txt, step)
         cut_dumps(out, step)
         inputs = deck.render_resume_inputs(plan, path.relative_to(out), _bed_of(prov))
-        inputs.write(out)
         try:
-            result = _launch(plan, profile, inputs.deck, out, progress, first_step=step)
+            result = _measure(plan, inputs, out, profile, progress, first_step=step)
         except EngineError as err:
             if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
                 last_error = err
@@ -312,6 +304,7 @@ def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, prog
             raise
         _record(prov, result, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
         return _finish(plan, out, prov, plot, resumed_from=step)
+    assert last_error is not None  # restarts is not empty
     raise last_error
 
 

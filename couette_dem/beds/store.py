@@ -1,0 +1,81 @@
+"""The bed store: where prepared beds are kept, and what makes two beds the same.
+
+A bed depends on the cell, the grains, the plate, the numerics (the time step itself, the
+stiffness and the skin, not the ranks), the seed, the fill and landing times and the
+``[prepare]`` keys, but not on the drive or the measuring schedule. :func:`bed_key` hashes
+exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's settings
+(``COUETTE_DEM_BEDS``, default ``~/.cache/couette_dem/beds``), one folder per key::
+
+    bed.json        what the bed is: its key, the scene parts it depends on, the reports of
+                    settling, landing and pre-shear, the step and plate angle it ends at
+    bed.restart     the engine's state (positions, velocities, contact history)
+    prepare.txt     the engine's screen output; preshear.txt the pre-shear trace
+
+:func:`couette_dem.beds.prepare.ensure_bed` makes a bed the store lacks.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from couette_dem.common import settings
+from couette_dem.common.files import BED_JSON, BED_RESTART
+from couette_dem.engine.state import Bed
+from couette_dem.scene.plan import Plan
+
+#: bumped whenever the preparation decks change, so that old beds are not reused
+BED_FORMAT = 3
+
+
+def default_store() -> Path:
+    """The bed store of this machine's settings (:mod:`couette_dem.common.settings`)."""
+    return settings.current().beds
+
+
+#: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
+NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "preset")
+
+
+def bed_inputs(plan: Plan) -> dict:
+    """What the bed of ``plan`` depends on, as a JSON-ready dict (hashed by :func:`bed_key`)."""
+    s = plan.scene
+    numerics = {k: v for k, v in asdict(s.numerics).items() if k not in NOT_IN_BED_KEY}
+    prepare = asdict(s.prepare)
+    if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
+        prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega
+        prepare["spring_constant"] = (
+            s.prepare.spring_constant if s.prepare.spring_constant is not None else s.drive.spring_constant
+        )
+    else:
+        for key in ("omega", "spring_constant", "chunk_time", "tolerance"):
+            prepare.pop(key)
+    return {
+        "format": BED_FORMAT,
+        "cell": asdict(s.cell),
+        "grains": asdict(s.grains),
+        "plate": asdict(s.plate),
+        "numerics": numerics,
+        "timestep": plan.timestep,
+        "seed": s.run.seed,
+        "settle_time": s.run.settle_time,
+        "lay_time": s.run.lay_time,
+        "prepare": prepare,
+    }
+
+
+def bed_key(plan: Plan) -> str:
+    """SHA-256 (first 20 hex digits) of :func:`bed_inputs`."""
+    text = json.dumps(bed_inputs(plan), sort_keys=True, default=float)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def load_bed(folder: Path) -> Bed | None:
+    """The bed kept in ``folder``, or None if it is not complete."""
+    meta = folder / BED_JSON
+    if not (meta.is_file() and (folder / BED_RESTART).is_file()):
+        return None
+    data = json.loads(meta.read_text())
+    return Bed(data["key"], folder, int(data["step"]), float(data["plate_angle"]), data["report"])
