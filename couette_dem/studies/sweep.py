@@ -36,6 +36,7 @@ from couette_dem.common.files import (
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.run import check_output_folder, run_scene
 from couette_dem.scene import config
+from couette_dem.scene.plan import make_plan
 
 #: columns of sweep.csv (and keys of each row of sweep.json), with units
 COLUMNS = {
@@ -93,6 +94,7 @@ def expand(base: dict, omegas: list, spring_constants: list) -> list[tuple]:
             name = point_name(omega, kappa)
             try:
                 scene = config.scene_from_dict(data, source=name)
+                make_plan(scene)  # its derived numbers are checked on its plan
             except ConfigError as err:
                 raise ConfigError(f"sweep point {name}: {err.field}", err.value, err.allowed) from err
             points.append((name, data, scene))
