@@ -35,7 +35,6 @@ def main(argv=None):
     args = parser.parse_args(argv)
     scene = config.load_scene(args.scene)
     scene = replace(scene, run=replace(scene.run, measure_time=args.measure_time, spinup_time=0.0))
-    config.validate_scene(scene)
     text = config.dumps_toml(scene.to_dict())
     summary = make_plan(scene).summary()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}")

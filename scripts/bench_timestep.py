@@ -78,7 +78,7 @@ def main(argv=None):
                 numerics=replace(base.numerics, timestep=None, timestep_fraction=frac),
                 run=replace(base.run, measure_time=args.measure_time, spinup_time=args.spinup_time, seed=seed),
             )
-            config.validate_scene(s)
+            make_plan(s)  # checks the scene and its derived numbers
             scenes[frac, seed] = s
     first = scenes[fractions[0], args.seeds[0]]
     summary = make_plan(first).summary()

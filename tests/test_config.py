@@ -3,11 +3,14 @@ allowed, before any engine starts and without touching the disk."""
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 
 from couette_dem.cli import main
-from couette_dem.scene import config, derived
+from couette_dem.common.errors import ConfigError
+from couette_dem.scene import config, derived, sections
+from couette_dem.scene.plan import make_plan
 
 from . import scenes
 
@@ -139,3 +142,42 @@ def test_defaults_are_the_papers_cell():
     assert derived.moment_of_inertia(scene) == pytest.approx(0.5 * 1.3 * (0.1**2 + 0.18**2))
     docs = list(config.field_docs())
     assert all(unit and doc and source for _, _, _, unit, doc, source in docs)
+
+
+def test_reading_a_scene_needs_no_derived_number():
+    """The config reads and checks a scene without the formulas of derived (which import its
+    types); the checks of derived numbers run on the plan."""
+    import ast
+    from pathlib import Path
+
+    for module in (config, sections):
+        tree = ast.parse(Path(module.__file__).read_text())
+        imported = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                imported |= {node.module or ""} | {f"{node.module}.{a.name}" for a in node.names}
+            elif isinstance(node, ast.Import):
+                imported |= {a.name for a in node.names}
+        assert not any("derived" in name or name.endswith(".plan") for name in imported), (module, imported)
+    # the names others use are still importable from the config
+    assert config.Scene is sections.Scene and config.Grains is sections.Grains
+    assert list(config.field_docs()) == list(sections.field_docs())
+
+
+@pytest.mark.parametrize(
+    "change,field,allowed",
+    [
+        (lambda s: replace(s, drive=replace(s.drive, spring_constant=0.005)), "drive.spring_constant", "pi/2"),
+        (lambda s: replace(s, drive=replace(s.drive, spring_constant=1e5)), "drive.spring_constant", "at least 50"),
+        (lambda s: replace(s, numerics=replace(s.numerics, timestep=1e-4)), "numerics.timestep", "measured stable"),
+        (lambda s: replace(s, plate=replace(s.plate, moment_of_inertia=1e-2)), "plate.moment_of_inertia", "kg m2"),
+        (lambda s: replace(s, run=replace(s.run, measure_time=0.005)), "run.measure_time", "at least 10 samples"),
+    ],
+)
+def test_plan_checks_a_scene_made_in_code(change, field, allowed):
+    """A scene changed with dataclasses.replace skips scene_from_dict: make_plan checks it all,
+    the scene's combinations first, then its derived numbers, before any geometry is built."""
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    with pytest.raises(ConfigError) as err:
+        make_plan(change(scene))
+    assert err.value.field == field and allowed in str(err.value)

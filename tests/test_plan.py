@@ -1,5 +1,6 @@
 """The plan of a scene and the input files rendered from it, without the engine."""
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -13,7 +14,8 @@ from couette_dem.cli import main
 from couette_dem.engine import deck
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
-from couette_dem.scene.plan import make_plan
+from couette_dem.scene import plan as plans
+from couette_dem.scene.plan import Plan, make_plan
 
 from . import scenes
 from .test_deck import BED
@@ -356,3 +358,53 @@ def test_plate_masses_converge_where_the_line_search_used_to_stall():
     assert np.all(m > 0) and m.sum() == pytest.approx(plan.scene.plate.mass, rel=1e-12)
     assert np.abs(m @ layer.xy).max() < 1e-12  # centre of mass on the axis, kg m
     assert m @ s == pytest.approx(plan.inertia, rel=1e-10)
+
+
+def test_plan_stores_its_numbers():
+    """Every number of the plan is a field computed once by make_plan, none a property that
+    computes it again; the deck's and the bed preparation's numbers are among them."""
+    names = {f.name for f in dataclasses.fields(Plan)}
+    for name in (
+        "settle_chunk",
+        "lay_chunk",
+        "settle_speed",
+        "preshear_chunk",
+        "preshear_chunks",
+        "particles_every",
+        "contacts_every",
+        "monitor_every",
+        "progress_every",
+        "spring_period",
+        "grain_mass",
+        "lay_speed",
+        "landed_speed",
+        "lay_drag",
+        "preload_angle",
+        "neighbor_skin",
+        "plate_gap",
+        "preshear_omega",
+        "preshear_spring_constant",
+    ):
+        assert name in names and not isinstance(getattr(Plan, name, None), property), name
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    plan = make_plan(scene)
+    d, g = scene.grains.diameter, derived.GRAVITY
+    assert plan.lay_speed == derived.lay_speed(scene) == pytest.approx(0.2 * math.sqrt(g * d))
+    assert plan.landed_speed == plans.LANDED_SPEED_FRACTION * plan.lay_speed
+    assert plan.lay_drag * plan.n_plate * plan.lay_speed == pytest.approx(scene.plate.mass * g)
+    assert plan.preshear_chunks == derived.preshear_chunks(scene) == 0  # no pre-shear in the tiny bed
+    assert plan.neighbor_skin == plans.NEIGHBOR_SKIN * d and plan.plate_gap == plans.PLATE_GAP * d
+    assert (plan.preshear_omega, plan.preshear_spring_constant) == (0.2, 0.5)  # the drive's
+    assert plan.spring_period == derived.spring_period(scene)
+    given, _ = scenes.scene(
+        scenes.TINY_BED,
+        numerics__neighbor_skin=0.001,
+        plate__gap=0.0003,
+        prepare__omega=0.1,
+        prepare__spring_constant=50.0,
+        prepare__preshear_time=1.0,
+    )
+    other = make_plan(given)
+    assert (other.neighbor_skin, other.plate_gap) == (0.001, 0.0003)
+    assert (other.preshear_omega, other.preshear_spring_constant) == (0.1, 50.0)
+    assert other.preshear_chunks == derived.preshear_chunks(given) == 2  # 1 s in chunks of 0.5 s

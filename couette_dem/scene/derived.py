@@ -1,26 +1,22 @@
 """Quantities derived from a scene: time step, stage lengths, counts, masses, periods.
 
-Pure formulas of a :class:`~couette_dem.scene.config.Scene`. Scene validation uses them, and
-:func:`couette_dem.scene.plan.make_plan` evaluates them once into the plan of a run, which is what
-``couette-dem check`` prints and the deck writer renders, so the two can never disagree.
-This module does not import :mod:`couette_dem.scene.config` (which imports it).
+Pure formulas of a :class:`~couette_dem.scene.sections.Scene`.
+:func:`couette_dem.scene.plan.make_plan` evaluates them once into the plan of a run, checks
+them there (:mod:`couette_dem.scene.checks`), and the plan is what ``couette-dem check``
+prints, the deck writer renders and the bed preparation reads, so that they can never disagree.
 """
 
 from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from couette_dem import geometry
-
-if TYPE_CHECKING:  # annotations only: config imports this module
-    from couette_dem.scene.config import Grains, Scene
-
-#: Standard gravity (m/s2), the one value used by the deck and every estimate.
-GRAVITY = 9.81
+from couette_dem.geometry import constants as geometry_constants
+from couette_dem.geometry.constants import GRAVITY
+from couette_dem.scene.sections import Grains, Scene
 
 #: Volume fraction assumed for the settled bed when converting ``fill_height`` to a grain count
 #: (random packing of mono-disperse spheres against walls; assumption).
@@ -164,11 +160,9 @@ def spring_period(scene: Scene) -> float:
 
 
 def effective_radius(scene: Scene) -> float:
-    """Load-weighted radius r_eff (m) of the annulus, (2/3) (Ro^3 - Ri^3) / (Ro^2 - Ri^2): the
-    torque of a uniform shear stress tau on the annulus is tau * area * r_eff, so that
-    mu_eff = |torque| / (M g r_eff). 0.1438 m for the paper's cell."""
-    ri, ro = scene.cell.inner_radius, scene.cell.outer_radius
-    return (2.0 / 3.0) * (ro**3 - ri**3) / (ro**2 - ri**2)
+    """Load-weighted radius r_eff (m) of the scene's annulus
+    (:func:`couette_dem.geometry.constants.effective_radius`)."""
+    return geometry_constants.effective_radius(scene.cell.inner_radius, scene.cell.outer_radius)
 
 
 def expected_torque(scene: Scene) -> float:
@@ -298,3 +292,45 @@ def restart_every(scene: Scene) -> int:
     every = sample_every(scene)
     interval = scene.run.restart_interval or scene.run.measure_time / 10
     return every * max(1, round(interval / (every * timestep(scene))))
+
+
+def ghost_damping_error(grain_mass: float, plate_mass: float, bead_masses: np.ndarray) -> float:
+    """Relative error of the damping of plate-grain contacts across MPI rank boundaries.
+
+    LIGGGHTS 3.8's pair_gran sends the rigid body's mass of ghost atoms as an int: the body
+    mass M is truncated to floor(M), and where that is 0 (M < 1 kg) the bead's own mass is
+    used. Damping scales as sqrt(m_eff), m_eff = m_g m / (m_g + m): this returns
+    1 - sqrt(m_eff(truncated) / m_eff(M)) for the lightest bead (dimensionless).
+
+    Parameters
+    ----------
+    grain_mass : float
+        Mean mass m_g of a grain, kg.
+    plate_mass : float
+        Mass M of the plate, kg.
+    bead_masses : numpy.ndarray
+        Mass of each plate bead, kg.
+    """
+    truncated = float(math.floor(plate_mass))
+    if truncated < 1:
+        truncated = float(bead_masses.min())
+
+    def m_eff(m: float) -> float:
+        return grain_mass * m / (grain_mass + m)
+
+    return 1.0 - math.sqrt(m_eff(truncated) / m_eff(plate_mass))
+
+
+def simulation_box(scene: Scene, plate_z: float) -> tuple:
+    """The simulation box (m), xlo, xhi, ylo, yhi, zlo, zhi: the channel with a margin, up to well
+    above the plate's starting height ``plate_z`` (m)."""
+    c, g, p = scene.cell, scene.grains, scene.plate
+    margin = 2 * max(g.diameter * (1 + g.polydispersity), p.bead_diameter)
+    return (
+        -c.outer_radius - margin,
+        c.outer_radius + margin,
+        -c.outer_radius - margin,
+        c.outer_radius + margin,
+        -margin,
+        plate_z + max(0.5 * plate_z, 20 * g.diameter),
+    )

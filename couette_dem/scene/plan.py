@@ -1,11 +1,16 @@
-"""The plan of a run: everything a validated scene implies, computed once.
+"""The plan of a run: everything a scene implies, computed once and checked.
 
-:func:`make_plan` turns a :class:`~couette_dem.scene.config.Scene` into an immutable :class:`Plan`:
-the derived numbers (time step, stage lengths, sample and restart intervals, moment of
-inertia), the generated geometry (the plate's bead layer and its per-bead masses, the rough
+:func:`make_plan` turns a :class:`~couette_dem.scene.sections.Scene` into an immutable
+:class:`Plan`: the derived numbers (time step, stage lengths, sample, snapshot and restart
+intervals, moment of inertia, spring period, the speeds and drag of the plate's lay, the
+preload), the generated geometry (the plate's bead layer and its per-bead masses, the rough
 floor, the poured grains, the plate's starting height, the simulation box) and the step
-numbers at which each stage begins. ``couette-dem check`` prints :meth:`Plan.summary`;
-:mod:`couette_dem.engine.deck` renders the same plan into the engine's input files, and
+numbers at which each stage begins. It checks the scene on the way
+(:func:`couette_dem.scene.config.check_scene`, then :func:`couette_dem.scene.checks.check_numbers`
+on the numbers just computed), before it builds any geometry, so that a bad scene is refused
+before any file is written or engine started. ``couette-dem check`` prints
+:meth:`Plan.summary`; :mod:`couette_dem.engine.deck` renders the same plan into the engine's
+input files, :mod:`couette_dem.beds.prepare` reads its chunks and speeds, and
 :mod:`couette_dem.runs.run` reads its steps and counts when it checks the run's output.
 Nothing downstream recomputes a scene's numbers.
 
@@ -18,12 +23,28 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from couette_dem import geometry
-from couette_dem.scene import derived, stability
-from couette_dem.scene.config import Scene
+from couette_dem.scene import checks, config, derived, stability
+from couette_dem.scene.sections import Scene
+
+#: Neighbour-list skin of the engine when the scene gives none (``numerics.neighbor_skin``), in
+#: grain diameters (assumption: a quarter diameter, LIGGGHTS' usual choice for granular flows).
+NEIGHBOR_SKIN = 0.25
+
+#: Clearance between the laid plate's beads and the bed's top layer when the scene gives none
+#: (``plate.gap``), in grain diameters (assumption).
+PLATE_GAP = 0.1
+
+#: The laid plate counts as landed once its vertical speed is below this fraction of the lay
+#: speed (:func:`derived.lay_speed`) (assumption: a twentieth, nearly at rest).
+LANDED_SPEED_FRACTION = 0.05
+
+#: Progress lines the engine prints over the longer of its preparing and measuring runs.
+PROGRESS_LINES = 200
 
 #: unit of each key of :meth:`Plan.summary` that has one (the others are counts or ratios)
 SUMMARY_UNITS = {
@@ -55,26 +76,87 @@ def _frozen(array: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Plan:
-    """What a validated scene implies, computed once by :func:`make_plan` (SI units).
+    """What a scene implies, computed once and checked by :func:`make_plan` (SI units).
 
     Attributes
     ----------
     scene : Scene
-        The validated scene.
+        The scene.
     rayleigh_time : float
-        Rayleigh time of the grains, s.
+        Rayleigh time of the smallest grain, s.
     timestep : float
         Engine time step, s (a whole number of steps makes one sample interval).
     sample_every : int
         Time steps per trace sample.
     steps : Mapping[str, int]
-        Time steps of each stage in order: ``settle``, ``lay``, ``spinup``, ``measure``.
+        Time steps of each stage in order: ``settle`` (at most), ``lay`` (at most),
+        ``preshear`` (at most), ``spinup``, ``measure`` (0 where skipped).
     restart_every : int
         Time steps between restart files while measuring.
+    monitor_every : int
+        Time steps between the running engine's stability checks (0: none; no grains, none).
+    particles_every, contacts_every : int
+        Time steps between particle / contact snapshots while measuring (0: none).
+    progress_every : int
+        Time steps between the engine's progress lines (:data:`PROGRESS_LINES` over the longer
+        of the bed's preparation and the measuring run).
+    settle_chunk : int
+        Time steps between two checks of the settling bed's rms speed.
+    settle_checks : int
+        Most checks of the settling bed (``settle_chunk`` x ``settle_checks`` = ``steps['settle']``
+        with grains).
+    settle_speed : float
+        rms grain speed below which the poured bed counts as settled, m/s.
+    lay_chunk : int
+        Time steps between two checks of whether the laid plate has landed.
+    lay_checks : int
+        Most checks of the landing plate.
+    lay_speed : float
+        Terminal speed of the plate sinking onto the bed when laid, m/s.
+    landed_speed : float
+        Vertical speed below which the laid plate counts as landed, m/s
+        (:data:`LANDED_SPEED_FRACTION` x ``lay_speed``).
+    lay_drag : float
+        Viscous drag on each plate bead while the plate is laid, kg/s: the plate's weight over
+        ``n_plate`` x ``lay_speed``, so that it sinks at ``lay_speed``.
+    plate_gap : float
+        Clearance between the laid plate's beads and the bed's top layer, m (``plate.gap``, or
+        :data:`PLATE_GAP` grain diameters).
+    preshear_chunk : int
+        Time steps of one pre-shear chunk.
+    preshear_chunks : int
+        Most pre-shear chunks (0: no pre-shear).
+    preshear_omega : float
+        Motor angular velocity while pre-shearing, rad/s (``prepare.omega``, or ``drive.omega``).
+    preshear_spring_constant : float
+        Spring constant while pre-shearing, N m/rad (``prepare.spring_constant``, or
+        ``drive.spring_constant``).
     inertia : float
         Plate moment of inertia about the axis, kg m2.
+    spring_period : float
+        Period of the free plate on its spring, 2 pi sqrt(I / kappa), s.
+    gravity : float
+        Gravitational acceleration, m/s^2.
+    normal_load : float
+        Weight M g of the plate on the bed, N.
+    effective_radius : float
+        Load-weighted radius of the annulus, m.
+    expected_torque : float
+        Rough sliding torque of the bed (the spring-range check's estimate), N m.
+    preload_angle : float
+        Spring deflection when the motor starts from a prepared bed, rad (0 without grains).
+    spinup_angle : float
+        Angle the motor turns during the spin-up, rad.
+    neighbor_skin : float
+        The engine's neighbour-list skin, m (``numerics.neighbor_skin``, or
+        :data:`NEIGHBOR_SKIN` grain diameters).
+    rim_margin : float or None
+        Safety margin of the random bead layer's rims (fraction of the contact distance; None
+        for a ring layer).
     layer : geometry.PlateLayer
         The plate's glued bead layer.
+    plate_coverage : float
+        Area fraction of the channel's band covered by the layer's beads.
     bead_masses : numpy.ndarray
         Mass of each plate bead, kg (sums to the plate's mass, gives ``inertia``).
     floor : numpy.ndarray
@@ -83,6 +165,11 @@ class Plan:
         Centres of the poured grains before settling, m, shape (n_grains, 3).
     grain_diameters : numpy.ndarray
         Diameter of each poured grain, m, shape (n_grains,).
+    grain_mass : float
+        Mean mass of a grain, kg (of a grain of the mean diameter when none is poured).
+    mpi_ghost_damping_error : float
+        Relative error of the damping of plate-grain contacts across MPI rank boundaries
+        (dimensionless; see :func:`derived.ghost_damping_error`).
     plate_z : float
         Height of the plate's bead centres as written in the data file, m.
     box : tuple of float
@@ -90,17 +177,50 @@ class Plan:
     """
 
     scene: Scene
+    # time steps and intervals
     rayleigh_time: float
     timestep: float
     sample_every: int
     steps: Mapping[str, int]
     restart_every: int
+    monitor_every: int
+    particles_every: int
+    contacts_every: int
+    progress_every: int
+    # preparing the bed
+    settle_chunk: int
+    settle_checks: int
+    settle_speed: float
+    lay_chunk: int
+    lay_checks: int
+    lay_speed: float
+    landed_speed: float
+    lay_drag: float
+    plate_gap: float
+    preshear_chunk: int
+    preshear_chunks: int
+    preshear_omega: float
+    preshear_spring_constant: float
+    # plate, drive and physics
     inertia: float
+    spring_period: float
+    gravity: float
+    normal_load: float
+    effective_radius: float
+    expected_torque: float
+    preload_angle: float
+    spinup_angle: float
+    neighbor_skin: float
+    rim_margin: float | None
+    # geometry
     layer: geometry.PlateLayer
+    plate_coverage: float
     bead_masses: np.ndarray
     floor: np.ndarray
     grains: np.ndarray
     grain_diameters: np.ndarray
+    grain_mass: float
+    mpi_ghost_damping_error: float
     plate_z: float
     box: tuple
 
@@ -131,14 +251,6 @@ class Plan:
         return self.n_grains > 0
 
     # -- stability monitor
-    @property
-    def monitor_every(self) -> int:
-        """Steps between the running engine's stability checks (0: none; no grains, none)."""
-        interval = self.scene.numerics.monitor_interval
-        if not self.has_grains or interval <= 0:
-            return 0
-        return max(1, round(interval / self.timestep))
-
     def stability_watch(self) -> stability.Watch:
         """A fresh :class:`stability.Watch` with this run's limits: its free grains, the largest
         overlap ``numerics.max_overlap`` smallest-grain diameters, the rms speed of
@@ -167,7 +279,8 @@ class Plan:
     @property
     def driver_ids(self) -> tuple[int, int, int]:
         """Atom IDs of the three beads carrying the spring force."""
-        return tuple(int(i) + 1 for i in self.layer.drivers)
+        first, second, third = (int(i) + 1 for i in self.layer.drivers)
+        return first, second, third
 
     @property
     def driver_radius(self) -> float:
@@ -212,72 +325,6 @@ class Plan:
         """Atoms times steps of a run that also prepares its bed, at the stages' longest."""
         return int(self.n_atoms * self.total_steps)
 
-    # -- what the bed preparation and the outputs need
-    @property
-    def settle_chunk(self) -> int:
-        """Steps between checks of the settling bed's rms speed."""
-        return derived.settle_chunk(self.scene)
-
-    @property
-    def lay_chunk(self) -> int:
-        """Steps between checks of whether the laid plate has landed."""
-        return derived.lay_chunk(self.scene)
-
-    @property
-    def settle_speed(self) -> float:
-        """rms grain speed below which the bed counts as settled, m/s."""
-        return derived.settle_speed(self.scene)
-
-    @property
-    def preshear_chunk(self) -> int:
-        """Steps of one pre-shear chunk."""
-        return derived.preshear_chunk(self.scene)
-
-    @property
-    def particles_every(self) -> int:
-        """Steps between particle snapshots while measuring (0: none)."""
-        return derived.snapshot_every(self.scene, self.scene.output.particles_every)
-
-    @property
-    def contacts_every(self) -> int:
-        """Steps between contact snapshots while measuring (0: none)."""
-        return derived.snapshot_every(self.scene, self.scene.output.contacts_every)
-
-    # -- derived physics
-    @property
-    def grain_mass(self) -> float:
-        """Mean mass of a grain, kg (of a grain of the mean diameter when none is poured)."""
-        g = self.scene.grains
-        if self.n_grains:
-            return float(g.density * math.pi * np.mean(self.grain_diameters**3) / 6)
-        return g.density * math.pi * g.diameter**3 / 6
-
-    @property
-    def spring_period(self) -> float:
-        """Period of the free plate on its spring, 2 pi sqrt(I / kappa), s."""
-        return 2 * math.pi * math.sqrt(self.inertia / self.scene.drive.spring_constant)
-
-    def mpi_ghost_damping_error(self) -> float:
-        """Relative error of the damping of plate-grain contacts across MPI rank boundaries.
-
-        LIGGGHTS 3.8's pair_gran sends the rigid body's mass of ghost atoms as an int: the body
-        mass M is truncated to floor(M), and where that is 0 (M < 1 kg) the bead's own mass is
-        used. Damping scales as sqrt(m_eff), m_eff = m_g m / (m_g + m): this returns
-        1 - sqrt(m_eff(truncated) / m_eff(M)) for the lightest bead (0 without grains).
-        """
-        if not self.has_grains:
-            return 0.0
-        m_g = self.grain_mass
-        big = self.scene.plate.mass
-        truncated = math.floor(big)
-        if truncated < 1:
-            truncated = float(self.bead_masses.min())
-
-        def m_eff(m):
-            return m_g * m / (m_g + m)
-
-        return 1.0 - math.sqrt(m_eff(truncated) / m_eff(big))
-
     def summary(self) -> dict:
         """Derived quantities as a JSON-ready dict (SI units: see :data:`SUMMARY_UNITS`)."""
         s = self.scene
@@ -285,10 +332,8 @@ class Plan:
             "n_grains": self.n_grains,
             "n_floor_grains": self.n_floor,
             "n_plate_beads": self.n_plate,
-            "plate_coverage": geometry.layer_coverage(
-                self.layer, s.cell.inner_radius, s.cell.outer_radius, s.plate.radial_clearance
-            ),
-            "plate_rim_margin": derived.rim_margin(s) if s.plate.arrangement == "random" else None,
+            "plate_coverage": self.plate_coverage,
+            "plate_rim_margin": self.rim_margin,
             "n_atoms": self.n_atoms,
             "grain_mass": self.grain_mass,
             "rayleigh_time": self.rayleigh_time,
@@ -316,37 +361,92 @@ class Plan:
             "plate_moment_of_inertia": self.inertia,
             "plate_bead_mass_mean": s.plate.mass / self.n_plate,
             "plate_start_height": self.plate_z,
-            "normal_load": s.plate.mass * derived.GRAVITY,
+            "normal_load": self.normal_load,
             "spring_period": self.spring_period,
-            "effective_radius": derived.effective_radius(s),
+            "effective_radius": self.effective_radius,
             "plate_edge_velocity": s.drive.omega * s.cell.outer_radius,
-            "expected_sliding_torque": derived.expected_torque(s) if self.has_grains else 0.0,
+            "expected_sliding_torque": self.expected_torque if self.has_grains else 0.0,
             "atom_steps": self.atom_steps,
             "ranks": s.numerics.ranks,
-            "mpi_ghost_damping_error": self.mpi_ghost_damping_error(),
+            "mpi_ghost_damping_error": self.mpi_ghost_damping_error,
         }
 
 
-def _box(scene: Scene, plate_z: float) -> tuple:
-    """The simulation box (m): the channel with a margin, up to well above the plate."""
-    c, g, p = scene.cell, scene.grains, scene.plate
-    margin = 2 * max(g.diameter * (1 + g.polydispersity), p.bead_diameter)
-    return (
-        -c.outer_radius - margin,
-        c.outer_radius + margin,
-        -c.outer_radius - margin,
-        c.outer_radius + margin,
-        -margin,
-        plate_z + max(0.5 * plate_z, 20 * g.diameter),
-    )
+def _schedule(scene: Scene, has_grains: bool) -> dict[str, Any]:
+    """The plan's time step, stage lengths, chunks and intervals (steps), each computed once."""
+    dt = derived.timestep(scene)
+    steps = derived.stage_steps(scene)
+    interval = scene.numerics.monitor_interval
+    longest = max(steps["spinup"] + steps["measure"], steps["settle"] + steps["lay"])
+    return {
+        "rayleigh_time": derived.rayleigh_time(scene.grains),
+        "timestep": dt,
+        "sample_every": derived.sample_every(scene),
+        "steps": MappingProxyType(steps),
+        "restart_every": derived.restart_every(scene),
+        "monitor_every": max(1, round(interval / dt)) if has_grains and interval > 0 else 0,
+        "particles_every": derived.snapshot_every(scene, scene.output.particles_every),
+        "contacts_every": derived.snapshot_every(scene, scene.output.contacts_every),
+        "progress_every": max(1, longest // PROGRESS_LINES),
+        "settle_chunk": derived.settle_chunk(scene),
+        "settle_checks": derived.SETTLE_CHECKS,
+        "settle_speed": derived.settle_speed(scene),
+        "lay_chunk": derived.lay_chunk(scene),
+        "lay_checks": derived.SETTLE_CHECKS,
+        "preshear_chunk": derived.preshear_chunk(scene),
+        "preshear_chunks": derived.preshear_chunks(scene),
+        "spinup_angle": scene.drive.omega * steps["spinup"] * dt,
+    }
+
+
+def _physics(scene: Scene) -> dict[str, Any]:
+    """The plan's plate, drive, lay and contact numbers (SI), each computed once."""
+    g, n, p, d, pre = scene.grains, scene.numerics, scene.plate, scene.drive, scene.prepare
+    lay_speed = derived.lay_speed(scene)
+    return {
+        "inertia": derived.moment_of_inertia(scene),
+        "spring_period": derived.spring_period(scene),
+        "gravity": derived.GRAVITY,
+        "normal_load": p.mass * derived.GRAVITY,
+        "effective_radius": derived.effective_radius(scene),
+        "expected_torque": derived.expected_torque(scene),
+        "preload_angle": derived.preload_angle(scene),
+        "neighbor_skin": n.neighbor_skin if n.neighbor_skin is not None else NEIGHBOR_SKIN * g.diameter,
+        "rim_margin": derived.rim_margin(scene) if p.arrangement == "random" else None,
+        "lay_speed": lay_speed,
+        "landed_speed": LANDED_SPEED_FRACTION * lay_speed,
+        "plate_gap": p.gap if p.gap is not None else PLATE_GAP * g.diameter,
+        "preshear_omega": pre.omega if pre.omega is not None else d.omega,
+        "preshear_spring_constant": pre.spring_constant if pre.spring_constant is not None else d.spring_constant,
+    }
 
 
 def make_plan(scene: Scene) -> Plan:
-    """The plan of a validated scene (see :class:`Plan`); each quantity is computed once here."""
+    """The plan of ``scene`` (see :class:`Plan`); each quantity is computed once here.
+
+    The scene is checked first (:func:`config.check_scene`), then the numbers just computed
+    (:func:`checks.check_numbers`), before any geometry is built from them.
+
+    Raises
+    ------
+    ConfigError
+        Naming the field, its value and what is allowed, for the first problem found.
+    """
+    config.check_scene(scene)
     c, g, p = scene.cell, scene.grains, scene.plate
     layer = derived.plate_layer(scene)
-    inertia = derived.moment_of_inertia(scene)
     n_grains = derived.n_grains(scene)
+    numbers = {**_schedule(scene, n_grains > 0), **_physics(scene)}
+    checks.check_numbers(
+        scene,
+        rayleigh_time=numbers["rayleigh_time"],
+        base_timestep=derived.base_timestep(scene),
+        timestep=numbers["timestep"],
+        spring_period=numbers["spring_period"],
+        inertia=numbers["inertia"],
+        inertia_bounds=derived.inertia_bounds(scene),
+        expected_torque=numbers["expected_torque"],
+    )
     diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, scene.run.seed)
     if n_grains:
         grains, top = geometry.random_pour_positions(
@@ -355,19 +455,24 @@ def make_plan(scene: Scene) -> Plan:
         plate_z = top + g.diameter + p.bead_diameter / 2  # waits a grain above the loose pour
     else:
         grains, plate_z = np.zeros((0, 3)), p.bead_diameter
+    grain_diameters = _frozen(np.asarray(diameters, dtype=float))
+    if n_grains:
+        grain_mass = float(g.density * math.pi * np.mean(grain_diameters**3) / 6)
+    else:
+        grain_mass = g.density * math.pi * g.diameter**3 / 6
+    bead_masses = _frozen(geometry.bead_masses(layer, p.mass, numbers["inertia"]))
     return Plan(
         scene=scene,
-        rayleigh_time=derived.rayleigh_time(g),
-        timestep=derived.timestep(scene),
-        sample_every=derived.sample_every(scene),
-        steps=MappingProxyType(derived.stage_steps(scene)),
-        restart_every=derived.restart_every(scene),
-        inertia=inertia,
+        **numbers,
+        lay_drag=numbers["normal_load"] / (layer.n * numbers["lay_speed"]),
         layer=layer,
-        bead_masses=_frozen(geometry.bead_masses(layer, p.mass, inertia)),
+        plate_coverage=geometry.layer_coverage(layer, c.inner_radius, c.outer_radius, p.radial_clearance),
+        bead_masses=bead_masses,
         floor=_frozen(derived.rough_floor(scene)),
         grains=_frozen(grains),
-        grain_diameters=_frozen(np.asarray(diameters, dtype=float)),
+        grain_diameters=grain_diameters,
+        grain_mass=grain_mass,
+        mpi_ghost_damping_error=derived.ghost_damping_error(grain_mass, p.mass, bead_masses) if n_grains else 0.0,
         plate_z=plate_z,
-        box=_box(scene, plate_z),
+        box=derived.simulation_box(scene, plate_z),
     )

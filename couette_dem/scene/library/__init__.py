@@ -2,7 +2,8 @@
 
 ``calibration`` is the plate on its spring alone (no grains), ``tiny_bed`` a small sheared
 bed; the engine tests and the engine-check scripts read both from here, so they run the same
-scenes. :func:`scene` applies ``section__key=value`` overrides and validates the result.
+scenes. :func:`scene` applies ``section__key=value`` overrides and checks the result (its derived
+numbers are checked on its plan, :func:`couette_dem.scene.plan.make_plan`).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def with_overrides(base: dict, **overrides) -> dict:
 
 
 def scene(base: str | dict, **overrides) -> tuple[config.Scene, str]:
-    """(validated Scene, TOML text) of a shipped scene name or a scene dict, with overrides."""
+    """(checked Scene, TOML text) of a shipped scene name or a scene dict, with overrides."""
     data_ = with_overrides(data(base) if isinstance(base, str) else base, **overrides)
     text = config.dumps_toml(data_)
     return config.scene_from_dict(data_), text

@@ -1,0 +1,121 @@
+"""The checks of a scene's derived numbers, made on the numbers of its plan.
+
+:func:`couette_dem.scene.plan.make_plan` computes the time step, the spring period, the plate's
+moment of inertia (and the range its bead layer allows) and the expected sliding torque once,
+and passes them to :func:`check_numbers` before it builds any geometry from them. The checks
+that need no derived number are :func:`couette_dem.scene.config.check_scene`, run first. Every
+error is a :class:`~couette_dem.common.errors.ConfigError` naming the field (``section.key``),
+its value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+
+from couette_dem.common.errors import ConfigError
+from couette_dem.scene import stability
+from couette_dem.scene.sections import MAX_TIMESTEP_FRACTION, Scene
+
+#: Fewest time steps per period of the free plate on its spring.
+MIN_STEPS_PER_SPRING_PERIOD = 50
+
+#: Largest spring deflection (rad) of the expected sliding torque: the deflection is measured
+#: modulo 2 pi.
+MAX_EXPECTED_DEFLECTION = 0.5 * math.pi
+
+
+def check_numbers(
+    scene: Scene,
+    *,
+    rayleigh_time: float,
+    base_timestep: float,
+    timestep: float,
+    spring_period: float,
+    inertia: float,
+    inertia_bounds: tuple[float, float],
+    expected_torque: float,
+) -> None:
+    """Check the derived numbers of ``scene``; raises :class:`ConfigError` on the first problem.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene, already through :func:`couette_dem.scene.config.check_scene`.
+    rayleigh_time : float
+        Rayleigh time of the smallest grain, s.
+    base_timestep : float
+        Time step asked for before rounding to whole steps per sample, s.
+    timestep : float
+        The engine's time step, s.
+    spring_period : float
+        Period of the free plate on its spring, s.
+    inertia : float
+        Plate moment of inertia about the axis, kg m2.
+    inertia_bounds : tuple of float
+        Open range (kg m2) of the moments of inertia the plate's bead layer can take.
+    expected_torque : float
+        Rough sliding torque of the bed, N m.
+    """
+    _check_stable_timestep(scene, rayleigh_time, base_timestep)
+    r, d = scene.run, scene.drive
+    if r.sample_rate > 1.0 / base_timestep:
+        raise ConfigError(
+            "run.sample_rate",
+            r.sample_rate,
+            f"must not exceed 1/timestep = {1.0 / base_timestep:.6g} Hz",
+        )
+    steps = MIN_STEPS_PER_SPRING_PERIOD
+    if spring_period < steps * timestep:
+        raise ConfigError(
+            "drive.spring_constant",
+            d.spring_constant,
+            f"the spring period 2 pi sqrt(I/kappa) = {spring_period:.3g} s must span at least {steps} "
+            f"time steps ({steps * timestep:.3g} s): kappa <= "
+            f"{inertia * (2 * math.pi / (steps * timestep)) ** 2:.4g} N m/rad",
+        )
+    lo, hi = inertia_bounds
+    if not lo < inertia < hi:
+        raise ConfigError(
+            "plate.moment_of_inertia",
+            inertia,
+            f"a plate of mass {scene.plate.mass:g} kg made of this bead layer can only have "
+            f"{lo:.4g} < I < {hi:.4g} kg m2 (all mass at the innermost / outermost beads)",
+        )
+    if scene.cell.fill_height > 0 and expected_torque / d.spring_constant > MAX_EXPECTED_DEFLECTION:
+        raise ConfigError(
+            "drive.spring_constant",
+            d.spring_constant,
+            f"the expected sliding torque ~{expected_torque:.3g} N m would deflect the spring by "
+            f"more than pi/2 (the deflection is measured modulo 2 pi): kappa >= "
+            f"{expected_torque / MAX_EXPECTED_DEFLECTION:.3g} N m/rad",
+        )
+
+
+def _check_stable_timestep(scene: Scene, rayleigh_time: float, base_timestep: float) -> None:
+    """A step beyond the measured stable region (or the largest a scene may name) is refused."""
+    c, n = scene.cell, scene.numerics
+    if c.fill_height <= 0:
+        return
+    dt_r = rayleigh_time
+    key, value = (
+        ("numerics.timestep", n.timestep)
+        if n.timestep is not None
+        else ("numerics.timestep_fraction", n.timestep_fraction)
+    )
+    fraction = base_timestep / dt_r
+    if fraction > MAX_TIMESTEP_FRACTION:
+        raise ConfigError(
+            key,
+            value,
+            f"must not exceed {MAX_TIMESTEP_FRACTION} Rayleigh times = "
+            f"{MAX_TIMESTEP_FRACTION * dt_r:.4g} s for these grains (Rayleigh time {dt_r:.4g} s)",
+        )
+    limit = stability.stable_fraction(scene.grains.youngs_modulus)
+    if fraction > limit and not n.allow_unmeasured_timestep:
+        raise ConfigError(
+            key,
+            value,
+            f"the step is {fraction:.3g} Rayleigh times, beyond the {limit} measured "
+            f"stable (README, 'Numerical stability'); allowed: <= {limit * dt_r:.4g} s for "
+            "these grains, or numerics.allow_unmeasured_timestep = true",
+        )
