@@ -1,6 +1,5 @@
-"""Contact-force analysis (couette_dem.analysis.contacts.pairs,
-couette_dem.analysis.contacts.statistics), its HDF5 file,
-figures and command.
+"""Contact-force analysis (couette_dem.analysis.contacts: pairs, balance, tensors, distribution,
+network, statistics), its HDF5 file, figures and command.
 
 Physics tests compare with independent references: analytic samples (an exponential tail of
 known rate, isotropic and aligned normals, a prescribed stress state), and, with the real
@@ -26,9 +25,12 @@ import numpy as np
 import pytest
 
 from couette_dem.analysis import storage
+from couette_dem.analysis.contacts import balance as B
+from couette_dem.analysis.contacts import distribution as D
 from couette_dem.analysis.contacts import network
 from couette_dem.analysis.contacts import pairs as C
 from couette_dem.analysis.contacts import statistics as S
+from couette_dem.analysis.contacts import tensors as T
 from couette_dem.cli import main
 from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.engine import deck, dumps
@@ -278,8 +280,8 @@ def test_tail_rate_interval_covers_the_true_rate():
     for k in range(reps):
         groups = rng.integers(0, 20, size=400)
         excess = rng.exponential(1 / rate, size=400)
-        a = S.tail_rate_interval(excess)  # independent: exact chi2 interval
-        b = S.tail_rate_interval(excess, groups, bootstrap=400, seed=k)
+        a = D.tail_rate_interval(excess)  # independent: exact chi2 interval
+        b = D.tail_rate_interval(excess, groups, bootstrap=400, seed=k)
         covered_chi2 += a["ci"][0] <= rate <= a["ci"][1]
         covered_boot += b["ci"][0] <= rate <= b["ci"][1]
         estimates.append(a["rate"])
@@ -303,8 +305,8 @@ def test_snapshot_bootstrap_covers_snapshot_to_snapshot_scatter():
         per = rate * np.exp(rng.normal(0, sigma, size=30))
         groups = np.repeat(np.arange(30), 120)
         excess = rng.exponential(1 / per[groups])
-        a = S.tail_rate_interval(excess)
-        b = S.tail_rate_interval(excess, groups, bootstrap=400, seed=k)
+        a = D.tail_rate_interval(excess)
+        b = D.tail_rate_interval(excess, groups, bootstrap=400, seed=k)
         cov_chi2 += a["ci"][0] <= true <= a["ci"][1]
         cov_boot += b["ci"][0] <= true <= b["ci"][1]
     assert cov_chi2 / reps < 0.6
@@ -329,7 +331,7 @@ def test_tail_rate_interval_follows_the_snapshots_correlation_in_time():
     it, coverage 0.49); the moving-block bootstrap, with its block from the series' own
     autocorrelation (median 14), is ~sqrt(tau) wider (measured: 2.3 times, 0.80 of the true
     spread, coverage 0.89 of a nominal 0.95: a block of 2 tau and a finite series cost a little)."""
-    from couette_dem.stats.fits import block_indices
+    from couette_dem.stats.timeseries import block_indices
 
     rng = np.random.default_rng(7)
     rate, sigma, phi, n_snap, per, reps = 1.5, 0.3, 0.8, 400, 100, 150
@@ -340,7 +342,7 @@ def test_tail_rate_interval_follows_the_snapshots_correlation_in_time():
     for k in range(reps):
         rates = rate * np.exp(sigma * _ar1(rng, n_snap, phi))
         excess = rng.exponential(1 / rates[labels])
-        b = S.tail_rate_interval(excess, labels, bootstrap=300, seed=k)
+        b = D.tail_rate_interval(excess, labels, bootstrap=300, seed=k)
         estimates.append(b["rate"])
         widths.append(b["ci"][1] - b["ci"][0])
         covered += b["ci"][0] <= true <= b["ci"][1]
@@ -364,7 +366,7 @@ def test_fit_tail_recovers_rate_and_beta_of_an_exponential():
     x = 1 + rng.exponential(1 / 1.7, size=20000)
     x = np.concatenate([x, rng.uniform(0, 1, size=20000)])
     labels = rng.integers(0, 10, size=x.size)
-    fit = S.fit_tail(x, labels, bootstrap=300)
+    fit = D.fit_tail(x, labels, bootstrap=300)
     assert fit["rate_ci"][0] < 1.7 < fit["rate_ci"][1]
     assert abs(fit["rate"] - 1.7) < 0.05
     assert abs(fit["beta"] - 1.0) < 3 * fit["beta_stderr"] + 0.02
@@ -372,7 +374,7 @@ def test_fit_tail_recovers_rate_and_beta_of_an_exponential():
     from scipy import stats as sps
 
     y = 1 + sps.weibull_min(0.6).rvs(20000, random_state=1)
-    assert S.fit_tail(y, None, bootstrap=0)["beta"] < 0.8
+    assert D.fit_tail(y, None, bootstrap=0)["beta"] < 0.8
 
 
 def test_strong_network_of_an_exponential_distribution():
@@ -434,7 +436,7 @@ def test_fabric_isotropic_and_aligned_normals():
     rng = np.random.default_rng(2)
     n = rng.normal(size=(30000, 3))
     n /= np.linalg.norm(n, axis=1)[:, None]
-    iso = C.fabric(n)
+    iso = T.fabric(n)
     assert iso["anisotropy"] < 0.03
     assert abs(np.trace(np.array(iso["tensor"])) - 1) < 1e-12
     # a fraction p along +-z on top of isotropic: tensor p e_z e_z + (1-p) I/3, l1 - l3 = p
@@ -443,7 +445,7 @@ def test_fabric_isotropic_and_aligned_normals():
     m = n.copy()
     m[:k] = [0, 0, 1]
     m[: k // 2] = [0, 0, -1]
-    al = C.fabric(m)
+    al = T.fabric(m)
     assert abs(al["anisotropy"] - 2.5 * p) < 0.03
     assert abs(al["direction"][2]) > 0.999 and al["angle_from_vertical_deg"] < 3
 
@@ -470,7 +472,7 @@ def test_fabric_anisotropy_recovers_a_of_a_sampled_3d_distribution(a):
     200000 normals (measured scatter ~0.002)."""
     rng = np.random.default_rng(12)
     axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
-    fab = C.fabric(_sample_axisymmetric(rng, 200000, a, axis))
+    fab = T.fabric(_sample_axisymmetric(rng, 200000, a, axis))
     assert abs(fab["anisotropy"] - a) < 0.015
     assert "5/2" in fab["anisotropy_convention"] and "3 cos^2" in fab["anisotropy_convention"]
     assert abs(abs(np.dot(fab["direction"], axis)) - 1) < 1e-3
@@ -485,8 +487,8 @@ def test_fabric_in_cylindrical_components_follows_the_azimuth():
     pts = np.column_stack([0.04 * np.cos(phi), 0.04 * np.sin(phi), np.zeros_like(phi)])
     e_theta = np.column_stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)])
     # Cartesian: spread over the plane, eigenvalues (1/2, 1/2, 0)
-    assert abs(C.fabric(e_theta)["anisotropy"] - 2.5 * 0.5) < 0.05
-    cyl = C.fabric(e_theta, pts)
+    assert abs(T.fabric(e_theta)["anisotropy"] - 2.5 * 0.5) < 0.05
+    cyl = T.fabric(e_theta, pts)
     assert abs(cyl["anisotropy"] - 2.5) < 1e-9  # parallel normals: (5/2) (1 - 0)
     assert abs(abs(cyl["direction"][1]) - 1) < 1e-9
 
@@ -500,7 +502,7 @@ def test_contact_stress_of_a_prescribed_state():
     s_true = np.array([[5.0, 0.0, 0.4], [0.0, 4.0, -1.2], [0.3, -1.0, 9.0]])
     forces = l @ s_true.T
     pts = np.tile([0.04, 0.0, 0.003], (n, 1))  # on the +x axis: (r, theta, z) = (x, y, z)
-    st = C.contact_stress(l, forces, pts, volume)
+    st = T.contact_stress(l, forces, pts, volume)
     expect = n * d**2 / (3 * volume) * s_true.T
     assert np.allclose(st["tensor"], expect, rtol=0, atol=0.02 * np.abs(expect).max())
     assert abs(st["shear_to_normal"] - expect[2, 1] / expect[2, 2]) < 0.01
@@ -517,8 +519,8 @@ def test_contact_stress_shear_under_a_turning_plate():
     # atom 1 below, atom 2 above: the upper one pushes it down and drags it towards +theta
     force_on_lower = ft * e_theta + [0, 0, -fn]
     pairs = _pairs_from(lower, upper, force_on_lower)
-    vol = C.annulus_volume(0.03, 0.036, 0, 0.003)
-    st = C.contact_stress(pairs.branch, pairs.force, pairs.midpoint, vol)
+    vol = T.annulus_volume(0.03, 0.036, 0, 0.003)
+    st = T.contact_stress(pairs.branch, pairs.force, pairs.midpoint, vol)
     assert abs(st["shear_to_normal"] - (-ft / fn)) < 1e-12
     assert abs(st["tensor"][2][2] - 360 * d * fn / vol) < 1e-9 * st["tensor"][2][2]
     assert abs(st["tensor"][1][2]) < 1e-12  # l_theta = 0
@@ -531,7 +533,7 @@ def test_plate_torque_of_known_contacts_and_both_orderings():
     atoms swapped (the bead as atom 2) give the same torque."""
     rng = np.random.default_rng(1)
     n = 50
-    radius = C.radii_by_id(5, 0, 200, 0.0012, 0.001)  # plate beads bigger than grains
+    radius = B.radii_by_id(5, 0, 200, 0.0012, 0.001)  # plate beads bigger than grains
     bead = np.column_stack(
         [0.033 * np.cos(np.linspace(0, 6, n)), 0.033 * np.sin(np.linspace(0, 6, n)), np.full(n, 0.006)]
     )
@@ -554,12 +556,12 @@ def test_plate_torque_of_known_contacts_and_both_orderings():
     tq_grain = tq_bead * ((0.001 - overlap / 2) / (0.0012 - overlap / 2))[:, None]
     as2 = C.PairContacts(0, grain, bead, ids_grain, ids_bead, -f_on_bead, tq_grain, overlap)
     for pairs in (as1, as2):
-        t = C.plate_torque(pairs, 5, radius)
+        t = B.plate_torque(pairs, 5, radius)
         assert abs(t["centre_torque"] - expected) < 1e-12 * abs(expected) + 1e-18
         assert abs(t["contact_point"] - expected) < 1e-12 * abs(expected) + 1e-18
         assert t["n_contacts"] == n
     with pytest.raises(InputDataError, match="plate-plate"):
-        C.plate_torque(as1, 300, C.radii_by_id(300, 0, 10, 0.001, 0.001))
+        B.plate_torque(as1, 300, B.radii_by_id(300, 0, 10, 0.001, 0.001))
 
 
 def test_atom_loads_newton_third_law_and_duplicates():
@@ -567,10 +569,10 @@ def test_atom_loads_newton_third_law_and_duplicates():
     x2 = np.array([[0.002, 0, 0], [0.004, 0, 0]])
     f = np.array([[-1.0, 0.2, 0], [-0.5, 0, 0.1]])
     p = C.PairContacts(0, x1, x2, np.array([1, 2]), np.array([2, 3]), f, np.zeros((2, 3)), np.zeros(2))
-    force, _ = C.atom_loads(p, 3, C.radii_by_id(0, 0, 3, 0.001, 0.001))
+    force, _ = B.atom_loads(p, 3, B.radii_by_id(0, 0, 3, 0.001, 0.001))
     assert np.allclose(force[1:], [[-1.0, 0.2, 0], [0.5, -0.2, 0.1], [0.5, 0, -0.1]])
     assert np.allclose(force.sum(axis=0), 0)
-    assert C.duplicate_pairs(p) == 0
+    assert B.duplicate_pairs(p) == 0
     q = C.PairContacts(
         0,
         *(np.concatenate([a, a[:1]]) for a in (x1, x2)),
@@ -580,7 +582,7 @@ def test_atom_loads_newton_third_law_and_duplicates():
         np.zeros((3, 3)),
         np.zeros(3),
     )
-    assert C.duplicate_pairs(q) == 1
+    assert B.duplicate_pairs(q) == 1
 
 
 def test_effective_radius_and_friction():
@@ -596,10 +598,10 @@ def test_rfbm_loads_and_comparison():
     assert loads.size > 1000 and abs(loads.mean() - 1) < 0.05
     x = np.random.default_rng(0).exponential(1.0, 6000)
     labels = np.repeat(np.arange(10), 600)
-    cmp = S.compare_distributions(x, labels, np.random.default_rng(1).exponential(1.0, 6000), bootstrap=200)
+    cmp = D.compare_distributions(x, labels, np.random.default_rng(1).exponential(1.0, 6000), bootstrap=200)
     assert cmp["ks_distance"] < 0.04 and cmp["ks_distance_paper"] < 0.03
     assert abs(cmp["tail_rate_difference"]) < 2 * cmp["tail_rate_difference_halfwidth"] + 0.05
-    far = S.compare_distributions(x, labels, np.full(100, 1.0) + np.linspace(0, 0.2, 100), bootstrap=50)
+    far = D.compare_distributions(x, labels, np.full(100, 1.0) + np.linspace(0, 0.2, 100), bootstrap=50)
     assert far["ks_distance"] > 0.3
 
 
@@ -615,7 +617,7 @@ def test_rfbm_comparison_is_of_the_tails_above_the_mean():
     tail_l = rng.uniform(size=n) < 0.35
     loads = np.where(tail_l, 1 + rng.exponential(0.5, n), rng.normal(0.9, 0.02, n).clip(0, 0.99))
     labels = np.repeat(np.arange(40), n // 40)
-    cmp = S.compare_distributions(x, labels, loads, bootstrap=200)
+    cmp = D.compare_distributions(x, labels, loads, bootstrap=200)
     from scipy import stats as sps
 
     assert sps.ks_2samp(x, loads).statistic > 0.4  # the whole distributions differ
@@ -627,7 +629,7 @@ def test_rfbm_comparison_is_of_the_tails_above_the_mean():
     assert cmp["q_model_tail_rate"] == 2.0 and cmp["paper_tail_rate"] == 1.0
     # a different tail (rate 1.3) is told apart by the tail distance
     other = np.where(tail_l, 1 + rng.exponential(1 / 1.3, n), 0.5)
-    assert S.compare_distributions(x, labels, other, bootstrap=50)["ks_distance"] > 0.1
+    assert D.compare_distributions(x, labels, other, bootstrap=50)["ks_distance"] > 0.1
 
 
 # ======================================================= the small real files (tests/data/contacts)
@@ -644,7 +646,7 @@ def test_real_rows_rebuild_the_engine_per_atom_forces():
     atoms = dumps.read_snapshots(DATA / "exact_atoms.dump")[0]
     assert pairs.step == walls.step == atoms.step
     n = g.n_plate + g.n_floor + g.n_grains
-    f, t = C.atom_loads(pairs, n, g.radius_by_id, walls)
+    f, t = B.atom_loads(pairs, n, g.radius_by_id, walls)
     ids, fa, ta = _atom_arrays(atoms)
     fa = fa.copy()
     fa[:, 2] += 9.81 * atoms["mass"]
@@ -657,7 +659,7 @@ def test_real_rows_rebuild_the_engine_per_atom_forces():
     np.add.at(bad, pairs.id1, pairs.force)
     np.add.at(bad, pairs.id2, pairs.force)
     assert np.abs(fa[free] - bad[ids[free]]).max() > 0.1 * scale
-    assert C.duplicate_pairs(pairs) == 0
+    assert B.duplicate_pairs(pairs) == 0
 
 
 def test_real_plate_torque_equals_the_engine_sum():
@@ -665,7 +667,7 @@ def test_real_plate_torque_equals_the_engine_sum():
     g = _data_geometry()
     pairs = C.pair_contacts(dumps.read_snapshots(DATA / "exact_contacts.dump")[0])
     assert pairs.step == step
-    t = C.plate_torque(pairs, g.n_plate, g.radius_by_id)
+    t = B.plate_torque(pairs, g.n_plate, g.radius_by_id)
     assert abs(t["centre_torque"] / engine - 1) < 1e-9
     assert abs(t["contact_point"] / engine - 1) < 1e-9
     assert abs(t["centres_only"] / engine - 1) > 1e-3  # the contact torques matter
@@ -677,15 +679,15 @@ def test_real_walls_carry_the_weight_of_a_static_bed():
     atoms = dumps.read_snapshots(DATA / "exact_atoms.dump")[0]
     weight = 9.81 * float(atoms["mass"][atoms["type"] != 3].sum())
     assert abs(weight / g.weight - 1) < 1e-9  # the plate's mass is in its beads
-    assert abs(C.vertical_support(walls) / weight - 1) < 0.01
+    assert abs(B.vertical_support(walls) / weight - 1) < 0.01
     # at any moment, sheared too: support - weight = the total vertical force (m a) of the atoms
     sheared = C.wall_contacts(dumps.read_snapshots(DATA / "exact_wall_contacts.dump")[0])
-    assert abs((C.vertical_support(sheared) - weight) - atoms["fz"].sum()) < 1e-9 * weight
+    assert abs((B.vertical_support(sheared) - weight) - atoms["fz"].sum()) < 1e-9 * weight
 
 
 def test_real_run_analysis(tmp_path):
     folder = _data_run_folder(tmp_path)
-    from couette_dem.cli.contacts_cmds import load_run
+    from couette_dem.runs.contacts import load_contact_run as load_run
 
     run = load_run(folder)
     # the bed is ~2 layers: a band of 1.5 mm under the plate's bead centres holds the plate's
@@ -954,7 +956,7 @@ def test_engine_snapshots_and_rows(engine_run):
     n_plate, n_floor = cd["n_plate"], cd["n_floor"]
     for s in snaps:
         p = C.pair_contacts(s)
-        assert C.duplicate_pairs(p) == 0
+        assert B.duplicate_pairs(p) == 0
         assert np.all(p.overlap > 0)  # touching pairs only
         kind = lambda i: np.where(i <= n_plate, 1, np.where(i <= n_plate + n_floor, 3, 2))  # noqa: E731
         k1, k2 = kind(p.id1), kind(p.id2)
@@ -970,7 +972,7 @@ def test_engine_newton_third_law_row_by_row(engine_run):
     pairs = C.pair_contacts(dumps.read_snapshots(engine_run / "exact_contacts.dump")[0])
     walls = C.wall_contacts(dumps.read_snapshots(engine_run / "exact_wall_contacts.dump")[0])
     atoms = dumps.read_snapshots(engine_run / "exact_atoms.dump")[0]
-    f, t = C.atom_loads(pairs, g.n_plate + g.n_floor + g.n_grains, g.radius_by_id, walls)
+    f, t = B.atom_loads(pairs, g.n_plate + g.n_floor + g.n_grains, g.radius_by_id, walls)
     ids, fa, ta = _atom_arrays(atoms)
     fa = fa.copy()
     fa[:, 2] += 9.81 * atoms["mass"]
@@ -988,7 +990,7 @@ def test_engine_torque_balance(engine_run):
     g = _geometry(engine_run)
     step, engine = _exact_torque(engine_run)
     exact = C.pair_contacts(dumps.read_snapshots(engine_run / "exact_contacts.dump")[0])
-    t = C.plate_torque(exact, g.n_plate, g.radius_by_id)
+    t = B.plate_torque(exact, g.n_plate, g.radius_by_id)
     assert exact.step == step
     assert abs(t["centre_torque"] / engine - 1) < 1e-9 and abs(t["contact_point"] / engine - 1) < 1e-9
     # against the trace at the dump steps: the damping differs (velocities half a step apart,
@@ -1049,10 +1051,10 @@ def test_engine_weight_balance(engine_run):
     g = _geometry(engine_run)
     walls = C.wall_contacts(dumps.read_snapshots(engine_run / "static_wall_contacts.dump")[0])
     atoms = dumps.read_snapshots(engine_run / "static_atoms.dump")[0]
-    assert abs(C.vertical_support(walls) / g.weight - 1) < 0.01
+    assert abs(B.vertical_support(walls) / g.weight - 1) < 0.01
     sheared = C.wall_contacts(dumps.read_snapshots(engine_run / "exact_wall_contacts.dump")[0])
     a = dumps.read_snapshots(engine_run / "exact_atoms.dump")[0]
-    assert abs(C.vertical_support(sheared) - g.weight - a["fz"].sum()) < 1e-9 * g.weight
+    assert abs(B.vertical_support(sheared) - g.weight - a["fz"].sum()) < 1e-9 * g.weight
     assert atoms.step > a.step
 
 

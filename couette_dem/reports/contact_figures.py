@@ -50,7 +50,7 @@ def plot_contact_forces(
     -------
     Path
     """
-    from couette_dem.analysis.contacts.statistics import log_histogram
+    from couette_dem.analysis.contacts.distribution import log_histogram
 
     path = Path(path)
     x_bed = np.asarray(x_bed, dtype=float)

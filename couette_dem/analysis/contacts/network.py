@@ -5,7 +5,7 @@ snapshot) whose contacts are analysed apart.
 
 Radjai et al. (PRL 80, 61, 1998) split the contacts at the mean normal force: the strong
 contacts (~0.4 of them) carry ~0.7 of the force sum and nearly all the deviatoric (shear)
-stress. The stress is the Love-Weber tensor of :func:`couette_dem.analysis.contacts.pairs.contact_stress`
+stress. The stress is the Love-Weber tensor of :func:`couette_dem.analysis.contacts.tensors.contact_stress`
 (``sigma_ij = (1/V) sum_c l_i f_j``, cylindrical components r, theta, z, compression positive,
 first index the plane's normal); a subset's share of ``sigma_z,theta`` (the shear traction on
 horizontal planes, the one that carries the plate's torque) or of the pressure (trace / 3) is
@@ -21,7 +21,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from couette_dem.analysis.contacts.pairs import PairContacts, WallContacts, contact_stress, fabric
+from couette_dem.analysis.contacts.pairs import PairContacts, WallContacts
+from couette_dem.analysis.contacts.tensors import contact_stress, fabric
 
 #: thickness of the band under the plate when no measured shear band is given, grain diameters
 BAND_DIAMETERS = 2.0
