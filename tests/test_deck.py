@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from couette_dem import geometry
-from couette_dem.beds.prepare import Bed
 from couette_dem.common.errors import ReadError
 from couette_dem.engine import deck, readers
+from couette_dem.engine.state import Bed
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
 
@@ -143,6 +143,7 @@ def test_preload_starts_the_motor_ahead_and_keeps_the_deflection_identity():
     s = loaded.scene
     delta0 = 0.8 * 0.4 * s.plate.mass * 9.81 * derived.effective_radius(s) / s.drive.spring_constant
     assert derived.preload_angle(s) == pytest.approx(delta0, rel=1e-3)
+    assert loaded.preload_angle == derived.preload_angle(s) and plain.preload_angle == 0.0
     a = deck._bed_motor(plain, BED)
     b = deck._bed_motor(loaded, BED)
     assert float(b["theta_offset"]) - float(a["theta_offset"]) == pytest.approx(delta0, rel=1e-6)
@@ -150,3 +151,34 @@ def test_preload_starts_the_motor_ahead_and_keeps_the_deflection_identity():
     assert f"variable        a equal {b['motor_angle']}" in deck.build_deck(loaded, BED)
     with pytest.raises(config.ConfigError, match=r"drive.preload = 1.2 is invalid: must lie in \[0, 0.95\]"):
         scenes.scene(scenes.TINY_BED, drive__preload=1.2)
+
+
+def test_deck_formats_the_plans_numbers():
+    """The deck computes no number of its own: the lay's speeds and drag, the skin, the gap,
+    the progress interval and the pre-shear's drive are the plan's, formatted."""
+    from pathlib import Path
+
+    assert "derived" not in Path(deck.__file__).read_text()
+    scene, _ = scenes.scene(scenes.TINY_BED, prepare__omega=0.1, prepare__spring_constant=50.0)
+    plan = make_plan(scene)
+    v = deck.common_values(plan)
+    for key, value in (
+        ("skin", plan.neighbor_skin),
+        ("gap", plan.plate_gap),
+        ("gravity", plan.gravity),
+        ("lay_speed", plan.lay_speed),
+        ("landed_speed", plan.landed_speed),
+        ("lay_drag", plan.lay_drag),
+        ("settle_speed", plan.settle_speed),
+    ):
+        assert v[key] == deck._fmt(value), key
+    assert v["progress_every"] == plan.progress_every and v["lay_chunks"] == plan.lay_checks == 20
+    text = deck.build_prepare_deck(plan, "bed.restart")
+    assert f"fix             lay_drag plate viscous {deck._fmt(plan.lay_drag)}\n" in text
+    assert f'if              "${{plate_speed}} < {deck._fmt(plan.landed_speed)}"' in text
+    assert f"neighbor        {deck._fmt(plan.neighbor_skin)} bin" in text
+    chunk = deck.build_preshear_deck(
+        plan, "bed.restart", start_step=10, motor_angle=0.5, chunk_steps=100, trace_file="t.txt", bed_restart="b"
+    )
+    assert f"+{deck._fmt(plan.preshear_omega)}*(step-10)*" in chunk and plan.preshear_omega == 0.1
+    assert f"variable        kappa equal {deck._fmt(plan.preshear_spring_constant)}" in chunk

@@ -48,7 +48,6 @@ from couette_dem.engine import deck, readers
 from couette_dem.engine.job import EngineJob
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
-from couette_dem.scene import derived
 from couette_dem.scene.plan import Plan
 
 #: the two last pre-shear chunks' mean plate heights may differ by this fraction of a grain
@@ -117,7 +116,7 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
     settled = check_fill(markers, plan)
     state = markers["COUETTE_BED"]
     laid = markers.get("COUETTE_LAID", {})
-    landed = abs(laid.get("plate_vz", math.inf)) < 0.05 * derived.lay_speed(plan.scene)
+    landed = abs(laid.get("plate_vz", math.inf)) < plan.landed_speed
     if not landed:
         warnings.warn(
             f"the plate had not landed at the end of the longest lay (vertical speed "
@@ -130,7 +129,7 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
             "plate_vz": laid.get("plate_vz"),
             "landed": landed,
             "steps": int(laid.get("step", 0) - settled["step"]),
-            "terminal_speed": derived.lay_speed(plan.scene),
+            "terminal_speed": plan.lay_speed,
         },
         state=state,
         wall_time_s=result.wall_time,
@@ -180,7 +179,7 @@ def check_fill(markers: dict, plan: Plan) -> dict:
 
 def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, state: dict) -> tuple[dict, dict]:
     """Pre-shear chunk by chunk until steady (or the longest pre-shear); the report and end state."""
-    chunks = derived.preshear_chunks(plan.scene)
+    chunks = plan.preshear_chunks
     report: dict[str, Any] = {
         "chunks": 0,
         "time": 0.0,

@@ -38,7 +38,6 @@ from couette_dem.common.files import (
     TRACE_TEXT,
     WALL_CONTACTS_FILE,
 )
-from couette_dem.scene import derived
 from couette_dem.scene.plan import Plan
 
 if TYPE_CHECKING:
@@ -211,7 +210,7 @@ def _spring_lines(plan: Plan) -> str:
 
 
 def common_values(plan: Plan) -> dict:
-    """Placeholder values shared by the blocks (all SI)."""
+    """Placeholder values shared by the blocks (all SI): the plan's values, formatted."""
     scene = plan.scene
     g, c, d = scene.grains, scene.cell, scene.drive
     dt = plan.timestep
@@ -219,28 +218,28 @@ def common_values(plan: Plan) -> dict:
         "processors": _processors(scene.numerics.ranks),
         "data_file": DATA_FILE,
         "stiffness_guard_line": _stiffness_guard(plan),
-        "skin": _fmt(scene.numerics.neighbor_skin or 0.25 * g.diameter),
+        "skin": _fmt(plan.neighbor_skin),
         "E": _fmt(g.youngs_modulus),
         "nu": _fmt(g.poisson_ratio),
         "restitution_matrix": _pair_matrix(g.restitution, g.restitution),
         "friction_matrix": _pair_matrix(g.friction, g.wall_friction),
         "dt": _fmt(dt),
-        "gravity": _fmt(derived.GRAVITY),
+        "gravity": _fmt(plan.gravity),
         "inner_radius": _fmt(c.inner_radius),
         "outer_radius": _fmt(c.outer_radius),
-        "progress_every": max(1, max(plan.measure_end_step, plan.steps["settle"] + plan.steps["lay"]) // 200),
+        "progress_every": plan.progress_every,
         "settle_chunk": plan.settle_chunk,
-        "settle_chunks": derived.SETTLE_CHECKS,
+        "settle_chunks": plan.settle_checks,
         "settle_speed": _fmt(plan.settle_speed),
         "lay_chunk": plan.lay_chunk,
-        "lay_chunks": derived.SETTLE_CHECKS,
-        "lay_speed": _fmt(derived.lay_speed(scene)),
-        "landed_speed": _fmt(0.05 * derived.lay_speed(scene)),
-        "lay_drag": _fmt(scene.plate.mass * derived.GRAVITY / (plan.n_plate * derived.lay_speed(scene))),
+        "lay_chunks": plan.lay_checks,
+        "lay_speed": _fmt(plan.lay_speed),
+        "landed_speed": _fmt(plan.landed_speed),
+        "lay_drag": _fmt(plan.lay_drag),
         "grain_diameter": _fmt(g.diameter),
         "grain_radius": _fmt(g.diameter / 2),
         "bead_radius": _fmt(scene.plate.bead_diameter / 2),
-        "gap": _fmt(scene.plate.gap if scene.plate.gap is not None else 0.1 * g.diameter),
+        "gap": _fmt(plan.plate_gap),
         "vertical": "on" if plan.has_grains else "off",
         "vertical_text": " and moving vertically" if plan.has_grains else " (vertical motion held: no grains)",
         "driver1": plan.driver_ids[0],
@@ -252,7 +251,7 @@ def common_values(plan: Plan) -> dict:
         "spring_lines": _spring_lines(plan),
         "motor_angle": f"{_fmt(d.omega)}*(step-{plan.motor_start_step})*{_fmt(dt)}",
         # theta's origin: deflection = omega0 t - theta with t = 0 when measuring starts
-        "theta_offset": _fmt(d.omega * plan.steps["spinup"] * dt),
+        "theta_offset": _fmt(plan.spinup_angle),
         "spinup_steps": plan.steps["spinup"],
         "sample_every": plan.sample_every,
         "trace_file": TRACE_TEXT,
@@ -368,15 +367,12 @@ def build_preshear_deck(
     """Text of one pre-shear chunk: from a bed's restart file, the motor turns at
     ``prepare.omega`` through ``prepare.spring_constant`` for ``chunk_steps`` steps, the trace
     is appended to ``trace_file`` and the state kept in ``bed_restart``."""
-    p = plan.scene.prepare
-    omega = p.omega if p.omega is not None else plan.scene.drive.omega
-    kappa = p.spring_constant if p.spring_constant is not None else plan.scene.drive.spring_constant
     v = {
         **common_values(plan),
-        "kappa": _fmt(kappa),
+        "kappa": _fmt(plan.preshear_spring_constant),
         "bed_restart": bed_restart,
         "trace_file": trace_file,
-        "motor_angle": _motor(omega, motor_angle, start_step, plan.timestep),
+        "motor_angle": _motor(plan.preshear_omega, motor_angle, start_step, plan.timestep),
         "theta_offset": "0.0",
         "restart_line": "restart         0",
         "run_steps": chunk_steps,
@@ -396,14 +392,13 @@ def build_preshear_deck(
 
 def _bed_motor(plan: Plan, bed: Bed) -> dict:
     """The motor of a run from ``bed``: it starts at the bed's plate angle plus the preload's
-    deflection delta0 (:func:`derived.preload_angle`). theta's origin absorbs delta0, so that
-    the trace keeps deflection = omega0 t - theta, t = 0 when measuring starts, with or
-    without a preload."""
-    omega, dt = plan.scene.drive.omega, plan.timestep
-    preload = derived.preload_angle(plan.scene)
+    deflection delta0 (``plan.preload_angle``). theta's origin absorbs delta0 and the spin-up's
+    turn, so that the trace keeps deflection = omega0 t - theta, t = 0 when measuring starts,
+    with or without a preload."""
+    start = bed.plate_angle + plan.preload_angle
     return {
-        "motor_angle": _motor(omega, bed.plate_angle + preload, 0, dt),
-        "theta_offset": _fmt(bed.plate_angle + preload + omega * plan.steps["spinup"] * dt),
+        "motor_angle": _motor(plan.scene.drive.omega, start, 0, plan.timestep),
+        "theta_offset": _fmt(start + plan.spinup_angle),
     }
 
 
