@@ -14,6 +14,7 @@ from scipy import integrate
 from scipy import signal as scipy_signal
 
 from couette_dem.analysis.bed import profile as pf
+from couette_dem.analysis.bed.measures import azimuthal_velocity, rigid_angular_velocity
 from couette_dem.cli import profile_cmds
 from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.geometry.constants import effective_radius
@@ -96,8 +97,8 @@ def test_effective_radius_and_rigid_rotation():
     force = integrate.quad(lambda r: r, RI, RO)[0]
     assert effective_radius(RI, RO) == pytest.approx(torque / force, rel=1e-12)
     x, y, _, vx, vy, _ = plate_ring(0.01, 0.37, vz=0.2)
-    assert pf.rigid_angular_velocity(x, y, vx, vy) == pytest.approx(0.37, rel=1e-12)
-    assert pf.azimuthal_velocity(x, y, vx, vy) == pytest.approx(0.37 * np.hypot(x, y), rel=1e-12)
+    assert rigid_angular_velocity(x, y, vx, vy) == pytest.approx(0.37, rel=1e-12)
+    assert azimuthal_velocity(x, y, vx, vy) == pytest.approx(0.37 * np.hypot(x, y), rel=1e-12)
 
 
 # ----------------------------------------------------------------- velocity profiles and band
@@ -492,7 +493,7 @@ def test_profile_command_on_the_ring_dump(tmp_path, capsys):
     vel = mesh.point_data["velocity"]
     kind = mesh.point_data["type"]
     x, y = mesh.points[kind == 1, 0], mesh.points[kind == 1, 1]
-    assert pf.rigid_angular_velocity(x, y, vel[kind == 1, 0], vel[kind == 1, 1]) == pytest.approx(1.5)
+    assert rigid_angular_velocity(x, y, vel[kind == 1, 0], vel[kind == 1, 1]) == pytest.approx(1.5)
     assert set(mesh.point_data) >= {"radius", "type", "velocity", "id"}
     assert res["plate_slip_ci"] is None and res["resampling"]["method"] is None  # 2 snapshots: none
     code, out, err = cli(capsys, "profile", str(run))
