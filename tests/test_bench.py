@@ -261,10 +261,10 @@ def test_check_refuses_a_step_beyond_the_measured_stable_region_unless_told():
         match=r"numerics.timestep_fraction = 1.1 is invalid: the step is "
         r"1.1 Rayleigh times, beyond the 1.0 measured stable",
     ):
-        scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1)
+        make_plan(scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1)[0])  # the plan checks the step
     stiff, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, grains__youngs_modulus=1e8)
     told, _ = scenes.scene(scenes.TINY_BED, numerics__timestep_fraction=1.1, numerics__allow_unmeasured_timestep=True)
-    assert stiff.numerics.timestep_fraction == told.numerics.timestep_fraction == 1.1
+    assert make_plan(stiff).scene.numerics.timestep_fraction == make_plan(told).scene.numerics.timestep_fraction == 1.1
 
 
 def test_preset_goal_reads_the_errors_against_the_noise():

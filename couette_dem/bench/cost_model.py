@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from couette_dem.common import settings
+from couette_dem.common import jsonio, settings
 from couette_dem.common.files import THROUGHPUT
 
 if TYPE_CHECKING:
@@ -51,10 +51,7 @@ def save_rates(rates: dict[int, float], machine: dict | None = None) -> Path:
     path = folder / CALIBRATION_FILE
     old, source = load_rates()
     merged = {**(old if source.startswith("calibrated") else {}), **{int(k): float(v) for k, v in rates.items()}}
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"rates": {str(k): v for k, v in sorted(merged.items())}, "machine": machine}, indent=2))
-    tmp.replace(path)
-    return path
+    return jsonio.write_json(path, {"rates": {str(k): v for k, v in sorted(merged.items())}, "machine": machine})
 
 
 def rate_for(ranks: int, rates: dict[int, float]) -> float:
@@ -77,3 +74,38 @@ def predict(plan: Plan, rates: dict[int, float] | None = None) -> dict:
     bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if plan.has_grains else 0.0
     measure = plan.n_atoms * plan.measure_run_steps / rate
     return {"bed": bed, "measure": measure, "total": bed + measure, "rate": rate, "source": source}
+
+
+def check_report(scene: str | Path | None) -> dict:
+    """What ``couette-dem check`` shows: the plan of the scene file ``scene`` (its summary, the
+    predicted wall times of :func:`predict` in s as ``predicted_*``, and for a bed the effective
+    samples and simulated time a shape decision needs) and, under ``settings``, the machine's
+    settings (:func:`couette_dem.common.settings.current`). Without a scene, the settings only.
+
+    Raises
+    ------
+    ConfigError
+        When the scene is invalid.
+    """
+    report: dict = {}
+    if scene is not None:
+        from couette_dem.scene import config
+        from couette_dem.scene.plan import make_plan
+
+        plan = make_plan(config.load_scene(scene))
+        report = plan.summary()
+        cost = predict(plan)
+        report.update(
+            predicted_bed_wall_time=cost["bed"],
+            predicted_measure_wall_time=cost["measure"],
+            predicted_wall_time=cost["total"],
+            predicted_atom_steps_per_s=cost["rate"],
+            cost_model=cost["source"],
+        )
+        if plan.has_grains:
+            from couette_dem.stats.shape import decision_time
+
+            need = decision_time(plan.spring_period)
+            report.update(shape_decision_effective_samples=need["effective_samples"], shape_decision_time=need["time"])
+    report["settings"] = settings.current().to_dict()
+    return report

@@ -16,7 +16,6 @@ change of seed.
 
 from __future__ import annotations
 
-import json
 import math
 import statistics as pystats
 import time
@@ -26,12 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import cost_model
+from couette_dem.common import jsonio
 from couette_dem.common.errors import InputDataError
-from couette_dem.common.files import PROVENANCE
+from couette_dem.common.files import SPEED_ERROR_JSON
 from couette_dem.common.machine import describe
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.scene.library import with_overrides
 from couette_dem.scene.plan import make_plan
@@ -129,7 +129,8 @@ def _spread(values: list) -> float | None:
 def reference_summary(runs: list[dict]) -> dict:
     """Seed mean and noise of each statistic over the reference runs: noise is the seeds' std,
     relative to the mean for relative statistics (:data:`STATISTICS`)."""
-    mean, noise = {}, {}
+    mean: dict[str, float | None] = {}
+    noise: dict[str, float | None] = {}
     for name, relative in STATISTICS.items():
         values = [r["stats"][name] for r in runs if r["stats"][name] is not None]
         if len(values) < len(runs) or not values:
@@ -145,15 +146,17 @@ def reference_summary(runs: list[dict]) -> dict:
 def compare(stats: dict, reference: dict) -> tuple[dict, float | None]:
     """Errors of ``stats`` against ``reference`` (:func:`reference_summary`) and the largest
     |error| / noise over the statistics both define (None if none)."""
-    errors, ratios = {}, []
+    errors: dict[str, float | None] = {}
+    ratios: list[float] = []
     for name, relative in STATISTICS.items():
         v, ref, noise = stats.get(name), reference["mean"][name], reference["noise"][name]
         if v is None or ref is None:
             errors[name] = None
             continue
-        errors[name] = (v / ref - 1.0) if relative and ref != 0 else (v - ref)
+        error = (v / ref - 1.0) if relative and ref != 0 else (v - ref)
+        errors[name] = error
         if noise:
-            ratios.append(abs(errors[name]) / noise)
+            ratios.append(abs(error) / noise)
     return errors, (max(ratios) if ratios else None)
 
 
@@ -172,7 +175,7 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
     start = time.monotonic()
     outcome = run_scene(scene, folder, scene_text=text, force=True, progress=progress, plot=False, beds=beds)
     total = time.monotonic() - start
-    prov = json.loads((folder / PROVENANCE).read_text())
+    prov = RunFolder(folder).provenance()
     wall = outcome.wall_time
     out = {
         "wall_time": wall,
@@ -181,7 +184,7 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
         "monitor": prov["invocations"][-1].get("monitor", {}),
     }
     try:
-        result = analysis.analyze_trace(storage.read_trace(folder), skip="auto", bootstrap=0)
+        result = analysis.analyze_trace(RunFolder(folder).trace(), skip="auto", bootstrap=0)
     except InputDataError as err:  # a trace too short for the fits: its statistics are undefined
         return {**out, "stats": dict.fromkeys(STATISTICS), "analysis_error": str(err), "transient_s": None}
     return {**out, "stats": statistics(result), "transient_s": result.get("skipped_s")}
@@ -404,7 +407,7 @@ def deck_speedup(
                 beds=beds,
             )
             walls[name].append(outcome.wall_time)
-            traces[name] = storage.read_trace(out)["deflection"]
+            traces[name] = RunFolder(out).trace()["deflection"]
     med = {k: float(np.median(v)) for k, v in walls.items()}
     diff = max(float(np.max(np.abs(traces[k] - traces["lean"]))) for k in ("monitor", "full"))
     return {
@@ -416,3 +419,40 @@ def deck_speedup(
         "trace_max_difference": diff,
         "trace_amplitude": float(np.max(np.abs(traces["lean"]))),
     }
+
+
+def speed_error_report(
+    out: str | Path,
+    *,
+    quick: bool = True,
+    seeds: int | None = None,
+    presets: bool = True,
+    beds: str | Path | None = None,
+    plot: str | Path | None = None,
+    say: Callable[[str], None] = print,
+) -> dict:
+    """What ``couette-dem bench speed-error`` gives: :func:`run_benchmark` (``seeds`` reference
+    seeds, default 3, quick 2) and :func:`deck_speedup` (keys ``deck_speedup`` and ``deck``),
+    every run kept under ``out`` with the result in ``out/speed_error.json``; the Pareto plot
+    drawn to ``plot`` when asked."""
+    out = Path(out)
+    seeds = seeds or (2 if quick else 3)
+    res = run_benchmark(out, quick=quick, seeds=seeds, presets=presets, beds=beds, say=say)
+    deck = deck_speedup(benchmark_base(quick), out, repeats=1 if quick else 2, beds=beds, say=say)
+    res["deck_speedup"] = deck["deck_speedup"]
+    res["deck"] = deck
+    jsonio.write_json(out / SPEED_ERROR_JSON, res)
+    if plot:
+        from couette_dem.reports.bench_figures import plot_speed_error
+
+        plot_speed_error(res, plot)
+    return res
+
+
+def format_report(res: dict) -> str:
+    """:func:`format_table` and the deck's line (speed-up, monitor cost in %, trace difference in rad)."""
+    d = res["deck"]
+    return (
+        format_table(res) + f"\ndeck_speedup {d['deck_speedup']:.3f} (all outputs and diagnostics on / none), "
+        f"monitor cost {100 * d['monitor_cost']:.1f} %, traces differ by {d['trace_max_difference']:.3g} rad"
+    )

@@ -17,6 +17,7 @@ import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from couette_dem.beds.prepare import ensure_bed
 from couette_dem.bench.speed_error import QUICK_REFERENCE
@@ -62,7 +63,7 @@ def run_point(modulus: float, fraction: float, store: Path, base: dict | None = 
     scene = config.scene_from_dict(point_scene(modulus, fraction, base))
     plan = make_plan(scene)
     start = time.monotonic()
-    out = {
+    out: dict[str, Any] = {
         "youngs_modulus": modulus,
         "fraction_asked": fraction,
         "fraction": plan.timestep / plan.rayleigh_time,
@@ -125,10 +126,11 @@ def stability_map(
                 largest = p["fraction"]
             limits[f"{modulus:g}"] = {"largest_stable": largest, "smallest_unstable": smallest_bad}
     stable = [v["largest_stable"] for v in limits.values()]
+    known = [v for v in stable if v is not None]
     return {
         "points": points,
         "limits": limits,
-        "stable_everywhere": min(stable) if stable and None not in stable else None,
+        "stable_everywhere": min(known) if known and len(known) == len(stable) else None,
         "machine": describe(),
     }
 
@@ -158,3 +160,18 @@ def format_map(res: dict) -> str:
             f"{su if su is None else round(su, 3)}"
         )
     return "\n".join(rows)
+
+
+def stability_report(*, quick: bool = True, plot: str | Path | None = None, say: Callable[[str], None] = print) -> dict:
+    """What ``couette-dem bench stability`` gives: :func:`stability_map`, drawn to ``plot`` when asked."""
+    res = stability_map(quick=quick, say=say)
+    if plot:
+        from couette_dem.reports.bench_figures import plot_stability_map
+
+        plot_stability_map(res, plot)
+    return res
+
+
+def format_report(res: dict) -> str:
+    """:func:`format_map` and the largest step (Rayleigh times) stable at every modulus."""
+    return format_map(res) + f"\nstable at every modulus up to {res['stable_everywhere']} Rayleigh times"

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.common.errors import ConfigError
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.scene.library import with_overrides
 from couette_dem.scene.plan import make_plan
@@ -87,7 +87,7 @@ def run_ensemble(
 def slips(folder: str | Path) -> dict:
     """The slips of one run folder after its transient: ``static_torque`` (N m, one per slip),
     ``n_slips``, ``analysed_s`` (s of trace after the transient) and ``mu_eff``."""
-    result = analysis.analyze_trace(storage.read_trace(Path(folder)), skip="auto", keep_series=True)
+    result = analysis.analyze_trace(RunFolder(folder).trace(), skip="auto", keep_series=True)
     series = result["series"]
     return {
         "static_torque": np.asarray(series["static_torque"], dtype=float),

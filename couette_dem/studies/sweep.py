@@ -16,25 +16,17 @@ from __future__ import annotations
 
 import copy
 import csv
-import json
 import math
 import shutil
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from couette_dem.common import jsonio
 from couette_dem.common.errors import ConfigError, CouetteError
-from couette_dem.common.files import (
-    ANALYSIS_JSON,
-    PROVENANCE,
-    RESTART_DIR,
-    SWEEP_CSV,
-    SWEEP_JSON,
-    SWEEP_PLOT,
-    SWEEP_SCENE,
-    TRACE,
-)
+from couette_dem.common.files import SWEEP_CSV, SWEEP_JSON, SWEEP_PLOT, SWEEP_SCENE
 from couette_dem.engine.runner import EngineProfile
-from couette_dem.runs.run import check_output_folder, run_scene
+from couette_dem.runs.folder import RunFolder, check_output_folder
+from couette_dem.runs.run import run_scene
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 
@@ -108,19 +100,18 @@ def _run_point(
     folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int, beds: str | None = None
 ) -> dict:
     """Run and analyse one point (in a worker process); returns its row."""
-    from couette_dem.analysis import storage
     from couette_dem.analysis.torque import analyze as analysis
-    from couette_dem.engine import readers
 
-    folder = Path(folder)
-    scene = config.scene_from_dict(config.parse_toml(text, source=folder.name), source=folder.name)
-    done = (folder / TRACE).is_file()
+    run = RunFolder(folder)
+    name = run.path.name
+    scene = config.scene_from_dict(config.parse_toml(text, source=name), source=name)
+    done = run.trace_file.is_file()
     if not (resume and done):
         # resume a killed point from its restart files; one killed before measuring starts afresh
-        restartable = resume and bool(readers.restart_files(folder / RESTART_DIR))
+        restartable = resume and bool(run.restart_files())
         outcome = run_scene(
             scene,
-            folder,
+            run.path,
             scene_text=text,
             ranks=ranks,
             resume=restartable,
@@ -131,10 +122,10 @@ def _run_point(
         )
         wall = outcome.wall_time
     else:
-        wall = json.loads((folder / PROVENANCE).read_text()).get("wall_time_s", math.nan)
-    result = analysis.analyze_trace(storage.read_trace(folder), bootstrap=bootstrap, seed=seed)
-    (folder / ANALYSIS_JSON).write_text(json.dumps(analysis.to_json(result), indent=2) + "\n")
-    return _row(folder.name, scene, result, wall)
+        wall = run.provenance().get("wall_time_s", math.nan)
+    result = analysis.analyze_trace(run.trace(), bootstrap=bootstrap, seed=seed)
+    jsonio.write_json(run.analysis_json, result)
+    return _row(name, scene, result, wall)
 
 
 def _row(name: str, scene: config.Scene, result: dict, wall: float) -> dict:
@@ -254,10 +245,27 @@ def run_sweep(
 
 
 def write_table(rows: list[dict], out: str | Path) -> None:
-    """Write sweep.json (rows and units) and sweep.csv."""
+    """Write sweep.json (rows and units, under :mod:`couette_dem.common.jsonio`'s policy) and sweep.csv."""
     out = Path(out)
-    (out / SWEEP_JSON).write_text(json.dumps({"units": COLUMNS, "points": rows}, indent=2, default=float) + "\n")
+    jsonio.write_json(out / SWEEP_JSON, {"units": COLUMNS, "points": rows})
     with open(out / SWEEP_CSV, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(COLUMNS))
         writer.writeheader()
         writer.writerows(rows)
+
+
+#: the columns of the sweep's printed table
+TABLE_KEYS = ("point", "mean_torque", "std_torque", "skewness", "lognormal_f0", "preferred", "n_slips")
+
+
+def format_table(rows: list[dict], out: str | Path) -> str:
+    """The sweep as ``couette-dem sweep`` prints it: one line per point (:data:`TABLE_KEYS`,
+    figures by :func:`couette_dem.reports.text.fmt`) and where the whole table is, with its units."""
+    from couette_dem.reports.text import fmt
+
+    lines = ["  ".join(f"{k:>14}" for k in TABLE_KEYS)]
+    for row in rows:
+        lines.append("  ".join(f"{fmt(row[k]) if not isinstance(row[k], str) else row[k]:>14}" for k in TABLE_KEYS))
+    units = ", ".join(f"{k} {u}" for k, u in COLUMNS.items() if u != "-")
+    lines.append(f"table: {Path(out) / SWEEP_CSV} (units: {units})")
+    return "\n".join(lines)
