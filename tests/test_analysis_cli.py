@@ -128,14 +128,14 @@ def test_analyze_run_dir_matches_analyze_trace(recording, tmp_path, capsys):
                 "--omega",
                 "0.03",
             ],
-            "spring_constant = -2.0",
+            "--spring-constant: -2.0 is invalid",
         ),
         (["fit", str(DATA / "few_values.txt")], "too few samples for a fit"),
         (["fit", str(DATA / "values_nan.txt")], "line 5"),
         (["fit", str(DATA / "two_columns.csv")], "--column"),
         (["fit", str(DATA / "empty.csv")], "empty file"),
         (["analyze", str(DATA / "no_such_run")], "no trace file"),
-        (["analyze-trace", str(DATA / "units_semicolon.csv"), *PLATE_ARGS, "--skip", "-1"], "skip = -1.0"),
+        (["analyze-trace", str(DATA / "units_semicolon.csv"), *PLATE_ARGS, "--skip", "-1"], "--skip: -1.0 is invalid"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, fragment, capsys):

@@ -56,11 +56,11 @@ def test_fbm_equal_sharing_text(capsys):
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["--fibers", "1"], ["fibers = 1", ">= 2"]),
+        (["--fibers", "1"], ["--fibers: 1 is invalid", ">= 2"]),
         (["--thresholds", "cauchy"], ["unknown family", "weibull"]),
         (["--thresholds", "weibull:scale=-2"], ["weibull.scale", "> 0"]),
         (["--thresholds", "gumbel:loc=1,width=2"], ["width", "scale"]),
-        (["--bundles", "0"], ["bundles = 0"]),
+        (["--bundles", "0"], ["--bundles: 0 is invalid", ">= 1"]),
     ],
 )
 def test_fbm_bad_arguments_exit_2_with_message(capsys, argv, words):

@@ -15,9 +15,10 @@ from scipy import signal as scipy_signal
 
 from couette_dem.analysis.bed import profile as pf
 from couette_dem.analysis.bed.measures import azimuthal_velocity, rigid_angular_velocity
-from couette_dem.cli import profile_cmds
 from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.geometry.constants import effective_radius
+from couette_dem.reports.text import fmt
+from couette_dem.runs.folder import RunFolder
 
 from .test_bed_order import stacked
 
@@ -378,9 +379,9 @@ def test_bad_snapshots():
 
 def test_run_folder_without_snapshots(tmp_path):
     with pytest.raises(ReadError, match=r"particles_every = SECONDS"):
-        profile_cmds.find_particle_dump(tmp_path)
+        RunFolder(tmp_path).particle_dump()
     (tmp_path / "particles.dump.gz").write_bytes(b"")
-    assert profile_cmds.find_particle_dump(tmp_path).name == "particles.dump.gz"
+    assert RunFolder(tmp_path).particle_dump().name == "particles.dump.gz"
 
 
 # ----------------------------------------------------------------- run folders and the command
@@ -531,7 +532,7 @@ def test_profile_command_shows_the_intervals(tmp_path, capsys):
     code, out, err = cli(capsys, "profile", str(run))
     assert code == 0, err
     rows = {re.split(r"\s{2,}", line.strip(), maxsplit=1)[0]: line for line in out.splitlines()}
-    f = profile_cmds._fmt
+    f = fmt
     assert f"{f(res['plate_slip'])} [{f(lo)}, {f(hi)}]" in rows["floor slip / plate slip"]
     lo, hi = res["band_width_ci"]
     assert f"{f(res['shear_band']['width'])} d [{f(lo)}, {f(hi)}]" in rows["shear band centre / width"]
@@ -583,3 +584,40 @@ def test_stationarity_command(tmp_path, capsys):
     assert res["drift"]["stationary"]
     code, out, _ = cli(capsys, "stationarity", str(run))
     assert code == 0 and "transient end (MSER-5)" in out and "stationary" in out
+
+
+# ----------------------------------------------------------------- the run folder object
+def test_run_folder_names_its_files_and_reads_them(tmp_path):
+    from couette_dem.common.errors import ConfigError, OutputExistsError
+    from couette_dem.common.files import PARTICLES_FILE, PROVENANCE, SCENE_COPY, TRACE
+
+    folder = RunFolder(tmp_path / "run")
+    assert folder.trace_file == tmp_path / "run" / TRACE and folder.particles.name == PARTICLES_FILE
+    assert not folder.is_run() and not folder.finished()
+    folder.check_output(force=False, resume=False)  # a new folder: nothing to refuse
+    with pytest.raises(ConfigError, match=f"holding {PROVENANCE}"):
+        folder.check_output(force=False, resume=True)
+    with pytest.raises(ReadError, match=f"no provenance file at .*{PROVENANCE}"):
+        folder.provenance()
+    run_folder(folder.path, dump=None)
+    assert folder.is_run() and folder.scene().grains.diameter > 0 and folder.scene_text() == SCENE
+    assert folder.plan().scene == folder.scene()
+    with pytest.raises(OutputExistsError, match="give --force"):
+        folder.check_output(force=False, resume=False)
+    folder.check_output(force=True, resume=False)
+    folder.write_provenance({"finished": "now", "wall_time_s": math.nan, "bed": None, "folder": folder.path})
+    assert json.loads(folder.provenance_file.read_text())["wall_time_s"] is None
+    assert folder.finished() and folder.bed_record() is None and folder.provenance()["folder"] == str(folder.path)
+    assert len(folder.trace()["time"]) == 2000
+    with pytest.raises(ReadError, match="no contact dump at"):
+        folder.contact_snapshots()
+    with pytest.raises(ReadError, match="particles_every"):
+        folder.particle_snapshots()
+    (folder.path / SCENE_COPY).unlink()
+    with pytest.raises(ReadError, match="no scene file at"):
+        folder.scene()
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep")
+    with pytest.raises(OutputExistsError, match="not a couette_dem run folder"):
+        RunFolder(other).check_output(force=True, resume=False)

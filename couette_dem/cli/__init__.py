@@ -18,7 +18,15 @@ from typing import NoReturn
 from couette_dem.common.errors import CouetteError
 
 #: modules under couette_dem.cli that register sub-commands, in help order
-COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "contacts_cmds", "bench_cmds")
+COMMAND_MODULES = (
+    "pipeline",
+    "sweep_cmds",
+    "analysis_cmds",
+    "profile_cmds",
+    "contacts_cmds",
+    "fbm_cmds",
+    "bench_cmds",
+)
 
 #: the module that registers each sub-command: a command line naming one imports only its
 #: module (the analysis stack costs ~1.5 s to import, a third of a small ``fbm`` run).
@@ -26,16 +34,16 @@ COMMAND_MODULES = ("pipeline", "analysis_cmds", "fbm_cmds", "profile_cmds", "con
 COMMANDS = {
     "check": "pipeline",
     "run": "pipeline",
-    "sweep": "pipeline",
+    "sweep": "sweep_cmds",
     "analyze": "analysis_cmds",
     "analyze-trace": "analysis_cmds",
     "fit": "analysis_cmds",
-    "fbm": "fbm_cmds",
-    "fbm-bench": "fbm_cmds",
     "profile": "profile_cmds",
     "stationarity": "profile_cmds",
     "contacts": "contacts_cmds",
+    "fbm": "fbm_cmds",
     "bench": "bench_cmds",
+    "fbm-bench": "bench_cmds",
 }
 
 

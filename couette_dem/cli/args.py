@@ -50,3 +50,45 @@ def add_force_resume(parser: argparse.ArgumentParser, *, force_help: str, resume
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--resume", action="store_true", help=resume_help)
     group.add_argument("--force", action="store_true", help=force_help)
+
+
+#: the default of every ``--bootstrap``: resamples of a bootstrap confidence interval
+BOOTSTRAP = 200
+
+
+def add_bootstrap(
+    parser: argparse.ArgumentParser, what: str = "the confidence intervals", seed_help: str = "bootstrap seed"
+) -> None:
+    """``--bootstrap N`` (resamples for ``what``; default :data:`BOOTSTRAP`, 0: none) and ``--seed``."""
+    parser.add_argument(
+        "--bootstrap",
+        type=count(0),
+        default=BOOTSTRAP,
+        metavar="N",
+        help=f"bootstrap resamples for {what} (default {BOOTSTRAP}; 0: none)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help=f"{seed_help} (default 0)")
+
+
+def add_json(parser: argparse.ArgumentParser, what: str = "the result") -> None:
+    """``--json``: print ``what`` as JSON (:mod:`couette_dem.common.jsonio`) instead of text."""
+    parser.add_argument("--json", action="store_true", help=f"print {what} as JSON (NaN and infinities as null)")
+
+
+#: where the prepared beds are when ``--beds`` is not given (:mod:`couette_dem.common.settings`)
+BEDS_DEFAULT = "$COUETTE_DEM_BEDS or ~/.cache/couette_dem/beds; 'couette-dem check' shows it"
+
+
+def add_beds(parser: argparse.ArgumentParser, default: str = BEDS_DEFAULT) -> None:
+    """``--beds DIR``: the store of prepared beds."""
+    parser.add_argument("--beds", default=None, metavar="DIR", help=f"store of prepared beds (default: {default})")
+
+
+def seconds_or_auto(text: str) -> float | str:
+    """A number of seconds >= 0, or 'auto' (the end of the transient found by MSER-5)."""
+    if text == "auto":
+        return text
+    try:
+        return real(0.0)(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: must be a number of seconds >= 0 or 'auto'") from None

@@ -1,21 +1,20 @@
-"""Sub-commands ``bench speed-error`` (run time against error, presets, the deck's waste) and
-``bench stability`` (the stable time steps across the stiffness range)."""
+"""Sub-commands ``bench speed-error`` (run time against error, presets, the deck's waste),
+``bench stability`` (the stable time steps across the stiffness range) and ``bench fbm`` (the
+fiber bundle kernel against plain Python; ``fbm-bench`` is the same command)."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
+from collections.abc import Callable
 
-from couette_dem.common.files import SPEED_ERROR_JSON
-
-from .args import count
-from .fbm_cmds import _clean
+from .args import add_beds, add_json, count
+from .output import emit
 
 
-def register(sub) -> None:
-    bench = sub.add_parser("bench", help="benchmarks of the engine runs: speed against error, stability")
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``bench`` (and ``fbm-bench``) to the ``couette-dem`` parser."""
+    bench = sub.add_parser("bench", help="benchmarks: engine speed against error, stability, fiber bundle kernel")
     inner = bench.add_subparsers(dest="bench_command", metavar="BENCH")
     inner.required = True
 
@@ -28,68 +27,67 @@ def register(sub) -> None:
     p.add_argument("--out", default="bench_speed_error", help="folder kept with every run (default bench_speed_error)")
     p.add_argument("--seeds", type=count(2), default=None, help="reference seeds for the noise (default 3; quick 2)")
     p.add_argument("--no-presets", action="store_true", help="skip the presets")
-    p.add_argument(
-        "--beds",
-        default=None,
-        metavar="DIR",
-        help="store of prepared beds (default the runs' store: a second benchmark prepares none)",
-    )
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_beds(p, "the runs' store: a second benchmark prepares none")
+    add_json(p)
     p.add_argument("--plot", metavar="PNG", help="write the Pareto plot (wall time against error)")
     p.set_defaults(func=cmd_speed_error)
 
     p = inner.add_parser("stability", help="map of the stable time steps against the grains' stiffness")
     p.add_argument("--quick", action="store_true", help="every other time step of the full map")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p)
     p.add_argument("--plot", metavar="PNG", help="write the map as a figure")
     p.set_defaults(func=cmd_stability)
 
+    fbm_help = "bundles/s of the compiled fiber bundle kernel against the plain-Python loop"
+    for p in (inner.add_parser("fbm", help=fbm_help), sub.add_parser("fbm-bench", help=fbm_help + " (= bench fbm)")):
+        p.add_argument("--fibers", type=count(2), default=100, help="fibers per bundle (default 100)")
+        p.add_argument("--bundles", type=count(1), default=100_000, help="bundles for the compiled kernel")
+        p.add_argument("--python-bundles", type=count(1), default=300, help="bundles for the plain-Python loop")
+        p.add_argument("--thresholds", default="weibull:shape=2", metavar="SPEC", help="threshold SPEC")
+        p.add_argument("--repeats", type=count(1), default=3, help="timings per figure (median reported)")
+        p.add_argument("--threads", type=count(1), default=1, help="numba threads (default 1: one core)")
+        p.add_argument("--els-bundles", type=count(1), default=100_000, help="bundles of the ELS timings")
+        add_json(p)
+        p.set_defaults(func=cmd_fbm_bench)
 
-def _say(quiet: bool):
+
+def _say(quiet: bool) -> Callable[[str], None]:
+    """Progress on stderr (nothing when ``quiet``)."""
     return (lambda text: None) if quiet else (lambda text: print(text, file=sys.stderr))
 
 
 def cmd_speed_error(args: argparse.Namespace) -> int:
     from couette_dem.bench import speed_error
 
-    out = Path(args.out)
-    seeds = args.seeds or (2 if args.quick else 3)
-    res = speed_error.run_benchmark(
-        out, quick=args.quick, seeds=seeds, presets=not args.no_presets, beds=args.beds, say=_say(False)
+    res = speed_error.speed_error_report(
+        args.out,
+        quick=args.quick,
+        seeds=args.seeds,
+        presets=not args.no_presets,
+        beds=args.beds,
+        plot=args.plot,
+        say=_say(False),
     )
-    deck = speed_error.deck_speedup(
-        speed_error.benchmark_base(args.quick), out, repeats=1 if args.quick else 2, beds=args.beds, say=_say(False)
-    )
-    res["deck_speedup"] = deck["deck_speedup"]
-    res["deck"] = deck
-    (out / SPEED_ERROR_JSON).write_text(json.dumps(_clean(res), indent=2, default=str) + "\n")
-    if args.plot:
-        from couette_dem.reports.bench_figures import plot_speed_error
-
-        plot_speed_error(res, args.plot)
-    if args.json:
-        print(json.dumps(_clean(res), indent=2, default=str))
-    else:
-        print(speed_error.format_table(res))
-        d = res["deck"]
-        print(
-            f"deck_speedup {d['deck_speedup']:.3f} (all outputs and diagnostics on / none), monitor cost "
-            f"{100 * d['monitor_cost']:.1f} %, traces differ by {d['trace_max_difference']:.3g} rad"
-        )
-    return 0
+    return emit(res, args.json, lambda _: speed_error.format_report(res))
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from couette_dem.bench import stability_map
 
-    res = stability_map.stability_map(quick=args.quick, say=_say(args.json))
-    if args.plot:
-        from couette_dem.reports.bench_figures import plot_stability_map
+    res = stability_map.stability_report(quick=args.quick, plot=args.plot, say=_say(args.json))
+    return emit(res, args.json, lambda _: stability_map.format_report(res))
 
-        plot_stability_map(res, args.plot)
-    if args.json:
-        print(json.dumps(_clean(res), indent=2, default=str))
-    else:
-        print(stability_map.format_map(res))
-        print(f"stable at every modulus up to {res['stable_everywhere']} Rayleigh times")
-    return 0
+
+def cmd_fbm_bench(args: argparse.Namespace) -> int:
+    from couette_dem.fbm.bench import benchmark, format_benchmark
+
+    res = benchmark(
+        n_fibers=args.fibers,
+        n_bundles=args.bundles,
+        python_bundles=args.python_bundles,
+        thresholds=args.thresholds,
+        repeats=args.repeats,
+        threads=args.threads,
+        els_bundles=args.els_bundles,
+    )
+    return emit(res, args.json, lambda _: format_benchmark(res))
