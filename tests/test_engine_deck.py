@@ -18,10 +18,10 @@ from couette_dem.analysis import storage
 from couette_dem.beds.prepare import ensure_bed
 from couette_dem.beds.store import bed_key
 from couette_dem.common.errors import EngineError, UnstableRunError
-from couette_dem.common.files import RESTART_DIR
+from couette_dem.common.files import PROVENANCE, RESTART_DIR
 from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, launch
-from couette_dem.runs.run import PROVENANCE, run_scene
+from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
 
 from . import scenes

@@ -1,17 +1,7 @@
 """One simulated experiment in a run folder: write the inputs, run the engine, read the trace.
 
-A run folder holds::
-
-    scene.toml          copy of the scene file as given
-    provenance.json     scene hash, engine version, host, argv, timings, throughput
-    cell.data           initial atoms (plate beads, floor grains, poured grains)
-    in.couette          the deck; in.couette.resume after a --resume
-    screen.txt          the engine's screen output (all invocations, appended)
-    log.liggghts        the engine's log
-    restart/            restart files written while measuring
-    trace.txt           raw samples printed by the engine
-    trace.h5            the trace (schema in :mod:`couette_dem.analysis.storage`)
-    trace.png           plot of the trace
+The folder's files are named in :mod:`couette_dem.common.files` and opened by
+:class:`couette_dem.runs.folder.RunFolder`.
 
 Everything that can be refused (scene, output folder, engine) is refused before anything is
 written; an existing folder is never touched without ``force`` (and even then only if it is a
@@ -21,11 +11,9 @@ run folder or empty) or ``resume``.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 import platform
-import shutil
 import socket
 import sys
 import time
@@ -37,22 +25,16 @@ import numpy as np
 from couette_dem import __version__
 from couette_dem.analysis import storage
 from couette_dem.beds.prepare import ensure_bed
-from couette_dem.common.errors import ConfigError, CouetteError, EngineError, OutputExistsError, RunCheckError
+from couette_dem.common.errors import ConfigError, CouetteError, EngineError, RunCheckError
 from couette_dem.common.files import (
-    CONTACTS_FILE,
     PARTICLES_FILE,
-    PROVENANCE,
-    RESTART_DIR,
     SCENE_COPY,
-    TRACE,
-    TRACE_PLOT,
-    TRACE_TEXT,
-    WALL_CONTACTS_FILE,
 )
 from couette_dem.engine import deck, dumps, readers
 from couette_dem.engine.job import EngineJob, JobResult
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import Plan, make_plan
 
@@ -75,57 +57,6 @@ class RunOutcome:
 def scene_hash(text: str) -> str:
     """SHA-256 of the scene file's text."""
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-#: files that mark a folder as a couette_dem run folder
-RUN_MARKERS = (PROVENANCE, SCENE_COPY)
-
-
-def _is_ours(path: Path, markers: tuple) -> bool:
-    return any((path / m).is_file() for m in markers)
-
-
-def check_output_folder(
-    out: str | Path, *, force: bool, resume: bool, markers: tuple = RUN_MARKERS, kind: str = "run"
-) -> None:
-    """Refuse an output folder that would lose data; nothing is changed here.
-
-    Parameters
-    ----------
-    out : str or Path
-    force, resume : bool
-        As the command line's ``--force`` / ``--resume``.
-    markers : sequence of str
-        Files whose presence marks the folder as ours (only such a folder is replaced by force).
-    kind : str
-        What the folder is, for the messages ('run', 'sweep').
-    """
-    out = Path(out)
-    if resume:
-        if not _is_ours(out, markers):
-            raise ConfigError(
-                "--out", str(out), f"with --resume, must be the folder of an earlier run (holding {PROVENANCE})"
-            )
-        return
-    if out.exists() and not out.is_dir():
-        raise OutputExistsError(f"--out {out} is a file, not a folder; nothing was changed")
-    if out.is_dir() and any(out.iterdir()):
-        if not force:
-            raise OutputExistsError(
-                f"--out {out} exists and is not empty: give --force to replace it, "
-                "--resume to continue it, or another folder; nothing was changed"
-            )
-        if not _is_ours(out, markers):
-            raise OutputExistsError(
-                f"--out {out} holds files but is not a couette_dem {kind} folder: "
-                "refusing to delete it even with --force; nothing was changed"
-            )
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=str) + "\n")
-    tmp.replace(path)
 
 
 def with_ranks(scene: Scene, ranks: int | None) -> Scene:
@@ -179,30 +110,21 @@ def run_scene(
     -------
     RunOutcome
     """
-    out = Path(out)
+    folder = RunFolder(out)
     profile = profile or EngineProfile()
     plan = make_plan(with_ranks(scene, ranks))
-    check_output_folder(out, force=force, resume=resume)
+    folder.check_output(force=force, resume=resume)
     profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
     if resume:
-        return _resume(plan, out, scene_text, profile, progress, plot)
+        return _resume(plan, folder, scene_text, profile, progress, plot)
     bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
-    _new_folder(out, scene_text)
+    folder.reset(scene_text)
     inputs = deck.render_inputs(plan, bed)
     prov = _provenance(plan, scene_text, profile, bed)
-    _write_json(out / PROVENANCE, prov)
-    result = _measure(plan, inputs, out, profile, progress)
+    folder.write_provenance(prov)
+    result = _measure(plan, inputs, folder, profile, progress)
     _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
-    return _finish(plan, out, prov, plot, resumed_from=None)
-
-
-def _new_folder(out: Path, scene_text: str) -> None:
-    """Empty run folder holding the scene's copy (an existing one was checked replaceable)."""
-    if out.is_dir() and any(out.iterdir()):
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / RESTART_DIR).mkdir()
-    (out / SCENE_COPY).write_text(scene_text)
+    return _finish(plan, folder, prov, plot, resumed_from=None)
 
 
 def _bed_record(bed: Bed | None) -> dict | None:
@@ -217,9 +139,9 @@ def _bed_record(bed: Bed | None) -> dict | None:
     }
 
 
-def _bed_of(prov: dict) -> Bed | None:
+def _bed_of(folder: RunFolder) -> Bed | None:
     """The run's bed as recorded in its provenance (its store folder may be gone since)."""
-    rec = prov.get("bed")
+    rec = folder.bed_record()
     if rec is None:
         return None
     return Bed(rec["key"], Path(rec["folder"]), int(rec["step"]), float(rec["plate_angle"]), rec["report"])
@@ -252,13 +174,13 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | 
 
 
 def _measure(
-    plan: Plan, inputs: deck.InputSet, out: Path, profile: EngineProfile, progress: bool, first_step: int = 0
+    plan: Plan, inputs: deck.InputSet, folder: RunFolder, profile: EngineProfile, progress: bool, first_step: int = 0
 ) -> JobResult:
-    """Run the measuring stage (from ``first_step`` when it resumes) in the run folder ``out``."""
+    """Run the measuring stage (from ``first_step`` when it resumes) in the run folder."""
     job = EngineJob.of(
         plan, inputs, total_steps=plan.measure_end_step - first_step, first_step=first_step, desc="measuring"
     )
-    return job.run(out, profile, progress=progress)
+    return job.run(folder.path, profile, progress=progress)
 
 
 def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) -> None:
@@ -273,37 +195,38 @@ def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) 
     )
 
 
-def _resume(plan: Plan, out: Path, scene_text: str, profile: EngineProfile, progress: bool, plot: bool) -> RunOutcome:
-    prov = json.loads((out / PROVENANCE).read_text())
-    stored = (out / SCENE_COPY).read_text()
+def _resume(
+    plan: Plan, folder: RunFolder, scene_text: str, profile: EngineProfile, progress: bool, plot: bool
+) -> RunOutcome:
+    prov = folder.provenance()
+    stored = folder.scene_text()
     if scene_hash(stored) != scene_hash(scene_text):
         raise ConfigError(
             "scene",
             "(given file)",
-            f"must be the scene of the run in {out} to resume it (its text differs from scene.toml there)",
+            f"must be the scene of the run in {folder} to resume it (its text differs from {SCENE_COPY} there)",
         )
-    if (out / TRACE).is_file() and prov.get("finished"):
-        return RunOutcome(out, out / TRACE, 0.0, 0)
-    restarts = readers.restart_files(out / RESTART_DIR)
+    if folder.trace_file.is_file() and prov.get("finished"):
+        return RunOutcome(folder.path, folder.trace_file, 0.0, 0)
+    restarts = folder.restart_files()
     if not restarts:
         raise CouetteError(
-            f"{out} has no restart file yet (the run was stopped before measuring): run it again with --force"
+            f"{folder} has no restart file yet (the run was stopped before measuring): run it again with --force"
         )
-    trace_txt = out / TRACE_TEXT
     last_error: EngineError | None = None
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
-        _truncate_trace(trace_txt, step)
-        cut_dumps(out, step)
-        inputs = deck.render_resume_inputs(plan, path.relative_to(out), _bed_of(prov))
+        _truncate_trace(folder.trace_text, step)
+        cut_dumps(folder, step)
+        inputs = deck.render_resume_inputs(plan, path.relative_to(folder.path), _bed_of(folder))
         try:
-            result = _measure(plan, inputs, out, profile, progress, first_step=step)
+            result = _measure(plan, inputs, folder, profile, progress, first_step=step)
         except EngineError as err:
             if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
                 last_error = err
                 continue
             raise
         _record(prov, result, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
-        return _finish(plan, out, prov, plot, resumed_from=step)
+        return _finish(plan, folder, prov, plot, resumed_from=step)
     assert last_error is not None  # restarts is not empty
     raise last_error
 
@@ -325,14 +248,15 @@ def _truncate_trace(path: Path, step: int) -> None:
     tmp.replace(path)
 
 
-def cut_dumps(out: Path, step: int) -> None:
+def cut_dumps(out: str | Path | RunFolder, step: int) -> None:
     """Cut a run's snapshot dumps back for a resume from the restart at ``step``. The resumed
     engine writes a particle snapshot at its first step if that is one of the snapshot steps
     (a dump's setup), but contact snapshots only after it (their 'every' variable gives the
     next multiple); incomplete snapshots are dropped (:func:`couette_dem.engine.dumps.truncate_dump`)."""
-    dumps.truncate_dump(out / PARTICLES_FILE, step - 1)
-    for name in (CONTACTS_FILE, WALL_CONTACTS_FILE):
-        dumps.truncate_dump(out / name, step)
+    folder = out if isinstance(out, RunFolder) else RunFolder(out)
+    dumps.truncate_dump(folder.path / PARTICLES_FILE, step - 1)
+    for path in (folder.contacts_dump, folder.wall_contacts_dump):
+        dumps.truncate_dump(path, step)
 
 
 def trace_arrays(kappa: float, raw: dict) -> dict:
@@ -359,10 +283,10 @@ def _check_trace(plan: Plan, raw: dict) -> None:
         )
 
 
-def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
+def _finish(plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
     scene = plan.scene
     raw = readers.read_trace_text(
-        out / TRACE_TEXT, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
+        folder.trace_text, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
     )
     _check_trace(plan, raw)
     attrs = {
@@ -375,17 +299,17 @@ def _finish(plan: Plan, out: Path, prov: dict, plot: bool, resumed_from: int | N
         "outer_radius": scene.cell.outer_radius,
         "scene_sha256": prov["scene_sha256"],
     }
-    trace_path = storage.write_trace(out / TRACE, trace_arrays(scene.drive.spring_constant, raw), attrs)
+    trace_path = storage.write_trace(folder.trace_file, trace_arrays(scene.drive.spring_constant, raw), attrs)
     wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
     steps = sum(inv["atom_steps"] for inv in prov["invocations"])
     prov["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     prov["wall_time_s"] = wall
     prov["atom_steps_per_s"] = steps / wall if wall > 0 else None
-    _write_json(out / PROVENANCE, prov)
-    for _, path in readers.restart_files(out / RESTART_DIR)[:-1]:
+    folder.write_provenance(prov)
+    for _, path in folder.restart_files()[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
         from couette_dem.reports import figures as reports
 
-        reports.plot_trace(storage.read_trace(trace_path), out / TRACE_PLOT)
-    return RunOutcome(out, trace_path, wall, steps, resumed_from)
+        reports.plot_trace(storage.read_trace(trace_path), folder.trace_plot)
+    return RunOutcome(folder.path, trace_path, wall, steps, resumed_from)
