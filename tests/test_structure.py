@@ -1,8 +1,13 @@
-"""The layout stays easy to see: no import cycle, short modules and functions, the README's
-layout and scene tables in step with the code."""
+"""The layout stays easy to see: no import cycle (type-only imports included), the layers of
+the import contract kept, short modules and functions, thin commands, every file name in one
+place, lint, format and types clean, the README's layout and scene tables in step with the
+code."""
 
 import ast
 import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -24,19 +29,14 @@ def _modules():
     return out
 
 
-def _is_type_checking(node):
-    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-
-
 def _imports(name, path, modules):
-    """Package modules imported by ``name`` at run time (``if TYPE_CHECKING`` blocks excluded)."""
+    """Package modules imported by ``name``, at run time or for annotations only
+    (``if TYPE_CHECKING`` blocks count: a circle of annotations is still a circle)."""
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     found = set()
 
     def visit(node):
         for child in ast.iter_child_nodes(node):
-            if _is_type_checking(child):
-                continue
             if isinstance(child, ast.ImportFrom):
                 if child.level:
                     base = package.split(".")[: len(package.split(".")) - child.level + 1]
@@ -96,13 +96,81 @@ def test_modules_and_functions_are_short():
     assert not long_functions, f"functions over {MAX_FUNCTION_LINES} lines: {long_functions}"
 
 
-def test_readme_layout_names_every_module():
+def test_readme_layout_names_every_room():
+    """Every subpackage (``name/``) and every module outside one (``name``) is in the layout."""
     readme = (ROOT / "README.md").read_text()
-    layout = readme[readme.index("Layout:") :]
+    layout = readme[readme.index("## Layout") :]
     top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "__main__"))
-    subpackages = sorted(p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file())
-    missing = [m for m in top if f"`{m}`" not in layout] + [p for p in subpackages if f"`{p}/`" not in layout]
+    rooms = sorted(
+        str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*") if p.is_dir() and (p / "__init__.py").is_file()
+    )
+    missing = [m for m in top if f"`{m}`" not in layout] + [r for r in rooms if f"`{r}/`" not in layout]
     assert not missing, f"README's layout does not describe {missing}"
+
+
+def test_the_top_level_holds_about_ten_rooms():
+    entries = [p.name for p in PACKAGE.iterdir() if not p.name.startswith(("__", "."))]
+    assert len(entries) <= 14, sorted(entries)
+
+
+MAX_CLI_LINES = 150
+
+
+def test_commands_are_thin():
+    long = {p.name: n for p in (PACKAGE / "cli").glob("*.py") if (n := len(p.read_text().splitlines())) > MAX_CLI_LINES}
+    assert not long, f"cli modules over {MAX_CLI_LINES} lines: {long}"
+
+
+def _file_names():
+    """Every file name that :mod:`couette_dem.common.files` defines."""
+    from couette_dem.common import files
+
+    names = set()
+    for value in vars(files).values():
+        if isinstance(value, str) and "." in value and " " not in value:
+            names.add(value)
+        elif isinstance(value, (tuple, list)):
+            names.update(v for v in value if isinstance(v, str))
+        elif isinstance(value, dict):
+            names.update(v for v in value.values() if isinstance(v, str))
+    return {n for n in names if "." in n}
+
+
+def test_no_file_name_is_written_outside_the_files_module():
+    """A string constant of the code that is a run folder's, a bed's or a sweep's file name
+    appears only in ``common/files.py`` (prose that mentions one is fine)."""
+    names = _file_names()
+    assert {"trace.h5", "provenance.json", "scene.toml", "particles.dump", "bed.json"} <= names
+    found = []
+    for name, path in _modules().items():
+        if name == "couette_dem.common.files":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in names:
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.value!r}")
+    assert not found, "file names outside common/files.py: " + "; ".join(found)
+
+
+def _tool(name):
+    """The command ``name`` of this Python's environment (installed with the test extras)."""
+    here = Path(sys.executable).parent / name
+    return str(here) if here.exists() else shutil.which(name) or name
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["lint-imports"],
+        ["ruff", "check", "couette_dem", "tests", "scripts"],
+        ["ruff", "format", "--check", "couette_dem", "tests", "scripts"],
+        ["mypy"],
+    ],
+    ids=["layers", "ruff", "format", "mypy"],
+)
+def test_the_house_is_clean(argv):
+    """The import layers (pyproject's contract), lint, format and types, as pre-commit runs them."""
+    out = subprocess.run([_tool(argv[0]), *argv[1:]], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-2000:]
 
 
 def _readme_tables():

@@ -202,32 +202,8 @@ def launch(
     cwd = Path(cwd)
     argv = profile.argv(deck, ranks)
     deck_path = Path(deck) if Path(deck).is_absolute() else cwd / deck
-    lines_q: queue.Queue[str | None] = queue.Queue()
     start = time.monotonic()
-    proc = subprocess.Popen(
-        argv,
-        cwd=cwd,
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        encoding="utf-8",
-        errors="replace",
-        env=profile.environment(ranks),
-        start_new_session=True,
-        bufsize=1,
-    )
-
-    def pump() -> None:
-        assert proc.stdout is not None  # stdout=PIPE
-        try:  # bytes that are not UTF-8 arrive replaced, never stop the reading
-            for line in proc.stdout:
-                lines_q.put(line)
-        finally:
-            lines_q.put(None)
-
-    reader = threading.Thread(target=pump, daemon=True)
-    reader.start()
+    proc, lines_q = _start(argv, cwd, profile.environment(ranks))
     bar = _Progress(total_steps, first_step, timestep, desc, progress)
     out_lines = []
     timed_out = False
@@ -283,6 +259,36 @@ def launch(
     return LaunchResult(
         argv=argv, returncode=rc, wall_time=wall, output=output, monitor=summary() if callable(summary) else {}
     )
+
+
+def _start(argv: list[str], cwd: Path, env: dict[str, str]) -> tuple[subprocess.Popen, queue.Queue[str | None]]:
+    """Start the engine in a session of its own; a thread pumps its output lines into the
+    queue, ending with None."""
+    proc = subprocess.Popen(
+        argv,
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        encoding="utf-8",
+        errors="replace",
+        env=env,
+        start_new_session=True,
+        bufsize=1,
+    )
+    lines_q: queue.Queue[str | None] = queue.Queue()
+
+    def pump() -> None:
+        assert proc.stdout is not None  # stdout=PIPE
+        try:  # bytes that are not UTF-8 arrive replaced, never stop the reading
+            for line in proc.stdout:
+                lines_q.put(line)
+        finally:
+            lines_q.put(None)
+
+    threading.Thread(target=pump, daemon=True).start()
+    return proc, lines_q
 
 
 def _raise_on_failure(output: str, rc: int, deck_path: Path, timed_out_after: float | None) -> None:
