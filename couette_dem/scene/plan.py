@@ -32,7 +32,7 @@ from couette_dem.scene import checks, config, derived, stability
 from couette_dem.scene.sections import Scene
 
 #: Neighbour-list skin of the engine when the scene gives none (``numerics.neighbor_skin``), in
-#: grain diameters (assumption: a quarter diameter, LIGGGHTS' usual choice for granular flows).
+#: grain diameters (assumption).
 NEIGHBOR_SKIN = 0.25
 
 #: Clearance between the laid plate's beads and the bed's top layer when the scene gives none
