@@ -267,6 +267,7 @@ def test_check_and_plan_agree(tmp_path, capsys):
     scene, _ = scenes.scene(scenes.TINY_BED)
     plan = make_plan(scene)
     cost = {k: printed.pop(k) for k in [k for k in printed if k.startswith("predicted_") or k == "cost_model"]}
+    assert set(printed.pop("settings")) == {"liggghts", "mpirun", "beds", "cache"}  # the machine's, not the plan's
     # the shape decision's planning figure: the power table's effective samples, one per
     # TORQUE_CORRELATION_PERIODS spring periods
     from couette_dem.stats import shape
