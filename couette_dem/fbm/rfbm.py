@@ -63,7 +63,8 @@ and numba's on-disk cache of this module is keyed to this file alone: after an e
 :func:`load_step` is one step of the rule (the healing bundle drives with it);
 :func:`rfbm_bundle`, the kernel of :func:`rfbm_run`, runs the same steps in one loop, stops
 the final cascade once it cannot end, and gives the same numbers bit for bit (tested, as is
-its agreement with the plain-Python loop of :mod:`couette_dem.fbm.reference`).
+its agreement with the plain-Python loop of :mod:`couette_dem.fbm.reference`). Both pass a
+failed fiber's load on with the one inlined :func:`_share_randomly`.
 """
 
 from __future__ import annotations
@@ -73,6 +74,34 @@ from numba import njit, prange
 from numpy.typing import ArrayLike
 
 from .thresholds import STREAM_SHARING, stream_key, uniform_at
+
+
+@njit(cache=True, inline="always")
+def _share_randomly(slack, n, load, key, counter):
+    """Pass a failed fiber's ``load`` on by the random rule, the one step both kernels share.
+
+    Proportions ``p`` and ``1 - p`` (``p`` uniform on [0, 1)) go to two distinct fibers drawn
+    uniformly among the ``n`` intact ones (positions in ``slack[:n]``, whose slacks shrink by
+    their share); a fiber left alone takes the whole load. Inlined at compile time, so the
+    kernels pay no call.
+
+    Returns
+    -------
+    r1, r2, counter
+        The positions that took the load (both 0 when ``n == 1``) and the stream counter past
+        the three uniforms drawn.
+    """
+    if n == 1:
+        slack[0] -= load
+        return 0, 0, counter
+    r1 = int(uniform_at(key, counter) * n)
+    r2 = int(uniform_at(key, counter + np.uint64(1)) * (n - 1))
+    p = uniform_at(key, counter + np.uint64(2))
+    if r2 >= r1:
+        r2 += 1
+    slack[r1] -= p * load
+    slack[r2] -= (1.0 - p) * load
+    return r1, r2, counter + np.uint64(3)
 
 
 @njit(cache=True)
@@ -146,19 +175,7 @@ def load_step(x, slack, ids, pos, queue, inq, saved, n, offset, force, key, coun
                     queue[tail] = g
                     tail += 1
             continue
-        if n == 1:
-            slack[0] -= load
-            r1 = 0
-            r2 = 0
-        else:
-            r1 = int(uniform_at(key, counter) * n)
-            r2 = int(uniform_at(key, counter + np.uint64(1)) * (n - 1))
-            p = uniform_at(key, counter + np.uint64(2))
-            counter += np.uint64(3)
-            if r2 >= r1:
-                r2 += 1
-            slack[r1] -= p * load
-            slack[r2] -= (1.0 - p) * load
+        r1, r2, counter = _share_randomly(slack, n, load, key, counter)
         for rr in (r1, r2):
             g = ids[rr]
             if slack[rr] <= offset and not inq[g]:
@@ -319,19 +336,7 @@ def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
             pos[ids[r]] = r
             if n == 0:
                 break
-            if n == 1:
-                slack[0] -= load
-                r1 = 0
-                r2 = 0
-            else:
-                r1 = int(uniform_at(key, counter) * n)
-                r2 = int(uniform_at(key, counter + np.uint64(1)) * (n - 1))
-                p = uniform_at(key, counter + np.uint64(2))
-                counter += np.uint64(3)
-                if r2 >= r1:
-                    r2 += 1
-                slack[r1] -= p * load
-                slack[r2] -= (1.0 - p) * load
+            r1, r2, counter = _share_randomly(slack, n, load, key, counter)
             for rr in (r1, r2):
                 g = ids[rr]
                 if slack[rr] <= offset and not inq[g]:
