@@ -18,6 +18,11 @@ from .output import emit
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``profile`` and ``stationarity`` to the ``couette-dem`` parser."""
+    _register_profile(subparsers)
+    _register_stationarity(subparsers)
+
+
+def _register_profile(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "profile",
         help="velocity, packing and order profiles of a run's bed (particle snapshots)",
@@ -65,6 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.set_defaults(func=cmd_profile)
 
+
+def _register_stationarity(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "stationarity",
         help="end of a run's start-up transient (MSER-5) and drift of its last window",
