@@ -64,7 +64,8 @@ and numba's on-disk cache of this module is keyed to this file alone: after an e
 :func:`rfbm_bundle`, the kernel of :func:`rfbm_run`, runs the same steps in one loop, stops
 the final cascade once it cannot end, and gives the same numbers bit for bit (tested, as is
 its agreement with the plain-Python loop of :mod:`couette_dem.fbm.reference`). Both pass a
-failed fiber's load on with the one inlined :func:`_share_randomly`.
+failed fiber's load on with the same inlined helpers, :func:`_break` and
+:func:`_share_randomly`.
 """
 
 from __future__ import annotations
@@ -74,6 +75,25 @@ from numba import njit, prange
 from numpy.typing import ArrayLike
 
 from .thresholds import STREAM_SHARING, stream_key, uniform_at
+
+
+@njit(cache=True, inline="always")
+def _break(x, slack, ids, pos, f, n, offset):
+    """Break the intact fiber ``f``: the last of the ``n`` intact fibers takes its place in
+    ``slack``, ``ids`` and ``pos`` (swap-remove). Inlined, as :func:`_share_randomly`.
+
+    Returns
+    -------
+    load, n
+        The load ``f`` carried, ``x[f] - slack + offset``, and the intact count, ``n - 1``.
+    """
+    r = pos[f]
+    load = x[f] - slack[r] + offset
+    n -= 1
+    slack[r] = slack[n]
+    ids[r] = ids[n]
+    pos[ids[r]] = r
+    return load, n
 
 
 @njit(cache=True, inline="always")
@@ -156,14 +176,8 @@ def load_step(x, slack, ids, pos, queue, inq, saved, n, offset, force, key, coun
                 tail += 1
     n_start = n
     while head < tail and n > 0:
-        f = queue[head]
+        load, n = _break(x, slack, ids, pos, queue[head], n, offset)
         head += 1
-        r = pos[f]
-        load = x[f] - slack[r] + offset
-        n -= 1
-        slack[r] = slack[n]
-        ids[r] = ids[n]
-        pos[ids[r]] = r
         if n == 0:
             break
         if not random:
@@ -326,14 +340,8 @@ def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
         while head < tail and n > 0:
             if force - rest > tol:  # no stable state is left: this is the final cascade
                 return force, n_start, error
-            f = queue[head]
+            load, n = _break(x, slack, ids, pos, queue[head], n, offset)
             head += 1
-            r = pos[f]
-            load = x[f] - slack[r] + offset
-            n -= 1
-            slack[r] = slack[n]
-            ids[r] = ids[n]
-            pos[ids[r]] = r
             if n == 0:
                 break
             r1, r2, counter = _share_randomly(slack, n, load, key, counter)
