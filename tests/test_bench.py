@@ -5,6 +5,7 @@ import math
 import pytest
 
 from couette_dem.bench import speed_error, stability_map
+from couette_dem.engine.watch import Watch
 from couette_dem.scene import config, presets, stability
 from couette_dem.scene import library as shipped
 from couette_dem.scene.plan import make_plan
@@ -68,14 +69,14 @@ LIMITS = stability.Limits(n_grains=100, max_overlap=2e-4, max_rms_speed=1.0, tim
     ],
 )
 def test_monitor_lines_beyond_the_limits_give_the_reason(line, fragment):
-    watch = stability.Watch(LIMITS, hint="lower the step")
+    watch = Watch(LIMITS, hint="lower the step")
     reason = watch(line)
     assert reason is not None and fragment in reason
     assert watch.samples == 1
 
 
 def test_monitor_lines_within_the_limits_pass_and_the_worst_is_kept():
-    watch = stability.Watch(LIMITS)
+    watch = Watch(LIMITS)
     assert watch("COUETTE_MONITOR 10 100 0.2 5e-5") is None
     assert watch("COUETTE_MONITOR 20 100 0.1 -1e+20") is None  # no contact: the engine's max of nothing
     assert watch("Step Atoms KinEng") is None and watch("COUETTE_PROGRESS measure 20") is None
@@ -91,7 +92,7 @@ def test_monitor_lines_within_the_limits_pass_and_the_worst_is_kept():
 def test_the_speed_bound_is_free_fall_over_the_box_plus_the_plate():
     assert stability.speed_bound(0.05, 0.01, 9.81) == pytest.approx(3.0 * (math.sqrt(2 * 9.81 * 0.05) + 0.01))
     plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
-    limits = plan.stability_watch().limits
+    limits = plan.limits
     assert limits.n_grains == plan.n_grains
     assert limits.max_overlap == pytest.approx(0.2 * plan.scene.grains.diameter)
 

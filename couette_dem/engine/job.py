@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 from couette_dem.common.files import SCREEN_FILE
 from couette_dem.engine import readers
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
+from couette_dem.engine.watch import Watch
 
 if TYPE_CHECKING:
     from couette_dem.engine.deck import InputSet
@@ -115,6 +116,6 @@ class EngineJob:
             progress=progress,
             desc=self.desc,
             screen_file=self.screen_file,
-            watch=plan.stability_watch(),
+            watch=Watch(plan.limits),
         )
         return JobResult(result, readers.stage_markers(result.output))

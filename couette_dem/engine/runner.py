@@ -188,7 +188,7 @@ def launch(
         File in ``cwd`` that receives the engine's screen output (appended).
     watch : callable, optional
         Fed every output line; a str it returns is the reason the run went bad (a
-        :class:`~couette_dem.scene.stability.Watch` reads the deck's monitor lines): the engine is
+        :class:`~couette_dem.engine.watch.Watch` reads the deck's monitor lines): the engine is
         stopped at once and UnstableRunError raised with that reason.
 
     Returns

@@ -95,6 +95,10 @@ class Plan:
         Time steps between restart files while measuring.
     monitor_every : int
         Time steps between the running engine's stability checks (0: none; no grains, none).
+    limits : stability.Limits
+        What the running engine is watched against: its free grains, the largest overlap
+        ``numerics.max_overlap`` smallest-grain diameters (m), the rms speed of
+        :func:`stability.speed_bound` over the box's height (m/s), and what to change.
     particles_every, contacts_every : int
         Time steps between particle / contact snapshots while measuring (0: none).
     progress_every : int
@@ -223,6 +227,7 @@ class Plan:
     mpi_ghost_damping_error: float
     plate_z: float
     box: tuple
+    limits: stability.Limits
 
     # -- counts and IDs
     @property
@@ -249,27 +254,6 @@ class Plan:
     def has_grains(self) -> bool:
         """False for the calibration case (the plate on its spring alone)."""
         return self.n_grains > 0
-
-    # -- stability monitor
-    def stability_watch(self) -> stability.Watch:
-        """A fresh :class:`stability.Watch` with this run's limits: its free grains, the largest
-        overlap ``numerics.max_overlap`` smallest-grain diameters, the rms speed of
-        :func:`stability.speed_bound` over the box's height."""
-        s = self.scene
-        limits = stability.Limits(
-            n_grains=self.n_grains,
-            max_overlap=s.numerics.max_overlap * derived.smallest_grain(s.grains),
-            max_rms_speed=stability.speed_bound(
-                self.box[5] - self.box[4], s.drive.omega * s.cell.outer_radius, derived.GRAVITY
-            ),
-            timestep=self.timestep,
-        )
-        fraction = self.timestep / self.rayleigh_time
-        hint = (
-            f"the step is {fraction:.3g} Rayleigh times ({self.timestep:.4g} s): lower "
-            "numerics.timestep_fraction or numerics.timestep, or soften the grains (grains.youngs_modulus)"
-        )
-        return stability.Watch(limits, hint)
 
     @property
     def marker_id(self) -> int:
@@ -461,6 +445,7 @@ def make_plan(scene: Scene) -> Plan:
     else:
         grain_mass = g.density * math.pi * g.diameter**3 / 6
     bead_masses = _frozen(geometry.bead_masses(layer, p.mass, numbers["inertia"]))
+    box = derived.simulation_box(scene, plate_z)
     return Plan(
         scene=scene,
         **numbers,
@@ -474,5 +459,23 @@ def make_plan(scene: Scene) -> Plan:
         grain_mass=grain_mass,
         mpi_ghost_damping_error=derived.ghost_damping_error(grain_mass, p.mass, bead_masses) if n_grains else 0.0,
         plate_z=plate_z,
-        box=derived.simulation_box(scene, plate_z),
+        box=box,
+        limits=_limits(scene, n_grains, box, numbers["timestep"], numbers["rayleigh_time"]),
+    )
+
+
+def _limits(scene: Scene, n_grains: int, box: tuple, timestep: float, rayleigh_time: float) -> stability.Limits:
+    """The limits a run of ``scene`` is watched against (see :class:`Plan`)."""
+    hint = (
+        f"the step is {timestep / rayleigh_time:.3g} Rayleigh times ({timestep:.4g} s): lower "
+        "numerics.timestep_fraction or numerics.timestep, or soften the grains (grains.youngs_modulus)"
+    )
+    return stability.Limits(
+        n_grains=n_grains,
+        max_overlap=scene.numerics.max_overlap * derived.smallest_grain(scene.grains),
+        max_rms_speed=stability.speed_bound(
+            box[5] - box[4], scene.drive.omega * scene.cell.outer_radius, derived.GRAVITY
+        ),
+        timestep=timestep,
+        hint=hint,
     )
