@@ -17,6 +17,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import tempfile
@@ -63,8 +64,9 @@ def walk(argv: list[str]) -> list[tuple[str, str, str]]:
             calls.append((caller, callee, frame.f_code.co_name))
 
     sys.setprofile(hook)
-    try:
-        main(argv)
+    try:  # the command's own report goes to stderr, so that stdout holds the walk alone
+        with contextlib.redirect_stdout(sys.stderr):
+            main(argv)
     finally:
         sys.setprofile(None)
     return calls
