@@ -39,13 +39,10 @@ from couette_dem.common.errors import RunCheckError
 from couette_dem.common.files import (
     BED_JSON,
     BED_RESTART,
-    PREPARE_SCREEN,
     PRESHEAR_TRACE,
-    preshear_deck,
     preshear_restart,
 )
-from couette_dem.engine import deck, readers
-from couette_dem.engine.job import EngineJob
+from couette_dem.engine.job import EngineJob, read_trace
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
 from couette_dem.scene.plan import Plan
@@ -104,14 +101,7 @@ def ensure_bed(
 
 def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dict:
     """Fill, settle and lay (one invocation); the settle report with the lay and end state."""
-    job = EngineJob.of(
-        plan,
-        deck.render_prepare_inputs(plan, BED_RESTART),
-        total_steps=plan.steps["settle"] + plan.steps["lay"],
-        desc="preparing the bed",
-        screen_file=PREPARE_SCREEN,
-    )
-    result = job.run(work, profile, progress=progress)
+    result = EngineJob.fill(plan).run(work, profile, progress=progress)
     markers = result.markers
     settled = check_fill(markers, plan)
     state = markers["COUETTE_BED"]
@@ -195,23 +185,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
     for k in range(chunks):
         previous = work / preshear_restart(k)
         (work / BED_RESTART).rename(previous)
-        text = deck.build_preshear_deck(
-            plan,
-            previous.name,
-            start_step=int(state["step"]),
-            motor_angle=state["motor_angle"],
-            chunk_steps=n,
-            trace_file=PRESHEAR_TRACE,
-            bed_restart=BED_RESTART,
-        )
-        job = EngineJob.of(
-            plan,
-            deck.InputSet(files={preshear_deck(k): text}, deck=preshear_deck(k)),
-            total_steps=n,
-            first_step=int(state["step"]),
-            desc=f"pre-shear {k + 1}/{chunks}",
-            screen_file=PREPARE_SCREEN,
-        )
+        job = EngineJob.preshear(plan, k, chunks, previous.name, state)
         result = job.run(work, profile, progress=progress)
         state = result.markers["COUETTE_BED"]
         previous.unlink()
@@ -232,7 +206,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
 def _steady(trace_file: Path, plan: Plan, window: int, tolerance: float) -> dict:
     """The drift test on the last two pre-shear chunks: mean |torque| (relative drift) and
     mean plate height (m); ``steady`` when both are shown flat within their tolerances."""
-    raw = readers.read_trace_text(trace_file, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=0)
+    raw = read_trace(plan, trace_file)
     torque = np.abs(raw["contact_torque"][-window:])
     height = raw["plate_height"][-window:]
     t = stationarity.is_stationary(torque, rtol=tolerance)

@@ -1,12 +1,13 @@
 """One engine job: the input files of one invocation, how to launch them, how to read its output.
 
-Every invocation of the engine is an :class:`EngineJob`, made alike by :meth:`EngineJob.of`
-from the plan: the bed's fill (settle and lay), each pre-shear chunk, the measuring run and its
-resume. The plan gives the launch options (ranks, timeout, time step, the stability watch);
-the caller gives the inputs (an :class:`~couette_dem.engine.deck.InputSet`), the steps the job
-runs and where it starts (for the progress bar), and a name. :meth:`EngineJob.run` writes the
-inputs into a folder, launches the engine there and returns a :class:`JobResult`, which reads
-the stage markers the deck prints (``COUETTE_BED ...``) from the screen output.
+Every invocation of the engine is an :class:`EngineJob` of the plan, made alike by one
+constructor each: :meth:`EngineJob.fill` (settle and lay a bed), :meth:`EngineJob.preshear`
+(one pre-shear chunk), :meth:`EngineJob.measure` (the measuring run) and
+:meth:`EngineJob.resume` (its continuation from a restart file). Each renders its inputs (an
+:class:`~couette_dem.engine.deck.InputSet`); the plan gives the launch options (ranks, timeout,
+time step, the stability limits). :meth:`EngineJob.run` writes the inputs into a folder,
+launches the engine there and returns a :class:`JobResult`, which holds the stage markers the
+deck prints (``COUETTE_BED ...``); :func:`read_trace` reads the samples a job printed.
 """
 
 from __future__ import annotations
@@ -15,13 +16,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from couette_dem.common.files import SCREEN_FILE
-from couette_dem.engine import readers
+from couette_dem.common.files import BED_RESTART, PREPARE_SCREEN, PRESHEAR_TRACE, SCREEN_FILE, preshear_deck
+from couette_dem.engine import deck, readers
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
 from couette_dem.engine.watch import Watch
 
 if TYPE_CHECKING:
     from couette_dem.engine.deck import InputSet
+    from couette_dem.engine.state import Bed
     from couette_dem.scene.plan import Plan
 
 
@@ -93,6 +95,57 @@ class EngineJob:
         """The job that runs ``inputs`` with the launch options of ``plan``."""
         return cls(inputs, plan, total_steps, first_step, desc, screen_file)
 
+    @classmethod
+    def fill(cls, plan: Plan) -> EngineJob:
+        """Pour, settle and lay a bed, and keep its state in ``bed.restart`` (one invocation)."""
+        return cls.of(
+            plan,
+            deck.render_prepare_inputs(plan, BED_RESTART),
+            total_steps=plan.steps["settle"] + plan.steps["lay"],
+            desc="preparing the bed",
+            screen_file=PREPARE_SCREEN,
+        )
+
+    @classmethod
+    def preshear(cls, plan: Plan, chunk: int, chunks: int, restart: str, state: dict) -> EngineJob:
+        """Pre-shear chunk ``chunk`` (0-based, of ``chunks``) from the bed state in the restart
+        file ``restart`` at ``state['step']`` (motor at ``state['motor_angle']``, rad); the
+        samples are appended to ``preshear.txt``, the state kept in ``bed.restart``."""
+        text = deck.build_preshear_deck(
+            plan,
+            restart,
+            start_step=int(state["step"]),
+            motor_angle=state["motor_angle"],
+            chunk_steps=plan.preshear_chunk,
+            trace_file=PRESHEAR_TRACE,
+            bed_restart=BED_RESTART,
+        )
+        return cls.of(
+            plan,
+            deck.InputSet(files={preshear_deck(chunk): text}, deck=preshear_deck(chunk)),
+            total_steps=plan.preshear_chunk,
+            first_step=int(state["step"]),
+            desc=f"pre-shear {chunk + 1}/{chunks}",
+            screen_file=PREPARE_SCREEN,
+        )
+
+    @classmethod
+    def measure(cls, plan: Plan, bed: Bed | None) -> EngineJob:
+        """The measuring run: from the prepared ``bed`` (None: the calibration case, no grains)."""
+        return cls.of(plan, deck.render_inputs(plan, bed), total_steps=plan.measure_end_step, desc="measuring")
+
+    @classmethod
+    def resume(cls, plan: Plan, restart: str | Path, step: int, bed: Bed | None) -> EngineJob:
+        """The measuring run continued from the restart file ``restart`` (relative to the run
+        folder) written at ``step``."""
+        return cls.of(
+            plan,
+            deck.render_resume_inputs(plan, restart, bed),
+            total_steps=plan.measure_end_step - step,
+            first_step=step,
+            desc="measuring",
+        )
+
     def run(self, folder: str | Path, profile: EngineProfile, *, progress: bool = True) -> JobResult:
         """Write the inputs into ``folder`` and run the engine there, watched for a blow-up.
 
@@ -119,3 +172,9 @@ class EngineJob:
             watch=Watch(plan.limits),
         )
         return JobResult(result, readers.stage_markers(result.output))
+
+
+def read_trace(plan: Plan, path: str | Path, *, start_step: int = 0) -> dict:
+    """The samples a job printed to ``path`` (``trace.txt``, ``preshear.txt``), as columns
+    (:data:`couette_dem.engine.deck.TRACE_COLUMNS`, SI units; time from ``start_step``)."""
+    return readers.read_trace_text(path, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=start_step)

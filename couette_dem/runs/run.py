@@ -30,8 +30,8 @@ from couette_dem.common.files import (
     PARTICLES_FILE,
     SCENE_COPY,
 )
-from couette_dem.engine import deck, dumps, readers
-from couette_dem.engine.job import EngineJob, JobResult
+from couette_dem.engine import deck, dumps
+from couette_dem.engine.job import EngineJob, JobResult, read_trace
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
 from couette_dem.runs.folder import RunFolder
@@ -119,10 +119,9 @@ def run_scene(
         return _resume(plan, folder, scene_text, profile, progress, plot)
     bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
     folder.reset(scene_text)
-    inputs = deck.render_inputs(plan, bed)
     prov = _provenance(plan, scene_text, profile, bed)
     folder.write_provenance(prov)
-    result = _measure(plan, inputs, folder, profile, progress)
+    result = EngineJob.measure(plan, bed).run(folder.path, profile, progress=progress)
     _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
     return _finish(plan, folder, prov, plot, resumed_from=None)
 
@@ -173,16 +172,6 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | 
     }
 
 
-def _measure(
-    plan: Plan, inputs: deck.InputSet, folder: RunFolder, profile: EngineProfile, progress: bool, first_step: int = 0
-) -> JobResult:
-    """Run the measuring stage (from ``first_step`` when it resumes) in the run folder."""
-    job = EngineJob.of(
-        plan, inputs, total_steps=plan.measure_end_step - first_step, first_step=first_step, desc="measuring"
-    )
-    return job.run(folder.path, profile, progress=progress)
-
-
 def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) -> None:
     prov["invocations"].append(
         {
@@ -217,9 +206,9 @@ def _resume(
     for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
         _truncate_trace(folder.trace_text, step)
         cut_dumps(folder, step)
-        inputs = deck.render_resume_inputs(plan, path.relative_to(folder.path), _bed_of(folder))
+        job = EngineJob.resume(plan, path.relative_to(folder.path), step, _bed_of(folder))
         try:
-            result = _measure(plan, inputs, folder, profile, progress, first_step=step)
+            result = job.run(folder.path, profile, progress=progress)
         except EngineError as err:
             if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
                 last_error = err
@@ -285,9 +274,7 @@ def _check_trace(plan: Plan, raw: dict) -> None:
 
 def _finish(plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
     scene = plan.scene
-    raw = readers.read_trace_text(
-        folder.trace_text, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
-    )
+    raw = read_trace(plan, folder.trace_text, start_step=plan.measure_start_step)
     _check_trace(plan, raw)
     attrs = {
         "moment_of_inertia": plan.inertia,
