@@ -296,7 +296,7 @@ def _finish(plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from:
     for _, path in folder.restart_files()[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
-        from couette_dem.reports import figures as reports
+        from couette_dem.reports.trace_figures import plot_trace
 
-        reports.plot_trace(storage.read_trace(trace_path), folder.trace_plot)
+        plot_trace(storage.read_trace(trace_path), folder.trace_plot)
     return RunOutcome(folder.path, trace_path, wall, steps, resumed_from)

@@ -267,7 +267,7 @@ def analyze_arrays(
     }
     if contact_torque is not None:
         result["reconstruction"] = _reconstruction(mag[der.inner], -arrays["contact_torque"][der.inner])
-    result = to_json(result)
+    result = plain_numbers(result)
     if keep_series:
         result["series"] = {
             "time": arrays["time"],
@@ -448,7 +448,7 @@ def analyze_trace(trace, *, skip: float | Literal["auto"] = "auto", **kw) -> dic
         transient = stationarity.trace_transient_end(trace)
         skip = float(transient["time"] - trace["time"][0])
     result = analyze_arrays(trace["time"], trace["theta"], trace["deflection"], skip=skip, **params)
-    result["transient"] = to_json(_transient_report(transient)) if transient else None
+    result["transient"] = plain_numbers(_transient_report(transient)) if transient else None
     return result
 
 
@@ -486,12 +486,13 @@ def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple |
     return out
 
 
-def to_json(obj):
-    """Recursively turn numpy scalars into Python numbers and NaN / inf into None."""
+def plain_numbers(obj):
+    """The result with numpy scalars as Python numbers and NaN / inf as None (arrays kept), so
+    that it compares and prints plainly; writing JSON is :mod:`couette_dem.common.jsonio`'s."""
     if isinstance(obj, dict):
-        return {k: to_json(v) for k, v in obj.items()}
+        return {k: plain_numbers(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [to_json(v) for v in obj]
+        return [plain_numbers(v) for v in obj]
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
