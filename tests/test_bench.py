@@ -282,3 +282,185 @@ def test_preset_goal_reads_the_errors_against_the_noise():
         "mean_within_5_percent": None,
         "skewness_inside_95": None,
     }
+
+
+# ------------------------------------------------------------------ bench engine, dumps, timestep
+def _one_line_error(capsys, argv, *fragments):
+    """``couette-dem ARGV`` is refused with exit code 2 and one line naming ``fragments``."""
+    from couette_dem.cli import main
+
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert all(f in err for f in fragments), err
+    assert len(err.splitlines()) == 1 and not captured.out, err
+
+
+def test_bench_dumps_times_both_readers_on_a_tiny_written_dump(tmp_path, capsys):
+    import json
+
+    from couette_dem.bench import dump_reader
+    from couette_dem.cli import main
+    from couette_dem.common import files
+
+    argv = ["bench", "dumps", "--snapshots", "3", "--rows", "40", "--repeats", "2", "--out", str(tmp_path)]
+    assert main([*argv, "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    dump = tmp_path / files.CONTACTS_FILE
+    assert res["written"] and res["file"] == str(dump) and res["size_bytes"] == dump.stat().st_size
+    assert res["rows"] == dump_reader.read_with_dumps(dump) == dump_reader.read_with_loadtxt(dump)
+    assert 3 * 36 <= res["rows"] <= 3 * 44  # 40 rows +- 10 % per snapshot
+    assert set(res["readers"]) == set(dump_reader.READERS)
+    assert all(len(t) == 2 for t in res["timings"].values())
+    assert res["ratio"]["wall"] > 0 and res["machine"]["cpu_count"] and res["date"]
+    assert json.loads((tmp_path / files.DUMP_READER_JSON).read_text()) == res
+    # the same file given, and the text report
+    assert main(["bench", "dumps", "--file", str(dump), "--repeats", "1"]) == 0
+    text = capsys.readouterr().out
+    assert f"file: {dump} (" in text and f"{res['rows']} rows)" in text and "(medians of 1)" in text
+    assert "couette_dem.engine.dumps" in text and "numpy.loadtxt" in text and "(goal >= 5x)" in text
+
+
+def test_the_dump_reader_report_prints_a_json_result_too():
+    from couette_dem.bench import dump_reader
+    from couette_dem.common import jsonio
+
+    res = {
+        "machine": {"processor": "cpu", "cpu_count": 2, "platform": "Linux", "load_average": None, "python": "3"},
+        "date": "2026-01-01T00:00:00+00:00",
+        "numpy": "2",
+        "file": "d",
+        "size_bytes": 2_000_000,
+        "rows": 10,
+        "repeats": 3,
+        "readers": {
+            "couette_dem.engine.dumps": {"wall_mb_per_s": 100.0, "cpu_mb_per_s": math.nan},
+            "numpy.loadtxt": {"wall_mb_per_s": 20.0, "cpu_mb_per_s": 20.0},
+        },
+        "ratio": {"wall": 5.0, "cpu": math.nan},
+        "goal": 5.0,
+    }
+    text = dump_reader.format_report(jsonio.jsonable(res))
+    assert "load average -; date 2026-01-01" in text and "(2.0 MB, 10 rows)" in text
+    assert "      100.0        nan" in text and "      5.0x       nanx" in text
+
+
+def test_bench_arguments_of_engine_dumps_and_timestep_are_refused_naming_the_flag(tmp_path, capsys):
+    path = str(scenes.write(tmp_path, scenes.TINY_BED))
+    _one_line_error(capsys, ["bench", "dumps", "--rows", "0"], "--rows: 0 is invalid: must be an integer >= 1")
+    _one_line_error(capsys, ["bench", "dumps", "--repeats", "x"], "--repeats: 'x' is invalid")
+    missing = str(tmp_path / "none.dump")
+    _one_line_error(capsys, ["bench", "dumps", "--file", missing], f"--file {missing}: no such file")
+    _one_line_error(capsys, ["bench", "engine", path, "--ranks", "0"], "--ranks: 0 is invalid: must be an integer >= 1")
+    _one_line_error(capsys, ["bench", "engine", path, "--ranks", "1", "1"], "--ranks = [1, 1] is invalid")
+    _one_line_error(
+        capsys, ["bench", "engine", path, "--measure-time", "0"], "--measure-time: 0.0 is invalid: must be a finite"
+    )
+    _one_line_error(capsys, ["bench", "engine", str(tmp_path / "no.toml")], "must be an existing TOML file")
+    _one_line_error(capsys, ["bench", "engine"], "the following arguments are required: scene")
+    _one_line_error(capsys, ["bench", "timestep", path, "--fractions", "0"], "--fractions: 0.0 is invalid")
+    _one_line_error(capsys, ["bench", "timestep", path, "--seeds", "2", "2"], "--seeds = [2, 2] is invalid")
+    _one_line_error(capsys, ["bench", "timestep", path, "--spinup-time", "-1"], "--spinup-time: -1.0 is invalid")
+    # every point is checked before the first run: a step beyond the stable region stops it at once
+    _one_line_error(
+        capsys, ["bench", "timestep", path, "--fractions", "0.2", "1.5"], "numerics.timestep_fraction = 1.5 is invalid"
+    )
+
+
+def _timestep_run(fraction, seed, torque, wall):
+    return {
+        "fraction": fraction,
+        "seed": seed,
+        "timestep": fraction * 1e-4,
+        "wall_time": wall,
+        "atom_steps_per_s": 1e6,
+        "torque": torque,
+        "torque_se": 0.003,
+        "torque_std": 0.01,
+        "height_mm": 5.0 + fraction,
+    }
+
+
+def test_the_timestep_table_reads_errors_seed_by_seed_against_the_finest_step():
+    from couette_dem.bench import record, timestep
+    from couette_dem.common import jsonio
+
+    runs = [
+        _timestep_run(0.1, 1, 0.100, 20.0),
+        _timestep_run(0.1, 2, 0.110, 22.0),
+        _timestep_run(0.3, 1, 0.102, 7.0),
+        _timestep_run(0.3, 2, 0.114, 8.0),
+    ]
+    fine, coarse = timestep.summarize(runs, [0.3, 0.1], [1, 2])
+    assert fine["fraction"] == 0.1 and fine["error"] == 0.0 and fine["cost"] == 1.0
+    assert coarse["cost"] == pytest.approx(7.5 / 21.0) and coarse["error"] == pytest.approx(0.003)
+    assert coarse["torque"] == pytest.approx(0.108) and coarse["seed_spread"] == pytest.approx(0.012 / math.sqrt(2))
+    assert coarse["torque_se"] == pytest.approx(math.sqrt(2) * 0.003 / 2)
+    (one,) = timestep.summarize(runs[:1], [0.1], [1])
+    assert math.isnan(one["seed_spread"])
+    res = {
+        **record.stamp(),
+        "engine": "LIGGGHTS",
+        "ranks": 1,
+        "scene": "s.toml",
+        "n_atoms": 100,
+        "rayleigh_time": 8.5e-5,
+        "measure_time": 0.5,
+        "table": [one],
+    }
+    text = timestep.format_report(jsonio.jsonable(res))  # the JSON's null spread prints as nan
+    assert "1 rank(s) per run" in text and "(100 atoms; Rayleigh time 8.5e-05 s; 0.5 s measured)" in text
+    assert text.splitlines()[4].split() == ["0.1", "1e-05", "20.0", "1.00", "0.10000", "0.003", "0.01", "5.1000"] + [
+        "+0",
+        "nan",
+    ]
+
+
+def test_the_engine_report_gives_medians_and_the_ratio_to_the_first_rank_count():
+    from couette_dem.bench import engine_throughput, record
+
+    runs = [
+        {"ranks": n, "repeat": k, "wall_time": w, "atom_steps_per_s": r, "peak_rss_mb": m}
+        for n, k, w, r, m in [
+            (2, 0, 10.0, 2e6, 90),
+            (1, 0, 19.0, 1.0e6, 80),
+            (2, 1, 12.0, 1.8e6, 95),
+            (1, 1, 21.0, 1.1e6, 81),
+        ]
+    ]
+    rows = engine_throughput.by_ranks(runs, [2, 1])
+    assert [r["ranks"] for r in rows] == [2, 1] and rows[0]["ratio"] == 1.0
+    assert rows[1]["wall_time"] == 20.0 and rows[1]["ratio"] == pytest.approx(1.05e6 / 1.9e6)
+    assert rows[0]["peak_rss_mb"] == 95
+    res = {
+        **record.stamp(),
+        "engine": "LIGGGHTS",
+        "scene": "s.toml",
+        "n_atoms": 10,
+        "total_steps": 5,
+        "atom_steps": 50,
+        "by_ranks": rows,
+    }
+    lines = engine_throughput.format_report(res).splitlines()
+    assert lines[2] == "scene: s.toml (10 atoms, 5 steps, 50 atom-steps per run)"
+    assert lines[4].split() == ["2", "11.0", "1.9e+06", "1.00", "95"]
+
+
+@pytest.mark.engine
+def test_bench_engine_times_a_tiny_scene(tmp_path, capsys):
+    import json
+
+    from couette_dem.cli import main
+    from couette_dem.common import files
+
+    path = scenes.write(tmp_path, scenes.TINY_BED)
+    out = tmp_path / "bench"
+    assert (
+        main(["bench", "engine", str(path), "--ranks", "1", "--measure-time", "0.02", "--out", str(out), "--json"]) == 0
+    )
+    res = json.loads(capsys.readouterr().out)
+    assert res["ranks"] == [1] and res["measure_time"] == 0.02 and res["engine"].startswith("LIGGGHTS")
+    (row,) = res["by_ranks"]
+    assert row["ratio"] == 1.0 and row["wall_time"] > 0 and row["atom_steps_per_s"] > 0 and row["peak_rss_mb"] > 1
+    assert json.loads((out / files.ENGINE_THROUGHPUT_JSON).read_text()) == res
+    assert (out / "r1_0" / files.TRACE).is_file()

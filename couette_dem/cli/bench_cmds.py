@@ -1,6 +1,7 @@
 """Sub-commands ``bench speed-error`` (run time against error, presets, the deck's waste),
 ``bench stability`` (the stable time steps across the stiffness range) and ``bench fbm`` (the
-fiber bundle kernel against plain Python; ``fbm-bench`` is the same command)."""
+fiber bundle kernel against plain Python; ``fbm-bench`` is the same command); ``bench engine``,
+``bench dumps`` and ``bench timestep`` come from :mod:`couette_dem.cli.bench_engine_cmds`."""
 
 from __future__ import annotations
 
@@ -8,13 +9,18 @@ import argparse
 import sys
 from collections.abc import Callable
 
+from . import bench_engine_cmds
 from .args import add_beds, add_json, count
 from .output import emit
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``bench`` (and ``fbm-bench``) to the ``couette-dem`` parser."""
-    bench = sub.add_parser("bench", help="benchmarks: engine speed against error, stability, fiber bundle kernel")
+    bench = sub.add_parser(
+        "bench",
+        help="benchmarks: engine speed against error, stability, fiber bundle kernel, engine throughput, "
+        "dump reader, time step",
+    )
     inner = bench.add_subparsers(dest="bench_command", metavar="BENCH")
     inner.required = True
 
@@ -37,6 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_json(p)
     p.add_argument("--plot", metavar="PNG", help="write the map as a figure")
     p.set_defaults(func=cmd_stability)
+    bench_engine_cmds.register(inner)
 
     fbm_help = "bundles/s of the compiled fiber bundle kernel against the plain-Python loop"
     for p in (inner.add_parser("fbm", help=fbm_help), sub.add_parser("fbm-bench", help=fbm_help + " (= bench fbm)")):

@@ -77,3 +77,8 @@ SWEEP_PLOT = "sweep.png"
 SWEEP_SCENE = "sweep_scene.toml"
 THROUGHPUT = "throughput.json"
 SPEED_ERROR_JSON = "speed_error.json"
+
+# --- the results of bench engine, dumps and timestep (in the folder of their --out)
+ENGINE_THROUGHPUT_JSON = "engine_throughput.json"
+DUMP_READER_JSON = "dump_reader.json"
+TIMESTEP_JSON = "timestep.json"
