@@ -47,6 +47,9 @@ BAD = [
     ({"prepare__preshear_time": 0.6}, "prepare.preshear_time", "0.6", "at least two chunks"),
     ({"prepare__tolerance": 1.5}, "prepare.tolerance", "1.5", "(0, 1)"),
     ({"output__particle_every": 0.1}, "output.particle_every", "0.1", "did you mean 'particles_every'"),
+    ({"cell__frozen_below": -1.0}, "cell.frozen_below", "-1.0", "must be >= 0"),
+    ({"cell__frozen_below": 0.5}, "cell.frozen_below", "0.5", "<= cell.fill_height / grains.diameter - 2 = 0"),
+    ({"cell__frozen_below": "1d"}, "cell.frozen_below", "'1d'", "must be of type float or int"),
 ]
 
 
@@ -181,3 +184,15 @@ def test_plan_checks_a_scene_made_in_code(change, field, allowed):
     with pytest.raises(ConfigError) as err:
         make_plan(change(scene))
     assert err.value.field == field and allowed in str(err.value)
+
+
+def test_still_base_needs_grains_and_a_moving_bed():
+    with pytest.raises(ConfigError) as err:
+        scenes.scene(scenes.CALIBRATION, cell__frozen_below=1.0)
+    assert err.value.field == "cell.frozen_below" and "without grains" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        scenes.scene(scenes.TINY_BED, cell__fill_height=0.012, cell__frozen_below=4.5)
+    assert err.value.field == "cell.frozen_below" and "4.5" in str(err.value) and "= 4 " in str(err.value)
+    # the deepest base allowed, and none at all, pass
+    scenes.scene(scenes.TINY_BED, cell__fill_height=0.012, cell__frozen_below=4)
+    scenes.scene(scenes.TINY_BED, cell__frozen_below=0)

@@ -182,3 +182,44 @@ def test_deck_formats_the_plans_numbers():
     )
     assert f"+{deck._fmt(plan.preshear_omega)}*(step-10)*" in chunk and plan.preshear_omega == 0.1
     assert f"variable        kappa equal {deck._fmt(plan.preshear_spring_constant)}" in chunk
+
+
+def test_still_base_lines_only_with_the_key():
+    """The measuring deck from a bed freezes the base only when the scene has one; the bed's
+    decks and a resumed run (its restart files hold the frozen types) never freeze it."""
+    deep = dict(cell__fill_height=0.012)
+    plain = make_plan(scenes.scene(scenes.TINY_BED, **deep)[0])
+    zero = make_plan(scenes.scene(scenes.TINY_BED, **deep, cell__frozen_below=0)[0])
+    still = make_plan(scenes.scene(scenes.TINY_BED, **deep, cell__frozen_below=2.0)[0])
+    text, frozen = deck.build_deck(plain, BED), deck.build_deck(still, BED)
+    assert deck.build_deck(zero, BED) == text and "frozen" not in text
+    assert "variable        monitor_n equal count(grains)\n" in text
+    # the freeze block comes after the restart and the type groups, before the walls and the integrator
+    region = f"region          frozen_base block INF INF INF INF INF {deck._fmt(still.frozen_height)} units box"
+    order = [
+        "read_restart",
+        "group           floor type 3",
+        region,
+        "group           frozen intersect frozen_zone grains",
+        "set             group frozen type 3",
+        "set             group frozen vx 0.0 vy 0.0 vz 0.0 omegax 0.0 omegay 0.0 omegaz 0.0",
+        "group           grains delete",
+        "group           grains type 2",
+        'print           "COUETTE_FROZEN n_frozen ${n_frozen} n_moving ${n_moving}"',
+        "fix             wall_floor grains wall/gran",
+        "fix             integrate grains nve/sphere",
+    ]
+    at = 0
+    for line in order:  # each after the one before
+        at = frozen.index(line, at)
+    # the frozen grains are type 3: physics.in already drops type 3 3 pairs from the list
+    assert "exclude type 3 3" in frozen and "variable        monitor_n equal count(grains)+count(frozen)\n" in frozen
+    # everything else is the same deck, line for line
+    block = deck.render("freeze", {"frozen_height": deck._fmt(still.frozen_height)})
+    assert frozen.replace(block + "\n", "").replace("count(grains)+count(frozen)", "count(grains)") == text
+    # the bed is the same: its decks do not freeze
+    assert deck.build_prepare_deck(still, "b") == deck.build_prepare_deck(plain, "b")
+    kw = dict(start_step=10, motor_angle=0.5, chunk_steps=100, trace_file="t.txt", bed_restart="b")
+    assert deck.build_preshear_deck(still, "r", **kw) == deck.build_preshear_deck(plain, "r", **kw)
+    resume = deck.build_resume_deck(still, "restart/state.100.restart", BED)
+    assert "region          frozen_base" not in resume and "count(grains)+count(frozen)" in resume

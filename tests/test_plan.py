@@ -409,3 +409,26 @@ def test_plan_stores_its_numbers():
     assert (other.neighbor_skin, other.plate_gap) == (0.001, 0.0003)
     assert (other.preshear_omega, other.preshear_spring_constant) == (0.1, 50.0)
     assert other.preshear_chunks == derived.preshear_chunks(given) == 2  # 1 s in chunks of 0.5 s
+
+
+def test_still_base_is_in_the_plan_not_in_the_bed():
+    deep = dict(cell__fill_height=0.012)
+    plain = make_plan(scenes.scene(scenes.TINY_BED, **deep)[0])
+    still = make_plan(scenes.scene(scenes.TINY_BED, **deep, cell__frozen_below=2.0)[0])
+    assert plain.frozen_height == 0.0 and plain.n_frozen_grains == 0
+    d = still.scene.grains.diameter
+    assert still.frozen_height == pytest.approx(2.0 * d)
+    # the smooth floor's bed at the settled packing, 2 of its 6 grain diameters
+    assert still.n_frozen_grains == derived.n_frozen_grains(still.scene) == 2880
+    assert still.n_grains == plain.n_grains == 8640
+    summary, none = still.summary(), plain.summary()
+    assert summary["n_moving_grains_expected"] == 8640 - 2880 and summary["frozen_height"] == still.frozen_height
+    assert none["n_moving_grains_expected"] == none["n_grains"] and none["n_frozen_grains_expected"] == 0
+    assert plans.SUMMARY_UNITS["frozen_height"] == "m"
+    # a rough floor's grains are not counted: only the free grains above it
+    rough = make_plan(scenes.scene(scenes.TINY_BED, **deep, cell__rough_bottom=True, cell__frozen_below=2.0)[0])
+    assert 0 < rough.n_frozen_grains < still.n_frozen_grains
+    low = make_plan(scenes.scene(scenes.TINY_BED, **deep, cell__rough_bottom=True, cell__frozen_below=1.0)[0])
+    assert low.n_frozen_grains == 0
+    # the base is frozen when measuring, from the same prepared bed
+    assert bed_key(still) == bed_key(plain)

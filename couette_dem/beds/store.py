@@ -1,8 +1,9 @@
 """The bed store: where prepared beds are kept, and what makes two beds the same.
 
-A bed depends on the cell, the grains, the plate, the numerics (the time step itself, the
-stiffness and the skin, not the ranks), the seed, the fill and landing times and the
-``[prepare]`` keys, but not on the drive or the measuring schedule. :func:`bed_key` hashes
+A bed depends on the cell (not its still base, ``cell.frozen_below``, made when measuring from
+the bed), the grains, the plate, the numerics (the time step itself, the stiffness and the
+skin, not the ranks), the seed, the fill and landing times and the ``[prepare]`` keys, but not
+on the drive or the measuring schedule. :func:`bed_key` hashes
 exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's settings
 (``COUETTE_DEM_BEDS``, default ``~/.cache/couette_dem/beds``), one folder per key::
 
@@ -38,11 +39,15 @@ def default_store() -> Path:
 #: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
 NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "preset")
 
+#: cell keys that do not change a bed: the still base is made when measuring, from the bed
+CELL_NOT_IN_BED_KEY = ("frozen_below",)
+
 
 def bed_inputs(plan: Plan) -> dict:
     """What the bed of ``plan`` depends on, as a JSON-ready dict (hashed by :func:`bed_key`)."""
     s = plan.scene
     numerics = {k: v for k, v in asdict(s.numerics).items() if k not in NOT_IN_BED_KEY}
+    cell = {k: v for k, v in asdict(s.cell).items() if k not in CELL_NOT_IN_BED_KEY}
     prepare = asdict(s.prepare)
     if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
         prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega
@@ -54,7 +59,7 @@ def bed_inputs(plan: Plan) -> dict:
             prepare.pop(key)
     return {
         "format": BED_FORMAT,
-        "cell": asdict(s.cell),
+        "cell": cell,
         "grains": asdict(s.grains),
         "plate": asdict(s.plate),
         "numerics": numerics,

@@ -9,7 +9,7 @@ delimiter because LIGGGHTS itself expands ``$name`` and ``${name}``. Only the bl
 needs are written: no walls, fill or landing stage for the calibration case (no grains), meshes
 only when the scene asks for them.
 
-Atom types: 1 plate bead, 2 free grain, 3 floor grain (glued), 4 wall material.
+Atom types: 1 plate bead, 2 free grain, 3 floor grain (glued, or a still base's frozen grain), 4 wall material.
 Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
 """
 
@@ -275,11 +275,16 @@ def _motor(omega: float, start_angle: float, start_step: int, dt: float) -> str:
     return f"{_fmt(start_angle)}+{_fmt(omega)}*(step-{start_step})*{_fmt(dt)}"
 
 
-def _from_restart(plan: Plan, v: dict, restart_file: str | Path, *, measuring: bool = True) -> list[str]:
+def _from_restart(
+    plan: Plan, v: dict, restart_file: str | Path, *, measuring: bool = True, freeze: bool = False
+) -> list[str]:
     """Blocks that rebuild a cell from a restart file: every fix is defined again (the engine
-    stores none of them), the grains integrated, lost atoms an error."""
+    stores none of them), the grains integrated, lost atoms an error; with ``freeze`` (a
+    measuring run from its bed) the still base (``freeze.in``) is made first, if the plan has one."""
     v = {**v, "restart_file": str(restart_file)}
     blocks = [render("init_restart", v), render("physics", v)]
+    if freeze and plan.frozen_height > 0:
+        blocks.append(render("freeze", {**v, "frozen_height": _fmt(plan.frozen_height)}))
     if plan.has_grains:
         blocks += [_walls(plan, v), render("integrate", v), *_monitor_blocks(plan, v, measuring=measuring)]
     return blocks
@@ -297,6 +302,9 @@ def _monitor_blocks(plan: Plan, v: dict, *, measuring: bool = False) -> list[str
     """
     if not plan.monitor_every:
         return []
+    # the poured grains are counted, moving or (in a measuring run's still base) frozen
+    frozen = measuring and plan.frozen_height > 0
+    v = {**v, "monitor_count": "count(grains)+count(frozen)" if frozen else "count(grains)"}
     if measuring and plan.contacts_every:
         pairs = {"pairs_compute_line": CONTACTS_COMPUTE, "pairs_compute": "contacts", "overlap_column": 16}
     else:
@@ -419,7 +427,7 @@ def build_deck(plan: Plan, bed: Bed | None = None) -> str:
         v = {**v, **_bed_motor(plan, bed)}
         blocks = [
             f"# couette_dem deck: {plan.n_grains} grains, {plan.n_plate} plate beads, from bed {bed.key}\n",
-            *_from_restart(plan, v, bed.restart),
+            *_from_restart(plan, v, bed.restart, freeze=True),
         ]
     blocks.append(render("plate", v))
     # a run from a bed starts its clock at 0: reset_timestep after the last fix and before the

@@ -182,6 +182,8 @@ def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) 
             "monitor": result.monitor,
         }
     )
+    if "COUETTE_FROZEN" in result.markers:  # the still base the measuring run made from its bed
+        prov["frozen_base"] = {key: int(n) for key, n in result.markers["COUETTE_FROZEN"].items()}
 
 
 def _resume(

@@ -158,6 +158,7 @@ def check_scene(scene: Scene) -> None:
     first problem found. Those of the time step, the spring and the plate's inertia are made on
     the plan (:func:`couette_dem.scene.plan.make_plan`), which runs these first."""
     _check_channel(scene)
+    _check_frozen_base(scene)
     _check_schedule(scene)
 
 
@@ -201,6 +202,29 @@ def _check_channel(scene: Scene) -> None:
             "grains.youngs_modulus",
             g.youngs_modulus,
             f"must be >= {ENGINE_MIN_YOUNGS_MODULUS:g} Pa, the engine's limit, unless numerics.soft_particles = true",
+        )
+
+
+#: Depth of the bed (grain diameters) a still base (``cell.frozen_below``) must leave moving.
+MIN_MOVING_DEPTH = 2.0
+
+
+def _check_frozen_base(scene: Scene) -> None:
+    """A still base (``cell.frozen_below``) needs grains and must leave some of the bed moving."""
+    c, d = scene.cell, scene.grains.diameter
+    below = c.frozen_below
+    if not below:
+        return
+    if c.fill_height <= 0:
+        raise ConfigError("cell.frozen_below", below, "must be 0 or unset without grains (cell.fill_height = 0)")
+    most = c.fill_height / d - MIN_MOVING_DEPTH
+    if below > most:
+        raise ConfigError(
+            "cell.frozen_below",
+            below,
+            f"must leave at least {MIN_MOVING_DEPTH:g} grain diameters of the bed moving: <= "
+            f"cell.fill_height / grains.diameter - {MIN_MOVING_DEPTH:g} = {max(most, 0.0):.4g} "
+            "(grain diameters above the floor), or 0 for none",
         )
 
 

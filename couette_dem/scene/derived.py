@@ -219,6 +219,33 @@ def n_grains(scene: Scene) -> int:
     )
 
 
+def frozen_height(scene: Scene) -> float:
+    """Height (m) above the floor below which grain centres are frozen when measuring
+    (``cell.frozen_below`` grain diameters); 0: nothing frozen."""
+    below = scene.cell.frozen_below
+    return below * scene.grains.diameter if below and scene.cell.fill_height > 0 else 0.0
+
+
+def n_frozen_grains(scene: Scene) -> int:
+    """Expected number of free grains below :func:`frozen_height`: the bed from the floor to that
+    height at :data:`SETTLED_PACKING_FRACTION` (an estimate; the measuring run prints the count
+    of its settled bed), at most :func:`n_grains`."""
+    height = frozen_height(scene)
+    if height <= floor_height(scene):
+        return 0
+    c, g = scene.cell, scene.grains
+    below = geometry.polydisperse_grain_count(
+        c.inner_radius,
+        c.outer_radius,
+        height,
+        g.diameter,
+        SETTLED_PACKING_FRACTION,
+        polydispersity=g.polydispersity,
+        floor_height=floor_height(scene),
+    )
+    return min(below, n_grains(scene))
+
+
 #: settling is checked this many times at most, evenly over ``run.settle_time``
 SETTLE_CHECKS = 20
 

@@ -60,6 +60,7 @@ SUMMARY_UNITS = {
     "effective_radius": "m",
     "plate_edge_velocity": "m/s",
     "plate_start_height": "m",
+    "frozen_height": "m",
     "settle_speed": "m/s",
     "predicted_bed_wall_time": "s",
     "predicted_measure_wall_time": "s",
@@ -178,6 +179,10 @@ class Plan:
         Height of the plate's bead centres as written in the data file, m.
     box : tuple of float
         xlo, xhi, ylo, yhi, zlo, zhi of the simulation box, m.
+    frozen_height : float
+        Height above the floor below which grain centres are frozen when measuring, m (0: none).
+    n_frozen_grains : int
+        Expected number of free grains frozen there (an estimate at the settled packing).
     """
 
     scene: Scene
@@ -228,6 +233,8 @@ class Plan:
     plate_z: float
     box: tuple
     limits: stability.Limits
+    frozen_height: float = 0.0
+    n_frozen_grains: int = 0
 
     # -- counts and IDs
     @property
@@ -315,6 +322,9 @@ class Plan:
         return {
             "n_grains": self.n_grains,
             "n_floor_grains": self.n_floor,
+            "frozen_height": self.frozen_height,
+            "n_frozen_grains_expected": self.n_frozen_grains,
+            "n_moving_grains_expected": self.n_grains - self.n_frozen_grains,
             "n_plate_beads": self.n_plate,
             "plate_coverage": self.plate_coverage,
             "plate_rim_margin": self.rim_margin,
@@ -402,6 +412,8 @@ def _physics(scene: Scene) -> dict[str, Any]:
         "plate_gap": p.gap if p.gap is not None else PLATE_GAP * g.diameter,
         "preshear_omega": pre.omega if pre.omega is not None else d.omega,
         "preshear_spring_constant": pre.spring_constant if pre.spring_constant is not None else d.spring_constant,
+        "frozen_height": derived.frozen_height(scene),
+        "n_frozen_grains": derived.n_frozen_grains(scene),
     }
 
 

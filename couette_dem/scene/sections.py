@@ -73,6 +73,17 @@ class Cell:
         (str,),
         choices=("primitive", "mesh"),
     )
+    frozen_below: float | None = _f(
+        None,
+        "grain diameters",
+        "a still base: when measuring (from the prepared bed), the grains whose centres lie "
+        "below this height above the floor (z = 0) join the floor grains: no longer integrated, "
+        "their pairs with each other and with the floor left out of the neighbour list; they "
+        "still touch the moving grains as grains do. It must leave 2 grain diameters of the "
+        "bed moving; none or 0: nothing frozen (not part of the prepared bed)",
+        "assumption (in the demo the bed below ~1.8 d hardly moves)",
+        NON_NEGATIVE,
+    )
 
 
 @dataclass

@@ -1,0 +1,50 @@
+"""A still base (``cell.frozen_below``) with the real engine: the frozen grains stay where the
+prepared bed left them, the moving grains rest on them, and the run completes."""
+
+import numpy as np
+import pytest
+
+from couette_dem.analysis import storage
+from couette_dem.common.files import PARTICLES_FILE
+from couette_dem.engine import dumps
+from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.run import run_scene
+from couette_dem.scene.plan import make_plan
+
+from . import scenes
+
+pytestmark = pytest.mark.engine
+
+
+def test_frozen_grains_do_not_move_and_the_run_completes(tmp_path):
+    scene, text = scenes.scene(
+        scenes.TINY_BED,
+        cell__fill_height=0.006,
+        cell__frozen_below=1.0,
+        run__settle_time=0.2,
+        run__lay_time=0.15,
+        run__spinup_time=0.0,
+        run__measure_time=0.1,
+        output__particles_every=0.05,
+    )
+    plan = make_plan(scene)
+    out = tmp_path / "run"
+    run_scene(scene, out, scene_text=text, progress=False, plot=False)
+    assert len(storage.read_trace(out)) == plan.n_samples
+    frozen = RunFolder(out).provenance()["frozen_base"]
+    assert frozen["n_frozen"] + frozen["n_moving"] == plan.n_grains
+    # the bottom layer (centres below one diameter): near the plan's estimate
+    assert 0.5 * plan.n_frozen_grains < frozen["n_frozen"] < 1.5 * plan.n_frozen_grains
+    snaps = list(dumps.iter_snapshots(out / PARTICLES_FILE))
+    assert len(snaps) >= 2
+    first, last = (dict(zip(s.columns, s.data[np.argsort(s.data[:, 0])].T)) for s in (snaps[0], snaps[-1]))
+    free = first["id"] > plan.n_plate + plan.n_floor
+    base = free & (first["type"] == 3)
+    assert base.sum() == frozen["n_frozen"] and np.all(first["z"][base] < plan.frozen_height)
+    for key in ("x", "y", "z", "vx", "vy", "vz"):
+        assert np.array_equal(first[key][base], last[key][base]), key
+    assert not np.any(np.abs(last["vz"][base]) > 0)
+    # the moving grains rest on the base: none below it, and the bed does not sink
+    moving = free & (first["type"] == 2)
+    assert moving.sum() == frozen["n_moving"]
+    assert abs(last["z"][moving].mean() - first["z"][moving].mean()) < 0.01 * scene.grains.diameter
