@@ -20,7 +20,7 @@ from couette_dem.common.files import THROUGHPUT
 if TYPE_CHECKING:
     from couette_dem.scene.plan import Plan
 
-#: atom-steps per second of the demo's cell on this project's VM, by ranks (bench_engine.py)
+#: atom-steps per second of the demo's cell on this project's VM, by ranks (couette-dem bench engine)
 DEFAULT_RATES = {1: 6.3e6, 2: 1.14e7}
 
 CALIBRATION_FILE = THROUGHPUT
