@@ -14,6 +14,7 @@ $sudo apt-get update -qq
 $sudo apt-get install -y -qq liggghts liggghts-doc python3-pip > /dev/null
 # Debian's own Python refuses system-wide pip installs (PEP 668) unless told otherwise
 PIP_BREAK_SYSTEM_PACKAGES=1 python3 -m pip install -q -e '.[test]'
+python3 -m couette_dem fbm --warm-up  # compile the fiber bundle kernels once, so no command pays it
 start=$(date +%s)
 python3 -m couette_dem check scripts/demo.toml
 python3 -m couette_dem run scripts/demo.toml --out "$out" --force

@@ -3,6 +3,8 @@
 import importlib.util
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -110,3 +112,49 @@ def test_figure3_script(tmp_path, capsys):
     assert len(rows) == 4 and all("tail_beta" in r and "preferred" in r for r in rows)
     assert "preferred" in capsys.readouterr().out
     assert module.main(["--families", "weibull:shape=-1", "--out", str(png)]) == 2
+
+
+def _fresh_cache_env(cache):
+    """This environment with numba's cache in the folder ``cache`` (a process of its own reads it)."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["NUMBA_CACHE_DIR"] = str(cache)
+    return env
+
+
+def _couette(argv, env):
+    done = subprocess.run([sys.executable, "-m", "couette_dem", *argv], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_fbm_warm_up_fills_the_cache_and_changes_no_result(tmp_path, capsys):
+    """The warm-up writes the kernels' cache indexes where numba is told to cache, a run that
+    loads them gives what a run in this process gives, and an index older than the sources is
+    emptied at import (numba alone would not see a callee in another module change)."""
+    env = _fresh_cache_env(tmp_path)
+    res = json.loads(_couette(["fbm", "--warm-up", "--json"], env))
+    assert res["cache"] and all(Path(c).parent == tmp_path for c in res["cache"])
+    names = {p.name.split("-")[0] for p in tmp_path.rglob("*.nbi")}
+    assert {"rfbm._rfbm_rows", "els._cascade_rows", "thresholds._uniform_rows", "healing._heal_kernel"} <= names
+    assert res["cached"] == len(names) <= res["kernels"]
+    argv = ["fbm", "--fibers", "20", "--bundles", "300", "--bootstrap", "0", "--json"]
+    after = json.loads(_couette(argv, env))
+    assert main(argv) == 0
+    here = json.loads(capsys.readouterr().out)
+    after.pop("elapsed_s"), here.pop("elapsed_s")
+    assert after == here
+    for index in tmp_path.rglob("*.nbi"):
+        os.utime(index, (0, 0))
+    done = subprocess.run([sys.executable, "-c", "import couette_dem.fbm"], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert all(index.stat().st_mtime > 0 for index in tmp_path.rglob("*.nbi"))
+
+
+def test_kernel_dependencies_follow_the_calls():
+    from couette_dem.fbm import els, healing, rfbm, thresholds
+    from couette_dem.fbm.warmup import dependencies, kernels
+
+    assert dependencies(rfbm) == {rfbm, thresholds}
+    assert dependencies(healing) == {healing, rfbm, thresholds}
+    assert dependencies(els) == {els}
+    assert rfbm.rfbm_bundle in kernels([rfbm]) and thresholds.uniform_at not in kernels([rfbm])

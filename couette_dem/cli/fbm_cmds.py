@@ -30,6 +30,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_bootstrap(
         p, "the log-normal intervals", seed_help="run seed, also the bootstrap's (the result depends on nothing else)"
     )
+    p.add_argument(
+        "--warm-up",
+        action="store_true",
+        help="only compile the kernels (once per install; the next commands load them), and say where they are cached",
+    )
     add_json(p)
     p.set_defaults(func=cmd_fbm)
 
@@ -40,6 +45,10 @@ def cmd_fbm(args: argparse.Namespace) -> int:
 
     from .output import emit
 
+    if args.warm_up:
+        from couette_dem.fbm.warmup import format_warm_up, warm_up
+
+        return emit(warm_up(), args.json, format_warm_up)
     res = run_bundles(
         args.fibers,
         args.bundles,

@@ -25,6 +25,8 @@ figure3
     The reproduction of the paper's Fig. 3 (table and PNG).
 benchmark
     Compiled kernels against the plain-Python loop.
+warm_up
+    Compile every kernel ahead of the first command (``couette-dem fbm --warm-up``).
 """
 
 from __future__ import annotations
@@ -37,6 +39,9 @@ from .healing import HealingTrace, drive_with_healing
 from .rfbm import rfbm_run
 from .run import FBMResult, run_bundles, summarize
 from .thresholds import FAMILIES, Thresholds, as_thresholds, parse_thresholds
+from .warmup import drop_stale_caches, warm_up
+
+drop_stale_caches()  # before any kernel compiles: see couette_dem.fbm.warmup
 
 
 def figure3(*args: Any, **kwargs: Any) -> list[dict]:
@@ -72,4 +77,5 @@ __all__ = [
     "run_bundles",
     "smith_mean",
     "summarize",
+    "warm_up",
 ]

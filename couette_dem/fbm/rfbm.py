@@ -58,8 +58,8 @@ exactly at its threshold. Each bundle draws its own counter-based stream (see
 :mod:`couette_dem.fbm.thresholds`), so results do not depend on chunking or threads. Its
 uniforms are below 1, so the picks ``int(u * n)`` and ``int(u * (n - 1))`` stay among the
 ``n`` intact fibers. (The kernels here inline :func:`~couette_dem.fbm.thresholds.uniform_at`,
-and numba's on-disk cache of this module is keyed to this file alone: after an edit of
-``thresholds.py``, this file must change too, or its cache be cleared.)
+and numba keys the on-disk cache of this module to this file alone: after an edit of
+``thresholds.py``, :func:`couette_dem.fbm.warmup.drop_stale_caches` empties it.)
 :func:`load_step` is one step of the rule (the healing bundle drives with it);
 :func:`rfbm_bundle`, the kernel of :func:`rfbm_run`, runs the same steps in one loop, stops
 the final cascade once it cannot end, and gives the same numbers bit for bit (tested, as is
