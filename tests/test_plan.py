@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from couette_dem.beds.prepare import bed_key
+from couette_dem.bench import cost_model
 from couette_dem.cli import main
 from couette_dem.engine import deck
 from couette_dem.scene import derived
@@ -432,3 +433,8 @@ def test_still_base_is_in_the_plan_not_in_the_bed():
     assert low.n_frozen_grains == 0
     # the base is frozen when measuring, from the same prepared bed
     assert bed_key(still) == bed_key(plain)
+    # and the measuring run's predicted cost counts the moving atoms only
+    rates = {1: 1.0e6}
+    cost, full = cost_model.predict(still, rates), cost_model.predict(plain, rates)
+    assert cost["bed"] == full["bed"]
+    assert cost["measure"] == pytest.approx(full["measure"] * (still.n_atoms - 2880) / still.n_atoms)

@@ -65,14 +65,17 @@ def rate_for(ranks: int, rates: dict[int, float]) -> float:
 
 def predict(plan: Plan, rates: dict[int, float] | None = None) -> dict:
     """Predicted wall times (s): ``bed`` (fill, settle, lay, pre-shear at their longest),
-    ``measure`` (spin-up and measuring), ``total``, with the ``rate`` used and its ``source``."""
+    ``measure`` (spin-up and measuring; a still base's expected grains cost nothing), ``total``,
+    with the ``rate`` used and its ``source``."""
     source = "given"
     if rates is None:
         rates, source = load_rates()
     rate = rate_for(plan.scene.numerics.ranks, rates)
     steps = plan.steps
     bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if plan.has_grains else 0.0
-    measure = plan.n_atoms * plan.measure_run_steps / rate
+    # a still base's grains are counted as free: not integrated, their pairs left out of the list
+    # (measured: 27-43 % of the unfrozen run's time with 38 % of the atoms moving, README)
+    measure = (plan.n_atoms - plan.n_frozen_grains) * plan.measure_run_steps / rate
     return {"bed": bed, "measure": measure, "total": bed + measure, "rate": rate, "source": source}
 
 
