@@ -1,12 +1,18 @@
 """A still base (``cell.frozen_below``) with the real engine: the frozen grains stay where the
-prepared bed left them, the moving grains rest on them, and the run completes."""
+prepared bed left them, the moving grains rest on them, the run completes, and a resumed run keeps the same base."""
+
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from couette_dem.analysis import storage
-from couette_dem.common.files import PARTICLES_FILE
-from couette_dem.engine import dumps
+from couette_dem.common.files import PARTICLES_FILE, RESTART_DIR
+from couette_dem.engine import dumps, readers
+from couette_dem.engine.job import EngineJob
+from couette_dem.engine.runner import EngineProfile
+from couette_dem.engine.state import Bed
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
@@ -48,3 +54,14 @@ def test_frozen_grains_do_not_move_and_the_run_completes(tmp_path):
     moving = free & (first["type"] == 2)
     assert moving.sum() == frozen["n_moving"]
     assert abs(last["z"][moving].mean() - first["z"][moving].mean()) < 0.01 * scene.grains.diameter
+    # a resumed run keeps the same grains frozen (types and groups come from its restart file)
+    # and counts them with the moving ones (its watch stops a run that lost grains)
+    step, restart = readers.restart_files(out / RESTART_DIR)[-1]
+    rec = RunFolder(out).bed_record()
+    bed = Bed(rec["key"], Path(rec["folder"]), int(rec["step"]), float(rec["plate_angle"]), rec["report"])
+    longer = make_plan(replace(scene, run=replace(scene.run, measure_time=0.11)))
+    job = EngineJob.resume(longer, restart.relative_to(out), step, bed)
+    result = job.run(out, EngineProfile(), progress=False)
+    assert "COUETTE_DONE" in result.markers and "COUETTE_FROZEN" not in result.markers
+    assert f"{frozen['n_moving']} atoms in group grains" in result.launch.output
+    assert result.monitor["samples"] > 0
