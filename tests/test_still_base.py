@@ -1,5 +1,6 @@
 """A still base (``cell.frozen_below``) with the real engine: the frozen grains stay where the
-prepared bed left them, the moving grains rest on them, the run completes, and a resumed run keeps the same base."""
+prepared bed left them, the moving grains rest on them, the run completes, and a resumed run
+keeps the same base."""
 
 from dataclasses import replace
 from pathlib import Path
