@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from couette_dem import geometry
 from couette_dem.beds.prepare import bed_key
 from couette_dem.bench import cost_model
 from couette_dem.cli import main
@@ -438,3 +439,23 @@ def test_still_base_is_in_the_plan_not_in_the_bed():
     cost, full = cost_model.predict(still, rates), cost_model.predict(plain, rates)
     assert cost["bed"] == full["bed"]
     assert cost["measure"] == pytest.approx(full["measure"] * (still.n_atoms - 2880) / still.n_atoms)
+
+
+@pytest.mark.parametrize("extra", [{}, {"grains__polydispersity": 0.1, "cell__rough_bottom": True}])
+def test_lazy_pour_is_the_eager_pour(extra):
+    """make_plan pours nothing; the grains, poured when first read, are those the plan used to
+    pour up front (the same seed), and the plate waits above them at the height it had then."""
+    scene, _ = scenes.scene(scenes.TINY_BED, **extra)
+    plan = make_plan(scene)
+    plan.summary()
+    assert "grains" not in vars(plan)  # counts, heights and the summary need no pour
+    c, g = scene.cell, scene.grains
+    diameters = geometry.grain_diameters(derived.n_grains(scene), g.diameter, g.polydispersity, scene.run.seed)
+    eager, top = geometry.random_pour_positions(
+        c.inner_radius, c.outer_radius, len(diameters), diameters, scene.run.seed, derived.floor_height(scene)
+    )
+    assert np.array_equal(plan.grain_diameters, diameters)
+    assert np.array_equal(plan.grains, eager) and plan.grains is plan.grains  # poured once, kept
+    assert plan.plate_z == top + g.diameter + scene.plate.bead_diameter / 2
+    assert plan.n_grains == len(eager) == derived.n_grains(scene)
+    assert f"{plan.n_atoms} atoms" in deck.data_file_text(plan)

@@ -204,6 +204,31 @@ def n_floor_grains(scene: Scene) -> int:
     return len(rough_floor(scene))
 
 
+def pour(scene: Scene, diameters: np.ndarray) -> tuple[np.ndarray, float]:
+    """The random loose pour of grains of these ``diameters`` into the scene's channel
+    (:func:`geometry.random_pour_positions`, seeded by ``run.seed``): (centres in m, shape
+    (n, 3); top of the pour's column in m). Read through
+    :attr:`couette_dem.scene.plan.Plan.grains`, which pours once."""
+    c = scene.cell
+    if not len(diameters):
+        return np.zeros((0, 3)), 0.0
+    return geometry.random_pour_positions(
+        c.inner_radius, c.outer_radius, len(diameters), diameters, scene.run.seed, floor_height(scene)
+    )
+
+
+def pour_top(scene: Scene, diameters: np.ndarray) -> float:
+    """Top (m) of the pour's column, as :func:`pour` returns it, without pouring."""
+    c = scene.cell
+    return geometry.random_pour_height(c.inner_radius, c.outer_radius, diameters, floor_height=floor_height(scene))
+
+
+def plate_height(scene: Scene, top: float) -> float:
+    """Height (m) of the plate's bead centres in the data file: a grain above the loose pour's
+    ``top`` (m)."""
+    return top + scene.grains.diameter + scene.plate.bead_diameter / 2
+
+
 def n_grains(scene: Scene) -> int:
     """Number of free grains poured into the channel: the bed to ``fill_height`` at
     :data:`SETTLED_PACKING_FRACTION`, above the rough floor if there is one."""

@@ -4,21 +4,22 @@
 :class:`Plan`: the derived numbers (time step, stage lengths, sample, snapshot and restart
 intervals, moment of inertia, spring period, the speeds and drag of the plate's lay, the
 preload), the generated geometry (the plate's bead layer and its per-bead masses, the rough
-floor, the poured grains, the plate's starting height, the simulation box) and the step
-numbers at which each stage begins. It checks the scene on the way
-(:func:`couette_dem.scene.config.check_scene`, then :func:`couette_dem.scene.checks.check_numbers`
-on the numbers just computed), before it builds any geometry, so that a bad scene is refused
-before any file is written or engine started. ``couette-dem check`` prints
-:meth:`Plan.summary`; :mod:`couette_dem.engine.deck` renders the same plan into the engine's
-input files, :mod:`couette_dem.beds.prepare` reads its chunks and speeds, and
-:mod:`couette_dem.runs.run` reads its steps and counts when it checks the run's output.
-Nothing downstream recomputes a scene's numbers.
+floor, the grains' diameters, the plate's starting height, the simulation box; the poured
+grains themselves when first read, :attr:`Plan.grains`) and the step numbers of each stage.
+It checks the scene on the way (:func:`couette_dem.scene.config.check_scene`, then
+:func:`couette_dem.scene.checks.check_numbers` on the numbers just computed), before it builds
+any geometry, so that a bad scene is refused before any file is written or engine started.
+``couette-dem check`` prints :meth:`Plan.summary`; :mod:`couette_dem.engine.deck` renders the
+same plan into the engine's input files, :mod:`couette_dem.beds.prepare` reads its chunks and
+speeds, and :mod:`couette_dem.runs.run` reads its steps and counts when it checks the run's
+output. Nothing downstream recomputes a scene's numbers.
 
 Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -167,7 +168,9 @@ class Plan:
     floor : numpy.ndarray
         Centres of the grains glued to the floor, m, shape (n_floor, 3).
     grains : numpy.ndarray
-        Centres of the poured grains before settling, m, shape (n_grains, 3).
+        Centres of the poured grains before settling, m, shape (n_grains, 3): a cached property,
+        poured (:func:`derived.pour`) the first time it is read (by the data file), not by
+        :func:`make_plan`; every count and height of the plan comes without it.
     grain_diameters : numpy.ndarray
         Diameter of each poured grain, m, shape (n_grains,).
     grain_mass : float
@@ -226,7 +229,6 @@ class Plan:
     plate_coverage: float
     bead_masses: np.ndarray
     floor: np.ndarray
-    grains: np.ndarray
     grain_diameters: np.ndarray
     grain_mass: float
     mpi_ghost_damping_error: float
@@ -249,8 +251,17 @@ class Plan:
 
     @property
     def n_grains(self) -> int:
-        """Free grains."""
-        return len(self.grains)
+        """Free grains (one diameter each: no pour needed)."""
+        return len(self.grain_diameters)
+
+    @functools.cached_property
+    def grains(self) -> np.ndarray:
+        """Centres of the poured grains before settling, m, shape (n_grains, 3): the random pour
+        of :func:`derived.pour`, made the first time they are read (the deck's data file) and kept."""
+        grains, top = derived.pour(self.scene, self.grain_diameters)
+        if self.n_grains and derived.plate_height(self.scene, top) != self.plate_z:
+            raise AssertionError(f"the pour's top {top!r} m is not the plan's ({self.plate_z!r} m)")
+        return _frozen(grains)
 
     @property
     def n_atoms(self) -> int:
@@ -444,14 +455,9 @@ def make_plan(scene: Scene) -> Plan:
         expected_torque=numbers["expected_torque"],
     )
     diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, scene.run.seed)
-    if n_grains:
-        grains, top = geometry.random_pour_positions(
-            c.inner_radius, c.outer_radius, n_grains, diameters, scene.run.seed, derived.floor_height(scene)
-        )
-        plate_z = top + g.diameter + p.bead_diameter / 2  # waits a grain above the loose pour
-    else:
-        grains, plate_z = np.zeros((0, 3)), p.bead_diameter
     grain_diameters = _frozen(np.asarray(diameters, dtype=float))
+    # the plate waits a grain above the loose pour, whose top needs no pour (Plan.grains pours)
+    plate_z = derived.plate_height(scene, derived.pour_top(scene, grain_diameters)) if n_grains else p.bead_diameter
     if n_grains:
         grain_mass = float(g.density * math.pi * np.mean(grain_diameters**3) / 6)
     else:
@@ -466,7 +472,6 @@ def make_plan(scene: Scene) -> Plan:
         plate_coverage=geometry.layer_coverage(layer, c.inner_radius, c.outer_radius, p.radial_clearance),
         bead_masses=bead_masses,
         floor=_frozen(derived.rough_floor(scene)),
-        grains=_frozen(grains),
         grain_diameters=grain_diameters,
         grain_mass=grain_mass,
         mpi_ghost_damping_error=derived.ghost_damping_error(grain_mass, p.mass, bead_masses) if n_grains else 0.0,
