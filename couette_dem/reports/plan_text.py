@@ -7,11 +7,24 @@ from couette_dem.common.settings import VARIABLES
 from couette_dem.reports.text import Row, fmt
 from couette_dem.scene.plan import SUMMARY_UNITS
 
+#: unit of each key the cost model adds to ``check`` (:func:`couette_dem.bench.cost_model.check_report`)
+COST_UNITS = {
+    "predicted_memory_per_rank": "MB",
+    "predicted_memory_total": "MB",
+    "predicted_memory_total_unfrozen": "MB",
+    "predicted_core_hours": "core-h",
+    "predicted_measure_wall_time_unfrozen": "s",
+    "predicted_wall_time_unfrozen": "s",
+    "predicted_core_hours_unfrozen": "core-h",
+}
+
 
 def plan_rows(summary: dict) -> list[Row]:
-    """One row per entry of a plan's summary (:meth:`couette_dem.scene.plan.Plan.summary` and the
-    predicted wall times), with its unit (:data:`couette_dem.scene.plan.SUMMARY_UNITS`)."""
-    return [(key, f"{fmt(value)} {SUMMARY_UNITS.get(key, '')}".rstrip()) for key, value in summary.items()]
+    """One row per entry of a plan's summary (:meth:`couette_dem.scene.plan.Plan.summary`, the
+    predicted memory, wall times and core-hours), with its unit
+    (:data:`couette_dem.scene.plan.SUMMARY_UNITS`, :data:`COST_UNITS`)."""
+    units = {**SUMMARY_UNITS, **COST_UNITS}
+    return [(key, f"{fmt(value)} {units.get(key, '')}".rstrip()) for key, value in summary.items()]
 
 
 def settings_rows(settings: dict[str, str]) -> list[Row]:
