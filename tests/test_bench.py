@@ -157,8 +157,32 @@ def test_knob_overrides_set_the_scene_keys():
         "bed_layers",
         "plate_coverage",
         "neighbor_skin",
+        "neighbor_every",
+        "neighbor_check",
+        "sort_every",
         "ranks",
     }
+    # and passes the plan's checks (the neighbour knobs within the speed bound's limit)
+    for _knob, _value, scene_dict in speed_error._variants(speed_error.benchmark_base(False), quick=False):
+        make_plan(config.scene_from_dict(scene_dict))
+
+
+def test_speed_error_runs_only_the_knobs_asked_for():
+    base = speed_error.benchmark_base(True)
+    names = ["sort_every", "neighbor_skin"]
+    chosen = [knob.name for knob, _, _ in speed_error._variants(base, True, names)]
+    assert chosen == ["neighbor_skin", "sort_every"]  # in KNOBS' order
+    assert speed_error.select_knobs(None) == speed_error.KNOBS
+    with pytest.raises(config.ConfigError, match="--knobs = 'skin' is invalid: must be one of youngs_modulus"):
+        speed_error.select_knobs(["skin"])
+
+
+def test_speed_error_cli_refuses_an_unknown_knob_before_any_run(tmp_path, capsys):
+    from couette_dem.cli import main
+
+    out = tmp_path / "bench"
+    assert main(["bench", "speed-error", "--quick", "--knobs", "neighbor_skin", "skin", "--out", str(out)]) == 2
+    assert "--knobs = 'skin' is invalid" in capsys.readouterr().err and not out.exists()
 
 
 def test_quick_benchmark_takes_every_knob_once_on_a_shorter_run():

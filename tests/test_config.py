@@ -50,6 +50,20 @@ BAD = [
     ({"cell__frozen_below": -1.0}, "cell.frozen_below", "-1.0", "must be >= 0"),
     ({"cell__frozen_below": 0.5}, "cell.frozen_below", "0.5", "<= cell.fill_height / grains.diameter - 2 = 0"),
     ({"cell__frozen_below": "1d"}, "cell.frozen_below", "'1d'", "must be of type float or int"),
+    ({"numerics__neighbor_every": 0}, "numerics.neighbor_every", "0", "[1, 1000]"),
+    ({"numerics__neighbor_every": 2.0}, "numerics.neighbor_every", "2.0", "must be of type int"),
+    ({"numerics__neighbor_check": "no"}, "numerics.neighbor_check", "'no'", "must be of type bool"),
+    ({"numerics__sort_every": -1}, "numerics.sort_every", "-1", "[0, 1e9]"),
+    ({"numerics__sort_binsize": -0.001}, "numerics.sort_binsize", "-0.001", "must be >= 0"),
+    ({"numerics__sort_binsize": 0.001}, "numerics.sort_binsize", "0.001", "needs numerics.sort_every"),
+    # the monitor's speed bound (3.15 m/s) over 5 steps of 1.69e-5 s passes half the 0.5 mm skin
+    ({"numerics__neighbor_every": 5}, "numerics.neighbor_every", "5", "numerics.neighbor_every <= 4 at this skin"),
+    (
+        {"numerics__neighbor_skin": 1e-5, "numerics__neighbor_check": True},
+        "numerics.neighbor_skin",
+        "1e-05",
+        "more than half the skin",
+    ),
 ]
 
 
@@ -196,3 +210,23 @@ def test_still_base_needs_grains_and_a_moving_bed():
     # the deepest base allowed, and none at all, pass
     scenes.scene(scenes.TINY_BED, cell__fill_height=0.012, cell__frozen_below=4)
     scenes.scene(scenes.TINY_BED, cell__frozen_below=0)
+
+
+def test_neighbour_lists_refused_where_a_rebuild_could_miss_a_crossing():
+    """every x timestep x the monitor's speed bound must stay within half the skin, check or not."""
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    plan = make_plan(scene)
+    n = math.floor(0.5 * plan.neighbor_skin / (plan.limits.max_rms_speed * plan.timestep))
+    assert n == 4
+    for check in (True, False):
+        ok, _ = scenes.scene(scenes.TINY_BED, numerics__neighbor_every=n, numerics__neighbor_check=check)
+        assert make_plan(ok).scene.numerics.neighbor_every == n
+        bad, _ = scenes.scene(scenes.TINY_BED, numerics__neighbor_every=n + 1, numerics__neighbor_check=check)
+        with pytest.raises(ConfigError, match="numerics.neighbor_every = 5 is invalid: a grain at the monitor"):
+            make_plan(bad)
+    wider, _ = scenes.scene(scenes.TINY_BED, numerics__neighbor_every=10, numerics__neighbor_skin=0.002)
+    make_plan(wider)  # a wider skin allows rarer checks
+    empty, _ = scenes.scene(scenes.TINY_BED, cell__fill_height=0.0, numerics__neighbor_every=1000)
+    make_plan(empty)  # no grains, nothing to cross
+    thin, _ = scenes.scene(scenes.TINY_BED, numerics__neighbor_skin=1e-5)
+    make_plan(thin)  # neither neighbour field set: accepted as before these fields existed

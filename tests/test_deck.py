@@ -223,3 +223,40 @@ def test_still_base_lines_only_with_the_key():
     assert deck.build_preshear_deck(still, "r", **kw) == deck.build_preshear_deck(plain, "r", **kw)
     resume = deck.build_resume_deck(still, "restart/state.100.restart", BED)
     assert "region          frozen_base" not in resume and "count(grains)+count(frozen)" in resume
+
+
+NEIGHBOUR_FIELDS = ("neighbor_every", "neighbor_check", "sort_every", "sort_binsize")
+
+
+def test_neighbour_and_sort_lines_only_when_set():
+    """Unset, the deck keeps the engine's own neighbour and sorting settings (text unchanged);
+    each field set writes its keyword, the sort line after the neighbour settings, in every stage."""
+    scene, _ = scenes.scene(scenes.TINY_BED)
+    assert all(getattr(scene.numerics, f) is None for f in NEIGHBOUR_FIELDS)
+    plain = make_plan(scene)
+    assert deck.neighbour_values(scene.numerics) == {"neigh_options": "", "sort_line": ""}
+    default_text = deck.build_deck(plain, BED)
+    assert "neigh_modify    delay 0 exclude type 1 1 exclude type 3 3 exclude type 1 3\n" in default_text
+    neigh = [ln for ln in default_text.splitlines() if ln.startswith(("neigh_modify", "atom_modify"))]
+    assert neigh == [
+        "atom_modify     map array",
+        "neigh_modify    delay 0 exclude type 1 1 exclude type 3 3 exclude type 1 3",
+    ]
+    set_, _ = scenes.scene(
+        scenes.TINY_BED,
+        numerics__neighbor_every=2,
+        numerics__neighbor_check=False,
+        numerics__sort_every=100,
+        numerics__sort_binsize=0.001,
+    )
+    plan = make_plan(set_)
+    line = "neigh_modify    delay 0 every 2 check no exclude type 1 1 exclude type 3 3 exclude type 1 3\n"
+    sort = "atom_modify     sort 100 0.001\n"
+    for text in (deck.build_deck(plan, BED), deck.build_prepare_deck(plan, "bed.restart")):
+        assert line + sort in text
+        assert text.index("atom_modify     map array") < text.index(sort)  # map before the box, sort after
+    only_sort, _ = scenes.scene(scenes.TINY_BED, numerics__sort_every=0)
+    text = deck.build_deck(make_plan(only_sort), BED)
+    assert "delay 0 exclude type 1 1 exclude type 3 3 exclude type 1 3\natom_modify     sort 0 0.0\n" in text
+    only_check, _ = scenes.scene(scenes.TINY_BED, numerics__neighbor_check=True)
+    assert "neigh_modify    delay 0 check yes exclude" in deck.build_deck(make_plan(only_check), BED)

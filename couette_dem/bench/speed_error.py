@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import statistics as pystats
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +28,7 @@ import numpy as np
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import cost_model
 from couette_dem.common import jsonio
-from couette_dem.common.errors import InputDataError
+from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.common.files import SPEED_ERROR_JSON
 from couette_dem.common.machine import describe
 from couette_dem.runs.folder import RunFolder
@@ -60,8 +60,24 @@ KNOBS = (
     Knob("bed_layers", "cell__fill_height", (3,), (3, 4), "layers"),
     Knob("plate_coverage", "plate__coverage", (0.3,), (0.2, 0.4), "-"),
     Knob("neighbor_skin", "numerics__neighbor_skin", (0.5,), (0.1, 0.5), "d"),
+    Knob("neighbor_every", "numerics__neighbor_every", (4,), (2, 4), "steps"),
+    Knob("neighbor_check", "numerics__neighbor_check", (False,), (False,), "1=yes"),
+    Knob("sort_every", "numerics__sort_every", (0,), (0, 100), "steps"),
     Knob("ranks", "numerics__ranks", (2,), (2,), "-"),
 )
+
+
+def select_knobs(names: Sequence[str] | None) -> tuple[Knob, ...]:
+    """The knobs named in ``names`` (all of :data:`KNOBS` for None), in :data:`KNOBS`' order;
+    raises :class:`ConfigError` naming an unknown one and the known ones."""
+    if names is None:
+        return KNOBS
+    known = [k.name for k in KNOBS]
+    for name in names:
+        if name not in known:
+            raise ConfigError("--knobs", name, "must be one of " + ", ".join(known))
+    return tuple(k for k in KNOBS if k.name in names)
+
 
 #: The benchmark's reference cell: the tiny sheared bed of the engine tests (2,880 grains).
 QUICK_REFERENCE = {
@@ -190,9 +206,9 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
     return {**out, "stats": statistics(result), "transient_s": result.get("skipped_s")}
 
 
-def _variants(base: dict, quick: bool) -> list[tuple[Knob, float, dict]]:
+def _variants(base: dict, quick: bool, knobs: Sequence[str] | None = None) -> list[tuple[Knob, float, dict]]:
     out = []
-    for knob in KNOBS:
+    for knob in select_knobs(knobs):
         for value in knob.quick if quick else knob.full:
             out.append((knob, value, with_overrides(base, **knob_overrides(knob, value, base))))
     return out
@@ -207,8 +223,10 @@ def run_benchmark(
     presets: bool = True,
     beds: str | Path | None = None,
     say: Callable[[str], None] = print,
+    knobs: Sequence[str] | None = None,
 ) -> dict:
-    """The speed-error benchmark (see the module's doc); every run is kept under ``folder``.
+    """The speed-error benchmark (see the module's doc); every run is kept under ``folder``;
+    only the knobs named in ``knobs`` when given (:func:`select_knobs`).
 
     Prepared beds come from the store ``beds`` (default :func:`couette_dem.beds.prepare.default_store`,
     the one the runs use), made there when missing: a second benchmark prepares none. Wall
@@ -223,6 +241,7 @@ def run_benchmark(
         ``error``, ``noise``, ``error_in_noise``}), ``presets`` ({name: {``cost_ratio``,
         ``error``, ``error_in_noise``, ``wall_time``}}).
     """
+    select_knobs(knobs)  # an unknown name is refused before any run
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     base = base if base is not None else benchmark_base(quick)
@@ -233,7 +252,7 @@ def run_benchmark(
     ref = reference_summary(ref_runs)
     ref_wall = float(np.median([r["wall_time"] for r in ref_runs]))
     variants = []
-    for knob, value, scene_dict in _variants(base, quick):
+    for knob, value, scene_dict in _variants(base, quick, knobs):
         say(f"{knob.name} = {value:g} {knob.unit}")
         run = measure(scene_dict, folder / f"{knob.name}_{value:g}", beds)
         error, score = compare(run["stats"], ref)
@@ -430,6 +449,7 @@ def speed_error_report(
     beds: str | Path | None = None,
     plot: str | Path | None = None,
     say: Callable[[str], None] = print,
+    knobs: Sequence[str] | None = None,
 ) -> dict:
     """What ``couette-dem bench speed-error`` gives: :func:`run_benchmark` (``seeds`` reference
     seeds, default 3, quick 2) and :func:`deck_speedup` (keys ``deck_speedup`` and ``deck``),
@@ -437,7 +457,7 @@ def speed_error_report(
     drawn to ``plot`` when asked."""
     out = Path(out)
     seeds = seeds or (2 if quick else 3)
-    res = run_benchmark(out, quick=quick, seeds=seeds, presets=presets, beds=beds, say=say)
+    res = run_benchmark(out, quick=quick, seeds=seeds, presets=presets, beds=beds, say=say, knobs=knobs)
     deck = deck_speedup(benchmark_base(quick), out, repeats=1 if quick else 2, beds=beds, say=say)
     res["deck_speedup"] = deck["deck_speedup"]
     res["deck"] = deck

@@ -33,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="bench_speed_error", help="folder kept with every run (default bench_speed_error)")
     p.add_argument("--seeds", type=count(2), default=None, help="reference seeds for the noise (default 3; quick 2)")
     p.add_argument("--no-presets", action="store_true", help="skip the presets")
+    p.add_argument("--knobs", nargs="+", metavar="NAME", help="run only these knobs (default all)")
     add_beds(p, "the runs' store: a second benchmark prepares none")
     add_json(p)
     p.add_argument("--plot", metavar="PNG", help="write the Pareto plot (wall time against error)")
@@ -74,6 +75,7 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
         beds=args.beds,
         plot=args.plot,
         say=_say(False),
+        knobs=args.knobs,
     )
     return emit(res, args.json, lambda _: speed_error.format_report(res))
 

@@ -38,6 +38,7 @@ from couette_dem.common.files import (
     TRACE_TEXT,
     WALL_CONTACTS_FILE,
 )
+from couette_dem.engine.neighbours import neighbour_values
 from couette_dem.scene.plan import Plan
 
 if TYPE_CHECKING:
@@ -219,6 +220,7 @@ def common_values(plan: Plan) -> dict:
         "data_file": DATA_FILE,
         "stiffness_guard_line": _stiffness_guard(plan),
         "skin": _fmt(plan.neighbor_skin),
+        **neighbour_values(scene.numerics),
         "E": _fmt(g.youngs_modulus),
         "nu": _fmt(g.poisson_ratio),
         "restitution_matrix": _pair_matrix(g.restitution, g.restitution),

@@ -119,3 +119,38 @@ def _check_stable_timestep(scene: Scene, rayleigh_time: float, base_timestep: fl
             f"stable (README, 'Numerical stability'); allowed: <= {limit * dt_r:.4g} s for "
             "these grains, or numerics.allow_unmeasured_timestep = true",
         )
+
+
+def check_neighbour_lists(scene: Scene, limits: stability.Limits, skin: float) -> None:
+    """Refuse neighbour-list settings under which a rebuild could miss a crossing.
+
+    The list is checked every ``numerics.neighbor_every`` steps (the engine's 1 by default) and
+    rebuilt once a grain has moved half the skin: a grain moving at the stability monitor's speed
+    bound (the plan's ``limits.max_rms_speed``, m/s; faster is stopped as unstable) must not
+    travel more than ``skin / 2`` (m) in ``every x limits.timestep`` (s). Also refuses an
+    ``atom_modify sort`` bin size without its ``sort_every``. Made when ``neighbor_every`` or
+    ``neighbor_check`` is set: scenes that set neither keep the engine's settings unchecked.
+    """
+    n = scene.numerics
+    if n.sort_binsize is not None and n.sort_every is None:
+        raise ConfigError(
+            "numerics.sort_binsize", n.sort_binsize, "needs numerics.sort_every (atom_modify sort takes both)"
+        )
+    if scene.cell.fill_height <= 0 or (n.neighbor_every is None and n.neighbor_check is None):
+        return  # unset, the engine's own settings, accepted as before
+    every = n.neighbor_every if n.neighbor_every is not None else 1
+    speed_bound, timestep = limits.max_rms_speed, limits.timestep
+    travel = speed_bound * every * timestep
+    if travel > 0.5 * skin:
+        largest = math.floor(0.5 * skin / (speed_bound * timestep))
+        fewer = f"numerics.neighbor_every <= {largest} at this skin, or " if largest >= 1 else ""
+        key, value = (
+            ("numerics.neighbor_every", every) if n.neighbor_every is not None else ("numerics.neighbor_skin", skin)
+        )
+        raise ConfigError(
+            key,
+            value,
+            f"a grain at the monitor's speed bound {speed_bound:.3g} m/s travels {travel:.3g} m between "
+            f"neighbour-list checks ({every} x {timestep:.3g} s), more than half the skin "
+            f"({0.5 * skin:.3g} m): allowed {fewer}numerics.neighbor_skin >= {2 * travel:.3g} m",
+        )

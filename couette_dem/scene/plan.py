@@ -464,6 +464,8 @@ def make_plan(scene: Scene) -> Plan:
         grain_mass = g.density * math.pi * g.diameter**3 / 6
     bead_masses = _frozen(geometry.bead_masses(layer, p.mass, numbers["inertia"]))
     box = derived.simulation_box(scene, plate_z)
+    limits = _limits(scene, n_grains, box, numbers["timestep"], numbers["rayleigh_time"])
+    checks.check_neighbour_lists(scene, limits, numbers["neighbor_skin"])
     return Plan(
         scene=scene,
         **numbers,
@@ -477,7 +479,7 @@ def make_plan(scene: Scene) -> Plan:
         mpi_ghost_damping_error=derived.ghost_damping_error(grain_mass, p.mass, bead_masses) if n_grains else 0.0,
         plate_z=plate_z,
         box=box,
-        limits=_limits(scene, n_grains, box, numbers["timestep"], numbers["rayleigh_time"]),
+        limits=limits,
     )
 
 

@@ -6,8 +6,7 @@ unit, what it means and where its default comes from: "paper" is Dalton et al., 
 fluctuations in the granular liquid and solid phases* (the cell of the experiment); "literature"
 is a typical published value for glass beads; "assumption" is our choice, stated as such; and
 its range check or set of choices, applied by :mod:`couette_dem.scene.config` when it reads a
-scene. This module holds no formula: what a scene implies is computed once, by
-:func:`couette_dem.scene.plan.make_plan`.
+scene. No formula here: what a scene implies is computed once, by :func:`~.plan.make_plan`.
 """
 
 from __future__ import annotations
@@ -272,6 +271,41 @@ class Numerics:
     )
     neighbor_skin: float | None = _f(
         None, "m", "neighbour list skin; default a quarter grain diameter", "assumption", POSITIVE
+    )
+    neighbor_every: int | None = _f(
+        None,
+        "steps",
+        "LIGGGHTS 'neigh_modify every': steps between checks of the neighbour list (delay stays 0); with it or "
+        "neighbor_check set, refused where a grain at the stability monitor's speed bound could travel more "
+        "than half the skin in every x timestep, so that no rebuild misses a crossing; unset: not written (1)",
+        "engine default",
+        (lambda v: 1 <= v <= 1000, "must be an integer in [1, 1000]"),
+        (int,),
+    )
+    neighbor_check: bool | None = _f(
+        None,
+        "-",
+        "LIGGGHTS 'neigh_modify check': true rebuilds the list once a grain has moved half the skin, false at "
+        "every check whatever the motion (the speed-bound refusal holds either way); default: not written (yes)",
+        "engine default",
+        None,
+        (bool,),
+    )
+    sort_every: int | None = _f(
+        None,
+        "steps",
+        "LIGGGHTS 'atom_modify sort' Nfreq: reorder the atoms spatially at the first rebuild after every this "
+        "many steps; 0: no sorting; trajectories differ by round-off only; default: not written (1000)",
+        "engine default",
+        (lambda v: 0 <= v <= 10**9, "must be an integer in [0, 1e9]"),
+        (int,),
+    )
+    sort_binsize: float | None = _f(
+        None,
+        "m",
+        "LIGGGHTS 'atom_modify sort' bin size (needs sort_every); 0: half the neighbour cutoff; unset: 0",
+        "engine default",
+        NON_NEGATIVE,
     )
     preset: str = _f(
         presets.NO_PRESET,
