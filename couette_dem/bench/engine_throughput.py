@@ -12,7 +12,6 @@ bed (made in the bed store first when missing; the wall times are the measuring 
 from __future__ import annotations
 
 import math
-import resource
 import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -25,11 +24,6 @@ from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.run import run_scene
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
-
-
-def _peak_rss() -> int:
-    """Largest resident set (KiB on Linux) of any child process waited for so far."""
-    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
 
 
 def engine_throughput(
@@ -101,7 +95,6 @@ def engine_throughput(
     with work_folder(out, "couette_bench_") as folder:
         for rep in range(repeats):
             for n in ranks:  # alternate, so that a slow spell of the machine hits every count
-                before = _peak_rss()
                 outcome = run_scene(
                     scene,
                     folder / f"r{n}_{rep}",
@@ -112,14 +105,13 @@ def engine_throughput(
                     plot=False,
                     beds=beds,
                 )
-                peak = max(_peak_rss(), before)
                 runs.append(
                     {
                         "ranks": n,
                         "repeat": rep,
                         "wall_time": outcome.wall_time,
                         "atom_steps_per_s": outcome.atom_steps_per_second,
-                        "peak_rss_mb": peak / 1024,
+                        "peak_rss_mb": outcome.peak_rss_mb,
                     }
                 )
                 say(f"  ran {n} rank(s), repeat {rep + 1}/{repeats}: {outcome.wall_time:.1f} s")
@@ -143,7 +135,7 @@ def by_ranks(runs: list[dict], ranks: Sequence[int]) -> list[dict]:
                 "wall_time": statistics.median(r["wall_time"] for r in mine),
                 "atom_steps_per_s": rate,
                 "ratio": rate / base if base else math.nan,
-                "peak_rss_mb": max(r["peak_rss_mb"] for r in mine),
+                "peak_rss_mb": max((r["peak_rss_mb"] for r in mine if r["peak_rss_mb"] is not None), default=None),
             }
         )
     return rows

@@ -124,6 +124,9 @@ class LaunchResult:
     wall_time: float
     output: str
     monitor: dict = field(default_factory=dict)
+    #: largest resident set (MB) of the engine's process or of any process it waited for (the
+    #: ranks under mpirun), from its own resource usage; None where it was not reaped here
+    peak_rss_mb: float | None = None
 
 
 class _Progress:
@@ -204,6 +207,7 @@ def launch(
     deck_path = Path(deck) if Path(deck).is_absolute() else cwd / deck
     start = time.monotonic()
     proc, lines_q = _start(argv, cwd, profile.environment(ranks))
+    usage: dict[str, float] = {}
     bar = _Progress(total_steps, first_step, timestep, desc, progress)
     out_lines = []
     timed_out = False
@@ -218,7 +222,7 @@ def launch(
                 if remaining is not None and remaining <= 0:
                     timed_out = True
                     break
-                if exited_at is None and proc.poll() is not None:
+                if exited_at is None and _reap(proc, usage, block=False):
                     exited_at = now
                 if exited_at is not None and now - exited_at > DRAIN_GRACE:
                     break  # the engine is gone; something it started still holds the pipe open
@@ -249,7 +253,8 @@ def launch(
         bar.close()
     if not end_of_output:
         _kill(proc)  # timed out, or the engine or a helper it started did not let go
-    rc = proc.wait()
+    _reap(proc, usage, block=True)
+    rc = proc.returncode
     wall = time.monotonic() - start
     output = "".join(out_lines)
     if unstable:
@@ -257,8 +262,31 @@ def launch(
     _raise_on_failure(output, rc, deck_path, timeout if timed_out else None)
     summary = getattr(watch, "summary", None)
     return LaunchResult(
-        argv=argv, returncode=rc, wall_time=wall, output=output, monitor=summary() if callable(summary) else {}
+        argv=argv,
+        returncode=rc,
+        wall_time=wall,
+        output=output,
+        monitor=summary() if callable(summary) else {},
+        peak_rss_mb=usage.get("peak_rss_mb"),
     )
+
+
+def _reap(proc: subprocess.Popen, usage: dict[str, float], *, block: bool) -> bool:
+    """Whether the engine's process has exited. It is reaped with ``os.wait4``, so that its own
+    resource usage is kept: ``usage['peak_rss_mb']``, the largest resident set of it or of any
+    process it waited for (MB; Linux counts ``ru_maxrss`` in KiB)."""
+    if proc.returncode is not None:
+        return True
+    try:
+        pid, status, rusage = os.wait4(proc.pid, 0 if block else os.WNOHANG)
+    except ChildProcessError:  # reaped elsewhere: no usage of its own
+        proc.wait()
+        return True
+    if pid == 0:
+        return False
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    usage["peak_rss_mb"] = rusage.ru_maxrss / 1024
+    return True
 
 
 def _start(argv: list[str], cwd: Path, env: dict[str, str]) -> tuple[subprocess.Popen, queue.Queue[str | None]]:

@@ -48,6 +48,8 @@ class RunOutcome:
     wall_time: float
     atom_steps: int
     resumed_from_step: int | None = None
+    #: largest resident set (MB) of any engine process of the run's measuring invocations
+    peak_rss_mb: float | None = None
 
     @property
     def atom_steps_per_second(self) -> float:
@@ -180,6 +182,7 @@ def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) 
             "first_step": first_step,
             "atom_steps": atom_steps,
             "monitor": result.monitor,
+            "peak_rss_mb": result.launch.peak_rss_mb,
         }
     )
     if "COUETTE_FROZEN" in result.markers:  # the still base the measuring run made from its bed
@@ -301,4 +304,5 @@ def _finish(plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from:
         from couette_dem.reports.trace_figures import plot_trace
 
         plot_trace(storage.read_trace(trace_path), folder.trace_plot)
-    return RunOutcome(folder.path, trace_path, wall, steps, resumed_from)
+    peaks = [inv["peak_rss_mb"] for inv in prov["invocations"] if inv.get("peak_rss_mb") is not None]
+    return RunOutcome(folder.path, trace_path, wall, steps, resumed_from, max(peaks) if peaks else None)
