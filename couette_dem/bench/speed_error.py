@@ -27,6 +27,7 @@ import numpy as np
 
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import cost_model
+from couette_dem.bench.record import stamp
 from couette_dem.common import jsonio
 from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.common.files import SPEED_ERROR_JSON
@@ -285,7 +286,7 @@ def run_benchmark(
     if presets:
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
     return {
-        "machine": describe(),
+        **stamp(),
         "quick": quick,
         "measure_time": config.scene_from_dict(base).run.measure_time,
         "calibrated_rates": rates,

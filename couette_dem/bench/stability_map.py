@@ -20,9 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from couette_dem.beds.prepare import ensure_bed
+from couette_dem.bench.record import stamp
 from couette_dem.bench.speed_error import QUICK_REFERENCE
 from couette_dem.common.errors import EngineError, UnstableRunError
-from couette_dem.common.machine import describe
 from couette_dem.scene import config, derived
 from couette_dem.scene.library import with_overrides
 from couette_dem.scene.plan import make_plan
@@ -131,7 +131,7 @@ def stability_map(
         "points": points,
         "limits": limits,
         "stable_everywhere": min(known) if known and len(known) == len(stable) else None,
-        "machine": describe(),
+        **stamp(),
     }
 
 
