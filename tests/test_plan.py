@@ -317,16 +317,20 @@ def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys, argv, fragment)
 
 def test_sweep_ranks_default_to_the_scene(tmp_path, monkeypatch):
     from couette_dem.studies import sweep
+    from couette_dem.studies.spec import grid
 
     seen = []
     monkeypatch.setattr(sweep.EngineProfile, "resolve", lambda self, ranks: seen.append(ranks) or ("x", None))
-    monkeypatch.setattr(sweep, "_run_point", lambda *task: seen.append(task[2]) or {})
-    monkeypatch.setattr(sweep, "write_table", lambda rows, out: None)
+    monkeypatch.setattr(
+        sweep,
+        "_run_replica",
+        lambda *task: seen.append(task[2]) or {"folder": task[0], "status": "failed", "error": "x"},
+    )
     base = shipped.with_overrides(scenes.CALIBRATION, numerics__ranks=2)
-    sweep.run_sweep(base, [0.05], [0.15], tmp_path / "s", plot=False)
-    assert seen == [2, None]  # the engine checked for 2 ranks; the point runs on its scene's ranks
+    sweep.run_sweep(grid(base, [0.05], [0.15]), tmp_path / "s", plot=False)
+    assert seen == [2, None]  # the engine checked for 2 ranks; the replica runs on its scene's ranks
     seen.clear()
-    sweep.run_sweep(base, [0.05], [0.15], tmp_path / "t", ranks=1, plot=False)
+    sweep.run_sweep(grid(base, [0.05], [0.15]), tmp_path / "t", ranks=1, plot=False)
     assert seen == [1, 1]
 
 

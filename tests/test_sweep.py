@@ -1,8 +1,14 @@
-"""Sweeps over omega0 x kappa, with the real engine on grainless scenes (seconds each): every
-point is checked against the analytic torsional oscillator."""
+"""Sweeps: sweep files over dotted keys (no engine), and real sweeps of grainless scenes
+(seconds each) whose every point is checked against the analytic torsional oscillator; local
+processes against a Dask LocalCluster; a sweep killed and resumed."""
 
 import json
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -11,7 +17,9 @@ from couette_dem.analysis import storage
 from couette_dem.analysis.torque import checks
 from couette_dem.cli import main
 from couette_dem.common.errors import ConfigError, OutputExistsError
-from couette_dem.studies.sweep import point_name, run_sweep
+from couette_dem.scene import config
+from couette_dem.studies.spec import expand, grid, point_name, read_sweep_file
+from couette_dem.studies.sweep import run_sweep
 
 from . import scenes
 
@@ -21,62 +29,88 @@ OMEGAS = [0.05, 0.1]
 KAPPAS = [0.15, 0.6]
 
 
-@pytest.mark.engine
-def test_sweep_points_match_the_oscillator_and_jobs_do_not_matter(tmp_path):
-    rows = run_sweep(BASE, OMEGAS, KAPPAS, tmp_path / "a", jobs=2, bootstrap=0)
-    assert [r["point"] for r in rows] == [point_name(w, k) for w in OMEGAS for k in KAPPAS]
-    inertia = BASE["plate"]["moment_of_inertia"]
-    for row in rows:
-        tr = storage.read_trace(tmp_path / "a" / row["point"])
-        assert tr.attrs["drive_omega"] == row["omega"] and tr.attrs["spring_constant"] == row["spring_constant"]
-        fig = checks.oscillator_figures(tr["time"], tr["deflection"], inertia, row["spring_constant"], row["omega"])
-        assert abs(fig["period_relative_error"]) < 0.01
-        # amplitude omega0 sqrt(I/kappa): the drive of this point, not of the base scene
-        amp = np.max(np.abs(tr["deflection"]))
-        assert amp == pytest.approx(row["omega"] * math.sqrt(inertia / row["spring_constant"]), rel=0.01)
-    table = json.loads((tmp_path / "a" / "sweep.json").read_text())
-    assert table["units"]["mean_torque"] == "N m" and len(table["points"]) == 4
-    assert (tmp_path / "a" / "sweep.csv").read_text().count("\n") == 5
-    assert (tmp_path / "a" / "sweep.png").stat().st_size > 0
-    # one job at a time gives the same traces: the serial engine is deterministic
-    run_sweep(BASE, OMEGAS[:1], KAPPAS, tmp_path / "b", jobs=1, bootstrap=0, plot=False)
-    for k in KAPPAS:
-        name = point_name(OMEGAS[0], k)
-        a = storage.read_trace(tmp_path / "a" / name)["deflection"]
-        b = storage.read_trace(tmp_path / "b" / name)["deflection"]
-        assert np.array_equal(a, b)
+def _name(omega, kappa):
+    return point_name({"drive.omega": omega, "drive.spring_constant": kappa})
 
 
-@pytest.mark.engine
-def test_resume_keeps_finished_points(tmp_path):
-    out = tmp_path / "s"
-    run_sweep(BASE, OMEGAS[:1], KAPPAS, out, bootstrap=0, plot=False)
-    kept = out / point_name(OMEGAS[0], KAPPAS[0]) / "trace.h5"
-    stamp = kept.stat().st_mtime_ns
-    gone = out / point_name(OMEGAS[0], KAPPAS[1])
-    for p in sorted(gone.rglob("*"), reverse=True):
-        p.unlink() if p.is_file() else p.rmdir()
-    gone.rmdir()
-    rows = run_sweep(BASE, OMEGAS[:1], KAPPAS, out, resume=True, bootstrap=0, plot=False)
-    assert kept.stat().st_mtime_ns == stamp  # not run again
-    assert (gone / "trace.h5").is_file() and len(rows) == 2
+def _replica(out, omega, kappa, seed=1):
+    return out / _name(omega, kappa) / f"seed_{seed}"
+
+
+def _write_sweep(tmp_path, body, base=BASE, name="sweep.toml"):
+    (tmp_path / "scenes").mkdir(exist_ok=True)
+    (tmp_path / "scenes" / "base.toml").write_text(config.dumps_toml(base))
+    path = tmp_path / name
+    path.write_text('base = "scenes/base.toml"\n' + body)
+    return path
+
+
+# ---------------------------------------------------------------- sweep files, no engine
+def test_a_sweep_file_crosses_dotted_keys_and_groups_seeds_into_replicas(tmp_path):
+    path = _write_sweep(
+        tmp_path,
+        '[sweep]\n"drive.omega" = [0.05, 0.1]\nplate.mass = [0.3, 0.35]\n"run.seed" = [3, 4]\n',
+    )
+    spec = read_sweep_file(path)
+    assert spec.mode == "grid" and spec.swept_keys == ["drive.omega", "plate.mass"]
+    assert [p.values for p in spec.points] == [
+        {"drive.omega": w, "plate.mass": m} for w in (0.05, 0.1) for m in (0.3, 0.35)
+    ]
+    assert all(p.seeds == [3, 4] for p in spec.points)
+    point = spec.points[1]
+    assert point.name == "omega0.05_mass0.35"
+    assert point.scenes[4]["plate"]["mass"] == 0.35 and point.scenes[4]["run"]["seed"] == 4
+    assert point.scenes[4]["drive"]["omega"] == 0.05
+    assert point.scene_for(9)["run"]["seed"] == 9 and point.scene_for(9)["plate"]["mass"] == 0.35
+
+
+def test_zip_mode_pairs_values_and_a_repeated_combination_is_two_replicas(tmp_path):
+    path = _write_sweep(tmp_path, 'mode = "zip"\n[sweep]\n"drive.omega" = [0.05, 0.05, 0.1]\n"run.seed" = [1, 2, 1]\n')
+    spec = read_sweep_file(path)
+    assert [(p.values["drive.omega"], p.seeds) for p in spec.points] == [(0.05, [1, 2]), (0.1, [1])]
+    with pytest.raises(ConfigError, match="same number of values"):
+        expand(BASE, {"drive.omega": [0.05, 0.1], "run.seed": [1]}, "zip")
+    with pytest.raises(ConfigError, match="distinct seeds"):
+        expand(BASE, {"drive.omega": [0.05, 0.05], "run.seed": [1, 1]}, "zip")
+
+
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ('[sweep]\n"drive.omegaa" = [0.1]\n', ["drive.omegaa", "a key of [drive]"]),
+        ('[sweep]\n"drve.omega" = [0.1]\n', ["drve.omega", "section one of"]),
+        ('[sweep]\n"drive.omega" = []\n', ["drive.omega", "non-empty list"]),
+        ('mode = "cross"\n[sweep]\n"drive.omega" = [0.1]\n', ["mode", "grid, zip"]),
+        ('[sweep]\n"drive.spring_constant" = [0.15, -1.0]\n', ["spring_constant-1", "drive.spring_constant", "> 0"]),
+        ('[sweep]\n"drive.omega" = [0.1]\n[until]\ntarget = "f0"\nbudget_core_seconds = 10\n', ["until.target"]),
+        ('[sweep]\n"drive.omega" = [0.1]\n[until]\ntarget = "shape"\n', ["a budget"]),
+        ('[swep]\n"drive.omega" = [0.1]\n', ["swep", "unknown key"]),
+    ],
+)
+def test_a_bad_sweep_file_is_refused_naming_the_field(tmp_path, body, words):
+    path = _write_sweep(tmp_path, body)
+    with pytest.raises(ConfigError) as err:
+        read_sweep_file(path)
+    for word in words:
+        assert word in str(err.value)
 
 
 def test_bad_point_refused_before_anything_is_written(tmp_path):
     with pytest.raises(ConfigError) as err:
-        run_sweep(BASE, [0.05], [0.15, 0.0], tmp_path / "s")
-    assert "sweep point w0.05_k0: drive.spring_constant" in str(err.value) and "> 0" in str(err.value)
+        run_sweep(grid(BASE, [0.05], [0.15, 0.0]), tmp_path / "s")
+    assert "sweep point omega0.05_spring_constant0 (seed 1): drive.spring_constant" in str(err.value)
+    assert "> 0" in str(err.value)
     assert not (tmp_path / "s").exists()
     with pytest.raises(ConfigError, match="--jobs"):
-        run_sweep(BASE, [0.05], [0.15], tmp_path / "s", jobs=0)
+        run_sweep(grid(BASE, [0.05], [0.15]), tmp_path / "s", jobs=0)
     with pytest.raises(ConfigError, match="distinct"):
-        run_sweep(BASE, [0.05, 0.05], [0.15], tmp_path / "s")
+        grid(BASE, [0.05, 0.05], [0.15])
     (tmp_path / "s").mkdir()
     (tmp_path / "s" / "notes.txt").write_text("keep")
     with pytest.raises(OutputExistsError):
-        run_sweep(BASE, [0.05], [0.15], tmp_path / "s")
+        run_sweep(grid(BASE, [0.05], [0.15]), tmp_path / "s")
     with pytest.raises(OutputExistsError, match="not a couette_dem sweep folder"):
-        run_sweep(BASE, [0.05], [0.15], tmp_path / "s", force=True)
+        run_sweep(grid(BASE, [0.05], [0.15]), tmp_path / "s", force=True)
     assert (tmp_path / "s" / "notes.txt").read_text() == "keep"
 
 
@@ -86,41 +120,108 @@ def test_sweep_cli_errors(tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err
     assert "drive.spring_constant" in err and "-1.0" in err and "> 0" in err
+    rc = main(["sweep", str(path), "--out", str(tmp_path / "o")])  # a scene is not a sweep file
+    assert rc == 2 and "[sweep]" in capsys.readouterr().err
+    rc = main(["sweep", str(path), "--omega", "0.05", "--out", str(tmp_path / "o")])
+    assert rc == 2 and "--spring-constant" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.engine
-def test_dask_scheduler_gives_the_same_traces(tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
-    ) as cluster:
-        rows = run_sweep(
-            BASE, OMEGAS[:1], KAPPAS, tmp_path / "d", scheduler=cluster.scheduler_address, bootstrap=0, plot=False
-        )
-    run_sweep(BASE, OMEGAS[:1], KAPPAS, tmp_path / "l", bootstrap=0, plot=False)
-    assert [r["point"] for r in rows] == [point_name(OMEGAS[0], k) for k in KAPPAS]
+# ---------------------------------------------------------------- real sweeps
+def _oscillator_checks(out, rows):
+    inertia = BASE["plate"]["moment_of_inertia"]
     for row in rows:
-        a = storage.read_trace(tmp_path / "d" / row["point"])["deflection"]
-        b = storage.read_trace(tmp_path / "l" / row["point"])["deflection"]
+        assert row["status"] == "done" and row["replicas"] == 1
+        tr = storage.read_trace(out / row["point"] / "seed_1")
+        assert tr.attrs["drive_omega"] == row["drive.omega"] == row["omega"]
+        assert tr.attrs["spring_constant"] == row["drive.spring_constant"]
+        fig = checks.oscillator_figures(tr["time"], tr["deflection"], inertia, row["spring_constant"], row["omega"])
+        assert abs(fig["period_relative_error"]) < 0.01
+        # amplitude omega0 sqrt(I/kappa): the drive of this point, not of the base scene
+        amp = np.max(np.abs(tr["deflection"]))
+        assert amp == pytest.approx(row["omega"] * math.sqrt(inertia / row["spring_constant"]), rel=0.01)
+
+
+def _same_table(a, b):
+    timing = {"wall_time_s", "core_seconds"}
+    assert [r["point"] for r in a] == [r["point"] for r in b]
+    for ra, rb in zip(a, b):
+        assert {k: v for k, v in ra.items() if k not in timing} == {k: v for k, v in rb.items() if k not in timing}
+
+
+@pytest.mark.engine
+def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_matter(tmp_path):
+    path = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n')
+    out = tmp_path / "a"
+    rc = main(["sweep", str(path), "--out", str(out), "--jobs", "2", "--bootstrap", "50", "--no-progress"])
+    assert rc == 0
+    table = json.loads((out / "sweep.json").read_text())
+    rows = table["points"]
+    assert [r["point"] for r in rows] == [_name(w, k) for w in OMEGAS for k in KAPPAS]
+    assert table["units"]["mean_torque"] == "N m" and table["units"]["drive.omega"] == "rad/s"
+    _oscillator_checks(out, rows)
+    header = (out / "sweep.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["point", "drive.omega", "drive.spring_constant"]
+    assert (out / "sweep.csv").read_text().count("\n") == 5 and (out / "sweep.png").stat().st_size > 0
+    assert json.loads((out / rows[0]["point"] / "point.json").read_text())["stop_reason"] == "listed replicas run"
+    # one job at a time gives the same table: the serial engine is deterministic
+    serial = run_sweep(read_sweep_file(path), tmp_path / "b", jobs=1, bootstrap=50, plot=False)
+    _same_table(rows, json.loads(json.dumps(serial)))
+
+
+@pytest.mark.engine
+def test_a_dask_local_cluster_gives_the_same_table(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    spec = grid(BASE, OMEGAS, KAPPAS)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        on_dask = run_sweep(spec, tmp_path / "d", scheduler=cluster.scheduler_address, bootstrap=50, plot=False)
+    local = run_sweep(spec, tmp_path / "l", jobs=2, bootstrap=50, plot=False)
+    _same_table(on_dask, local)
+    for row in on_dask:
+        a = storage.read_trace(tmp_path / "d" / row["point"] / "seed_1")["deflection"]
+        b = storage.read_trace(tmp_path / "l" / row["point"] / "seed_1")["deflection"]
         assert np.array_equal(a, b)
 
 
-def test_a_rows_rigidity_is_absent_where_the_shape_is_not_a_resolved_lognormal():
-    """A sliding plate with white Gaussian torque noise: its log-normal fit sits at (or near)
-    the Gaussian limit, f0 ~ -1e4 N m. The row carries no f0 and says why."""
-    from couette_dem.analysis.torque import analyze as analysis
-    from couette_dem.scene import config
-    from couette_dem.studies.sweep import _row
+def _finished_replicas(out):
+    return sorted(p.parent.relative_to(out).as_posix() for p in out.glob("*/seed_*/trace.h5"))
 
-    rng = np.random.default_rng(12)
-    t = np.arange(0.0, 20.0, 1e-3)
-    deflection = 0.3 + 0.01 * rng.standard_normal(t.size)
-    result = analysis.analyze_arrays(
-        t, 0.5 * t - deflection, deflection, inertia=0.0, spring_constant=2.0, drive_omega=0.5, bootstrap=50, window=7
-    )
-    assert result["preferred"] == "gaussian"
-    row = _row("p", config.scene_from_dict(BASE), result, 1.0)
-    assert row["lognormal_f0"] is None
-    assert "gaussian" in row["f0_absent"]
-    assert row["effective_sample_size"] == pytest.approx(result["n_fit"], rel=0.1)
+
+@pytest.mark.engine
+def test_a_sweep_killed_mid_way_resumes_every_replica_exactly_once(tmp_path):
+    """SIGKILL to the sweep and its engines (the whole process group), then --resume: the
+    finished replicas are not run again, the others are, and the table has every point once."""
+    base = {k: dict(v) for k, v in BASE.items()}
+    base["run"]["measure_time"] = 2.0
+    path = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.1, 0.2]\n', base=base)
+    out = tmp_path / "s"
+    cmd = [sys.executable, "-m", "couette_dem.cli", "sweep", str(path), "--out", str(out), "--bootstrap", "20"]
+    proc = subprocess.Popen([*cmd, "--no-progress"], start_new_session=True, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and len(list(out.glob("*/point.json"))) < 1:
+        assert proc.poll() is None, "the sweep ended before it was killed"
+        time.sleep(0.2)
+    time.sleep(1.0)  # the second replica's engine is running
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = _finished_replicas(out)
+    assert 1 <= len(done) < 3, done
+    stamps = {d: (out / d / "trace.h5").stat().st_mtime_ns for d in done}
+    rc = main(["sweep", str(path), "--out", str(out), "--resume", "--bootstrap", "20", "--no-progress"])
+    assert rc == 0
+    assert {d: (out / d / "trace.h5").stat().st_mtime_ns for d in done} == stamps  # not run again
+    rows = json.loads((out / "sweep.json").read_text())["points"]
+    assert [r["point"] for r in rows] == [point_name({"drive.omega": w}) for w in (0.05, 0.1, 0.2)]
+    assert all(r["status"] == "done" and r["replicas"] == 1 for r in rows)
+    assert _finished_replicas(out) == [f"{r['point']}/seed_1" for r in rows]
+    assert (out / "sweep.csv").read_text().count("\n") == 4
+    # a resumed sweep must be the same sweep
+    other = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.3]\n', base=base, name="other.toml")
+    with pytest.raises(ConfigError, match="same sweep"):
+        run_sweep(read_sweep_file(other), out, resume=True)
+
+
+def test_the_module_runs_as_a_script():
+    """``python -m couette_dem.cli`` (used above to run a sweep in its own process group)."""
+    out = subprocess.run([sys.executable, "-m", "couette_dem.cli", "--help"], capture_output=True, text=True)
+    assert out.returncode == 0 and "sweep" in out.stdout

@@ -1,4 +1,5 @@
-"""Sub-command ``sweep``: a grid of drive velocities x spring constants, run and analysed."""
+"""Sub-command ``sweep``: a sweep file (axes over any scene key, replicas pooled), or the
+shorthand grid of drive velocities x spring constants over a base scene."""
 
 from __future__ import annotations
 
@@ -10,41 +11,62 @@ from .output import emit
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sweep`` to the ``couette-dem`` parser."""
-    p = sub.add_parser("sweep", help="run and analyse a grid of drive velocities x spring constants")
-    p.add_argument("scene", help="base scene file (TOML); its drive.omega and drive.spring_constant vary")
-    p.add_argument("--omega", type=real(), nargs="+", required=True, metavar="W", help="omega0 values (rad/s)")
-    p.add_argument(
-        "--spring-constant", type=real(), nargs="+", required=True, metavar="K", help="kappa values (N m/rad)"
+    p = sub.add_parser(
+        "sweep",
+        help="run and analyse a sweep file, or a grid of drive velocities x spring constants",
+        description="SWEEP.toml names a base scene and a [sweep] table of dotted scene keys and their values "
+        "(see couette_dem.studies.spec); with --omega and --spring-constant the file is a base scene instead.",
     )
-    p.add_argument("--out", required=True, help="sweep folder (one run folder per point)")
-    p.add_argument("--jobs", type=count(1), default=1, help="points run at once (default 1)")
+    p.add_argument("file", metavar="SWEEP_OR_SCENE", help="sweep file (TOML), or a base scene with --omega")
+    p.add_argument("--omega", type=real(), nargs="+", default=None, metavar="W", help="omega0 values (rad/s)")
+    p.add_argument(
+        "--spring-constant", type=real(), nargs="+", default=None, metavar="K", help="kappa values (N m/rad)"
+    )
+    p.add_argument("--out", required=True, help="sweep folder (one folder per point, one run folder per replica)")
+    p.add_argument("--jobs", type=count(1), default=1, help="replicas run at once (default 1)")
     p.add_argument(
         "--np",
         type=count(1),
         default=None,
         dest="ranks",
-        help="MPI ranks per point (default: the scene's numerics.ranks)",
+        help="MPI ranks per replica (default: the scene's numerics.ranks)",
     )
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the points on this Dask scheduler")
-    add_bootstrap(p, "the confidence intervals of each point's analysis")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the replicas on this Dask scheduler")
+    p.add_argument("--no-progress", action="store_true", help="no progress display")
+    add_bootstrap(p, "the confidence intervals of each point")
     add_force_resume(
-        p, force_help="replace an existing sweep folder", resume_help="keep finished points, resume killed ones"
+        p, force_help="replace an existing sweep folder", resume_help="keep finished replicas, resume killed ones"
     )
     add_json(p, "the table")
     add_beds(p)
     p.set_defaults(func=cmd_sweep)
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
+def read_spec(args: argparse.Namespace):
+    """The sweep of the command line: a sweep file, or the --omega x --spring-constant shorthand."""
+    from couette_dem.common.errors import ConfigError
     from couette_dem.scene import config
+    from couette_dem.studies import spec
+
+    if args.omega is None and args.spring_constant is None:
+        data, _ = config.read_scene_file(args.file)
+        if "sweep" not in data:
+            raise ConfigError(
+                args.file, "no [sweep] table", "a sweep file, or a base scene with --omega and --spring-constant"
+            )
+        return spec.read_sweep_file(args.file)
+    if args.omega is None or args.spring_constant is None:
+        missing = "--omega" if args.omega is None else "--spring-constant"
+        raise ConfigError(missing, None, "--omega and --spring-constant are given together, over a base scene")
+    base, _ = config.read_scene_file(args.file)
+    return spec.grid(base, args.omega, args.spring_constant)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
     from couette_dem.studies.sweep import format_table, run_sweep
 
-    base, _ = config.read_scene_file(args.scene)
-    config.scene_from_dict(base, source=args.scene)  # the base must be valid on its own
     rows = run_sweep(
-        base,
-        args.omega,
-        args.spring_constant,
+        read_spec(args),
         args.out,
         jobs=args.jobs,
         ranks=args.ranks,
@@ -54,5 +76,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         bootstrap=args.bootstrap,
         seed=args.seed,
         beds=args.beds,
+        progress=not (args.no_progress or args.json),
     )
     return emit(rows, args.json, lambda clean: format_table(clean, args.out))

@@ -75,6 +75,31 @@ SWEEP_JSON = "sweep.json"
 SWEEP_CSV = "sweep.csv"
 SWEEP_PLOT = "sweep.png"
 SWEEP_SCENE = "sweep_scene.toml"
+#: the sweep file as given, kept beside the table (its base scene is SWEEP_SCENE)
+SWEEP_SPEC = "sweep_spec.json"
+#: one point's pooled row, in its folder (beside its replicas' run folders)
+POINT_JSON = "point.json"
+#: a replica's error, in its run folder, when its run failed
+REPLICA_ERROR = "error.txt"
+#: the figures of a study, from a sweep folder
+STUDY_FIG2 = "fig2.png"
+STUDY_FIG1 = "fig1.png"
+STUDY_FRICTION = "friction.png"
+STUDY_MOHR_COULOMB = "mohr_coulomb.png"
+STUDY_SUMMARY_JSON = "study.json"
+
+
+def replica_folder(seed: int) -> str:
+    """Name of the run folder of the replica of seed ``seed`` inside its point's folder."""
+    return f"seed_{seed}"
+
+
+def replica_seed(name: str) -> int | None:
+    """The seed of a replica's run folder from its name (:func:`replica_folder`), None for another name."""
+    prefix, _, digits = name.partition("_")
+    return int(digits) if prefix == "seed" and digits.isdigit() else None
+
+
 THROUGHPUT = "throughput.json"
 SPEED_ERROR_JSON = "speed_error.json"
 

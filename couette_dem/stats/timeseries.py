@@ -115,3 +115,30 @@ def block_standard_error(x: ArrayLike, n_blocks: int = 10) -> float:
     series' correlation time."""
     means = [b.mean() for b in np.array_split(np.asarray(x, dtype=float), n_blocks)]
     return float(np.std(means, ddof=1) / math.sqrt(n_blocks))
+
+
+def block_bootstrap_moments(
+    segments: list[np.ndarray], resamples: int, blocks: list[int], rng: np.random.Generator
+) -> dict[str, np.ndarray]:
+    """Mean, std (ddof 1) and adjusted skewness G1 (as :func:`couette_dem.stats.fits.describe`)
+    of ``resamples`` bootstrap resamples of independent series pooled together.
+
+    Each series of ``segments`` is resampled on its own, in moving blocks of its ``blocks``
+    entry (:func:`block_indices`; 1 is the i.i.d. bootstrap), and the resampled series are
+    joined before the moments are taken, so that no block straddles two independent series.
+
+    Returns
+    -------
+    dict
+        {"mean", "std", "skewness"}: arrays (resamples,), in the unit of the values (skewness
+        dimensionless).
+    """
+    parts = [np.asarray(x, dtype=float)[block_indices(len(x), resamples, b, rng)] for x, b in zip(segments, blocks)]
+    draws = np.concatenate(parts, axis=1)
+    n = draws.shape[1]
+    mean = draws.mean(axis=1)
+    dev = draws - mean[:, None]
+    m2 = np.mean(dev**2, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        skew = np.mean(dev**3, axis=1) / m2**1.5 * np.sqrt(n * (n - 1.0)) / (n - 2.0)
+    return {"mean": mean, "std": np.sqrt(m2 * n / (n - 1.0)), "skewness": skew}

@@ -119,17 +119,10 @@ def _values(sample) -> np.ndarray:
 
 
 def _bootstrap_statistics(x: np.ndarray, resamples: int, rng: np.random.Generator, block: int) -> dict:
-    """Mean, std (ddof 1) and adjusted skewness G1 (as :func:`couette_dem.stats.fits.describe`) of
-    ``resamples`` moving-block resamples of the slips ``x`` in their order, blocks of ``block``
-    slips (:func:`_scheme`; 1, i.e. i.i.d., for uncorrelated slips): {name: array (resamples,)}."""
-    n = x.size
-    draws = x[timeseries.block_indices(n, resamples, block, rng)]
-    mean = draws.mean(axis=1)
-    dev = draws - mean[:, None]
-    m2 = np.mean(dev**2, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        skew = np.mean(dev**3, axis=1) / m2**1.5 * np.sqrt(n * (n - 1.0)) / (n - 2.0)
-    return {"mean": mean, "std": np.sqrt(m2 * n / (n - 1.0)), "skewness": skew}
+    """Mean, std (ddof 1) and adjusted skewness G1 of ``resamples`` moving-block resamples of the
+    slips ``x`` in their order, blocks of ``block`` slips (:func:`_scheme`; 1, i.e. i.i.d., for
+    uncorrelated slips): {name: array (resamples,)}."""
+    return timeseries.block_bootstrap_moments([x], resamples, [block], rng)
 
 
 def _percentiles(values: np.ndarray, confidence: float) -> list[float]:

@@ -1,115 +1,79 @@
-"""Batch sweeps over the driving velocity omega0 and the spring constant kappa.
+"""Sweeps: a base scene run over the points of a sweep file, replicas pooled, each point run
+until its answer is decided where asked.
 
-A sweep expands one base scene into a grid of scenes (one per (omega0, kappa) pair), validates
-every one of them before any engine starts, runs each in its own run folder
-``OUT/w<omega0>_k<kappa>/``, analyses each trace (:mod:`couette_dem.analysis.torque.analyze`), and collects
-one row per point into ``OUT/sweep.json`` and ``OUT/sweep.csv``: the quantities of Fig. 2 of
-Dalton et al. (mean torque, rigidity f0, skewness against omega0, one curve per spring).
+A sweep (:mod:`couette_dem.studies.spec`) is a list of points, each with one or more replicas
+(seeds). Every replica runs in its own run folder ``OUT/<point>/seed_<seed>/`` and is analysed
+there (``analysis.json``); a point's replicas are pooled (:mod:`couette_dem.studies.pooling`)
+into one row of ``OUT/sweep.json`` and ``OUT/sweep.csv`` (and the point's ``point.json``), with
+a column per swept key named by its dotted path: the quantities of Fig. 2 of Dalton et al.
+(mean torque, rigidity f0, skewness against omega0, one curve per spring) and of its
+Mohr-Coulomb check (static torque against plate weight).
 
-Points run concurrently, ``jobs`` at a time, in local worker processes or, given a Dask
-scheduler address, on a Dask cluster (``pip install 'couette_dem[sweep]'``). A point whose
-run folder already holds a finished trace is not run again with ``resume``; a killed point is
-resumed from its restart files.
+Replicas run concurrently, ``jobs`` at a time, in local worker processes or, given a Dask
+scheduler address, on a Dask cluster (``pip install 'couette_dem[sweep]'``). A point with an
+``[until]`` table gets replicas (seeds after its largest) until its target is reached or the
+next one would overrun its budget; its row says which (``stop_reason``). With ``resume``,
+finished replicas are kept and not run again, a killed one is resumed from its restart files
+(or started afresh when it had none), and a failed one is run again; the same decisions are
+taken, so every point and replica appears exactly once.
 """
 
 from __future__ import annotations
 
-import copy
 import csv
-import math
+import os
 import shutil
-from concurrent.futures import ProcessPoolExecutor
+import tempfile
+import traceback
+from collections.abc import Callable
+from concurrent import futures as cf
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from couette_dem.common import jsonio
+from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError, CouetteError
-from couette_dem.common.files import SWEEP_CSV, SWEEP_JSON, SWEEP_PLOT, SWEEP_SCENE
+from couette_dem.common.files import POINT_JSON, REPLICA_ERROR, SWEEP_CSV, SWEEP_JSON, SWEEP_SCENE, SWEEP_SPEC
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.folder import RunFolder, check_output_folder
-from couette_dem.runs.run import run_scene
 from couette_dem.scene import config
-from couette_dem.scene.plan import make_plan
+from couette_dem.studies import pooling
+from couette_dem.studies.spec import SweepSpec, Until
 
-#: columns of sweep.csv (and keys of each row of sweep.json), with units
-COLUMNS = {
-    "point": "-",
-    "omega": "rad/s",
-    "spring_constant": "N m/rad",
-    "n_samples": "-",
-    "mean_torque": "N m",
-    "std_torque": "N m",
-    "skewness": "-",
-    "lognormal_sigma": "-",
-    "lognormal_f0": "N m",
-    "lognormal_fbar": "N m",
-    "preferred": "-",
-    "f0_absent": "-",
-    "effective_sample_size": "-",
-    "n_slips": "-",
-    "static_torque_mean": "N m",
-    "dynamic_torque_mean": "N m",
-    "wall_time_s": "s",
-}
+#: largest seed the scene accepts (run.seed < 2^31)
+_MAX_SEED = 2**31 - 1
 
 
-def point_name(omega: float, kappa: float) -> str:
-    """Folder name of a sweep point, e.g. 'w0.1_k5'."""
-    return f"w{omega:g}_k{kappa:g}"
+def columns(spec: SweepSpec) -> dict[str, str]:
+    """Columns of sweep.csv (and keys of each row of sweep.json), with units: ``point``, the
+    swept dotted keys, then :data:`couette_dem.studies.pooling.STATISTICS_UNITS`."""
+    units = {"point": "-"}
+    for key in spec.swept_keys:
+        section, name = key.split(".")
+        units[key] = _field_unit(section, name)
+    units.update(pooling.STATISTICS_UNITS)
+    return units
 
 
-def expand(base: dict, omegas: list, spring_constants: list) -> list[tuple]:
-    """Scenes of the grid, as a list of (name, scene dict, Scene), all validated.
-
-    Parameters
-    ----------
-    base : dict
-        The base scene as read from TOML.
-    omegas : sequence of float
-        Motor angular velocities omega0 (rad/s).
-    spring_constants : sequence of float
-        Spring constants kappa (N m/rad).
-
-    Raises
-    ------
-    ConfigError
-        Naming the point and the field, for the first invalid point.
-    """
-    if not omegas or not spring_constants:
-        raise ConfigError(
-            "--omega / --spring-constant", (list(omegas), list(spring_constants)), "need at least one value each"
-        )
-    points = []
-    for omega in omegas:
-        for kappa in spring_constants:
-            data = copy.deepcopy(base)
-            data.setdefault("drive", {}).update({"omega": float(omega), "spring_constant": float(kappa)})
-            name = point_name(omega, kappa)
-            try:
-                scene = config.scene_from_dict(data, source=name)
-                make_plan(scene)  # its derived numbers are checked on its plan
-            except ConfigError as err:
-                raise ConfigError(f"sweep point {name}: {err.field}", err.value, err.allowed) from err
-            points.append((name, data, scene))
-    names = [p[0] for p in points]
-    if len(set(names)) != len(names):
-        raise ConfigError("--omega / --spring-constant", names, "values must be distinct")
-    return points
+def _field_unit(section: str, name: str) -> str:
+    for sec, key, _default, unit, _doc, _source in config.field_docs():
+        if (sec, key) == (section, name):
+            return str(unit or "-")
+    return "-"
 
 
-def _run_point(
-    folder: str, text: str, ranks: int | None, resume: bool, bootstrap: int, seed: int, beds: str | None = None
-) -> dict:
-    """Run and analyse one point (in a worker process); returns its row."""
+# ---------------------------------------------------------------- one replica, in a worker
+def _run_replica(folder: str, text: str, ranks: int | None, bootstrap: int, seed: int, beds: str | None) -> dict:
+    """Run (or resume) and analyse one replica; never raises: a failure is returned with its error."""
     from couette_dem.analysis.torque import analyze as analysis
+    from couette_dem.runs.run import run_scene
 
     run = RunFolder(folder)
-    name = run.path.name
-    scene = config.scene_from_dict(config.parse_toml(text, source=name), source=name)
-    done = run.trace_file.is_file()
-    if not (resume and done):
-        # resume a killed point from its restart files; one killed before measuring starts afresh
-        restartable = resume and bool(run.restart_files())
-        outcome = run_scene(
+    try:
+        scene = config.scene_from_dict(config.parse_toml(text, source=folder), source=folder)
+        restartable = run.is_run() and bool(run.restart_files())
+        (run.path / REPLICA_ERROR).unlink(missing_ok=True)
+        run_scene(
             scene,
             run.path,
             scene_text=text,
@@ -117,50 +81,211 @@ def _run_point(
             resume=restartable,
             force=not restartable,
             progress=False,
-            plot=True,
+            plot=False,
             beds=beds,
         )
-        wall = outcome.wall_time
-    else:
-        wall = run.provenance().get("wall_time_s", math.nan)
-    result = analysis.analyze_trace(run.trace(), bootstrap=bootstrap, seed=seed)
-    jsonio.write_json(run.analysis_json, result)
-    return _row(name, scene, result, wall)
+        result = analysis.analyze_trace(run.trace(), bootstrap=bootstrap, seed=seed)
+        jsonio.write_json(run.analysis_json, result)
+        return {"folder": folder, "status": "done", "error": None}
+    except Exception as err:
+        message = f"{type(err).__name__}: {err}"
+        run.path.mkdir(parents=True, exist_ok=True)
+        (run.path / REPLICA_ERROR).write_text(message + "\n\n" + traceback.format_exc())
+        return {"folder": folder, "status": "failed", "error": message}
 
 
-def _row(name: str, scene: config.Scene, result: dict, wall: float) -> dict:
-    def get(d, *keys):
-        for k in keys:
-            if not isinstance(d, dict) or d.get(k) is None:
-                return None
-            d = d[k]
-        return d
+# ---------------------------------------------------------------- the state of a point
+@dataclass
+class _PointState:
+    """What the sweep knows of one point while it runs."""
 
-    return {
-        "point": name,
-        "omega": scene.drive.omega,
-        "spring_constant": scene.drive.spring_constant,
-        "n_samples": get(result, "n_samples"),
-        "mean_torque": get(result, "reaction_torque", "mean"),
-        "std_torque": get(result, "reaction_torque", "std"),
-        "skewness": get(result, "reaction_torque", "skewness"),
-        "lognormal_sigma": get(result, "lognormal", "sigma"),
-        "lognormal_f0": get(result, "rigidity", "f0"),
-        "f0_absent": get(result, "rigidity", "reason"),
-        "lognormal_fbar": get(result, "lognormal", "fbar"),
-        "preferred": get(result, "preferred"),
-        "effective_sample_size": get(result, "effective_sample_size"),
-        "n_slips": get(result, "n_slips"),
-        "static_torque_mean": get(result, "static_torque", "mean"),
-        "dynamic_torque_mean": get(result, "dynamic_torque", "mean"),
-        "wall_time_s": wall,
-    }
+    name: str
+    folder: Path
+    seeds: list[int]
+    until: Until | None
+    scene_for: Callable[[int], dict]
+    finished: dict[int, dict] = field(default_factory=dict)  # seed -> pooling.replica dict
+    failed: dict[int, str] = field(default_factory=dict)  # seed -> error
+    running: set[int] = field(default_factory=set)
+    row: dict | None = None
+    stop_reason: str | None = None
+
+    def replica_folder(self, seed: int) -> Path:
+        return self.folder / files.replica_folder(seed)
+
+    def simulated_per_replica(self) -> float:
+        """Simulated seconds of one replica's measuring run (spin-up and measured time), s."""
+        run = config.scene_from_dict(self.scene_for(self.seeds[0])).run
+        return float(run.spinup_time) + float(run.measure_time)
+
+    def pooled(self, bootstrap: int, seed: int) -> dict | None:
+        reps = [self.finished[s] for s in sorted(self.finished)]
+        if not reps:
+            return None
+        try:
+            return pooling.pool(reps, bootstrap=bootstrap, seed=seed)
+        except CouetteError as err:
+            return {"error": str(err)}
+
+    def next_seed(self) -> int:
+        return max(self.seeds) + 1
+
+
+def _target_reached(until: Until, row: dict | None) -> bool:
+    if row is None or "error" in row:
+        return False
+    if until.target == "shape":
+        return row.get("preferred") in ("lognormal", "gaussian")
+    width = pooling.relative_half_width(row)
+    return width is not None and width <= until.f_s_relative_half_width
+
+
+def _budget_allows(state: _PointState, pending: int) -> bool:
+    """Whether one more replica fits the point's budget, with ``pending`` replicas running."""
+    until = state.until
+    assert until is not None
+    count = len(state.finished) + len(state.failed) + pending + 1
+    if count > until.max_replicas:
+        return False
+    if (
+        until.budget_simulated_seconds is not None
+        and count * state.simulated_per_replica() > until.budget_simulated_seconds * (1 + 1e-9)
+    ):
+        return False
+    if until.budget_core_seconds is not None:
+        spent = [r["wall_time_s"] * r["ranks"] for r in state.finished.values()]
+        if spent:
+            mean = sum(spent) / len(spent)
+            if sum(spent) + (pending + 1) * mean > until.budget_core_seconds:
+                return False
+    return True
+
+
+def _decide(state: _PointState, bootstrap: int, seed: int) -> int | None:
+    """After a replica of ``state`` ended: the seed of a replica to add, or None. Sets the
+    point's row and, once it is complete, its stop reason."""
+    state.row = state.pooled(bootstrap, seed)
+    listed_left = [s for s in state.seeds if s not in state.finished and s not in state.failed]
+    if listed_left:
+        return None
+    if state.until is None:
+        state.stop_reason = "listed replicas run" if not state.running else None
+        return None
+    if _target_reached(state.until, state.row):
+        state.stop_reason = "target reached" if not state.running else None
+        return None
+    if _budget_allows(state, len(state.running)):
+        seed_ = state.next_seed()
+        if seed_ > _MAX_SEED:
+            state.stop_reason = "no seeds left"
+            return None
+        state.seeds.append(seed_)
+        return seed_
+    if not state.running:
+        state.stop_reason = f"budget spent, target ({state.until.target}) not reached"
+    return None
+
+
+# ---------------------------------------------------------------- executors
+class _Executor:
+    """Local worker processes (or the calling process for one job) or a Dask cluster."""
+
+    def __init__(self, jobs: int, scheduler: str | None) -> None:
+        self.client = None
+        self.pool = None
+        if scheduler:
+            try:
+                from dask.distributed import Client
+            except ImportError as err:
+                raise CouetteError(
+                    "a Dask scheduler was given but dask.distributed is not installed: pip install 'couette_dem[sweep]'"
+                ) from err
+            self.client = Client(scheduler)
+        elif jobs > 1:
+            self.pool = cf.ProcessPoolExecutor(max_workers=jobs)
+
+    def submit(self, fn: Callable, *args: Any) -> Any:
+        if self.client is not None:
+            return self.client.submit(fn, *args, pure=False)
+        if self.pool is not None:
+            return self.pool.submit(fn, *args)
+        done: cf.Future = cf.Future()
+        done.set_result(fn(*args))
+        return done
+
+    def wait(self, pending: set) -> set:
+        if self.client is not None:
+            from dask.distributed import wait
+
+            return set(wait(list(pending), return_when="FIRST_COMPLETED").done)
+        return set(cf.wait(pending, return_when=cf.FIRST_COMPLETED).done)
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+# ---------------------------------------------------------------- the sweep
+def _check_args(jobs: int, ranks: int | None, bootstrap: int) -> None:
+    for name, value, minimum in (
+        ("--jobs", jobs, 1),
+        ("--np", 1 if ranks is None else ranks, 1),
+        ("--bootstrap", bootstrap, 0),
+    ):
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            raise ConfigError(name, value, f"must be an integer >= {minimum}")
+
+
+def _prepare_folder(spec: SweepSpec, out: Path, force: bool, resume: bool, ranks: int | None) -> None:
+    """Refuse an output folder that would lose data or mix two sweeps, check the engine, then
+    (only then) clear and mark the folder."""
+    base_text = config.dumps_toml(spec.base)
+    if resume and (out / SWEEP_SPEC).is_file():
+        kept = jsonio.read_json(out / SWEEP_SPEC)
+        same_base = (out / SWEEP_SCENE).is_file() and (out / SWEEP_SCENE).read_text() == base_text
+        same_axes = kept.get("axes") == jsonio.jsonable(spec.as_dict())["axes"] and kept.get("mode") == spec.mode
+        if not (same_base and same_axes):
+            raise ConfigError(
+                "--resume",
+                str(out),
+                "the folder of the same sweep (same base scene, axes and mode); nothing was changed",
+            )
+    elif not resume:  # a resumed sweep may also start in a new folder
+        check_output_folder(out, force=force, resume=False, markers=(SWEEP_JSON, SWEEP_SCENE), kind="sweep")
+    # the engine is there before anything is written or removed
+    largest = max(config.scene_from_dict(s).numerics.ranks for p in spec.points for s in p.scenes.values())
+    EngineProfile().resolve(ranks or largest)
+    if not resume and out.is_dir() and any(out.iterdir()):
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / SWEEP_SCENE).write_text(base_text)
+    jsonio.write_json(out / SWEEP_SPEC, spec.as_dict())
+
+
+def _states(spec: SweepSpec, out: Path, resume: bool) -> list[_PointState]:
+    """The points' states; with ``resume``, the replicas finished earlier (listed or added)."""
+    states = []
+    for point in spec.points:
+        state = _PointState(point.name, out / point.name, list(point.seeds), spec.until, point.scene_for)
+        if resume:
+            found = sorted(
+                seed
+                for p in (state.folder.iterdir() if state.folder.is_dir() else ())
+                if (seed := files.replica_seed(p.name)) is not None and RunFolder(p).finished()
+            )
+            for seed in found:
+                if seed not in state.seeds and spec.until is not None:
+                    state.seeds.append(seed)
+                if seed in state.seeds:
+                    state.finished[seed] = pooling.replica(state.replica_folder(seed))
+        states.append(state)
+    return states
 
 
 def run_sweep(
-    base: dict,
-    omegas: list,
-    spring_constants: list,
+    spec: SweepSpec,
     out: str | Path,
     *,
     jobs: int = 1,
@@ -172,90 +297,173 @@ def run_sweep(
     seed: int = 0,
     plot: bool = True,
     beds: str | Path | None = None,
+    progress: bool = False,
 ) -> list[dict]:
-    """Run a sweep; returns the list of rows (one per point, grid order).
+    """Run a sweep; returns its rows (one per point, in the spec's order).
 
     Parameters
     ----------
-    base : dict
-        Base scene (TOML dict); its ``drive.omega`` and ``drive.spring_constant`` are replaced.
-    omegas, spring_constants : sequence of float
-        The grid (rad/s, N m/rad).
+    spec : SweepSpec
+        From :func:`couette_dem.studies.spec.read_sweep_file` or
+        :func:`couette_dem.studies.spec.grid`.
     out : str or Path
         Sweep folder.
     jobs : int
-        Points run at once (each on ``ranks`` MPI ranks).
+        Replicas run at once (each on ``ranks`` MPI ranks).
     ranks : int, optional
-        MPI ranks per point; default each point's ``numerics.ranks``.
+        MPI ranks per replica; default each scene's ``numerics.ranks``.
     force, resume : bool
-        Replace an existing sweep folder / continue one (finished points are kept).
+        Replace an existing sweep folder / continue one (finished replicas are kept).
     scheduler : str, optional
-        Address of a Dask scheduler; runs the points there instead of in local processes.
+        Address of a Dask scheduler; runs the replicas there instead of in local processes.
     bootstrap, seed : int
-        Passed to the analysis of each point.
-    beds : str or Path, optional
-        Store of prepared beds shared by the points (they differ in the drive only, so one bed
-        serves them all when the scene's pre-shear has its own drive, ``prepare.omega`` and
-        ``prepare.spring_constant``); default :func:`couette_dem.beds.prepare.default_store`.
+        Resamples and seed of the intervals (each replica's analysis and the pooled rows).
     plot : bool
         Write ``sweep.png`` (Fig. 2 of the paper: mean torque, f0, skewness against omega0).
+    beds : str or Path, optional
+        Store of prepared beds (default :func:`couette_dem.beds.store.default_store`); replicas
+        that share a bed key (points that differ in the drive only, with a pre-shear of its own
+        drive) share one bed.
+    progress : bool
+        Show replicas done, running and failed, with an ETA, on stderr.
     """
     out = Path(out)
-    for name, value, minimum in (
-        ("--jobs", jobs, 1),
-        ("--np", 1 if ranks is None else ranks, 1),
-        ("--bootstrap", bootstrap, 0),
-    ):
-        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-            raise ConfigError(name, value, f"must be an integer >= {minimum}")
-    points = expand(base, omegas, spring_constants)
-    if not resume:  # a resumed sweep may also start in a new folder
-        check_output_folder(out, force=force, resume=False, markers=(SWEEP_JSON, SWEEP_SCENE), kind="sweep")
-    # the engine is there before anything is written or removed
-    EngineProfile().resolve(max(ranks or scene.numerics.ranks for _, _, scene in points))
-    if not resume and out.is_dir() and any(out.iterdir()):
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / SWEEP_SCENE).write_text(config.dumps_toml(base))
+    _check_args(jobs, ranks, bootstrap)
+    _prepare_folder(spec, out, force, resume, ranks)
+    states = _states(spec, out, resume)
     store = str(beds) if beds is not None else None
-    tasks = [
-        (str(out / name), config.dumps_toml(data), ranks, resume, bootstrap, seed, store) for name, data, _ in points
-    ]
-    if scheduler:
-        try:
-            from dask.distributed import Client
-        except ImportError as err:
-            raise CouetteError(
-                "a Dask scheduler was given but dask.distributed is not installed: pip install 'couette_dem[sweep]'"
-            ) from err
-        with Client(scheduler) as client:
-            futures = [client.submit(_run_point, *t, pure=False) for t in tasks]
-            rows = client.gather(futures)
-    elif jobs == 1:
-        rows = [_run_point(*t) for t in tasks]
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            rows = list(pool.map(_run_point, *zip(*tasks)))
-    write_table(rows, out)
+    executor = _Executor(jobs, scheduler)
+    try:
+        _drive(states, spec, out, executor, jobs, (ranks, bootstrap, seed, store), progress)
+    finally:
+        executor.close()
+    rows = _rows(states, spec)
+    write_table(rows, out, spec)
     if plot:
         from couette_dem.reports.sweep_figures import plot_sweep
 
-        plot_sweep(rows, out / SWEEP_PLOT)
+        plot_sweep([r for r in rows if r.get("mean_torque") is not None], out / files.SWEEP_PLOT)
     return rows
 
 
-def write_table(rows: list[dict], out: str | Path) -> None:
-    """Write sweep.json (rows and units, under :mod:`couette_dem.common.jsonio`'s policy) and sweep.csv."""
+def _drive(
+    states: list[_PointState], spec: SweepSpec, out: Path, executor: _Executor, jobs: int, args: tuple, progress: bool
+) -> None:
+    """Submit replicas (at most ``jobs`` at once with local processes) until every point is complete."""
+    from tqdm import tqdm
+
+    ranks, bootstrap, seed, store = args
+    queue = [(s, seed_) for s in states for seed_ in s.seeds if seed_ not in s.finished]
+    for state in states:  # points complete from earlier runs
+        if not any(st is state for st, _ in queue):
+            _decide_and_queue(state, queue, bootstrap, seed)
+    bar = tqdm(
+        total=sum(len(s.finished) for s in states) + len(queue),
+        initial=sum(len(s.finished) for s in states),
+        unit="replica",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    pending: dict[Any, tuple[_PointState, int]] = {}
+    limit = jobs if executor.client is None else max(jobs, len(queue))
+    try:
+        while queue or pending:
+            while queue and len(pending) < limit:
+                state, seed_ = queue.pop(0)
+                state.running.add(seed_)
+                text = config.dumps_toml(state.scene_for(seed_))
+                fut = executor.submit(
+                    _run_replica, str(state.replica_folder(seed_)), text, ranks, bootstrap, seed, store
+                )
+                pending[fut] = (state, seed_)
+            for fut in executor.wait(set(pending)):
+                state, seed_ = pending.pop(fut)
+                state.running.discard(seed_)
+                outcome = fut.result()
+                if outcome["status"] == "done":
+                    state.failed.pop(seed_, None)
+                    state.finished[seed_] = pooling.replica(outcome["folder"])
+                else:
+                    state.failed[seed_] = outcome["error"]
+                before = len(queue)
+                _decide_and_queue(state, queue, bootstrap, seed)
+                bar.total += len(queue) - before
+                bar.update(1)
+                bar.set_postfix(running=len(pending), failed=sum(len(s.failed) for s in states))
+                write_table(_rows(states, spec), out, spec)
+    finally:
+        bar.close()
+
+
+def _decide_and_queue(state: _PointState, queue: list, bootstrap: int, seed: int) -> None:
+    added = _decide(state, bootstrap, seed)
+    if added is not None:
+        queue.append((state, added))
+    if state.stop_reason is not None:
+        state.folder.mkdir(parents=True, exist_ok=True)
+        jsonio.write_json(state.folder / POINT_JSON, _row(state))
+
+
+def _row(state: _PointState) -> dict:
+    row: dict[str, Any] = {"point": state.name}
+    stats = state.row or {}
+    row.update(dict.fromkeys(pooling.STATISTICS_UNITS))
+    row.update({k: v for k, v in stats.items() if k != "error"})
+    errors = [f"seed {s}: {e}" for s, e in sorted(state.failed.items())]
+    if "error" in stats:
+        errors.insert(0, stats["error"])
+    if state.finished and "error" not in stats:
+        status = "done" if state.stop_reason else "running"
+    elif state.failed and not state.running and state.stop_reason:
+        status = "failed"
+    else:
+        status = "running" if state.running or state.finished else "pending"
+    row.update(status=status, error="; ".join(errors) or None, stop_reason=state.stop_reason)
+    row["failed_replicas"] = len(state.failed)
+    return row
+
+
+def _rows(states: list[_PointState], spec: SweepSpec) -> list[dict]:
+    points = {p.name: p for p in spec.points}
+    rows = []
+    for state in states:
+        row = _row(state)
+        ordered = {"point": row.pop("point"), **{k: points[state.name].values[k] for k in spec.swept_keys}}
+        ordered.update(row)
+        rows.append(ordered)
+    return rows
+
+
+def write_table(rows: list[dict], out: str | Path, spec: SweepSpec) -> None:
+    """Write sweep.json (rows and units, under :mod:`couette_dem.common.jsonio`'s policy) and
+    sweep.csv, each atomically (a reader never sees half a table)."""
     out = Path(out)
-    jsonio.write_json(out / SWEEP_JSON, {"units": COLUMNS, "points": rows})
-    with open(out / SWEEP_CSV, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(COLUMNS))
-        writer.writeheader()
-        writer.writerows(rows)
+    units = {**columns(spec), "failed_replicas": "-"}
+    jsonio.write_json(out / SWEEP_JSON, {"units": units, "axes": spec.axes, "mode": spec.mode, "points": rows})
+    fd, tmp = tempfile.mkstemp(dir=out, prefix=".sweep.", suffix=".csv")
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(units), extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(jsonio.jsonable(rows))
+        os.replace(tmp, out / SWEEP_CSV)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 #: the columns of the sweep's printed table
-TABLE_KEYS = ("point", "mean_torque", "std_torque", "skewness", "lognormal_f0", "preferred", "n_slips")
+TABLE_KEYS = (
+    "point",
+    "replicas",
+    "mean_torque",
+    "std_torque",
+    "skewness",
+    "lognormal_f0",
+    "preferred",
+    "n_slips",
+    "status",
+)
 
 
 def format_table(rows: list[dict], out: str | Path) -> str:
@@ -265,7 +473,11 @@ def format_table(rows: list[dict], out: str | Path) -> str:
 
     lines = ["  ".join(f"{k:>14}" for k in TABLE_KEYS)]
     for row in rows:
-        lines.append("  ".join(f"{fmt(row[k]) if not isinstance(row[k], str) else row[k]:>14}" for k in TABLE_KEYS))
-    units = ", ".join(f"{k} {u}" for k, u in COLUMNS.items() if u != "-")
+        cells = [row.get(k) for k in TABLE_KEYS]
+        lines.append("  ".join(f"{c if isinstance(c, str) else fmt(c):>14}" for c in cells))
+    failed = [r for r in rows if r.get("error")]
+    for row in failed:
+        lines.append(f"{row['point']}: {row['error']}")
+    units = ", ".join(f"{k} {u}" for k, u in pooling.STATISTICS_UNITS.items() if u != "-")
     lines.append(f"table: {Path(out) / SWEEP_CSV} (units: {units})")
     return "\n".join(lines)

@@ -1,0 +1,241 @@
+"""Replicas of one sweep point pooled into one row of statistics.
+
+Replicas are runs of one scene that differ in ``run.seed`` only (their own beds). Each is
+analysed as a single run (:func:`couette_dem.analysis.torque.analyze.analyze_trace`: its start-up
+transient left out) and their samples are joined:
+
+* |f_r|: the thinned series the single-run shape decision fits (one value per derivative
+  window). The pooled effective sample size is the sum of the replicas' own, ``n_i / tau_i``,
+  so the decision (:func:`couette_dem.stats.shape.compare_fits`) is given the pooled
+  autocorrelation time ``sum n_i / sum (n_i / tau_i)``; the intervals of the mean, std and
+  skewness resample each replica on its own in moving blocks of ``2 tau_i``
+  (:func:`couette_dem.stats.timeseries.block_bootstrap_moments`), so that no block straddles two
+  independent runs.
+* f_s (static torques, one per slip), f_d and the velocities of the dynamic points: joined, the
+  f_s intervals from :func:`couette_dem.studies.ensemble.intervals` of the joined slips.
+
+Replicas must be independent: :func:`check_distinct` refuses two replicas with the same
+prepared bed or the same trace.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.common.errors import CouetteError
+from couette_dem.geometry.constants import GRAVITY, effective_radius
+from couette_dem.runs.folder import RunFolder
+from couette_dem.stats import fits, shape, timeseries
+from couette_dem.studies import ensemble
+
+#: columns a pooled row adds to the swept keys, with units
+STATISTICS_UNITS = {
+    "replicas": "-",
+    "seeds": "-",
+    "status": "-",
+    "error": "-",
+    "stop_reason": "-",
+    "omega": "rad/s",
+    "spring_constant": "N m/rad",
+    "plate_mass": "kg",
+    "effective_radius": "m",
+    "plate_edge_velocity": "m/s",
+    "n_samples": "-",
+    "analysed_s": "s",
+    "mean_torque": "N m",
+    "mean_torque_low": "N m",
+    "mean_torque_high": "N m",
+    "std_torque": "N m",
+    "std_torque_low": "N m",
+    "std_torque_high": "N m",
+    "skewness": "-",
+    "skewness_low": "-",
+    "skewness_high": "-",
+    "preferred": "-",
+    "effective_sample_size": "-",
+    "needed_effective_samples": "-",
+    "lognormal_sigma": "-",
+    "lognormal_f0": "N m",
+    "lognormal_f0_low": "N m",
+    "lognormal_f0_high": "N m",
+    "f0_absent": "-",
+    "n_slips": "-",
+    "static_torque_mean": "N m",
+    "static_torque_mean_low": "N m",
+    "static_torque_mean_high": "N m",
+    "static_torque_std": "N m",
+    "dynamic_torque_mean": "N m",
+    "mu_eff": "-",
+    "mu_eff_low": "-",
+    "mu_eff_high": "-",
+    "wall_time_s": "s",
+    "core_seconds": "s",
+}
+
+
+def replica(folder: str | Path) -> dict[str, Any]:
+    """One finished replica's samples (see the module docstring), from its run folder.
+
+    Returns
+    -------
+    dict
+        ``folder``, ``seed``, ``bed`` (prepared bed key or None), ``torque`` (thinned |f_r|,
+        N m), ``tau`` (its autocorrelation time, values), ``static_torque`` (N m),
+        ``dynamic_torque`` (N m), ``dynamic_velocity`` (rad/s), ``analysed_s`` (s),
+        ``wall_time_s`` (s, the measuring run's), ``ranks``, and the scene's ``omega`` (rad/s),
+        ``spring_constant`` (N m/rad), ``plate_mass`` (kg), ``radii`` (m).
+    """
+    run = RunFolder(folder)
+    result = analysis.analyze_trace(run.trace(), bootstrap=0, keep_series=True)
+    series = result["series"]
+    scene = run.scene()
+    prov = run.provenance()
+    bed = run.bed_record()
+    return {
+        "folder": str(run.path),
+        "seed": scene.run.seed,
+        "bed": None if bed is None else bed.get("key"),
+        "torque": np.asarray(series["fitted_reaction_torque"], dtype=float),
+        "tau": max(float(result["autocorrelation_time"]) / float(result["fit_spacing"]), 1.0),
+        "static_torque": np.asarray(series["static_torque"], dtype=float),
+        "dynamic_torque": np.asarray(series["dynamic_torque"], dtype=float),
+        "dynamic_velocity": np.asarray(series["dynamic_velocity"], dtype=float),
+        "analysed_s": result["n_samples"] * result["sample_interval"],
+        "wall_time_s": float(prov.get("wall_time_s") or 0.0),
+        "ranks": int(prov.get("ranks") or scene.numerics.ranks),
+        "omega": scene.drive.omega,
+        "spring_constant": scene.drive.spring_constant,
+        "plate_mass": scene.plate.mass,
+        "radii": (scene.cell.inner_radius, scene.cell.outer_radius),
+    }
+
+
+def check_distinct(replicas: list[dict]) -> None:
+    """Refuse replicas that are not independent runs: two with one prepared bed, or two with
+    the same torque trace (CouetteError naming both folders)."""
+    for i, a in enumerate(replicas):
+        for b in replicas[i + 1 :]:
+            same_bed = a["bed"] is not None and a["bed"] == b["bed"]
+            same_trace = a["torque"].shape == b["torque"].shape and np.array_equal(a["torque"], b["torque"])
+            if same_bed or same_trace:
+                what = f"the same prepared bed {a['bed']}" if same_bed else "identical torque traces"
+                raise CouetteError(
+                    f"replicas {a['folder']} and {b['folder']} have {what}: they are not independent samples "
+                    "(give each replica its own run.seed)"
+                )
+
+
+def _interval(boot: np.ndarray, confidence: float) -> list[float]:
+    a = (1.0 - confidence) / 2.0
+    return [float(np.nanquantile(boot, a)), float(np.nanquantile(boot, 1.0 - a))]
+
+
+def _torque_statistics(reps: list[dict], bootstrap: int, seed: int, confidence: float) -> dict:
+    """The pooled |f_r| columns of a row."""
+    segments = [r["torque"] for r in reps]
+    x = np.concatenate(segments)
+    n_eff = sum(len(s) / r["tau"] for s, r in zip(segments, reps))
+    fitted = shape.compare_fits(
+        x, bootstrap=bootstrap, seed=seed, confidence=confidence, autocorrelation_time=x.size / n_eff
+    )
+    described = fits.describe(x)
+    out: dict[str, Any] = {
+        "n_samples": int(x.size),
+        "mean_torque": described["mean"],
+        "std_torque": described["std"],
+        "skewness": described["skewness"],
+        "preferred": fitted["preferred"],
+        "effective_sample_size": fitted["effective_sample_size"],
+        "needed_effective_samples": fitted["evidence"].get("needed_effective_samples"),
+        "lognormal_sigma": fitted["lognormal"]["sigma"],
+        "lognormal_f0": fitted["rigidity"]["f0"],
+        "lognormal_f0_low": (fitted["rigidity"].get("ci") or [None, None])[0],
+        "lognormal_f0_high": (fitted["rigidity"].get("ci") or [None, None])[1],
+        "f0_absent": fitted["rigidity"].get("reason"),
+    }
+    if bootstrap:
+        blocks = [timeseries.block_length(s, r["tau"]) for s, r in zip(segments, reps)]
+        boot = timeseries.block_bootstrap_moments(segments, bootstrap, blocks, np.random.default_rng(seed))
+        for name, key in (("mean", "mean_torque"), ("std", "std_torque"), ("skewness", "skewness")):
+            out[f"{key}_low"], out[f"{key}_high"] = _interval(boot[name], confidence)
+    return out
+
+
+def _slip_statistics(reps: list[dict], bootstrap: int, seed: int) -> dict:
+    f_s = np.concatenate([r["static_torque"] for r in reps])
+    f_d = np.concatenate([r["dynamic_torque"] for r in reps])
+    out: dict[str, Any] = {
+        "n_slips": int(f_s.size),
+        "static_torque_mean": float(np.mean(f_s)) if f_s.size else None,
+        "static_torque_std": float(np.std(f_s, ddof=1)) if f_s.size > 1 else None,
+        "dynamic_torque_mean": float(np.mean(f_d)) if f_d.size else None,
+        "static_torque_mean_low": None,
+        "static_torque_mean_high": None,
+    }
+    if f_s.size >= 3 and bootstrap:
+        low, high = ensemble.intervals(f_s, resamples=bootstrap, seed=seed)["mean"]
+        out.update(static_torque_mean_low=low, static_torque_mean_high=high)
+    return out
+
+
+def pool(reps: list[dict], *, bootstrap: int = 200, seed: int = 0, confidence: float = 0.95) -> dict:
+    """One row of statistics from the :func:`replica` dicts of one point.
+
+    Parameters
+    ----------
+    reps : list of dict
+        Finished replicas (at least one), checked with :func:`check_distinct`.
+    bootstrap : int
+        Resamples of the intervals (0: none, their columns None).
+    seed : int
+        Seed of the resampling.
+    confidence : float
+        Two-sided level of the intervals.
+
+    Returns
+    -------
+    dict
+        The columns of :data:`STATISTICS_UNITS` that statistics fill (not ``status``,
+        ``error``, ``stop_reason``); torques are magnitudes, N m.
+    """
+    if not reps:
+        raise CouetteError("no finished replica to pool")
+    check_distinct(reps)
+    first = reps[0]
+    r_eff = effective_radius(*first["radii"])
+    row: dict[str, Any] = dict.fromkeys(k for k in STATISTICS_UNITS if k.endswith(("_low", "_high")))
+    row.update(
+        replicas=len(reps),
+        seeds=" ".join(str(r["seed"]) for r in reps),
+        omega=first["omega"],
+        spring_constant=first["spring_constant"],
+        plate_mass=first["plate_mass"],
+        effective_radius=r_eff,
+        plate_edge_velocity=first["omega"] * r_eff,
+        analysed_s=float(sum(r["analysed_s"] for r in reps)),
+        wall_time_s=float(sum(r["wall_time_s"] for r in reps)),
+        core_seconds=float(sum(r["wall_time_s"] * r["ranks"] for r in reps)),
+    )
+    row.update(_torque_statistics(reps, bootstrap, seed, confidence))
+    row.update(_slip_statistics(reps, bootstrap, seed))
+    weight_torque = first["plate_mass"] * GRAVITY * r_eff  # M g r_eff, N m
+    for key in ("", "_low", "_high"):
+        value = row.get(f"mean_torque{key}")
+        row[f"mu_eff{key}"] = None if value is None else value / weight_torque
+    return row
+
+
+def relative_half_width(row: dict) -> float | None:
+    """Half-width of the interval of mean f_s over mean f_s (-), None without one."""
+    low, high, mean = (
+        row.get("static_torque_mean_low"),
+        row.get("static_torque_mean_high"),
+        row.get("static_torque_mean"),
+    )
+    if low is None or high is None or not mean:
+        return None
+    return 0.5 * (high - low) / abs(mean)

@@ -1,0 +1,346 @@
+"""Sweep files: a base scene and axes over any dotted scene key, expanded into checked points.
+
+A sweep file (TOML) names its base scene and its axes::
+
+    base = "stickslip.toml"            # relative to the sweep file
+    mode = "grid"                      # or "zip"; default "grid"
+
+    [sweep]
+    "drive.omega" = [0.01, 0.03, 0.1]
+    "drive.spring_constant" = [0.5, 2.0]
+    "run.seed" = [1, 2, 3]
+
+    [until]                            # optional: run each point until its answer is decided
+    target = "shape"                   # or "f_s"
+    f_s_relative_half_width = 0.05     # with target "f_s": half-width of f_s's interval / f_s
+    budget_core_seconds = 3600.0       # and/or budget_simulated_seconds
+    max_replicas = 8
+
+Unquoted dotted keys (``drive.omega = [...]``, which TOML reads as nested tables) mean the
+same. ``grid`` crosses the axes; ``zip`` pairs their i-th values (all axes of one length).
+Scenes that differ only in ``run.seed`` are one **point** with several **replicas**, whose
+samples :mod:`couette_dem.studies.pooling` pools. Every replica's scene is checked, and every
+point's plan made, before any engine starts (:func:`expand`).
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import re
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from couette_dem.common.errors import ConfigError
+from couette_dem.scene import config
+from couette_dem.scene.plan import make_plan
+from couette_dem.scene.sections import SECTIONS
+
+#: the swept key whose values are replicas of one point
+SEED_KEY = "run.seed"
+MODES = ("grid", "zip")
+TARGETS = ("shape", "f_s")
+#: keys of the [until] table, with what each allows
+UNTIL_KEYS = {
+    "target": f"one of {', '.join(TARGETS)}",
+    "f_s_relative_half_width": "a number in (0, 1): the half-width of f_s's interval over f_s",
+    "budget_core_seconds": "a number > 0: core-seconds (wall time x ranks) a point may spend",
+    "budget_simulated_seconds": "a number > 0: simulated seconds of measuring a point may spend",
+    "max_replicas": "an integer in [1, 1000]",
+}
+
+
+@dataclass(frozen=True)
+class Until:
+    """When a point has run enough: its target and its budget (see the module docstring).
+
+    Attributes
+    ----------
+    target : str
+        "shape" (the shape verdict of |f_r| is decided) or "f_s" (the interval of the mean static
+        torque is narrow enough).
+    f_s_relative_half_width : float
+        With target "f_s": the half-width of the 95 % interval of mean f_s over mean f_s, -.
+    budget_core_seconds : float or None
+        Core-seconds (measuring wall time x ranks, s) a point may spend in all.
+    budget_simulated_seconds : float or None
+        Simulated measuring time a point may spend in all, s.
+    max_replicas : int
+        Replicas a point may have in all.
+    """
+
+    target: str = "shape"
+    f_s_relative_half_width: float = 0.05
+    budget_core_seconds: float | None = None
+    budget_simulated_seconds: float | None = None
+    max_replicas: int = 16
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a sweep: the swept values it takes and its replicas' scenes.
+
+    Attributes
+    ----------
+    name : str
+        Folder name of the point in the sweep folder.
+    values : dict
+        Swept dotted key -> value (``run.seed`` excluded).
+    scenes : dict
+        Seed -> scene dict (TOML tables) of each replica listed in the sweep file.
+    """
+
+    name: str
+    values: dict[str, Any]
+    scenes: dict[int, dict] = field(default_factory=dict)
+
+    @property
+    def seeds(self) -> list[int]:
+        return list(self.scenes)
+
+    def scene_for(self, seed: int) -> dict:
+        """The scene dict of a replica of this point with seed ``seed`` (listed or added)."""
+        data = copy.deepcopy(next(iter(self.scenes.values())))
+        data.setdefault("run", {})["seed"] = int(seed)
+        return data
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep, expanded and checked.
+
+    Attributes
+    ----------
+    base : dict
+        The base scene (TOML tables).
+    axes : dict
+        Dotted key -> list of values, in the sweep file's order.
+    mode : str
+        "grid" or "zip".
+    points : list of Point
+        In the order of the axes' expansion (first axis slowest).
+    until : Until or None
+        The points' target and budget, None to run the listed replicas only.
+    source : str
+        The sweep file (or a description of a command-line sweep), for messages.
+    """
+
+    base: dict
+    axes: dict[str, list]
+    mode: str
+    points: list[Point]
+    until: Until | None = None
+    source: str = "sweep"
+
+    @property
+    def swept_keys(self) -> list[str]:
+        """The dotted keys that name a point's columns (``run.seed`` excluded)."""
+        return [k for k in self.axes if k != SEED_KEY]
+
+    def as_dict(self) -> dict:
+        """The spec as JSON-ready tables (what ``sweep_spec.json`` keeps)."""
+        return {
+            "source": self.source,
+            "mode": self.mode,
+            "axes": self.axes,
+            "until": None if self.until is None else vars(self.until),
+            "points": {p.name: {"values": p.values, "seeds": p.seeds} for p in self.points},
+        }
+
+
+def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def _check_key(key: str, source: str) -> None:
+    parts = key.split(".")
+    if len(parts) != 2 or parts[0] not in SECTIONS:
+        raise ConfigError(
+            f"{source}: [sweep] {key!r}", key, f"a dotted scene key 'section.key', section one of {', '.join(SECTIONS)}"
+        )
+    known = {f.name for f in fields(SECTIONS[parts[0]])}
+    if parts[1] not in known:
+        raise ConfigError(f"{source}: [sweep] {key!r}", key, f"a key of [{parts[0]}]: {', '.join(sorted(known))}")
+
+
+def _check_axes(axes: dict, mode: str, source: str) -> None:
+    if not axes:
+        raise ConfigError(f"{source}: [sweep]", axes, "at least one axis: a dotted scene key and its list of values")
+    if mode not in MODES:
+        raise ConfigError(f"{source}: mode", mode, f"one of {', '.join(MODES)}")
+    for key, values in axes.items():
+        _check_key(key, source)
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{source}: [sweep] {key!r}", values, "a non-empty list of values")
+    if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
+        lengths = {k: len(v) for k, v in axes.items()}
+        raise ConfigError(f"{source}: [sweep]", lengths, "with mode 'zip', every axis has the same number of values")
+
+
+def _until(table: Any, source: str) -> Until | None:
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [until]", table, "a table")
+    for key, value in table.items():
+        if key not in UNTIL_KEYS:
+            raise ConfigError(f"{source}: until.{key}", value, f"unknown key; allowed: {', '.join(UNTIL_KEYS)}")
+    until = Until(**table)
+    checks = {
+        "target": until.target in TARGETS,
+        "f_s_relative_half_width": _number(until.f_s_relative_half_width) and 0 < until.f_s_relative_half_width < 1,
+        "budget_core_seconds": until.budget_core_seconds is None
+        or (_number(until.budget_core_seconds) and until.budget_core_seconds > 0),
+        "budget_simulated_seconds": until.budget_simulated_seconds is None
+        or (_number(until.budget_simulated_seconds) and until.budget_simulated_seconds > 0),
+        "max_replicas": isinstance(until.max_replicas, int)
+        and not isinstance(until.max_replicas, bool)
+        and 1 <= until.max_replicas <= 1000,
+    }
+    for key, ok in checks.items():
+        if not ok:
+            raise ConfigError(f"{source}: until.{key}", getattr(until, key), UNTIL_KEYS[key])
+    if until.budget_core_seconds is None and until.budget_simulated_seconds is None:
+        raise ConfigError(
+            f"{source}: [until]", table, "a budget: budget_core_seconds or budget_simulated_seconds (or both)"
+        )
+    return until
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _label(value: Any) -> str:
+    text = f"{value:g}" if isinstance(value, float) else str(value)
+    return re.sub(r"[^A-Za-z0-9.+-]", "-", text)
+
+
+def point_name(values: dict[str, Any]) -> str:
+    """Folder name of a point from its swept values, e.g. ``omega0.1_spring_constant5``: each key
+    by its last part (its whole dotted path where two axes share a last part), then its value."""
+    if not values:
+        return "point"
+    last = [k.split(".")[-1] for k in values]
+    names = [s if last.count(s) == 1 else k.replace(".", "-") for k, s in zip(values, last)]
+    return "_".join(f"{n}{_label(v)}" for n, v in zip(names, values.values()))
+
+
+def _set(data: dict, key: str, value: Any) -> None:
+    section, name = key.split(".")
+    data.setdefault(section, {})[name] = value
+
+
+def _combinations(axes: dict[str, list], mode: str) -> list[dict[str, Any]]:
+    keys = list(axes)
+    rows = zip(*axes.values()) if mode == "zip" else itertools.product(*axes.values())
+    return [dict(zip(keys, row)) for row in rows]
+
+
+def _check_point(name: str, data: dict) -> None:
+    try:
+        make_plan(config.scene_from_dict(data, source=name))  # its derived numbers are checked on its plan
+    except ConfigError as err:
+        raise ConfigError(f"sweep point {name}: {err.field}", err.value, err.allowed) from err
+
+
+def expand(
+    base: dict, axes: dict[str, list], mode: str = "grid", *, until: Until | None = None, source: str = "sweep"
+) -> SweepSpec:
+    """Expand ``base`` over ``axes`` into checked points (see the module docstring).
+
+    Parameters
+    ----------
+    base : dict
+        The base scene (TOML tables).
+    axes : dict
+        Dotted scene key -> non-empty list of values.
+    mode : str
+        "grid" (product of the axes) or "zip" (their i-th values together).
+    until : Until, optional
+        Target and budget of every point.
+    source : str
+        Name used in messages.
+
+    Raises
+    ------
+    ConfigError
+        Naming the sweep key or the point and its field, for the first invalid one, before any
+        engine starts; also when two replicas of one point repeat a seed.
+    """
+    _check_axes(axes, mode, source)
+    config.scene_from_dict(base, source=f"{source}: base")  # the base must be valid on its own
+    points: dict[str, Point] = {}
+    for combo in _combinations(axes, mode):
+        values = {k: v for k, v in combo.items() if k != SEED_KEY}
+        data = copy.deepcopy(base)
+        for key, value in combo.items():
+            _set(data, key, value)
+        seed = data.get("run", {}).get("seed", 1)
+        name = point_name(values)
+        point = points.setdefault(name, Point(name, values))
+        if point.values != values:
+            raise ConfigError(f"{source}: [sweep]", [point.values, values], "values that give distinct point names")
+        if seed in point.scenes:
+            raise ConfigError(f"{source}: point {name}: run.seed", seed, "distinct seeds within a point")
+        try:
+            config.scene_from_dict(data, source=f"{name} seed {seed}")
+        except ConfigError as err:
+            raise ConfigError(f"sweep point {name} (seed {seed}): {err.field}", err.value, err.allowed) from err
+        point.scenes[seed] = data
+    for point in points.values():
+        _check_point(point.name, next(iter(point.scenes.values())))
+    return SweepSpec(base, {k: list(v) for k, v in axes.items()}, mode, list(points.values()), until, source)
+
+
+def read_sweep_file(path: str | Path) -> SweepSpec:
+    """Read and expand a sweep file (see the module docstring); ConfigError on a bad field."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ConfigError("sweep file", source, f"a readable TOML file ({err.strerror})") from err
+    data = config.parse_toml(text, source=source)
+    known = {"base", "mode", "sweep", "until"}
+    for key, value in data.items():
+        if key not in known:
+            raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
+    if not isinstance(data.get("base"), str):
+        raise ConfigError(f"{source}: base", data.get("base"), "the base scene file, a path relative to the sweep file")
+    base_path = (path.parent / data["base"]).resolve()
+    if not base_path.is_file():
+        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path})")
+    base, _ = config.read_scene_file(base_path)
+    table = data.get("sweep")
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [sweep]", table, "a table of dotted scene keys and their lists of values")
+    axes = _flatten(table)
+    mode = axes.pop("mode", None)
+    if mode is not None and "mode" in data and data["mode"] != mode:
+        raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
+    mode = data.get("mode", mode or "grid")
+    return expand(base, axes, mode, until=_until(data.get("until"), source), source=source)
+
+
+def grid(base: dict, omegas: list, spring_constants: list) -> SweepSpec:
+    """The command-line shorthand: ``drive.omega`` (rad/s) crossed with ``drive.spring_constant``
+    (N m/rad)."""
+    if not omegas or not spring_constants:
+        raise ConfigError(
+            "--omega / --spring-constant", (list(omegas), list(spring_constants)), "need at least one value each"
+        )
+    for flag, values in (("--omega", omegas), ("--spring-constant", spring_constants)):
+        if len(set(values)) != len(values):
+            raise ConfigError(flag, list(values), "values must be distinct")
+    axes = {"drive.omega": [float(w) for w in omegas], "drive.spring_constant": [float(k) for k in spring_constants]}
+    return expand(base, axes, "grid", source="--omega x --spring-constant")
