@@ -40,6 +40,8 @@ RESUME_DECK_FILE = "in.couette.resume"
 SCREEN_FILE = "screen.txt"
 RESTART_DIR = "restart"
 RESTART_ROOT = f"{RESTART_DIR}/state.*.restart"
+#: a branched replica's copy of its trunk's restart file, which it starts from
+BRANCH_RESTART = "trunk.restart"
 TRACE_TEXT = "trace.txt"
 TRACE = "trace.h5"
 TRACE_PLOT = "trace.png"

@@ -444,8 +444,11 @@ def build_deck(plan: Plan, bed: Bed | None = None) -> str:
     return "\n".join(blocks)
 
 
-def build_resume_deck(plan: Plan, restart_file: str | Path, bed: Bed | None = None) -> str:
-    """Text of a deck that continues the measuring stage from ``restart_file`` up to its end.
+def build_resume_deck(
+    plan: Plan, restart_file: str | Path, bed: Bed | None = None, *, run_to: int | None = None, before: str = ""
+) -> str:
+    """Text of a deck that continues the measuring stage from ``restart_file`` up to its end
+    (or up to step ``run_to``), with the block ``before`` just before the measuring run.
 
     ``fix rigid`` and every other fix write nothing to restart files, so all are defined again;
     the body is rebuilt from the restored bead positions and velocities. ``bed`` is the run's
@@ -460,8 +463,10 @@ def build_resume_deck(plan: Plan, restart_file: str | Path, bed: Bed | None = No
         render("plate", v),
         *_contact_blocks(plan, v),
         *_particle_blocks(plan, v),
+        *([before] if before else []),
     ]
-    blocks.append(render("measure", {**v, "run_steps": v["measure_end"], "run_upto": " upto", "reset_line": ""}))
+    end = v["measure_end"] if run_to is None else run_to
+    blocks.append(render("measure", {**v, "run_steps": end, "run_upto": " upto", "reset_line": ""}))
     return "\n".join(blocks)
 
 

@@ -146,6 +146,24 @@ class EngineJob:
             desc="measuring",
         )
 
+    @classmethod
+    def branch(
+        cls, plan: Plan, restart: str | Path, step: int, bed: Bed | None, *, sigma: float, seed: int
+    ) -> EngineJob:
+        """A branched replica (:mod:`couette_dem.engine.branch`): the measuring run of ``plan``
+        continued from the restart file ``restart`` (relative to the run folder) written at
+        ``step``, every moving grain kicked by ``sigma`` (m/s) from seeds of ``seed``, then run
+        for the plan's measuring length."""
+        from couette_dem.engine.branch import render_branch_inputs
+
+        return cls.of(
+            plan,
+            render_branch_inputs(plan, restart, bed, start_step=step, sigma=sigma, seed=seed),
+            total_steps=plan.steps["measure"],
+            first_step=step,
+            desc="branch",
+        )
+
     def run(self, folder: str | Path, profile: EngineProfile, *, progress: bool = True) -> JobResult:
         """Write the inputs into ``folder`` and run the engine there, watched for a blow-up.
 

@@ -18,7 +18,7 @@ from couette_dem.common.errors import ReadError
 _ERROR = re.compile(r"^ERROR(?: on proc \d+)?: (.*?)(?: \(\S+:\d+\))?\s*$")
 _VERSION = re.compile(r"^LIGGGHTS \(Version (.+?)\)")
 _PROGRESS = re.compile(r"^COUETTE_PROGRESS (\w+) (\d+)\s*$")
-_MARKER = re.compile(r"^(COUETTE_SETTLED|COUETTE_LAID|COUETTE_BED|COUETTE_FROZEN|COUETTE_DONE)\b(.*)$")
+_MARKER = re.compile(r"^(COUETTE_SETTLED|COUETTE_LAID|COUETTE_BED|COUETTE_FROZEN|COUETTE_BRANCH|COUETTE_DONE)\b(.*)$")
 _RESTART = re.compile(r"state\.(\d+)\.restart$")
 
 

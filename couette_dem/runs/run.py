@@ -277,9 +277,14 @@ def _check_trace(plan: Plan, raw: dict) -> None:
         )
 
 
-def _finish(plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from: int | None) -> RunOutcome:
+def _finish(
+    plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from: int | None, start_step: int | None = None
+) -> RunOutcome:
+    """Check and store the trace (its time from ``start_step``, default where measuring starts),
+    close the provenance, keep the newest restart file only."""
     scene = plan.scene
-    raw = read_trace(plan, folder.trace_text, start_step=plan.measure_start_step)
+    first = plan.measure_start_step if start_step is None else start_step
+    raw = read_trace(plan, folder.trace_text, start_step=first)
     _check_trace(plan, raw)
     attrs = {
         "moment_of_inertia": plan.inertia,
