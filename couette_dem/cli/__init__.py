@@ -35,6 +35,7 @@ COMMANDS = {
     "check": "pipeline",
     "run": "pipeline",
     "sweep": "sweep_cmds",
+    "study": "sweep_cmds",
     "analyze": "analysis_cmds",
     "analyze-trace": "analysis_cmds",
     "fit": "analysis_cmds",

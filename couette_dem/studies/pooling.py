@@ -21,7 +21,7 @@ prepared bed or the same trace.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -74,39 +74,68 @@ STATISTICS_UNITS = {
     "mu_eff_high": "-",
     "wall_time_s": "s",
     "core_seconds": "s",
+    "bed_core_seconds": "s",
+    "branches": "-",
+    "branch_skip_s": "s",
+    "decorrelation_s": "s",
 }
 
 
-def replica(folder: str | Path) -> dict[str, Any]:
+def _bed_core_seconds(prov: dict, ranks: int) -> float:
+    """Core-seconds (s) the run's prepared bed cost to make: its fill and its pre-shear."""
+    stages = (prov.get("bed") or {}).get("report") or {}
+    wall = sum(float((stages.get(k) or {}).get("wall_time_s") or 0.0) for k in ("settle", "preshear"))
+    return wall * ranks
+
+
+def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> dict[str, Any]:
     """One finished replica's samples (see the module docstring), from its run folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The replica's run folder (an independent run or a branch, :mod:`couette_dem.runs.branch`).
+    skip : float or "auto"
+        Seconds left out at its start, or the MSER transient (``"auto"``).
 
     Returns
     -------
     dict
-        ``folder``, ``seed``, ``bed`` (prepared bed key or None), ``torque`` (thinned |f_r|,
-        N m), ``tau`` (its autocorrelation time, values), ``static_torque`` (N m),
-        ``dynamic_torque`` (N m), ``dynamic_velocity`` (rad/s), ``analysed_s`` (s),
-        ``wall_time_s`` (s, the measuring run's), ``ranks``, and the scene's ``omega`` (rad/s),
-        ``spring_constant`` (N m/rad), ``plate_mass`` (kg), ``radii`` (m).
+        ``folder``, ``seed`` (its own: a branch's kick seed), ``bed`` (prepared bed key or
+        None), ``branch`` (the provenance's record of a branch, None for an independent run),
+        ``torque`` (thinned |f_r|, N m), ``tau`` (its autocorrelation time, values),
+        ``static_torque`` (N m), ``dynamic_torque`` (N m), ``dynamic_velocity`` (rad/s),
+        ``contact_torque`` (the whole trace's, N m), ``dt`` (s), ``skipped_s`` (s),
+        ``analysed_s`` (s), ``wall_time_s`` (s, the measuring run's), ``bed_core_seconds``
+        (s), ``ranks``, and the scene's ``omega`` (rad/s), ``spring_constant`` (N m/rad),
+        ``plate_mass`` (kg), ``radii`` (m).
     """
     run = RunFolder(folder)
-    result = analysis.analyze_trace(run.trace(), bootstrap=0, keep_series=True)
+    trace = run.trace()
+    result = analysis.analyze_trace(trace, bootstrap=0, keep_series=True, skip=skip)
     series = result["series"]
     scene = run.scene()
     prov = run.provenance()
     bed = run.bed_record()
+    branch = prov.get("branch")
+    ranks = int(prov.get("ranks") or scene.numerics.ranks)
     return {
         "folder": str(run.path),
-        "seed": scene.run.seed,
+        "seed": int(branch["seed"]) if branch else scene.run.seed,
         "bed": None if bed is None else bed.get("key"),
+        "branch": branch,
         "torque": np.asarray(series["fitted_reaction_torque"], dtype=float),
         "tau": max(float(result["autocorrelation_time"]) / float(result["fit_spacing"]), 1.0),
         "static_torque": np.asarray(series["static_torque"], dtype=float),
         "dynamic_torque": np.asarray(series["dynamic_torque"], dtype=float),
         "dynamic_velocity": np.asarray(series["dynamic_velocity"], dtype=float),
+        "contact_torque": np.asarray(trace["contact_torque"], dtype=float),
+        "dt": float(result["sample_interval"]),
+        "skipped_s": float(result["skipped_s"]),
         "analysed_s": result["n_samples"] * result["sample_interval"],
         "wall_time_s": float(prov.get("wall_time_s") or 0.0),
-        "ranks": int(prov.get("ranks") or scene.numerics.ranks),
+        "bed_core_seconds": 0.0 if branch else _bed_core_seconds(prov, ranks),
+        "ranks": ranks,
         "omega": scene.drive.omega,
         "spring_constant": scene.drive.spring_constant,
         "plate_mass": scene.plate.mass,
@@ -115,18 +144,40 @@ def replica(folder: str | Path) -> dict[str, Any]:
 
 
 def check_distinct(replicas: list[dict]) -> None:
-    """Refuse replicas that are not independent runs: two with one prepared bed, or two with
-    the same torque trace (CouetteError naming both folders)."""
+    """Refuse replicas that are not independent runs: two independent runs with one prepared
+    bed, or two with the same torque trace (CouetteError naming both folders). A trunk and its
+    branches share their bed on purpose (they differ by their kicks)."""
     for i, a in enumerate(replicas):
         for b in replicas[i + 1 :]:
-            same_bed = a["bed"] is not None and a["bed"] == b["bed"]
+            branched = bool(a.get("branch") or b.get("branch"))
+            same_bed = not branched and a["bed"] is not None and a["bed"] == b["bed"]
             same_trace = a["torque"].shape == b["torque"].shape and np.array_equal(a["torque"], b["torque"])
-            if same_bed or same_trace:
-                what = f"the same prepared bed {a['bed']}" if same_bed else "identical torque traces"
+            if same_bed or same_trace or (branched and a["seed"] == b["seed"]):
+                what = f"the same prepared bed {a['bed']}" if same_bed else "identical torque traces or kicks"
                 raise CouetteError(
                     f"replicas {a['folder']} and {b['folder']} have {what}: they are not independent samples "
                     "(give each replica its own run.seed)"
                 )
+
+
+def branch_skip(branches: list[dict], skip: float | str) -> dict[str, Any]:
+    """How much of each branch to leave out: ``skip`` seconds, or with ``"auto"`` the measured
+    decorrelation time of the sibling ``branches`` (:func:`couette_dem.studies.branching.decorrelation`;
+    at least two, else 0 and only the MSER transient applies). Returns ``skip_s`` (s) and
+    ``decorrelation`` (the measurement, or None)."""
+    from couette_dem.studies.branching import decorrelation
+
+    if skip != "auto":
+        return {"skip_s": float(skip), "decorrelation": None}
+    if len(branches) < 2:
+        return {"skip_s": 0.0, "decorrelation": None}
+    measured = decorrelation([b["contact_torque"] for b in branches], branches[0]["dt"])
+    if not measured["decorrelated"]:
+        raise CouetteError(
+            f"the {len(branches)} branches of {Path(branches[0]['folder']).parent} did not decorrelate within their "
+            "runs: raise branch.perturbation or run.measure_time"
+        )
+    return {"skip_s": float(measured["time"]), "decorrelation": measured}
 
 
 def _interval(boot: np.ndarray, confidence: float) -> list[float]:
@@ -219,6 +270,8 @@ def pool(reps: list[dict], *, bootstrap: int = 200, seed: int = 0, confidence: f
         analysed_s=float(sum(r["analysed_s"] for r in reps)),
         wall_time_s=float(sum(r["wall_time_s"] for r in reps)),
         core_seconds=float(sum(r["wall_time_s"] * r["ranks"] for r in reps)),
+        bed_core_seconds=float(sum({r["bed"]: r["bed_core_seconds"] for r in reps if not r.get("branch")}.values())),
+        branches=sum(1 for r in reps if r.get("branch")),
     )
     row.update(_torque_statistics(reps, bootstrap, seed, confidence))
     row.update(_slip_statistics(reps, bootstrap, seed))

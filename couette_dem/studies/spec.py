@@ -10,6 +10,13 @@ A sweep file (TOML) names its base scene and its axes::
     "drive.spring_constant" = [0.5, 2.0]
     "run.seed" = [1, 2, 3]
 
+    [set]                              # optional: fixed values that replace the base's
+    "run.measure_time" = 4.0
+
+    [branch]                           # optional: replicas after a point's first seed branch
+    perturbation = 1e-3                # from its run (see couette_dem.runs.branch)
+    skip = "auto"                      # s left out of each branch, or "auto" (measured)
+
     [until]                            # optional: run each point until its answer is decided
     target = "shape"                   # or "f_s"
     f_s_relative_half_width = 0.05     # with target "f_s": half-width of f_s's interval / f_s
@@ -19,8 +26,13 @@ A sweep file (TOML) names its base scene and its axes::
 Unquoted dotted keys (``drive.omega = [...]``, which TOML reads as nested tables) mean the
 same. ``grid`` crosses the axes; ``zip`` pairs their i-th values (all axes of one length).
 Scenes that differ only in ``run.seed`` are one **point** with several **replicas**, whose
-samples :mod:`couette_dem.studies.pooling` pools. Every replica's scene is checked, and every
-point's plan made, before any engine starts (:func:`expand`).
+samples :mod:`couette_dem.studies.pooling` pools. With ``[branch]``, a point's first seed is
+its **trunk** (its own bed and start-up transient) and every later seed a **branch** of it:
+the trunk's state at its end, every grain kicked (:mod:`couette_dem.runs.branch`), its first
+``skip`` seconds left out (``"auto"``: the decorrelation time of the point's branches,
+:mod:`couette_dem.studies.branching`, or the MSER transient where that is later). Every
+replica's scene is checked, and every point's plan made, before any engine starts
+(:func:`expand`).
 """
 
 from __future__ import annotations
@@ -78,6 +90,45 @@ class Until:
     max_replicas: int = 16
 
 
+#: keys of the [branch] table, with what each allows
+BRANCH_KEYS = {
+    "perturbation": "a number in (0, 0.1]: the kick's rms per velocity component over the plate-edge speed",
+    "skip": "'auto' or a number >= 0: seconds of each branch left out",
+}
+
+
+@dataclass(frozen=True)
+class Branch:
+    """How a point's later replicas branch from its first (see the module docstring).
+
+    Attributes
+    ----------
+    perturbation : float
+        Standard deviation of the kick per velocity component over the plate-edge speed, -.
+    skip : float or str
+        Seconds left out at the start of each branch, or "auto".
+    """
+
+    perturbation: float = 1e-3
+    skip: float | str = "auto"
+
+
+def _branch(table: Any, source: str) -> Branch | None:
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [branch]", table, "a table")
+    for key, value in table.items():
+        if key not in BRANCH_KEYS:
+            raise ConfigError(f"{source}: branch.{key}", value, f"unknown key; allowed: {', '.join(BRANCH_KEYS)}")
+    branch = Branch(**table)
+    if not (_number(branch.perturbation) and 0 < branch.perturbation <= 0.1):
+        raise ConfigError(f"{source}: branch.perturbation", branch.perturbation, BRANCH_KEYS["perturbation"])
+    if not (branch.skip == "auto" or (_number(branch.skip) and float(branch.skip) >= 0)):
+        raise ConfigError(f"{source}: branch.skip", branch.skip, BRANCH_KEYS["skip"])
+    return branch
+
+
 @dataclass(frozen=True)
 class Point:
     """One point of a sweep: the swept values it takes and its replicas' scenes.
@@ -123,6 +174,8 @@ class SweepSpec:
         In the order of the axes' expansion (first axis slowest).
     until : Until or None
         The points' target and budget, None to run the listed replicas only.
+    branch : Branch or None
+        How later replicas branch from a point's first, None for independent replicas.
     source : str
         The sweep file (or a description of a command-line sweep), for messages.
     """
@@ -133,6 +186,7 @@ class SweepSpec:
     points: list[Point]
     until: Until | None = None
     source: str = "sweep"
+    branch: Branch | None = None
 
     @property
     def swept_keys(self) -> list[str]:
@@ -146,6 +200,7 @@ class SweepSpec:
             "mode": self.mode,
             "axes": self.axes,
             "until": None if self.until is None else vars(self.until),
+            "branch": None if self.branch is None else vars(self.branch),
             "points": {p.name: {"values": p.values, "seeds": p.seeds} for p in self.points},
         }
 
@@ -161,15 +216,14 @@ def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _check_key(key: str, source: str) -> None:
+def _check_key(key: str, source: str, table: str = "sweep") -> None:
     parts = key.split(".")
+    where = f"{source}: [{table}] {key!r}"
     if len(parts) != 2 or parts[0] not in SECTIONS:
-        raise ConfigError(
-            f"{source}: [sweep] {key!r}", key, f"a dotted scene key 'section.key', section one of {', '.join(SECTIONS)}"
-        )
+        raise ConfigError(where, key, f"a dotted scene key 'section.key', section one of {', '.join(SECTIONS)}")
     known = {f.name for f in fields(SECTIONS[parts[0]])}
     if parts[1] not in known:
-        raise ConfigError(f"{source}: [sweep] {key!r}", key, f"a key of [{parts[0]}]: {', '.join(sorted(known))}")
+        raise ConfigError(where, key, f"a key of [{parts[0]}]: {', '.join(sorted(known))}")
 
 
 def _check_axes(axes: dict, mode: str, source: str) -> None:
@@ -254,7 +308,13 @@ def _check_point(name: str, data: dict) -> None:
 
 
 def expand(
-    base: dict, axes: dict[str, list], mode: str = "grid", *, until: Until | None = None, source: str = "sweep"
+    base: dict,
+    axes: dict[str, list],
+    mode: str = "grid",
+    *,
+    until: Until | None = None,
+    branch: Branch | None = None,
+    source: str = "sweep",
 ) -> SweepSpec:
     """Expand ``base`` over ``axes`` into checked points (see the module docstring).
 
@@ -268,6 +328,8 @@ def expand(
         "grid" (product of the axes) or "zip" (their i-th values together).
     until : Until, optional
         Target and budget of every point.
+    branch : Branch, optional
+        Branch a point's later replicas from its first.
     source : str
         Name used in messages.
 
@@ -299,7 +361,7 @@ def expand(
         point.scenes[seed] = data
     for point in points.values():
         _check_point(point.name, next(iter(point.scenes.values())))
-    return SweepSpec(base, {k: list(v) for k, v in axes.items()}, mode, list(points.values()), until, source)
+    return SweepSpec(base, {k: list(v) for k, v in axes.items()}, mode, list(points.values()), until, source, branch)
 
 
 def read_sweep_file(path: str | Path) -> SweepSpec:
@@ -311,7 +373,7 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     except OSError as err:
         raise ConfigError("sweep file", source, f"a readable TOML file ({err.strerror})") from err
     data = config.parse_toml(text, source=source)
-    known = {"base", "mode", "sweep", "until"}
+    known = {"base", "branch", "mode", "set", "sweep", "until"}
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
@@ -321,6 +383,12 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     if not base_path.is_file():
         raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path})")
     base, _ = config.read_scene_file(base_path)
+    fixed = data.get("set", {})
+    if not isinstance(fixed, dict):
+        raise ConfigError(f"{source}: [set]", fixed, "a table of dotted scene keys and their values")
+    for key, value in _flatten(fixed).items():
+        _check_key(key, source, "set")
+        _set(base, key, value)
     table = data.get("sweep")
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: [sweep]", table, "a table of dotted scene keys and their lists of values")
@@ -329,7 +397,8 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     if mode is not None and "mode" in data and data["mode"] != mode:
         raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
     mode = data.get("mode", mode or "grid")
-    return expand(base, axes, mode, until=_until(data.get("until"), source), source=source)
+    until, branch = _until(data.get("until"), source), _branch(data.get("branch"), source)
+    return expand(base, axes, mode, until=until, branch=branch, source=source)
 
 
 def grid(base: dict, omegas: list, spring_constants: list) -> SweepSpec:

@@ -1,0 +1,98 @@
+"""The figures and regime estimates of a finished sweep folder: what compares a study with the paper.
+
+From ``DIR/sweep.json`` and the replicas' traces, :func:`study_report` writes, where the sweep
+has what each needs:
+
+* ``fig2.png`` (Fig. 2: mean |f_r|, f0, skewness against omega0 and the plate-edge velocity, one
+  curve per spring, with the omega_c brackets) when ``drive.omega`` takes several values;
+* ``friction.png`` (the friction law of Fig. 2's inset: f_d against the plate's velocity,
+  pooled over points, eq. 3 and the power law above omega_c) when there are dynamic points;
+* ``fig1.png`` (Fig. 1: the slowest and the fastest drive's distributions on semi-log axes);
+* ``mohr_coulomb.png`` (static torque against plate weight, the fitted line) when
+  ``plate.mass`` takes at least three values with slips;
+
+and ``study.json`` with the omega_c estimate
+(:func:`couette_dem.analysis.torque.regimes.omega_c_estimate`) and the Mohr-Coulomb fit
+(:func:`couette_dem.analysis.torque.regimes.mohr_coulomb`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from couette_dem.analysis.torque import regimes
+from couette_dem.analysis.torque.friction import scaled_omega_c
+from couette_dem.common import files, jsonio
+from couette_dem.common.errors import ConfigError
+from couette_dem.runs.folder import RunFolder
+from couette_dem.studies import pooling
+
+
+def _done(rows: list[dict]) -> list[dict]:
+    return [r for r in rows if r.get("status") == "done" and r.get("mean_torque") is not None]
+
+
+def _point_series(out: Path, row: dict) -> dict[str, Any]:
+    """The pooled samples of a point's finished replicas: |f_r| (thinned, N m), f_d (N m) and
+    the plate velocity at each dynamic point (rad/s)."""
+    folder = out / row["point"]
+    reps = [
+        pooling.replica(p)
+        for p in sorted(folder.iterdir())
+        if files.replica_seed(p.name) is not None and RunFolder(p).finished()
+    ]
+
+    def join(key: str) -> np.ndarray:
+        return np.concatenate([r[key] for r in reps]) if reps else np.empty(0)
+
+    return {
+        "label": row["point"],
+        "reaction_torque": join("torque"),
+        "dynamic_torque": join("dynamic_torque"),
+        "dynamic_velocity": join("dynamic_velocity"),
+        "preferred": row.get("preferred"),
+    }
+
+
+def _varies(rows: list[dict], key: str) -> bool:
+    return len({r.get(key) for r in rows}) > 1
+
+
+def study_report(out: str | Path) -> dict:
+    """Write the figures and ``study.json`` of the sweep folder ``out`` (see the module
+    docstring); returns what ``study.json`` holds: ``figures`` (written paths), ``omega_c``
+    and ``mohr_coulomb`` (None where the sweep does not vary the drive / the plate's mass)."""
+    from couette_dem.reports import study_figures
+
+    out = Path(out)
+    if not (out / files.SWEEP_JSON).is_file():
+        raise ConfigError("sweep folder", str(out), f"a folder holding {files.SWEEP_JSON} (from couette-dem sweep)")
+    rows = _done(jsonio.read_json(out / files.SWEEP_JSON)["points"])
+    report: dict[str, Any] = {"points": len(rows), "figures": [], "omega_c": None, "mohr_coulomb": None}
+    if not rows:
+        return report
+    series = {r["point"]: _point_series(out, r) for r in rows}
+    if _varies(rows, "omega"):
+        report["omega_c"] = regimes.omega_c_estimate(rows)
+        study_figures.plot_fig2(rows, out / files.STUDY_FIG2, omega_c=report["omega_c"])
+        report["figures"].append(files.STUDY_FIG2)
+        by_speed = sorted(rows, key=lambda r: (r["omega"], r["spring_constant"]))
+        slow, fast = series[by_speed[0]["point"]], series[by_speed[-1]["point"]]
+        if slow["reaction_torque"].size >= 10 and fast["reaction_torque"].size >= 10:
+            study_figures.plot_fig1(slow, fast, out / files.STUDY_FIG1)
+            report["figures"].append(files.STUDY_FIG1)
+    dynamic = [s for s in series.values() if s["dynamic_torque"].size]
+    if dynamic:
+        r_eff = rows[0]["effective_radius"]
+        study_figures.plot_friction(dynamic, out / files.STUDY_FRICTION, omega_c=scaled_omega_c(r_eff))
+        report["figures"].append(files.STUDY_FRICTION)
+    with_slips = [r for r in rows if r.get("static_torque_mean") is not None]
+    if _varies(rows, "plate_mass") and len({r["plate_mass"] for r in with_slips}) >= 3:
+        report["mohr_coulomb"] = regimes.mohr_coulomb(rows)
+        study_figures.plot_mohr_coulomb(rows, report["mohr_coulomb"], out / files.STUDY_MOHR_COULOMB)
+        report["figures"].append(files.STUDY_MOHR_COULOMB)
+    jsonio.write_json(out / files.STUDY_SUMMARY_JSON, report)
+    return report
