@@ -164,6 +164,16 @@ def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_ma
     assert header[:3] == ["point", "drive.omega", "drive.spring_constant"]
     assert (out / "sweep.csv").read_text().count("\n") == 5 and (out / "sweep.png").stat().st_size > 0
     assert json.loads((out / rows[0]["point"] / "point.json").read_text())["stop_reason"] == "listed replicas run"
+    # the study's figures and summary, from the folder (and again from the command)
+    study = json.loads((out / "study.json").read_text())
+    assert {"fig2.png", "fig1.png"} <= set(study["figures"]) and (out / "fig2.png").stat().st_size > 10_000
+    assert [c["point"] for c in study["paper_comparison"]] == [r["point"] for r in rows]
+    paper_r_eff = 2 / 3 * (0.18**3 - 0.10**3) / (0.18**2 - 0.10**2)  # the torque radius of the paper's annulus
+    for c, r in zip(study["paper_comparison"], rows):  # the paper's drive at the same plate-edge velocity
+        assert c["paper_omega"] == pytest.approx(r["omega"] * r["effective_radius"] / paper_r_eff, rel=1e-9)
+    assert study["cost"]["core_hours"] > 0 and study["cost"]["reference_step_ratio"] == 1.0  # a fixed time step
+    assert main(["study", str(out), "--json"]) == 0
+    assert main(["study", str(tmp_path / "nowhere")]) == 2
     # one job at a time gives the same table: the serial engine is deterministic
     serial = run_sweep(read_sweep_file(path), tmp_path / "b", jobs=1, bootstrap=50, plot=False)
     _same_table(rows, json.loads(json.dumps(serial)))

@@ -12,8 +12,10 @@ has what each needs:
   ``plate.mass`` takes at least three values with slips;
 
 and ``study.json`` with the omega_c estimate
-(:func:`couette_dem.analysis.torque.regimes.omega_c_estimate`) and the Mohr-Coulomb fit
-(:func:`couette_dem.analysis.torque.regimes.mohr_coulomb`).
+(:func:`couette_dem.analysis.torque.regimes.omega_c_estimate`), the Mohr-Coulomb fit
+(:func:`couette_dem.analysis.torque.regimes.mohr_coulomb`), each point beside the paper's regime at
+the same plate-edge velocity (:func:`paper_comparison`) and the study's measured cost with its
+projection to the ``reference`` preset (:func:`cost`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,12 @@ from couette_dem.analysis.torque.friction import scaled_omega_c
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError
 from couette_dem.runs.folder import RunFolder
+from couette_dem.scene import config
+from couette_dem.scene.plan import make_plan
 from couette_dem.studies import pooling
+
+#: the preset a study's cost is projected to
+REFERENCE_PRESET = "reference"
 
 
 def _done(rows: list[dict]) -> list[dict]:
@@ -54,6 +61,51 @@ def _point_series(out: Path, row: dict) -> dict[str, Any]:
         "dynamic_torque": join("dynamic_torque"),
         "dynamic_velocity": join("dynamic_velocity"),
         "preferred": row.get("preferred"),
+    }
+
+
+def paper_comparison(rows: list[dict]) -> list[dict]:
+    """Each point beside the paper at the same plate-edge velocity v = omega0 r_eff: the paper's
+    drive at that velocity, ``paper_omega`` = v / r_eff(paper) (rad/s), and the regime the paper
+    reports there (``paper_regime``: "stick-slip, log-normal" below omega_c = 0.1 rad/s,
+    "sliding, Gaussian" above), with this point's slips, skewness (and interval) and verdict."""
+    out = []
+    for r in rows:
+        v = r.get("plate_edge_velocity")
+        paper_omega = None if v is None else v / regimes.PAPER_EFFECTIVE_RADIUS
+        regime = None
+        if paper_omega is not None:
+            regime = "stick-slip, log-normal" if paper_omega < regimes.PAPER_OMEGA_C else "sliding, Gaussian"
+        keys = (
+            *("point", "omega", "spring_constant", "plate_edge_velocity", "n_slips", "preferred", "mu_eff"),
+            *("skewness", "skewness_low", "skewness_high", "effective_sample_size", "needed_effective_samples"),
+        )
+        out.append({**{k: r.get(k) for k in keys}, "paper_omega": paper_omega, "paper_regime": regime})
+    return out
+
+
+def cost(out: Path, rows: list[dict]) -> dict:
+    """What the study cost and what it would cost at the ``reference`` preset: measured
+    core-seconds per point (measuring runs and the beds they made), the study's core-hours, and
+    the same scaled by the ratio of the reference preset's time steps to the study's (same
+    simulated times and grains; the engine's cost per atom-step taken as equal)."""
+    spent = [float(r.get("core_seconds") or 0.0) + float(r.get("bed_core_seconds") or 0.0) for r in rows]
+    base = config.parse_toml((out / files.SWEEP_SCENE).read_text(), source=str(out / files.SWEEP_SCENE))
+    this = make_plan(config.scene_from_dict(base))
+    base.setdefault("numerics", {})["preset"] = REFERENCE_PRESET
+    for section, key in (("grains", "youngs_modulus"), ("numerics", "timestep_fraction")):
+        base.get(section, {}).pop(key, None)
+    reference = make_plan(config.scene_from_dict(base))
+    ratio = sum(reference.steps.values()) / sum(this.steps.values())
+    hours = sum(spent) / 3600.0
+    return {
+        "core_seconds_per_point_median": float(np.median(spent)) if spent else None,
+        "core_hours": hours,
+        "preset": this.scene.numerics.preset,
+        "reference_step_ratio": ratio,
+        "reference_core_hours": hours * ratio,
+        "timestep": this.timestep,
+        "reference_timestep": reference.timestep,
     }
 
 
@@ -94,5 +146,7 @@ def study_report(out: str | Path) -> dict:
         report["mohr_coulomb"] = regimes.mohr_coulomb(rows)
         study_figures.plot_mohr_coulomb(rows, report["mohr_coulomb"], out / files.STUDY_MOHR_COULOMB)
         report["figures"].append(files.STUDY_MOHR_COULOMB)
+    report["paper_comparison"] = paper_comparison(rows)
+    report["cost"] = cost(out, rows)
     jsonio.write_json(out / files.STUDY_SUMMARY_JSON, report)
     return report
