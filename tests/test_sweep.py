@@ -181,11 +181,14 @@ def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_ma
 
 @pytest.mark.engine
 def test_a_dask_local_cluster_gives_the_same_table(tmp_path):
+    """A 2 x 2 sweep file, with local processes and on a Dask LocalCluster: the same table."""
     distributed = pytest.importorskip("dask.distributed")
-    spec = grid(BASE, OMEGAS, KAPPAS)
+    path = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n')
+    spec = read_sweep_file(path)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         on_dask = run_sweep(spec, tmp_path / "d", scheduler=cluster.scheduler_address, bootstrap=50, plot=False)
     local = run_sweep(spec, tmp_path / "l", jobs=2, bootstrap=50, plot=False)
+    assert len(local) == 4 and all(r["status"] == "done" for r in local)
     _same_table(on_dask, local)
     for row in on_dask:
         a = storage.read_trace(tmp_path / "d" / row["point"] / "seed_1")["deflection"]
