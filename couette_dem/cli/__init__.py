@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "analysis_cmds",
     "profile_cmds",
     "contacts_cmds",
+    "report_cmds",
     "fbm_cmds",
     "bench_cmds",
 )
@@ -42,6 +43,7 @@ COMMANDS = {
     "profile": "profile_cmds",
     "stationarity": "profile_cmds",
     "contacts": "contacts_cmds",
+    "report": "report_cmds",
     "fbm": "fbm_cmds",
     "bench": "bench_cmds",
     "fbm-bench": "bench_cmds",

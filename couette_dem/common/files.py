@@ -27,6 +27,9 @@ A prepared bed in the bed store (:mod:`couette_dem.beds`)::
 A sweep's folder (:mod:`couette_dem.studies.sweep`): ``sweep.json``, ``sweep.csv``,
 ``sweep.png``, ``sweep_scene.toml`` and one run folder per point. The cache folder holds the
 measured engine throughput, ``throughput.json``.
+
+``couette-dem report DIR`` writes ``report.html`` (one page, its figures embedded) and the
+``report_*.png`` it embeds beside it.
 """
 
 from __future__ import annotations
@@ -101,6 +104,14 @@ def replica_seed(name: str) -> int | None:
     prefix, _, digits = name.partition("_")
     return int(digits) if prefix == "seed" and digits.isdigit() else None
 
+
+# --- the report of a run or sweep folder (``couette-dem report``), beside its HTML page
+REPORT_HTML = "report.html"
+REPORT_TRACE = "report_trace.png"
+REPORT_DISTRIBUTION = "report_distribution.png"
+REPORT_PROFILE = "report_profile.png"
+REPORT_CONTACTS = "report_contacts.png"
+REPORT_NETWORK = "report_network.png"
 
 THROUGHPUT = "throughput.json"
 SPEED_ERROR_JSON = "speed_error.json"

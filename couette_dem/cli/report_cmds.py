@@ -1,0 +1,66 @@
+"""Sub-command ``report``: one self-contained HTML page of a run folder or a sweep folder.
+
+A run folder's page (:func:`couette_dem.runs.report.run_report`) and a sweep folder's
+(:func:`couette_dem.studies.report.sweep_report`, which makes the study's figures and
+``study.json`` first when the sweep has none yet). ``--json`` prints what was written as JSON; otherwise
+the page's path, its sections and what the folder lacks.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from couette_dem.common import files
+from couette_dem.common.errors import ReadError
+
+from .args import add_json, count
+from .output import emit
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``report`` to the ``couette-dem`` parser."""
+    p = subparsers.add_parser(
+        "report",
+        help="one self-contained HTML page of a run or sweep folder (figures embedded)",
+        description="Write DIR/report.html (or --out): for a run folder its summary (provenance, "
+        "derived numbers, the scene key by key with where each value came from), the torque "
+        "statistics with the trace and distribution figures, the bed profile (with particle "
+        "snapshots) and the contact forces (with contact snapshots); for a sweep folder its "
+        f"points, omega_c, Mohr-Coulomb and the study's figures ({files.STUDY_SUMMARY_JSON} and "
+        "the figures are made first when missing). The PNGs embedded are written beside the page; "
+        "the page says which parts the folder lacks and how to get them.",
+    )
+    p.add_argument("dir", metavar="DIR", help=f"run folder ({files.PROVENANCE}) or sweep folder ({files.SWEEP_JSON})")
+    p.add_argument("--out", default=None, metavar="FILE.html", help=f"the page (default DIR/{files.REPORT_HTML})")
+    p.add_argument(
+        "--bootstrap",
+        type=count(0),
+        default=200,
+        metavar="N",
+        help=f"bootstrap resamples of the torque intervals when a run has no {files.ANALYSIS_JSON} (default 200)",
+    )
+    add_json(p, "what was written")
+    p.set_defaults(func=cmd_report)
+
+
+def _text(result: dict) -> str:
+    lines = [f"report: {result['html']}", f"sections: {', '.join(result['sections'])}"]
+    lines.append(f"figures: {len(result['figures'])}")
+    lines += [f"absent: {text}" for text in result["absent"]]
+    return "\n".join(lines)
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    folder = Path(args.dir)
+    if not folder.is_dir():
+        raise ReadError(f"no run or sweep folder at {folder}; nothing was written")
+    if (folder / files.SWEEP_JSON).is_file():
+        from couette_dem.studies.report import sweep_report
+
+        result = sweep_report(folder, out=args.out)
+    else:
+        from couette_dem.runs.report import run_report
+
+        result = run_report(folder, out=args.out, bootstrap=args.bootstrap)
+    return emit(result, args.json, _text)

@@ -1,0 +1,384 @@
+"""The HTML report of a run folder or of a sweep folder (``couette-dem report``).
+
+:func:`run_report` reads what a run folder holds and makes one section for each part it has:
+the summary (provenance, derived numbers, headline torque statistics), the torque statistics with the
+trace and distribution figures, the bed profile (when the folder has particle snapshots), the
+contact forces (when it has contact snapshots) and the scene key by key with where each value
+came from. What the folder lacks is said at the top of the page, with how to get it. A sweep
+folder's page is :func:`couette_dem.studies.report.sweep_report`'s. Pages are built by
+:mod:`couette_dem.reports.html`; the PNGs they embed are written beside the page.
+"""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, fields
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from couette_dem.common import files, jsonio
+from couette_dem.common.errors import CouetteError, ReadError
+from couette_dem.reports import html
+from couette_dem.reports.text import Row, fmt
+from couette_dem.runs.analyses import BOOTSTRAP
+from couette_dem.runs.folder import RunFolder
+from couette_dem.scene import presets
+from couette_dem.scene.plan import SUMMARY_UNITS
+from couette_dem.scene.sections import SECTIONS
+
+#: the derived numbers shown in the summary, in order (units from SUMMARY_UNITS)
+DERIVED_KEYS = (
+    "timestep",
+    "timestep_fraction_of_rayleigh",
+    "rayleigh_time",
+    "plate_edge_velocity",
+    "effective_radius",
+    "normal_load",
+    "spring_period",
+    "expected_sliding_torque",
+    "n_grains",
+    "n_plate_beads",
+    "n_atoms",
+    "n_samples",
+    "total_steps",
+)
+
+#: what the page says when a part is missing, by part
+ABSENT = {
+    "provenance": f"no {files.PROVENANCE} in this run: engine version, ranks and wall time are unknown",
+    "trace": f"no {files.TRACE} in this run (it did not finish): no torque statistics, trace or distribution",
+    "particles": "no particle dump in this run: run with output.particles_every to get the velocity and "
+    "packing profiles",
+    "contacts": "no contact dump in this run: run with output.contacts_every to get the contact-force "
+    "distributions and the force network",
+    "no_grains": "no grains in this scene (the plate on its spring alone), so no particle dump and no contact "
+    "dump: no bed profile and no contact forces (a scene with grains and output.particles_every / "
+    "output.contacts_every gives them)",
+}
+
+
+def now() -> str:
+    """The time, for the page's subtitle."""
+    return datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def _rows(rows: list[Row]) -> list[tuple[str, str]]:
+    """Text-report rows without their blank separator lines."""
+    return [(label, value) for label, value in rows if label]
+
+
+def _with_unit(value: object, unit: str) -> str:
+    text = fmt(value)
+    return text if not unit or unit == "-" or text == "-" else f"{text} {unit}"
+
+
+# ---------------------------------------------------------------------------- the summary
+def scene_rows(run: RunFolder) -> list[tuple[str, str, str, str]]:
+    """Every key of the run's scene as (section.key, value, unit, origin): "file" when the
+    folder's ``scene.toml`` gives it, "preset NAME" when ``numerics.preset`` fills it in, else
+    "default".
+
+    Raises
+    ------
+    ReadError, ConfigError
+        Without ``scene.toml``, or when it is not a valid scene.
+    """
+    from couette_dem.scene import config
+
+    scene = run.scene()
+    given = config.parse_toml(run.scene_text(), source=str(run.scene_file))
+    preset = presets.PRESETS.get(scene.numerics.preset, {})
+    out = []
+    for section, cls in SECTIONS.items():
+        mine = given.get(section) or {}
+        for f in fields(cls):
+            value = getattr(getattr(scene, section), f.name)
+            if f.name in mine:
+                origin = "file"
+            elif (section, f.name) in preset:
+                origin = f"preset {scene.numerics.preset}"
+            else:
+                origin = "default" if f.default is not MISSING else "derived"
+            shown = "(derived)" if value is None else fmt(value) if isinstance(value, (int, float)) else str(value)
+            out.append((f"{section}.{f.name}", shown, f.metadata["unit"], origin))
+    return out
+
+
+def provenance_rows(prov: dict[str, Any]) -> list[tuple[str, str]]:
+    """Engine version, ranks, wall time, host, dates and hashes of a run's provenance."""
+    keys = (
+        ("engine", "engine_version", ""),
+        ("couette_dem", "couette_dem_version", ""),
+        ("MPI ranks", "ranks", ""),
+        ("engine wall time", "wall_time_s", "s"),
+        ("throughput", "atom_steps_per_s", "atom-steps/s"),
+        ("host", "host", ""),
+        ("platform", "platform", ""),
+        ("CPUs", "cpu_count", ""),
+        ("started", "started", ""),
+        ("finished", "finished", ""),
+        ("scene sha256", "scene_sha256", ""),
+    )
+    rows = [(label, _with_unit(prov[key], unit)) for label, key, unit in keys if prov.get(key) is not None]
+    invocations = prov.get("invocations") or []
+    if invocations:
+        rows.append(("engine invocations", str(len(invocations))))
+    bed = prov.get("bed")
+    if isinstance(bed, dict) and bed.get("key"):
+        rows.append(("prepared bed", f"{bed.get('key')} ({bed.get('folder', '')})"))
+    return rows
+
+
+def derived_rows(derived: dict[str, Any], stats: dict | None, profile: dict | None) -> list[tuple[str, str]]:
+    """The derived numbers of the plan (time step, plate-edge velocity, ...) with mu_eff from the
+    torque statistics and the inertial number from the bed profile when those exist."""
+    rows = [(key, _with_unit(derived[key], SUMMARY_UNITS.get(key, ""))) for key in DERIVED_KEYS if key in derived]
+    scaling = (stats or {}).get("scaling") or {}
+    if scaling.get("mu_eff") is not None:
+        rows.append(("mu_eff = |f| / (M g r_eff) (torque statistics)", fmt(scaling["mu_eff"])))
+    if profile is not None:
+        if profile.get("mu_eff") is not None:
+            rows.append(("mu_eff (bed profile)", fmt(profile["mu_eff"])))
+        rows.append(("inertial number of the band (bed profile)", fmt(profile.get("inertial_number"))))
+    return rows
+
+
+# ---------------------------------------------------------------------------- the parts
+def _torque(run: RunFolder, folder: Path, bootstrap: int, figures: list[Path]) -> tuple[dict, html.Section]:
+    """The torque statistics (``analysis.json`` if present, else computed now) and their figures."""
+    from couette_dem.analysis.torque import analyze
+    from couette_dem.reports.torque_text import analysis_rows
+    from couette_dem.reports.trace_figures import plot_torque_distribution, plot_trace
+
+    trace = run.trace()
+    section = html.Section("Torque statistics", anchor="torque")
+    if run.analysis_json.is_file():
+        stats = jsonio.read_json(run.analysis_json, "analysis file")
+        fitted = analyze.analyze_trace(trace, bootstrap=0, keep_series=True, skip=float(stats.get("skipped_s") or 0))
+        source = f"from {files.ANALYSIS_JSON} (the series of the distribution recomputed with the same skip)"
+    else:
+        fitted = analyze.analyze_trace(trace, bootstrap=bootstrap, keep_series=True)
+        stats = {k: v for k, v in fitted.items() if k != "series"}
+        source = f"computed now from {files.TRACE} ({bootstrap} bootstrap resamples; none saved in the folder)"
+    section.blocks.append(html.Note(f"Statistics {source}. Torques are magnitudes |f| = -f_r, N m."))
+    section.blocks.append(html.Table(_rows(analysis_rows(stats)), caption="reaction torque |f_r|, slips, f_s, f_d"))
+    png = plot_trace(trace, folder / files.REPORT_TRACE)
+    figures.append(png)
+    section.blocks.append(
+        html.Figure(
+            png,
+            "The trace against time: plate and motor angles, spring deflection, "
+            "spring and contact torques, plate height.",
+        )
+    )
+    values = (fitted.get("series") or {}).get("fitted_reaction_torque")
+    if values is not None and len(values):
+        png = plot_torque_distribution(
+            values, stats, folder / files.REPORT_DISTRIBUTION, title=f"|f_r|, {run.path.name}"
+        )
+        figures.append(png)
+        verdict = (
+            f"shape verdict: {stats.get('preferred')} on {fmt(stats.get('effective_sample_size'))} effective "
+            f"samples (autocorrelation time {fmt(stats.get('autocorrelation_time'))} s)"
+        )
+        section.blocks.append(
+            html.Figure(png, f"Distribution of |f_r| with the log-normal (eq. 2) and Gaussian fits; {verdict}.")
+        )
+    else:
+        section.blocks.append(html.Note("no fitted samples of |f_r|: no distribution figure", "absent"))
+    return stats, section
+
+
+def _profile(run: RunFolder, folder: Path, figures: list[Path]) -> tuple[dict | None, html.Section]:
+    from couette_dem.reports.profile_figures import plot_profile
+    from couette_dem.reports.profile_text import profile_rows
+    from couette_dem.runs.profile import run_profile
+
+    section = html.Section("Bed profile", anchor="profile")
+    try:
+        result = run_profile(run.path)
+    except CouetteError as err:
+        section.blocks.append(html.Note(f"the bed profile could not be made: {err}", "warning"))
+        return None, section
+    plot_profile(result, folder / files.REPORT_PROFILE, title=f"bed profile, {run.path.name}")
+    figures.append(folder / files.REPORT_PROFILE)
+    section.blocks.append(html.Table(_rows(profile_rows(result, result["diameter"])), caption="shear band, order"))
+    section.blocks.append(
+        html.Figure(
+            folder / files.REPORT_PROFILE,
+            "Grain angular velocity over the plate's and packing fraction against height (shear band shaded).",
+        )
+    )
+    return result, section
+
+
+def _contacts(run: RunFolder, folder: Path, figures: list[Path]) -> html.Section:
+    from couette_dem.reports.contacts_text import contacts_rows
+    from couette_dem.runs.contacts import contacts_report
+
+    section = html.Section("Contact forces", anchor="contacts")
+    plot, network = folder / files.REPORT_CONTACTS, folder / files.REPORT_NETWORK
+    try:
+        try:
+            result = contacts_report(run.path, plot=plot, network=network)
+        except CouetteError:
+            raise
+        except Exception as err:  # the 3D rendering (pyvista, VTK, OpenGL) is the optional part: without it
+            result = contacts_report(run.path, plot=plot)
+            section.blocks.append(html.Note(f"the force network could not be rendered: {err}", "warning"))
+    except CouetteError as err:
+        section.blocks.append(html.Note(f"the contact forces could not be analysed: {err}", "warning"))
+        return section
+    section.blocks.append(html.Table(_rows(contacts_rows(result)), caption="normal forces, bed and band"))
+    figures.append(plot)
+    section.blocks.append(
+        html.Figure(plot, "P(f/<f>) of the bed and of the band under the plate against the fiber bundle model's loads.")
+    )
+    if network.is_file():
+        figures.append(network)
+        section.blocks.append(
+            html.Figure(
+                network,
+                "Force network of the last contact snapshot (tube radius and colour grow with the normal force).",
+            )
+        )
+    section.blocks.append(html.Note(f"the contact snapshots were written to {run.contacts_h5}"))
+    return section
+
+
+def torque_headline(stats: dict) -> list[tuple[str, str]]:
+    """The torque statistics in a few lines, with their intervals (N m): mean, std and skewness
+    of |f_r|, the log-normal's parameters, the shape verdict, slips and mu_eff."""
+    rt = stats.get("reaction_torque") or {}
+    rows = [
+        ("|f_r| mean / std / skewness", f"{fmt(rt.get('mean'))} / {fmt(rt.get('std'))} / {fmt(rt.get('skewness'))}")
+    ]
+    logn = stats.get("lognormal") or {}
+    ci = logn.get("ci") or {}
+    for key in ("fbar", "f0", "sigma"):
+        if key in logn:
+            rows.append(
+                (
+                    f"log-normal {key}",
+                    fmt(logn[key]) + (f" [{fmt(ci[key][0])}, {fmt(ci[key][1])}]" if ci.get(key) else ""),
+                )
+            )
+    rows.append(
+        ("shape", f"{fmt(stats.get('preferred'))} ({fmt(stats.get('effective_sample_size'))} effective samples)")
+    )
+    rigidity = stats.get("rigidity") or {}
+    if rigidity:
+        rows.append(
+            (
+                "rigidity f0",
+                fmt(rigidity.get("f0")) if rigidity.get("f0") is not None else f"absent: {rigidity.get('reason')}",
+            )
+        )
+    rows.append(("slips", fmt(stats.get("n_slips"))))
+    return rows
+
+
+def _summary(run: RunFolder, prov: dict | None, stats: dict | None, profile: dict | None) -> list[html.Section]:
+    """The summary (provenance, derived numbers, headline torque statistics) and the scene's section."""
+    tables = []
+    if prov is not None:
+        tables.append(html.Table(provenance_rows(prov), caption="provenance"))
+    derived = (prov or {}).get("derived")
+    if not derived:
+        derived = run.plan().summary()
+    tables.append(html.Table(derived_rows(derived, stats, profile), caption="derived numbers"))
+    if stats is not None:
+        tables.append(html.Table(torque_headline(stats), caption="torque statistics [95 % intervals]"))
+    scene = html.Section("Scene", anchor="scene")
+    try:
+        rows = scene_rows(run)
+    except CouetteError as err:
+        scene.blocks.append(html.Note(f"the scene could not be read: {err}", "warning"))
+    else:
+        scene.blocks.append(
+            html.Note(
+                f"Every key of {files.SCENE_COPY}'s scene: 'file' when the file gives it, "
+                "'preset' when numerics.preset fills it in, else the documented default "
+                "('(derived)': computed from the others)."
+            )
+        )
+        scene.blocks.append(html.Table(rows, headers=("key", "value", "unit", "from")))
+    return [html.Section("Summary", [html.Columns(tables)], anchor="summary"), scene]
+
+
+def output_path(out: str | Path | None, default_dir: Path) -> Path:
+    """The page's path (``out``, else ``default_dir/report.html``), its folder made."""
+    path = Path(out) if out else default_dir / files.REPORT_HTML
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def run_report(run_dir: str | Path, *, out: str | Path | None = None, bootstrap: int = BOOTSTRAP) -> dict:
+    """Write the HTML report of a run folder and the PNGs it embeds (beside the page).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run folder.
+    out : str or Path, optional
+        The page (default ``RUN_DIR/report.html``).
+    bootstrap : int
+        Resamples of the torque statistics' intervals when they are computed here (the folder
+        has no ``analysis.json``).
+
+    Returns
+    -------
+    dict
+        ``html`` (the page), ``kind`` ("run"), ``sections`` (titles), ``figures`` (PNGs
+        embedded), ``absent`` (what the folder lacks, each with how to get it).
+
+    Raises
+    ------
+    ReadError
+        When ``run_dir`` is not a run folder (no provenance, no scene copy).
+    """
+    run = RunFolder(run_dir)
+    if not run.path.is_dir() or not run.is_run():
+        raise ReadError(
+            f"{run.path} is not a run folder (no {files.PROVENANCE} or {files.SCENE_COPY}) nor a sweep folder "
+            f"(no {files.SWEEP_JSON}); nothing was written"
+        )
+    path = output_path(out, run.path)
+    figures: list[Path] = []
+    absent: list[str] = []
+    parts: list[html.Section] = []
+    prov = run.provenance() if run.provenance_file.is_file() else None
+    if prov is None:
+        absent.append(ABSENT["provenance"])
+    stats = profile = None
+    if run.trace_file.is_file():
+        try:
+            stats, section = _torque(run, path.parent, bootstrap, figures)
+        except CouetteError as err:
+            section = html.Section("Torque statistics", [html.Note(f"not analysed: {err}", "warning")], "torque")
+        parts.append(section)
+    else:
+        absent.append(ABSENT["trace"])
+    grains = bool(((prov or {}).get("derived") or {}).get("n_grains", 1))
+    if not grains:
+        absent.append(ABSENT["no_grains"])
+    elif run.particles.is_file() and run.trace_file.is_file():
+        profile, section = _profile(run, path.parent, figures)
+        parts.append(section)
+    else:
+        absent.append(ABSENT["particles"])
+    if grains and run.contacts_dump.is_file() and run.trace_file.is_file():
+        parts.append(_contacts(run, path.parent, figures))
+    elif grains:
+        absent.append(ABSENT["contacts"])
+    summary, scene = _summary(run, prov, stats, profile)
+    parts = [summary, *parts, scene]
+    text = html.render_page(f"Run report: {run.path.name}", f"{run.path.resolve()} - made {now()}", parts, absent)
+    path.write_text(text)
+    return {
+        "html": str(path),
+        "kind": "run",
+        "sections": [s.title for s in parts],
+        "figures": [str(f) for f in figures],
+        "absent": absent,
+    }
