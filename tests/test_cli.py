@@ -69,7 +69,7 @@ def test_every_bootstrap_has_the_one_default():
                 seen.append(name)
                 assert action.default == args.BOOTSTRAP, name
                 assert f"default {args.BOOTSTRAP}" in action.help, name
-    assert set(seen) == {"sweep", "analyze", "analyze-trace", "fit", "contacts", "fbm"}
+    assert set(seen) == {"sweep", "analyze", "analyze-trace", "fit", "contacts", "fbm", "report"}
 
 
 def test_check_shows_the_machines_settings(tmp_path, capsys, monkeypatch):

@@ -14,7 +14,7 @@ from pathlib import Path
 from couette_dem.common import files
 from couette_dem.common.errors import ReadError
 
-from .args import add_json, count
+from .args import add_bootstrap, add_json
 from .output import emit
 
 
@@ -33,13 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("dir", metavar="DIR", help=f"run folder ({files.PROVENANCE}) or sweep folder ({files.SWEEP_JSON})")
     p.add_argument("--out", default=None, metavar="FILE.html", help=f"the page (default DIR/{files.REPORT_HTML})")
-    p.add_argument(
-        "--bootstrap",
-        type=count(0),
-        default=200,
-        metavar="N",
-        help=f"bootstrap resamples of the torque intervals when a run has no {files.ANALYSIS_JSON} (default 200)",
-    )
+    add_bootstrap(p, f"the torque intervals when a run has no {files.ANALYSIS_JSON}")
     add_json(p, "what was written")
     p.set_defaults(func=cmd_report)
 
@@ -62,5 +56,5 @@ def cmd_report(args: argparse.Namespace) -> int:
     else:
         from couette_dem.runs.report import run_report
 
-        result = run_report(folder, out=args.out, bootstrap=args.bootstrap)
+        result = run_report(folder, out=args.out, bootstrap=args.bootstrap, seed=args.seed)
     return emit(result, args.json, _text)

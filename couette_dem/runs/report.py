@@ -144,7 +144,9 @@ def derived_rows(derived: dict[str, Any], stats: dict | None, profile: dict | No
 
 
 # ---------------------------------------------------------------------------- the parts
-def _torque(run: RunFolder, folder: Path, bootstrap: int, figures: list[Path]) -> tuple[dict, html.Section]:
+def _torque(
+    run: RunFolder, folder: Path, bootstrap: int, figures: list[Path], seed: int = 0
+) -> tuple[dict, html.Section]:
     """The torque statistics (``analysis.json`` if present, else computed now) and their figures."""
     from couette_dem.analysis.torque import analyze
     from couette_dem.reports.torque_text import analysis_rows
@@ -157,7 +159,7 @@ def _torque(run: RunFolder, folder: Path, bootstrap: int, figures: list[Path]) -
         fitted = analyze.analyze_trace(trace, bootstrap=0, keep_series=True, skip=float(stats.get("skipped_s") or 0))
         source = f"from {files.ANALYSIS_JSON} (the series of the distribution recomputed with the same skip)"
     else:
-        fitted = analyze.analyze_trace(trace, bootstrap=bootstrap, keep_series=True)
+        fitted = analyze.analyze_trace(trace, bootstrap=bootstrap, seed=seed, keep_series=True)
         stats = {k: v for k, v in fitted.items() if k != "series"}
         source = f"computed now from {files.TRACE} ({bootstrap} bootstrap resamples; none saved in the folder)"
     section.blocks.append(html.Note(f"Statistics {source}. Torques are magnitudes |f| = -f_r, N m."))
@@ -313,7 +315,9 @@ def output_path(out: str | Path | None, default_dir: Path) -> Path:
     return path
 
 
-def run_report(run_dir: str | Path, *, out: str | Path | None = None, bootstrap: int = BOOTSTRAP) -> dict:
+def run_report(
+    run_dir: str | Path, *, out: str | Path | None = None, bootstrap: int = BOOTSTRAP, seed: int = 0
+) -> dict:
     """Write the HTML report of a run folder and the PNGs it embeds (beside the page).
 
     Parameters
@@ -325,6 +329,8 @@ def run_report(run_dir: str | Path, *, out: str | Path | None = None, bootstrap:
     bootstrap : int
         Resamples of the torque statistics' intervals when they are computed here (the folder
         has no ``analysis.json``).
+    seed : int
+        Seed of those resamples.
 
     Returns
     -------
@@ -353,7 +359,7 @@ def run_report(run_dir: str | Path, *, out: str | Path | None = None, bootstrap:
     stats = profile = None
     if run.trace_file.is_file():
         try:
-            stats, section = _torque(run, path.parent, bootstrap, figures)
+            stats, section = _torque(run, path.parent, bootstrap, figures, seed)
         except CouetteError as err:
             section = html.Section("Torque statistics", [html.Note(f"not analysed: {err}", "warning")], "torque")
         parts.append(section)
