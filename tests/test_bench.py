@@ -1,10 +1,12 @@
 """The benchmarks' pure parts: presets, the monitor's checks, errors against noise, the tables."""
 
 import math
+from pathlib import Path
 
 import pytest
 
 from couette_dem.bench import speed_error, stability_map
+from couette_dem.common.errors import ConfigError
 from couette_dem.engine.watch import Watch
 from couette_dem.scene import config, presets, stability
 from couette_dem.scene import library as shipped
@@ -247,7 +249,9 @@ def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeyp
     monkeypatch.setenv("COUETTE_DEM_CACHE", str(tmp_path))
     plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
     default = cost_model.predict(plan)
-    assert default["source"].startswith("default") and default["rate"] == cost_model.DEFAULT_RATES[1]
+    assert default["source"] == cost_model.UNCALIBRATED and default["rate"] == cost_model.DEFAULT_RATES[1]
+    # uncalibrated: a range a factor 4 either way
+    assert default["total_low"] * 4 == pytest.approx(default["total"]) == default["total_high"] / 4
     cost_model.save_rates({1: 5e6, 2: 9e6})
     cost_model.save_rates({2: 8e6})  # merged: the 1-rank figure is kept
     rates, source = cost_model.load_rates()
@@ -256,9 +260,37 @@ def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeyp
     s = plan.steps
     assert p["measure"] == pytest.approx(plan.n_atoms * (s["spinup"] + s["measure"]) / 5e6)
     assert p["bed"] == pytest.approx(plan.n_atoms * (s["settle"] + s["lay"] + s["preshear"]) / 5e6)
+    assert "total_low" not in p  # calibrated: no range
     assert cost_model.rate_for(4, rates) == pytest.approx(8e6 * 1.8)
+    # a finished run's rate joins the calibration: the median of the runs kept per rank count
+    for rate in (4e6, 6e6, 3e6):
+        cost_model.record_run(1, rate)
+    assert cost_model.load_rates()[0] == {1: 4e6, 2: 8e6}
+    for _ in range(9):
+        cost_model.record_run(1, 7e6)
+    assert cost_model.load_rates()[0][1] == 7e6  # only the last 9 are kept
     (tmp_path / cost_model.CALIBRATION_FILE).write_text("not json")
-    assert cost_model.load_rates()[1].startswith("default")
+    assert cost_model.load_rates()[1] == cost_model.UNCALIBRATED
+
+
+def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is_refused(tmp_path, monkeypatch):
+    """Against the demo's run folder as measured (7,457 atoms, 2,000 trace rows, 21 particle
+    snapshots: trace.txt 200.6 kB + trace.h5 121.0 kB, particles.dump 15.67 MB, a restart file
+    2.81 MB, 11 written while measuring), and a scene asking for 1e9 s refused before any file."""
+    from couette_dem.engine import resources
+    from couette_dem.runs.run import run_scene
+
+    plan = make_plan(config.load_scene(Path(__file__).resolve().parents[1] / "scripts" / "demo.toml"))
+    assert (plan.n_atoms, plan.n_samples) == (7457, 2000)
+    need = resources.disk(plan)
+    assert need["trace"] == pytest.approx(200_577 + 121_040, rel=0.05)
+    assert need["particles"] == pytest.approx(15_674_144, rel=0.05)
+    assert need["restarts"] == pytest.approx(11 * 2_813_280, rel=0.05)
+    huge, text = scenes.scene(scenes.TINY_BED, run__measure_time=1e9)
+    with pytest.raises(ConfigError) as err:
+        run_scene(huge, tmp_path / "run", scene_text=text, progress=False)
+    assert "outputs" in str(err.value) and "GB free" in str(err.value) and "run." in str(err.value)
+    assert not (tmp_path / "run").exists()
 
 
 def test_bench_arguments_are_refused_in_one_line(capsys):

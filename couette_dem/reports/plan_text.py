@@ -16,6 +16,9 @@ COST_UNITS = {
     "predicted_measure_wall_time_unfrozen": "s",
     "predicted_wall_time_unfrozen": "s",
     "predicted_core_hours_unfrozen": "core-h",
+    "predicted_disk": "MB",
+    "predicted_wall_time_low": "s",
+    "predicted_wall_time_high": "s",
 }
 
 

@@ -32,6 +32,7 @@ from couette_dem.common.files import (
 )
 from couette_dem.engine import deck, dumps
 from couette_dem.engine.job import EngineJob, JobResult, read_trace
+from couette_dem.engine.resources import check_disk, record_run
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
 from couette_dem.runs.folder import RunFolder
@@ -116,6 +117,7 @@ def run_scene(
     profile = profile or EngineProfile()
     plan = make_plan(with_ranks(scene, ranks))
     folder.check_output(force=force, resume=resume)
+    check_disk(plan, folder.path)  # the outputs fit, before anything is written
     profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
     if resume:
         return _resume(plan, folder, scene_text, profile, progress, plot)
@@ -303,6 +305,8 @@ def _finish(
     prov["wall_time_s"] = wall
     prov["atom_steps_per_s"] = steps / wall if wall > 0 else None
     folder.write_provenance(prov)
+    if prov["atom_steps_per_s"] and plan.has_grains:  # this machine's throughput, for the cost model
+        record_run(plan.scene.numerics.ranks, prov["atom_steps_per_s"])
     for _, path in folder.restart_files()[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
