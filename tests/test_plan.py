@@ -268,7 +268,10 @@ def test_check_and_plan_agree(tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out)
     scene, _ = scenes.scene(scenes.TINY_BED)
     plan = make_plan(scene)
-    cost = {k: printed.pop(k) for k in [k for k in printed if k.startswith("predicted_") or k == "cost_model"]}
+    cost = {
+        k: printed.pop(k)
+        for k in [k for k in printed if k.startswith("predicted_") or k in ("cost_model", "outputs_fit")]
+    }
     assert set(printed.pop("settings")) == {"liggghts", "mpirun", "beds", "cache"}  # the machine's, not the plan's
     # the shape decision's planning figure: the power table's effective samples, one per
     # TORQUE_CORRELATION_PERIODS spring periods
@@ -278,8 +281,10 @@ def test_check_and_plan_agree(tmp_path, capsys):
         printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period
     )
     assert printed == json.loads(json.dumps(plan.summary()))
-    # the cost model's prediction: atom-steps over the throughput (the tests' cache holds none: defaults)
-    assert cost["cost_model"].startswith("default")
+    # the cost model's prediction: atom-steps over the throughput (the tests' cache holds none:
+    # the defaults, uncalibrated, with a range)
+    assert cost["cost_model"].startswith("uncalibrated") and cost["outputs_fit"].startswith("yes")
+    assert cost["predicted_wall_time_low"] < cost["predicted_wall_time"] < cost["predicted_wall_time_high"]
     assert cost["predicted_measure_wall_time"] == pytest.approx(
         plan.n_atoms * plan.measure_run_steps / cost["predicted_atom_steps_per_s"]
     )
