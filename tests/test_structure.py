@@ -98,8 +98,8 @@ def test_modules_and_functions_are_short():
 
 def test_readme_layout_names_every_room():
     """Every subpackage (``name/``) and every module outside one (``name``) is in the layout."""
-    readme = (ROOT / "README.md").read_text()
-    layout = readme[readme.index("## Layout") :]
+    development = (ROOT / "docs" / "development.md").read_text()
+    layout = development[development.index("## Layout") :]
     top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "__main__"))
     rooms = sorted(
         str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*") if p.is_dir() and (p / "__init__.py").is_file()

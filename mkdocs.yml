@@ -1,0 +1,26 @@
+site_name: couette_dem
+site_description: A sheared granular Couette cell in LIGGGHTS, its torque statistics and fiber bundle models, after Dalton et al.
+docs_dir: docs
+theme:
+  name: mkdocs
+# docs/scene_reference.md is written from the scene's fields before every build
+hooks:
+  - docs/gen_scene_reference.py
+exclude_docs: |
+  gen_scene_reference.py
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+nav:
+  - Overview: index.md
+  - Scene files: scenes.md
+  - Scene reference: scene_reference.md
+  - How the cell is modelled: model.md
+  - Torque statistics: statistics.md
+  - Fiber bundle models: fbm.md
+  - Sweeps and studies: studies.md
+  - Commands and run folders: runs.md
+  - Performance: performance.md
+  - Development: development.md
