@@ -1,18 +1,15 @@
 """The layout stays easy to see: no import cycle (type-only imports included), the layers of
 the import contract kept, short modules and functions, thin commands, every file name in one
-place, lint, format and types clean, the README's layout and scene tables in step with the
+place, lint, format and types clean, the docs' layout in step with the
 code."""
 
 import ast
-import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-
-from couette_dem.scene import config
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "couette_dem"
@@ -171,38 +168,6 @@ def test_the_house_is_clean(argv):
     """The import layers (pyproject's contract), lint, format and types, as pre-commit runs them."""
     out = subprocess.run([_tool(argv[0]), *argv[1:]], cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-2000:]
-
-
-def _readme_tables():
-    """{(section, key): (default, unit, meaning, source)} from the README's scene tables."""
-    text = (ROOT / "README.md").read_text()
-    rows = {}
-    for sec in re.finditer(r"^\*\*\[(\w+)\]\*\*\n\n((?:\|.*\n)+)", text, re.M):
-        for line in sec.group(2).splitlines()[2:]:
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            rows[sec.group(1), cells[0].strip("`")] = tuple(cells[1:])
-    return rows
-
-
-def _shown(default):
-    if default is None:
-        return None
-    if isinstance(default, bool):
-        return "true" if default else "false"
-    if isinstance(default, str):
-        return f'"{default}"'
-    return f"{default:g}"
-
-
-def test_readme_scene_tables_match_the_field_docs():
-    tables = _readme_tables()
-    docs = list(config.field_docs())
-    assert set(tables) == {(sec, key) for sec, key, *_ in docs}
-    for sec, key, default, unit, doc, source in docs:
-        row_default, row_unit, row_doc, row_source = tables[sec, key]
-        if default is not None:
-            assert row_default == _shown(default), (sec, key)
-        assert row_unit == unit and row_doc == doc and row_source == source, (sec, key)
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")))

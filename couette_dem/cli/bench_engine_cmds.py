@@ -14,7 +14,7 @@ from .args import add_beds, add_json, count, real
 from .output import emit
 
 #: a scene file of the runs: the README's figures are of the demo's
-SCENE_HELP = "scene file (TOML); the README's figures are of scripts/demo.toml"
+SCENE_HELP = "scene file (TOML); the figures in docs/performance.md are of scripts/demo.toml"
 
 
 def _add_out(p: argparse.ArgumentParser, what: str, name: str) -> None:

@@ -116,7 +116,7 @@ def _check_stable_timestep(scene: Scene, rayleigh_time: float, base_timestep: fl
             key,
             value,
             f"the step is {fraction:.3g} Rayleigh times, beyond the {limit} measured "
-            f"stable (README, 'Numerical stability'); allowed: <= {limit * dt_r:.4g} s for "
+            f"stable (docs/performance.md, 'Numerical stability'); allowed: <= {limit * dt_r:.4g} s for "
             "these grains, or numerics.allow_unmeasured_timestep = true",
         )
 

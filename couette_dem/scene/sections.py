@@ -312,7 +312,7 @@ class Numerics:
         "-",
         "'fast', 'balanced' or 'reference': sets grains.youngs_modulus "
         "and numerics.timestep_fraction (and soft_particles for 'fast') where the scene does not; "
-        "measured cost and error in the README ('Run time against error'); 'none' sets nothing",
+        "measured cost and error in docs/performance.md ('Run time against error'); 'none' sets nothing",
         "assumption",
         None,
         (str,),
@@ -339,7 +339,7 @@ class Numerics:
         False,
         "-",
         "accept a time step beyond the stable region measured by "
-        "'couette-dem bench stability' (README, 'Numerical stability')",
+        "'couette-dem bench stability' (docs/performance.md, 'Numerical stability')",
         "assumption",
         None,
         (bool,),
@@ -386,7 +386,7 @@ class Prepare:
 
     A prepared bed depends on the cell, grains, plate, numerics, seed and these keys, not on the
     drive or the measuring schedule: runs and sweep points of the same cell start from the same
-    prepared bed, made once and kept (see the README, "Prepared beds").
+    prepared bed, made once and kept (see docs/model.md, "Prepared beds").
     """
 
     settle_speed: float | None = _f(
@@ -493,7 +493,7 @@ class Scene:
 
 
 def field_docs() -> Iterator[tuple]:
-    """Yield (section, key, default, unit, doc, source) for every scene field (for the README)."""
+    """Yield (section, key, default, unit, doc, source) for every scene field (for the docs' scene reference)."""
     for sec_name, cls in SECTIONS.items():
         for f in fields(cls):
             default = f.default if f.default is not MISSING else None

@@ -4,7 +4,7 @@ One interface for :mod:`couette_dem.studies.sweep`: ``submit`` a function and it
 ``wait`` for the first of the pending futures to end, ``close``. With Dask
 (``pip install 'couette_dem[sweep]'``) every replica is one task, possibly an MPI run of its
 own (the engine's ``mpirun`` is started inside the worker), so a worker should have as many
-cores as a replica's ranks; see the README's SLURM example.
+cores as a replica's ranks; see scripts/slurm_sweep.py.
 """
 
 from __future__ import annotations
