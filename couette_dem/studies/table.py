@@ -44,7 +44,7 @@ def columns(spec: SweepSpec) -> dict[str, str]:
 
 def _status(state: PointState, stats: dict) -> str:
     if state.stop_reason is None:
-        return "running" if state.running or state.finished or state.queued else "pending"
+        return "running" if state.running or state.finished else "pending"
     return "done" if state.finished and "error" not in stats else "failed"
 
 
