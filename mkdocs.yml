@@ -6,8 +6,11 @@ theme:
 # docs/scene_reference.md is written from the scene's fields before every build
 hooks:
   - docs/gen_scene_reference.py
+  - docs/gen_results.py
 exclude_docs: |
   gen_scene_reference.py
+  gen_results.py
+  data/**/*.json
 validation:
   omitted_files: warn
   absolute_links: warn
@@ -21,6 +24,7 @@ nav:
   - Torque statistics: statistics.md
   - Fiber bundle models: fbm.md
   - Sweeps and studies: studies.md
+  - Results: results.md
   - Commands and run folders: runs.md
   - Performance: performance.md
   - Development: development.md
