@@ -68,7 +68,8 @@ def _study(name: str, folder: Path) -> list[str]:
     out = [f"\n## Study `{name}`\n"]
     if meta:
         out.append(
-            f"Sweep file `{meta.get('sweep_file')}`, published {meta.get('date')} from a run on {meta.get('machine')}.\n"
+            f"Sweep file `{meta.get('sweep_file')}`, published {meta.get('date')} "
+            f"from a run on {meta.get('machine')}.\n"
         )
     out += _points_table(sweep)
     cost = study.get("cost") or {}
@@ -76,8 +77,9 @@ def _study(name: str, folder: Path) -> list[str]:
         out.append(
             f"\nCost: {fmt(cost.get('core_hours'))} core-hours in all (median "
             f"{fmt(cost.get('core_seconds_per_point_median'))} core-s per point, beds included) at the "
-            f"`{cost.get('preset')}` preset; the `reference` preset takes {fmt(cost.get('reference_step_ratio'), 3)}x the "
-            f"steps: {fmt(cost.get('reference_core_hours'))} core-hours.\n"
+            f"`{cost.get('preset')}` preset; the `reference` preset takes "
+            f"{fmt(cost.get('reference_step_ratio'), 3)}x the steps: "
+            f"{fmt(cost.get('reference_core_hours'))} core-hours.\n"
         )
     mc = study.get("mohr_coulomb")
     if mc:
