@@ -90,7 +90,7 @@ def run_branch(
     sigma = kick_sigma(plan.scene, perturbation)
     prov = _provenance(plan, text, profile, bed)
     prov["branch"] = {
-        "trunk": str(source.path),
+        "trunk": str(source.path.resolve()),
         "trunk_seed": plan.scene.run.seed,
         "seed": seed,
         "start_step": step,
