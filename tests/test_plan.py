@@ -260,9 +260,11 @@ def test_mesh_scene_renders_its_stl_files():
     assert inputs["wall_inner.stl"].startswith("solid")
 
 
-def test_check_and_plan_agree(tmp_path, capsys):
+def test_check_and_plan_agree(tmp_path, capsys, monkeypatch):
     import json
 
+    # a cache no run has calibrated yet (the session's is, by the engine tests' runs)
+    monkeypatch.setenv("COUETTE_DEM_CACHE", str(tmp_path / "cache"))
     path = scenes.write(tmp_path, scenes.TINY_BED)
     assert main(["check", str(path), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
@@ -281,8 +283,8 @@ def test_check_and_plan_agree(tmp_path, capsys):
         printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period
     )
     assert printed == json.loads(json.dumps(plan.summary()))
-    # the cost model's prediction: atom-steps over the throughput (the tests' cache holds none:
-    # the defaults, uncalibrated, with a range)
+    # the cost model's prediction: atom-steps over the throughput (this cache holds none: the
+    # defaults, uncalibrated, with a range)
     assert cost["cost_model"].startswith("uncalibrated") and cost["outputs_fit"].startswith("yes")
     assert cost["predicted_wall_time_low"] < cost["predicted_wall_time"] < cost["predicted_wall_time_high"]
     assert cost["predicted_measure_wall_time"] == pytest.approx(
