@@ -132,6 +132,10 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
         x = x[np.isfinite(x)]
         if x.size and np.all(x > 0) and np.unique(x).size > 1:
             ax.set_xscale("log")
+            # over less than ~2 decades matplotlib labels the minor ticks, and they collide
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.set_xticks(np.unique(x))
+            ax.xaxis.set_major_formatter(FormatStrFormatter("%.3g"))
     n_absent = sum(r.get("lognormal_f0") is None for r in rows)
     for ax in axes[1]:
         ax.set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", fontsize=8, loc="left")
