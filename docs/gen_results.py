@@ -89,12 +89,14 @@ def _study(name: str, folder: Path) -> list[str]:
             f"{'is' if mc.get('intercept_is_zero') else 'is not'} zero within its interval; "
             f"mu_eff = {interval(mc, 'mu_eff')}.\n"
         )
-    pooled = ((study.get("omega_c") or {}).get("pooled") or {}).get("criteria") or {}
-    for crit, c in pooled.items():
-        out.append(
-            f"- omega_c by {crit}: {fmt(c.get('omega_c'))} rad/s, bracket [{fmt(c.get('omega_low'))}, "
-            f"{fmt(c.get('omega_high'))}]; {fmt(c.get('note') or c.get('meaning'))}"
-        )
+    omega_c = study.get("omega_c") or {}
+    groups = [(f"kappa = {fmt(g.get('spring_constant'))} N m/rad", g) for g in omega_c.get("springs") or []]
+    for label, group in [*groups, ("pooled", omega_c.get("pooled") or {})]:
+        for crit, c in (group.get("criteria") or {}).items():
+            out.append(
+                f"- {label}, omega_c by {crit}: {fmt(c.get('omega_c'))} rad/s, bracket [{fmt(c.get('omega_low'))}, "
+                f"{fmt(c.get('omega_high'))}]; {fmt(c.get('note') or c.get('meaning'))}"
+            )
     for figure in study.get("figures", []):
         if (folder / figure).is_file():
             out.append(f"\n![{name}: {figure}](data/studies/{name}/{figure})\n")
