@@ -26,8 +26,7 @@ import numpy as np
 from couette_dem.bench.record import stamp
 from couette_dem.common import jsonio
 from couette_dem.scene import config
-from couette_dem.studies import ensemble
-from couette_dem.studies.points import PointState
+from couette_dem.studies import ensemble, pooling
 from couette_dem.studies.spec import Branch, expand
 from couette_dem.studies.sweep import run_sweep
 
@@ -38,11 +37,10 @@ def _sweep(base: dict, seeds: list[int], out: Path, jobs: int, branch: Branch | 
     spec = expand(base, {"run.seed": seeds}, branch=branch, source=out.name)
     resume = (out / "sweep_spec.json").is_file()
     (row,) = run_sweep(spec, out, jobs=jobs, resume=resume, bootstrap=200, plot=False)
-    point = spec.points[0]
-    state = PointState(point.name, out / point.name, list(point.seeds), None, branch, point.scene_for)
-    for seed in point.seeds:
-        state.load(seed)
-    f_s = np.concatenate([r["static_torque"] for r in state._replicas()])
+    reps = [pooling.replica(p) for _, p in pooling.finished_replicas(out / spec.points[0].name)]
+    if row["branch_skip_s"] is not None:
+        reps = pooling.cut_branches(reps, float(row["branch_skip_s"]))
+    f_s = np.concatenate([r["static_torque"] for r in reps])
     return row, f_s
 
 

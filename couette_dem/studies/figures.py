@@ -29,7 +29,6 @@ from couette_dem.analysis.torque import regimes
 from couette_dem.analysis.torque.friction import scaled_omega_c
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError
-from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.studies import pooling
@@ -44,13 +43,11 @@ def _done(rows: list[dict]) -> list[dict]:
 
 def _point_series(out: Path, row: dict) -> dict[str, Any]:
     """The pooled samples of a point's finished replicas: |f_r| (thinned, N m), f_d (N m) and
-    the plate velocity at each dynamic point (rad/s)."""
-    folder = out / row["point"]
-    reps = [
-        pooling.replica(p)
-        for p in sorted(folder.iterdir())
-        if files.replica_seed(p.name) is not None and RunFolder(p).finished()
-    ]
+    the plate velocity at each dynamic point (rad/s); branches cut by the skip its row was
+    pooled with (``branch_skip_s``), as in :meth:`couette_dem.studies.points.PointState.pooled`."""
+    reps = [pooling.replica(p) for _, p in pooling.finished_replicas(out / row["point"])]
+    if row.get("branch_skip_s") is not None:
+        reps = pooling.cut_branches(reps, float(row["branch_skip_s"]))
 
     def join(key: str) -> np.ndarray:
         return np.concatenate([r[key] for r in reps]) if reps else np.empty(0)

@@ -96,12 +96,7 @@ class PointState:
         if self.branch is None or not branches:
             return reps
         self.skip = pooling.branch_skip(branches, self.branch.skip)
-        cut = []
-        for rep in reps:
-            if rep.get("branch") and rep["skipped_s"] < self.skip["skip_s"]:
-                rep = pooling.replica(rep["folder"], skip=self.skip["skip_s"])
-            cut.append(rep)
-        return cut
+        return pooling.cut_branches(reps, self.skip["skip_s"])
 
     def pooled(self, bootstrap: int, seed: int) -> dict | None:
         """The row of statistics of the finished replicas, {"error": ...} if they cannot be pooled."""

@@ -26,6 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.common import files
 from couette_dem.common.errors import CouetteError
 from couette_dem.geometry.constants import GRAVITY, effective_radius
 from couette_dem.runs.folder import RunFolder
@@ -178,6 +179,21 @@ def branch_skip(branches: list[dict], skip: float | str) -> dict[str, Any]:
             "runs: raise branch.perturbation or run.measure_time"
         )
     return {"skip_s": float(measured["time"]), "decorrelation": measured}
+
+
+def cut_branches(reps: list[dict], skip_s: float) -> list[dict]:
+    """``reps`` with every branch that left out less than ``skip_s`` seconds (s) read again with
+    that skip (:func:`replica`); independent replicas and trunks are kept as they are."""
+    return [replica(r["folder"], skip=skip_s) if r.get("branch") and r["skipped_s"] < skip_s else r for r in reps]
+
+
+def finished_replicas(point_folder: str | Path) -> list[tuple[int, Path]]:
+    """(seed, run folder) of the finished replicas in a sweep point's folder, by seed."""
+    folder = Path(point_folder)
+    if not folder.is_dir():
+        return []
+    found = [(files.replica_seed(p.name), p) for p in folder.iterdir()]
+    return sorted((seed, p) for seed, p in found if seed is not None and RunFolder(p).finished())
 
 
 def _interval(boot: np.ndarray, confidence: float) -> list[float]:

@@ -31,6 +31,7 @@ from couette_dem.common.files import POINT_JSON, REPLICA_ERROR, SWEEP_JSON, SWEE
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.folder import RunFolder, check_output_folder
 from couette_dem.scene import config
+from couette_dem.studies import pooling
 from couette_dem.studies.executor import Executor
 from couette_dem.studies.points import PointState
 from couette_dem.studies.spec import SweepSpec
@@ -121,13 +122,8 @@ def _states(spec: SweepSpec, out: Path, resume: bool) -> list[PointState]:
     states = []
     for point in spec.points:
         state = PointState(point.name, out / point.name, list(point.seeds), spec.until, spec.branch, point.scene_for)
-        if resume and state.folder.is_dir():
-            found = sorted(
-                seed
-                for p in state.folder.iterdir()
-                if (seed := files.replica_seed(p.name)) is not None and RunFolder(p).finished()
-            )
-            for seed in found:
+        if resume:
+            for seed, _ in pooling.finished_replicas(state.folder):
                 if seed not in state.seeds and spec.until is not None:
                     state.seeds.append(seed)
                 if seed in state.seeds:
