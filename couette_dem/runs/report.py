@@ -62,6 +62,22 @@ def now() -> str:
     return datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
 
 
+def write_page(
+    path: Path, kind: str, folder: Path, parts: list[html.Section], absent: list[str], figures: list[Path]
+) -> dict:
+    """Write the page of a ``kind`` ("run" or "sweep") folder to ``path``; returns what was
+    written: ``html``, ``kind``, ``sections``, ``figures``, ``absent``."""
+    title = f"{kind.capitalize()} report: {folder.name}"
+    path.write_text(html.render_page(title, f"{folder.resolve()} - made {now()}", parts, absent))
+    return {
+        "html": str(path),
+        "kind": kind,
+        "sections": [s.title for s in parts],
+        "figures": [str(f) for f in figures],
+        "absent": absent,
+    }
+
+
 def _rows(rows: list[Row]) -> list[tuple[str, str]]:
     """Text-report rows without their blank separator lines."""
     return [(label, value) for label, value in rows if label]
@@ -379,12 +395,4 @@ def run_report(
         absent.append(ABSENT["contacts"])
     summary, scene = _summary(run, prov, stats, profile)
     parts = [summary, *parts, scene]
-    text = html.render_page(f"Run report: {run.path.name}", f"{run.path.resolve()} - made {now()}", parts, absent)
-    path.write_text(text)
-    return {
-        "html": str(path),
-        "kind": "run",
-        "sections": [s.title for s in parts],
-        "figures": [str(f) for f in figures],
-        "absent": absent,
-    }
+    return write_page(path, "run", run.path, parts, absent, figures)

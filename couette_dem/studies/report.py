@@ -16,7 +16,7 @@ from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ReadError
 from couette_dem.reports import html
 from couette_dem.reports.text import fmt
-from couette_dem.runs.report import now, output_path
+from couette_dem.runs.report import output_path, write_page
 
 #: the study's figures, in the order of the page, with their captions
 STUDY_FIGURES = (
@@ -162,12 +162,4 @@ def sweep_report(sweep_dir: str | Path, *, out: str | Path | None = None) -> dic
     if not figures:
         absent.append("no study figures in this sweep (none of " + ", ".join(n for n, _ in STUDY_FIGURES) + ")")
     parts = [table] + [s for s in (regimes, shown) if s.blocks]
-    text = html.render_page(f"Sweep report: {folder.name}", f"{folder.resolve()} - made {now()}", parts, absent)
-    path.write_text(text)
-    return {
-        "html": str(path),
-        "kind": "sweep",
-        "sections": [s.title for s in parts],
-        "figures": [str(f) for f in figures],
-        "absent": absent,
-    }
+    return write_page(path, "sweep", folder, parts, absent, figures)
