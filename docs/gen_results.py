@@ -123,8 +123,10 @@ def _branches(path: Path) -> list[str]:
             f"slips per core-hour ratio {fmt(res.get('ratio_slips_per_core_hour'), 3)}; decorrelation skip "
             f"{fmt((res.get('branched') or {}).get('branch_skip_s'))} s.\n"
         )
-    stamp = res.get("machine") or {}
-    out.append(f"Measured {stamp.get('date')} on {json.dumps(stamp.get('machine'))}.\n")
+    # the stamp's keys sit beside the result's (couette_dem.bench.record.stamp); older files nest them under "machine"
+    stamp = res if "date" in res else (res.get("machine") or {})
+    command = f" by `{stamp['command']}`" if stamp.get("command") else ""
+    out.append(f"Measured {stamp.get('date')} on {json.dumps(stamp.get('machine'))}{command}.\n")
     return out
 
 

@@ -10,9 +10,11 @@ and prints, side by side, the slips each pooled (after each replica's MSER trans
 branch its decorrelation skip), the core-seconds each cost (measuring runs plus the beds they
 prepared), slips per core-hour, the pooled f_s statistics and the 95 % bootstrap interval of the
 difference of each (branched minus independent, :func:`couette_dem.studies.ensemble.compare`).
-The result is written as JSON with the machine and date.
+The result is written as JSON (``DIR/bench_branches.json``, and ``--result FILE``) with the
+machine, the UTC date and the command line (:func:`couette_dem.bench.record.stamp`).
 
     python scripts/bench_branches.py --out DIR [--independent 3] [--branches 4] [--jobs 2]
+        [--result docs/data/bench_branches.json]
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.bench.record import stamp
+from couette_dem.bench.record import stamp, write_result
+from couette_dem.cli.args import add_result
 from couette_dem.common import jsonio
 from couette_dem.scene import config
 from couette_dem.studies import ensemble, pooling
@@ -52,7 +55,9 @@ def main() -> int:
     p.add_argument("--perturbation", type=float, default=1e-3)
     p.add_argument("--measure-time", type=float, default=5.0)
     p.add_argument("--jobs", type=int, default=2)
+    add_result(p, "docs/data/bench_branches.json")
     args = p.parse_args()
+    started = stamp(engine=True)  # the load average before the runs
     base, _ = config.read_scene_file(SCENE)
     base["run"]["measure_time"] = args.measure_time
     out = Path(args.out)
@@ -84,7 +89,7 @@ def main() -> int:
         results["difference"] = ensemble.compare(samples["branched"], samples["independent"], seed=1)
     ind, br = results["independent"]["slips_per_core_hour"], results["branched"]["slips_per_core_hour"]
     results["ratio_slips_per_core_hour"] = br / ind if ind and br else None
-    results["machine"] = stamp()
+    results = write_result(results, args.result, started)
     jsonio.write_json(out / "bench_branches.json", results)
     print(json.dumps(jsonio.jsonable(results), indent=1))
     return 0

@@ -12,6 +12,10 @@ a second call prepares nothing. About ten minutes on two cores with the defaults
 the beds' preparation.
 
     python3 scripts/bench_still_base.py [--layers 15] [--moving 5] [--seeds 2] [--ranks 2] [--json]
+        [--result docs/data/bench/still_base.json]
+
+``--result FILE`` writes the result as JSON with the machine, the UTC date and the command line
+(:func:`couette_dem.bench.record.stamp`), as every benchmark does.
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.bench import speed_error
+from couette_dem.bench import record, speed_error
+from couette_dem.cli.args import add_result
 from couette_dem.common.files import PARTICLES_FILE
 from couette_dem.engine import dumps
 from couette_dem.runs.folder import RunFolder
@@ -93,6 +98,7 @@ def base_check(run: Path, n_free_from: int) -> dict:
 
 
 def run(args: argparse.Namespace) -> dict:
+    started = record.stamp(engine=True)  # the load average before the runs
     out, beds = Path(args.out), Path(args.beds) if args.beds else None
     frozen_below = args.layers - args.moving
     refs = []
@@ -107,6 +113,7 @@ def run(args: argparse.Namespace) -> dict:
     first_free = cells["n_plate"] + cells["n_floor"]
     diameter = library.data("tiny_bed").get("grains", {}).get("diameter", 0.002)
     return {
+        **started,
         "layers": args.layers,
         "frozen_below": frozen_below,
         "n_grains": cells["n_grains"],
@@ -159,8 +166,9 @@ def main() -> None:
     p.add_argument("--out", default="still_base_bench", help="folder of the runs")
     p.add_argument("--beds", default=None, help="bed store (default: the machine's)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_result(p, "docs/data/bench/still_base.json")
     args = p.parse_args()
-    res = run(args)
+    res = record.write_result(run(args), args.result)
     print(json.dumps(res, indent=2, default=float)) if args.json else _print(res)
 
 

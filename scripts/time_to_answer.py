@@ -11,7 +11,9 @@ would take.
     python scripts/time_to_answer.py --reference stickslip_run --scene scripts/stickslip_fast.toml \\
         --seeds 1 2 --jobs 2 --out tta_run [--json]
 
-``--analyse-only`` reads an ensemble already in ``--out`` instead of running it.
+``--analyse-only`` reads an ensemble already in ``--out`` instead of running it; ``--result
+FILE`` writes the result as JSON with the machine, the UTC date and the command line
+(:func:`couette_dem.bench.record.stamp`), as every benchmark does.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ import json
 import sys
 from pathlib import Path
 
-from couette_dem.common.machine import describe
+from couette_dem.bench import record
+from couette_dem.cli.args import add_result
 from couette_dem.scene import config
 from couette_dem.studies import ensemble
 
@@ -67,7 +70,9 @@ def main(argv=None) -> int:
     ap.add_argument("--beds", default=None, help="store of prepared beds (default the user's)")
     ap.add_argument("--analyse-only", action="store_true", help="read the ensemble already in --out")
     ap.add_argument("--json", action="store_true", help="print JSON")
+    add_result(ap, "docs/data/bench/time_to_answer.json")
     args = ap.parse_args(argv)
+    started = record.stamp(engine=True)  # the load average before the runs
 
     out = Path(args.out)
     ref_folder = Path(args.reference)
@@ -78,12 +83,15 @@ def main(argv=None) -> int:
 
     base = config.parse_toml(Path(args.scene).read_text(), source=args.scene)
     if args.analyse_only:
-        runs = json.loads((out / "ensemble.json").read_text())["runs"]
+        kept = json.loads((out / "ensemble.json").read_text())
+        runs = kept["runs"]
+        # the machine and the date of the runs, not of this analysis (the command stays this one)
+        started = record.with_stamp({k: kept[k] for k in ("machine", "date") if k in kept}, started)
     else:
         runs = ensemble.run_ensemble(
             base, args.seeds, out, jobs=args.jobs, beds=args.beds, say=lambda s: print(s, file=sys.stderr)
         )
-        (out / "ensemble.json").write_text(json.dumps({"runs": runs, "machine": describe()}, indent=2) + "\n")
+        (out / "ensemble.json").write_text(json.dumps({"runs": runs, **started}, indent=2) + "\n")
     members = [ensemble.slips(r["folder"]) for r in runs]
     costs = [run_cost(Path(r["folder"])) for r in runs]
     pooled = ensemble.pool(members)
@@ -100,7 +108,7 @@ def main(argv=None) -> int:
     rate = ensemble.slips_per_core_hour(pooled["n_slips"], core_seconds)
     ref_rate = ensemble.slips_per_core_hour(ref_pool["n_slips"], ref_cost["core_seconds"])
     res = {
-        "machine": describe(),
+        **started,
         "reference": {
             "folder": str(ref_folder),
             "n_slips": ref_pool["n_slips"],
@@ -141,6 +149,7 @@ def main(argv=None) -> int:
         "speedup": rate / ref_rate,
         "work_ratio": (ref_work / max(ref_pool["n_slips"], 1)) / (work / max(pooled["n_slips"], 1)),
     }
+    res = record.write_result(res, args.result, started)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0

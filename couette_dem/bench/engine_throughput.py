@@ -80,9 +80,10 @@ def engine_throughput(
     scene = replace(scene, run=replace(scene.run, measure_time=measure_time, spinup_time=0.0))
     text = config.dumps_toml(scene.to_dict())
     summary = make_plan(scene).summary()
+    version = EngineProfile().version()
     res = {
-        **stamp(),
-        "engine": EngineProfile().version(),
+        **stamp(engine=version),
+        "engine": version,
         "scene": str(scene_path),
         "n_atoms": summary["n_atoms"],
         "total_steps": summary["total_steps"],

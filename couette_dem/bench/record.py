@@ -1,6 +1,10 @@
-"""What the benchmarks ``bench engine``, ``bench dumps`` and ``bench timestep`` share: the stamp
-of a result (the machine it ran on and the date), the one-line machine description of their
-reports, the folder their runs and files go to, and the JSON file they keep there."""
+"""What every benchmark shares: the stamp of a result (the machine it ran on, the UTC date, the
+command line and the package's version), the one-line machine description of their reports, the
+folder their runs and files go to, and the JSON files they write (``--out``'s and ``--result``'s).
+
+A benchmark's ``--result FILE`` writes its result with that stamp: the docs' Performance page
+is generated from such files under ``docs/data/bench/`` (``docs/gen_performance.py``).
+"""
 
 from __future__ import annotations
 
@@ -8,23 +12,83 @@ import math
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
-from datetime import datetime
+from datetime import datetime, timezone
 from pathlib import Path
 
+from couette_dem import __version__
 from couette_dem.common import jsonio
-from couette_dem.common.machine import describe
+from couette_dem.common.machine import command_line, describe
 
 
-def stamp() -> dict:
-    """The stamp of a benchmark's result.
+def engine_version() -> str | None:
+    """The engine's version (:meth:`couette_dem.engine.runner.EngineProfile.version`), None
+    where no engine can be started."""
+    from couette_dem.engine.runner import EngineProfile
+
+    try:
+        return EngineProfile().version()
+    except Exception:  # no engine installed, or one that does not answer -h: the stamp says so
+        return None
+
+
+def stamp(engine: bool | str = False) -> dict:
+    """The stamp of a benchmark's result, taken when it starts.
+
+    Parameters
+    ----------
+    engine : bool or str
+        True: record the engine's version (:func:`engine_version`, which starts the engine once
+        with ``-h``); a string: that version, already known; False: the benchmark runs no
+        engine and ``machine.engine`` is None.
 
     Returns
     -------
     dict
         ``machine`` (:func:`couette_dem.common.machine.describe`, with the load average at the
-        time of the call) and ``date`` (local time, ISO 8601 to the second, with its UTC offset).
+        time of the call, and ``engine``), ``date`` (UTC, ISO 8601 to the second), ``command``
+        (:func:`couette_dem.common.machine.command_line`) and ``version`` (the package's).
     """
-    return {"machine": describe(), "date": datetime.now().astimezone().isoformat(timespec="seconds")}
+    version = engine if isinstance(engine, str) else (engine_version() if engine else None)
+    machine = {**describe(), "engine": version}
+    return {
+        "machine": machine,
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "command": command_line(),
+        "version": __version__,
+    }
+
+
+def with_stamp(result: dict, started: dict) -> dict:
+    """``result`` with every key of the stamp ``started`` it lacks (its own keys win; its
+    ``machine`` is completed key by key)."""
+    out = {**started, **result}
+    out["machine"] = {**started.get("machine", {}), **(result.get("machine") or {})}
+    return out
+
+
+def write_result(result: dict, path: str | Path | None, started: dict | None = None) -> dict:
+    """Write ``result``, completed by :func:`with_stamp`, to the JSON file ``path`` (the
+    ``--result`` of every benchmark; its folder made if missing) when ``path`` is given.
+
+    Parameters
+    ----------
+    result : dict
+        A benchmark's result.
+    path : str or Path, optional
+        The file to write; None: nothing is written.
+    started : dict, optional
+        The stamp taken when the benchmark started (default: :func:`stamp` now, no engine).
+
+    Returns
+    -------
+    dict
+        The completed result.
+    """
+    full = with_stamp(result, started if started is not None else stamp())
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        jsonio.write_json(Path(path), full)
+    return full
 
 
 def num(value: float | None) -> float:

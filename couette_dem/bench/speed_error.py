@@ -243,6 +243,7 @@ def run_benchmark(
         ``error``, ``error_in_noise``, ``wall_time``}}).
     """
     select_knobs(knobs)  # an unknown name is refused before any run
+    started = stamp(engine=True)  # the load average before the runs
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     base = base if base is not None else benchmark_base(quick)
@@ -286,7 +287,7 @@ def run_benchmark(
     if presets:
         preset_out = _run_presets(base, folder, beds, ref["noise"], say, PRESETS)
     return {
-        **stamp(),
+        **started,
         "quick": quick,
         "measure_time": config.scene_from_dict(base).run.measure_time,
         "calibrated_rates": rates,

@@ -104,9 +104,11 @@ def stability_map(
     dict
         ``points`` (every :func:`run_point`), ``limits`` ({modulus: {``largest_stable``,
         ``smallest_unstable``}}, in Rayleigh times), ``stable_everywhere`` (the largest fraction
-        stable at every modulus), ``machine``.
+        stable at every modulus), ``quick`` and the stamp
+        (:func:`couette_dem.bench.record.stamp`: ``machine``, ``date``, ``command``, ``version``).
     """
     fractions = fractions if fractions is not None else (FRACTIONS[::2] if quick else FRACTIONS)
+    started = stamp(engine=True)  # the load average before the runs
     points, limits = [], {}
     with tempfile.TemporaryDirectory(prefix="couette_stability_") as tmp:
         store = Path(store) if store is not None else Path(tmp)
@@ -131,7 +133,8 @@ def stability_map(
         "points": points,
         "limits": limits,
         "stable_everywhere": min(known) if known and len(known) == len(stable) else None,
-        **stamp(),
+        "quick": quick,
+        **started,
     }
 
 

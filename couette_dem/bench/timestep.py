@@ -179,9 +179,10 @@ def timestep_benchmark(
         config.scene_from_dict(data, source=str(scene_path)), fractions, seeds, measure_time, spinup_time
     )
     first = scenes[fractions[0], seeds[0]]
+    version = EngineProfile().version()
     res = {
-        **stamp(),
-        "engine": EngineProfile().version(),
+        **stamp(engine=version),
+        "engine": version,
         "ranks": first.numerics.ranks,
         "scene": str(scene_path),
         "n_atoms": make_plan(first).summary()["n_atoms"],

@@ -75,6 +75,19 @@ def add_json(parser: argparse.ArgumentParser, what: str = "the result") -> None:
     parser.add_argument("--json", action="store_true", help=f"print {what} as JSON (NaN and infinities as null)")
 
 
+def add_result(parser: argparse.ArgumentParser, target: str) -> None:
+    """``--result FILE``: write a benchmark's result as JSON to FILE, stamped with the machine,
+    the UTC date, the command line and the package's version (:func:`couette_dem.bench.record.stamp`);
+    ``target`` is the file the docs are generated from (e.g. ``docs/data/bench/engine.json``)."""
+    parser.add_argument(
+        "--result",
+        default=None,
+        metavar="FILE",
+        help=f"also write the result as JSON to FILE, with the machine, date and command line "
+        f"(the docs are generated from {target})",
+    )
+
+
 #: where the prepared beds are when ``--beds`` is not given (:mod:`couette_dem.common.settings`)
 BEDS_DEFAULT = "$COUETTE_DEM_BEDS or ~/.cache/couette_dem/beds; 'couette-dem check' shows it"
 

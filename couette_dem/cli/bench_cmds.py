@@ -10,7 +10,7 @@ import sys
 from collections.abc import Callable
 
 from . import bench_engine_cmds
-from .args import add_beds, add_json, count
+from .args import add_beds, add_json, add_result, count
 from .output import emit
 
 
@@ -35,12 +35,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-presets", action="store_true", help="skip the presets")
     p.add_argument("--knobs", nargs="+", metavar="NAME", help="run only these knobs (default all)")
     add_beds(p, "the runs' store: a second benchmark prepares none")
+    add_result(p, "docs/data/bench/speed_error.json, and neighbours.json for the neighbour knobs")
     add_json(p)
     p.add_argument("--plot", metavar="PNG", help="write the Pareto plot (wall time against error)")
     p.set_defaults(func=cmd_speed_error)
 
     p = inner.add_parser("stability", help="map of the stable time steps against the grains' stiffness")
     p.add_argument("--quick", action="store_true", help="every other time step of the full map")
+    add_result(p, "docs/data/bench/stability.json")
     add_json(p)
     p.add_argument("--plot", metavar="PNG", help="write the map as a figure")
     p.set_defaults(func=cmd_stability)
@@ -55,6 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument("--repeats", type=count(1), default=3, help="timings per figure (median reported)")
         p.add_argument("--threads", type=count(1), default=1, help="numba threads (default 1: one core)")
         p.add_argument("--els-bundles", type=count(1), default=100_000, help="bundles of the ELS timings")
+        add_result(p, "docs/data/bench/fbm.json")
         add_json(p)
         p.set_defaults(func=cmd_fbm_bench)
 
@@ -65,7 +68,7 @@ def _say(quiet: bool) -> Callable[[str], None]:
 
 
 def cmd_speed_error(args: argparse.Namespace) -> int:
-    from couette_dem.bench import speed_error
+    from couette_dem.bench import record, speed_error
 
     res = speed_error.speed_error_report(
         args.out,
@@ -77,19 +80,23 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
         say=_say(False),
         knobs=args.knobs,
     )
+    res = record.write_result(res, args.result)
     return emit(res, args.json, lambda _: speed_error.format_report(res))
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    from couette_dem.bench import stability_map
+    from couette_dem.bench import record, stability_map
 
     res = stability_map.stability_report(quick=args.quick, plot=args.plot, say=_say(args.json))
+    res = record.write_result(res, args.result)
     return emit(res, args.json, lambda _: stability_map.format_report(res))
 
 
 def cmd_fbm_bench(args: argparse.Namespace) -> int:
+    from couette_dem.bench import record
     from couette_dem.fbm.bench import benchmark, format_benchmark
 
+    started = record.stamp()
     res = benchmark(
         n_fibers=args.fibers,
         n_bundles=args.bundles,
@@ -99,4 +106,5 @@ def cmd_fbm_bench(args: argparse.Namespace) -> int:
         threads=args.threads,
         els_bundles=args.els_bundles,
     )
+    res = record.write_result(res, args.result, started)
     return emit(res, args.json, lambda _: format_benchmark(res))

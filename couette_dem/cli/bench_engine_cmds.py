@@ -10,7 +10,7 @@ import sys
 
 from couette_dem.common import files
 
-from .args import add_beds, add_json, count, real
+from .args import add_beds, add_json, add_result, count, real
 from .output import emit
 
 #: a scene file of the runs: the README's figures are of the demo's
@@ -47,6 +47,7 @@ def register(inner: argparse._SubParsersAction) -> None:
     )
     add_beds(p)
     _add_out(p, "the runs", files.ENGINE_THROUGHPUT_JSON)
+    add_result(p, "docs/data/bench/engine.json")
     add_json(p)
     p.set_defaults(func=cmd_engine)
 
@@ -66,6 +67,7 @@ def register(inner: argparse._SubParsersAction) -> None:
         "--repeats", type=count(1), metavar="N", default=3, help="timings per reader, medians reported (default 3)"
     )
     _add_out(p, "the written dump", files.DUMP_READER_JSON)
+    add_result(p, "docs/data/bench/dumps.json")
     add_json(p)
     p.set_defaults(func=cmd_dumps)
 
@@ -88,6 +90,7 @@ def register(inner: argparse._SubParsersAction) -> None:
     p.add_argument("--spinup-time", type=real(0.0), default=0.3, metavar="S", help="s of spin-up per run (default 0.3)")
     add_beds(p)
     _add_out(p, "the runs", files.TIMESTEP_JSON)
+    add_result(p, "docs/data/bench/timestep.json")
     add_json(p)
     p.set_defaults(func=cmd_timestep)
 
@@ -98,7 +101,7 @@ def _say(text: str) -> None:
 
 
 def cmd_engine(args: argparse.Namespace) -> int:
-    from couette_dem.bench import engine_throughput
+    from couette_dem.bench import engine_throughput, record
 
     res = engine_throughput.engine_throughput(
         args.scene,
@@ -109,20 +112,22 @@ def cmd_engine(args: argparse.Namespace) -> int:
         out=args.out,
         say=_say,
     )
+    res = record.write_result(res, args.result)
     return emit(res, args.json, lambda _: engine_throughput.format_report(res))
 
 
 def cmd_dumps(args: argparse.Namespace) -> int:
-    from couette_dem.bench import dump_reader
+    from couette_dem.bench import dump_reader, record
 
     res = dump_reader.dump_reader_benchmark(
         args.file, snapshots=args.snapshots, rows=args.rows, repeats=args.repeats, out=args.out
     )
+    res = record.write_result(res, args.result)
     return emit(res, args.json, lambda _: dump_reader.format_report(res))
 
 
 def cmd_timestep(args: argparse.Namespace) -> int:
-    from couette_dem.bench import timestep
+    from couette_dem.bench import record, timestep
 
     res = timestep.timestep_benchmark(
         args.scene,
@@ -134,4 +139,5 @@ def cmd_timestep(args: argparse.Namespace) -> int:
         out=args.out,
         say=_say,
     )
+    res = record.write_result(res, args.result)
     return emit(res, args.json, lambda _: timestep.format_report(res))
