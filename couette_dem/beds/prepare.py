@@ -34,7 +34,7 @@ import numpy as np
 
 from couette_dem import __version__
 from couette_dem.analysis.torque import stationarity
-from couette_dem.beds.store import bed_inputs, bed_key, default_store, load_bed
+from couette_dem.beds.store import SHIPPED_FILES, bed_inputs, bed_key, default_store, load_bed, shipped_bed
 from couette_dem.common.errors import RunCheckError
 from couette_dem.common.files import (
     BED_JSON,
@@ -80,23 +80,45 @@ def ensure_bed(
         shutil.rmtree(work, ignore_errors=True)
         work.mkdir()
         profile = profile or EngineProfile()
+        engine_version = profile.version()
+        shipped, why_not = shipped_bed(key, engine_version)
+        if shipped is not None:
+            return _keep(_from_shipped(shipped, work), work, folder)
+        if why_not:
+            warnings.warn(why_not, stacklevel=2)
         report = {"settle": _fill(plan, work, profile, progress)}
         report["lay"], state = report["settle"].pop("lay"), report["settle"].pop("state")
         report["preshear"], state = _preshear(plan, work, profile, progress, state)
         meta = {
             "key": key,
             "couette_dem_version": __version__,
+            "engine_version": engine_version,
+            "origin": "prepared",
             "inputs": bed_inputs(plan),
             "step": state["step"],
             "plate_angle": state["plate_angle"],
             "report": report,
         }
-        (work / BED_JSON).write_text(json.dumps(meta, indent=2, default=float) + "\n")
-        shutil.rmtree(folder, ignore_errors=True)
-        work.rename(folder)
-        bed = load_bed(folder)
-        assert bed is not None, f"the bed just kept in {folder} cannot be read back"
-        return bed
+        return _keep(meta, work, folder)
+
+
+def _from_shipped(shipped: Path, work: Path) -> dict:
+    """Copy the shipped bed's files into ``work``; its metadata, marked shipped."""
+    for name in SHIPPED_FILES:
+        shutil.copyfile(shipped / name, work / name)
+    meta = json.loads((shipped / BED_JSON).read_text())
+    meta["origin"] = "shipped"
+    return meta
+
+
+def _keep(meta: dict, work: Path, folder: Path) -> Bed:
+    """Write ``meta`` into ``work`` and make it the store's ``folder``."""
+    (work / BED_JSON).write_text(json.dumps(meta, indent=2, default=float) + "\n")
+    shutil.rmtree(folder, ignore_errors=True)
+    work.rename(folder)
+    bed = load_bed(folder)
+    assert bed is not None, f"the bed just kept in {folder} cannot be read back"
+    return bed
 
 
 def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dict:

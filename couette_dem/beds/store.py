@@ -13,6 +13,13 @@ exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's
     prepare.txt     the engine's screen output; preshear.txt the pre-shear trace
 
 :func:`couette_dem.beds.prepare.ensure_bed` makes a bed the store lacks.
+
+Shipped beds: the package carries prepared beds of its demo scene in ``beds/shipped/KEY/``
+(:data:`SHIPPED`; ``bed.json`` and ``bed.restart`` only), so that a fresh machine does not
+spend minutes preparing them. A restart file is the engine build's own binary format, so a
+shipped bed is used only by the build that wrote it: its ``bed.json`` names the engine's
+version string (``liggghts -h``), and a different build prepares the bed afresh, with a
+warning (:func:`shipped_bed`). ``scripts/ship_demo_bed.py`` makes them.
 """
 
 from __future__ import annotations
@@ -83,4 +90,56 @@ def load_bed(folder: Path) -> Bed | None:
     if not (meta.is_file() and (folder / BED_RESTART).is_file()):
         return None
     data = json.loads(meta.read_text())
-    return Bed(data["key"], folder, int(data["step"]), float(data["plate_angle"]), data["report"])
+    return Bed(
+        data["key"],
+        folder,
+        int(data["step"]),
+        float(data["plate_angle"]),
+        data["report"],
+        data.get("origin", "prepared"),
+    )
+
+
+#: the beds shipped with the package, one folder per key
+SHIPPED = Path(__file__).parent / "shipped"
+
+#: the files a shipped bed carries
+SHIPPED_FILES = (BED_JSON, BED_RESTART)
+
+
+def shipped_bed(key: str, engine_version: str) -> tuple[Path | None, str]:
+    """The shipped bed of ``key`` if the engine ``engine_version`` can read it.
+
+    Returns
+    -------
+    (Path or None, str)
+        Its folder (None if there is none, or it was made by another engine build) and why
+        not, empty when it can be used.
+    """
+    folder = SHIPPED / key
+    if load_bed(folder) is None:
+        return None, ""
+    made_by = json.loads((folder / BED_JSON).read_text()).get("engine_version")
+    if made_by != engine_version:
+        return None, (
+            f"the bed shipped with the package for this scene (key {key}) was written by "
+            f"{made_by!r}, and this engine is {engine_version!r}; its restart file is that "
+            "build's own format, so the bed is prepared afresh"
+        )
+    return folder, ""
+
+
+def bed_status(plan: Plan, store: Path | None = None, engine_version: str | None = None) -> str:
+    """Where the bed of ``plan`` would come from: ``"store"`` (prepared already, in ``store``,
+    default :func:`default_store`), ``"shipped"`` (with the package, written by the engine
+    ``engine_version``, default the installed one) or ``"prepare"`` (it is to be made)."""
+    key = bed_key(plan)
+    if load_bed((store or default_store()) / key) is not None:
+        return "store"
+    if load_bed(SHIPPED / key) is None:
+        return "prepare"
+    if engine_version is None:
+        from couette_dem.engine.runner import EngineProfile
+
+        engine_version = EngineProfile().version()
+    return "shipped" if shipped_bed(key, engine_version)[0] is not None else "prepare"

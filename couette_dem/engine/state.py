@@ -29,6 +29,9 @@ class Bed:
         Angle of the plate's marker bead about the axis at that step, rad.
     report : dict
         ``settle``, ``lay`` and ``preshear`` reports (see :func:`ensure_bed`).
+    origin : str
+        Where the bed came from: ``"prepared"`` on this machine, or ``"shipped"`` with the
+        package (made by the same engine build, :mod:`couette_dem.beds.store`).
     """
 
     key: str
@@ -36,6 +39,7 @@ class Bed:
     step: int
     plate_angle: float
     report: dict
+    origin: str = "prepared"
 
     @property
     def restart(self) -> Path:

@@ -139,6 +139,7 @@ def _bed_record(bed: Bed | None) -> dict | None:
         "step": bed.step,
         "plate_angle": bed.plate_angle,
         "report": bed.report,
+        "origin": bed.origin,
     }
 
 
@@ -147,7 +148,14 @@ def _bed_of(folder: RunFolder) -> Bed | None:
     rec = folder.bed_record()
     if rec is None:
         return None
-    return Bed(rec["key"], Path(rec["folder"]), int(rec["step"]), float(rec["plate_angle"]), rec["report"])
+    return Bed(
+        rec["key"],
+        Path(rec["folder"]),
+        int(rec["step"]),
+        float(rec["plate_angle"]),
+        rec["report"],
+        rec.get("origin", "prepared"),
+    )
 
 
 def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | None) -> dict:
