@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from couette_dem.beds.store import bed_status
 from couette_dem.common import settings
 from couette_dem.common.errors import ConfigError
 from couette_dem.engine.resources import (
@@ -64,8 +65,9 @@ __all__ = [
 UNCALIBRATED_FACTOR = 4.0
 
 
-def predict(plan: Plan, rates: dict[int, float] | None = None) -> dict:
-    """Predicted wall times (s): ``bed`` (fill, settle, lay, pre-shear at their longest),
+def predict(plan: Plan, rates: dict[int, float] | None = None, *, bed_ready: bool = False) -> dict:
+    """Predicted wall times (s): ``bed`` (fill, settle, lay, pre-shear at their longest; 0 when
+    ``bed_ready``: the bed is in the store or shipped with the package),
     ``measure`` (spin-up and measuring; a still base's expected grains cost nothing), ``total``,
     the same without the still base (``measure_unfrozen``, ``total_unfrozen``), the core-hours of
     ``total`` and ``total_unfrozen`` on the scene's ranks (``core_hours``,
@@ -77,7 +79,8 @@ def predict(plan: Plan, rates: dict[int, float] | None = None) -> dict:
     ranks = plan.scene.numerics.ranks
     rate = rate_for(ranks, rates)
     steps = plan.steps
-    bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if plan.has_grains else 0.0
+    prepare = plan.has_grains and not bed_ready
+    bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if prepare else 0.0
     # a still base's grains are counted as free: not integrated, their pairs left out of the list
     # (measured: 27-43 % of the unfrozen run's time with 38 % of the atoms moving, README)
     measure = (plan.n_atoms - plan.n_frozen_grains) * plan.measure_run_steps / rate
@@ -100,6 +103,15 @@ def predict(plan: Plan, rates: dict[int, float] | None = None) -> dict:
     }
 
 
+#: what ``check`` says of where the bed comes from
+BED_STATUS = {
+    "store": "prepared already (in the bed store): no preparation",
+    "shipped": "shipped with the package for this engine build: no preparation",
+    "prepare": "to be prepared (fill, settle, lay, pre-shear), then kept in the bed store",
+    "none": "no grains: no bed",
+}
+
+
 def check_report(scene: str | Path | None) -> dict:
     """What ``couette-dem check`` shows: the plan of the scene file ``scene`` (its summary; as
     ``predicted_*``, the neighbour pairs and engine memory (MB) of :func:`memory`, the disk of
@@ -120,13 +132,15 @@ def check_report(scene: str | Path | None) -> dict:
 
         plan = make_plan(config.load_scene(scene))
         report = plan.summary()
-        cost, mem, room = predict(plan), memory(plan), disk(plan)
+        bed = bed_status(plan) if plan.has_grains else "none"
+        cost, mem, room = predict(plan, bed_ready=bed in ("store", "shipped")), memory(plan), disk(plan)
         report.update(
             predicted_neighbor_pairs=mem["pairs"],
             predicted_neighbor_pairs_unfrozen=mem["pairs_unfrozen"],
             predicted_memory_per_rank=mem["per_rank"],
             predicted_memory_total=mem["total"],
             predicted_memory_total_unfrozen=mem["total_unfrozen"],
+            bed=BED_STATUS[bed],
             predicted_bed_wall_time=cost["bed"],
             predicted_measure_wall_time=cost["measure"],
             predicted_wall_time=cost["total"],
