@@ -10,7 +10,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from matplotlib import pyplot
+from matplotlib.figure import Figure
 
 from couette_dem.cli import main
 from couette_dem.common import files
@@ -41,14 +41,16 @@ def _images_in_browser(page: Path) -> tuple[int, int]:
 
 @pytest.fixture
 def caught_figures(monkeypatch):
-    """The matplotlib figures the code closes, kept open to check their layout."""
+    """The matplotlib figures the code saves, kept to check their layout (no pyplot: nothing to close)."""
     caught = []
-    monkeypatch.setattr(pyplot, "close", lambda fig=None: caught.append(fig))
-    yield caught
-    monkeypatch.undo()
-    for fig in caught:
-        if fig is not None:
-            pyplot.close(fig)
+    save = Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        caught.append(fig)
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return caught
 
 
 def _assert_tidy(figures: list) -> None:
@@ -69,20 +71,21 @@ def _run(tmp_path: Path, base: str, name: str, **overrides) -> Path:
 
 # ------------------------------------------------------------------ the layout checker
 def test_overlaps_finds_text_over_another_axes_and_legends_over_legends():
-    fig, (left, right) = pyplot.subplots(1, 2, figsize=(4.0, 3.0))
+    fig = Figure(figsize=(4.0, 3.0))
+    left, right = fig.subplots(1, 2)
     left.plot([0, 1], [0, 1], label="a line with a long legend entry")
     right.plot([0, 1], [1, 0], label="another long legend entry")
     right.set_ylabel("a y label far too big for the gap", fontsize=28)
     left.legend(loc="upper right")
     fig.legend(loc="upper right")
     faults = overlaps(fig)
-    pyplot.close(fig)
     assert any("y label" in f and "overlaps the plot of axes 0" in f for f in faults), faults
     assert any(re.fullmatch(r"legend \d overlaps legend \d", f) for f in faults), faults
 
 
 def test_overlaps_passes_a_tidy_figure_with_an_inset():
-    fig, (left, right) = pyplot.subplots(1, 2, figsize=(8.0, 3.5))
+    fig = Figure(figsize=(8.0, 3.5))
+    left, right = fig.subplots(1, 2)
     left.plot([0, 1], [0, 1], label="line")
     left.set_xlabel("x (m)")
     left.set_ylabel("y (m)")
@@ -94,15 +97,14 @@ def test_overlaps_passes_a_tidy_figure_with_an_inset():
     fig.suptitle("tidy")
     fig.tight_layout()
     assert overlaps(fig) == []
-    pyplot.close(fig)
 
 
 # ------------------------------------------------------------------ the page builder
 def test_page_escapes_text_and_embeds_images(tmp_path):
     png = tmp_path / "one.png"
-    fig, _ = pyplot.subplots(figsize=(2, 2))
+    fig = Figure(figsize=(2, 2))
+    fig.add_subplot()
     fig.savefig(png)
-    pyplot.close(fig)
     section = html.Section(
         "<b>bold?</b>",
         [html.Table([("a<b", "x & y")], caption='"quoted"'), html.Figure(png, "cap <i>"), html.Note("n>1")],
@@ -200,8 +202,8 @@ def test_report_of_a_sweep_embeds_fig2(tmp_path, caught_figures):
 
 
 def test_overlaps_finds_a_title_cut_off_at_the_edge():
-    fig, ax = pyplot.subplots(figsize=(3.0, 2.5))
+    fig = Figure(figsize=(3.0, 2.5))
+    ax = fig.add_subplot()
     ax.set_title("a title much too long to fit in a figure this narrow, cut off on both sides")
     faults = overlaps(fig)
-    pyplot.close(fig)
     assert any("cut off" in f for f in faults), faults

@@ -120,39 +120,46 @@ def format_table(rows: list[dict]) -> str:
 
 
 def plot_figure3(rows: list[dict], png: str | Path, n_fibers: int = 100) -> None:
-    """Two panels: S/N histograms with log-normal fits; loads before failure, semi-log."""
-    import matplotlib
+    """Two panels: S/N histograms with log-normal fits; loads before failure, semi-log.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`figure3` (with their ``strength`` and ``loads`` arrays).
+    png : str or Path
+        Output PNG file.
+    n_fibers : int
+        Fibers per bundle (named in the title).
+    """
     from scipy import stats
+
+    from couette_dem.common.plotting import drawing, new_figure
 
     from .fits import _log_norm_stretched
 
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
-    for i, r in enumerate(rows):
-        color = f"C{i}"
-        s = r["strength"]
-        ax1.hist(s, bins=80, density=True, histtype="step", color=color, label=r["thresholds"])
-        grid = np.linspace(s.min(), s.max(), 400)
-        dist = stats.lognorm(r["sigma"], loc=r["f0"], scale=r["fbar"] - r["f0"])
-        ax1.plot(grid, dist.pdf(grid), color=color, lw=1.2, alpha=0.8)
-        loads = r["loads"]
-        edges = np.linspace(0, np.quantile(loads, 0.99995), 70)
-        h, e = np.histogram(loads, bins=edges, density=True)
-        mid = 0.5 * (e[1:] + e[:-1])
-        ax2.semilogy(mid[h > 0], h[h > 0], "o", ms=3, color=color, label=r["thresholds"])
-        t = np.linspace(1.0, e[-1], 200)
-        log_c = np.log(r["tail_fraction"]) - _log_norm_stretched(r["tail_s0"], r["tail_beta"], 1.0)
-        ax2.semilogy(t, np.exp(log_c - (t / r["tail_s0"]) ** r["tail_beta"]), "-", color=color, lw=1)
-    ax1.set_xlabel("bundle strength S/N")
-    ax1.set_ylabel("probability density")
-    ax1.set_title(f"RFBM, N = {n_fibers}: strengths, log-normal fits (lines)")
-    ax1.legend(fontsize=7)
-    ax2.set_xlabel("fiber load before final rupture / mean load")
-    ax2.set_ylabel("probability density")
-    ax2.set_title("loads before failure; tail fits above the mean (lines)")
-    ax2.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    with drawing():
+        fig, (ax1, ax2) = new_figure((11.0, 4.4), 1, 2)
+        for i, r in enumerate(rows):
+            color = f"C{i}"
+            s = r["strength"]
+            ax1.hist(s, bins=80, density=True, histtype="step", color=color, label=r["thresholds"])
+            grid = np.linspace(s.min(), s.max(), 400)
+            dist = stats.lognorm(r["sigma"], loc=r["f0"], scale=r["fbar"] - r["f0"])
+            ax1.plot(grid, dist.pdf(grid), color=color, lw=1.2, alpha=0.8)
+            loads = r["loads"]
+            edges = np.linspace(0, np.quantile(loads, 0.99995), 70)
+            h, e = np.histogram(loads, bins=edges, density=True)
+            mid = 0.5 * (e[1:] + e[:-1])
+            ax2.semilogy(mid[h > 0], h[h > 0], "o", ms=3, color=color, label=r["thresholds"])
+            t = np.linspace(1.0, e[-1], 200)
+            log_c = np.log(r["tail_fraction"]) - _log_norm_stretched(r["tail_s0"], r["tail_beta"], 1.0)
+            ax2.semilogy(t, np.exp(log_c - (t / r["tail_s0"]) ** r["tail_beta"]), "-", color=color, lw=1)
+        ax1.set_xlabel("bundle strength S/N (threshold units)")
+        ax1.set_ylabel("probability density (1/threshold units)")
+        ax1.set_title(f"RFBM, N = {n_fibers}: strengths, log-normal fits (lines)")
+        ax1.legend()
+        ax2.set_xlabel("fiber load before final rupture / mean load (-)")
+        ax2.set_ylabel("probability density (-)")
+        ax2.set_title("loads before failure; tail fits above the mean (lines)")
+        ax2.legend()
+        fig.savefig(png)

@@ -6,14 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.plotting import plt, serialised
+from couette_dem.reports.plotting import NOTE_SIZE, new_figure, serialised
 
 
 @serialised
 def plot_speed_error(res: dict, path: str | Path) -> Path:
     """Wall time of each run (over the reference's) against its error in units of the
     reference's seed-to-seed noise; the runs no other beats on both (the Pareto front) joined."""
-    fig, ax = plt.subplots(figsize=(7.5, 5.0))
+    fig, ax = new_figure((7.5, 5.0))
     points = [
         (v["cost_ratio"], v["error_in_noise"], f"{v['knob']} {v['value']:g}")
         for v in res["variants"]
@@ -32,7 +32,7 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
         ax.annotate(
             f"{v['knob']} {v['value']:g}",
             (v["error_in_noise"], v["cost_ratio"]),
-            fontsize=7,
+            fontsize=NOTE_SIZE,
             xytext=(4, 4 if k % 2 == 0 else -10),
             textcoords="offset points",
         )
@@ -42,12 +42,12 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
             ax.annotate(
                 f"preset {name}",
                 (p["error_in_noise"], p["cost_ratio"]),
-                fontsize=8,
+                fontsize=NOTE_SIZE,
                 xytext=(5, -9),
                 textcoords="offset points",
             )
     ax.scatter([0.0], [1.0], marker="s", color="k", s=50, zorder=4)
-    ax.annotate("reference", (0.0, 1.0), fontsize=8, xytext=(5, 3), textcoords="offset points")
+    ax.annotate("reference", (0.0, 1.0), fontsize=NOTE_SIZE, xytext=(5, 3), textcoords="offset points")
     front = sorted(points + [(1.0, 0.0, "reference")], key=lambda p: (p[1], p[0]))
     best, line = np.inf, []
     for cost, err, _ in front:
@@ -56,19 +56,22 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
             line.append((err, cost))
     if len(line) > 1:
         ax.plot(*zip(*line), color="0.5", lw=1, ls="--", label="Pareto front", zorder=2)
-        ax.legend(fontsize=8)
+        ax.legend()
     ax.axvspan(0, 2, color="0.92", zorder=0)
-    ax.text(0.05, 0.02, "within 2x the seed-to-seed noise", transform=ax.get_xaxis_transform(), fontsize=7, color="0.4")
-    ax.set_yscale("log")
-    ax.set_xlabel("largest error of the torque statistics / reference's seed noise")
-    ax.set_ylabel("wall time of the measuring run / reference's")
-    m = res.get("machine", {})
-    ax.set_title(
-        f"Run time against error ({'quick' if res.get('quick') else 'full'}; {m.get('cpu_count')} cores)", fontsize=10
+    ax.text(
+        0.05,
+        0.02,
+        "within 2x the seed-to-seed noise",
+        transform=ax.get_xaxis_transform(),
+        fontsize=NOTE_SIZE,
+        color="0.4",
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    ax.set_yscale("log")
+    ax.set_xlabel("largest error of the torque statistics / reference's seed noise (-)")
+    ax.set_ylabel("wall time of the measuring run / reference's (-)")
+    m = res.get("machine", {})
+    ax.set_title(f"Run time against error ({'quick' if res.get('quick') else 'full'}; {m.get('cpu_count')} cores)")
+    fig.savefig(path)
     return Path(path)
 
 
@@ -76,7 +79,7 @@ def plot_speed_error(res: dict, path: str | Path) -> Path:
 def plot_stability_map(res: dict, path: str | Path) -> Path:
     """Each run of the map: time step (Rayleigh times) against Young's modulus, stable runs
     coloured by their largest overlap (% of d), unstable ones as crosses."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = new_figure((6.5, 4.5))
     stable = [p for p in res["points"] if p["stable"]]
     bad = [p for p in res["points"] if not p["stable"]]
     if stable:
@@ -99,14 +102,12 @@ def plot_stability_map(res: dict, path: str | Path) -> Path:
             label="blew up",
             zorder=3,
         )
-        ax.legend(fontsize=8)
+        ax.legend()
     if res.get("stable_everywhere"):
         ax.axhline(res["stable_everywhere"], color="0.5", ls="--", lw=1)
     ax.set_xscale("log")
     ax.set_xlabel("Young's modulus (Pa)")
-    ax.set_ylabel("time step / Rayleigh time")
-    ax.set_title("Stability of the pour and the plate's landing", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    ax.set_ylabel("time step / Rayleigh time (-)")
+    ax.set_title("Stability of the pour and the plate's landing")
+    fig.savefig(path)
     return Path(path)

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from couette_dem.reports.plotting import LOCK, plt, serialised
+from couette_dem.reports.plotting import LOCK, NOTE_SIZE, new_figure, serialised
 
 if TYPE_CHECKING:  # annotations only: pyvista is loaded when a network is drawn
     import pyvista as pv
@@ -55,7 +55,7 @@ def plot_contact_forces(
     path = Path(path)
     x_bed = np.asarray(x_bed, dtype=float)
     x_band = np.asarray(x_band, dtype=float)
-    fig, (ax_l, ax_r) = plt.subplots(1, 2, figsize=(10.0, 4.4), dpi=120)
+    fig, (ax_l, ax_r) = new_figure((10.0, 4.4), 1, 2)
     styles = {"bed": dict(color="C0", marker="o"), "band": dict(color="C3", marker="s")}
     blocks = (("bed", x_bed, result), ("band", x_band, result.get("band", {})))
     for name, x, res in blocks:
@@ -74,10 +74,10 @@ def plot_contact_forces(
             frac = float(np.mean(x > 1))
             xs = np.linspace(1.0, max(2.0, x.max()), 50)
             ax_l.loglog(xs, frac * rate * np.exp(-rate * (xs - 1)), color=styles[name]["color"], lw=1)
-    ax_l.set_xlabel("normal force / mean, f/<f>")
-    ax_l.set_ylabel("probability density P(f/<f>)")
-    ax_l.legend(fontsize=7, loc="lower left", frameon=False)
-    ax_l.set_title("P(f/<f>), log bins; lines: exponential tail fits", fontsize=9)
+    ax_l.set_xlabel("normal force / mean, f/<f> (-)")
+    ax_l.set_ylabel("probability density P(f/<f>) (-)")
+    ax_l.legend(loc="lower left", frameon=False)
+    ax_l.set_title("P(f/<f>), log bins; lines: exponential tail fits")
     top = max(4.0, float(np.quantile(x_bed, 0.999)) if x_bed.size else 4.0)
     edges = np.linspace(0.0, top, 31)
     lowest = []
@@ -105,17 +105,15 @@ def plot_contact_forces(
         )
         # upper right, under the legend: the tails fall away from that corner, the paper's line
         # and the first bins run through the lower left
-        ax_r.text(0.98, 0.78, text, transform=ax_r.transAxes, fontsize=7, va="top", ha="right")
+        ax_r.text(0.98, 0.78, text, transform=ax_r.transAxes, fontsize=NOTE_SIZE, va="top", ha="right")
     if lowest:
         ax_r.set_ylim(0.2 * min(lowest), 3.0)
-    ax_r.set_xlabel("force or load / mean")
-    ax_r.set_ylabel("probability density")
-    ax_r.legend(fontsize=7, loc="upper right", frameon=False)
-    ax_r.set_title("contacts against the fiber bundle model", fontsize=9)
-    fig.suptitle(title or "normal contact forces", fontsize=10)
-    fig.tight_layout()
+    ax_r.set_xlabel("force or load / mean (-)")
+    ax_r.set_ylabel("probability density (-)")
+    ax_r.legend(loc="upper right", frameon=False)
+    ax_r.set_title("contacts against the fiber bundle model")
+    fig.suptitle(title or "normal contact forces")
     fig.savefig(path)
-    plt.close(fig)
     return path
 
 

@@ -7,12 +7,17 @@ itself lies inside its parent on purpose), the figure's title against every draw
 every visible legend against every other and against the drawing area of any axes but its
 own (its own insets included), and any of those texts reaching past the figure's left, right
 or top edge (cut off in the PNG).
+
+It takes a :class:`matplotlib.figure.Figure` as the package makes them
+(:func:`couette_dem.common.plotting.new_figure`, no pyplot); a figure without a canvas that
+can draw (a bare ``Figure()``) is given an Agg one first.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.transforms import Bbox
 
 __all__ = ["overlaps"]
@@ -71,7 +76,8 @@ def overlaps(fig: Any, *, tolerance: float = 1.0) -> list[str]:
     Parameters
     ----------
     fig : matplotlib.figure.Figure
-        Drawn here (``fig.canvas.draw()``).
+        Drawn here (``fig.canvas.draw()``; on an Agg canvas attached here when its own cannot
+        render, as a bare ``Figure()``'s).
     tolerance : float
         Overlaps no wider or taller than this many pixels are ignored.
 
@@ -81,6 +87,8 @@ def overlaps(fig: Any, *, tolerance: float = 1.0) -> list[str]:
         Each fault: which text of which axes covers which other axes' drawing area or is cut
         off, or which legends overlap.
     """
+    if not hasattr(fig.canvas, "get_renderer"):
+        FigureCanvasAgg(fig)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     axes = [ax for ax in fig.axes if ax.get_visible()]

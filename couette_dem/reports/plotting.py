@@ -1,36 +1,12 @@
-"""Matplotlib for the package's figures: the Agg backend (PNG, no display needed) and one lock.
+"""The house style of the report figures: :mod:`couette_dem.common.plotting`, as the reports import it.
 
-Matplotlib is not thread-safe (pyplot's state, the mathtext parser): every figure function
-holds :data:`LOCK` while it draws (:func:`serialised`), so runs analysed in threads (a Dask
-worker's) can plot at once.
+The style, the figure factory and the drawing lock are defined there, not here, because the fiber
+bundle figure (:mod:`couette_dem.fbm.figure`) lies below the reports in the import layers and
+draws in the same style. See that module for why the lock is kept without pyplot.
 """
 
 from __future__ import annotations
 
-import functools
-import threading
-from collections.abc import Callable
-from typing import Any, TypeVar
+from couette_dem.common.plotting import DPI, LOCK, NOTE_SIZE, STYLE, drawing, new_figure, serialised
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
-__all__ = ["LOCK", "plt", "serialised"]
-
-#: held by every figure function while it draws
-LOCK = threading.Lock()
-
-F = TypeVar("F", bound=Callable[..., Any])
-
-
-def serialised(func: F) -> F:
-    """``func`` run under :data:`LOCK`."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        with LOCK:
-            return func(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
+__all__ = ["DPI", "LOCK", "NOTE_SIZE", "STYLE", "drawing", "new_figure", "serialised"]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.plotting import plt, serialised
+from couette_dem.reports.plotting import new_figure, serialised
 
 
 @serialised
@@ -38,7 +38,7 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
 
     z_bin, z_mean, u, phi = arr("z") / d, arr("z_mean") / d, arr("v_theta"), arr("phi")
     counts = arr("counts")
-    fig, (ax_u, ax_p) = plt.subplots(1, 2, figsize=(7.6, 4.8), dpi=120, sharey=True)
+    fig, (ax_u, ax_p) = new_figure((7.6, 4.8), 1, 2, sharey=True)
     band = result["shear_band"]
     for ax in (ax_u, ax_p):
         if band.get("z10") is not None:
@@ -62,12 +62,12 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
             label=f"band: centre {band['center']:.2f} d, width {band['width']:.2f} d",
         )
     slips = f"floor slip {result['floor_slip']:.2f}, plate slip {result['plate_slip']:.2f}"
-    ax_u.set_title(slips, fontsize=8)
-    ax_u.set_xlabel("grain angular velocity / plate's")
+    ax_u.set_title(slips)
+    ax_u.set_xlabel("grain angular velocity / plate's (-)")
     ax_u.set_ylabel("height above the floor (grain diameters)")
     lo = min(0.0, np.nanmin(u[ok]) if ok.any() else 0.0)
     ax_u.set_xlim(lo - 0.05, max(1.05, np.nanmax(u[ok]) + 0.05 if ok.any() else 1.05))
-    ax_u.legend(fontsize=7, loc="best", framealpha=0.8)
+    ax_u.legend(loc="best", framealpha=0.8)
     h = result["bin_width"] / d
     edges = np.r_[z_bin - h / 2, z_bin[-1:] + h / 2] if z_bin.size else np.zeros(1)
     ax_p.plot(np.repeat(phi, 2), np.repeat(edges, 2)[1:-1], color="C2", lw=1.2, label=r"$\phi(z)$ per bin")
@@ -83,15 +83,13 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
         )
     else:
         order = "no bulk (bed too thin)"
-    ax_p.set_title(order, fontsize=8)
-    ax_p.set_xlabel("packing fraction")
+    ax_p.set_title(order)
+    ax_p.set_xlabel("packing fraction (-)")
     ax_p.set_xlim(0.0, max(0.8, np.nanmax(phi) + 0.05))
     ax_p.plot([], [], color="0.5", ls=":", label="plate beads' bottom")
-    ax_p.legend(fontsize=7, loc="best", framealpha=0.8)
+    ax_p.legend(loc="best", framealpha=0.8)
     top = max(result["bed_top"] / d, np.nanmax(z_bin) if z_bin.size else 1.0)
     ax_u.set_ylim(-0.2, top + 0.3)
-    fig.suptitle(title or f"bed profile, {result['n_snapshots']} snapshots", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle(title or f"bed profile, {result['n_snapshots']} snapshots")
     fig.savefig(path)
-    plt.close(fig)
     return path

@@ -13,7 +13,7 @@ from matplotlib.ticker import FormatStrFormatter, NullFormatter
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law
 from couette_dem.analysis.torque.regimes import PAPER_EDGE_VELOCITY_C
 from couette_dem.common.errors import InputDataError
-from couette_dem.reports.plotting import plt, serialised
+from couette_dem.reports.plotting import new_figure, serialised
 from couette_dem.reports.trace_figures import _pdfs
 from couette_dem.stats.fits import fit_gaussian, fit_shifted_lognormal
 from couette_dem.stats.shape import GAUSSIAN_SKEWNESS
@@ -104,7 +104,7 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
     """
     path = Path(path)
     rows = [r for r in rows if r.get("status") != "failed" and r.get("omega") is not None]
-    fig, axes = plt.subplots(3, 2, figsize=(10.0, 8.0), dpi=110, sharex="col")
+    fig, axes = new_figure((10.0, 8.0), 3, 2, sharex="col")
     kappas = sorted({r.get("spring_constant") for r in rows}, key=lambda k: (k is None, k or 0.0))
     for k, kappa in enumerate(kappas):
         pts = sorted((r for r in rows if r.get("spring_constant") == kappa), key=lambda r: r["omega"])
@@ -138,7 +138,7 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
             ax.xaxis.set_major_formatter(FormatStrFormatter("%.3g"))
     n_absent = sum(r.get("lognormal_f0") is None for r in rows)
     for ax in axes[1]:
-        ax.set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", fontsize=8, loc="left")
+        ax.set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", loc="left")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     extra = axes[0, 1].get_legend_handles_labels()
     seen = set(labels)
@@ -146,11 +146,9 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
         if lab not in seen:
             handles.append(h)
             labels.append(lab)
-    fig.legend(handles, labels, loc="lower center", ncol=min(3, max(1, len(labels))), fontsize=8, frameon=False)
-    fig.suptitle(title or "torque statistics against the drive (Fig. 2 of Dalton et al.)", fontsize=10)
-    fig.tight_layout(rect=(0.0, 0.04 + 0.025 * ((len(labels) + 2) // 3), 1.0, 1.0))
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(3, max(1, len(labels))), frameon=False)
+    fig.suptitle(title or "torque statistics against the drive (Fig. 2 of Dalton et al.)")
     fig.savefig(path)
-    plt.close(fig)
     return path
 
 
@@ -195,7 +193,7 @@ def plot_friction(points: list[dict], path: str | Path, *, omega_c: float | None
     """
     path = Path(path)
     w_c = OMEGA_C if omega_c is None else float(omega_c)
-    fig, ax = plt.subplots(figsize=(7.0, 5.0), dpi=110)
+    fig, ax = new_figure((7.0, 5.0))
     vs, fs = [], []
     for k, pt in enumerate(points):
         v = np.asarray(pt.get("dynamic_velocity", []), dtype=float)
@@ -231,11 +229,9 @@ def plot_friction(points: list[dict], path: str | Path, *, omega_c: float | None
     ax.axvline(w_c, color="0.5", ls=":", lw=1, label=f"omega_c = {w_c:.3g} rad/s")
     ax.set_xlabel("plate velocity theta-dot (rad/s)")
     ax.set_ylabel("dynamic torque f_d (N m)")
-    ax.set_title(f"friction law of the dynamic torque, {v_all.size} points pooled", fontsize=10)
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
+    ax.set_title(f"friction law of the dynamic torque, {v_all.size} points pooled")
+    ax.legend(loc="best")
     fig.savefig(path)
-    plt.close(fig)
     return path
 
 
@@ -244,7 +240,7 @@ def _fig1_panel(ax: Any, sample: dict) -> None:
     x = np.abs(np.asarray(sample.get("reaction_torque", []), dtype=float))
     x = x[np.isfinite(x)]
     verdict = sample.get("preferred")
-    ax.set_title(f"{sample.get('label', '')}" + (f" (shape: {verdict})" if verdict else ""), fontsize=9)
+    ax.set_title(f"{sample.get('label', '')}" + (f" (shape: {verdict})" if verdict else ""))
     ax.set_xlabel("torque magnitude |f_r| (N m)")
     ax.set_ylabel("probability density (1/(N m))")
     if x.size < 2 or np.ptp(x) == 0:
@@ -268,7 +264,7 @@ def _fig1_panel(ax: Any, sample: dict) -> None:
         ax.semilogy(grid, np.where(pdf > 0, pdf, np.nan), label=label, **styles[key])
     positive = dens[dens > 0]
     ax.set_ylim(0.3 * positive.min(), 30.0 * positive.max())  # room above the data for the legend
-    ax.legend(fontsize=6.5, loc="upper right", frameon=False)
+    ax.legend(loc="upper right", frameon=False)
 
 
 @serialised
@@ -289,13 +285,11 @@ def plot_fig1(slow: dict, fast: dict, path: str | Path) -> Path:
     Path
     """
     path = Path(path)
-    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.6), dpi=110)
+    fig, axes = new_figure((11.0, 4.6), 1, 2)
     _fig1_panel(axes[0], slow)
     _fig1_panel(axes[1], fast)
-    fig.suptitle("distribution of the reaction torque, slow and fast drive (Fig. 1 of Dalton et al.)", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle("distribution of the reaction torque, slow and fast drive (Fig. 1 of Dalton et al.)")
     fig.savefig(path)
-    plt.close(fig)
     return path
 
 
@@ -332,7 +326,7 @@ def plot_mohr_coulomb(rows: list[dict], fit: dict, path: str | Path) -> Path:
     w = np.array(fit["points"]["weight"], dtype=float)
     f = np.array(fit["points"]["static_torque"], dtype=float)
     lo, hi = _col(pts, "static_torque_mean_low"), _col(pts, "static_torque_mean_high")
-    fig, ax = plt.subplots(figsize=(7.0, 5.0), dpi=110)
+    fig, ax = new_figure((7.0, 5.0))
     yerr = _asym(f, lo, hi) if len(pts) == f.size else None
     ax.errorbar(w, f, yerr=yerr, fmt="o", capsize=3, color="C0", label=f"mean static torque f_s ({f.size} weights)")
     grid = np.linspace(0.0, 1.08 * w.max(), 200)
@@ -356,9 +350,7 @@ def plot_mohr_coulomb(rows: list[dict], fit: dict, path: str | Path) -> Path:
     note = f"; {fit['skipped']} point(s) without slips left out" if fit.get("skipped") else ""
     red = fit.get("reduced_chi2")
     spread = f"chi2/dof = {red:.3g}" if red is not None else f"residual std = {fit['residual_std']:.3g} N m"
-    ax.set_title(f"Mohr-Coulomb check ({fit['method']} least squares, {spread}{note})", fontsize=9)
-    ax.legend(fontsize=7.5, loc="upper left")
-    fig.tight_layout()
+    ax.set_title(f"Mohr-Coulomb check ({fit['method']} least squares, {spread}{note})")
+    ax.legend(loc="upper left")
     fig.savefig(path)
-    plt.close(fig)
     return path

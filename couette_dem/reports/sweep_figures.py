@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.plotting import plt, serialised
+from couette_dem.reports.plotting import new_figure, serialised
 
 
 @serialised
@@ -29,7 +29,7 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
     Path
     """
     path = Path(path)
-    fig, axes = plt.subplots(3, 1, figsize=(6.0, 7.5), dpi=110, sharex=True)
+    fig, axes = new_figure((6.0, 7.5), 3, 1, sharex=True)
     kappas = sorted({r["spring_constant"] for r in rows})
     for k, kappa in enumerate(kappas):
         pts = sorted((r for r in rows if r["spring_constant"] == kappa), key=lambda r: r["omega"])
@@ -47,16 +47,12 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
     n_absent = sum(r.get("lognormal_f0") is None for r in rows)
     if n_absent:
         # above the panel, where no data point can sit under it
-        axes[1].set_title(
-            f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", fontsize=8, loc="left"
-        )
-    axes[2].set_ylabel("skewness")
+        axes[1].set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", loc="left")
+    axes[2].set_ylabel("skewness (-)")
     axes[2].set_xlabel("drive omega0 (rad/s)")
     if len({r["omega"] for r in rows}) > 1 and min(r["omega"] for r in rows) > 0:
         axes[2].set_xscale("log")
-    axes[0].legend(fontsize=8)
-    fig.suptitle(title or "torque statistics against the drive (Fig. 2 of Dalton et al.)", fontsize=10)
-    fig.tight_layout()
+    axes[0].legend()
+    fig.suptitle(title or "torque statistics against the drive (Fig. 2 of Dalton et al.)")
     fig.savefig(path)
-    plt.close(fig)
     return path

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats as sps
 
-from couette_dem.reports.plotting import plt, serialised
+from couette_dem.reports.plotting import new_figure, serialised
 
 if TYPE_CHECKING:  # annotations only
     from couette_dem.analysis.storage import Trace
@@ -63,7 +63,7 @@ def plot_torque_distribution(
     x = np.asarray(values, dtype=float)
     x = x[np.isfinite(x)]
     path = Path(path)
-    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
+    fig, ax = new_figure((6.4, 4.4))
     bins = int(np.clip(np.sqrt(x.size), 10, 80))
     label = f"|f| ({x.size} samples"
     if fits.get("effective_sample_size") is not None:
@@ -88,7 +88,7 @@ def plot_torque_distribution(
     ax.set_ylabel("probability density (1/(N m))")
     if title:
         ax.set_title(title)
-    ax.legend(fontsize=7, loc="upper right", frameon=False)
+    ax.legend(loc="upper right", frameon=False)
     if log_inset and x.size:
         inset = ax.inset_axes((0.64, 0.45, 0.33, 0.28))
         centres = 0.5 * (edges[1:] + edges[:-1])
@@ -99,9 +99,7 @@ def plot_torque_distribution(
         if positive.size:
             inset.set_ylim(0.3 * positive.min(), 3.0 * positive.max())
         inset.tick_params(labelsize=6)
-    fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
     return path
 
 
@@ -126,17 +124,17 @@ def plot_trace(trace: Trace, path: str | Path, *, title: str | None = None) -> P
     path = Path(path)
     t = trace["time"]
     omega0 = trace.attrs["drive_omega"]
-    fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), dpi=110, sharex=True)
+    fig, axes = new_figure((7.0, 8.0), 4, 1, sharex=True)
     axes[0].plot(t, trace["theta"], lw=1, label=r"plate $\theta$")
     axes[0].plot(t, omega0 * t, lw=1, ls="--", color="0.4", label=r"motor $\omega_0 t$")
     axes[0].set_ylabel("angle (rad)")
-    axes[0].legend(loc="upper left", fontsize=8)
+    axes[0].legend(loc="upper left")
     axes[1].plot(t, trace["deflection"], lw=1, color="C1")
     axes[1].set_ylabel("deflection (rad)")
     axes[2].plot(t, trace["spring_torque"], lw=1, label=r"spring $\kappa\,\delta$")
     axes[2].plot(t, trace["contact_torque"], lw=0.6, alpha=0.8, label="grains (summed contacts)")
     axes[2].set_ylabel("torque (N m)")
-    axes[2].legend(loc="upper left", fontsize=8)
+    axes[2].legend(loc="upper left")
     axes[3].plot(t, 1e3 * trace["plate_height"], lw=1, color="C2")
     axes[3].set_ylabel("plate height (mm)")
     axes[3].set_xlabel("time since measuring started (s)")
@@ -146,9 +144,6 @@ def plot_trace(trace: Trace, path: str | Path, *, title: str | None = None) -> P
             f"omega0 = {omega0:g} rad/s, kappa = {trace.attrs['spring_constant']:g} N m/rad, "
             f"I = {trace.attrs['moment_of_inertia']:.3g} kg m2"
         ),
-        fontsize=10,
     )
-    fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
     return path
