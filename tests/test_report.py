@@ -99,6 +99,22 @@ def test_overlaps_passes_a_tidy_figure_with_an_inset():
     assert overlaps(fig) == []
 
 
+def test_overlaps_finds_minor_tick_labels_over_each_other_and_log_x_at_avoids_them():
+    """Over less than two decades of a log axis matplotlib labels minor ticks (2x10^-2, 3x10^-2, ...),
+    and on a narrow axes they collide; labelled at the points' values they do not."""
+    from couette_dem.reports.plotting import log_x_at
+
+    omega = [0.02, 0.05, 0.1, 0.2, 0.4, 0.8]
+    fig = Figure(figsize=(4.0, 2.5), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(omega, omega)
+    ax.set_xscale("log")
+    faults = overlaps(fig)
+    assert any(re.fullmatch(r"x minor tick label .* and x minor tick label .* overlap", f) for f in faults), faults
+    log_x_at(ax, omega)
+    assert overlaps(fig) == []
+
+
 # ------------------------------------------------------------------ the page builder
 def test_page_escapes_text_and_embeds_images(tmp_path):
     png = tmp_path / "one.png"

@@ -30,10 +30,13 @@ from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 import matplotlib
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import FormatStrFormatter, NullFormatter
+from numpy.typing import ArrayLike
 
-__all__ = ["DPI", "LOCK", "NOTE_SIZE", "STYLE", "drawing", "new_figure", "serialised"]
+__all__ = ["DPI", "LOCK", "NOTE_SIZE", "STYLE", "drawing", "log_x_at", "new_figure", "serialised"]
 
 #: pixels per inch of every figure, on screen and in its PNG
 DPI = 120
@@ -100,3 +103,31 @@ def new_figure(figsize: tuple[float, float], nrows: int = 1, ncols: int = 1, **s
     fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)  # drawn and measured without pyplot (reports.layout.overlaps)
     return fig, fig.subplots(nrows, ncols, **subplots)
+
+
+def log_x_at(ax: Any, values: ArrayLike) -> bool:
+    """A logarithmic x axis labelled at ``values`` only (the drive velocities of a sweep, say).
+
+    Over less than about two decades matplotlib labels the minor ticks too, and they collide:
+    here the minor ticks stay unlabelled and the major ones sit at the distinct values.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    values : array_like
+        The x values of the points; NaN left out.
+
+    Returns
+    -------
+    bool
+        Whether the axis was made logarithmic (only with two or more distinct values, all positive).
+    """
+    x = np.asarray(values, dtype=float)
+    x = np.unique(x[np.isfinite(x)])
+    if x.size < 2 or np.any(x <= 0):
+        return False
+    ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xticks(x)
+    ax.xaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+    return True

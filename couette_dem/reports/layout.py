@@ -5,8 +5,9 @@ labels, axis labels and title against the drawing area of every other axes of th
 (an inset counts as part of its parent: its parent's text may not cover it, but the inset
 itself lies inside its parent on purpose), the figure's title against every drawing area,
 every visible legend against every other and against the drawing area of any axes but its
-own (its own insets included), and any of those texts reaching past the figure's left, right
-or top edge (cut off in the PNG).
+own (its own insets included), the tick labels of one axis over each other (minor ones
+included: matplotlib labels them over less than about two decades of a log axis), and any of
+those texts reaching past the figure's left, right or top edge (cut off in the PNG).
 
 It takes a :class:`matplotlib.figure.Figure` as the package makes them
 (:func:`couette_dem.common.plotting.new_figure`, no pyplot); a figure without a canvas that
@@ -31,10 +32,12 @@ def _shown(labels: list, limits: tuple[float, float], coordinate: int) -> list:
 
 
 def _texts(ax: Any, renderer: Any) -> list[tuple[str, Bbox]]:
-    """(what, extent) of the visible, non-empty tick labels, axis labels and title of ``ax``."""
+    """(what, extent) of the visible, non-empty tick labels (major and minor), axis labels and title of ``ax``."""
     out = []
-    labels = [("x tick label", t) for t in _shown(ax.get_xticklabels(), ax.get_xlim(), 0)]
-    labels += [("y tick label", t) for t in _shown(ax.get_yticklabels(), ax.get_ylim(), 1)]
+    labels = []
+    for minor, kind in ((False, "tick label"), (True, "minor tick label")):
+        labels += [(f"x {kind}", t) for t in _shown(ax.get_xticklabels(minor=minor), ax.get_xlim(), 0)]
+        labels += [(f"y {kind}", t) for t in _shown(ax.get_yticklabels(minor=minor), ax.get_ylim(), 1)]
     labels += [("x label", ax.xaxis.label), ("y label", ax.yaxis.label)]
     labels += [("title", t) for t in (ax.title, ax._left_title, ax._right_title)]
     for what, text in labels:
@@ -85,7 +88,7 @@ def overlaps(fig: Any, *, tolerance: float = 1.0) -> list[str]:
     -------
     list of str
         Each fault: which text of which axes covers which other axes' drawing area or is cut
-        off, or which legends overlap.
+        off, which tick labels of an axis overlap, or which legends overlap.
     """
     if not hasattr(fig.canvas, "get_renderer"):
         FigureCanvasAgg(fig)
@@ -100,6 +103,15 @@ def overlaps(fig: Any, *, tolerance: float = 1.0) -> list[str]:
             for j, (other, area) in enumerate(areas):
                 if id(other) not in family and _strict(box, area, tolerance):
                     faults.append(f"{what} of {_name(ax, i)} overlaps the plot of {_name(other, j)}")
+    for i, ax in enumerate(axes):  # tick labels of one axis over each other
+        for axis in ("x", "y"):
+            ticks = [
+                (what, box) for what, box in _texts(ax, renderer) if what.startswith(f"{axis} ") and "tick" in what
+            ]
+            for a, (what_a, box_a) in enumerate(ticks):
+                for what_b, box_b in ticks[a + 1 :]:
+                    if _strict(box_a, box_b, tolerance):
+                        faults.append(f"{what_a} and {what_b} of {_name(ax, i)} overlap")
     canvas = fig.bbox
     for i, ax in enumerate(axes):  # text cut off at the figure's edge
         for what, box in _texts(ax, renderer):

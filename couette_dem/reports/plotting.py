@@ -7,6 +7,6 @@ draws in the same style. See that module for why the lock is kept without pyplot
 
 from __future__ import annotations
 
-from couette_dem.common.plotting import DPI, LOCK, NOTE_SIZE, STYLE, drawing, new_figure, serialised
+from couette_dem.common.plotting import DPI, LOCK, NOTE_SIZE, STYLE, drawing, log_x_at, new_figure, serialised
 
-__all__ = ["DPI", "LOCK", "NOTE_SIZE", "STYLE", "drawing", "new_figure", "serialised"]
+__all__ = ["DPI", "LOCK", "NOTE_SIZE", "STYLE", "drawing", "log_x_at", "new_figure", "serialised"]

@@ -8,12 +8,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.ticker import FormatStrFormatter, NullFormatter
+from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
 
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law
 from couette_dem.analysis.torque.regimes import PAPER_EDGE_VELOCITY_C
 from couette_dem.common.errors import InputDataError
-from couette_dem.reports.plotting import new_figure, serialised
+from couette_dem.reports.plotting import log_x_at, new_figure, serialised
 from couette_dem.reports.trace_figures import _pdfs
 from couette_dem.stats.fits import fit_gaussian, fit_shifted_lognormal
 from couette_dem.stats.shape import GAUSSIAN_SKEWNESS
@@ -128,14 +128,8 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
         axes[2, col].set_ylabel(f"skewness (-)\n(dotted: Gaussian limit {GAUSSIAN_SKEWNESS})")
     axes[2, 0].set_xlabel("drive omega0 (rad/s)")
     axes[2, 1].set_xlabel("plate-edge velocity omega0 r_eff (m/s)")
-    for ax, x in ((axes[2, 0], _col(rows, "omega")), (axes[2, 1], _edge_velocity(rows))):
-        x = x[np.isfinite(x)]
-        if x.size and np.all(x > 0) and np.unique(x).size > 1:
-            ax.set_xscale("log")
-            # over less than ~2 decades matplotlib labels the minor ticks, and they collide
-            ax.xaxis.set_minor_formatter(NullFormatter())
-            ax.set_xticks(np.unique(x))
-            ax.xaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+    log_x_at(axes[2, 0], _col(rows, "omega"))
+    log_x_at(axes[2, 1], _edge_velocity(rows))
     n_absent = sum(r.get("lognormal_f0") is None for r in rows)
     for ax in axes[1]:
         ax.set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", loc="left")
@@ -217,6 +211,10 @@ def plot_friction(points: list[dict], path: str | Path, *, omega_c: float | None
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.margins(0.05, 0.1)
+        if v_all.max() < 100.0 * v_all.min():  # under 2 decades matplotlib's minor labels collide
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+            ax.xaxis.set_minor_formatter(NullFormatter())
         if f_all.max() < 30.0 * f_all.min():  # under ~1.5 decades: label the minor ticks too
             ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
             ax.yaxis.set_minor_formatter(FormatStrFormatter("%.3g"))

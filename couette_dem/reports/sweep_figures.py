@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.plotting import new_figure, serialised
+from couette_dem.reports.plotting import log_x_at, new_figure, serialised
 
 
 @serialised
@@ -50,8 +50,7 @@ def plot_sweep(rows: list[dict], path: str | Path, *, title: str | None = None) 
         axes[1].set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", loc="left")
     axes[2].set_ylabel("skewness (-)")
     axes[2].set_xlabel("drive omega0 (rad/s)")
-    if len({r["omega"] for r in rows}) > 1 and min(r["omega"] for r in rows) > 0:
-        axes[2].set_xscale("log")
+    log_x_at(axes[2], [r["omega"] for r in rows])
     axes[0].legend()
     fig.suptitle(title or "torque statistics against the drive (Fig. 2 of Dalton et al.)")
     fig.savefig(path)
