@@ -13,8 +13,9 @@ from pathlib import Path
 
 from couette_dem.common import files
 from couette_dem.common.errors import ReadError
+from couette_dem.runs.report_panels import FBM_BUNDLES, FBM_FIBERS, fbm_specs
 
-from .args import add_bootstrap, add_json
+from .args import add_bootstrap, add_json, count
 from .output import emit
 
 
@@ -26,13 +27,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Write DIR/report.html (or --out): for a run folder its summary (provenance, "
         "derived numbers, the scene key by key with where each value came from), the torque "
         "statistics with the trace and distribution figures, the bed profile (with particle "
-        "snapshots) and the contact forces (with contact snapshots); for a sweep folder its "
+        "snapshots), the contact forces (with contact snapshots) and 3D renders (pyvista, off screen) of "
+        "the bed coloured by velocity and of the strong force network; for a sweep folder its "
         f"points, omega_c, Mohr-Coulomb and the study's figures ({files.STUDY_SUMMARY_JSON} and "
-        "the figures are made first when missing). The PNGs embedded are written beside the page; "
-        "the page says which parts the folder lacks and how to get them.",
+        "the figures are made first when missing). With --fbm, either kind gets the fiber bundle "
+        "model's Fig. 3 analogue: bundle strengths with the log-normal and Gaussian fits and the "
+        "shape verdict, the load tails with the exponential fit, and the numbers in a table. The "
+        "PNGs embedded are written beside the page; the page says which parts the folder lacks and "
+        "how to get them.",
     )
     p.add_argument("dir", metavar="DIR", help=f"run folder ({files.PROVENANCE}) or sweep folder ({files.SWEEP_JSON})")
     p.add_argument("--out", default=None, metavar="FILE.html", help=f"the page (default DIR/{files.REPORT_HTML})")
+    p.add_argument(
+        "--fbm",
+        action="append",
+        default=None,
+        metavar="SPEC",
+        help="add the fiber bundle section for this threshold family, a SPEC as 'couette-dem fbm --thresholds' "
+        "takes (uniform, exponential, weibull:shape=1.5,scale=1, gumbel:loc=1,scale=1, gumbel_min:..., "
+        "lognormal:sigma=1,scale=1); repeat it for several families in one figure",
+    )
+    p.add_argument(
+        "--fbm-bundles",
+        type=count(10),
+        default=FBM_BUNDLES,
+        metavar="M",
+        help=f"bundles of N = {FBM_FIBERS} fibers per --fbm family (default {FBM_BUNDLES}: about a second each)",
+    )
+    p.add_argument("--no-3d", action="store_true", help="leave out the 3D renders (a run folder's)")
     add_bootstrap(p, f"the torque intervals when a run has no {files.ANALYSIS_JSON}")
     add_json(p, "what was written")
     p.set_defaults(func=cmd_report)
@@ -46,15 +68,24 @@ def _text(result: dict) -> str:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    specs = fbm_specs(args.fbm)  # a bad SPEC stops here, before anything is read or written
     folder = Path(args.dir)
     if not folder.is_dir():
         raise ReadError(f"no run or sweep folder at {folder}; nothing was written")
     if (folder / files.SWEEP_JSON).is_file():
         from couette_dem.studies.report import sweep_report
 
-        result = sweep_report(folder, out=args.out)
+        result = sweep_report(folder, out=args.out, fbm=specs, fbm_bundles=args.fbm_bundles)
     else:
         from couette_dem.runs.report import run_report
 
-        result = run_report(folder, out=args.out, bootstrap=args.bootstrap, seed=args.seed)
+        result = run_report(
+            folder,
+            out=args.out,
+            bootstrap=args.bootstrap,
+            seed=args.seed,
+            fbm=specs,
+            fbm_bundles=args.fbm_bundles,
+            renders=not args.no_3d,
+        )
     return emit(result, args.json, _text)

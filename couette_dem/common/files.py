@@ -112,6 +112,8 @@ REPORT_DISTRIBUTION = "report_distribution.png"
 REPORT_PROFILE = "report_profile.png"
 REPORT_CONTACTS = "report_contacts.png"
 REPORT_NETWORK = "report_network.png"
+REPORT_BED_3D = "report_bed3d.png"
+REPORT_FBM = "report_fbm.png"
 
 THROUGHPUT = "throughput.json"
 SPEED_ERROR_JSON = "speed_error.json"

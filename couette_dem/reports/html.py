@@ -46,9 +46,9 @@ class Note:
 
 @dataclass(frozen=True)
 class Columns:
-    """Tables side by side (wrapping onto the next line when the page is narrow)."""
+    """Tables (and figures) side by side (wrapping onto the next line when the page is narrow)."""
 
-    tables: Sequence[Table]
+    tables: Sequence[Table | Figure]
 
 
 Block = Table | Figure | Note | Columns
@@ -84,6 +84,9 @@ tr:nth-child(even) td { background: #fafbfc; }
 figure { margin: 10px 0 18px 0; }
 figure img { max-width: 100%; max-height: 760px; height: auto; border: 1px solid #e3e8ef; }
 .columns { display: flex; flex-wrap: wrap; gap: 0 28px; align-items: flex-start; }
+.columns figure { flex: 0 0 auto; width: min-content; }
+.columns figure img { max-width: none; }
+.figure-row > .scroll { flex: 1 1 320px; min-width: 0; }
 figcaption { font-size: 13px; color: #3b4a61; margin-top: 4px; }
 p.note { font-size: 14px; padding: 8px 12px; border-radius: 4px; margin: 8px 0; }
 p.absent { background: #fff6e0; border-left: 4px solid #e0a800; }
@@ -144,7 +147,9 @@ def _block(block: Block) -> str:
     if isinstance(block, Figure):
         return _figure(block)
     if isinstance(block, Columns):
-        return '<div class="columns">' + "".join(_table(t) for t in block.tables) + "</div>"
+        cells = [_figure(t) if isinstance(t, Figure) else _table(t) for t in block.tables]
+        kind = "columns figure-row" if any(isinstance(t, Figure) for t in block.tables) else "columns"
+        return f'<div class="{kind}">' + "".join(cells) + "</div>"
     return _note(block)
 
 

@@ -3,14 +3,17 @@
 :func:`run_report` reads what a run folder holds and makes one section for each part it has:
 the summary (provenance, derived numbers, headline torque statistics), the torque statistics with the
 trace and distribution figures, the bed profile (when the folder has particle snapshots), the
-contact forces (when it has contact snapshots) and the scene key by key with where each value
-came from. What the folder lacks is said at the top of the page, with how to get it. A sweep
-folder's page is :func:`couette_dem.studies.report.sweep_report`'s. Pages are built by
+contact forces (when it has contact snapshots), 3D renders of the bed and of the strong force
+network (:mod:`couette_dem.runs.report_panels`), on request the fiber bundle model's Fig. 3
+analogue, and the scene key by key with where each value came from. What the folder lacks is
+said at the top of the page, with how to get it. A sweep folder's page is
+:func:`couette_dem.studies.report.sweep_report`'s. Pages are built by
 :mod:`couette_dem.reports.html`; the PNGs they embed are written beside the page.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import MISSING, fields
 from datetime import datetime, timezone
 from pathlib import Path
@@ -20,6 +23,7 @@ from couette_dem.common import files, jsonio
 from couette_dem.common.errors import CouetteError, ReadError
 from couette_dem.reports import html
 from couette_dem.reports.text import Row, fmt
+from couette_dem.runs import report_panels
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import presets
@@ -48,9 +52,10 @@ ABSENT = {
     "provenance": f"no {files.PROVENANCE} in this run: engine version, ranks and wall time are unknown",
     "trace": f"no {files.TRACE} in this run (it did not finish): no torque statistics, trace or distribution",
     "particles": "no particle dump in this run: run with output.particles_every to get the velocity and "
-    "packing profiles",
+    "packing profiles and the 3D render of the bed",
     "contacts": "no contact dump in this run: run with output.contacts_every to get the contact-force "
-    "distributions and the force network",
+    "distributions and the 3D render of the strong force network",
+    "no_renders": "no 3D renders: left out on request (--no-3d)",
     "no_grains": "no grains in this scene (the plate on its spring alone), so no particle dump and no contact "
     "dump: no bed profile and no contact forces (a scene with grains and output.particles_every / "
     "output.contacts_every gives them)",
@@ -235,15 +240,9 @@ def _contacts(run: RunFolder, folder: Path, figures: list[Path]) -> html.Section
     from couette_dem.runs.contacts import contacts_report
 
     section = html.Section("Contact forces", anchor="contacts")
-    plot, network = folder / files.REPORT_CONTACTS, folder / files.REPORT_NETWORK
+    plot = folder / files.REPORT_CONTACTS
     try:
-        try:
-            result = contacts_report(run.path, plot=plot, network=network)
-        except CouetteError:
-            raise
-        except Exception as err:  # the 3D rendering (pyvista, VTK, OpenGL) is the optional part: without it
-            result = contacts_report(run.path, plot=plot)
-            section.blocks.append(html.Note(f"the force network could not be rendered: {err}", "warning"))
+        result = contacts_report(run.path, plot=plot)  # the force network: in the 3D renders
     except CouetteError as err:
         section.blocks.append(html.Note(f"the contact forces could not be analysed: {err}", "warning"))
         return section
@@ -252,14 +251,6 @@ def _contacts(run: RunFolder, folder: Path, figures: list[Path]) -> html.Section
     section.blocks.append(
         html.Figure(plot, "P(f/<f>) of the bed and of the band under the plate against the fiber bundle model's loads.")
     )
-    if network.is_file():
-        figures.append(network)
-        section.blocks.append(
-            html.Figure(
-                network,
-                "Force network of the last contact snapshot (tube radius and colour grow with the normal force).",
-            )
-        )
     section.blocks.append(html.Note(f"the contact snapshots were written to {run.contacts_h5}"))
     return section
 
@@ -332,7 +323,14 @@ def output_path(out: str | Path | None, default_dir: Path) -> Path:
 
 
 def run_report(
-    run_dir: str | Path, *, out: str | Path | None = None, bootstrap: int = BOOTSTRAP, seed: int = 0
+    run_dir: str | Path,
+    *,
+    out: str | Path | None = None,
+    bootstrap: int = BOOTSTRAP,
+    seed: int = 0,
+    fbm: Sequence[str] | None = None,
+    fbm_bundles: int = report_panels.FBM_BUNDLES,
+    renders: bool = True,
 ) -> dict:
     """Write the HTML report of a run folder and the PNGs it embeds (beside the page).
 
@@ -347,18 +345,29 @@ def run_report(
         has no ``analysis.json``).
     seed : int
         Seed of those resamples.
+    fbm : sequence of str, optional
+        Threshold SPECs (``couette-dem fbm --thresholds``'s) of the fiber bundle section
+        (:func:`couette_dem.runs.report_panels.fbm_section`; none: no such section).
+    fbm_bundles : int
+        Bundles per family of that section.
+    renders : bool
+        Draw the 3D renders of the bed and of the strong network when their snapshots exist.
 
     Returns
     -------
     dict
         ``html`` (the page), ``kind`` ("run"), ``sections`` (titles), ``figures`` (PNGs
-        embedded), ``absent`` (what the folder lacks, each with how to get it).
+        embedded), ``absent`` (what the folder lacks, each with how to get it) and, with
+        ``fbm``, ``fbm`` (each family's :func:`couette_dem.fbm.summarize`).
 
     Raises
     ------
+    ConfigError
+        For a bad ``fbm`` SPEC, before anything is written.
     ReadError
         When ``run_dir`` is not a run folder (no provenance, no scene copy).
     """
+    specs = report_panels.fbm_specs(fbm)
     run = RunFolder(run_dir)
     if not run.path.is_dir() or not run.is_run():
         raise ReadError(
@@ -393,6 +402,17 @@ def run_report(
         parts.append(_contacts(run, path.parent, figures))
     elif grains:
         absent.append(ABSENT["contacts"])
+    have = {"particles": grains and run.particles.is_file(), "contacts": grains and run.contacts_dump.is_file()}
+    if renders:
+        rendered = report_panels.renders_section(run, path.parent, figures, absent, **have)
+        parts += [rendered] if rendered is not None else []
+    elif any(have.values()):
+        absent.append(ABSENT["no_renders"])
+    summaries = None
+    if specs:
+        section, summaries = report_panels.fbm_section(specs, path.parent, figures, bundles=fbm_bundles)
+        parts.append(section)
     summary, scene = _summary(run, prov, stats, profile)
     parts = [summary, *parts, scene]
-    return write_page(path, "run", run.path, parts, absent, figures)
+    result = write_page(path, "run", run.path, parts, absent, figures)
+    return result if summaries is None else {**result, "fbm": summaries}

@@ -10,12 +10,14 @@ when it is written elsewhere); a run folder's page is :func:`couette_dem.runs.re
 from __future__ import annotations
 
 import shutil
+from collections.abc import Sequence
 from pathlib import Path
 
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ReadError
 from couette_dem.reports import html
 from couette_dem.reports.text import fmt
+from couette_dem.runs import report_panels
 from couette_dem.runs.report import output_path, write_page
 
 #: the study's figures, in the order of the page, with their captions
@@ -98,7 +100,13 @@ def mohr_coulomb_table(mc: dict) -> html.Table:
     return html.Table(rows, caption="Mohr-Coulomb: static torque against plate weight")
 
 
-def sweep_report(sweep_dir: str | Path, *, out: str | Path | None = None) -> dict:
+def sweep_report(
+    sweep_dir: str | Path,
+    *,
+    out: str | Path | None = None,
+    fbm: Sequence[str] | None = None,
+    fbm_bundles: int = report_panels.FBM_BUNDLES,
+) -> dict:
     """Write the HTML report of a sweep folder: its table, ``study.json``'s omega_c and
     Mohr-Coulomb numbers and the study's figures that exist (copied beside the page when it is
     written elsewhere); ``study.json`` and the figures are made first when it is missing.
@@ -109,6 +117,10 @@ def sweep_report(sweep_dir: str | Path, *, out: str | Path | None = None) -> dic
         The sweep folder (holding ``sweep.json``).
     out : str or Path, optional
         The page (default ``SWEEP_DIR/report.html``).
+    fbm : sequence of str, optional
+        Threshold SPECs of a fiber bundle section, as :func:`couette_dem.runs.report.run_report`'s.
+    fbm_bundles : int
+        Bundles per family of that section.
 
     Returns
     -------
@@ -117,9 +129,12 @@ def sweep_report(sweep_dir: str | Path, *, out: str | Path | None = None) -> dic
 
     Raises
     ------
+    ConfigError
+        For a bad ``fbm`` SPEC, before anything is written.
     ReadError
         When the folder holds no ``sweep.json`` or it cannot be read.
     """
+    specs = report_panels.fbm_specs(fbm)
     folder = Path(sweep_dir)
     if not (folder / files.SWEEP_JSON).is_file():
         raise ReadError(f"{folder} is not a sweep folder (no {files.SWEEP_JSON}); nothing was written")
@@ -162,4 +177,7 @@ def sweep_report(sweep_dir: str | Path, *, out: str | Path | None = None) -> dic
     if not figures:
         absent.append("no study figures in this sweep (none of " + ", ".join(n for n, _ in STUDY_FIGURES) + ")")
     parts = [table] + [s for s in (regimes, shown) if s.blocks]
-    return write_page(path, "sweep", folder, parts, absent, figures)
+    if not specs:
+        return write_page(path, "sweep", folder, parts, absent, figures)
+    section, summaries = report_panels.fbm_section(specs, path.parent, figures, bundles=fbm_bundles)
+    return {**write_page(path, "sweep", folder, [*parts, section], absent, figures), "fbm": summaries}
