@@ -11,7 +11,7 @@ sudo=""
 if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $sudo apt-get update -qq
-$sudo apt-get install -y -qq liggghts liggghts-doc chromium python3-pip > /dev/null
+$sudo apt-get install -y -qq liggghts liggghts-doc chromium libegl1 libegl-mesa0 libgl1-mesa-dri python3-pip > /dev/null
 # Debian's own Python refuses system-wide pip installs (PEP 668) unless told otherwise
 PIP_BREAK_SYSTEM_PACKAGES=1 python3 -m pip install -q -e '.[test]'
 python3 -m couette_dem fbm --warm-up  # compile the fiber bundle kernels once, so no command pays it
