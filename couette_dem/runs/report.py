@@ -328,7 +328,7 @@ def run_report(
     out: str | Path | None = None,
     bootstrap: int = BOOTSTRAP,
     seed: int = 0,
-    fbm: Sequence[str] | None = None,
+    fbm: str | Sequence[str] | None = None,
     fbm_bundles: int = report_panels.FBM_BUNDLES,
     renders: bool = True,
 ) -> dict:

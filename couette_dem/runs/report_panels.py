@@ -32,8 +32,9 @@ FBM_BUNDLES = 5_000
 FBM_SEED = 2003
 
 
-def fbm_specs(values: Sequence[str] | None) -> list[str]:
-    """The ``--fbm`` values as canonical threshold SPECs (``couette-dem fbm --thresholds``'s).
+def fbm_specs(values: str | Sequence[str] | None) -> list[str]:
+    """The ``--fbm`` values (one SPEC or several) as canonical threshold SPECs (``couette-dem fbm
+    --thresholds``'s).
 
     Raises
     ------
@@ -43,16 +44,24 @@ def fbm_specs(values: Sequence[str] | None) -> list[str]:
     from couette_dem.fbm.thresholds import FAMILIES, parse_thresholds
 
     out = []
-    for value in values or ():
+    for value in [values] if isinstance(values, str) else values or ():
         try:
             out.append(parse_thresholds(value).spec)
         except ConfigError as err:
+            rest = str(err).removeprefix(f"{err.field} = {err.value!r} is invalid: {err.allowed}").strip()
+            hint = rest[1:-1] if rest.startswith("(") else ""
+            what = str(err.field).removeprefix("thresholds").strip()
+            if what:  # a parameter's value
+                details = [f"{what} = {err.value!r} must be {err.allowed}", hint]
+            else:  # the SPEC's form: its family list is said below
+                said = str(err.allowed).startswith(("family one of", "a SPEC"))
+                details = ["" if said else str(err.allowed), hint]
             raise ConfigError(
                 "--fbm",
                 value,
                 f"a threshold SPEC family[:key=value,...] as 'couette-dem fbm --thresholds' takes, family one of "
                 f"{sorted(FAMILIES)} (e.g. weibull:shape=1.5,scale=1)",
-                str(err),
+                "; ".join(d for d in details if d),
             ) from None
     return out
 

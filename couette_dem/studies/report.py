@@ -104,7 +104,7 @@ def sweep_report(
     sweep_dir: str | Path,
     *,
     out: str | Path | None = None,
-    fbm: Sequence[str] | None = None,
+    fbm: str | Sequence[str] | None = None,
     fbm_bundles: int = report_panels.FBM_BUNDLES,
 ) -> dict:
     """Write the HTML report of a sweep folder: its table, ``study.json``'s omega_c and
