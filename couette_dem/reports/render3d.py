@@ -17,6 +17,7 @@ process (a VTK that cannot open any context may abort the process) and says why 
 from __future__ import annotations
 
 import functools
+import importlib.util
 import subprocess
 import sys
 import threading
@@ -43,6 +44,7 @@ __all__ = [
     "offscreen_problem",
     "render_bed",
     "render_strong_network",
+    "start_probe",
 ]
 
 #: pixels of each picture (width, height)
@@ -68,22 +70,41 @@ assert len(np.unique(img.reshape(-1, img.shape[-1]), axis=0)) > 2, "the picture 
 """
 
 
+_probe: subprocess.Popen[str] | None = None
+
+
+def start_probe() -> None:
+    """Start :func:`offscreen_problem`'s test render in a child process, so that it runs while
+    the caller does other work (once per process; the answer is read by :func:`offscreen_problem`)."""
+    global _probe
+    if _probe is None and importlib.util.find_spec("pyvista") is not None:
+        try:
+            _probe = subprocess.Popen(
+                [sys.executable, "-c", _PROBE], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+            )
+        except OSError:
+            _probe = None
+
+
 @functools.lru_cache(maxsize=1)
 def offscreen_problem() -> str | None:
     """None when pyvista can render off screen here, else why not (a sentence); tried once per
-    process, in a child process."""
+    process, in a child process (started by :func:`start_probe` if it was not yet)."""
+    if importlib.util.find_spec("pyvista") is None:
+        return "pyvista is not installed"
+    start_probe()
+    if _probe is None:
+        return f"the rendering test could not be started ({sys.executable})"
     try:
-        import pyvista  # noqa: F401
-    except ImportError as err:
-        return f"pyvista is not installed ({err})"
-    try:
-        res = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, timeout=120)
-    except (OSError, subprocess.TimeoutExpired) as err:
-        return f"the rendering test did not finish ({err})"
-    if res.returncode == 0:
+        _, err = _probe.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        _probe.kill()
+        _probe.communicate()
+        return "the rendering test did not finish in 120 s"
+    if _probe.returncode == 0:
         return None
-    lines = [line.strip() for line in res.stderr.splitlines() if line.strip()]
-    why = lines[-1] if lines else f"exit code {res.returncode}"
+    lines = [line.strip() for line in err.splitlines() if line.strip()]
+    why = lines[-1] if lines else f"exit code {_probe.returncode}"
     return f"a test render failed ({why[:300]})"
 
 

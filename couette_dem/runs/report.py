@@ -375,6 +375,10 @@ def run_report(
             f"(no {files.SWEEP_JSON}); nothing was written"
         )
     path = output_path(out, run.path)
+    if renders and (run.particles.is_file() or run.contacts_dump.is_file()):
+        from couette_dem.reports import render3d
+
+        render3d.start_probe()  # its test render runs while the torque and the profile are analysed
     figures: list[Path] = []
     absent: list[str] = []
     parts: list[html.Section] = []
