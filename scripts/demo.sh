@@ -7,6 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-demo_run}"
+t0=$(date +%s)
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
@@ -16,6 +17,7 @@ $sudo apt-get install -y -qq liggghts liggghts-doc chromium libegl1 libegl-mesa0
 PIP_BREAK_SYSTEM_PACKAGES=1 python3 -m pip install -q -e '.[test]'
 python3 -m couette_dem fbm --warm-up  # compile the fiber bundle kernels once, so no command pays it
 start=$(date +%s)
+echo "installed in $(( start - t0 )) s (apt-get, pip, the fiber bundle kernels)"
 python3 -m couette_dem check scripts/demo.toml
 python3 -m couette_dem run scripts/demo.toml --out "$out" --force
 python3 -m couette_dem analyze "$out" --plot "$out/torque_distribution.png"
