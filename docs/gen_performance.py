@@ -55,7 +55,7 @@ def pct(value, signed: bool = True) -> str:
     """A relative figure in %, ``-`` for none."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
-    return f"{100 * value:+.1f} %" if signed else f"{100 * value:.1f} %"
+    return f"{100 * value:+.1f}%" if signed else f"{100 * value:.1f}%"  # no space: a table cell does not wrap
 
 
 def stat(name: str, value, signed: bool = True) -> str:
@@ -80,7 +80,8 @@ def measured(res: dict, name: str) -> str:
     parts.append(m.get("os") or m.get("platform") or "unknown system")
     if m.get("engine"):
         parts.append(f"engine {m['engine']}")
-    parts.append(f"load average {fmt(load)} at the start")
+    shown = f"{load:.2f}" if isinstance(load, (int, float)) and math.isfinite(load) else "-"
+    parts.append(f"load average {shown} at the start")
     command = f"`{res['command']}`" if res.get("command") else "an unrecorded command"
     version = f" (couette_dem {res['version']})" if res.get("version") else ""
     date = res.get("date") or "on an unrecorded date"
@@ -331,16 +332,20 @@ def _fbm(res: dict, part: str | None) -> list[str]:
         "",
     ]
     rows = [
-        ["RFBM, compiled kernel", f"{fmt(res.get('rfbm_kernel_bundles_per_s'))} bundles/s", fmt(res.get("bundles"))],
+        [
+            "RFBM, compiled kernel",
+            f"{fmt(res.get('rfbm_kernel_bundles_per_s'))} bundles/s",
+            f"{fmt(res.get('bundles'))} bundles",
+        ],
         [
             "RFBM, kernel and threshold draws",
             f"{fmt(res.get('rfbm_run_bundles_per_s'))} bundles/s",
-            fmt(res.get("bundles")),
+            f"{fmt(res.get('bundles'))} bundles",
         ],
         [
             "RFBM, plain-Python loop",
             f"{fmt(res.get('python_bundles_per_s'))} bundles/s",
-            fmt(res.get("python_bundles")),
+            f"{fmt(res.get('python_bundles'))} bundles",
         ],
         [
             "ELS, sorted formula",

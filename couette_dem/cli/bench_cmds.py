@@ -106,5 +106,6 @@ def cmd_fbm_bench(args: argparse.Namespace) -> int:
         threads=args.threads,
         els_bundles=args.els_bundles,
     )
-    res = record.write_result(res, args.result, started)
+    # the machine as it was when the benchmark started (its load average), with the benchmark's numba threads
+    res = record.write_result({**res, "machine": {**res["machine"], **started["machine"]}}, args.result, started)
     return emit(res, args.json, lambda _: format_benchmark(res))
