@@ -186,6 +186,12 @@ def test_report_of_a_grain_run_in_a_headless_browser(tmp_path, caught_figures):
     for name in (files.REPORT_TRACE, files.REPORT_DISTRIBUTION, files.REPORT_PROFILE, files.REPORT_CONTACTS):
         assert (out.parent / name).is_file()
     assert "inertial number" in page and "mu_eff" in page
+    from couette_dem.reports import render3d
+
+    if render3d.offscreen_problem() is None:  # the bed by velocity and the strong network of the real run
+        assert "3D renders</h2>" in page and "could not be rendered" not in page
+        for name in (files.REPORT_BED_3D, files.REPORT_NETWORK):
+            assert base64.b64encode((out.parent / name).read_bytes()).decode() in page
     _assert_tidy([f for f in caught_figures if f is not None])
     loaded, total = _images_in_browser(out)
     assert loaded == total > 0

@@ -282,15 +282,16 @@ def render_strong_network(
     window_size: tuple[int, int] = WINDOW,
 ) -> dict:
     """The strong force network of one contact snapshot: tubes between the centres of the
-    contacts with a normal force above the mean, colour and radius by the force (N); the weak
-    contacts as thin grey lines; the floor of the annulus (``radii``: inner and outer, m) in
-    light grey.
+    contacts with a normal force above the mean, colour and radius by the force (N), both
+    saturating at the strong forces' 99th percentile (one outlier would darken all the rest);
+    the weak contacts as thin grey lines; the floor of the annulus (``radii``: inner and outer,
+    m) in light grey.
 
     Returns
     -------
     dict
-        ``png``, ``n_contacts``, ``n_strong``, ``mean_force`` and ``max_force`` (N),
-        ``elapsed_s``.
+        ``png``, ``n_contacts``, ``n_strong``, ``mean_force``, ``top_force`` (where colour and
+        radius saturate) and ``max_force`` (N), ``elapsed_s``.
     """
     t0 = time.perf_counter()
     pv = _pyvista()
@@ -300,6 +301,8 @@ def render_strong_network(
         raise ValueError(f"no contact of step {pairs.step} carries a positive normal force")
     weak = (f > 0) & ~strong
     mean, fmax = float(f[f > 0].mean()), float(f.max())
+    top = float(np.percentile(f[strong], 99))
+    top = top if top > mean else mean * (1 + 1e-9)
     d = float(np.median(pairs.distance[f > 0]))
 
     def lines(mask: np.ndarray) -> Any:
@@ -308,7 +311,7 @@ def render_strong_network(
         points[0::2], points[1::2] = pairs.x1[mask], pairs.x2[mask]
         cells = np.column_stack([np.full(n, 2), np.arange(0, 2 * n, 2), np.arange(1, 2 * n, 2)]).ravel()
         mesh = pv.PolyData(points, lines=cells)
-        mesh.point_data["normal_force"] = np.repeat(f[mask], 2)
+        mesh.point_data["normal_force"] = np.repeat(np.clip(f[mask], mean, top), 2)
         return mesh
 
     tubes = lines(strong).tube(radius=0.05 * d, scalars="normal_force", radius_factor=5.0, n_sides=8, capping=False)
@@ -320,11 +323,11 @@ def render_strong_network(
             tubes,
             scalars="normal_force",
             cmap="plasma",
-            clim=[mean, fmax if fmax > mean else mean * (1 + 1e-9)],
+            clim=[mean, top],
             scalar_bar_args=_bar("normal force (N)"),
         )
         if weak.any():
-            plotter.add_mesh(lines(weak), color="#b8bcc4", line_width=1.0, scalars=None, show_scalar_bar=False)
+            plotter.add_mesh(lines(weak), color="#c6cad1", line_width=1.0, show_scalar_bar=False)
         allpts = np.vstack([pairs.x1, pairs.x2])
         z0 = float(allpts[:, 2].min()) - 0.5 * d
         outer = radii[1] if radii else float(np.hypot(allpts[:, 0], allpts[:, 1]).max()) + 0.5 * d
@@ -342,6 +345,7 @@ def render_strong_network(
         "n_contacts": len(pairs),
         "n_strong": int(strong.sum()),
         "mean_force": mean,
+        "top_force": top,
         "max_force": fmax,
         "elapsed_s": time.perf_counter() - t0,
     }

@@ -178,8 +178,9 @@ def _network(run: RunFolder, folder: Path, figures: list[Path], section: html.Se
             png,
             f"The strong force network at step {pairs.step} (last contact snapshot): the {out['n_strong']} of "
             f"{out['n_contacts']} contacts whose normal force exceeds the mean {fmt(out['mean_force'])} N, drawn "
-            f"between the grain centres, colour and thickness by the force (up to {fmt(out['max_force'])} N); "
-            f"the weak contacts thin and grey (rendered in {fmt(out['elapsed_s'])} s).",
+            f"between the grain centres, colour and thickness by the force, saturating at the strong forces' 99th "
+            f"percentile {fmt(out['top_force'])} N (the largest: {fmt(out['max_force'])} N); the weak contacts "
+            f"thin and grey (rendered in {fmt(out['elapsed_s'])} s).",
         )
     )
 
