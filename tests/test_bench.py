@@ -286,6 +286,8 @@ def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is
     assert need["trace"] == pytest.approx(200_577 + 121_040, rel=0.05)
     assert need["particles"] == pytest.approx(15_674_144, rel=0.05)
     assert need["restarts"] == pytest.approx(11 * 2_813_280, rel=0.05)
+    # what the folder keeps: the newest restart only
+    assert need["final"] == pytest.approx(200_577 + 121_040 + 15_674_144 + 2_813_280, rel=0.05)
     huge, text = scenes.scene(scenes.TINY_BED, run__measure_time=1e9)
     with pytest.raises(ConfigError) as err:
         run_scene(huge, tmp_path / "run", scene_text=text, progress=False)

@@ -151,6 +151,7 @@ def check_report(scene: str | Path | None) -> dict:
             predicted_atom_steps_per_s=cost["rate"],
             cost_model=cost["source"],
             predicted_disk=room["peak"] / 1e6,
+            predicted_disk_final=room["final"] / 1e6,
         )
         try:
             check_disk(plan, Path.cwd())

@@ -163,7 +163,8 @@ def disk(plan: Plan) -> dict:
     """Predicted disk of a run's outputs (bytes): ``trace`` (trace.txt and trace.h5), ``restarts``
     (those written while measuring, all kept until the run ends, then the newest only),
     ``particles`` and ``contacts`` (snapshot dumps, grain and wall contacts, and contacts.h5 if
-    the contacts are analysed, counted once more), and ``peak`` (their sum while the run measures)."""
+    the contacts are analysed, counted once more), ``peak`` (their sum while the run measures)
+    and ``final`` (what the folder keeps once the run ends: the newest restart only)."""
     steps = plan.steps["measure"]
     restarts = steps // plan.restart_every + 1 if plan.restart_every else 0
     particles = (steps // plan.particles_every + 1) * plan.n_atoms if plan.particles_every else 0
@@ -176,6 +177,7 @@ def disk(plan: Plan) -> dict:
         "contacts": 2.0 * walls * snapshots * memory(plan)["pairs"] * BYTES_PER_CONTACT,
     }
     out["peak"] = sum(out.values())
+    out["final"] = out["peak"] - out["restarts"] + (out["restarts"] / restarts if restarts else 0.0)
     return out
 
 

@@ -17,6 +17,7 @@ COST_UNITS = {
     "predicted_wall_time_unfrozen": "s",
     "predicted_core_hours_unfrozen": "core-h",
     "predicted_disk": "MB",
+    "predicted_disk_final": "MB",
     "predicted_wall_time_low": "s",
     "predicted_wall_time_high": "s",
 }
