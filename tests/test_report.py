@@ -16,7 +16,7 @@ from couette_dem.cli import main
 from couette_dem.common import files
 from couette_dem.reports import html
 from couette_dem.reports.layout import overlaps
-from couette_dem.scene import library
+from couette_dem.scene import config, library
 
 from . import scenes
 
@@ -199,6 +199,37 @@ def test_report_of_a_grain_run_in_a_headless_browser(tmp_path, caught_figures):
     shot.unlink(missing_ok=True)
     _browser(out, f"--screenshot={shot}", "--window-size=1200,3000")
     assert shot.is_file() and shot.stat().st_size > 10_000
+
+
+@pytest.mark.engine
+@needs_chromium
+def test_the_demos_report_in_a_headless_browser(tmp_path, caught_figures):
+    """The demo scene itself (scripts/demo.toml, from its shipped bed, 0.4 s instead of 2.5 s:
+    the schedule is not part of the bed), through the demo script's own commands, opened in
+    chromium: every image decoded, no figure's text over another's axes, a screenshot taken."""
+    data, _ = config.read_scene_file(Path(__file__).resolve().parents[1] / "scripts" / "demo.toml")
+    data["run"].update(spinup_time=0.1, measure_time=0.3)
+    data["numerics"]["ranks"] = 1  # one rank: the suite may share the cores with other engines
+    scene_file = tmp_path / "demo.toml"
+    scene_file.write_text(config.dumps_toml(data))
+    run = tmp_path / "demo_run"
+    assert main(["run", str(scene_file), "--out", str(run), "--force", "--no-progress"]) == 0
+    assert main(["analyze", str(run), "--plot", str(run / "torque_distribution.png"), "--bootstrap", "20"]) == 0
+    assert main(["profile", str(run), "--plot", str(run / "profile.png")]) == 0
+    assert main(["report", str(run), "--bootstrap", "20"]) == 0
+    page = (run / files.REPORT_HTML).read_text()
+    for title in ("Summary", "Torque statistics", "Bed profile", "Scene"):
+        assert f"{title}</h2>" in page
+    assert "no contact dump" in page  # the demo writes none: said, not silently missing
+    _assert_tidy([f for f in caught_figures if f is not None])
+    from couette_dem.reports import render3d
+
+    loaded, total = _images_in_browser(run / files.REPORT_HTML)
+    # the trace, the distribution, the profile, and the 3D bed where off-screen rendering works
+    assert loaded == total == (4 if render3d.offscreen_problem() is None else 3)
+    shot = tmp_path / "demo_report.png"
+    _browser(run / files.REPORT_HTML, f"--screenshot={shot}", "--window-size=1200,2400")
+    assert shot.is_file() and shot.stat().st_size > 50_000
 
 
 @pytest.mark.engine
