@@ -230,3 +230,16 @@ def test_neighbour_lists_refused_where_a_rebuild_could_miss_a_crossing():
     make_plan(empty)  # no grains, nothing to cross
     thin, _ = scenes.scene(scenes.TINY_BED, numerics__neighbor_skin=1e-5)
     make_plan(thin)  # neither neighbour field set: accepted as before these fields existed
+
+
+def test_a_clearance_the_plate_rims_cannot_close_names_the_load_that_set_their_margin():
+    from pathlib import Path
+
+    data, _ = config.read_scene_file(Path(__file__).resolve().parents[1] / "scripts" / "stickslip_fast.toml")
+    data["plate"]["mass"] = 1.8
+    with pytest.raises(ConfigError) as err:
+        make_plan(config.scene_from_dict(data))
+    assert err.value.field == "plate.radial_clearance" and err.value.value == 0.001
+    assert "plate.mass = 1.8 kg" in str(err.value) and "rim margin" in str(err.value)
+    data["plate"]["mass"] = 1.0  # the file's own load: the same clearance closes
+    make_plan(config.scene_from_dict(data))

@@ -9,11 +9,13 @@ prints, the deck writer renders and the bed preparation reads, so that they can 
 from __future__ import annotations
 
 import math
+import re
 from functools import lru_cache
 
 import numpy as np
 
 from couette_dem import geometry
+from couette_dem.common.errors import ConfigError
 from couette_dem.geometry import constants as geometry_constants
 from couette_dem.geometry.constants import GRAVITY
 from couette_dem.scene.sections import Grains, Scene
@@ -125,7 +127,36 @@ def _layer(
 
 
 def plate_layer(scene: Scene) -> geometry.PlateLayer:
-    """The plate's glued bead layer (:class:`geometry.PlateLayer`), computed once per geometry."""
+    """The plate's glued bead layer (:class:`geometry.PlateLayer`), computed once per geometry.
+
+    Raises
+    ------
+    ConfigError
+        When the layer cannot be built; a clearance the rims cannot close names the rim
+        margin and the plate's load that set it.
+    """
+    p = scene.plate
+    try:
+        return _plate_layer(scene)
+    except ConfigError:
+        raise
+    except ValueError as err:
+        text = str(err)
+        named = re.match(r"(plate\.\w+) = .*? is invalid: (.*)", text, re.S)
+        if named is None:  # a layer that does not fit, or a band of no area
+            raise ConfigError("plate.radial_clearance", p.radial_clearance, text) from None
+        field, allowed = named.groups()
+        hint = ""
+        if field == "plate.radial_clearance":
+            hint = (
+                f"at the rim margin {rim_margin(scene):.3g}, which grows with the plate's load (plate.mass = "
+                f"{p.mass:g} kg) and the grains' softness (grains.youngs_modulus): lower plate.radial_clearance "
+                "or plate.mass"
+            )
+        raise ConfigError(field, getattr(p, field.split(".", 1)[1], None), allowed, hint) from None
+
+
+def _plate_layer(scene: Scene) -> geometry.PlateLayer:
     c, p = scene.cell, scene.plate
     return _layer(
         c.inner_radius,
