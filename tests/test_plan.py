@@ -275,6 +275,10 @@ def test_check_and_plan_agree(tmp_path, capsys, monkeypatch):
         for k in [k for k in printed if k.startswith("predicted_") or k in ("cost_model", "outputs_fit")]
     }
     assert set(printed.pop("settings")) == {"liggghts", "mpirun", "beds", "cache"}  # the machine's, not the plan's
+    # where the bed comes from, and its preparation counted only when it is to be made
+    bed = printed.pop("bed")
+    assert bed.startswith(("to be prepared", "prepared already"))
+    assert (cost["predicted_bed_wall_time"] > 0) == bed.startswith("to be prepared")
     # the shape decision's planning figure: the power table's effective samples, one per
     # TORQUE_CORRELATION_PERIODS spring periods
     from couette_dem.stats import shape
