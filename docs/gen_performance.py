@@ -367,6 +367,38 @@ def _fbm(res: dict, part: str | None) -> list[str]:
     return lines + table(["what", "throughput", "timed on"], rows) + tail
 
 
+def _stiffness(res: dict, part: str | None) -> list[str]:
+    names = ["mean", "std", "skewness", "mu_eff", "f0", "slip_size"]
+    head = ["E (Pa)", "seed", "wall s", *names]
+    rows = [
+        [fmt(r["youngs_modulus"]), fmt(r["seed"]), fmt(r.get("wall_time")), *(fmt(r["stats"].get(n), 4) for n in names)]
+        for r in res.get("runs", [])
+    ]
+    lines = table(head, rows) + [
+        "",
+        f"Extrapolated to glass (E = {fmt(res.get('glass_youngs_modulus'))} Pa), 95 % intervals:",
+        "",
+    ]
+    ext_rows = []
+    for n in names:
+        e = (res.get("extrapolation") or {}).get(n)
+        if not e or not e.get("overlap_scaling"):
+            ext_rows.append([n, "-", "-", "-", "-"])
+            continue
+        o, c = e["overlap_scaling"], e.get("log_linear") or {}
+        ext_rows.append(
+            [
+                n,
+                fmt(e.get("softest_mean"), 4),
+                f"{fmt(o['value'], 4)} [{fmt(o['low'], 4)}, {fmt(o['high'], 4)}]",
+                f"{fmt(c.get('value'), 4)} [{fmt(c.get('low'), 4)}, {fmt(c.get('high'), 4)}]" if c else "-",
+                fmt(e.get("softening_error_in_noise")),
+            ]
+        )
+    head2 = ["statistic", "softest, mean", "glass: overlap scaling", "glass: log-linear", "softest error / noise"]
+    return lines + table(head2, ext_rows)
+
+
 #: benchmark name (its file docs/data/bench/NAME.json) -> (the command that writes it, its renderer)
 BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     "speed_error": ("couette-dem bench speed-error --result docs/data/bench/speed_error.json", _speed_error),
@@ -384,6 +416,7 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
         "--seeds 1 2 --jobs 2 --out tta_run --result docs/data/bench/time_to_answer.json",
         _time_to_answer,
     ),
+    "stiffness": ("python3 scripts/bench_stiffness.py --result docs/data/bench/stiffness.json", _stiffness),
     "dumps": ("couette-dem bench dumps --result docs/data/bench/dumps.json", _dumps),
     "fbm": ("couette-dem bench fbm --result docs/data/bench/fbm.json", _fbm),
 }
