@@ -1,0 +1,148 @@
+"""Stiffness toward glass: the torque statistics of one small cell at 10 MPa, 100 MPa and 1 GPa,
+side by side, extrapolated to glass.
+
+The grains of every scene are softened from glass (E ~ 63 GPa) so that the time step is
+affordable. This measures what that costs in the torque: the benchmark's reference cell of
+``couette-dem bench speed-error`` (:func:`couette_dem.bench.speed_error.benchmark_base`, the
+full length: 1 s measured) at each Young's modulus, with ``--seeds`` seeds each (its own
+prepared bed per modulus and seed), then each statistic is extrapolated to glass two ways:
+
+- *overlap scaling* (the primary one): a Hertz contact's overlap under a given load goes as
+  E^(-2/3), so the softening error of a statistic is taken as proportional to it,
+  ``s(E) = s_glass + c (E / 1e7 Pa)^(-2/3)``, fitted by least squares over every run;
+- *log-linear* (a check of the model): ``s(E) = a + b log10(E)``, evaluated at glass.
+
+Each extrapolation has its 95 % interval (Student t with n - 2 degrees of freedom, n the runs:
+the seeds' scatter is the fit's residual). The softening error of the 10 MPa scenes is the
+measured 10 MPa mean against the glass value, in units of the seeds' noise.
+
+    python3 scripts/bench_stiffness.py [--moduli 1e7 1e8 1e9] [--seeds 2] [--jobs 2]
+                                       [--out bench_stiffness] [--result docs/data/bench/stiffness.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from scipy import stats as sps
+
+from couette_dem.bench import speed_error as se
+from couette_dem.bench.record import stamp, write_result
+from couette_dem.cli.args import add_result
+from couette_dem.common import jsonio
+from couette_dem.scene.library import with_overrides
+
+#: Young's modulus of the paper's soda-lime glass beads, Pa
+GLASS = 6.3e10
+#: the overlap scaling's reference modulus, Pa
+E_REF = 1.0e7
+#: the statistics extrapolated (those of the speed-error benchmark)
+STATS = ("mean", "std", "skewness", "mu_eff", "f0", "slip_size")
+
+
+def overlap(e: np.ndarray | float) -> np.ndarray:
+    """The Hertz overlap's scaling (E / E_REF)^(-2/3)."""
+    return (np.asarray(e, dtype=float) / E_REF) ** (-2.0 / 3.0)
+
+
+def fit_line(x: np.ndarray, y: np.ndarray, x0: float) -> dict | None:
+    """Least-squares line through (x, y), evaluated at x0 with its 95 % interval (None below
+    three points, or when all x are equal)."""
+    n = len(x)
+    if n < 3 or np.ptp(x) == 0:
+        return None
+    slope, intercept = np.polyfit(x, y, 1)
+    resid = y - (intercept + slope * x)
+    s = math.sqrt(float(resid @ resid) / (n - 2))
+    sxx = float(((x - x.mean()) ** 2).sum())
+    se0 = s * math.sqrt(1.0 / n + (x0 - x.mean()) ** 2 / sxx)
+    t = float(sps.t.ppf(0.975, n - 2))
+    value = float(intercept + slope * x0)
+    return {"value": value, "low": value - t * se0, "high": value + t * se0, "slope": float(slope), "n": n}
+
+
+def extrapolate(rows: list[dict]) -> dict:
+    """Per statistic: the glass value by overlap scaling and by the log-linear check, and the
+    10 MPa (softest) runs' softening error in noise units."""
+    out: dict = {}
+    softest = min(r["youngs_modulus"] for r in rows)
+    for name in STATS:
+        pts = [(r["youngs_modulus"], r["stats"][name]) for r in rows if r["stats"].get(name) is not None]
+        if len(pts) < 3:
+            out[name] = None
+            continue
+        e = np.array([p[0] for p in pts])
+        y = np.array([p[1] for p in pts], dtype=float)
+        primary = fit_line(overlap(e), y, float(overlap(GLASS)))
+        check = fit_line(np.log10(e), y, math.log10(GLASS))
+        soft = y[e == softest]
+        noise = float(np.std(soft, ddof=1)) if len(soft) >= 2 else None
+        entry = {
+            "overlap_scaling": primary,
+            "log_linear": check,
+            "softest_mean": float(soft.mean()) if len(soft) else None,
+        }
+        if primary is not None and len(soft):
+            entry["softening_error"] = float(soft.mean() - primary["value"])
+            entry["softening_error_in_noise"] = entry["softening_error"] / noise if noise else None
+        out[name] = entry
+    return out
+
+
+def run_one(e: float, seed: int, out: Path, beds: Path) -> dict:
+    base = with_overrides(se.benchmark_base(quick=False), grains__youngs_modulus=e, run__seed=seed, numerics__ranks=1)
+    res = se.measure(base, out / f"E{e:.0e}_seed{seed}", beds)
+    return {"youngs_modulus": e, "seed": seed, **res}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--moduli", type=float, nargs="+", default=[1e7, 1e8, 1e9], help="Young's moduli, Pa")
+    p.add_argument("--seeds", type=int, default=2)
+    p.add_argument("--jobs", type=int, default=2, help="runs at once (one rank each)")
+    p.add_argument("--out", default="bench_stiffness", help="folder kept with every run and bed")
+    add_result(p, "docs/data/bench/stiffness.json")
+    args = p.parse_args()
+    started = stamp(engine=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cases = [(e, s) for e in sorted(args.moduli, reverse=True) for s in range(1, args.seeds + 1)]
+    with ThreadPoolExecutor(args.jobs) as pool:  # the stiffest first: the longest runs start early
+        rows = list(pool.map(lambda c: run_one(c[0], c[1], out, out / "beds"), cases))
+    rows.sort(key=lambda r: (r["youngs_modulus"], r["seed"]))
+    result = {
+        "cell": "the speed-error benchmark's reference (1 s measured, one rank per run)",
+        "glass_youngs_modulus": GLASS,
+        "runs": [
+            {k: r.get(k) for k in ("youngs_modulus", "seed", "wall_time", "prepare_time", "atom_steps_per_s", "stats")}
+            for r in rows
+        ],
+        "extrapolation": extrapolate(rows),
+    }
+    result = write_result(result, args.result, started)
+    jsonio.write_json(out / "stiffness.json", result)
+    print(format_table(result))
+    return 0
+
+
+def format_table(res: dict) -> str:
+    """The runs' statistics and each statistic's glass value (markdown-like text)."""
+    lines = ["| E (Pa) | seed | wall s | " + " | ".join(STATS) + " |", "|---" * (3 + len(STATS)) + "|"]
+    for r in res["runs"]:
+        cells = ["-" if r["stats"].get(s) is None else f"{r['stats'][s]:.4g}" for s in STATS]
+        lines.append(f"| {r['youngs_modulus']:.0e} | {r['seed']} | {r['wall_time']:.0f} | " + " | ".join(cells) + " |")
+    for s, entry in res["extrapolation"].items():
+        if entry and entry["overlap_scaling"]:
+            o = entry["overlap_scaling"]
+            err = entry.get("softening_error_in_noise")
+            shown = "-" if err is None else f"{err:+.2f} noise"
+            lines.append(f"{s}: glass {o['value']:.4g} [{o['low']:.4g}, {o['high']:.4g}]; 10 MPa error {shown}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
