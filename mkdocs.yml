@@ -3,13 +3,12 @@ site_description: A sheared granular Couette cell in LIGGGHTS, its torque statis
 docs_dir: docs
 theme:
   name: mkdocs
-# docs/scene_reference.md is written from the scene's fields before every build, docs/results.md
+# docs/hooks.py writes docs/scene_reference.md from the scene's fields before every build, docs/results.md
 # and docs/performance.md (from docs/templates/performance.md) from the JSON under docs/data/
 hooks:
-  - docs/gen_scene_reference.py
-  - docs/gen_results.py
-  - docs/gen_performance.py
+  - docs/hooks.py
 exclude_docs: |
+  hooks.py
   gen_scene_reference.py
   gen_results.py
   gen_performance.py

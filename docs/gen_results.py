@@ -143,19 +143,7 @@ def render() -> str:
     return "\n".join(out) + "\n"
 
 
-def write(path: Path = PAGE) -> bool:
-    """Write the page to ``path`` if its text changed; True if it was written."""
-    text = render()
-    if path.is_file() and path.read_text() == text:
-        return False
-    path.write_text(text)
-    return True
+if __name__ == "__main__":  # this page only; docs/hooks.py writes them all before every build
+    from hooks import write_page
 
-
-def on_pre_build(config, **kwargs) -> None:
-    """mkdocs hook: regenerate the page before the documentation files are collected."""
-    write(Path(config["docs_dir"]) / PAGE.name)
-
-
-if __name__ == "__main__":
-    print(f"{PAGE}: {'written' if write() else 'unchanged'}")
+    print(f"{PAGE}: {'written' if write_page(render(), PAGE) else 'unchanged'}")
