@@ -23,6 +23,7 @@ measured 10 MPa mean against the glass value, in units of the seeds' noise.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -93,10 +94,18 @@ def extrapolate(rows: list[dict]) -> dict:
     return out
 
 
-def run_one(e: float, seed: int, out: Path, beds: Path) -> dict:
-    base = with_overrides(se.benchmark_base(quick=False), grains__youngs_modulus=e, run__seed=seed, numerics__ranks=1)
-    res = se.measure(base, out / f"E{e:.0e}_seed{seed}", beds)
-    return {"youngs_modulus": e, "seed": seed, **res}
+def run_one(e: float, seed: int, out: Path, beds: Path, times: dict) -> dict:
+    base = with_overrides(
+        se.benchmark_base(quick=False), grains__youngs_modulus=e, run__seed=seed, numerics__ranks=1, **times
+    )
+    folder = out / f"E{e:.0e}_seed{seed}"
+    res = se.measure(base, folder, beds)
+    stages = json.loads((folder / "provenance.json").read_text()).get("stages", {})
+    prepared = {  # a stiff bed may outlast the longest settle or landing: said per run
+        "bed_settled": (stages.get("settle") or {}).get("settled"),
+        "plate_landed": (stages.get("lay") or {}).get("landed"),
+    }
+    return {"youngs_modulus": e, "seed": seed, **res, **prepared}
 
 
 def main() -> int:
@@ -105,20 +114,44 @@ def main() -> int:
     p.add_argument("--seeds", type=int, default=2)
     p.add_argument("--jobs", type=int, default=2, help="runs at once (one rank each)")
     p.add_argument("--out", default="bench_stiffness", help="folder kept with every run and bed")
+    p.add_argument(
+        "--settle-time",
+        type=float,
+        default=None,
+        help="longest settle, s (default the benchmark's 0.15, which stiff beds can outlast: the run warns)",
+    )
+    p.add_argument("--lay-time", type=float, default=None, help="longest landing of the plate, s (default 0.1)")
     add_result(p, "docs/data/bench/stiffness.json")
     args = p.parse_args()
+    times = {
+        f"run__{k}": v for k, v in (("settle_time", args.settle_time), ("lay_time", args.lay_time)) if v is not None
+    }
     started = stamp(engine=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cases = [(e, s) for e in sorted(args.moduli, reverse=True) for s in range(1, args.seeds + 1)]
     with ThreadPoolExecutor(args.jobs) as pool:  # the stiffest first: the longest runs start early
-        rows = list(pool.map(lambda c: run_one(c[0], c[1], out, out / "beds"), cases))
+        rows = list(pool.map(lambda c: run_one(c[0], c[1], out, out / "beds", times), cases))
     rows.sort(key=lambda r: (r["youngs_modulus"], r["seed"]))
     result = {
         "cell": "the speed-error benchmark's reference (1 s measured, one rank per run)",
+        "settle_time": args.settle_time,
+        "lay_time": args.lay_time,
         "glass_youngs_modulus": GLASS,
         "runs": [
-            {k: r.get(k) for k in ("youngs_modulus", "seed", "wall_time", "prepare_time", "atom_steps_per_s", "stats")}
+            {
+                k: r.get(k)
+                for k in (
+                    "youngs_modulus",
+                    "seed",
+                    "wall_time",
+                    "prepare_time",
+                    "atom_steps_per_s",
+                    "bed_settled",
+                    "plate_landed",
+                    "stats",
+                )
+            }
             for r in rows
         ],
         "extrapolation": extrapolate(rows),
