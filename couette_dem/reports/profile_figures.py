@@ -73,7 +73,15 @@ def plot_profile(result: dict, path: str | Path, *, diameter: float | None = Non
     ax_p.plot(np.repeat(phi, 2), np.repeat(edges, 2)[1:-1], color="C2", lw=1.2, label=r"$\phi(z)$ per bin")
     bulk = result.get("bulk") or {}
     if result.get("packing_fraction") is not None:
-        ax_p.axhspan(bulk["z_min"] / d, bulk["z_max"] / d, xmax=0.04, color="C2", alpha=0.5, lw=0)
+        ax_p.axhspan(
+            bulk["z_min"] / d,
+            bulk["z_max"] / d,
+            xmax=0.04,
+            color="C2",
+            alpha=0.5,
+            lw=0,
+            label="bulk: heights of phi, Q6",
+        )
 
         def shown(key):  # layering needs 2 d of bulk, Q6 bonds: either may be missing
             return "-" if result.get(key) is None else f"{result[key]:.3f}"
