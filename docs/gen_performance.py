@@ -369,9 +369,10 @@ def _fbm(res: dict, part: str | None) -> list[str]:
 
 def _stiffness(res: dict, part: str | None) -> list[str]:
     names = ["mean", "std", "skewness", "mu_eff", "f0", "slip_size"]
-    head = ["E (Pa)", "seed", "wall s", *names]
+    head = ["E (Pa)", "seed", "bed settled / plate landed", "wall s", *names]
     rows = [
-        [fmt(r["youngs_modulus"]), fmt(r["seed"]), fmt(r.get("wall_time")), *(fmt(r["stats"].get(n), 4) for n in names)]
+        [fmt(r["youngs_modulus"]), fmt(r["seed"]), f"{fmt(r.get('bed_settled'))} / {fmt(r.get('plate_landed'))}"]
+        + [fmt(r.get("wall_time")), *(fmt(r["stats"].get(n), 4) for n in names)]
         for r in res.get("runs", [])
     ]
     lines = table(head, rows) + [
