@@ -400,6 +400,34 @@ def _stiffness(res: dict, part: str | None) -> list[str]:
     return lines + table(head2, ext_rows)
 
 
+def _paper_cell(res: dict, part: str | None) -> list[str]:
+    full, bed, base = res.get("full_scene") or {}, res.get("bed") or {}, res.get("frozen_base") or {}
+    rows = [
+        ["grains / atoms", f"{fmt(res.get('n_grains'))} / {fmt(res.get('n_atoms'))}"],
+        ["frozen / moving (engine)", f"{fmt(base.get('n_frozen'))} / {fmt(base.get('n_moving'))}"],
+        ["probe's bed: settled / plate landed", f"{fmt(bed.get('settled'))} / {fmt(bed.get('plate_landed'))}"],
+        ["measuring: steps, wall s", f"{fmt(res.get('measure_steps'))}, {fmt(res.get('measure_wall_time_s'))}"],
+        [
+            "atom-steps/s (per core)",
+            f"{fmt(res.get('atom_steps_per_s'))} ({fmt(res.get('atom_steps_per_s_per_core'))})",
+        ],
+        [
+            "peak RSS per rank, MB (check's model)",
+            f"{fmt(res.get('peak_rss_mb_per_rank'))} ({fmt(res.get('predicted_memory_per_rank_mb'))})",
+        ],
+        [
+            "full scene: simulated s, atom-steps",
+            f"{fmt(full.get('simulated_s'))}, {fmt(float(full.get('atom_steps') or 'nan'))}",
+        ],
+        ["full scene: core-hours at the measured rate", fmt(full.get("core_hours_at_measured_rate"))],
+        [
+            f"full scene: wall hours on {fmt(full.get('ranks'))} ranks, perfect scaling",
+            fmt(full.get("wall_hours_on_its_ranks_if_perfect")),
+        ],
+    ]
+    return table(["probe on " + fmt(res.get("ranks")) + " ranks", "value"], rows)
+
+
 #: benchmark name (its file docs/data/bench/NAME.json) -> (the command that writes it, its renderer)
 BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     "speed_error": ("couette-dem bench speed-error --result docs/data/bench/speed_error.json", _speed_error),
@@ -417,6 +445,7 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
         "--seeds 1 2 --jobs 2 --out tta_run --result docs/data/bench/time_to_answer.json",
         _time_to_answer,
     ),
+    "paper_cell": ("python3 scripts/paper_cell_probe.py --result docs/data/bench/paper_cell.json", _paper_cell),
     "stiffness": ("python3 scripts/bench_stiffness.py --result docs/data/bench/stiffness.json", _stiffness),
     "dumps": ("couette-dem bench dumps --result docs/data/bench/dumps.json", _dumps),
     "fbm": ("couette-dem bench fbm --result docs/data/bench/fbm.json", _fbm),
