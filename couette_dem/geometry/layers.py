@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from couette_dem.common.errors import ConfigError
+
 from .constants import PASSAGE_MARGIN, PLATE_COVERAGE, PLATE_COVERAGE_MAX, RING_SPACING, RSA_DISC_SATURATION
 from .packing import _check_margin, _fill_holes, _Packer, _rsa_annulus
 
@@ -229,10 +231,11 @@ def random_plate_layer(
         raise ValueError("the bead layer does not fit between the walls")
     r_hi = max(r_hi, r_lo)
     if not 0.0 <= coverage <= PLATE_COVERAGE_MAX:
-        raise ValueError(
-            f"plate.coverage = {coverage!r} is invalid: must be in [0, {PLATE_COVERAGE_MAX}] "
-            f"(area fraction of the band covered by beads before hole filling; random "
-            f"sequential addition saturates at {RSA_DISC_SATURATION})"
+        raise ConfigError(
+            "plate.coverage",
+            coverage,
+            f"must be in [0, {PLATE_COVERAGE_MAX}] (area fraction of the band covered by beads before hole "
+            f"filling; random sequential addition saturates at {RSA_DISC_SATURATION})",
         )
     _check_margin(margin, "plate.passage_margin")
     rim_margin = margin if rim_margin is None else rim_margin
@@ -246,10 +249,11 @@ def random_plate_layer(
         for _ in range(60):  # the largest clearance whose rims hold grains back
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if _rims_gaps(inner_radius, outer_radius, mid, a, R, rim_reach) else (lo, mid)
-        raise ValueError(
-            f"plate.radial_clearance = {clearance!r} is invalid: with beads of {d:g} m and "
-            f"grains of {dg:g} m the random layer holds grains back at the walls only for "
-            f"0 <= clearance < {lo:.4g} m"
+        raise ConfigError(
+            "plate.radial_clearance",
+            clearance,
+            f"with beads of {d:g} m and grains of {dg:g} m the random layer holds grains back at the walls "
+            f"only for 0 <= clearance < {lo:.4g} m",
         )
     rng = np.random.default_rng([seed, 3])
     r_drive = 0.5 * (r_lo + r_hi)
@@ -265,9 +269,11 @@ def random_plate_layer(
         packer.add(rim, np.full(len(rim), a))
     if not _rsa_annulus(packer, rng, r_lo, r_hi, max(n_target, packer.n), a):
         reached = packer.n * a**2 / (r_hi**2 - r_lo**2)
-        raise ValueError(
-            f"plate.coverage = {coverage!r} is invalid: random sequential addition "
-            f"saturates at {reached:.4f} in this band; allowed: 0 <= coverage < {reached:.4f}"
+        raise ConfigError(
+            "plate.coverage",
+            coverage,
+            f"random sequential addition saturates at {reached:.4f} in this band; allowed: "
+            f"0 <= coverage < {reached:.4f}",
         )
     xy = _fill_holes(
         packer.pos[: packer.n].copy(),

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from scipy.spatial import Delaunay, cKDTree
 
+from couette_dem.common.errors import ConfigError
+
 from .constants import RING_SPACING
 
 # Tuning of the algorithms (not physics)
@@ -251,9 +253,8 @@ def _rsa_annulus(packer, rng, r_lo, r_hi, n_target, radius):
 # ------------------------------------------------------------------ holes of a glued layer
 def _check_margin(margin, name):
     if not 0.0 <= margin < 0.5:
-        raise ValueError(
-            f"{name} = {margin!r} is invalid: must be in [0, 0.5) (fraction of the "
-            "contact distance a grain must squeeze to pass a hole)"
+        raise ConfigError(
+            name, margin, "must be in [0, 0.5) (fraction of the contact distance a grain must squeeze to pass a hole)"
         )
 
 

@@ -9,7 +9,6 @@ prints, the deck writer renders and the bed preparation reads, so that they can 
 from __future__ import annotations
 
 import math
-import re
 from functools import lru_cache
 
 import numpy as np
@@ -138,22 +137,17 @@ def plate_layer(scene: Scene) -> geometry.PlateLayer:
     p = scene.plate
     try:
         return _plate_layer(scene)
-    except ConfigError:
-        raise
-    except ValueError as err:
-        text = str(err)
-        named = re.match(r"(plate\.\w+) = .*? is invalid: (.*)", text, re.S)
-        if named is None:  # a layer that does not fit, or a band of no area
-            raise ConfigError("plate.radial_clearance", p.radial_clearance, text) from None
-        field, allowed = named.groups()
-        hint = ""
-        if field == "plate.radial_clearance":
-            hint = (
-                f"at the rim margin {rim_margin(scene):.3g}, which grows with the plate's load (plate.mass = "
-                f"{p.mass:g} kg) and the grains' softness (grains.youngs_modulus): lower plate.radial_clearance "
-                "or plate.mass"
-            )
-        raise ConfigError(field, getattr(p, field.split(".", 1)[1], None), allowed, hint) from None
+    except ConfigError as err:  # the geometry names the field; a clearance also its cause
+        if err.field != "plate.radial_clearance":
+            raise
+        hint = (
+            f"at the rim margin {rim_margin(scene):.3g}, which grows with the plate's load (plate.mass = "
+            f"{p.mass:g} kg) and the grains' softness (grains.youngs_modulus): lower plate.radial_clearance "
+            "or plate.mass"
+        )
+        raise ConfigError(err.field, err.value, err.allowed, hint) from None
+    except ValueError as err:  # a layer that does not fit, or a band of no area
+        raise ConfigError("plate.radial_clearance", p.radial_clearance, str(err)) from None
 
 
 def _plate_layer(scene: Scene) -> geometry.PlateLayer:
