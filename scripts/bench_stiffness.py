@@ -41,8 +41,8 @@ from couette_dem.scene.library import with_overrides
 GLASS = 6.3e10
 #: the overlap scaling's reference modulus, Pa
 E_REF = 1.0e7
-#: the statistics extrapolated (those of the speed-error benchmark)
-STATS = ("mean", "std", "skewness", "mu_eff", "f0", "slip_size")
+#: the statistics extrapolated: those of the speed-error benchmark
+STATS = tuple(se.STATISTICS)
 
 
 def overlap(e: np.ndarray | float) -> np.ndarray:
