@@ -12,6 +12,8 @@ colour and thickness grow with the force (N); the weak contacts are thin grey li
 Rendering needs OpenGL without a display: VTK's EGL or OSMesa back end (on Debian the packages
 ``libegl1 libegl-mesa0 libgl1-mesa-dri``). :func:`offscreen_problem` tries it once in a child
 process (a VTK that cannot open any context may abort the process) and says why it fails.
+VTK's rendering is not thread-safe: it is drawn under the package's one drawing lock
+(:data:`couette_dem.reports.plotting.LOCK`), as the contact network of ``contacts --network`` is.
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ import functools
 import importlib.util
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Iterable
 from contextlib import AbstractContextManager
@@ -30,6 +31,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from couette_dem.analysis.contacts.network import strong_mask
+from couette_dem.reports.plotting import LOCK
 
 if TYPE_CHECKING:  # annotations only: pyvista is loaded when a picture is drawn
     import pyvista as pv
@@ -55,8 +57,6 @@ SYSTEM_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
 MAX_SPHERES = 150_000
 #: camera elevation above the floor plane and azimuth of its direction, degrees
 ELEVATION, AZIMUTH = 32.0, -60.0
-#: VTK's rendering is not thread-safe
-_LOCK = threading.Lock()
 
 _PROBE = """
 import numpy as np, pyvista as pv
@@ -231,7 +231,7 @@ def render_bed(
         clim[1] = clim[0] + 1e-9
     geom = pv.Sphere(radius=1.0, theta_resolution=12, phi_resolution=8)
     quiet = cast("AbstractContextManager[object]", pv.vtk_verbosity("off"))
-    with _LOCK, quiet:  # no 'bad X server connection' before the EGL fallback
+    with LOCK, quiet:  # no 'bad X server connection' before the EGL fallback
         plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
         plotter.background_color = pv.Color("white")
         for mask, style in (
@@ -316,7 +316,7 @@ def render_strong_network(
 
     tubes = lines(strong).tube(radius=0.05 * d, scalars="normal_force", radius_factor=5.0, n_sides=8, capping=False)
     quiet = cast("AbstractContextManager[object]", pv.vtk_verbosity("off"))
-    with _LOCK, quiet:
+    with LOCK, quiet:
         plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
         plotter.background_color = pv.Color("white")
         plotter.add_mesh(
