@@ -279,6 +279,14 @@ def test_check_and_plan_agree(tmp_path, capsys, monkeypatch):
     bed = printed.pop("bed")
     assert bed.startswith(("to be prepared", "prepared already"))
     assert (cost["predicted_bed_wall_time"] > 0) == bed.startswith("to be prepared")
+    # the split among the ranks, the deck's (couette_dem.engine.decomposition)
+    from couette_dem.engine.decomposition import decomposition
+
+    split = decomposition(plan)
+    assert printed.pop("mpi_grid") == " x ".join(str(n) for n in split["grid"])
+    assert printed.pop("mpi_imbalance") == pytest.approx(split["imbalance"])
+    assert printed.pop("mpi_engine_grid_imbalance") == pytest.approx(split["engine_imbalance"])
+    assert printed.pop("atoms_per_rank") == pytest.approx(plan.n_atoms / plan.scene.numerics.ranks)
     # the shape decision's planning figure: the power table's effective samples, one per
     # TORQUE_CORRELATION_PERIODS spring periods
     from couette_dem.stats import shape

@@ -5,7 +5,9 @@ machine (:mod:`couette_dem.engine.resources`: every finished run records its own
 ``couette-dem bench speed-error``), else another machine's defaults: the prediction is then
 **uncalibrated** and comes with a range, a factor :data:`UNCALIBRATED_FACTOR` either way. The bed's
 stages are predicted at their longest (settling stops early once the bed is still); a prepared
-bed already in the store costs nothing. Core-hours are the wall time times the scene's ranks,
+bed already in the store costs nothing. A rank count not measured is predicted from the nearest
+measured one, slowed by the growth of the busiest rank's load, halo included
+(:mod:`couette_dem.engine.decomposition`). Core-hours are the wall time times the scene's ranks,
 with and without its still base (:func:`predict`); the engine's resident memory is estimated
 from its atoms and neighbour pairs (:func:`memory`).
 """
@@ -18,6 +20,7 @@ from typing import TYPE_CHECKING
 from couette_dem.beds.store import bed_status
 from couette_dem.common import settings
 from couette_dem.common.errors import ConfigError
+from couette_dem.engine.decomposition import decomposition
 from couette_dem.engine.resources import (
     CALIBRATION_FILE,
     DEFAULT_RATES,
@@ -78,6 +81,10 @@ def predict(plan: Plan, rates: dict[int, float] | None = None, *, bed_ready: boo
         rates, source = load_rates()
     ranks = plan.scene.numerics.ranks
     rate = rate_for(ranks, rates)
+    if ranks not in rates:
+        # an extrapolated rate is of the measured split; the busiest rank, halo included, sets the pace
+        nearest = min(rates, key=lambda k: abs(k - ranks))
+        rate *= decomposition(plan, nearest)["load"] / decomposition(plan)["load"]
     steps = plan.steps
     prepare = plan.has_grains and not bed_ready
     bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if prepare else 0.0
@@ -134,7 +141,12 @@ def check_report(scene: str | Path | None) -> dict:
         report = plan.summary()
         bed = bed_status(plan) if plan.has_grains else "none"
         cost, mem, room = predict(plan, bed_ready=bed in ("store", "shipped")), memory(plan), disk(plan)
+        split = decomposition(plan)
         report.update(
+            mpi_grid=" x ".join(str(n) for n in split["grid"]),
+            mpi_imbalance=split["imbalance"],
+            mpi_engine_grid_imbalance=split["engine_imbalance"],
+            atoms_per_rank=split["atoms_per_rank"],
             predicted_neighbor_pairs=mem["pairs"],
             predicted_neighbor_pairs_unfrozen=mem["pairs_unfrozen"],
             predicted_memory_per_rank=mem["per_rank"],

@@ -38,6 +38,7 @@ from couette_dem.common.files import (
     TRACE_TEXT,
     WALL_CONTACTS_FILE,
 )
+from couette_dem.engine.decomposition import processors_line
 from couette_dem.engine.neighbours import neighbour_values
 from couette_dem.scene.plan import Plan
 
@@ -179,11 +180,6 @@ def _stiffness_guard(plan: Plan) -> str:
     return ""
 
 
-def _processors(ranks: int) -> str:
-    # split the annulus in the plane only: the bed is shallow compared with its width
-    return "1 1 1" if ranks == 1 else "* * 1"
-
-
 def _trace_line() -> str:
     """The ``fix print`` line of the trace: one ``${variable}`` per trace column, in order."""
     return " ".join(f"${{{var}}}" for var in TRACE_VARIABLES.values())
@@ -216,7 +212,7 @@ def common_values(plan: Plan) -> dict:
     g, c, d = scene.grains, scene.cell, scene.drive
     dt = plan.timestep
     return {
-        "processors": _processors(scene.numerics.ranks),
+        "processors": processors_line(plan),
         "data_file": DATA_FILE,
         "stiffness_guard_line": _stiffness_guard(plan),
         "skin": _fmt(plan.neighbor_skin),
