@@ -11,10 +11,18 @@ shape decision's measuring time) at the measured rate per core, i.e. with perfec
 the probe's ranks: a lower bound for a cluster, whose efficiency at tens of thousands of atoms
 per core the probe does not measure.
 
+With two or more probes (``--np 1 2``, or ``--run-dir`` of each), the result also holds each
+probe's rate (``probes``), the measured parallel efficiency of the largest against the
+smallest, and the cluster's prediction (``cluster``): for 2 to 256 ranks, the grid the deck
+asks for, its imbalance, halo and load (:mod:`couette_dem.engine.decomposition`), and the
+core-hours and wall hours of the full scene at the largest probe's rate per core over the
+load's growth from the probe's ranks. The engine is said to stop scaling at the first count
+whose efficiency so predicted falls below one half.
+
 The probe's bed is short of the prepared beds of real runs (no pre-shear, a short settle): it
 is packed, so its contacts are those of a bed, but it is not a steady sheared one.
 
-    python3 scripts/paper_cell_probe.py [--np 2] [--out DIR] [--beds DIR] [--run-dir DIR]
+    python3 scripts/paper_cell_probe.py [--np 1 2] [--out DIR] [--beds DIR] [--run-dir DIR ...]
                                         [--result docs/data/bench/paper_cell.json]
 """
 
@@ -26,6 +34,7 @@ from pathlib import Path
 
 from couette_dem.bench.record import stamp, write_result
 from couette_dem.cli.args import add_result
+from couette_dem.engine.decomposition import decomposition
 from couette_dem.engine.resources import memory
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
@@ -85,22 +94,99 @@ def summarise(run_dir: Path) -> dict:
     }
 
 
+#: rank counts of the cluster prediction
+CLUSTER_RANKS = (2, 4, 8, 16, 32, 64, 128, 256)
+#: the efficiency below which the engine is said to stop scaling
+SCALING_FLOOR = 0.5
+
+
+def cluster(main: dict) -> dict:
+    """The full scene on 2 to 256 ranks, from the probe ``main`` (:func:`summarise`): each
+    count's grid, imbalance, halo and load, its efficiency against the probe's ranks (the
+    load's growth) and its core-hours and wall hours; and ``stops_scaling_at``, the first
+    count of efficiency below :data:`SCALING_FLOOR`."""
+    data, _ = config.read_scene_file(SCENE)
+    full = main["full_scene"]
+    per_core = main["atom_steps_per_s_per_core"]
+    data["numerics"]["ranks"] = main["ranks"]
+    probe_load = decomposition(make_plan(config.scene_from_dict(data)))["load"]
+    rows = []
+    for ranks in CLUSTER_RANKS:
+        data["numerics"]["ranks"] = ranks
+        split = decomposition(make_plan(config.scene_from_dict(data)))
+        efficiency = probe_load / split["load"]
+        core_hours = full["atom_steps"] / (per_core * efficiency) / 3600.0
+        rows.append(
+            {
+                "ranks": ranks,
+                "grid": "x".join(str(n) for n in split["grid"]),
+                "engine_grid": "x".join(str(n) for n in split["engine_grid"]),
+                "imbalance": split["imbalance"],
+                "halo": split["halo"],
+                "load": split["load"],
+                "atoms_per_rank": split["atoms_per_rank"],
+                "efficiency": efficiency,
+                "core_hours": core_hours,
+                "wall_hours": core_hours / ranks,
+            }
+        )
+    below = [r["ranks"] for r in rows if r["efficiency"] < SCALING_FLOOR]
+    return {"rows": rows, "stops_scaling_at": below[0] if below else None, "floor": SCALING_FLOOR}
+
+
+def combine(probes: list[dict]) -> dict:
+    """The largest probe's figures, with every probe's rate and memory (``probes``), the
+    measured efficiency of the largest against the smallest and the cluster's prediction."""
+    probes = sorted(probes, key=lambda r: r["ranks"])
+    main = dict(probes[-1])
+    if len(probes) > 1:
+        lo, hi = probes[0], probes[-1]
+        main["probes"] = [
+            {
+                k: r[k]
+                for k in (
+                    "ranks",
+                    "probe_started",
+                    "measure_wall_time_s",
+                    "atom_steps_per_s",
+                    "atom_steps_per_s_per_core",
+                    "peak_rss_mb_per_rank",
+                    "predicted_memory_per_rank_mb",
+                )
+            }
+            for r in probes
+        ]
+        main["measured_efficiency"] = {
+            "ranks": [lo["ranks"], hi["ranks"]],
+            "value": hi["atom_steps_per_s_per_core"] / lo["atom_steps_per_s_per_core"],
+        }
+    main["cluster"] = cluster(main)
+    return main
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--np", type=int, default=2, help="MPI ranks of the probe")
-    p.add_argument("--out", default="paper_cell_probe", help="the probe's run folder")
+    p.add_argument("--np", type=int, nargs="+", default=[2], help="MPI ranks of each probe")
+    p.add_argument("--out", default="paper_cell_probe", help="the probes' folder (one run folder per rank count)")
     p.add_argument("--beds", default=None, help="bed store (default the machine's)")
-    p.add_argument("--run-dir", default=None, help="summarise this probe run folder instead of running one")
+    p.add_argument("--run-dir", nargs="+", default=None, help="summarise these probe run folders instead of running")
     add_result(p, "docs/data/bench/paper_cell.json")
     args = p.parse_args()
     started = stamp(engine=True)
-    run_dir = Path(args.run_dir or args.out)
     if args.run_dir is None:
         from couette_dem.runs.run import run_scene
 
-        data = probe_scene(args.np)
-        run_scene(config.scene_from_dict(data), run_dir, scene_text=config.dumps_toml(data), force=True, beds=args.beds)
-    result = write_result(summarise(run_dir), args.result, started)
+        run_dirs = []
+        for ranks in args.np:  # one after the other: each probe has the machine to itself
+            run_dir = Path(args.out) / f"np{ranks}"
+            data = probe_scene(ranks)
+            run_scene(
+                config.scene_from_dict(data), run_dir, scene_text=config.dumps_toml(data), force=True, beds=args.beds
+            )
+            run_dirs.append(run_dir)
+    else:
+        run_dirs = [Path(d) for d in args.run_dir]
+    result = write_result(combine([summarise(d) for d in run_dirs]), args.result, started)
     print(json.dumps(result, indent=1, default=float))
     return 0
 

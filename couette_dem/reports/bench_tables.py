@@ -1,0 +1,115 @@
+"""The Markdown tables of the cost benchmarks' results: the time to a statistical answer
+(``scripts/time_to_answer.py``) and the paper's cell (``scripts/paper_cell_probe.py``), as the
+Performance page shows them (``docs/gen_performance.py`` fills its placeholders with them)."""
+
+from __future__ import annotations
+
+from couette_dem.reports.markdown import fmt, records, table
+
+
+def time_to_answer(res: dict, part: str | None = None) -> list[str]:
+    """The reference against the ensemble: slips, cost and the f_s statistics."""
+    ref, ens = res.get("reference") or {}, res.get("ensemble") or {}
+    against = ens.get("against_reference") or {}
+    head = ["run", "slips", "core-s", "slips per core-hour", "h for 500 slips on 2 cores", "atom-steps per slip"]
+    head += ["f_s mean N m", "f_s std N m", "f_s skewness"]
+    iv = ref.get("intervals_95") or {}
+
+    def with_interval(k: str) -> str:
+        low, high = (iv.get(k) or [None, None])[:2]
+        return f"{fmt(ref.get(k), 4)} [{fmt(low, 4)}, {fmt(high, 4)}]"
+
+    def against_ref(k: str) -> str:
+        same = against.get(k)
+        return f"{fmt(ens.get(k), 4)} ({'same' if same else 'differs'})" if same is not None else fmt(ens.get(k), 4)
+
+    common = ("n_slips", "core_seconds", "slips_per_core_hour", "hours_for_500_on_2_cores", "atom_steps_per_slip")
+    rows = [
+        [
+            f"reference `{ref.get('folder')}`",
+            *(fmt(ref.get(k)) for k in common),
+            *map(with_interval, ("mean", "std", "skewness")),
+        ],
+        [
+            f"ensemble `{ens.get('scene')}`, seeds {', '.join(str(s) for s in ens.get('seeds', []))}",
+            *(fmt(ens.get(k)) for k in common),
+            *map(against_ref, ("mean", "std", "skewness")),
+        ],
+    ]
+    lines = [
+        "Brackets: the reference's 95 % bootstrap intervals; same / differs: whether the 95 % interval of the "
+        "difference, ensemble minus reference, includes 0.",
+        "",
+    ]
+    tail = [
+        "",
+        f"The ensemble: {fmt(res.get('speedup'))}x the reference's slips per core-hour, "
+        f"{fmt(res.get('work_ratio'))}x less work per slip.",
+    ]
+    return lines + table(head, rows) + tail
+
+
+def paper_cell(res: dict, part: str | None = None) -> list[str]:
+    """The probe of the paper's cell: its figures, each probe's rate, the cluster's prediction."""
+    full, bed, base = res.get("full_scene") or {}, res.get("bed") or {}, res.get("frozen_base") or {}
+    rows = [
+        ["grains / atoms", f"{fmt(res.get('n_grains'))} / {fmt(res.get('n_atoms'))}"],
+        ["frozen / moving (engine)", f"{fmt(base.get('n_frozen'))} / {fmt(base.get('n_moving'))}"],
+        ["probe's bed: settled / plate landed", f"{fmt(bed.get('settled'))} / {fmt(bed.get('plate_landed'))}"],
+        ["measuring: steps, wall s", f"{fmt(res.get('measure_steps'))}, {fmt(res.get('measure_wall_time_s'))}"],
+        [
+            "atom-steps/s (per core)",
+            f"{fmt(res.get('atom_steps_per_s'))} ({fmt(res.get('atom_steps_per_s_per_core'))})",
+        ],
+        [
+            "peak RSS per rank, MB (check's model)",
+            f"{fmt(res.get('peak_rss_mb_per_rank'))} ({fmt(res.get('predicted_memory_per_rank_mb'))})",
+        ],
+        [
+            "full scene: simulated s, atom-steps",
+            f"{fmt(full.get('simulated_s'))}, {fmt(float(full.get('atom_steps') or 'nan'))}",
+        ],
+        ["full scene: core-hours at the measured rate", fmt(full.get("core_hours_at_measured_rate"))],
+        [
+            f"full scene: wall hours on {fmt(full.get('ranks'))} ranks, perfect scaling",
+            fmt(full.get("wall_hours_on_its_ranks_if_perfect")),
+        ],
+    ]
+    out = table(["probe on " + fmt(res.get("ranks")) + " ranks", "value"], rows)
+    eff, split = res.get("measured_efficiency") or {}, res.get("cluster") or {}
+    if res.get("probes"):
+        lo, hi = eff.get("ranks") or [None, None]
+        out += ["", f"Each probe, from one bed; {fmt(hi)} ranks against {fmt(lo)}, rate per core over rate per core:"]
+        out += [f"**{fmt(eff.get('value'))}**.", ""] + records(res["probes"], PROBE_COLUMNS)
+    if split.get("rows"):
+        out += [
+            "",
+            f"The full scene on a cluster, from the {fmt(res.get('ranks'))}-rank probe's rate per core (a model",
+        ]
+        out += [f"past it). By the one-half rule the engine stops scaling at **{fmt(split.get('stops_scaling_at'))}"]
+        out += ["ranks**.", ""] + records(split["rows"], CLUSTER_COLUMNS)
+    return out
+
+
+#: the paper cell's tables: (header, key) per column
+PROBE_COLUMNS = [
+    ("ranks", "ranks"),
+    ("started", "probe_started"),
+    ("measuring wall s", "measure_wall_time_s"),
+    ("atom-steps/s", "atom_steps_per_s"),
+    ("per core", "atom_steps_per_s_per_core"),
+    ("peak RSS per rank MB", "peak_rss_mb_per_rank"),
+    ("check's model MB", "predicted_memory_per_rank_mb"),
+]
+CLUSTER_COLUMNS = [
+    ("ranks", "ranks"),
+    ("grid", "grid"),
+    ("engine's own", "engine_grid"),
+    ("imbalance", "imbalance"),
+    ("halo", "halo"),
+    ("load", "load"),
+    ("atoms per rank", "atoms_per_rank"),
+    ("efficiency", "efficiency"),
+    ("core-hours", "core_hours"),
+    ("wall hours", "wall_hours"),
+]

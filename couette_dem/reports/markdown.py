@@ -1,0 +1,50 @@
+"""Markdown cells and tables of the generated documentation pages (``docs/gen_*.py``): numbers
+to a few significant digits, relative figures in %, a table from rows or from records."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+
+
+def fmt(value, digits: int = 3) -> str:
+    """A number to ``digits`` significant digits (whole from 10**digits to 1e6, with thousands
+    separators; ``1.06e7`` beyond), ``-`` for none or NaN, a bool as yes / no."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return f"{value:,}"
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return "-"
+        if 10**digits <= abs(value) < 1e6:
+            return f"{round(value):,}"
+        return re.sub(r"e([+-])0*(\d)", lambda m: "e" + m.group(1).replace("+", "") + m.group(2), f"{value:.{digits}g}")
+    return str(value).replace("|", "\\|")
+
+
+def pct(value, signed: bool = True) -> str:
+    """A relative figure in %, ``-`` for none."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{100 * value:+.1f}%" if signed else f"{100 * value:.1f}%"  # no space: a table cell does not wrap
+
+
+def stat(relative: bool, value, signed: bool = True) -> str:
+    """A statistic's error or noise: in % when ``relative``, absolute otherwise."""
+    if not relative:
+        return "-" if value is None else (f"{value:+.3g}" if signed else f"{value:.3g}")
+    return pct(value, signed)
+
+
+def table(head: list[str], rows: list[list[str]]) -> list[str]:
+    """A Markdown table."""
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head), *("| " + " | ".join(r) + " |" for r in rows)]
+
+
+def records(rows: list[Mapping], columns: list[tuple[str, str]]) -> list[str]:
+    """A table of one row per record, the columns ``(header, key)``."""
+    return table([h for h, _ in columns], [[fmt(r.get(k)) for _, k in columns] for r in rows])
