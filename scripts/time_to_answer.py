@@ -11,6 +11,14 @@ would take.
     python scripts/time_to_answer.py --reference stickslip_run --scene scripts/stickslip_fast.toml \\
         --seeds 1 2 --jobs 2 --out tta_run [--json]
 
+``--reference-scene FILE`` runs the reference too, beside the ensemble and with its first seed
+(one more core), into the folder ``--reference`` names: a before and after measured side by side
+in one run, as for the stick-slip cell at the paper's depth with and without a still base:
+
+    python scripts/time_to_answer.py --reference-scene scripts/stickslip_deep.toml \\
+        --reference tta_deep/before --scene scripts/stickslip_deep_frozen.toml --seeds 1 --jobs 1 \\
+        --out tta_deep/after --result docs/data/bench/time_to_answer_deep.json
+
 ``--analyse-only`` reads an ensemble already in ``--out`` instead of running it; ``--result
 FILE`` writes the result as JSON with the machine, the UTC date and the command line
 (:func:`couette_dem.bench.record.stamp`), as every benchmark does.
@@ -21,10 +29,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from couette_dem.bench import record
 from couette_dem.cli.args import add_result
+from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.studies import ensemble
 
@@ -60,9 +70,49 @@ def run_cost(folder: Path) -> dict:
     }
 
 
+def _run(args: argparse.Namespace, base: dict, out: Path) -> list[dict]:
+    """Run the ensemble (and, with ``--reference-scene``, the reference beside it, one core
+    more, into ``--reference``); the ensemble's runs."""
+
+    def say(s: str) -> None:
+        print(s, file=sys.stderr)
+
+    def members() -> list[dict]:
+        return ensemble.run_ensemble(base, args.seeds, out, jobs=args.jobs, beds=args.beds, say=say)
+
+    if args.reference_scene is None:
+        return members()
+    ref = Path(args.reference)
+    if ref.exists():
+        raise ConfigError("--reference", str(ref), "a new folder when --reference-scene runs the reference")
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError("--out", str(out), "an empty or new folder (nothing on disk is overwritten)")
+    ref_base = config.parse_toml(Path(args.reference_scene).read_text(), source=args.reference_scene)
+    with ThreadPoolExecutor(max_workers=2) as pool:  # each thread waits on its own engine process
+        reference = pool.submit(
+            ensemble.run_ensemble,
+            ref_base,
+            args.seeds[:1],
+            ref.parent / (ref.name + ".runs"),
+            jobs=1,
+            beds=args.beds,
+            say=say,
+        )
+        runs = members()
+        (seed_folder,) = [Path(r["folder"]) for r in reference.result()]
+    seed_folder.rename(ref)
+    seed_folder.parent.rmdir()
+    return runs
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--reference", required=True, help="run folder of the reference stick-slip run")
+    ap.add_argument(
+        "--reference-scene",
+        default=None,
+        help="run this scene as the reference, beside the ensemble, into --reference (its first seed)",
+    )
     ap.add_argument("--scene", required=True, help="scene file of the ensemble")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="run.seed of each member")
     ap.add_argument("--jobs", type=int, default=2, help="members run at a time, one core each")
@@ -76,11 +126,6 @@ def main(argv=None) -> int:
 
     out = Path(args.out)
     ref_folder = Path(args.reference)
-    ref_slips = ensemble.slips(ref_folder)
-    ref_pool = ensemble.pool([ref_slips])
-    ref_iv = ensemble.intervals(ref_pool["static_torque"])
-    ref_cost = run_cost(ref_folder)
-
     base = config.parse_toml(Path(args.scene).read_text(), source=args.scene)
     if args.analyse_only:
         kept = json.loads((out / "ensemble.json").read_text())
@@ -88,10 +133,12 @@ def main(argv=None) -> int:
         # the machine and the date of the runs, not of this analysis (the command stays this one)
         started = record.with_stamp({k: kept[k] for k in ("machine", "date") if k in kept}, started)
     else:
-        runs = ensemble.run_ensemble(
-            base, args.seeds, out, jobs=args.jobs, beds=args.beds, say=lambda s: print(s, file=sys.stderr)
-        )
+        runs = _run(args, base, out)
         (out / "ensemble.json").write_text(json.dumps({"runs": runs, **started}, indent=2) + "\n")
+    ref_slips = ensemble.slips(ref_folder)
+    ref_pool = ensemble.pool([ref_slips])
+    ref_iv = ensemble.intervals(ref_pool["static_torque"])
+    ref_cost = run_cost(ref_folder)
     members = [ensemble.slips(r["folder"]) for r in runs]
     costs = [run_cost(Path(r["folder"])) for r in runs]
     pooled = ensemble.pool(members)
