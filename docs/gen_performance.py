@@ -199,10 +199,11 @@ def _still_base(res: dict, part: str | None) -> list[str]:
         rows.append([f"unfrozen, seed {k + 1}", fmt(wall), *(fmt(stats.get(n), 4) for n in names), ""])
     noise = (res.get("unfrozen") or {}).get("noise") or {}
     rows.append(["unfrozen: seed noise", "", *(stat(n, noise.get(n), signed=False) for n in names), ""])
-    frozen = res.get("frozen") or {}
-    rows.append([f"frozen below {fmt(res.get('frozen_below'))} d", fmt(res.get("wall_time_frozen"))])
-    rows[-1] += [f"{fmt(frozen.get(n), 4)} ({stat(n, (res.get('error') or {}).get(n))})" for n in names]
-    rows[-1] += [fmt(res.get("error_in_noise"))]
+    for case in res.get("depths") or [res]:  # every depth; a result of one depth has its keys on top
+        frozen = case.get("frozen") or {}
+        rows.append([f"frozen below {fmt(case.get('frozen_below'))} d", fmt(case.get("wall_time_frozen"))])
+        rows[-1] += [f"{fmt(frozen.get(n), 4)} ({stat(n, (case.get('error') or {}).get(n))})" for n in names]
+        rows[-1] += [fmt(case.get("error_in_noise"))]
     return lines + table(head, rows)
 
 
@@ -301,7 +302,10 @@ def _fbm(res: dict, part: str | None) -> list[str]:
 
 
 def _stiffness(res: dict, part: str | None) -> list[str]:
-    names = list(STATISTICS)
+    if part == "static_torques":
+        return bench_tables.static_torques(res)
+    runs_stats = [r.get("stats") or {} for r in res.get("runs", [])]
+    names = list(STATISTICS) + [n for n in ("fs_mean", "fs_std") if any(s.get(n) is not None for s in runs_stats)]
     head = ["E (Pa)", "seed", "bed settled / plate landed", "wall s", *names]
     rows = [
         [fmt(r["youngs_modulus"]), fmt(r["seed"]), f"{fmt(r.get('bed_settled'))} / {fmt(r.get('plate_landed'))}"]
@@ -343,7 +347,10 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     ),
     "engine": ("couette-dem bench engine scripts/demo.toml --repeats 2 --result docs/data/bench/engine.json", _engine),
     "timestep": ("couette-dem bench timestep scripts/demo.toml --result docs/data/bench/timestep.json", _timestep),
-    "still_base": ("python3 scripts/bench_still_base.py --result docs/data/bench/still_base.json", _still_base),
+    "still_base": (
+        "python3 scripts/bench_still_base.py --moving 5 10 --result docs/data/bench/still_base.json",
+        _still_base,
+    ),
     "stability": ("couette-dem bench stability --result docs/data/bench/stability.json", _stability),
     "time_to_answer": (
         "python3 scripts/time_to_answer.py --reference stickslip_run --scene scripts/stickslip_fast.toml "
@@ -355,6 +362,16 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
         bench_tables.paper_cell,
     ),
     "stiffness": ("python3 scripts/bench_stiffness.py --result docs/data/bench/stiffness.json", _stiffness),
+    "stiffness_stickslip": (
+        "python3 scripts/bench_stiffness.py --stick-slip --result docs/data/bench/stiffness_stickslip.json",
+        _stiffness,
+    ),
+    "time_to_answer_deep": (
+        "python3 scripts/time_to_answer.py --reference-scene scripts/stickslip_deep.toml --reference tta_deep/before "
+        "--scene scripts/stickslip_deep_frozen.toml --seeds 1 --jobs 1 --out tta_deep/after "
+        "--result docs/data/bench/time_to_answer_deep.json",
+        bench_tables.time_to_answer,
+    ),
     "dumps": ("couette-dem bench dumps --result docs/data/bench/dumps.json", _dumps),
     "fbm": ("couette-dem bench fbm --result docs/data/bench/fbm.json", _fbm),
 }

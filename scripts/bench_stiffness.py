@@ -18,6 +18,13 @@ measured 10 MPa mean against the glass value, in units of the seeds' noise.
 
     python3 scripts/bench_stiffness.py [--moduli 1e7 1e8 1e9] [--seeds 2] [--jobs 2]
                                        [--out bench_stiffness] [--result docs/data/bench/stiffness.json]
+
+``--stick-slip`` drives the same cell slowly through a soft spring instead (the stick-slip
+scene's drive: :data:`STICK_SLIP`), so that the plate sticks and slips, and measures the static
+torques f_s too: each run's slips after its transient
+(:func:`couette_dem.studies.ensemble.slips`), their mean and std as two more statistics of the
+extrapolation, and, pooled over the seeds of each modulus, the difference of every stiffer
+modulus from the softest with its 95 % bootstrap interval (:func:`couette_dem.studies.ensemble.compare`).
 """
 
 from __future__ import annotations
@@ -36,13 +43,25 @@ from couette_dem.bench.record import stamp, write_result
 from couette_dem.cli.args import add_result
 from couette_dem.common import jsonio
 from couette_dem.scene.library import with_overrides
+from couette_dem.studies import ensemble
 
 #: Young's modulus of the paper's soda-lime glass beads, Pa
 GLASS = 6.3e10
 #: the overlap scaling's reference modulus, Pa
 E_REF = 1.0e7
-#: the statistics extrapolated: those of the speed-error benchmark
+#: the statistics extrapolated: those of the speed-error benchmark, and with --stick-slip the
+#: static torques' mean and std (N m)
 STATS = tuple(se.STATISTICS)
+FS_STATS = ("fs_mean", "fs_std")
+#: the stick-slip drive (scripts/stickslip_fast.toml's: 0.05 rad/s through 0.5 N m/rad, preloaded
+#: to 0.85 of the sliding torque) and its schedule, s
+STICK_SLIP = {
+    "drive__omega": 0.05,
+    "drive__spring_constant": 0.5,
+    "drive__preload": 0.85,
+    "run__spinup_time": 0.3,
+    "run__measure_time": 3.0,
+}
 
 
 def overlap(e: np.ndarray | float) -> np.ndarray:
@@ -71,10 +90,11 @@ def extrapolate(rows: list[dict]) -> dict:
     10 MPa (softest) runs' softening error in noise units."""
     out: dict = {}
     softest = min(r["youngs_modulus"] for r in rows)
-    for name in STATS:
+    for name in (*STATS, *FS_STATS):
         pts = [(r["youngs_modulus"], r["stats"][name]) for r in rows if r["stats"].get(name) is not None]
         if len(pts) < 3:
-            out[name] = None
+            if name not in FS_STATS:
+                out[name] = None
             continue
         e = np.array([p[0] for p in pts])
         y = np.array([p[1] for p in pts], dtype=float)
@@ -105,7 +125,43 @@ def run_one(e: float, seed: int, out: Path, beds: Path, times: dict) -> dict:
         "bed_settled": (stages.get("settle") or {}).get("settled"),
         "plate_landed": (stages.get("lay") or {}).get("landed"),
     }
-    return {"youngs_modulus": e, "seed": seed, **res, **prepared}
+    row = {"youngs_modulus": e, "seed": seed, **res, **prepared}
+    if "drive__preload" in times:  # stick-slip: the static torques of the slips after the transient
+        f_s = ensemble.slips(folder)["static_torque"]
+        row["static_torque"] = [float(v) for v in f_s]
+        row["stats"] = {
+            **row["stats"],
+            "fs_mean": float(np.mean(f_s)) if len(f_s) else None,
+            "fs_std": float(np.std(f_s, ddof=1)) if len(f_s) >= 2 else None,
+        }
+    return row
+
+
+def static_torques(rows: list[dict]) -> dict:
+    """Per modulus (Pa, as a string), the slips pooled over its seeds: their number, mean, std
+    and skewness with 95 % bootstrap intervals, and each stiffer modulus against the softest
+    (:func:`couette_dem.studies.ensemble.compare`: the difference, stiffer minus softest, and its
+    interval)."""
+    moduli = sorted({r["youngs_modulus"] for r in rows})
+    pools = {
+        e: ensemble.pool(
+            [
+                {"static_torque": np.asarray(r.get("static_torque") or [], dtype=float), "analysed_s": 0.0}
+                for r in rows
+                if r["youngs_modulus"] == e
+            ]
+        )
+        for e in moduli
+    }
+    out: dict = {}
+    for e in moduli:
+        entry = {"n_slips": pools[e]["n_slips"], **{k: pools[e][k] for k in ensemble.STATISTICS}}
+        if pools[e]["n_slips"] >= 3:
+            entry["intervals_95"] = ensemble.intervals(pools[e]["static_torque"])
+            if e != moduli[0] and pools[moduli[0]]["n_slips"] >= 3:
+                entry["against_softest"] = ensemble.compare(pools[e], pools[moduli[0]])
+        out[f"{e:.0e}"] = entry
+    return out
 
 
 def main() -> int:
@@ -121,11 +177,17 @@ def main() -> int:
         help="longest settle, s (default the benchmark's 0.15, which stiff beds can outlast: the run warns)",
     )
     p.add_argument("--lay-time", type=float, default=None, help="longest landing of the plate, s (default 0.1)")
+    p.add_argument("--stick-slip", action="store_true", help="the stick-slip drive, and the static torques f_s")
+    p.add_argument("--measure-time", type=float, default=None, help="measured time, s (stick-slip default 3)")
     add_result(p, "docs/data/bench/stiffness.json")
     args = p.parse_args()
     times = {
         f"run__{k}": v for k, v in (("settle_time", args.settle_time), ("lay_time", args.lay_time)) if v is not None
     }
+    if args.stick_slip:
+        times.update(STICK_SLIP)
+    if args.measure_time is not None:
+        times["run__measure_time"] = args.measure_time
     started = stamp(engine=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -134,7 +196,10 @@ def main() -> int:
         rows = list(pool.map(lambda c: run_one(c[0], c[1], out, out / "beds", times), cases))
     rows.sort(key=lambda r: (r["youngs_modulus"], r["seed"]))
     result = {
-        "cell": "the speed-error benchmark's reference (1 s measured, one rank per run)",
+        "cell": "the speed-error benchmark's reference (one rank per run)"
+        + (", driven to stick and slip" if args.stick_slip else ""),
+        "drive": {k.split("__")[1]: v for k, v in times.items() if k.startswith("drive__")} or None,
+        "measure_time": times.get("run__measure_time", se.MEASURE_TIME[False]),
         "settle_time": args.settle_time,
         "lay_time": args.lay_time,
         "glass_youngs_modulus": GLASS,
@@ -150,12 +215,16 @@ def main() -> int:
                     "bed_settled",
                     "plate_landed",
                     "stats",
+                    "static_torque",
                 )
+                if k in r
             }
             for r in rows
         ],
         "extrapolation": extrapolate(rows),
     }
+    if args.stick_slip:
+        result["static_torques"] = static_torques(rows)
     result = write_result(result, args.result, started)
     jsonio.write_json(out / "stiffness.json", result)
     print(format_table(result))

@@ -2,8 +2,10 @@
 
 The shipped tiny bed (6/10 cm annulus, E = 10 MPa) is deepened to ``--layers`` grain diameters
 and driven through the speed-error benchmark's spring; ``--seeds`` unfrozen runs (one prepared
-bed each: their spread is the noise) and one run of seed 1's bed whose base is frozen below
-``--layers - --moving`` diameters (the same prepared bed: the still base is made when measuring).
+bed each: their spread is the noise) and, for each of ``--moving`` (one or more depths left
+moving on top), one run of seed 1's bed whose base is frozen below ``--layers - moving``
+diameters (the same prepared bed: the still base is made when measuring). The first depth's
+figures are the result's top-level keys; every depth's are under ``depths``.
 Printed: the measuring runs' wall times and their ratio, every torque statistic of the
 speed-error benchmark with its error against the unfrozen runs' mean and their noise, the
 unfrozen bed's azimuthal velocity by height (where it is still), and that the frozen grains
@@ -11,7 +13,7 @@ stayed put while the moving ones rest on them. Runs and beds are kept (``--out``
 a second call prepares nothing. About ten minutes on two cores with the defaults, most of it
 the beds' preparation.
 
-    python3 scripts/bench_still_base.py [--layers 15] [--moving 5] [--seeds 2] [--ranks 2] [--json]
+    python3 scripts/bench_still_base.py [--layers 15] [--moving 5 10] [--seeds 2] [--ranks 2] [--json]
         [--result docs/data/bench/still_base.json]
 
 ``--result FILE`` writes the result as JSON with the machine, the UTC date and the command line
@@ -97,37 +99,58 @@ def base_check(run: Path, n_free_from: int) -> dict:
     }
 
 
+def _frozen_case(args: argparse.Namespace, moving: float, ref: dict, out: Path, beds: Path | None) -> dict:
+    """Seed 1's bed frozen below ``--layers - moving`` diameters: its wall time, statistics,
+    errors against the unfrozen runs and the check of its base."""
+    frozen_below = args.layers - moving
+    print(f"frozen below {frozen_below:g} grain diameters, seed 1", flush=True)
+    folder = out / ("frozen_1" if moving == args.moving[0] else f"frozen_1_moving{moving:g}")
+    frozen = speed_error.measure(_scene(args, 1, frozen_below), folder, beds)
+    error, score = speed_error.compare(frozen["stats"], ref)
+    cells = RunFolder(folder).provenance()["cell_data"]
+    return {
+        "frozen_below": frozen_below,
+        "folder": folder,
+        "wall_time_frozen": frozen["wall_time"],
+        "frozen": frozen["stats"],
+        "error": error,
+        "error_in_noise": score,
+        "frozen_base": base_check(folder, cells["n_plate"] + cells["n_floor"]),
+    }
+
+
 def run(args: argparse.Namespace) -> dict:
     started = record.stamp(engine=True)  # the load average before the runs
     out, beds = Path(args.out), Path(args.beds) if args.beds else None
-    frozen_below = args.layers - args.moving
     refs = []
     for seed in range(1, args.seeds + 1):
         print(f"unfrozen, seed {seed}/{args.seeds}", flush=True)
         refs.append(speed_error.measure(_scene(args, seed, None), out / f"unfrozen_{seed}", beds))
-    print(f"frozen below {frozen_below:g} grain diameters, seed 1", flush=True)
-    frozen = speed_error.measure(_scene(args, 1, frozen_below), out / "frozen_1", beds)
     ref = speed_error.reference_summary(refs)
-    error, score = speed_error.compare(frozen["stats"], ref)
-    cells = RunFolder(out / "frozen_1").provenance()["cell_data"]
+    cases = [_frozen_case(args, moving, ref, out, beds) for moving in args.moving]
+    for case in cases:
+        case["wall_time_ratio"] = case["wall_time_frozen"] / refs[0]["wall_time"]
+    cells = RunFolder(out / "unfrozen_1").provenance()["cell_data"]
     first_free = cells["n_plate"] + cells["n_floor"]
     diameter = library.data("tiny_bed").get("grains", {}).get("diameter", 0.002)
+    first = cases[0]
     return {
         **started,
         "layers": args.layers,
-        "frozen_below": frozen_below,
+        "frozen_below": first["frozen_below"],
         "n_grains": cells["n_grains"],
         "wall_time_unfrozen": [r["wall_time"] for r in refs],
-        "wall_time_frozen": frozen["wall_time"],
-        "wall_time_ratio": frozen["wall_time"] / refs[0]["wall_time"],
+        "wall_time_frozen": first["wall_time_frozen"],
+        "wall_time_ratio": first["wall_time_ratio"],
         "unfrozen": ref,
         "unfrozen_runs": [r["stats"] for r in refs],
-        "frozen": frozen["stats"],
-        "error": error,
-        "error_in_noise": score,
-        "frozen_base": base_check(out / "frozen_1", first_free),
+        "frozen": first["frozen"],
+        "error": first["error"],
+        "error_in_noise": first["error_in_noise"],
+        "frozen_base": first["frozen_base"],
+        "depths": [{k: v for k, v in c.items() if k != "folder"} for c in cases],
         "unfrozen_profile": velocity_profile(out / "unfrozen_1", first_free, diameter),
-        "frozen_profile": velocity_profile(out / "frozen_1", first_free, diameter),
+        "frozen_profile": velocity_profile(first["folder"], first_free, diameter),
     }
 
 
@@ -136,6 +159,11 @@ def _print(res: dict) -> None:
     print(f"\n{res['n_grains']} grains, {res['layers']} d deep, frozen below {res['frozen_below']:g} d")
     print(f"wall time (measuring): unfrozen {walls} s, frozen {res['wall_time_frozen']:.1f} s")
     print(f"ratio frozen / unfrozen (seed 1's bed): {res['wall_time_ratio']:.3f}")
+    for case in res["depths"][1:]:
+        print(
+            f"frozen below {case['frozen_below']:g} d: wall {case['wall_time_frozen']:.1f} s, ratio "
+            f"{case['wall_time_ratio']:.3f}, largest |error| / noise {case['error_in_noise']}"
+        )
     print(f"{'statistic':<12}{'unfrozen':>12}{'frozen':>12}{'error':>10}{'noise':>10}")
     for name, relative in speed_error.STATISTICS.items():
         m, f = res["unfrozen"]["mean"][name], res["frozen"][name]
@@ -158,7 +186,13 @@ def _print(res: dict) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--layers", type=float, default=15.0, help="bed depth, grain diameters (default 15)")
-    p.add_argument("--moving", type=float, default=5.0, help="grain diameters left moving on top (default 5)")
+    p.add_argument(
+        "--moving",
+        type=float,
+        nargs="+",
+        default=[5.0],
+        help="diameters left moving on top, one or more (default 5)",
+    )
     p.add_argument("--seeds", type=int, default=2, help="unfrozen runs, one bed each (default 2)")
     p.add_argument("--ranks", type=int, default=2, help="MPI ranks (default 2)")
     p.add_argument("--measure-time", type=float, default=0.25, help="s (default 0.25)")

@@ -89,7 +89,7 @@ def test_every_benchmark_renders_a_sparse_result_and_names_its_own_file():
     gen = _generator()
     for name, (command, render_one) in gen.BENCHMARKS.items():
         assert f"--result docs/data/bench/{name}.json" in command, name
-        for part in (None, "presets", "deck", "profile"):
+        for part in (None, "presets", "deck", "profile", "static_torques"):
             assert isinstance(render_one({}, part), list), (name, part)
 
 

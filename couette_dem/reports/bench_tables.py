@@ -113,3 +113,27 @@ CLUSTER_COLUMNS = [
     ("core-hours", "core_hours"),
     ("wall hours", "wall_hours"),
 ]
+
+
+def static_torques(res: dict) -> list[str]:
+    """The static torques of a stick-slip stiffness result, pooled per modulus: slips, mean and
+    std with their 95 % intervals, and each stiffer modulus against the softest."""
+    rows = []
+    for modulus, e in (res.get("static_torques") or {}).items():
+        iv = e.get("intervals_95") or {}
+        vs = e.get("against_softest") or {}
+        diff, div = vs.get("difference") or {}, vs.get("difference_intervals") or {}
+
+        def with_iv(k: str, iv=iv, e=e) -> str:
+            lo, hi = (iv.get(k) or [None, None])[:2]
+            return f"{fmt(e.get(k), 4)} [{fmt(lo, 3)}, {fmt(hi, 3)}]"
+
+        def against(k: str, diff=diff, div=div, vs=vs) -> str:
+            if k not in diff:
+                return "-"
+            lo, hi = (div.get(k) or [None, None])[:2]
+            return f"{fmt(diff[k], 3)} [{fmt(lo, 3)}, {fmt(hi, 3)}] {'same' if vs.get(k) else 'differs'}"
+
+        rows.append([modulus, fmt(e.get("n_slips")), with_iv("mean"), with_iv("std"), against("mean"), against("std")])
+    head = ["E (Pa)", "slips", "f_s mean (N m)", "f_s std (N m)", "mean: minus softest", "std: minus softest"]
+    return table(head, rows)
