@@ -201,7 +201,8 @@ def _still_base(res: dict, part: str | None) -> list[str]:
     rows.append(["unfrozen: seed noise", "", *(stat(n, noise.get(n), signed=False) for n in names), ""])
     for case in res.get("depths") or [res]:  # every depth; a result of one depth has its keys on top
         frozen = case.get("frozen") or {}
-        rows.append([f"frozen below {fmt(case.get('frozen_below'))} d", fmt(case.get("wall_time_frozen"))])
+        wall = f"{fmt(case.get('wall_time_frozen'))} ({fmt(case.get('wall_time_ratio'))}x)"
+        rows.append([f"frozen below {fmt(case.get('frozen_below'))} d", wall])
         rows[-1] += [f"{fmt(frozen.get(n), 4)} ({stat(n, (case.get('error') or {}).get(n))})" for n in names]
         rows[-1] += [fmt(case.get("error_in_noise"))]
     return lines + table(head, rows)
@@ -348,7 +349,7 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     "engine": ("couette-dem bench engine scripts/demo.toml --repeats 2 --result docs/data/bench/engine.json", _engine),
     "timestep": ("couette-dem bench timestep scripts/demo.toml --result docs/data/bench/timestep.json", _timestep),
     "still_base": (
-        "python3 scripts/bench_still_base.py --moving 5 10 --result docs/data/bench/still_base.json",
+        "python3 scripts/bench_still_base.py --moving 5 10 --ranks 1 --result docs/data/bench/still_base.json",
         _still_base,
     ),
     "stability": ("couette-dem bench stability --result docs/data/bench/stability.json", _stability),
