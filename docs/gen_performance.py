@@ -369,7 +369,7 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     ),
     "time_to_answer_deep": (
         "python3 scripts/time_to_answer.py --reference-scene scripts/stickslip_deep.toml --reference tta_deep/before "
-        "--scene scripts/stickslip_deep_frozen.toml --seeds 1 --jobs 1 --out tta_deep/after "
+        "--scene scripts/stickslip_deep_frozen.toml --seeds 1 --jobs 1 --out tta_deep/after --skip 1 "
         "--result docs/data/bench/time_to_answer_deep.json",
         bench_tables.time_to_answer,
     ),

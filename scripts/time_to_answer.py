@@ -19,6 +19,10 @@ in one run, as for the stick-slip cell at the paper's depth with and without a s
         --reference tta_deep/before --scene scripts/stickslip_deep_frozen.toml --seeds 1 --jobs 1 \\
         --out tta_deep/after --result docs/data/bench/time_to_answer_deep.json
 
+``--skip S`` leaves the first S seconds of every run out instead of each run's own transient
+(MSER-5, ``auto``): on a bed that still compacts, MSER's cut follows the plate's height and
+differs from run to run, and runs compared at unequal analysed time compare their slips unevenly.
+
 ``--analyse-only`` reads an ensemble already in ``--out`` instead of running it; ``--result
 FILE`` writes the result as JSON with the machine, the UTC date and the command line
 (:func:`couette_dem.bench.record.stamp`), as every benchmark does.
@@ -119,6 +123,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="folder of the ensemble (new or empty)")
     ap.add_argument("--beds", default=None, help="store of prepared beds (default the user's)")
     ap.add_argument("--analyse-only", action="store_true", help="read the ensemble already in --out")
+    ap.add_argument(
+        "--skip",
+        type=lambda s: s if s == "auto" else float(s),
+        default="auto",
+        help="each run's transient: 'auto' (MSER-5, the default) or seconds, the same for every run",
+    )
     ap.add_argument("--json", action="store_true", help="print JSON")
     add_result(ap, "docs/data/bench/time_to_answer.json")
     args = ap.parse_args(argv)
@@ -135,11 +145,11 @@ def main(argv=None) -> int:
     else:
         runs = _run(args, base, out)
         (out / "ensemble.json").write_text(json.dumps({"runs": runs, **started}, indent=2) + "\n")
-    ref_slips = ensemble.slips(ref_folder)
+    ref_slips = ensemble.slips(ref_folder, args.skip)
     ref_pool = ensemble.pool([ref_slips])
     ref_iv = ensemble.intervals(ref_pool["static_torque"])
     ref_cost = run_cost(ref_folder)
-    members = [ensemble.slips(r["folder"]) for r in runs]
+    members = [ensemble.slips(r["folder"], args.skip) for r in runs]
     costs = [run_cost(Path(r["folder"])) for r in runs]
     pooled = ensemble.pool(members)
     # one core each: the engine's measuring and bed-making time (a bed found in the store is
@@ -156,6 +166,7 @@ def main(argv=None) -> int:
     ref_rate = ensemble.slips_per_core_hour(ref_pool["n_slips"], ref_cost["core_seconds"])
     res = {
         **started,
+        "skip": args.skip,
         "reference": {
             "folder": str(ref_folder),
             "n_slips": ref_pool["n_slips"],

@@ -41,11 +41,19 @@ def time_to_answer(res: dict, part: str | None = None) -> list[str]:
         "difference, ensemble minus reference, includes 0.",
         "",
     ]
+    skip = res.get("skip", "auto")
+    measuring = sum(float(m.get("measure_time") or 0.0) for m in ens.get("members", []))
     tail = [
         "",
         f"The ensemble: {fmt(res.get('speedup'))}x the reference's slips per core-hour, "
-        f"{fmt(res.get('work_ratio'))}x less work per slip.",
+        f"{fmt(res.get('work_ratio'))}x less work per slip (atom-steps, frozen atoms counted). "
+        f"Transient left out of each run: {'its own (MSER-5)' if skip == 'auto' else fmt(skip) + ' s'}.",
     ]
+    if measuring and ref.get("wall_time"):
+        tail[-1] += (
+            f" Measuring wall time: reference {fmt(ref.get('wall_time'))} s, ensemble {fmt(measuring)} s over "
+            f"{len(ens.get('members', []))} run(s); bed {fmt(ref.get('bed_wall_time'))} s for the reference."
+        )
     return lines + table(head, rows) + tail
 
 

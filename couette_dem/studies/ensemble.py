@@ -84,10 +84,12 @@ def run_ensemble(
         return list(pool.map(_run_seed, *zip(*tasks)))
 
 
-def slips(folder: str | Path) -> dict:
+def slips(folder: str | Path, skip: float | str = "auto") -> dict:
     """The slips of one run folder after its transient: ``static_torque`` (N m, one per slip),
-    ``n_slips``, ``analysed_s`` (s of trace after the transient) and ``mu_eff``."""
-    result = analysis.analyze_trace(RunFolder(folder).trace(), skip="auto", keep_series=True)
+    ``n_slips``, ``analysed_s`` (s of trace after the transient) and ``mu_eff``. ``skip`` is the
+    transient: ``"auto"`` (found by MSER-5, :func:`couette_dem.analysis.torque.analyze.analyze_trace`)
+    or the seconds left out, the same for runs to be compared at equal analysed time."""
+    result = analysis.analyze_trace(RunFolder(folder).trace(), skip=skip, keep_series=True)
     series = result["series"]
     return {
         "static_torque": np.asarray(series["static_torque"], dtype=float),
