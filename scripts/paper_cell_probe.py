@@ -32,7 +32,7 @@ import argparse
 import json
 from pathlib import Path
 
-from couette_dem.bench.record import stamp, write_result
+from couette_dem.bench.record import stamp, with_stamp, write_result
 from couette_dem.cli.args import add_result
 from couette_dem.engine.decomposition import decomposition
 from couette_dem.engine.resources import memory
@@ -170,6 +170,11 @@ def main() -> int:
     p.add_argument("--out", default="paper_cell_probe", help="the probes' folder (one run folder per rank count)")
     p.add_argument("--beds", default=None, help="bed store (default the machine's)")
     p.add_argument("--run-dir", nargs="+", default=None, help="summarise these probe run folders instead of running")
+    p.add_argument(
+        "--stamp-from",
+        default=None,
+        help="with --run-dir: a result JSON of the first probe, whose machine and date (load before the runs) are kept",
+    )
     add_result(p, "docs/data/bench/paper_cell.json")
     args = p.parse_args()
     started = stamp(engine=True)
@@ -186,6 +191,9 @@ def main() -> int:
             run_dirs.append(run_dir)
     else:
         run_dirs = [Path(d) for d in args.run_dir]
+        if args.stamp_from:  # the machine and the date of the runs, not of this summary (the command stays this one)
+            kept = json.loads(Path(args.stamp_from).read_text())
+            started = with_stamp({k: kept[k] for k in ("machine", "date") if k in kept}, started)
     result = write_result(combine([summarise(d) for d in run_dirs]), args.result, started)
     print(json.dumps(result, indent=1, default=float))
     return 0
