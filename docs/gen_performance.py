@@ -364,7 +364,8 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     ),
     "stiffness": ("python3 scripts/bench_stiffness.py --result docs/data/bench/stiffness.json", _stiffness),
     "stiffness_stickslip": (
-        "python3 scripts/bench_stiffness.py --stick-slip --result docs/data/bench/stiffness_stickslip.json",
+        "python3 scripts/bench_stiffness.py --stick-slip --settle-time 0.4 --lay-time 0.2 "
+        "--result docs/data/bench/stiffness_stickslip.json",
         _stiffness,
     ),
     "time_to_answer_deep": (

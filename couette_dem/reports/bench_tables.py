@@ -142,6 +142,15 @@ def static_torques(res: dict) -> list[str]:
             lo, hi = (div.get(k) or [None, None])[:2]
             return f"{fmt(diff[k], 3)} [{fmt(lo, 3)}, {fmt(hi, 3)}] {'same' if vs.get(k) else 'differs'}"
 
-        rows.append([modulus, fmt(e.get("n_slips")), with_iv("mean"), with_iv("std"), against("mean"), against("std")])
+        rows.append(
+            [
+                fmt(float(modulus)),
+                fmt(e.get("n_slips")),
+                with_iv("mean"),
+                with_iv("std"),
+                against("mean"),
+                against("std"),
+            ]
+        )
     head = ["E (Pa)", "slips", "f_s mean (N m)", "f_s std (N m)", "mean: minus softest", "std: minus softest"]
     return table(head, rows)
