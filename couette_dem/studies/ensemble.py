@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -84,7 +85,7 @@ def run_ensemble(
         return list(pool.map(_run_seed, *zip(*tasks)))
 
 
-def slips(folder: str | Path, skip: float | str = "auto") -> dict:
+def slips(folder: str | Path, skip: float | Literal["auto"] = "auto") -> dict:
     """The slips of one run folder after its transient: ``static_torque`` (N m, one per slip),
     ``n_slips``, ``analysed_s`` (s of trace after the transient) and ``mu_eff``. ``skip`` is the
     transient: ``"auto"`` (found by MSER-5, :func:`couette_dem.analysis.torque.analyze.analyze_trace`)
