@@ -71,21 +71,27 @@ def engine_grid(ranks: int, box: tuple) -> tuple[int, int]:
     return best
 
 
-def _bricks(px: int, py: int, box: tuple, inner: float, outer: float, cutoff: float = 0.0) -> tuple:
-    """(owned, ghosts): sample points of the ring inner <= r <= outer (m) in each of the px x py
-    bricks of the box (m), and within ``cutoff`` (m) outside it (the brick's halo)."""
+def _ring_points(box: tuple, inner: float, outer: float) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y), m: the points of a :data:`SAMPLES` x :data:`SAMPLES` grid over the box (m) that
+    lie on the ring inner <= r <= outer (m)."""
     x = box[0] + (np.arange(SAMPLES) + 0.5) / SAMPLES * (box[1] - box[0])
     y = box[2] + (np.arange(SAMPLES) + 0.5) / SAMPLES * (box[3] - box[2])
     xx, yy = np.meshgrid(x, y, indexing="ij")
     r = np.hypot(xx, yy)
     ring = (r >= inner) & (r <= outer)
-    ix = np.minimum(((xx - box[0]) / (box[1] - box[0]) * px).astype(int), px - 1)
-    iy = np.minimum(((yy - box[2]) / (box[3] - box[2]) * py).astype(int), py - 1)
-    owned = np.bincount((ix * py + iy)[ring], minlength=px * py)
+    return xx[ring], yy[ring]
+
+
+def _counts(px: int, py: int, box: tuple, points: tuple, cutoff: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(owned, ghosts): the ring's sample ``points`` (:func:`_ring_points`) in each of the
+    px x py bricks of the box (m), and within ``cutoff`` (m) outside it (the brick's halo)."""
+    rx, ry = points
+    ix = np.minimum(((rx - box[0]) / (box[1] - box[0]) * px).astype(int), px - 1)
+    iy = np.minimum(((ry - box[2]) / (box[3] - box[2]) * py).astype(int), py - 1)
+    owned = np.bincount(ix * py + iy, minlength=px * py)
     if cutoff <= 0.0:
         return owned, np.zeros_like(owned)
     xs, ys = np.linspace(box[0], box[1], px + 1), np.linspace(box[2], box[3], py + 1)
-    rx, ry = xx[ring], yy[ring]
     near = np.zeros_like(owned)
     for i in range(px):
         in_x = (rx >= xs[i] - cutoff) & (rx < xs[i + 1] + cutoff)
@@ -94,11 +100,23 @@ def _bricks(px: int, py: int, box: tuple, inner: float, outer: float, cutoff: fl
     return owned, near - owned
 
 
+def _imbalance(owned: np.ndarray) -> float:
+    return float(owned.max() / owned.mean())
+
+
+def _halo(owned: np.ndarray, ghosts: np.ndarray) -> float:
+    return float(ghosts.sum() / owned.sum())
+
+
+def _load(owned: np.ndarray, ghosts: np.ndarray) -> float:
+    return float((owned + ghosts).max() / owned.mean())
+
+
 def imbalance(px: int, py: int, box: tuple, inner: float, outer: float) -> float:
     """The busiest brick's share of the ring over the mean share, on a px x py grid of the box
     (m) for a ring of radii ``inner`` and ``outer`` (m): 1 when every rank holds as many grains."""
-    owned, _ = _bricks(px, py, box, inner, outer)
-    return float(owned.max() / owned.mean())
+    owned, _ = _counts(px, py, box, _ring_points(box, inner, outer))
+    return _imbalance(owned)
 
 
 def halo(px: int, py: int, box: tuple, inner: float, outer: float, cutoff: float) -> float:
@@ -107,15 +125,13 @@ def halo(px: int, py: int, box: tuple, inner: float, outer: float, cutoff: float
     neighbour cut-off: a grain diameter and the skin) outside each brick, over its area inside.
     A rank exchanges its halo every step and computes the pairs that cross its faces again
     (``newton off``): the part of the work that grows with the ranks."""
-    owned, ghosts = _bricks(px, py, box, inner, outer, cutoff)
-    return float(ghosts.sum() / owned.sum())
+    return _halo(*_counts(px, py, box, _ring_points(box, inner, outer), cutoff))
 
 
 def load(px: int, py: int, box: tuple, inner: float, outer: float, cutoff: float) -> float:
     """The busiest brick's owned and ghost atoms over the mean owned (>= 1): the pace of a step
     when a ghost costs as much as an owned atom (an upper bound: ghosts are not integrated)."""
-    owned, ghosts = _bricks(px, py, box, inner, outer, cutoff)
-    return float((owned + ghosts).max() / owned.mean())
+    return _load(*_counts(px, py, box, _ring_points(box, inner, outer), cutoff))
 
 
 def decomposition(plan: Plan, ranks: int | None = None) -> dict:
@@ -134,25 +150,26 @@ def decomposition(plan: Plan, ranks: int | None = None) -> dict:
     """
     ranks = plan.scene.numerics.ranks if ranks is None else ranks
     cell, g = plan.scene.cell, plan.scene.grains
-    box, inner, outer = plan.box, cell.inner_radius, cell.outer_radius
+    box = plan.box
+    points = _ring_points(box, cell.inner_radius, cell.outer_radius)
     cutoff = g.diameter * (1 + g.polydispersity) + plan.neighbor_skin if ranks > 1 else 0.0
+    counts = {(px, py): _counts(px, py, box, points, cutoff) for px, py, _ in _factors(ranks)}
     own = engine_grid(ranks, box)
-    grid, grid_load = own, load(*own, box, inner, outer, cutoff)
-    for px, py, _ in _factors(ranks):
-        value = load(px, py, box, inner, outer, cutoff)
-        if value < grid_load - TOLERANCE:
-            grid, grid_load = (px, py), value
+    grid = own
+    for candidate, c in counts.items():  # in the engine's order: the first of equals stays
+        if _load(*c) < _load(*counts[grid]) - TOLERANCE:
+            grid = candidate
     mean = plan.n_atoms / ranks
-    grid_imbalance = imbalance(*grid, box, inner, outer)
+    grid_imbalance = _imbalance(counts[grid][0])
     return {
         "ranks": ranks,
         "grid": (*grid, 1),
         "imbalance": grid_imbalance,
-        "halo": halo(*grid, box, inner, outer, cutoff) if ranks > 1 else 0.0,
-        "load": grid_load,
+        "halo": _halo(*counts[grid]),
+        "load": _load(*counts[grid]),
         "engine_grid": (*own, 1),
-        "engine_imbalance": imbalance(*own, box, inner, outer),
-        "engine_load": load(*own, box, inner, outer, cutoff),
+        "engine_imbalance": _imbalance(counts[own][0]),
+        "engine_load": _load(*counts[own]),
         "atoms_per_rank": mean,
         "atoms_busiest_rank": mean * grid_imbalance,
         "efficiency_bound": 1.0 / grid_imbalance,
