@@ -34,6 +34,7 @@ from couette_dem.engine.resources import (
     disk,
     load_rates,
     memory,
+    nearest_measured,
     rate_for,
     record_run,
     save_rates,
@@ -83,8 +84,7 @@ def predict(plan: Plan, rates: dict[int, float] | None = None, *, bed_ready: boo
     rate = rate_for(ranks, rates)
     if ranks not in rates:
         # an extrapolated rate is of the measured split; the busiest rank, halo included, sets the pace
-        nearest = min(rates, key=lambda k: abs(k - ranks))
-        rate *= decomposition(plan, nearest)["load"] / decomposition(plan)["load"]
+        rate *= decomposition(plan, nearest_measured(ranks, rates))["load"] / decomposition(plan)["load"]
     steps = plan.steps
     prepare = plan.has_grains and not bed_ready
     bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if prepare else 0.0

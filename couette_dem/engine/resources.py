@@ -115,12 +115,17 @@ def save_rates(rates: dict[int, float], machine: dict | None = None) -> Path:
     return jsonio.write_json(path, body)
 
 
+def nearest_measured(ranks: int, rates: dict[int, float]) -> int:
+    """The measured rank count of ``rates`` nearest to ``ranks``."""
+    return min(rates, key=lambda k: abs(k - ranks))
+
+
 def rate_for(ranks: int, rates: dict[int, float]) -> float:
     """Atom-steps per second at ``ranks``: measured, else the nearest measured count scaled by
     0.9 per doubled rank (the 2-rank speed-up here is 1.8)."""
     if ranks in rates:
         return rates[ranks]
-    nearest = min(rates, key=lambda k: abs(k - ranks))
+    nearest = nearest_measured(ranks, rates)
     return rates[nearest] * (0.9 * ranks / nearest if ranks > nearest else ranks / nearest / 0.9)
 
 
