@@ -17,7 +17,7 @@ in one run, as for the stick-slip cell at the paper's depth with and without a s
 
     python scripts/time_to_answer.py --reference-scene scripts/stickslip_deep.toml \\
         --reference tta_deep/before --scene scripts/stickslip_deep_frozen.toml --seeds 1 --jobs 1 \\
-        --out tta_deep/after --result docs/data/bench/time_to_answer_deep.json
+        --out tta_deep/after --skip 1 --result docs/data/bench/time_to_answer_deep.json
 
 ``--skip S`` leaves the first S seconds of every run out instead of each run's own transient
 (MSER-5, ``auto``): on a bed that still compacts, MSER's cut follows the plate's height and
@@ -89,8 +89,7 @@ def _run(args: argparse.Namespace, base: dict, out: Path) -> list[dict]:
     ref = Path(args.reference)
     if ref.exists():
         raise ConfigError("--reference", str(ref), "a new folder when --reference-scene runs the reference")
-    if out.exists() and any(out.iterdir()):
-        raise ConfigError("--out", str(out), "an empty or new folder (nothing on disk is overwritten)")
+    ensemble.require_empty(out, "--out")  # before the reference starts beside it
     ref_base = config.parse_toml(Path(args.reference_scene).read_text(), source=args.reference_scene)
     with ThreadPoolExecutor(max_workers=2) as pool:  # each thread waits on its own engine process
         reference = pool.submit(

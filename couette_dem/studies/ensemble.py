@@ -48,6 +48,14 @@ def _run_seed(folder: str, text: str, beds: str | None) -> dict:
     }
 
 
+def require_empty(out: str | Path, field: str = "out") -> None:
+    """Refuse an ensemble folder ``out`` that holds anything (:class:`ConfigError` naming
+    ``field``): nothing on disk is overwritten."""
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(field, str(out), "an empty or new folder (nothing on disk is overwritten)")
+
+
 def run_ensemble(
     base: dict,
     seeds: list[int],
@@ -69,8 +77,7 @@ def run_ensemble(
     if jobs < 1:
         raise ConfigError("jobs", jobs, "an integer >= 1")
     out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        raise ConfigError("out", str(out), "an empty or new folder (nothing on disk is overwritten)")
+    require_empty(out)
     scenes = {}
     for seed in seeds:
         data = with_overrides(base, run__seed=seed)
