@@ -50,11 +50,13 @@ def interval(row: dict, key: str) -> str:
 
 def _points_table(sweep: dict) -> list[str]:
     keys = [k for k in sweep.get("axes", {}) if k != "run.seed"]
-    head = ["point", *keys, "replicas", "mean abs(f_r) (N m)", "skewness", "shape (n_eff)", "slips", "mu_eff", "stop"]
+    head = ["point", *keys, "replicas", "mean abs(f_r) (N m)", "skewness", "skew sign (p)", "shape (n_eff)"]
+    head += ["slips", "mu_eff", "stop"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in sweep["points"]:
         cells = [r["point"], *(fmt(r.get(k)) for k in keys), fmt(r.get("replicas"))]
         cells += [interval(r, "mean_torque"), interval(r, "skewness")]
+        cells.append(f"{fmt(r.get('skew_sign'))} ({fmt(r.get('skew_sign_p'), 2)})")
         cells += [f"{fmt(r.get('preferred'))} ({fmt(r.get('effective_sample_size'), 3)})", fmt(r.get("n_slips"))]
         cells += [fmt(r.get("mu_eff")), fmt(r.get("stop_reason") or r.get("status"))]
         out.append("| " + " | ".join(cells) + " |")

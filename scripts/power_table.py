@@ -1,10 +1,12 @@
 """The shape decision's power: how often the rule of :mod:`couette_dem.stats.shape` decides right.
 
-For each shape sigma of a log-normal (sigma = 0: a Gaussian) and each effective sample size,
-draws ``--reps`` independent samples and applies the rule; writes the verdict rates with the
+For each signed shape sigma of a log-normal (sigma > 0: eq. 2, skewed right; sigma < 0: its
+reflection, f_max - f log-normal of shape |sigma|, skewed left; sigma = 0: a Gaussian) and each
+effective sample size, draws ``--reps`` independent samples and applies the rule; writes the verdict rates with the
 machine and the date to ``couette_dem/stats/shape_power.json`` (the table ``analyze`` reads to
 say how many more effective samples an undecided verdict needs) and prints the README's table:
-the probability of the correct verdict (Gaussian for sigma = 0, log-normal otherwise).
+the probability of the correct verdict (Gaussian for sigma = 0, log-normal for sigma > 0,
+reflected log-normal for sigma < 0).
 
 Usage::
 
@@ -18,9 +20,10 @@ from pathlib import Path
 
 from couette_dem.common import machine
 from couette_dem.stats import fits as stats
-from couette_dem.stats import shape
+from couette_dem.stats import shape_rule as shape
 
-SIGMAS = [0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
+_POSITIVE = [0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
+SIGMAS = [-s for s in reversed(_POSITIVE)] + [0.0] + _POSITIVE
 SIZES = [10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000, 3000]
 
 
@@ -29,8 +32,8 @@ def markdown(table: dict) -> str:
     head = "| sigma (skewness) | " + " | ".join(str(n) for n in table["sizes"]) + " |"
     lines = [head, "|" + "---|" * (len(table["sizes"]) + 1)]
     for i, sigma in enumerate(table["sigmas"]):
-        key = "gaussian" if sigma == 0 else "lognormal"
-        skew = float(stats.lognormal_skewness(sigma))
+        key = shape.correct_verdict(sigma)
+        skew = float(stats.lognormal_skewness(abs(sigma))) * (1 if sigma >= 0 else -1)
         cells = " | ".join(f"{r:.2f}" for r in table[key][i])
         lines.append(f"| {sigma:g} ({skew:.2f}) | {cells} |")
     return "\n".join(lines)

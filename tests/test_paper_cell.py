@@ -53,7 +53,7 @@ def test_the_paper_cell_plans_its_counts_without_pouring(plan):
     assert summary["n_atoms"] == plan.n_atoms > 500_000
     assert "grains" not in vars(plan)  # not poured: no data file was asked for
     # the measuring time holds the shape decision of one Fig. 2 point
-    from couette_dem.stats.shape import decision_time
+    from couette_dem.stats.shape_rule import decision_time
 
     assert scene.run.measure_time >= decision_time(plan.spring_period)["time"]
 

@@ -289,7 +289,7 @@ def test_check_and_plan_agree(tmp_path, capsys, monkeypatch):
     assert printed.pop("atoms_per_rank") == pytest.approx(plan.n_atoms / plan.scene.numerics.ranks)
     # the shape decision's planning figure: the power table's effective samples, one per
     # TORQUE_CORRELATION_PERIODS spring periods
-    from couette_dem.stats import shape
+    from couette_dem.stats import shape_rule as shape
 
     assert printed.pop("shape_decision_time") == pytest.approx(
         printed.pop("shape_decision_effective_samples") * shape.TORQUE_CORRELATION_PERIODS * plan.spring_period

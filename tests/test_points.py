@@ -64,7 +64,8 @@ def test_a_point_that_cannot_reach_its_target_says_so_within_its_budget():
     state = _state(Until(target="shape", budget_simulated_seconds=10.0, max_replicas=10))
     state.decide(0, 0)
     state.queued.clear()
-    undecided = lambda: 1.0 + 0.01 * rng.standard_normal(12)  # noqa: E731  (too few to decide)
+    # 12 values of no skew: too few to call them Gaussian, and no skewed law fits them
+    undecided = lambda: 1.0 + 0.01 * rng.permutation(np.linspace(-1.0, 1.0, 12))  # noqa: E731
     state.finished[1] = _replica(1, undecided())
     assert state.decide(0, 0) == [2] and state.stop_reason is None  # a second replica fits
     state.finished[2] = _replica(2, undecided())

@@ -15,7 +15,7 @@ from scipy.signal import lfilter
 
 from couette_dem.common.errors import InputDataError
 from couette_dem.stats import fits as stats
-from couette_dem.stats import shape, timeseries
+from couette_dem.stats import shape, shape_rule, timeseries
 
 N = 30_000
 
@@ -29,18 +29,28 @@ def ar1(n, tau, rng):
 
 
 @pytest.mark.parametrize("tau", [1, 10, 99])
-def test_gaussian_series_are_called_lognormal_at_most_at_the_nominal_rate(tau):
+def test_gaussian_series_are_called_skewed_at_most_at_the_nominal_rate(tau):
     rng = np.random.default_rng(tau)
-    verdicts = [shape.compare_fits(0.63 + 0.05 * ar1(N, tau, rng), bootstrap=0)["preferred"] for _ in range(30)]
-    # level 1 %: 30 draws hold 0 or 1 false calls with probability 0.96; the raw-n BIC rule
-    # called 7 of 30 log-normal at tau = 99
+    res = [shape.compare_fits(0.63 + 0.05 * ar1(N, tau, rng), bootstrap=0) for _ in range(30)]
+    verdicts = [r["preferred"] for r in res]
+    # level 1 % per skewed law: 30 draws hold 0 or 1 false calls of a law with probability 0.96;
+    # the raw-n BIC rule called 7 of 30 log-normal at tau = 99
     assert verdicts.count("lognormal") <= 1, verdicts
+    assert verdicts.count("reflected_lognormal") <= 1, verdicts
+    signs = [r["skew_sign"]["sign"] for r in res]
+    assert signs.count("positive") <= 1 and signs.count("negative") <= 1, signs
 
 
-def test_lognormal_series_of_300_effective_samples_are_called_lognormal():
+@pytest.mark.parametrize("sign", [1, -1])
+def test_skewed_series_of_300_effective_samples_are_called_by_their_own_sign(sign):
+    """A log-normal AR(1) series (f > f0) and its mirror (f < f_max) of sigma 0.5."""
     rng = np.random.default_rng(5)
-    res = [shape.compare_fits(0.3 + 0.33 * np.exp(0.5 * ar1(N, 99, rng)), bootstrap=0) for _ in range(30)]
-    assert sum(r["preferred"] == "lognormal" for r in res) >= 27
+    res = [shape.compare_fits(0.63 + sign * 0.33 * np.exp(0.5 * ar1(N, 99, rng)), bootstrap=0) for _ in range(30)]
+    want = "lognormal" if sign > 0 else "reflected_lognormal"
+    assert sum(r["preferred"] == want for r in res) >= 27
+    # the sign test is valid for any symmetric law, so a long tail costs it power (~0.8 here)
+    assert sum(r["skew_sign"]["sign"] == ("positive" if sign > 0 else "negative") for r in res) >= 15
+    assert not any(r["skew_sign"]["sign"] == ("negative" if sign > 0 else "positive") for r in res)
     assert 250 < np.median([r["effective_sample_size"] for r in res]) < 400
 
 
@@ -67,11 +77,44 @@ def test_autocorrelation_time_of_arma_and_oscillating_series():
 
 
 def test_the_rule_is_calibrated_on_independent_gaussians():
-    """The likelihood ratio at the boundary is half chi-square(1): P(D > c) = level, not less."""
-    rates = shape.power(0.0, 300, reps=3000, seed=11)
+    """Each likelihood ratio at the boundary is half chi-square(1): P(D > c) = level per skewed
+    law, not less."""
+    rates = shape_rule.power(0.0, 300, reps=3000, seed=11)
     se = math.sqrt(shape.LEVEL * (1 - shape.LEVEL) / 3000)
     assert abs(rates["lognormal"] - shape.LEVEL) < 4 * se
+    assert abs(rates["reflected_lognormal"] - shape.LEVEL) < 4 * se
     assert rates["gaussian"] > 0.7
+
+
+@pytest.mark.parametrize(
+    "draw",
+    [
+        lambda rng, m, n: rng.standard_normal((m, n)),
+        lambda rng, m, n: rng.uniform(size=(m, n)),  # a sawtooth's samples: light tails
+        lambda rng, m, n: rng.standard_t(5, size=(m, n)),  # heavy tails
+    ],
+    ids=["gaussian", "uniform", "student5"],
+)
+def test_the_sign_test_is_calibrated_on_symmetric_laws(draw):
+    """Symmetric laws: a sign is called at most at its level on each side (binomial 4 sigma),
+    the heavy-tailed one included (its skewness varies more than a Gaussian's)."""
+    rng = np.random.default_rng(12)
+    x = draw(rng, 2000, 200)
+    calls = [shape.skew_sign(row, 200.0)["sign"] for row in x]
+    se = math.sqrt(shape.LEVEL * (1 - shape.LEVEL) / 2000)
+    for sign in ("positive", "negative"):
+        assert calls.count(sign) / 2000 < shape.LEVEL + 4 * se, (sign, calls.count(sign))
+
+
+def test_the_sign_test_finds_a_mild_skew_and_says_what_an_undecided_one_needs():
+    rng = np.random.default_rng(13)
+    right = shape.skew_sign(sps.skewnorm(4).rvs(2000, random_state=rng), 2000.0)  # skewness ~0.78
+    left = shape.skew_sign(-sps.skewnorm(4).rvs(2000, random_state=rng), 2000.0)
+    assert right["sign"] == "positive" and left["sign"] == "negative"
+    assert right["p_value"] < 1e-6 and left["z"] < 0
+    short = shape.skew_sign(sps.skewnorm(4).rvs(30, random_state=rng), 30.0)
+    if short["sign"] == "undecided":
+        assert short["needed_effective_samples"] > 30
 
 
 def test_the_decision_does_not_depend_on_the_bootstrap():
@@ -104,6 +147,22 @@ def test_independent_values_have_unit_autocorrelation_time():
     assert shape.compare_fits(x, bootstrap=0)["effective_sample_size"] < 50
 
 
+def test_ceiling_exists_only_for_a_resolved_reflected_lognormal():
+    x = 1.0 - sps.lognorm(0.5, loc=0.3, scale=0.33).rvs(2000, random_state=1)  # f_max = 0.7
+    refl = shape.compare_fits(x, bootstrap=100, independent=True)
+    assert refl["preferred"] == "reflected_lognormal" and refl["skew_sign"]["sign"] == "negative"
+    assert refl["ceiling"]["f_max"] == pytest.approx(0.7, abs=0.05) and refl["ceiling"]["reason"] is None
+    lo, hi = refl["ceiling"]["ci"]
+    assert lo <= refl["ceiling"]["f_max"] <= hi
+    assert refl["rigidity"]["f0"] is None and "reflected_lognormal" in refl["rigidity"]["reason"]
+    assert refl["reflected_lognormal"]["skewness"] < 0 and refl["lognormal"]["gaussian_limit"]
+    mirror = shape.compare_fits(1.0 - x, bootstrap=0, independent=True)
+    assert mirror["preferred"] == "lognormal"
+    assert mirror["evidence"]["statistic_lognormal"] == pytest.approx(refl["evidence"]["statistic_reflected"])
+    assert mirror["rigidity"]["f0"] == pytest.approx(1.0 - refl["ceiling"]["f_max"])
+    json.dumps(refl, allow_nan=False)
+
+
 def test_rigidity_exists_only_for_a_resolved_lognormal():
     logn = shape.compare_fits(
         sps.lognorm(0.5, loc=0.3, scale=0.33).rvs(2000, random_state=1), bootstrap=100, independent=True
@@ -121,17 +180,30 @@ def test_lognormal_skewness_against_scipy():
         assert stats.lognormal_skewness(sigma) == pytest.approx(float(sps.lognorm(sigma).stats(moments="s")))
 
 
-def test_the_shipped_power_table_matches_a_fresh_simulation():
-    table = json.loads(shape.POWER_TABLE.read_text())
-    i, j = table["sigmas"].index(0.3), table["sizes"].index(100)
-    fresh = shape.power(0.3, 100, reps=400, seed=77)["lognormal"]
+@pytest.mark.parametrize("sigma", [0.3, -0.3])
+def test_the_shipped_power_table_matches_a_fresh_simulation(sigma):
+    table = json.loads(shape_rule.POWER_TABLE.read_text())
+    want = shape_rule.correct_verdict(sigma)
+    i, j = table["sigmas"].index(sigma), table["sizes"].index(100)
+    fresh = shape_rule.power(sigma, 100, reps=400, seed=77)[want]
     # binomial noise of both estimates: ~0.03
-    assert fresh == pytest.approx(table["lognormal"][i][j], abs=0.08)
-    need = shape.needed_from_table(0.3, table)
-    assert need["toward"] == "lognormal"
-    assert shape.power(0.3, int(round(need["effective_samples"])), reps=400, seed=78)["lognormal"] == pytest.approx(
-        shape.POWER, abs=0.06
-    )
+    assert fresh == pytest.approx(table[want][i][j], abs=0.08)
+    need = shape_rule.needed_from_table(sigma, table)
+    assert need["toward"] == want
+    n = int(round(need["effective_samples"]))
+    assert shape_rule.power(sigma, n, reps=400, seed=78)[want] == pytest.approx(shape_rule.POWER, abs=0.06)
+
+
+def test_the_power_table_is_symmetric_in_the_sign_of_the_skew():
+    """A law and its mirror image are decided alike: the two halves of the table, simulated
+    apart, agree within their binomial noise (500 draws a cell: 4 sigma <= 0.09)."""
+    table = json.loads(shape_rule.POWER_TABLE.read_text())
+    sig = table["sigmas"]
+    for i, s in enumerate(sig):
+        if s > 0:
+            k = sig.index(-s)
+            right, left = np.array(table["lognormal"][i]), np.array(table["reflected_lognormal"][k])
+            assert np.all(np.abs(right - left) <= 0.09), (s, right, left)
 
 
 @pytest.mark.parametrize("values", [[1.0] * 20, [1.0, 2.0], [1.0, math.nan] * 10])
@@ -148,10 +220,10 @@ def test_block_length_is_one_for_white_noise_and_spans_the_correlation():
 
 
 def test_a_scenes_decision_time_is_the_power_tables_samples_over_the_torques_correlation():
-    need = shape.decision_time(0.1, sigma=0.2)
-    table = json.loads(shape.POWER_TABLE.read_text())
-    gauss = shape.needed_from_table(0.0, table)["effective_samples"]
-    logn = shape.needed_from_table(0.2, table)["effective_samples"]
+    need = shape_rule.decision_time(0.1, sigma=0.2)
+    table = json.loads(shape_rule.POWER_TABLE.read_text())
+    gauss = shape_rule.needed_from_table(0.0, table)["effective_samples"]
+    logn = shape_rule.needed_from_table(0.2, table)["effective_samples"]
     assert need["effective_samples"] == max(gauss, logn)
-    assert need["time"] == pytest.approx(max(gauss, logn) * shape.TORQUE_CORRELATION_PERIODS * 0.1)
+    assert need["time"] == pytest.approx(max(gauss, logn) * shape_rule.TORQUE_CORRELATION_PERIODS * 0.1)
     assert 300 < gauss < 500 and 150 < logn < 300  # the table: 0.80 / 0.97 at 300 / 500, 0.88 / 0.94 at 200 / 300

@@ -130,8 +130,12 @@ def test_compare_fits_keys_and_json():
         "evidence",
         "rigidity",
         "resampling",
+        "skew_sign",
+        "reflected_lognormal",
+        "ceiling",
     }
     assert res["n_samples"] == 400
+    assert set(res["reflected_lognormal"]["ci"]) == {"sigma", "f_max", "fbar", "skewness"}
     for key in ("sigma", "f0", "fbar", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic"):
         assert type(res["lognormal"][key]) is float
     assert set(res["lognormal"]["ci"]) == {"sigma", "f0", "fbar", "skewness"}

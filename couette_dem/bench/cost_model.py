@@ -173,7 +173,7 @@ def check_report(scene: str | Path | None) -> dict:
         if "total_low" in cost:
             report.update(predicted_wall_time_low=cost["total_low"], predicted_wall_time_high=cost["total_high"])
         if plan.has_grains:
-            from couette_dem.stats.shape import decision_time
+            from couette_dem.stats.shape_rule import decision_time
 
             need = decision_time(plan.spring_period)
             report.update(shape_decision_effective_samples=need["effective_samples"], shape_decision_time=need["time"])

@@ -15,7 +15,7 @@ from couette_dem.analysis.torque.regimes import PAPER_EDGE_VELOCITY_C
 from couette_dem.common.errors import InputDataError
 from couette_dem.reports.plotting import log_x_at, new_figure, serialised
 from couette_dem.reports.trace_figures import _pdfs
-from couette_dem.stats.fits import fit_gaussian, fit_shifted_lognormal
+from couette_dem.stats.fits import fit_gaussian, fit_shifted_lognormal, reflect_lognormal
 from couette_dem.stats.shape import GAUSSIAN_SKEWNESS
 
 __all__ = ["plot_fig1", "plot_fig2", "plot_friction", "plot_mohr_coulomb"]
@@ -43,22 +43,42 @@ def _edge_velocity(rows: list[dict]) -> np.ndarray:
     return np.where(np.isfinite(v), v, derived)
 
 
+#: the marker of each shape verdict in Fig. 2 (filled: the skew's sign decided, open: not)
+VERDICT_MARKERS = {"lognormal": "^", "reflected_lognormal": "v", "gaussian": "o", "undecided": "X"}
+
+
+def _verdict_marks(ax: Any, x: np.ndarray, y: np.ndarray, pts: list[dict], colour: str) -> None:
+    """A marker per point for its shape verdict, filled where the sign of the skew is decided."""
+    for xi, yi, r in zip(x, y, pts):
+        if not (np.isfinite(xi) and np.isfinite(yi)):
+            continue
+        marker = VERDICT_MARKERS.get(r.get("preferred") or "undecided", "X")
+        decided = r.get("skew_sign") in ("positive", "negative")
+        face = colour if decided else "white"
+        ax.plot(xi, yi, marker=marker, ms=7, mec=colour, mfc=face, ls="none", zorder=3)
+
+
 def _fig2_curve(axes: np.ndarray, x: np.ndarray, pts: list[dict], style: dict) -> None:
-    """One spring's curves in one column of Fig. 2 (mean, f0, skewness)."""
+    """One spring's curves in one column of Fig. 2 (mean; f0 and f_max; skewness), each point
+    marked by its verdict."""
     mean = _col(pts, "mean_torque")
     band_lo, band_hi = _col(pts, "mean_torque_low"), _col(pts, "mean_torque_high")
     line = axes[0].errorbar(x, mean, yerr=_col(pts, "std_torque"), capsize=3, **style)
     colour = line[0].get_color()
     if np.any(np.isfinite(band_lo) & np.isfinite(band_hi)):
         axes[0].fill_between(x, band_lo, band_hi, color=colour, alpha=0.2, lw=0)
-    f0 = _col(pts, "lognormal_f0")
-    axes[1].errorbar(
-        x, f0, yerr=_asym(f0, _col(pts, "lognormal_f0_low"), _col(pts, "lognormal_f0_high")), capsize=3, **style
-    )
+    _verdict_marks(axes[0], x, mean, pts, colour)
+    plain = {**style, "label": None, "color": colour}
+    for key in ("lognormal_f0", "ceiling_f_max"):
+        bound = _col(pts, key)
+        err = _asym(bound, _col(pts, f"{key}_low"), _col(pts, f"{key}_high"))
+        axes[1].errorbar(x, bound, yerr=err, capsize=3, **{**plain, "ls": "-" if key == "lognormal_f0" else ":"})
+        _verdict_marks(axes[1], x, bound, pts, colour)
     skew = _col(pts, "skewness")
     axes[2].errorbar(
-        x, skew, yerr=_asym(skew, _col(pts, "skewness_low"), _col(pts, "skewness_high")), capsize=3, **style
+        x, skew, yerr=_asym(skew, _col(pts, "skewness_low"), _col(pts, "skewness_high")), capsize=3, **plain
     )
+    _verdict_marks(axes[2], x, skew, pts, colour)
 
 
 def _shade_brackets(axes: np.ndarray, omega_c: dict | None, velocity: bool) -> None:
@@ -106,14 +126,17 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
     rows = [r for r in rows if r.get("status") != "failed" and r.get("omega") is not None]
     fig, axes = new_figure((10.0, 8.0), 3, 2, sharex="col")
     kappas = sorted({r.get("spring_constant") for r in rows}, key=lambda k: (k is None, k or 0.0))
-    for k, kappa in enumerate(kappas):
+    for kappa in kappas:
         pts = sorted((r for r in rows if r.get("spring_constant") == kappa), key=lambda r: r["omega"])
         name = "kappa = ?" if kappa is None else f"kappa = {kappa:g} N m/rad"
-        style = dict(marker=_MARKERS[k % len(_MARKERS)], ms=4, lw=1, label=name)
+        style = dict(marker=None, lw=1, label=name)
         _fig2_curve(axes[:, 0], _col(pts, "omega"), pts, style)
         _fig2_curve(axes[:, 1], _edge_velocity(pts), pts, style)
     _shade_brackets(axes[:, 0], omega_c, velocity=False)
     _shade_brackets(axes[:, 1], omega_c, velocity=True)
+    for verdict, marker in VERDICT_MARKERS.items():
+        axes[0, 0].plot([], [], marker=marker, ls="none", mec="k", mfc="k", label=verdict)
+    axes[0, 0].plot([], [], marker="o", ls="none", mec="k", mfc="white", label="open: skew's sign undecided")
     for ax in axes[:, 1]:
         ax.axvline(PAPER_EDGE_VELOCITY_C, color="k", ls="--", lw=1)
     axes[0, 1].plot(
@@ -124,15 +147,16 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
         ax.axhline(GAUSSIAN_SKEWNESS, color="0.5", lw=0.6, ls=":")
     for col in range(2):
         axes[0, col].set_ylabel("mean |f_r| (N m)\nbars: std, band: interval")
-        axes[1, col].set_ylabel("rigidity f0 (N m)")
+        axes[1, col].set_ylabel("rigidity f0 (solid)\nceiling f_max (dotted) (N m)")
         axes[2, col].set_ylabel(f"skewness (-)\n(dotted: Gaussian limit {GAUSSIAN_SKEWNESS})")
     axes[2, 0].set_xlabel("drive omega0 (rad/s)")
     axes[2, 1].set_xlabel("plate-edge velocity omega0 r_eff (m/s)")
     log_x_at(axes[2, 0], _col(rows, "omega"))
     log_x_at(axes[2, 1], _edge_velocity(rows))
-    n_absent = sum(r.get("lognormal_f0") is None for r in rows)
+    n_f0 = sum(r.get("lognormal_f0") is not None for r in rows)
+    n_max = sum(r.get("ceiling_f_max") is not None for r in rows)
     for ax in axes[1]:
-        ax.set_title(f"f0 absent at {n_absent} of {len(rows)} points (shape not log-normal)", loc="left")
+        ax.set_title(f"f0 at {n_f0}, f_max at {n_max} of {len(rows)} points", loc="left")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     extra = axes[0, 1].get_legend_handles_labels()
     seen = set(labels)
@@ -140,7 +164,7 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
         if lab not in seen:
             handles.append(h)
             labels.append(lab)
-    fig.legend(handles, labels, loc="outside lower center", ncol=min(3, max(1, len(labels))), frameon=False)
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(4, max(1, len(labels))), frameon=False)
     fig.suptitle(title or "torque statistics against the drive (Fig. 2 of Dalton et al.)")
     fig.savefig(path)
     return path
@@ -234,7 +258,8 @@ def plot_friction(points: list[dict], path: str | Path, *, omega_c: float | None
 
 
 def _fig1_panel(ax: Any, sample: dict) -> None:
-    """One semi-log histogram of |f_r| with its log-normal and Gaussian fits."""
+    """One semi-log histogram of |f_r| with its log-normal, reflected log-normal and Gaussian fits
+    (a skewed fit at its Gaussian limit is not drawn: it is the Gaussian)."""
     x = np.abs(np.asarray(sample.get("reaction_torque", []), dtype=float))
     x = x[np.isfinite(x)]
     verdict = sample.get("preferred")
@@ -250,15 +275,18 @@ def _fig1_panel(ax: Any, sample: dict) -> None:
     fits: dict = {}
     try:
         fits["lognormal"] = fit_shifted_lognormal(x)
+        fits["reflected_lognormal"] = reflect_lognormal(fit_shifted_lognormal(-x))
         fits["gaussian"] = fit_gaussian(x)
     except InputDataError as err:
         ax.plot([], [], " ", label=f"not fitted: {err}")
     span = edges[-1] - edges[0]
     grid = np.linspace(edges[0] - 0.1 * span, edges[-1] + 0.1 * span, 400)
-    styles = {"lognormal": {"color": "C3", "lw": 2}, "gaussian": {"color": "C0", "lw": 1.5, "ls": "--"}}
+    styles = {
+        "lognormal": {"color": "C3", "lw": 2},
+        "reflected_lognormal": {"color": "C2", "lw": 2, "ls": "-."},
+        "gaussian": {"color": "C0", "lw": 1.5, "ls": "--"},
+    }
     for key, label, pdf in _pdfs(grid, fits):
-        if key == "lognormal" and fits["lognormal"].get("gaussian_limit"):
-            label += " (Gaussian limit)"
         ax.semilogy(grid, np.where(pdf > 0, pdf, np.nan), label=label, **styles[key])
     positive = dens[dens > 0]
     ax.set_ylim(0.3 * positive.min(), 30.0 * positive.max())  # room above the data for the legend

@@ -23,6 +23,13 @@ def _dist_rows(prefix: str, d: dict, unit: str = "samples") -> list[Row]:
         rows.append((f"{prefix} log-normal KS p / AD / BIC", _gof(logn)))
         if logn.get("gaussian_limit"):
             rows.append((f"{prefix} log-normal note", "Gaussian limit (sigma -> 0, f0 -> -inf)"))
+    refl = d.get("reflected_lognormal")
+    if refl and not refl.get("gaussian_limit") and d.get("preferred") != "lognormal":
+        ci = refl.get("ci") or {}
+        for key in ("sigma", "f_max", "fbar", "skewness"):
+            extra = f"   CI {fmt(ci[key])}" if key in ci else ""
+            rows.append((f"{prefix} reflected log-normal {key}", fmt(refl[key]) + extra))
+        rows.append((f"{prefix} reflected log-normal KS p / AD / BIC", _gof(refl)))
     if gauss:
         rows.append((f"{prefix} Gaussian mean / std", f"{fmt(gauss['mean'])} / {fmt(gauss['std'])}"))
         rows.append((f"{prefix} Gaussian KS p / AD / BIC", _gof(gauss)))
@@ -37,7 +44,7 @@ def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list[Row]:
     rows = [
         (
             f"{prefix} shape",
-            f"{d['preferred']} (D = {fmt(ev['statistic'])} against "
+            f"{d['preferred']} (D+ = {fmt(ev['statistic_lognormal'])}, D- = {fmt(ev['statistic_reflected'])} against "
             f"{fmt(ev['threshold'])}; |skewness| bound {fmt(ev['skewness_bound'])} "
             f"against {fmt(ev['gaussian_skewness'])}; level {fmt(ev['level'])})",
         ),
@@ -48,23 +55,24 @@ def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list[Row]:
             f"{fmt(ev['decision_effective_sample_size'])})",
         ),
     ]
+    sign = d.get("skew_sign")
+    if sign:
+        text = f"{sign['sign']} (skewness {fmt(sign['skewness'])}, z = {fmt(sign['z'])}, "
+        text += f"one-sided p = {fmt(sign['p_value'])})"
+        if sign.get("needed_effective_samples"):
+            text += f"; needs ~{fmt(sign['needed_effective_samples'])} more effective samples"
+        rows.append((f"{prefix} skew sign", text))
     if "needed_effective_samples" in ev:
         more = f"needs ~{fmt(ev['needed_effective_samples'])} more effective samples toward {ev['needed_toward']}"
         if ev.get("needed_time") is not None:
             more += f" (~{fmt(ev['needed_time'])} s simulated)"
         rows.append((f"{prefix} to decide", more))
-    if ev.get("note"):
-        rows.append((f"{prefix} shape note", ev["note"]))
-    rig = d.get("rigidity") or {}
-    if rig:
-        rows.append(
-            (
-                f"{prefix} rigidity f0",
-                fmt(rig["f0"]) + (f"   CI {fmt(rig['ci'])}" if rig.get("ci") else "")
-                if rig["f0"] is not None
-                else f"absent: {rig['reason']}",
-            )
-        )
+    for key, name, label in (("rigidity", "f0", "rigidity f0"), ("ceiling", "f_max", "ceiling f_max")):
+        bound = d.get(key) or {}
+        if bound:
+            value = bound[name]
+            text = fmt(value) + (f"   CI {fmt(bound['ci'])}" if bound.get("ci") else "")
+            rows.append((f"{prefix} {label}", text if value is not None else f"absent: {bound['reason']}"))
     return rows
 
 

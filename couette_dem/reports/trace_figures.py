@@ -17,15 +17,21 @@ if TYPE_CHECKING:  # annotations only
 
 
 def _pdfs(grid, fits):
-    """(label, pdf on grid) for the log-normal and Gaussian entries of ``fits`` that exist."""
+    """(key, label, pdf on grid) for the log-normal, reflected log-normal and Gaussian entries of
+    ``fits`` that exist; a skewed fit at its Gaussian limit is the Gaussian, drawn once."""
     out = []
     logn = fits.get("lognormal")
-    if logn:
+    if logn and not logn.get("gaussian_limit"):
         dist = sps.lognorm(logn["sigma"], loc=logn["f0"], scale=logn["fbar"] - logn["f0"])
         label = (
             f"log-normal (eq. 2): $\\sigma$={logn['sigma']:.3g}, $f_0$={logn['f0']:.3g}, $\\bar f$={logn['fbar']:.3g}"
         )
         out.append(("lognormal", label, dist.pdf(grid)))
+    refl = fits.get("reflected_lognormal")
+    if refl and not refl.get("gaussian_limit"):
+        dist = sps.lognorm(refl["sigma"], scale=refl["f_max"] - refl["fbar"])
+        label = f"reflected log-normal: $\\sigma$={refl['sigma']:.3g}, $f_{{max}}$={refl['f_max']:.3g}"
+        out.append(("reflected_lognormal", label, dist.pdf(refl["f_max"] - grid)))
     gauss = fits.get("gaussian")
     if gauss:
         dist = sps.norm(gauss["mean"], gauss["std"])
@@ -76,6 +82,7 @@ def plot_torque_distribution(
     grid = np.linspace(edges[0] - 0.05 * span, edges[-1] + 0.05 * span, 400)
     styles: dict[str, dict[str, Any]] = {
         "lognormal": {"color": "C3", "lw": 2},
+        "reflected_lognormal": {"color": "C2", "lw": 2, "ls": "-."},
         "gaussian": {"color": "C0", "lw": 1.5, "ls": "--"},
     }
     curves = _pdfs(grid, fits)

@@ -439,3 +439,27 @@ def fit_gaussian(x: ArrayLike) -> dict:
         "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
         "ad_statistic": _anderson_darling(arr, dist),
     }
+
+
+def reflect_lognormal(fit: dict) -> dict:
+    """A log-normal fit of ``-x`` (:func:`fit_shifted_lognormal`) read as the reflected law of ``x``.
+
+    The reflected log-normal has ``f_max - f`` log-normal of shape ``sigma`` (f < f_max, skewed to
+    the left): eq. 2 mirrored. Returns ``sigma``, ``f_max`` (the ceiling, unit of x), ``fbar``
+    (f_max minus the median of f_max - f), ``skewness`` (negative), ``loglik``, ``aic``,
+    ``bic``, ``ks_pvalue``, ``ad_statistic`` and ``gaussian_limit`` (all unchanged by the
+    reflection) and ``ci`` {"sigma", "f_max", "fbar", "skewness"} -> [low, high], the ceiling's
+    interval open above (``None``) where the fit of ``-x`` had its f0 interval open below.
+    """
+    out = {k: fit[k] for k in ("sigma", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic", "gaussian_limit")}
+    out.update(f_max=-fit["f0"], fbar=-fit["fbar"], skewness=-fit["skewness"])
+
+    def flip(ci: list) -> list:
+        return [None if ci[1] is None else -ci[1], None if ci[0] is None else -ci[0]]
+
+    ci = fit.get("ci") or {}
+    out["ci"] = {}
+    if ci:
+        out["ci"] = {"sigma": ci["sigma"], "f_max": flip(ci["f0"]), "fbar": flip(ci["fbar"])}
+        out["ci"]["skewness"] = flip(ci["skewness"])
+    return out

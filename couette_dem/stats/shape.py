@@ -1,8 +1,17 @@
-"""Which law a sample follows: shifted log-normal (eq. 2), Gaussian, or undecided.
+"""Which law a sample follows: shifted log-normal (eq. 2), its reflection, Gaussian, or undecided.
 
 One rule for every distribution the package fits (|f_r|, f_s, f_d, fiber-bundle strengths),
 decided on the **effective** sample size, so that a correlated time series is not counted as
-many independent values.
+many independent values. The vectorised rule and its power are :mod:`couette_dem.stats.shape_rule`'s.
+
+The laws
+--------
+* ``lognormal``: eq. 2, ``f - f0`` log-normal, f > f0, a long tail at large values (the
+  paper's stick-slip torques); f0 is the rigidity.
+* ``reflected_lognormal``: eq. 2 mirrored, ``f_max - f`` log-normal, f < f_max, a long tail at
+  small values; f_max is the ceiling. The log-normal bounded below cannot fit a left-skewed
+  sample (its fit collapses to the Gaussian limit), its mirror can.
+* ``gaussian``: the limit sigma -> 0 of both.
 
 The rule
 --------
@@ -11,46 +20,49 @@ For ``n`` values with integrated autocorrelation time ``tau`` (samples;
 
 * ``tau = max(tau_x, tau_s)``, the larger of the autocorrelation time of the values and that
   of their skewness score ``z^3 - 3 z`` (``z`` standardised). Near the Gaussian the
-  log-likelihood ratio of the two laws is the squared sum of that score over ``6 n``, so the
-  ratio of a correlated series is inflated by ``tau_s``; for an AR(1) series ``tau_s < tau_x``
-  (rho^3 decays faster than rho), for an oscillating one (a spring's) ``tau_s`` can be about
-  twice ``tau_x``. Taking the larger keeps the rule's error rates at or below nominal for both.
-  ``n_eff = n / tau`` (``decision_effective_sample_size``); the reported
-  ``effective_sample_size`` is ``n / tau_x``, the values' own.
-* **Log-normal** when the likelihood-ratio statistic on the effective samples,
-  ``D = 2 (ll_lognormal - ll_gaussian) n_eff / n``, exceeds the ``1 - 2 level`` quantile of
-  chi-square with 1 degree of freedom (5.41 at ``level = 0.01``). The Gaussian is the
-  ``sigma -> 0`` boundary of eq. 2, where ``D`` is 0 for half of all Gaussian samples (those of
-  negative skewness) and chi-square(1) for the other half: the rule calls a Gaussian
-  log-normal with probability ``level`` (measured: tests/test_shape.py).
+  log-likelihood ratio of either skewed law against the Gaussian is the squared sum of that
+  score over ``6 n``, so the ratio of a correlated series is inflated by ``tau_s``; for an AR(1)
+  series ``tau_s < tau_x`` (rho^3 decays faster than rho), for an oscillating one (a spring's)
+  ``tau_s`` can be about twice ``tau_x``. Taking the larger keeps the rule's error rates at or
+  below nominal for both. ``n_eff = n / tau`` (``decision_effective_sample_size``); the
+  reported ``effective_sample_size`` is ``n / tau_x``, the values' own.
+* **Log-normal** when ``D+ = 2 (ll_lognormal - ll_gaussian) n_eff / n`` exceeds the
+  ``1 - 2 level`` quantile of chi-square(1) (5.41 at ``level = 0.01``); **reflected
+  log-normal** when ``D-``, the same statistic of the reflected law, does (the larger wins if
+  both do). The Gaussian is the ``sigma -> 0`` boundary of both laws, where each D is 0 for
+  the half of the Gaussian samples skewed the other way and chi-square(1) for the other half:
+  the rule calls a Gaussian log-normal with probability ``level``, and reflected log-normal
+  with probability ``level``.
 * **Gaussian** when the data exclude every law of skewness ``|gamma| >= gaussian_skewness``
   (0.5 by default: a log-normal of sigma < 0.165, whose density differs from the Gaussian's by
   a few per cent of its peak): an equivalence test (two one-sided tests at ``level``),
   ``|g1| + z_(1 - level) se < gaussian_skewness``, with ``g1`` the sample skewness and
   ``se = sqrt(6 n_eff (n_eff - 1) / ((n_eff - 2)(n_eff + 1)(n_eff + 3)))`` its standard error
   for a Gaussian of ``n_eff`` independent values.
-* Both can hold for a large sample of a slightly skewed law: it is then log-normal (its
+* Both can hold for a large sample of a slightly skewed law: it is then the skewed law (its
   skewness is resolved), with ``evidence["within_gaussian_tolerance"]`` true.
-* Otherwise **undecided**, with the effective sample size a decision at 90 % power would need
-  (:func:`needed_effective_samples`).
+* Otherwise **undecided**, with the effective sample size a decision at 90 % power would need.
+
+The sign of the skewness
+------------------------
+The paper's own question, answered apart from the law (:func:`skew_sign`): a one-sided test of
+``g1`` on ``n_eff`` values, ``z = g1 / se``, with ``se`` the Gaussian's standard error scaled by
+``sqrt(v / 6)``, ``v`` the sample's variance of the score ``z^3 - 3 z`` (the variance of the
+skewness of a symmetric law: 6 for a Gaussian, 2.06 for a uniform, larger for heavy tails), so
+that no symmetric law, light-tailed or heavy-tailed, is called skewed more often than ``level``
+(measured on Gaussian, uniform and Student-t(5) samples: tests/test_shape.py). The price is
+power where one tail is long, since that tail inflates ``v``: there the likelihood ratio of the
+verdict is the sharper test. ``positive`` when ``P(Z > z) < level``,
+``negative`` when ``P(Z < z) < level``, else ``undecided`` with the effective samples that a
+decision at 90 % power would need if the skewness is the observed one.
 
 The decision never depends on the bootstrap: resamples only give intervals (the evidence's
-``lr_per_effective_sample_ci`` and the log-normal parameters' ``ci``), from a moving-block
-bootstrap with blocks of ``2 tau`` (:func:`couette_dem.stats.timeseries.block_length`).
-
-Power
------
-:func:`power` simulates the rule on independent samples of a log-normal of shape sigma (sigma
-= 0: a Gaussian) of a given effective size, the table of the README; the rule's statistics
-depend on the data only through ``n_eff``, which the AR(1) tests in tests/test_shape.py check.
+``lr_per_effective_sample_ci`` and the fits' ``ci``), from a moving-block bootstrap with blocks
+of ``2 tau`` (:func:`couette_dem.stats.timeseries.block_length`).
 """
 
 from __future__ import annotations
 
-import json
-import math
-from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -59,45 +71,21 @@ from scipy import special
 from scipy import stats as sps
 
 from couette_dem.stats import fits as stats
+from couette_dem.stats.shape_rule import (
+    GAUSSIAN_SKEWNESS,
+    LEVEL,
+    POWER,
+    VERDICTS,
+    needed_effective_samples,
+    needed_from_table,
+    sample_skewness,
+    skewness_se,
+    threshold,
+    verdicts,
+)
 from couette_dem.stats.timeseries import autocorrelation_time, block_length
 
-#: probability that the rule calls a Gaussian log-normal (and a law of skewness
-#: ``GAUSSIAN_SKEWNESS`` Gaussian)
-LEVEL = 0.01
-#: skewness below which a law counts as Gaussian (a log-normal of sigma < 0.165)
-GAUSSIAN_SKEWNESS = 0.5
-#: power at which :func:`needed_effective_samples` sizes a decision
-POWER = 0.9
-VERDICTS = ("lognormal", "gaussian", "undecided")
-
-
-def _skewness_se(n_eff: np.ndarray | float) -> np.ndarray:
-    """Standard error of the sample skewness of ``n_eff`` independent Gaussian values."""
-    m = np.maximum(np.asarray(n_eff, dtype=float), 3.0 + 1e-9)
-    return np.sqrt(6.0 * m * (m - 1.0) / ((m - 2.0) * (m + 1.0) * (m + 3.0)))
-
-
-def _threshold(level: float) -> float:
-    """Critical D: ``P(D > c) = level`` for the half chi-square(1) mixture."""
-    return float(sps.chi2.isf(2.0 * level, 1))
-
-
-def _verdicts(
-    lr_per_sample: np.ndarray, skewness: np.ndarray, n_eff: np.ndarray | float, level: float, gaussian_skewness: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vectorised rule: (verdict index into :data:`VERDICTS`, D, the skewness' bound)."""
-    d = 2.0 * np.maximum(lr_per_sample, 0.0) * n_eff
-    bound = np.abs(skewness) + special.ndtri(1.0 - level) * _skewness_se(n_eff)
-    lognormal = d > _threshold(level)
-    gaussian = bound < gaussian_skewness
-    return np.where(lognormal, 0, np.where(gaussian, 1, 2)), d, bound
-
-
-def _sample_skewness(x: np.ndarray) -> np.ndarray:
-    """Plain moment skewness g1 of each row of ``x`` (rows are samples)."""
-    dev = x - x.mean(axis=-1, keepdims=True)
-    m2 = np.mean(dev**2, axis=-1)
-    return np.mean(dev**3, axis=-1) / np.where(m2 > 0, m2, np.inf) ** 1.5
+__all__ = ["GAUSSIAN_SKEWNESS", "LEVEL", "VERDICTS", "ceiling", "compare_fits", "decide", "rigidity", "skew_sign"]
 
 
 def autocorrelation_times(x: np.ndarray) -> tuple[float, float]:
@@ -107,43 +95,74 @@ def autocorrelation_times(x: np.ndarray) -> tuple[float, float]:
     return autocorrelation_time(x), autocorrelation_time(z**3 - 3.0 * z)
 
 
-def needed_effective_samples(
-    lr_per_sample: float,
-    skewness: float,
-    *,
-    level: float = LEVEL,
-    gaussian_skewness: float = GAUSSIAN_SKEWNESS,
-    power: float = POWER,
-) -> dict:
-    """Effective samples for a decision at ``power``, if the law is what the data suggest.
+def skew_sign(x: ArrayLike, n_eff: float, *, level: float = LEVEL, power: float = POWER) -> dict:
+    """The sign of the skewness of ``x``, one-sided on ``n_eff`` effective values (module docstring).
 
-    Toward log-normal when ``|skewness| >= gaussian_skewness / 2`` and the likelihood ratio is
-    positive: ``D`` is about noncentral chi-square(1) of noncentrality ``2 n_eff lr``, so
-    ``n_eff = (z_(1 - level) + z_power)^2 / (2 lr)``. Toward Gaussian otherwise:
-    ``|g1| + z se < gaussian_skewness`` with probability ``power`` when
-    ``se = (gaussian_skewness - |skewness|) / (z_(1 - level) + z_power)``, i.e.
-    ``n_eff = 6 (z_(1 - level) + z_power)^2 / (gaussian_skewness - |skewness|)^2``. A
-    planning figure: the skewness and the ratio it starts from are estimates.
+    Returns
+    -------
+    dict
+        ``sign`` ("positive", "negative" or "undecided"), ``skewness`` (g1), ``z``, ``se`` (the
+        skewness' standard error on ``n_eff``), ``p_value`` (one-sided, of the observed sign:
+        the probability of a skewness at least this far from 0 on that side if the law were
+        symmetric), ``level``, ``score_variance`` (v) and, when undecided,
+        ``needed_effective_samples`` (in all, for a decision at ``power`` if the skewness is g1;
+        None at g1 = 0).
     """
-    zsum = special.ndtri(1.0 - level) + special.ndtri(power)
-    g = abs(float(skewness))
-    if g >= 0.5 * gaussian_skewness and lr_per_sample > 0:
-        return {"toward": "lognormal", "effective_samples": float(zsum**2 / (2.0 * lr_per_sample))}
-    gap = max(gaussian_skewness - g, 0.05 * gaussian_skewness)
-    return {"toward": "gaussian", "effective_samples": float(6.0 * zsum**2 / gap**2)}
+    arr = np.asarray(x, dtype=float).ravel()
+    g1 = float(sample_skewness(arr))
+    z_std = (arr - arr.mean()) / arr.std()
+    v = float(np.mean((z_std**3 - 3.0 * z_std) ** 2))
+    se = float(skewness_se(n_eff)) * float(np.sqrt(v / 6.0))
+    z = g1 / se
+    p = float(sps.norm.sf(abs(z)))
+    sign = "undecided" if p >= level else ("positive" if z > 0 else "negative")
+    out: dict[str, Any] = {
+        "sign": sign,
+        "skewness": g1,
+        "z": z,
+        "se": se,
+        "p_value": p,
+        "level": level,
+        "score_variance": v,
+    }
+    if sign == "undecided":
+        zsum = special.ndtri(1.0 - level) + special.ndtri(power)
+        out["needed_effective_samples"] = float(v * zsum**2 / g1**2) if g1 else None
+    return out
+
+
+def _evidence(
+    d_right: float, d_left: float, bound: float, g1: float, n_eff: float, level: float, gaussian_skewness: float
+) -> dict[str, Any]:
+    """The numbers behind a verdict (see :func:`decide`)."""
+    d = max(d_right, d_left)
+    return {
+        "statistic": d,
+        "statistic_lognormal": d_right,
+        "statistic_reflected": d_left,
+        "threshold": threshold(level),
+        "p_value": float(0.5 * sps.chi2.sf(d, 1)) if d > 0 else 1.0,
+        "skewness": g1,
+        "skewness_se": float(skewness_se(n_eff)),
+        "skewness_bound": bound,
+        "gaussian_skewness": gaussian_skewness,
+        "level": level,
+        "within_gaussian_tolerance": bool(bound < gaussian_skewness),
+    }
 
 
 def decide(
     x: ArrayLike,
     lognormal: dict,
     gaussian: dict,
+    reflected: dict | None = None,
     *,
     independent: bool = False,
     autocorrelation_time: float | None = None,
     level: float = LEVEL,
     gaussian_skewness: float = GAUSSIAN_SKEWNESS,
 ) -> dict:
-    """The shape verdict of the values ``x`` given both fits (see the module docstring).
+    """The shape verdict of the values ``x`` given the fits (see the module docstring).
 
     Parameters
     ----------
@@ -153,6 +172,9 @@ def decide(
     lognormal, gaussian : dict
         :func:`couette_dem.stats.fits.fit_shifted_lognormal` and
         :func:`couette_dem.stats.fits.fit_gaussian` of ``x``.
+    reflected : dict, optional
+        :func:`couette_dem.stats.fits.reflect_lognormal` of the log-normal fit of ``-x``
+        (fitted here when not given).
     independent : bool
         The values are independent draws (fiber bundles): tau = 1.
     autocorrelation_time : float, optional
@@ -164,19 +186,22 @@ def decide(
     Returns
     -------
     dict
-        ``preferred`` (one of :data:`VERDICTS`), ``effective_sample_size`` (n / tau_x),
-        ``autocorrelation_time`` (tau_x, samples) and ``evidence``: ``statistic`` D,
-        ``threshold``, ``p_value`` (of D under a Gaussian), ``lr_per_effective_sample``
-        (``2 (ll_lognormal - ll_gaussian) / n``: D per effective sample), ``skewness`` (g1),
-        ``skewness_se``, ``skewness_bound``, ``gaussian_skewness``, ``level``,
-        ``score_autocorrelation_time`` (tau_s), ``decision_effective_sample_size``,
-        ``power_effective_samples`` and ``power_samples`` (what a decision at 90 % power needs
-        in all if the law is the fitted one, effective and in samples of ``x``) and, when
-        undecided, ``needed_toward``, ``needed_effective_samples`` and ``needed_samples`` (how
-        many more).
+        ``preferred`` (one of :data:`VERDICTS`), ``skew_sign`` (:func:`skew_sign`),
+        ``effective_sample_size`` (n / tau_x), ``autocorrelation_time`` (tau_x, samples) and
+        ``evidence``: ``statistic`` (the larger of ``statistic_lognormal`` D+ and
+        ``statistic_reflected`` D-), ``threshold``, ``p_value`` (of that statistic under a
+        Gaussian, for its own law), ``lr_per_effective_sample`` (D per effective sample of the
+        law on the skewness' side), ``skewness`` (g1), ``skewness_se``, ``skewness_bound``,
+        ``gaussian_skewness``, ``level``, ``score_autocorrelation_time`` (tau_s),
+        ``decision_effective_sample_size``, ``power_effective_samples`` and ``power_samples``
+        (what a decision at 90 % power needs in all if the law is the fitted one, effective
+        and in samples of ``x``) and, when undecided, ``needed_toward``,
+        ``needed_effective_samples`` and ``needed_samples`` (how many more).
     """
     arr = np.asarray(x, dtype=float).ravel()
     n = arr.size
+    if reflected is None:
+        reflected = stats.reflect_lognormal(stats.fit_shifted_lognormal(-arr))
     if independent:
         tau_x = tau_s = 1.0
     else:
@@ -185,38 +210,38 @@ def decide(
             tau_x = max(float(autocorrelation_time), 1.0)
     tau = max(tau_x, tau_s)
     n_eff = n / tau
-    lr = max(float(lognormal["loglik"] - gaussian["loglik"]) / n, 0.0)
-    g1 = float(_sample_skewness(arr))
-    verdict, d, bound = _verdicts(np.array(lr), np.array(g1), n_eff, level, gaussian_skewness)
+    lr_right = max(float(lognormal["loglik"] - gaussian["loglik"]) / n, 0.0)
+    lr_left = max(float(reflected["loglik"] - gaussian["loglik"]) / n, 0.0)
+    g1 = float(sample_skewness(arr))
+    verdict, d_right, d_left, bound = verdicts(
+        np.array(lr_right), np.array(lr_left), np.array(g1), n_eff, level, gaussian_skewness
+    )
     preferred = VERDICTS[int(verdict)]
-    evidence: dict[str, Any] = {
-        "statistic": float(d),
-        "threshold": _threshold(level),
-        "p_value": float(0.5 * sps.chi2.sf(d, 1)) if d > 0 else 1.0,
-        "lr_per_effective_sample": 2.0 * lr,
-        "skewness": g1,
-        "skewness_se": float(_skewness_se(n_eff)),
-        "skewness_bound": float(bound),
-        "gaussian_skewness": gaussian_skewness,
-        "level": level,
-        "within_gaussian_tolerance": bool(bound < gaussian_skewness),
-        "score_autocorrelation_time": tau_s,
-        "decision_effective_sample_size": n_eff,
-    }
+    evidence = _evidence(float(d_right), float(d_left), float(bound), g1, n_eff, level, gaussian_skewness)
+    side = 1 if g1 >= 0 else -1
+    fit = lognormal if side > 0 else reflected
+    evidence.update(
+        lr_per_effective_sample=2.0 * (lr_right if side > 0 else lr_left),
+        score_autocorrelation_time=tau_s,
+        decision_effective_sample_size=n_eff,
+    )
     need = None
     if level == LEVEL and gaussian_skewness == GAUSSIAN_SKEWNESS:
-        need = needed_from_table(0.0 if lognormal.get("gaussian_limit") else float(lognormal["sigma"]))
+        need = needed_from_table(0.0 if fit.get("gaussian_limit") else side * float(fit["sigma"]))
     if need is None:
-        need = needed_effective_samples(lr, g1, level=level, gaussian_skewness=gaussian_skewness)
+        need = needed_effective_samples(lr_right, lr_left, g1, level=level, gaussian_skewness=gaussian_skewness)
     # what a decision at 90 % power takes if the law is the fitted one, in all
     evidence.update(power_effective_samples=need["effective_samples"], power_samples=need["effective_samples"] * tau)
     if preferred == "undecided":
         more = max(need["effective_samples"] - n_eff, 0.0)
         evidence.update(needed_toward=need["toward"], needed_effective_samples=more, needed_samples=more * tau)
-        if g1 < -0.5 * gaussian_skewness:
-            evidence["note"] = "negatively skewed: neither law fits; more data will not make it log-normal"
+    sign = skew_sign(arr, n_eff, level=level)
+    if sign["sign"] == "undecided" and sign.get("needed_effective_samples") is not None:
+        more = max(sign["needed_effective_samples"] - n_eff, 0.0)
+        sign.update(needed_effective_samples=more, needed_samples=more * tau)
     return {
         "preferred": preferred,
+        "skew_sign": sign,
         "effective_sample_size": n / tau_x,
         "autocorrelation_time": tau_x,
         "evidence": evidence,
@@ -234,7 +259,7 @@ def compare_fits(
     level: float = LEVEL,
     gaussian_skewness: float = GAUSSIAN_SKEWNESS,
 ) -> dict:
-    """Fit both laws to ``x`` and decide between them (:func:`decide`).
+    """Fit the three laws to ``x`` and decide between them (:func:`decide`).
 
     Parameters
     ----------
@@ -243,7 +268,8 @@ def compare_fits(
         ``independent``).
     bootstrap : int
         Resamples for the intervals only (0: none); moving blocks of ``2 tau`` values for a
-        series, i.i.d. for independent values.
+        series, i.i.d. for independent values. Both skewed laws are refitted on the same
+        resamples.
     confidence : float
         Two-sided level of the intervals, in (0, 1).
     seed : int, optional
@@ -254,14 +280,17 @@ def compare_fits(
     Returns
     -------
     dict
-        ``n_samples``, ``preferred``, ``effective_sample_size``, ``autocorrelation_time``
-        (samples), ``evidence`` (see :func:`decide`; with ``lr_per_effective_sample_ci`` when
-        resampled), ``lognormal`` (:func:`couette_dem.stats.fits.fit_shifted_lognormal`),
-        ``gaussian``, ``rigidity`` (:func:`rigidity`) and ``resampling`` (scheme, block in
+        ``n_samples``, ``preferred``, ``skew_sign``, ``effective_sample_size``,
+        ``autocorrelation_time`` (samples), ``evidence`` (see :func:`decide`; with
+        ``lr_per_effective_sample_ci`` when resampled), ``lognormal``
+        (:func:`couette_dem.stats.fits.fit_shifted_lognormal`), ``reflected_lognormal``
+        (:func:`couette_dem.stats.fits.reflect_lognormal`), ``gaussian``, ``rigidity``
+        (:func:`rigidity`), ``ceiling`` (:func:`ceiling`) and ``resampling`` (scheme, block in
         samples, resamples).
     """
     arr = stats._as_samples(x)
     logn = stats.fit_shifted_lognormal(arr)
+    refl_raw = stats.fit_shifted_lognormal(-arr)
     gauss = stats.fit_gaussian(arr)
     out: dict[str, Any] = {"n_samples": int(arr.size)}
     out.update(
@@ -269,6 +298,7 @@ def compare_fits(
             arr,
             logn,
             gauss,
+            stats.reflect_lognormal(refl_raw),
             independent=independent,
             level=level,
             autocorrelation_time=autocorrelation_time,
@@ -285,16 +315,37 @@ def compare_fits(
     }
     if bootstrap:
         boot = stats.bootstrap_lognormal(arr, int(bootstrap), block=block, seed=seed)
+        boot_left = stats.bootstrap_lognormal(-arr, int(bootstrap), block=block, seed=seed)
         logn["ci"] = stats.lognormal_intervals(boot, confidence)
-        lr = 2.0 * np.maximum(boot["loglik"] - boot["gaussian_loglik"], 0.0) / arr.size
+        refl_raw["ci"] = stats.lognormal_intervals(boot_left, confidence)
+        side = boot if out["evidence"]["skewness"] >= 0 else boot_left
+        lr = 2.0 * np.maximum(side["loglik"] - side["gaussian_loglik"], 0.0) / arr.size
         alpha = 0.5 * (1.0 - confidence)
         out["evidence"]["lr_per_effective_sample_ci"] = [
             float(np.quantile(lr, alpha)),
             float(np.quantile(lr, 1.0 - alpha)),
         ]
-    out.update(lognormal=logn, gaussian=gauss)
+    out.update(lognormal=logn, reflected_lognormal=stats.reflect_lognormal(refl_raw), gaussian=gauss)
     out["rigidity"] = rigidity(out)
+    out["ceiling"] = ceiling(out)
     return out
+
+
+def _bound_of(result: dict, verdict: str, fit_key: str, key: str, what: str, open_end: int) -> dict:
+    """The bound ``key`` of the fit ``fit_key`` where ``verdict`` is preferred and resolved."""
+    fit = result.get(fit_key) or {}
+    ci = fit.get("ci", {}).get(key)
+    limit = "-inf" if open_end == 0 else "+inf"
+    if result["preferred"] != verdict:
+        law = {"lognormal": "log-normal", "reflected_lognormal": "reflected log-normal"}[verdict]
+        reason = f"shape is {result['preferred']}: {what} is defined only for a {law}"
+    elif fit.get("gaussian_limit"):
+        reason = f"the fit is the Gaussian limit ({key} -> {limit})"
+    elif ci is not None and ci[open_end] is None:
+        reason = f"its interval reaches the Gaussian limit ({key} -> {limit})"
+    else:
+        return {key: fit[key], "ci": ci, "reason": None}
+    return {key: None, "ci": None, "reason": reason}
 
 
 def rigidity(result: dict) -> dict:
@@ -305,128 +356,13 @@ def rigidity(result: dict) -> dict:
     Returns ``{"f0", "ci", "reason"}`` (N m, the unit of the values; ``reason`` None where f0
     exists).
     """
-    logn = result["lognormal"]
-    ci = logn.get("ci", {}).get("f0")
-    if result["preferred"] != "lognormal":
-        reason = f"shape is {result['preferred']}: f0 is defined only for a log-normal"
-    elif logn.get("gaussian_limit"):
-        reason = "the log-normal fit is the Gaussian limit (f0 -> -inf)"
-    elif ci is not None and ci[0] is None:
-        reason = "its interval reaches the Gaussian limit (f0 -> -inf)"
-    else:
-        return {"f0": logn["f0"], "ci": ci, "reason": None}
-    return {"f0": None, "ci": None, "reason": reason}
+    return _bound_of(result, "lognormal", "lognormal", "f0", "f0", 0)
 
 
-#: the shipped power table (:func:`power_table`, written by scripts/power_table.py)
-POWER_TABLE = Path(__file__).with_name("shape_power.json")
+def ceiling(result: dict) -> dict:
+    """The ceiling f_max of the reflected log-normal where it exists, else why not.
 
-
-def power_table(sigmas: list[float], sizes: list[int], *, reps: int = 500, seed: int = 0) -> dict:
-    """:func:`power` over ``sigmas`` x ``sizes`` (effective samples): ``{"sigmas", "sizes",
-    "reps", "level", "gaussian_skewness", "lognormal", "gaussian", "undecided"}``, the last
-    three as nested lists [sigma][size] of verdict rates."""
-    rates = {k: [[0.0] * len(sizes) for _ in sigmas] for k in VERDICTS}
-    for i, sigma in enumerate(sigmas):
-        for j, n in enumerate(sizes):
-            r = power(sigma, n, reps=reps, seed=seed + 1000 * i + j)
-            for k in VERDICTS:
-                rates[k][i][j] = r[k]
-    return {
-        "sigmas": list(sigmas),
-        "sizes": list(sizes),
-        "reps": reps,
-        "level": LEVEL,
-        "gaussian_skewness": GAUSSIAN_SKEWNESS,
-        **rates,
-    }
-
-
-def _crossing(sizes: np.ndarray, rate: np.ndarray, target: float) -> float | None:
-    """Smallest size at which ``rate`` reaches ``target`` (log-linear interpolation)."""
-    above = np.flatnonzero(rate >= target)
-    if not above.size:
-        return None
-    j = int(above[0])
-    if j == 0:
-        return float(sizes[0])
-    x0, x1, y0, y1 = math.log(sizes[j - 1]), math.log(sizes[j]), rate[j - 1], rate[j]
-    return float(math.exp(x0 + (target - y0) * (x1 - x0) / (y1 - y0)))
-
-
-@lru_cache(maxsize=1)
-def _shipped_power_table() -> dict | None:
-    """:data:`POWER_TABLE`, read once per process (every shape decision consults it)."""
-    return json.loads(POWER_TABLE.read_text()) if POWER_TABLE.exists() else None
-
-
-def needed_from_table(sigma: float, table: dict | None = None, power_goal: float = POWER) -> dict | None:
-    """Effective samples at which the simulated rule decides at ``power_goal`` for a law of
-    shape ``sigma``: toward log-normal where that row's log-normal rate reaches the goal,
-    else toward Gaussian where its Gaussian rate does (the rows' nearest ``sigma``,
-    interpolated in between). None outside the table."""
-    if table is None:
-        table = _shipped_power_table()
-        if table is None:
-            return None
-    sigmas, sizes = np.asarray(table["sigmas"]), np.asarray(table["sizes"], dtype=float)
-    i = int(np.clip(np.searchsorted(sigmas, sigma), 1, sigmas.size - 1))
-    w = float(np.clip((sigma - sigmas[i - 1]) / (sigmas[i] - sigmas[i - 1]), 0.0, 1.0))
-    for toward in ("lognormal", "gaussian"):
-        rows = np.asarray(table[toward])
-        rate = (1.0 - w) * rows[i - 1] + w * rows[i]
-        n = _crossing(sizes, rate, power_goal)
-        if n is not None:
-            return {"toward": toward, "effective_samples": n, "source": "simulated power table"}
-    return None
-
-
-#: integrated autocorrelation time of the torque |f_r| of a sheared bed, in spring periods
-#: 2 pi sqrt(I / kappa): 0.32 s against a 0.116 s period on the demo's sliding plate
-#: (``couette-dem analyze`` of ``bash scripts/demo.sh``, 86 fitted samples, so uncertain by tens
-#: of per cent); the planning figure of :func:`decision_time`
-TORQUE_CORRELATION_PERIODS = 2.8
-
-
-def decision_time(spring_period: float, sigma: float = 0.2) -> dict:
-    """Simulated seconds a shape decision at 90 % power needs, predicted for a scene before it
-    runs: the effective samples of the power table for telling a log-normal of shape
-    ``sigma`` from a Gaussian (the larger of the two directions), one every
-    :data:`TORQUE_CORRELATION_PERIODS` spring periods (s). Returns ``{"effective_samples",
-    "time", "sigma"}``."""
-    needs = [needed_from_table(x) for x in (sigma, 0.0)]
-    n = max(nd["effective_samples"] for nd in needs if nd is not None)
-    return {"effective_samples": n, "time": n * TORQUE_CORRELATION_PERIODS * spring_period, "sigma": sigma}
-
-
-def power(
-    sigma: float,
-    n_eff: int,
-    *,
-    reps: int = 1000,
-    seed: int = 0,
-    level: float = LEVEL,
-    gaussian_skewness: float = GAUSSIAN_SKEWNESS,
-    chunk: int = 200,
-) -> dict:
-    """Simulated verdict rates of the rule on ``n_eff`` independent values of a log-normal of
-    shape ``sigma`` (0: a Gaussian).
-
-    Returns ``{"lognormal", "gaussian", "undecided"}`` -> fraction of ``reps`` draws, and
-    ``correct`` (the Gaussian verdict for sigma = 0, the log-normal one otherwise).
+    f_max exists only where the reflected log-normal is preferred and its interval excludes the
+    Gaussian limit (f_max -> +inf). Returns ``{"f_max", "ci", "reason"}`` (unit of the values).
     """
-    rng = np.random.default_rng(seed)
-    counts = np.zeros(3)
-    done = 0
-    while done < reps:
-        m = min(chunk, reps - done)
-        z = rng.standard_normal((m, int(n_eff)))
-        x = z if sigma == 0 else np.exp(sigma * z)
-        ll = stats._fit_rows(x)["loglik"]
-        lr = (ll - stats._gaussian_loglik(x.std(axis=1), x.shape[1])) / x.shape[1]
-        v, _, _ = _verdicts(lr, _sample_skewness(x), float(n_eff), level, gaussian_skewness)
-        counts += np.bincount(v, minlength=3)
-        done += m
-    rates = dict(zip(VERDICTS, (counts / reps).tolist()))
-    rates["correct"] = rates["gaussian" if sigma == 0 else "lognormal"]
-    return rates
+    return _bound_of(result, "reflected_lognormal", "reflected_lognormal", "f_max", "the ceiling f_max", 1)

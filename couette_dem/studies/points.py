@@ -145,8 +145,11 @@ class PointState:
 def _target_reached(until: Until, row: dict | None) -> bool:
     if row is None or "error" in row:
         return False
+    decided = row.get("preferred") not in (None, "undecided", "-")
     if until.target == "shape":
-        return row.get("preferred") in ("lognormal", "gaussian")
+        return decided
+    if until.target == "skew_sign":
+        return decided or row.get("skew_sign") in ("positive", "negative")
     width = pooling.relative_half_width(row)
     return width is not None and width <= until.f_s_relative_half_width
 

@@ -45,16 +45,19 @@ def _interval_text(row: dict, key: str) -> str:
 
 def sweep_table(sweep: dict) -> html.Table:
     """One row per point of ``sweep.json``: the swept keys, mean |f_r| with its interval,
-    skewness, the shape verdict, effective samples, slips, status and why it stopped."""
+    skewness, the sign of the skewness with its one-sided p-value, the shape verdict, effective
+    samples, slips, status and why it stopped."""
     axes = list(sweep.get("axes") or {})
     units = sweep.get("units") or {}
     headers = ["point", *(f"{a} ({units[a]})" if units.get(a, "-") != "-" else a for a in axes)]
-    headers += ["mean |f_r| (N m) [interval]", "skewness [interval]", "preferred", "effective samples", "slips"]
+    headers += ["mean |f_r| (N m) [interval]", "skewness [interval]", "skew sign (p)", "preferred"]
+    headers += ["effective samples", "slips"]
     headers += ["status", "stop reason"]
     rows = []
     for r in sweep.get("points", []):
         cells = [r.get("point"), *(fmt(r.get(a)) for a in axes)]
-        cells += [_interval_text(r, "mean_torque"), _interval_text(r, "skewness"), fmt(r.get("preferred"))]
+        cells += [_interval_text(r, "mean_torque"), _interval_text(r, "skewness")]
+        cells += [f"{fmt(r.get('skew_sign'))} ({fmt(r.get('skew_sign_p'))})", fmt(r.get("preferred"))]
         cells += [fmt(r.get("effective_sample_size")), fmt(r.get("n_slips")), fmt(r.get("status"))]
         cells.append(fmt(r.get("stop_reason")) + (f" ({r['error']})" if r.get("error") else ""))
         rows.append(cells)

@@ -18,7 +18,7 @@ A sweep file (TOML) names its base scene and its axes::
     skip = "auto"                      # s left out of each branch, or "auto" (measured)
 
     [until]                            # optional: run each point until its answer is decided
-    target = "shape"                   # or "f_s"
+    target = "shape"                   # or "skew_sign" or "f_s"
     f_s_relative_half_width = 0.05     # with target "f_s": half-width of f_s's interval / f_s
     budget_core_seconds = 3600.0       # and/or budget_simulated_seconds
     max_replicas = 8
@@ -53,7 +53,7 @@ from couette_dem.scene.sections import SECTIONS
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
 MODES = ("grid", "zip")
-TARGETS = ("shape", "f_s")
+TARGETS = ("shape", "skew_sign", "f_s")
 #: keys of the [until] table, with what each allows
 UNTIL_KEYS = {
     "target": f"one of {', '.join(TARGETS)}",
@@ -71,8 +71,9 @@ class Until:
     Attributes
     ----------
     target : str
-        "shape" (the shape verdict of |f_r| is decided) or "f_s" (the interval of the mean static
-        torque is narrow enough).
+        "shape" (the shape verdict of |f_r| is decided: log-normal, reflected log-normal or
+        Gaussian), "skew_sign" (the sign of |f_r|'s skewness is decided, or its verdict is) or
+        "f_s" (the interval of the mean static torque is narrow enough).
     f_s_relative_half_width : float
         With target "f_s": the half-width of the 95 % interval of mean f_s over mean f_s, -.
     budget_core_seconds : float or None

@@ -83,7 +83,20 @@ def write_table(rows: list[dict], out: str | Path, spec: SweepSpec) -> None:
 
 
 #: the columns of the sweep's printed table
-TABLE_KEYS = ("point", "replicas", "mean_torque", "std_torque", "skewness", "lognormal_f0", "preferred", "n_slips")
+TABLE_KEYS = (
+    "point",
+    "replicas",
+    "mean_torque",
+    "std_torque",
+    "skewness",
+    "skew_sign",
+    "lognormal_f0",
+    "ceiling_f_max",
+    "preferred",
+    "n_slips",
+)
+#: printed width of each column (the verdict's name is the longest cell)
+_WIDTH = {"preferred": 19}
 
 
 def format_table(rows: list[dict], out: str | Path) -> str:
@@ -92,10 +105,11 @@ def format_table(rows: list[dict], out: str | Path) -> str:
     and where the whole table is, with its units."""
     from couette_dem.reports.text import fmt
 
-    lines = ["  ".join(f"{k:>14}" for k in TABLE_KEYS) + "  status"]
+    widths = [max(_WIDTH.get(k, 14), len(k)) for k in TABLE_KEYS]
+    lines = ["  ".join(f"{k:>{w}}" for k, w in zip(TABLE_KEYS, widths)) + "  status"]
     for r in rows:
         cells = [r.get(k) for k in TABLE_KEYS]
-        text = "  ".join(f"{c if isinstance(c, str) else fmt(c):>14}" for c in cells)
+        text = "  ".join(f"{c if isinstance(c, str) else fmt(c):>{w}}" for c, w in zip(cells, widths))
         lines.append(f"{text}  {r.get('status')}: {r.get('stop_reason') or '-'}")
     for r in rows:
         if r.get("error"):

@@ -111,13 +111,16 @@ def _summary(values: np.ndarray) -> dict:
 
 _SHAPE_KEYS = (
     "preferred",
+    "skew_sign",
     "effective_sample_size",
     "autocorrelation_time",
     "evidence",
     "rigidity",
     "resampling",
     "lognormal",
+    "reflected_lognormal",
     "gaussian",
+    "ceiling",
 )
 
 
@@ -205,8 +208,9 @@ def analyze_arrays(
         ``sign_convention``, ``derivative``,
         ``reaction_torque`` (describe of |f_r|), ``n_fit`` (samples fitted, one every
         ``fit_spacing`` s), ``autocorrelation_time`` (s), ``effective_sample_size``,
-        ``preferred`` ("lognormal", "gaussian" or "undecided"), ``evidence``, ``rigidity``,
-        ``resampling``, ``lognormal``, ``gaussian`` (the shape of |f_r|, see
+        ``preferred`` (:data:`couette_dem.stats.shape.VERDICTS`), ``skew_sign``, ``evidence``,
+        ``rigidity``, ``ceiling``, ``resampling``, ``lognormal``, ``reflected_lognormal``,
+        ``gaussian`` (the shape of |f_r|, see
         :func:`couette_dem.stats.shape.compare_fits`), ``n_slips``, ``slips``,
         ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
         ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
