@@ -60,10 +60,10 @@ def static_torques(
     derivative; the smoothed velocity, which leaves the stick level up to half a window before
     the plate moves, only brackets the onset. The onset is found on the raw angle: from a stick
     sample ``a`` two half-windows before the smoothed slip start (its smoothing window wholly in
-    the stick), the last sample whose angle stays within ``3 angle_noise`` of the stick line
-    (``theta(a)`` plus the creep at the smoothed velocity of ``a``); the sub-sample onset time
-    comes from the take-off ``theta - line = (a_s / 2)(t - t_on)^2`` of the next samples
-    (:func:`_takeoff_time`), and ``f_s = kappa (deflection(k) + (omega0 - creep)(t_on - t_k))``.
+    the stick), where the angle leaves the stick line (the mean angle of the stick window
+    before ``a``, plus the creep at the smoothed velocity of ``a``) by more than
+    ``3 angle_noise`` for good, at the hinge of its take-off (:func:`departure`), and
+    ``f_s = kappa (deflection(k) + (omega0 - creep)(t_on - t_k))``, ``k`` the sample before.
     On an exact spring-block trace the bias is under 1e-4 of f_s at every omega0 from 1e-3 to
     0.3 rad/s (tests/test_analysis.py); taking the largest ``|f_r|`` before the smoothed slip,
     as before, was biased low by up to ``kappa omega0 window dt / 2``.
@@ -85,7 +85,8 @@ def static_torques(
     Returns
     -------
     (numpy.ndarray, numpy.ndarray)
-        ``f_s`` (N m) and the index of the last stick sample before each onset.
+        ``f_s`` (N m) and each onset's position in samples (float; its floor is the last stick
+        sample before the onset).
     """
     values, where = [], []
     prev_end = begin
@@ -96,30 +97,67 @@ def static_torques(
         creep = float(np.clip(velocity[a], 0.0, v_slip))
         stop_search = min(end, stop + 2 * half + 1)
         idx = np.arange(a, stop_search)
-        excess = theta[a:stop_search] - theta[a] - creep * dt * (idx - a)
-        threshold = 3.0 * angle_noise + 1e-9
-        moved = np.flatnonzero(excess > threshold)
-        k = a + max(int(moved[0]) - 1, 0) if moved.size else stop
-        t_on = _takeoff_time(excess, moved, threshold) if moved.size else float(k - a)
-        t_on = min(max(t_on, float(k - a)), float(k - a + 1))
-        values.append(spring_constant * (deflection[k] + (drive_omega - creep) * dt * (t_on - (k - a))))
-        where.append(k)
+        lo = max(prev_end, a - 2 * half)  # the stick line's level: a window of stick samples
+        level = float(np.mean(theta[lo : a + 1] - creep * dt * np.arange(lo - a, 1)))
+        excess = theta[a:stop_search] - level - creep * dt * (idx - a)
+        j0 = departure(excess, 3.0 * angle_noise + 1e-9)
+        t_on = float(stop - a) if j0 is None else j0
+        k = a + int(np.floor(t_on))
+        values.append(spring_constant * (deflection[k] + (drive_omega - creep) * dt * (a + t_on - k)))
+        where.append(a + t_on)
         prev_end = end
-    return np.asarray(values, dtype=float), np.asarray(where, dtype=int)
+    return np.asarray(values, dtype=float), np.asarray(where, dtype=float)
 
 
-def _takeoff_time(excess: np.ndarray, moved: np.ndarray, threshold: float, points: int = 4) -> float:
-    """Onset (in samples from the start of ``excess``) of a take-off ``excess = c (t - t_on)^2``:
-    the root of a straight line fitted to ``sqrt(excess)`` over the first ``points`` samples
-    above ``threshold`` (a constant acceleration; over a few ms of a slip it nearly is)."""
-    first = int(moved[0])
-    j = np.arange(first, min(first + points, excess.size))
-    j = j[excess[j] > threshold]
-    if j.size < 2:
-        return float(first - 1)
-    y = np.sqrt(excess[j])
-    slope, intercept = np.polyfit(j.astype(float), y, 1)
-    return float(-intercept / slope) if slope > 0 else float(first - 1)
+#: consecutive samples above the threshold that make a departure (white noise alone: ~(0.13 %)^3)
+PERSIST = 3
+#: the take-off is fitted up to where the excess reaches this many thresholds
+REACH = 16.0
+
+
+def departure(excess: np.ndarray, threshold: float) -> float | None:
+    """Where a series that starts on its line (``excess`` within noise of 0) leaves it for good:
+    the sub-sample position (in samples from the start of ``excess``), None if it never does.
+
+    The departure is the first of :data:`PERSIST` samples in a row above ``threshold``; its
+    position ``j0`` is the hinge of the least-squares take-off ``excess = c2 h^2 + c3 h^3``,
+    ``h = max(j - j0, 0)`` (a finite acceleration from rest relative to the line, slowly
+    varying), fitted from as far before the departure as up to where the excess reaches
+    :data:`REACH` thresholds after it, ``j0`` scanned to 0.01 sample.
+    """
+    off = excess > threshold
+    run = off.copy()
+    for shift in range(1, PERSIST):
+        run[:-shift] &= off[shift:]
+        run[-shift:] = False
+    hits = np.flatnonzero(run)
+    if hits.size == 0:
+        return None
+    m = int(hits[0])
+    far = np.flatnonzero(excess[m:] > REACH * threshold)
+    hi = min(max(m + (int(far[0]) if far.size else excess.size - m), m + 4), excess.size)
+    lo = max(0, m - max(hi - m, 4))
+    j, y = np.arange(lo, hi, dtype=float), excess[lo:hi]
+
+    coarse = np.arange(float(lo), m + 0.125, 0.25)
+    best = float(coarse[np.argmin(_hinge_misfits(j, y, coarse))])
+    fine = np.clip(np.arange(best - 0.25, best + 0.255, 0.01), lo, m)
+    best = float(fine[np.argmin(_hinge_misfits(j, y, fine))])
+    return best
+
+
+def _hinge_misfits(j: np.ndarray, y: np.ndarray, hinges: np.ndarray) -> np.ndarray:
+    """Residual sum of squares of the least-squares ``y = c2 h^2 + c3 h^3``, ``h = max(j - j0, 0)``,
+    for every hinge ``j0`` of ``hinges`` (normal equations, one 2 x 2 system per hinge)."""
+    h = np.clip(j[None, :] - hinges[:, None], 0.0, None)
+    h2, h3 = h**2, h**3
+    a, b, c = np.sum(h2 * h2, 1), np.sum(h2 * h3, 1), np.sum(h3 * h3, 1)
+    r2, r3 = h2 @ y, h3 @ y
+    det = a * c - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c2 = np.where(det > 0, (c * r2 - b * r3) / det, np.where(a > 0, r2 / a, 0.0))
+        c3 = np.where(det > 0, (a * r3 - b * r2) / det, 0.0)
+    return float(y @ y) - (c2 * r2 + c3 * r3)
 
 
 def dynamic_points(
