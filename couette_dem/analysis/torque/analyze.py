@@ -58,7 +58,8 @@ import numpy as np
 
 from couette_dem.analysis.torque import stationarity
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
-from couette_dem.analysis.torque.slips import detect_slips, dynamic_points, static_torques
+from couette_dem.analysis.torque.slip_records import measure_slips, slips_report
+from couette_dem.analysis.torque.slips import detect_slips, dynamic_points
 from couette_dem.analysis.torque.smoothing import (
     MIN_WINDOW,
     POLYORDER,
@@ -196,7 +197,8 @@ def analyze_arrays(
         Also return numpy arrays under ``"series"`` (not JSON-serialisable): ``time``,
         ``velocity``, ``acceleration``, ``reaction_torque`` (f_r, signed), the fitted
         ``fitted_reaction_torque`` magnitudes, ``slips`` (start, end indices),
-        ``static_torque``, ``dynamic_torque`` and ``dynamic_velocity``.
+        ``static_torque``, ``slip_records`` (:class:`~couette_dem.analysis.torque.slip_records.SlipRecords`),
+        ``dynamic_torque`` and ``dynamic_velocity``.
 
     Returns
     -------
@@ -207,7 +209,7 @@ def analyze_arrays(
         ``fit_spacing`` s), ``autocorrelation_time`` (s), ``effective_sample_size``,
         ``preferred`` ("lognormal", "gaussian" or "undecided"), ``evidence``, ``rigidity``,
         ``resampling``, ``lognormal``, ``gaussian`` (the shape of |f_r|, see
-        :func:`couette_dem.stats.shape.compare_fits`), ``n_slips``, ``slips``,
+        :func:`couette_dem.stats.shape.compare_fits`), ``n_slips``, ``slips`` (:func:`.slip_records.slips_report`),
         ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
         ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
         ``contact_torque``). Torques in N m, magnitudes.
@@ -230,19 +232,21 @@ def analyze_arrays(
     v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
     v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
     slips, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
-    f_s, _ = static_torques(
+    records = measure_slips(
+        arrays["time"],
         arrays["theta"],
         arrays["deflection"],
         der.velocity,
         slips,
-        v_slip=v_slip,
         spring_constant=kappa,
         drive_omega=omega0,
         dt=dt,
+        v_stick=v_stick,
+        v_slip=v_slip,
         angle_noise=der.angle_noise,
         half=der.half,
-        begin=der.half,
     )
+    f_s = records.onset_torque
     theta_ = arrays["theta"]
     result = {
         "n_samples": int(theta_.size),
@@ -252,12 +256,7 @@ def analyze_arrays(
         "derivative": der.report(inertia),
         **fit.report(),
         "n_slips": int(len(slips)),
-        "slips": {
-            "v_stick": v_stick,
-            "v_slip": v_slip,
-            "size": _summary(theta_[slips[:, 1]] - theta_[slips[:, 0]]),
-            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])),
-        },
+        "slips": slips_report(records, theta_, slips, dt, v_stick, v_slip, bootstrap=bootstrap, seed=seed),
         "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
         "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
         "friction_law": fit_friction_law(v_d, f_d),
@@ -277,6 +276,7 @@ def analyze_arrays(
             "fitted_reaction_torque": fit.thinned,
             "slips": slips,
             "static_torque": f_s,
+            "slip_records": records,
             "dynamic_torque": f_d,
             "dynamic_velocity": v_d,
         }
