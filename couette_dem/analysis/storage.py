@@ -1,4 +1,5 @@
-"""The HDF5 trace schema: one file ``trace.h5`` per run.
+"""The HDF5 trace schema: one file ``trace.h5`` per run (and the contacts' HDF5 and the slip
+records' CSV, :func:`write_slips_csv`).
 
 Layout (all datasets 1-D float64 of equal length, sampled at the scene's ``run.sample_rate``)::
 
@@ -36,8 +37,9 @@ import numpy as np
 from couette_dem.common.errors import ReadError
 from couette_dem.common.files import TRACE
 
-if TYPE_CHECKING:  # annotations only: contacts is imported when contacts are written or read
+if TYPE_CHECKING:  # annotations only: contacts and slips are imported when they are written or read
     from couette_dem.analysis.contacts.pairs import PairContacts, WallContacts
+    from couette_dem.analysis.torque.slip_records import SlipRecords
 
 TRACE_GROUP = "trace"
 
@@ -241,3 +243,62 @@ def read_contacts(path: str | Path) -> dict:
     except OSError as err:
         raise ReadError(f"{path}: not a readable HDF5 file ({err})") from err
     return out
+
+
+# ----------------------------------------------------------------------------- slip records
+def write_slips_csv(path: str | Path, records: SlipRecords) -> Path:
+    """Write one line per slip (:class:`couette_dem.analysis.torque.slip_records.SlipRecords`) as CSV.
+
+    A comment line, then the header of the columns of
+    :data:`~couette_dem.analysis.torque.slip_records.SLIP_COLUMNS` with their units in brackets
+    (``onset_torque [N m]``), then the values at ``repr`` precision (``nan`` where undefined), so
+    that :func:`read_slips_csv` gives back the same numbers.
+    """
+    from couette_dem.analysis.torque.slip_records import SLIP_COLUMNS
+
+    path = Path(path)
+    columns = [getattr(records, name) for name in SLIP_COLUMNS]
+    lines = [
+        "# one slip a line, in time order; torques are magnitudes |f_r|; nan: undefined",
+        ",".join(f"{name} [{unit}]" for name, unit in SLIP_COLUMNS.items()),
+    ]
+    lines += [",".join(repr(col[i].item()) for col in columns) for i in range(len(records))]
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+def read_slips_csv(path: str | Path) -> SlipRecords:
+    """Read a file written by :func:`write_slips_csv`.
+
+    Raises
+    ------
+    ReadError
+        If the file is missing, its header lacks a column, or a cell is not a number (naming
+        the line, 1-based).
+    """
+    from couette_dem.analysis.torque.slip_records import SLIP_COLUMNS, records_from_columns
+
+    path = Path(path)
+    if not path.is_file():
+        raise ReadError(f"no slips file at {path}")
+    rows = [(n, line.strip()) for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1)]
+    rows = [(n, line) for n, line in rows if line and not line.startswith("#")]
+    if not rows:
+        raise ReadError(f"{path}: no header line")
+    names = [cell.split("[")[0].strip() for cell in rows[0][1].split(",")]
+    missing = [name for name in SLIP_COLUMNS if name not in names]
+    if missing:
+        raise ReadError(f"{path}, line {rows[0][0]}: the header lacks columns {missing}")
+    values: dict[str, list[float]] = {name: [] for name in names}
+    for number, line in rows[1:]:
+        cells = line.split(",")
+        if len(cells) != len(names):
+            raise ReadError(f"{path}, line {number}: {len(cells)} fields, the header has {len(names)}")
+        for name, cell in zip(names, cells):
+            try:
+                values[name].append(float(cell))
+            except ValueError:
+                raise ReadError(f"{path}, line {number}, column {name!r}: {cell!r} is not a number") from None
+    return records_from_columns({name: np.asarray(values[name], dtype=float) for name in SLIP_COLUMNS})

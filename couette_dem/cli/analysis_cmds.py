@@ -19,7 +19,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "analyze",
         help="torque statistics of a run (RUN_DIR/trace.h5)",
         description="Reaction torque (eq. 1), slips, f_s, f_d, eq. 2 and eq. 3 fits of a run's "
-        "trace. Torques are reported as magnitudes |f| = -f_r (N m).",
+        "trace; one record per slip is written to RUN_DIR/slips.csv. Torques are reported as magnitudes "
+        "|f| = -f_r (N m).",
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder holding trace.h5 (or the file)")
     _torque_options(p)
@@ -50,6 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--omega", type=real(), required=True, metavar="W", help="driving angular velocity omega0, rad/s")
     _torque_options(p)
+    p.add_argument("--slips", default=None, metavar="CSV", help="also write one record per slip to this CSV")
     p.add_argument(
         "--skip",
         type=real(0),
@@ -127,7 +129,12 @@ def cmd_analyze_trace(args: argparse.Namespace) -> int:
     from couette_dem.runs.analyses import analyze_recording
 
     result = analyze_recording(
-        args.file, inertia=args.inertia, spring_constant=args.spring_constant, omega=args.omega, **_options(args)
+        args.file,
+        inertia=args.inertia,
+        spring_constant=args.spring_constant,
+        omega=args.omega,
+        slips=args.slips,
+        **_options(args),
     )
     return emit(result, args.json, lambda r: table(analysis_rows(r)))
 

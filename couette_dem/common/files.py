@@ -16,6 +16,7 @@ A run folder (:class:`couette_dem.runs.folder.RunFolder` opens one)::
     contacts.dump       contact snapshots (output.contacts), with wall_contacts.dump
     contacts.h5         the contact snapshots in HDF5, written by ``contacts``
     analysis.json       the torque statistics (a sweep's points)
+    slips.csv           one record per slip, written by ``analyze``
 
 A prepared bed in the bed store (:mod:`couette_dem.beds`)::
 
@@ -55,6 +56,7 @@ CONTACTS_FILE = "contacts.dump"
 WALL_CONTACTS_FILE = "wall_contacts.dump"
 CONTACTS_H5 = "contacts.h5"
 ANALYSIS_JSON = "analysis.json"
+SLIPS_CSV = "slips.csv"
 MESH_FILES = {"inner": "wall_inner.stl", "outer": "wall_outer.stl", "floor": "wall_floor.stl"}
 
 # --- a prepared bed

@@ -46,8 +46,10 @@ def analyze_run(
     omega_c: float | None = None,
     skip: float | str = "auto",
     plot: str | Path | None = None,
+    write_slips: bool = True,
 ) -> dict:
-    """:func:`couette_dem.analysis.torque.analyze.analyze_trace` of a run's trace.
+    """:func:`couette_dem.analysis.torque.analyze.analyze_trace` of a run's trace, its slip
+    records written to ``slips.csv`` in the run folder (beside a ``trace.h5`` given itself).
 
     Parameters
     ----------
@@ -65,6 +67,9 @@ def analyze_run(
         Seconds left out at the start, or the transient MSER-5 finds.
     plot : str or Path, optional
         PNG of the histogram of |f| with both fits (when the log-normal was fitted).
+    write_slips : bool
+        Write the slip records (:func:`couette_dem.analysis.storage.write_slips_csv`); the
+        result names the file under ``slips_file``.
 
     Raises
     ------
@@ -77,7 +82,10 @@ def analyze_run(
         result = analysis.analyze_trace(trace, **options)
     except InputDataError as err:
         raise InputDataError(f"{path}: {err}") from err
-    return _with_plot(result, plot, title=f"reaction torque, {path}")
+    folder = Path(path) if Path(path).is_dir() else Path(path).parent
+    return _with_plot(
+        result, plot, title=f"reaction torque, {path}", slips=RunFolder(folder).slips_csv if write_slips else None
+    )
 
 
 def analyze_recording(
@@ -93,6 +101,7 @@ def analyze_recording(
     omega_c: float | None = None,
     skip: float = 0.0,
     plot: str | Path | None = None,
+    slips: str | Path | None = None,
 ) -> dict:
     """The analysis of :func:`analyze_run` on a CSV recording of time (s), theta (rad) and,
     when measured, deflection (rad; else ``omega t - theta``).
@@ -108,6 +117,9 @@ def analyze_recording(
         Driving angular velocity omega0, rad/s.
     bootstrap, seed, window, angle_noise, omega_c, skip, plot
         As :func:`analyze_run` (``skip`` in seconds only).
+    slips : str or Path, optional
+        CSV file to write the slip records to (:func:`couette_dem.analysis.storage.write_slips_csv`),
+        named in the result under ``slips_file``.
 
     Returns
     -------
@@ -132,7 +144,7 @@ def analyze_recording(
     except InputDataError as err:
         raise InputDataError(f"{path}: {err}") from err
     result["deflection_source"] = "measured" if "deflection" in data else "omega0*t - theta"
-    return _with_plot(result, plot, title=f"reaction torque, {path}")
+    return _with_plot(result, plot, title=f"reaction torque, {path}", slips=slips)
 
 
 def fit_file(
@@ -234,14 +246,17 @@ def _options(
         "window": window,
         "angle_noise": angle_noise,
         "omega_c": omega_c,
-        "keep_series": bool(plot),
+        "keep_series": True,  # the slip records and the figure's samples; dropped from the result
         "skip": skip,
     }
 
 
-def _with_plot(result: dict, plot: str | Path | None, title: str) -> dict:
-    """``result`` without its series, the torque distribution drawn to ``plot`` when asked and fitted."""
+def _with_plot(result: dict, plot: str | Path | None, title: str, slips: str | Path | None = None) -> dict:
+    """``result`` without its series, the torque distribution drawn to ``plot`` when asked and
+    fitted, the slip records written to ``slips`` when given."""
     series = result.pop("series", None)
+    if slips is not None and series is not None:
+        result["slips_file"] = str(storage.write_slips_csv(slips, series["slip_records"]))
     if plot and series is not None and result["lognormal"]:
         from couette_dem.reports.trace_figures import plot_torque_distribution
 

@@ -38,6 +38,7 @@ from couette_dem.common.files import (
     RESUME_DECK_FILE,
     SCENE_COPY,
     SCREEN_FILE,
+    SLIPS_CSV,
     TRACE,
     TRACE_PLOT,
     TRACE_TEXT,
@@ -219,6 +220,11 @@ class RunFolder:
     def analysis_json(self) -> Path:
         """The torque statistics of the run (``analysis.json``, a sweep's points)."""
         return self.path / ANALYSIS_JSON
+
+    @property
+    def slips_csv(self) -> Path:
+        """One record per slip of the run's trace (``slips.csv``, written by ``couette-dem analyze``)."""
+        return self.path / SLIPS_CSV
 
     # ------------------------------------------------------------------ state
     def is_run(self) -> bool:
