@@ -58,7 +58,9 @@ import numpy as np
 
 from couette_dem.analysis.torque import stationarity
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
-from couette_dem.analysis.torque.slips import detect_slips, dynamic_points, static_torques
+from couette_dem.analysis.torque.scaling import scaling
+from couette_dem.analysis.torque.slip_records import measure_slips, slips_report
+from couette_dem.analysis.torque.slips import detect_slips, dynamic_points
 from couette_dem.analysis.torque.smoothing import (
     MIN_WINDOW,
     POLYORDER,
@@ -69,7 +71,7 @@ from couette_dem.analysis.torque.smoothing import (
     savgol_derivatives,
 )
 from couette_dem.common.errors import ConfigError, InputDataError
-from couette_dem.geometry.constants import GRAVITY, effective_radius
+from couette_dem.geometry.constants import effective_radius
 from couette_dem.stats import fits as stats
 from couette_dem.stats import shape
 from couette_dem.stats.timeseries import autocorrelation_time  # noqa: F401 (re-exported)
@@ -199,7 +201,8 @@ def analyze_arrays(
         Also return numpy arrays under ``"series"`` (not JSON-serialisable): ``time``,
         ``velocity``, ``acceleration``, ``reaction_torque`` (f_r, signed), the fitted
         ``fitted_reaction_torque`` magnitudes, ``slips`` (start, end indices),
-        ``static_torque``, ``dynamic_torque`` and ``dynamic_velocity``.
+        ``static_torque``, ``slip_records`` (:class:`~couette_dem.analysis.torque.slip_records.SlipRecords`),
+        ``dynamic_torque`` and ``dynamic_velocity``.
 
     Returns
     -------
@@ -210,8 +213,8 @@ def analyze_arrays(
         ``fit_spacing`` s), ``autocorrelation_time`` (s), ``effective_sample_size``,
         ``preferred`` (:data:`couette_dem.stats.shape.VERDICTS`), ``skew_sign``, ``evidence``,
         ``rigidity``, ``ceiling``, ``resampling``, ``lognormal``, ``reflected_lognormal``,
-        ``gaussian`` (the shape of |f_r|, see
-        :func:`couette_dem.stats.shape.compare_fits`), ``n_slips``, ``slips``,
+        ``gaussian`` (the shape of |f_r|, see :func:`couette_dem.stats.shape.compare_fits`),
+        ``n_slips``, ``slips`` (:func:`.slip_records.slips_report`),
         ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
         ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
         ``contact_torque``). Torques in N m, magnitudes.
@@ -234,19 +237,21 @@ def analyze_arrays(
     v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
     v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
     slips, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
-    f_s, _ = static_torques(
+    records = measure_slips(
+        arrays["time"],
         arrays["theta"],
         arrays["deflection"],
         der.velocity,
         slips,
-        v_slip=v_slip,
         spring_constant=kappa,
         drive_omega=omega0,
         dt=dt,
+        v_stick=v_stick,
+        v_slip=v_slip,
         angle_noise=der.angle_noise,
         half=der.half,
-        begin=der.half,
     )
+    f_s = records.onset_torque
     theta_ = arrays["theta"]
     result = {
         "n_samples": int(theta_.size),
@@ -256,12 +261,7 @@ def analyze_arrays(
         "derivative": der.report(inertia),
         **fit.report(),
         "n_slips": int(len(slips)),
-        "slips": {
-            "v_stick": v_stick,
-            "v_slip": v_slip,
-            "size": _summary(theta_[slips[:, 1]] - theta_[slips[:, 0]]),
-            "duration": _summary(dt * (slips[:, 1] - slips[:, 0])),
-        },
+        "slips": slips_report(records, theta_, slips, dt, v_stick, v_slip, bootstrap=bootstrap, seed=seed),
         "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
         "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
         "friction_law": fit_friction_law(v_d, f_d),
@@ -281,6 +281,7 @@ def analyze_arrays(
             "fitted_reaction_torque": fit.thinned,
             "slips": slips,
             "static_torque": f_s,
+            "slip_records": records,
             "dynamic_torque": f_d,
             "dynamic_velocity": v_d,
         }
@@ -465,29 +466,6 @@ def _transient_report(transient: dict) -> dict:
         "at_search_limit": transient["at_search_limit"],
         **{name: {k: transient[name][k] for k in keys} for name in ("torque", "plate_height")},
     }
-
-
-def scaling(magnitude_mean: float, plate_mass: float | None, cell_radii: tuple | None, drive_omega: float) -> dict:
-    """Dimensionless numbers for comparing a scaled cell with the paper's.
-
-    ``mu_eff`` = mean |f_r| / (M g r_eff), r_eff = (2/3)(Ro^3 - Ri^3)/(Ro^2 - Ri^2) (0.1438 m in the
-    paper's cell); ``plate_edge_velocity`` = omega0 Ro (m/s). None where the mass or the radii
-    are not known (a recording analysed without them).
-    """
-    out: dict[str, float | None] = {
-        "mu_eff": None,
-        "effective_radius": None,
-        "plate_edge_velocity": None,
-        "normal_load": None,
-    }
-    if cell_radii is not None:
-        out["effective_radius"] = effective_radius(*cell_radii)
-        out["plate_edge_velocity"] = drive_omega * cell_radii[1]
-    if plate_mass is not None:
-        out["normal_load"] = plate_mass * GRAVITY
-        if out["effective_radius"]:
-            out["mu_eff"] = magnitude_mean / (plate_mass * GRAVITY * out["effective_radius"])
-    return out
 
 
 def plain_numbers(obj):
