@@ -1,13 +1,16 @@
 """The shape decision of ``couette-dem fit --json`` on series whose law and correlation are known.
 
-Writes Gaussian AR(1) series (integrated autocorrelation times ``--taus``) and log-normal ones
-(``exp(sigma z)`` of a Gaussian AR(1) z) of ``--samples`` values, ``--seeds`` of each, runs the
-``fit`` command on each file as a user would (values in file order, no options), and prints how
-often each verdict came out and the effective sample size against the true ``n / tau``.
+Writes Gaussian AR(1) series (integrated autocorrelation times ``--taus``), log-normal ones
+bounded below (``f0 + exp(sigma z)`` of a Gaussian AR(1) z, skewed right) and reflected ones
+bounded above (``f_max - exp(sigma z)``, skewed left) of ``--samples`` values, ``--seeds`` of
+each, runs the ``fit`` command on each file as a user would (values in file order, no options),
+and prints how often each verdict and each sign of the skewness came out and the effective
+sample size against the true ``n / tau``; ``--out FILE`` also writes the JSON with the machine
+and the date.
 
 Usage::
 
-    python scripts/shape_checks.py [--seeds 30] [--samples 30000] [--taus 1 10 99] [--json]
+    python scripts/shape_checks.py [--seeds 30] [--samples 30000] [--taus 1 10 99] [--json] [--out FILE]
 """
 
 import argparse
@@ -23,6 +26,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from couette_dem.cli import main as cli
+from couette_dem.common import machine
 
 
 def ar1(n, tau, rng):
@@ -33,6 +37,7 @@ def ar1(n, tau, rng):
 
 
 def fit(path):
+    """``couette-dem fit PATH --json --bootstrap 0``, as a user runs it."""
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         code = cli(["fit", str(path), "--json", "--bootstrap", "0"])
@@ -41,12 +46,13 @@ def fit(path):
 
 
 def case(label, make, tau, args, folder):
-    verdicts, ess = [], []
+    verdicts, signs, ess = [], [], []
     for seed in range(args.seeds):
         path = folder / f"{label}_{seed}.txt"
         np.savetxt(path, make(np.random.default_rng(seed + 1000 * len(label))))
         res = fit(path)
         verdicts.append(res["preferred"])
+        signs.append(res["skew_sign"]["sign"])
         ess.append(res.get("effective_sample_size"))
     counts = {v: verdicts.count(v) for v in sorted(set(verdicts))}
     ratio = [e / (args.samples / tau) for e in ess if e is not None]
@@ -54,6 +60,7 @@ def case(label, make, tau, args, folder):
         "case": label,
         "tau": tau,
         "verdicts": counts,
+        "signs": {v: signs.count(v) for v in sorted(set(signs))},
         "ess_ratio_median": float(np.median(ratio)) if ratio else None,
         "ess_within_20pct": float(np.mean(np.abs(np.array(ratio) - 1) < 0.2)) if ratio else None,
     }
@@ -66,6 +73,7 @@ def main(argv=None):
     parser.add_argument("--taus", type=float, nargs="+", default=[1, 10, 99])
     parser.add_argument("--sigma", type=float, default=0.5)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--out", help="also write the JSON here, with the machine and the date")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     rows = []
@@ -76,21 +84,26 @@ def main(argv=None):
                 case(f"gaussian_tau{tau:g}", lambda r, t=tau: 0.63 + 0.05 * ar1(args.samples, t, r), tau, args, folder)
             )
         tau = args.samples / 300.0  # ~300 effective samples
-        rows.append(
-            case(
-                f"lognormal_sigma{args.sigma:g}",
-                lambda r: 0.3 + 0.33 * np.exp(args.sigma * ar1(args.samples, tau, r)),
-                tau,
-                args,
-                folder,
+        for name, sign in (("lognormal", 1.0), ("reflected_lognormal", -1.0)):
+            rows.append(
+                case(
+                    f"{name}_sigma{args.sigma:g}",
+                    lambda r, s=sign: 0.63 + s * 0.33 * np.exp(args.sigma * ar1(args.samples, tau, r)),
+                    tau,
+                    args,
+                    folder,
+                )
             )
-        )
+    result = {"rows": rows, "samples": args.samples, "seeds": args.seeds, "sigma": args.sigma}
+    result.update(elapsed_s=time.perf_counter() - start, machine=machine.describe(), date=time.strftime("%Y-%m-%d"))
+    if args.out:
+        Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
     if args.json:
-        print(json.dumps({"rows": rows, "elapsed_s": time.perf_counter() - start}, indent=1))
+        print(json.dumps(result, indent=1))
         return
     for r in rows:
         print(
-            f"{r['case']:22s} tau {r['tau']:6.1f}  verdicts {r['verdicts']}  ESS/true median "
+            f"{r['case']:28s} tau {r['tau']:6.1f}  verdicts {r['verdicts']}  signs {r['signs']}  ESS/true median "
             f"{r['ess_ratio_median'] if r['ess_ratio_median'] is None else round(r['ess_ratio_median'], 3)}"
             f"  within 20 %: {r['ess_within_20pct']}"
         )

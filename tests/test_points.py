@@ -5,6 +5,7 @@ pooling sums the replicas' effective samples; replicas that are one run are refu
 import numpy as np
 import pytest
 
+from couette_dem.analysis.torque import slip_records
 from couette_dem.common.errors import CouetteError
 from couette_dem.studies import pooling
 from couette_dem.studies.points import PointState
@@ -17,8 +18,17 @@ BASE["run"]["measure_time"] = 4.0
 BASE["run"]["spinup_time"] = 1.0
 
 
+def _slips(f_s):
+    """Slip records whose onsets are ``f_s`` over arrests at 0.8 of them (N m)."""
+    f_s = np.asarray(f_s, dtype=float)
+    columns = {k: np.zeros(f_s.size) for k in slip_records.SLIP_COLUMNS}
+    columns.update(onset_torque=f_s, arrest_torque=0.8 * f_s, drop=0.2 * f_s)
+    return slip_records.records_from_columns(columns)
+
+
 def _replica(seed, torque, *, f_s=(), tau=1.0, branch=None, bed=None, wall=100.0):
     return {
+        "slip_records": _slips(f_s),
         "folder": f"/x/seed_{seed}",
         "seed": seed,
         "bed": bed if bed is not None else f"bed{seed}",
@@ -85,6 +95,11 @@ def test_an_f_s_target_and_a_core_second_budget():
     state.finished[2] = _replica(2, 1 + 0.01 * rng.standard_normal(500), f_s=1 + 0.2 * rng.standard_normal(8))
     assert state.decide(200, 0) == []  # a third would bring 300 > 250
     assert state.stop_reason.startswith("budget spent") and pooling.relative_half_width(state.row) > 0.01
+    # both replicas' slips pooled: arrests at 0.8 of the onsets spread 0.8 as much, a ratio of 1.25
+    row = state.row
+    assert row["n_slips"] == 16 and row["spread_ratio"] == pytest.approx(1.25)
+    assert row["spread_ratio_low"] <= 1.25 <= row["spread_ratio_high"] and row["skew_expected"].startswith("right")
+    assert row["arrest_torque_mean"] == pytest.approx(0.8 * row["static_torque_mean"])
     wide = _state(Until(target="f_s", f_s_relative_half_width=0.5, budget_core_seconds=1e6))
     wide.decide(200, 0)
     wide.finished[1] = _replica(1, 1 + 0.01 * rng.standard_normal(500), f_s=1 + 0.05 * rng.standard_normal(30))

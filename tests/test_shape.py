@@ -54,6 +54,31 @@ def test_skewed_series_of_300_effective_samples_are_called_by_their_own_sign(sig
     assert 250 < np.median([r["effective_sample_size"] for r in res]) < 400
 
 
+@pytest.mark.parametrize(
+    ("case", "law"),
+    [("gaussian", 0.0), ("bounded below", 1.0), ("bounded above", -1.0)],
+)
+def test_fit_command_on_correlated_series_of_known_law(case, law, tmp_path, capsys):
+    """``couette-dem fit FILE --json`` as a user runs it, on 10 AR(1) series (tau 99, 30,000
+    values, ~300 effective) of each law: the skewed ones called by their own law in at least 9,
+    Gaussians called skewed in at most 1."""
+    from couette_dem.cli import main
+
+    rng = np.random.default_rng(20 + int(law))
+    verdicts = []
+    for k in range(10):
+        z = ar1(N, 99, rng)
+        x = 0.63 + 0.05 * z if law == 0 else 0.63 + law * 0.33 * np.exp(0.5 * z)
+        path = tmp_path / f"{k}.txt"
+        np.savetxt(path, x)
+        assert main(["fit", str(path), "--json", "--bootstrap", "0"]) == 0
+        verdicts.append(json.loads(capsys.readouterr().out)["preferred"])
+    if law == 0:
+        assert verdicts.count("lognormal") + verdicts.count("reflected_lognormal") <= 1, verdicts
+    else:
+        assert verdicts.count(shape_rule.correct_verdict(law)) >= 9, verdicts
+
+
 @pytest.mark.parametrize("tau", [1, 10, 99, 300])
 def test_effective_sample_size_is_within_20_percent_of_the_true_one(tau):
     rng = np.random.default_rng(100 + tau)

@@ -131,6 +131,28 @@ def test_csv_round_trip_is_exact(kind, tmp_path):
         storage.read_slips_csv(path)
 
 
+@pytest.mark.parametrize(("name", "verdict"), [("paper_like", "lognormal"), ("tight_ceiling", "reflected_lognormal")])
+def test_analyze_trace_finds_every_slip_and_the_law_of_each_kind(name, verdict, tmp_path, capsys):
+    """``analyze-trace`` on a recording of 60 exact slips: every slip, f_s within 0.5 %, the
+    arrest within 1 %, and the verdict of the sawtooth's own skew (variable tops over a tight
+    floor: log-normal; a tight ceiling over exponential drops: reflected log-normal)."""
+    onset, arrest = KINDS[name](60, seed=6)
+    t, theta, truth = spring_block_slips(onset, arrest, seed=6)
+    rec_csv, out_csv = tmp_path / "recording.csv", tmp_path / "slips.csv"
+    np.savetxt(rec_csv, np.column_stack([t, theta]), delimiter=",", header="time,theta", comments="", fmt="%.9f")
+    plate = ["--inertia", "0.03", "--spring-constant", "2.0", "--omega", str(OMEGA0)]
+    code = main(["analyze-trace", str(rec_csv), *plate, "--bootstrap", "0", "--json", "--slips", str(out_csv)])
+    res = json.loads(capsys.readouterr().out)
+    assert code == 0 and res["n_slips"] == 60
+    rec = storage.read_slips_csv(out_csv)
+    assert np.max(np.abs(rec.onset_torque / truth.onset_torque - 1.0)) < 5e-3
+    assert np.max(np.abs(rec.arrest_torque / truth.arrest_torque - 1.0)) < 1e-2
+    assert res["preferred"] == verdict
+    assert res["skew_sign"]["sign"] != ("negative" if verdict == "lognormal" else "positive")
+    bound = res["rigidity"]["f0"] if verdict == "lognormal" else res["ceiling"]["f_max"]
+    assert bound is not None
+
+
 def test_commands_write_the_slips(tmp_path, capsys):
     onset, arrest = paper_like(6, seed=5)
     t, theta, truth = spring_block_slips(onset, arrest, seed=5)

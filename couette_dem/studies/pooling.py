@@ -26,6 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.analysis.torque import slip_records
 from couette_dem.common import files
 from couette_dem.common.errors import CouetteError
 from couette_dem.geometry.constants import GRAVITY, effective_radius
@@ -75,6 +76,15 @@ STATISTICS_UNITS = {
     "static_torque_mean_low": "N m",
     "static_torque_mean_high": "N m",
     "static_torque_std": "N m",
+    "static_torque_skewness": "-",
+    "arrest_torque_mean": "N m",
+    "arrest_torque_std": "N m",
+    "drop_mean": "N m",
+    "creep_angle_mean": "rad",
+    "spread_ratio": "-",
+    "spread_ratio_low": "-",
+    "spread_ratio_high": "-",
+    "skew_expected": "-",
     "dynamic_torque_mean": "N m",
     "mu_eff": "-",
     "mu_eff_low": "-",
@@ -111,7 +121,9 @@ def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> di
         ``folder``, ``seed`` (its own: a branch's kick seed), ``bed`` (prepared bed key or
         None), ``branch`` (the provenance's record of a branch, None for an independent run),
         ``torque`` (thinned |f_r|, N m), ``tau`` (its autocorrelation time, values),
-        ``static_torque`` (N m), ``dynamic_torque`` (N m), ``dynamic_velocity`` (rad/s),
+        ``static_torque`` (N m), ``slip_records``
+        (:class:`couette_dem.analysis.torque.slip_records.SlipRecords`), ``dynamic_torque`` (N m),
+        ``dynamic_velocity`` (rad/s),
         ``contact_torque`` (the whole trace's, N m), ``dt`` (s), ``skipped_s`` (s),
         ``analysed_s`` (s), ``wall_time_s`` (s, the measuring run's), ``bed_core_seconds``
         (s), ``ranks``, and the scene's ``omega`` (rad/s), ``spring_constant`` (N m/rad),
@@ -134,6 +146,7 @@ def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> di
         "torque": np.asarray(series["fitted_reaction_torque"], dtype=float),
         "tau": max(float(result["autocorrelation_time"]) / float(result["fit_spacing"]), 1.0),
         "static_torque": np.asarray(series["static_torque"], dtype=float),
+        "slip_records": series["slip_records"],
         "dynamic_torque": np.asarray(series["dynamic_torque"], dtype=float),
         "dynamic_velocity": np.asarray(series["dynamic_velocity"], dtype=float),
         "contact_torque": np.asarray(trace["contact_torque"], dtype=float),
@@ -244,20 +257,43 @@ def _torque_statistics(reps: list[dict], bootstrap: int, seed: int, confidence: 
     return out
 
 
+def pooled_slips(reps: list[dict]) -> slip_records.SlipRecords:
+    """The slip records of the replicas, joined in replica order."""
+    columns = {k: np.concatenate([getattr(r["slip_records"], k) for r in reps]) for k in slip_records.SLIP_COLUMNS}
+    return slip_records.records_from_columns(columns)
+
+
+def _mean(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if x.size else None
+
+
 def _slip_statistics(reps: list[dict], bootstrap: int, seed: int) -> dict:
+    """The pooled slip columns of a row: f_s, both ends of the sawtooth and their spread ratio."""
     f_s = np.concatenate([r["static_torque"] for r in reps])
     f_d = np.concatenate([r["dynamic_torque"] for r in reps])
+    rec = pooled_slips(reps)
     out: dict[str, Any] = {
         "n_slips": int(f_s.size),
         "static_torque_mean": float(np.mean(f_s)) if f_s.size else None,
         "static_torque_std": float(np.std(f_s, ddof=1)) if f_s.size > 1 else None,
+        "static_torque_skewness": fits.describe(f_s)["skewness"] if f_s.size > 2 else None,
         "dynamic_torque_mean": float(np.mean(f_d)) if f_d.size else None,
         "static_torque_mean_low": None,
         "static_torque_mean_high": None,
+        "arrest_torque_mean": _mean(rec.arrest_torque),
+        "arrest_torque_std": float(np.nanstd(rec.arrest_torque, ddof=1)) if len(rec) > 1 else None,
+        "drop_mean": _mean(rec.drop),
+        "creep_angle_mean": _mean(rec.creep_angle),
     }
     if f_s.size >= 3 and bootstrap:
         low, high = ensemble.intervals(f_s, resamples=bootstrap, seed=seed)["mean"]
         out.update(static_torque_mean_low=low, static_torque_mean_high=high)
+    ratio = slip_records.spread_ratio(rec, bootstrap=bootstrap, seed=seed)
+    low, high = ratio["ci"] if bootstrap else (None, None)
+    finite = [v if v is not None and np.isfinite(v) else None for v in (ratio["value"], low, high)]
+    out.update(spread_ratio=finite[0], spread_ratio_low=finite[1], spread_ratio_high=finite[2])
+    out["skew_expected"] = ratio["skew_expected"]
     return out
 
 
