@@ -74,6 +74,36 @@ def test_zip_mode_pairs_values_and_a_repeated_combination_is_two_replicas(tmp_pa
         expand(BASE, {"drive.omega": [0.05, 0.05], "run.seed": [1, 1]}, "zip")
 
 
+def test_beds_distinct_by_a_swept_key_give_each_of_its_values_beds_of_their_own(tmp_path):
+    """[beds] distinct_by = ["drive.spring_constant"]: each spring its own bed per seed, every
+    drive of one spring the same bed, and the first spring the beds it had without the table."""
+    from couette_dem.beds.store import bed_key
+    from couette_dem.scene.plan import make_plan
+
+    base = {k: dict(v) for k, v in scenes.CALIBRATION.items()}
+    body = '[sweep]\n"drive.spring_constant" = [0.15, 0.6]\n"drive.omega" = [0.05, 0.1]\n"run.seed" = [1, 2]\n'
+    spec = read_sweep_file(_write_sweep(tmp_path, body + '[beds]\ndistinct_by = ["drive.spring_constant"]\n', base))
+    plain = read_sweep_file(_write_sweep(tmp_path, body, base, name="plain.toml"))
+
+    def keys(sweep):
+        return {
+            (p.values["drive.spring_constant"], p.values["drive.omega"], seed): bed_key(
+                make_plan(config.scene_from_dict(p.scene_for(seed)))
+            )
+            for p in sweep.points
+            for seed in (1, 2, 3)  # 3: a replica the stop rule adds
+        }
+
+    ours, before = keys(spec), keys(plain)
+    for seed in (1, 2, 3):
+        assert ours[(0.15, 0.05, seed)] == ours[(0.15, 0.1, seed)] == before[(0.15, 0.05, seed)]
+        assert ours[(0.6, 0.05, seed)] == ours[(0.6, 0.1, seed)] != ours[(0.15, 0.05, seed)]
+        assert before[(0.6, 0.05, seed)] == before[(0.15, 0.05, seed)]  # shared without the table
+    assert len(set(ours.values())) == 6
+    with pytest.raises(ConfigError, match="beds.distinct_by"):
+        read_sweep_file(_write_sweep(tmp_path, body + '[beds]\ndistinct_by = ["plate.mass"]\n', base, name="b.toml"))
+
+
 @pytest.mark.parametrize(
     ("body", "words"),
     [

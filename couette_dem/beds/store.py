@@ -32,6 +32,7 @@ from pathlib import Path
 from couette_dem.common import settings
 from couette_dem.common.files import BED_JSON, BED_RESTART
 from couette_dem.engine.state import Bed
+from couette_dem.scene.derived import bed_seed
 from couette_dem.scene.plan import Plan
 
 #: bumped whenever the preparation decks change, so that old beds are not reused
@@ -56,6 +57,7 @@ def bed_inputs(plan: Plan) -> dict:
     numerics = {k: v for k, v in asdict(s.numerics).items() if k not in NOT_IN_BED_KEY}
     cell = {k: v for k, v in asdict(s.cell).items() if k not in CELL_NOT_IN_BED_KEY}
     prepare = asdict(s.prepare)
+    prepare.pop("seed_offset")  # folded into the seed, so that beds made before it keep their keys
     if prepare["preshear_time"] > 0:  # the drive of the pre-shear, resolved
         prepare["omega"] = s.prepare.omega if s.prepare.omega is not None else s.drive.omega
         prepare["spring_constant"] = (
@@ -71,7 +73,7 @@ def bed_inputs(plan: Plan) -> dict:
         "plate": asdict(s.plate),
         "numerics": numerics,
         "timestep": plan.timestep,
-        "seed": s.run.seed,
+        "seed": bed_seed(s),
         "settle_time": s.run.settle_time,
         "lay_time": s.run.lay_time,
         "prepare": prepare,

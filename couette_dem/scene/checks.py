@@ -14,7 +14,8 @@ import math
 
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import stability
-from couette_dem.scene.sections import MAX_TIMESTEP_FRACTION, Scene
+from couette_dem.scene.fields import MAX_TIMESTEP_FRACTION
+from couette_dem.scene.sections import Scene
 
 #: Fewest time steps per period of the free plate on its spring.
 MIN_STEPS_PER_SPRING_PERIOD = 50

@@ -28,6 +28,11 @@ SETTLED_PACKING_FRACTION = 0.60
 EFFECTIVE_BED_FRICTION = 0.4
 
 
+def bed_seed(scene: Scene) -> int:
+    """The seed of the bed's random placements: ``run.seed + prepare.seed_offset``."""
+    return scene.run.seed + scene.prepare.seed_offset
+
+
 def smallest_grain(grains: Grains) -> float:
     """Diameter of the smallest grain, m: d (1 - p)."""
     return grains.diameter * (1.0 - grains.polydispersity)
@@ -159,7 +164,7 @@ def _plate_layer(scene: Scene) -> geometry.PlateLayer:
         p.bead_diameter,
         p.arrangement,
         p.coverage,
-        scene.run.seed,
+        bed_seed(scene),
         smallest_grain(scene.grains),
         p.passage_margin,
         rim_margin(scene),
@@ -221,7 +226,7 @@ def rough_floor(scene: Scene) -> np.ndarray:
     c, g = scene.cell, scene.grains
     if not c.rough_bottom or c.fill_height <= 0:
         return np.zeros((0, 3))
-    return _floor(c.inner_radius, c.outer_radius, g.diameter, scene.run.seed, smallest_grain(g))
+    return _floor(c.inner_radius, c.outer_radius, g.diameter, bed_seed(scene), smallest_grain(g))
 
 
 def n_floor_grains(scene: Scene) -> int:
@@ -231,14 +236,14 @@ def n_floor_grains(scene: Scene) -> int:
 
 def pour(scene: Scene, diameters: np.ndarray) -> tuple[np.ndarray, float]:
     """The random loose pour of grains of these ``diameters`` into the scene's channel
-    (:func:`geometry.random_pour_positions`, seeded by ``run.seed``): (centres in m, shape
+    (:func:`geometry.random_pour_positions`, seeded by :func:`bed_seed`): (centres in m, shape
     (n, 3); top of the pour's column in m). Read through
     :attr:`couette_dem.scene.plan.Plan.grains`, which pours once."""
     c = scene.cell
     if not len(diameters):
         return np.zeros((0, 3)), 0.0
     return geometry.random_pour_positions(
-        c.inner_radius, c.outer_radius, len(diameters), diameters, scene.run.seed, floor_height(scene)
+        c.inner_radius, c.outer_radius, len(diameters), diameters, bed_seed(scene), floor_height(scene)
     )
 
 

@@ -454,7 +454,7 @@ def make_plan(scene: Scene) -> Plan:
         inertia_bounds=derived.inertia_bounds(scene),
         expected_torque=numbers["expected_torque"],
     )
-    diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, scene.run.seed)
+    diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, derived.bed_seed(scene))
     grain_diameters = _frozen(np.asarray(diameters, dtype=float))
     # the plate waits a grain above the loose pour, whose top needs no pour (Plan.grains pours)
     plate_z = derived.plate_height(scene, derived.pour_top(scene, grain_diameters)) if n_grains else p.bead_diameter

@@ -16,29 +16,18 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 
 from couette_dem.geometry import constants as geometry_constants
 from couette_dem.scene import presets, stability
-
-#: Largest time step a scene may name, in Rayleigh times (the stability bench goes this far);
-#: beyond :func:`stability.stable_fraction` (measured) a scene must say
-#: ``numerics.allow_unmeasured_timestep = true``.
-MAX_TIMESTEP_FRACTION = 2.0
-
-
-def _f(default, unit, doc, source, check=None, types=(float, int), choices=None):
-    """Field with metadata: unit, doc, source of the default, a range check or a set of choices."""
-    meta = {"unit": unit, "doc": doc, "source": source, "check": check, "types": types, "choices": choices}
-    return field(default=default, metadata=meta)
-
-
-# Range checks: (predicate, text of what is allowed)
-POSITIVE = (lambda v: v > 0, "must be > 0")
-NON_NEGATIVE = (lambda v: v >= 0, "must be >= 0")
-POISSON = (lambda v: -1 < v < 0.5, "must lie in (-1, 0.5)")
-RESTITUTION = (lambda v: 0.05 < v <= 1, "must lie in (0.05, 1] (the engine's range)")
-FRICTION = (lambda v: 0 <= v <= 10, "must lie in [0, 10]")
-FRACTION = (lambda v: 0 < v <= MAX_TIMESTEP_FRACTION, f"must lie in (0, {MAX_TIMESTEP_FRACTION}]")
-RANKS = (lambda v: 1 <= v <= 4096, "must be an integer in [1, 4096]")
-SEED = (lambda v: 1 <= v < 2**31, "must be an integer in [1, 2^31)")
-PRELOAD = (lambda v: 0 <= v <= 0.95, "must lie in [0, 0.95] (a fraction of the expected sliding torque)")
+from couette_dem.scene.fields import (
+    FRACTION,
+    FRICTION,
+    NON_NEGATIVE,
+    POISSON,
+    POSITIVE,
+    PRELOAD,
+    RANKS,
+    RESTITUTION,
+    SEED,
+    _f,
+)
 
 
 @dataclass
@@ -435,6 +424,15 @@ class Prepare:
         "chunks for the bed to count as steady (plate height: 1 % of a grain)",
         "assumption",
         (lambda v: 0 < v < 1, "must lie in (0, 1)"),
+    )
+    seed_offset: int = _f(
+        0,
+        "-",
+        "added to run.seed for the bed's random placements (floor, plate layer, grain sizes, "
+        "pour): scenes of one run.seed get beds of their own (a sweep's [beds] distinct_by sets it)",
+        "assumption",
+        (lambda v: 0 <= v < 2**30, "must be an integer in [0, 2^30)"),
+        (int,),
     )
 
 

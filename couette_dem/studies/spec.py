@@ -17,6 +17,9 @@ A sweep file (TOML) names its base scene and its axes::
     perturbation = 1e-3                # from its run (see couette_dem.runs.branch)
     skip = "auto"                      # s left out of each branch, or "auto" (measured)
 
+    [beds]                             # optional: points that differ in these swept keys get
+    distinct_by = ["drive.spring_constant"]  # prepared beds of their own (prepare.seed_offset)
+
     [until]                            # optional: run each point until its answer is decided
     target = "shape"                   # or "skew_sign" or "f_s"
     f_s_relative_half_width = 0.05     # with target "f_s": half-width of f_s's interval / f_s
@@ -89,6 +92,28 @@ class Until:
     budget_core_seconds: float | None = None
     budget_simulated_seconds: float | None = None
     max_replicas: int = 16
+
+
+#: keys of the [beds] table, with what each allows
+BEDS_KEYS = {"distinct_by": "a list of swept dotted keys: points that differ in them get beds of their own"}
+#: prepare.seed_offset between the beds of two values of the [beds] keys (beyond any run.seed a sweep adds)
+BED_SEED_STRIDE = 1_000_000
+
+
+def _beds(table: Any, axes: dict[str, list], source: str) -> list[str]:
+    """The [beds] table's ``distinct_by`` keys, each a swept key other than run.seed."""
+    if table is None:
+        return []
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [beds]", table, "a table")
+    for key, value in table.items():
+        if key not in BEDS_KEYS:
+            raise ConfigError(f"{source}: beds.{key}", value, f"unknown key; allowed: {', '.join(BEDS_KEYS)}")
+    keys = table.get("distinct_by", [])
+    swept = [k for k in axes if k != SEED_KEY]
+    if not isinstance(keys, list) or not all(isinstance(k, str) and k in swept for k in keys):
+        raise ConfigError(f"{source}: beds.distinct_by", keys, f"a list of swept keys ({', '.join(swept)})")
+    return keys
 
 
 #: keys of the [branch] table, with what each allows
@@ -316,6 +341,7 @@ def expand(
     until: Until | None = None,
     branch: Branch | None = None,
     source: str = "sweep",
+    beds_distinct_by: list[str] | None = None,
 ) -> SweepSpec:
     """Expand ``base`` over ``axes`` into checked points (see the module docstring).
 
@@ -333,6 +359,9 @@ def expand(
         Branch a point's later replicas from its first.
     source : str
         Name used in messages.
+    beds_distinct_by : list of str, optional
+        Swept keys whose values each get prepared beds of their own: the k-th distinct
+        combination of their values sets ``prepare.seed_offset = k * BED_SEED_STRIDE``.
 
     Raises
     ------
@@ -343,11 +372,15 @@ def expand(
     _check_axes(axes, mode, source)
     config.scene_from_dict(base, source=f"{source}: base")  # the base must be valid on its own
     points: dict[str, Point] = {}
+    bed_groups: dict[tuple, int] = {}
     for combo in _combinations(axes, mode):
         values = {k: v for k, v in combo.items() if k != SEED_KEY}
         data = copy.deepcopy(base)
         for key, value in combo.items():
             _set(data, key, value)
+        if beds_distinct_by:
+            group = bed_groups.setdefault(tuple(combo[k] for k in beds_distinct_by), len(bed_groups))
+            _set(data, "prepare.seed_offset", group * BED_SEED_STRIDE)
         seed = data.get("run", {}).get("seed", 1)
         name = point_name(values)
         point = points.setdefault(name, Point(name, values))
@@ -374,7 +407,7 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     except OSError as err:
         raise ConfigError("sweep file", source, f"a readable TOML file ({err.strerror})") from err
     data = config.parse_toml(text, source=source)
-    known = {"base", "branch", "mode", "set", "sweep", "until"}
+    known = {"base", "beds", "branch", "mode", "set", "sweep", "until"}
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
@@ -399,7 +432,8 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
         raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
     mode = data.get("mode", mode or "grid")
     until, branch = _until(data.get("until"), source), _branch(data.get("branch"), source)
-    return expand(base, axes, mode, until=until, branch=branch, source=source)
+    distinct = _beds(data.get("beds"), axes, source)
+    return expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
 
 
 def grid(base: dict, omegas: list, spring_constants: list) -> SweepSpec:
