@@ -185,3 +185,16 @@ def test_commands_write_the_slips(tmp_path, capsys):
     capsys.readouterr()
     from_run = storage.read_slips_csv(run_dir / "slips.csv")
     np.testing.assert_allclose(from_run.onset_torque, from_trace.onset_torque, rtol=1e-6)  # the CSV rounds theta
+
+
+def test_the_slips_figure_draws_both_ends_and_the_drops(kind, tmp_path):
+    """The report's slip figure: a PNG of two panels whose legend states each end's spread."""
+    import matplotlib.image as mpimg
+
+    from couette_dem.reports.slip_figures import plot_slips
+
+    name, res, rec, _ = kind
+    path = plot_slips(rec, res["slips"], tmp_path / "slips.png", title=name)
+    image = mpimg.imread(path)
+    assert image.shape[0] > 300 and image.shape[1] > 700
+    assert image[..., :3].std() > 0.05  # not a blank canvas

@@ -111,6 +111,7 @@ def replica_seed(name: str) -> int | None:
 REPORT_HTML = "report.html"
 REPORT_TRACE = "report_trace.png"
 REPORT_DISTRIBUTION = "report_distribution.png"
+REPORT_SLIPS = "report_slips.png"
 REPORT_PROFILE = "report_profile.png"
 REPORT_CONTACTS = "report_contacts.png"
 REPORT_NETWORK = "report_network.png"

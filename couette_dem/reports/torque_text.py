@@ -76,6 +76,44 @@ def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list[Row]:
     return rows
 
 
+def _slip_record_rows(slips: dict) -> list[Row]:
+    """Both ends of the sawtooth, the creep, the spread ratio and the drop law (N m, rad)."""
+    rows: list[Row] = []
+    for key, label in (("arrest_torque", "arrest torque (N m)"), ("drop", "drop f_s - arrest (N m)")):
+        d = slips.get(key)
+        if d:
+            rows.append(
+                (f"{label} mean / std / skewness", f"{fmt(d['mean'])} / {fmt(d['std'])} / {fmt(d['skewness'])}")
+            )
+    creep = slips.get("creep_angle")
+    if creep:
+        rows.append(("creep while stuck, mean (rad)", fmt(creep["mean"])))
+    ratio = slips.get("spread_ratio")
+    if ratio and ratio.get("skew_expected"):
+        rows.append(
+            (
+                "spread ratio std(f_s) / std(arrest)",
+                f"{fmt(ratio['value'])} CI {fmt(ratio['ci'])}: {ratio['skew_expected']}",
+            )
+        )
+    micro = slips.get("micro_slips")
+    if micro:
+        rows.append(("micro-slips in the sticks", f"{fmt(micro.get('total'))} ({fmt(micro.get('per_slip'))} per slip)"))
+    law = slips.get("drop_distribution")
+    if law:
+        if law.get("alpha") is None:
+            rows.append(("drop sizes", law.get("note") or "not fitted"))
+        else:
+            vs = ", ".join(f"vs {a}: R {fmt(law[a]['R'])}, p {fmt(law[a]['p'])}" for a in ("exponential", "lognormal"))
+            rows.append(
+                (
+                    "drop sizes",
+                    f"{law['preferred']} (power law alpha {fmt(law['alpha'])} above {fmt(law['xmin'])} N m; {vs})",
+                )
+            )
+    return rows
+
+
 def fit_rows(result: dict) -> list[Row]:
     """The report of ``fit``: the values' summary, both fits and the shape verdict."""
     rows = [("samples", f"{result['n_samples']} ({result['values']})")]
@@ -118,6 +156,7 @@ def analysis_rows(r: dict) -> list[Row]:
         ("slip size mean / std (rad)", f"{fmt(slips['size']['mean'])} / {fmt(slips['size']['std'])}"),
         ("slip duration mean / std (s)", f"{fmt(slips['duration']['mean'])} / {fmt(slips['duration']['std'])}"),
     ]
+    rows += _slip_record_rows(slips)
     rows += _dist_rows("f_s", r["static_torque"], "slips")
     rows += [("f_d points", fmt(r["dynamic_torque"]["n"]))]
     rows += _dist_rows("f_d", r["dynamic_torque"], "points")

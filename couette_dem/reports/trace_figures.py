@@ -97,8 +97,11 @@ def plot_torque_distribution(
         ax.set_title(title)
     ax.legend(loc="upper right", frameon=False)
     if log_inset and x.size:
-        inset = ax.inset_axes((0.64, 0.45, 0.33, 0.28))
         centres = 0.5 * (edges[1:] + edges[:-1])
+        # the inset over the thinner tail: right of a mode on the left, left of one on the right
+        lo, hi = ax.get_xlim()
+        mode_side = (centres[int(np.argmax(dens))] - lo) / (hi - lo) if dens.size else 0.0
+        inset = ax.inset_axes((0.64 if mode_side < 0.5 else 0.05, 0.45, 0.33, 0.28))
         inset.semilogy(centres[dens > 0], dens[dens > 0], "o", ms=2, color="0.4")
         for key, _, pdf in curves:
             inset.semilogy(grid, np.where(pdf > 0, pdf, np.nan), **styles[key])

@@ -170,6 +170,7 @@ def _torque(
 ) -> tuple[dict, html.Section]:
     """The torque statistics (``analysis.json`` if present, else computed now) and their figures."""
     from couette_dem.analysis.torque import analyze
+    from couette_dem.reports.slip_figures import plot_slips
     from couette_dem.reports.torque_text import analysis_rows
     from couette_dem.reports.trace_figures import plot_torque_distribution, plot_trace
 
@@ -205,10 +206,27 @@ def _torque(
             f"samples (autocorrelation time {fmt(stats.get('autocorrelation_time'))} s)"
         )
         section.blocks.append(
-            html.Figure(png, f"Distribution of |f_r| with the log-normal (eq. 2) and Gaussian fits; {verdict}.")
+            html.Figure(
+                png,
+                "Distribution of |f_r| with the log-normal (eq. 2), reflected log-normal and Gaussian fits; "
+                f"{verdict}.",
+            )
         )
     else:
         section.blocks.append(html.Note("no fitted samples of |f_r|: no distribution figure", "absent"))
+    records = (fitted.get("series") or {}).get("slip_records")
+    if records is not None and len(records):
+        png = plot_slips(records, fitted["slips"], folder / files.REPORT_SLIPS, title=f"slips, {run.path.name}")
+        figures.append(png)
+        reading = (fitted["slips"].get("spread_ratio") or {}).get("skew_expected")
+        section.blocks.append(
+            html.Figure(
+                png,
+                "Both ends of the sawtooth, slip by slip (left: which varies more sets the sign of the "
+                f"skew of |f_r|; {reading}), and the drop sizes on log axes with the power law and an "
+                "exponential (right).",
+            )
+        )
     return stats, section
 
 
@@ -275,15 +293,18 @@ def torque_headline(stats: dict) -> list[tuple[str, str]]:
     rows.append(
         ("shape", f"{fmt(stats.get('preferred'))} ({fmt(stats.get('effective_sample_size'))} effective samples)")
     )
-    rigidity = stats.get("rigidity") or {}
-    if rigidity:
-        rows.append(
-            (
-                "rigidity f0",
-                fmt(rigidity.get("f0")) if rigidity.get("f0") is not None else f"absent: {rigidity.get('reason')}",
-            )
-        )
+    sign = stats.get("skew_sign") or {}
+    if sign:
+        rows.append(("sign of the skewness", f"{sign['sign']} (one-sided p = {fmt(sign['p_value'])})"))
+    for key, name, label in (("rigidity", "f0", "rigidity f0"), ("ceiling", "f_max", "ceiling f_max")):
+        bound = stats.get(key) or {}
+        if bound:
+            value = bound.get(name)
+            rows.append((label, fmt(value) if value is not None else f"absent: {bound.get('reason')}"))
     rows.append(("slips", fmt(stats.get("n_slips"))))
+    ratio = (stats.get("slips") or {}).get("spread_ratio") or {}
+    if ratio.get("skew_expected"):
+        rows.append(("spread ratio std(f_s) / std(arrest)", f"{fmt(ratio.get('value'))}: {ratio['skew_expected']}"))
     return rows
 
 
