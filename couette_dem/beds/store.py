@@ -43,8 +43,9 @@ def default_store() -> Path:
     return settings.current().beds
 
 
-#: numerics keys that do not change a bed: how many ranks compute it, and what watches the engine
-NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "preset")
+#: numerics keys that do not change a bed: how many ranks compute it, what watches the engine and
+#: what the plan lets through
+NOT_IN_BED_KEY = ("ranks", "monitor_interval", "max_overlap", "allow_unmeasured_timestep", "allow_rim_wedge", "preset")
 
 #: cell keys that do not change a bed: the still base is made when measuring, from the bed
 CELL_NOT_IN_BED_KEY = ("frozen_below",)

@@ -39,9 +39,11 @@ Modules (every public name is re-exported here: ``geometry.random_plate_layer`` 
   pour and their heights.
 - :mod:`.spectra`: angular spectra of a layer's density and roughness.
 - :mod:`.meshes`: triangulated walls and their STL files.
+- :mod:`.wedge`: the rim clearances at which a grain can be wedged against a wall
+  (:func:`rim_wedge`).
 
-Dependencies run one way: constants <- packing <- layers, floor, bed; masses, spectra and meshes
-stand alone.
+Dependencies run one way: constants <- packing <- layers, floor, bed; masses, spectra, meshes and
+wedge stand alone.
 """
 
 from .bed import (
@@ -73,6 +75,7 @@ from .masses import bead_masses, inertia_bounds
 from .meshes import annulus_mesh, cylinder_mesh, write_wall_meshes
 from .packing import largest_gaps
 from .spectra import angular_density_spectrum, angular_roughness_spectrum
+from .wedge import ClearanceRange, RimWedge, rim_wedge
 
 __all__ = [
     # constants
@@ -87,8 +90,11 @@ __all__ = [
     "POUR_SPACING",
     "RING_SPACING",
     "RSA_DISC_SATURATION",
+    # wedge
+    "ClearanceRange",
     # layers
     "PlateLayer",
+    "RimWedge",
     # spectra
     "angular_density_spectrum",
     "angular_roughness_spectrum",
@@ -113,6 +119,7 @@ __all__ = [
     "random_pour_height",
     "random_pour_positions",
     "random_rough_floor",
+    "rim_wedge",
     # floor
     "rough_floor",
     "write_wall_meshes",

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from couette_dem import geometry
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import stability
 from couette_dem.scene.sections import MAX_TIMESTEP_FRACTION, Scene
@@ -55,8 +56,13 @@ def check_numbers(
         Open range (kg m2) of the moments of inertia the plate's bead layer can take.
     expected_torque : float
         Rough sliding torque of the bed, N m.
+
+    Also refuses a step the drive makes too coarse (:func:`check_drive_step`) and a rim clearance
+    that wedges grains (:func:`check_rim_clearance`).
     """
     _check_stable_timestep(scene, rayleigh_time, base_timestep)
+    check_drive_step(scene, rayleigh_time, base_timestep)
+    check_rim_clearance(scene)
     r, d = scene.run, scene.drive
     if r.sample_rate > 1.0 / base_timestep:
         raise ConfigError(
@@ -154,3 +160,64 @@ def check_neighbour_lists(scene: Scene, limits: stability.Limits, skin: float) -
             f"neighbour-list checks ({every} x {timestep:.3g} s), more than half the skin "
             f"({0.5 * skin:.3g} m): allowed {fewer}numerics.neighbor_skin >= {2 * travel:.3g} m",
         )
+
+
+def rim_wedge(scene: Scene) -> geometry.RimWedge:
+    """The rim clearances of ``scene`` (:func:`couette_dem.geometry.rim_wedge`), its grains
+    squeezed by the stability monitor's largest accepted overlap (``numerics.max_overlap`` x the
+    smallest grain): a grain can be squeezed that far before the run counts as unstable."""
+    g, p = scene.grains, scene.plate
+    squeeze = scene.numerics.max_overlap * g.diameter * (1 - g.polydispersity)
+    return geometry.rim_wedge(p.bead_diameter, g.diameter, g.polydispersity, g.friction, g.wall_friction, squeeze)
+
+
+def check_rim_clearance(scene: Scene) -> None:
+    """Refuse a ``plate.radial_clearance`` at which a free grain can be wedged between a rim bead
+    and the inner or outer wall (:mod:`couette_dem.geometry.wedge`), unless
+    ``numerics.allow_rim_wedge``. Scenes without grains are not checked."""
+    if scene.cell.fill_height <= 0 or scene.numerics.allow_rim_wedge:
+        return
+    clearance = scene.plate.radial_clearance
+    rule = rim_wedge(scene)
+    if rule.wedges(clearance):
+        (unsafe,) = rule.unsafe
+        raise ConfigError(
+            "plate.radial_clearance",
+            clearance,
+            f"{unsafe.reason.replace('the wall', 'the inner (or outer) wall')}, for clearances "
+            f"{unsafe.low * 1e3:.3g} <= c < {unsafe.high * 1e3:.4g} mm; allowed: {rule.allowed()} "
+            "(couette_dem.geometry.wedge), or numerics.allow_rim_wedge = true",
+        )
+
+
+def check_drive_step(scene: Scene, rayleigh_time: float, base_timestep: float) -> None:
+    """Refuse a step that the drive makes too coarse: the plate's edge, at ``drive.omega`` (or the
+    pre-shear's faster ``prepare.omega``) x ``cell.outer_radius``, hits a grain at rest; that Hertz
+    contact (:func:`stability.hertz_time` of the smallest grain) must span at least
+    1 / :data:`stability.MAX_HERTZ_FRACTION` steps (beyond, the step is outside the measured stable
+    region: ``numerics.allow_unmeasured_timestep`` accepts it). Scenes without grains are not checked."""
+    c, g, n = scene.cell, scene.grains, scene.numerics
+    if c.fill_height <= 0 or n.allow_unmeasured_timestep:
+        return
+    omega = max(abs(scene.drive.omega), abs(scene.prepare.omega or 0.0))
+    speed = omega * c.outer_radius
+    d_min = g.diameter * (1 - g.polydispersity)
+    t_hertz = stability.hertz_time(d_min, g.density, g.youngs_modulus, g.poisson_ratio, speed)
+    limit = stability.MAX_HERTZ_FRACTION * t_hertz
+    if base_timestep <= limit:
+        return
+    key, value = (
+        ("numerics.timestep", n.timestep)
+        if n.timestep is not None
+        else ("numerics.timestep_fraction", n.timestep_fraction)
+    )
+    fastest = omega * (limit / base_timestep) ** 5  # t_hertz ~ speed^-1/5
+    raise ConfigError(
+        key,
+        value,
+        f"the plate's edge moves at {speed:.3g} m/s (omega {omega:g} rad/s at r = {c.outer_radius:g} m): a grain it "
+        f"hits is in contact for a Hertz time of {t_hertz:.3g} s, and the step {base_timestep:.3g} s exceeds "
+        f"{stability.MAX_HERTZ_FRACTION:g} of it; allowed: a step <= {limit:.4g} s "
+        f"({limit / rayleigh_time:.3g} Rayleigh times), or a drive of omega <= {fastest:.3g} rad/s, or "
+        "numerics.allow_unmeasured_timestep = true",
+    )

@@ -22,6 +22,13 @@ from couette_dem.scene import presets, stability
 #: ``numerics.allow_unmeasured_timestep = true``.
 MAX_TIMESTEP_FRACTION = 2.0
 
+#: docs of the two ``numerics.allow_*`` keys, which let through what the plan's checks refuse
+_ALLOW_STEP = (
+    "accept a time step beyond the stable region measured by "
+    "'couette-dem bench stability' (docs/performance.md, 'Numerical stability')"
+)
+_ALLOW_WEDGE = "accept a plate.radial_clearance that can wedge a grain at a wall (couette_dem.geometry.wedge)"
+
 
 def _f(default, unit, doc, source, check=None, types=(float, int), choices=None):
     """Field with metadata: unit, doc, source of the default, a range check or a set of choices."""
@@ -162,8 +169,8 @@ class Plate:
     radial_clearance: float = _f(
         0.001,
         "m",
-        "gap between the glued bead layer and each channel wall; "
-        "smaller than a grain so that grains cannot climb over the plate",
+        "gap between the glued bead layer and each channel wall; below the gaps at which a grain is wedged "
+        "between a rim bead and the wall (refused: couette_dem.geometry.wedge), so that grains cannot jam there",
         "assumption (the paper: the layer does not reach the full width)",
         NON_NEGATIVE,
     )
@@ -321,9 +328,8 @@ class Numerics:
     monitor_interval: float = _f(
         0.01,
         "s",
-        "simulated time between stability checks of a running engine "
-        "(grain count, rms speed, largest overlap; a failed check stops the run); "
-        "0 turns them off",
+        "simulated time between stability checks of a running engine (grain count, rms speed, largest "
+        "overlap and its pair; a failed check stops the run and says why); 0 turns them off",
         "assumption",
         NON_NEGATIVE,
     )
@@ -335,15 +341,8 @@ class Numerics:
         "assumption (Hertz contacts hold for small overlaps)",
         (lambda v: 0 < v < 1, "must lie in (0, 1)"),
     )
-    allow_unmeasured_timestep: bool = _f(
-        False,
-        "-",
-        "accept a time step beyond the stable region measured by "
-        "'couette-dem bench stability' (docs/performance.md, 'Numerical stability')",
-        "assumption",
-        None,
-        (bool,),
-    )
+    allow_unmeasured_timestep: bool = _f(False, "-", _ALLOW_STEP, "assumption", None, (bool,))
+    allow_rim_wedge: bool = _f(False, "-", _ALLOW_WEDGE, "assumption", None, (bool,))
 
 
 @dataclass

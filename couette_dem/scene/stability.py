@@ -42,6 +42,26 @@ MAX_OVERLAP = 0.2
 STABLE_FRACTIONS = ((3e6, 0.8), (1e7, 1.0), (1e8, 1.2), (1e9, 1.7))
 
 
+#: Largest step, in Hertz contact times at the plate's edge speed (:func:`hertz_time`), that the
+#: plan accepts. The measured stable steps of :data:`STABLE_FRACTIONS` resolve the stability
+#: bench's pour impacts (a fall of ~2 cm, 0.6 m/s) at 0.34-0.40 Hertz times, and its drive's edge
+#: (1 cm/s) at 0.15-0.18; a drive whose edge hits a grain harder than those impacts, at more than
+#: 0.3 Hertz times per step (edge speeds of order 0.5 m/s), is outside what was measured.
+#: (``fix check/timestep/gran``'s manual example warns at 0.1.)
+MAX_HERTZ_FRACTION = 0.3
+
+
+def hertz_time(diameter: float, density: float, youngs_modulus: float, poisson_ratio: float, speed: float) -> float:
+    """Hertz time (s) of a grain of ``diameter`` (m) hitting one like it at ``speed`` (m/s), as
+    ``fix check/timestep/gran`` estimates it: 2.87 (m_eff^2 / (r_eff Y_eff^2 v))^0.2 with
+    m_eff = m / 2, r_eff = r / 2, Y_eff = E / (2 (1 - nu^2)); infinite at rest."""
+    if speed <= 0:
+        return math.inf
+    m_eff = density * math.pi * diameter**3 / 12
+    y_eff = youngs_modulus / (2 * (1 - poisson_ratio**2))
+    return 2.87 * (m_eff**2 / (diameter / 4 * y_eff**2 * speed)) ** 0.2
+
+
 def stable_fraction(youngs_modulus: float) -> float:
     """Largest measured-stable step (Rayleigh times) for grains of ``youngs_modulus`` (Pa): the
     value of the stiffest measured modulus not above it (the softest's below the map)."""
