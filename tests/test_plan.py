@@ -145,7 +145,10 @@ def test_outputs_only_when_asked():
     # the engine takes one pair/gran/local compute only: the monitor reads the contacts' overlaps
     computes = [ln for ln in lines if ln.startswith("compute") and "pair/gran/local" in ln]
     assert computes == [deck.CONTACTS_COMPUTE]
-    assert "compute         monitor_overlap all reduce max c_contacts[16]" in lines
+    (reduce,) = [ln for ln in lines if ln.startswith("compute         monitor_overlap all reduce max")]
+    # the pair's ids (7, 8) and centres (1-6) taken at the row of the largest overlap (16)
+    assert reduce.split("max ")[1].startswith("c_contacts[7] c_contacts[8] c_contacts[1]")
+    assert "c_contacts[16] replace 1 9 " in reduce and reduce.endswith("replace 8 9")
     assert "wall/gran/local" not in "\n".join(lines)  # primitive walls have no wall contacts
     mesh, _ = scenes.scene(scenes.TINY_BED, cell__walls="mesh", output__contacts_every=0.05)
     assert "wall/gran/local" in deck.build_deck(make_plan(mesh), BED)

@@ -69,8 +69,17 @@ class _AtTemplate(string.Template):
     delimiter = "@"
 
 
+#: The templates of the source tree this package was imported from, if it is one: an editable
+#: install maps ``couette_dem.liggghts_inputs`` to the tree it was installed from, which need not
+#: be the tree whose modules are imported (another checkout on PYTHONPATH).
+_SOURCE_TEMPLATES = Path(__file__).resolve().parents[2] / "liggghts_inputs"
+
+
 def template_text(name: str) -> str:
-    """Text of the template ``liggghts_inputs/<name>.in``."""
+    """Text of the template ``liggghts_inputs/<name>.in``: the source tree's, else the package's."""
+    source = _SOURCE_TEMPLATES / f"{name}.in"
+    if source.is_file():
+        return source.read_text()
     return resources.files("couette_dem.liggghts_inputs").joinpath(f"{name}.in").read_text()
 
 
@@ -296,7 +305,7 @@ def _monitor_blocks(plan: Plan, v: dict, *, measuring: bool = False) -> list[str
     """The stability monitor (``monitor.in``), unless the scene turns it off or has no grains.
 
     The engine takes one ``compute pair/gran/local`` only: in a measuring deck with contact
-    dumps the monitor defines theirs and reads its overlap column, else a one-column compute.
+    dumps the monitor defines theirs and reads its columns, else one of the centres, ids and overlap.
     """
     if not plan.monitor_every:
         return []
@@ -307,9 +316,9 @@ def _monitor_blocks(plan: Plan, v: dict, *, measuring: bool = False) -> list[str
         pairs = {"pairs_compute_line": CONTACTS_COMPUTE, "pairs_compute": "contacts", "overlap_column": 16}
     else:
         pairs = {
-            "pairs_compute_line": "compute         monitor_pairs all pair/gran/local delta",
+            "pairs_compute_line": "compute         monitor_pairs all pair/gran/local pos id delta",
             "pairs_compute": "monitor_pairs",
-            "overlap_column": 1,
+            "overlap_column": 10,
         }
     return [render("monitor", {**v, **pairs, "monitor_every": plan.monitor_every})]
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from couette_dem.common.files import BED_RESTART, PREPARE_SCREEN, PRESHEAR_TRACE, SCREEN_FILE, preshear_deck
 from couette_dem.engine import deck, readers
+from couette_dem.engine.diagnose import Atoms
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
 from couette_dem.engine.watch import Watch
 
@@ -187,7 +188,7 @@ class EngineJob:
             progress=progress,
             desc=self.desc,
             screen_file=self.screen_file,
-            watch=Watch(plan.limits),
+            watch=Watch(plan.limits, atoms=Atoms.of(plan) if plan.has_grains else None),
         )
         return JobResult(result, readers.stage_markers(result.output))
 
