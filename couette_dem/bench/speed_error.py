@@ -88,7 +88,7 @@ QUICK_REFERENCE = {
     "drive": {"omega": 0.2, "spring_constant": 0.5},
     "run": {"settle_time": 0.15, "lay_time": 0.1, "spinup_time": 0.03, "measure_time": 0.5},
     # its 1 mm rim clearance is in the rim-wedge range, accepted like the tiny bed's (see there)
-    "numerics": {"monitor_interval": 0.01, "allow_rim_wedge": True},
+    "numerics": {"monitor_interval": 0.01},
 }
 
 #: Measured time (s) of every run of the quick and of the full benchmark. The torque fits need

@@ -156,11 +156,12 @@ class Plate:
         POSITIVE,
     )
     radial_clearance: float = _f(
-        0.001,
+        0.0005,
         "m",
         "gap between the glued bead layer and each channel wall; below the gaps at which a grain is wedged "
         "between a rim bead and the wall (refused: couette_dem.geometry.wedge), so that grains cannot jam there",
-        "assumption (the paper: the layer does not reach the full width)",
+        "assumption (the paper: the layer does not reach the full width; a quarter of a 2 mm grain, "
+        "below the wedge range [0.849, 2) mm of 2 mm grains and beads)",
         NON_NEGATIVE,
     )
     arrangement: str = _f(
