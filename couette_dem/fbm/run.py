@@ -171,22 +171,30 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
     ----------
     result : FBMResult
     bootstrap : int
-        Bootstrap resamples for the confidence intervals of the log-normal fit (0: none).
+        Resamples for the 95 % intervals of the log-normal fit (0: no intervals). Up to
+        :data:`couette_dem.stats.intervals.SUBSAMPLE` bundles they are a percentile bootstrap;
+        above, the likelihood's (sandwich) intervals, which cost one pass over the strengths,
+        or for an irregular fit an m-out-of-n bootstrap of ``bootstrap`` resamples
+        (:func:`couette_dem.stats.intervals.lognormal_ci`). Either way the cost does not grow
+        with the resamples times the bundles.
     seed : int
-        Seed of the bootstrap.
+        Seed of the resampling.
 
     Returns
     -------
     dict
         ``strength`` {mean, std, skewness, n} of S/N; ``lognormal`` {sigma, f0, fbar,
-        ks_pvalue, ...} and ``gaussian`` {mean, std, ks_pvalue}; ``preferred`` ("lognormal", "gaussian" or
-        "undecided": :func:`couette_dem.stats.shape.compare_fits` on independent bundles) with its
+        ks_pvalue, ..., and with ``bootstrap`` ``ci`` {sigma, f0, fbar, skewness} -> [low,
+        high] and ``ci_method`` {method, resamples, subsample}} and ``gaussian`` {mean, std,
+        ks_pvalue}; ``preferred`` ("lognormal", "gaussian" or "undecided":
+        :func:`couette_dem.stats.shape.compare_fits` on independent bundles) with its
         ``evidence`` and ``rigidity``; ``load_tail`` {rate, beta, s0, n, ...} of the loads before
         the final rupture above their mean (null with equal sharing, where all loads are
         equal); ``bursts`` {exponent, stderr, dmin, dmax, n}; run parameters; ``elapsed_s``.
     """
     from couette_dem.stats import fits as tstats
     from couette_dem.stats import shape
+    from couette_dem.stats.intervals import lognormal_ci
 
     s = result.strength
     out: dict[str, Any] = {
@@ -198,12 +206,15 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
         "strength": tstats.describe(s),
     }
     if np.ptp(s) > 0 and s.size >= 10:
-        cmp = shape.compare_fits(s, bootstrap=bootstrap, seed=seed, independent=True)
+        cmp = shape.compare_fits(s, bootstrap=0, independent=True)
         ln, ga = cmp["lognormal"], cmp["gaussian"]
         keys_ln = ("sigma", "f0", "fbar", "ks_pvalue", "ad_statistic", "loglik", "bic")
         out["lognormal"] = {k: ln[k] for k in keys_ln if k in ln}
-        if bootstrap and "ci" in ln:
-            out["lognormal"]["ci"] = ln["ci"]
+        if bootstrap:
+            found = lognormal_ci(s, ln, reps=bootstrap, seed=seed)
+            ln["ci"] = out["lognormal"]["ci"] = found.pop("ci")
+            out["lognormal"]["ci_method"] = found
+            cmp["rigidity"] = shape.rigidity(cmp)  # it reads f0's interval
         out["gaussian"] = {k: ga[k] for k in ("mean", "std", "ks_pvalue", "loglik", "bic") if k in ga}
         out["preferred"] = cmp["preferred"]
         out["evidence"] = cmp["evidence"]
