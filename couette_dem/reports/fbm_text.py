@@ -21,6 +21,14 @@ def bundle_lines(summary: dict) -> str:
             f"KS p {fmt(ln['ks_pvalue'])}; Gaussian KS p {fmt(summary['gaussian']['ks_pvalue'])}; "
             f"shape: {summary['preferred']} (D = {fmt(ev['statistic'])}, threshold {fmt(ev['threshold'])})"
         )
+        if ln.get("ci"):
+            ci, how = ln["ci"], ln["ci_method"]["method"]
+            lines.append(
+                "95 % intervals ("
+                + how
+                + "): "
+                + ", ".join(f"{k} [{fmt(ci[k][0])}, {fmt(ci[k][1])}]" for k in ("sigma", "f0", "fbar", "skewness"))
+            )
     if tail:
         lines.append(
             f"loads before final rupture, above their mean ({tail['n']} loads): exponential rate "
