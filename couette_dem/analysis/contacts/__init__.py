@@ -15,7 +15,8 @@ distribution
     P(f/<f>) and its tail: rates with snapshot-bootstrap intervals, the comparison with the
     random fiber bundle's loads.
 network
-    The strong network and its shares, the fabric and stress of a set of snapshots, the band.
+    The strong network, its shares and its chains (count_strong_chains), the fabric and stress
+    of a set of snapshots, the band.
 statistics
     A whole run: :func:`~couette_dem.analysis.contacts.statistics.analyze`, the cell geometry,
     the torque check.

@@ -1,5 +1,6 @@
 """The force network of a run's snapshots: the strong network (``f > <f>``) and its shares of
-the normal force, of the shear stress and of the pressure; the fabric of all, strong and weak
+the normal force, of the shear stress and of the pressure; its chains (clusters of strong
+contacts, :func:`count_strong_chains`); the fabric of all, strong and weak
 contacts; the contact stress tensor averaged over snapshots; the band (a height range per
 snapshot) whose contacts are analysed apart.
 
@@ -63,6 +64,64 @@ def strong_mask(pairs: PairContacts) -> np.ndarray:
     f = pairs.normal_force
     positive = f > 0
     return positive & (f > f[positive].mean()) if positive.any() else np.zeros(f.size, bool)
+
+
+def count_strong_chains(id1: ArrayLike, id2: ArrayLike, f: ArrayLike, *, min_contacts: int = 2) -> dict:
+    """The strong force chains of one snapshot: connected clusters of strong contacts.
+
+    A contact is strong when its normal force exceeds the mean of the positive ones
+    (:func:`strong_network`); grains joined by strong contacts form a cluster (connected
+    components of the graph whose vertices are atom ids and whose edges are the strong
+    contacts, :func:`scipy.sparse.csgraph.connected_components`). A cluster of at least
+    ``min_contacts`` strong contacts counts as a chain: the number to set beside the fibers of a
+    bundle (:func:`couette_dem.analysis.yield_fbm.compare_yield_with_rfbm`).
+
+    Parameters
+    ----------
+    id1, id2 : array_like of int
+        Atom ids of each contact (``PairContacts.id1``, ``.id2``).
+    f : array_like
+        Normal forces (N; ``PairContacts.normal_force``), values <= 0 are never strong.
+    min_contacts : int
+        Strong contacts a cluster needs to count as a chain (2: at least three grains in a row).
+
+    Returns
+    -------
+    dict
+        ``chains`` (clusters of >= ``min_contacts`` strong contacts), ``clusters`` (all of them,
+        single strong contacts included), ``strong_contacts``, ``largest`` (strong contacts in
+        the largest cluster), ``chain_contacts`` (strong contacts in chains), ``min_contacts``.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    f = np.asarray(f, dtype=float).ravel()
+    a, b = np.asarray(id1).ravel(), np.asarray(id2).ravel()
+    positive = f > 0
+    strong = positive & (f > f[positive].mean()) if positive.any() else np.zeros(f.size, bool)
+    empty = {"chains": 0, "clusters": 0, "strong_contacts": 0, "largest": 0, "chain_contacts": 0}
+    if not strong.any():
+        return {**empty, "min_contacts": int(min_contacts)}
+    ids, inverse = np.unique(np.concatenate([a[strong], b[strong]]), return_inverse=True)
+    k = int(strong.sum())
+    u, v = inverse[:k], inverse[k:]
+    graph = coo_matrix((np.ones(k), (u, v)), shape=(ids.size, ids.size))
+    _, label = connected_components(graph, directed=False)
+    per_cluster = np.bincount(label[u])  # strong contacts of each cluster (every one has one)
+    chains = per_cluster >= min_contacts
+    return {
+        "chains": int(chains.sum()),
+        "clusters": int(per_cluster.size),
+        "strong_contacts": k,
+        "largest": int(per_cluster.max()),
+        "chain_contacts": int(per_cluster[chains].sum()),
+        "min_contacts": int(min_contacts),
+    }
+
+
+def strong_chains(pairs: PairContacts, *, min_contacts: int = 2) -> dict:
+    """:func:`count_strong_chains` of a snapshot's pair contacts."""
+    return count_strong_chains(pairs.id1, pairs.id2, pairs.normal_force, min_contacts=min_contacts)
 
 
 def _shares(strong: np.ndarray, total: np.ndarray) -> dict:

@@ -1,0 +1,242 @@
+"""The yield torque of the DEM against the strength of random fiber bundles.
+
+The paper's central claim: the random fiber bundle model (RFBM) reproduces the distribution of
+the yield stress, i.e. the static torques f_s at the onset of slip are distributed as the
+strengths S of RFBM bundles (log-normal, eq. 2). :func:`compare_yield_with_rfbm` puts the two
+side by side, each over its own mean, so that only the shape is compared:
+
+* its size: the RFBM's number of fibers N is chosen so that the coefficient of variation (CV)
+  of S/<S> equals that of f_s/<f_s> (the CV falls about as N^-1/2), scanning N on a log grid
+  and interpolating log CV in log N; the DEM CV's interval gives N's interval;
+* at that N: the skewness, the CV and the log-normal sigma of both, each with its interval
+  (the DEM's from a bootstrap over the slips, the RFBM's from one over its bundles) and the
+  interval of their difference (DEM - RFBM, the two resampled independently);
+* two-sample Anderson-Darling (:func:`scipy.stats.anderson_ksamp`) and Kolmogorov-Smirnov
+  (:func:`scipy.stats.ks_2samp`) tests of f_s/<f_s> against S/<S>.
+
+The matched N may be set beside the number of strong force chains of a contact snapshot,
+:func:`couette_dem.analysis.contacts.network.count_strong_chains`, the paper's reading of a
+fiber (one chain, one fiber).
+
+The log-normal sigma here is the two-parameter one, the standard deviation of ln(f / <f>)
+(f0 = 0): with tens of slips the shifted fit of eq. 2 trades sigma against f0 and determines
+neither, and the same estimator is applied to both samples.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats as sps
+
+from couette_dem.fbm import run_bundles
+from couette_dem.fbm.figure import FIGURE3_FAMILIES
+
+#: the threshold family of the paper's Fig. 3 used by default (the first: exponential)
+DEFAULT_THRESHOLDS = FIGURE3_FAMILIES[0]
+#: bundle sizes scanned for the CV match: 10 to 1000 fibers, 11 points on a log grid
+DEFAULT_SIZES = tuple(int(round(v)) for v in np.geomspace(10, 1000, 11))
+#: fewest slips compared
+MIN_SLIPS = 5
+_STATS = ("skewness", "cv", "lognormal_sigma")
+
+
+def _row_stats(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Skewness (adjusted G1), CV (ddof 1) and std of ln x (ddof 1) of each row of ``x``."""
+    n = x.shape[-1]
+    mean = x.mean(axis=-1)
+    dev = x - mean[..., None]
+    m2 = np.mean(dev**2, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g1 = np.mean(dev**3, axis=-1) / m2**1.5 * math.sqrt(n * (n - 1.0)) / (n - 2.0)
+        cv = np.sqrt(m2 * n / (n - 1.0)) / mean
+        sigma = np.std(np.log(x), axis=-1, ddof=1) if np.all(x > 0) else np.full(mean.shape, np.nan)
+    return {"skewness": g1, "cv": cv, "lognormal_sigma": sigma}
+
+
+def _bootstrap(x: np.ndarray, reps: int, rng: np.random.Generator, cells: int = 4_000_000) -> dict[str, np.ndarray]:
+    """:func:`_row_stats` of ``reps`` i.i.d. resamples of ``x``, a few million values at a time."""
+    chunk = max(1, cells // x.size)
+    parts = [_row_stats(x[rng.integers(0, x.size, size=(min(chunk, reps - i), x.size))]) for i in range(0, reps, chunk)]
+    return {k: np.concatenate([p[k] for p in parts]) for k in _STATS}
+
+
+def _interval(values: np.ndarray, confidence: float) -> list[float] | None:
+    """Percentile interval of the resampled ``values``; resamples where the statistic is
+    undefined (all slips equal) are dropped, and None is returned when most are."""
+    finite = values[np.isfinite(values)]
+    if finite.size < 0.5 * values.size or finite.size == 0:
+        return None
+    alpha = 0.5 * (1.0 - confidence)
+    return [float(np.quantile(finite, alpha)), float(np.quantile(finite, 1.0 - alpha))]
+
+
+def _side(x: np.ndarray, boot: dict[str, np.ndarray], confidence: float) -> dict:
+    point = _row_stats(x)
+    out: dict = {}
+    for key in _STATS:
+        value = float(point[key])
+        out[key] = value if math.isfinite(value) else None
+        out[f"{key}_ci"] = _interval(boot[key], confidence)
+    return out
+
+
+def _strengths(n_fibers: int, bundles: int, thresholds: str, seed: int) -> np.ndarray:
+    """S / <S> of ``bundles`` RFBM bundles of ``n_fibers`` fibers."""
+    s = run_bundles(int(n_fibers), int(bundles), thresholds, "random", seed, keep_loads=0).strength
+    return s / s.mean()
+
+
+def _size_for_cv(sizes: np.ndarray, cvs: np.ndarray, cv: float) -> float | None:
+    """N at which the scanned CV(N) equals ``cv``, log-linear in both; None outside the scan."""
+    if not math.isfinite(cv):
+        return None
+    # CV falls with N; the running minimum irons out the sampling noise of the scan
+    log_cv = np.minimum.accumulate(np.log(cvs))
+    target = math.log(cv)
+    if target > log_cv[0] or target < log_cv[-1]:
+        return None
+    return float(np.exp(np.interp(-target, -log_cv, np.log(sizes))))
+
+
+def _match(
+    sizes: Sequence[int], cv: float, cv_ci: list[float] | None, bundles: int, thresholds: str, seed: int
+) -> dict:
+    """The scan of CV(S/<S>) over ``sizes`` and the N (with its interval) that matches ``cv``."""
+    grid = np.array(sorted({int(n) for n in sizes}), dtype=float)
+    cvs = np.array(
+        [float(_row_stats(_strengths(int(n), bundles, thresholds, seed + i))["cv"]) for i, n in enumerate(grid)]
+    )
+    n_match = _size_for_cv(grid, cvs, cv)
+    ci = None
+    if cv_ci is not None:  # the larger CV, the fewer fibers
+        ci = [_size_for_cv(grid, cvs, cv_ci[1]), _size_for_cv(grid, cvs, cv_ci[0])]
+    note = None
+    if n_match is None:
+        side = "fewer" if cv > cvs.max() else "more"
+        note = (
+            f"the DEM's CV {cv:.3g} is outside the scan's [{cvs.min():.3g}, {cvs.max():.3g}]: "
+            f"N would be {side} than scanned"
+        )
+    elif ci is not None and None in ci:
+        note = "the DEM CV's interval reaches beyond the scan: an open end of N's interval is None"
+    return {
+        "n_fibers": n_match,
+        "n_fibers_ci": ci,
+        "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist()},
+        "note": note,
+    }
+
+
+def _two_sample_tests(x: np.ndarray, s: np.ndarray) -> dict:
+    with warnings.catch_warnings():  # anderson_ksamp caps its p-value to [0.001, 0.25], and says so
+        warnings.simplefilter("ignore")
+        ad = sps.anderson_ksamp([x, s])
+    ks = sps.ks_2samp(x, s)
+    return {
+        "anderson_darling": {
+            "statistic": float(ad.statistic),
+            "p_value": float(ad.pvalue),
+            "p_value_range": [0.001, 0.25],
+        },
+        "ks": {"statistic": float(ks.statistic), "p_value": float(ks.pvalue)},
+    }
+
+
+def compare_yield_with_rfbm(
+    static_torques: ArrayLike,
+    *,
+    thresholds: str = DEFAULT_THRESHOLDS,
+    sizes: Sequence[int] = DEFAULT_SIZES,
+    bundles: int = 20_000,
+    seed: int = 0,
+    confidence: float = 0.95,
+    bootstrap: int = 2000,
+) -> dict:
+    """Compare the distribution of the static torques f_s with RFBM bundle strengths S.
+
+    Parameters
+    ----------
+    static_torques : array_like
+        f_s, one per slip (N m; pooled over replicas by the caller). Only its shape matters:
+        it is divided by its mean. NaNs are dropped.
+    thresholds : str
+        Fiber threshold SPEC of the RFBM (:mod:`couette_dem.fbm.thresholds`); by default the
+        exponential of the paper's Fig. 3.
+    sizes : sequence of int
+        Fibers per bundle scanned to match the CV (>= 2 values; default 10 to 1000 on a log
+        grid).
+    bundles : int
+        RFBM bundles per size (and at the matched N).
+    seed : int
+        Seed of the RFBM runs (size ``i`` of the scan uses ``seed + i``, the matched N ``seed``)
+        and of the bootstraps.
+    confidence : float
+        Two-sided level of every interval, in (0, 1).
+    bootstrap : int
+        Resamples of the slips and of the bundles for the intervals.
+
+    Returns
+    -------
+    dict
+        Plain JSON-ready numbers (None where undefined):
+
+        ``n_slips``; ``thresholds``; ``bundles``; ``confidence``; ``note`` (None, or why the
+        comparison is short: fewer than :data:`MIN_SLIPS` slips, a CV outside the scan);
+        ``dem`` and ``rfbm``: {``skewness``, ``cv``, ``lognormal_sigma`` (std of ln(x / <x>)),
+        each with ``_ci`` [low, high]} of f_s/<f_s> and of S/<S> at the matched N (all
+        dimensionless); ``difference``: {``skewness``, ``cv``, ``lognormal_sigma`` (DEM -
+        RFBM), each with ``_ci``}; ``match``: {``n_fibers`` (float, the N whose CV is the DEM's),
+        ``n_fibers_ci`` (from the DEM CV's interval; an end None beyond the scan),
+        ``n_fibers_used`` (the integer N compared), ``scan`` {sizes, cv}, ``note``}; ``tests``:
+        {``anderson_darling`` {statistic, p_value (capped to p_value_range by scipy)}, ``ks``
+        {statistic, p_value}} of f_s/<f_s> against S/<S>.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence = {confidence!r} is invalid: must lie in (0, 1)")
+    f = np.asarray(static_torques, dtype=float).ravel()
+    f = f[np.isfinite(f)]
+    out: dict = {
+        "n_slips": int(f.size),
+        "thresholds": thresholds,
+        "bundles": int(bundles),
+        "confidence": confidence,
+        "note": None,
+        "dem": None,
+        "rfbm": None,
+        "difference": None,
+        "match": None,
+        "tests": None,
+    }
+    if f.size < MIN_SLIPS or not f.mean() > 0 or np.ptp(f) == 0:
+        out["note"] = (
+            f"{f.size} slips with a positive mean and a spread are needed for a comparison, at least {MIN_SLIPS}"
+        )
+        return out
+    rng = np.random.default_rng(seed)
+    x = f / f.mean()
+    boot_dem = _bootstrap(x, bootstrap, rng)
+    out["dem"] = _side(x, boot_dem, confidence)
+    match = _match(sizes, out["dem"]["cv"], out["dem"]["cv_ci"], bundles, thresholds, seed)
+    out["match"] = match
+    if match["n_fibers"] is None:
+        out["note"] = match["note"]
+        return out
+    n_used = max(2, int(round(match["n_fibers"])))
+    match["n_fibers_used"] = n_used
+    s = _strengths(n_used, bundles, thresholds, seed)
+    boot_rfbm = _bootstrap(s, bootstrap, rng)
+    out["rfbm"] = _side(s, boot_rfbm, confidence)
+    diff: dict = {}
+    for key in _STATS:
+        a, b = out["dem"][key], out["rfbm"][key]
+        diff[key] = a - b if a is not None and b is not None else None
+        diff[f"{key}_ci"] = _interval(boot_dem[key] - boot_rfbm[key], confidence)
+    out["difference"] = diff
+    out["tests"] = _two_sample_tests(x, s)
+    out["note"] = match["note"]
+    return out
