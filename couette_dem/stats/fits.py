@@ -44,7 +44,9 @@ Percentile intervals from resampled fits. Measured coverage of the truth for a n
 (sigma = 0.5, n = 300, 200 resamples; tests/test_stats.py): ~91 % for sigma, f0 and the
 skewness, ~95 % for fbar, the usual shortfall of a threshold parameter. For a time series (consecutive samples
 correlated),
-pass ``block`` (a block length in samples) for a moving-block bootstrap.
+pass ``block`` (a block length in samples) for a moving-block bootstrap. Every resample is
+refitted, so the cost grows as resamples times n: for large samples of independent values
+:func:`couette_dem.stats.intervals.lognormal_ci` gives the likelihood's intervals instead.
 
 All returned numbers are plain Python floats; torques are in the unit of the input (N m).
 """
@@ -259,6 +261,17 @@ def _fit_rows(x: ArrayLike) -> dict[str, np.ndarray]:
     return {"sigma": sigma, "f0": f0, "fbar": f0 + median, "loglik": loglik, "gaussian_limit": limit}
 
 
+#: above this many samples the KS p-value is that of Kolmogorov's limit law: the exact series
+#: takes a third of a second at 1e6 samples, and the two differ by O(1 / sqrt(n))
+KS_EXACT_MAX = 100_000
+
+
+def _ks_pvalue(x: np.ndarray, dist: Any) -> float:
+    """Kolmogorov-Smirnov p-value of ``x`` against the frozen ``dist`` (see :data:`KS_EXACT_MAX`)."""
+    method = "exact" if x.size <= KS_EXACT_MAX else "asymp"
+    return float(stats.kstest(x, dist.cdf, method=method).pvalue)
+
+
 def _information(loglik: float, k: int, n: int) -> tuple[float, float]:
     return 2.0 * k - 2.0 * loglik, k * math.log(n) - 2.0 * loglik
 
@@ -377,7 +390,7 @@ def fit_shifted_lognormal(
         "loglik": fit["loglik"],
         "aic": float(aic),
         "bic": float(bic),
-        "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
+        "ks_pvalue": _ks_pvalue(arr, dist),
         "ad_statistic": _anderson_darling(arr, dist),
         "gaussian_limit": limit,
         "ci": {},
@@ -436,6 +449,6 @@ def fit_gaussian(x: ArrayLike) -> dict:
         "loglik": loglik,
         "aic": float(aic),
         "bic": float(bic),
-        "ks_pvalue": float(stats.kstest(arr, dist.cdf).pvalue),
+        "ks_pvalue": _ks_pvalue(arr, dist),
         "ad_statistic": _anderson_darling(arr, dist),
     }
