@@ -127,6 +127,7 @@ def _match(
     return {
         "n_fibers": n_match,
         "n_fibers_ci": ci,
+        "n_fibers_used": None,
         "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist()},
         "note": note,
     }
@@ -190,11 +191,21 @@ def compare_yield_with_rfbm(
         ``dem`` and ``rfbm``: {``skewness``, ``cv``, ``lognormal_sigma`` (std of ln(x / <x>)),
         each with ``_ci`` [low, high]} of f_s/<f_s> and of S/<S> at the matched N (all
         dimensionless); ``difference``: {``skewness``, ``cv``, ``lognormal_sigma`` (DEM -
-        RFBM), each with ``_ci``}; ``match``: {``n_fibers`` (float, the N whose CV is the DEM's),
+        RFBM), each with ``_ci``; the CV's is ~0 by construction, a check of the match};
+        ``match``: {``n_fibers`` (float, the N whose CV is the DEM's),
         ``n_fibers_ci`` (from the DEM CV's interval; an end None beyond the scan),
         ``n_fibers_used`` (the integer N compared), ``scan`` {sizes, cv}, ``note``}; ``tests``:
         {``anderson_darling`` {statistic, p_value (capped to p_value_range by scipy)}, ``ks``
         {statistic, p_value}} of f_s/<f_s> against S/<S>.
+
+    Notes
+    -----
+    N's interval carries the DEM CV's uncertainty only: with ``bundles`` bundles the scan's CV
+    is known to ~``1 / sqrt(2 bundles)`` relative (0.5 % at 20 000), far less than that of a few
+    hundred slips. The two-sample tests have little power with tens of slips (a Gaussian of the
+    matched CV is rejected only from thousands: tests/test_yield_fbm.py); the skewness'
+    difference and its interval say more. Cost: the scan runs ``bundles`` bundles per size,
+    ~10 s of one core with the defaults.
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence!r} is invalid: must lie in (0, 1)")

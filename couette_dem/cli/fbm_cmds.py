@@ -28,7 +28,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="bundles whose loads before failure enter the tail fit (default 20000)",
     )
     add_bootstrap(
-        p, "the log-normal intervals", seed_help="run seed, also the bootstrap's (the result depends on nothing else)"
+        p,
+        "the log-normal intervals (above 4000 bundles they come from the likelihood, and are resampled "
+        "only for an irregular fit)",
+        seed_help="run seed, also the bootstrap's (the result depends on nothing else)",
     )
     p.add_argument(
         "--warm-up",
