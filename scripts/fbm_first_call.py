@@ -7,11 +7,12 @@ every command runs with that copy first on ``PYTHONPATH``, a ``HOME`` of its own
 writes where it would for a new user (for a non-root user, under that ``HOME``; root can write
 the read-only copy, so numba caches next to its sources). Then, in turn and each in its own
 process: the warm-up (``couette-dem fbm --warm-up``, unless ``--no-warm-up``), the first and the
-second command. Prints the wall and CPU times, the first/second ratios and where the cache files went;
+second command (the default ``fbm`` command, its intervals included, unless ``--bootstrap`` says
+otherwise). Prints the wall and CPU times, the first/second ratios and where the cache files went;
 ``--out`` writes them as JSON with the machine (:func:`couette_dem.common.machine.describe`,
 load averages included) and the date.
 
-    python3 scripts/fbm_first_call.py [--bundles 1000000] [--threads 1] [--bootstrap 0] [--no-warm-up] [--out F]
+    python3 scripts/fbm_first_call.py [--bundles 1000000] [--threads 1] [--bootstrap N] [--no-warm-up] [--out F]
         [--package DIR]
 """
 
@@ -73,7 +74,8 @@ def cache_files(root: Path) -> dict:
 def measure(args: argparse.Namespace) -> dict:
     """Warm-up (optional), first and second command of a fresh install; times and cache files."""
     command = ["fbm", "--bundles", str(args.bundles), "--fibers", str(args.fibers), "--threads", str(args.threads)]
-    command += ["--bootstrap", str(args.bootstrap)]
+    if args.bootstrap is not None:  # else the command's own default, intervals included
+        command += ["--bootstrap", str(args.bootstrap)]
     with tempfile.TemporaryDirectory(prefix="fbm_first_call_") as tmp:
         root = Path(tmp)
         site = fresh_copy(root, args.package)
@@ -98,7 +100,13 @@ def main() -> int:
     p.add_argument("--bundles", type=int, default=1_000_000)
     p.add_argument("--fibers", type=int, default=100)
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--bootstrap", type=int, default=0, help="resamples of the fits (default 0: the run, not the fits)")
+    p.add_argument(
+        "--bootstrap",
+        type=int,
+        default=None,
+        help="resamples of the fits' intervals (default: the command's own, as a user runs it; 0: the run and the "
+        "fits without intervals)",
+    )
     p.add_argument(
         "--package",
         type=Path,

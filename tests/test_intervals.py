@@ -33,7 +33,7 @@ def test_sandwich_intervals_cover_the_truth():
             assert res["method"] == "sandwich"
             for key, value in TRUTH.items():
                 lo, hi = res["ci"][key]
-                covered[key] += lo <= value <= hi
+                covered[key] += int(lo <= value <= hi)
     rates = {k: v / reps for k, v in covered.items()}
     print(f"\n95 % sandwich coverage over {reps} samples of {n}: {rates}")
     for rate in rates.values():
