@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from couette_dem.fbm import run_bundles, summarize
-from couette_dem.stats import fits, intervals
+from couette_dem.stats import fits, intervals, shape
 
 TRUTH = {"sigma": 0.3, "f0": 0.5, "fbar": 0.5 + np.exp(-1.0)}
 TRUTH["skewness"] = float(fits.lognormal_skewness(TRUTH["sigma"]))
@@ -84,4 +84,16 @@ def test_summarize_intervals_by_size():
         assert ln["ci"][key][0] < ln[key] < ln["ci"][key][1]
     if big["preferred"] == "lognormal":
         assert big["rigidity"]["ci"] == ln["ci"]["f0"]
+    assert "lr_per_effective_sample_ci" in big["evidence"]
     assert "ci" not in summarize(run_bundles(50, 500, "uniform", "random", 3))["lognormal"]
+
+
+def test_likelihood_ratio_interval_agrees_with_the_bootstrap():
+    """The per-sample ratio's spread gives the interval of D / n_eff the bootstrap gave."""
+    x = _sample(3000, np.random.default_rng(3))
+    cmp = shape.compare_fits(x, bootstrap=300, seed=1, independent=True)
+    lo, hi = intervals.likelihood_ratio_interval(x, cmp["lognormal"], cmp["gaussian"])
+    b_lo, b_hi = cmp["evidence"]["lr_per_effective_sample_ci"]
+    assert lo < cmp["evidence"]["lr_per_effective_sample"] < hi
+    assert hi - lo == pytest.approx(b_hi - b_lo, rel=0.2)
+    assert lo == pytest.approx(b_lo, rel=0.1) and hi == pytest.approx(b_hi, rel=0.1)

@@ -194,7 +194,7 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
     """
     from couette_dem.stats import fits as tstats
     from couette_dem.stats import shape
-    from couette_dem.stats.intervals import lognormal_ci
+    from couette_dem.stats.intervals import likelihood_ratio_interval, lognormal_ci
 
     s = result.strength
     out: dict[str, Any] = {
@@ -215,6 +215,8 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
             ln["ci"] = out["lognormal"]["ci"] = found.pop("ci")
             out["lognormal"]["ci_method"] = found
             cmp["rigidity"] = shape.rigidity(cmp)  # it reads f0's interval
+            if not ln["gaussian_limit"]:  # there the ratio's spread vanishes and says nothing
+                cmp["evidence"]["lr_per_effective_sample_ci"] = likelihood_ratio_interval(s, ln, ga)
         out["gaussian"] = {k: ga[k] for k in ("mean", "std", "ks_pvalue", "loglik", "bic") if k in ga}
         out["preferred"] = cmp["preferred"]
         out["evidence"] = cmp["evidence"]

@@ -191,6 +191,30 @@ def _fit_draws(arr: np.ndarray, reps: int, m: int, rng: np.random.Generator, chu
     return arrays
 
 
+def likelihood_ratio_interval(x: ArrayLike, lognormal: dict, gaussian: dict, confidence: float = 0.95) -> list[float]:
+    """Interval of ``2 (ll_lognormal - ll_gaussian) / n``, the statistic D per sample of
+    :func:`couette_dem.stats.shape.decide` for independent values, from the spread of the
+    per-sample log-density ratio ``d_i`` (Vuong 1989): ``2 mean(d) +- z 2 sd(d) / sqrt(n)``,
+    each end at least 0 as the statistic is. Both fits are maxima, so their parameters' error
+    moves the mean of ``d`` only to second order; one pass over the sample. Within a few per
+    cent of the bootstrap's interval where the log-normal is resolved; not for a fit at the
+    Gaussian limit, where ``d`` vanishes identically (the models are nested there) and the
+    interval with it.
+
+    ``lognormal`` and ``gaussian`` are :func:`couette_dem.stats.fits.fit_shifted_lognormal`
+    and :func:`couette_dem.stats.fits.fit_gaussian` of ``x``.
+    """
+    arr = np.asarray(x, dtype=float).ravel()
+    u, z, _, _, sigma = _per_sample(arr, lognormal)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ln_p = -np.log(u) - math.log(sigma) - 0.5 * z * z
+    zg = (arr - gaussian["mean"]) / gaussian["std"]
+    d = ln_p + math.log(gaussian["std"]) + 0.5 * zg * zg  # the 1/sqrt(2 pi) of both cancels
+    zq = float(special.ndtri(0.5 + 0.5 * confidence))
+    centre, half = 2.0 * float(np.mean(d)), 2.0 * zq * float(np.std(d, ddof=1)) / math.sqrt(arr.size)
+    return [max(centre - half, 0.0), max(centre + half, 0.0)]
+
+
 def lognormal_ci(
     x: ArrayLike,
     fit: dict,
