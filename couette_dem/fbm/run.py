@@ -186,10 +186,10 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
         ``strength`` {mean, std, skewness, n} of S/N; ``lognormal`` {sigma, f0, fbar,
         ks_pvalue, ..., and with ``bootstrap`` ``ci`` {sigma, f0, fbar, skewness} -> [low,
         high] and ``ci_method`` {method, resamples, subsample}} and ``gaussian`` {mean, std,
-        ks_pvalue}; ``preferred`` ("lognormal", "gaussian" or "undecided":
+        ks_pvalue}; ``preferred`` (:data:`couette_dem.stats.shape.VERDICTS`:
         :func:`couette_dem.stats.shape.compare_fits` on independent bundles) with its
-        ``evidence`` and ``rigidity``; ``load_tail`` {rate, beta, s0, n, ...} of the loads before
-        the final rupture above their mean (null with equal sharing, where all loads are
+        ``skew_sign``, ``evidence``, ``rigidity`` and ``ceiling``; ``load_tail`` {rate, beta,
+        s0, n, ...} of the loads before the final rupture above their mean (null with equal sharing, where all loads are
         equal); ``bursts`` {exponent, stderr, dmin, dmax, n}; run parameters; ``elapsed_s``.
     """
     from couette_dem.stats import fits as tstats
@@ -218,11 +218,11 @@ def summarize(result: FBMResult, *, bootstrap: int = 0, seed: int = 0) -> dict:
             if not ln["gaussian_limit"]:  # there the ratio's spread vanishes and says nothing
                 cmp["evidence"]["lr_per_effective_sample_ci"] = likelihood_ratio_interval(s, ln, ga)
         out["gaussian"] = {k: ga[k] for k in ("mean", "std", "ks_pvalue", "loglik", "bic") if k in ga}
-        out["preferred"] = cmp["preferred"]
-        out["evidence"] = cmp["evidence"]
-        out["rigidity"] = cmp["rigidity"]
+        for key in ("preferred", "skew_sign", "evidence", "rigidity", "ceiling"):
+            out[key] = cmp[key]
     else:
-        out["lognormal"] = out["gaussian"] = out["preferred"] = out["evidence"] = out["rigidity"] = None
+        for key in ("lognormal", "gaussian", "preferred", "skew_sign", "evidence", "rigidity", "ceiling"):
+            out[key] = None
     out["load_tail"] = None
     if result.sharing == "random" and np.count_nonzero(result.loads > 1) >= 10:
         out["load_tail"] = fit_load_tail(result.loads, 1.0)
