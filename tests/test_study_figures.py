@@ -209,3 +209,24 @@ def test_mohr_coulomb_figure(tmp_path):
     for r in plain:
         r["effective_radius"] = None
     _png(plot_mohr_coulomb(plain, mohr_coulomb(plain), tmp_path / "mc_plain.png"))
+
+
+def test_decision_cost_counts_what_was_spent_and_what_is_still_needed():
+    """An undecided point needs the fewer of the verdict's and the sign's missing effective
+    samples at its own measuring cost per effective sample; a decided one needs nothing."""
+    from couette_dem.studies.figures import decision_cost
+
+    row = {
+        "core_seconds": 7200.0,
+        "bed_core_seconds": 1800.0,
+        "effective_sample_size": 40.0,
+        "preferred": "undecided",
+        "skew_sign": "undecided",
+        "needed_effective_samples": 120.0,
+        "sign_needed_effective_samples": 80.0,
+    }
+    cost = decision_cost(row)
+    assert cost["core_hours"] == pytest.approx(2.5) and not cost["decided"]
+    assert cost["core_hours_needed"] == pytest.approx(80.0 * 2.0 / 40.0)  # 2 measuring core-hours per 40
+    for decided in ({"preferred": "reflected_lognormal"}, {"skew_sign": "negative"}):
+        assert decision_cost(row | decided) == {"core_hours": 2.5, "decided": True, "core_hours_needed": None}

@@ -114,6 +114,22 @@ def _slip_record_rows(slips: dict) -> list[Row]:
     return rows
 
 
+def yield_text(y: dict | None) -> str:
+    """One line of the static torques against the random fiber bundles
+    (:func:`couette_dem.analysis.yield_fbm.compare_yield_with_rfbm`)."""
+    if not y:
+        return "not compared"
+    if y.get("note") and y.get("dem") is None:
+        return y["note"]
+    m, d, b, diff, tests = y["match"], y["dem"], y["rfbm"], y["difference"], y["tests"]
+    size = f"N = {fmt(m['n_fibers'])} {fmt(m['n_fibers_ci'])}" if m.get("n_fibers") else f"no N ({m.get('note')})"
+    return (
+        f"{size} by the CV ({fmt(d['cv'])}); skewness DEM {fmt(d['skewness'])} {fmt(d['skewness_ci'])}, "
+        f"RFBM {fmt(b['skewness'])}, difference {fmt(diff['skewness'])} {fmt(diff['skewness_ci'])}; "
+        f"AD p {fmt(tests['anderson_darling']['p_value'])}, KS p {fmt(tests['ks']['p_value'])}"
+    )
+
+
 def fit_rows(result: dict) -> list[Row]:
     """The report of ``fit``: the values' summary, both fits and the shape verdict."""
     rows = [("samples", f"{result['n_samples']} ({result['values']})")]
@@ -158,6 +174,8 @@ def analysis_rows(r: dict) -> list[Row]:
     ]
     rows += _slip_record_rows(slips)
     rows += _dist_rows("f_s", r["static_torque"], "slips")
+    if "yield_vs_rfbm" in r:
+        rows.append(("f_s / <f_s> against RFBM S / <S>", yield_text(r["yield_vs_rfbm"])))
     rows += [("f_d points", fmt(r["dynamic_torque"]["n"]))]
     rows += _dist_rows("f_d", r["dynamic_torque"], "points")
     law = r.get("friction_law")

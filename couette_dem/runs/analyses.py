@@ -253,8 +253,14 @@ def _options(
 
 def _with_plot(result: dict, plot: str | Path | None, title: str, slips: str | Path | None = None) -> dict:
     """``result`` without its series, the torque distribution drawn to ``plot`` when asked and
-    fitted, the slip records written to ``slips`` when given."""
+    fitted, the slip records written to ``slips`` when given, and the static torques set beside
+    the random fiber bundles' strengths (``yield_vs_rfbm``,
+    :func:`couette_dem.analysis.yield_fbm.compare_yield_with_rfbm`)."""
+    from couette_dem.analysis.yield_fbm import compare_yield_with_rfbm
+
     series = result.pop("series", None)
+    if series is not None:
+        result["yield_vs_rfbm"] = compare_yield_with_rfbm(series["static_torque"])
     if slips is not None and series is not None:
         result["slips_file"] = str(storage.write_slips_csv(slips, series["slip_records"]))
     if plot and series is not None and result["lognormal"]:

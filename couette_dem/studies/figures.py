@@ -27,6 +27,7 @@ import numpy as np
 
 from couette_dem.analysis.torque import regimes
 from couette_dem.analysis.torque.friction import scaled_omega_c
+from couette_dem.analysis.yield_fbm import compare_yield_with_rfbm
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
@@ -55,17 +56,35 @@ def _point_series(out: Path, row: dict) -> dict[str, Any]:
     return {
         "label": row["point"],
         "reaction_torque": join("torque"),
+        "static_torque": join("static_torque"),
         "dynamic_torque": join("dynamic_torque"),
         "dynamic_velocity": join("dynamic_velocity"),
         "preferred": row.get("preferred"),
     }
 
 
+def decision_cost(row: dict) -> dict[str, Any]:
+    """What deciding a point cost and, if it is not decided, what it would still cost: the
+    core-hours spent measuring and preparing (``core_hours``), whether its law or the sign of its
+    skew is decided (``decided``), and for an undecided one ``core_hours_needed``, the fewer of
+    the effective samples a verdict or a sign still needs at 90 % power, at the point's own
+    measuring cost per effective sample (later replicas branch and pay no bed)."""
+    measuring = float(row.get("core_seconds") or 0.0) / 3600.0
+    spent = measuring + float(row.get("bed_core_seconds") or 0.0) / 3600.0
+    decided = row.get("preferred") not in (None, "undecided") or row.get("skew_sign") in ("positive", "negative")
+    needs = [n for n in (row.get("needed_effective_samples"), row.get("sign_needed_effective_samples")) if n]
+    n_eff = row.get("effective_sample_size") or 0.0
+    per_sample = measuring / n_eff if n_eff > 0 else None
+    needed = None if decided or not needs or per_sample is None else min(needs) * per_sample
+    return {"core_hours": spent, "decided": bool(decided), "core_hours_needed": needed}
+
+
 def paper_comparison(rows: list[dict]) -> list[dict]:
     """Each point beside the paper at the same plate-edge velocity v = omega0 r_eff: the paper's
     drive at that velocity, ``paper_omega`` = v / r_eff(paper) (rad/s), and the regime the paper
     reports there (``paper_regime``: "stick-slip, log-normal" below omega_c = 0.1 rad/s,
-    "sliding, Gaussian" above), with this point's slips, skewness (and interval) and verdict."""
+    "sliding, Gaussian" above), with this point's slips, skewness (and interval), verdict, sign
+    of the skew, spread ratio and :func:`decision_cost`."""
     out = []
     for r in rows:
         v = r.get("plate_edge_velocity")
@@ -76,8 +95,10 @@ def paper_comparison(rows: list[dict]) -> list[dict]:
         keys = (
             *("point", "omega", "spring_constant", "plate_edge_velocity", "n_slips", "preferred", "mu_eff"),
             *("skewness", "skewness_low", "skewness_high", "effective_sample_size", "needed_effective_samples"),
+            *("skew_sign", "skew_sign_p", "spread_ratio", "spread_ratio_low", "spread_ratio_high", "skew_expected"),
         )
-        out.append({**{k: r.get(k) for k in keys}, "paper_omega": paper_omega, "paper_regime": regime})
+        row = {**{k: r.get(k) for k in keys}, "paper_omega": paper_omega, "paper_regime": regime}
+        out.append(row | decision_cost(r))
     return out
 
 
@@ -144,6 +165,9 @@ def study_report(out: str | Path) -> dict:
         study_figures.plot_mohr_coulomb(rows, report["mohr_coulomb"], out / files.STUDY_MOHR_COULOMB)
         report["figures"].append(files.STUDY_MOHR_COULOMB)
     report["paper_comparison"] = paper_comparison(rows)
+    report["yield_vs_rfbm"] = {
+        name: compare_yield_with_rfbm(s["static_torque"], seed=k) for k, (name, s) in enumerate(series.items())
+    }
     report["cost"] = cost(out, rows)
     jsonio.write_json(out / files.STUDY_SUMMARY_JSON, report)
     return report

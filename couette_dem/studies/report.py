@@ -64,6 +64,24 @@ def sweep_table(sweep: dict) -> html.Table:
     return html.Table(rows, headers=headers, caption=f"{len(rows)} points ({sweep.get('mode', '?')} sweep)")
 
 
+def yield_table(study: dict) -> html.Table:
+    """One row per point of ``study.json``: its verdict, sign, spread ratio and cost of deciding
+    (:func:`couette_dem.studies.figures.paper_comparison`) and its static torques against the
+    random fiber bundles."""
+    from couette_dem.reports.torque_text import yield_text
+
+    headers = ["point", "shape", "skew sign (p)", "spread ratio [interval]", "core-hours (still needed)"]
+    headers.append("f_s / <f_s> against RFBM")
+    yields = study.get("yield_vs_rfbm") or {}
+    rows = []
+    for r in study.get("paper_comparison") or []:
+        ratio = f"{fmt(r.get('spread_ratio'))} [{fmt(r.get('spread_ratio_low'))}, {fmt(r.get('spread_ratio_high'))}]"
+        hours = fmt(r.get("core_hours")) + (f" ({fmt(r['core_hours_needed'])})" if r.get("core_hours_needed") else "")
+        sign = f"{fmt(r.get('skew_sign'))} ({fmt(r.get('skew_sign_p'))})"
+        rows.append([r["point"], fmt(r.get("preferred")), sign, ratio, hours, yield_text(yields.get(r["point"]))])
+    return html.Table(rows, headers=headers, caption="why each point's skew has its sign, and its yield torque")
+
+
 def omega_c_table(omega_c: dict) -> html.Table:
     """The omega_c brackets of ``study.json``: one row per spring (and pooled) and criterion."""
     rows = []
@@ -162,6 +180,8 @@ def sweep_report(
             regimes.blocks.append(omega_c_table(study["omega_c"]))
         else:
             absent.append("no omega_c estimate: the sweep does not vary drive.omega")
+        if study.get("paper_comparison"):
+            regimes.blocks.append(yield_table(study))
         if study.get("mohr_coulomb"):
             regimes.blocks.append(mohr_coulomb_table(study["mohr_coulomb"]))
         else:
