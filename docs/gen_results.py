@@ -63,6 +63,42 @@ def _points_table(sweep: dict) -> list[str]:
     return out
 
 
+def _yield_cell(y: dict | None) -> str:
+    """The static torques against the RFBM in a cell: matched N and the skewness' difference."""
+    if not y or y.get("dem") is None:
+        return fmt((y or {}).get("note"))
+    m, diff = y["match"], y["difference"]
+    size = f"N {fmt(m.get('n_fibers'), 3)} [{fmt((m.get('n_fibers_ci') or [None, None])[0], 3)}, "
+    size += f"{fmt((m.get('n_fibers_ci') or [None, None])[1], 3)}]" if m.get("n_fibers") else "no N"
+    lo, hi = diff.get("skewness_ci") or [None, None]
+    return f"{size}; skewness DEM - RFBM {fmt(diff.get('skewness'), 2)} [{fmt(lo, 2)}, {fmt(hi, 2)}]"
+
+
+def _why_table(study: dict) -> list[str]:
+    """Per point: the paper's regime at the same plate-edge velocity, the verdict and the sign,
+    the spread ratio that sets the sign, the yield torque against the RFBM and the cost."""
+    rows = study.get("paper_comparison") or []
+    if not rows:
+        return []
+    head = ["point", "paper at equal edge velocity", "shape", "skew sign (p)", "std(f_s)/std(arrest)"]
+    head += ["f_s against RFBM", "core-hours (still needed)"]
+    out = ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    yields = study.get("yield_vs_rfbm") or {}
+    for r in rows:
+        paper = f"{fmt(r.get('paper_omega'), 3)} rad/s: {fmt(r.get('paper_regime'))}"
+        low, high = fmt(r.get("spread_ratio_low"), 3), fmt(r.get("spread_ratio_high"), 3)
+        ratio = f"{fmt(r.get('spread_ratio'), 3)} [{low}, {high}]"
+        hours = fmt(r.get("core_hours"), 3)
+        if r.get("core_hours_needed"):
+            hours += f" ({fmt(r['core_hours_needed'], 3)})"
+        sign = f"{fmt(r.get('skew_sign'))} ({fmt(r.get('skew_sign_p'), 2)})"
+        cells = [r["point"], paper, fmt(r.get("preferred")), sign, ratio, _yield_cell(yields.get(r["point"])), hours]
+        out.append("| " + " | ".join(cells) + " |")
+    decided = sum(bool(r.get("decided")) for r in rows)
+    out.append(f"\n{decided} of {len(rows)} points decided (a verdict, or the sign of the skew).")
+    return out
+
+
 def _study(name: str, folder: Path) -> list[str]:
     sweep = json.loads((folder / "sweep.json").read_text())
     study = json.loads((folder / "study.json").read_text()) if (folder / "study.json").is_file() else {}
@@ -74,6 +110,7 @@ def _study(name: str, folder: Path) -> list[str]:
             f"from a run on {meta.get('machine')}.\n"
         )
     out += _points_table(sweep)
+    out += _why_table(study)
     cost = study.get("cost") or {}
     if cost:
         out.append(
