@@ -198,3 +198,19 @@ def test_the_slips_figure_draws_both_ends_and_the_drops(kind, tmp_path):
     image = mpimg.imread(path)
     assert image.shape[0] > 300 and image.shape[1] > 700
     assert image[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_slips_never_overwrite_the_recording(tmp_path, capsys):
+    """``--slips`` (or ``--plot``) naming the recording itself is refused before anything is read
+    or written, and the recording is left as it was."""
+    onset, arrest = paper_like(4, seed=1)
+    t, theta, _ = spring_block_slips(onset, arrest, seed=1)
+    rec = tmp_path / "recording.csv"
+    np.savetxt(rec, np.column_stack([t, theta]), delimiter=",", header="time,theta", comments="", fmt="%.9f")
+    before = rec.read_bytes()
+    plate = ["--inertia", "0.03", "--spring-constant", "2.0", "--omega", str(OMEGA0)]
+    for flag in ("--slips", "--plot"):
+        assert main(["analyze-trace", str(rec), *plate, flag, str(rec)]) == 2
+        err = capsys.readouterr().err
+        assert flag in err and "overwrite" in err
+    assert rec.read_bytes() == before

@@ -16,7 +16,7 @@ from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis.torque import recordings, stationarity
 from couette_dem.common import jsonio
-from couette_dem.common.errors import InputDataError
+from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.runs.folder import RunFolder
 from couette_dem.stats import fits as stats
 from couette_dem.stats import shape
@@ -126,6 +126,9 @@ def analyze_recording(
     dict
         The result, with ``deflection_source`` ('measured' or 'omega0*t - theta').
     """
+    for flag, out in (("--slips", slips), ("--plot", plot)):
+        if out is not None and Path(out).resolve() == Path(path).resolve():
+            raise ConfigError(flag, str(out), f"a file other than the recording {path}, which it would overwrite")
     data = recordings.read_recording(path)
     deflection = data.get("deflection")
     if deflection is None:
