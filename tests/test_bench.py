@@ -274,14 +274,15 @@ def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeyp
 
 
 def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is_refused(tmp_path, monkeypatch):
-    """Against the demo's run folder as measured (7,457 atoms, 2,000 trace rows, 21 particle
-    snapshots: trace.txt 200.6 kB + trace.h5 121.0 kB, particles.dump 15.67 MB, a restart file
-    2.81 MB, 11 written while measuring), and a scene asking for 1e9 s refused before any file."""
+    """Against the demo's run folder as measured (7,457 atoms with its rim beads 1 mm off the
+    walls, 7,486 at today's 0.5 mm: 0.4 % more, within the 5 % asked; 2,000 trace rows, 21
+    particle snapshots: trace.txt 200.6 kB + trace.h5 121.0 kB, particles.dump 15.67 MB, a restart
+    file 2.81 MB, 11 written while measuring), and a scene asking for 1e9 s refused before any file."""
     from couette_dem.engine import resources
     from couette_dem.runs.run import run_scene
 
     plan = make_plan(config.load_scene(Path(__file__).resolve().parents[1] / "scripts" / "demo.toml"))
-    assert (plan.n_atoms, plan.n_samples) == (7457, 2000)
+    assert (plan.n_atoms, plan.n_samples) == (7486, 2000)
     need = resources.disk(plan)
     assert need["trace"] == pytest.approx(200_577 + 121_040, rel=0.05)
     assert need["particles"] == pytest.approx(15_674_144, rel=0.05)

@@ -236,7 +236,9 @@ def test_a_clearance_the_plate_rims_cannot_close_names_the_load_that_set_their_m
     from pathlib import Path
 
     data, _ = config.read_scene_file(Path(__file__).resolve().parents[1] / "scripts" / "stickslip_fast.toml")
-    data["plate"]["mass"] = 1.8
+    # rims 1 mm off the walls, the former default (the wedge rule, which refuses 1 mm, waived)
+    data["plate"].update(mass=1.8, radial_clearance=0.001)
+    data["numerics"]["allow_rim_wedge"] = True
     with pytest.raises(ConfigError) as err:
         make_plan(config.scene_from_dict(data))
     assert err.value.field == "plate.radial_clearance" and err.value.value == 0.001

@@ -57,7 +57,9 @@ def test_friction_and_polydispersity_widen_the_wedging_range():
 # ------------------------------------------------------------------ the plan's refusals
 def test_the_plan_refuses_a_wedging_clearance_before_anything_is_written(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    scene, _ = scenes.scene(scenes.TINY_BED, numerics__allow_rim_wedge=False, drive__omega=0.6)
+    scene, _ = scenes.scene(
+        scenes.TINY_BED, numerics__allow_rim_wedge=False, drive__omega=0.6, plate__radial_clearance=1e-3
+    )
     with pytest.raises(ConfigError) as info:
         make_plan(scene)
     err = info.value

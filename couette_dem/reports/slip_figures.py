@@ -76,11 +76,11 @@ def plot_slips(records: SlipRecords, slips: dict, path: str | Path, *, title: st
             rate = 1.0 / max(float(np.mean(tail - xmin)), 1e-300)
             right.loglog(grid, frac * np.exp(-rate * (grid - xmin)), "b--", label="exponential")
         right.set_title(f"drop sizes: {dist.get('preferred') or dist.get('note') or 'not fitted'}", loc="left")
+        right.legend(loc="lower left", frameon=False)
     else:
         right.text(0.5, 0.5, f"{drops.size} drops: nothing to plot", transform=right.transAxes, ha="center")
     right.set_xlabel("drop f_s - arrest (N m)")
     right.set_ylabel("P(drop >= x)")
-    right.legend(loc="lower left", frameon=False)
     if title:
         fig.suptitle(title)
     fig.savefig(path)
