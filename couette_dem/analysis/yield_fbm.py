@@ -58,11 +58,27 @@ def _row_stats(x: np.ndarray) -> dict[str, np.ndarray]:
     return {"skewness": g1, "cv": cv, "lognormal_sigma": sigma}
 
 
+#: resamples of more values than this are m-out-of-n: this many values, their spread rescaled
+SUBSAMPLE = 2000
+
+
 def _bootstrap(x: np.ndarray, reps: int, rng: np.random.Generator, cells: int = 4_000_000) -> dict[str, np.ndarray]:
-    """:func:`_row_stats` of ``reps`` i.i.d. resamples of ``x``, a few million values at a time."""
-    chunk = max(1, cells // x.size)
-    parts = [_row_stats(x[rng.integers(0, x.size, size=(min(chunk, reps - i), x.size))]) for i in range(0, reps, chunk)]
-    return {k: np.concatenate([p[k] for p in parts]) for k in _STATS}
+    """:func:`_row_stats` of ``reps`` i.i.d. resamples of ``x``, a few million values at a time.
+
+    A sample of more than :data:`SUBSAMPLE` values (the RFBM's bundles) is resampled
+    m-out-of-n, m = SUBSAMPLE, each statistic's deviations from the resamples' mean scaled by
+    sqrt(m / n) about the sample's own value: for these smooth statistics of i.i.d. values both
+    resampling laws have the same normal limit (Bickel, Goetze and van Zwet 1997), and the cost
+    no longer grows with the bundles."""
+    m = min(x.size, SUBSAMPLE)
+    chunk = max(1, cells // m)
+    parts = [_row_stats(x[rng.integers(0, x.size, size=(min(chunk, reps - i), m))]) for i in range(0, reps, chunk)]
+    boot = {k: np.concatenate([p[k] for p in parts]) for k in _STATS}
+    if m < x.size:
+        point = _row_stats(x)
+        scale = math.sqrt(m / x.size)
+        boot = {k: point[k] + (v - np.nanmean(v)) * scale for k, v in boot.items()}
+    return boot
 
 
 def _interval(values: np.ndarray, confidence: float) -> list[float] | None:
@@ -154,6 +170,7 @@ def compare_yield_with_rfbm(
     thresholds: str = DEFAULT_THRESHOLDS,
     sizes: Sequence[int] = DEFAULT_SIZES,
     bundles: int = 20_000,
+    scan_bundles: int = 4000,
     seed: int = 0,
     confidence: float = 0.95,
     bootstrap: int = 2000,
@@ -172,7 +189,10 @@ def compare_yield_with_rfbm(
         Fibers per bundle scanned to match the CV (>= 2 values; default 10 to 1000 on a log
         grid).
     bundles : int
-        RFBM bundles per size (and at the matched N).
+        RFBM bundles at the matched N, the sample compared.
+    scan_bundles : int
+        RFBM bundles per size of the CV scan (4000: the CV to ~1.1 %, against the ~20 % of a
+        few tens of slips).
     seed : int
         Seed of the RFBM runs (size ``i`` of the scan uses ``seed + i``, the matched N ``seed``)
         and of the bootstraps.
@@ -232,7 +252,7 @@ def compare_yield_with_rfbm(
     x = f / f.mean()
     boot_dem = _bootstrap(x, bootstrap, rng)
     out["dem"] = _side(x, boot_dem, confidence)
-    match = _match(sizes, out["dem"]["cv"], out["dem"]["cv_ci"], bundles, thresholds, seed)
+    match = _match(sizes, out["dem"]["cv"], out["dem"]["cv_ci"], scan_bundles, thresholds, seed)
     out["match"] = match
     if match["n_fibers"] is None:
         out["note"] = match["note"]
