@@ -21,8 +21,8 @@ def _fit_of_row(rows, i):
 
 def test_sandwich_intervals_cover_the_truth():
     """Nominal 95 % intervals from the likelihood cover the truth of 100 log-normal samples of
-    1e5 values (sigma 0.3) about 95 % of the time: within [0.88, 0.99] (binomial sd 2.2 %)."""
-    reps, n, batch = 100, 100_000, 10
+    2e4 values (sigma 0.3) about 95 % of the time: within [0.88, 0.99] (binomial sd 2.2 %)."""
+    reps, n, batch = 100, 20_000, 10
     rng = np.random.default_rng(5)
     covered = dict.fromkeys(TRUTH, 0)
     for _ in range(reps // batch):
