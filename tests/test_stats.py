@@ -135,7 +135,8 @@ def test_compare_fits_keys_and_json():
         "ceiling",
     }
     assert res["n_samples"] == 400
-    assert set(res["reflected_lognormal"]["ci"]) == {"sigma", "f_max", "fbar", "skewness"}
+    # right-skewed: the reflected law's fit is the Gaussian limit, with nothing to resample
+    assert res["evidence"]["statistic_reflected"] == 0 and res["reflected_lognormal"]["ci"] == {}
     for key in ("sigma", "f0", "fbar", "loglik", "aic", "bic", "ks_pvalue", "ad_statistic"):
         assert type(res["lognormal"][key]) is float
     assert set(res["lognormal"]["ci"]) == {"sigma", "f0", "fbar", "skewness"}

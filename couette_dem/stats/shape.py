@@ -268,8 +268,9 @@ def compare_fits(
         ``independent``).
     bootstrap : int
         Resamples for the intervals only (0: none); moving blocks of ``2 tau`` values for a
-        series, i.i.d. for independent values. Both skewed laws are refitted on the same
-        resamples.
+        series, i.i.d. for independent values. Each skewed law whose likelihood ratio is
+        positive is refitted on the same resamples; one whose ratio is 0 (its fit the Gaussian
+        limit of a sample skewed the other way) is not, and its ``ci`` stays empty.
     confidence : float
         Two-sided level of the intervals, in (0, 1).
     seed : int, optional
@@ -314,17 +315,19 @@ def compare_fits(
         "confidence": confidence,
     }
     if bootstrap:
-        boot = stats.bootstrap_lognormal(arr, int(bootstrap), block=block, seed=seed)
-        boot_left = stats.bootstrap_lognormal(-arr, int(bootstrap), block=block, seed=seed)
-        logn["ci"] = stats.lognormal_intervals(boot, confidence)
-        refl_raw["ci"] = stats.lognormal_intervals(boot_left, confidence)
-        side = boot if out["evidence"]["skewness"] >= 0 else boot_left
-        lr = 2.0 * np.maximum(side["loglik"] - side["gaussian_loglik"], 0.0) / arr.size
-        alpha = 0.5 * (1.0 - confidence)
-        out["evidence"]["lr_per_effective_sample_ci"] = [
-            float(np.quantile(lr, alpha)),
-            float(np.quantile(lr, 1.0 - alpha)),
-        ]
+        # a law whose ratio is 0 (its fit the Gaussian limit of a sample skewed the other way) has
+        # nothing to resample: only the others are refitted, on the same resamples
+        ev = out["evidence"]
+        boots = {}
+        for fit, values, statistic in ((logn, arr, "statistic_lognormal"), (refl_raw, -arr, "statistic_reflected")):
+            if ev[statistic] > 0:
+                boots[statistic] = stats.bootstrap_lognormal(values, int(bootstrap), block=block, seed=seed)
+                fit["ci"] = stats.lognormal_intervals(boots[statistic], confidence)
+        side = boots.get("statistic_lognormal" if ev["skewness"] >= 0 else "statistic_reflected")
+        if side is not None:
+            lr = 2.0 * np.maximum(side["loglik"] - side["gaussian_loglik"], 0.0) / arr.size
+            alpha = 0.5 * (1.0 - confidence)
+            ev["lr_per_effective_sample_ci"] = [float(np.quantile(lr, alpha)), float(np.quantile(lr, 1.0 - alpha))]
     out.update(lognormal=logn, reflected_lognormal=stats.reflect_lognormal(refl_raw), gaussian=gauss)
     out["rigidity"] = rigidity(out)
     out["ceiling"] = ceiling(out)
