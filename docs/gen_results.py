@@ -65,7 +65,7 @@ def _points_table(sweep: dict) -> list[str]:
 
 def _yield_cell(y: dict | None) -> str:
     """The static torques against the RFBM in a cell: matched N and the skewness' difference."""
-    if not y or y.get("dem") is None:
+    if not y or y.get("rfbm") is None:  # too few slips, or a CV beyond the scan
         return fmt((y or {}).get("note"))
     m, diff = y["match"], y["difference"]
     size = f"N {fmt(m.get('n_fibers'), 3)} [{fmt((m.get('n_fibers_ci') or [None, None])[0], 3)}, "

@@ -85,3 +85,20 @@ def test_count_strong_chains_on_a_hand_made_network():
     }
     assert count_strong_chains(id1, id2, f, min_contacts=1)["chains"] == 3
     assert count_strong_chains([1], [2], [0.0])["chains"] == 0
+
+
+def test_a_cv_beyond_the_scan_gives_an_extrapolated_size():
+    """RFBM strengths of N = 640 against a scan that stops at 160: no N is compared, but the
+    scan's own CV power law carried on finds ~640 (within the extrapolation's ~35 %)."""
+    f_s = 0.03 * run_bundles(640, 2000, "exponential:scale=1", "random", seed=98).strength
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, bundles=BUNDLES, seed=1, bootstrap=200)
+    assert res["match"]["n_fibers"] is None and "more than scanned" in res["note"]
+    assert 640 / 1.35 < res["match"]["n_fibers_extrapolated"] < 640 * 1.35
+
+
+def test_the_one_line_reading_says_why_nothing_was_compared():
+    from couette_dem.reports.torque_text import yield_text
+
+    beyond = compare_yield_with_rfbm(np.random.default_rng(2).normal(0.03, 0.0003, 50), sizes=SIZES, bundles=500)
+    assert "more than scanned" in yield_text(beyond)
+    assert "at least 5" in yield_text(compare_yield_with_rfbm([0.03, 0.031, 0.029]))

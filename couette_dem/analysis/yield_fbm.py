@@ -132,18 +132,27 @@ def _match(
     if cv_ci is not None:  # the larger CV, the fewer fibers
         ci = [_size_for_cv(grid, cvs, cv_ci[1]), _size_for_cv(grid, cvs, cv_ci[0])]
     note = None
+    extrapolated = None
     if n_match is None:
         side = "fewer" if cv > cvs.max() else "more"
         note = (
             f"the DEM's CV {cv:.3g} is outside the scan's [{cvs.min():.3g}, {cvs.max():.3g}]: "
             f"N would be {side} than scanned"
         )
+        if math.isfinite(cv) and cv > 0 and grid.size >= 3:
+            # CV ~ N^slope, the slope of the scan's end on that side (about -1/2)
+            ends = slice(None, 3) if side == "fewer" else slice(-3, None)
+            slope, icpt = np.polyfit(np.log(grid[ends]), np.log(cvs[ends]), 1)
+            if slope < 0:
+                extrapolated = float(np.exp((math.log(cv) - icpt) / slope))
+                note += f" (~{extrapolated:.3g} by the scan's CV ~ N^{slope:.2f} carried on)"
     elif ci is not None and None in ci:
         note = "the DEM CV's interval reaches beyond the scan: an open end of N's interval is None"
     return {
         "n_fibers": n_match,
         "n_fibers_ci": ci,
         "n_fibers_used": None,
+        "n_fibers_extrapolated": extrapolated,
         "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist()},
         "note": note,
     }
@@ -214,7 +223,9 @@ def compare_yield_with_rfbm(
         RFBM), each with ``_ci``; the CV's is ~0 by construction, a check of the match};
         ``match``: {``n_fibers`` (float, the N whose CV is the DEM's),
         ``n_fibers_ci`` (from the DEM CV's interval; an end None beyond the scan),
-        ``n_fibers_used`` (the integer N compared), ``scan`` {sizes, cv}, ``note``}; ``tests``:
+        ``n_fibers_used`` (the integer N compared), ``n_fibers_extrapolated`` (where the DEM's
+        CV lies beyond the scan: the N at which the CV's power law of the scan's last three
+        sizes on that side reaches it, not compared), ``scan`` {sizes, cv}, ``note``}; ``tests``:
         {``anderson_darling`` {statistic, p_value (capped to p_value_range by scipy)}, ``ks``
         {statistic, p_value}} of f_s/<f_s> against S/<S>.
 

@@ -119,8 +119,8 @@ def yield_text(y: dict | None) -> str:
     (:func:`couette_dem.analysis.yield_fbm.compare_yield_with_rfbm`)."""
     if not y:
         return "not compared"
-    if y.get("note") and y.get("dem") is None:
-        return y["note"]
+    if y.get("rfbm") is None:  # too few slips, or a CV beyond the scan: the note says which
+        return y.get("note") or "not compared"
     m, d, b, diff, tests = y["match"], y["dem"], y["rfbm"], y["difference"], y["tests"]
     size = f"N = {fmt(m['n_fibers'])} {fmt(m['n_fibers_ci'])}" if m.get("n_fibers") else f"no N ({m.get('note')})"
     return (

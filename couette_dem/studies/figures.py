@@ -38,8 +38,10 @@ from couette_dem.studies import pooling
 REFERENCE_PRESET = "reference"
 
 
-def _done(rows: list[dict]) -> list[dict]:
-    return [r for r in rows if r.get("status") == "done" and r.get("mean_torque") is not None]
+def _measured(rows: list[dict]) -> list[dict]:
+    """The rows with statistics: points done, and points still running whose finished replicas
+    were pooled (a study published mid-sweep shows what it measured; ``status`` says which)."""
+    return [r for r in rows if r.get("status") in ("done", "running") and r.get("mean_torque") is not None]
 
 
 def _point_series(out: Path, row: dict) -> dict[str, Any]:
@@ -140,7 +142,7 @@ def study_report(out: str | Path) -> dict:
     out = Path(out)
     if not (out / files.SWEEP_JSON).is_file():
         raise ConfigError("sweep folder", str(out), f"a folder holding {files.SWEEP_JSON} (from couette-dem sweep)")
-    rows = _done(jsonio.read_json(out / files.SWEEP_JSON)["points"])
+    rows = _measured(jsonio.read_json(out / files.SWEEP_JSON)["points"])
     report: dict[str, Any] = {"points": len(rows), "figures": [], "omega_c": None, "mohr_coulomb": None}
     if not rows:
         return report
