@@ -153,6 +153,12 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
     axes[2, 1].set_xlabel("plate-edge velocity omega0 r_eff (m/s)")
     log_x_at(axes[2, 0], _col(rows, "omega"))
     log_x_at(axes[2, 1], _edge_velocity(rows))
+    bounds = np.concatenate([_col(rows, "lognormal_f0"), _col(rows, "ceiling_f_max")])
+    bounds = bounds[np.isfinite(bounds)]
+    if bounds.size:  # the values, not their intervals, set the scale: an interval may reach far
+        pad = max(0.25 * float(np.ptp(bounds)), 0.1 * float(np.max(np.abs(bounds))))
+        for ax in axes[1]:
+            ax.set_ylim(float(bounds.min()) - pad, float(bounds.max()) + pad)
     n_f0 = sum(r.get("lognormal_f0") is not None for r in rows)
     n_max = sum(r.get("ceiling_f_max") is not None for r in rows)
     for ax in axes[1]:
