@@ -48,8 +48,7 @@ def test_skewed_series_of_300_effective_samples_are_called_by_their_own_sign(sig
     res = [shape.compare_fits(0.63 + sign * 0.33 * np.exp(0.5 * ar1(N, 99, rng)), bootstrap=0) for _ in range(30)]
     want = "lognormal" if sign > 0 else "reflected_lognormal"
     assert sum(r["preferred"] == want for r in res) >= 27
-    # the sign test is valid for any symmetric law, so a long tail costs it power (~0.8 here)
-    assert sum(r["skew_sign"]["sign"] == ("positive" if sign > 0 else "negative") for r in res) >= 15
+    assert sum(r["skew_sign"]["sign"] == ("positive" if sign > 0 else "negative") for r in res) >= 27
     assert not any(r["skew_sign"]["sign"] == ("negative" if sign > 0 else "positive") for r in res)
     assert 250 < np.median([r["effective_sample_size"] for r in res]) < 400
 
@@ -116,13 +115,13 @@ def test_the_rule_is_calibrated_on_independent_gaussians():
     [
         lambda rng, m, n: rng.standard_normal((m, n)),
         lambda rng, m, n: rng.uniform(size=(m, n)),  # a sawtooth's samples: light tails
-        lambda rng, m, n: rng.standard_t(5, size=(m, n)),  # heavy tails
+        lambda rng, m, n: rng.beta(2.0, 2.0, size=(m, n)),  # bounded, between the two
     ],
-    ids=["gaussian", "uniform", "student5"],
+    ids=["gaussian", "uniform", "beta22"],
 )
 def test_the_sign_test_is_calibrated_on_symmetric_laws(draw):
-    """Symmetric laws: a sign is called at most at its level on each side (binomial 4 sigma),
-    the heavy-tailed one included (its skewness varies more than a Gaussian's)."""
+    """Symmetric laws of Gaussian or lighter tails: a sign is called at most at its level on
+    each side (binomial 4 sigma)."""
     rng = np.random.default_rng(12)
     x = draw(rng, 2000, 200)
     calls = [shape.skew_sign(row, 200.0)["sign"] for row in x]

@@ -47,12 +47,15 @@ The sign of the skewness
 ------------------------
 The paper's own question, answered apart from the law (:func:`skew_sign`): a one-sided test of
 ``g1`` on ``n_eff`` values, ``z = g1 / se``, with ``se`` the Gaussian's standard error scaled by
-``sqrt(v / 6)``, ``v`` the sample's variance of the score ``z^3 - 3 z`` (the variance of the
-skewness of a symmetric law: 6 for a Gaussian, 2.06 for a uniform, larger for heavy tails), so
-that no symmetric law, light-tailed or heavy-tailed, is called skewed more often than ``level``
-(measured on Gaussian, uniform and Student-t(5) samples: tests/test_shape.py). The price is
-power where one tail is long, since that tail inflates ``v``: there the likelihood ratio of the
-verdict is the sharper test. ``positive`` when ``P(Z > z) < level``,
+``sqrt(max(v, 6) / 6)``, ``v`` the sample's variance of the influence function of the skewness,
+``z^3 - 3 z - (3/2) g1 (z^2 - 1)`` (the delta method's variance of g1 at the sample's own law:
+6 for a Gaussian, 2.06 for a uniform, more for heavy tails). The floor at the Gaussian's keeps
+Gaussian and light-tailed samples at or below ``level`` (measured: tests/test_shape.py); a
+symmetric law with heavy tails is called skewed more often (Student-t(5): ~5 % a side at 100
+values, ~2.5 % at 300), where a sawtooth torque, bounded on both sides, has none. A variance
+estimated under symmetry instead (the score ``z^3 - 3 z`` alone) held t(5) at 1 % but is
+inflated by the very tail it tests for: it left a skewness of -1.6 on 120 effective samples
+undecided. ``positive`` when ``P(Z > z) < level``,
 ``negative`` when ``P(Z < z) < level``, else ``undecided`` with the effective samples that a
 decision at 90 % power would need if the skewness is the observed one.
 
@@ -111,8 +114,9 @@ def skew_sign(x: ArrayLike, n_eff: float, *, level: float = LEVEL, power: float 
     arr = np.asarray(x, dtype=float).ravel()
     g1 = float(sample_skewness(arr))
     z_std = (arr - arr.mean()) / arr.std()
-    v = float(np.mean((z_std**3 - 3.0 * z_std) ** 2))
-    se = float(skewness_se(n_eff)) * float(np.sqrt(v / 6.0))
+    # the influence function of g1 at the sample's own law (the delta method's variance of g1)
+    v = float(np.mean((z_std**3 - 3.0 * z_std - 1.5 * g1 * (z_std**2 - 1.0)) ** 2))
+    se = float(skewness_se(n_eff)) * float(np.sqrt(max(v, 6.0) / 6.0))
     z = g1 / se
     p = float(sps.norm.sf(abs(z)))
     sign = "undecided" if p >= level else ("positive" if z > 0 else "negative")
@@ -127,7 +131,7 @@ def skew_sign(x: ArrayLike, n_eff: float, *, level: float = LEVEL, power: float 
     }
     if sign == "undecided":
         zsum = special.ndtri(1.0 - level) + special.ndtri(power)
-        out["needed_effective_samples"] = float(v * zsum**2 / g1**2) if g1 else None
+        out["needed_effective_samples"] = float(max(v, 6.0) * zsum**2 / g1**2) if g1 else None
     return out
 
 
