@@ -153,6 +153,8 @@ def plot_fig2(rows: list[dict], path: str | Path, *, title: str | None = None, o
     axes[2, 1].set_xlabel("plate-edge velocity omega0 r_eff (m/s)")
     log_x_at(axes[2, 0], _col(rows, "omega"))
     log_x_at(axes[2, 1], _edge_velocity(rows))
+    for ax in axes[2]:  # a tick per drive: slanted, so that eight or more do not run together
+        ax.tick_params(axis="x", labelrotation=35)
     bounds = np.concatenate([_col(rows, "lognormal_f0"), _col(rows, "ceiling_f_max")])
     bounds = bounds[np.isfinite(bounds)]
     if bounds.size:  # the values, not their intervals, set the scale: an interval may reach far
