@@ -67,12 +67,19 @@ def _verdict_rows(prefix: str, d: dict, unit: str = "samples") -> list[Row]:
         if ev.get("needed_time") is not None:
             more += f" (~{fmt(ev['needed_time'])} s simulated)"
         rows.append((f"{prefix} to decide", more))
+    return rows + bound_rows(d, prefix)
+
+
+def bound_rows(d: dict, prefix: str = "", *, intervals: bool = True) -> list[Row]:
+    """The rigidity f0 and the ceiling f_max of a shape verdict (N m, with their intervals when
+    ``intervals``), or why each is absent."""
+    rows: list[Row] = []
     for key, name, label in (("rigidity", "f0", "rigidity f0"), ("ceiling", "f_max", "ceiling f_max")):
         bound = d.get(key) or {}
         if bound:
-            value = bound[name]
-            text = fmt(value) + (f"   CI {fmt(bound['ci'])}" if bound.get("ci") else "")
-            rows.append((f"{prefix} {label}", text if value is not None else f"absent: {bound['reason']}"))
+            value = bound.get(name)
+            text = fmt(value) + (f"   CI {fmt(bound['ci'])}" if intervals and bound.get("ci") else "")
+            rows.append((f"{prefix} {label}".strip(), text if value is not None else f"absent: {bound.get('reason')}"))
     return rows
 
 

@@ -23,6 +23,7 @@ from couette_dem.common import files, jsonio
 from couette_dem.common.errors import CouetteError, ReadError
 from couette_dem.reports import html
 from couette_dem.reports.text import Row, fmt
+from couette_dem.reports.torque_text import bound_rows
 from couette_dem.runs import report_panels
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
@@ -296,11 +297,7 @@ def torque_headline(stats: dict) -> list[tuple[str, str]]:
     sign = stats.get("skew_sign") or {}
     if sign:
         rows.append(("sign of the skewness", f"{sign['sign']} (one-sided p = {fmt(sign['p_value'])})"))
-    for key, name, label in (("rigidity", "f0", "rigidity f0"), ("ceiling", "f_max", "ceiling f_max")):
-        bound = stats.get(key) or {}
-        if bound:
-            value = bound.get(name)
-            rows.append((label, fmt(value) if value is not None else f"absent: {bound.get('reason')}"))
+    rows += bound_rows(stats, intervals=False)
     rows.append(("slips", fmt(stats.get("n_slips"))))
     ratio = (stats.get("slips") or {}).get("spread_ratio") or {}
     if ratio.get("skew_expected"):
