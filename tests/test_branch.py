@@ -83,6 +83,7 @@ def test_a_bad_branch_table_is_refused(tmp_path):
 
 
 @pytest.mark.engine
+@pytest.mark.cores(2)
 def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_beds_cost(tmp_path):
     base = {k: dict(v) for k, v in scenes.TINY_BED.items()}
     base["run"] = {**base["run"], "measure_time": 0.8, "restart_interval": 0.2}

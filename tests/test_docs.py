@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = ROOT / "docs"
 MAX_README_LINES = 200
-CI_TEST_COMMAND = "python3 -m pytest -q tests"
+CI_TEST_COMMAND = "python3 -m pytest -q -n auto --dist loadfile tests"
 
 
 def _quick_start():

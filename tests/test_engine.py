@@ -152,6 +152,7 @@ def test_reconstruction_sees_the_moment_of_inertia(tiny_serial):
     assert wrong["slope"] == pytest.approx(1.5, abs=0.05) and wrong["residual"] > 0.3
 
 
+@pytest.mark.cores(2)
 def test_mpi_two_ranks_matches_serial_statistics(tiny_serial, tmp_path):
     """Two ranks give a different trajectory but the same statistics.
 

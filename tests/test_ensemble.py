@@ -99,6 +99,7 @@ def test_run_ensemble_refuses_before_any_engine_starts(tmp_path):
 
 
 @pytest.mark.engine
+@pytest.mark.cores(2)
 def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
     """Two seeds side by side, one core each: each member's trace equals the same scene run
     alone on one rank (runs are deterministic), and the two seeds give different beds."""

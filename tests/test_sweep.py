@@ -180,6 +180,7 @@ def _same_table(a, b):
 
 
 @pytest.mark.engine
+@pytest.mark.cores(2)
 def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_matter(tmp_path):
     path = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n')
     out = tmp_path / "a"
@@ -210,6 +211,7 @@ def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_ma
 
 
 @pytest.mark.engine
+@pytest.mark.cores(2)
 def test_a_dask_local_cluster_gives_the_same_table(tmp_path):
     """A 2 x 2 sweep file, with local processes and on a Dask LocalCluster: the same table."""
     distributed = pytest.importorskip("dask.distributed")
