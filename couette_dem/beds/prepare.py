@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 
-from couette_dem import __version__
 from couette_dem.analysis.torque import stationarity
 from couette_dem.beds.store import SHIPPED_FILES, bed_inputs, bed_key, default_store, load_bed, shipped_bed
 from couette_dem.common.errors import RunCheckError
@@ -42,6 +41,7 @@ from couette_dem.common.files import (
     PRESHEAR_TRACE,
     preshear_restart,
 )
+from couette_dem.common.version import __version__
 from couette_dem.engine.job import EngineJob, read_trace
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed

@@ -15,9 +15,9 @@ from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
-from couette_dem import __version__
 from couette_dem.common import jsonio
 from couette_dem.common.machine import command_line, describe
+from couette_dem.common.version import __version__
 
 
 def engine_version() -> str | None:

@@ -60,7 +60,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentParser:
     """Return the top-level argument parser with the sub-commands of ``modules`` registered
     (all of them by default)."""
-    from .. import __version__
+    from couette_dem.common.version import __version__
 
     parser = _Parser(
         prog="couette-dem",

@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem import __version__
 from couette_dem.analysis import storage
 from couette_dem.beds.prepare import ensure_bed
 from couette_dem.common.errors import ConfigError, CouetteError, EngineError, RunCheckError
@@ -30,6 +29,7 @@ from couette_dem.common.files import (
     PARTICLES_FILE,
     SCENE_COPY,
 )
+from couette_dem.common.version import __version__
 from couette_dem.engine import deck, dumps
 from couette_dem.engine.job import EngineJob, JobResult, read_trace
 from couette_dem.engine.resources import check_disk, record_run
