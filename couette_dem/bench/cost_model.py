@@ -119,8 +119,9 @@ BED_STATUS = {
 }
 
 
-def check_report(scene: str | Path | None) -> dict:
-    """What ``couette-dem check`` shows: the plan of the scene file ``scene`` (its summary; as
+def check_report(scene: str | Path | Plan | None) -> dict:
+    """What ``couette-dem check`` shows: the plan of the scene file ``scene``, or ``scene``
+    itself when it is a plan (:func:`couette_dem.scene.plan.make_plan`) (its summary; as
     ``predicted_*``, the neighbour pairs and engine memory (MB) of :func:`memory`, the disk of
     its outputs (MB, :func:`disk`) and the wall times (s) and core-hours of :func:`predict`,
     with and without the still base, and their range when uncalibrated; and for a bed
@@ -135,9 +136,9 @@ def check_report(scene: str | Path | None) -> dict:
     report: dict = {}
     if scene is not None:
         from couette_dem.scene import config
-        from couette_dem.scene.plan import make_plan
+        from couette_dem.scene.plan import Plan, make_plan
 
-        plan = make_plan(config.load_scene(scene))
+        plan = scene if isinstance(scene, Plan) else make_plan(config.load_scene(scene))
         report = plan.summary()
         bed = bed_status(plan) if plan.has_grains else "none"
         cost, mem, room = predict(plan, bed_ready=bed in ("store", "shipped")), memory(plan), disk(plan)

@@ -51,22 +51,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def read_spec(args: argparse.Namespace):
     """The sweep of the command line: a sweep file, or the --omega x --spring-constant shorthand."""
-    from couette_dem.common.errors import ConfigError
-    from couette_dem.scene import config
     from couette_dem.studies import spec
 
-    if args.omega is None and args.spring_constant is None:
-        data, _ = config.read_scene_file(args.file)
-        if "sweep" not in data:
-            raise ConfigError(
-                args.file, "no [sweep] table", "a sweep file, or a base scene with --omega and --spring-constant"
-            )
-        return spec.read_sweep_file(args.file)
-    if args.omega is None or args.spring_constant is None:
-        missing = "--omega" if args.omega is None else "--spring-constant"
-        raise ConfigError(missing, None, "--omega and --spring-constant are given together, over a base scene")
-    base, _ = config.read_scene_file(args.file)
-    return spec.grid(base, args.omega, args.spring_constant)
+    return spec.read_sweep(args.file, args.omega, args.spring_constant)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

@@ -1,9 +1,10 @@
 """The torque analyses of a run folder or of a measured recording, as the commands give them.
 
 ``analyze`` (:func:`analyze_run`), ``analyze-trace`` (:func:`analyze_recording`), ``fit``
-(:func:`fit_file`) and ``stationarity`` (:func:`stationarity_report`): each reads its input,
-runs :mod:`couette_dem.analysis.torque`, names the input in the errors it raises, draws the
-figure asked for and returns the result dict (torques as magnitudes ``|f| = -f_r``, N m).
+(:func:`fit_file`; of values in memory :func:`fit_values`) and ``stationarity``
+(:func:`stationarity_report`): each reads its input, runs :mod:`couette_dem.analysis.torque`,
+names the input in the errors it raises, draws the figure asked for and returns the result
+dict (torques as magnitudes ``|f| = -f_r``, N m).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
@@ -37,7 +39,7 @@ def read_run_trace(path: str | Path) -> storage.Trace:
 
 
 def analyze_run(
-    path: str | Path,
+    path: str | Path | storage.Trace,
     *,
     bootstrap: int = BOOTSTRAP,
     seed: int = 0,
@@ -53,8 +55,9 @@ def analyze_run(
 
     Parameters
     ----------
-    path : str or Path
-        Run folder holding ``trace.h5``, or the file.
+    path : str, Path or Trace
+        Run folder holding ``trace.h5``, or the file, or a trace in memory
+        (:class:`couette_dem.analysis.storage.Trace`; its slip records are not written).
     bootstrap, seed : int
         Resamples of the confidence intervals (0: none) and their seed.
     window : int, optional
@@ -76,16 +79,17 @@ def analyze_run(
     InputDataError
         Naming ``path`` when the trace cannot be analysed.
     """
-    trace = read_run_trace(path)
+    trace = path if isinstance(path, storage.Trace) else read_run_trace(path)
+    name = "trace" if isinstance(path, storage.Trace) else str(path)
     options = _options(bootstrap, seed, window, angle_noise, omega_c, skip, plot)
     try:
         result = analysis.analyze_trace(trace, **options)
     except InputDataError as err:
-        raise InputDataError(f"{path}: {err}") from err
-    folder = Path(path) if Path(path).is_dir() else Path(path).parent
-    return _with_plot(
-        result, plot, title=f"reaction torque, {path}", slips=RunFolder(folder).slips_csv if write_slips else None
-    )
+        raise InputDataError(f"{name}: {err}") from err
+    slips = None
+    if write_slips and not isinstance(path, storage.Trace):
+        slips = RunFolder(Path(path) if Path(path).is_dir() else Path(path).parent).slips_csv
+    return _with_plot(result, plot, title=f"reaction torque, {name}", slips=slips)
 
 
 def analyze_recording(
@@ -153,7 +157,7 @@ def analyze_recording(
 def fit_file(
     path: str | Path,
     *,
-    column: str | None = None,
+    column: str | int | None = None,
     independent: bool = False,
     bootstrap: int = BOOTSTRAP,
     seed: int = 0,
@@ -167,7 +171,7 @@ def fit_file(
     ----------
     path : str or Path
         Text (one value a line), CSV or ``.npy``.
-    column : str, optional
+    column : str or int, optional
         Column name or 0-based index, if several.
     independent : bool
         The values are independent draws (autocorrelation time 1).
@@ -177,19 +181,59 @@ def fit_file(
         PNG of the histogram with both fits.
     """
     values = recordings.read_values(path, column=column)
+    return fit_values(values, independent=independent, bootstrap=bootstrap, seed=seed, plot=plot, name=str(path))
+
+
+def fit_values(
+    values: ArrayLike,
+    *,
+    independent: bool = False,
+    bootstrap: int = BOOTSTRAP,
+    seed: int = 0,
+    plot: str | Path | None = None,
+    name: str = "values",
+) -> dict:
+    """:func:`fit_file` of values in memory.
+
+    Parameters
+    ----------
+    values : array_like
+        One-dimensional, finite numbers (e.g. torques, N m), in time order unless ``independent``.
+    independent, bootstrap, seed, plot
+        As :func:`fit_file`.
+    name : str
+        What the values are, for the messages and the figure's title.
+
+    Raises
+    ------
+    InputDataError
+        Naming ``name`` when the values are not a 1-D array of finite numbers, or too few.
+    """
+    try:
+        values = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise InputDataError(f"{name}: must be numbers ({err})") from err
+    if values.ndim != 1:
+        raise InputDataError(f"{name}: must be one-dimensional, got the shape {values.shape}")
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise InputDataError(
+            f"{name}: {bad.size} of the {values.size} values are not finite (NaN or infinite), "
+            f"the first at index {bad[0]}"
+        )
     flipped = bool(values.size and np.all(values <= 0) and np.any(values < 0))
     if flipped:
         values = -values
     try:
         result = shape.compare_fits(values, bootstrap=bootstrap, seed=seed, independent=independent)
     except InputDataError as err:
-        raise InputDataError(f"{path}: {err}") from err
+        raise InputDataError(f"{name}: {err}") from err
     result = jsonio.jsonable({"summary": stats.describe(values), **result})
     result["values"] = "magnitudes of the values (all were <= 0)" if flipped else "as read"
     if plot:
         from couette_dem.reports.trace_figures import plot_torque_distribution
 
-        plot_torque_distribution(values, result, plot, title=str(path))
+        plot_torque_distribution(values, result, plot, title=name)
     return result
 
 

@@ -38,6 +38,7 @@ __all__ = [
     "check_scene",
     "dumps_toml",
     "field_docs",
+    "given_keys",
     "load_scene",
     "parse_toml",
     "read_scene_file",
@@ -273,3 +274,23 @@ def dumps_toml(data: dict) -> str:
         out.extend(f"{k} = {_toml_value(v)}" for k, v in values.items() if v is not None)
         out.append("")
     return "\n".join(out)
+
+
+def given_keys(scene: Scene) -> dict:
+    """The scene dict of the keys a file must give to make ``scene``: those that differ from
+    their defaults (and, under ``numerics.preset``, from the preset's values), so that a run
+    folder's copy tells the given keys from the defaults as a hand-written file does.
+    ``scene_from_dict(given_keys(scene)) == scene``."""
+    default, preset = Scene(), presets.PRESETS.get(scene.numerics.preset, {})
+    out: dict = {}
+    for name in SECTIONS:
+        mine, base = getattr(scene, name), getattr(default, name)
+        keys = {}
+        for f in fields(mine):
+            value = getattr(mine, f.name)
+            unchanged = preset[(name, f.name)] if (name, f.name) in preset else getattr(base, f.name)
+            if value != unchanged or type(value) is not type(unchanged):
+                keys[f.name] = value
+        if keys:
+            out[name] = keys
+    return out

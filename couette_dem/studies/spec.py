@@ -448,3 +448,25 @@ def grid(base: dict, omegas: list, spring_constants: list) -> SweepSpec:
             raise ConfigError(flag, list(values), "values must be distinct")
     axes = {"drive.omega": [float(w) for w in omegas], "drive.spring_constant": [float(k) for k in spring_constants]}
     return expand(base, axes, "grid", source="--omega x --spring-constant")
+
+
+def read_sweep(path: str | Path, omegas: list | None = None, spring_constants: list | None = None) -> SweepSpec:
+    """The sweep ``couette-dem sweep`` reads: the sweep file ``path``, or with ``omegas`` (rad/s)
+    and ``spring_constants`` (N m/rad) their :func:`grid` over the base scene ``path``.
+
+    Raises
+    ------
+    ConfigError
+        A file without ``[sweep]`` and without both lists, one list without the other, or a bad field.
+    """
+    if omegas is None and spring_constants is None:
+        data, _ = config.read_scene_file(path)
+        if "sweep" not in data:
+            raise ConfigError(
+                str(path), "no [sweep] table", "a sweep file, or a base scene with --omega and --spring-constant"
+            )
+        return read_sweep_file(path)
+    if omegas is None or spring_constants is None:
+        missing = "--omega" if omegas is None else "--spring-constant"
+        raise ConfigError(missing, None, "--omega and --spring-constant are given together, over a base scene")
+    return grid(config.read_scene_file(path)[0], omegas, spring_constants)
