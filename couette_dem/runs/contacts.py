@@ -31,7 +31,20 @@ NEEDED_PROVENANCE = {
 @dataclass(frozen=True)
 class RfbmComparison:
     """The random-load-sharing fiber bundles whose loads before rupture the contacts are compared
-    with (:func:`couette_dem.analysis.contacts.statistics.rfbm_loads`)."""
+    with (:func:`couette_dem.analysis.contacts.statistics.rfbm_loads`).
+
+    Attributes
+    ----------
+    fibers : int
+        Fibers per bundle.
+    bundles : int
+        Bundles whose loads before rupture are pooled.
+    thresholds : str
+        Their threshold distribution, as ``couette-dem fbm --thresholds`` takes it (thresholds
+        in units of their scale, loads relative to the mean).
+    seed : int
+        Seed of the bundles' thresholds.
+    """
 
     fibers: int = 100
     bundles: int = 2000
