@@ -29,5 +29,6 @@ nav:
   - Sweeps and studies: studies.md
   - Results: results.md
   - Commands and run folders: runs.md
+  - Using it from Python: python.md
   - Performance: performance.md
   - Development: development.md
