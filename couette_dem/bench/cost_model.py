@@ -9,13 +9,13 @@ bed already in the store costs nothing. A rank count not measured is predicted f
 measured one, slowed by the growth of the busiest rank's load, halo included
 (:mod:`couette_dem.engine.decomposition`). Core-hours are the wall time times the scene's ranks,
 with and without its still base (:func:`predict`); the engine's resident memory is estimated
-from its atoms and neighbour pairs (:func:`memory`).
+from its atoms and neighbour pairs (:func:`memory`). A calibrated prediction's range comes from
+the spread of the runs the calibration keeps (:func:`cost_range`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from couette_dem.beds.store import bed_status
 from couette_dem.common import settings
@@ -27,21 +27,22 @@ from couette_dem.engine.resources import (
     MEMORY_BASE_MB,
     MEMORY_PER_ATOM_KB,
     MEMORY_PER_PAIR_KB,
+    MIN_RUNS_FOR_SPREAD,
     PAIRS_PER_MOVING_GRAIN,
     UNCALIBRATED,
+    UNCALIBRATED_FACTOR,
     cache_folder,
     check_disk,
+    cost_range,
     disk,
+    kept_runs,
     load_rates,
     memory,
-    nearest_measured,
+    predict,
     rate_for,
     record_run,
     save_rates,
 )
-
-if TYPE_CHECKING:
-    from couette_dem.scene.plan import Plan
 
 __all__ = [
     "CALIBRATION_FILE",
@@ -49,12 +50,15 @@ __all__ = [
     "MEMORY_BASE_MB",
     "MEMORY_PER_ATOM_KB",
     "MEMORY_PER_PAIR_KB",
+    "MIN_RUNS_FOR_SPREAD",
     "PAIRS_PER_MOVING_GRAIN",
     "UNCALIBRATED",
     "UNCALIBRATED_FACTOR",
     "cache_folder",
     "check_report",
+    "cost_range",
     "disk",
+    "kept_runs",
     "load_rates",
     "memory",
     "predict",
@@ -62,53 +66,6 @@ __all__ = [
     "record_run",
     "save_rates",
 ]
-
-#: an uncalibrated prediction's range: the engine's throughput differs this much between
-#: machines (the defaults, 1.14e7 atom-steps/s on 2 ranks, against 3.6e6 measured on a slower
-#: 2-core machine: 3.2x)
-UNCALIBRATED_FACTOR = 4.0
-
-
-def predict(plan: Plan, rates: dict[int, float] | None = None, *, bed_ready: bool = False) -> dict:
-    """Predicted wall times (s): ``bed`` (fill, settle, lay, pre-shear at their longest; 0 when
-    ``bed_ready``: the bed is in the store or shipped with the package),
-    ``measure`` (spin-up and measuring; a still base's expected grains cost nothing), ``total``,
-    the same without the still base (``measure_unfrozen``, ``total_unfrozen``), the core-hours of
-    ``total`` and ``total_unfrozen`` on the scene's ranks (``core_hours``,
-    ``core_hours_unfrozen``), with the ``rate`` used and its ``source``; uncalibrated, also
-    ``total_low`` and ``total_high`` (s), a factor :data:`UNCALIBRATED_FACTOR` either way."""
-    source = "given"
-    if rates is None:
-        rates, source = load_rates()
-    ranks = plan.scene.numerics.ranks
-    rate = rate_for(ranks, rates)
-    if ranks not in rates:
-        # an extrapolated rate is of the measured split; the busiest rank, halo included, sets the pace
-        rate *= decomposition(plan, nearest_measured(ranks, rates))["load"] / decomposition(plan)["load"]
-    steps = plan.steps
-    prepare = plan.has_grains and not bed_ready
-    bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if prepare else 0.0
-    # a still base's grains are counted as free: not integrated, their pairs left out of the list
-    # (measured: 27-43 % of the unfrozen run's time with 38 % of the atoms moving, README)
-    measure = (plan.n_atoms - plan.n_frozen_grains) * plan.measure_run_steps / rate
-    unfrozen = plan.n_atoms * plan.measure_run_steps / rate
-    return {
-        "bed": bed,
-        "measure": measure,
-        "total": bed + measure,
-        "measure_unfrozen": unfrozen,
-        "total_unfrozen": bed + unfrozen,
-        "core_hours": (bed + measure) * ranks / 3600,
-        "core_hours_unfrozen": (bed + unfrozen) * ranks / 3600,
-        "rate": rate,
-        "source": source,
-        **(
-            {"total_low": (bed + measure) / UNCALIBRATED_FACTOR, "total_high": (bed + measure) * UNCALIBRATED_FACTOR}
-            if source == UNCALIBRATED
-            else {}
-        ),
-    }
-
 
 #: what ``check`` says of where the bed comes from
 BED_STATUS = {

@@ -1,5 +1,6 @@
 """Sub-commands ``bench speed-error`` (run time against error, presets, the deck's waste),
-``bench stability`` (the stable time steps across the stiffness range) and ``bench fbm`` (the
+``bench stability`` (the stable time steps across the stiffness range), ``bench plan`` (the
+planned cost of measured sweeps against what they spent) and ``bench fbm`` (the
 fiber bundle kernel against plain Python; ``fbm-bench`` is the same command); ``bench engine``,
 ``bench dumps`` and ``bench timestep`` come from :mod:`couette_dem.cli.bench_engine_cmds`."""
 
@@ -48,6 +49,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_stability)
     bench_engine_cmds.register(inner)
 
+    p = inner.add_parser("plan", help="the planned cost of measured sweeps (sweep --plan) against what they spent")
+    p.add_argument(
+        "folders",
+        nargs="*",
+        metavar="FOLDER",
+        help="measured sweeps: folders with published.json and sweep.json (default docs/data/studies/*)",
+    )
+    p.add_argument("--root", default=".", help="the folder the sweep files are relative to (default .)")
+    p.add_argument(
+        "--calibration",
+        default=None,
+        metavar="FILE",
+        help="the cost model's calibration file where a folder has none (default this machine's)",
+    )
+    add_result(p, "docs/data/bench/plan_check.json")
+    add_json(p)
+    p.set_defaults(func=cmd_plan_check)
+
     fbm_help = "bundles/s of the compiled fiber bundle kernel against the plain-Python loop"
     for p in (inner.add_parser("fbm", help=fbm_help), sub.add_parser("fbm-bench", help=fbm_help + " (= bench fbm)")):
         p.add_argument("--fibers", type=count(2), default=100, help="fibers per bundle (default 100)")
@@ -82,6 +101,18 @@ def cmd_speed_error(args: argparse.Namespace) -> int:
     )
     res = record.write_result(res, args.result)
     return emit(res, args.json, lambda _: speed_error.format_report(res))
+
+
+def cmd_plan_check(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from couette_dem.bench import record
+    from couette_dem.studies.plan_check import format_check, plan_check
+
+    started = record.stamp()
+    folders = args.folders or sorted(p.parent for p in (Path(args.root) / "docs/data/studies").glob("*/published.json"))
+    res = record.write_result(plan_check(folders, args.root, args.calibration), args.result, started)
+    return emit(res, args.json, lambda _: format_check(res))
 
 
 def cmd_stability(args: argparse.Namespace) -> int:

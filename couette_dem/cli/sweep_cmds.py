@@ -22,14 +22,37 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--spring-constant", type=real(), nargs="+", default=None, metavar="K", help="kappa values (N m/rad)"
     )
-    p.add_argument("--out", required=True, help="sweep folder (one folder per point, one run folder per replica)")
-    p.add_argument("--jobs", type=count(1), default=1, help="replicas run at once (default 1)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="sweep folder (one folder per point, one run folder per replica); not used by --plan",
+    )
+    p.add_argument(
+        "--plan",
+        action="store_true",
+        help="print the predicted cost (replicas, beds, simulated s, core-hours, wall time) and run nothing",
+    )
+    p.add_argument("--jobs", type=count(1), default=None, help="replicas run at once (default 1)")
     p.add_argument(
         "--np",
         type=count(1),
         default=None,
         dest="ranks",
         help="MPI ranks per replica (default: the scene's numerics.ranks)",
+    )
+    p.add_argument(
+        "--cores",
+        type=count(1),
+        default=None,
+        metavar="N",
+        help="with --plan: the allocation's cores (not with --jobs)",
+    )
+    p.add_argument(
+        "--replicas-per-job",
+        type=count(1),
+        default=None,
+        metavar="K",
+        help="with --plan: replicas each of the --jobs runs side by side (default 1)",
     )
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the replicas on this Dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="no progress display")
@@ -70,12 +93,20 @@ def read_spec(args: argparse.Namespace):
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from couette_dem.common.errors import ConfigError
     from couette_dem.studies.sweep import format_table, run_sweep
 
+    if args.plan:
+        return cmd_plan(args)
+    for flag, value in (("--cores", args.cores), ("--replicas-per-job", args.replicas_per_job)):
+        if value is not None:
+            raise ConfigError(flag, value, "an allocation to plan for: given with --plan only")
+    if args.out is None:
+        raise ConfigError("--out", None, "the sweep folder to run in (or --plan, to run nothing)")
     rows = run_sweep(
         read_spec(args),
         args.out,
-        jobs=args.jobs,
+        jobs=args.jobs or 1,
         ranks=args.ranks,
         force=args.force,
         resume=args.resume,
@@ -86,6 +117,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         progress=not (args.no_progress or args.json),
     )
     return emit(rows, args.json, lambda clean: format_table(clean, args.out))
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """``sweep --plan``: the sweep's predicted cost on the allocation of the command line; no engine
+    starts and nothing is written (``--out``, ``--resume`` and ``--force`` are not used)."""
+    from couette_dem.reports.plan_text import sweep_plan_text
+    from couette_dem.studies.sweep_plan import allocation, plan_sweep
+
+    spec = read_spec(args)
+    where = allocation(args.cores, args.jobs, args.ranks, args.replicas_per_job, spec=spec)
+    plan = plan_sweep(spec, allocation_=where, beds=args.beds)
+    return emit(plan.as_dict(), args.json, sweep_plan_text)
 
 
 def cmd_study(args: argparse.Namespace) -> int:

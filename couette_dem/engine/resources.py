@@ -1,5 +1,8 @@
 """What a scene's engine run takes from the machine: its throughput, memory and disk.
 
+* **Predicted wall time** of a scene's bed and measuring run, its core-hours
+  (:func:`predict`, the cost model of :mod:`couette_dem.bench.cost_model`) and the range a
+  prediction carries (:func:`cost_range`).
 * **Throughput** (atom-steps per second, by MPI ranks) is this machine's own once any run has
   finished on it: every finished run records its measured rate (:func:`record_run`, the median
   of the last :data:`KEPT_RUNS` per rank count) in ``throughput.json`` of the cache folder
@@ -23,6 +26,7 @@ from typing import TYPE_CHECKING
 from couette_dem.common import jsonio, settings
 from couette_dem.common.errors import ConfigError
 from couette_dem.common.files import THROUGHPUT
+from couette_dem.engine.decomposition import decomposition
 
 if TYPE_CHECKING:
     from couette_dem.scene.plan import Plan
@@ -82,6 +86,21 @@ def load_rates() -> tuple[dict[int, float], str]:
     return dict(DEFAULT_RATES), UNCALIBRATED
 
 
+def kept_runs() -> dict[int, list[float]]:
+    """The rates of the runs the calibration keeps ({ranks: [atom-steps/s, ...]}, the last
+    :data:`KEPT_RUNS` per rank count, oldest first); empty before any run has finished here."""
+    found = _read().get("runs")
+    out: dict[int, list[float]] = {}
+    for key, values in found.items() if isinstance(found, dict) else []:
+        try:
+            rates = [float(v) for v in values if isinstance(v, int | float) and v > 0]
+            if rates:
+                out[int(key)] = rates
+        except (TypeError, ValueError):
+            continue
+    return out
+
+
 def record_run(ranks: int, rate: float, machine: dict | None = None) -> Path | None:
     """Keep a finished run's measured throughput (atom-steps/s on ``ranks`` ranks): the rate at
     that rank count becomes the median of the last :data:`KEPT_RUNS` recorded. Returns the file,
@@ -127,6 +146,85 @@ def rate_for(ranks: int, rates: dict[int, float]) -> float:
         return rates[ranks]
     nearest = nearest_measured(ranks, rates)
     return rates[nearest] * (0.9 * ranks / nearest if ranks > nearest else ranks / nearest / 0.9)
+
+
+#: an uncalibrated prediction's range: the engine's throughput differs this much between
+#: machines (the defaults, 1.14e7 atom-steps/s on 2 ranks, against 3.6e6 measured on a slower
+#: 2-core machine: 3.2x)
+UNCALIBRATED_FACTOR = 4.0
+#: fewest kept runs whose spread gives a calibrated range (:func:`cost_range`)
+MIN_RUNS_FOR_SPREAD = 3
+
+
+def cost_range(ranks: int, rates: dict[int, float], source: str, runs: dict[int, list[float]] | None = None) -> dict:
+    """The range of a cost predicted at ``ranks`` from ``rates`` (of ``source``): factors
+    ``low`` and ``high`` (-) on the predicted wall time, with their ``basis`` (a sentence).
+
+    A cost is atom-steps over the rate, and a calibrated rate is the median of the last
+    :data:`~couette_dem.engine.resources.KEPT_RUNS` runs recorded on this machine at a rank
+    count (``runs``, default :func:`~couette_dem.engine.resources.kept_runs`), so the range is
+    the one those runs span: median over the fastest, median over the slowest, of the rank
+    count the rate comes from (the nearest measured); with fewer than
+    :data:`MIN_RUNS_FOR_SPREAD` runs there, every rank count's runs pooled, each over its own
+    median. The runs' spread is the machine's (its load, the scenes' contacts), not the
+    model's error alone, and a sweep that runs while the machine is busier than when the runs
+    were kept falls outside it. Uncalibrated, or with fewer than :data:`MIN_RUNS_FOR_SPREAD`
+    runs in all: :data:`UNCALIBRATED_FACTOR` either way."""
+    wide = {"low": 1.0 / UNCALIBRATED_FACTOR, "high": UNCALIBRATED_FACTOR}
+    if source == UNCALIBRATED:
+        return {**wide, "basis": f"uncalibrated: a factor {UNCALIBRATED_FACTOR:g} either way"}
+    runs = kept_runs() if runs is None else runs
+    count = nearest_measured(ranks, rates)
+    ratios = [r / rates[count] for r in runs.get(count, [])]
+    where = f"the {len(ratios)} runs kept at {count} rank{'s' if count > 1 else ''}"
+    if len(ratios) < MIN_RUNS_FOR_SPREAD:
+        ratios = [r / statistics.median(rs) for rs in runs.values() for r in rs]
+        where = f"the {len(ratios)} runs kept at every rank count, each over its median"
+    if len(ratios) < MIN_RUNS_FOR_SPREAD:
+        return {**wide, "basis": f"too few runs kept for a spread: a factor {UNCALIBRATED_FACTOR:g} either way"}
+    low, high = 1.0 / max(ratios), 1.0 / min(ratios)
+    return {"low": min(low, 1.0), "high": max(high, 1.0), "basis": f"the spread of {where} (of at most {KEPT_RUNS})"}
+
+
+def predict(plan: Plan, rates: dict[int, float] | None = None, *, bed_ready: bool = False) -> dict:
+    """Predicted wall times (s): ``bed`` (fill, settle, lay, pre-shear at their longest; 0 when
+    ``bed_ready``: the bed is in the store or shipped with the package),
+    ``measure`` (spin-up and measuring; a still base's expected grains cost nothing), ``total``,
+    the same without the still base (``measure_unfrozen``, ``total_unfrozen``), the core-hours of
+    ``total`` and ``total_unfrozen`` on the scene's ranks (``core_hours``,
+    ``core_hours_unfrozen``), with the ``rate`` used and its ``source``; uncalibrated, also
+    ``total_low`` and ``total_high`` (s), a factor :data:`UNCALIBRATED_FACTOR` either way."""
+    source = "given"
+    if rates is None:
+        rates, source = load_rates()
+    ranks = plan.scene.numerics.ranks
+    rate = rate_for(ranks, rates)
+    if ranks not in rates:
+        # an extrapolated rate is of the measured split; the busiest rank, halo included, sets the pace
+        rate *= decomposition(plan, nearest_measured(ranks, rates))["load"] / decomposition(plan)["load"]
+    steps = plan.steps
+    prepare = plan.has_grains and not bed_ready
+    bed = plan.n_atoms * (steps["settle"] + steps["lay"] + steps["preshear"]) / rate if prepare else 0.0
+    # a still base's grains are counted as free: not integrated, their pairs left out of the list
+    # (measured: 27-43 % of the unfrozen run's time with 38 % of the atoms moving, README)
+    measure = (plan.n_atoms - plan.n_frozen_grains) * plan.measure_run_steps / rate
+    unfrozen = plan.n_atoms * plan.measure_run_steps / rate
+    return {
+        "bed": bed,
+        "measure": measure,
+        "total": bed + measure,
+        "measure_unfrozen": unfrozen,
+        "total_unfrozen": bed + unfrozen,
+        "core_hours": (bed + measure) * ranks / 3600,
+        "core_hours_unfrozen": (bed + unfrozen) * ranks / 3600,
+        "rate": rate,
+        "source": source,
+        **(
+            {"total_low": (bed + measure) / UNCALIBRATED_FACTOR, "total_high": (bed + measure) * UNCALIBRATED_FACTOR}
+            if source == UNCALIBRATED
+            else {}
+        ),
+    }
 
 
 def memory(plan: Plan) -> dict:

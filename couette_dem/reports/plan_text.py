@@ -4,7 +4,7 @@ settings, the outcome of a run."""
 from __future__ import annotations
 
 from couette_dem.common.settings import VARIABLES
-from couette_dem.reports.text import Row, fmt
+from couette_dem.reports.text import Row, fmt, interval
 from couette_dem.scene.plan import SUMMARY_UNITS
 
 #: unit of each key the cost model adds to ``check`` (:func:`couette_dem.bench.cost_model.check_report`)
@@ -44,4 +44,67 @@ def run_lines(outcome: dict) -> str:
         lines.append(
             f"engine wall time {fmt(outcome['wall_time_s'])} s, {fmt(outcome['atom_steps_per_s'])} atom-steps/s"
         )
+    return "\n".join(lines)
+
+
+#: the columns of ``sweep --plan``'s table: (heading, key of a point's or the total's figures)
+SWEEP_PLAN_COLUMNS = (
+    ("replicas", "replicas"),
+    ("branches", "branches"),
+    ("beds", "beds"),
+    ("reused", "beds_reused"),
+    ("shared", "beds_shared"),
+    ("simulated s", "simulated_s"),
+    ("core-h", "predicted_core_hours"),
+    ("core-h range", "predicted_core_hours_range"),
+    ("wall h", "wall_time_h"),
+)
+
+
+def _plan_table(rows: list[tuple[str, dict]]) -> list[str]:
+    cells = [["point", *(h for h, _ in SWEEP_PLAN_COLUMNS)]]
+    cells += [[name, *(fmt(fig.get(k)) for _, k in SWEEP_PLAN_COLUMNS)] for name, fig in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
+    return [
+        "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))) for row in cells
+    ]
+
+
+def sweep_plan_text(plan: dict) -> str:
+    """What ``couette-dem sweep SWEEP.toml --plan`` prints of a planned sweep
+    (:meth:`couette_dem.studies.sweep_plan.SweepPlan.as_dict`): the allocation and the cost
+    model, then a line per point and the total (an until-study's worst case, then its expected
+    case), beds counted once (``shared``: charged to an earlier point; ``reused``: in the store)."""
+    model, where, total = plan["cost_model"], plan["allocation"], plan["total"]
+    rates = ", ".join(f"{fmt(v)} at {k} rank{'s' if k != '1' else ''}" for k, v in model["rates"].items())
+    spread = model["range"]
+    lines = [
+        f"sweep {plan['sweep']}, planned (nothing runs) on {where['description']}: {where['slots']} replica(s) at once",
+        f"cost model: {model['source']}; {rates} atom-steps/s; range x{fmt(spread['low'])} to x{fmt(spread['high'])}"
+        f" ({spread['basis']})",
+    ]
+    until = "worst_case" in total
+    cases = [("worst case: every point runs until max_replicas or its budget binds", "worst_case")] if until else []
+    cases.append(
+        ("expected case: the listed replicas, the fewest a point runs", "expected_case") if until else ("", "")
+    )
+    for title, key in cases:
+        if title:
+            lines += ["", title]
+        rows = [(p["point"], p[key] if key else p) for p in plan["points"]]
+        lines += _plan_table([*rows, ("total", total[key] if key else total)])
+    if until:
+        binds = sorted({p["worst_case"].get("binds") for p in plan["points"]} - {None})
+        lines.append(f"worst case bound by: {', '.join(binds)}")
+        need = [p["decision"] for p in plan["points"] if p.get("decision")]
+        if need:
+            most = max(need, key=lambda d: d["time"])
+            lines.append(
+                f"a shape decision of a weakly skewed law (sigma {fmt(most['sigma'])}) needs"
+                f" ~{fmt(most['effective_samples'])} effective samples, {fmt(most['time'])} s simulated,"
+                f" {most['replicas']} replicas at the slowest point (power table)"
+            )
+    lines.append(
+        f"wall time {fmt(total['wall_time_h'])} h{interval(total['wall_time_h_range'])} on {where['description']}"
+    )
     return "\n".join(lines)
