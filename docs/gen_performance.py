@@ -338,6 +338,44 @@ def _stiffness(res: dict, part: str | None) -> list[str]:
     return lines + table(head2, ext_rows)
 
 
+def _plan_check(res: dict, part: str | None) -> list[str]:
+    rows = []
+    for st in res.get("studies") or []:
+        m = st.get("measured") or {}
+        span = st.get("predicted_core_hours_range") or [None, None]
+        until = (
+            f"{fmt(st.get('expected_core_hours'))} / {fmt(st.get('worst_core_hours'))}"
+            f" ({'between' if st.get('between_expected_and_worst') else 'outside'})"
+            if "worst_core_hours" in st
+            else "-"
+        )
+        rows.append(
+            [
+                f"`{st.get('study')}`",
+                str((st.get("measured_on") or {}).get("date") or "-")[:10],
+                f"{m.get('replicas')} ({m.get('points_done')}/{m.get('points')} points done)",
+                fmt(m.get("core_hours")),
+                f"{fmt(st.get('predicted_core_hours'))} [{fmt(span[0])}, {fmt(span[1])}]",
+                fmt(st.get("ratio")),
+                f"{fmt(st.get('like_for_like_core_hours'))} ({fmt(st.get('like_for_like_ratio'))})",
+                until,
+                str(st.get("compared")),
+            ]
+        )
+    head = [
+        "study",
+        "measured",
+        "replicas",
+        "measured core-h",
+        "predicted core-h [range]",
+        "predicted / measured",
+        "replicas that ran: predicted (ratio)",
+        "until: expected / worst",
+        "compared",
+    ]
+    return table(head, rows)
+
+
 #: benchmark name (its file docs/data/bench/NAME.json) -> (the command that writes it, its renderer)
 BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     "speed_error": ("couette-dem bench speed-error --result docs/data/bench/speed_error.json", _speed_error),
@@ -376,6 +414,11 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     ),
     "dumps": ("couette-dem bench dumps --result docs/data/bench/dumps.json", _dumps),
     "fbm": ("couette-dem bench fbm --result docs/data/bench/fbm.json", _fbm),
+    "plan_check": (
+        "couette-dem bench plan docs/data/studies/mohr_coulomb docs/data/studies/fig2 tests/data/plan_check/tiny "
+        "--result docs/data/bench/plan_check.json",
+        _plan_check,
+    ),
 }
 
 

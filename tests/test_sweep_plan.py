@@ -57,7 +57,9 @@ def test_beds_are_counted_once_and_branches_measure_only(tmp_path):
     plan0 = make_plan(scene)
     cost = predict(plan0, rates=RATES)
     run = scene.run
-    assert total["simulated_measure_s"] == pytest.approx(4 * (run.spinup_time + run.measure_time) + 4 * run.measure_time)
+    assert total["simulated_measure_s"] == pytest.approx(
+        4 * (run.spinup_time + run.measure_time) + 4 * run.measure_time
+    )
     assert total["simulated_bed_s"] == pytest.approx(2 * (run.settle_time + run.lay_time))
     first = plan["points"][0]
     branch = cost["measure"] * plan0.steps["measure"] / plan0.measure_run_steps
@@ -70,7 +72,9 @@ def test_beds_are_counted_once_and_branches_measure_only(tmp_path):
     assert high == pytest.approx(total["predicted_core_hours"] * 2.0 / 1.6)
     # independent replicas each get a bed of their own and spin up
     plain = _plan(_sweep(tmp_path, body, "plain.toml"))["total"]
-    assert (plain["beds"], plain["branches"]) == (4, 0) and plain["predicted_core_hours"] > total["predicted_core_hours"]
+    assert (plain["beds"], plain["branches"]) == (4, 0) and plain["predicted_core_hours"] > total[
+        "predicted_core_hours"
+    ]
 
 
 def test_a_bed_in_the_store_is_reused_and_costs_nothing(tmp_path):

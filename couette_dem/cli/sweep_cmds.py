@@ -22,16 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--spring-constant", type=real(), nargs="+", default=None, metavar="K", help="kappa values (N m/rad)"
     )
-    p.add_argument(
-        "--out",
-        default=None,
-        help="sweep folder (one folder per point, one run folder per replica); not used by --plan",
-    )
-    p.add_argument(
-        "--plan",
-        action="store_true",
-        help="print the predicted cost (replicas, beds, simulated s, core-hours, wall time) and run nothing",
-    )
+    p.add_argument("--out", default=None, help="sweep folder (a folder per point, a run folder per replica)")
+    p.add_argument("--plan", action="store_true", help="print the predicted cost (core-hours, wall time); run nothing")
     p.add_argument("--jobs", type=count(1), default=None, help="replicas run at once (default 1)")
     p.add_argument(
         "--np",
@@ -40,19 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         dest="ranks",
         help="MPI ranks per replica (default: the scene's numerics.ranks)",
     )
+    p.add_argument("--cores", type=count(1), metavar="N", help="with --plan: the allocation's cores (not with --jobs)")
     p.add_argument(
-        "--cores",
-        type=count(1),
-        default=None,
-        metavar="N",
-        help="with --plan: the allocation's cores (not with --jobs)",
-    )
-    p.add_argument(
-        "--replicas-per-job",
-        type=count(1),
-        default=None,
-        metavar="K",
-        help="with --plan: replicas each of the --jobs runs side by side (default 1)",
+        "--replicas-per-job", type=count(1), metavar="K", help="with --plan: replicas per --jobs (default 1)"
     )
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the replicas on this Dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="no progress display")

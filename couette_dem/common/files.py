@@ -79,6 +79,10 @@ def preshear_restart(chunk: int) -> str:
 
 # --- a sweep, the cache
 SWEEP_JSON = "sweep.json"
+#: a published or measured sweep's record: the sweep file it ran, its date and machine (docs/data/studies/NAME/)
+PUBLISHED_JSON = "published.json"
+#: the cost model's calibration (throughput.json) kept beside a measured sweep, as it was when planned
+PLAN_CALIBRATION = "calibration.json"
 SWEEP_CSV = "sweep.csv"
 SWEEP_PLOT = "sweep.png"
 SWEEP_SCENE = "sweep_scene.toml"

@@ -28,13 +28,14 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from couette_dem.common import files
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.studies.spec import SweepSpec, expand, read_sweep_file
 from couette_dem.studies.sweep_plan import allocation, plan_sweep
 
 #: the files of a measured sweep's folder
-PUBLISHED, TABLE, CALIBRATION = "published.json", "sweep.json", "calibration.json"
+PUBLISHED, TABLE, CALIBRATION = files.PUBLISHED_JSON, files.SWEEP_JSON, files.PLAN_CALIBRATION
 
 
 def as_run_spec(path: Path, as_run: dict[str, Any]) -> SweepSpec:
