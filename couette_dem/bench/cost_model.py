@@ -16,6 +16,7 @@ the spread of the runs the calibration keeps (:func:`cost_range`).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from couette_dem.beds.store import bed_status
 from couette_dem.common import settings
@@ -43,6 +44,9 @@ from couette_dem.engine.resources import (
     record_run,
     save_rates,
 )
+
+if TYPE_CHECKING:
+    from couette_dem.scene.plan import Plan
 
 __all__ = [
     "CALIBRATION_FILE",
