@@ -4,6 +4,8 @@ shorthand grid of drive velocities x spring constants over a base scene."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
+from typing import Any
 
 from .args import add_beds, add_bootstrap, add_force_resume, add_json, count, real
 from .output import emit
@@ -23,7 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--spring-constant", type=real(), nargs="+", default=None, metavar="K", help="kappa values (N m/rad)"
     )
     p.add_argument("--out", required=True, help="sweep folder (one folder per point, one run folder per replica)")
-    p.add_argument("--jobs", type=count(1), default=1, help="replicas run at once (default 1)")
+    p.add_argument(
+        "--jobs", type=count(1), default=None, help="replicas run at once (default 1); with --slurm, Slurm jobs"
+    )
     p.add_argument(
         "--np",
         type=count(1),
@@ -32,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="MPI ranks per replica (default: the scene's numerics.ranks)",
     )
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the replicas on this Dask scheduler")
+    _add_slurm(p)
     p.add_argument("--no-progress", action="store_true", help="no progress display")
     add_bootstrap(p, "the confidence intervals of each point")
     add_force_resume(
@@ -47,6 +52,41 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("folder", help="sweep folder (from couette-dem sweep)")
     add_json(s, "the omega_c estimate and the Mohr-Coulomb fit")
     s.set_defaults(func=cmd_study)
+
+
+#: the options of --slurm beside --jobs and --np: metavar, type, help
+SLURM_OPTIONS: dict[str, tuple[str, Callable[[str], Any], str]] = {
+    "replicas_per_job": ("K", count(1), "replicas one Slurm job runs at once (default 1)"),
+    "partition": ("P", str, "sbatch -p (default: the cluster's default partition)"),
+    "account": ("A", str, "sbatch -A"),
+    "walltime": ("T", str, "sbatch -t, e.g. 04:00:00 (default: the partition's)"),
+    "memory": ("M", str, "sbatch --mem of a job, e.g. 16GB (default: the plans' prediction)"),
+}
+
+
+def _add_slurm(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--slurm",
+        action="store_true",
+        help="run the replicas on Slurm jobs (dask-jobqueue, sbatch); options also from the file's [slurm] table",
+    )
+    for name, (metavar, kind, text) in SLURM_OPTIONS.items():
+        p.add_argument("--" + name.replace("_", "-"), type=kind, default=None, metavar=metavar, help=text)
+
+
+def slurm_options(args: argparse.Namespace, spec):
+    """The Slurm options of the command line over the sweep file's [slurm] table; None without
+    --slurm (where a Slurm option is refused)."""
+    from couette_dem.common.errors import ConfigError
+    from couette_dem.studies.slurm import with_options
+
+    given = {name: getattr(args, name) for name in SLURM_OPTIONS}
+    if not args.slurm:
+        for name, value in given.items():
+            if value is not None:
+                raise ConfigError("--" + name.replace("_", "-"), value, "a Slurm option: only with --slurm")
+        return None
+    return with_options(spec.slurm, jobs=args.jobs, np=args.ranks, **given)
 
 
 def read_spec(args: argparse.Namespace):
@@ -72,11 +112,13 @@ def read_spec(args: argparse.Namespace):
 def cmd_sweep(args: argparse.Namespace) -> int:
     from couette_dem.studies.sweep import format_table, run_sweep
 
+    spec = read_spec(args)
     rows = run_sweep(
-        read_spec(args),
+        spec,
         args.out,
-        jobs=args.jobs,
+        jobs=args.jobs or 1,
         ranks=args.ranks,
+        slurm=slurm_options(args, spec),
         force=args.force,
         resume=args.resume,
         scheduler=args.scheduler,

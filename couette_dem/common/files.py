@@ -26,7 +26,8 @@ A prepared bed in the bed store (:mod:`couette_dem.beds`)::
     prepare.txt         the engine's screen output; preshear.txt the pre-shear trace
 
 A sweep's folder (:mod:`couette_dem.studies.sweep`): ``sweep.json``, ``sweep.csv``,
-``sweep.png``, ``sweep_scene.toml`` and one run folder per point. The cache folder holds the
+``sweep.png``, ``sweep_scene.toml``, one run folder per point and, run with ``--slurm``, its jobs'
+output in ``slurm/``. The cache folder holds the
 measured engine throughput, ``throughput.json``.
 
 ``couette-dem report DIR`` writes ``report.html`` (one page, its figures embedded) and the
@@ -88,6 +89,8 @@ SWEEP_SPEC = "sweep_spec.json"
 POINT_JSON = "point.json"
 #: a replica's error, in its run folder, when its run failed
 REPLICA_ERROR = "error.txt"
+#: the output of a sweep's Slurm jobs (``--slurm``), one .out and .err per job
+SLURM_LOGS = "slurm"
 #: the figures of a study, from a sweep folder
 STUDY_FIG2 = "fig2.png"
 STUDY_FIG1 = "fig1.png"

@@ -26,6 +26,10 @@ A sweep file (TOML) names its base scene and its axes::
     budget_core_seconds = 3600.0       # and/or budget_simulated_seconds
     max_replicas = 8
 
+    [slurm]                            # optional: how --slurm runs it (couette_dem.studies.slurm)
+    jobs = 8
+    replicas_per_job = 2
+
 Unquoted dotted keys (``drive.omega = [...]``, which TOML reads as nested tables) mean the
 same. ``grid`` crosses the axes; ``zip`` pairs their i-th values (all axes of one length).
 Scenes that differ only in ``run.seed`` are one **point** with several **replicas**, whose
@@ -44,7 +48,7 @@ import copy
 import itertools
 import math
 import re
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +56,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.scene.sections import SECTIONS
+from couette_dem.studies import slurm as slurm_options
 
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
@@ -204,6 +209,8 @@ class SweepSpec:
         How later replicas branch from a point's first, None for independent replicas.
     source : str
         The sweep file (or a description of a command-line sweep), for messages.
+    slurm : SlurmOptions or None
+        The sweep file's ``[slurm]`` table, used with ``--slurm`` (the command line's options win).
     """
 
     base: dict
@@ -213,6 +220,7 @@ class SweepSpec:
     until: Until | None = None
     source: str = "sweep"
     branch: Branch | None = None
+    slurm: slurm_options.SlurmOptions | None = None
 
     @property
     def swept_keys(self) -> list[str]:
@@ -227,6 +235,7 @@ class SweepSpec:
             "axes": self.axes,
             "until": None if self.until is None else vars(self.until),
             "branch": None if self.branch is None else vars(self.branch),
+            "slurm": None if self.slurm is None else self.slurm.as_dict(),
             "points": {p.name: {"values": p.values, "seeds": p.seeds} for p in self.points},
         }
 
@@ -407,7 +416,7 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     except OSError as err:
         raise ConfigError("sweep file", source, f"a readable TOML file ({err.strerror})") from err
     data = config.parse_toml(text, source=source)
-    known = {"base", "beds", "branch", "mode", "set", "sweep", "until"}
+    known = {"base", "beds", "branch", "mode", "set", "slurm", "sweep", "until"}
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
@@ -433,7 +442,9 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     mode = data.get("mode", mode or "grid")
     until, branch = _until(data.get("until"), source), _branch(data.get("branch"), source)
     distinct = _beds(data.get("beds"), axes, source)
-    return expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
+    on_slurm = None if "slurm" not in data else slurm_options.read_table(data["slurm"], source)
+    spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
+    return replace(spec, slurm=on_slurm)
 
 
 def grid(base: dict, omegas: list, spring_constants: list) -> SweepSpec:

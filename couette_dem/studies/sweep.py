@@ -20,6 +20,7 @@ taken, so every point and replica appears exactly once.
 
 from __future__ import annotations
 
+import copy
 import shutil
 import traceback
 from pathlib import Path
@@ -28,12 +29,15 @@ from typing import Any
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError
 from couette_dem.common.files import POINT_JSON, REPLICA_ERROR, SWEEP_JSON, SWEEP_SCENE, SWEEP_SPEC
+from couette_dem.engine import resources
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.folder import RunFolder, check_output_folder
 from couette_dem.scene import config
+from couette_dem.scene.plan import make_plan
 from couette_dem.studies import pooling
 from couette_dem.studies.executor import Executor
 from couette_dem.studies.points import PointState
+from couette_dem.studies.slurm import SlurmOptions, SlurmPool
 from couette_dem.studies.spec import SweepSpec
 from couette_dem.studies.table import columns, format_table, row, write_table
 
@@ -108,13 +112,27 @@ def _prepare_folder(spec: SweepSpec, out: Path, force: bool, resume: bool, ranks
     elif not resume:  # a resumed sweep may also start in a new folder
         check_output_folder(out, force=force, resume=False, markers=(SWEEP_JSON, SWEEP_SCENE), kind="sweep")
     # the engine is there before anything is written or removed
-    largest = max(config.scene_from_dict(s).numerics.ranks for p in spec.points for s in p.scenes.values())
-    EngineProfile().resolve(ranks or largest)
+    EngineProfile().resolve(ranks or _largest_ranks(spec))
     if not resume and out.is_dir() and any(out.iterdir()):
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / SWEEP_SCENE).write_text(base_text)
     jsonio.write_json(out / SWEEP_SPEC, spec.as_dict())
+
+
+def _largest_ranks(spec: SweepSpec) -> int:
+    return max(config.scene_from_dict(s).numerics.ranks for p in spec.points for s in p.scenes.values())
+
+
+def _replica_memory_mb(spec: SweepSpec, ranks: int | None) -> float:
+    """The largest predicted memory of a replica's engine over the points (all its ranks), MB."""
+    largest = 0.0
+    for point in spec.points:
+        data = copy.deepcopy(next(iter(point.scenes.values())))
+        if ranks is not None:
+            data.setdefault("numerics", {})["ranks"] = ranks
+        largest = max(largest, resources.memory(make_plan(config.scene_from_dict(data)))["total"])
+    return largest
 
 
 def _states(spec: SweepSpec, out: Path, resume: bool) -> list[PointState]:
@@ -141,6 +159,7 @@ def run_sweep(
     force: bool = False,
     resume: bool = False,
     scheduler: str | None = None,
+    slurm: SlurmOptions | None = None,
     bootstrap: int = 200,
     seed: int = 0,
     plot: bool = True,
@@ -165,6 +184,9 @@ def run_sweep(
         Replace an existing sweep folder / continue one (finished replicas are kept).
     scheduler : str, optional
         Address of a Dask scheduler; runs the replicas there instead of in local processes.
+    slurm : SlurmOptions, optional
+        Run the replicas on Slurm jobs (:mod:`couette_dem.studies.slurm`); its ``np`` replaces
+        ``ranks`` where given, and ``jobs`` is its own.
     bootstrap, seed : int
         Resamples and seed of the intervals (each replica's analysis and the pooled rows).
     plot : bool
@@ -177,11 +199,18 @@ def run_sweep(
         Show points done, replicas running and failed, with an ETA, on stderr.
     """
     out = Path(out)
+    if slurm is not None:
+        ranks = slurm.np or ranks
+        if scheduler is not None:
+            raise ConfigError("--scheduler", scheduler, "not with --slurm, which starts a scheduler of its own")
     _check_args(jobs, ranks, bootstrap)
     _prepare_folder(spec, out, force, resume, ranks)
     states = _states(spec, out, resume)
     store = str(beds) if beds is not None else None
-    executor = Executor(jobs, scheduler)
+    pool = None
+    if slurm is not None:  # a job books the CPUs of its replicas' largest number of ranks
+        pool = SlurmPool(slurm, ranks or _largest_ranks(spec), _replica_memory_mb(spec, ranks), out)
+    executor = Executor(jobs, scheduler, pool)
     try:
         _drive(states, spec, out, executor, jobs, (ranks, bootstrap, seed, store), progress)
     finally:
@@ -241,7 +270,10 @@ def _drive(
             for fut in executor.wait(set(pending)):
                 state, seed_ = pending.pop(fut)
                 state.running.discard(seed_)
-                outcome = fut.result()
+                outcome, lost = executor.outcome(fut)
+                if lost is not None:  # the cluster gave up on it: failed, and run again by --resume
+                    outcome = {"status": "failed", "error": lost}
+                    (state.replica_folder(seed_) / REPLICA_ERROR).write_text(lost + "\n")
                 if outcome["status"] == "done":
                     state.load(seed_)
                 else:
