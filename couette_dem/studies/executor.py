@@ -68,10 +68,11 @@ class Executor:
             from couette_dem.studies.slurm import KEEP_INTERVAL_S
 
             while True:
+                self.slurm.keep()
                 try:
                     return set(wait(list(pending), timeout=KEEP_INTERVAL_S, return_when="FIRST_COMPLETED").done)
                 except (TimeoutError, asyncio.TimeoutError):  # one and the same from Python 3.11
-                    self.slurm.keep()
+                    continue
         return set(cf.wait(pending, return_when=cf.FIRST_COMPLETED).done)
 
     @staticmethod

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 import re
 import shutil
+import warnings
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -182,6 +183,10 @@ def make_cluster(options: SlurmOptions, ranks: int, memory: str, log_folder: str
     )
 
 
+class SlurmJobLost(UserWarning):
+    """A sweep's Slurm job ended before the sweep did; its replicas run again elsewhere."""
+
+
 class SlurmPool:
     """The cluster of a sweep: ``options.jobs`` Slurm jobs, kept while it runs."""
 
@@ -189,18 +194,34 @@ class SlurmPool:
         if shutil.which("sbatch") is None:
             raise CouetteError("--slurm: sbatch is not on PATH (this machine is not a Slurm login node)")
         self.jobs = options.jobs
-        (out / SLURM_LOGS).mkdir(parents=True, exist_ok=True)
-        self.cluster = make_cluster(options, ranks, job_memory(options, replica_mb), out / SLURM_LOGS)
+        self.logs = out / SLURM_LOGS
+        self.logs.mkdir(parents=True, exist_ok=True)
+        self.seen: set[str] = set()  # ids of the jobs running at the last look
+        self.cluster = make_cluster(options, ranks, job_memory(options, replica_mb), self.logs)
         self.cluster.scale(jobs=self.jobs)
 
     @property
     def scheduler_address(self) -> str:
         return str(self.cluster.scheduler_address)
 
-    def keep(self) -> None:
+    def keep(self) -> list[str]:
         """Submit again the jobs that have ended (dask-jobqueue forgets a lost worker's job
-        ``distributed.deploy.lost-worker-timeout`` after it left, and scaling brings it back)."""
+        ``distributed.deploy.lost-worker-timeout`` after it left, and scaling brings it back);
+        returns the ids of the jobs found ended since the last look, each also told as a
+        :class:`SlurmJobLost` warning."""
+        current = {str(job.job_id) for job in self.cluster.workers.values() if getattr(job, "job_id", None)}
+        ended = sorted(self.seen - current)
+        for job_id in ended:
+            warnings.warn(
+                f"Slurm job {job_id} ended while the sweep ran (scancel, its walltime or its node lost; "
+                f"its output: {self.logs}/{JOB_NAME}-{job_id}.err): another job is submitted, and the "
+                "replicas it ran are run again, resuming from their restart files",
+                SlurmJobLost,
+                stacklevel=2,
+            )
+        self.seen = current
         self.cluster.scale(jobs=self.jobs)
+        return ended
 
     def close(self) -> None:
         """Cancel the jobs and stop the scheduler."""

@@ -2,7 +2,7 @@
 
 Debian's ``slurmctld``, ``slurmd``, ``munge`` and ``slurm-client`` packages
 (``apt-get install slurmctld slurmd munge slurm-client``), started by root without systemd, with
-everything in one folder: the munge key and its daemon's socket, ``slurm.conf`` (one node of this
+everything in one folder (but munged's socket): the munge key, ``slurm.conf`` (one node of this
 machine's CPUs, one partition ``local``, ports picked free), the daemons' state, spool, pid and
 log files. Nothing under ``/etc`` or ``/run`` is used, so it runs beside any other Slurm or munge
 of the machine::
@@ -25,6 +25,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,7 +62,7 @@ SlurmdPort={d_port}
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
-AuthInfo=socket={folder}/run/munge.socket
+AuthInfo=socket={socket}
 CredType=cred/munge
 ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
@@ -99,11 +100,16 @@ class LocalSlurm:
         CPUs of its one node, -.
     memory_mb : int
         Memory of its one node, MB (below the machine's, as Slurm requires).
+    socket : Path
+        The munge daemon's socket, in a folder of its own under the system's temporary folder:
+        munged wants every folder above its socket open to all, which a private ``folder`` may
+        not be.
     """
 
     folder: Path
     cpus: int
     memory_mb: int
+    socket: Path
 
     @property
     def conf(self) -> Path:
@@ -152,7 +158,9 @@ def write(folder: str | Path, cpus: int | None = None) -> LocalSlurm:
     folder = Path(folder).resolve()
     if (folder / "slurm.conf").exists():
         raise SlurmStartError(f"{folder} holds a slurm.conf already: stop that cluster and remove it, or give another")
-    slurm = LocalSlurm(folder, cpus or os.cpu_count() or 1, _memory_mb())
+    socket_folder = Path(tempfile.mkdtemp(prefix="couette-munge-"))
+    socket_folder.chmod(0o755)
+    slurm = LocalSlurm(folder, cpus or os.cpu_count() or 1, _memory_mb(), socket_folder / "munge.socket")
     for sub, mode in FOLDER_MODES.items():
         (folder / sub).mkdir(parents=True, exist_ok=True)
         (folder / sub).chmod(mode)
@@ -162,6 +170,7 @@ def write(folder: str | Path, cpus: int | None = None) -> LocalSlurm:
         CONF_TEMPLATE.format(
             host=host,
             folder=folder,
+            socket=slurm.socket,
             ctld_port=_free_port(),
             d_port=_free_port(),
             cpus=slurm.cpus,
@@ -178,7 +187,7 @@ def _daemon_argv(slurm: LocalSlurm, daemon: str) -> list[str]:
     if daemon == "munged":
         return [
             "munged",
-            f"--socket={f}/run/munge.socket",
+            f"--socket={slurm.socket}",
             f"--key-file={f}/munge/munge.key",
             f"--log-file={f}/log/munged.log",
             f"--pid-file={f}/run/munged.pid",
@@ -237,9 +246,10 @@ def open_folder(folder: str | Path) -> LocalSlurm:
     text = (folder / "slurm.conf").read_text() if (folder / "slurm.conf").is_file() else ""
     node = next((line for line in text.splitlines() if line.startswith("NodeName=")), "")
     fields = dict(part.split("=", 1) for part in node.split())
-    if not fields:
+    auth = next((line for line in text.splitlines() if line.startswith("AuthInfo=socket=")), "")
+    if not fields or not auth:
         raise SlurmStartError(f"{folder} holds no slurm.conf of a local cluster")
-    return LocalSlurm(folder, int(fields["CPUs"]), int(fields["RealMemory"]))
+    return LocalSlurm(folder, int(fields["CPUs"]), int(fields["RealMemory"]), Path(auth.split("=", 2)[2]))
 
 
 def _alive(pid: int) -> bool:
@@ -250,6 +260,15 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def _runs(pid: int, daemon: str) -> bool:
+    """Whether process ``pid`` is alive and is ``daemon`` (a pid file can outlive its process,
+    and its number be given to another)."""
+    try:
+        return _alive(pid) and Path(f"/proc/{pid}/comm").read_text().strip() == daemon
+    except OSError:
+        return False
 
 
 def stop(slurm: LocalSlurm, timeout: float = 15.0) -> None:
@@ -266,16 +285,17 @@ def stop(slurm: LocalSlurm, timeout: float = 15.0) -> None:
                 if left.returncode != 0 or not left.stdout.split():
                     break
                 time.sleep(0.5)
-    for daemon in reversed(DAEMONS):
-        pid = slurm.pid(daemon)
-        if pid is None or not _alive(pid):
-            continue
+    pids = [pid for daemon in reversed(DAEMONS) if (pid := slurm.pid(daemon)) is not None and _runs(pid, daemon)]
+    for pid in pids:
         os.kill(pid, signal.SIGTERM)
-        deadline = time.monotonic() + timeout
-        while _alive(pid) and time.monotonic() < deadline:
-            time.sleep(0.2)
+    deadline = time.monotonic() + timeout
+    while any(_alive(pid) for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    for pid in pids:
         if _alive(pid):
             os.kill(pid, signal.SIGKILL)
+    if slurm.socket.parent.name.startswith("couette-munge-"):
+        shutil.rmtree(slurm.socket.parent, ignore_errors=True)
 
 
 def main(argv: list[str] | None = None) -> int:
