@@ -75,18 +75,11 @@ def _add_slurm(p: argparse.ArgumentParser) -> None:
 
 
 def slurm_options(args: argparse.Namespace, spec):
-    """The Slurm options of the command line over the sweep file's [slurm] table; None without
-    --slurm (where a Slurm option is refused)."""
-    from couette_dem.common.errors import ConfigError
-    from couette_dem.studies.slurm import with_options
+    """The command line's Slurm options over the sweep file's [slurm] table; None without --slurm."""
+    from couette_dem.studies.slurm import command_line
 
     given = {name: getattr(args, name) for name in SLURM_OPTIONS}
-    if not args.slurm:
-        for name, value in given.items():
-            if value is not None:
-                raise ConfigError("--" + name.replace("_", "-"), value, "a Slurm option: only with --slurm")
-        return None
-    return with_options(spec.slurm, jobs=args.jobs, np=args.ranks, **given)
+    return command_line(args.slurm, spec.slurm, jobs=args.jobs, np=args.ranks, **given)
 
 
 def read_spec(args: argparse.Namespace):

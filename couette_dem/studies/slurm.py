@@ -147,6 +147,18 @@ def with_options(base: SlurmOptions | None, **given: Any) -> SlurmOptions:
     return replace(base or SlurmOptions(), **chosen)
 
 
+def command_line(on: bool, table: SlurmOptions | None, **given: Any) -> SlurmOptions | None:
+    """The options of ``--slurm`` (``on``): the sweep file's ``table`` with the command line's
+    options that were given in their place; None without ``--slurm``, where an option of Slurm
+    alone (not ``jobs`` or ``np``) is refused."""
+    if on:
+        return with_options(table, **given)
+    for key, value in given.items():
+        if value is not None and key not in ("jobs", "np"):
+            raise ConfigError("--" + key.replace("_", "-"), value, "a Slurm option: only with --slurm")
+    return None
+
+
 def job_memory(options: SlurmOptions, replica_mb: float) -> str:
     """A job's ``--mem``: the options' own, else ``replicas_per_job`` replicas of ``replica_mb``
     (the plans' predicted memory of all ranks of a replica, MB) and :data:`WORKER_MEMORY_MB`,

@@ -10,7 +10,8 @@ a column per swept key named by its dotted path: the quantities of Fig. 2 of Dal
 Mohr-Coulomb check (static torque against plate weight).
 
 Replicas run concurrently, ``jobs`` at a time, in local worker processes or, given a Dask
-scheduler address, on a Dask cluster (``pip install 'couette_dem[sweep]'``). A point with an
+scheduler address, on a Dask cluster (``pip install 'couette_dem[sweep]'``), or on Slurm jobs
+(:mod:`couette_dem.studies.slurm`). A point with an
 ``[until]`` table gets replicas (seeds after its largest) until its target is reached or the
 next one would overrun its budget; its row says which (``stop_reason``). With ``resume``,
 finished replicas are kept and not run again, a killed one is resumed from its restart files
