@@ -21,6 +21,7 @@ from couette_dem.common.errors import CouetteError
 COMMAND_MODULES = (
     "pipeline",
     "sweep_cmds",
+    "study_cmds",
     "analysis_cmds",
     "profile_cmds",
     "contacts_cmds",
@@ -36,7 +37,7 @@ COMMANDS = {
     "check": "pipeline",
     "run": "pipeline",
     "sweep": "sweep_cmds",
-    "study": "sweep_cmds",
+    "study": "study_cmds",
     "analyze": "analysis_cmds",
     "analyze-trace": "analysis_cmds",
     "fit": "analysis_cmds",

@@ -4,6 +4,8 @@ shorthand grid of drive velocities x spring constants over a base scene."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
+from typing import Any
 
 from .args import add_beds, add_bootstrap, add_force_resume, add_json, count, real
 from .output import emit
@@ -24,7 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default=None, help="sweep folder (a folder per point, a run folder per replica)")
     p.add_argument("--plan", action="store_true", help="print the predicted cost (core-hours, wall time); run nothing")
-    p.add_argument("--jobs", type=count(1), default=None, help="replicas run at once (default 1)")
+    p.add_argument(
+        "--jobs", type=count(1), default=None, help="replicas run at once (default 1); with --slurm, Slurm jobs"
+    )
     p.add_argument(
         "--np",
         type=count(1),
@@ -33,10 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="MPI ranks per replica (default: the scene's numerics.ranks)",
     )
     p.add_argument("--cores", type=count(1), metavar="N", help="with --plan: the allocation's cores (not with --jobs)")
-    p.add_argument(
-        "--replicas-per-job", type=count(1), metavar="K", help="with --plan: replicas per --jobs (default 1)"
-    )
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the replicas on this Dask scheduler")
+    _add_slurm(p)
     p.add_argument("--no-progress", action="store_true", help="no progress display")
     add_bootstrap(p, "the confidence intervals of each point")
     add_force_resume(
@@ -45,13 +47,38 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_json(p, "the table")
     add_beds(p)
     p.set_defaults(func=cmd_sweep)
-    s = sub.add_parser(
-        "study",
-        help="the figures and regime estimates of a sweep folder (Fig. 1, Fig. 2, friction law, Mohr-Coulomb)",
+
+
+#: the options of --slurm beside --jobs and --np: metavar, type, help
+SLURM_OPTIONS: dict[str, tuple[str, Callable[[str], Any], str]] = {
+    "replicas_per_job": (
+        "K",
+        count(1),
+        "replicas one Slurm job (or, with --plan, one of --jobs) runs at once (default 1)",
+    ),
+    "partition": ("P", str, "sbatch -p (default: the cluster's default partition)"),
+    "account": ("A", str, "sbatch -A"),
+    "walltime": ("T", str, "sbatch -t, e.g. 04:00:00 (default: the partition's)"),
+    "memory": ("M", str, "sbatch --mem of a job, e.g. 16GB (default: the plans' prediction)"),
+}
+
+
+def _add_slurm(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--slurm",
+        action="store_true",
+        help="run the replicas on Slurm jobs (dask-jobqueue, sbatch); options also from the file's [slurm] table",
     )
-    s.add_argument("folder", help="sweep folder (from couette-dem sweep)")
-    add_json(s, "the omega_c estimate and the Mohr-Coulomb fit")
-    s.set_defaults(func=cmd_study)
+    for name, (metavar, kind, text) in SLURM_OPTIONS.items():
+        p.add_argument("--" + name.replace("_", "-"), type=kind, default=None, metavar=metavar, help=text)
+
+
+def slurm_options(args: argparse.Namespace, spec):
+    """The command line's Slurm options over the sweep file's [slurm] table; None without --slurm."""
+    from couette_dem.studies.slurm import command_line
+
+    given = {name: getattr(args, name) for name in SLURM_OPTIONS}
+    return command_line(args.slurm, spec.slurm, jobs=args.jobs, np=args.ranks, **given)
 
 
 def read_spec(args: argparse.Namespace):
@@ -67,16 +94,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     if args.plan:
         return cmd_plan(args)
-    for flag, value in (("--cores", args.cores), ("--replicas-per-job", args.replicas_per_job)):
-        if value is not None:
-            raise ConfigError(flag, value, "an allocation to plan for: given with --plan only")
+    if args.cores is not None:
+        raise ConfigError("--cores", args.cores, "an allocation to plan for: given with --plan only")
+    if args.replicas_per_job is not None and not args.slurm:
+        raise ConfigError("--replicas-per-job", args.replicas_per_job, "given with --plan or --slurm only")
     if args.out is None:
         raise ConfigError("--out", None, "the sweep folder to run in (or --plan, to run nothing)")
+    spec = read_spec(args)
     rows = run_sweep(
-        read_spec(args),
+        spec,
         args.out,
         jobs=args.jobs or 1,
         ranks=args.ranks,
+        slurm=slurm_options(args, spec),
         force=args.force,
         resume=args.resume,
         scheduler=args.scheduler,
@@ -98,29 +128,3 @@ def cmd_plan(args: argparse.Namespace) -> int:
     where = allocation(args.cores, args.jobs, args.ranks, args.replicas_per_job, spec=spec)
     plan = plan_sweep(spec, allocation_=where, beds=args.beds)
     return emit(plan.as_dict(), args.json, sweep_plan_text)
-
-
-def cmd_study(args: argparse.Namespace) -> int:
-    from couette_dem.reports.text import fmt
-    from couette_dem.studies.figures import study_report
-
-    report = study_report(args.folder)
-
-    def text(clean: dict) -> str:
-        lines = [f"{clean['points']} finished points; figures: {', '.join(clean['figures']) or 'none'}"]
-        mc = clean.get("mohr_coulomb")
-        if mc:
-            lines.append(
-                f"Mohr-Coulomb: f_s = {fmt(mc['slope'])} [{fmt(mc['slope_low'])}, {fmt(mc['slope_high'])}] m x M g"
-                f" + {fmt(mc['intercept'])} [{fmt(mc['intercept_low'])}, {fmt(mc['intercept_high'])}] N m;"
-                f" intercept {'is' if mc['intercept_is_zero'] else 'is not'} zero; mu_eff {fmt(mc.get('mu_eff'))}"
-            )
-        pooled = (clean.get("omega_c") or {}).get("pooled") or {}
-        for name, crit in (pooled.get("criteria") or {}).items():
-            lines.append(
-                f"omega_c by {name}: {fmt(crit.get('omega_c'))} rad/s, bracket [{fmt(crit.get('omega_low'))}, "
-                f"{fmt(crit.get('omega_high'))}]{'' if crit.get('transition') else ' (' + str(crit.get('note')) + ')'}"
-            )
-        return "\n".join(lines)
-
-    return emit(report, args.json, text)
