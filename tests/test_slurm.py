@@ -32,7 +32,7 @@ ONE = '[sweep]\n"drive.omega" = [0.05]\n"drive.spring_constant" = [0.15]\n'
 ONE_JOB = SlurmOptions(jobs=1)
 TIMING = {"wall_time_s", "core_seconds", "bed_core_seconds"}
 
-pytestmark = pytest.mark.engine
+pytestmark = [pytest.mark.engine, pytest.mark.cores(2)]  # two Slurm jobs, or two local replicas, at once
 
 
 @pytest.fixture(scope="module")
