@@ -105,14 +105,18 @@ def write_trace(path: str | Path, data: Mapping[str, np.ndarray | Sequence[float
     if len(set(lengths.values())) != 1:
         raise ValueError(f"trace datasets differ in length: {lengths}")
     tmp = path.with_suffix(path.suffix + ".tmp")
-    with h5py.File(tmp, "w") as h5:
-        grp = h5.create_group(TRACE_GROUP)
-        for name, unit in TRACE_DATASETS.items():
-            ds = grp.create_dataset(name, data=np.asarray(data[name], dtype=np.float64))
-            ds.attrs["unit"] = unit
-        for name, value in attrs.items():
-            grp.attrs[name] = value
-    tmp.replace(path)
+    try:  # a full disk leaves ``path`` as it was, the temporary removed
+        with h5py.File(tmp, "w") as h5:
+            grp = h5.create_group(TRACE_GROUP)
+            for name, unit in TRACE_DATASETS.items():
+                ds = grp.create_dataset(name, data=np.asarray(data[name], dtype=np.float64))
+                ds.attrs["unit"] = unit
+            for name, value in attrs.items():
+                grp.attrs[name] = value
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 
@@ -146,13 +150,16 @@ def read_trace(path: str | Path) -> Trace:
             missing = [k for k in TRACE_DATASETS if k not in grp]
             if missing:
                 raise ReadError(f"{path}: /{TRACE_GROUP} lacks datasets {missing}")
-            data = {k: grp[k][()] for k in TRACE_DATASETS}
+            data = {k: np.asarray(grp[k][()], dtype=np.float64) for k in TRACE_DATASETS}
             attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in grp.attrs.items()}
-    except OSError as err:
-        raise ReadError(f"{path}: not a readable HDF5 file ({err})") from err
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as err:  # h5py's errors of a damaged file
+        raise ReadError(f"{path}: not a readable HDF5 file, cut short or damaged ({err})") from err
     missing = [k for k in TRACE_ATTRS if k not in attrs]
     if missing:
         raise ReadError(f"{path}: /{TRACE_GROUP} lacks attributes {missing}")
+    lengths = {len(v) if v.ndim == 1 else -1 for v in data.values()}
+    if len(lengths) != 1 or -1 in lengths:
+        raise ReadError(f"{path}: the datasets of /{TRACE_GROUP} are not 1-D columns of one length (damaged)")
     return Trace(data=data, attrs=attrs)
 
 

@@ -22,10 +22,10 @@ Preparation, in engine invocations:
 
 from __future__ import annotations
 
-import fcntl
 import json
 import math
 import shutil
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -34,7 +34,17 @@ import numpy as np
 
 from couette_dem import __version__
 from couette_dem.analysis.torque import stationarity
-from couette_dem.beds.store import SHIPPED_FILES, bed_inputs, bed_key, default_store, load_bed, shipped_bed
+from couette_dem.beds.store import (
+    SHIPPED_FILES,
+    CorruptBedError,
+    bed_inputs,
+    bed_key,
+    default_store,
+    load_bed,
+    restart_record,
+    shipped_bed,
+)
+from couette_dem.common import locks
 from couette_dem.common.errors import RunCheckError
 from couette_dem.common.files import (
     BED_JSON,
@@ -56,7 +66,10 @@ def ensure_bed(
 ) -> Bed:
     """The prepared bed of ``plan``: from the store if it is there, else prepared now and kept.
 
-    Concurrent callers (sweep points) wait for each other on a lock, so a bed is made once.
+    Concurrent callers (sweep points, runs of other sweeps) wait for each other on the lock
+    ``KEY.lock`` of the store, saying so on stderr, so a bed is made once and the others reuse
+    it. A corrupt bed (:class:`couette_dem.beds.store.CorruptBedError`) is never used: it is
+    moved aside to ``KEY.corrupt``, with a warning, and prepared afresh.
 
     Returns
     -------
@@ -71,9 +84,12 @@ def ensure_bed(
     store.mkdir(parents=True, exist_ok=True)
     key = bed_key(plan)
     folder = store / key
-    with open(store / f"{key}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        bed = load_bed(folder)
+
+    def waiting(who: str) -> None:
+        print(f"waiting for the bed {key} that {who} is preparing (lock {store / key}.lock)", file=sys.stderr)
+
+    with locks.hold(store / f"{key}.lock", wait=True, waiting=waiting):
+        bed = _kept_bed(folder)
         if bed is not None:
             return bed
         work = store / f"{key}.partial"
@@ -102,6 +118,25 @@ def ensure_bed(
         return _keep(meta, work, folder)
 
 
+def set_aside(folder: Path, why: str) -> Path:
+    """Move the corrupt bed ``folder`` to ``KEY.corrupt`` beside it (replacing an older one),
+    with a warning that says why and that it is prepared afresh; returns where it went."""
+    aside = folder.with_name(folder.name + ".corrupt")
+    shutil.rmtree(aside, ignore_errors=True)
+    folder.rename(aside)
+    warnings.warn(f"the prepared bed {folder.name} is corrupt ({why}): moved to {aside}, prepared afresh", stacklevel=3)
+    return aside
+
+
+def _kept_bed(folder: Path) -> Bed | None:
+    """The bed in ``folder`` if it is complete and sound; a corrupt one is set aside (None)."""
+    try:
+        return load_bed(folder)
+    except CorruptBedError as err:
+        set_aside(folder, str(err))
+        return None
+
+
 def _from_shipped(shipped: Path, work: Path) -> dict:
     """Copy the shipped bed's files into ``work``; its metadata, marked shipped."""
     for name in SHIPPED_FILES:
@@ -112,7 +147,9 @@ def _from_shipped(shipped: Path, work: Path) -> dict:
 
 
 def _keep(meta: dict, work: Path, folder: Path) -> Bed:
-    """Write ``meta`` into ``work`` and make it the store's ``folder``."""
+    """Write ``meta`` (with the restart file's size and SHA-256) into ``work`` and make it the
+    store's ``folder``."""
+    meta = {**meta, **restart_record(work)}
     (work / BED_JSON).write_text(json.dumps(meta, indent=2, default=float) + "\n")
     shutil.rmtree(folder, ignore_errors=True)
     work.rename(folder)

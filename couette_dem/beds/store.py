@@ -8,9 +8,16 @@ exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's
 (``COUETTE_DEM_BEDS``, default ``~/.cache/couette_dem/beds``), one folder per key::
 
     bed.json        what the bed is: its key, the scene parts it depends on, the reports of
-                    settling, landing and pre-shear, the step and plate angle it ends at
+                    settling, landing and pre-shear, the step and plate angle it ends at, and
+                    the size and SHA-256 of its restart file
     bed.restart     the engine's state (positions, velocities, contact history)
     prepare.txt     the engine's screen output; preshear.txt the pre-shear trace
+    KEY.lock        beside the folder: held while the bed is looked up or prepared
+
+A bed whose ``bed.json`` cannot be read, or whose restart file is not the one it records (cut
+short, changed), is corrupt (:class:`CorruptBedError` from :func:`load_bed`) and never used:
+:func:`couette_dem.beds.prepare.ensure_bed` moves it aside to ``KEY.corrupt`` and prepares it
+afresh, saying so.
 
 :func:`couette_dem.beds.prepare.ensure_bed` makes a bed the store lacks.
 
@@ -30,6 +37,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from couette_dem.common import settings
+from couette_dem.common.errors import ReadError
 from couette_dem.common.files import BED_JSON, BED_RESTART
 from couette_dem.engine.state import Bed
 from couette_dem.scene.derived import bed_seed
@@ -87,20 +95,73 @@ def bed_key(plan: Plan) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def load_bed(folder: Path) -> Bed | None:
-    """The bed kept in ``folder``, or None if it is not complete."""
+class CorruptBedError(ReadError):
+    """A prepared bed's files are there but unusable: ``bed.json`` is not readable, or the
+    restart file is not the one it records."""
+
+
+#: bed.json's keys that a bed needs
+BED_KEYS = ("key", "step", "plate_angle", "report")
+
+
+def file_sha256(path: Path) -> str:
+    """SHA-256 of the file ``path`` (hex), read in chunks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def restart_record(folder: Path) -> dict:
+    """The size (bytes) and SHA-256 of ``folder``'s restart file, as ``bed.json`` records them."""
+    path = folder / BED_RESTART
+    return {"restart_bytes": path.stat().st_size, "restart_sha256": file_sha256(path)}
+
+
+def _read_meta(folder: Path) -> dict:
+    """``bed.json`` of ``folder``, checked against its restart file; CorruptBedError naming the
+    file and what is wrong otherwise."""
     meta = folder / BED_JSON
-    if not (meta.is_file() and (folder / BED_RESTART).is_file()):
+    try:
+        data = json.loads(meta.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        raise CorruptBedError(f"{meta} is not readable JSON ({err})") from err
+    missing = [k for k in BED_KEYS if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise CorruptBedError(f"{meta} lacks {', '.join(missing)}")
+    restart = folder / BED_RESTART
+    size = restart.stat().st_size
+    if "restart_bytes" in data and size != data["restart_bytes"]:
+        raise CorruptBedError(f"{restart} holds {size} bytes, {meta} records {data['restart_bytes']} (cut short?)")
+    if "restart_sha256" in data and file_sha256(restart) != data["restart_sha256"]:
+        raise CorruptBedError(f"{restart} is not the file {meta} records (its SHA-256 differs)")
+    return data
+
+
+def load_bed(folder: Path) -> Bed | None:
+    """The bed kept in ``folder``, or None if it is not complete (bed.json or bed.restart absent).
+
+    Raises
+    ------
+    CorruptBedError
+        When both are there but unusable (see :class:`CorruptBedError`); beds prepared before
+        ``bed.json`` recorded its restart file are checked for readable metadata only.
+    """
+    if not ((folder / BED_JSON).is_file() and (folder / BED_RESTART).is_file()):
         return None
-    data = json.loads(meta.read_text())
-    return Bed(
-        data["key"],
-        folder,
-        int(data["step"]),
-        float(data["plate_angle"]),
-        data["report"],
-        data.get("origin", "prepared"),
-    )
+    data = _read_meta(folder)
+    try:
+        return Bed(
+            str(data["key"]),
+            folder,
+            int(data["step"]),
+            float(data["plate_angle"]),
+            data["report"],
+            data.get("origin", "prepared"),
+        )
+    except (TypeError, ValueError) as err:
+        raise CorruptBedError(f"{folder / BED_JSON}: step or plate_angle is not a number ({err})") from err
 
 
 #: the beds shipped with the package, one folder per key
@@ -120,8 +181,11 @@ def shipped_bed(key: str, engine_version: str) -> tuple[Path | None, str]:
         not, empty when it can be used.
     """
     folder = SHIPPED / key
-    if load_bed(folder) is None:
-        return None, ""
+    try:
+        if load_bed(folder) is None:
+            return None, ""
+    except CorruptBedError as err:
+        return None, f"the bed shipped with the package for this scene is unusable ({err}): it is prepared afresh"
     made_by = json.loads((folder / BED_JSON).read_text()).get("engine_version")
     if made_by != engine_version:
         return None, (
@@ -137,9 +201,12 @@ def bed_status(plan: Plan, store: Path | None = None, engine_version: str | None
     default :func:`default_store`), ``"shipped"`` (with the package, written by the engine
     ``engine_version``, default the installed one) or ``"prepare"`` (it is to be made)."""
     key = bed_key(plan)
-    if load_bed((store or default_store()) / key) is not None:
-        return "store"
-    if load_bed(SHIPPED / key) is None:
+    try:
+        if load_bed((store or default_store()) / key) is not None:
+            return "store"
+    except CorruptBedError:
+        pass  # moved aside and prepared afresh by the run
+    if not (SHIPPED / key / BED_JSON).is_file():
         return "prepare"
     if engine_version is None:
         from couette_dem.engine.runner import EngineProfile

@@ -109,6 +109,9 @@ def cmd_study(args: argparse.Namespace) -> int:
                 f"omega_c by {name}: {fmt(crit.get('omega_c'))} rad/s, bracket [{fmt(crit.get('omega_low'))}, "
                 f"{fmt(crit.get('omega_high'))}]{'' if crit.get('transition') else ' (' + str(crit.get('note')) + ')'}"
             )
+        if clean.get("omega_c_note") and clean.get("omega_c"):
+            lines.append(f"omega_c: {clean['omega_c_note']}")
+        lines += [f"failed point {f['point']} (left out): {f.get('error')}" for f in clean.get("failed") or []]
         return "\n".join(lines)
 
     return emit(report, args.json, text)

@@ -37,18 +37,25 @@ class EngineNotFoundError(CouetteError):
 class EngineError(CouetteError):
     """LIGGGHTS stopped with an error; carries the engine's message and the offending deck line."""
 
-    def __init__(self, message, deck_line=None, deck_path=None, returncode=None, log_tail=""):
+    def __init__(self, message, deck_line=None, deck_path=None, returncode=None, log_tail="", hint=""):
         self.engine_message = message
         self.deck_line = deck_line
         self.deck_path = deck_path
         self.returncode = returncode
         self.log_tail = log_tail
+        self.hint = hint
         text = f"LIGGGHTS failed: {message}"
         if deck_line:
             text += f"\n  offending input line ({deck_path}): {deck_line}"
         if returncode is not None:
             text += f"\n  exit code: {returncode}"
+        if hint:
+            text += f"\n  {hint}"
         super().__init__(text)
+
+    def with_hint(self, hint: str) -> "EngineError":
+        """The same error (of the same class) with ``hint``, what to do next, appended."""
+        return type(self)(self.engine_message, self.deck_line, self.deck_path, self.returncode, self.log_tail, hint)
 
 
 class RunCheckError(CouetteError):
@@ -59,6 +66,11 @@ class RunCheckError(CouetteError):
 
 class EngineTimeoutError(EngineError):
     """The engine ran past the time allowed to it and was stopped."""
+
+
+class DiskFullError(CouetteError):
+    """The disk (or quota) of an output folder filled up while it was written: the message names
+    the file, says that what was written before is kept, and how to continue once there is space."""
 
 
 class ReadError(CouetteError):

@@ -17,6 +17,7 @@ A run folder (:class:`couette_dem.runs.folder.RunFolder` opens one)::
     contacts.h5         the contact snapshots in HDF5, written by ``contacts``
     analysis.json       the torque statistics (a sweep's points)
     slips.csv           one record per slip, written by ``analyze``
+    .lock               held by the run writing into the folder (a second one is refused)
 
 A prepared bed in the bed store (:mod:`couette_dem.beds`)::
 
@@ -42,6 +43,8 @@ DATA_FILE = "cell.data"
 DECK_FILE = "in.couette"
 RESUME_DECK_FILE = "in.couette.resume"
 SCREEN_FILE = "screen.txt"
+#: the lock file of a run folder (:mod:`couette_dem.common.locks`), held while a run writes there
+RUN_LOCK = ".lock"
 RESTART_DIR = "restart"
 RESTART_ROOT = f"{RESTART_DIR}/state.*.restart"
 #: a branched replica's copy of its trunk's restart file, which it starts from

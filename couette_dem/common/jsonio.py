@@ -99,7 +99,7 @@ def write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as JSON (:func:`dumps`, a newline at the end) to ``path``, atomically.
 
     The text goes to ``PATH.tmp`` first and replaces ``path`` only when whole, so a reader
-    never sees half a file.
+    never sees half a file (and a full disk leaves ``path`` as it was, the temporary removed).
 
     Returns
     -------
@@ -108,8 +108,12 @@ def write_json(path: str | Path, obj: Any) -> Path:
     """
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(dumps(obj) + "\n")
-    tmp.replace(path)
+    try:
+        tmp.write_text(dumps(obj) + "\n")
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 

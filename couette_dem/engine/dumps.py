@@ -393,7 +393,9 @@ def iter_snapshots(path, *, steps=None, allow_truncated_tail=False):
                 if allow_truncated_tail:
                     warnings.warn(msg + "; that snapshot was dropped", TruncatedTailWarning, stacklevel=2)
                     return
-                raise ReadError(msg + " (allow_truncated_tail=True drops it)") from None
+                raise ReadError(
+                    msg + " (allow_truncated_tail=True, or couette-dem contacts --allow-truncated-tail, drops it)"
+                ) from None
             if data is not None:
                 yield Snapshot(step=step, kind=kind, columns=columns, data=data, box=box)
     finally:

@@ -215,7 +215,7 @@ def launch(
     unstable = None  # the watch's reason to stop
     end_of_output = False
     try:
-        with open(cwd / screen_file, "a") as screen:
+        with open(cwd / screen_file, "a", buffering=1) as screen:  # by line: a full disk is seen at once
             while True:
                 now = time.monotonic()
                 remaining = None if timeout is None else timeout - (now - start)
@@ -235,7 +235,10 @@ def launch(
                 if line is None:
                     end_of_output = True
                     break
-                screen.write(line)
+                try:
+                    screen.write(line)
+                except OSError as err:  # a full disk: named, and the engine stopped (below)
+                    raise OSError(err.errno, err.strerror, str(cwd / screen_file)) from err
                 out_lines.append(line)
                 if error_at is None and readers.is_error_line(line):
                     error_at = time.monotonic()
@@ -335,9 +338,34 @@ def _raise_on_failure(output: str, rc: int, deck_path: Path, timed_out_after: fl
         if message is not None:
             message = readers.explain(message)
         else:
-            tail = [ln for ln in output.splitlines() if ln.strip()][-5:]
-            message = "the engine stopped without an error message; last output: " + " | ".join(tail)
+            message = f"{_how_it_stopped(rc)}; its last lines: " + " | ".join(last_lines(output))
         raise EngineError(message, readers.offending_line(output, deck_lines), deck_path, rc, output[-2000:])
+
+
+#: lines of the engine's output an error quotes, and the characters kept of each
+LAST_LINES = 5
+LAST_LINE_CHARS = 160
+
+
+def last_lines(output: str, count: int = LAST_LINES) -> list[str]:
+    """The last ``count`` non-empty lines of the engine's ``output``, each cut to
+    :data:`LAST_LINE_CHARS` characters (the screen file keeps them whole)."""
+    tail = [ln.strip() for ln in output.splitlines() if ln.strip()][-count:]
+    return [ln if len(ln) <= LAST_LINE_CHARS else ln[: LAST_LINE_CHARS - 3] + "..." for ln in tail]
+
+
+def _how_it_stopped(rc: int) -> str:
+    """How an engine that printed no error stopped: killed by a signal (rc < 0) or its exit code."""
+    if rc < 0:
+        try:
+            name = signal.Signals(-rc).name
+        except ValueError:
+            name = f"signal {-rc}"
+        return (
+            f"the engine was killed by {name} ({-rc}) before it finished, from outside couette_dem "
+            "(a user, a job scheduler or the out-of-memory killer)"
+        )
+    return f"the engine stopped with exit code {rc} and no error message"
 
 
 def _kill(proc: subprocess.Popen) -> None:

@@ -19,8 +19,16 @@ from couette_dem.engine.job import EngineJob
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.geometry.constants import effective_radius
 from couette_dem.runs.folder import RunFolder
-from couette_dem.runs.run import RunOutcome, _bed_of, _finish, _provenance, _record, with_ranks
-from couette_dem.scene.plan import make_plan
+from couette_dem.runs.run import (
+    RunOutcome,
+    _bed_of,
+    _finish,
+    _provenance,
+    _record,
+    disk_full_is_clear,
+    with_ranks,
+)
+from couette_dem.scene.plan import Plan, make_plan
 
 
 def kick_sigma(scene, perturbation: float) -> float:
@@ -79,12 +87,31 @@ def run_branch(
     if not restarts or bed is None:
         raise ConfigError("trunk", str(source.path), "a run with grains that kept its newest restart file")
     step, restart = restarts[-1]
-    text = source.scene_text()
     plan = make_plan(with_ranks(source.scene(), ranks))
     folder = RunFolder(out)
     folder.check_output(force=force, resume=False)
     profile = profile or EngineProfile()
     profile.resolve(plan.scene.numerics.ranks)
+    with folder.lock(), disk_full_is_clear(folder):
+        folder.check_output(force=force, resume=False)  # again, now that no other run writes here
+        return _branch(plan, source, folder, restart, step, seed, perturbation, profile, progress, plot)
+
+
+def _branch(
+    plan: Plan,
+    source: RunFolder,
+    folder: RunFolder,
+    restart: Path,
+    step: int,
+    seed: int,
+    perturbation: float,
+    profile: EngineProfile,
+    progress: bool,
+    plot: bool,
+) -> RunOutcome:
+    """Run the branch of ``source`` at ``step`` (its restart file ``restart``) in ``folder``."""
+    text = source.scene_text()
+    bed = _bed_of(source)
     folder.reset(text)
     shutil.copyfile(restart, folder.path / BRANCH_RESTART)
     sigma = kick_sigma(plan.scene, perturbation)

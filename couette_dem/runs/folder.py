@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import shutil
 from collections.abc import Collection, Iterator, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from couette_dem.common import jsonio
+from couette_dem.common import jsonio, locks
 from couette_dem.common.errors import ConfigError, OutputExistsError, ReadError
 from couette_dem.common.files import (
     ANALYSIS_JSON,
@@ -36,6 +37,7 @@ from couette_dem.common.files import (
     PROVENANCE,
     RESTART_DIR,
     RESUME_DECK_FILE,
+    RUN_LOCK,
     SCENE_COPY,
     SCREEN_FILE,
     SLIPS_CSV,
@@ -91,7 +93,7 @@ def check_output_folder(
         return
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"--out {out} is a file, not a folder; nothing was changed")
-    if out.is_dir() and any(out.iterdir()):
+    if out.is_dir() and any(p.name != RUN_LOCK for p in out.iterdir()):
         if not force:
             raise OutputExistsError(
                 f"--out {out} exists and is not empty: give --force to replace it, "
@@ -217,6 +219,11 @@ class RunFolder:
         return self.path / CONTACTS_H5
 
     @property
+    def lock_file(self) -> Path:
+        """The folder's lock file (``.lock``), held by the run writing into it."""
+        return self.path / RUN_LOCK
+
+    @property
     def analysis_json(self) -> Path:
         """The torque statistics of the run (``analysis.json``, a sweep's points)."""
         return self.path / ANALYSIS_JSON
@@ -247,6 +254,25 @@ class RunFolder:
         See :func:`check_output_folder` (the run folder's markers, the messages of a 'run').
         """
         check_output_folder(self.path, force=force, resume=resume)
+
+    def lock(self) -> AbstractContextManager[Path]:
+        """Hold the folder's lock (``.lock``, made with the folder if missing) for a ``with``
+        block: one run writes into a run folder at a time.
+
+        Raises
+        ------
+        LockedError
+            At once, when another process holds it; nothing is changed.
+        """
+        self.path.mkdir(parents=True, exist_ok=True)
+        return locks.hold(
+            self.lock_file,
+            wait=False,
+            busy=lambda who: (
+                f"--out {self.path} is being written by another couette-dem run ({who}): wait for it to "
+                "end (then --resume or --force), or give another folder; nothing was changed"
+            ),
+        )
 
     def restart_files(self) -> list[tuple[int, Path]]:
         """The restart files written while measuring, as (step, path), newest last."""
@@ -324,11 +350,20 @@ class RunFolder:
         Raises
         ------
         ReadError
-            When the file is missing or not of the schema.
+            When the file is missing or not of the schema; for a damaged one beside the
+            engine's ``trace.txt``, saying how to write it again from there.
         """
         from couette_dem.analysis import storage
 
-        return storage.read_trace(self.trace_file)
+        try:
+            return storage.read_trace(self.trace_file)
+        except ReadError as err:
+            if not (self.trace_file.is_file() and self.trace_text.is_file()):
+                raise
+            raise ReadError(
+                f"{err}; 'couette-dem run {self.scene_file} --out {self.path} --resume' writes it again "
+                f"from {self.trace_text.name}"
+            ) from err
 
     def particle_dump(self) -> Path:
         """The particle snapshots' file (``particles.dump`` or ``.gz``).
@@ -389,10 +424,16 @@ class RunFolder:
     def reset(self, scene_text: str) -> None:
         """Make the folder an empty run folder holding the scene's copy and ``restart/``.
 
-        An existing non-empty folder is deleted first: call :meth:`check_output` before.
+        What an existing folder holds is deleted first (its lock file excepted): call
+        :meth:`check_output` before.
         """
-        if self.path.is_dir() and any(self.path.iterdir()):
-            shutil.rmtree(self.path)
         self.path.mkdir(parents=True, exist_ok=True)
+        for item in self.path.iterdir():
+            if item.name == RUN_LOCK:  # held by this run: kept
+                continue
+            if item.is_dir() and not item.is_symlink():
+                shutil.rmtree(item)
+            else:
+                item.unlink()
         self.restart_dir.mkdir()
         self.scene_file.write_text(scene_text)

@@ -10,6 +10,7 @@ run folder or empty) or ``resume``.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import math
 import os
@@ -17,6 +18,9 @@ import platform
 import socket
 import sys
 import time
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -25,11 +29,15 @@ import numpy as np
 from couette_dem import __version__
 from couette_dem.analysis import storage
 from couette_dem.beds.prepare import ensure_bed
-from couette_dem.common.errors import ConfigError, CouetteError, EngineError, RunCheckError
-from couette_dem.common.files import (
-    PARTICLES_FILE,
-    SCENE_COPY,
+from couette_dem.common.errors import (
+    ConfigError,
+    DiskFullError,
+    EngineError,
+    EngineTimeoutError,
+    ReadError,
+    RunCheckError,
 )
+from couette_dem.common.files import PARTICLES_FILE, SCENE_COPY, TRACE_TEXT
 from couette_dem.engine import deck, dumps
 from couette_dem.engine.job import EngineJob, JobResult, read_trace
 from couette_dem.engine.resources import check_disk, record_run
@@ -119,15 +127,71 @@ def run_scene(
     folder.check_output(force=force, resume=resume)
     check_disk(plan, folder.path)  # the outputs fit, before anything is written
     profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
-    if resume:
-        return _resume(plan, folder, scene_text, profile, progress, plot)
+    with folder.lock(), disk_full_is_clear(folder):
+        folder.check_output(force=force, resume=resume)  # again, now that no other run writes here
+        if resume:
+            return _resume(plan, folder, scene_text, profile, progress, plot, beds)
+        return _measure(plan, folder, scene_text, profile, progress, plot, beds)
+
+
+def _measure(
+    plan: Plan,
+    folder: RunFolder,
+    scene_text: str,
+    profile: EngineProfile,
+    progress: bool,
+    plot: bool,
+    beds: str | Path | None,
+) -> RunOutcome:
+    """The measuring run from the start (from the prepared bed), in the emptied ``folder``."""
     bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
     folder.reset(scene_text)
     prov = _provenance(plan, scene_text, profile, bed)
     folder.write_provenance(prov)
-    result = EngineJob.measure(plan, bed).run(folder.path, profile, progress=progress)
+    result = _run_job(EngineJob.measure(plan, bed), folder, profile, progress, bed)
     _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
     return _finish(plan, folder, prov, plot, resumed_from=None)
+
+
+def resume_hint(folder: RunFolder) -> str:
+    """What continues the run in ``folder`` once its cause is mended."""
+    return (
+        f"what was written is kept; 'couette-dem run {folder.scene_file} --out {folder.path} --resume' "
+        "continues it from its newest readable restart file (or, without one, measures again from the start)"
+    )
+
+
+def _run_job(job: EngineJob, folder: RunFolder, profile: EngineProfile, progress: bool, bed: Bed | None) -> JobResult:
+    """Run a measuring job; an engine failure says how to continue, and a prepared bed the
+    engine cannot read is set aside (it is prepared afresh by the next run)."""
+    try:
+        return job.run(folder.path, profile, progress=progress)
+    except EngineError as err:
+        if bed is not None and "read_restart" in (err.deck_line or "") and str(bed.restart) in (err.deck_line or ""):
+            from couette_dem.beds.prepare import set_aside
+
+            if bed.folder.is_dir():
+                set_aside(bed.folder, f"the engine could not read {bed.restart}: {err.engine_message}")
+            raise err.with_hint(f"the prepared bed {bed.key} was set aside; {resume_hint(folder)}") from err
+        if isinstance(err, EngineTimeoutError) or err.hint:
+            raise
+        raise err.with_hint(resume_hint(folder)) from err
+
+
+@contextmanager
+def disk_full_is_clear(folder: RunFolder) -> Iterator[None]:
+    """Turn a full disk (or quota) met while the run writes into DiskFullError, naming the file,
+    what is kept and how to continue."""
+    try:
+        yield
+    except OSError as err:
+        if err.errno not in (errno.ENOSPC, errno.EDQUOT) and "No space left on device" not in str(err):
+            raise
+        raise DiskFullError(
+            f"no space left on the disk of {folder.path} (writing {err.filename or 'a file of the run'}); "
+            f"{resume_hint(folder)}: make room on that disk first (or copy the folder to one with room and "
+            "give that folder as --out)"
+        ) from err
 
 
 def _bed_record(bed: Bed | None) -> dict | None:
@@ -200,7 +264,13 @@ def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) 
 
 
 def _resume(
-    plan: Plan, folder: RunFolder, scene_text: str, profile: EngineProfile, progress: bool, plot: bool
+    plan: Plan,
+    folder: RunFolder,
+    scene_text: str,
+    profile: EngineProfile,
+    progress: bool,
+    plot: bool,
+    beds: str | Path | None,
 ) -> RunOutcome:
     prov = folder.provenance()
     stored = folder.scene_text()
@@ -211,14 +281,18 @@ def _resume(
             f"must be the scene of the run in {folder} to resume it (its text differs from {SCENE_COPY} there)",
         )
     if folder.trace_file.is_file() and prov.get("finished"):
-        return RunOutcome(folder.path, folder.trace_file, 0.0, 0)
-    restarts = folder.restart_files()
-    if not restarts:
-        raise CouetteError(
-            f"{folder} has no restart file yet (the run was stopped before measuring): run it again with --force"
-        )
-    last_error: EngineError | None = None
-    for step, path in reversed(restarts):  # newest first; a file cut short by the kill fails to load
+        try:
+            folder.trace()
+            return RunOutcome(folder.path, folder.trace_file, 0.0, 0)
+        except ReadError as err:  # a damaged trace.h5 of a finished run: written again from trace.txt
+            warnings.warn(f"{err}: written again from {TRACE_TEXT}", stacklevel=3)
+            return _finish(plan, folder, prov, plot, resumed_from=None)
+    skipped: list[str] = []
+    for step, path in reversed(folder.restart_files()):  # newest first
+        why = _unusable(plan, folder, step, path)
+        if why:
+            skipped.append(f"{path.name}: {why}")
+            continue
         _truncate_trace(folder.trace_text, step)
         cut_dumps(folder, step)
         job = EngineJob.resume(plan, path.relative_to(folder.path), step, _bed_of(folder))
@@ -226,13 +300,39 @@ def _resume(
             result = job.run(folder.path, profile, progress=progress)
         except EngineError as err:
             if "restart" in (err.deck_line or "") or "read_restart" in str(err).lower():
-                last_error = err
-                continue
-            raise
+                skipped.append(f"{path.name}: the engine could not read it ({err.engine_message})")
+                continue  # a file cut short by the kill fails to load
+            raise err.with_hint(resume_hint(folder)) from err
+        if skipped:
+            warnings.warn(
+                f"resumed from {path.name}; newer restart files were unusable: {'; '.join(skipped)}", stacklevel=3
+            )
         _record(prov, result, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
         return _finish(plan, folder, prov, plot, resumed_from=step)
-    assert last_error is not None  # restarts is not empty
-    raise last_error
+    warnings.warn(
+        f"{folder} has no usable restart file ({'; '.join(skipped) or 'none was written'}): "
+        "measuring again from the start",
+        stacklevel=3,
+    )
+    return _measure(plan, folder, scene_text, profile, progress, plot, beds)
+
+
+def _unusable(plan: Plan, folder: RunFolder, step: int, path: Path) -> str:
+    """Why the restart file ``path`` (of ``step``) cannot be resumed from, "" if it can: it is
+    empty (written on a full disk), or trace.txt lacks samples up to its step."""
+    if path.stat().st_size == 0:
+        return "empty (written when the disk was full?)"
+    if step <= plan.measure_start_step or not folder.trace_text.is_file():
+        return ""
+    try:
+        raw = read_trace(plan, folder.trace_text, start_step=plan.measure_start_step)
+    except ReadError as err:
+        return f"{TRACE_TEXT} is unreadable ({err})"
+    steps = raw["step"][(raw["step"] > plan.measure_start_step) & (raw["step"] <= step)]
+    expected = (step - plan.measure_start_step) // plan.sample_every
+    if len(steps) != expected:
+        return f"{TRACE_TEXT} holds {len(steps)} of the {expected} samples up to its step"
+    return ""
 
 
 def _truncate_trace(path: Path, step: int) -> None:

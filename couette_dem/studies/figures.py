@@ -133,27 +133,54 @@ def _varies(rows: list[dict], key: str) -> bool:
     return len({r.get(key) for r in rows}) > 1
 
 
+def failed_points(rows: list[dict]) -> list[dict]:
+    """The points of a sweep's rows that failed: ``point``, its swept values and ``error`` (why)."""
+    skip = (set(pooling.STATISTICS_UNITS) - {"error"}) | {"status", "stop_reason", "failed_replicas"}
+    return [{k: v for k, v in r.items() if k not in skip} for r in rows if r.get("status") == "failed"]
+
+
+def _omega_c_note(every: list[dict], rows: list[dict], failed: list[dict]) -> str | None:
+    """Why omega_c rests on fewer drives than the sweep has (its failed points), or why there is
+    none; None when every drive of a drive sweep was measured."""
+    drives = {r.get("drive.omega") for r in every if r.get("drive.omega") is not None}
+    if len(drives) <= 1 and not _varies(rows, "omega"):
+        return "the sweep does not vary drive.omega"
+    if not failed:
+        return None
+    measured = sorted({r["omega"] for r in rows})
+    why = "; ".join(f"{f['point']} failed: {f.get('error') or 'no error recorded'}" for f in failed)
+    return f"{len(measured)} of the {len(drives)} drives measured ({why}); the estimate uses the rest"
+
+
 def study_report(out: str | Path) -> dict:
     """Write the figures and ``study.json`` of the sweep folder ``out`` (see the module
     docstring); returns what ``study.json`` holds: ``figures`` (written paths), ``omega_c``
-    and ``mohr_coulomb`` (None where the sweep does not vary the drive / the plate's mass)."""
+    and ``mohr_coulomb`` (None where the sweep does not vary the drive / the plate's mass),
+    ``failed`` (the points that failed, each with its swept values and ``error``) and
+    ``omega_c_note`` (why omega_c rests on fewer drives than swept, or why there is none).
+    Failed points are left out of every estimate and figure; the rest are analysed."""
     from couette_dem.reports import study_figures
 
     out = Path(out)
     if not (out / files.SWEEP_JSON).is_file():
         raise ConfigError("sweep folder", str(out), f"a folder holding {files.SWEEP_JSON} (from couette-dem sweep)")
-    rows = _measured(jsonio.read_json(out / files.SWEEP_JSON)["points"])
+    every = jsonio.read_json(out / files.SWEEP_JSON)["points"]
+    rows = _measured(every)
+    failed = failed_points(every)
     report: dict[str, Any] = {"points": len(rows), "figures": [], "omega_c": None, "mohr_coulomb": None}
+    report["failed"] = failed
+    report["omega_c_note"] = _omega_c_note(every, rows, failed)
     if not rows:
+        jsonio.write_json(out / files.STUDY_SUMMARY_JSON, report)
         return report
     series = {r["point"]: _point_series(out, r) for r in rows}
-    if _varies(rows, "omega"):
+    if _varies(every, "drive.omega") or _varies(rows, "omega"):  # swept, even if some drives failed
         report["omega_c"] = regimes.omega_c_estimate(rows)
         study_figures.plot_fig2(rows, out / files.STUDY_FIG2, omega_c=report["omega_c"])
         report["figures"].append(files.STUDY_FIG2)
         by_speed = sorted(rows, key=lambda r: (r["omega"], r["spring_constant"]))
         slow, fast = series[by_speed[0]["point"]], series[by_speed[-1]["point"]]
-        if slow["reaction_torque"].size >= 10 and fast["reaction_torque"].size >= 10:
+        if len(by_speed) > 1 and slow["reaction_torque"].size >= 10 and fast["reaction_torque"].size >= 10:
             study_figures.plot_fig1(slow, fast, out / files.STUDY_FIG1)
             report["figures"].append(files.STUDY_FIG1)
     dynamic = [s for s in series.values() if s["dynamic_torque"].size]

@@ -169,6 +169,11 @@ def sweep_report(
     study = jsonio.read_json(study_file, "study summary") if study_file.is_file() else None
     absent: list[str] = []
     table = html.Section("Points", [sweep_table(sweep)], anchor="points")
+    for r in sweep.get("points", []):
+        if r.get("status") == "failed":
+            table.blocks.append(
+                html.Note(f"point {r.get('point')} failed, left out of the study: {r.get('error')}", "warning")
+            )
     regimes = html.Section("Regimes", anchor="regimes")
     if study is None:
         absent.append(
@@ -176,10 +181,13 @@ def sweep_report(
             "Mohr-Coulomb and the figures"
         )
     else:
+        note = study.get("omega_c_note")
         if study.get("omega_c"):
             regimes.blocks.append(omega_c_table(study["omega_c"]))
+            if note:
+                regimes.blocks.append(html.Note(f"omega_c: {note}", "warning"))
         else:
-            absent.append("no omega_c estimate: the sweep does not vary drive.omega")
+            absent.append(f"no omega_c estimate: {note or 'the sweep does not vary drive.omega'}")
         if study.get("paper_comparison"):
             regimes.blocks.append(yield_table(study))
         if study.get("mohr_coulomb"):

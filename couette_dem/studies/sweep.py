@@ -22,11 +22,12 @@ from __future__ import annotations
 
 import shutil
 import traceback
+import warnings
 from pathlib import Path
 from typing import Any
 
 from couette_dem.common import files, jsonio
-from couette_dem.common.errors import ConfigError
+from couette_dem.common.errors import ConfigError, CouetteError
 from couette_dem.common.files import POINT_JSON, REPLICA_ERROR, SWEEP_JSON, SWEEP_SCENE, SWEEP_SPEC
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.folder import RunFolder, check_output_folder
@@ -127,7 +128,10 @@ def _states(spec: SweepSpec, out: Path, resume: bool) -> list[PointState]:
                 if seed not in state.seeds and spec.until is not None:
                     state.seeds.append(seed)
                 if seed in state.seeds:
-                    state.load(seed)
+                    try:
+                        state.load(seed)
+                    except CouetteError as err:  # a damaged replica: mended by its own resume
+                        warnings.warn(f"{point.name} seed {seed} cannot be read ({err}): it is run again", stacklevel=2)
         states.append(state)
     return states
 
