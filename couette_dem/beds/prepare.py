@@ -50,6 +50,8 @@ from couette_dem.common.files import (
     BED_JSON,
     BED_RESTART,
     PRESHEAR_TRACE,
+    bed_corrupt,
+    bed_lock,
     preshear_restart,
 )
 from couette_dem.engine.job import EngineJob, read_trace
@@ -86,9 +88,10 @@ def ensure_bed(
     folder = store / key
 
     def waiting(who: str) -> None:
-        print(f"waiting for the bed {key} that {who} is preparing (lock {store / key}.lock)", file=sys.stderr)
+        print(f"waiting for the bed {key} that {who} is preparing (lock {lock})", file=sys.stderr)
 
-    with locks.hold(store / f"{key}.lock", wait=True, waiting=waiting):
+    lock = store / bed_lock(key)
+    with locks.hold(lock, wait=True, waiting=waiting):
         bed = _kept_bed(folder)
         if bed is not None:
             return bed
@@ -121,7 +124,7 @@ def ensure_bed(
 def set_aside(folder: Path, why: str) -> Path:
     """Move the corrupt bed ``folder`` to ``KEY.corrupt`` beside it (replacing an older one),
     with a warning that says why and that it is prepared afresh; returns where it went."""
-    aside = folder.with_name(folder.name + ".corrupt")
+    aside = folder.with_name(bed_corrupt(folder.name))
     shutil.rmtree(aside, ignore_errors=True)
     folder.rename(aside)
     warnings.warn(f"the prepared bed {folder.name} is corrupt ({why}): moved to {aside}, prepared afresh", stacklevel=3)

@@ -25,6 +25,7 @@ A prepared bed in the bed store (:mod:`couette_dem.beds`)::
     bed.restart         the engine's state
     in.prepare          the deck that fills, settles and lays it; in.preshear.K its chunks
     prepare.txt         the engine's screen output; preshear.txt the pre-shear trace
+    (beside it) KEY.lock held while the bed is looked up or made; KEY.corrupt a corrupt bed set aside
 
 A sweep's folder (:mod:`couette_dem.studies.sweep`): ``sweep.json``, ``sweep.csv``,
 ``sweep.png``, ``sweep_scene.toml`` and one run folder per point. The cache folder holds the
@@ -68,6 +69,16 @@ BED_RESTART = "bed.restart"
 PREPARE_DECK_FILE = "in.prepare"
 PREPARE_SCREEN = "prepare.txt"
 PRESHEAR_TRACE = "preshear.txt"
+
+
+def bed_lock(key: str) -> str:
+    """Name of the lock file of the bed ``key`` in the bed store (beside its folder)."""
+    return f"{key}.lock"
+
+
+def bed_corrupt(key: str) -> str:
+    """Name of the folder a corrupt bed ``key`` is set aside to, in the bed store."""
+    return f"{key}.corrupt"
 
 
 def preshear_deck(chunk: int) -> str:

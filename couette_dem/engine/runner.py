@@ -235,10 +235,7 @@ def launch(
                 if line is None:
                     end_of_output = True
                     break
-                try:
-                    screen.write(line)
-                except OSError as err:  # a full disk: named, and the engine stopped (below)
-                    raise OSError(err.errno, err.strerror, str(cwd / screen_file)) from err
+                screen.write(line)
                 out_lines.append(line)
                 if error_at is None and readers.is_error_line(line):
                     error_at = time.monotonic()
@@ -249,6 +246,11 @@ def launch(
                     unstable = watch(line)
                     if unstable:
                         break
+    except OSError as err:  # a full disk, met writing the screen file: the engine is stopped, the file named
+        _kill(proc)
+        if err.filename is None:
+            raise OSError(err.errno, err.strerror, str(cwd / screen_file)) from err
+        raise
     except BaseException:
         _kill(proc)
         raise

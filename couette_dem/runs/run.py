@@ -124,6 +124,9 @@ def run_scene(
     folder = RunFolder(out)
     profile = profile or EngineProfile()
     plan = make_plan(with_ranks(scene, ranks))
+    if folder.lock_file.is_file():
+        with folder.lock():  # another run writing here is the first thing to say
+            pass
     folder.check_output(force=force, resume=resume)
     check_disk(plan, folder.path)  # the outputs fit, before anything is written
     profile.resolve(plan.scene.numerics.ranks)  # engine (and launcher) present, before anything is written
