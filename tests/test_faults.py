@@ -211,13 +211,13 @@ def test_damaged_trace_is_refused_and_written_again(oscillator_run, tmp_path, ca
 
 
 @pytest.mark.engine
-def test_damaged_restart_files_are_skipped(oscillator_run, tmp_path):
+def test_damaged_restart_files_are_skipped(tmp_path):
     """A killed run's two newest restart files, one cut short and one zeroed inside: --resume
     names both and continues from the third."""
-    run, scene, text = oscillator_run
+    path, scene, text = _scene(tmp_path, scenes.CALIBRATION, {"run": {"measure_time": 1.0, "restart_interval": 0.05}})
     out = tmp_path / "run"
-    proc = _start("run", run / "scene.toml", "--out", out, "--no-progress")
-    _wait_for_restarts(out, 3, proc)
+    proc = _start("run", path, "--out", out, "--no-progress")
+    _wait_for_restarts(out, 3, proc)  # 0.15 s of 1 s measured: killed mid-run
     os.killpg(proc.pid, signal.SIGKILL)
     proc.communicate()
     restarts = readers.restart_files(out / "restart")
