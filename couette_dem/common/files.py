@@ -17,6 +17,7 @@ A run folder (:class:`couette_dem.runs.folder.RunFolder` opens one)::
     contacts.h5         the contact snapshots in HDF5, written by ``contacts``
     analysis.json       the torque statistics (a sweep's points)
     slips.csv           one record per slip, written by ``analyze``
+    .lock               held by the run writing into the folder (a second one is refused)
 
 A prepared bed in the bed store (:mod:`couette_dem.beds`)::
 
@@ -24,6 +25,7 @@ A prepared bed in the bed store (:mod:`couette_dem.beds`)::
     bed.restart         the engine's state
     in.prepare          the deck that fills, settles and lays it; in.preshear.K its chunks
     prepare.txt         the engine's screen output; preshear.txt the pre-shear trace
+    (beside it) KEY.lock held while the bed is looked up or made; KEY.corrupt a corrupt bed set aside
 
 A sweep's folder (:mod:`couette_dem.studies.sweep`): ``sweep.json``, ``sweep.csv``,
 ``sweep.png``, ``sweep_scene.toml``, one run folder per point and, run with ``--slurm``, its jobs'
@@ -43,6 +45,8 @@ DATA_FILE = "cell.data"
 DECK_FILE = "in.couette"
 RESUME_DECK_FILE = "in.couette.resume"
 SCREEN_FILE = "screen.txt"
+#: the lock file of a run folder (:mod:`couette_dem.common.locks`), held while a run writes there
+RUN_LOCK = ".lock"
 RESTART_DIR = "restart"
 RESTART_ROOT = f"{RESTART_DIR}/state.*.restart"
 #: a branched replica's copy of its trunk's restart file, which it starts from
@@ -66,6 +70,16 @@ BED_RESTART = "bed.restart"
 PREPARE_DECK_FILE = "in.prepare"
 PREPARE_SCREEN = "prepare.txt"
 PRESHEAR_TRACE = "preshear.txt"
+
+
+def bed_lock(key: str) -> str:
+    """Name of the lock file of the bed ``key`` in the bed store (beside its folder)."""
+    return f"{key}.lock"
+
+
+def bed_corrupt(key: str) -> str:
+    """Name of the folder a corrupt bed ``key`` is set aside to, in the bed store."""
+    return f"{key}.corrupt"
 
 
 def preshear_deck(chunk: int) -> str:
