@@ -327,6 +327,7 @@ def test_a_second_run_is_refused_and_a_killed_engine_resumes(tmp_path):
 
 # ---------------------------------------------------------------- two sweeps, one bed
 @pytest.mark.engine
+@pytest.mark.cores(2)
 @pytest.mark.filterwarnings("ignore:the bed was still moving", "ignore:the plate had not landed")
 def test_two_sweeps_share_one_prepared_bed(tmp_path):
     """Two sweeps at once over drives of one bed (no pre-shear: the drive is not in its key):
