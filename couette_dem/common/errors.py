@@ -4,21 +4,43 @@ Every error the package raises on purpose derives from :class:`CouetteError`, so
 the command line) can tell our messages from bugs.
 """
 
+import reprlib
+
 
 class CouetteError(Exception):
     """Base class of all errors raised on purpose by couette_dem."""
 
 
+def _shown() -> reprlib.Repr:
+    shown = reprlib.Repr()
+    shown.maxlevel, shown.maxdict, shown.maxlist, shown.maxtuple = 3, 8, 8, 8
+    shown.maxstring, shown.maxother, shown.maxlong = 200, 200, 60
+    return shown
+
+
+#: how a refusal shows its value: repr, long strings, numbers and tables cut in the middle, so
+#: that a refusal stays one readable line whatever the file held
+SHOWN = _shown()
+
+
+def printable(text) -> str:
+    """``text`` with each character that does not print (a line break, a tab, a control
+    character from a key of a file) written as its escape, so that a message stays one line."""
+    text = str(text)
+    return text if text.isprintable() else "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class ConfigError(CouetteError, ValueError):
-    """A scene or parameter is invalid. The message names the field, the value and what is allowed."""
+    """A scene or parameter is invalid. The message names the field, the value (:data:`SHOWN`)
+    and what is allowed."""
 
     def __init__(self, field, value, allowed, hint=""):
         self.field = field
         self.value = value
         self.allowed = allowed
-        msg = f"{field} = {value!r} is invalid: {allowed}"
+        msg = f"{printable(field)} = {SHOWN.repr(value)} is invalid: {printable(allowed)}"
         if hint:
-            msg += f" ({hint})"
+            msg += f" ({printable(hint)})"
         super().__init__(msg)
 
 

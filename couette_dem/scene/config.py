@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import sys
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,10 @@ __all__ = [
 ENGINE_MIN_YOUNGS_MODULUS = 5.0e6
 
 
+#: largest finite float (an integer beyond it cannot stand for a float field)
+_LARGEST_FLOAT = sys.float_info.max
+
+
 def _suggest(word: str, choices: list) -> str:
     close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else ""
@@ -63,6 +68,8 @@ def _check_value(section: str, fld: Any, value: Any) -> Any:
     if not isinstance(value, types):
         wanted = " or ".join(t.__name__ for t in types)
         raise ConfigError(name, value, f"must be of type {wanted}, not {type(value).__name__}")
+    if float in types and isinstance(value, int) and not isinstance(value, bool) and abs(value) > _LARGEST_FLOAT:
+        raise ConfigError(name, value, "must be a finite number (this integer is beyond a float's range)")
     if isinstance(value, float) and not math.isfinite(value):
         raise ConfigError(name, value, "must be a finite number")
     check = fld.metadata["check"]
@@ -134,7 +141,7 @@ def parse_toml(text: str, *, source: str = "scene") -> dict:
     """TOML text -> dict (tomllib, or tomli on Python 3.10); ConfigError naming ``source``."""
     try:
         return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
+    except ValueError as err:  # TOMLDecodeError, or an integer of more digits than Python converts
         raise ConfigError("scene", source, f"must be valid TOML ({err})") from err
 
 
@@ -143,8 +150,22 @@ def read_scene_file(path: str | Path) -> tuple[dict, str]:
     path = Path(path)
     if not path.is_file():
         raise ConfigError("scene", str(path), "must be an existing TOML file")
-    text = path.read_text()
+    text = read_text(path, "scene")
     return parse_toml(text, source=str(path)), text
+
+
+def read_text(path: Path, what: str) -> str:
+    """The text of the TOML file ``path`` (UTF-8, as TOML is); ConfigError naming ``what`` and
+    the path where it cannot be read or is not UTF-8."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        bad = err.object[err.start : err.end]
+        raise ConfigError(
+            what, str(path), f"must be a UTF-8 text file, as TOML is (bytes {bad!r} at offset {err.start} are not)"
+        ) from None
+    except OSError as err:
+        raise ConfigError(what, str(path), f"must be a readable TOML file ({err.strerror})") from None
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -35,10 +35,12 @@ def apply_preset(data: dict) -> dict:
     """A copy of the scene dict ``data`` with its preset's keys filled in where it gives none.
 
     The preset's name must already be valid (one of :data:`PRESETS` or :data:`NO_PRESET`);
-    anything else is returned unchanged for the scene check to refuse.
+    anything else (a name of another type, a ``numerics`` that is no table) is returned
+    unchanged for the scene check to refuse.
     """
-    name = (data.get("numerics") or {}).get("preset", NO_PRESET)
-    if name not in PRESETS:
+    numerics = data.get("numerics")
+    name = numerics.get("preset", NO_PRESET) if isinstance(numerics, dict) else NO_PRESET
+    if not isinstance(name, str) or name not in PRESETS:
         return data
     out = {sec: dict(keys) if isinstance(keys, dict) else keys for sec, keys in data.items()}
     for (section, key), value in PRESETS[name].items():
