@@ -1,8 +1,10 @@
 """The checks of a scene's derived numbers, made on the numbers of its plan.
 
 :func:`couette_dem.scene.plan.make_plan` computes the time step, the spring period, the plate's
-moment of inertia (and the range its bead layer allows) and the expected sliding torque once,
-and passes them to :func:`check_numbers` before it builds any geometry from them. The checks
+moment of inertia and the expected sliding torque once, and passes them to :func:`check_numbers`
+before it builds any geometry from them (after :func:`check_size` and :func:`check_steps`, made
+on estimates first, so that no count overflows or takes long); the range of inertia its bead layer
+allows is checked once the layer is built (:func:`check_inertia`). The checks
 that need no derived number are :func:`couette_dem.scene.config.check_scene`, run first. Every
 error is a :class:`~couette_dem.common.errors.ConfigError` naming the field (``section.key``),
 its value and what is allowed.
@@ -11,12 +13,26 @@ its value and what is allowed.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 from couette_dem import geometry
 from couette_dem.common.errors import ConfigError
-from couette_dem.scene import stability
+from couette_dem.scene import derived, stability
 from couette_dem.scene.fields import MAX_TIMESTEP_FRACTION
-from couette_dem.scene.sections import Scene
+from couette_dem.scene.sections import SECTIONS, Scene
+
+#: Most beads of a layer built at random (the plate's, the rough floor): the plan builds them by
+#: random sequential addition before anything runs, in a time that grows faster than the count
+#: (measured ~16 s for 45,000 beads on a loaded 2-core machine; the paper's cell has 12,500).
+MAX_LAYER_BEADS = 100_000
+
+#: Most atoms (plate beads, floor grains, free grains) of a scene: the plan holds every one in
+#: memory before anything runs (assumption: twenty times the paper's cell, 5.1e5 atoms).
+MAX_ATOMS = 10_000_000
+
+#: Most time steps of a stage or an interval: LIGGGHTS 3.8 takes at most 2^31 - 1 in one
+#: command ('run N', src/run.cpp: "Invalid run command N value"), dump and restart intervals alike.
+MAX_STEPS = 2**31 - 1
 
 #: Fewest time steps per period of the free plate on its spring.
 MIN_STEPS_PER_SPRING_PERIOD = 50
@@ -34,7 +50,6 @@ def check_numbers(
     timestep: float,
     spring_period: float,
     inertia: float,
-    inertia_bounds: tuple[float, float],
     expected_torque: float,
 ) -> None:
     """Check the derived numbers of ``scene``; raises :class:`ConfigError` on the first problem.
@@ -53,8 +68,6 @@ def check_numbers(
         Period of the free plate on its spring, s.
     inertia : float
         Plate moment of inertia about the axis, kg m2.
-    inertia_bounds : tuple of float
-        Open range (kg m2) of the moments of inertia the plate's bead layer can take.
     expected_torque : float
         Rough sliding torque of the bed, N m.
 
@@ -78,15 +91,7 @@ def check_numbers(
             d.spring_constant,
             f"the spring period 2 pi sqrt(I/kappa) = {spring_period:.3g} s must span at least {steps} "
             f"time steps ({steps * timestep:.3g} s): kappa <= "
-            f"{inertia * (2 * math.pi / (steps * timestep)) ** 2:.4g} N m/rad",
-        )
-    lo, hi = inertia_bounds
-    if not lo < inertia < hi:
-        raise ConfigError(
-            "plate.moment_of_inertia",
-            inertia,
-            f"a plate of mass {scene.plate.mass:g} kg made of this bead layer can only have "
-            f"{lo:.4g} < I < {hi:.4g} kg m2 (all mass at the innermost / outermost beads)",
+            f"{inertia * (2 * math.pi / (steps * timestep)) * (2 * math.pi / (steps * timestep)):.4g} N m/rad",
         )
     if scene.cell.fill_height > 0 and expected_torque / d.spring_constant > MAX_EXPECTED_DEFLECTION:
         raise ConfigError(
@@ -95,6 +100,19 @@ def check_numbers(
             f"the expected sliding torque ~{expected_torque:.3g} N m would deflect the spring by "
             f"more than pi/2 (the deflection is measured modulo 2 pi): kappa >= "
             f"{expected_torque / MAX_EXPECTED_DEFLECTION:.3g} N m/rad",
+        )
+
+
+def check_inertia(scene: Scene, inertia: float, bounds: tuple[float, float]) -> None:
+    """Refuse a plate moment of ``inertia`` (kg m2) outside the open range ``bounds`` (kg m2) its
+    bead layer can take at the plate's mass (made once the layer is built, after the other checks)."""
+    lo, hi = bounds
+    if not lo < inertia < hi:
+        raise ConfigError(
+            "plate.moment_of_inertia",
+            inertia,
+            f"a plate of mass {scene.plate.mass:g} kg made of this bead layer can only have "
+            f"{lo:.4g} < I < {hi:.4g} kg m2 (all mass at the innermost / outermost beads)",
         )
 
 
@@ -222,3 +240,105 @@ def check_drive_step(scene: Scene, rayleigh_time: float, base_timestep: float) -
         f"({limit / rayleigh_time:.3g} Rayleigh times), or a drive of omega <= {fastest:.3g} rad/s, or "
         "numerics.allow_unmeasured_timestep = true",
     )
+
+
+def _value(scene: Scene, key: str) -> float:
+    section, name = key.split(".")
+    return getattr(getattr(scene, section), name)
+
+
+def _deviation(scene: Scene, key: str, grows: bool) -> float:
+    """How far the scene's ``key`` lies from its default, in the direction that makes more atoms."""
+    section, name = key.split(".")
+    default = getattr(SECTIONS[section](), name)
+    value = _value(scene, key)
+    return value / default if grows else default / value
+
+
+def check_size(scene: Scene) -> None:
+    """Refuse a scene of more atoms than the plan can build (:data:`MAX_LAYER_BEADS` in a random
+    layer, :data:`MAX_ATOMS` in all), from estimates made before any geometry is built. The
+    field named is the one of the sizes at fault that lies farthest from its default."""
+    c, g, p = scene.cell, scene.grains, scene.plate
+    channel = f"between cell.inner_radius = {c.inner_radius:g} m and cell.outer_radius = {c.outer_radius:g} m"
+    plate = derived.layer_beads(
+        c.inner_radius + p.radial_clearance, c.outer_radius - p.radial_clearance, p.bead_diameter
+    )
+    if plate > MAX_LAYER_BEADS:
+        what = (
+            f"the plate's bead layer {channel} holds ~{plate:.3g} beads of plate.bead_diameter = {p.bead_diameter:g} m"
+        )
+        _too_many(scene, what, MAX_LAYER_BEADS, ["plate.bead_diameter"])
+    grains = derived.grain_estimate(scene)
+    floor = derived.layer_beads(c.inner_radius, c.outer_radius, g.diameter) if c.rough_bottom and grains else 0.0
+    if floor > MAX_LAYER_BEADS:
+        what = f"the rough floor {channel} holds ~{floor:.3g} grains of grains.diameter = {g.diameter:g} m"
+        _too_many(scene, what, MAX_LAYER_BEADS, ["grains.diameter"])
+    if plate + floor + grains > MAX_ATOMS:
+        what = (
+            f"the bed {channel}, cell.fill_height = {c.fill_height:g} m deep, holds ~{grains:.3g} grains of "
+            f"grains.diameter = {g.diameter:g} m"
+        )
+        _too_many(scene, what, MAX_ATOMS, ["grains.diameter"], ["cell.fill_height"])
+
+
+def _too_many(scene: Scene, what: str, limit: int, smaller: list[str], larger: tuple | list = ()) -> None:
+    """Refuse ``what``, naming the key of ``smaller`` (more atoms when smaller), ``larger`` or
+    ``cell.outer_radius`` (more when larger) that lies farthest from its default."""
+    grows = {key: False for key in smaller} | {key: True for key in ["cell.outer_radius", *larger]}
+    key = max(grows, key=lambda k: _deviation(scene, k, grows[k]))
+    raise ConfigError(
+        key,
+        _value(scene, key),
+        f"{what}, beyond the {limit:,} the plan builds in memory before any run; allowed: a narrower or "
+        "shallower channel, or larger grains or beads",
+    )
+
+
+def check_steps(scene: Scene) -> None:
+    """Refuse a stage or an interval of more than :data:`MAX_STEPS` time steps, first from the
+    times over the step as floats (so that no step count overflows while it is computed), then
+    from the plan's own whole step counts; a step that rounds to 0 s is refused too."""
+    r, pre, out, n = scene.run, scene.prepare, scene.output, scene.numerics
+    base, interval = derived.base_timestep(scene), 1.0 / r.sample_rate
+    _refuse_steps(scene, {"run.sample_rate": interval / base if base > 0 else math.inf}, base)
+    dt = derived.timestep(scene)
+    times = {
+        "run.settle_time": r.settle_time / derived.SETTLE_CHECKS,
+        "run.lay_time": r.lay_time / derived.SETTLE_CHECKS,
+        "run.spinup_time": r.spinup_time,
+        "run.measure_time": r.spinup_time + max(r.measure_time, interval),
+        "prepare.chunk_time": pre.chunk_time,
+        "prepare.preshear_time": pre.preshear_time + pre.chunk_time,
+        "run.restart_interval": r.restart_interval or r.measure_time / 10,
+        "output.particles_every": out.particles_every or 0.0,
+        "output.contacts_every": out.contacts_every or 0.0,
+        "numerics.monitor_interval": n.monitor_interval,
+    }
+    _refuse_steps(scene, {key: t / dt for key, t in times.items()}, dt)
+    steps = derived.stage_steps(scene)
+    exact = {
+        "run.settle_time": derived.settle_chunk(scene),
+        "run.lay_time": derived.lay_chunk(scene),
+        "run.measure_time": steps["spinup"] + steps["measure"],
+        "prepare.preshear_time": steps["preshear"],
+        "run.restart_interval": derived.restart_every(scene),
+    }
+    _refuse_steps(scene, exact, dt)
+
+
+def _refuse_steps(scene: Scene, steps: Mapping[str, float], timestep: float) -> None:
+    for key, count in steps.items():
+        if count <= MAX_STEPS:
+            continue
+        value = _value(scene, key)
+        if key == "run.sample_rate":
+            allowed = f"run.sample_rate >= {1 / (MAX_STEPS * timestep):.4g} Hz" if timestep > 0 else "a time step > 0"
+        else:
+            allowed = f"{key} <= {MAX_STEPS * timestep:.4g} s at this time step, or a larger time step"
+        raise ConfigError(
+            key,
+            value,
+            f"it takes {count:.4g} time steps of {timestep:.4g} s, beyond the {MAX_STEPS} (2^31 - 1) the engine "
+            f"takes in one command (LIGGGHTS 'run N'); allowed: {allowed}",
+        )

@@ -93,6 +93,26 @@ def hertz_overlap(force: float, grains: Grains, radius_a: float, radius_b: float
     return (3 * force / (4 * e_star * math.sqrt(r_star))) ** (2.0 / 3.0)
 
 
+def layer_beads(inner: float, outer: float, diameter: float) -> float:
+    """Estimated count of beads of ``diameter`` (m) in a random layer between radii ``inner``
+    and ``outer`` (m), at :data:`FILLED_PLATE_COVERAGE` (the plate's, and the rough floor's):
+    the band's area over a bead's disc, as ratios, so that absurd sizes give inf, not an error."""
+    a = diameter / 2
+    out, into = (outer - a) / a, max(inner + a, 0.0) / a
+    return FILLED_PLATE_COVERAGE * max(out * out - into * into, 0.0)
+
+
+def grain_estimate(scene: Scene) -> float:
+    """:func:`n_grains` as a float computed from ratios (inf for absurd sizes, never an error):
+    6 phi (Ro^2 - Ri^2) h / (d^3 (1 + p^2)) over the bed's height h above the floor."""
+    c, g = scene.cell, scene.grains
+    if c.fill_height <= 0:
+        return 0.0
+    out, into = c.outer_radius / g.diameter, c.inner_radius / g.diameter
+    height = max(c.fill_height - floor_height(scene), 0.0) / g.diameter
+    return 6 * SETTLED_PACKING_FRACTION * (out * out - into * into) * height / (1 + g.polydispersity**2)
+
+
 def rim_margin(scene: Scene) -> float:
     """Safety margin of the random plate layer's rims (fraction of the contact distance a + R):
     ``plate.rim_margin``, else twice the Hertz overlap of a grain-bead contact carrying

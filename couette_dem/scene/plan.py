@@ -6,9 +6,9 @@ intervals, moment of inertia, spring period, the speeds and drag of the plate's 
 preload), the generated geometry (the plate's bead layer and its per-bead masses, the rough
 floor, the grains' diameters, the plate's starting height, the simulation box; the poured
 grains themselves when first read, :attr:`Plan.grains`) and the step numbers of each stage.
-It checks the scene on the way (:func:`couette_dem.scene.config.check_scene`, then
-:func:`couette_dem.scene.checks.check_numbers` on the numbers just computed), before it builds
-any geometry, so that a bad scene is refused before any file is written or engine started.
+It checks the scene on the way (:func:`couette_dem.scene.config.check_scene`, its size and step
+counts, then :func:`couette_dem.scene.checks.check_numbers` on the numbers just computed), before
+it builds any geometry, so that a bad scene is refused before any file is written or engine started.
 ``couette-dem check`` prints :meth:`Plan.summary`; :mod:`couette_dem.engine.deck` renders the
 same plan into the engine's input files, :mod:`couette_dem.beds.prepare` reads its chunks and
 speeds, and :mod:`couette_dem.runs.run` reads its steps and counts when it checks the run's
@@ -431,8 +431,8 @@ def _physics(scene: Scene) -> dict[str, Any]:
 def make_plan(scene: Scene) -> Plan:
     """The plan of ``scene`` (see :class:`Plan`); each quantity is computed once here.
 
-    The scene is checked first (:func:`config.check_scene`), then the numbers just computed
-    (:func:`checks.check_numbers`), before any geometry is built from them.
+    The scene is checked first (:func:`config.check_scene`, its size and step counts on estimates),
+    then the numbers just computed (:func:`checks.check_numbers`), before any geometry is built.
 
     Raises
     ------
@@ -440,8 +440,9 @@ def make_plan(scene: Scene) -> Plan:
         Naming the field, its value and what is allowed, for the first problem found.
     """
     config.check_scene(scene)
+    checks.check_size(scene)  # on estimates: before any geometry is built or step counted
+    checks.check_steps(scene)
     c, g, p = scene.cell, scene.grains, scene.plate
-    layer = derived.plate_layer(scene)
     n_grains = derived.n_grains(scene)
     numbers = {**_schedule(scene, n_grains > 0), **_physics(scene)}
     checks.check_numbers(
@@ -451,17 +452,15 @@ def make_plan(scene: Scene) -> Plan:
         timestep=numbers["timestep"],
         spring_period=numbers["spring_period"],
         inertia=numbers["inertia"],
-        inertia_bounds=derived.inertia_bounds(scene),
         expected_torque=numbers["expected_torque"],
     )
+    layer = derived.plate_layer(scene)
+    checks.check_inertia(scene, numbers["inertia"], geometry.inertia_bounds(layer, p.mass))
     diameters = geometry.grain_diameters(n_grains, g.diameter, g.polydispersity, derived.bed_seed(scene))
     grain_diameters = _frozen(np.asarray(diameters, dtype=float))
     # the plate waits a grain above the loose pour, whose top needs no pour (Plan.grains pours)
     plate_z = derived.plate_height(scene, derived.pour_top(scene, grain_diameters)) if n_grains else p.bead_diameter
-    if n_grains:
-        grain_mass = float(g.density * math.pi * np.mean(grain_diameters**3) / 6)
-    else:
-        grain_mass = g.density * math.pi * g.diameter**3 / 6
+    grain_mass = float(g.density * math.pi * np.mean(grain_diameters**3 if n_grains else g.diameter**3) / 6)
     bead_masses = _frozen(geometry.bead_masses(layer, p.mass, numbers["inertia"]))
     box = derived.simulation_box(scene, plate_z)
     limits = _limits(scene, n_grains, box, numbers["timestep"], numbers["rayleigh_time"])

@@ -59,7 +59,8 @@ def hertz_time(diameter: float, density: float, youngs_modulus: float, poisson_r
         return math.inf
     m_eff = density * math.pi * diameter**3 / 12
     y_eff = youngs_modulus / (2 * (1 - poisson_ratio**2))
-    return 2.87 * (m_eff**2 / (diameter / 4 * y_eff**2 * speed)) ** 0.2
+    # a product of each factor's power, so that dense or stiff grains overflow no square
+    return 2.87 * m_eff**0.4 / ((diameter / 4) ** 0.2 * y_eff**0.4 * speed**0.2)
 
 
 def stable_fraction(youngs_modulus: float) -> float:
