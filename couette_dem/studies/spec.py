@@ -55,6 +55,9 @@ from couette_dem.scene.sections import SECTIONS
 
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
+#: most runs (points x listed replicas) one sweep file may list: each is an engine run of minutes
+#: to hours, and every one is checked before any starts (assumption: beyond any study's size)
+MAX_RUNS = 10_000
 MODES = ("grid", "zip")
 TARGETS = ("shape", "skew_sign", "f_s")
 #: keys of the [until] table, with what each allows
@@ -255,15 +258,22 @@ def _check_key(key: str, source: str, table: str = "sweep") -> None:
 def _check_axes(axes: dict, mode: str, source: str) -> None:
     if not axes:
         raise ConfigError(f"{source}: [sweep]", axes, "at least one axis: a dotted scene key and its list of values")
-    if mode not in MODES:
+    if not isinstance(mode, str) or mode not in MODES:
         raise ConfigError(f"{source}: mode", mode, f"one of {', '.join(MODES)}")
     for key, values in axes.items():
         _check_key(key, source)
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{source}: [sweep] {key!r}", values, "a non-empty list of values")
-    if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
-        lengths = {k: len(v) for k, v in axes.items()}
+    lengths = {k: len(v) for k, v in axes.items()}
+    if mode == "zip" and len(set(lengths.values())) > 1:
         raise ConfigError(f"{source}: [sweep]", lengths, "with mode 'zip', every axis has the same number of values")
+    runs = math.prod(lengths.values()) if mode == "grid" else len(next(iter(axes.values())))
+    if runs > MAX_RUNS:
+        raise ConfigError(
+            f"{source}: [sweep]",
+            lengths,
+            f"at most {MAX_RUNS:,} runs in one sweep file (its axes make {runs:,} with mode '{mode}'): fewer values",
+        )
 
 
 def _until(table: Any, source: str) -> Until | None:
@@ -317,7 +327,15 @@ def point_name(values: dict[str, Any]) -> str:
 
 def _set(data: dict, key: str, value: Any) -> None:
     section, name = key.split(".")
-    data.setdefault(section, {})[name] = value
+    table = data.setdefault(section, {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"base [{section}]", table, f"a table of keys (the sweep sets {key} in it)")
+    table[name] = value
+
+
+def _hashable(value: Any) -> Any:
+    """``value`` as a key of a dict: itself where hashable, else its repr (a list, a table)."""
+    return value if isinstance(value, int | float | str) else repr(value)
 
 
 def _combinations(axes: dict[str, list], mode: str) -> list[dict[str, Any]]:
@@ -379,19 +397,19 @@ def expand(
         for key, value in combo.items():
             _set(data, key, value)
         if beds_distinct_by:
-            group = bed_groups.setdefault(tuple(combo[k] for k in beds_distinct_by), len(bed_groups))
+            group = bed_groups.setdefault(tuple(_hashable(combo[k]) for k in beds_distinct_by), len(bed_groups))
             _set(data, "prepare.seed_offset", group * BED_SEED_STRIDE)
         seed = data.get("run", {}).get("seed", 1)
         name = point_name(values)
+        try:  # first: a seed of another type than int is refused here, before it keys a replica
+            config.scene_from_dict(data, source=f"{name} seed {seed}")
+        except ConfigError as err:
+            raise ConfigError(f"sweep point {name} (seed {seed!r}): {err.field}", err.value, err.allowed) from err
         point = points.setdefault(name, Point(name, values))
         if point.values != values:
             raise ConfigError(f"{source}: [sweep]", [point.values, values], "values that give distinct point names")
         if seed in point.scenes:
             raise ConfigError(f"{source}: point {name}: run.seed", seed, "distinct seeds within a point")
-        try:
-            config.scene_from_dict(data, source=f"{name} seed {seed}")
-        except ConfigError as err:
-            raise ConfigError(f"sweep point {name} (seed {seed}): {err.field}", err.value, err.allowed) from err
         point.scenes[seed] = data
     for point in points.values():
         _check_point(point.name, next(iter(point.scenes.values())))
@@ -402,21 +420,24 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     """Read and expand a sweep file (see the module docstring); ConfigError on a bad field."""
     path = Path(path)
     source = str(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError("sweep file", source, f"a readable TOML file ({err.strerror})") from err
-    data = config.parse_toml(text, source=source)
+    data = config.parse_toml(config.read_text(path, "sweep file"), source=source)
     known = {"base", "beds", "branch", "mode", "set", "sweep", "until"}
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
     if not isinstance(data.get("base"), str):
         raise ConfigError(f"{source}: base", data.get("base"), "the base scene file, a path relative to the sweep file")
-    base_path = (path.parent / data["base"]).resolve()
-    if not base_path.is_file():
-        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path})")
+    base_path = path.parent / data["base"]
+    try:
+        found = base_path.resolve().is_file()
+    except (OSError, ValueError) as err:  # a name too long for the system, or one with a NUL
+        why = err.strerror if isinstance(err, OSError) else str(err)
+        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file ({why})") from None
+    if not found:
+        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path.resolve()})")
     base, _ = config.read_scene_file(base_path)
+    if "sweep" in base or "base" in base:
+        raise ConfigError(f"{source}: base", data["base"], "a scene file, not a sweep file (sweeps do not chain)")
     fixed = data.get("set", {})
     if not isinstance(fixed, dict):
         raise ConfigError(f"{source}: [set]", fixed, "a table of dotted scene keys and their values")
