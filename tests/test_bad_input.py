@@ -145,6 +145,12 @@ FOUND = [
         "base",
         "not a sweep",
     ),
+    (
+        "a misspelt axis that [beds] names (refused as beds.distinct_by)",
+        Case("sweep", _sweep(sweep={"drive.spring_constant ": [0.5, 1.0], "drive.omega": [0.1]}), ""),
+        "'drive.spring_constant '",
+        "a key of [drive]",
+    ),
     ("base with a NUL", Case("sweep", _sweep(base="b\x00.toml"), ""), "base", "existing scene file"),
     ("base too long a name", Case("sweep", _sweep(base="x" * 5000), ""), "base", "existing scene file"),
     (

@@ -452,6 +452,7 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     if mode is not None and "mode" in data and data["mode"] != mode:
         raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
     mode = data.get("mode", mode or "grid")
+    _check_axes(axes, mode, source)  # a misspelt axis is named before the tables that name the axes
     until, branch = _until(data.get("until"), source), _branch(data.get("branch"), source)
     distinct = _beds(data.get("beds"), axes, source)
     return expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
