@@ -338,6 +338,20 @@ def _stiffness(res: dict, part: str | None) -> list[str]:
     return lines + table(head2, ext_rows)
 
 
+def _bad_input(res: dict, part: str | None) -> list[str]:
+    counts = ("tried", "accepted", "refused", "tracebacks", "hangs")
+    kinds = {**(res.get("by_kind") or {}), "all": res}
+    rows = [[kind, *(fmt(k.get(c, 0)) for c in counts)] for kind, k in kinds.items()]
+    slow = res.get("slowest_refusal") or {}
+    tail = [
+        "",
+        f"A hang is a case past {fmt(res.get('hang_seconds'))} s; the {fmt(res.get('tried'))} cases took "
+        f"{fmt(res.get('seconds'))} s (hypothesis seed {fmt(res.get('seed'))}). The slowest refusal took "
+        f"{fmt(slow.get('seconds'))} s: ``{slow.get('input')}`` gave ``{slow.get('message')}``.",
+    ]
+    return table(["file", *counts], rows) + tail
+
+
 #: benchmark name (its file docs/data/bench/NAME.json) -> (the command that writes it, its renderer)
 BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     "speed_error": ("couette-dem bench speed-error --result docs/data/bench/speed_error.json", _speed_error),
@@ -376,6 +390,10 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     ),
     "dumps": ("couette-dem bench dumps --result docs/data/bench/dumps.json", _dumps),
     "fbm": ("couette-dem bench fbm --result docs/data/bench/fbm.json", _fbm),
+    "bad_input": (
+        "python3 scripts/bad_input_bench.py --examples 5000 --result docs/data/bench/bad_input.json",
+        _bad_input,
+    ),
 }
 
 
