@@ -57,48 +57,14 @@ from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.scene.sections import SECTIONS
 from couette_dem.studies import slurm as slurm_options
+from couette_dem.studies.replica_tables import Branch, Until, read_branch, read_until
 
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
+#: most runs (points x listed replicas) one sweep file may list: each is an engine run of minutes
+#: to hours, and every one is checked before any starts (assumption: beyond any study's size)
+MAX_RUNS = 10_000
 MODES = ("grid", "zip")
-TARGETS = ("shape", "skew_sign", "f_s")
-#: keys of the [until] table, with what each allows
-UNTIL_KEYS = {
-    "target": f"one of {', '.join(TARGETS)}",
-    "f_s_relative_half_width": "a number in (0, 1): the half-width of f_s's interval over f_s",
-    "budget_core_seconds": "a number > 0: core-seconds (wall time x ranks) a point may spend",
-    "budget_simulated_seconds": "a number > 0: simulated seconds of measuring a point may spend",
-    "max_replicas": "an integer in [1, 1000]",
-}
-
-
-@dataclass(frozen=True)
-class Until:
-    """When a point has run enough: its target and its budget (see the module docstring).
-
-    Attributes
-    ----------
-    target : str
-        "shape" (the shape verdict of |f_r| is decided: log-normal, reflected log-normal or
-        Gaussian), "skew_sign" (the sign of |f_r|'s skewness is decided, or its verdict is) or
-        "f_s" (the interval of the mean static torque is narrow enough).
-    f_s_relative_half_width : float
-        With target "f_s": the half-width of the 95 % interval of mean f_s over mean f_s, -.
-    budget_core_seconds : float or None
-        Core-seconds (measuring wall time x ranks, s) a point may spend in all.
-    budget_simulated_seconds : float or None
-        Simulated measuring time a point may spend in all, s.
-    max_replicas : int
-        Replicas a point may have in all.
-    """
-
-    target: str = "shape"
-    f_s_relative_half_width: float = 0.05
-    budget_core_seconds: float | None = None
-    budget_simulated_seconds: float | None = None
-    max_replicas: int = 16
-
-
 #: keys of the [beds] table, with what each allows
 BEDS_KEYS = {"distinct_by": "a list of swept dotted keys: points that differ in them get beds of their own"}
 #: prepare.seed_offset between the beds of two values of the [beds] keys (beyond any run.seed a sweep adds)
@@ -119,45 +85,6 @@ def _beds(table: Any, axes: dict[str, list], source: str) -> list[str]:
     if not isinstance(keys, list) or not all(isinstance(k, str) and k in swept for k in keys):
         raise ConfigError(f"{source}: beds.distinct_by", keys, f"a list of swept keys ({', '.join(swept)})")
     return keys
-
-
-#: keys of the [branch] table, with what each allows
-BRANCH_KEYS = {
-    "perturbation": "a number in (0, 0.1]: the kick's rms per velocity component over the plate-edge speed",
-    "skip": "'auto' or a number >= 0: seconds of each branch left out",
-}
-
-
-@dataclass(frozen=True)
-class Branch:
-    """How a point's later replicas branch from its first (see the module docstring).
-
-    Attributes
-    ----------
-    perturbation : float
-        Standard deviation of the kick per velocity component over the plate-edge speed, -.
-    skip : float or str
-        Seconds left out at the start of each branch, or "auto".
-    """
-
-    perturbation: float = 1e-3
-    skip: float | str = "auto"
-
-
-def _branch(table: Any, source: str) -> Branch | None:
-    if table is None:
-        return None
-    if not isinstance(table, dict):
-        raise ConfigError(f"{source}: [branch]", table, "a table")
-    for key, value in table.items():
-        if key not in BRANCH_KEYS:
-            raise ConfigError(f"{source}: branch.{key}", value, f"unknown key; allowed: {', '.join(BRANCH_KEYS)}")
-    branch = Branch(**table)
-    if not (_number(branch.perturbation) and 0 < branch.perturbation <= 0.1):
-        raise ConfigError(f"{source}: branch.perturbation", branch.perturbation, BRANCH_KEYS["perturbation"])
-    if not (branch.skip == "auto" or (_number(branch.skip) and float(branch.skip) >= 0)):
-        raise ConfigError(f"{source}: branch.skip", branch.skip, BRANCH_KEYS["skip"])
-    return branch
 
 
 @dataclass(frozen=True)
@@ -264,49 +191,22 @@ def _check_key(key: str, source: str, table: str = "sweep") -> None:
 def _check_axes(axes: dict, mode: str, source: str) -> None:
     if not axes:
         raise ConfigError(f"{source}: [sweep]", axes, "at least one axis: a dotted scene key and its list of values")
-    if mode not in MODES:
+    if not isinstance(mode, str) or mode not in MODES:
         raise ConfigError(f"{source}: mode", mode, f"one of {', '.join(MODES)}")
     for key, values in axes.items():
         _check_key(key, source)
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{source}: [sweep] {key!r}", values, "a non-empty list of values")
-    if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
-        lengths = {k: len(v) for k, v in axes.items()}
+    lengths = {k: len(v) for k, v in axes.items()}
+    if mode == "zip" and len(set(lengths.values())) > 1:
         raise ConfigError(f"{source}: [sweep]", lengths, "with mode 'zip', every axis has the same number of values")
-
-
-def _until(table: Any, source: str) -> Until | None:
-    if table is None:
-        return None
-    if not isinstance(table, dict):
-        raise ConfigError(f"{source}: [until]", table, "a table")
-    for key, value in table.items():
-        if key not in UNTIL_KEYS:
-            raise ConfigError(f"{source}: until.{key}", value, f"unknown key; allowed: {', '.join(UNTIL_KEYS)}")
-    until = Until(**table)
-    checks = {
-        "target": until.target in TARGETS,
-        "f_s_relative_half_width": _number(until.f_s_relative_half_width) and 0 < until.f_s_relative_half_width < 1,
-        "budget_core_seconds": until.budget_core_seconds is None
-        or (_number(until.budget_core_seconds) and until.budget_core_seconds > 0),
-        "budget_simulated_seconds": until.budget_simulated_seconds is None
-        or (_number(until.budget_simulated_seconds) and until.budget_simulated_seconds > 0),
-        "max_replicas": isinstance(until.max_replicas, int)
-        and not isinstance(until.max_replicas, bool)
-        and 1 <= until.max_replicas <= 1000,
-    }
-    for key, ok in checks.items():
-        if not ok:
-            raise ConfigError(f"{source}: until.{key}", getattr(until, key), UNTIL_KEYS[key])
-    if until.budget_core_seconds is None and until.budget_simulated_seconds is None:
+    runs = math.prod(lengths.values()) if mode == "grid" else len(next(iter(axes.values())))
+    if runs > MAX_RUNS:
         raise ConfigError(
-            f"{source}: [until]", table, "a budget: budget_core_seconds or budget_simulated_seconds (or both)"
+            f"{source}: [sweep]",
+            lengths,
+            f"at most {MAX_RUNS:,} runs in one sweep file (its axes make {runs:,} with mode '{mode}'): fewer values",
         )
-    return until
-
-
-def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _label(value: Any) -> str:
@@ -326,7 +226,15 @@ def point_name(values: dict[str, Any]) -> str:
 
 def _set(data: dict, key: str, value: Any) -> None:
     section, name = key.split(".")
-    data.setdefault(section, {})[name] = value
+    table = data.setdefault(section, {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"base [{section}]", table, f"a table of keys (the sweep sets {key} in it)")
+    table[name] = value
+
+
+def _hashable(value: Any) -> Any:
+    """``value`` as a key of a dict: itself where hashable, else its repr (a list, a table)."""
+    return value if isinstance(value, int | float | str) else repr(value)
 
 
 def _combinations(axes: dict[str, list], mode: str) -> list[dict[str, Any]]:
@@ -388,19 +296,19 @@ def expand(
         for key, value in combo.items():
             _set(data, key, value)
         if beds_distinct_by:
-            group = bed_groups.setdefault(tuple(combo[k] for k in beds_distinct_by), len(bed_groups))
+            group = bed_groups.setdefault(tuple(_hashable(combo[k]) for k in beds_distinct_by), len(bed_groups))
             _set(data, "prepare.seed_offset", group * BED_SEED_STRIDE)
         seed = data.get("run", {}).get("seed", 1)
         name = point_name(values)
+        try:  # first: a seed of another type than int is refused here, before it keys a replica
+            config.scene_from_dict(data, source=f"{name} seed {seed}")
+        except ConfigError as err:
+            raise ConfigError(f"sweep point {name} (seed {seed!r}): {err.field}", err.value, err.allowed) from err
         point = points.setdefault(name, Point(name, values))
         if point.values != values:
             raise ConfigError(f"{source}: [sweep]", [point.values, values], "values that give distinct point names")
         if seed in point.scenes:
             raise ConfigError(f"{source}: point {name}: run.seed", seed, "distinct seeds within a point")
-        try:
-            config.scene_from_dict(data, source=f"{name} seed {seed}")
-        except ConfigError as err:
-            raise ConfigError(f"sweep point {name} (seed {seed}): {err.field}", err.value, err.allowed) from err
         point.scenes[seed] = data
     for point in points.values():
         _check_point(point.name, next(iter(point.scenes.values())))
@@ -411,21 +319,24 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     """Read and expand a sweep file (see the module docstring); ConfigError on a bad field."""
     path = Path(path)
     source = str(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError("sweep file", source, f"a readable TOML file ({err.strerror})") from err
-    data = config.parse_toml(text, source=source)
+    data = config.parse_toml(config.read_text(path, "sweep file"), source=source)
     known = {"base", "beds", "branch", "mode", "set", "slurm", "sweep", "until"}
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
     if not isinstance(data.get("base"), str):
         raise ConfigError(f"{source}: base", data.get("base"), "the base scene file, a path relative to the sweep file")
-    base_path = (path.parent / data["base"]).resolve()
-    if not base_path.is_file():
-        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path})")
+    base_path = path.parent / data["base"]
+    try:
+        found = base_path.resolve().is_file()
+    except (OSError, ValueError) as err:  # a name too long for the system, or one with a NUL
+        why = err.strerror if isinstance(err, OSError) else str(err)
+        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file ({why})") from None
+    if not found:
+        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path.resolve()})")
     base, _ = config.read_scene_file(base_path)
+    if "sweep" in base or "base" in base:
+        raise ConfigError(f"{source}: base", data["base"], "a scene file, not a sweep file (sweeps do not chain)")
     fixed = data.get("set", {})
     if not isinstance(fixed, dict):
         raise ConfigError(f"{source}: [set]", fixed, "a table of dotted scene keys and their values")
@@ -440,7 +351,8 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     if mode is not None and "mode" in data and data["mode"] != mode:
         raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
     mode = data.get("mode", mode or "grid")
-    until, branch = _until(data.get("until"), source), _branch(data.get("branch"), source)
+    _check_axes(axes, mode, source)  # a misspelt axis is named before the tables that name the axes
+    until, branch = read_until(data.get("until"), source), read_branch(data.get("branch"), source)
     distinct = _beds(data.get("beds"), axes, source)
     on_slurm = None if "slurm" not in data else slurm_options.read_table(data["slurm"], source)
     spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
