@@ -1,7 +1,8 @@
 """Sweeps on a real Slurm: a one-node cluster on this machine (couette_dem.studies.slurm_local,
 started once for the module), grainless scenes of seconds each. ``--slurm`` gives the local
-run's table and bit-identical traces; a job cancelled mid-sweep and a worker process killed
-mid-replica still end the sweep with every replica once, resumed from its restart files."""
+run's table and bit-identical traces; a job cancelled mid-sweep, a job past its time limit and a
+worker process killed mid-replica still end the sweep with every replica once, resumed from its
+restart files."""
 
 import json
 import os
@@ -177,3 +178,33 @@ def test_a_worker_killed_mid_replica_is_restarted_and_its_replica_resumes(cluste
     _every_replica_once(out, reference, done["replica"])
     assert len(list((out / "slurm").glob(f"{JOB_NAME}-*.out"))) == 1  # the job lived on
     assert "Restarting worker" in next((out / "slurm").glob(f"{JOB_NAME}-*.err")).read_text()
+
+
+def test_a_job_past_its_time_limit_is_submitted_again_and_its_replica_resumes(cluster, reference, tmp_path):
+    """An allocation that times out: once the replica has written a restart file its engine is
+    held (SIGSTOP, so that it cannot finish first) and its job's time limit cut to one minute, the
+    shortest Slurm has; Slurm ends the job itself at that limit (within its 30 s check), and the
+    sweep goes on as after a scancel."""
+    import psutil
+
+    out = tmp_path / "out"
+
+    def time_out() -> Path:
+        replica = _first_restart(out)
+        engine = next(p for p in psutil.process_iter(["cwd"]) if p.info["cwd"] == str(replica.resolve()))
+        engine.suspend()
+        jobs = subprocess.run(["squeue", "-h", "-o", "%i", "-n", JOB_NAME], capture_output=True, text=True).stdout
+        for job in jobs.split():
+            subprocess.run(["scontrol", "update", f"JobId={job}", "TimeLimit=1"], check=True)
+        return replica
+
+    path = _write_sweep(tmp_path, ONE)
+    thread, done = _in_background(time_out)
+    with pytest.warns(SlurmJobLost, match="another job is submitted"):
+        argv = ["sweep", str(path), "--out", str(out), "--slurm", "--jobs", "1", "--bootstrap", "50", "--no-progress"]
+        assert main(argv) == 0
+    thread.join(5)
+    assert "error" not in done, done.get("error")
+    _every_replica_once(out, reference, done["replica"])
+    errs = sorted((out / "slurm").glob(f"{JOB_NAME}-*.err"))
+    assert len(errs) == 2 and any("DUE TO TIME LIMIT" in e.read_text() for e in errs)  # Slurm's own words
