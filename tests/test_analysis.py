@@ -15,7 +15,11 @@ import pytest
 
 from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
+from couette_dem.analysis.torque.friction import fit_friction_law, fit_power_law, friction_law
+from couette_dem.analysis.torque.slips import dynamic_points
+from couette_dem.analysis.torque.smoothing import default_window, savgol_derivatives
 from couette_dem.common.errors import ConfigError, InputDataError
+from couette_dem.stats.timeseries import autocorrelation_time
 
 #: plate and drive of the synthetic experiment (inertia kg m2, kappa N m/rad, omega0 rad/s)
 PLATE = dict(inertia=0.03, spring_constant=2.0, drive_omega=0.03)
@@ -200,8 +204,8 @@ def test_reaction_torque_of_a_smooth_motion():
     theta = amp * np.sin(w * t) + 0.1 * t
     deflection = 0.1 * t - theta
     dt = 1e-3
-    window = analysis.default_window(dt, 0.03, 2.0)
-    _, vel, acc = analysis.savgol_derivatives(theta, dt, window)
+    window = default_window(dt, 0.03, 2.0)
+    _, vel, acc = savgol_derivatives(theta, dt, window)
     f_r = analysis.reaction_torque(acc, deflection, 0.03, 2.0)
     exact = -0.03 * amp * w**2 * np.sin(w * t) - 2.0 * deflection
     inner = slice(window, -window)
@@ -215,22 +219,22 @@ def test_friction_law_refit():
     rng = np.random.default_rng(6)
     truth = {"f0": 0.63, "gamma": 0.19, "w_f": 0.043}
     v = 10 ** rng.uniform(-3, 0.5, 400)
-    f_d = analysis.friction_law(v, **truth) + rng.normal(0, 0.003, v.size)
-    fit = analysis.fit_friction_law(v, f_d)
+    f_d = friction_law(v, **truth) + rng.normal(0, 0.003, v.size)
+    fit = fit_friction_law(v, f_d)
     print("\neq. 3 refit: " + ", ".join(f"{k} {fit[k]:.5f} {fit['ci'][k]}" for k in truth))
     for key, value in truth.items():
         lo, hi = fit["ci"][key]
         assert lo <= value <= hi, (key, fit)
         assert hi - lo < 0.2 * value  # informative intervals, not just wide ones
     assert fit["residual_std"] == pytest.approx(0.003, rel=0.15)
-    assert analysis.fit_friction_law(v[:5], f_d[:5]) is None
+    assert fit_friction_law(v[:5], f_d[:5]) is None
 
 
 def test_power_law_exponent():
     rng = np.random.default_rng(7)
     v = 10 ** rng.uniform(-1, 0.5, 200)
     f_d = 0.8 * v**1.9 * np.exp(rng.normal(0, 0.02, v.size))
-    fit = analysis.fit_power_law(np.r_[v, 0.01 * v], np.r_[f_d, f_d], omega_c=0.1, f0=0.0)
+    fit = fit_power_law(np.r_[v, 0.01 * v], np.r_[f_d, f_d], omega_c=0.1, f0=0.0)
     assert fit["n_points"] == 200
     assert fit["exponent"] == pytest.approx(1.9, abs=4 * fit["exponent_std"] + 0.01)
     assert fit["prefactor"] == pytest.approx(0.8, rel=0.05)
@@ -244,7 +248,7 @@ def test_autocorrelation_time_of_ar1():
     e = rng.normal(size=x.size)
     for i in range(1, x.size):  # small loop, exact AR(1)
         x[i] = phi * x[i - 1] + e[i]
-    assert analysis.autocorrelation_time(x) == pytest.approx((1 + phi) / (1 - phi), rel=0.1)
+    assert autocorrelation_time(x) == pytest.approx((1 + phi) / (1 - phi), rel=0.1)
 
 
 def test_analyze_trace_reads_attributes(tmp_path):
@@ -319,11 +323,11 @@ def test_dynamic_points_interpolate_each_zero_once():
     acc = np.array([1.0, 0.0, -1.0, -2.0, 1.0, 2.0])
     vel = np.arange(6.0) + 1.0
     moving = np.array([True, True, True, True, True, False])
-    f_d, v = analysis.dynamic_points(acc, vel, 10.0 * vel, moving)
+    f_d, v = dynamic_points(acc, vel, 10.0 * vel, moving)
     np.testing.assert_allclose(v, [2.0, 4.0 + 2.0 / 3.0])  # exact zero, then a crossing
     np.testing.assert_allclose(f_d, 10.0 * v)
     moving[3] = False  # a crossing touching a still sample does not count
-    assert analysis.dynamic_points(acc, vel, 10.0 * vel, moving)[1].tolist() == [2.0]
+    assert dynamic_points(acc, vel, 10.0 * vel, moving)[1].tolist() == [2.0]
 
 
 @pytest.mark.parametrize("omega0", [0.001, 0.003, 0.01, 0.03, 0.1, 0.3])

@@ -16,6 +16,7 @@ from couette_dem.cli import main
 from couette_dem.engine import deck
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
+from couette_dem.scene import numbers as plan_numbers
 from couette_dem.scene import plan as plans
 from couette_dem.scene.plan import Plan, make_plan
 
@@ -419,10 +420,10 @@ def test_plan_stores_its_numbers():
     plan = make_plan(scene)
     d, g = scene.grains.diameter, derived.GRAVITY
     assert plan.lay_speed == derived.lay_speed(scene) == pytest.approx(0.2 * math.sqrt(g * d))
-    assert plan.landed_speed == plans.LANDED_SPEED_FRACTION * plan.lay_speed
+    assert plan.landed_speed == plan_numbers.LANDED_SPEED_FRACTION * plan.lay_speed
     assert plan.lay_drag * plan.n_plate * plan.lay_speed == pytest.approx(scene.plate.mass * g)
     assert plan.preshear_chunks == derived.preshear_chunks(scene) == 0  # no pre-shear in the tiny bed
-    assert plan.neighbor_skin == plans.NEIGHBOR_SKIN * d and plan.plate_gap == plans.PLATE_GAP * d
+    assert plan.neighbor_skin == plan_numbers.NEIGHBOR_SKIN * d and plan.plate_gap == plan_numbers.PLATE_GAP * d
     assert (plan.preshear_omega, plan.preshear_spring_constant) == (0.2, 0.5)  # the drive's
     assert plan.spring_period == derived.spring_period(scene)
     given, _ = scenes.scene(

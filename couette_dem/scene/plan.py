@@ -23,29 +23,13 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 
 from couette_dem import geometry
 from couette_dem.scene import checks, config, derived, stability
+from couette_dem.scene import numbers as plan_numbers
 from couette_dem.scene.sections import Scene
-
-#: Neighbour-list skin of the engine when the scene gives none (``numerics.neighbor_skin``), in
-#: grain diameters (assumption).
-NEIGHBOR_SKIN = 0.25
-
-#: Clearance between the laid plate's beads and the bed's top layer when the scene gives none
-#: (``plate.gap``), in grain diameters (assumption).
-PLATE_GAP = 0.1
-
-#: The laid plate counts as landed once its vertical speed is below this fraction of the lay
-#: speed (:func:`derived.lay_speed`) (assumption: a twentieth, nearly at rest).
-LANDED_SPEED_FRACTION = 0.05
-
-#: Progress lines the engine prints over the longer of its preparing and measuring runs.
-PROGRESS_LINES = 200
 
 #: unit of each key of :meth:`Plan.summary` that has one (the others are counts or ratios)
 SUMMARY_UNITS = {
@@ -104,8 +88,9 @@ class Plan:
     particles_every, contacts_every : int
         Time steps between particle / contact snapshots while measuring (0: none).
     progress_every : int
-        Time steps between the engine's progress lines (:data:`PROGRESS_LINES` over the longer
-        of the bed's preparation and the measuring run).
+        Time steps between the engine's progress lines
+        (:data:`~couette_dem.scene.numbers.PROGRESS_LINES` over the longer of the bed's
+        preparation and the measuring run).
     settle_chunk : int
         Time steps between two checks of the settling bed's rms speed.
     settle_checks : int
@@ -121,13 +106,13 @@ class Plan:
         Terminal speed of the plate sinking onto the bed when laid, m/s.
     landed_speed : float
         Vertical speed below which the laid plate counts as landed, m/s
-        (:data:`LANDED_SPEED_FRACTION` x ``lay_speed``).
+        (:data:`~couette_dem.scene.numbers.LANDED_SPEED_FRACTION` x ``lay_speed``).
     lay_drag : float
         Viscous drag on each plate bead while the plate is laid, kg/s: the plate's weight over
         ``n_plate`` x ``lay_speed``, so that it sinks at ``lay_speed``.
     plate_gap : float
         Clearance between the laid plate's beads and the bed's top layer, m (``plate.gap``, or
-        :data:`PLATE_GAP` grain diameters).
+        :data:`~couette_dem.scene.numbers.PLATE_GAP` grain diameters).
     preshear_chunk : int
         Time steps of one pre-shear chunk.
     preshear_chunks : int
@@ -155,7 +140,7 @@ class Plan:
         Angle the motor turns during the spin-up, rad.
     neighbor_skin : float
         The engine's neighbour-list skin, m (``numerics.neighbor_skin``, or
-        :data:`NEIGHBOR_SKIN` grain diameters).
+        :data:`~couette_dem.scene.numbers.NEIGHBOR_SKIN` grain diameters).
     rim_margin : float or None
         Safety margin of the random bead layer's rims (fraction of the contact distance; None
         for a ring layer).
@@ -377,57 +362,6 @@ class Plan:
         }
 
 
-def _schedule(scene: Scene, has_grains: bool) -> dict[str, Any]:
-    """The plan's time step, stage lengths, chunks and intervals (steps), each computed once."""
-    dt = derived.timestep(scene)
-    steps = derived.stage_steps(scene)
-    interval = scene.numerics.monitor_interval
-    longest = max(steps["spinup"] + steps["measure"], steps["settle"] + steps["lay"])
-    return {
-        "rayleigh_time": derived.rayleigh_time(scene.grains),
-        "timestep": dt,
-        "sample_every": derived.sample_every(scene),
-        "steps": MappingProxyType(steps),
-        "restart_every": derived.restart_every(scene),
-        "monitor_every": max(1, round(interval / dt)) if has_grains and interval > 0 else 0,
-        "particles_every": derived.snapshot_every(scene, scene.output.particles_every),
-        "contacts_every": derived.snapshot_every(scene, scene.output.contacts_every),
-        "progress_every": max(1, longest // PROGRESS_LINES),
-        "settle_chunk": derived.settle_chunk(scene),
-        "settle_checks": derived.SETTLE_CHECKS,
-        "settle_speed": derived.settle_speed(scene),
-        "lay_chunk": derived.lay_chunk(scene),
-        "lay_checks": derived.SETTLE_CHECKS,
-        "preshear_chunk": derived.preshear_chunk(scene),
-        "preshear_chunks": derived.preshear_chunks(scene),
-        "spinup_angle": scene.drive.omega * steps["spinup"] * dt,
-    }
-
-
-def _physics(scene: Scene) -> dict[str, Any]:
-    """The plan's plate, drive, lay and contact numbers (SI), each computed once."""
-    g, n, p, d, pre = scene.grains, scene.numerics, scene.plate, scene.drive, scene.prepare
-    lay_speed = derived.lay_speed(scene)
-    return {
-        "inertia": derived.moment_of_inertia(scene),
-        "spring_period": derived.spring_period(scene),
-        "gravity": derived.GRAVITY,
-        "normal_load": p.mass * derived.GRAVITY,
-        "effective_radius": derived.effective_radius(scene),
-        "expected_torque": derived.expected_torque(scene),
-        "preload_angle": derived.preload_angle(scene),
-        "neighbor_skin": n.neighbor_skin if n.neighbor_skin is not None else NEIGHBOR_SKIN * g.diameter,
-        "rim_margin": derived.rim_margin(scene) if p.arrangement == "random" else None,
-        "lay_speed": lay_speed,
-        "landed_speed": LANDED_SPEED_FRACTION * lay_speed,
-        "plate_gap": p.gap if p.gap is not None else PLATE_GAP * g.diameter,
-        "preshear_omega": pre.omega if pre.omega is not None else d.omega,
-        "preshear_spring_constant": pre.spring_constant if pre.spring_constant is not None else d.spring_constant,
-        "frozen_height": derived.frozen_height(scene),
-        "n_frozen_grains": derived.n_frozen_grains(scene),
-    }
-
-
 def make_plan(scene: Scene) -> Plan:
     """The plan of ``scene`` (see :class:`Plan`); each quantity is computed once here.
 
@@ -443,7 +377,7 @@ def make_plan(scene: Scene) -> Plan:
     c, g, p = scene.cell, scene.grains, scene.plate
     layer = derived.plate_layer(scene)
     n_grains = derived.n_grains(scene)
-    numbers = {**_schedule(scene, n_grains > 0), **_physics(scene)}
+    numbers = {**plan_numbers.schedule(scene, n_grains > 0), **plan_numbers.physics(scene)}
     checks.check_numbers(
         scene,
         rayleigh_time=numbers["rayleigh_time"],
@@ -464,7 +398,7 @@ def make_plan(scene: Scene) -> Plan:
         grain_mass = g.density * math.pi * g.diameter**3 / 6
     bead_masses = _frozen(geometry.bead_masses(layer, p.mass, numbers["inertia"]))
     box = derived.simulation_box(scene, plate_z)
-    limits = _limits(scene, n_grains, box, numbers["timestep"], numbers["rayleigh_time"])
+    limits = plan_numbers.limits(scene, n_grains, box, numbers["timestep"], numbers["rayleigh_time"])
     checks.check_neighbour_lists(scene, limits, numbers["neighbor_skin"])
     return Plan(
         scene=scene,
@@ -480,21 +414,4 @@ def make_plan(scene: Scene) -> Plan:
         plate_z=plate_z,
         box=box,
         limits=limits,
-    )
-
-
-def _limits(scene: Scene, n_grains: int, box: tuple, timestep: float, rayleigh_time: float) -> stability.Limits:
-    """The limits a run of ``scene`` is watched against (see :class:`Plan`)."""
-    hint = (
-        f"the step is {timestep / rayleigh_time:.3g} Rayleigh times ({timestep:.4g} s): lower "
-        "numerics.timestep_fraction or numerics.timestep, or soften the grains (grains.youngs_modulus)"
-    )
-    return stability.Limits(
-        n_grains=n_grains,
-        max_overlap=scene.numerics.max_overlap * derived.smallest_grain(scene.grains),
-        max_rms_speed=stability.speed_bound(
-            box[5] - box[4], scene.drive.omega * scene.cell.outer_radius, derived.GRAVITY
-        ),
-        timestep=timestep,
-        hint=hint,
     )

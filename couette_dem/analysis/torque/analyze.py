@@ -51,41 +51,19 @@ decision at 90 % power would need.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from couette_dem.analysis.torque import stationarity
-from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law, scaled_omega_c  # noqa: F401 (re-exported)
+from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, scaled_omega_c
 from couette_dem.analysis.torque.scaling import scaling
 from couette_dem.analysis.torque.slip_records import measure_slips, slips_report
-from couette_dem.analysis.torque.slips import detect_slips, dynamic_points
-from couette_dem.analysis.torque.smoothing import (
-    MIN_WINDOW,
-    POLYORDER,
-    check_series,
-    default_window,
-    estimate_angle_noise,
-    noise_gains,
-    savgol_derivatives,
-)
-from couette_dem.common.errors import ConfigError, InputDataError
+from couette_dem.analysis.torque.slips import slips_and_dynamic_points
+from couette_dem.analysis.torque.smoothing import check_positive, check_series, plate_derivatives
+from couette_dem.analysis.torque.verdicts import distribution, fit_reaction_torque
+from couette_dem.common.errors import ConfigError
 from couette_dem.geometry.constants import effective_radius
-from couette_dem.stats import fits as stats
-from couette_dem.stats import shape
-from couette_dem.stats.timeseries import autocorrelation_time  # noqa: F401 (re-exported)
-
-
-# ---------------------------------------------------------------- input checks and filter
-def _check_positive(name: str, value, allow_zero: bool = False) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, value, "must be a number") from None
-    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        raise ConfigError(name, value, "must be >= 0" if allow_zero else "must be > 0")
-    return value
 
 
 def reaction_torque(acceleration, deflection, inertia: float, spring_constant: float) -> np.ndarray:
@@ -103,40 +81,6 @@ def reaction_torque(acceleration, deflection, inertia: float, spring_constant: f
         N m/rad.
     """
     return inertia * np.asarray(acceleration) - spring_constant * np.asarray(deflection)
-
-
-# ---------------------------------------------------------------- the analysis
-def _summary(values: np.ndarray) -> dict:
-    d = stats.describe(values)
-    return {"n": d["n"], "mean": d["mean"], "std": d["std"], "skewness": d["skewness"]}
-
-
-_SHAPE_KEYS = (
-    "preferred",
-    "skew_sign",
-    "effective_sample_size",
-    "autocorrelation_time",
-    "evidence",
-    "rigidity",
-    "resampling",
-    "lognormal",
-    "reflected_lognormal",
-    "gaussian",
-    "ceiling",
-)
-
-
-def _distribution(values: np.ndarray, *, bootstrap: int, seed: int) -> dict:
-    """describe() plus the shape decision (:func:`couette_dem.stats.shape.compare_fits`, the values
-    taken as a series in their order) when there are enough values, else its keys set to None.
-    ``autocorrelation_time`` is in values (slips for f_s, dynamic points for f_d)."""
-    out = _summary(values)
-    if len(values) >= stats.MIN_SAMPLES and np.ptp(values) > 0:
-        fits = shape.compare_fits(values, bootstrap=bootstrap, seed=seed)
-        out.update({k: fits[k] for k in _SHAPE_KEYS})
-    else:
-        out.update(dict.fromkeys(_SHAPE_KEYS))
-    return out
 
 
 def analyze_arrays(
@@ -182,7 +126,8 @@ def analyze_arrays(
     seed : int
         Seed of the bootstrap.
     window : int, optional
-        Savitzky-Golay window, samples (odd, >= 7); default :func:`default_window`.
+        Savitzky-Golay window, samples (odd, >= 7); default
+        :func:`~couette_dem.analysis.torque.smoothing.default_window`.
     angle_noise : float, optional
         White noise of the angle, rad; default estimated from the data.
     omega_c : float, optional
@@ -194,7 +139,8 @@ def analyze_arrays(
         Leave out the first ``skip`` seconds of the trace (from its first sample), e.g. the
         transient before the first slip; s, >= 0. The result reports it as ``skipped_s``.
     plate_mass : float, optional
-        Plate mass M, kg; with ``cell_radii`` gives ``scaling`` ``mu_eff`` (see :func:`scaling`).
+        Plate mass M, kg; with ``cell_radii`` gives ``scaling`` ``mu_eff`` (see
+        :func:`~couette_dem.analysis.torque.scaling.scaling`).
     cell_radii : tuple of float, optional
         Inner and outer channel radii, m.
     keep_series : bool
@@ -226,17 +172,17 @@ def analyze_arrays(
     """
     if omega_c is None:
         omega_c = scaled_omega_c(effective_radius(*cell_radii)) if cell_radii else OMEGA_C
-    inertia = _check_positive("inertia", inertia, allow_zero=True)
-    kappa = _check_positive("spring_constant", spring_constant)
-    omega0 = _check_positive("drive_omega", drive_omega)
+    inertia = check_positive("inertia", inertia, allow_zero=True)
+    kappa = check_positive("spring_constant", spring_constant)
+    omega0 = check_positive("drive_omega", drive_omega)
     arrays, dt = _prepare(time, theta, deflection, contact_torque, skip)
-    der = _derivatives(arrays["theta"], dt, window, angle_noise, inertia, kappa)
+    der = plate_derivatives(arrays["theta"], dt, window, angle_noise, inertia, kappa)
     f_r = reaction_torque(der.acceleration, arrays["deflection"], inertia, kappa)
     mag = -f_r
-    fit = _fit_reaction_torque(mag[der.inner], der.window, dt, bootstrap, seed)
+    fit = fit_reaction_torque(mag[der.inner], der.window, dt, bootstrap, seed)
     v_stick = 0.5 * omega0 + 3.0 * der.velocity_noise
     v_slip = 2.0 * omega0 + 5.0 * der.velocity_noise
-    slips, f_d, v_d = _slips_and_dynamic_points(der, mag, v_stick, v_slip)
+    slips, f_d, v_d = slips_and_dynamic_points(der.velocity, der.acceleration, mag, der.half, v_stick, v_slip)
     records = measure_slips(
         arrays["time"],
         arrays["theta"],
@@ -262,8 +208,8 @@ def analyze_arrays(
         **fit.report(),
         "n_slips": int(len(slips)),
         "slips": slips_report(records, theta_, slips, dt, v_stick, v_slip, bootstrap=bootstrap, seed=seed),
-        "static_torque": _distribution(f_s, bootstrap=bootstrap, seed=seed),
-        "dynamic_torque": _distribution(f_d, bootstrap=bootstrap, seed=seed),
+        "static_torque": distribution(f_s, bootstrap=bootstrap, seed=seed),
+        "dynamic_torque": distribution(f_d, bootstrap=bootstrap, seed=seed),
         "friction_law": fit_friction_law(v_d, f_d),
         "power_law": fit_power_law(v_d, f_d, omega_c),
         "omega_c": omega_c,
@@ -288,14 +234,13 @@ def analyze_arrays(
     return result
 
 
-# ---------------------------------------------------------------- the stages of the analysis
 def _prepare(time, theta, deflection, contact_torque, skip: float) -> tuple[dict, float]:
     """Checked float64 columns (``time``, ``theta``, ``deflection`` [, ``contact_torque``]) from
     ``skip`` seconds on, and the sampling interval (s)."""
     cols = {"theta": theta, "deflection": deflection}
     if contact_torque is not None:
         cols["contact_torque"] = contact_torque
-    skip = _check_positive("skip", skip, allow_zero=True)
+    skip = check_positive("skip", skip, allow_zero=True)
     arrays, dt = check_series(time, **cols)
     if skip > 0:
         t = arrays["time"]
@@ -304,120 +249,6 @@ def _prepare(time, theta, deflection, contact_torque, skip: float) -> tuple[dict
             raise ConfigError("skip", skip, f"must be shorter than the trace ({t[-1] - t[0]:g} s)")
         arrays = {k: v[keep] for k, v in arrays.items()}
     return arrays, dt
-
-
-@dataclass(frozen=True)
-class _Derivatives:
-    """Smoothed derivatives of the plate angle and the noise they carry."""
-
-    velocity: np.ndarray  # rad/s
-    acceleration: np.ndarray  # rad/s2
-    window: int  # samples
-    dt: float  # s
-    angle_noise: float  # rad
-    velocity_noise: float  # rad/s
-    acceleration_gain: float  # 1/s2 per rad of angle noise
-
-    @property
-    def half(self) -> int:
-        return self.window // 2
-
-    @property
-    def inner(self) -> slice:
-        """The samples away from the filter's edges."""
-        return slice(self.half, self.velocity.size - self.half)
-
-    def report(self, inertia: float) -> dict:
-        return {
-            "method": "savitzky-golay",
-            "polyorder": POLYORDER,
-            "window_samples": self.window,
-            "window_s": self.window * self.dt,
-            "angle_noise": self.angle_noise,
-            "velocity_noise": self.velocity_noise,
-            "torque_noise": inertia * self.angle_noise * self.acceleration_gain,
-        }
-
-
-def _derivatives(
-    theta: np.ndarray, dt: float, window: int | None, angle_noise: float | None, inertia: float, kappa: float
-) -> _Derivatives:
-    n = theta.size
-    if window is None:
-        window = default_window(dt, inertia, kappa)
-        if window > n // 3:
-            raise InputDataError(
-                f"too few samples: {n}, the default {window}-sample derivative window (a tenth "
-                f"of the natural period 2 pi sqrt(I/kappa)) needs at least {3 * window}"
-            )
-    window = int(window)
-    if window < MIN_WINDOW or window % 2 == 0 or window > n // 3:
-        raise ConfigError("window", window, f"must be an odd number of samples in [{MIN_WINDOW}, {n // 3}]")
-    smooth, vel, acc = savgol_derivatives(theta, dt, window)
-    if angle_noise is None:
-        angle_noise = estimate_angle_noise(theta, smooth, window)
-    angle_noise = _check_positive("angle_noise", angle_noise, allow_zero=True)
-    gain_v, gain_a = noise_gains(window, dt)
-    return _Derivatives(vel, acc, window, dt, angle_noise, angle_noise * gain_v, gain_a)
-
-
-@dataclass(frozen=True)
-class _TorqueFit:
-    """The distribution of |f_r|: statistics of every sample, fits of the thinned ones."""
-
-    summary: dict
-    fits: dict
-    thinned: np.ndarray
-    window: int  # samples between thinned ones
-    dt: float  # sampling interval, s
-
-    def report(self) -> dict:
-        """The |f_r| keys of :func:`analyze_arrays`; times in seconds of the trace."""
-        spacing = self.window * self.dt
-        fits = {k: self.fits[k] for k in _SHAPE_KEYS}
-        tau = fits["autocorrelation_time"]
-        evidence = fits["evidence"]
-        if evidence:
-            evidence["power_time"] = evidence["power_samples"] * spacing
-            if "needed_samples" in evidence:
-                evidence["needed_time"] = evidence["needed_samples"] * spacing
-        return {
-            "reaction_torque": self.summary,
-            "n_fit": int(self.thinned.size),
-            "fit_spacing": spacing,
-            **fits,
-            "autocorrelation_time": None if tau is None else tau * spacing,
-        }
-
-
-def _fit_reaction_torque(magnitude: np.ndarray, window: int, dt: float, bootstrap: int, seed: int) -> _TorqueFit:
-    """Mean, std and skewness of every |f_r| sample (away from the filter's edges); the shape
-    decision on every window-th one (independent filter noise), whose autocorrelation sets the
-    effective sample size and the bootstrap's blocks."""
-    thinned = magnitude[::window]
-    if thinned.size < stats.MIN_SAMPLES:
-        raise InputDataError(
-            f"too few samples for a fit of |f_r|: {magnitude.size + window - 1} samples with a {window}-sample "
-            f"window leave {thinned.size} independent ones, at least {stats.MIN_SAMPLES} needed "
-            f"(record longer or choose a smaller window)"
-        )
-    fits = _distribution(thinned, bootstrap=bootstrap, seed=seed)
-    return _TorqueFit(_summary(magnitude), fits, thinned, window, dt)
-
-
-def _slips_and_dynamic_points(der: _Derivatives, magnitude: np.ndarray, v_stick: float, v_slip: float) -> tuple:
-    """Slips (start, end) and the dynamic points (f_d, v)."""
-    vel, n, half = der.velocity, der.velocity.size, der.half
-    slips = detect_slips(vel, v_stick, v_slip)
-    moving = vel > v_stick
-    if slips.size:
-        # keep half a window clear of any stick sample (the kink at onset and arrest)
-        stuck = np.convolve((~moving).astype(float), np.ones(2 * half + 1), mode="same") > 0
-        moving &= ~stuck
-    moving[:half] = False
-    moving[n - half :] = False
-    f_d, v_d = dynamic_points(der.acceleration, vel, magnitude, moving)
-    return slips, f_d, v_d
 
 
 def _reconstruction(eq1: np.ndarray, contact: np.ndarray) -> dict:

@@ -172,3 +172,22 @@ def dynamic_points(
     v = np.r_[velocity[cross] + w * (velocity[cross + 1] - velocity[cross]), velocity[exact]]
     order = np.argsort(np.r_[cross + w, exact])
     return f_d[order], v[order]
+
+
+def slips_and_dynamic_points(
+    velocity: np.ndarray, acceleration: np.ndarray, magnitude: np.ndarray, half: int, v_stick: float, v_slip: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Slips (start, end sample indices) and the dynamic points ``(f_d, v)`` (N m, rad/s) of the
+    smoothed ``velocity`` (rad/s) and ``acceleration`` (rad/s2) and the torque ``magnitude`` (N m);
+    ``half`` is half the filter's window (samples), ``v_stick`` and ``v_slip`` the thresholds (rad/s)."""
+    vel, n = velocity, velocity.size
+    slips = detect_slips(vel, v_stick, v_slip)
+    moving = vel > v_stick
+    if slips.size:
+        # keep half a window clear of any stick sample (the kink at onset and arrest)
+        stuck = np.convolve((~moving).astype(float), np.ones(2 * half + 1), mode="same") > 0
+        moving &= ~stuck
+    moving[:half] = False
+    moving[n - half :] = False
+    f_d, v_d = dynamic_points(acceleration, vel, magnitude, moving)
+    return slips, f_d, v_d

@@ -10,11 +10,12 @@ than 1 % of the amplitude of ``theta''`` at the natural frequency, while white a
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
 
-from couette_dem.common.errors import InputDataError
+from couette_dem.common.errors import ConfigError, InputDataError
 
 POLYORDER = 3
 MIN_WINDOW = 7
@@ -120,3 +121,73 @@ def check_series(time, **columns) -> tuple[dict, float]:
             f"sample {i}, mean {dt:.6g} s (resample to a uniform grid first)"
         )
     return out, dt
+
+
+def check_positive(name: str, value, allow_zero: bool = False) -> float:
+    """``value`` as a float, checked finite and > 0 (>= 0 with ``allow_zero``); ``name`` is the
+    field named by the :class:`~couette_dem.common.errors.ConfigError` otherwise."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "must be a number") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        raise ConfigError(name, value, "must be >= 0" if allow_zero else "must be > 0")
+    return value
+
+
+@dataclass(frozen=True)
+class Derivatives:
+    """Smoothed derivatives of the plate angle and the noise they carry."""
+
+    velocity: np.ndarray  # rad/s
+    acceleration: np.ndarray  # rad/s2
+    window: int  # samples
+    dt: float  # s
+    angle_noise: float  # rad
+    velocity_noise: float  # rad/s
+    acceleration_gain: float  # 1/s2 per rad of angle noise
+
+    @property
+    def half(self) -> int:
+        return self.window // 2
+
+    @property
+    def inner(self) -> slice:
+        """The samples away from the filter's edges."""
+        return slice(self.half, self.velocity.size - self.half)
+
+    def report(self, inertia: float) -> dict:
+        return {
+            "method": "savitzky-golay",
+            "polyorder": POLYORDER,
+            "window_samples": self.window,
+            "window_s": self.window * self.dt,
+            "angle_noise": self.angle_noise,
+            "velocity_noise": self.velocity_noise,
+            "torque_noise": inertia * self.angle_noise * self.acceleration_gain,
+        }
+
+
+def plate_derivatives(
+    theta: np.ndarray, dt: float, window: int | None, angle_noise: float | None, inertia: float, kappa: float
+) -> Derivatives:
+    """The smoothed velocity and acceleration of ``theta`` (rad, sampled every ``dt`` s), the
+    window (samples; default :func:`default_window` of ``inertia`` kg m2 and ``kappa`` N m/rad)
+    and the noise they carry (``angle_noise`` rad, default estimated from the data)."""
+    n = theta.size
+    if window is None:
+        window = default_window(dt, inertia, kappa)
+        if window > n // 3:
+            raise InputDataError(
+                f"too few samples: {n}, the default {window}-sample derivative window (a tenth "
+                f"of the natural period 2 pi sqrt(I/kappa)) needs at least {3 * window}"
+            )
+    window = int(window)
+    if window < MIN_WINDOW or window % 2 == 0 or window > n // 3:
+        raise ConfigError("window", window, f"must be an odd number of samples in [{MIN_WINDOW}, {n // 3}]")
+    smooth, vel, acc = savgol_derivatives(theta, dt, window)
+    if angle_noise is None:
+        angle_noise = estimate_angle_noise(theta, smooth, window)
+    angle_noise = check_positive("angle_noise", angle_noise, allow_zero=True)
+    gain_v, gain_a = noise_gains(window, dt)
+    return Derivatives(vel, acc, window, dt, angle_noise, angle_noise * gain_v, gain_a)
