@@ -244,33 +244,33 @@ def test_the_tables_print_every_run():
 
 # ------------------------------------------------------------------ the cost model
 def test_the_cost_model_is_atom_steps_over_the_kept_throughput(tmp_path, monkeypatch):
-    from couette_dem.bench import cost_model
+    from couette_dem.engine import resources
 
     monkeypatch.setenv("COUETTE_DEM_CACHE", str(tmp_path))
     plan = make_plan(scenes.scene(scenes.TINY_BED)[0])
-    default = cost_model.predict(plan)
-    assert default["source"] == cost_model.UNCALIBRATED and default["rate"] == cost_model.DEFAULT_RATES[1]
+    default = resources.predict(plan)
+    assert default["source"] == resources.UNCALIBRATED and default["rate"] == resources.DEFAULT_RATES[1]
     # uncalibrated: a range a factor 4 either way
     assert default["total_low"] * 4 == pytest.approx(default["total"]) == default["total_high"] / 4
-    cost_model.save_rates({1: 5e6, 2: 9e6})
-    cost_model.save_rates({2: 8e6})  # merged: the 1-rank figure is kept
-    rates, source = cost_model.load_rates()
+    resources.save_rates({1: 5e6, 2: 9e6})
+    resources.save_rates({2: 8e6})  # merged: the 1-rank figure is kept
+    rates, source = resources.load_rates()
     assert rates == {1: 5e6, 2: 8e6} and source.startswith("calibrated")
-    p = cost_model.predict(plan)
+    p = resources.predict(plan)
     s = plan.steps
     assert p["measure"] == pytest.approx(plan.n_atoms * (s["spinup"] + s["measure"]) / 5e6)
     assert p["bed"] == pytest.approx(plan.n_atoms * (s["settle"] + s["lay"] + s["preshear"]) / 5e6)
     assert "total_low" not in p  # calibrated: no range
-    assert cost_model.rate_for(4, rates) == pytest.approx(8e6 * 1.8)
+    assert resources.rate_for(4, rates) == pytest.approx(8e6 * 1.8)
     # a finished run's rate joins the calibration: the median of the runs kept per rank count
     for rate in (4e6, 6e6, 3e6):
-        cost_model.record_run(1, rate)
-    assert cost_model.load_rates()[0] == {1: 4e6, 2: 8e6}
+        resources.record_run(1, rate)
+    assert resources.load_rates()[0] == {1: 4e6, 2: 8e6}
     for _ in range(9):
-        cost_model.record_run(1, 7e6)
-    assert cost_model.load_rates()[0][1] == 7e6  # only the last 9 are kept
-    (tmp_path / cost_model.CALIBRATION_FILE).write_text("not json")
-    assert cost_model.load_rates()[1] == cost_model.UNCALIBRATED
+        resources.record_run(1, 7e6)
+    assert resources.load_rates()[0][1] == 7e6  # only the last 9 are kept
+    (tmp_path / resources.CALIBRATION_FILE).write_text("not json")
+    assert resources.load_rates()[1] == resources.UNCALIBRATED
 
 
 def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is_refused(tmp_path, monkeypatch):

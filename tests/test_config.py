@@ -9,7 +9,7 @@ import pytest
 
 from couette_dem.cli import main
 from couette_dem.common.errors import ConfigError
-from couette_dem.scene import config, derived, sections
+from couette_dem.scene import apparatus, config, derived, procedure, sections
 from couette_dem.scene.plan import make_plan
 
 from . import scenes
@@ -167,7 +167,7 @@ def test_reading_a_scene_needs_no_derived_number():
     import ast
     from pathlib import Path
 
-    for module in (config, sections):
+    for module in (config, sections, apparatus, procedure):
         tree = ast.parse(Path(module.__file__).read_text())
         imported = set()
         for node in ast.walk(tree):
@@ -177,7 +177,7 @@ def test_reading_a_scene_needs_no_derived_number():
                 imported |= {a.name for a in node.names}
         assert not any("derived" in name or name.endswith(".plan") for name in imported), (module, imported)
     # the names others use are still importable from the config
-    assert config.Scene is sections.Scene and config.Grains is sections.Grains
+    assert config.Scene is sections.Scene and config.Grains is apparatus.Grains
     assert list(config.field_docs()) == list(sections.field_docs())
 
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from couette_dem.bench import cost_model
 from couette_dem.cli import main
+from couette_dem.engine import resources
 from couette_dem.reports.plan_text import plan_rows
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
@@ -59,17 +59,17 @@ def test_the_paper_cell_plans_its_counts_without_pouring(plan):
 
 
 def test_the_paper_cells_memory_and_core_hours(plan):
-    mem = cost_model.memory(plan)
+    mem = resources.memory(plan)
     moving = plan.n_grains - plan.n_frozen_grains
-    assert mem["pairs"] == round(cost_model.PAIRS_PER_MOVING_GRAIN * moving) < mem["pairs_unfrozen"]
+    assert mem["pairs"] == round(resources.PAIRS_PER_MOVING_GRAIN * moving) < mem["pairs_unfrozen"]
     ranks = plan.scene.numerics.ranks
     expected = (
-        ranks * cost_model.MEMORY_BASE_MB
-        + (cost_model.MEMORY_PER_ATOM_KB * plan.n_atoms + cost_model.MEMORY_PER_PAIR_KB * mem["pairs"]) / 1024
+        ranks * resources.MEMORY_BASE_MB
+        + (resources.MEMORY_PER_ATOM_KB * plan.n_atoms + resources.MEMORY_PER_PAIR_KB * mem["pairs"]) / 1024
     )
     assert mem["total"] == pytest.approx(expected) and mem["per_rank"] == pytest.approx(expected / ranks)
     assert mem["total"] < mem["total_unfrozen"]
-    cost = cost_model.predict(plan, {1: 1.0e6})
+    cost = resources.predict(plan, {1: 1.0e6})
     assert cost["core_hours"] == pytest.approx(cost["total"] * ranks / 3600)
     assert cost["core_hours_unfrozen"] == pytest.approx(cost["total_unfrozen"] * ranks / 3600)
     # the still base's grains are free in the measuring run, not in the bed's preparation
@@ -83,8 +83,8 @@ def test_memory_formula_meets_its_calibration():
     """The fit reproduces the peak RSS it was fitted to (tiny bed and demo, serial)."""
     for atoms, pairs, rss in ((3713, 11833, 176.30), (7457, 28928, 181.26)):
         fit = (
-            cost_model.MEMORY_BASE_MB
-            + (cost_model.MEMORY_PER_ATOM_KB * atoms + cost_model.MEMORY_PER_PAIR_KB * pairs) / 1024
+            resources.MEMORY_BASE_MB
+            + (resources.MEMORY_PER_ATOM_KB * atoms + resources.MEMORY_PER_PAIR_KB * pairs) / 1024
         )
         assert fit == pytest.approx(rss, abs=0.5)
 

@@ -11,9 +11,8 @@ import pytest
 
 from couette_dem import geometry
 from couette_dem.beds.prepare import bed_key
-from couette_dem.bench import cost_model
 from couette_dem.cli import main
-from couette_dem.engine import deck
+from couette_dem.engine import deck, resources
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
 from couette_dem.scene import numbers as plan_numbers
@@ -463,7 +462,7 @@ def test_still_base_is_in_the_plan_not_in_the_bed():
     assert bed_key(still) == bed_key(plain)
     # and the measuring run's predicted cost counts the moving atoms only
     rates = {1: 1.0e6}
-    cost, full = cost_model.predict(still, rates), cost_model.predict(plain, rates)
+    cost, full = resources.predict(still, rates), resources.predict(plain, rates)
     assert cost["bed"] == full["bed"]
     assert cost["measure"] == pytest.approx(full["measure"] * (still.n_atoms - 2880) / still.n_atoms)
 

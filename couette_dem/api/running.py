@@ -1,6 +1,6 @@
 """Scenes and runs from Python: read a scene, see its plan, run it, open a run folder.
 
-Each verb calls the library function behind its command (``check``: :func:`couette_dem.bench.cost_model.check_report`,
+Each verb calls the library function behind its command (``check``: :func:`couette_dem.studies.scene_plan.check_report`,
 ``run``: :func:`couette_dem.runs.run.run_scene`) and returns a typed record.
 """
 
@@ -112,7 +112,7 @@ def plan(scene: SceneLike) -> ScenePlan:
     >>> p.plan.n_grains, p.report["timestep"]
     (0, 2e-05)
     """
-    from couette_dem.bench.cost_model import check_report
+    from couette_dem.studies.scene_plan import check_report
 
     the_plan = make_plan(_scene_and_text(scene)[0])
     return ScenePlan(the_plan, jsonio.jsonable(check_report(the_plan)))

@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 
 from couette_dem.analysis.torque import analyze as analysis
-from couette_dem.bench import cost_model
 from couette_dem.bench.record import stamp
 from couette_dem.common import jsonio
 from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.common.files import SPEED_ERROR_JSON
 from couette_dem.common.machine import describe
+from couette_dem.engine import resources
 from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.scene.library import with_overrides
@@ -279,8 +279,8 @@ def run_benchmark(
     rates.update({int(v["value"]): v["atom_steps_per_s"] for v in variants if v["knob"] == "ranks"})
     # the quick run's 0.25 s runs carry the engine's start-up in their throughput (2.1e6 against
     # the full run's 3.5e6 here): they calibrate the cost model only where nothing better is kept
-    if not quick or not cost_model.load_rates()[1].startswith("calibrated"):
-        calibration = cost_model.save_rates(rates, describe())
+    if not quick or not resources.load_rates()[1].startswith("calibrated"):
+        calibration = resources.save_rates(rates, describe())
         say(f"throughput kept for the cost model of 'check': {calibration}")
     else:
         say("throughput of the quick run not kept: the cost model keeps its calibration")

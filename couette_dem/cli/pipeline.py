@@ -41,9 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from couette_dem.bench.cost_model import check_report
     from couette_dem.reports.plan_text import plan_rows, settings_rows
     from couette_dem.reports.text import table
+    from couette_dem.studies.scene_plan import check_report
 
     def text(report: dict) -> str:
         plan = {k: v for k, v in report.items() if k != "settings"}

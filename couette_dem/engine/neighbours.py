@@ -13,7 +13,7 @@ that follows a rebuild resets the ID map, so ``x[ID]`` reads stay right (not mea
 
 from __future__ import annotations
 
-from couette_dem.scene.sections import Numerics
+from couette_dem.scene.procedure import Numerics
 
 
 def neighbour_values(n: Numerics) -> dict:

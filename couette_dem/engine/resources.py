@@ -1,8 +1,8 @@
 """What a scene's engine run takes from the machine: its throughput, memory and disk.
 
 * **Predicted wall time** of a scene's bed and measuring run, its core-hours
-  (:func:`predict`, the cost model of :mod:`couette_dem.bench.cost_model`) and the range a
-  prediction carries (:func:`cost_range`).
+  (:func:`predict`, the cost model that ``couette-dem check`` shows,
+  :mod:`couette_dem.studies.scene_plan`) and the range a prediction carries (:func:`cost_range`).
 * **Throughput** (atom-steps per second, by MPI ranks) is this machine's own once any run has
   finished on it: every finished run records its measured rate (:func:`record_run`, the median
   of the last :data:`KEPT_RUNS` per rank count) in ``throughput.json`` of the cache folder

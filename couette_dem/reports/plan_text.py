@@ -7,7 +7,7 @@ from couette_dem.common.settings import VARIABLES
 from couette_dem.reports.text import Row, fmt, interval
 from couette_dem.scene.plan import SUMMARY_UNITS
 
-#: unit of each key the cost model adds to ``check`` (:func:`couette_dem.bench.cost_model.check_report`)
+#: unit of each key the cost model adds to ``check`` (:func:`couette_dem.studies.scene_plan.check_report`)
 COST_UNITS = {
     "predicted_memory_per_rank": "MB",
     "predicted_memory_total": "MB",

@@ -28,7 +28,8 @@ except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
 
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import presets
-from couette_dem.scene.sections import SECTIONS, Grains, Scene, field_docs
+from couette_dem.scene.apparatus import Grains
+from couette_dem.scene.sections import SECTIONS, Scene, field_docs
 
 __all__ = [
     "ENGINE_MIN_YOUNGS_MODULUS",

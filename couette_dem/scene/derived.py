@@ -17,7 +17,8 @@ from couette_dem import geometry
 from couette_dem.common.errors import ConfigError
 from couette_dem.geometry import constants as geometry_constants
 from couette_dem.geometry.constants import GRAVITY
-from couette_dem.scene.sections import Grains, Scene
+from couette_dem.scene.apparatus import Grains
+from couette_dem.scene.sections import Scene
 
 #: Volume fraction assumed for the settled bed when converting ``fill_height`` to a grain count
 #: (random packing of mono-disperse spheres against walls; assumption).

@@ -2,14 +2,14 @@
 core-hours and the wall time on an allocation (``couette-dem sweep SWEEP.toml --plan``).
 
 Every replica of every point is costed by the cost model of ``couette-dem check``
-(:func:`couette_dem.bench.cost_model.predict`, calibrated as this machine is): a point's first
+(:func:`couette_dem.engine.resources.predict`, calibrated as this machine is): a point's first
 replica, and every independent one, spins up and measures; a branch (``[branch]``) measures
 only, from its trunk's end. Beds are counted once: replicas with one bed key
 (:func:`couette_dem.beds.store.bed_key`: points that differ in the drive only, unless
 ``[beds] distinct_by`` gives them beds of their own) share one preparation, charged to the
 first point that needs it, its stages at their longest; a bed already in the store (or shipped
 for this engine build) costs nothing and is reported as reused. Core-hours are wall time x
-ranks; their range is the cost model's (:func:`couette_dem.bench.cost_model.cost_range`).
+ranks; their range is the cost model's (:func:`couette_dem.engine.resources.cost_range`).
 
 The wall time on an allocation (:class:`Allocation`: so many replicas at once, each on so many
 ranks) replays the sweep's own order (:mod:`couette_dem.studies.points`): a branched point's

@@ -1,16 +1,9 @@
-"""Predicted wall time of a scene: atom-steps over this machine's measured throughput.
-
-wall = atoms x steps / rate(ranks), with rate the engine's atom-steps per second measured on this
-machine (:mod:`couette_dem.engine.resources`: every finished run records its own, as does
-``couette-dem bench speed-error``), else another machine's defaults: the prediction is then
-**uncalibrated** and comes with a range, a factor :data:`UNCALIBRATED_FACTOR` either way. The bed's
-stages are predicted at their longest (settling stops early once the bed is still); a prepared
-bed already in the store costs nothing. A rank count not measured is predicted from the nearest
-measured one, slowed by the growth of the busiest rank's load, halo included
-(:mod:`couette_dem.engine.decomposition`). Core-hours are the wall time times the scene's ranks,
-with and without its still base (:func:`predict`); the engine's resident memory is estimated
-from its atoms and neighbour pairs (:func:`memory`). A calibrated prediction's range comes from
-the spread of the runs the calibration keeps (:func:`cost_range`).
+"""What ``couette-dem check`` shows of a scene: its plan (:meth:`couette_dem.scene.plan.Plan.summary`),
+where its bed comes from, its MPI split, its predicted memory, disk, wall time and core-hours (the
+cost model of :mod:`couette_dem.engine.resources`: atom-steps over this machine's measured
+throughput, uncalibrated with a range until a run has measured it), the simulated time a shape
+decision needs, and the machine's settings. The sweep's counterpart is
+:mod:`couette_dem.studies.sweep_plan`.
 """
 
 from __future__ import annotations
@@ -22,54 +15,11 @@ from couette_dem.beds.store import bed_status
 from couette_dem.common import settings
 from couette_dem.common.errors import ConfigError
 from couette_dem.engine.decomposition import decomposition
-from couette_dem.engine.resources import (
-    CALIBRATION_FILE,
-    DEFAULT_RATES,
-    MEMORY_BASE_MB,
-    MEMORY_PER_ATOM_KB,
-    MEMORY_PER_PAIR_KB,
-    MIN_RUNS_FOR_SPREAD,
-    PAIRS_PER_MOVING_GRAIN,
-    UNCALIBRATED,
-    UNCALIBRATED_FACTOR,
-    cache_folder,
-    check_disk,
-    cost_range,
-    disk,
-    kept_runs,
-    load_rates,
-    memory,
-    predict,
-    rate_for,
-    record_run,
-    save_rates,
-)
+from couette_dem.engine.resources import check_disk, disk, memory, predict
 
 if TYPE_CHECKING:
     from couette_dem.scene.plan import Plan
 
-__all__ = [
-    "CALIBRATION_FILE",
-    "DEFAULT_RATES",
-    "MEMORY_BASE_MB",
-    "MEMORY_PER_ATOM_KB",
-    "MEMORY_PER_PAIR_KB",
-    "MIN_RUNS_FOR_SPREAD",
-    "PAIRS_PER_MOVING_GRAIN",
-    "UNCALIBRATED",
-    "UNCALIBRATED_FACTOR",
-    "cache_folder",
-    "check_report",
-    "cost_range",
-    "disk",
-    "kept_runs",
-    "load_rates",
-    "memory",
-    "predict",
-    "rate_for",
-    "record_run",
-    "save_rates",
-]
 
 #: what ``check`` says of where the bed comes from
 BED_STATUS = {
@@ -83,11 +33,13 @@ BED_STATUS = {
 def check_report(scene: str | Path | Plan | None) -> dict:
     """What ``couette-dem check`` shows: the plan of the scene file ``scene``, or ``scene``
     itself when it is a plan (:func:`couette_dem.scene.plan.make_plan`) (its summary; as
-    ``predicted_*``, the neighbour pairs and engine memory (MB) of :func:`memory`, the disk of
-    its outputs (MB, :func:`disk`) and the wall times (s) and core-hours of :func:`predict`,
-    with and without the still base, and their range when uncalibrated; and for a bed
-    the effective samples and simulated time a shape decision needs) and, under ``settings``, the machine's
-    settings (:func:`couette_dem.common.settings.current`). Without a scene, the settings only.
+    ``predicted_*``, the neighbour pairs and engine memory (MB) of
+    :func:`~couette_dem.engine.resources.memory`, the disk of its outputs (MB,
+    :func:`~couette_dem.engine.resources.disk`) and the wall times (s) and core-hours of
+    :func:`~couette_dem.engine.resources.predict`, with and without the still base, and their
+    range when uncalibrated; and for a bed the effective samples and simulated time a shape
+    decision needs) and, under ``settings``, the machine's settings
+    (:func:`couette_dem.common.settings.current`). Without a scene, the settings only.
 
     Raises
     ------
