@@ -1,7 +1,7 @@
 """Sub-command ``report``: one self-contained HTML page of a run folder or a sweep folder.
 
-A run folder's page (:func:`couette_dem.runs.report.run_report`) and a sweep folder's
-(:func:`couette_dem.studies.report.sweep_report`, which makes the study's figures and
+A run folder's page (:func:`couette_dem.runs.run_page.run_report`) and a sweep folder's
+(:func:`couette_dem.studies.sweep_page.sweep_report`, which makes the study's figures and
 ``study.json`` first when the sweep has none yet). ``--json`` prints what was written as JSON; otherwise
 the page's path, its sections and what the folder lacks.
 """
@@ -13,7 +13,7 @@ from pathlib import Path
 
 from couette_dem.common import files
 from couette_dem.common.errors import ReadError
-from couette_dem.runs.report_panels import FBM_BUNDLES, FBM_FIBERS, fbm_specs
+from couette_dem.runs.page_panels import FBM_BUNDLES, FBM_FIBERS, fbm_specs
 
 from .args import add_bootstrap, add_json, count
 from .output import emit
@@ -73,11 +73,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not folder.is_dir():
         raise ReadError(f"no run or sweep folder at {folder}; nothing was written")
     if (folder / files.SWEEP_JSON).is_file():
-        from couette_dem.studies.report import sweep_report
+        from couette_dem.studies.sweep_page import sweep_report
 
         result = sweep_report(folder, out=args.out, fbm=specs, fbm_bundles=args.fbm_bundles)
     else:
-        from couette_dem.runs.report import run_report
+        from couette_dem.runs.run_page import run_report
 
         result = run_report(
             folder,

@@ -5,7 +5,7 @@ URI. Every text given is escaped (:func:`html.escape`); only this module writes 
 small script, run after the page has loaded, counts the images that decoded
 (``naturalWidth > 0``) and writes the counts to ``document.body.dataset.imagesLoaded`` and
 ``imagesTotal`` (``data-images-loaded`` / ``data-images-total``), so a headless browser can check
-them. Nothing here reads a run folder: :mod:`couette_dem.runs.report` decides what to show.
+them. Nothing here reads a run folder: :mod:`couette_dem.runs.run_page` decides what to show.
 """
 
 from __future__ import annotations

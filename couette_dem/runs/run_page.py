@@ -4,49 +4,27 @@
 the summary (provenance, derived numbers, headline torque statistics), the torque statistics with the
 trace and distribution figures, the bed profile (when the folder has particle snapshots), the
 contact forces (when it has contact snapshots), 3D renders of the bed and of the strong force
-network (:mod:`couette_dem.runs.report_panels`), on request the fiber bundle model's Fig. 3
+network (:mod:`couette_dem.runs.page_panels`), on request the fiber bundle model's Fig. 3
 analogue, and the scene key by key with where each value came from. What the folder lacks is
 said at the top of the page, with how to get it. A sweep folder's page is
-:func:`couette_dem.studies.report.sweep_report`'s. Pages are built by
+:func:`couette_dem.studies.sweep_page.sweep_report`'s. Pages are built by
 :mod:`couette_dem.reports.html`; the PNGs they embed are written beside the page.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import MISSING, fields
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
 
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import CouetteError, ReadError
 from couette_dem.reports import html
-from couette_dem.reports.text import Row, fmt
-from couette_dem.reports.torque_text import bound_rows
-from couette_dem.runs import report_panels
+from couette_dem.reports.text import fmt
+from couette_dem.runs import page_panels
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
-from couette_dem.scene import presets
-from couette_dem.scene.plan import SUMMARY_UNITS
-from couette_dem.scene.sections import SECTIONS
-
-#: the derived numbers shown in the summary, in order (units from SUMMARY_UNITS)
-DERIVED_KEYS = (
-    "timestep",
-    "timestep_fraction_of_rayleigh",
-    "rayleigh_time",
-    "plate_edge_velocity",
-    "effective_radius",
-    "normal_load",
-    "spring_period",
-    "expected_sliding_torque",
-    "n_grains",
-    "n_plate_beads",
-    "n_atoms",
-    "n_samples",
-    "total_steps",
-)
+from couette_dem.runs.page_rows import derived_rows, provenance_rows, scene_rows, table_rows, torque_headline
 
 #: what the page says when a part is missing, by part
 ABSENT = {
@@ -84,87 +62,6 @@ def write_page(
     }
 
 
-def _rows(rows: list[Row]) -> list[tuple[str, str]]:
-    """Text-report rows without their blank separator lines."""
-    return [(label, value) for label, value in rows if label]
-
-
-def _with_unit(value: object, unit: str) -> str:
-    text = fmt(value)
-    return text if not unit or unit == "-" or text == "-" else f"{text} {unit}"
-
-
-# ---------------------------------------------------------------------------- the summary
-def scene_rows(run: RunFolder) -> list[tuple[str, str, str, str]]:
-    """Every key of the run's scene as (section.key, value, unit, origin): "file" when the
-    folder's ``scene.toml`` gives it, "preset NAME" when ``numerics.preset`` fills it in, else
-    "default".
-
-    Raises
-    ------
-    ReadError, ConfigError
-        Without ``scene.toml``, or when it is not a valid scene.
-    """
-    from couette_dem.scene import config
-
-    scene = run.scene()
-    given = config.parse_toml(run.scene_text(), source=str(run.scene_file))
-    preset = presets.PRESETS.get(scene.numerics.preset, {})
-    out = []
-    for section, cls in SECTIONS.items():
-        mine = given.get(section) or {}
-        for f in fields(cls):
-            value = getattr(getattr(scene, section), f.name)
-            if f.name in mine:
-                origin = "file"
-            elif (section, f.name) in preset:
-                origin = f"preset {scene.numerics.preset}"
-            else:
-                origin = "default" if f.default is not MISSING else "derived"
-            shown = "(derived)" if value is None else fmt(value) if isinstance(value, (int, float)) else str(value)
-            out.append((f"{section}.{f.name}", shown, f.metadata["unit"], origin))
-    return out
-
-
-def provenance_rows(prov: dict[str, Any]) -> list[tuple[str, str]]:
-    """Engine version, ranks, wall time, host, dates and hashes of a run's provenance."""
-    keys = (
-        ("engine", "engine_version", ""),
-        ("couette_dem", "couette_dem_version", ""),
-        ("MPI ranks", "ranks", ""),
-        ("engine wall time", "wall_time_s", "s"),
-        ("throughput", "atom_steps_per_s", "atom-steps/s"),
-        ("host", "host", ""),
-        ("platform", "platform", ""),
-        ("CPUs", "cpu_count", ""),
-        ("started", "started", ""),
-        ("finished", "finished", ""),
-        ("scene sha256", "scene_sha256", ""),
-    )
-    rows = [(label, _with_unit(prov[key], unit)) for label, key, unit in keys if prov.get(key) is not None]
-    invocations = prov.get("invocations") or []
-    if invocations:
-        rows.append(("engine invocations", str(len(invocations))))
-    bed = prov.get("bed")
-    if isinstance(bed, dict) and bed.get("key"):
-        rows.append(("prepared bed", f"{bed.get('key')} ({bed.get('folder', '')})"))
-    return rows
-
-
-def derived_rows(derived: dict[str, Any], stats: dict | None, profile: dict | None) -> list[tuple[str, str]]:
-    """The derived numbers of the plan (time step, plate-edge velocity, ...) with mu_eff from the
-    torque statistics and the inertial number from the bed profile when those exist."""
-    rows = [(key, _with_unit(derived[key], SUMMARY_UNITS.get(key, ""))) for key in DERIVED_KEYS if key in derived]
-    scaling = (stats or {}).get("scaling") or {}
-    if scaling.get("mu_eff") is not None:
-        rows.append(("mu_eff = |f| / (M g r_eff) (torque statistics)", fmt(scaling["mu_eff"])))
-    if profile is not None:
-        if profile.get("mu_eff") is not None:
-            rows.append(("mu_eff (bed profile)", fmt(profile["mu_eff"])))
-        rows.append(("inertial number of the band (bed profile)", fmt(profile.get("inertial_number"))))
-    return rows
-
-
 # ---------------------------------------------------------------------------- the parts
 def _torque(
     run: RunFolder, folder: Path, bootstrap: int, figures: list[Path], seed: int = 0
@@ -186,7 +83,9 @@ def _torque(
         stats = {k: v for k, v in fitted.items() if k != "series"}
         source = f"computed now from {files.TRACE} ({bootstrap} bootstrap resamples; none saved in the folder)"
     section.blocks.append(html.Note(f"Statistics {source}. Torques are magnitudes |f| = -f_r, N m."))
-    section.blocks.append(html.Table(_rows(analysis_rows(stats)), caption="reaction torque |f_r|, slips, f_s, f_d"))
+    section.blocks.append(
+        html.Table(table_rows(analysis_rows(stats)), caption="reaction torque |f_r|, slips, f_s, f_d")
+    )
     png = plot_trace(trace, folder / files.REPORT_TRACE)
     figures.append(png)
     section.blocks.append(
@@ -244,7 +143,7 @@ def _profile(run: RunFolder, folder: Path, figures: list[Path]) -> tuple[dict | 
         return None, section
     plot_profile(result, folder / files.REPORT_PROFILE, title=f"bed profile, {run.path.name}")
     figures.append(folder / files.REPORT_PROFILE)
-    section.blocks.append(html.Table(_rows(profile_rows(result, result["diameter"])), caption="shear band, order"))
+    section.blocks.append(html.Table(table_rows(profile_rows(result, result["diameter"])), caption="shear band, order"))
     section.blocks.append(
         html.Figure(
             folder / files.REPORT_PROFILE,
@@ -265,44 +164,13 @@ def _contacts(run: RunFolder, folder: Path, figures: list[Path]) -> html.Section
     except CouetteError as err:
         section.blocks.append(html.Note(f"the contact forces could not be analysed: {err}", "warning"))
         return section
-    section.blocks.append(html.Table(_rows(contacts_rows(result)), caption="normal forces, bed and band"))
+    section.blocks.append(html.Table(table_rows(contacts_rows(result)), caption="normal forces, bed and band"))
     figures.append(plot)
     section.blocks.append(
         html.Figure(plot, "P(f/<f>) of the bed and of the band under the plate against the fiber bundle model's loads.")
     )
     section.blocks.append(html.Note(f"the contact snapshots were written to {run.contacts_h5}"))
     return section
-
-
-def torque_headline(stats: dict) -> list[tuple[str, str]]:
-    """The torque statistics in a few lines, with their intervals (N m): mean, std and skewness
-    of |f_r|, the log-normal's parameters, the shape verdict, slips and mu_eff."""
-    rt = stats.get("reaction_torque") or {}
-    rows = [
-        ("|f_r| mean / std / skewness", f"{fmt(rt.get('mean'))} / {fmt(rt.get('std'))} / {fmt(rt.get('skewness'))}")
-    ]
-    logn = stats.get("lognormal") or {}
-    ci = logn.get("ci") or {}
-    for key in ("fbar", "f0", "sigma"):
-        if key in logn:
-            rows.append(
-                (
-                    f"log-normal {key}",
-                    fmt(logn[key]) + (f" [{fmt(ci[key][0])}, {fmt(ci[key][1])}]" if ci.get(key) else ""),
-                )
-            )
-    rows.append(
-        ("shape", f"{fmt(stats.get('preferred'))} ({fmt(stats.get('effective_sample_size'))} effective samples)")
-    )
-    sign = stats.get("skew_sign") or {}
-    if sign:
-        rows.append(("sign of the skewness", f"{sign['sign']} (one-sided p = {fmt(sign['p_value'])})"))
-    rows += bound_rows(stats, intervals=False)
-    rows.append(("slips", fmt(stats.get("n_slips"))))
-    ratio = (stats.get("slips") or {}).get("spread_ratio") or {}
-    if ratio.get("skew_expected"):
-        rows.append(("spread ratio std(f_s) / std(arrest)", f"{fmt(ratio.get('value'))}: {ratio['skew_expected']}"))
-    return rows
 
 
 def _summary(run: RunFolder, prov: dict | None, stats: dict | None, profile: dict | None) -> list[html.Section]:
@@ -347,7 +215,7 @@ def run_report(
     bootstrap: int = BOOTSTRAP,
     seed: int = 0,
     fbm: str | Sequence[str] | None = None,
-    fbm_bundles: int = report_panels.FBM_BUNDLES,
+    fbm_bundles: int = page_panels.FBM_BUNDLES,
     renders: bool = True,
 ) -> dict:
     """Write the HTML report of a run folder and the PNGs it embeds (beside the page).
@@ -365,7 +233,7 @@ def run_report(
         Seed of those resamples.
     fbm : sequence of str, optional
         Threshold SPECs (``couette-dem fbm --thresholds``'s) of the fiber bundle section
-        (:func:`couette_dem.runs.report_panels.fbm_section`; none: no such section).
+        (:func:`couette_dem.runs.page_panels.fbm_section`; none: no such section).
     fbm_bundles : int
         Bundles per family of that section.
     renders : bool
@@ -385,7 +253,7 @@ def run_report(
     ReadError
         When ``run_dir`` is not a run folder (no provenance, no scene copy).
     """
-    specs = report_panels.fbm_specs(fbm)
+    specs = page_panels.fbm_specs(fbm)
     run = RunFolder(run_dir)
     if not run.path.is_dir() or not run.is_run():
         raise ReadError(
@@ -426,13 +294,13 @@ def run_report(
         absent.append(ABSENT["contacts"])
     have = {"particles": grains and run.particles.is_file(), "contacts": grains and run.contacts_dump.is_file()}
     if renders:
-        rendered = report_panels.renders_section(run, path.parent, figures, absent, **have)
+        rendered = page_panels.renders_section(run, path.parent, figures, absent, **have)
         parts += [rendered] if rendered is not None else []
     elif any(have.values()):
         absent.append(ABSENT["no_renders"])
     summaries = None
     if specs:
-        section, summaries = report_panels.fbm_section(specs, path.parent, figures, bundles=fbm_bundles)
+        section, summaries = page_panels.fbm_section(specs, path.parent, figures, bundles=fbm_bundles)
         parts.append(section)
     summary, scene = _summary(run, prov, stats, profile)
     parts = [summary, *parts, scene]

@@ -4,7 +4,7 @@
 ``study.json`` (omega_c, Mohr-Coulomb) and the study's figures that exist; it calls
 :func:`couette_dem.studies.figures.study_report` first when the sweep has no ``study.json``. The
 page is built by :mod:`couette_dem.reports.html` (the figures embedded, copied beside the page
-when it is written elsewhere); a run folder's page is :func:`couette_dem.runs.report.run_report`'s.
+when it is written elsewhere); a run folder's page is :func:`couette_dem.runs.run_page.run_report`'s.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ReadError
 from couette_dem.reports import html
 from couette_dem.reports.text import fmt
-from couette_dem.runs import report_panels
-from couette_dem.runs.report import output_path, write_page
+from couette_dem.runs import page_panels
+from couette_dem.runs.run_page import output_path, write_page
 
 #: the study's figures, in the order of the page, with their captions
 STUDY_FIGURES = (
@@ -126,7 +126,7 @@ def sweep_report(
     *,
     out: str | Path | None = None,
     fbm: str | Sequence[str] | None = None,
-    fbm_bundles: int = report_panels.FBM_BUNDLES,
+    fbm_bundles: int = page_panels.FBM_BUNDLES,
 ) -> dict:
     """Write the HTML report of a sweep folder: its table, ``study.json``'s omega_c and
     Mohr-Coulomb numbers and the study's figures that exist (copied beside the page when it is
@@ -139,14 +139,14 @@ def sweep_report(
     out : str or Path, optional
         The page (default ``SWEEP_DIR/report.html``).
     fbm : sequence of str, optional
-        Threshold SPECs of a fiber bundle section, as :func:`couette_dem.runs.report.run_report`'s.
+        Threshold SPECs of a fiber bundle section, as :func:`couette_dem.runs.run_page.run_report`'s.
     fbm_bundles : int
         Bundles per family of that section.
 
     Returns
     -------
     dict
-        As :func:`couette_dem.runs.report.run_report`, with ``kind`` "sweep".
+        As :func:`couette_dem.runs.run_page.run_report`, with ``kind`` "sweep".
 
     Raises
     ------
@@ -155,7 +155,7 @@ def sweep_report(
     ReadError
         When the folder holds no ``sweep.json`` or it cannot be read.
     """
-    specs = report_panels.fbm_specs(fbm)
+    specs = page_panels.fbm_specs(fbm)
     folder = Path(sweep_dir)
     if not (folder / files.SWEEP_JSON).is_file():
         raise ReadError(f"{folder} is not a sweep folder (no {files.SWEEP_JSON}); nothing was written")
@@ -202,5 +202,5 @@ def sweep_report(
     parts = [table] + [s for s in (regimes, shown) if s.blocks]
     if not specs:
         return write_page(path, "sweep", folder, parts, absent, figures)
-    section, summaries = report_panels.fbm_section(specs, path.parent, figures, bundles=fbm_bundles)
+    section, summaries = page_panels.fbm_section(specs, path.parent, figures, bundles=fbm_bundles)
     return {**write_page(path, "sweep", folder, [*parts, section], absent, figures), "fbm": summaries}
