@@ -19,9 +19,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from couette_dem.bench import speed_error
-from couette_dem.reports import bench_tables
-from couette_dem.reports.markdown import fmt, pct, table
-from couette_dem.reports.markdown import stat as _stat
+from couette_dem.presentation import bench_tables
+from couette_dem.presentation.markdown import fmt, pct, table
+from couette_dem.presentation.markdown import stat as _stat
 
 DOCS = Path(__file__).resolve().parent
 TEMPLATE = DOCS / "templates" / "performance.md"

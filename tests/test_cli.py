@@ -123,7 +123,7 @@ def test_one_json_policy():
 
 
 def test_figures_print_with_one_formatter():
-    from couette_dem.reports.text import fmt, table
+    from couette_dem.presentation.text import fmt, table
 
     assert [fmt(v) for v in (None, math.nan, math.inf, 0.123456, 12, True, [1.0, None])] == [
         "-",

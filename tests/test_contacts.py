@@ -873,7 +873,7 @@ def test_cli_contacts_band_from_particle_snapshots(tmp_path, capsys):
 
 
 def test_force_network_png(tmp_path):
-    from couette_dem.reports import contact_figures as reports
+    from couette_dem.presentation import contact_figures as reports
 
     pairs = C.pair_contacts(dumps.read_snapshots(DATA / "exact_contacts.dump")[0])
     png = tmp_path / "network.png"

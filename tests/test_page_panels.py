@@ -15,7 +15,7 @@ import pytest
 
 from couette_dem.cli import main
 from couette_dem.common import files
-from couette_dem.reports import render3d
+from couette_dem.presentation import render3d
 
 DATA = Path(__file__).parent / "data" / "contacts"
 
@@ -79,7 +79,7 @@ def test_fbm_section_shows_the_figure_beside_its_numbers(tmp_path, capsys):
     assert "M = 800 bundles" in section and "N = 100 fibers" in section
     fams = [s["thresholds"] for s in out["fbm"]]
     assert fams == ["weibull:shape=1.5,scale=1", "lognormal:sigma=1,scale=1"]
-    from couette_dem.reports.text import fmt
+    from couette_dem.presentation.text import fmt
 
     for s in out["fbm"]:
         assert s["bundles"] == 800 and s["strength"]["n"] == 800
@@ -97,8 +97,8 @@ def test_fbm_section_shows_the_figure_beside_its_numbers(tmp_path, capsys):
 
 def test_fbm_figure_is_tidy_and_draws_both_fits_and_the_tail():
     from couette_dem.fbm import run_bundles, summarize
-    from couette_dem.reports.fbm_panel import fbm_figure
-    from couette_dem.reports.layout import overlaps
+    from couette_dem.presentation.fbm_panel import fbm_figure
+    from couette_dem.presentation.layout import overlaps
 
     res = run_bundles(100, 400, "exponential", "random", 1, keep_loads=400)
     fig = fbm_figure([(res, summarize(res))], title="one family")

@@ -8,7 +8,7 @@ import pytest
 
 from couette_dem.cli import main
 from couette_dem.engine import resources
-from couette_dem.reports.plan_text import plan_rows
+from couette_dem.presentation.plan_text import plan_rows
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
 

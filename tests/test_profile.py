@@ -17,7 +17,7 @@ from couette_dem.analysis.bed import profile as pf
 from couette_dem.analysis.bed.measures import azimuthal_velocity, rigid_angular_velocity
 from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.geometry.constants import effective_radius
-from couette_dem.reports.text import fmt
+from couette_dem.presentation.text import fmt
 from couette_dem.runs.folder import RunFolder
 
 from .test_bed_order import stacked
@@ -353,7 +353,7 @@ def test_thin_bed_has_no_bulk():
 def test_plot_of_a_bulk_too_thin_for_layering(tmp_path):
     """A bulk of under two diameters has a packing fraction and Q6 but no layering (seen in the
     demo's bed); the plot says so instead of failing."""
-    from couette_dem.reports.profile_figures import plot_profile
+    from couette_dem.presentation.profile_figures import plot_profile
 
     res = profile_of(bed(OMEGA, height=20 * D, n=7000, snaps=2))
     res = {**res, "layering_amplitude": None, "layering_period": None}

@@ -14,8 +14,8 @@ from matplotlib.figure import Figure
 
 from couette_dem.cli import main
 from couette_dem.common import files
-from couette_dem.reports import html
-from couette_dem.reports.layout import overlaps
+from couette_dem.presentation import html
+from couette_dem.presentation.layout import overlaps
 from couette_dem.scene import config, library
 
 from . import scenes
@@ -102,7 +102,7 @@ def test_overlaps_passes_a_tidy_figure_with_an_inset():
 def test_overlaps_finds_minor_tick_labels_over_each_other_and_log_x_at_avoids_them():
     """Over less than two decades of a log axis matplotlib labels minor ticks (2x10^-2, 3x10^-2, ...),
     and on a narrow axes they collide; labelled at the points' values they do not."""
-    from couette_dem.reports.plotting import log_x_at
+    from couette_dem.presentation.plotting import log_x_at
 
     omega = [0.02, 0.05, 0.1, 0.2, 0.4, 0.8]
     fig = Figure(figsize=(4.0, 2.5), layout="constrained")
@@ -186,7 +186,7 @@ def test_report_of_a_grain_run_in_a_headless_browser(tmp_path, caught_figures):
     for name in (files.REPORT_TRACE, files.REPORT_DISTRIBUTION, files.REPORT_PROFILE, files.REPORT_CONTACTS):
         assert (out.parent / name).is_file()
     assert "inertial number" in page and "mu_eff" in page
-    from couette_dem.reports import render3d
+    from couette_dem.presentation import render3d
 
     if render3d.offscreen_problem() is None:  # the bed by velocity and the strong network of the real run
         assert "3D renders</h2>" in page and "could not be rendered" not in page
@@ -222,7 +222,7 @@ def test_the_demos_report_in_a_headless_browser(tmp_path, caught_figures):
         assert f"{title}</h2>" in page
     assert "no contact dump" in page  # the demo writes none: said, not silently missing
     _assert_tidy([f for f in caught_figures if f is not None])
-    from couette_dem.reports import render3d
+    from couette_dem.presentation import render3d
 
     loaded, total = _images_in_browser(run / files.REPORT_HTML)
     # the trace, the distribution, the profile, and the 3D bed where off-screen rendering works

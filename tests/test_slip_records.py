@@ -191,7 +191,7 @@ def test_the_slips_figure_draws_both_ends_and_the_drops(kind, tmp_path):
     """The report's slip figure: a PNG of two panels whose legend states each end's spread."""
     import matplotlib.image as mpimg
 
-    from couette_dem.reports.slip_figures import plot_slips
+    from couette_dem.presentation.slip_figures import plot_slips
 
     name, res, rec, _ = kind
     path = plot_slips(rec, res["slips"], tmp_path / "slips.png", title=name)

@@ -12,7 +12,7 @@ from couette_dem.analysis.torque.friction import friction_law
 from couette_dem.analysis.torque.regimes import PAPER_EDGE_VELOCITY_C, mohr_coulomb, omega_c_estimate
 from couette_dem.common.errors import ConfigError
 from couette_dem.geometry.constants import GRAVITY
-from couette_dem.reports.study_figures import plot_fig1, plot_fig2, plot_friction, plot_mohr_coulomb
+from couette_dem.presentation.study_figures import plot_fig1, plot_fig2, plot_friction, plot_mohr_coulomb
 
 R_EFF = 0.07  # m
 MU = 0.4

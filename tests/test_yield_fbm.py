@@ -97,7 +97,7 @@ def test_a_cv_beyond_the_scan_gives_an_extrapolated_size():
 
 
 def test_the_one_line_reading_says_why_nothing_was_compared():
-    from couette_dem.reports.torque_text import yield_text
+    from couette_dem.presentation.torque_text import yield_text
 
     beyond = compare_yield_with_rfbm(np.random.default_rng(2).normal(0.03, 0.0003, 50), sizes=SIZES, bundles=500)
     assert "more than scanned" in yield_text(beyond)

@@ -466,7 +466,7 @@ def speed_error_report(
     res["deck"] = deck
     jsonio.write_json(out / SPEED_ERROR_JSON, res)
     if plot:
-        from couette_dem.reports.bench_figures import plot_speed_error
+        from couette_dem.presentation.bench_figures import plot_speed_error
 
         plot_speed_error(res, plot)
     return res

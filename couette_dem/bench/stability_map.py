@@ -169,7 +169,7 @@ def stability_report(*, quick: bool = True, plot: str | Path | None = None, say:
     """What ``couette-dem bench stability`` gives: :func:`stability_map`, drawn to ``plot`` when asked."""
     res = stability_map(quick=quick, say=say)
     if plot:
-        from couette_dem.reports.bench_figures import plot_stability_map
+        from couette_dem.presentation.bench_figures import plot_stability_map
 
         plot_stability_map(res, plot)
     return res

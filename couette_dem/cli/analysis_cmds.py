@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 
 from couette_dem.analysis.torque.friction import OMEGA_C
-from couette_dem.reports.text import table
-from couette_dem.reports.torque_text import analysis_rows, fit_rows
+from couette_dem.presentation.text import table
+from couette_dem.presentation.torque_text import analysis_rows, fit_rows
 
 from .args import add_bootstrap, add_json, count, real, seconds_or_auto
 from .output import emit

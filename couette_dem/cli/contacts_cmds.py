@@ -83,8 +83,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def cmd_contacts(args: argparse.Namespace) -> int:
-    from couette_dem.reports.contacts_text import contacts_rows
-    from couette_dem.reports.text import table
+    from couette_dem.presentation.contacts_text import contacts_rows
+    from couette_dem.presentation.text import table
     from couette_dem.runs.contacts import contacts_report
 
     rfbm = None

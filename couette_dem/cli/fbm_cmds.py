@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_fbm(args: argparse.Namespace) -> int:
     from couette_dem.fbm import run_bundles, summarize
-    from couette_dem.reports.fbm_text import bundle_lines
+    from couette_dem.presentation.fbm_text import bundle_lines
 
     from .output import emit
 

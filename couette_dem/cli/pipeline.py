@@ -41,8 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from couette_dem.reports.plan_text import plan_rows, settings_rows
-    from couette_dem.reports.text import table
+    from couette_dem.presentation.plan_text import plan_rows, settings_rows
+    from couette_dem.presentation.text import table
     from couette_dem.studies.scene_plan import check_report
 
     def text(report: dict) -> str:
@@ -53,7 +53,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from couette_dem.reports.plan_text import run_lines
+    from couette_dem.presentation.plan_text import run_lines
     from couette_dem.runs.run import run_scene
     from couette_dem.scene import config
 

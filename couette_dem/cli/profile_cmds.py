@@ -110,8 +110,8 @@ def _register_stationarity(subparsers: argparse._SubParsersAction) -> None:
 
 
 def cmd_profile(args: argparse.Namespace) -> int:
-    from couette_dem.reports.profile_text import profile_rows
-    from couette_dem.reports.text import table
+    from couette_dem.presentation.profile_text import profile_rows
+    from couette_dem.presentation.text import table
     from couette_dem.runs.profile import profile_report
 
     result = profile_report(
@@ -127,8 +127,8 @@ def cmd_profile(args: argparse.Namespace) -> int:
 
 
 def cmd_stationarity(args: argparse.Namespace) -> int:
-    from couette_dem.reports.text import table
-    from couette_dem.reports.torque_text import stationarity_rows
+    from couette_dem.presentation.text import table
+    from couette_dem.presentation.torque_text import stationarity_rows
     from couette_dem.runs.analyses import stationarity_report
 
     result = stationarity_report(

@@ -20,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from couette_dem.reports.text import fmt
+    from couette_dem.presentation.text import fmt
     from couette_dem.studies.figures import study_report
 
     report = study_report(args.folder)

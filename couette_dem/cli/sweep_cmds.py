@@ -121,7 +121,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     """``sweep --plan``: the sweep's predicted cost on the allocation of the command line; no engine
     starts and nothing is written (``--out``, ``--resume`` and ``--force`` are not used)."""
-    from couette_dem.reports.plan_text import sweep_plan_text
+    from couette_dem.presentation.plan_text import sweep_plan_text
     from couette_dem.studies.sweep_plan import allocation, plan_sweep
 
     spec = read_spec(args)

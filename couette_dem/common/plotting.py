@@ -7,8 +7,8 @@ has to close it, and it is freed with its last reference. Figure functions draw 
 :func:`drawing` (or are decorated with :func:`serialised`), where :data:`STYLE` is in effect.
 
 The module sits in :mod:`couette_dem.common` because the fiber bundle figure
-(:mod:`couette_dem.fbm.figure`) lies below :mod:`couette_dem.reports` in the import layers;
-:mod:`couette_dem.reports.plotting` re-exports it for the reports.
+(:mod:`couette_dem.fbm.figure`) lies below :mod:`couette_dem.presentation` in the import layers;
+:mod:`couette_dem.presentation.plotting` re-exports it for the reports.
 
 The lock is still needed without pyplot's registry:
 

@@ -231,7 +231,7 @@ def fit_values(
     result = jsonio.jsonable({"summary": stats.describe(values), **result})
     result["values"] = "magnitudes of the values (all were <= 0)" if flipped else "as read"
     if plot:
-        from couette_dem.reports.trace_figures import plot_torque_distribution
+        from couette_dem.presentation.trace_figures import plot_torque_distribution
 
         plot_torque_distribution(values, result, plot, title=name)
     return result
@@ -311,7 +311,7 @@ def _with_plot(result: dict, plot: str | Path | None, title: str, slips: str | P
     if slips is not None and series is not None:
         result["slips_file"] = str(storage.write_slips_csv(slips, series["slip_records"]))
     if plot and series is not None and result["lognormal"]:
-        from couette_dem.reports.trace_figures import plot_torque_distribution
+        from couette_dem.presentation.trace_figures import plot_torque_distribution
 
         plot_torque_distribution(series["fitted_reaction_torque"], result, plot, title=title)
     return result

@@ -244,7 +244,7 @@ def _figures(
     vtk: str | Path | None,
 ) -> None:
     """The figures ``contacts_report`` was asked for."""
-    from couette_dem.reports import contact_figures
+    from couette_dem.presentation import contact_figures
 
     if plot:
         contact_figures.plot_contact_forces(

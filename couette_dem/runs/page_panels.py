@@ -5,9 +5,9 @@ Fig. 3 analogue (``--fbm SPEC``) and the 3D renders of a run folder.
 --thresholds`` (:func:`couette_dem.fbm.thresholds.parse_thresholds`) before anything is
 written; :func:`fbm_section` runs the random-load-sharing bundles of each family
 (:func:`couette_dem.fbm.run_bundles`, :func:`couette_dem.fbm.summarize`) and shows the figure
-(:mod:`couette_dem.reports.fbm_panel`) beside its numbers. :func:`renders_section` draws the
+(:mod:`couette_dem.presentation.fbm_panel`) beside its numbers. :func:`renders_section` draws the
 last particle snapshot's bed and the last contact snapshot's strong network
-(:mod:`couette_dem.reports.render3d`), saying on the page what it could not draw and why.
+(:mod:`couette_dem.presentation.render3d`), saying on the page what it could not draw and why.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from couette_dem.common import files
 from couette_dem.common.errors import ConfigError
 
 if TYPE_CHECKING:  # annotations only: the command line reads this module's defaults, kept light
-    from couette_dem.reports import html
+    from couette_dem.presentation import html
     from couette_dem.runs.folder import RunFolder
 
 #: fibers per bundle, bundles per family and seed of the page's bundles unless told otherwise:
@@ -79,9 +79,9 @@ def fbm_section(
     ``folder/report_fbm.png`` beside the table of fits, verdicts and samples; returns it and the
     families' :func:`couette_dem.fbm.summarize` results."""
     from couette_dem.fbm import run_bundles, summarize
-    from couette_dem.reports import html
-    from couette_dem.reports.fbm_panel import fbm_table, plot_fbm
-    from couette_dem.reports.text import fmt
+    from couette_dem.presentation import html
+    from couette_dem.presentation.fbm_panel import fbm_table, plot_fbm
+    from couette_dem.presentation.text import fmt
 
     t0 = time.perf_counter()
     runs = []
@@ -131,8 +131,8 @@ def _last_step(path: Path) -> int | None:
 
 
 def _bed(run: RunFolder, folder: Path, figures: list[Path], section: html.Section) -> None:
-    from couette_dem.reports import html, render3d
-    from couette_dem.reports.text import fmt
+    from couette_dem.presentation import html, render3d
+    from couette_dem.presentation.text import fmt
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a last snapshot cut short is left out
@@ -157,8 +157,8 @@ def _bed(run: RunFolder, folder: Path, figures: list[Path], section: html.Sectio
 
 def _network(run: RunFolder, folder: Path, figures: list[Path], section: html.Section) -> None:
     from couette_dem.analysis.contacts.pairs import pair_contacts
-    from couette_dem.reports import html, render3d
-    from couette_dem.reports.text import fmt
+    from couette_dem.presentation import html, render3d
+    from couette_dem.presentation.text import fmt
 
     step = _last_step(run.contacts_dump)
     if step is None:
@@ -191,7 +191,7 @@ def renders_section(
     """The 3D renders of the bed (``particles``: the folder has particle snapshots) and of the
     strong network (``contacts``: it has contact snapshots); None when there is nothing to
     draw or rendering does not work here (then ``absent`` says why and what to install)."""
-    from couette_dem.reports import html, render3d
+    from couette_dem.presentation import html, render3d
 
     if not (particles or contacts):
         return None

@@ -8,8 +8,8 @@ from __future__ import annotations
 from dataclasses import MISSING, fields
 from typing import Any
 
-from couette_dem.reports.text import Row, fmt
-from couette_dem.reports.torque_text import bound_rows
+from couette_dem.presentation.text import Row, fmt
+from couette_dem.presentation.torque_text import bound_rows
 from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import presets
 from couette_dem.scene.plan import SUMMARY_UNITS

@@ -133,7 +133,7 @@ def profile_report(
     ``plot`` (result key ``plot``)."""
     series = None
     if vtk:
-        from couette_dem.reports.vtk import SnapshotSeries
+        from couette_dem.presentation.vtk import SnapshotSeries
 
         series = SnapshotSeries(vtk)
     result = run_profile(
@@ -142,7 +142,7 @@ def profile_report(
     if series is not None:
         result["vtk"] = str(series.close())
     if plot:
-        from couette_dem.reports.profile_figures import plot_profile
+        from couette_dem.presentation.profile_figures import plot_profile
 
         plot_profile(result, plot, diameter=result["diameter"], title=f"bed profile, {run_dir}")
         result["plot"] = str(plot)

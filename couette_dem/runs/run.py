@@ -318,7 +318,7 @@ def _finish(
     for _, path in folder.restart_files()[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
-        from couette_dem.reports.trace_figures import plot_trace
+        from couette_dem.presentation.trace_figures import plot_trace
 
         plot_trace(storage.read_trace(trace_path), folder.trace_plot)
     peaks = [inv["peak_rss_mb"] for inv in prov["invocations"] if inv.get("peak_rss_mb") is not None]

@@ -8,7 +8,7 @@ network (:mod:`couette_dem.runs.page_panels`), on request the fiber bundle model
 analogue, and the scene key by key with where each value came from. What the folder lacks is
 said at the top of the page, with how to get it. A sweep folder's page is
 :func:`couette_dem.studies.sweep_page.sweep_report`'s. Pages are built by
-:mod:`couette_dem.reports.html`; the PNGs they embed are written beside the page.
+:mod:`couette_dem.presentation.html`; the PNGs they embed are written beside the page.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from pathlib import Path
 
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import CouetteError, ReadError
-from couette_dem.reports import html
-from couette_dem.reports.text import fmt
+from couette_dem.presentation import html
+from couette_dem.presentation.text import fmt
 from couette_dem.runs import page_panels
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
@@ -68,9 +68,9 @@ def _torque(
 ) -> tuple[dict, html.Section]:
     """The torque statistics (``analysis.json`` if present, else computed now) and their figures."""
     from couette_dem.analysis.torque import analyze
-    from couette_dem.reports.slip_figures import plot_slips
-    from couette_dem.reports.torque_text import analysis_rows
-    from couette_dem.reports.trace_figures import plot_torque_distribution, plot_trace
+    from couette_dem.presentation.slip_figures import plot_slips
+    from couette_dem.presentation.torque_text import analysis_rows
+    from couette_dem.presentation.trace_figures import plot_torque_distribution, plot_trace
 
     trace = run.trace()
     section = html.Section("Torque statistics", anchor="torque")
@@ -131,8 +131,8 @@ def _torque(
 
 
 def _profile(run: RunFolder, folder: Path, figures: list[Path]) -> tuple[dict | None, html.Section]:
-    from couette_dem.reports.profile_figures import plot_profile
-    from couette_dem.reports.profile_text import profile_rows
+    from couette_dem.presentation.profile_figures import plot_profile
+    from couette_dem.presentation.profile_text import profile_rows
     from couette_dem.runs.profile import run_profile
 
     section = html.Section("Bed profile", anchor="profile")
@@ -154,7 +154,7 @@ def _profile(run: RunFolder, folder: Path, figures: list[Path]) -> tuple[dict | 
 
 
 def _contacts(run: RunFolder, folder: Path, figures: list[Path]) -> html.Section:
-    from couette_dem.reports.contacts_text import contacts_rows
+    from couette_dem.presentation.contacts_text import contacts_rows
     from couette_dem.runs.contacts import contacts_report
 
     section = html.Section("Contact forces", anchor="contacts")
@@ -262,7 +262,7 @@ def run_report(
         )
     path = output_path(out, run.path)
     if renders and (run.particles.is_file() or run.contacts_dump.is_file()):
-        from couette_dem.reports import render3d
+        from couette_dem.presentation import render3d
 
         render3d.start_probe()  # its test render runs while the torque and the profile are analysed
     figures: list[Path] = []

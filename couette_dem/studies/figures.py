@@ -137,7 +137,7 @@ def study_report(out: str | Path) -> dict:
     """Write the figures and ``study.json`` of the sweep folder ``out`` (see the module
     docstring); returns what ``study.json`` holds: ``figures`` (written paths), ``omega_c``
     and ``mohr_coulomb`` (None where the sweep does not vary the drive / the plate's mass)."""
-    from couette_dem.reports import study_figures
+    from couette_dem.presentation import study_figures
 
     out = Path(out)
     if not (out / files.SWEEP_JSON).is_file():

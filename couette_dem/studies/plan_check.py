@@ -180,7 +180,7 @@ def plan_check(folders: list[str | Path], root: str | Path = ".", calibration: s
 
 def format_check(result: dict) -> str:
     """One paragraph per study: measured against predicted core-hours."""
-    from couette_dem.reports.text import fmt, interval
+    from couette_dem.presentation.text import fmt, interval
 
     lines = []
     for s in result["studies"]:

@@ -219,7 +219,7 @@ def run_sweep(
     rows = [row(s, spec) for s in states]
     write_table(rows, out, spec)
     if plot:
-        from couette_dem.reports.sweep_figures import plot_sweep
+        from couette_dem.presentation.sweep_figures import plot_sweep
         from couette_dem.studies.figures import study_report
 
         plot_sweep([r for r in rows if r.get("mean_torque") is not None], out / files.SWEEP_PLOT)

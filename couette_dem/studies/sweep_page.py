@@ -3,7 +3,7 @@
 :func:`sweep_report` writes one page from ``sweep.json`` (a table of its points), the study's
 ``study.json`` (omega_c, Mohr-Coulomb) and the study's figures that exist; it calls
 :func:`couette_dem.studies.figures.study_report` first when the sweep has no ``study.json``. The
-page is built by :mod:`couette_dem.reports.html` (the figures embedded, copied beside the page
+page is built by :mod:`couette_dem.presentation.html` (the figures embedded, copied beside the page
 when it is written elsewhere); a run folder's page is :func:`couette_dem.runs.run_page.run_report`'s.
 """
 
@@ -15,8 +15,8 @@ from pathlib import Path
 
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ReadError
-from couette_dem.reports import html
-from couette_dem.reports.text import fmt
+from couette_dem.presentation import html
+from couette_dem.presentation.text import fmt
 from couette_dem.runs import page_panels
 from couette_dem.runs.run_page import output_path, write_page
 
@@ -68,7 +68,7 @@ def yield_table(study: dict) -> html.Table:
     """One row per point of ``study.json``: its verdict, sign, spread ratio and cost of deciding
     (:func:`couette_dem.studies.figures.paper_comparison`) and its static torques against the
     random fiber bundles."""
-    from couette_dem.reports.torque_text import yield_text
+    from couette_dem.presentation.torque_text import yield_text
 
     headers = ["point", "shape", "skew sign (p)", "spread ratio [interval]", "core-hours (still needed)"]
     headers.append("f_s / <f_s> against RFBM")

@@ -101,9 +101,9 @@ _WIDTH = {"preferred": 19}
 
 def format_table(rows: list[dict], out: str | Path) -> str:
     """The sweep as ``couette-dem sweep`` prints it: one line per point (:data:`TABLE_KEYS`,
-    its status and stop reason; figures by :func:`couette_dem.reports.text.fmt`), the errors,
+    its status and stop reason; figures by :func:`couette_dem.presentation.text.fmt`), the errors,
     and where the whole table is, with its units."""
-    from couette_dem.reports.text import fmt
+    from couette_dem.presentation.text import fmt
 
     widths = [max(_WIDTH.get(k, 14), len(k)) for k in TABLE_KEYS]
     lines = ["  ".join(f"{k:>{w}}" for k, w in zip(TABLE_KEYS, widths)) + "  status"]

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from couette_dem.reports.plotting import LOCK, NOTE_SIZE, new_figure, serialised
+from couette_dem.presentation.plotting import LOCK, NOTE_SIZE, new_figure, serialised
 
 if TYPE_CHECKING:  # annotations only: pyvista is loaded when a network is drawn
     import pyvista as pv

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.plotting import new_figure, serialised
+from couette_dem.presentation.plotting import new_figure, serialised
 
 
 @serialised

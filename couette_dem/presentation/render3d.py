@@ -13,7 +13,7 @@ Rendering needs OpenGL without a display: VTK's EGL or OSMesa back end (on Debia
 ``libegl1 libegl-mesa0 libgl1-mesa-dri``). :func:`offscreen_problem` tries it once in a child
 process (a VTK that cannot open any context may abort the process) and says why it fails.
 VTK's rendering is not thread-safe: it is drawn under the package's one drawing lock
-(:data:`couette_dem.reports.plotting.LOCK`), as the contact network of ``contacts --network`` is.
+(:data:`couette_dem.presentation.plotting.LOCK`), as the contact network of ``contacts --network`` is.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from couette_dem.analysis.contacts.network import strong_mask
-from couette_dem.reports.plotting import LOCK
+from couette_dem.presentation.plotting import LOCK
 
 if TYPE_CHECKING:  # annotations only: pyvista is loaded when a picture is drawn
     import pyvista as pv

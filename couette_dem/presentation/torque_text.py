@@ -1,9 +1,9 @@
 """Text reports of the torque analyses: ``analyze``, ``analyze-trace``, ``fit`` and
-``stationarity`` (rows for :func:`couette_dem.reports.text.table`; torques in N m)."""
+``stationarity`` (rows for :func:`couette_dem.presentation.text.table`; torques in N m)."""
 
 from __future__ import annotations
 
-from couette_dem.reports.text import Row, fmt
+from couette_dem.presentation.text import Row, fmt
 
 
 def _gof(fit: dict) -> str:

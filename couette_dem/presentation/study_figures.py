@@ -13,8 +13,8 @@ from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, friction_law
 from couette_dem.analysis.torque.regimes import PAPER_EDGE_VELOCITY_C
 from couette_dem.common.errors import InputDataError
-from couette_dem.reports.plotting import log_x_at, new_figure, serialised
-from couette_dem.reports.trace_figures import _pdfs
+from couette_dem.presentation.plotting import log_x_at, new_figure, serialised
+from couette_dem.presentation.trace_figures import _pdfs
 from couette_dem.stats.fits import fit_gaussian, fit_shifted_lognormal, reflect_lognormal
 from couette_dem.stats.shape import GAUSSIAN_SKEWNESS
 

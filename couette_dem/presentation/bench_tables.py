@@ -4,7 +4,7 @@ Performance page shows them (``docs/gen_performance.py`` fills its placeholders 
 
 from __future__ import annotations
 
-from couette_dem.reports.markdown import fmt, records, table
+from couette_dem.presentation.markdown import fmt, records, table
 
 
 def time_to_answer(res: dict, part: str | None = None) -> list[str]:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from couette_dem.reports.plotting import NOTE_SIZE, new_figure, serialised
+from couette_dem.presentation.plotting import NOTE_SIZE, new_figure, serialised
 
 
 @serialised

@@ -1,8 +1,8 @@
-"""Text report of the contact forces (``couette-dem contacts``), for :func:`couette_dem.reports.text.table`."""
+"""Text report of the contact forces (``couette-dem contacts``), for :func:`couette_dem.presentation.text.table`."""
 
 from __future__ import annotations
 
-from couette_dem.reports.text import Row, fmt
+from couette_dem.presentation.text import Row, fmt
 
 
 def _ci_scheme(nf: dict) -> str:

@@ -1,8 +1,8 @@
-"""Text report of a bed profile (``couette-dem profile``), for :func:`couette_dem.reports.text.table`."""
+"""Text report of a bed profile (``couette-dem profile``), for :func:`couette_dem.presentation.text.table`."""
 
 from __future__ import annotations
 
-from couette_dem.reports.text import Row, fmt, interval
+from couette_dem.presentation.text import Row, fmt, interval
 
 #: edge velocities of the paper's plate (Ro = 0.18 m), m/s: at its slow drive 0.01 rad/s and
 #: at omega_c ~ 0.1 rad/s

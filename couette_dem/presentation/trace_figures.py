@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats as sps
 
-from couette_dem.reports.plotting import new_figure, serialised
+from couette_dem.presentation.plotting import new_figure, serialised
 
 if TYPE_CHECKING:  # annotations only
     from couette_dem.analysis.storage import Trace

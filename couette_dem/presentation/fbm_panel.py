@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from couette_dem.reports.text import fmt
+from couette_dem.presentation.text import fmt
 
 __all__ = ["fbm_figure", "fbm_rows", "fbm_table", "plot_fbm"]
 

@@ -3,7 +3,7 @@ thresholds' scale, per fiber."""
 
 from __future__ import annotations
 
-from couette_dem.reports.text import fmt
+from couette_dem.presentation.text import fmt
 
 
 def bundle_lines(summary: dict) -> str:

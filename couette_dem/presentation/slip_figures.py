@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from couette_dem.reports.plotting import new_figure, serialised
+from couette_dem.presentation.plotting import new_figure, serialised
 
 if TYPE_CHECKING:  # annotations only
     from couette_dem.analysis.torque.slip_records import SlipRecords

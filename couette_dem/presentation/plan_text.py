@@ -4,7 +4,7 @@ settings, the outcome of a run."""
 from __future__ import annotations
 
 from couette_dem.common.settings import VARIABLES
-from couette_dem.reports.text import Row, fmt, interval
+from couette_dem.presentation.text import Row, fmt, interval
 from couette_dem.scene.plan import SUMMARY_UNITS
 
 #: unit of each key the cost model adds to ``check`` (:func:`couette_dem.studies.scene_plan.check_report`)

@@ -1,1 +1,0 @@
-"""Figures (PNG) of runs, sweeps, profiles, contacts and benchmarks."""
