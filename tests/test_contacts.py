@@ -34,6 +34,7 @@ from couette_dem.analysis.contacts import tensors as T
 from couette_dem.cli import main
 from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.engine import deck, dumps
+from couette_dem.engine.templates import render
 from couette_dem.geometry.constants import effective_radius
 
 DATA = Path(__file__).parent / "data" / "contacts"
@@ -97,14 +98,13 @@ def contact_deck(deck_text, values, mesh):
     velocities they act with) and the engine's own sum of the plate's contact torque at that
     moment; then, drive off, the motion damped out and the damping removed, a static snapshot.
     """
-    from couette_dem.engine import deck
 
     lines = deck_text.splitlines()
     if not any("pair/gran/local" in ln for ln in lines):
         first_run = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["run"])
-        block = deck.render("contacts", values)
+        block = render("contacts", values)
         if mesh:
-            block += deck.render("wall_contacts", values)
+            block += render("wall_contacts", values)
         lines = lines[:first_run] + block.splitlines() + lines[first_run:]
         first_run = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["run"])
     else:

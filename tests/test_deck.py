@@ -8,7 +8,9 @@ import pytest
 from couette_dem import geometry
 from couette_dem.common.errors import ReadError
 from couette_dem.engine import deck, readers
+from couette_dem.engine.data_file import data_file_text
 from couette_dem.engine.state import Bed
+from couette_dem.engine.templates import DeckTemplateError, fmt_number, render
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
 
@@ -56,7 +58,7 @@ def test_pour_positions_count_and_no_overlap():
 def test_data_file_masses(tmp_path):
     scene, _ = scenes.scene(scenes.TINY_BED)
     info = make_plan(scene)
-    lines = deck.data_file_text(info).splitlines()
+    lines = data_file_text(info).splitlines()
     atoms = np.array([[float(x) for x in ln.split()] for ln in lines[lines.index("Atoms") + 2 :]])
     plate = atoms[atoms[:, 1] == 1]
     grains = atoms[atoms[:, 1] == 2]
@@ -73,8 +75,8 @@ def test_data_file_masses(tmp_path):
 
 
 def test_templates_are_strict():
-    with pytest.raises(deck.DeckTemplateError, match="needs a value for @{"):
-        deck.render("physics", {"E": 1})
+    with pytest.raises(DeckTemplateError, match="needs a value for @{"):
+        render("physics", {"E": 1})
 
 
 def test_deck_has_only_needed_blocks(tmp_path):
@@ -147,7 +149,7 @@ def test_preload_starts_the_motor_ahead_and_keeps_the_deflection_identity():
     a = deck._bed_motor(plain, BED)
     b = deck._bed_motor(loaded, BED)
     assert float(b["theta_offset"]) - float(a["theta_offset"]) == pytest.approx(delta0, rel=1e-6)
-    assert b["motor_angle"].startswith(deck._fmt(BED.plate_angle + derived.preload_angle(s)) + "+")
+    assert b["motor_angle"].startswith(fmt_number(BED.plate_angle + derived.preload_angle(s)) + "+")
     assert f"variable        a equal {b['motor_angle']}" in deck.build_deck(loaded, BED)
     with pytest.raises(config.ConfigError, match=r"drive.preload = 1.2 is invalid: must lie in \[0, 0.95\]"):
         scenes.scene(scenes.TINY_BED, drive__preload=1.2)
@@ -171,17 +173,17 @@ def test_deck_formats_the_plans_numbers():
         ("lay_drag", plan.lay_drag),
         ("settle_speed", plan.settle_speed),
     ):
-        assert v[key] == deck._fmt(value), key
+        assert v[key] == fmt_number(value), key
     assert v["progress_every"] == plan.progress_every and v["lay_chunks"] == plan.lay_checks == 20
     text = deck.build_prepare_deck(plan, "bed.restart")
-    assert f"fix             lay_drag plate viscous {deck._fmt(plan.lay_drag)}\n" in text
-    assert f'if              "${{plate_speed}} < {deck._fmt(plan.landed_speed)}"' in text
-    assert f"neighbor        {deck._fmt(plan.neighbor_skin)} bin" in text
+    assert f"fix             lay_drag plate viscous {fmt_number(plan.lay_drag)}\n" in text
+    assert f'if              "${{plate_speed}} < {fmt_number(plan.landed_speed)}"' in text
+    assert f"neighbor        {fmt_number(plan.neighbor_skin)} bin" in text
     chunk = deck.build_preshear_deck(
         plan, "bed.restart", start_step=10, motor_angle=0.5, chunk_steps=100, trace_file="t.txt", bed_restart="b"
     )
-    assert f"+{deck._fmt(plan.preshear_omega)}*(step-10)*" in chunk and plan.preshear_omega == 0.1
-    assert f"variable        kappa equal {deck._fmt(plan.preshear_spring_constant)}" in chunk
+    assert f"+{fmt_number(plan.preshear_omega)}*(step-10)*" in chunk and plan.preshear_omega == 0.1
+    assert f"variable        kappa equal {fmt_number(plan.preshear_spring_constant)}" in chunk
 
 
 def test_still_base_lines_only_with_the_key():
@@ -195,7 +197,7 @@ def test_still_base_lines_only_with_the_key():
     assert deck.build_deck(zero, BED) == text and "frozen" not in text
     assert "variable        monitor_n equal count(grains)\n" in text
     # the freeze block comes after the restart and the type groups, before the walls and the integrator
-    region = f"region          frozen_base block INF INF INF INF INF {deck._fmt(still.frozen_height)} units box"
+    region = f"region          frozen_base block INF INF INF INF INF {fmt_number(still.frozen_height)} units box"
     order = [
         "read_restart",
         "group           floor type 3",
@@ -215,7 +217,7 @@ def test_still_base_lines_only_with_the_key():
     # the frozen grains are type 3: physics.in already drops type 3 3 pairs from the list
     assert "exclude type 3 3" in frozen and "variable        monitor_n equal count(grains)+count(frozen)\n" in frozen
     # everything else is the same deck, line for line
-    block = deck.render("freeze", {"frozen_height": deck._fmt(still.frozen_height)})
+    block = render("freeze", {"frozen_height": fmt_number(still.frozen_height)})
     assert frozen.replace(block + "\n", "").replace("count(grains)+count(frozen)", "count(grains)") == text
     # the bed is the same: its decks do not freeze
     assert deck.build_prepare_deck(still, "b") == deck.build_prepare_deck(plain, "b")

@@ -13,6 +13,7 @@ from couette_dem import geometry
 from couette_dem.beds.prepare import bed_key
 from couette_dem.cli import main
 from couette_dem.engine import deck, resources
+from couette_dem.engine.data_file import data_file_text
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
 from couette_dem.scene import numbers as plan_numbers
@@ -484,4 +485,4 @@ def test_lazy_pour_is_the_eager_pour(extra):
     assert np.array_equal(plan.grains, eager) and plan.grains is plan.grains  # poured once, kept
     assert plan.plate_z == top + g.diameter + scene.plate.bead_diameter / 2
     assert plan.n_grains == len(eager) == derived.n_grains(scene)
-    assert f"{plan.n_atoms} atoms" in deck.data_file_text(plan)
+    assert f"{plan.n_atoms} atoms" in data_file_text(plan)

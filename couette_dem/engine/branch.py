@@ -16,6 +16,7 @@ from pathlib import Path
 from couette_dem.common.files import RESUME_DECK_FILE
 from couette_dem.engine import deck
 from couette_dem.engine.state import Bed
+from couette_dem.engine.templates import InputSet, fmt_number, render
 from couette_dem.scene.plan import Plan
 
 #: the engine's random number generators take seeds that are primes above this
@@ -49,10 +50,10 @@ def kick_block(sigma: float, seed: int, start_step: int) -> str:
     if not (isinstance(sigma, float | int) and math.isfinite(sigma) and sigma > 0):
         raise ValueError(f"the kick's sigma must be a finite number > 0 (m/s), not {sigma!r}")
     sx, sy, sz = prime_seeds(seed)
-    return deck.render(
+    return render(
         "kick",
         {
-            "kick_sigma": deck._fmt(float(sigma)),
+            "kick_sigma": fmt_number(float(sigma)),
             "kick_seed_x": sx,
             "kick_seed_y": sy,
             "kick_seed_z": sz,
@@ -63,7 +64,7 @@ def kick_block(sigma: float, seed: int, start_step: int) -> str:
 
 def render_branch_inputs(
     plan: Plan, restart_file: str | Path, bed: Bed | None, *, start_step: int, sigma: float, seed: int
-) -> deck.InputSet:
+) -> InputSet:
     """The deck of a branch: the trunk's measuring run from its restart file ``restart_file``
     (relative to the branch's folder) written at ``start_step``, the grains kicked, then
     measured for the plan's measuring length (``plan.steps['measure']`` steps)."""
@@ -74,4 +75,4 @@ def render_branch_inputs(
         run_to=start_step + plan.steps["measure"],
         before=kick_block(sigma, seed, start_step),
     )
-    return deck.InputSet(files={RESUME_DECK_FILE: text}, deck=RESUME_DECK_FILE)
+    return InputSet(files={RESUME_DECK_FILE: text}, deck=RESUME_DECK_FILE)

@@ -1,13 +1,13 @@
 """LIGGGHTS input files of a run, rendered from its :class:`~couette_dem.scene.plan.Plan`.
 
-:func:`render_inputs` turns a plan into an :class:`InputSet` (file name -> content, in memory),
-written to a run folder by :meth:`InputSet.write`; :func:`render_resume_inputs` gives the deck
-that continues a killed run from a restart file. The deck is assembled from the templates in
-``liggghts_inputs/``, each filled by strict substitution: a placeholder ``@{name}`` without a
-value is an error (:class:`DeckTemplateError`), never silently left in the deck. ``@`` is the
-delimiter because LIGGGHTS itself expands ``$name`` and ``${name}``. Only the blocks a scene
-needs are written: no walls, fill or landing stage for the calibration case (no grains), meshes
-only when the scene asks for them.
+:func:`render_inputs` turns a plan into an :class:`~couette_dem.engine.templates.InputSet` (file
+name -> content, in memory), written to a run folder by its ``write``; :func:`render_resume_inputs`
+gives the deck that continues a killed run from a restart file. The deck is assembled from the
+templates in ``liggghts_inputs/``, each filled strictly (:mod:`couette_dem.engine.templates`: a
+placeholder without a value is an error, never silently left in the deck); the data file and
+the meshes are :mod:`couette_dem.engine.data_file`'s. Only the blocks a scene needs are written:
+no walls, fill or landing stage for the calibration case (no grains), meshes only when the scene
+asks for them.
 
 Atom types: 1 plate bead, 2 free grain, 3 floor grain (glued, or a still base's frozen grain), 4 wall material.
 Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
@@ -16,16 +16,11 @@ Atom IDs: plate beads first (1..n_plate), then floor grains, then free grains.
 from __future__ import annotations
 
 import math
-import string
-import tempfile
-from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from couette_dem import geometry
 from couette_dem.common.files import (
     CONTACTS_FILE,
     DATA_FILE,
@@ -38,8 +33,10 @@ from couette_dem.common.files import (
     TRACE_TEXT,
     WALL_CONTACTS_FILE,
 )
+from couette_dem.engine.data_file import data_file_text, mesh_texts
 from couette_dem.engine.decomposition import processors_line
 from couette_dem.engine.neighbours import neighbour_values
+from couette_dem.engine.templates import InputSet, fmt_number, render
 from couette_dem.scene.plan import Plan
 
 if TYPE_CHECKING:
@@ -61,121 +58,12 @@ TRACE_COLUMNS = tuple(TRACE_VARIABLES)
 ENGINE_MAX_YOUNGS_MODULUS = 1.0e9
 
 
-class DeckTemplateError(KeyError):
-    """A template placeholder has no value (a bug in the deck writer, never a user error)."""
-
-
-class _AtTemplate(string.Template):
-    delimiter = "@"
-
-
-#: The templates of the source tree this package was imported from, if it is one: an editable
-#: install maps ``couette_dem.liggghts_inputs`` to the tree it was installed from, which need not
-#: be the tree whose modules are imported (another checkout on PYTHONPATH).
-_SOURCE_TEMPLATES = Path(__file__).resolve().parents[2] / "liggghts_inputs"
-
-
-def template_text(name: str) -> str:
-    """Text of the template ``liggghts_inputs/<name>.in``: the source tree's, else the package's."""
-    source = _SOURCE_TEMPLATES / f"{name}.in"
-    if source.is_file():
-        return source.read_text()
-    return resources.files("couette_dem.liggghts_inputs").joinpath(f"{name}.in").read_text()
-
-
-def render(name: str, values: dict) -> str:
-    """Fill template ``name`` strictly: every ``@{key}`` must be in ``values``."""
-    try:
-        return _AtTemplate(template_text(name)).substitute(values)
-    except KeyError as err:
-        raise DeckTemplateError(f"template {name}.in needs a value for @{{{err.args[0]}}}") from None
-
-
-@dataclass
-class InputSet:
-    """The engine's input files of one invocation, in memory.
-
-    Attributes
-    ----------
-    files : dict of str -> str
-        File name (relative to the run folder) -> text.
-    deck : str
-        Name of the deck among ``files``: the file the engine is started on.
-    """
-
-    files: dict = field(default_factory=dict)
-    deck: str = DECK_FILE
-
-    def __getitem__(self, name: str) -> str:
-        return self.files[name]
-
-    def write(self, folder: str | Path) -> list[Path]:
-        """Write every file into ``folder`` (which must exist); returns the paths written."""
-        folder = Path(folder)
-        paths = []
-        for name, text in self.files.items():
-            path = folder / name
-            path.write_text(text)
-            paths.append(path)
-        return paths
-
-
-def _fmt(x: float) -> str:
-    return repr(float(x))
-
-
-# ---------------------------------------------------------------- the data file
-def data_file_text(plan: Plan) -> str:
-    """The LIGGGHTS data file (atom_style granular) of the plan's initial state.
-
-    Plate beads carry per-bead densities chosen so that the rigid body has exactly the scene's
-    mass and moment of inertia (:func:`geometry.bead_masses`).
-    """
-    g, p = plan.scene.grains, plan.scene.plate
-    box = plan.box
-    bead_volume = math.pi * p.bead_diameter**3 / 6
-    header = [
-        "couette_dem cell: plate beads, floor grains, free grains (SI units)",
-        "",
-        f"{plan.n_atoms} atoms",
-        "4 atom types",
-        "",
-        f"{_fmt(box[0])} {_fmt(box[1])} xlo xhi",
-        f"{_fmt(box[2])} {_fmt(box[3])} ylo yhi",
-        f"{_fmt(box[4])} {_fmt(box[5])} zlo zhi",
-        "",
-        "Atoms",
-        "",
-    ]
-    rows = []
-    atom_id = 1
-    for (x, y), m in zip(plan.layer.xy, plan.bead_masses):
-        rows.append(
-            f"{atom_id} 1 {_fmt(p.bead_diameter)} {_fmt(m / bead_volume)} {_fmt(x)} {_fmt(y)} {_fmt(plan.plate_z)}"
-        )
-        atom_id += 1
-    floor_diameters = np.full(plan.n_floor, g.diameter)
-    for kind, pts, diameters in ((3, plan.floor, floor_diameters), (2, plan.grains, plan.grain_diameters)):
-        for (x, y, z), d in zip(pts, diameters):
-            rows.append(f"{atom_id} {kind} {_fmt(d)} {_fmt(g.density)} {_fmt(x)} {_fmt(y)} {_fmt(z)}")
-            atom_id += 1
-    return "\n".join(header + rows) + "\n"
-
-
-def mesh_texts(plan: Plan) -> dict[str, str]:
-    """The channel's wall meshes (ASCII STL written by meshio), file name -> text."""
-    c = plan.scene.cell
-    with tempfile.TemporaryDirectory(prefix="couette_mesh_") as tmp:
-        paths = geometry.write_wall_meshes(Path(tmp), c.inner_radius, c.outer_radius, plan.box[5])
-        return {MESH_FILES[name]: path.read_text() for name, path in paths.items()}
-
-
 # ---------------------------------------------------------------- placeholder values
 def _pair_matrix(grain_grain: float, grain_wall: float) -> str:
     """4x4 per-type-pair values: glass everywhere except pairs with the wall material (type 4)."""
     m = np.full((4, 4), grain_grain, dtype=float)
     m[3, :] = m[:, 3] = grain_wall
-    return " ".join(_fmt(v) for v in m.ravel())
+    return " ".join(fmt_number(v) for v in m.ravel())
 
 
 def _stiffness_guard(plan: Plan) -> str:
@@ -201,10 +89,10 @@ def _spring_lines(plan: Plan) -> str:
     motor's direction a + phi_k to its own position, an atom-style variable of its own x, y.
     """
     xy = np.asarray(plan.layer.xy)[list(plan.layer.drivers)]
-    r_d, k = _fmt(plan.driver_radius), "v_kappa"
+    r_d, k = fmt_number(plan.driver_radius), "v_kappa"
     lines = []
     for n, (x, y) in enumerate(xy, start=1):
-        ph = _fmt(math.atan2(y, x))
+        ph = fmt_number(math.atan2(y, x))
         c, s = f"cos(v_a+{ph})", f"sin(v_a+{ph})"
         lines += [
             f"variable        d{n} atom atan2({s}*x-{c}*y,{c}*x+{s}*y)",
@@ -224,41 +112,41 @@ def common_values(plan: Plan) -> dict:
         "processors": processors_line(plan),
         "data_file": DATA_FILE,
         "stiffness_guard_line": _stiffness_guard(plan),
-        "skin": _fmt(plan.neighbor_skin),
+        "skin": fmt_number(plan.neighbor_skin),
         **neighbour_values(scene.numerics),
-        "E": _fmt(g.youngs_modulus),
-        "nu": _fmt(g.poisson_ratio),
+        "E": fmt_number(g.youngs_modulus),
+        "nu": fmt_number(g.poisson_ratio),
         "restitution_matrix": _pair_matrix(g.restitution, g.restitution),
         "friction_matrix": _pair_matrix(g.friction, g.wall_friction),
-        "dt": _fmt(dt),
-        "gravity": _fmt(plan.gravity),
-        "inner_radius": _fmt(c.inner_radius),
-        "outer_radius": _fmt(c.outer_radius),
+        "dt": fmt_number(dt),
+        "gravity": fmt_number(plan.gravity),
+        "inner_radius": fmt_number(c.inner_radius),
+        "outer_radius": fmt_number(c.outer_radius),
         "progress_every": plan.progress_every,
         "settle_chunk": plan.settle_chunk,
         "settle_chunks": plan.settle_checks,
-        "settle_speed": _fmt(plan.settle_speed),
+        "settle_speed": fmt_number(plan.settle_speed),
         "lay_chunk": plan.lay_chunk,
         "lay_chunks": plan.lay_checks,
-        "lay_speed": _fmt(plan.lay_speed),
-        "landed_speed": _fmt(plan.landed_speed),
-        "lay_drag": _fmt(plan.lay_drag),
-        "grain_diameter": _fmt(g.diameter),
-        "grain_radius": _fmt(g.diameter / 2),
-        "bead_radius": _fmt(scene.plate.bead_diameter / 2),
-        "gap": _fmt(plan.plate_gap),
+        "lay_speed": fmt_number(plan.lay_speed),
+        "landed_speed": fmt_number(plan.landed_speed),
+        "lay_drag": fmt_number(plan.lay_drag),
+        "grain_diameter": fmt_number(g.diameter),
+        "grain_radius": fmt_number(g.diameter / 2),
+        "bead_radius": fmt_number(scene.plate.bead_diameter / 2),
+        "gap": fmt_number(plan.plate_gap),
         "vertical": "on" if plan.has_grains else "off",
         "vertical_text": " and moving vertically" if plan.has_grains else " (vertical motion held: no grains)",
         "driver1": plan.driver_ids[0],
         "driver2": plan.driver_ids[1],
         "driver3": plan.driver_ids[2],
         "marker": plan.marker_id,
-        "kappa": _fmt(d.spring_constant),
-        "driver_radius": _fmt(plan.driver_radius),
+        "kappa": fmt_number(d.spring_constant),
+        "driver_radius": fmt_number(plan.driver_radius),
         "spring_lines": _spring_lines(plan),
-        "motor_angle": f"{_fmt(d.omega)}*(step-{plan.motor_start_step})*{_fmt(dt)}",
+        "motor_angle": f"{fmt_number(d.omega)}*(step-{plan.motor_start_step})*{fmt_number(dt)}",
         # theta's origin: deflection = omega0 t - theta with t = 0 when measuring starts
-        "theta_offset": _fmt(plan.spinup_angle),
+        "theta_offset": fmt_number(plan.spinup_angle),
         "spinup_steps": plan.steps["spinup"],
         "sample_every": plan.sample_every,
         "trace_file": TRACE_TEXT,
@@ -279,7 +167,7 @@ def _walls(plan: Plan, values: dict) -> str:
 
 def _motor(omega: float, start_angle: float, start_step: int, dt: float) -> str:
     """The motor angle (rad) as an engine formula: ``start_angle`` at ``start_step``, then omega0 t."""
-    return f"{_fmt(start_angle)}+{_fmt(omega)}*(step-{start_step})*{_fmt(dt)}"
+    return f"{fmt_number(start_angle)}+{fmt_number(omega)}*(step-{start_step})*{fmt_number(dt)}"
 
 
 def _from_restart(
@@ -291,7 +179,7 @@ def _from_restart(
     v = {**v, "restart_file": str(restart_file)}
     blocks = [render("init_restart", v), render("physics", v)]
     if freeze and plan.frozen_height > 0:
-        blocks.append(render("freeze", {**v, "frozen_height": _fmt(plan.frozen_height)}))
+        blocks.append(render("freeze", {**v, "frozen_height": fmt_number(plan.frozen_height)}))
     if plan.has_grains:
         blocks += [_walls(plan, v), render("integrate", v), *_monitor_blocks(plan, v, measuring=measuring)]
     return blocks
@@ -384,7 +272,7 @@ def build_preshear_deck(
     is appended to ``trace_file`` and the state kept in ``bed_restart``."""
     v = {
         **common_values(plan),
-        "kappa": _fmt(plan.preshear_spring_constant),
+        "kappa": fmt_number(plan.preshear_spring_constant),
         "bed_restart": bed_restart,
         "trace_file": trace_file,
         "motor_angle": _motor(plan.preshear_omega, motor_angle, start_step, plan.timestep),
@@ -413,7 +301,7 @@ def _bed_motor(plan: Plan, bed: Bed) -> dict:
     start = bed.plate_angle + plan.preload_angle
     return {
         "motor_angle": _motor(plan.scene.drive.omega, start, 0, plan.timestep),
-        "theta_offset": _fmt(start + plan.spinup_angle),
+        "theta_offset": fmt_number(start + plan.spinup_angle),
     }
 
 

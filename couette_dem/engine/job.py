@@ -4,7 +4,7 @@ Every invocation of the engine is an :class:`EngineJob` of the plan, made alike 
 constructor each: :meth:`EngineJob.fill` (settle and lay a bed), :meth:`EngineJob.preshear`
 (one pre-shear chunk), :meth:`EngineJob.measure` (the measuring run) and
 :meth:`EngineJob.resume` (its continuation from a restart file). Each renders its inputs (an
-:class:`~couette_dem.engine.deck.InputSet`); the plan gives the launch options (ranks, timeout,
+:class:`~couette_dem.engine.templates.InputSet`); the plan gives the launch options (ranks, timeout,
 time step, the stability limits). :meth:`EngineJob.run` writes the inputs into a folder,
 launches the engine there and returns a :class:`JobResult`, which holds the stage markers the
 deck prints (``COUETTE_BED ...``); :func:`read_trace` reads the samples a job printed.
@@ -20,10 +20,10 @@ from couette_dem.common.files import BED_RESTART, PREPARE_SCREEN, PRESHEAR_TRACE
 from couette_dem.engine import deck, readers
 from couette_dem.engine.diagnose import Atoms
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
+from couette_dem.engine.templates import InputSet
 from couette_dem.engine.watch import Watch
 
 if TYPE_CHECKING:
-    from couette_dem.engine.deck import InputSet
     from couette_dem.engine.state import Bed
     from couette_dem.scene.plan import Plan
 
@@ -123,7 +123,7 @@ class EngineJob:
         )
         return cls.of(
             plan,
-            deck.InputSet(files={preshear_deck(chunk): text}, deck=preshear_deck(chunk)),
+            InputSet(files={preshear_deck(chunk): text}, deck=preshear_deck(chunk)),
             total_steps=plan.preshear_chunk,
             first_step=int(state["step"]),
             desc=f"pre-shear {chunk + 1}/{chunks}",
