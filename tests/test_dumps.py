@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from couette_dem.common.errors import ReadError
-from couette_dem.engine import dumps
+from couette_dem.engine import byte_stream, dumps, numparse
 
 from .test_contacts import DATA
 
@@ -79,7 +79,7 @@ def test_gzip_is_transparent_whatever_the_name(tmp_path):
 def test_streaming_with_tiny_chunks_gives_the_same_arrays(monkeypatch):
     whole = dumps.read_snapshots(CONTACTS)
     for size in (7, 1000, 65536):
-        monkeypatch.setattr(dumps, "CHUNK_BYTES", size)
+        monkeypatch.setattr(byte_stream, "CHUNK_BYTES", size)
         it = dumps.iter_snapshots(CONTACTS)
         first = next(it)  # a generator: one snapshot at a time
         rest = list(it)
@@ -226,7 +226,7 @@ def test_parser_is_correctly_rounded():
     x = np.concatenate([x[np.isfinite(x)], rng.normal(size=20000) * 10.0 ** rng.integers(-12, 3, size=20000)])
     for fmt in ("%.17g", "%.15g", "%g", "%.6e", "%.20e"):
         toks = [fmt % v for v in x]
-        got = dumps.parse_numbers("\n".join(toks) + "\n", 1)[:, 0]
+        got = numparse.parse_numbers("\n".join(toks) + "\n", 1)[:, 0]
         assert np.array_equal(_bits(got), _bits(np.array([float(t) for t in toks]))), fmt
     rnd = random.Random(3)
     toks = []
@@ -240,7 +240,7 @@ def test_parser_is_correctly_rounded():
             + digits[k:]
             + (f"e{rnd.randint(-350, 330)}" if rnd.random() < 0.8 else "")
         )
-    got = dumps.parse_numbers(" ".join(toks) + "\n", len(toks))[0]
+    got = numparse.parse_numbers(" ".join(toks) + "\n", len(toks))[0]
     assert np.array_equal(_bits(got), _bits(np.array([float(t) for t in toks])))
     special = [
         "nan",
@@ -257,11 +257,11 @@ def test_parser_is_correctly_rounded():
         "5.",
         "-nan",
     ]
-    got = dumps.parse_numbers(" ".join(special) + "\n", len(special))[0]
+    got = numparse.parse_numbers(" ".join(special) + "\n", len(special))[0]
     ref = np.array([float(t) for t in special])
     assert np.array_equal(np.isnan(got), np.isnan(ref))
     ok = ~np.isnan(ref)
     assert np.array_equal(_bits(got[ok]), _bits(ref[ok]))
     for bad in ("1.2.3", "1e", "-", ".", "1,5", "nanx", "0x1p3", "1e5x"):
         with pytest.raises(ValueError, match="line 1"):
-            dumps.parse_numbers(bad + "\n", 1)
+            numparse.parse_numbers(bad + "\n", 1)
