@@ -47,7 +47,8 @@ from couette_dem.runs.run import with_ranks
 from couette_dem.scene import config
 from couette_dem.scene.plan import Plan, make_plan
 from couette_dem.studies.points import MAX_SEED
-from couette_dem.studies.spec import Point, SweepSpec, Until
+from couette_dem.studies.spec import Point, SweepSpec
+from couette_dem.studies.sweep_options import Until
 
 
 @dataclass(frozen=True)
