@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from couette_dem.fbm import run_bundles, summarize
-from couette_dem.stats import fits, intervals, shape
+from couette_dem.stats import fits, intervals, lognormal_rows, shape
 
 TRUTH = {"sigma": 0.3, "f0": 0.5, "fbar": 0.5 + np.exp(-1.0)}
 TRUTH["skewness"] = float(fits.lognormal_skewness(TRUTH["sigma"]))
@@ -27,7 +27,7 @@ def test_sandwich_intervals_cover_the_truth():
     covered = dict.fromkeys(TRUTH, 0)
     for _ in range(reps // batch):
         x = _sample((batch, n), rng)
-        rows = fits._fit_rows(x)
+        rows = lognormal_rows.fit_rows(x)
         for i in range(batch):
             res = intervals.lognormal_ci(x[i], _fit_of_row(rows, i))
             assert res["method"] == "sandwich"

@@ -9,7 +9,7 @@ from scipy import stats as sps
 
 from couette_dem.common.errors import InputDataError
 from couette_dem.stats import fits as stats
-from couette_dem.stats import shape, timeseries
+from couette_dem.stats import lognormal_rows, shape, timeseries
 
 TRUTH = {"sigma": 0.5, "f0": 0.30, "fbar": 0.63}  # N m, the order of the paper's torques
 
@@ -247,7 +247,7 @@ def test_long_sample_fit_equals_the_full_grid_scan(kind, monkeypatch):
         "exponential": rng.exponential(1.0, n),
     }[kind]
     climbed = stats.fit_shifted_lognormal(x)
-    monkeypatch.setattr(stats, "_GRID_SAMPLE", 10 * n)
+    monkeypatch.setattr(lognormal_rows, "GRID_SAMPLE", 10 * n)
     full = stats.fit_shifted_lognormal(x)
     assert climbed["loglik"] == pytest.approx(full["loglik"], abs=1e-6)
     for key in ("sigma", "f0", "fbar"):

@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import special
 
-from couette_dem.stats import fits
+from couette_dem.stats import fits, lognormal_rows
 
 #: samples up to this size get the plain bootstrap; larger ones the likelihood's intervals, or
 #: resamples of this many values when the fit is irregular
@@ -182,7 +182,7 @@ def _fit_draws(arr: np.ndarray, reps: int, m: int, rng: np.random.Generator, chu
         k = min(chunk, reps - done)
         rows = arr[rng.integers(0, arr.size, size=(k, m))]
         rows = rows[np.ptp(rows, axis=1) > 0]
-        res = fits._fit_rows(rows)
+        res = lognormal_rows.fit_rows(rows)
         for key in out:
             out[key].append(res[key])
         done += k

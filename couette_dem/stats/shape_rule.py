@@ -36,7 +36,7 @@ import numpy as np
 from scipy import special
 from scipy import stats as sps
 
-from couette_dem.stats import fits
+from couette_dem.stats import fits, lognormal_rows
 
 #: probability that the rule calls a Gaussian log-normal (and, separately, reflected log-normal),
 #: that it calls a law of skewness ``GAUSSIAN_SKEWNESS`` Gaussian, and that the sign test calls a
@@ -98,8 +98,8 @@ def rule_statistics(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lr_right, lr_left, g1) of each row of ``x``: the log-likelihood ratios per sample of the
     log-normal and of the reflected log-normal against the Gaussian, and the skewness."""
     gauss = fits._gaussian_loglik(x.std(axis=1), x.shape[1])
-    right = (fits._fit_rows(x)["loglik"] - gauss) / x.shape[1]
-    left = (fits._fit_rows(-x)["loglik"] - gauss) / x.shape[1]
+    right = (lognormal_rows.fit_rows(x)["loglik"] - gauss) / x.shape[1]
+    left = (lognormal_rows.fit_rows(-x)["loglik"] - gauss) / x.shape[1]
     return right, left, sample_skewness(x)
 
 
