@@ -122,7 +122,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     """``sweep --plan``: the sweep's predicted cost on the allocation of the command line; no engine
     starts and nothing is written (``--out``, ``--resume`` and ``--force`` are not used)."""
     from couette_dem.presentation.plan_text import sweep_plan_text
-    from couette_dem.studies.sweep_plan import allocation, plan_sweep
+    from couette_dem.studies.allocation import allocation
+    from couette_dem.studies.sweep_plan import plan_sweep
 
     spec = read_spec(args)
     where = allocation(args.cores, args.jobs, args.ranks, args.replicas_per_job, spec=spec)

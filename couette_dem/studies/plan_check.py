@@ -31,8 +31,9 @@ from typing import Any
 from couette_dem.common import files
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
+from couette_dem.studies.allocation import allocation
 from couette_dem.studies.spec import SweepSpec, expand, read_sweep_file
-from couette_dem.studies.sweep_plan import allocation, plan_sweep
+from couette_dem.studies.sweep_plan import plan_sweep
 
 #: the files of a measured sweep's folder
 PUBLISHED, TABLE, CALIBRATION = files.PUBLISHED_JSON, files.SWEEP_JSON, files.PLAN_CALIBRATION

@@ -11,9 +11,9 @@ first point that needs it, its stages at their longest; a bed already in the sto
 for this engine build) costs nothing and is reported as reused. Core-hours are wall time x
 ranks; their range is the cost model's (:func:`couette_dem.engine.resources.cost_range`).
 
-The wall time on an allocation (:class:`Allocation`: so many replicas at once, each on so many
-ranks) replays the sweep's own order (:mod:`couette_dem.studies.points`): a branched point's
-trunk first, alone, then its branches; a replica whose bed another is preparing waits for it,
+The wall time on an allocation (:class:`~couette_dem.studies.allocation.Allocation`: so many
+replicas at once, each on so many ranks) replays the sweep's own order
+(:mod:`couette_dem.studies.points`): a branched point's trunk first, alone, then its branches; a replica whose bed another is preparing waits for it,
 holding its slot; an ``[until]`` point adds its replicas one at a time once its listed ones
 have ended.
 
@@ -41,72 +41,15 @@ from pathlib import Path
 from typing import Any
 
 from couette_dem.beds.store import bed_key, bed_status
-from couette_dem.common.errors import ConfigError, CouetteError
+from couette_dem.common.errors import CouetteError
 from couette_dem.engine.resources import cost_range, load_rates, predict
 from couette_dem.runs.run import with_ranks
 from couette_dem.scene import config
 from couette_dem.scene.plan import Plan, make_plan
+from couette_dem.studies.allocation import Allocation, allocation
 from couette_dem.studies.points import MAX_SEED
 from couette_dem.studies.spec import Point, SweepSpec
 from couette_dem.studies.sweep_options import Until
-
-
-@dataclass(frozen=True)
-class Allocation:
-    """Where a sweep runs: ``slots`` replicas at once, each on ``ranks`` MPI ranks.
-
-    Attributes
-    ----------
-    slots : int
-        Replicas run at once (``--jobs`` x ``--replicas-per-job``, or ``--cores`` // ranks), -.
-    ranks : int or None
-        MPI ranks per replica (``--np``); None: each scene's ``numerics.ranks``.
-    cores : int or None
-        Cores of the allocation, -; None when the ranks are each scene's.
-    description : str
-        The allocation in words, for the report.
-    """
-
-    slots: int
-    ranks: int | None
-    cores: int | None
-    description: str
-
-
-def allocation(
-    cores: int | None = None,
-    jobs: int | None = None,
-    ranks: int | None = None,
-    replicas_per_job: int | None = None,
-    *,
-    spec: SweepSpec | None = None,
-) -> Allocation:
-    """The allocation of ``--cores N`` (replicas on ``ranks`` each, default the largest
-    ``numerics.ranks`` of ``spec``'s scenes, as many as fit), or of ``--jobs J`` x ``--np R`` x
-    ``--replicas-per-job K`` (J K replicas at once); the sweep's default (one replica at a
-    time) when neither is given. ConfigError on a bad value or combination."""
-    flags = {"--cores": cores, "--jobs": jobs, "--np": ranks, "--replicas-per-job": replicas_per_job}
-    for flag, value in flags.items():
-        if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
-            raise ConfigError(flag, value, "must be an integer >= 1")
-    if cores is not None:
-        if jobs is not None or replicas_per_job is not None:
-            raise ConfigError("--cores", cores, "either --cores N or --jobs J --np R --replicas-per-job K, not both")
-        per = ranks or _scene_ranks(spec)
-        if cores < per:
-            raise ConfigError("--cores", cores, f"at least the ranks of one replica ({per})")
-        text = f"{cores} cores: {cores // per} replica(s) at once on {per} rank(s) each"
-        return Allocation(cores // per, per, cores, text)
-    j, k = jobs or 1, replicas_per_job or 1
-    each = f"{ranks} rank(s)" if ranks else "the scenes' ranks"
-    return Allocation(j * k, ranks, j * k * ranks if ranks else None, f"{j} job(s) x {k} replica(s) per job x {each}")
-
-
-def _scene_ranks(spec: SweepSpec | None) -> int:
-    """The largest ``numerics.ranks`` of the points' scenes (1 without a spec)."""
-    if spec is None:
-        return 1
-    return max(config.scene_from_dict(p.scene_for(p.seeds[0])).numerics.ranks for p in spec.points)
 
 
 @dataclass(frozen=True)
