@@ -13,9 +13,9 @@ ranks; their range is the cost model's (:func:`couette_dem.engine.resources.cost
 
 The wall time on an allocation (:class:`~couette_dem.studies.allocation.Allocation`: so many
 replicas at once, each on so many ranks) replays the sweep's own order
-(:mod:`couette_dem.studies.points`): a branched point's trunk first, alone, then its branches; a replica whose bed another is preparing waits for it,
-holding its slot; an ``[until]`` point adds its replicas one at a time once its listed ones
-have ended.
+(:mod:`couette_dem.studies.points`): a branched point's trunk first, alone, then its branches; a
+replica whose bed another is preparing waits for it, holding its slot; an ``[until]`` point adds
+its replicas one at a time once its listed ones have ended.
 
 With ``[until]``, a point's number of replicas is not known before its samples exist, so two
 cases are planned: the **worst case** (replicas added until ``max_replicas`` or the budget binds,
