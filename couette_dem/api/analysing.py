@@ -15,7 +15,7 @@ from pathlib import Path
 
 from numpy.typing import ArrayLike
 
-from couette_dem.analysis.bed.profile import BIN_WIDTH
+from couette_dem.analysis.bed.accumulator import BIN_WIDTH
 from couette_dem.analysis.storage import Trace
 from couette_dem.api.records import BedProfile, ContactStatistics, ShapeVerdict, TorqueStatistics
 from couette_dem.common.errors import ConfigError

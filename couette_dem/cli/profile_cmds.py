@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from couette_dem.analysis.bed.profile import BIN_WIDTH
+from couette_dem.analysis.bed.accumulator import BIN_WIDTH
 from couette_dem.analysis.torque.stationarity import HEIGHT_TOLERANCE
 from couette_dem.runs.profile import BULK_MARGIN
 

@@ -151,11 +151,11 @@ def azimuthal_velocity(columns: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def mean_azimuthal_velocity(snapshots: Iterable[Any]) -> tuple[dict[str, np.ndarray], np.ndarray, int, int]:
-    """The last of ``snapshots`` (their :func:`couette_dem.analysis.bed.profile.snapshot_columns`)
+    """The last of ``snapshots`` (their :func:`couette_dem.analysis.bed.accumulator.snapshot_columns`)
     and each of its atoms' azimuthal velocity averaged over all the snapshots, matched by atom
     ``id`` (m/s); returns (columns, mean u_theta, snapshots averaged, the last one's step).
     Without ids: the last snapshot's own velocities (1 snapshot averaged)."""
-    from couette_dem.analysis.bed.profile import snapshot_columns
+    from couette_dem.analysis.bed.accumulator import snapshot_columns
 
     sums: dict[int, float] = {}
     counts: dict[int, int] = {}
@@ -195,7 +195,7 @@ def render_bed(
     ----------
     columns : dict of ndarray
         ``type``, ``x``, ``y``, ``z``, ``vx``, ``vy``, ``vz``, ``radius`` (SI), as
-        :func:`couette_dem.analysis.bed.profile.snapshot_columns` gives them; atom types 1
+        :func:`couette_dem.analysis.bed.accumulator.snapshot_columns` gives them; atom types 1
         plate bead, 2 free grain, 3 floor grain.
     png : str or Path
     cutaway : bool

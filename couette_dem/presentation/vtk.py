@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from couette_dem.analysis.bed import profile
+from couette_dem.analysis.bed import accumulator
 
 if TYPE_CHECKING:  # annotations only: the compiled dump reader is loaded when a run is read
     from couette_dem.engine.dumps import Snapshot
@@ -21,7 +21,7 @@ def write_vtk_snapshot(snapshot: Snapshot, path: str | Path) -> Path:
     for ParaView; returns the path."""
     import meshio
 
-    cols = profile.snapshot_columns(snapshot)
+    cols = accumulator.snapshot_columns(snapshot)
     pts = np.column_stack([cols["x"], cols["y"], cols["z"]])
     data = {
         "radius": cols["radius"],

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from couette_dem.analysis.bed import profile
+from couette_dem.analysis.bed import accumulator, profile
 from couette_dem.common.errors import InputDataError
 from couette_dem.runs.folder import RunFolder
 
@@ -24,7 +24,7 @@ BULK_MARGIN = 2.0
 def run_profile(
     run_dir: str | Path,
     *,
-    bin_width_d: float = profile.BIN_WIDTH,
+    bin_width_d: float = accumulator.BIN_WIDTH,
     bulk_margin: float = BULK_MARGIN,
     skip: int = 0,
     trace_skip: float = 0.0,
@@ -79,7 +79,7 @@ def run_profile(
     above: list[int] = []
 
     def watch(snap: Snapshot) -> None:  # grains that got over the plate (through or round it)
-        cols = profile.snapshot_columns(snap)
+        cols = accumulator.snapshot_columns(snap)
         kind = np.rint(cols["type"]).astype(int)
         if np.any(kind == 1):
             above.append(int(np.count_nonzero((kind == 2) & (cols["z"] > cols["z"][kind == 1].mean()))))
@@ -120,7 +120,7 @@ def run_profile(
 def profile_report(
     run_dir: str | Path,
     *,
-    bin_width_d: float = profile.BIN_WIDTH,
+    bin_width_d: float = accumulator.BIN_WIDTH,
     bulk_margin: float = BULK_MARGIN,
     skip: int = 0,
     trace_skip: float = 0.0,

@@ -3,7 +3,9 @@
 Modules
 -------
 profile
-    The definitions, the sums over particle snapshots and ``bed_profile``.
+    The definitions and ``bed_profile``.
+accumulator
+    The sums over particle snapshots, and the columns a snapshot must have.
 measures
     The formulas of a profile: annulus area, velocities, inertial number, effective friction.
 profile_stats
