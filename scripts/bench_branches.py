@@ -30,9 +30,8 @@ from couette_dem.cli.args import add_result
 from couette_dem.common import jsonio
 from couette_dem.scene import config
 from couette_dem.studies import ensemble, pooling
-from couette_dem.studies.spec import expand
+from couette_dem.studies.spec import Branch, expand
 from couette_dem.studies.sweep import run_sweep
-from couette_dem.studies.sweep_options import Branch
 
 SCENE = Path(__file__).with_name("stickslip_fast.toml")
 

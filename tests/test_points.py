@@ -9,8 +9,7 @@ from couette_dem.analysis.torque import slip_records
 from couette_dem.common.errors import CouetteError
 from couette_dem.studies import pooling
 from couette_dem.studies.points import PointState
-from couette_dem.studies.spec import expand
-from couette_dem.studies.sweep_options import Branch, Until
+from couette_dem.studies.spec import Branch, Until, expand
 
 from . import scenes
 

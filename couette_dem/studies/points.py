@@ -24,7 +24,7 @@ from couette_dem.common import files
 from couette_dem.common.errors import CouetteError
 from couette_dem.scene import config
 from couette_dem.studies import pooling
-from couette_dem.studies.sweep_options import Branch, Until
+from couette_dem.studies.spec import Branch, Until
 
 #: largest seed the scene accepts (run.seed < 2^31)
 MAX_SEED = 2**31 - 1

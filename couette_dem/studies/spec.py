@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 import re
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -56,11 +57,107 @@ from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.scene.sections import SECTIONS
 from couette_dem.studies import slurm as slurm_options
-from couette_dem.studies.sweep_options import BED_SEED_STRIDE, Branch, Until, read_beds, read_branch, read_until
 
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
 MODES = ("grid", "zip")
+TARGETS = ("shape", "skew_sign", "f_s")
+#: keys of the [until] table, with what each allows
+UNTIL_KEYS = {
+    "target": f"one of {', '.join(TARGETS)}",
+    "f_s_relative_half_width": "a number in (0, 1): the half-width of f_s's interval over f_s",
+    "budget_core_seconds": "a number > 0: core-seconds (wall time x ranks) a point may spend",
+    "budget_simulated_seconds": "a number > 0: simulated seconds of measuring a point may spend",
+    "max_replicas": "an integer in [1, 1000]",
+}
+
+
+@dataclass(frozen=True)
+class Until:
+    """When a point has run enough: its target and its budget (see the module docstring).
+
+    Attributes
+    ----------
+    target : str
+        "shape" (the shape verdict of |f_r| is decided: log-normal, reflected log-normal or
+        Gaussian), "skew_sign" (the sign of |f_r|'s skewness is decided, or its verdict is) or
+        "f_s" (the interval of the mean static torque is narrow enough).
+    f_s_relative_half_width : float
+        With target "f_s": the half-width of the 95 % interval of mean f_s over mean f_s, -.
+    budget_core_seconds : float or None
+        Core-seconds (measuring wall time x ranks, s) a point may spend in all.
+    budget_simulated_seconds : float or None
+        Simulated measuring time a point may spend in all, s.
+    max_replicas : int
+        Replicas a point may have in all.
+    """
+
+    target: str = "shape"
+    f_s_relative_half_width: float = 0.05
+    budget_core_seconds: float | None = None
+    budget_simulated_seconds: float | None = None
+    max_replicas: int = 16
+
+
+#: keys of the [beds] table, with what each allows
+BEDS_KEYS = {"distinct_by": "a list of swept dotted keys: points that differ in them get beds of their own"}
+#: prepare.seed_offset between the beds of two values of the [beds] keys (beyond any run.seed a sweep adds)
+BED_SEED_STRIDE = 1_000_000
+
+
+def _beds(table: Any, axes: dict[str, list], source: str) -> list[str]:
+    """The [beds] table's ``distinct_by`` keys, each a swept key other than run.seed."""
+    if table is None:
+        return []
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [beds]", table, "a table")
+    for key, value in table.items():
+        if key not in BEDS_KEYS:
+            raise ConfigError(f"{source}: beds.{key}", value, f"unknown key; allowed: {', '.join(BEDS_KEYS)}")
+    keys = table.get("distinct_by", [])
+    swept = [k for k in axes if k != SEED_KEY]
+    if not isinstance(keys, list) or not all(isinstance(k, str) and k in swept for k in keys):
+        raise ConfigError(f"{source}: beds.distinct_by", keys, f"a list of swept keys ({', '.join(swept)})")
+    return keys
+
+
+#: keys of the [branch] table, with what each allows
+BRANCH_KEYS = {
+    "perturbation": "a number in (0, 0.1]: the kick's rms per velocity component over the plate-edge speed",
+    "skip": "'auto' or a number >= 0: seconds of each branch left out",
+}
+
+
+@dataclass(frozen=True)
+class Branch:
+    """How a point's later replicas branch from its first (see the module docstring).
+
+    Attributes
+    ----------
+    perturbation : float
+        Standard deviation of the kick per velocity component over the plate-edge speed, -.
+    skip : float or str
+        Seconds left out at the start of each branch, or "auto".
+    """
+
+    perturbation: float = 1e-3
+    skip: float | str = "auto"
+
+
+def _branch(table: Any, source: str) -> Branch | None:
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [branch]", table, "a table")
+    for key, value in table.items():
+        if key not in BRANCH_KEYS:
+            raise ConfigError(f"{source}: branch.{key}", value, f"unknown key; allowed: {', '.join(BRANCH_KEYS)}")
+    branch = Branch(**table)
+    if not (_number(branch.perturbation) and 0 < branch.perturbation <= 0.1):
+        raise ConfigError(f"{source}: branch.perturbation", branch.perturbation, BRANCH_KEYS["perturbation"])
+    if not (branch.skip == "auto" or (_number(branch.skip) and float(branch.skip) >= 0)):
+        raise ConfigError(f"{source}: branch.skip", branch.skip, BRANCH_KEYS["skip"])
+    return branch
 
 
 @dataclass(frozen=True)
@@ -176,6 +273,40 @@ def _check_axes(axes: dict, mode: str, source: str) -> None:
     if mode == "zip" and len({len(v) for v in axes.values()}) > 1:
         lengths = {k: len(v) for k, v in axes.items()}
         raise ConfigError(f"{source}: [sweep]", lengths, "with mode 'zip', every axis has the same number of values")
+
+
+def _until(table: Any, source: str) -> Until | None:
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [until]", table, "a table")
+    for key, value in table.items():
+        if key not in UNTIL_KEYS:
+            raise ConfigError(f"{source}: until.{key}", value, f"unknown key; allowed: {', '.join(UNTIL_KEYS)}")
+    until = Until(**table)
+    checks = {
+        "target": until.target in TARGETS,
+        "f_s_relative_half_width": _number(until.f_s_relative_half_width) and 0 < until.f_s_relative_half_width < 1,
+        "budget_core_seconds": until.budget_core_seconds is None
+        or (_number(until.budget_core_seconds) and until.budget_core_seconds > 0),
+        "budget_simulated_seconds": until.budget_simulated_seconds is None
+        or (_number(until.budget_simulated_seconds) and until.budget_simulated_seconds > 0),
+        "max_replicas": isinstance(until.max_replicas, int)
+        and not isinstance(until.max_replicas, bool)
+        and 1 <= until.max_replicas <= 1000,
+    }
+    for key, ok in checks.items():
+        if not ok:
+            raise ConfigError(f"{source}: until.{key}", getattr(until, key), UNTIL_KEYS[key])
+    if until.budget_core_seconds is None and until.budget_simulated_seconds is None:
+        raise ConfigError(
+            f"{source}: [until]", table, "a budget: budget_core_seconds or budget_simulated_seconds (or both)"
+        )
+    return until
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _label(value: Any) -> str:
@@ -309,8 +440,8 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     if mode is not None and "mode" in data and data["mode"] != mode:
         raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
     mode = data.get("mode", mode or "grid")
-    until, branch = read_until(data.get("until"), source), read_branch(data.get("branch"), source)
-    distinct = read_beds(data.get("beds"), axes, SEED_KEY, source)
+    until, branch = _until(data.get("until"), source), _branch(data.get("branch"), source)
+    distinct = _beds(data.get("beds"), axes, source)
     on_slurm = None if "slurm" not in data else slurm_options.read_table(data["slurm"], source)
     spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
     return replace(spec, slurm=on_slurm)

@@ -48,8 +48,7 @@ from couette_dem.scene import config
 from couette_dem.scene.plan import Plan, make_plan
 from couette_dem.studies.allocation import Allocation, allocation
 from couette_dem.studies.points import MAX_SEED
-from couette_dem.studies.spec import Point, SweepSpec
-from couette_dem.studies.sweep_options import Until
+from couette_dem.studies.spec import Point, SweepSpec, Until
 
 
 @dataclass(frozen=True)
