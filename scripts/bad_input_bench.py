@@ -14,10 +14,10 @@ from __future__ import annotations
 import argparse
 
 from couette_dem.bench.bad_input import run_many
-from couette_dem.bench.cost_model import check_report
 from couette_dem.bench.record import stamp, write_result
 from couette_dem.cli.args import add_result, count, real
 from couette_dem.common import jsonio
+from couette_dem.studies.scene_plan import check_report
 from couette_dem.studies.spec import read_sweep_file
 
 

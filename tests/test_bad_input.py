@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 
 from couette_dem.bench import bad_input
 from couette_dem.bench.bad_input import Case, judge
-from couette_dem.bench.cost_model import check_report
+from couette_dem.studies.scene_plan import check_report
 from couette_dem.studies.spec import read_sweep_file
 
 CHECKS = {"scene": check_report, "sweep": read_sweep_file}

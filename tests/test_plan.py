@@ -11,11 +11,12 @@ import pytest
 
 from couette_dem import geometry
 from couette_dem.beds.prepare import bed_key
-from couette_dem.bench import cost_model
 from couette_dem.cli import main
-from couette_dem.engine import deck
+from couette_dem.engine import deck, resources
+from couette_dem.engine.data_file import data_file_text
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
+from couette_dem.scene import numbers as plan_numbers
 from couette_dem.scene import plan as plans
 from couette_dem.scene.plan import Plan, make_plan
 
@@ -419,10 +420,10 @@ def test_plan_stores_its_numbers():
     plan = make_plan(scene)
     d, g = scene.grains.diameter, derived.GRAVITY
     assert plan.lay_speed == derived.lay_speed(scene) == pytest.approx(0.2 * math.sqrt(g * d))
-    assert plan.landed_speed == plans.LANDED_SPEED_FRACTION * plan.lay_speed
+    assert plan.landed_speed == plan_numbers.LANDED_SPEED_FRACTION * plan.lay_speed
     assert plan.lay_drag * plan.n_plate * plan.lay_speed == pytest.approx(scene.plate.mass * g)
     assert plan.preshear_chunks == derived.preshear_chunks(scene) == 0  # no pre-shear in the tiny bed
-    assert plan.neighbor_skin == plans.NEIGHBOR_SKIN * d and plan.plate_gap == plans.PLATE_GAP * d
+    assert plan.neighbor_skin == plan_numbers.NEIGHBOR_SKIN * d and plan.plate_gap == plan_numbers.PLATE_GAP * d
     assert (plan.preshear_omega, plan.preshear_spring_constant) == (0.2, 0.5)  # the drive's
     assert plan.spring_period == derived.spring_period(scene)
     given, _ = scenes.scene(
@@ -462,7 +463,7 @@ def test_still_base_is_in_the_plan_not_in_the_bed():
     assert bed_key(still) == bed_key(plain)
     # and the measuring run's predicted cost counts the moving atoms only
     rates = {1: 1.0e6}
-    cost, full = cost_model.predict(still, rates), cost_model.predict(plain, rates)
+    cost, full = resources.predict(still, rates), resources.predict(plain, rates)
     assert cost["bed"] == full["bed"]
     assert cost["measure"] == pytest.approx(full["measure"] * (still.n_atoms - 2880) / still.n_atoms)
 
@@ -484,4 +485,4 @@ def test_lazy_pour_is_the_eager_pour(extra):
     assert np.array_equal(plan.grains, eager) and plan.grains is plan.grains  # poured once, kept
     assert plan.plate_z == top + g.diameter + scene.plate.bead_diameter / 2
     assert plan.n_grains == len(eager) == derived.n_grains(scene)
-    assert f"{plan.n_atoms} atoms" in deck.data_file_text(plan)
+    assert f"{plan.n_atoms} atoms" in data_file_text(plan)

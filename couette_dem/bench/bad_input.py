@@ -7,7 +7,7 @@ finite, huge), a key misspelt or moved, a table replaced or emptied, or the TOML
 broken; sweep files also by their ``base`` (missing, a folder, the sweep itself, a chain of
 sweeps) and their axes. Each example is a :class:`Case`: the files to write and what a refusal
 must name. :func:`judge` runs one through the function given for its kind (``couette-dem
-check``'s :func:`couette_dem.bench.cost_model.check_report` for a scene,
+check``'s :func:`couette_dem.studies.scene_plan.check_report` for a scene,
 :func:`couette_dem.studies.spec.read_sweep_file` for a sweep file) and says whether it was
 accepted, refused in one clear line, or escaped as a traceback. ``tests/test_bad_input.py`` runs
 a few hundred examples, ``scripts/bad_input_bench.py`` many more (:func:`run_many`).
@@ -371,7 +371,7 @@ def judge(case: Case, folder: Path, checks: Mapping[str, Callable[[Path], Any]])
     """Check ``case`` in ``folder`` (written there) and say what became of it (:class:`Outcome`).
 
     ``checks`` maps a case's kind ("scene", "sweep") to the function that reads and checks such
-    a file: :func:`couette_dem.bench.cost_model.check_report` and
+    a file: :func:`couette_dem.studies.scene_plan.check_report` and
     :func:`couette_dem.studies.spec.read_sweep_file` (given by the caller: this room does not
     import the studies). A refusal counts as clear when it is a
     :class:`CouetteError` whose message is one line of at most :data:`MAX_LINE` characters, names

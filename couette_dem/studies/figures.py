@@ -159,7 +159,7 @@ def study_report(out: str | Path) -> dict:
     ``failed`` (the points that failed, each with its swept values and ``error``) and
     ``omega_c_note`` (why omega_c rests on fewer drives than swept, or why there is none).
     Failed points are left out of every estimate and figure; the rest are analysed."""
-    from couette_dem.reports import study_figures
+    from couette_dem.presentation import study_figures
 
     out = Path(out)
     if not (out / files.SWEEP_JSON).is_file():
