@@ -30,7 +30,6 @@ modulus from the softest with its 95 % bootstrap interval (:func:`couette_dem.st
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -42,6 +41,7 @@ from couette_dem.bench import speed_error as se
 from couette_dem.bench.record import stamp, write_result
 from couette_dem.cli.args import add_result
 from couette_dem.common import jsonio
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene.library import with_overrides
 from couette_dem.studies import ensemble
 
@@ -120,7 +120,7 @@ def run_one(e: float, seed: int, out: Path, beds: Path, times: dict) -> dict:
     )
     folder = out / f"E{e:.0e}_seed{seed}"
     res = se.measure(base, folder, beds)
-    stages = json.loads((folder / "provenance.json").read_text()).get("stages", {})
+    stages = RunFolder(folder).record().provenance.stages
     prepared = {  # a stiff bed may outlast the longest settle or landing: said per run
         "bed_settled": (stages.get("settle") or {}).get("settled"),
         "plate_landed": (stages.get("lay") or {}).get("landed"),

@@ -107,7 +107,7 @@ def _frozen_case(args: argparse.Namespace, moving: float, ref: dict, out: Path, 
     folder = out / ("frozen_1" if moving == args.moving[0] else f"frozen_1_moving{moving:g}")
     frozen = speed_error.measure(_scene(args, 1, frozen_below), folder, beds)
     error, score = speed_error.compare(frozen["stats"], ref)
-    cells = RunFolder(folder).provenance()["cell_data"]
+    cells = RunFolder(folder).record().plan
     return {
         "frozen_below": frozen_below,
         "folder": folder,
@@ -115,7 +115,7 @@ def _frozen_case(args: argparse.Namespace, moving: float, ref: dict, out: Path, 
         "frozen": frozen["stats"],
         "error": error,
         "error_in_noise": score,
-        "frozen_base": base_check(folder, cells["n_plate"] + cells["n_floor"]),
+        "frozen_base": base_check(folder, (cells.n_plate or 0) + (cells.n_floor or 0)),
     }
 
 
@@ -130,8 +130,8 @@ def run(args: argparse.Namespace) -> dict:
     cases = [_frozen_case(args, moving, ref, out, beds) for moving in args.moving]
     for case in cases:
         case["wall_time_ratio"] = case["wall_time_frozen"] / refs[0]["wall_time"]
-    cells = RunFolder(out / "unfrozen_1").provenance()["cell_data"]
-    first_free = cells["n_plate"] + cells["n_floor"]
+    cells = RunFolder(out / "unfrozen_1").record().plan
+    first_free = (cells.n_plate or 0) + (cells.n_floor or 0)
     diameter = library.data("tiny_bed").get("grains", {}).get("diameter", 0.002)
     first = cases[0]
     return {

@@ -30,12 +30,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from couette_dem.bench.record import stamp, with_stamp, write_result
 from couette_dem.cli.args import add_result
 from couette_dem.engine.decomposition import decomposition
 from couette_dem.engine.resources import memory
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 
@@ -56,25 +58,25 @@ def probe_scene(ranks: int) -> dict:
 
 def summarise(run_dir: Path) -> dict:
     """The probe's figures from its run folder, and the full scene's cost at its measured rate."""
-    prov = json.loads((run_dir / "provenance.json").read_text())
-    measuring = prov["invocations"][-1]
-    ranks = int(prov["ranks"])
-    rate = measuring["atom_steps"] / measuring["wall_time_s"]
-    probe = make_plan(config.scene_from_dict(config.parse_toml((run_dir / "scene.toml").read_text())))
+    record = RunFolder(run_dir).record()
+    measuring = record.invocations[-1]
+    ranks = record.ranks
+    rate = (measuring.atom_steps or 0) / (measuring.wall_time_s or math.nan)
+    probe = make_plan(record.scene)
     full = make_plan(config.load_scene(SCENE))
     atom_steps = full.n_atoms * full.measure_run_steps
-    stages = prov.get("stages") or {}
+    stages = record.provenance.stages
     return {
-        "probe_started": prov.get("started"),
+        "probe_started": record.provenance.started,
         "ranks": ranks,
         "n_grains": probe.n_grains,
         "n_atoms": probe.n_atoms,
-        "frozen_base": prov.get("frozen_base"),
+        "frozen_base": record.provenance.frozen_base,
         "measure_steps": probe.measure_run_steps,
-        "measure_wall_time_s": measuring["wall_time_s"],
+        "measure_wall_time_s": measuring.wall_time_s,
         "atom_steps_per_s": rate,
         "atom_steps_per_s_per_core": rate / ranks,
-        "peak_rss_mb_per_rank": measuring.get("peak_rss_mb"),
+        "peak_rss_mb_per_rank": measuring.peak_rss_mb,
         "predicted_memory_per_rank_mb": memory(probe)["per_rank"],
         "bed": {
             "settled": (stages.get("settle") or {}).get("settled"),

@@ -39,6 +39,7 @@ from pathlib import Path
 from couette_dem.bench import record
 from couette_dem.cli.args import add_result
 from couette_dem.common.errors import ConfigError
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.studies import ensemble
 
@@ -46,31 +47,19 @@ TARGET_SLIPS = 500
 TARGET_CORES = 2
 
 
-def _bed_cost(prov: dict) -> tuple[float, float]:
-    """(wall s, atom-steps) of the prepared bed a run started from, from its report."""
-    bed = prov.get("bed") or {}
-    report = bed.get("report") or {}
-    wall = sum(float((report.get(stage) or {}).get("wall_time_s") or 0.0) for stage in ("settle", "preshear"))
-    atoms = int(prov["derived"]["n_atoms"])
-    return wall, float(bed.get("step") or 0) * atoms
-
-
 def run_cost(folder: Path) -> dict:
-    """A run folder's cost from its provenance: engine ``wall_time`` (s), ``ranks``,
-    ``atom_steps``, and its prepared bed's ``bed_wall_time`` (s, settle and pre-shear, on the
-    same ranks) and ``bed_atom_steps``; ``core_seconds`` = (wall + bed wall) x ranks."""
-    prov = json.loads((Path(folder) / "provenance.json").read_text())
-    wall = float(prov["wall_time_s"])
-    ranks = int(prov.get("ranks") or 1)
-    bed_wall, bed_work = _bed_cost(prov)
-    work = float(sum(i.get("atom_steps") or 0 for i in prov["invocations"]))
+    """A run folder's cost (:meth:`couette_dem.runs.record.RunRecord.cost`): engine
+    ``wall_time`` (s), ``ranks``, ``atom_steps``, and its prepared bed's ``bed_wall_time`` (s,
+    settle and pre-shear, on the same ranks) and ``bed_atom_steps``; ``core_seconds``, the
+    run's and its bed's."""
+    cost = RunFolder(folder).record().cost()
     return {
-        "wall_time": wall,
-        "ranks": ranks,
-        "atom_steps": work,
-        "bed_wall_time": bed_wall,
-        "bed_atom_steps": bed_work,
-        "core_seconds": (wall + bed_wall) * ranks,
+        "wall_time": cost.wall_time_s,
+        "ranks": cost.ranks,
+        "atom_steps": cost.atom_steps,
+        "bed_wall_time": cost.bed_wall_time_s,
+        "bed_atom_steps": cost.bed_atom_steps,
+        "core_seconds": cost.core_seconds + cost.bed_core_seconds,
     }
 
 

@@ -102,9 +102,10 @@ def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_bed
     branches = []
     for seed in (2, 3):
         folder = RunFolder(point / f"seed_{seed}")
-        record = folder.provenance()["branch"]
-        assert record["trunk"] == str(trunk.path) and record["seed"] == seed and record["start_step"] == step
-        assert folder.bed_record()["key"] == trunk.bed_record()["key"]
+        record = folder.record()
+        origin = record.branch
+        assert origin.trunk == str(trunk.path) and origin.seed == seed and origin.start_step == step
+        assert record.bed.key == trunk.record().bed.key and record.cost().bed_key is None
         branches.append(folder.trace())
     # one sample after the branch point, a branch is where the trunk was (the kick is 1 % of the
     # plate-edge speed): its plate angle agrees with the trunk's to a small part of one sample's turn
@@ -119,6 +120,7 @@ def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_bed
     # pooled: one bed's preparation, not three; every replica's samples counted
     reps = [json.loads((point / f"seed_{s}" / "analysis.json").read_text()) for s in (1, 2, 3)]
     assert row["bed_core_seconds"] > 0
-    stages = trunk.provenance()["bed"]["report"]
+    stages = trunk.record().bed.report
     assert row["bed_core_seconds"] == pytest.approx(stages["settle"]["wall_time_s"] + stages["preshear"]["wall_time_s"])
+    assert row["bed_core_seconds"] == trunk.record().cost().bed_core_seconds
     assert row["n_samples"] <= sum(r["n_fit"] for r in reps)

@@ -906,7 +906,7 @@ def test_cli_errors_name_the_file(tmp_path, capsys):
     shutil.copy(DATA / "contacts.dump", folder / "contacts.dump")
     (folder / "provenance.json").write_text("{}")
     assert main(["contacts", str(folder)]) == 2
-    assert "lacks derived.timestep" in capsys.readouterr().err
+    assert "lacks the plan's timestep" in capsys.readouterr().err
 
 
 def test_layout_errors():

@@ -7,7 +7,7 @@ import pytest
 
 from couette_dem import geometry
 from couette_dem.common.errors import ReadError
-from couette_dem.engine import deck, readers
+from couette_dem.engine import deck, readers, trace
 from couette_dem.engine.state import Bed
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
@@ -110,14 +110,15 @@ def test_wall_meshes_written(tmp_path):
 def test_read_trace_text(tmp_path):
     p = tmp_path / "trace.txt"
     p.write_text("100 0.1 0.2 0.3 0.4 0.5\n200 0.2 0.2 0.3 0.4 0.5\n300 0.3 0.2")
-    raw = readers.read_trace_text(p, columns=deck.TRACE_COLUMNS, timestep=1e-5, start_step=0)
+    raw = trace.read_trace_text(p, timestep=1e-5, start_step=0, spring_constant=2.0)
     assert np.allclose(raw["time"], [1e-3, 2e-3])  # the cut last row is dropped
+    assert list(raw) == [*trace.UNITS, "step"] and np.allclose(raw["spring_torque"], [0.6, 0.6])  # kappa * deflection
     p.write_text("100 0.1 0.2 0.3 0.4 0.5\nxx\n300 0.3 0.2 0.3 0.4 0.5\n")
     with pytest.raises(ReadError, match=":2: malformed"):
-        readers.read_trace_text(p, columns=deck.TRACE_COLUMNS, timestep=1e-5, start_step=0)
+        trace.read_trace_text(p, timestep=1e-5, start_step=0, spring_constant=2.0)
     p.write_text("200 0.1 0.2 0.3 0.4 0.5\n100 0.3 0.2 0.3 0.4 0.5\n")
     with pytest.raises(ReadError, match="do not increase"):
-        readers.read_trace_text(p, columns=deck.TRACE_COLUMNS, timestep=1e-5, start_step=0)
+        trace.read_trace_text(p, timestep=1e-5, start_step=0, spring_constant=2.0)
 
 
 def test_engine_output_parsing():

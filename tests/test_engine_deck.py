@@ -20,6 +20,7 @@ from couette_dem.beds.store import bed_key
 from couette_dem.common.errors import EngineError, UnstableRunError
 from couette_dem.common.files import PROVENANCE, RESTART_DIR
 from couette_dem.engine import deck, readers
+from couette_dem.engine.job import read_trace
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
@@ -39,9 +40,7 @@ def _run_deck(folder, plan, edit):
     inputs.files[deck.DECK_FILE] = edit(inputs.files[deck.DECK_FILE])
     inputs.write(folder)
     launch(EngineProfile(), deck.DECK_FILE, folder, progress=False, timeout=300)
-    return readers.read_trace_text(
-        folder / deck.TRACE_TEXT, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=plan.measure_start_step
-    )
+    return read_trace(plan, folder / deck.TRACE_TEXT, start_step=plan.measure_start_step)
 
 
 def _measure_line(plan):

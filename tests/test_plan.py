@@ -13,7 +13,7 @@ from couette_dem import geometry
 from couette_dem.beds.prepare import bed_key
 from couette_dem.bench import cost_model
 from couette_dem.cli import main
-from couette_dem.engine import deck
+from couette_dem.engine import deck, trace
 from couette_dem.scene import derived
 from couette_dem.scene import library as shipped
 from couette_dem.scene import plan as plans
@@ -88,7 +88,7 @@ def test_rendered_decks_are_filled_and_consistent():
     # the trace line prints one variable per trace column, in the order the reader expects
     line = next(ln for ln in lines if ln.startswith("fix             trace"))
     printed = line.split('"')[1].split()
-    assert printed == ["${" + v + "}" for v in deck.TRACE_VARIABLES.values()]
+    assert printed == ["${" + c.variable + "}" for c in trace.PRINTED]
     # the motor starts from the bed's plate angle, so the spring starts relaxed
     assert f"variable        a equal {BED.plate_angle!r}+{scene.drive.omega!r}*(step-0)*{plan.timestep!r}" in text
     with pytest.raises(ValueError, match="prepared bed"):

@@ -7,6 +7,7 @@ import pytest
 
 from couette_dem.analysis.torque import slip_records
 from couette_dem.common.errors import CouetteError
+from couette_dem.runs.record import RunCost
 from couette_dem.studies import pooling
 from couette_dem.studies.points import PointState
 from couette_dem.studies.spec import Branch, Until, expand
@@ -45,6 +46,7 @@ def _replica(seed, torque, *, f_s=(), tau=1.0, branch=None, bed=None, wall=100.0
         "wall_time_s": wall,
         "bed_core_seconds": 50.0,
         "ranks": 1,
+        "cost": RunCost(wall, 1, wall, 0.0, None if branch else (bed or f"bed{seed}"), 50.0, 50.0),
         "omega": 0.05,
         "spring_constant": 0.5,
         "plate_mass": 1.0,

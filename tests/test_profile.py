@@ -19,6 +19,7 @@ from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.geometry.constants import effective_radius
 from couette_dem.reports.text import fmt
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.provenance import Provenance
 
 from .test_bed_order import stacked
 
@@ -605,9 +606,10 @@ def test_run_folder_names_its_files_and_reads_them(tmp_path):
     with pytest.raises(OutputExistsError, match="give --force"):
         folder.check_output(force=False, resume=False)
     folder.check_output(force=True, resume=False)
-    folder.write_provenance({"finished": "now", "wall_time_s": math.nan, "bed": None, "folder": folder.path})
+    folder.write_provenance(Provenance(finished="now", wall_time_s=math.nan, extra={"folder": folder.path}))
     assert json.loads(folder.provenance_file.read_text())["wall_time_s"] is None
-    assert folder.finished() and folder.bed_record() is None and folder.provenance()["folder"] == str(folder.path)
+    record = folder.record()
+    assert folder.finished() and record.bed is None and record.provenance.extra["folder"] == str(folder.path)
     assert len(folder.trace()["time"]) == 2000
     with pytest.raises(ReadError, match="no contact dump at"):
         folder.contact_snapshots()

@@ -3,7 +3,6 @@ prepared bed left them, the moving grains rest on them, the run completes, and a
 keeps the same base."""
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +12,6 @@ from couette_dem.common.files import PARTICLES_FILE, RESTART_DIR
 from couette_dem.engine import dumps, readers
 from couette_dem.engine.job import EngineJob
 from couette_dem.engine.runner import EngineProfile
-from couette_dem.engine.state import Bed
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
@@ -38,7 +36,7 @@ def test_frozen_grains_do_not_move_and_the_run_completes(tmp_path):
     out = tmp_path / "run"
     run_scene(scene, out, scene_text=text, progress=False, plot=False)
     assert len(storage.read_trace(out)) == plan.n_samples
-    frozen = RunFolder(out).provenance()["frozen_base"]
+    frozen = RunFolder(out).record().provenance.frozen_base
     assert frozen["n_frozen"] + frozen["n_moving"] == plan.n_grains
     # the bottom layer (centres below one diameter): near the plan's estimate
     assert 0.5 * plan.n_frozen_grains < frozen["n_frozen"] < 1.5 * plan.n_frozen_grains
@@ -58,8 +56,7 @@ def test_frozen_grains_do_not_move_and_the_run_completes(tmp_path):
     # a resumed run keeps the same grains frozen (types and groups come from its restart file)
     # and counts them with the moving ones (its watch stops a run that lost grains)
     step, restart = readers.restart_files(out / RESTART_DIR)[-1]
-    rec = RunFolder(out).bed_record()
-    bed = Bed(rec["key"], Path(rec["folder"]), int(rec["step"]), float(rec["plate_angle"]), rec["report"])
+    bed = RunFolder(out).record().bed.bed()
     longer = make_plan(replace(scene, run=replace(scene.run, measure_time=0.11)))
     job = EngineJob.resume(longer, restart.relative_to(out), step, bed)
     result = job.run(out, EngineProfile(), progress=False)

@@ -1,17 +1,10 @@
 """The HDF5 trace schema: one file ``trace.h5`` per run (and the contacts' HDF5 and the slip
 records' CSV, :func:`write_slips_csv`).
 
-Layout (all datasets 1-D float64 of equal length, sampled at the scene's ``run.sample_rate``)::
-
-    /trace/time            s       simulated time since the start of the measuring stage
-    /trace/theta           rad     plate angle, unwrapped, in the laboratory frame; its origin is
-                                   the motor's angle when measuring starts, so that
-                                   deflection = omega0 t - theta
-    /trace/omega           rad/s   plate angular velocity
-    /trace/deflection      rad     spring deflection, omega_drive * t - theta
-    /trace/spring_torque   N m     torque of the spring on the plate, kappa * deflection
-    /trace/contact_torque  N m     torque of the grains on the plate, summed from contact forces
-    /trace/plate_height    m       height of the plate's centre of mass
+Layout: one dataset ``/trace/NAME`` per column of the trace, 1-D float64 of equal length,
+sampled at the scene's ``run.sample_rate``, its unit in its ``unit`` attribute; the columns,
+their units and meanings are declared once, by the trace's reader
+(:data:`couette_dem.engine.trace.COLUMNS`, the names and units of :data:`TRACE_DATASETS`)::
 
     attributes of /trace:
     moment_of_inertia  kg m2   plate moment of inertia about the cell axis
@@ -36,6 +29,7 @@ import numpy as np
 
 from couette_dem.common.errors import ReadError
 from couette_dem.common.files import TRACE
+from couette_dem.engine import trace as trace_columns
 
 if TYPE_CHECKING:  # annotations only: contacts and slips are imported when they are written or read
     from couette_dem.analysis.contacts.pairs import PairContacts, WallContacts
@@ -43,16 +37,9 @@ if TYPE_CHECKING:  # annotations only: contacts and slips are imported when they
 
 TRACE_GROUP = "trace"
 
-#: dataset name -> unit, in the order they are written
-TRACE_DATASETS = {
-    "time": "s",
-    "theta": "rad",
-    "omega": "rad/s",
-    "deflection": "rad",
-    "spring_torque": "N m",
-    "contact_torque": "N m",
-    "plate_height": "m",
-}
+#: dataset name -> unit, in the order they are written: the columns the engine's trace reader
+#: declares (:data:`couette_dem.engine.trace.COLUMNS`)
+TRACE_DATASETS = dict(trace_columns.UNITS)
 
 #: attribute name -> unit
 TRACE_ATTRS = {

@@ -11,14 +11,15 @@ functions, each returning a typed record (re-exported from :mod:`couette_dem`)::
 
 Each verb calls the library function behind its command, so that its record's ``data`` equals
 the command's ``--json`` output. ``running`` has the scenes and runs, ``analysing`` the
-analyses of a run, ``sweeping`` the sweeps, ``records`` the records.
+analyses of a run, ``sweeping`` the sweeps, ``records`` the records (a run folder opens as a
+:class:`Run`: the folder's typed :class:`RunRecord`, :mod:`couette_dem.runs.record`, and its trace).
 """
 
 from couette_dem.api.analysing import analyze, contacts, fit, profile
 from couette_dem.api.records import (
     BedProfile,
     ContactStatistics,
-    RunRecord,
+    Run,
     ScenePlan,
     ShapeVerdict,
     TorqueStatistics,
@@ -26,11 +27,13 @@ from couette_dem.api.records import (
 from couette_dem.api.running import load_scene, open_run, plan, run
 from couette_dem.api.sweeping import open_sweep, sweep
 from couette_dem.runs.contacts import RfbmComparison
+from couette_dem.runs.record import RunRecord
 
 __all__ = [
     "BedProfile",
     "ContactStatistics",
     "RfbmComparison",
+    "Run",
     "RunRecord",
     "ScenePlan",
     "ShapeVerdict",

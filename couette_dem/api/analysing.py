@@ -23,7 +23,7 @@ from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.contacts import DEFAULT_RFBM, RfbmComparison
 from couette_dem.runs.profile import BULK_MARGIN
 
-#: what the analyses take for a run: its folder (a path, a ``RunFolder`` or an opened ``RunRecord``)
+#: what the analyses take for a run: its folder (a path, a ``RunFolder``, an opened ``Run`` or its ``RunRecord``)
 RunLike = str | os.PathLike
 
 
@@ -43,7 +43,7 @@ def analyze(
 
     Parameters
     ----------
-    source : str, PathLike (a run folder, its ``trace.h5``, a ``RunRecord``) or Trace
+    source : str, PathLike (a run folder, its ``trace.h5``, a ``Run``) or Trace
         A folder's slip records are written to its ``slips.csv``; a trace in memory's are not.
     bootstrap, seed : int
         Resamples of the confidence intervals (0: none) and their seed.
@@ -107,7 +107,7 @@ def profile(
     Parameters
     ----------
     run : str or PathLike
-        The run folder (or its ``RunRecord``).
+        The run folder (or its ``Run``).
     bin_width : float
         Bin height, grain diameters.
     bulk_margin : float
@@ -171,7 +171,7 @@ def contacts(
     Parameters
     ----------
     run : str or PathLike
-        The run folder (or its ``RunRecord``), with contact snapshots (``output.contacts_every``).
+        The run folder (or its ``Run``), with contact snapshots (``output.contacts_every``).
     band : float, optional
         Thickness of the band under the plate's bead centres, m (default: the measured shear band).
     bootstrap, seed : int

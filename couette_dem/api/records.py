@@ -19,6 +19,8 @@ import numpy as np
 from couette_dem.analysis.storage import Trace
 from couette_dem.common import jsonio
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.provenance import Provenance
+from couette_dem.runs.record import RunCost, RunRecord
 from couette_dem.runs.run import RunOutcome
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import Plan
@@ -48,18 +50,15 @@ class ScenePlan:
 
 
 @dataclass(frozen=True)
-class RunRecord:
-    """A run folder, opened: its scene, provenance and trace, read once.
+class Run:
+    """A run folder, opened: its typed record and its trace, read once.
 
     Attributes
     ----------
-    folder : RunFolder
-        The folder and the paths and readers of its files (:class:`couette_dem.runs.folder.RunFolder`).
-    scene : Scene
-        The run's scene, from the folder's copy (SI units).
-    provenance : dict
-        ``provenance.json``: scene hash, engine version, host, invocations, wall time (s),
-        throughput (atom-steps/s), the prepared bed; empty when the folder has none yet.
+    record : RunRecord
+        What the folder records (:class:`couette_dem.runs.record.RunRecord`): the scene, the
+        plan's numbers, the engine's invocations (wall times s, memory MB), the prepared bed,
+        ``cost()`` (core-seconds) and ``trace()``.
     trace : Trace or None
         The trace (:class:`couette_dem.analysis.storage.Trace`: arrays in SI units, e.g.
         ``trace["time"]`` s, ``trace["contact_torque"]`` N m), None before the run has finished.
@@ -68,28 +67,46 @@ class RunRecord:
         opened by :func:`open_run`.
     """
 
-    folder: RunFolder
-    scene: Scene
-    provenance: dict[str, Any]
+    record: RunRecord
     trace: Trace | None
     outcome: RunOutcome | None = None
 
     def __fspath__(self) -> str:
-        return os.fspath(self.folder)
+        return os.fspath(self.record.path)
+
+    @property
+    def folder(self) -> RunFolder:
+        """The folder and the paths and readers of its files (:class:`couette_dem.runs.folder.RunFolder`)."""
+        return RunFolder(self.record.path)
 
     @property
     def path(self) -> Path:
         """The run folder."""
-        return self.folder.path
+        return self.record.path
+
+    @property
+    def scene(self) -> Scene:
+        """The run's scene, from the folder's copy (SI units)."""
+        return self.record.scene
+
+    @property
+    def provenance(self) -> Provenance:
+        """``provenance.json``, typed (:class:`couette_dem.runs.record.Provenance`; empty when
+        the folder has none yet)."""
+        return self.record.provenance
 
     @property
     def finished(self) -> bool:
         """Whether the run ended: its trace written and its provenance closed."""
-        return self.trace is not None and bool(self.provenance.get("finished"))
+        return self.trace is not None and self.record.finished
 
     def plan(self) -> Plan:
         """The run's plan, with the MPI ranks it ran on (:meth:`RunFolder.plan`)."""
         return self.folder.plan()
+
+    def cost(self) -> RunCost:
+        """Engine time of the run and of its bed (:meth:`couette_dem.runs.record.RunRecord.cost`)."""
+        return self.record.cost()
 
 
 def _number(value: Any) -> float:

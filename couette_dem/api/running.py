@@ -12,10 +12,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from couette_dem.api.records import RunRecord, ScenePlan
+from couette_dem.api.records import Run, ScenePlan
 from couette_dem.common import jsonio
-from couette_dem.common.errors import ConfigError, ReadError
-from couette_dem.common.files import PROVENANCE, SCENE_COPY
+from couette_dem.common.errors import ConfigError
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.run import run_scene
 from couette_dem.scene import config, library
@@ -128,7 +127,7 @@ def run(
     progress: bool = True,
     plot: bool = True,
     beds: str | Path | None = None,
-) -> RunRecord:
+) -> Run:
     """Run a scene in LIGGGHTS end to end, as ``couette-dem run``: the deck, the engine (its
     prepared bed first, from the store or made), the trace.
 
@@ -154,7 +153,7 @@ def run(
 
     Returns
     -------
-    RunRecord
+    Run
         The finished folder, opened, with the engine's ``outcome``.
 
     Raises
@@ -187,11 +186,12 @@ def run(
         beds=beds,
     )
     opened = open_run(outcome.folder)
-    return RunRecord(opened.folder, opened.scene, opened.provenance, opened.trace, outcome)
+    return Run(opened.record, opened.trace, outcome)
 
 
-def open_run(path: str | os.PathLike) -> RunRecord:
-    """Open a run folder (of :func:`run` or ``couette-dem run``): its scene, provenance and trace.
+def open_run(path: str | os.PathLike) -> Run:
+    """Open a run folder (of :func:`run` or ``couette-dem run``): its typed record
+    (:meth:`couette_dem.runs.folder.RunFolder.record`) and its trace.
 
     Parameters
     ----------
@@ -200,7 +200,7 @@ def open_run(path: str | os.PathLike) -> RunRecord:
 
     Returns
     -------
-    RunRecord
+    Run
         ``trace`` is None while the run has not finished.
 
     Raises
@@ -218,8 +218,5 @@ def open_run(path: str | os.PathLike) -> RunRecord:
     (0.05, 0.0249...)
     """
     folder = RunFolder(os.fspath(path))
-    if not folder.is_run():
-        raise ReadError(f"{folder.path} is not a run folder (it holds no {PROVENANCE} or {SCENE_COPY})")
-    provenance = folder.provenance() if folder.provenance_file.is_file() else {}
-    trace = folder.trace() if folder.trace_file.is_file() else None
-    return RunRecord(folder, folder.scene(), provenance, trace)
+    record = folder.record()
+    return Run(record, folder.trace() if folder.trace_file.is_file() else None)

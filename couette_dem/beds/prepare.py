@@ -228,7 +228,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
 def _steady(trace_file: Path, plan: Plan, window: int, tolerance: float) -> dict:
     """The drift test on the last two pre-shear chunks: mean |torque| (relative drift) and
     mean plate height (m); ``steady`` when both are shown flat within their tolerances."""
-    raw = read_trace(plan, trace_file)
+    raw = read_trace(plan, trace_file, spring_constant=plan.preshear_spring_constant)
     torque = np.abs(raw["contact_torque"][-window:])
     height = raw["plate_height"][-window:]
     t = stationarity.is_stationary(torque, rtol=tolerance)

@@ -193,13 +193,13 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
     start = time.monotonic()
     outcome = run_scene(scene, folder, scene_text=text, force=True, progress=progress, plot=False, beds=beds)
     total = time.monotonic() - start
-    prov = RunFolder(folder).provenance()
+    monitor = RunFolder(folder).record().invocations[-1].monitor
     wall = outcome.wall_time
     out = {
         "wall_time": wall,
         "prepare_time": max(0.0, total - wall),
         "atom_steps_per_s": outcome.atom_steps_per_second,
-        "monitor": prov["invocations"][-1].get("monitor", {}),
+        "monitor": monitor.as_dict() if monitor is not None else {},
     }
     try:
         result = analysis.analyze_trace(RunFolder(folder).trace(), skip="auto", bootstrap=0)

@@ -38,6 +38,7 @@ from couette_dem.common.files import (
     TRACE_TEXT,
     WALL_CONTACTS_FILE,
 )
+from couette_dem.engine import trace
 from couette_dem.engine.decomposition import processors_line
 from couette_dem.engine.neighbours import neighbour_values
 from couette_dem.scene.plan import Plan
@@ -45,17 +46,6 @@ from couette_dem.scene.plan import Plan
 if TYPE_CHECKING:
     from couette_dem.engine.state import Bed
 
-
-#: trace.txt columns, in order, each with the deck variable the measure block prints for it
-TRACE_VARIABLES = {
-    "step": "nstep",
-    "theta": "theta",
-    "omega": "omega_plate",
-    "deflection": "delta",
-    "contact_torque": "contact_torque",
-    "plate_height": "plate_z",
-}
-TRACE_COLUMNS = tuple(TRACE_VARIABLES)
 
 #: Largest Young's modulus (Pa) the engine accepts in SI units without 'hard_particles yes'
 ENGINE_MAX_YOUNGS_MODULUS = 1.0e9
@@ -189,11 +179,6 @@ def _stiffness_guard(plan: Plan) -> str:
     return ""
 
 
-def _trace_line() -> str:
-    """The ``fix print`` line of the trace: one ``${variable}`` per trace column, in order."""
-    return " ".join(f"${{{var}}}" for var in TRACE_VARIABLES.values())
-
-
 def _spring_lines(plan: Plan) -> str:
     """The spring's three force fixes (see ``plate.in``), of the spring constant ``v_kappa``.
 
@@ -262,7 +247,7 @@ def common_values(plan: Plan) -> dict:
         "spinup_steps": plan.steps["spinup"],
         "sample_every": plan.sample_every,
         "trace_file": TRACE_TEXT,
-        "trace_line": _trace_line(),
+        "trace_line": trace.print_line(),
         # restart files while measuring, so that a killed run resumes
         "restart_line": f"restart         {plan.restart_every} {RESTART_ROOT}",
         "measure_end": plan.measure_end_step,

@@ -7,7 +7,8 @@ constructor each: :meth:`EngineJob.fill` (settle and lay a bed), :meth:`EngineJo
 :class:`~couette_dem.engine.deck.InputSet`); the plan gives the launch options (ranks, timeout,
 time step, the stability limits). :meth:`EngineJob.run` writes the inputs into a folder,
 launches the engine there and returns a :class:`JobResult`, which holds the stage markers the
-deck prints (``COUETTE_BED ...``); :func:`read_trace` reads the samples a job printed.
+deck prints (``COUETTE_BED ...``); :func:`read_trace` reads the samples a job printed
+(:mod:`couette_dem.engine.trace`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from couette_dem.common.files import BED_RESTART, PREPARE_SCREEN, PRESHEAR_TRACE, SCREEN_FILE, preshear_deck
-from couette_dem.engine import deck, readers
+from couette_dem.engine import deck, readers, trace
 from couette_dem.engine.diagnose import Atoms
 from couette_dem.engine.runner import EngineProfile, LaunchResult, launch
 from couette_dem.engine.watch import Watch
@@ -193,7 +194,9 @@ class EngineJob:
         return JobResult(result, readers.stage_markers(result.output))
 
 
-def read_trace(plan: Plan, path: str | Path, *, start_step: int = 0) -> dict:
+def read_trace(plan: Plan, path: str | Path, *, start_step: int = 0, spring_constant: float | None = None) -> dict:
     """The samples a job printed to ``path`` (``trace.txt``, ``preshear.txt``), as columns
-    (:data:`couette_dem.engine.deck.TRACE_COLUMNS`, SI units; time from ``start_step``)."""
-    return readers.read_trace_text(path, columns=deck.TRACE_COLUMNS, timestep=plan.timestep, start_step=start_step)
+    (:data:`couette_dem.engine.trace.COLUMNS`, SI units; time from ``start_step``; the spring
+    torque of ``spring_constant``, N m/rad, default the measuring drive's)."""
+    kappa = plan.scene.drive.spring_constant if spring_constant is None else spring_constant
+    return trace.read_trace_text(path, timestep=plan.timestep, start_step=start_step, spring_constant=kappa)

@@ -1,5 +1,5 @@
-"""Pure readers of LIGGGHTS output: the trace text written by ``fix print``, the engine's screen
-output (stage markers, errors, version) and restart-file names.
+"""Pure readers of LIGGGHTS output: the engine's screen output (stage markers, errors, version)
+and restart-file names (the trace's reader is :mod:`couette_dem.engine.trace`).
 
 Each function takes a path or text and returns values; none writes anything.
 """
@@ -7,81 +7,15 @@ Each function takes a path or text and returns values; none writes anything.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
-
-import numpy as np
-
-from couette_dem.common.errors import ReadError
 
 _ERROR = re.compile(r"^ERROR(?: on proc \d+)?: (.*?)(?: \(\S+:\d+\))?\s*$")
 _VERSION = re.compile(r"^LIGGGHTS \(Version (.+?)\)")
 _PROGRESS = re.compile(r"^COUETTE_PROGRESS (\w+) (\d+)\s*$")
 _MARKER = re.compile(r"^(COUETTE_SETTLED|COUETTE_LAID|COUETTE_BED|COUETTE_FROZEN|COUETTE_BRANCH|COUETTE_DONE)\b(.*)$")
 _RESTART = re.compile(r"state\.(\d+)\.restart$")
-
-
-def read_trace_text(
-    path: str | Path, *, columns: Sequence[str], timestep: float, start_step: int, upto_step: int | None = None
-) -> dict[str, np.ndarray]:
-    """Read the text trace of the measuring stage.
-
-    Parameters
-    ----------
-    path : str or Path
-        ``trace.txt``: one row per sample, whitespace-separated, columns as ``columns``
-        (the first one the time step number).
-    columns : sequence of str
-        Names of the columns.
-    timestep : float
-        Engine time step (s), to turn step numbers into time.
-    start_step : int
-        Step at which the measuring stage began (time 0 of the trace).
-    upto_step : int, optional
-        Keep only rows up to this step (a restart's step, when resuming).
-
-    Returns
-    -------
-    dict of str -> ndarray
-        ``time`` (s) and every column but ``step``, plus ``step`` itself (int).
-
-    Raises
-    ------
-    ReadError
-        If the file is missing, or holds a malformed row other than a truncated last one
-        (a run killed while writing), or steps that do not increase.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ReadError(f"no trace at {path}")
-    lines = path.read_text().splitlines()
-    rows = []
-    for i, line in enumerate(lines):
-        parts = line.split()
-        if not parts or line.startswith("#"):
-            continue
-        try:
-            if len(parts) != len(columns):
-                raise ValueError
-            rows.append([float(x) for x in parts])
-        except ValueError:
-            if i == len(lines) - 1:
-                break  # a row cut short by a kill: dropped
-            raise ReadError(f"{path}:{i + 1}: malformed trace row {line!r} (expected {len(columns)} numbers)") from None
-    data = np.array(rows, dtype=float).reshape(-1, len(columns))
-    out = {name: data[:, k] for k, name in enumerate(columns)}
-    step = out.pop("step").astype(np.int64)
-    if upto_step is not None:
-        keep = step <= upto_step
-        step = step[keep]
-        out = {k: v[keep] for k, v in out.items()}
-    if len(step) > 1 and np.any(np.diff(step) <= 0):
-        bad = int(np.argmax(np.diff(step) <= 0))
-        raise ReadError(f"{path}: steps do not increase at row {bad + 2} ({step[bad]} then {step[bad + 1]})")
-    out["time"] = (step - start_step) * timestep
-    out["step"] = step
-    return out
 
 
 def is_error_line(line: str) -> bool:

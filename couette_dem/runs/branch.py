@@ -11,6 +11,7 @@ records the trunk, the start step, the seed and the kick (``branch``).
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 from couette_dem.common.errors import ConfigError, CouetteError
@@ -19,6 +20,7 @@ from couette_dem.engine.job import EngineJob
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.geometry.constants import effective_radius
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.provenance import BranchRecord
 from couette_dem.runs.run import RunOutcome, _bed_of, _finish, _provenance, _record, with_ranks
 from couette_dem.scene.plan import make_plan
 
@@ -88,21 +90,21 @@ def run_branch(
     folder.reset(text)
     shutil.copyfile(restart, folder.path / BRANCH_RESTART)
     sigma = kick_sigma(plan.scene, perturbation)
-    prov = _provenance(plan, text, profile, bed)
-    prov["branch"] = {
-        "trunk": str(source.path.resolve()),
-        "trunk_seed": plan.scene.run.seed,
-        "seed": seed,
-        "start_step": step,
-        "perturbation": float(perturbation),
-        "kick_sigma": sigma,
-    }
+    origin = BranchRecord(
+        trunk=str(source.path.resolve()),
+        trunk_seed=plan.scene.run.seed,
+        seed=seed,
+        start_step=step,
+        perturbation=float(perturbation),
+        kick_sigma=sigma,
+    )
+    prov = replace(_provenance(plan, text, profile, bed), branch=origin)
     folder.write_provenance(prov)
     job = EngineJob.branch(plan, BRANCH_RESTART, step, bed, sigma=sigma, seed=seed)
     result = job.run(folder.path, profile, progress=progress)
     if "COUETTE_BRANCH" not in result.markers:
         raise CouetteError(f"the engine did not report the branch's kick (see {folder.screen})")
-    _record(prov, result, first_step=step, atom_steps=plan.n_atoms * plan.steps["measure"])
+    prov = _record(prov, result, plan, first_step=step, atom_steps=plan.n_atoms * plan.steps["measure"])
     outcome = _finish(plan, folder, prov, plot, resumed_from=None, start_step=step)
     (folder.path / BRANCH_RESTART).unlink(missing_ok=True)
     return outcome

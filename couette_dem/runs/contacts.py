@@ -20,12 +20,10 @@ from couette_dem.common.errors import InputDataError, ReadError
 from couette_dem.common.files import CONTACTS_FILE
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.record import RunRecord
 
-#: the provenance entries the analysis needs, by section
-NEEDED_PROVENANCE = {
-    "derived": ("timestep", "measure_start_step", "sample_every_steps"),
-    "cell_data": ("n_plate", "n_floor", "n_grains"),
-}
+#: the plan's numbers the analysis needs from the run's record (:class:`couette_dem.runs.record.PlanNumbers`)
+NEEDED_NUMBERS = ("timestep", "measure_start_step", "sample_every_steps", "n_plate", "n_floor", "n_grains")
 
 
 @dataclass(frozen=True)
@@ -56,13 +54,12 @@ class RfbmComparison:
 DEFAULT_RFBM = RfbmComparison()
 
 
-def _provenance(run: RunFolder) -> dict:
-    prov = run.provenance()
-    for section, keys in NEEDED_PROVENANCE.items():
-        for key in keys:
-            if key not in prov.get(section, {}):
-                raise InputDataError(f"{run.provenance_file}: lacks {section}.{key}")
-    return prov
+def _record(run: RunFolder) -> RunRecord:
+    record = run.record()
+    for name in NEEDED_NUMBERS:
+        if getattr(record.plan, name) is None:
+            raise InputDataError(f"{run.provenance_file}: lacks the plan's {name}")
+    return record
 
 
 def _snapshots(snaps: Iterator[Any], convert: Callable[[Any], Any]) -> tuple[list, list[str]]:
@@ -82,7 +79,7 @@ def load_contact_run(run_dir: str | Path, *, allow_truncated_tail: bool = False)
     -------
     dict
         ``pairs``, ``walls`` (or None), ``geometry``, ``trace`` {step, contact_torque (N m),
-        plate_height (m)}, ``provenance``, ``notes`` (truncated tails dropped).
+        plate_height (m)}, ``record`` (:class:`couette_dem.runs.record.RunRecord`), ``notes`` (truncated tails dropped).
 
     Raises
     ------
@@ -94,8 +91,8 @@ def load_contact_run(run_dir: str | Path, *, allow_truncated_tail: bool = False)
         raise ReadError(f"no run folder at {run.path}")
     dump = run.contacts_dump
     snaps = run.contact_snapshots(allow_truncated_tail=allow_truncated_tail)
-    prov = _provenance(run)
-    scene = run.scene()
+    record = _record(run)
+    scene, numbers = record.scene, record.plan
     trace = run.trace()
     pairs, notes = _snapshots(snaps, contacts.pair_contacts)
     if not pairs:
@@ -110,24 +107,24 @@ def load_contact_run(run_dir: str | Path, *, allow_truncated_tail: bool = False)
         if missing:
             raise InputDataError(f"{run.wall_contacts_dump}: no snapshot of steps {missing[:5]} (which {dump} has)")
         walls = [by_step[p.step] for p in pairs]
-    d, cd = prov["derived"], prov["cell_data"]
-    steps = d["measure_start_step"] + np.rint(np.asarray(trace["time"]) / d["timestep"]).astype(np.int64)
+    assert numbers.measure_start_step is not None and numbers.timestep is not None  # checked by _record
+    steps = numbers.measure_start_step + np.rint(np.asarray(trace["time"]) / numbers.timestep).astype(np.int64)
     geometry = contact_stats.CellGeometry(
         inner_radius=scene.cell.inner_radius,
         outer_radius=scene.cell.outer_radius,
         grain_diameter=scene.grains.diameter,
         plate_bead_diameter=scene.plate.bead_diameter,
         plate_mass=scene.plate.mass,
-        n_plate=int(cd["n_plate"]),
-        n_floor=int(cd["n_floor"]),
-        n_grains=int(cd["n_grains"]),
+        n_plate=int(numbers.n_plate or 0),
+        n_floor=int(numbers.n_floor or 0),
+        n_grains=int(numbers.n_grains or 0),
         grain_density=scene.grains.density,
     )
     return {
         "pairs": pairs,
         "walls": walls,
         "geometry": geometry,
-        "provenance": prov,
+        "record": record,
         "notes": notes,
         "trace": {"step": steps, "contact_torque": trace["contact_torque"], "plate_height": trace["plate_height"]},
     }
@@ -223,7 +220,7 @@ def contacts_report(
     series = result.pop("_series")
     meta = {
         "source": CONTACTS_FILE,
-        "timestep_s": loaded["provenance"]["derived"]["timestep"],
+        "timestep_s": loaded["record"].plan.timestep,
         "n_plate": loaded["geometry"].n_plate,
     }
     storage.write_contacts(run.contacts_h5, loaded["pairs"], loaded["walls"] or [], meta)

@@ -20,7 +20,7 @@ import shutil
 from collections.abc import Collection, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from couette_dem.common import jsonio
 from couette_dem.common.errors import ConfigError, OutputExistsError, ReadError
@@ -48,6 +48,8 @@ from couette_dem.common.files import (
 if TYPE_CHECKING:  # annotations only: the readers are imported when a file is read
     from couette_dem.analysis.storage import Trace
     from couette_dem.engine.dumps import Snapshot
+    from couette_dem.runs.provenance import Provenance
+    from couette_dem.runs.record import RunRecord
     from couette_dem.scene.config import Scene
     from couette_dem.scene.plan import Plan
 
@@ -239,7 +241,7 @@ class RunFolder:
             prov = self.provenance()
         except ReadError:
             return False
-        return bool(isinstance(prov, dict) and prov.get("finished"))
+        return bool(prov.finished)
 
     def check_output(self, *, force: bool, resume: bool) -> None:
         """Refuse the folder as a run's output if that would lose data (nothing is changed).
@@ -289,34 +291,51 @@ class RunFolder:
         from couette_dem.scene.plan import make_plan
 
         scene = self.scene()
-        ranks = None
-        if self.provenance_file.is_file():
-            ranks = self.provenance().get("ranks")
-        if isinstance(ranks, int) and not isinstance(ranks, bool) and ranks != scene.numerics.ranks:
+        ranks = self.provenance().ranks if self.provenance_file.is_file() else None
+        if ranks is not None and ranks != scene.numerics.ranks:
             scene = replace(scene, numerics=replace(scene.numerics, ranks=ranks))
         return make_plan(scene)
 
-    def provenance(self) -> dict[str, Any]:
-        """The run's provenance (``provenance.json``).
+    def provenance(self) -> Provenance:
+        """The run's provenance (``provenance.json``), typed (:class:`couette_dem.runs.provenance.Provenance`).
 
         Raises
         ------
         ReadError
-            Naming the file when it is missing, not valid JSON, or not a JSON object.
+            Naming the file when it is missing, not valid JSON, not a JSON object, or an entry
+            is not of the provenance's layout.
         """
-        prov = jsonio.read_json(self.provenance_file, "provenance file")
-        if not isinstance(prov, dict):
+        from couette_dem.runs.provenance import Provenance
+
+        data = jsonio.read_json(self.provenance_file, "provenance file")
+        if not isinstance(data, dict):
             raise ReadError(f"{self.provenance_file}: not a JSON object")
-        return prov
+        return Provenance.from_json(data, self.provenance_file)
 
-    def bed_record(self) -> dict[str, Any] | None:
-        """The prepared bed the run was measured from, as its provenance records it (key,
-        folder, step, plate_angle, report), or None (a scene without grains)."""
-        return self.provenance().get("bed")
+    def record(self) -> RunRecord:
+        """The run folder opened as one typed record: the scene, the plan's numbers, the
+        invocations, the bed, the cost and the trace (:class:`couette_dem.runs.record.RunRecord`).
 
-    def write_provenance(self, provenance: dict[str, Any]) -> Path:
+        A folder without ``provenance.json`` yet (a run just started) has an empty provenance.
+
+        Raises
+        ------
+        ReadError
+            When the folder is not a run folder, or its scene or provenance is unreadable.
+        ConfigError
+            When its scene copy is not a valid scene.
+        """
+        from couette_dem.runs.provenance import Provenance
+        from couette_dem.runs.record import RunRecord
+
+        if not self.is_run():
+            raise ReadError(f"{self.path} is not a run folder (it holds no {PROVENANCE} or {SCENE_COPY})")
+        prov = self.provenance() if self.provenance_file.is_file() else Provenance()
+        return RunRecord(self.path, self.scene(), prov)
+
+    def write_provenance(self, provenance: Provenance) -> Path:
         """Write ``provenance.json`` atomically (under :mod:`couette_dem.common.jsonio`'s policy)."""
-        return jsonio.write_json(self.provenance_file, provenance)
+        return jsonio.write_json(self.provenance_file, provenance.to_json())
 
     def trace(self) -> Trace:
         """The trace (:func:`couette_dem.analysis.storage.read_trace` of ``trace.h5``).

@@ -27,6 +27,8 @@ from couette_dem.reports.torque_text import bound_rows
 from couette_dem.runs import report_panels
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.provenance import Provenance
+from couette_dem.runs.record import PlanNumbers
 from couette_dem.scene import presets
 from couette_dem.scene.plan import SUMMARY_UNITS
 from couette_dem.scene.sections import SECTIONS
@@ -126,28 +128,26 @@ def scene_rows(run: RunFolder) -> list[tuple[str, str, str, str]]:
     return out
 
 
-def provenance_rows(prov: dict[str, Any]) -> list[tuple[str, str]]:
+def provenance_rows(prov: Provenance) -> list[tuple[str, str]]:
     """Engine version, ranks, wall time, host, dates and hashes of a run's provenance."""
-    keys = (
-        ("engine", "engine_version", ""),
-        ("couette_dem", "couette_dem_version", ""),
-        ("MPI ranks", "ranks", ""),
-        ("engine wall time", "wall_time_s", "s"),
-        ("throughput", "atom_steps_per_s", "atom-steps/s"),
-        ("host", "host", ""),
-        ("platform", "platform", ""),
-        ("CPUs", "cpu_count", ""),
-        ("started", "started", ""),
-        ("finished", "finished", ""),
-        ("scene sha256", "scene_sha256", ""),
+    values = (
+        ("engine", prov.engine_version, ""),
+        ("couette_dem", prov.couette_dem_version, ""),
+        ("MPI ranks", prov.ranks, ""),
+        ("engine wall time", prov.wall_time_s, "s"),
+        ("throughput", prov.atom_steps_per_s, "atom-steps/s"),
+        ("host", prov.host, ""),
+        ("platform", prov.platform, ""),
+        ("CPUs", prov.cpu_count, ""),
+        ("started", prov.started, ""),
+        ("finished", prov.finished, ""),
+        ("scene sha256", prov.scene_sha256, ""),
     )
-    rows = [(label, _with_unit(prov[key], unit)) for label, key, unit in keys if prov.get(key) is not None]
-    invocations = prov.get("invocations") or []
-    if invocations:
-        rows.append(("engine invocations", str(len(invocations))))
-    bed = prov.get("bed")
-    if isinstance(bed, dict) and bed.get("key"):
-        rows.append(("prepared bed", f"{bed.get('key')} ({bed.get('folder', '')})"))
+    rows = [(label, _with_unit(value, unit)) for label, value, unit in values if value is not None]
+    if prov.invocations:
+        rows.append(("engine invocations", str(len(prov.invocations))))
+    if prov.bed is not None and prov.bed.key:
+        rows.append(("prepared bed", f"{prov.bed.key} ({prov.bed.folder})"))
     return rows
 
 
@@ -305,12 +305,12 @@ def torque_headline(stats: dict) -> list[tuple[str, str]]:
     return rows
 
 
-def _summary(run: RunFolder, prov: dict | None, stats: dict | None, profile: dict | None) -> list[html.Section]:
+def _summary(run: RunFolder, prov: Provenance | None, stats: dict | None, profile: dict | None) -> list[html.Section]:
     """The summary (provenance, derived numbers, headline torque statistics) and the scene's section."""
     tables = []
     if prov is not None:
         tables.append(html.Table(provenance_rows(prov), caption="provenance"))
-    derived = (prov or {}).get("derived")
+    derived = prov.derived if prov is not None else None
     if not derived:
         derived = run.plan().summary()
     tables.append(html.Table(derived_rows(derived, stats, profile), caption="derived numbers"))
@@ -412,7 +412,8 @@ def run_report(
         parts.append(section)
     else:
         absent.append(ABSENT["trace"])
-    grains = bool(((prov or {}).get("derived") or {}).get("n_grains", 1))
+    counted = None if prov is None else PlanNumbers.of(prov).n_grains
+    grains = bool(1 if counted is None else counted)
     if not grains:
         absent.append(ABSENT["no_grains"])
     elif run.particles.is_file() and run.trace_file.is_file():

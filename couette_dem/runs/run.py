@@ -30,12 +30,13 @@ from couette_dem.common.files import (
     SCENE_COPY,
 )
 from couette_dem.common.version import __version__
-from couette_dem.engine import deck, dumps
+from couette_dem.engine import dumps, trace
 from couette_dem.engine.job import EngineJob, JobResult, read_trace
 from couette_dem.engine.resources import check_disk, record_run
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.provenance import BedRecord, Invocation, Monitor, Provenance
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import Plan, make_plan
 
@@ -126,50 +127,28 @@ def run_scene(
     prov = _provenance(plan, scene_text, profile, bed)
     folder.write_provenance(prov)
     result = EngineJob.measure(plan, bed).run(folder.path, profile, progress=progress)
-    _record(prov, result, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
+    prov = _record(prov, result, plan, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
     return _finish(plan, folder, prov, plot, resumed_from=None)
-
-
-def _bed_record(bed: Bed | None) -> dict | None:
-    if bed is None:
-        return None
-    return {
-        "key": bed.key,
-        "folder": str(bed.folder),
-        "step": bed.step,
-        "plate_angle": bed.plate_angle,
-        "report": bed.report,
-        "origin": bed.origin,
-    }
 
 
 def _bed_of(folder: RunFolder) -> Bed | None:
     """The run's bed as recorded in its provenance (its store folder may be gone since)."""
-    rec = folder.bed_record()
-    if rec is None:
-        return None
-    return Bed(
-        rec["key"],
-        Path(rec["folder"]),
-        int(rec["step"]),
-        float(rec["plate_angle"]),
-        rec["report"],
-        rec.get("origin", "prepared"),
-    )
+    rec = folder.provenance().bed
+    return None if rec is None else rec.bed()
 
 
-def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | None) -> dict:
-    return {
-        "couette_dem_version": __version__,
-        "scene_sha256": scene_hash(scene_text),
-        "engine_version": profile.version(),
-        "host": socket.gethostname(),
-        "platform": platform.platform(),
-        "cpu_count": os.cpu_count(),
-        "python": sys.version.split()[0],
-        "ranks": plan.scene.numerics.ranks,
-        "derived": plan.summary(),
-        "cell_data": {
+def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | None) -> Provenance:
+    return Provenance(
+        couette_dem_version=__version__,
+        scene_sha256=scene_hash(scene_text),
+        engine_version=profile.version(),
+        host=socket.gethostname(),
+        platform=platform.platform(),
+        cpu_count=os.cpu_count(),
+        python=sys.version.split()[0],
+        ranks=plan.scene.numerics.ranks,
+        derived=plan.summary(),
+        cell_data={
             "n_plate": plan.n_plate,
             "n_floor": plan.n_floor,
             "n_grains": plan.n_grains,
@@ -177,26 +156,29 @@ def _provenance(plan: Plan, scene_text: str, profile: EngineProfile, bed: Bed | 
             "driver_ids": list(plan.driver_ids),
             "driver_radius": plan.driver_radius,
         },
-        "bed": _bed_record(bed),
-        "stages": bed.report if bed is not None else {},
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "invocations": [],
-    }
-
-
-def _record(prov: dict, result: JobResult, *, first_step: int, atom_steps: int) -> None:
-    prov["invocations"].append(
-        {
-            "argv": result.launch.argv,
-            "wall_time_s": result.wall_time,
-            "first_step": first_step,
-            "atom_steps": atom_steps,
-            "monitor": result.monitor,
-            "peak_rss_mb": result.launch.peak_rss_mb,
-        }
+        bed=None if bed is None else BedRecord.of(bed),
+        stages=bed.report if bed is not None else {},
+        started=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     )
+
+
+def _record(prov: Provenance, result: JobResult, plan: Plan, *, first_step: int, atom_steps: int) -> Provenance:
+    """``prov`` with the invocation ``result`` appended (and the still base it reported)."""
+    launch = result.launch
+    invocation = Invocation(
+        argv=tuple(launch.argv),
+        ranks=plan.scene.numerics.ranks,
+        wall_time_s=result.wall_time,
+        first_step=first_step,
+        atom_steps=atom_steps,
+        peak_rss_mb=launch.peak_rss_mb,
+        returncode=launch.returncode,
+        monitor=Monitor.from_json(result.monitor),
+    )
+    frozen = prov.frozen_base
     if "COUETTE_FROZEN" in result.markers:  # the still base the measuring run made from its bed
-        prov["frozen_base"] = {key: int(n) for key, n in result.markers["COUETTE_FROZEN"].items()}
+        frozen = {key: int(n) for key, n in result.markers["COUETTE_FROZEN"].items()}
+    return replace(prov, invocations=(*prov.invocations, invocation), frozen_base=frozen)
 
 
 def _resume(
@@ -210,7 +192,7 @@ def _resume(
             "(given file)",
             f"must be the scene of the run in {folder} to resume it (its text differs from {SCENE_COPY} there)",
         )
-    if folder.trace_file.is_file() and prov.get("finished"):
+    if folder.trace_file.is_file() and prov.finished:
         return RunOutcome(folder.path, folder.trace_file, 0.0, 0)
     restarts = folder.restart_files()
     if not restarts:
@@ -229,7 +211,7 @@ def _resume(
                 last_error = err
                 continue
             raise
-        _record(prov, result, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
+        prov = _record(prov, result, plan, first_step=step, atom_steps=plan.n_atoms * (plan.measure_end_step - step))
         return _finish(plan, folder, prov, plot, resumed_from=step)
     assert last_error is not None  # restarts is not empty
     raise last_error
@@ -243,7 +225,7 @@ def _truncate_trace(path: Path, step: int) -> None:
     for line in path.read_text().splitlines():
         parts = line.split()
         try:
-            if int(float(parts[0])) <= step and len(parts) == len(deck.TRACE_COLUMNS):
+            if int(float(parts[0])) <= step and trace.is_whole_row(line):
                 keep.append(line)
         except (ValueError, IndexError):
             continue
@@ -263,24 +245,11 @@ def cut_dumps(out: str | Path | RunFolder, step: int) -> None:
         dumps.truncate_dump(path, step)
 
 
-def trace_arrays(kappa: float, raw: dict) -> dict:
-    """Trace datasets (storage schema) from the raw columns of trace.txt; ``kappa`` in N m/rad."""
-    return {
-        "time": raw["time"],
-        "theta": raw["theta"],
-        "omega": raw["omega"],
-        "deflection": raw["deflection"],
-        "spring_torque": kappa * raw["deflection"],
-        "contact_torque": raw["contact_torque"],
-        "plate_height": raw["plate_height"],
-    }
-
-
 def _check_trace(plan: Plan, raw: dict) -> None:
     """The trace is whole and its deflection unambiguous, or RunCheckError."""
-    if len(raw["time"]) != plan.n_samples:
-        raise RunCheckError(f"the trace holds {len(raw['time'])} samples, {plan.n_samples} were expected")
-    if np.max(np.abs(raw["deflection"])) > 0.9 * math.pi:
+    if len(raw[trace.TIME.name]) != plan.n_samples:
+        raise RunCheckError(f"the trace holds {len(raw[trace.TIME.name])} samples, {plan.n_samples} were expected")
+    if np.max(np.abs(raw[trace.DEFLECTION.name])) > 0.9 * math.pi:
         raise RunCheckError(
             "the spring deflection came within 10 % of pi, where it can no longer be told "
             "from its 2 pi images: use a stiffer spring (drive.spring_constant)"
@@ -288,7 +257,7 @@ def _check_trace(plan: Plan, raw: dict) -> None:
 
 
 def _finish(
-    plan: Plan, folder: RunFolder, prov: dict, plot: bool, resumed_from: int | None, start_step: int | None = None
+    plan: Plan, folder: RunFolder, prov: Provenance, plot: bool, resumed_from: int | None, start_step: int | None = None
 ) -> RunOutcome:
     """Check and store the trace (its time from ``start_step``, default where measuring starts),
     close the provenance, keep the newest restart file only."""
@@ -304,22 +273,21 @@ def _finish(
         "plate_mass": scene.plate.mass,
         "inner_radius": scene.cell.inner_radius,
         "outer_radius": scene.cell.outer_radius,
-        "scene_sha256": prov["scene_sha256"],
+        "scene_sha256": prov.scene_sha256,
     }
-    trace_path = storage.write_trace(folder.trace_file, trace_arrays(scene.drive.spring_constant, raw), attrs)
-    wall = sum(inv["wall_time_s"] for inv in prov["invocations"])
-    steps = sum(inv["atom_steps"] for inv in prov["invocations"])
-    prov["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-    prov["wall_time_s"] = wall
-    prov["atom_steps_per_s"] = steps / wall if wall > 0 else None
-    folder.write_provenance(prov)
-    if prov["atom_steps_per_s"] and plan.has_grains:  # this machine's throughput, for the cost model
-        record_run(plan.scene.numerics.ranks, prov["atom_steps_per_s"])
+    trace_path = storage.write_trace(folder.trace_file, raw, attrs)
+    wall = sum(inv.wall_time_s or 0.0 for inv in prov.invocations)
+    steps = sum(inv.atom_steps or 0 for inv in prov.invocations)
+    rate = steps / wall if wall > 0 else None
+    finished = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    folder.write_provenance(replace(prov, finished=finished, wall_time_s=wall, atom_steps_per_s=rate))
+    if rate and plan.has_grains:  # this machine's throughput, for the cost model
+        record_run(plan.scene.numerics.ranks, rate)
     for _, path in folder.restart_files()[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
         from couette_dem.reports.trace_figures import plot_trace
 
         plot_trace(storage.read_trace(trace_path), folder.trace_plot)
-    peaks = [inv["peak_rss_mb"] for inv in prov["invocations"] if inv.get("peak_rss_mb") is not None]
+    peaks = [inv.peak_rss_mb for inv in prov.invocations if inv.peak_rss_mb is not None]
     return RunOutcome(folder.path, trace_path, wall, steps, resumed_from, max(peaks) if peaks else None)

@@ -165,7 +165,7 @@ def _budget_allows(state: PointState) -> bool:
     if simulated is not None and state.simulated_seconds(count) > simulated * (1 + 1e-9):
         return False
     if until.budget_core_seconds is not None:
-        spent = [r["wall_time_s"] * r["ranks"] for r in state.finished.values()]
+        spent = [r["cost"].core_seconds for r in state.finished.values()]
         if spent and sum(spent) + sum(spent) / len(spent) > until.budget_core_seconds:
             return False
     return True

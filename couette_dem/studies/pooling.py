@@ -31,6 +31,7 @@ from couette_dem.common import files
 from couette_dem.common.errors import CouetteError
 from couette_dem.geometry.constants import GRAVITY, effective_radius
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.record import beds_core_seconds
 from couette_dem.stats import fits, shape, timeseries
 from couette_dem.studies import ensemble
 
@@ -99,13 +100,6 @@ STATISTICS_UNITS = {
 }
 
 
-def _bed_core_seconds(prov: dict, ranks: int) -> float:
-    """Core-seconds (s) the run's prepared bed cost to make: its fill and its pre-shear."""
-    stages = (prov.get("bed") or {}).get("report") or {}
-    wall = sum(float((stages.get(k) or {}).get("wall_time_s") or 0.0) for k in ("settle", "preshear"))
-    return wall * ranks
-
-
 def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> dict[str, Any]:
     """One finished replica's samples (see the module docstring), from its run folder.
 
@@ -127,22 +121,19 @@ def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> di
         ``dynamic_velocity`` (rad/s),
         ``contact_torque`` (the whole trace's, N m), ``dt`` (s), ``skipped_s`` (s),
         ``analysed_s`` (s), ``wall_time_s`` (s, the measuring run's), ``bed_core_seconds``
-        (s), ``ranks``, and the scene's ``omega`` (rad/s), ``spring_constant`` (N m/rad),
+        (s), ``ranks``, ``cost`` (:class:`couette_dem.runs.record.RunCost`: the run's and its
+        bed's), and the scene's ``omega`` (rad/s), ``spring_constant`` (N m/rad),
         ``plate_mass`` (kg), ``radii`` (m).
     """
-    run = RunFolder(folder)
-    trace = run.trace()
+    record = RunFolder(folder).record()
+    trace = record.trace()
     result = analysis.analyze_trace(trace, bootstrap=0, keep_series=True, skip=skip)
     series = result["series"]
-    scene = run.scene()
-    prov = run.provenance()
-    bed = run.bed_record()
-    branch = prov.get("branch")
-    ranks = int(prov.get("ranks") or scene.numerics.ranks)
+    scene, branch, cost = record.scene, record.branch, record.cost()
     return {
-        "folder": str(run.path),
-        "seed": int(branch["seed"]) if branch else scene.run.seed,
-        "bed": None if bed is None else bed.get("key"),
+        "folder": str(record.path),
+        "seed": branch.seed if branch else scene.run.seed,
+        "bed": None if record.bed is None else record.bed.key,
         "branch": branch,
         "torque": np.asarray(series["fitted_reaction_torque"], dtype=float),
         "tau": max(float(result["autocorrelation_time"]) / float(result["fit_spacing"]), 1.0),
@@ -154,9 +145,10 @@ def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> di
         "dt": float(result["sample_interval"]),
         "skipped_s": float(result["skipped_s"]),
         "analysed_s": result["n_samples"] * result["sample_interval"],
-        "wall_time_s": float(prov.get("wall_time_s") or 0.0),
-        "bed_core_seconds": 0.0 if branch else _bed_core_seconds(prov, ranks),
-        "ranks": ranks,
+        "wall_time_s": cost.wall_time_s,
+        "bed_core_seconds": cost.bed_core_seconds,
+        "ranks": cost.ranks,
+        "cost": cost,
         "omega": scene.drive.omega,
         "spring_constant": scene.drive.spring_constant,
         "plate_mass": scene.plate.mass,
@@ -335,8 +327,8 @@ def pool(reps: list[dict], *, bootstrap: int = 200, seed: int = 0, confidence: f
         plate_edge_velocity=first["omega"] * r_eff,
         analysed_s=float(sum(r["analysed_s"] for r in reps)),
         wall_time_s=float(sum(r["wall_time_s"] for r in reps)),
-        core_seconds=float(sum(r["wall_time_s"] * r["ranks"] for r in reps)),
-        bed_core_seconds=float(sum({r["bed"]: r["bed_core_seconds"] for r in reps if not r.get("branch")}.values())),
+        core_seconds=float(sum(r["cost"].core_seconds for r in reps)),
+        bed_core_seconds=beds_core_seconds(r["cost"] for r in reps),
         branches=sum(1 for r in reps if r.get("branch")),
     )
     row.update(_torque_statistics(reps, bootstrap, seed, confidence))
