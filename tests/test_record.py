@@ -122,3 +122,10 @@ def test_the_trace_columns_are_declared_once_by_their_reader():
     text = deck.render_inputs(plan, None).files[deck.DECK_FILE]
     line = next(ln for ln in text.splitlines() if ln.startswith("fix             trace"))
     assert trace.print_line() in line
+
+
+def test_the_pages_trace_schema_is_the_declaration():
+    page = (Path(__file__).parents[1] / "docs" / "runs.md").read_text()
+    table = page.split("## Trace schema")[1].split("\n\n")[2]
+    rows = [ln.split("|")[1:3] for ln in table.splitlines()[2:]]
+    assert {name.strip(" `"): unit.strip() for name, unit in rows} == trace.UNITS

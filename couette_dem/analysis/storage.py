@@ -69,7 +69,7 @@ class Trace:
         return self.data[name]
 
     def __len__(self) -> int:
-        return len(self.data["time"])
+        return len(self.data[trace_columns.TIME.name])
 
 
 def write_trace(path: str | Path, data: Mapping[str, np.ndarray | Sequence[float]], attrs: Mapping[str, Any]) -> Path:
