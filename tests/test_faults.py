@@ -354,9 +354,9 @@ def test_two_sweeps_share_one_prepared_bed(tmp_path):
     for name in ("a", "b"):
         (point,) = json.loads((tmp_path / name / "sweep.json").read_text())["points"]
         assert point["status"] == "done"
-        records.append(RunFolder(tmp_path / name / point["point"] / "seed_1").bed_record())
+        records.append(RunFolder(tmp_path / name / point["point"] / "seed_1").provenance().bed)
     assert records[0] == records[1]  # one bed, prepared once: the same report, wall times included
-    assert [p.name for p in beds.iterdir() if p.is_dir()] == [records[0]["key"]]
+    assert [p.name for p in beds.iterdir() if p.is_dir()] == [records[0].key]
 
 
 # ---------------------------------------------------------------- a failed point

@@ -11,6 +11,7 @@ from typing import Any
 from couette_dem.presentation.text import Row, fmt
 from couette_dem.presentation.torque_text import bound_rows
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.provenance import Provenance
 from couette_dem.scene import presets
 from couette_dem.scene.plan import SUMMARY_UNITS
 from couette_dem.scene.sections import SECTIONS
@@ -74,28 +75,26 @@ def scene_rows(run: RunFolder) -> list[tuple[str, str, str, str]]:
     return out
 
 
-def provenance_rows(prov: dict[str, Any]) -> list[tuple[str, str]]:
+def provenance_rows(prov: Provenance) -> list[tuple[str, str]]:
     """Engine version, ranks, wall time, host, dates and hashes of a run's provenance."""
-    keys = (
-        ("engine", "engine_version", ""),
-        ("couette_dem", "couette_dem_version", ""),
-        ("MPI ranks", "ranks", ""),
-        ("engine wall time", "wall_time_s", "s"),
-        ("throughput", "atom_steps_per_s", "atom-steps/s"),
-        ("host", "host", ""),
-        ("platform", "platform", ""),
-        ("CPUs", "cpu_count", ""),
-        ("started", "started", ""),
-        ("finished", "finished", ""),
-        ("scene sha256", "scene_sha256", ""),
+    values = (
+        ("engine", prov.engine_version, ""),
+        ("couette_dem", prov.couette_dem_version, ""),
+        ("MPI ranks", prov.ranks, ""),
+        ("engine wall time", prov.wall_time_s, "s"),
+        ("throughput", prov.atom_steps_per_s, "atom-steps/s"),
+        ("host", prov.host, ""),
+        ("platform", prov.platform, ""),
+        ("CPUs", prov.cpu_count, ""),
+        ("started", prov.started, ""),
+        ("finished", prov.finished, ""),
+        ("scene sha256", prov.scene_sha256, ""),
     )
-    rows = [(label, _with_unit(prov[key], unit)) for label, key, unit in keys if prov.get(key) is not None]
-    invocations = prov.get("invocations") or []
-    if invocations:
-        rows.append(("engine invocations", str(len(invocations))))
-    bed = prov.get("bed")
-    if isinstance(bed, dict) and bed.get("key"):
-        rows.append(("prepared bed", f"{bed.get('key')} ({bed.get('folder', '')})"))
+    rows = [(label, _with_unit(value, unit)) for label, value, unit in values if value is not None]
+    if prov.invocations:
+        rows.append(("engine invocations", str(len(prov.invocations))))
+    if prov.bed is not None and prov.bed.key:
+        rows.append(("prepared bed", f"{prov.bed.key} ({prov.bed.folder})"))
     return rows
 
 

@@ -25,6 +25,8 @@ from couette_dem.runs import page_panels
 from couette_dem.runs.analyses import BOOTSTRAP
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.page_rows import derived_rows, provenance_rows, scene_rows, table_rows, torque_headline
+from couette_dem.runs.provenance import Provenance
+from couette_dem.runs.record import PlanNumbers
 
 #: what the page says when a part is missing, by part
 ABSENT = {
@@ -173,12 +175,12 @@ def _contacts(run: RunFolder, folder: Path, figures: list[Path]) -> html.Section
     return section
 
 
-def _summary(run: RunFolder, prov: dict | None, stats: dict | None, profile: dict | None) -> list[html.Section]:
+def _summary(run: RunFolder, prov: Provenance | None, stats: dict | None, profile: dict | None) -> list[html.Section]:
     """The summary (provenance, derived numbers, headline torque statistics) and the scene's section."""
     tables = []
     if prov is not None:
         tables.append(html.Table(provenance_rows(prov), caption="provenance"))
-    derived = (prov or {}).get("derived")
+    derived = prov.derived if prov is not None else None
     if not derived:
         derived = run.plan().summary()
     tables.append(html.Table(derived_rows(derived, stats, profile), caption="derived numbers"))
@@ -280,7 +282,8 @@ def run_report(
         parts.append(section)
     else:
         absent.append(ABSENT["trace"])
-    grains = bool(((prov or {}).get("derived") or {}).get("n_grains", 1))
+    counted = None if prov is None else PlanNumbers.of(prov).n_grains
+    grains = bool(1 if counted is None else counted)
     if not grains:
         absent.append(ABSENT["no_grains"])
     elif run.particles.is_file() and run.trace_file.is_file():
