@@ -29,7 +29,9 @@ from couette_dem.analysis.torque import regimes
 from couette_dem.analysis.torque.friction import scaled_omega_c
 from couette_dem.analysis.yield_fbm import compare_yield_with_rfbm
 from couette_dem.common import files, jsonio
-from couette_dem.common.errors import ConfigError
+from couette_dem.common.errors import ConfigError, CouetteError
+from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.record import RunCost, beds_core_seconds, total_core_seconds
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.studies import pooling
@@ -106,10 +108,13 @@ def paper_comparison(rows: list[dict]) -> list[dict]:
 
 def cost(out: Path, rows: list[dict]) -> dict:
     """What the study cost and what it would cost at the ``reference`` preset: measured
-    core-seconds per point (measuring runs and the beds they made), the study's core-hours, and
-    the same scaled by the ratio of the reference preset's time steps to the study's (same
-    simulated times and grains; the engine's cost per atom-step taken as equal)."""
+    core-seconds per point (measuring runs and the beds they used, a bed shared by several points
+    charged to each), the study's core-hours (every run folder under ``out``, failed ones
+    included, each bed counted once: :func:`couette_dem.runs.record.total_core_seconds`) and its
+    beds' share, and the same scaled by the ratio of the reference preset's time steps to the
+    study's (same simulated times and grains; the engine's cost per atom-step taken as equal)."""
     spent = [float(r.get("core_seconds") or 0.0) + float(r.get("bed_core_seconds") or 0.0) for r in rows]
+    costs = _run_costs(out)
     base = config.parse_toml((out / files.SWEEP_SCENE).read_text(), source=str(out / files.SWEEP_SCENE))
     this = make_plan(config.scene_from_dict(base))
     base.setdefault("numerics", {})["preset"] = REFERENCE_PRESET
@@ -117,16 +122,29 @@ def cost(out: Path, rows: list[dict]) -> dict:
         base.get(section, {}).pop(key, None)
     reference = make_plan(config.scene_from_dict(base))
     ratio = sum(reference.steps.values()) / sum(this.steps.values())
-    hours = sum(spent) / 3600.0
+    hours = total_core_seconds(costs) / 3600.0 if costs else sum(spent) / 3600.0
     return {
         "core_seconds_per_point_median": float(np.median(spent)) if spent else None,
         "core_hours": hours,
+        "bed_core_hours": beds_core_seconds(costs) / 3600.0 if costs else None,
+        "runs": len(costs),
         "preset": this.scene.numerics.preset,
         "reference_step_ratio": ratio,
         "reference_core_hours": hours * ratio,
         "timestep": this.timestep,
         "reference_timestep": reference.timestep,
     }
+
+
+def _run_costs(out: Path) -> list[RunCost]:
+    """The cost of every run folder of the sweep folder ``out`` that has a readable provenance."""
+    costs = []
+    for folder in sorted(out.glob("*/seed_*")):
+        try:
+            costs.append(RunFolder(folder).record().cost())
+        except CouetteError:  # no provenance yet, or a damaged one: nothing to count
+            continue
+    return costs
 
 
 def _varies(rows: list[dict], key: str) -> bool:
