@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis.torque import recordings, stationarity
-from couette_dem.common import jsonio
+from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.runs.folder import RunFolder
 from couette_dem.stats import fits as stats
@@ -89,7 +89,16 @@ def analyze_run(
     slips = None
     if write_slips and not isinstance(path, storage.Trace):
         slips = RunFolder(Path(path) if Path(path).is_dir() else Path(path).parent).slips_csv
-    return _with_plot(result, plot, title=f"reaction torque, {name}", slips=slips)
+    return _with_plot(result, plot, title=f"reaction torque, {_short(path)}", slips=slips)
+
+
+def _short(path: str | Path | storage.Trace) -> str:
+    """A figure title's name of what was analysed: the run folder's (or the file's) own name,
+    not its whole path, which can run past the figure's edge."""
+    if isinstance(path, storage.Trace):
+        return "trace"
+    path = Path(path)
+    return path.parent.name if path.name == files.TRACE and path.parent.name else path.name
 
 
 def analyze_recording(
@@ -151,7 +160,7 @@ def analyze_recording(
     except InputDataError as err:
         raise InputDataError(f"{path}: {err}") from err
     result["deflection_source"] = "measured" if "deflection" in data else "omega0*t - theta"
-    return _with_plot(result, plot, title=f"reaction torque, {path}", slips=slips)
+    return _with_plot(result, plot, title=f"reaction torque, {_short(path)}", slips=slips)
 
 
 def fit_file(
