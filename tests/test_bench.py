@@ -1,6 +1,7 @@
 """The benchmarks' pure parts: presets, the monitor's checks, errors against noise, the tables."""
 
 import math
+import shutil
 from pathlib import Path
 
 import pytest
@@ -277,7 +278,8 @@ def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is
     """Against the demo's run folder as measured (7,457 atoms with its rim beads 1 mm off the
     walls, 7,486 at today's 0.5 mm: 0.4 % more, within the 5 % asked; 2,000 trace rows, 21
     particle snapshots: trace.txt 200.6 kB + trace.h5 121.0 kB, particles.dump 15.67 MB, a restart
-    file 2.81 MB, 11 written while measuring), and a scene asking for 1e9 s refused before any file."""
+    file 2.81 MB, 11 written while measuring), and a scene asking for 3e4 s on a disk with 1 GB free
+    refused before any file."""
     from couette_dem.engine import resources
     from couette_dem.runs.run import run_scene
 
@@ -289,7 +291,10 @@ def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is
     assert need["restarts"] == pytest.approx(11 * 2_813_280, rel=0.05)
     # what the folder keeps: the newest restart only
     assert need["final"] == pytest.approx(200_577 + 121_040 + 15_674_144 + 2_813_280, rel=0.05)
-    huge, text = scenes.scene(scenes.TINY_BED, run__measure_time=1e9)
+    # a long run (within the engine's 2^31 - 1 steps per command) on a disk with 1 GB free
+    huge, text = scenes.scene(scenes.TINY_BED, run__measure_time=3e4)
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(resources.shutil, "disk_usage", lambda _: usage._replace(free=10**9))
     with pytest.raises(ConfigError) as err:
         run_scene(huge, tmp_path / "run", scene_text=text, progress=False)
     assert "outputs" in str(err.value) and "GB free" in str(err.value) and "run." in str(err.value)
