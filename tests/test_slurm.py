@@ -43,7 +43,10 @@ def cluster(tmp_path_factory):
     if reason:
         pytest.skip(reason)
     pytest.importorskip("dask_jobqueue")
-    slurm = slurm_local.start(tmp_path_factory.mktemp("slurm") / "cluster")
+    try:
+        slurm = slurm_local.start(tmp_path_factory.mktemp("slurm") / "cluster")
+    except slurm_local.SlurmStartError as err:  # installed, but it cannot run here: say why
+        pytest.skip(f"the one-node Slurm did not start: {err}")
     before = os.environ.get("SLURM_CONF")
     os.environ["SLURM_CONF"] = str(slurm.conf)
     try:
