@@ -256,7 +256,8 @@ def compare_yield_with_rfbm(
     }
     if f.size < MIN_SLIPS or not f.mean() > 0 or np.ptp(f) == 0:
         out["note"] = (
-            f"{f.size} slips with a positive mean and a spread are needed for a comparison, at least {MIN_SLIPS}"
+            f"no comparison from {f.size} slips: it needs at least {MIN_SLIPS} static torques, with a positive "
+            "mean and a spread"
         )
         return out
     rng = np.random.default_rng(seed)
