@@ -148,3 +148,18 @@ def test_run_json_prints_the_outcome(tmp_path, capsys):
     assert RunFolder(out).finished() and RunFolder(out).is_run()
     assert cli.main(["run", str(path), "--out", str(out), "--no-progress", "--resume"]) == 0
     assert capsys.readouterr().out.strip() == f"trace: {out / 'trace.h5'}"  # finished: nothing run again
+
+
+def test_check_takes_a_sweep_file_and_checks_every_point(tmp_path, capsys):
+    """``check SWEEP.toml`` expands and checks the sweep as ``sweep`` does, before anything runs:
+    its points and listed runs; a bad key of the sweep file is refused in one line naming it."""
+    root = Path(__file__).resolve().parents[1]
+    assert cli.main(["check", str(root / "scripts" / "studies" / "mohr_coulomb.toml"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["points"] == 4 and report["listed_runs"] == 8 and report["swept"] == ["plate.mass"]
+    bad = tmp_path / "sweep.toml"
+    bad.write_text(f'base = "{root / "scripts" / "demo.toml"}"\nbogus = 1\n[sweep]\n"drive.omega" = [0.1]\n')
+    assert cli.main(["check", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bogus = 1" in err and "unknown key" in err, err
+    assert not list(tmp_path.iterdir())[1:]  # nothing written beside the file

@@ -17,7 +17,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "this machine: the engine and MPI launcher commands, the bed store and the cache "
         "(each from its environment variable, else its default). Without SCENE, the settings only.",
     )
-    p.add_argument("scene", nargs="?", default=None, help="scene file (TOML); without it only the settings")
+    p.add_argument(
+        "scene",
+        nargs="?",
+        default=None,
+        help="scene file (TOML), or a sweep file (every point checked; its cost: sweep --plan); "
+        "without it only the settings",
+    )
     add_json(p, "the plan and the settings")
     p.set_defaults(func=cmd_check)
 
@@ -45,11 +51,50 @@ def cmd_check(args: argparse.Namespace) -> int:
     from couette_dem.presentation.text import table
     from couette_dem.studies.scene_plan import check_report
 
+    if args.scene is not None and _is_sweep_file(args.scene):
+        return _check_sweep(args)
+
     def text(report: dict) -> str:
         plan = {k: v for k, v in report.items() if k != "settings"}
         return table(plan_rows(plan) + ([("", "")] if plan else []) + settings_rows(report["settings"]))
 
     return emit(check_report(args.scene), args.json, text)
+
+
+def _is_sweep_file(path: str) -> bool:
+    """Whether ``path`` reads as TOML with a [sweep] table (anything else is checked as a scene)."""
+    from pathlib import Path
+
+    from couette_dem.common.errors import CouetteError
+    from couette_dem.scene import config
+
+    try:
+        return "sweep" in config.parse_toml(config.read_text(Path(path), "scene file"), source=path)
+    except (CouetteError, OSError):  # the scene check says what is wrong with it
+        return False
+
+
+def _check_sweep(args: argparse.Namespace) -> int:
+    """``check SWEEP.toml``: every point's scenes checked and planned, as ``sweep`` does first."""
+    from couette_dem.studies.spec import read_sweep_file
+
+    spec = read_sweep_file(args.scene)
+    report = {
+        "sweep_file": args.scene,
+        "points": len(spec.points),
+        "listed_runs": sum(len(p.scenes) for p in spec.points),
+        "swept": spec.swept_keys,
+        "until": None if spec.until is None else spec.until.target,
+        "branched": spec.branch is not None,
+    }
+    return emit(
+        report,
+        args.json,
+        lambda r: (
+            f"{r['sweep_file']}: valid; {r['points']} points, {r['listed_runs']} runs listed, swept "
+            f"{', '.join(r['swept'])}; its cost before anything runs: couette-dem sweep {r['sweep_file']} --plan"
+        ),
+    )
 
 
 def cmd_run(args: argparse.Namespace) -> int:
