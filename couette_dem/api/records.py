@@ -121,7 +121,7 @@ class TorqueStatistics:
     Attributes
     ----------
     preferred : str
-        The shape of |f|: 'lognormal', 'reflected lognormal', 'gaussian' or 'undecided'
+        The shape of |f|: 'lognormal', 'reflected_lognormal', 'gaussian' or 'undecided'
         (:data:`couette_dem.stats.shape.VERDICTS`).
     n_samples : int
         Samples analysed (after ``skipped_s``).
@@ -174,7 +174,7 @@ class ShapeVerdict:
     Attributes
     ----------
     preferred : str
-        'lognormal', 'reflected lognormal', 'gaussian' or 'undecided'.
+        'lognormal', 'reflected_lognormal', 'gaussian' or 'undecided'.
     n : int
         Values fitted.
     mean, std : float
