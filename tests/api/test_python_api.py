@@ -20,10 +20,9 @@ from couette_dem.common import version
 from couette_dem.common.errors import ConfigError, InputDataError, OutputExistsError, ReadError
 from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config, library
+from tests import scenes
 
-from . import scenes
-
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "python.md"
 #: the calibration scene measured for half a second: seconds of engine
 SHORT = {"run__measure_time": 0.5}

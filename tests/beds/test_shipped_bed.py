@@ -19,7 +19,7 @@ from couette_dem.runs.run import run_scene
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "scripts" / "demo.toml"
 
 

@@ -12,8 +12,7 @@ from couette_dem.engine.watch import Watch
 from couette_dem.scene import config, presets, stability
 from couette_dem.scene import library as shipped
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 
 # ------------------------------------------------------------------ presets
@@ -283,7 +282,7 @@ def test_the_disk_of_a_runs_outputs_is_predicted_and_a_run_that_would_not_fit_is
     from couette_dem.engine import resources
     from couette_dem.runs.run import run_scene
 
-    plan = make_plan(config.load_scene(Path(__file__).resolve().parents[1] / "scripts" / "demo.toml"))
+    plan = make_plan(config.load_scene(Path(__file__).resolve().parents[2] / "scripts" / "demo.toml"))
     assert (plan.n_atoms, plan.n_samples) == (7486, 2000)
     need = resources.disk(plan)
     assert need["trace"] == pytest.approx(200_577 + 121_040, rel=0.05)

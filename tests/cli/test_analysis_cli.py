@@ -9,10 +9,9 @@ from scipy import stats as sps
 
 from couette_dem.analysis import storage
 from couette_dem.cli import main
+from tests.analysis.torque.test_analysis import F_K, F_S, PLATE, spring_block
 
-from .test_analysis import F_K, F_S, PLATE, spring_block
-
-DATA = Path(__file__).parent / "data" / "analysis"
+DATA = Path(__file__).parents[1] / "data" / "analysis"
 OMEGA0 = PLATE["drive_omega"]
 PLATE_ARGS = ["--inertia", "0.03", "--spring-constant", "2.0", "--omega", str(OMEGA0)]
 

@@ -13,8 +13,7 @@ import pytest
 
 from couette_dem import cli
 from couette_dem.runs.folder import RunFolder
-
-from . import scenes
+from tests import scenes
 
 
 def _registered(modules):
@@ -153,7 +152,7 @@ def test_run_json_prints_the_outcome(tmp_path, capsys):
 def test_check_takes_a_sweep_file_and_checks_every_point(tmp_path, capsys):
     """``check SWEEP.toml`` expands and checks the sweep as ``sweep`` does, before anything runs:
     its points and listed runs; a bad key of the sweep file is refused in one line naming it."""
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     assert cli.main(["check", str(root / "scripts" / "studies" / "mohr_coulomb.toml"), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["points"] == 4 and report["listed_runs"] == 8 and report["swept"] == ["plate.mass"]

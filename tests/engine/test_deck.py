@@ -13,8 +13,7 @@ from couette_dem.engine.state import Bed
 from couette_dem.engine.templates import DeckTemplateError, fmt_number, render
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 #: a prepared bed as the measuring deck sees it (no engine: the file is never read here)
 BED = Bed(key="k", folder=__import__("pathlib").Path("/beds/k"), step=1000, plate_angle=0.25, report={})

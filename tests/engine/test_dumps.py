@@ -9,8 +9,7 @@ import pytest
 
 from couette_dem.common.errors import ReadError
 from couette_dem.engine import byte_stream, dumps, numparse
-
-from .test_contacts import DATA
+from tests.analysis.contacts.test_contacts import DATA
 
 CONTACTS = DATA / "contacts.dump"
 

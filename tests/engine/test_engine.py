@@ -28,8 +28,7 @@ from couette_dem.runs.run import run_scene
 from couette_dem.scene import derived
 from couette_dem.scene.plan import make_plan
 from couette_dem.stats.timeseries import block_standard_error
-
-from . import scenes
+from tests import scenes
 
 pytestmark = pytest.mark.engine
 

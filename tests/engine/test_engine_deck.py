@@ -24,8 +24,7 @@ from couette_dem.engine.job import read_trace
 from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 pytestmark = pytest.mark.engine
 

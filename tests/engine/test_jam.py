@@ -14,8 +14,7 @@ from couette_dem.geometry import rim_wedge
 from couette_dem.geometry.wedge import wedge_angle
 from couette_dem.scene import stability
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 MM = 1e-3
 

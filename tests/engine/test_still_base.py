@@ -15,8 +15,7 @@ from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 pytestmark = pytest.mark.engine
 

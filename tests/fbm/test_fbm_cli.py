@@ -12,7 +12,7 @@ import pytest
 from couette_dem.cli import main
 from couette_dem.fbm import run_bundles
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_fbm_json_keys_and_values(capsys):

@@ -13,7 +13,7 @@ from couette_dem.bench import record
 from couette_dem.cli import main
 from couette_dem.common.machine import command_line, describe
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 
 

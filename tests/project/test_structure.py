@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "couette_dem"
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80  # body lines, docstring excluded

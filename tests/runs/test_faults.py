@@ -28,11 +28,10 @@ from couette_dem.engine import dumps, readers
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.run import run_scene
 from couette_dem.scene.plan import make_plan
+from tests import scenes
 
-from . import scenes
-
-RUNS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "runs.md"
-DATA = Path(__file__).parent / "data"
+RUNS_PAGE = Path(__file__).resolve().parents[2] / "docs" / "runs.md"
+DATA = Path(__file__).parents[1] / "data"
 
 #: the plate on its spring, restart files every 0.1 s: ~1,000 atoms, seconds a run
 OSCILLATOR = {"run": {"measure_time": 1.0, "restart_interval": 0.1}}

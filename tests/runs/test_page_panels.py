@@ -17,7 +17,7 @@ from couette_dem.cli import main
 from couette_dem.common import files
 from couette_dem.presentation import render3d
 
-DATA = Path(__file__).parent / "data" / "contacts"
+DATA = Path(__file__).parents[1] / "data" / "contacts"
 
 
 def _folder(tmp_path: Path, *, particles: bool = True, contacts: bool = True) -> Path:

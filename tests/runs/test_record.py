@@ -17,10 +17,9 @@ from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.provenance import BedRecord, BranchRecord, Invocation, Provenance
 from couette_dem.runs.record import RunCost, RunRecord, beds_core_seconds, total_core_seconds
 from couette_dem.scene.plan import make_plan
+from tests import scenes
 
-from . import scenes
-
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 #: a calibration run written before the record existed (tests/data/run_folder_v1/README)
 V1 = DATA / "run_folder_v1"
 #: an older run folder: no bed entry, no monitor or peak memory, stage markers as stages
@@ -125,7 +124,7 @@ def test_the_trace_columns_are_declared_once_by_their_reader():
 
 
 def test_the_pages_trace_schema_is_the_declaration():
-    page = (Path(__file__).parents[1] / "docs" / "runs.md").read_text()
+    page = (Path(__file__).parents[2] / "docs" / "runs.md").read_text()
     table = page.split("## Trace schema")[1].split("\n\n")[2]
     rows = [ln.split("|")[1:3] for ln in table.splitlines()[2:]]
     assert {name.strip(" `"): unit.strip() for name, unit in rows} == trace.UNITS

@@ -17,8 +17,7 @@ from couette_dem.common import files
 from couette_dem.presentation import html
 from couette_dem.presentation.layout import overlaps
 from couette_dem.scene import config, library
-
-from . import scenes
+from tests import scenes
 
 CHROMIUM = shutil.which("chromium")
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (apt-get install chromium)")
@@ -207,7 +206,7 @@ def test_the_demos_report_in_a_headless_browser(tmp_path, caught_figures):
     """The demo scene itself (scripts/demo.toml, from its shipped bed, 0.4 s instead of 2.5 s:
     the schedule is not part of the bed), through the demo script's own commands, opened in
     chromium: every image decoded, no figure's text over another's axes, a screenshot taken."""
-    data, _ = config.read_scene_file(Path(__file__).resolve().parents[1] / "scripts" / "demo.toml")
+    data, _ = config.read_scene_file(Path(__file__).resolve().parents[2] / "scripts" / "demo.toml")
     data["run"].update(spinup_time=0.1, measure_time=0.3)
     data["numerics"]["ranks"] = 1  # one rank: the suite may share the cores with other engines
     scene_file = tmp_path / "demo.toml"

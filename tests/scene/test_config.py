@@ -11,8 +11,7 @@ from couette_dem.cli import main
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import apparatus, config, derived, procedure, sections
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 # (overrides of TINY_BED, field named, value shown, words of the allowed range)
 BAD = [
@@ -235,7 +234,7 @@ def test_neighbour_lists_refused_where_a_rebuild_could_miss_a_crossing():
 def test_a_clearance_the_plate_rims_cannot_close_names_the_load_that_set_their_margin():
     from pathlib import Path
 
-    data, _ = config.read_scene_file(Path(__file__).resolve().parents[1] / "scripts" / "stickslip_fast.toml")
+    data, _ = config.read_scene_file(Path(__file__).resolve().parents[2] / "scripts" / "stickslip_fast.toml")
     # rims 1 mm off the walls, the former default (the wedge rule, which refuses 1 mm, waived)
     data["plate"].update(mass=1.8, radial_clearance=0.001)
     data["numerics"]["allow_rim_wedge"] = True

@@ -12,7 +12,7 @@ from couette_dem.presentation.plan_text import plan_rows
 from couette_dem.scene import config, derived
 from couette_dem.scene.plan import make_plan
 
-SCENE = Path(__file__).resolve().parent.parent / "scripts" / "paper_cell.toml"
+SCENE = Path(__file__).resolve().parents[2] / "scripts" / "paper_cell.toml"
 
 #: what check adds to the plan's summary for the paper cell's question
 NEW_KEYS = (

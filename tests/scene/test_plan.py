@@ -19,9 +19,8 @@ from couette_dem.scene import library as shipped
 from couette_dem.scene import numbers as plan_numbers
 from couette_dem.scene import plan as plans
 from couette_dem.scene.plan import Plan, make_plan
-
-from . import scenes
-from .test_deck import BED
+from tests import scenes
+from tests.engine.test_deck import BED
 
 
 def test_plan_is_computed_once_and_immutable():
@@ -379,7 +378,7 @@ def test_plate_masses_converge_where_the_line_search_used_to_stall():
     the dual's round-off floor and refuse a reachable moment of inertia."""
     from couette_dem.scene import config
 
-    path = Path(__file__).parents[1] / "scripts" / "stickslip_fast.toml"
+    path = Path(__file__).parents[2] / "scripts" / "stickslip_fast.toml"
     data = config.parse_toml(path.read_text(), source=path.name)
     data["run"]["seed"] = 1
     plan = make_plan(config.scene_from_dict(data))

@@ -15,8 +15,7 @@ from couette_dem.scene import config
 from couette_dem.studies.branching import decorrelation
 from couette_dem.studies.spec import read_sweep_file
 from couette_dem.studies.sweep import run_sweep
-
-from . import scenes
+from tests import scenes
 
 
 def _is_prime(n):

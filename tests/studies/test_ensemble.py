@@ -5,8 +5,7 @@ import pytest
 
 from couette_dem.common.errors import ConfigError
 from couette_dem.studies import ensemble
-
-from .scenes import TINY_BED
+from tests.scenes import TINY_BED
 
 
 def test_bootstrap_interval_of_the_mean_has_the_normal_width():

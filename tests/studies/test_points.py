@@ -12,8 +12,7 @@ from couette_dem.studies import pooling
 from couette_dem.studies.points import PointState
 from couette_dem.studies.replica_tables import Branch, Until
 from couette_dem.studies.spec import expand
-
-from . import scenes
+from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.CALIBRATION.items()}
 BASE["run"]["measure_time"] = 4.0

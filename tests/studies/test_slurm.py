@@ -22,8 +22,7 @@ from couette_dem.studies import slurm_local
 from couette_dem.studies.slurm import JOB_NAME, SlurmJobLost, SlurmOptions
 from couette_dem.studies.spec import read_sweep_file
 from couette_dem.studies.sweep import run_sweep
-
-from . import scenes
+from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.CALIBRATION.items()}
 BASE["run"]["measure_time"] = 0.4  # the shortest the analysis takes; a restart file every 0.04 s

@@ -20,8 +20,7 @@ from couette_dem.common.errors import ConfigError, OutputExistsError
 from couette_dem.scene import config
 from couette_dem.studies.spec import expand, grid, point_name, read_sweep_file
 from couette_dem.studies.sweep import run_sweep
-
-from . import scenes
+from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.CALIBRATION.items()}
 BASE["run"]["measure_time"] = 0.8

@@ -18,11 +18,10 @@ from couette_dem.studies.allocation import allocation
 from couette_dem.studies.plan_check import check_study
 from couette_dem.studies.spec import read_sweep_file
 from couette_dem.studies.sweep_plan import plan_sweep
+from tests import scenes
 
-from . import scenes
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).parent / "data" / "plan_check"
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).parents[1] / "data" / "plan_check"
 RATES = {1: 2.0e6, 2: 3.6e6}
 #: kept runs whose spread is 1.6e6 .. 2.5e6 about the 2.0e6 median
 RUNS = {1: [1.6e6, 2.0e6, 2.5e6]}

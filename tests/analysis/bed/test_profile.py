@@ -386,7 +386,7 @@ def test_run_folder_without_snapshots(tmp_path):
 
 
 # ----------------------------------------------------------------- run folders and the command
-DATA = Path(__file__).parent / "data" / "profile"
+DATA = Path(__file__).parents[2] / "data" / "profile"
 
 SCENE = """\
 [cell]

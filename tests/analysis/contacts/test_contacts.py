@@ -37,7 +37,7 @@ from couette_dem.engine import deck, dumps
 from couette_dem.engine.templates import render
 from couette_dem.geometry.constants import effective_radius
 
-DATA = Path(__file__).parent / "data" / "contacts"
+DATA = Path(__file__).parents[2] / "data" / "contacts"
 
 #: the engine scene of these tests: a 3.0/3.6 cm annulus, ~2 layers (445 grains), a 50 g plate
 #: of 205 beads laid 0.2 mm above the bed, mesh walls; restitution 0.5 so the bed settles fast

@@ -9,7 +9,7 @@ import pytest
 from couette_dem.analysis.torque.recordings import read_recording, read_values
 from couette_dem.common.errors import InputDataError
 
-DATA = Path(__file__).parent / "data" / "analysis"
+DATA = Path(__file__).parents[2] / "data" / "analysis"
 
 
 def test_units_comments_and_semicolons():

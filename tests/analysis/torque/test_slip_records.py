@@ -13,8 +13,7 @@ from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis.torque import slip_records as sr
 from couette_dem.cli import main
 from couette_dem.common.errors import ReadError
-
-from .spring_block import PLATE, paper_like, spring_block_slips, tight_ceiling
+from tests.spring_block import PLATE, paper_like, spring_block_slips, tight_ceiling
 
 OMEGA0 = PLATE["drive_omega"]
 KINDS = {"paper_like": paper_like, "tight_ceiling": tight_ceiling}
