@@ -105,6 +105,28 @@ def test_readme_layout_names_every_room():
     assert not missing, f"README's layout does not describe {missing}"
 
 
+TESTS = ROOT / "tests"
+PROJECT_TESTS = Path("project")  # the tests of the project as a whole: docs, layout, stored decks, pages
+
+
+def test_the_tests_mirror_the_package():
+    """Every test module lives in the folder of ``tests/`` named as the room it tests
+    (``tests/engine/`` for ``couette_dem/engine/``), or in ``tests/project/``; every folder is a
+    package, so that a test imports the shared helpers as ``tests.scenes``."""
+    misplaced, folders = [], set()
+    for path in sorted(TESTS.rglob("test_*.py")):
+        folder = path.parent.relative_to(TESTS)
+        if folder.parts[:1] == ("data",):
+            continue
+        if folder != PROJECT_TESTS and (folder == Path(".") or not (PACKAGE / folder / "__init__.py").is_file()):
+            misplaced.append(str(path.relative_to(ROOT)))
+        folders.update(folder.parents)
+        folders.add(folder)
+    not_packages = sorted(str(f) for f in folders if not (TESTS / f / "__init__.py").is_file())
+    assert not misplaced, f"test modules outside a folder that mirrors a room of couette_dem/: {misplaced}"
+    assert not not_packages, f"folders of tests/ without __init__.py: {not_packages}"
+
+
 def test_the_top_level_holds_about_ten_rooms():
     entries = [p.name for p in PACKAGE.iterdir() if not p.name.startswith(("__", "."))]
     assert len(entries) <= 14, sorted(entries)
