@@ -1,4 +1,4 @@
-# The checks the test suite also runs (tests/test_structure.py): lint, format, types, layers.
+# The checks the test suite also runs (tests/project/test_structure.py): lint, format, types, layers.
 # Install once with `pre-commit install`; the tools come with `pip install -e '.[test]'`.
 repos:
   - repo: local

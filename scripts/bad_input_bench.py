@@ -1,6 +1,6 @@
 """Bad input, many examples: scene files and sweep files made from the shipped ones by one change
 each (the strategies of :mod:`couette_dem.bench.bad_input`, the same that
-``tests/test_bad_input.py`` runs a few hundred of) judged by ``couette-dem check``'s function and
+``tests/bench/test_bad_input.py`` runs a few hundred of) judged by ``couette-dem check``'s function and
 the sweep file's reader: how many were accepted, refused in one clear line, escaped as a
 traceback (must be 0) or hung, and the slowest refusal. Needs the test extras (hypothesis,
 tomli-w) and runs no engine.

@@ -7,7 +7,7 @@ names the engine build that wrote it; a run on another build prepares the bed af
 
     python3 scripts/ship_demo_bed.py [SCENE.toml] [--store DIR]
 
-Run it again whenever the demo's bed key changes (``tests/test_shipped_bed.py`` says so), and
+Run it again whenever the demo's bed key changes (``tests/beds/test_shipped_bed.py`` says so), and
 delete the stale key's folder.
 """
 

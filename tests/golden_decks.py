@@ -4,7 +4,7 @@ Every input set a scene's runs write (the bed's fill, its first pre-shear chunk,
 measuring run from a prepared bed, and its resume deck; for the calibration scene, which has
 no grains, the measuring run and its resume deck), rendered with fixed stand-ins for what
 only a run knows (the bed's folder, step and plate angle). ``python3 -m tests.golden_decks``
-writes them under ``tests/data/decks``; ``tests/test_golden_decks.py`` renders them again and
+writes them under ``tests/data/decks``; ``tests/project/test_golden_decks.py`` renders them again and
 compares byte for byte, so that moving code cannot change what the engine is given.
 """
 

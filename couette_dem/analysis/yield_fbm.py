@@ -234,7 +234,7 @@ def compare_yield_with_rfbm(
     N's interval carries the DEM CV's uncertainty only: with ``bundles`` bundles the scan's CV
     is known to ~``1 / sqrt(2 bundles)`` relative (0.5 % at 20 000), far less than that of a few
     hundred slips. The two-sample tests have little power with tens of slips (a Gaussian of the
-    matched CV is rejected only from thousands: tests/test_yield_fbm.py); the skewness'
+    matched CV is rejected only from thousands: tests/analysis/test_yield_fbm.py); the skewness'
     difference and its interval say more. Cost: the scan runs ``bundles`` bundles per size,
     ~10 s of one core with the defaults.
     """

@@ -9,7 +9,7 @@ sweeps) and their axes. Each example is a :class:`Case`: the files to write and 
 must name. :func:`judge` runs one through the function given for its kind (``couette-dem
 check``'s :func:`couette_dem.studies.scene_plan.check_report` for a scene,
 :func:`couette_dem.studies.spec.read_sweep_file` for a sweep file) and says whether it was
-accepted, refused in one clear line, or escaped as a traceback. ``tests/test_bad_input.py`` runs
+accepted, refused in one clear line, or escaped as a traceback. ``tests/bench/test_bad_input.py`` runs
 a few hundred examples, ``scripts/bad_input_bench.py`` many more (:func:`run_many`).
 
 Needs the test extras (hypothesis, tomli-w); nothing else of the package imports this module.

@@ -32,7 +32,7 @@ COMMAND_MODULES = (
 
 #: the module that registers each sub-command: a command line naming one imports only its
 #: module (the analysis stack costs ~1.5 s to import, a third of a small ``fbm`` run).
-#: ``tests/test_cli.py`` checks it against what the modules register.
+#: ``tests/cli/test_cli.py`` checks it against what the modules register.
 COMMANDS = {
     "check": "pipeline",
     "run": "pipeline",

@@ -17,7 +17,7 @@ brick on the ring, at the price of thinner bricks and so a larger halo of ghost 
   as light), with its figures and the engine's.
 
 The bed is taken as uniform over the annulus (grains, floor grains, plate beads and the still
-base alike): the load of a brick is the area of the ring it covers. ``tests/test_decomposition.py``
+base alike): the load of a brick is the area of the ring it covers. ``tests/engine/test_decomposition.py``
 checks the areas against an exact integral and the grids, atoms and ghosts per rank against the
 engine's own (its ``Nlocal`` and ``Nghost`` on 16 ranks).
 """

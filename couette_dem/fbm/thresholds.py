@@ -87,7 +87,7 @@ def uniform_at(key, counter):
 
     ``(k + 1/2) 2**-53`` for the top 53 bits ``k`` of the mixed counter. Above ``k = 2**52``
     the half is not representable and rounds to even, so the last ``k = 2**53 - 1`` would give
-    exactly 1.0 (once in 2**53 draws; a seed that does it is in ``tests/test_fbm.py``), and then
+    exactly 1.0 (once in 2**53 draws; a seed that does it is in ``tests/fbm/test_fbm.py``), and then
     ``int(u * n) = n`` picks a slot past the intact fibers of the RFBM kernel. That draw is
     returned as the largest double below 1 instead; every other draw is unchanged, and
     ``int(u * n) < n`` for every ``n < 2**53``.

@@ -41,7 +41,7 @@ correlated samples as independent.
 Bootstrap
 ---------
 Percentile intervals from resampled fits. Measured coverage of the truth for a nominal 95 %
-(sigma = 0.5, n = 300, 200 resamples; tests/test_stats.py): ~91 % for sigma, f0 and the
+(sigma = 0.5, n = 300, 200 resamples; tests/stats/test_stats.py): ~91 % for sigma, f0 and the
 skewness, ~95 % for fbar, the usual shortfall of a threshold parameter. For a time series (consecutive samples
 correlated),
 pass ``block`` (a block length in samples) for a moving-block bootstrap. Every resample is

@@ -29,7 +29,7 @@ strengths that is minutes of work for intervals whose width is already set by th
   than of ``n`` fall on the limit, so the open lower bounds it gives (f0 None, sigma and the
   skewness 0) are conservative.
 
-Measured (tests/test_intervals.py): coverage of the truth by the nominal 95 % sandwich
+Measured (tests/stats/test_intervals.py): coverage of the truth by the nominal 95 % sandwich
 intervals on log-normal samples of sigma 0.3, n = 1e5, and widths within 25 % of the full
 bootstrap's at n = 3000.
 """

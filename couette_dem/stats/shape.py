@@ -50,7 +50,7 @@ The paper's own question, answered apart from the law (:func:`skew_sign`): a one
 ``sqrt(max(v, 6) / 6)``, ``v`` the sample's variance of the influence function of the skewness,
 ``z^3 - 3 z - (3/2) g1 (z^2 - 1)`` (the delta method's variance of g1 at the sample's own law:
 6 for a Gaussian, 2.06 for a uniform, more for heavy tails). The floor at the Gaussian's keeps
-Gaussian and light-tailed samples at or below ``level`` (measured: tests/test_shape.py); a
+Gaussian and light-tailed samples at or below ``level`` (measured: tests/stats/test_shape.py); a
 symmetric law with heavy tails is called skewed more often (Student-t(5): ~5 % a side at 100
 values, ~2.5 % at 300), where a sawtooth torque, bounded on both sides, has none. A variance
 estimated under symmetry instead (the score ``z^3 - 3 z`` alone) held t(5) at 1 % but is

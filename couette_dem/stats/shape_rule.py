@@ -11,7 +11,7 @@ log-normal, f < f_max, skewed left), and the sample skewness g1.
   ``D-`` of the reflected law does; the larger wins if both do. The Gaussian is the sigma -> 0
   boundary of both, where each D is 0 for the half of the Gaussian samples skewed the other way
   and chi-square(1) for the rest: a Gaussian is called log-normal with probability ``level``,
-  and reflected log-normal with probability ``level`` (measured: tests/test_shape.py).
+  and reflected log-normal with probability ``level`` (measured: tests/stats/test_shape.py).
 * ``gaussian`` when ``|g1| + z_(1 - level) se(n_eff) < gaussian_skewness`` (an equivalence test
   excluding every law of skewness ``|gamma| >= 0.5``), unless a skewed law is called.
 * ``undecided`` otherwise.

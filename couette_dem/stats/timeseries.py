@@ -36,7 +36,7 @@ def autocorrelation_time(x: ArrayLike, method: str = "ar") -> float:
     model over the variance, ``tau = s2 / (gamma_0 (1 - sum phi)^2)``, with the model fitted by
     Yule-Walker (Levinson-Durbin) and its order chosen by AIC up to ``10 log10 n`` (the
     effective sample size of R's coda). Measured on AR(1) series of 30,000 samples
-    (tests/test_shape.py): relative spread 6 % at tau = 99, against 27 % for Sokal's window.
+    (tests/stats/test_shape.py): relative spread 6 % at tau = 99, against 27 % for Sokal's window.
     ``method="sokal"``: the sum of the sample autocorrelations up to Sokal's self-consistent
     window, the first lag ``m >= 5 tau(m)``; its relative standard error is about
     ``sqrt(2 (2 m + 1) / n)``.

@@ -21,7 +21,7 @@ the plate's angular velocity and each measure of a snapshot's own profile. When 
 are too few for 5 batches of 2 tau (``short_batches``), the interval may be too narrow. Below
 :data:`MIN_SNAPSHOTS` snapshots there is none.
 
-Measured coverage of a nominal 95 % (tests/test_profile.py's synthetic runs of known truth: a
+Measured coverage of a nominal 95 % (tests/analysis/bed/test_profile.py's synthetic runs of known truth: a
 profile u = p exp(-(H - z) / 1.5 d) + q whose p and q are AR(1) across snapshots; 100 seeds
 each, the range over the four measures): 95-97 % for 40 snapshots and 91-96 % for 160 with
 uncorrelated snapshots, 96-99 % and 91-96 % at a correlation time of 3 snapshots, 88-93 %

@@ -8,7 +8,7 @@ grows as ~ v^1.9.
 
 The power law is of the torque *above the yield offset*, ``f_d - f0``: the total ``f_d`` carries
 the offset f0 (~0.63 N m in the paper), which flattens a log-log fit of ``f_d`` against v and
-biases its exponent low (to ~0.7 for the paper's numbers, see ``tests/test_friction.py``).
+biases its exponent low (to ~0.7 for the paper's numbers, see ``tests/analysis/torque/test_friction.py``).
 :func:`fit_power_law` therefore fits ``f_d - f0`` with f0 from eq. 3 fitted below omega_c.
 
 omega_c ~ 0.1 rad/s is the paper's cell's. A scaled cell is compared at the same plate-edge
@@ -156,7 +156,7 @@ def fit_power_law(v: np.ndarray, f_d: np.ndarray, omega_c: float = OMEGA_C, *, f
         Yield offset to subtract, N m. Default: ``f0`` of eq. 3 (:func:`fit_friction_law`)
         fitted to the points at and below ``omega_c``. (Eq. 3 fitted to all points is pulled
         up by the faster-than-linear rise above omega_c: f0 ~0.75 instead of 0.63 N m for the
-        paper's law in ``tests/test_friction.py``, above most f_d just above omega_c.) Pass
+        paper's law in ``tests/analysis/torque/test_friction.py``, above most f_d just above omega_c.) Pass
         ``f0=0.0`` to fit the total torque.
 
     Returns

@@ -65,7 +65,7 @@ def static_torques(
     ``3 angle_noise`` for good, at the hinge of its take-off (:func:`departure`), and
     ``f_s = kappa (deflection(k) + (omega0 - creep)(t_on - t_k))``, ``k`` the sample before.
     On an exact spring-block trace the bias is under 1e-4 of f_s at every omega0 from 1e-3 to
-    0.3 rad/s (tests/test_analysis.py); taking the largest ``|f_r|`` before the smoothed slip,
+    0.3 rad/s (tests/analysis/torque/test_analysis.py); taking the largest ``|f_r|`` before the smoothed slip,
     as before, was biased low by up to ``kappa omega0 window dt / 2``.
 
     Parameters

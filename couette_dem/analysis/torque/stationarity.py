@@ -41,7 +41,7 @@ tolerance); a noisy window does not pass, however small its drift, until it is l
 for its bound to fit: its ``verdict`` is "undecided", not yet stationary. "drifting" means
 |drift| - z se >= tolerance (the drift is shown to exceed the tolerance).
 
-Measured on AR(1) series of 4000 samples, correlation time 19 samples (tests/test_stationarity.py):
+Measured on AR(1) series of 4000 samples, correlation time 19 samples (tests/analysis/torque/test_stationarity.py):
 a drift of 0.3 tolerance with se ~0.08 tolerance is passed for every seed; a drift of 1.5
 tolerances never; a drift of 0.3 tolerance with se ~0.6 tolerance 2.75 % of the time
 (undecided); a drift equal to the tolerance 4.95 % (white noise 4.8 %). The level holds while a

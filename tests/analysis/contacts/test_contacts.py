@@ -9,7 +9,7 @@ are described in its README.
 
 Regenerate those files (LIGGGHTS needed)::
 
-    python3 tests/test_contacts.py --make-data tests/data/contacts
+    python3 tests/analysis/contacts/test_contacts.py --make-data tests/data/contacts
 """
 
 import json
