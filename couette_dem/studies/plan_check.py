@@ -59,6 +59,7 @@ def as_run_spec(path: Path, as_run: dict[str, Any]) -> SweepSpec:
         branch=spec.branch,
         source=f"{spec.source} as run",
         beds_distinct_by=distinct,
+        knobs=spec.knobs,
     )
 
 

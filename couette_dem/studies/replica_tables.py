@@ -1,6 +1,7 @@
-"""The replica tables of a sweep file: ``[until]`` (when a point has run enough) and ``[branch]``
-(how its later replicas branch from its first), each read into a typed record with its keys
-checked (:mod:`couette_dem.studies.spec` reads the rest of the file)."""
+"""The replica tables of a sweep file: ``[until]`` (when a point has run enough), ``[branch]``
+(how its later replicas branch from its first), each read into a typed record, and ``[beds]``
+(which points get beds of their own), with their keys checked (:mod:`couette_dem.studies.spec`
+reads the rest of the file)."""
 
 from __future__ import annotations
 
@@ -119,3 +120,22 @@ def read_until(table: Any, source: str) -> Until | None:
 
 def number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+#: keys of the [beds] table, with what each allows
+BEDS_KEYS = {"distinct_by": "a list of swept dotted keys: points that differ in them get beds of their own"}
+
+
+def read_beds(table: Any, swept: list[str], source: str) -> list[str]:
+    """The [beds] table's ``distinct_by`` keys, each one of the ``swept`` keys (``run.seed`` is none)."""
+    if table is None:
+        return []
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [beds]", table, "a table")
+    for key, value in table.items():
+        if key not in BEDS_KEYS:
+            raise ConfigError(f"{source}: beds.{key}", value, f"unknown key; allowed: {', '.join(BEDS_KEYS)}")
+    keys = table.get("distinct_by", [])
+    if not isinstance(keys, list) or not all(isinstance(k, str) and k in swept for k in keys):
+        raise ConfigError(f"{source}: beds.distinct_by", keys, f"a list of swept keys ({', '.join(swept)})")
+    return keys

@@ -3,7 +3,7 @@
 A sweep file (TOML) names its base scene and its axes::
 
     base = "stickslip.toml"            # relative to the sweep file
-    mode = "grid"                      # or "zip"; default "grid"
+    mode = "grid"                      # or "zip" or "one_at_a_time"; default "grid"
 
     [sweep]
     "drive.omega" = [0.01, 0.03, 0.1]
@@ -31,7 +31,9 @@ A sweep file (TOML) names its base scene and its axes::
     replicas_per_job = 2
 
 Unquoted dotted keys (``drive.omega = [...]``, which TOML reads as nested tables) mean the
-same. ``grid`` crosses the axes; ``zip`` pairs their i-th values (all axes of one length).
+same. ``grid`` crosses the axes; ``zip`` pairs their i-th values (all axes of one length);
+``one_at_a_time`` varies each axis (a knob) alone from the base scene
+(:mod:`couette_dem.studies.knobs`).
 Scenes that differ only in ``run.seed`` are one **point** with several **replicas**, whose
 samples :mod:`couette_dem.studies.pooling` pools. With ``[branch]``, a point's first seed is
 its **trunk** (its own bed and start-up transient) and every later seed a **branch** of it:
@@ -56,35 +58,18 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.scene.sections import SECTIONS
+from couette_dem.studies import knobs as knob_mode
 from couette_dem.studies import slurm as slurm_options
-from couette_dem.studies.replica_tables import Branch, Until, read_branch, read_until
+from couette_dem.studies.replica_tables import Branch, Until, read_beds, read_branch, read_until
 
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
 #: most runs (points x listed replicas) one sweep file may list: each is an engine run of minutes
 #: to hours, and every one is checked before any starts (assumption: beyond any study's size)
 MAX_RUNS = 10_000
-MODES = ("grid", "zip")
-#: keys of the [beds] table, with what each allows
-BEDS_KEYS = {"distinct_by": "a list of swept dotted keys: points that differ in them get beds of their own"}
+MODES = ("grid", "zip", knob_mode.MODE)
 #: prepare.seed_offset between the beds of two values of the [beds] keys (beyond any run.seed a sweep adds)
 BED_SEED_STRIDE = 1_000_000
-
-
-def _beds(table: Any, axes: dict[str, list], source: str) -> list[str]:
-    """The [beds] table's ``distinct_by`` keys, each a swept key other than run.seed."""
-    if table is None:
-        return []
-    if not isinstance(table, dict):
-        raise ConfigError(f"{source}: [beds]", table, "a table")
-    for key, value in table.items():
-        if key not in BEDS_KEYS:
-            raise ConfigError(f"{source}: beds.{key}", value, f"unknown key; allowed: {', '.join(BEDS_KEYS)}")
-    keys = table.get("distinct_by", [])
-    swept = [k for k in axes if k != SEED_KEY]
-    if not isinstance(keys, list) or not all(isinstance(k, str) and k in swept for k in keys):
-        raise ConfigError(f"{source}: beds.distinct_by", keys, f"a list of swept keys ({', '.join(swept)})")
-    return keys
 
 
 @dataclass(frozen=True)
@@ -127,7 +112,7 @@ class SweepSpec:
     axes : dict
         Dotted key -> list of values, in the sweep file's order.
     mode : str
-        "grid" or "zip".
+        "grid", "zip" or "one_at_a_time".
     points : list of Point
         In the order of the axes' expansion (first axis slowest).
     until : Until or None
@@ -138,6 +123,8 @@ class SweepSpec:
         The sweep file (or a description of a command-line sweep), for messages.
     slurm : SlurmOptions or None
         The sweep file's ``[slurm]`` table, used with ``--slurm`` (the command line's options win).
+    knobs : dict or None
+        With mode "one_at_a_time": each knob's name -> its dotted keys (moved together).
     """
 
     base: dict
@@ -148,6 +135,7 @@ class SweepSpec:
     source: str = "sweep"
     branch: Branch | None = None
     slurm: slurm_options.SlurmOptions | None = None
+    knobs: dict[str, list[str]] | None = None
 
     @property
     def swept_keys(self) -> list[str]:
@@ -163,19 +151,9 @@ class SweepSpec:
             "until": None if self.until is None else vars(self.until),
             "branch": None if self.branch is None else vars(self.branch),
             "slurm": None if self.slurm is None else self.slurm.as_dict(),
+            "knobs": self.knobs,
             "points": {p.name: {"values": p.values, "seeds": p.seeds} for p in self.points},
         }
-
-
-def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(_flatten(value, name + "."))
-        else:
-            out[name] = value
-    return out
 
 
 def _check_key(key: str, source: str, table: str = "sweep") -> None:
@@ -188,7 +166,7 @@ def _check_key(key: str, source: str, table: str = "sweep") -> None:
         raise ConfigError(where, key, f"a key of [{parts[0]}]: {', '.join(sorted(known))}")
 
 
-def _check_axes(axes: dict, mode: str, source: str) -> None:
+def _check_axes(axes: dict, mode: str, source: str, knobs: dict[str, list[str]] | None = None) -> None:
     if not axes:
         raise ConfigError(f"{source}: [sweep]", axes, "at least one axis: a dotted scene key and its list of values")
     if not isinstance(mode, str) or mode not in MODES:
@@ -200,13 +178,21 @@ def _check_axes(axes: dict, mode: str, source: str) -> None:
     lengths = {k: len(v) for k, v in axes.items()}
     if mode == "zip" and len(set(lengths.values())) > 1:
         raise ConfigError(f"{source}: [sweep]", lengths, "with mode 'zip', every axis has the same number of values")
-    runs = math.prod(lengths.values()) if mode == "grid" else len(next(iter(axes.values())))
+    if mode == knob_mode.MODE:
+        runs = knob_mode.count_runs(axes, knobs or _own_knobs(axes), SEED_KEY)
+    else:
+        runs = math.prod(lengths.values()) if mode == "grid" else len(next(iter(axes.values())))
     if runs > MAX_RUNS:
         raise ConfigError(
             f"{source}: [sweep]",
             lengths,
             f"at most {MAX_RUNS:,} runs in one sweep file (its axes make {runs:,} with mode '{mode}'): fewer values",
         )
+
+
+def _own_knobs(axes: dict[str, list]) -> dict[str, list[str]]:
+    """Every swept key but ``run.seed`` a knob of its own."""
+    return {k: [k] for k in axes if k != SEED_KEY}
 
 
 def _label(value: Any) -> str:
@@ -237,10 +223,27 @@ def _hashable(value: Any) -> Any:
     return value if isinstance(value, int | float | str) else repr(value)
 
 
-def _combinations(axes: dict[str, list], mode: str) -> list[dict[str, Any]]:
+def _combinations(
+    axes: dict[str, list], mode: str, base: dict, knobs: dict[str, list[str]] | None
+) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    """Each run's point name, the point's swept values (``run.seed`` excluded) and what the run
+    sets in the base scene (``run.seed`` included where swept)."""
+    if mode == knob_mode.MODE:
+        knobs = knobs or _own_knobs(axes)
+        scene = config.scene_from_dict(base, source="base")
+        at_base = knob_mode.base_values(scene, [k for keys in knobs.values() for k in keys])
+        return [
+            (point_name(varied) if varied else knob_mode.BASE_POINT, {**at_base, **varied}, assigned)
+            for varied, assigned in knob_mode.combinations(axes, knobs, at_base, SEED_KEY)
+        ]
     keys = list(axes)
     rows = zip(*axes.values()) if mode == "zip" else itertools.product(*axes.values())
-    return [dict(zip(keys, row)) for row in rows]
+    out = []
+    for row in rows:
+        combo = dict(zip(keys, row))
+        values = {k: v for k, v in combo.items() if k != SEED_KEY}
+        out.append((point_name(values), values, combo))
+    return out
 
 
 def _check_point(name: str, data: dict) -> None:
@@ -259,6 +262,7 @@ def expand(
     branch: Branch | None = None,
     source: str = "sweep",
     beds_distinct_by: list[str] | None = None,
+    knobs: dict[str, list[str]] | None = None,
 ) -> SweepSpec:
     """Expand ``base`` over ``axes`` into checked points (see the module docstring).
 
@@ -269,7 +273,8 @@ def expand(
     axes : dict
         Dotted scene key -> non-empty list of values.
     mode : str
-        "grid" (product of the axes) or "zip" (their i-th values together).
+        "grid" (product of the axes), "zip" (their i-th values together) or "one_at_a_time"
+        (each knob alone from the base, :mod:`couette_dem.studies.knobs`).
     until : Until, optional
         Target and budget of every point.
     branch : Branch, optional
@@ -279,6 +284,9 @@ def expand(
     beds_distinct_by : list of str, optional
         Swept keys whose values each get prepared beds of their own: the k-th distinct
         combination of their values sets ``prepare.seed_offset = k * BED_SEED_STRIDE``.
+    knobs : dict, optional
+        With mode "one_at_a_time": knob name -> its dotted keys, moved together (default: every
+        swept key but ``run.seed`` a knob of its own).
 
     Raises
     ------
@@ -286,20 +294,18 @@ def expand(
         Naming the sweep key or the point and its field, for the first invalid one, before any
         engine starts; also when two replicas of one point repeat a seed.
     """
-    _check_axes(axes, mode, source)
+    _check_axes(axes, mode, source, knobs)
     config.scene_from_dict(base, source=f"{source}: base")  # the base must be valid on its own
     points: dict[str, Point] = {}
     bed_groups: dict[tuple, int] = {}
-    for combo in _combinations(axes, mode):
-        values = {k: v for k, v in combo.items() if k != SEED_KEY}
+    for name, values, combo in _combinations(axes, mode, base, knobs):
         data = copy.deepcopy(base)
         for key, value in combo.items():
             _set(data, key, value)
         if beds_distinct_by:
-            group = bed_groups.setdefault(tuple(_hashable(combo[k]) for k in beds_distinct_by), len(bed_groups))
+            group = bed_groups.setdefault(tuple(_hashable(values[k]) for k in beds_distinct_by), len(bed_groups))
             _set(data, "prepare.seed_offset", group * BED_SEED_STRIDE)
         seed = data.get("run", {}).get("seed", 1)
-        name = point_name(values)
         try:  # first: a seed of another type than int is refused here, before it keys a replica
             config.scene_from_dict(data, source=f"{name} seed {seed}")
         except ConfigError as err:
@@ -312,7 +318,12 @@ def expand(
         point.scenes[seed] = data
     for point in points.values():
         _check_point(point.name, next(iter(point.scenes.values())))
-    return SweepSpec(base, {k: list(v) for k, v in axes.items()}, mode, list(points.values()), until, source, branch)
+    if mode == knob_mode.MODE:
+        knobs = knobs or _own_knobs(axes)
+    else:
+        knobs = None
+    spec_axes = {k: list(v) for k, v in axes.items()}
+    return SweepSpec(base, spec_axes, mode, list(points.values()), until, source, branch, knobs=knobs)
 
 
 def read_sweep_file(path: str | Path) -> SweepSpec:
@@ -340,22 +351,27 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     fixed = data.get("set", {})
     if not isinstance(fixed, dict):
         raise ConfigError(f"{source}: [set]", fixed, "a table of dotted scene keys and their values")
-    for key, value in _flatten(fixed).items():
+    for key, value in knob_mode.flatten(fixed).items():
         _check_key(key, source, "set")
         _set(base, key, value)
     table = data.get("sweep")
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: [sweep]", table, "a table of dotted scene keys and their lists of values")
-    axes = _flatten(table)
-    mode = axes.pop("mode", None)
+    table = dict(table)
+    mode = table.pop("mode", None)
     if mode is not None and "mode" in data and data["mode"] != mode:
         raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
     mode = data.get("mode", mode or "grid")
-    _check_axes(axes, mode, source)  # a misspelt axis is named before the tables that name the axes
+    knobs = None
+    if mode == knob_mode.MODE:
+        axes, knobs = knob_mode.split_knobs(table, source, SEED_KEY)
+    else:
+        axes = knob_mode.flatten(table)
+    _check_axes(axes, mode, source, knobs)  # a misspelt axis is named before the tables that name the axes
     until, branch = read_until(data.get("until"), source), read_branch(data.get("branch"), source)
-    distinct = _beds(data.get("beds"), axes, source)
+    distinct = read_beds(data.get("beds"), [k for k in axes if k != SEED_KEY], source)
     on_slurm = None if "slurm" not in data else slurm_options.read_table(data["slurm"], source)
-    spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct)
+    spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct, knobs=knobs)
     return replace(spec, slurm=on_slurm)
 
 
