@@ -2,11 +2,12 @@
 
 For each signed shape sigma of a log-normal (sigma > 0: eq. 2, skewed right; sigma < 0: its
 reflection, f_max - f log-normal of shape |sigma|, skewed left; sigma = 0: a Gaussian) and each
-effective sample size, draws ``--reps`` independent samples and applies the rule; writes the verdict rates with the
-machine and the date to ``couette_dem/stats/shape_power.json`` (the table ``analyze`` reads to
-say how many more effective samples an undecided verdict needs) and prints the README's table:
-the probability of the correct verdict (Gaussian for sigma = 0, log-normal for sigma > 0,
-reflected log-normal for sigma < 0).
+effective sample size, draws ``--reps`` independent samples and applies the rule
+(:func:`couette_dem.stats.shape_rule.power_table`); writes the verdict rates with the machine and
+the date to ``couette_dem/stats/shape_power.json`` (the table ``analyze`` reads to say how many
+more effective samples an undecided verdict needs) and prints the README's table: the
+probability of the correct verdict (Gaussian for sigma = 0, log-normal for sigma > 0, reflected
+log-normal for sigma < 0).
 
 Usage::
 
@@ -19,24 +20,8 @@ import time
 from pathlib import Path
 
 from couette_dem.common import machine
-from couette_dem.stats import fits as stats
+from couette_dem.presentation.markdown import power_markdown
 from couette_dem.stats import shape_rule as shape
-
-_POSITIVE = [0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
-SIGMAS = [-s for s in reversed(_POSITIVE)] + [0.0] + _POSITIVE
-SIZES = [10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000, 3000]
-
-
-def markdown(table: dict) -> str:
-    """The correct-verdict rates as a markdown table (rows sigma, columns effective samples)."""
-    head = "| sigma (skewness) | " + " | ".join(str(n) for n in table["sizes"]) + " |"
-    lines = [head, "|" + "---|" * (len(table["sizes"]) + 1)]
-    for i, sigma in enumerate(table["sigmas"]):
-        key = shape.correct_verdict(sigma)
-        skew = float(stats.lognormal_skewness(abs(sigma))) * (1 if sigma >= 0 else -1)
-        cells = " | ".join(f"{r:.2f}" for r in table[key][i])
-        lines.append(f"| {sigma:g} ({skew:.2f}) | {cells} |")
-    return "\n".join(lines)
 
 
 def main(argv=None):
@@ -46,13 +31,13 @@ def main(argv=None):
     parser.add_argument("--out", default=str(shape.POWER_TABLE))
     args = parser.parse_args(argv)
     start = time.perf_counter()
-    table = shape.power_table(SIGMAS, SIZES, reps=args.reps, seed=args.seed)
+    table = shape.power_table(shape.POWER_SIGMAS, shape.POWER_SIZES, reps=args.reps, seed=args.seed)
     table["elapsed_s"] = time.perf_counter() - start
     table["machine"] = machine.describe()
     table["date"] = time.strftime("%Y-%m-%d")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(table, indent=1) + "\n")
-    print(markdown(table))
+    print(power_markdown(table))
     print(f"\n{args.reps} draws a cell, {table['elapsed_s']:.0f} s; written to {args.out}")
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from couette_dem.common.errors import ConfigError
-from couette_dem.studies import ensemble
+from couette_dem.runs import ensemble
 
 from .scenes import TINY_BED
 

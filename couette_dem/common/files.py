@@ -146,3 +146,8 @@ SPEED_ERROR_JSON = "speed_error.json"
 ENGINE_THROUGHPUT_JSON = "engine_throughput.json"
 DUMP_READER_JSON = "dump_reader.json"
 TIMESTEP_JSON = "timestep.json"
+
+# --- the results of the benchmark scripts (in the folder of their --out)
+STIFFNESS_JSON = "stiffness.json"
+ENSEMBLE_JSON = "ensemble.json"
+BENCH_BRANCHES_JSON = "bench_branches.json"

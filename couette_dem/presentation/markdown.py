@@ -7,6 +7,8 @@ import math
 import re
 from collections.abc import Mapping
 
+from couette_dem.stats import fits, shape_rule
+
 
 def fmt(value, digits: int = 3) -> str:
     """A number to ``digits`` significant digits (whole from 10**digits to 1e6, with thousands
@@ -48,3 +50,16 @@ def table(head: list[str], rows: list[list[str]]) -> list[str]:
 def records(rows: list[Mapping], columns: list[tuple[str, str]]) -> list[str]:
     """A table of one row per record, the columns ``(header, key)``."""
     return table([h for h, _ in columns], [[fmt(r.get(k)) for _, k in columns] for r in rows])
+
+
+def power_markdown(table: dict) -> str:
+    """The correct-verdict rates of a power table (:func:`couette_dem.stats.shape_rule.power_table`)
+    as a markdown table: rows sigma (with the log-normal's skewness), columns effective samples."""
+    head = "| sigma (skewness) | " + " | ".join(str(n) for n in table["sizes"]) + " |"
+    lines = [head, "|" + "---|" * (len(table["sizes"]) + 1)]
+    for i, sigma in enumerate(table["sigmas"]):
+        key = shape_rule.correct_verdict(sigma)
+        skew = float(fits.lognormal_skewness(abs(sigma))) * (1 if sigma >= 0 else -1)
+        cells = " | ".join(f"{r:.2f}" for r in table[key][i])
+        lines.append(f"| {sigma:g} ({skew:.2f}) | {cells} |")
+    return "\n".join(lines)

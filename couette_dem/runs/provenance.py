@@ -181,6 +181,42 @@ class BedRecord:
 
 
 @dataclass(frozen=True)
+class Preparation:
+    """How the prepared bed's stages ended, as a run's provenance records them (its ``stages``:
+    the bed's ``settle`` and ``lay`` reports). None where an older folder lacks an entry.
+
+    Attributes
+    ----------
+    settled : bool or None
+        Whether the poured bed's rms grain speed fell below the settle speed within the longest
+        settle.
+    rms_speed : float or None
+        The bed's rms grain speed at the end of the settle, m/s.
+    settle_wall_time_s : float or None
+        Engine wall time of the fill, settle and lay (one invocation), s.
+    plate_landed : bool or None
+        Whether the laid plate had landed within the longest lay.
+    """
+
+    settled: bool | None = None
+    rms_speed: float | None = None
+    settle_wall_time_s: float | None = None
+    plate_landed: bool | None = None
+
+    @classmethod
+    def from_json(cls, stages: Mapping[str, Any]) -> Preparation:
+        """The preparation of a provenance's ``stages`` (a bed's report)."""
+        settle = stages.get("settle") or {}
+        lay = stages.get("lay") or {}
+        return cls(
+            settled=settle.get("settled"),
+            rms_speed=_number(settle.get("rms_speed")),
+            settle_wall_time_s=_number(settle.get("wall_time_s")),
+            plate_landed=lay.get("landed"),
+        )
+
+
+@dataclass(frozen=True)
 class BranchRecord:
     """Where a branched replica (:mod:`couette_dem.runs.branch`) came from.
 
@@ -293,6 +329,11 @@ class Provenance:
             )
         except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise ReadError(f"{source}: an entry is not of the provenance's layout ({err!r})") from None
+
+    @property
+    def preparation(self) -> Preparation:
+        """How the bed's stages ended (:class:`Preparation` of :attr:`stages`)."""
+        return Preparation.from_json(self.stages)
 
     def to_json(self) -> dict[str, Any]:
         """The file's JSON object (``finished`` and what is written at the end left out until set)."""

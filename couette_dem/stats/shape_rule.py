@@ -180,6 +180,11 @@ def power(
 
 #: the shipped power table (:func:`power_table`, written by scripts/power_table.py)
 POWER_TABLE = Path(__file__).with_name("shape_power.json")
+#: the shipped table's signed shapes sigma (dimensionless: a log-normal's, its reflection's
+#: below 0, a Gaussian at 0) and effective sample sizes
+_POSITIVE = [0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0]
+POWER_SIGMAS = [-s for s in reversed(_POSITIVE)] + [0.0] + _POSITIVE
+POWER_SIZES = [10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000, 3000]
 
 
 def power_table(sigmas: list[float], sizes: list[int], *, reps: int = 500, seed: int = 0) -> dict:

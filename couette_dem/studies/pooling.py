@@ -12,7 +12,7 @@ transient left out) and their samples are joined:
   (:func:`couette_dem.stats.timeseries.block_bootstrap_moments`), so that no block straddles two
   independent runs.
 * f_s (static torques, one per slip), f_d and the velocities of the dynamic points: joined, the
-  f_s intervals from :func:`couette_dem.studies.ensemble.intervals` of the joined slips.
+  f_s intervals from :func:`couette_dem.runs.ensemble.intervals` of the joined slips.
 
 Replicas must be independent: :func:`check_distinct` refuses two replicas with the same
 prepared bed or the same trace.
@@ -30,10 +30,10 @@ from couette_dem.analysis.torque import slip_records
 from couette_dem.common import files
 from couette_dem.common.errors import CouetteError
 from couette_dem.geometry.constants import GRAVITY, effective_radius
+from couette_dem.runs import ensemble
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.record import beds_core_seconds
 from couette_dem.stats import fits, shape, timeseries
-from couette_dem.studies import ensemble
 
 #: columns a pooled row adds to the swept keys, with units
 STATISTICS_UNITS = {
