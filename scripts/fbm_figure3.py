@@ -14,7 +14,7 @@ import sys
 import time
 
 from couette_dem.common.errors import CouetteError
-from couette_dem.fbm.figure import FIGURE3_FAMILIES, figure3, format_table
+from couette_dem.fbm.figure import FIGURE3_FAMILIES, figure3, format_table, table_rows
 
 
 def main(argv=None):
@@ -42,9 +42,8 @@ def main(argv=None):
     print(format_table(rows))
     print(f"figure: {args.out} ({time.perf_counter() - t0:.1f} s)")
     if args.json:
-        table = [{k: v for k, v in r.items() if k not in ("strength", "loads")} for r in rows]
         with open(args.json, "w") as fh:
-            json.dump(table, fh, indent=2)
+            json.dump(table_rows(rows), fh, indent=2)
     return 0
 
 

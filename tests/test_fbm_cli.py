@@ -1,6 +1,5 @@
-"""The ``fbm`` and ``fbm-bench`` commands and the Fig. 3 script."""
+"""The ``fbm`` and ``fbm-bench`` commands and the Fig. 3 table (what scripts/fbm_figure3.py writes)."""
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -10,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from couette_dem.cli import main
+from couette_dem.common.errors import CouetteError
 from couette_dem.fbm import run_bundles
-
-ROOT = Path(__file__).resolve().parents[1]
+from couette_dem.fbm.figure import FIGURE3_FAMILIES, figure3, format_table, table_rows
 
 
 def test_fbm_json_keys_and_values(capsys):
@@ -101,17 +100,18 @@ def test_fbm_bench_reports_ratio_and_machine(capsys):
     assert out["time_1e6_bundles_s"] == pytest.approx(1e6 / out["rfbm_run_bundles_per_s"])
 
 
-def test_figure3_script(tmp_path, capsys):
-    spec = importlib.util.spec_from_file_location("fbm_figure3", ROOT / "scripts" / "fbm_figure3.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    png, table = tmp_path / "f.png", tmp_path / "t.json"
-    assert module.main(["--bundles", "1500", "--out", str(png), "--json", str(table)]) == 0
+def test_figure3_rows_table_and_figure(tmp_path):
+    """What ``scripts/fbm_figure3.py`` prints and writes: the figure, the table as JSON (the
+    rows without their arrays) and as text; a bad threshold family is refused before any run."""
+    png = tmp_path / "f.png"
+    rows = figure3(100, 1500, FIGURE3_FAMILIES, seed=2003, png=png)
     assert png.exists()
-    rows = json.loads(table.read_text())
-    assert len(rows) == 4 and all("tail_beta" in r and "preferred" in r for r in rows)
-    assert "preferred" in capsys.readouterr().out
-    assert module.main(["--families", "weibull:shape=-1", "--out", str(png)]) == 2
+    table = json.loads(json.dumps(table_rows(rows)))
+    assert len(table) == 4 and all("tail_beta" in r and "preferred" in r for r in table)
+    assert all("strength" not in r and "loads" not in r for r in table)
+    assert "preferred" in format_table(rows)
+    with pytest.raises(CouetteError, match="shape"):
+        figure3(100, 1500, ["weibull:shape=-1"], seed=2003, png=png)
 
 
 def _fresh_cache_env(cache):

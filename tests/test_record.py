@@ -14,7 +14,7 @@ from couette_dem.analysis import storage
 from couette_dem.common.errors import ReadError
 from couette_dem.engine import deck, trace
 from couette_dem.runs.folder import RunFolder
-from couette_dem.runs.provenance import BedRecord, BranchRecord, Invocation, Provenance
+from couette_dem.runs.provenance import BedRecord, BranchRecord, Invocation, Preparation, Provenance
 from couette_dem.runs.record import RunCost, RunRecord, beds_core_seconds, total_core_seconds
 from couette_dem.scene.plan import make_plan
 
@@ -64,6 +64,20 @@ def test_an_older_folder_opens_with_what_it_lacks_none():
     (inv,) = record.invocations
     assert inv.monitor is None and inv.peak_rss_mb is None and inv.atom_steps == raw["invocations"][0]["atom_steps"]
     assert record.cost().core_seconds == raw["wall_time_s"] * raw["ranks"] and record.cost().bed_key is None
+
+
+def test_the_bed_stages_read_typed():
+    """A run's ``stages`` (its bed's report: the shipped demo bed's here) read as a
+    :class:`Preparation`; an older folder's stage markers give None for each."""
+    from couette_dem.beds.store import SHIPPED
+
+    (bed_json,) = SHIPPED.glob("*/bed.json")
+    report = json.loads(bed_json.read_text())["report"]
+    prepared = Provenance(stages=report).preparation
+    assert prepared.settled is report["settle"]["settled"] and prepared.plate_landed is report["lay"]["landed"]
+    assert prepared.rms_speed == report["settle"]["rms_speed"] > 0
+    assert prepared.settle_wall_time_s == report["settle"]["wall_time_s"] > 0
+    assert RunFolder(OLDER).record().provenance.preparation == Preparation()
 
 
 def test_provenance_written_again_keeps_every_key(tmp_path):

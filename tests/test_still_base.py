@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from couette_dem.analysis import storage
+from couette_dem.bench import still_base
 from couette_dem.common.files import PARTICLES_FILE, RESTART_DIR
 from couette_dem.engine import dumps, readers
 from couette_dem.engine.job import EngineJob
@@ -53,6 +54,15 @@ def test_frozen_grains_do_not_move_and_the_run_completes(tmp_path):
     moving = free & (first["type"] == 2)
     assert moving.sum() == frozen["n_moving"]
     assert abs(last["z"][moving].mean() - first["z"][moving].mean()) < 0.01 * scene.grains.diameter
+    # the still-base benchmark's check of the base (couette_dem.bench.still_base) says the same
+    check = still_base.base_check(out, plan.n_plate + plan.n_floor)
+    assert (check["n_frozen"], check["n_moving"]) == (frozen["n_frozen"], frozen["n_moving"])
+    assert check["frozen_max_displacement"] == check["frozen_max_speed"] == 0.0
+    assert check["lowest_moving_centre"] >= 0.5 * scene.grains.diameter
+    # and its profile, the package's (one-diameter bands): the moving grains only, the top ones with the plate
+    bands = still_base.velocity_profile(out)
+    assert bands and all(b["z_low"] >= 0.5 * scene.grains.diameter for b in bands)
+    assert 0.0 < bands[-1]["fraction_of_plate"] <= 1.2
     # a resumed run keeps the same grains frozen (types and groups come from its restart file)
     # and counts them with the moving ones (its watch stops a run that lost grains)
     step, restart = readers.restart_files(out / RESTART_DIR)[-1]

@@ -174,3 +174,25 @@ def test_the_house_is_clean(argv):
 def test_scripts_need_no_path_hack(script):
     text = (ROOT / "scripts" / script).read_text()
     assert "sys.path" not in text and "from tests" not in text
+
+
+#: a script is a driver: at most this many lines besides its docstring, and no function but these
+MAX_SCRIPT_LINES = 60
+SCRIPT_FUNCTIONS = {"main", "_parser"}
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")))
+def test_scripts_are_thin_drivers(script):
+    """Every ``scripts/*.py`` parses its arguments and calls the package: a formula, a fit, a
+    cost model or a table's layout there is library code that escaped the rules above. It
+    defines no function but ``main`` (and a ``_parser``), no class, reads no provenance (the
+    typed record does: :meth:`couette_dem.runs.folder.RunFolder.record`), and is short."""
+    text = (ROOT / "scripts" / script).read_text()
+    tree = ast.parse(text)
+    doc = ast.get_docstring(tree, clean=False)
+    lines = len(text.splitlines()) - (tree.body[0].end_lineno if doc is not None else 0)
+    assert lines <= MAX_SCRIPT_LINES, f"{script}: {lines} lines besides its docstring (at most {MAX_SCRIPT_LINES})"
+    defined = [n for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))]
+    extra = [n.name for n in defined if isinstance(n, ast.ClassDef) or n.name not in SCRIPT_FUNCTIONS]
+    assert not extra, f"{script} defines {extra}: move them into the package"
+    assert "provenance" not in text and "stages" not in text, f"{script} reads provenance: use RunFolder.record()"

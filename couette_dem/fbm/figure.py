@@ -103,6 +103,12 @@ def figure3(
     return rows
 
 
+def table_rows(rows: list[dict]) -> list[dict]:
+    """The rows of :func:`figure3` without their ``strength`` and ``loads`` arrays: the table
+    as JSON holds it."""
+    return [{k: v for k, v in r.items() if k not in ("strength", "loads")} for r in rows]
+
+
 def format_table(rows: list[dict]) -> str:
     """The table of :func:`figure3` as text."""
     head = (
