@@ -59,10 +59,11 @@ def test_frozen_grains_do_not_move_and_the_run_completes(tmp_path):
     assert (check["n_frozen"], check["n_moving"]) == (frozen["n_frozen"], frozen["n_moving"])
     assert check["frozen_max_displacement"] == check["frozen_max_speed"] == 0.0
     assert check["lowest_moving_centre"] >= 0.5 * scene.grains.diameter
-    # and its profile, the package's (one-diameter bands): the moving grains only, the top ones with the plate
+    # and its profile, the package's: one-diameter bands of the moving grains, faster toward the plate
     bands = still_base.velocity_profile(out)
-    assert bands and all(b["z_low"] >= 0.5 * scene.grains.diameter for b in bands)
-    assert 0.0 < bands[-1]["fraction_of_plate"] <= 1.2
+    d = scene.grains.diameter
+    assert len(bands) >= 2 and [round(b["z_low"] / d, 9) for b in bands] == list(range(len(bands)))
+    assert bands[0]["fraction_of_plate"] < bands[-1]["fraction_of_plate"] and 0.5 < bands[-1]["fraction_of_plate"] < 1.5
     # a resumed run keeps the same grains frozen (types and groups come from its restart file)
     # and counts them with the moving ones (its watch stops a run that lost grains)
     step, restart = readers.restart_files(out / RESTART_DIR)[-1]
