@@ -1,7 +1,7 @@
 """The bed store: where prepared beds are kept, and what makes two beds the same.
 
 A bed depends on the cell (not its still base, ``cell.frozen_below``, made when measuring from
-the bed), the grains, the plate, the numerics (the time step itself, the stiffness and the
+the bed), the grains (their rolling resistance only when it is on), the plate, the numerics (the time step itself, the stiffness and the
 skin, not the ranks), the seed, the fill and landing times and the ``[prepare]`` keys, but not
 on the drive or the measuring schedule. :func:`bed_key` hashes
 exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's settings
@@ -42,6 +42,7 @@ from couette_dem.common.files import BED_JSON, BED_RESTART
 from couette_dem.engine.state import Bed
 from couette_dem.scene.derived import bed_seed
 from couette_dem.scene.plan import Plan
+from couette_dem.scene.rolling import ROLLING_KEYS, bed_rolling
 
 #: bumped whenever the preparation decks change, so that old beds are not reused
 BED_FORMAT = 3
@@ -75,10 +76,12 @@ def bed_inputs(plan: Plan) -> dict:
     else:
         for key in ("omega", "spring_constant", "chunk_time", "tolerance"):
             prepare.pop(key)
+    # rolling resistance only when on, so that the beds of smooth grains keep their keys
+    grains = {k: v for k, v in asdict(s.grains).items() if k not in ROLLING_KEYS} | bed_rolling(s.grains)
     return {
         "format": BED_FORMAT,
         "cell": cell,
-        "grains": asdict(s.grains),
+        "grains": grains,
         "plate": asdict(s.plate),
         "numerics": numerics,
         "timestep": plan.timestep,

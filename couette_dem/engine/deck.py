@@ -38,7 +38,9 @@ from couette_dem.engine.data_file import data_file_text, mesh_texts
 from couette_dem.engine.decomposition import processors_line
 from couette_dem.engine.neighbours import neighbour_values
 from couette_dem.engine.templates import InputSet, fmt_number, render
+from couette_dem.scene.apparatus import Grains
 from couette_dem.scene.plan import Plan
+from couette_dem.scene.rolling import DAMPED_MODELS, rolling_on
 
 if TYPE_CHECKING:
     from couette_dem.engine.state import Bed
@@ -54,6 +56,24 @@ def _pair_matrix(grain_grain: float, grain_wall: float) -> str:
     m = np.full((4, 4), grain_grain, dtype=float)
     m[3, :] = m[:, 3] = grain_wall
     return " ".join(fmt_number(v) for v in m.ravel())
+
+
+def _rolling_values(grains: Grains) -> dict:
+    """The rolling resistance's words (:mod:`couette_dem.scene.rolling`): the model after each
+    ``model hertz tangential history`` (pair style and wall fixes) and its per-type-pair
+    coefficients after the friction's; both empty with the model 'off', so that the deck is
+    the one written before rolling resistance existed."""
+    if not rolling_on(grains):
+        return {"rolling_model": "", "rolling_lines": ""}
+    mu_r = grains.rolling_friction_coefficient
+    lines = f"\nfix             m5 all property/global coefficientRollingFriction peratomtypepair 4 {_pair_matrix(mu_r, mu_r)}"
+    if grains.rolling_friction in DAMPED_MODELS:
+        eta_r = grains.rolling_viscous_damping
+        lines += (
+            "\nfix             m6 all property/global coefficientRollingViscousDamping peratomtypepair 4 "
+            + _pair_matrix(eta_r, eta_r)
+        )
+    return {"rolling_model": f" rolling_friction {grains.rolling_friction}", "rolling_lines": lines}
 
 
 def _stiffness_guard(plan: Plan) -> str:
@@ -103,6 +123,7 @@ def common_values(plan: Plan) -> dict:
         "nu": fmt_number(g.poisson_ratio),
         "restitution_matrix": _pair_matrix(g.restitution, g.restitution),
         "friction_matrix": _pair_matrix(g.friction, g.wall_friction),
+        **_rolling_values(g),
         "dt": fmt_number(dt),
         "gravity": fmt_number(plan.gravity),
         "inner_radius": fmt_number(c.inner_radius),

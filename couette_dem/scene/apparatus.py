@@ -15,6 +15,9 @@ from couette_dem.scene.fields import (
     POSITIVE,
     PRELOAD,
     RESTITUTION,
+    ROLLING_COEFFICIENT,
+    ROLLING_DAMPING,
+    ROLLING_MODELS,
     _f,
 )
 
@@ -65,7 +68,7 @@ class Cell:
 
 @dataclass
 class Grains:
-    """The mono-disperse glass beads."""
+    """The glass beads: mono-disperse unless ``polydispersity`` is given, smooth unless a rolling resistance is."""
 
     diameter: float = _f(0.002, "m", "grain diameter", "paper (2 mm glass beads)", POSITIVE)
     density: float = _f(2500.0, "kg/m3", "grain material density", "literature (glass 2500-2520)", POSITIVE)
@@ -107,6 +110,36 @@ class Grains:
         "smaller time step (set by the smallest grain)",
         "paper (mono-disperse beads: 0)",
         (lambda v: 0 <= v <= 0.2, "must lie in [0, 0.2]"),
+    )
+    rolling_friction: str = _f(
+        "off",
+        "-",
+        "rolling resistance of every contact (grain, plate bead, floor grain, wall), the engine's "
+        "rolling_friction model: 'off'; 'cdt' (a constant torque mu_r F_n R* against the relative "
+        "rotation); 'epsd2' (an elastic rolling spring k_t R*^2 capped at mu_r F_n R*); 'epsd' (a "
+        "rolling spring 2.25 k_n mu_r^2 R*^2 capped likewise, with a viscous damper below the cap). "
+        "A model needs grains.rolling_friction_coefficient (see couette_dem.scene.rolling)",
+        "paper (smooth glass beads: none)",
+        None,
+        (str,),
+        choices=ROLLING_MODELS,
+    )
+    rolling_friction_coefficient: float | None = _f(
+        None,
+        "-",
+        "coefficient of rolling friction mu_r of every contact: the lever arm of the largest "
+        "rolling torque, mu_r F_n R*, as a fraction of the effective radius R*; given with a "
+        "grains.rolling_friction model, and only then",
+        "literature (glass beads 0.001-0.05; larger values stand for non-spherical grains)",
+        ROLLING_COEFFICIENT,
+    )
+    rolling_viscous_damping: float | None = _f(
+        None,
+        "-",
+        "with grains.rolling_friction = 'epsd' (and only then, which needs it): the rolling "
+        "damper eta_r, a fraction of the critical damping 2 sqrt(I_r k_r) of the rolling spring",
+        "assumption (Ai et al. 2011 discuss 0-1)",
+        ROLLING_DAMPING,
     )
 
 

@@ -30,6 +30,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser, packaged as tomli
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import presets
 from couette_dem.scene.apparatus import Grains
+from couette_dem.scene.rolling import check_rolling
 from couette_dem.scene.sections import SECTIONS, Scene, field_docs
 
 __all__ = [
@@ -181,6 +182,7 @@ def check_scene(scene: Scene) -> None:
     first problem found. Those of the time step, the spring and the plate's inertia are made on
     the plan (:func:`couette_dem.scene.plan.make_plan`), which runs these first."""
     _check_channel(scene)
+    check_rolling(scene.grains)
     _check_frozen_base(scene)
     _check_schedule(scene)
 

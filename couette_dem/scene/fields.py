@@ -31,3 +31,9 @@ FRACTION = (lambda v: 0 < v <= MAX_TIMESTEP_FRACTION, f"must lie in (0, {MAX_TIM
 RANKS = (lambda v: 1 <= v <= 4096, "must be an integer in [1, 4096]")
 SEED = (lambda v: 1 <= v < 2**31, "must be an integer in [1, 2^31)")
 PRELOAD = (lambda v: 0 <= v <= 0.95, "must lie in [0, 0.95] (a fraction of the expected sliding torque)")
+#: The engine's rolling resistance models a scene may name (``grains.rolling_friction``);
+#: what each does: :mod:`couette_dem.scene.rolling`.
+ROLLING_MODELS = ("off", "cdt", "epsd", "epsd2")
+#: mu_r is a lever arm in effective radii: beyond 1 it would reach outside the grains
+ROLLING_COEFFICIENT = (lambda v: 0 <= v <= 1, "must lie in [0, 1] (the lever arm mu_r R* within the grains)")
+ROLLING_DAMPING = (lambda v: 0 <= v <= 1, "must lie in [0, 1] (a fraction of the critical damping)")
