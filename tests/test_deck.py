@@ -74,6 +74,25 @@ def test_data_file_masses(tmp_path):
     assert plate[:, 6].min() - plate[0, 2] / 2 > grains[:, 6].max() + 0.001
 
 
+def test_a_polydisperse_bed_has_the_requested_sizes():
+    """The grains the engine is given (the data file's, floor grains apart) are uniform on
+    [d (1 - p), d (1 + p)] (Kolmogorov-Smirnov; the sizes are stratified, so the statistic is
+    far below its 1 % critical value), their mean d; the floor grains keep d."""
+    from scipy import stats
+
+    d, p = 0.002, 0.15
+    scene, _ = scenes.scene(scenes.TINY_BED, grains__polydispersity=p, cell__rough_bottom=True)
+    plan = make_plan(scene)
+    lines = data_file_text(plan).splitlines()
+    atoms = np.array([[float(x) for x in ln.split()] for ln in lines[lines.index("Atoms") + 2 :]])
+    sizes, floor = atoms[atoms[:, 1] == 2, 2], atoms[atoms[:, 1] == 3, 2]
+    assert len(sizes) == plan.n_grains > 1000 and len(floor) == plan.n_floor > 0
+    assert sizes.min() >= d * (1 - p) and sizes.max() <= d * (1 + p)
+    test = stats.kstest(sizes, stats.uniform(loc=d * (1 - p), scale=2 * p * d).cdf)
+    assert test.statistic < 0.2 * 1.63 / math.sqrt(len(sizes)) and test.pvalue > 0.99
+    assert sizes.mean() == pytest.approx(d, rel=1e-3) and np.all(floor == d)
+
+
 def test_templates_are_strict():
     with pytest.raises(DeckTemplateError, match="needs a value for @{"):
         render("physics", {"E": 1})

@@ -1,10 +1,10 @@
 """The bed store: where prepared beds are kept, and what makes two beds the same.
 
 A bed depends on the cell (not its still base, ``cell.frozen_below``, made when measuring from
-the bed), the grains (their rolling resistance only when it is on), the plate, the numerics (the time step itself, the stiffness and the
-skin, not the ranks), the seed, the fill and landing times and the ``[prepare]`` keys, but not
-on the drive or the measuring schedule. :func:`bed_key` hashes
-exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's settings
+the bed), the grains (their rolling resistance only when it is on), the plate, the numerics
+(the time step itself, the stiffness and the skin, not the ranks), the seed, the fill and
+landing times and the ``[prepare]`` keys, but not on the drive or the measuring schedule.
+:func:`bed_key` hashes exactly those (:func:`bed_inputs`). The store is the bed folder of the machine's settings
 (``COUETTE_DEM_BEDS``, default ``~/.cache/couette_dem/beds``), one folder per key::
 
     bed.json        what the bed is: its key, the scene parts it depends on, the reports of

@@ -65,14 +65,14 @@ def _rolling_values(grains: Grains) -> dict:
     the one written before rolling resistance existed."""
     if not rolling_on(grains):
         return {"rolling_model": "", "rolling_lines": ""}
-    mu_r = grains.rolling_friction_coefficient
-    lines = f"\nfix             m5 all property/global coefficientRollingFriction peratomtypepair 4 {_pair_matrix(mu_r, mu_r)}"
+    properties = [("coefficientRollingFriction", grains.rolling_friction_coefficient)]
     if grains.rolling_friction in DAMPED_MODELS:
-        eta_r = grains.rolling_viscous_damping
-        lines += (
-            "\nfix             m6 all property/global coefficientRollingViscousDamping peratomtypepair 4 "
-            + _pair_matrix(eta_r, eta_r)
-        )
+        properties.append(("coefficientRollingViscousDamping", grains.rolling_viscous_damping))
+    lines = "".join(
+        f"\nfix             m{n} all property/global {name} peratomtypepair 4 {_pair_matrix(value, value)}"
+        for n, (name, value) in enumerate(properties, start=5)
+        if value is not None  # (checked with the scene: a model has its coefficients)
+    )
     return {"rolling_model": f" rolling_friction {grains.rolling_friction}", "rolling_lines": lines}
 
 

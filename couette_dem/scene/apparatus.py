@@ -119,7 +119,7 @@ class Grains:
         "rotation); 'epsd2' (an elastic rolling spring k_t R*^2 capped at mu_r F_n R*); 'epsd' (a "
         "rolling spring 2.25 k_n mu_r^2 R*^2 capped likewise, with a viscous damper below the cap). "
         "A model needs grains.rolling_friction_coefficient (see couette_dem.scene.rolling)",
-        "paper (smooth glass beads: none)",
+        "assumption (the paper's beads are glass spheres: none)",
         None,
         (str,),
         choices=ROLLING_MODELS,
@@ -130,7 +130,7 @@ class Grains:
         "coefficient of rolling friction mu_r of every contact: the lever arm of the largest "
         "rolling torque, mu_r F_n R*, as a fraction of the effective radius R*; given with a "
         "grains.rolling_friction model, and only then",
-        "literature (glass beads 0.001-0.05; larger values stand for non-spherical grains)",
+        "literature (DEM values for glass beads of order 0.001-0.1; larger ones stand for non-spherical grains)",
         ROLLING_COEFFICIENT,
     )
     rolling_viscous_damping: float | None = _f(
@@ -138,7 +138,7 @@ class Grains:
         "-",
         "with grains.rolling_friction = 'epsd' (and only then, which needs it): the rolling "
         "damper eta_r, a fraction of the critical damping 2 sqrt(I_r k_r) of the rolling spring",
-        "assumption (Ai et al. 2011 discuss 0-1)",
+        "assumption (0: no damper, 1: the critically damped rolling spring)",
         ROLLING_DAMPING,
     )
 

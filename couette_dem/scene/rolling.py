@@ -30,11 +30,17 @@ contact normal (torsion) removed (the engine's default, ``torsionTorque off``).
     The same spring with k_r = 2.25 k_n mu_r^2 R*^2 and the same cap, plus, below the cap, a
     viscous torque eta_r 2 sqrt(I_r k_r) w_r (``coefficientRollingViscousDamping`` eta_r =
     ``grains.rolling_viscous_damping``: a fraction of the critical damping of the rolling
-    spring, I_r the pair's reduced moment of inertia).
+    spring, I_r the pair's reduced moment of inertia). The cap does not limit the damper: while
+    the (soft) spring winds up, a fast rotation is braked harder than the cap allows (a grain
+    set rolling at 20 rad/s on the floor with mu_r = 0.05 and eta_r = 0.3 stops 8 % sooner than
+    the cap alone stops it, ``tests/test_rolling.py``); without the damper the stopped grain
+    rocks on its soft spring.
 
 ``epsd3`` (``epsd`` with a user's stiffness prefactor, a further global property) is not
-offered. The same model and coefficient hold for every type pair: grain-grain, grain-plate
-bead, grain-floor grain and grain-wall (the wall fixes take the model as the pair style does).
+offered. This engine build has ``cdt`` among its optimised contact models, not ``epsd`` or
+``epsd2`` (it warns that they run up to 20 % slower). The same model and coefficient hold for
+every type pair: grain-grain, grain-plate bead, grain-floor grain and grain-wall (the wall fixes
+take the model as the pair style does).
 
 A model needs its coefficient and a coefficient its model (:func:`check_rolling` refuses
 either alone, and the damper without ``epsd``), so that no key of a scene is silently unused.
@@ -76,7 +82,8 @@ def check_rolling(grains: Grains) -> None:
         raise ConfigError(
             "grains.rolling_friction",
             model,
-            "needs grains.rolling_friction_coefficient (mu_r, in [0, 1]; glass beads 0.001-0.05)",
+            "needs grains.rolling_friction_coefficient (mu_r in [0, 1]; DEM values for glass beads "
+            "are of order 0.001-0.1)",
         )
     if model in DAMPED_MODELS and eta_r is None:
         raise ConfigError(
