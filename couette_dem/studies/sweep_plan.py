@@ -276,8 +276,9 @@ def _figures(evaluated: dict[float, dict], low: float, high: float) -> tuple[lis
 
     def figures(mid: dict, lo: dict, hi: dict) -> dict:
         out = {k: v for k, v in mid.items() if not k.endswith(("core_seconds", "wall_time_s"))}
-        core = sorted((lo["core_seconds"], hi["core_seconds"]))
-        wall = sorted((lo["wall_time_s"], hi["wall_time_s"]))
+        # with a budget the worst case's replicas grow as the cost falls: the range spans all three
+        core = sorted((lo["core_seconds"], mid["core_seconds"], hi["core_seconds"]))[::2]
+        wall = sorted((lo["wall_time_s"], mid["wall_time_s"], hi["wall_time_s"]))[::2]
         out.update(
             predicted_core_hours=mid["core_seconds"] / 3600,
             predicted_core_hours_range=[core[0] / 3600, core[1] / 3600],
