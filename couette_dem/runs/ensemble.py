@@ -170,7 +170,7 @@ def compare(sample, reference, *, confidence: float = 0.95, resamples: int = 400
     taken at ``confidence``; a difference is flagged only when that interval excludes 0.
     Asking instead whether the sample's estimate lies inside the reference's own interval
     flags two samples of the same law ~17 % of the time at 95 % (the difference of two equal
-    estimates spreads sqrt(2) times wider than either): see ``tests/studies/test_ensemble.py``.
+    estimates spreads sqrt(2) times wider than either): see ``tests/runs/test_ensemble.py``.
 
     Parameters
     ----------

@@ -33,7 +33,7 @@ contact normal (torsion) removed (the engine's default, ``torsionTorque off``).
     spring, I_r the pair's reduced moment of inertia). The cap does not limit the damper: while
     the (soft) spring winds up, a fast rotation is braked harder than the cap allows (a grain
     set rolling at 20 rad/s on the floor with mu_r = 0.05 and eta_r = 0.3 stops 8 % sooner than
-    the cap alone stops it, ``tests/test_rolling.py``); without the damper the stopped grain
+    the cap alone stops it, ``tests/engine/test_rolling.py``); without the damper the stopped grain
     rocks on its soft spring.
 
 ``epsd3`` (``epsd`` with a user's stiffness prefactor, a further global property) is not

@@ -22,8 +22,7 @@ from couette_dem.engine.runner import EngineProfile, launch
 from couette_dem.engine.templates import render
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
-
-from . import scenes
+from tests import scenes
 
 #: the rolling keys of each model the scene allows (mu_r, and eta_r for epsd)
 MODELS = {

@@ -10,8 +10,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.studies import table as sweep_table
 from couette_dem.studies.spec import read_sweep_file
-
-from . import scenes
+from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.TINY_BED.items()}
 
