@@ -12,6 +12,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.engine.branch import kick_block, prime_seeds
 from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
+from couette_dem.studies import pooling
 from couette_dem.studies.branching import decorrelation
 from couette_dem.studies.spec import read_sweep_file
 from couette_dem.studies.sweep import run_sweep
@@ -67,6 +68,30 @@ def test_decorrelation_finds_when_a_known_correlation_falls_into_noise():
     assert independent["time"] == pytest.approx(independent["window_s"])  # the first window is inside
     same = _ar1(rng, n)
     assert not decorrelation([same, same.copy()], dt)["decorrelated"]
+
+
+def test_branches_with_a_part_in_common_to_their_ends_never_decorrelate():
+    """x_i = a s + sqrt(1 - a^2) e_i with a constant weight a: a correlation of a^2 = 0.36 to the
+    end (as branches keep when the plate meets the cell's glued layers at one angle at one time);
+    one last window that falls inside the band by chance shows nothing for good."""
+    rng = np.random.default_rng(5)
+    n, dt, a = 30000, 1e-3, 0.6
+    shared = _ar1(rng, n)
+    xs = [a * shared + math.sqrt(1 - a**2) * _ar1(rng, n) for _ in range(4)]
+    d = decorrelation(xs, dt)
+    assert not d["decorrelated"] and d["time"] is None
+    assert d["late_correlation"] == pytest.approx(a**2, abs=3 * d["band"] / 2.58)
+    # correlated to the start of the last window only: inside the band there alone
+    last = d["window"] * ((n - d["window"]) // d["window"])
+    ys = [x.copy() for x in xs]
+    for y in ys:
+        y[last:] = _ar1(rng, n - last)
+    cut = decorrelation(ys, dt, window=d["window"])
+    assert abs(cut["correlation"][-1]) <= cut["band"] < abs(cut["correlation"][-2])  # inside at the last alone
+    assert not cut["decorrelated"]
+    branches = [{"contact_torque": x, "dt": dt, "folder": f"/sweep/point/seed_{i + 2}"} for i, x in enumerate(xs)]
+    with pytest.raises(pooling.UndecorrelatedBranches, match="independent replicas"):
+        pooling.branch_skip(branches, "auto")
 
 
 def test_a_bad_branch_table_is_refused(tmp_path):

@@ -126,6 +126,24 @@ def test_branches_wait_for_their_trunk_and_a_failed_trunk_fails_the_point():
     assert ok.decide(0, 0) == [2, 3] and ok.is_branch(2) and not ok.is_branch(1)
 
 
+def test_a_point_whose_branches_keep_a_common_part_stops_and_says_why():
+    """Branches that never decorrelate (a shared part to their ends) stop the point: more of them
+    could not help, and its row says to run independent replicas."""
+    rng = np.random.default_rng(4)
+    state = _state(Until(target="shape", max_replicas=8), Branch(), seeds=(1, 2, 3))
+    state.decide(0, 0)
+    state.queued.clear()
+    shared = rng.standard_normal(4000)
+    trunk = 1.0 + 0.01 * rng.standard_normal(4000)
+    state.finished[1] = _replica(1, trunk)
+    for seed in (2, 3):  # the branches: one common part and a little noise of their own
+        torque = 1.0 + 0.01 * (shared + 0.3 * rng.standard_normal(4000))
+        state.finished[seed] = _replica(seed, torque, branch={"trunk": "/x/seed_1"})
+    assert state.decide(0, 0) == []
+    assert state.stop_reason == "branches did not decorrelate: run the point with independent replicas"
+    assert "independent replicas" in state.row["error"]
+
+
 def test_pooling_sums_effective_samples_and_refuses_one_run_twice():
     rng = np.random.default_rng(4)
     a = _replica(1, 1 + 0.01 * rng.standard_normal(400), tau=4.0)

@@ -8,8 +8,12 @@ sample interval, which branches of one trunk share): in consecutive windows it t
 correlation coefficient of each pair's torques, averaged over pairs, and returns the start of
 the first window from which every later window's coefficient stays inside the band of two
 independent series, ``z / sqrt(n_eff)`` with ``n_eff`` the window's effective sample size
-(``z = 2.58``, a 99 % band per window). Two copies of one run never decorrelate
-(``decorrelated`` False).
+(``z = 2.58``, a 99 % band per window). That stretch must span at least
+:data:`MIN_TAIL_WINDOWS` windows: one last window inside the band shows nothing for good. Two
+copies of one run never decorrelate (``decorrelated`` False), nor do branches that keep a common
+part to their ends (their shared cell and, when the plate slides at the drive's speed, one plate
+angle at one time): ``late_correlation`` is then their largest coefficient in the run's second
+half, against ``band``.
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ from couette_dem.stats.timeseries import autocorrelation_time
 BAND_Z = 2.58
 #: fewest effective samples in a window
 MIN_WINDOW_EFFECTIVE = 20
+#: fewest windows, at the end of the branches, that must lie inside the band
+MIN_TAIL_WINDOWS = 2
 
 
 def _window_correlation(a: np.ndarray, b: np.ndarray) -> float:
@@ -54,8 +60,10 @@ def decorrelation(series: list[np.ndarray], dt: float, *, window: int | None = N
         ``time`` (s from the branch start to the end of the first window inside the band for
         good, None when the branches never decorrelate),
         ``decorrelated`` (bool), ``window`` (samples), ``window_s`` (s), ``band`` (the noise
-        half-width of a window's coefficient), ``starts_s`` (window starts, s) and
-        ``correlation`` (mean coefficient over pairs in each window), ``pairs``.
+        half-width of a window's coefficient), ``starts_s`` (window starts, s),
+        ``correlation`` (mean coefficient over pairs in each window), ``pairs``, and
+        ``late_correlation`` and ``late_time_s`` (the coefficient of largest size in the second
+        half of the windows, and its window's start, s).
     """
     if len(series) < 2:
         raise ValueError("decorrelation needs at least two sibling branches")
@@ -74,10 +82,12 @@ def decorrelation(series: list[np.ndarray], dt: float, *, window: int | None = N
     inside = np.abs(corr) <= band
     # the first window from which every later one is inside the band
     first = None
-    for k in range(len(starts)):
+    for k in range(len(starts) - MIN_TAIL_WINDOWS + 1):
         if inside[k:].all():
             first = k
             break
+    half = len(starts) // 2
+    late = half + int(np.argmax(np.abs(corr[half:])))
     return {
         "time": None if first is None else (starts[first] + window) * dt,
         "decorrelated": first is not None,
@@ -87,4 +97,6 @@ def decorrelation(series: list[np.ndarray], dt: float, *, window: int | None = N
         "starts_s": [s * dt for s in starts],
         "correlation": corr.tolist(),
         "pairs": len(pairs),
+        "late_correlation": float(corr[late]),
+        "late_time_s": starts[late] * dt,
     }

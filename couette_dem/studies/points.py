@@ -104,6 +104,8 @@ class PointState:
             return None
         try:
             row = pooling.pool(self._replicas(), bootstrap=bootstrap, seed=seed)
+        except pooling.UndecorrelatedBranches as err:
+            return {"error": str(err), "undecorrelated": True}
         except CouetteError as err:
             return {"error": str(err)}
         decorrelation = self.skip.get("decorrelation")
@@ -133,6 +135,9 @@ class PointState:
             return []
         if _target_reached(self.until, self.row):
             self.stop_reason = "target reached"
+            return []
+        if self.row is not None and self.row.get("undecorrelated"):
+            self.stop_reason = "branches did not decorrelate: run the point with independent replicas"
             return []
         if _budget_allows(self) and self.seeds[-1] < MAX_SEED:
             added = max(self.seeds) + 1

@@ -173,6 +173,10 @@ def check_distinct(replicas: list[dict]) -> None:
                 )
 
 
+class UndecorrelatedBranches(CouetteError):
+    """Sibling branches whose torques stay correlated to their ends: more of them cannot help."""
+
+
 def branch_skip(branches: list[dict], skip: float | str) -> dict[str, Any]:
     """How much of each branch to leave out: ``skip`` seconds, or with ``"auto"`` the measured
     decorrelation time of the sibling ``branches`` (:func:`couette_dem.studies.branching.decorrelation`;
@@ -186,9 +190,13 @@ def branch_skip(branches: list[dict], skip: float | str) -> dict[str, Any]:
         return {"skip_s": 0.0, "decorrelation": None}
     measured = decorrelation([b["contact_torque"] for b in branches], branches[0]["dt"])
     if not measured["decorrelated"]:
-        raise CouetteError(
+        raise UndecorrelatedBranches(
             f"the {len(branches)} branches of {Path(branches[0]['folder']).parent} did not decorrelate within their "
-            "runs: raise branch.perturbation or run.measure_time"
+            f"runs (their torques' correlation is still {measured['late_correlation']:.2g} at "
+            f"t = {measured['late_time_s']:.3g} s, against a noise band of {measured['band']:.2g}): they keep a part "
+            "in common, e.g. the cell they share, whose glued layers the plate meets at the same angle at the same "
+            "time when it slides at the drive's speed; more branches cannot help: run the point with independent "
+            "replicas (no [branch]), or raise branch.perturbation or run.measure_time"
         )
     return {"skip_s": float(measured["time"]), "decorrelation": measured}
 

@@ -55,7 +55,7 @@ def row(state: PointState, spec: SweepSpec) -> dict:
     out: dict[str, Any] = {"point": state.name, **{k: values[k] for k in spec.swept_keys}}
     stats = state.row or {}
     out.update(dict.fromkeys(pooling.STATISTICS_UNITS))
-    out.update({k: v for k, v in stats.items() if k != "error"})
+    out.update({k: v for k, v in stats.items() if k not in ("error", "undecorrelated")})
     errors = [f"seed {s}: {e}" for s, e in sorted(state.failed.items())]
     if "error" in stats:
         errors.insert(0, stats["error"])
