@@ -11,9 +11,8 @@ independent series, ``z / sqrt(n_eff)`` with ``n_eff`` the window's effective sa
 (``z = 2.58``, a 99 % band per window). That stretch must span at least
 :data:`MIN_TAIL_WINDOWS` windows: one last window inside the band shows nothing for good. Two
 copies of one run never decorrelate (``decorrelated`` False), nor do branches that keep a common
-part to their ends (their shared cell and, when the plate slides at the drive's speed, one plate
-angle at one time): ``late_correlation`` is then their largest coefficient in the run's second
-half, against ``band``.
+part to their ends (such as the bed below the sheared layer, which a kick hardly stirs):
+``late_correlation`` is then their largest coefficient in the run's second half, against ``band``.
 """
 
 from __future__ import annotations

@@ -194,9 +194,9 @@ def branch_skip(branches: list[dict], skip: float | str) -> dict[str, Any]:
             f"the {len(branches)} branches of {Path(branches[0]['folder']).parent} did not decorrelate within their "
             f"runs (their torques' correlation is still {measured['late_correlation']:.2g} at "
             f"t = {measured['late_time_s']:.3g} s, against a noise band of {measured['band']:.2g}): they keep a part "
-            "in common, e.g. the cell they share, whose glued layers the plate meets at the same angle at the same "
-            "time when it slides at the drive's speed; more branches cannot help: run the point with independent "
-            "replicas (no [branch]), or raise branch.perturbation or run.measure_time"
+            "in common, such as the bed below the sheared layer, which their kick hardly stirs; more branches cannot "
+            "help: run the point with independent replicas (no [branch]), or raise branch.perturbation or "
+            "run.measure_time"
         )
     return {"skip_s": float(measured["time"]), "decorrelation": measured}
 
