@@ -135,7 +135,8 @@ def test_fbm_warm_up_fills_the_cache_and_changes_no_result(tmp_path, capsys):
     res = json.loads(_couette(["fbm", "--warm-up", "--json"], env))
     assert res["cache"] and all(Path(c).parent == tmp_path for c in res["cache"])
     names = {p.name.split("-")[0] for p in tmp_path.rglob("*.nbi")}
-    assert {"rfbm._rfbm_rows", "els._cascade_rows", "thresholds._uniform_rows", "healing._heal_kernel"} <= names
+    expected = {"rfbm_heap._rfbm_rows", "rfbm.rfbm_bundle", "els._cascade_rows", "thresholds._uniform_rows"}
+    assert expected | {"healing._heal_kernel"} <= names
     assert res["cached"] == len(names) <= res["kernels"]
     argv = ["fbm", "--fibers", "20", "--bundles", "300", "--bootstrap", "0", "--json"]
     after = json.loads(_couette(argv, env))
@@ -151,10 +152,11 @@ def test_fbm_warm_up_fills_the_cache_and_changes_no_result(tmp_path, capsys):
 
 
 def test_kernel_dependencies_follow_the_calls():
-    from couette_dem.fbm import els, healing, rfbm, thresholds
+    from couette_dem.fbm import els, healing, rfbm, rfbm_heap, thresholds
     from couette_dem.fbm.warmup import dependencies, kernels
 
     assert dependencies(rfbm) == {rfbm, thresholds}
+    assert dependencies(rfbm_heap) == {rfbm_heap, rfbm, thresholds}
     assert dependencies(healing) == {healing, rfbm, thresholds}
     assert dependencies(els) == {els}
     assert rfbm.rfbm_bundle in kernels([rfbm]) and thresholds.uniform_at not in kernels([rfbm])

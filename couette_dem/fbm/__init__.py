@@ -36,7 +36,7 @@ from typing import Any
 from .els import daniels_asymptotics, els_cascade, els_strength, smith_mean
 from .fits import fit_burst_exponent, fit_load_tail
 from .healing import HealingTrace, drive_with_healing
-from .rfbm import rfbm_run
+from .rfbm_heap import rfbm_run
 from .run import FBMResult, run_bundles, summarize
 from .thresholds import FAMILIES, Thresholds, as_thresholds, parse_thresholds
 from .warmup import drop_stale_caches, warm_up

@@ -18,7 +18,7 @@ from couette_dem.common.errors import ConfigError
 
 from .els import els_cascade, els_strength
 from .reference import rfbm_bundle_py, stream_key_py
-from .rfbm import rfbm_run
+from .rfbm_heap import rfbm_run
 from .run import run_bundles
 from .thresholds import STREAM_SHARING, Thresholds, as_seed, as_thresholds
 

@@ -61,20 +61,21 @@ uniforms are below 1, so the picks ``int(u * n)`` and ``int(u * (n - 1))`` stay 
 and numba keys the on-disk cache of this module to this file alone: after an edit of
 ``thresholds.py``, :func:`couette_dem.fbm.warmup.drop_stale_caches` empties it.)
 :func:`load_step` is one step of the rule (the healing bundle drives with it);
-:func:`rfbm_bundle`, the kernel of :func:`rfbm_run`, runs the same steps in one loop, stops
-the final cascade once it cannot end, and gives the same numbers bit for bit (tested, as is
-its agreement with the plain-Python loop of :mod:`couette_dem.fbm.reference`). Both pass a
-failed fiber's load on with the same inlined helpers, :func:`_break` and
-:func:`_share_randomly`.
+:func:`rfbm_bundle` runs the same steps in one loop, stops the final cascade once it cannot end,
+and gives the same numbers bit for bit (tested, as is its agreement with the plain-Python loop
+of :mod:`couette_dem.fbm.reference`); both find the weakest fiber by a scan, ~N^2 a bundle.
+:func:`couette_dem.fbm.rfbm_heap.rfbm_run` drives with
+:func:`~couette_dem.fbm.rfbm_heap.rfbm_heap_bundle` instead, which keeps the slacks in a heap
+(O(N log N) a bundle) and gives the same numbers again (``kernel="scan"`` runs
+:func:`rfbm_bundle`, the reference).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
-from numpy.typing import ArrayLike
+from numba import njit
 
-from .thresholds import STREAM_SHARING, stream_key, uniform_at
+from .thresholds import uniform_at
 
 
 @njit(cache=True, inline="always")
@@ -360,69 +361,3 @@ def rfbm_bundle(x, key, slack, ids, pos, queue, inq, saved, hist, check, save):
             err = abs(total - force) / force if force > 0 else abs(total)
             if err > error:
                 error = err
-
-
-@njit(cache=True, parallel=True)
-def _rfbm_rows(x, seed, start, n_blocks, keep, check):
-    m, n = x.shape
-    strength = np.empty(m)
-    n_final = np.empty(m, dtype=np.int64)
-    error = np.zeros(m)
-    loads = np.full((min(keep, m), n), np.nan)
-    hist = np.zeros((n_blocks, n + 1), dtype=np.int64)
-    for blk in prange(n_blocks):
-        lo = blk * m // n_blocks
-        hi = (blk + 1) * m // n_blocks
-        slack = np.empty(n)
-        saved = np.empty(n)
-        ids = np.empty(n, dtype=np.int64)
-        pos = np.empty(n, dtype=np.int64)
-        queue = np.empty(n, dtype=np.int64)
-        inq = np.empty(n, dtype=np.bool_)
-        for b in range(lo, hi):
-            key = stream_key(seed, np.uint64(STREAM_SHARING), np.uint64(start + b))
-            s, k, e = rfbm_bundle(x[b], key, slack, ids, pos, queue, inq, saved, hist[blk], check, b < keep)
-            strength[b] = s
-            n_final[b] = k
-            error[b] = e
-            if b < keep and s > 0:
-                mean = s / k
-                for j in range(k):
-                    loads[b, j] = saved[j] / mean
-    return strength, n_final, error, loads, hist.sum(axis=0)
-
-
-def rfbm_run(
-    x: ArrayLike, seed: int | np.integer, start: int = 0, keep: int = 0, check: bool = False
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Load bundles with random load sharing to complete failure.
-
-    Parameters
-    ----------
-    x : ndarray, shape (M, N)
-        Thresholds of bundles ``start .. start+M-1``.
-    seed : numpy.uint64
-        Run seed; bundle ``start + i`` uses the sharing stream keyed by ``(seed, start + i)``.
-    start : int
-        Global index of the first row.
-    keep : int
-        Keep the normalised loads before the final rupture of the first ``keep`` rows.
-    check : bool
-        Measure the load conservation error after every cascade.
-
-    Returns
-    -------
-    strength : ndarray (M,)
-        External load at failure (divide by N for the load per fiber).
-    n_final : ndarray of int (M,)
-        Fibers intact just before the final rupture.
-    error : ndarray (M,)
-        Largest relative conservation error of each bundle (zeros unless ``check``).
-    loads : ndarray (min(keep, M), N)
-        Loads before the final rupture over their bundle's mean, NaN-padded.
-    burst_hist : ndarray of int (N + 1,)
-        Burst counts by size, final cascades excluded.
-    """
-    x = np.ascontiguousarray(x, dtype=float)
-    n_blocks = max(1, min(x.shape[0], 64))
-    return _rfbm_rows(x, np.uint64(seed), np.int64(start), n_blocks, int(keep), bool(check))

@@ -18,7 +18,7 @@ from couette_dem.common.errors import ConfigError, InputDataError
 
 from .els import els_cascade
 from .fits import fit_burst_exponent, fit_load_tail
-from .rfbm import rfbm_run
+from .rfbm_heap import rfbm_run
 from .thresholds import Thresholds, as_seed, as_thresholds
 
 SHARING = ("equal", "random")

@@ -26,11 +26,11 @@ from types import ModuleType
 
 from numba.core.dispatcher import Dispatcher
 
-from . import els, healing, rfbm, thresholds
+from . import els, healing, rfbm, rfbm_heap, thresholds
 from .run import run_bundles
 
 #: the modules that hold jitted kernels
-KERNEL_MODULES: tuple[ModuleType, ...] = (thresholds, rfbm, els, healing)
+KERNEL_MODULES: tuple[ModuleType, ...] = (thresholds, rfbm, rfbm_heap, els, healing)
 
 
 def kernels(modules: Iterable[ModuleType] = KERNEL_MODULES) -> list[Dispatcher]:
