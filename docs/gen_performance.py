@@ -299,7 +299,36 @@ def _fbm(res: dict, part: str | None) -> list[str]:
         f"{fmt(res.get('time_1e6_bundles_s'))} s; the kernel and the loop give the same strengths: "
         f"{fmt(res.get('agree'))}.",
     ]
-    return lines + table(["what", "throughput", "timed on"], rows) + tail
+    return lines + table(["what", "throughput", "timed on"], rows) + tail + _fbm_sizes(res)
+
+
+def _fbm_sizes(res: dict) -> list[str]:
+    """The heap's and the scan's random-sharing kernels side by side, by bundle size."""
+    sizes = res.get("kernel_sizes") or []
+    if not sizes:
+        return []
+    rows = [
+        [
+            fmt(r.get("fibers")),
+            fmt(r.get("bundles")),
+            f"{fmt(r.get('heap_bundles_per_s'))}",
+            fmt(r.get("scan_bundles_per_s")) if r.get("scan_bundles_per_s") else "not timed",
+            fmt(r.get("ratio")),
+            fmt(r.get("agree")),
+            fmt(r.get("auto")),
+        ]
+        for r in sizes
+    ]
+    head = ["N (fibers)", "bundles timed", "heap: bundles/s", "scan: bundles/s", "heap / scan", "same numbers"]
+    lead = [
+        "",
+        "The two random-sharing kernels on the same bundles, by size: the heap's (an indexed min-heap of the "
+        "slacks, O(N log N) a bundle) and the scan's (a scan of the slacks at every load step, ~N^2); "
+        "`rfbm_run` drives with the one in the last column. Same numbers: strengths, final sizes and bursts "
+        "equal to the last bit.",
+        "",
+    ]
+    return lead + table([*head, "used"], rows)
 
 
 def _stiffness(res: dict, part: str | None) -> list[str]:

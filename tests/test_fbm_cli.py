@@ -86,6 +86,11 @@ def test_fbm_bench_reports_ratio_and_machine(capsys):
                 "1",
                 "--els-bundles",
                 "2000",
+                "--sizes",
+                "50",
+                "3000",
+                "--scan-max",
+                "50",
                 "--json",
             ]
         )
@@ -99,6 +104,11 @@ def test_fbm_bench_reports_ratio_and_machine(capsys):
     assert out["els_fibers"] == 2000 * out["fibers"]
     assert out["ratio"] == pytest.approx(out["rfbm_kernel_bundles_per_s"] / out["python_bundles_per_s"])
     assert out["time_1e6_bundles_s"] == pytest.approx(1e6 / out["rfbm_run_bundles_per_s"])
+    small, large = out["kernel_sizes"]  # the two kernels side by side where the scan is timed, the heap alone above
+    assert (small["fibers"], small["agree"], small["auto"]) == (50, True, "scan")
+    assert small["ratio"] == pytest.approx(small["heap_bundles_per_s"] / small["scan_bundles_per_s"])
+    assert (large["fibers"], large["scan_bundles_per_s"], large["auto"]) == (3000, None, "heap")
+    assert large["heap_bundles_per_s"] > 0
 
 
 def test_figure3_script(tmp_path, capsys):

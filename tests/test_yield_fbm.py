@@ -32,13 +32,63 @@ def test_rfbm_strengths_match_their_own_size():
         assert res["rfbm"][f"{key}_ci"][0] < res["rfbm"][key] < res["rfbm"][f"{key}_ci"][1]
 
 
-def test_gaussian_torques_of_small_spread_are_told_apart():
-    """Gaussian f_s of CV 0.01, far below the CV of any scanned bundle: no N matches."""
+def test_a_large_bundle_is_matched_inside_the_grown_scan():
+    """f_s that are RFBM strengths of N = 3000 (300 slips, another seed), against a scan that
+    starts at 10..160 fibers: the scan grows just past the DEM CV's interval (its last CV below
+    the interval's lower end, the one before not), N and both ends of its interval are
+    interpolated, the interval holds 3000, neither test rejects, and the RFBM side's intervals
+    are the narrower."""
+    f_s = 0.03 * run_bundles(3000, 300, "exponential:scale=1", "random", seed=97).strength  # N m
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, scan_bundles=2000, bundles=3000, seed=1, bootstrap=1000)
+    json.dumps(res)
+    m = res["match"]
+    assert res["note"] is None and m["bracketed"] and m["n_fibers_extrapolated"] is None
+    scan = m["scan"]
+    assert scan["sizes"][: len(SIZES)] == list(SIZES) and scan["sizes"][-1] > 3000
+    low = res["dem"]["cv_ci"][0]
+    assert scan["cv"][-1] < low <= min(scan["cv"][:-1])
+    assert scan["bundles"][-1] < 2000  # fewer bundles where they are large
+    lo, hi = m["n_fibers_ci"]
+    assert lo < 3000 < hi and hi / lo < 2
+    assert m["n_fibers_used"] == round(m["n_fibers"])
+    assert res["tests"]["anderson_darling"]["p_value"] > 0.01
+    assert res["tests"]["ks"]["p_value"] > 0.01
+    assert abs(res["difference"]["cv"]) < 0.1 * res["dem"]["cv"]
+    for key in ("skewness", "cv", "lognormal_sigma"):
+        assert res["width_ratio"][key] > 2, key
+
+
+def test_a_uniform_law_of_a_large_bundles_cv_is_rejected():
+    """1000 uniform f_s of the CV of a 3000-fiber bundle: the scan matches N ~ 3000 as well,
+    but both two-sample tests reject the flat law against the bundles' near-Gaussian one."""
+    cv = 0.0345  # the CV of S/<S> at N = 3000 (exponential thresholds), as measured above
+    f_s = np.random.default_rng(3).uniform(1 - cv * 3**0.5, 1 + cv * 3**0.5, 1000)
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, scan_bundles=2000, bundles=3000, seed=1, bootstrap=500)
+    assert res["match"]["bracketed"]
+    assert 2000 < res["match"]["n_fibers"] < 4500
+    assert res["tests"]["anderson_darling"]["p_value"] < 0.01
+    assert res["tests"]["ks"]["p_value"] < 0.01
+
+
+def test_gaussian_torques_below_the_cv_at_the_cap_are_told_apart():
+    """Gaussian f_s of CV 0.01 against a scan capped at 160 fibers (CV ~0.12 there): no N
+    matches, the note says the scan stopped at its cap, and nothing is compared."""
     f_s = np.random.default_rng(2).normal(0.03, 0.0003, 200)
-    res = compare_yield_with_rfbm(f_s, sizes=SIZES, bundles=BUNDLES, seed=1, bootstrap=500)
-    assert res["match"]["n_fibers"] is None
-    assert "more than scanned" in res["note"]
-    assert res["rfbm"] is None and res["tests"] is None
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, max_fibers=160, bundles=BUNDLES, seed=1, bootstrap=500)
+    assert res["match"]["n_fibers"] is None and not res["match"]["bracketed"]
+    assert "more than scanned" in res["note"] and "stops at 160 fibers" in res["note"]
+    assert res["rfbm"] is None and res["tests"] is None and res["bundles"] is None
+
+
+def test_an_interval_past_the_cap_is_open_above():
+    """Ten f_s of a 60-fiber bundle, a scan capped at 160: N is matched, but the lower end of
+    the DEM CV's wide interval lies below the CV at the cap, so N's interval is open above."""
+    f_s = run_bundles(60, 10, "exponential:scale=1", "random", seed=95).strength
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, max_fibers=160, bundles=BUNDLES, seed=1, bootstrap=500)
+    m = res["match"]
+    assert m["n_fibers"] is not None and not m["bracketed"]
+    assert m["n_fibers_ci"][0] is not None and m["n_fibers_ci"][1] is None
+    assert "open end" in res["note"] and res["rfbm"] is not None
 
 
 def test_gaussian_torques_of_a_matching_spread_are_rejected():
@@ -88,10 +138,10 @@ def test_count_strong_chains_on_a_hand_made_network():
 
 
 def test_a_cv_beyond_the_scan_gives_an_extrapolated_size():
-    """RFBM strengths of N = 640 against a scan that stops at 160: no N is compared, but the
+    """RFBM strengths of N = 640 against a scan capped at 160: no N is compared, but the
     scan's own CV power law carried on finds ~640 (within the extrapolation's ~35 %)."""
     f_s = 0.03 * run_bundles(640, 2000, "exponential:scale=1", "random", seed=98).strength
-    res = compare_yield_with_rfbm(f_s, sizes=SIZES, bundles=BUNDLES, seed=1, bootstrap=200)
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, max_fibers=160, bundles=BUNDLES, seed=1, bootstrap=200)
     assert res["match"]["n_fibers"] is None and "more than scanned" in res["note"]
     assert 640 / 1.35 < res["match"]["n_fibers_extrapolated"] < 640 * 1.35
 
@@ -99,6 +149,7 @@ def test_a_cv_beyond_the_scan_gives_an_extrapolated_size():
 def test_the_one_line_reading_says_why_nothing_was_compared():
     from couette_dem.presentation.torque_text import yield_text
 
-    beyond = compare_yield_with_rfbm(np.random.default_rng(2).normal(0.03, 0.0003, 50), sizes=SIZES, bundles=500)
+    small = np.random.default_rng(2).normal(0.03, 0.0003, 50)
+    beyond = compare_yield_with_rfbm(small, sizes=SIZES, max_fibers=160, bundles=500)
     assert "more than scanned" in yield_text(beyond)
     assert "at least 5" in yield_text(compare_yield_with_rfbm([0.03, 0.031, 0.029]))

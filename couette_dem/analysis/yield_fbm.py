@@ -7,7 +7,10 @@ side by side, each over its own mean, so that only the shape is compared:
 
 * its size: the RFBM's number of fibers N is chosen so that the coefficient of variation (CV)
   of S/<S> equals that of f_s/<f_s> (the CV falls about as N^-1/2), scanning N on a log grid
-  and interpolating log CV in log N; the DEM CV's interval gives N's interval;
+  and interpolating log CV in log N; the DEM CV's interval gives N's interval. The grid grows
+  past its last size (up to :data:`MAX_FIBERS`) until the RFBM's CV falls below the lower end
+  of the DEM CV's interval, so that N and its interval are interpolated, never extrapolated
+  (the bundles of many fibers run on the heap-driven kernel, :mod:`couette_dem.fbm.rfbm_heap`);
 * at that N: the skewness, the CV and the log-normal sigma of both, each with its interval
   (the DEM's from a bootstrap over the slips, the RFBM's from one over its bundles) and the
   interval of their difference (DEM - RFBM, the two resampled independently);
@@ -42,6 +45,23 @@ DEFAULT_THRESHOLDS = FIGURE3_FAMILIES[0]
 DEFAULT_SIZES = tuple(int(round(v)) for v in np.geomspace(10, 1000, 11))
 #: fewest slips compared
 MIN_SLIPS = 5
+#: the largest bundle the CV scan grows to (fibers)
+MAX_FIBERS = 1_000_000
+#: fibers loaded per size of the scan past its first sizes: its bundles are this over N, at
+#: least :data:`MIN_SCAN_BUNDLES` (the CV to ~7 %, N to ~14 %, against the factor of ~2 of the
+#: DEM's own N interval from tens of slips)
+SCAN_FIBERS = 4_000_000
+MIN_SCAN_BUNDLES = 100
+#: a grown scan's next size is the last one times (last CV / target CV)^2 times this margin,
+#: the CV's N^-1/2 carried on, between the grid's own ratio and ten
+GROWTH_MARGIN = 1.3
+#: bundles compared at the matched N: this many per slip (the RFBM side's intervals ~10x
+#: narrower than the DEM's), at least :data:`MIN_BUNDLES`, at most :data:`MAX_BUNDLES`, and
+#: no more than :data:`COMPARE_FIBERS` fibers in all unless that leaves fewer than 25 per slip
+BUNDLES_PER_SLIP = 100
+MIN_BUNDLES = 2000
+MAX_BUNDLES = 20_000
+COMPARE_FIBERS = 20_000_000
 _STATS = ("skewness", "cv", "lognormal_sigma")
 
 
@@ -119,14 +139,47 @@ def _size_for_cv(sizes: np.ndarray, cvs: np.ndarray, cv: float) -> float | None:
     return float(np.exp(np.interp(-target, -log_cv, np.log(sizes))))
 
 
+def _scan_bundles(n_fibers: int, most: int) -> int:
+    """Bundles of the scan at ``n_fibers``: ``most`` up to SCAN_FIBERS / most fibers, fewer above."""
+    return int(min(most, max(MIN_SCAN_BUNDLES, SCAN_FIBERS // n_fibers)))
+
+
+def _scan(
+    sizes: Sequence[int], target: float, max_fibers: int, bundles: int, thresholds: str, seed: int
+) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """CV(S/<S>) on ``sizes``, then on sizes grown past them until the CV falls below ``target``
+    (or ``max_fibers`` is scanned): the sizes, their CVs and bundles (size ``i`` uses seed ``seed + i``)."""
+    grid = sorted({int(n) for n in sizes})
+    ratio = grid[-1] / grid[-2]
+    cvs: list[float] = []
+    used: list[int] = []
+
+    def add(n: int) -> None:
+        used.append(_scan_bundles(n, bundles))
+        cvs.append(float(_row_stats(_strengths(n, used[-1], thresholds, seed + len(cvs)))["cv"]))
+
+    for n in grid:
+        add(n)
+    while math.isfinite(target) and min(cvs) >= target and grid[-1] < max_fibers:
+        step = GROWTH_MARGIN * (min(cvs) / target) ** 2 if target > 0 else 10.0
+        grid.append(min(int(max_fibers), int(round(grid[-1] * min(10.0, max(ratio, step))))))
+        add(grid[-1])
+    return np.array(grid, dtype=float), np.array(cvs), used
+
+
 def _match(
-    sizes: Sequence[int], cv: float, cv_ci: list[float] | None, bundles: int, thresholds: str, seed: int
+    sizes: Sequence[int],
+    cv: float,
+    cv_ci: list[float] | None,
+    bundles: int,
+    thresholds: str,
+    seed: int,
+    max_fibers: int = MAX_FIBERS,
 ) -> dict:
-    """The scan of CV(S/<S>) over ``sizes`` and the N (with its interval) that matches ``cv``."""
-    grid = np.array(sorted({int(n) for n in sizes}), dtype=float)
-    cvs = np.array(
-        [float(_row_stats(_strengths(int(n), bundles, thresholds, seed + i))["cv"]) for i, n in enumerate(grid)]
-    )
+    """The scan of CV(S/<S>), grown until it brackets the DEM CV's interval, and the N (with
+    its interval) that matches ``cv``."""
+    target = min(cv, cv_ci[0]) if cv_ci is not None else cv
+    grid, cvs, used = _scan(sizes, target, max_fibers, bundles, thresholds, seed)
     n_match = _size_for_cv(grid, cvs, cv)
     ci = None
     if cv_ci is not None:  # the larger CV, the fewer fibers
@@ -139,6 +192,8 @@ def _match(
             f"the DEM's CV {cv:.3g} is outside the scan's [{cvs.min():.3g}, {cvs.max():.3g}]: "
             f"N would be {side} than scanned"
         )
+        if side == "more":
+            note += f" (the scan stops at {int(grid[-1]):,} fibers)"
         if math.isfinite(cv) and cv > 0 and grid.size >= 3:
             # CV ~ N^slope, the slope of the scan's end on that side (about -1/2)
             ends = slice(None, 3) if side == "fewer" else slice(-3, None)
@@ -147,15 +202,27 @@ def _match(
                 extrapolated = float(np.exp((math.log(cv) - icpt) / slope))
                 note += f" (~{extrapolated:.3g} by the scan's CV ~ N^{slope:.2f} carried on)"
     elif ci is not None and None in ci:
-        note = "the DEM CV's interval reaches beyond the scan: an open end of N's interval is None"
+        note = (
+            "the DEM CV's interval reaches beyond the scan "
+            f"({int(grid[0]):,} to {int(grid[-1]):,} fibers, CV {cvs.max():.3g} to {cvs.min():.3g}): "
+            "an open end of N's interval is None"
+        )
     return {
         "n_fibers": n_match,
         "n_fibers_ci": ci,
         "n_fibers_used": None,
         "n_fibers_extrapolated": extrapolated,
-        "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist()},
+        "bracketed": n_match is not None and ci is not None and None not in ci,
+        "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist(), "bundles": used},
         "note": note,
     }
+
+
+def _compare_bundles(n_slips: int, n_fibers: int) -> int:
+    """Bundles compared at ``n_fibers``: BUNDLES_PER_SLIP per slip in [MIN_BUNDLES, MAX_BUNDLES],
+    cut to COMPARE_FIBERS fibers in all but not below 25 per slip."""
+    wanted = min(MAX_BUNDLES, max(MIN_BUNDLES, BUNDLES_PER_SLIP * n_slips))
+    return int(min(wanted, max(25 * n_slips, COMPARE_FIBERS // n_fibers)))
 
 
 def _two_sample_tests(x: np.ndarray, s: np.ndarray) -> dict:
@@ -178,8 +245,9 @@ def compare_yield_with_rfbm(
     *,
     thresholds: str = DEFAULT_THRESHOLDS,
     sizes: Sequence[int] = DEFAULT_SIZES,
-    bundles: int = 20_000,
+    bundles: int | None = None,
     scan_bundles: int = 4000,
+    max_fibers: int = MAX_FIBERS,
     seed: int = 0,
     confidence: float = 0.95,
     bootstrap: int = 2000,
@@ -195,13 +263,21 @@ def compare_yield_with_rfbm(
         Fiber threshold SPEC of the RFBM (:mod:`couette_dem.fbm.thresholds`); by default the
         exponential of the paper's Fig. 3.
     sizes : sequence of int
-        Fibers per bundle scanned to match the CV (>= 2 values; default 10 to 1000 on a log
-        grid).
-    bundles : int
-        RFBM bundles at the matched N, the sample compared.
+        The first fibers per bundle scanned to match the CV (>= 2 values, fibers; default 10 to
+        1000 on a log grid); the scan grows past them until the CV falls below the DEM CV's
+        interval, each size the last times (CV / target)^2 (:data:`GROWTH_MARGIN`), at least the
+        grid's own ratio, at most ten.
+    bundles : int, optional
+        RFBM bundles at the matched N, the sample compared; by default :data:`BUNDLES_PER_SLIP`
+        per slip within [:data:`MIN_BUNDLES`, :data:`MAX_BUNDLES`], fewer where that would load
+        more than :data:`COMPARE_FIBERS` fibers (never fewer than 25 per slip).
     scan_bundles : int
-        RFBM bundles per size of the CV scan (4000: the CV to ~1.1 %, against the ~20 % of a
-        few tens of slips).
+        RFBM bundles per size of the CV scan up to SCAN_FIBERS / scan_bundles fibers (4000: the
+        CV to ~1.1 %, against the ~20 % of a few tens of slips); above, SCAN_FIBERS / N of them,
+        at least :data:`MIN_SCAN_BUNDLES`.
+    max_fibers : int
+        The largest size the scan grows to (fibers); a DEM CV below the CV there leaves N, or the
+        upper end of its interval, unknown (a note says so).
     seed : int
         Seed of the RFBM runs (size ``i`` of the scan uses ``seed + i``, the matched N ``seed``)
         and of the bootstraps.
@@ -215,28 +291,33 @@ def compare_yield_with_rfbm(
     dict
         Plain JSON-ready numbers (None where undefined):
 
-        ``n_slips``; ``thresholds``; ``bundles``; ``confidence``; ``note`` (None, or why the
-        comparison is short: fewer than :data:`MIN_SLIPS` slips, a CV outside the scan);
+        ``n_slips``; ``thresholds``; ``bundles`` (compared at the matched N; None when nothing
+        is compared); ``confidence``; ``note`` (None, or why the comparison is short: fewer than
+        :data:`MIN_SLIPS` slips, a CV outside the scan, an interval reaching past it);
         ``dem`` and ``rfbm``: {``skewness``, ``cv``, ``lognormal_sigma`` (std of ln(x / <x>)),
         each with ``_ci`` [low, high]} of f_s/<f_s> and of S/<S> at the matched N (all
         dimensionless); ``difference``: {``skewness``, ``cv``, ``lognormal_sigma`` (DEM -
         RFBM), each with ``_ci``; the CV's is ~0 by construction, a check of the match};
-        ``match``: {``n_fibers`` (float, the N whose CV is the DEM's),
-        ``n_fibers_ci`` (from the DEM CV's interval; an end None beyond the scan),
+        ``width_ratio``: {the same keys: the DEM interval's width over the RFBM's, how much the
+        RFBM side is the better known}; ``match``: {``n_fibers`` (float, the N whose CV is the
+        DEM's), ``n_fibers_ci`` (from the DEM CV's interval; an end None beyond the scan),
         ``n_fibers_used`` (the integer N compared), ``n_fibers_extrapolated`` (where the DEM's
         CV lies beyond the scan: the N at which the CV's power law of the scan's last three
-        sizes on that side reaches it, not compared), ``scan`` {sizes, cv}, ``note``}; ``tests``:
-        {``anderson_darling`` {statistic, p_value (capped to p_value_range by scipy)}, ``ks``
-        {statistic, p_value}} of f_s/<f_s> against S/<S>.
+        sizes on that side reaches it, not compared), ``bracketed`` (N and both ends of its
+        interval interpolated in the scan), ``scan`` {sizes (fibers), cv, bundles}, ``note``};
+        ``tests``: {``anderson_darling`` {statistic, p_value (capped to p_value_range by
+        scipy)}, ``ks`` {statistic, p_value}} of f_s/<f_s> against S/<S>.
 
     Notes
     -----
-    N's interval carries the DEM CV's uncertainty only: with ``bundles`` bundles the scan's CV
-    is known to ~``1 / sqrt(2 bundles)`` relative (0.5 % at 20 000), far less than that of a few
-    hundred slips. The two-sample tests have little power with tens of slips (a Gaussian of the
-    matched CV is rejected only from thousands: tests/test_yield_fbm.py); the skewness'
-    difference and its interval say more. Cost: the scan runs ``bundles`` bundles per size,
-    ~10 s of one core with the defaults.
+    N's interval carries the DEM CV's uncertainty only: the scan's CV is known to
+    ~``1 / sqrt(2 bundles)`` relative (1.1 % with 4000 bundles, 7 % with 100 at the largest
+    sizes), less than that of tens of slips. The two-sample tests have little power with tens
+    of slips (a Gaussian of the matched CV is rejected only from thousands:
+    tests/test_yield_fbm.py); the skewness' difference and its interval say more. Cost (one
+    core): the scan to 1000 fibers ~1e7 fibers loaded, each grown size up to SCAN_FIBERS or
+    100 bundles, the compared sample up to COMPARE_FIBERS, at ~0.1-0.5 us a fiber (more for
+    larger bundles): seconds to half a minute; a scan that grows to 1e6 fibers takes minutes.
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence!r} is invalid: must lie in (0, 1)")
@@ -245,12 +326,13 @@ def compare_yield_with_rfbm(
     out: dict = {
         "n_slips": int(f.size),
         "thresholds": thresholds,
-        "bundles": int(bundles),
+        "bundles": None,
         "confidence": confidence,
         "note": None,
         "dem": None,
         "rfbm": None,
         "difference": None,
+        "width_ratio": None,
         "match": None,
         "tests": None,
     }
@@ -264,22 +346,31 @@ def compare_yield_with_rfbm(
     x = f / f.mean()
     boot_dem = _bootstrap(x, bootstrap, rng)
     out["dem"] = _side(x, boot_dem, confidence)
-    match = _match(sizes, out["dem"]["cv"], out["dem"]["cv_ci"], scan_bundles, thresholds, seed)
+    match = _match(sizes, out["dem"]["cv"], out["dem"]["cv_ci"], scan_bundles, thresholds, seed, max_fibers)
     out["match"] = match
+    out["note"] = match["note"]
     if match["n_fibers"] is None:
-        out["note"] = match["note"]
         return out
     n_used = max(2, int(round(match["n_fibers"])))
     match["n_fibers_used"] = n_used
-    s = _strengths(n_used, bundles, thresholds, seed)
+    out["bundles"] = int(bundles) if bundles is not None else _compare_bundles(f.size, n_used)
+    s = _strengths(n_used, out["bundles"], thresholds, seed)
     boot_rfbm = _bootstrap(s, bootstrap, rng)
     out["rfbm"] = _side(s, boot_rfbm, confidence)
+    out["difference"], out["width_ratio"] = _differences(out["dem"], out["rfbm"], boot_dem, boot_rfbm, confidence)
+    out["tests"] = _two_sample_tests(x, s)
+    return out
+
+
+def _differences(dem: dict, rfbm: dict, boot_dem: dict, boot_rfbm: dict, confidence: float) -> tuple[dict, dict]:
+    """DEM - RFBM of each statistic with its interval, and the DEM interval's width over the RFBM's."""
     diff: dict = {}
+    ratio: dict = {}
     for key in _STATS:
-        a, b = out["dem"][key], out["rfbm"][key]
+        a, b = dem[key], rfbm[key]
         diff[key] = a - b if a is not None and b is not None else None
         diff[f"{key}_ci"] = _interval(boot_dem[key] - boot_rfbm[key], confidence)
-    out["difference"] = diff
-    out["tests"] = _two_sample_tests(x, s)
-    out["note"] = match["note"]
-    return out
+        wide, narrow = dem[f"{key}_ci"], rfbm[f"{key}_ci"]
+        known = wide and narrow and narrow[1] > narrow[0]
+        ratio[key] = (wide[1] - wide[0]) / (narrow[1] - narrow[0]) if known else None
+    return diff, ratio

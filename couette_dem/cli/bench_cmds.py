@@ -76,6 +76,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument("--repeats", type=count(1), default=3, help="timings per figure (median reported)")
         p.add_argument("--threads", type=count(1), default=1, help="numba threads (default 1: one core)")
         p.add_argument("--els-bundles", type=count(1), default=100_000, help="bundles of the ELS timings")
+        p.add_argument(
+            "--sizes",
+            type=count(2),
+            nargs="*",
+            default=[100, 1000, 10_000, 30_000, 100_000, 300_000],
+            metavar="N",
+            help="fibers per bundle at which the heap's and the scan's kernels are timed side by side "
+            "(default 100 1000 10000 30000 100000 300000; none: skip)",
+        )
+        p.add_argument(
+            "--scan-max", type=count(2), default=30_000, help="largest N the scan's kernel (~N^2) is timed at"
+        )
         add_result(p, "docs/data/bench/fbm.json")
         add_json(p)
         p.set_defaults(func=cmd_fbm_bench)
@@ -136,6 +148,8 @@ def cmd_fbm_bench(args: argparse.Namespace) -> int:
         repeats=args.repeats,
         threads=args.threads,
         els_bundles=args.els_bundles,
+        sizes=tuple(args.sizes),
+        scan_max=args.scan_max,
     )
     # the machine as it was when the benchmark started (its load average), with the benchmark's numba threads
     res = record.write_result({**res, "machine": {**res["machine"], **started["machine"]}}, args.result, started)

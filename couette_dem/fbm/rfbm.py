@@ -64,10 +64,10 @@ and numba keys the on-disk cache of this module to this file alone: after an edi
 :func:`rfbm_bundle` runs the same steps in one loop, stops the final cascade once it cannot end,
 and gives the same numbers bit for bit (tested, as is its agreement with the plain-Python loop
 of :mod:`couette_dem.fbm.reference`); both find the weakest fiber by a scan, ~N^2 a bundle.
-:func:`couette_dem.fbm.rfbm_heap.rfbm_run` drives with
+:func:`couette_dem.fbm.rfbm_heap.rfbm_run` drives bundles of many fibers with
 :func:`~couette_dem.fbm.rfbm_heap.rfbm_heap_bundle` instead, which keeps the slacks in a heap
-(O(N log N) a bundle) and gives the same numbers again (``kernel="scan"`` runs
-:func:`rfbm_bundle`, the reference).
+(O(N log N) a bundle) and gives the same numbers again; below ~1e3 fibers the scan is the
+faster, and it runs :func:`rfbm_bundle`.
 """
 
 from __future__ import annotations

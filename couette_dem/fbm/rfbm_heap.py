@@ -24,8 +24,9 @@ to be final only once it runs; instead of saving every fiber's load before each 
 step, ~N^2 a bundle), each cascade logs what it changes (the swap-removes and the slacks before
 each share) and the final one is undone from its log, which costs its own length.
 
-:func:`rfbm_run` loads M bundles with this kernel (or, with ``kernel="scan"``, with the
-scanning one, the reference), a block of bundles per thread.
+:func:`rfbm_run` loads M bundles with this kernel from :data:`HEAP_FROM` fibers on, and
+with the scanning one below, where its vectorised scan is the faster (or with the one asked
+for: ``kernel="heap"`` or ``"scan"``), a block of bundles per thread.
 """
 
 from __future__ import annotations
@@ -330,8 +331,12 @@ def _rfbm_rows(x, seed, start, n_blocks, keep, check, scan):
     return strength, n_final, error, loads, hist.sum(axis=0)
 
 
-#: the kernels of :func:`rfbm_run`: the heap's (O(N log N) a bundle) and the scan's (~N^2), the reference
-KERNELS = ("heap", "scan")
+#: the kernels of :func:`rfbm_run`: the heap's (O(N log N) a bundle), the scan's (~N^2, the
+#: reference, and the faster below ~1e3 fibers, where a vectorised scan beats the heap's
+#: scattered reads: ``couette-dem bench fbm``), or the one of the two for the bundle's size
+KERNELS = ("auto", "heap", "scan")
+#: ``kernel="auto"`` drives with the heap from this many fibers on
+HEAP_FROM = 1500
 
 
 def rfbm_run(
@@ -340,7 +345,7 @@ def rfbm_run(
     start: int = 0,
     keep: int = 0,
     check: bool = False,
-    kernel: str = "heap",
+    kernel: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Load bundles with random load sharing to complete failure.
 
@@ -356,9 +361,10 @@ def rfbm_run(
         Keep the normalised loads before the final rupture of the first ``keep`` rows.
     check : bool
         Measure the load conservation error after every cascade.
-    kernel : {"heap", "scan"}
-        :func:`rfbm_heap_bundle` (O(N log N) a bundle) or
-        :func:`~couette_dem.fbm.rfbm.rfbm_bundle` (a scan a load step, ~N^2); the same numbers.
+    kernel : {"auto", "heap", "scan"}
+        :func:`rfbm_heap_bundle` (O(N log N) a bundle), :func:`~couette_dem.fbm.rfbm.rfbm_bundle`
+        (a scan a load step, ~N^2), or the heap from :data:`HEAP_FROM` fibers on and the scan
+        below; the same numbers.
 
     Returns
     -------
@@ -379,4 +385,5 @@ def rfbm_run(
     if x.shape[-1] >= 2**31:
         raise ConfigError("fibers", x.shape[-1], "fewer than 2**31 (the heap's indexes are int32)")
     n_blocks = max(1, min(x.shape[0], 64))
-    return _rfbm_rows(x, np.uint64(seed), np.int64(start), n_blocks, int(keep), bool(check), kernel == "scan")
+    scan = kernel == "scan" or (kernel == "auto" and x.shape[-1] < HEAP_FROM)
+    return _rfbm_rows(x, np.uint64(seed), np.int64(start), n_blocks, int(keep), bool(check), scan)
