@@ -153,3 +153,18 @@ def test_the_one_line_reading_says_why_nothing_was_compared():
     beyond = compare_yield_with_rfbm(small, sizes=SIZES, max_fibers=160, bundles=500)
     assert "more than scanned" in yield_text(beyond)
     assert "at least 5" in yield_text(compare_yield_with_rfbm([0.03, 0.031, 0.029]))
+
+
+def test_the_scan_stops_at_its_budget_and_says_so(monkeypatch):
+    """A CV of 0.003 (a tight ceiling of regular slips) would need ~1e6 fibers: with a budget of
+    5e6 fibers loaded, the scan grows once (160 -> 1600 fibers, 4e6 fibers loaded), stops before
+    the next size, and the note says why instead of comparing."""
+    from couette_dem.analysis import yield_fbm
+
+    monkeypatch.setattr(yield_fbm, "SCAN_BUDGET", 5_000_000)
+    f_s = np.random.default_rng(5).normal(0.7, 0.0021, 60)
+    res = compare_yield_with_rfbm(f_s, sizes=SIZES, scan_bundles=3000, seed=1, bootstrap=300)
+    scan = res["match"]["scan"]
+    assert scan["stop"] == "budget" and scan["sizes"][-1] == 1600 and scan["bundles"][-1] == 2500
+    assert res["match"]["n_fibers"] is None and res["rfbm"] is None
+    assert "budget of 5e+06 fibers" in res["note"]

@@ -55,6 +55,10 @@ MIN_SCAN_BUNDLES = 100
 #: a grown scan's next size is the last one times (last CV / target CV)^2 times this margin,
 #: the CV's N^-1/2 carried on, between the grid's own ratio and ten
 GROWTH_MARGIN = 1.3
+#: the fibers the grown sizes of the scan may load in all (~10-30 s of one core): a size that
+#: would pass it is not run, and the scan stops there (a DEM CV of a few 1e-3, which needs
+#: bundles of ~1e6 fibers, is told as beyond the scan instead of costing minutes)
+SCAN_BUDGET = 30_000_000
 #: bundles compared at the matched N: this many per slip (the RFBM side's intervals ~10x
 #: narrower than the DEM's), at least :data:`MIN_BUNDLES`, at most :data:`MAX_BUNDLES`, and
 #: no more than :data:`COMPARE_FIBERS` fibers in all unless that leaves fewer than 25 per slip
@@ -146,9 +150,10 @@ def _scan_bundles(n_fibers: int, most: int) -> int:
 
 def _scan(
     sizes: Sequence[int], target: float, max_fibers: int, bundles: int, thresholds: str, seed: int
-) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """CV(S/<S>) on ``sizes``, then on sizes grown past them until the CV falls below ``target``
-    (or ``max_fibers`` is scanned): the sizes, their CVs and bundles (size ``i`` uses seed ``seed + i``)."""
+) -> tuple[np.ndarray, np.ndarray, list[int], str]:
+    """CV(S/<S>) on ``sizes``, then on sizes grown past them until the CV falls below ``target``:
+    the sizes, their CVs and bundles (size ``i`` uses seed ``seed + i``), and what ended the
+    scan (``"target"``, ``"max_fibers"`` or ``"budget"``, :data:`SCAN_BUDGET`)."""
     grid = sorted({int(n) for n in sizes})
     ratio = grid[-1] / grid[-2]
     cvs: list[float] = []
@@ -160,11 +165,18 @@ def _scan(
 
     for n in grid:
         add(n)
-    while math.isfinite(target) and min(cvs) >= target and grid[-1] < max_fibers:
+    spent = 0
+    while not (math.isfinite(target) and min(cvs) < target):
+        if grid[-1] >= max_fibers:
+            return np.array(grid, dtype=float), np.array(cvs), used, "max_fibers"
         step = GROWTH_MARGIN * (min(cvs) / target) ** 2 if target > 0 else 10.0
-        grid.append(min(int(max_fibers), int(round(grid[-1] * min(10.0, max(ratio, step))))))
-        add(grid[-1])
-    return np.array(grid, dtype=float), np.array(cvs), used
+        n = min(int(max_fibers), int(round(grid[-1] * min(10.0, max(ratio, step)))))
+        spent += n * _scan_bundles(n, bundles)
+        if spent > SCAN_BUDGET:
+            return np.array(grid, dtype=float), np.array(cvs), used, "budget"
+        grid.append(n)
+        add(n)
+    return np.array(grid, dtype=float), np.array(cvs), used, "target"
 
 
 def _match(
@@ -179,7 +191,12 @@ def _match(
     """The scan of CV(S/<S>), grown until it brackets the DEM CV's interval, and the N (with
     its interval) that matches ``cv``."""
     target = min(cv, cv_ci[0]) if cv_ci is not None else cv
-    grid, cvs, used = _scan(sizes, target, max_fibers, bundles, thresholds, seed)
+    grid, cvs, used, stop = _scan(sizes, target, max_fibers, bundles, thresholds, seed)
+    stopped = {
+        "target": "",
+        "max_fibers": f": max_fibers = {int(max_fibers):,}",
+        "budget": f": the next size would pass the scan's budget of {SCAN_BUDGET:.2g} fibers",
+    }[stop]
     n_match = _size_for_cv(grid, cvs, cv)
     ci = None
     if cv_ci is not None:  # the larger CV, the fewer fibers
@@ -193,7 +210,7 @@ def _match(
             f"N would be {side} than scanned"
         )
         if side == "more":
-            note += f" (the scan stops at {int(grid[-1]):,} fibers)"
+            note += f" (the scan stops at {int(grid[-1]):,} fibers{stopped})"
         if math.isfinite(cv) and cv > 0 and grid.size >= 3:
             # CV ~ N^slope, the slope of the scan's end on that side (about -1/2)
             ends = slice(None, 3) if side == "fewer" else slice(-3, None)
@@ -204,7 +221,7 @@ def _match(
     elif ci is not None and None in ci:
         note = (
             "the DEM CV's interval reaches beyond the scan "
-            f"({int(grid[0]):,} to {int(grid[-1]):,} fibers, CV {cvs.max():.3g} to {cvs.min():.3g}): "
+            f"({int(grid[0]):,} to {int(grid[-1]):,} fibers{stopped}; CV {cvs.max():.3g} to {cvs.min():.3g}): "
             "an open end of N's interval is None"
         )
     return {
@@ -213,7 +230,7 @@ def _match(
         "n_fibers_used": None,
         "n_fibers_extrapolated": extrapolated,
         "bracketed": n_match is not None and ci is not None and None not in ci,
-        "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist(), "bundles": used},
+        "scan": {"sizes": [int(n) for n in grid], "cv": cvs.tolist(), "bundles": used, "stop": stop},
         "note": note,
     }
 
@@ -276,8 +293,9 @@ def compare_yield_with_rfbm(
         CV to ~1.1 %, against the ~20 % of a few tens of slips); above, SCAN_FIBERS / N of them,
         at least :data:`MIN_SCAN_BUNDLES`.
     max_fibers : int
-        The largest size the scan grows to (fibers); a DEM CV below the CV there leaves N, or the
-        upper end of its interval, unknown (a note says so).
+        The largest size the scan grows to (fibers; it also stops before a size that would pass
+        :data:`SCAN_BUDGET`); a DEM CV below the CV there leaves N, or the upper end of its
+        interval, unknown (a note says so).
     seed : int
         Seed of the RFBM runs (size ``i`` of the scan uses ``seed + i``, the matched N ``seed``)
         and of the bootstraps.
@@ -304,7 +322,9 @@ def compare_yield_with_rfbm(
         ``n_fibers_used`` (the integer N compared), ``n_fibers_extrapolated`` (where the DEM's
         CV lies beyond the scan: the N at which the CV's power law of the scan's last three
         sizes on that side reaches it, not compared), ``bracketed`` (N and both ends of its
-        interval interpolated in the scan), ``scan`` {sizes (fibers), cv, bundles}, ``note``};
+        interval interpolated in the scan), ``scan`` {sizes (fibers), cv, bundles, stop (what ended it:
+        ``target``, the CV below the DEM CV's interval; ``max_fibers``; ``budget``,
+        :data:`SCAN_BUDGET`)}, ``note``};
         ``tests``: {``anderson_darling`` {statistic, p_value (capped to p_value_range by
         scipy)}, ``ks`` {statistic, p_value}} of f_s/<f_s> against S/<S>.
 
@@ -317,7 +337,7 @@ def compare_yield_with_rfbm(
     tests/test_yield_fbm.py); the skewness' difference and its interval say more. Cost (one
     core): the scan to 1000 fibers ~1e7 fibers loaded, each grown size up to SCAN_FIBERS or
     100 bundles, the compared sample up to COMPARE_FIBERS, at ~0.1-0.5 us a fiber (more for
-    larger bundles): seconds to half a minute; a scan that grows to 1e6 fibers takes minutes.
+    larger bundles): seconds to half a minute, the scan's budget included.
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence!r} is invalid: must lie in (0, 1)")
