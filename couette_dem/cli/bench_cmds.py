@@ -76,18 +76,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument("--repeats", type=count(1), default=3, help="timings per figure (median reported)")
         p.add_argument("--threads", type=count(1), default=1, help="numba threads (default 1: one core)")
         p.add_argument("--els-bundles", type=count(1), default=100_000, help="bundles of the ELS timings")
-        p.add_argument(
-            "--sizes",
-            type=count(2),
-            nargs="*",
-            default=[100, 1000, 10_000, 30_000, 100_000, 300_000],
-            metavar="N",
-            help="fibers per bundle at which the heap's and the scan's kernels are timed side by side "
-            "(default 100 1000 10000 30000 100000 300000; none: skip)",
-        )
-        p.add_argument(
-            "--scan-max", type=count(2), default=30_000, help="largest N the scan's kernel (~N^2) is timed at"
-        )
+        sizes, help_sizes = [100, 1000, 10_000, 30_000, 100_000, 300_000], "fibers a bundle at which the heap's and"
+        help_sizes += " the scan's kernels are timed (default %(default)s; none: skip)"
+        p.add_argument("--sizes", type=count(2), nargs="*", default=sizes, metavar="N", help=help_sizes)
+        p.add_argument("--scan-max", type=count(2), default=30_000, help="largest N the scan's kernel is timed at")
         add_result(p, "docs/data/bench/fbm.json")
         add_json(p)
         p.set_defaults(func=cmd_fbm_bench)
