@@ -76,6 +76,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument("--repeats", type=count(1), default=3, help="timings per figure (median reported)")
         p.add_argument("--threads", type=count(1), default=1, help="numba threads (default 1: one core)")
         p.add_argument("--els-bundles", type=count(1), default=100_000, help="bundles of the ELS timings")
+        sizes, help_sizes = [100, 1000, 10_000, 30_000, 100_000, 300_000], "fibers a bundle at which the heap's and"
+        help_sizes += " the scan's kernels are timed (default %(default)s; none: skip)"
+        p.add_argument("--sizes", type=count(2), nargs="*", default=sizes, metavar="N", help=help_sizes)
+        p.add_argument("--scan-max", type=count(2), default=30_000, help="largest N the scan's kernel is timed at")
         add_result(p, "docs/data/bench/fbm.json")
         add_json(p)
         p.set_defaults(func=cmd_fbm_bench)
@@ -136,6 +140,8 @@ def cmd_fbm_bench(args: argparse.Namespace) -> int:
         repeats=args.repeats,
         threads=args.threads,
         els_bundles=args.els_bundles,
+        sizes=tuple(args.sizes),
+        scan_max=args.scan_max,
     )
     # the machine as it was when the benchmark started (its load average), with the benchmark's numba threads
     res = record.write_result({**res, "machine": {**res["machine"], **started["machine"]}}, args.result, started)
