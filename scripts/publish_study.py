@@ -1,9 +1,10 @@
 """Publish a finished sweep folder's results into the docs: its table, study summary and figures.
 
 Copies ``sweep.json``, ``study.json`` (made first with ``couette-dem study`` when missing) and
-the figures it lists from SWEEP_DIR into ``docs/data/studies/NAME/``, with ``published.json``
-(the sweep file, the machine and the date); ``docs/gen_results.py`` renders them into
-``docs/results.md`` on the next ``mkdocs build``.
+the tables and figures it lists (a one-at-a-time study's ``sensitivity.json`` and ``.png``) from
+SWEEP_DIR into ``docs/data/studies/NAME/``, with ``published.json`` (the sweep file, the machine
+and the date); ``docs/gen_results.py`` renders them into ``docs/results.md`` on the next
+``mkdocs build``.
 
     python3 scripts/publish_study.py SWEEP_DIR NAME [--sweep-file scripts/studies/NAME.toml]
 """
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     study = json.loads((src / "study.json").read_text())
     dest = DATA / args.name
     dest.mkdir(parents=True, exist_ok=True)
-    for name in ("sweep.json", "study.json", *study.get("figures", [])):
+    for name in ("sweep.json", "study.json", *study.get("tables", []), *study.get("figures", [])):
         shutil.copyfile(src / name, dest / name)
     info = stamp()
     machine = info["machine"]

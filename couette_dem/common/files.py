@@ -115,6 +115,9 @@ STUDY_FIG1 = "fig1.png"
 STUDY_FRICTION = "friction.png"
 STUDY_MOHR_COULOMB = "mohr_coulomb.png"
 STUDY_SUMMARY_JSON = "study.json"
+#: a one-at-a-time study's sensitivity table and its figure (skewness against each knob)
+SENSITIVITY_JSON = "sensitivity.json"
+SENSITIVITY_PLOT = "sensitivity.png"
 
 
 def replica_folder(seed: int) -> str:

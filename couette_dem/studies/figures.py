@@ -10,6 +10,8 @@ has what each needs:
 * ``fig1.png`` (Fig. 1: the slowest and the fastest drive's distributions on semi-log axes);
 * ``mohr_coulomb.png`` (static torque against plate weight, the fitted line) when
   ``plate.mass`` takes at least three values with slips;
+* ``sensitivity.png`` and ``sensitivity.json`` (the skewness of |f_r| against each knob, and
+  its table: :mod:`couette_dem.studies.sensitivity`) when the sweep's mode is ``one_at_a_time``;
 
 and ``study.json`` with the omega_c estimate
 (:func:`couette_dem.analysis.torque.regimes.omega_c_estimate`), the Mohr-Coulomb fit
@@ -34,7 +36,9 @@ from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.record import RunCost, beds_core_seconds, total_core_seconds
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
-from couette_dem.studies import pooling
+from couette_dem.studies import knobs as knob_mode
+from couette_dem.studies import pooling, sensitivity
+from couette_dem.studies.pooling import decision_cost
 
 #: the preset a study's cost is projected to
 REFERENCE_PRESET = "reference"
@@ -65,22 +69,6 @@ def _point_series(out: Path, row: dict) -> dict[str, Any]:
         "dynamic_velocity": join("dynamic_velocity"),
         "preferred": row.get("preferred"),
     }
-
-
-def decision_cost(row: dict) -> dict[str, Any]:
-    """What deciding a point cost and, if it is not decided, what it would still cost: the
-    core-hours spent measuring and preparing (``core_hours``), whether its law or the sign of its
-    skew is decided (``decided``), and for an undecided one ``core_hours_needed``, the fewer of
-    the effective samples a verdict or a sign still needs at 90 % power, at the point's own
-    measuring cost per effective sample (later replicas branch and pay no bed)."""
-    measuring = float(row.get("core_seconds") or 0.0) / 3600.0
-    spent = measuring + float(row.get("bed_core_seconds") or 0.0) / 3600.0
-    decided = row.get("preferred") not in (None, "undecided") or row.get("skew_sign") in ("positive", "negative")
-    needs = [n for n in (row.get("needed_effective_samples"), row.get("sign_needed_effective_samples")) if n]
-    n_eff = row.get("effective_sample_size") or 0.0
-    per_sample = measuring / n_eff if n_eff > 0 else None
-    needed = None if decided or not needs or per_sample is None else min(needs) * per_sample
-    return {"core_hours": spent, "decided": bool(decided), "core_hours_needed": needed}
 
 
 def paper_comparison(rows: list[dict]) -> list[dict]:
@@ -172,7 +160,8 @@ def _omega_c_note(every: list[dict], rows: list[dict], failed: list[dict]) -> st
 
 def study_report(out: str | Path) -> dict:
     """Write the figures and ``study.json`` of the sweep folder ``out`` (see the module
-    docstring); returns what ``study.json`` holds: ``figures`` (written paths), ``omega_c``
+    docstring); returns what ``study.json`` holds: ``figures`` (written paths), ``tables`` (the
+    tables beside them: ``sensitivity.json`` for a one-at-a-time sweep), ``omega_c``
     and ``mohr_coulomb`` (None where the sweep does not vary the drive / the plate's mass),
     ``failed`` (the points that failed, each with its swept values and ``error``) and
     ``omega_c_note`` (why omega_c rests on fewer drives than swept, or why there is none).
@@ -182,12 +171,17 @@ def study_report(out: str | Path) -> dict:
     out = Path(out)
     if not (out / files.SWEEP_JSON).is_file():
         raise ConfigError("sweep folder", str(out), f"a folder holding {files.SWEEP_JSON} (from couette-dem sweep)")
-    every = jsonio.read_json(out / files.SWEEP_JSON)["points"]
+    table = jsonio.read_json(out / files.SWEEP_JSON)
+    every = table["points"]
     rows = _measured(every)
     failed = failed_points(every)
-    report: dict[str, Any] = {"points": len(rows), "figures": [], "omega_c": None, "mohr_coulomb": None}
+    report: dict[str, Any] = {"points": len(rows), "figures": [], "tables": [], "omega_c": None, "mohr_coulomb": None}
     report["failed"] = failed
     report["omega_c_note"] = _omega_c_note(every, rows, failed)
+    if table.get("mode") == knob_mode.MODE:
+        json_name, figure = sensitivity.write_sensitivity(out)
+        report["tables"].append(json_name)
+        report["figures"].append(figure)
     if not rows:
         jsonio.write_json(out / files.STUDY_SUMMARY_JSON, report)
         return report

@@ -132,14 +132,15 @@ def combinations(
     for keys in knobs.values():
         for i in range(len(axes[keys[0]])):
             varied = {k: axes[k][i] for k in keys}
-            if all(_same(v, base[k]) for k, v in varied.items()):
+            if all(same(v, base[k]) for k, v in varied.items()):
                 continue  # the base point itself
             if varied not in points:
                 points.append(varied)
     return [(varied, {**varied, **({} if seed is None else {seed_key: seed})}) for varied in points for seed in seeds]
 
 
-def _same(a: Any, b: Any) -> bool:
+def same(a: Any, b: Any) -> bool:
+    """Whether two values of a scene key are one (numbers by value, 1 == 1.0; a bool only itself)."""
     if isinstance(a, bool) or isinstance(b, bool):
         return a is b
     if isinstance(a, int | float) and isinstance(b, int | float):

@@ -358,3 +358,19 @@ def relative_half_width(row: dict) -> float | None:
     if low is None or high is None or not mean:
         return None
     return 0.5 * (high - low) / abs(mean)
+
+
+def decision_cost(row: dict) -> dict[str, Any]:
+    """What deciding a point cost and, if it is not decided, what it would still cost: the
+    core-hours spent measuring and preparing (``core_hours``), whether its law or the sign of its
+    skew is decided (``decided``), and for an undecided one ``core_hours_needed``, the fewer of
+    the effective samples a verdict or a sign still needs at 90 % power, at the point's own
+    measuring cost per effective sample (later replicas branch and pay no bed)."""
+    measuring = float(row.get("core_seconds") or 0.0) / 3600.0
+    spent = measuring + float(row.get("bed_core_seconds") or 0.0) / 3600.0
+    decided = row.get("preferred") not in (None, "undecided") or row.get("skew_sign") in ("positive", "negative")
+    needs = [n for n in (row.get("needed_effective_samples"), row.get("sign_needed_effective_samples")) if n]
+    n_eff = row.get("effective_sample_size") or 0.0
+    per_sample = measuring / n_eff if n_eff > 0 else None
+    needed = None if decided or not needs or per_sample is None else min(needs) * per_sample
+    return {"core_hours": spent, "decided": bool(decided), "core_hours_needed": needed}

@@ -214,7 +214,7 @@ def test_mohr_coulomb_figure(tmp_path):
 def test_decision_cost_counts_what_was_spent_and_what_is_still_needed():
     """An undecided point needs the fewer of the verdict's and the sign's missing effective
     samples at its own measuring cost per effective sample; a decided one needs nothing."""
-    from couette_dem.studies.figures import decision_cost
+    from couette_dem.studies.pooling import decision_cost
 
     row = {
         "core_seconds": 7200.0,

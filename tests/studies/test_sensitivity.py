@@ -1,0 +1,197 @@
+"""The sensitivity table of a one-at-a-time study, from a sweep folder written by hand: each
+point's row under its knob, each knob's change of the skewness (per unit of the knob) with an
+interval worked out here from the points' own, and ``couette-dem study`` writing it. No engine."""
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+
+from couette_dem.common import files
+from couette_dem.common.errors import ConfigError
+from couette_dem.studies import pooling
+from couette_dem.studies.figures import study_report
+from couette_dem.studies.sensitivity import read_sensitivity, sensitivity, write_sensitivity
+
+ROOT = Path(__file__).resolve().parents[2]
+HALF = 0.1  # half-width of every symmetric skewness interval below (-)
+
+KNOBS = {
+    "grains.friction": ["grains.friction"],
+    "drive.spring_constant": ["drive.spring_constant"],
+    "rolling": ["grains.rolling_friction", "grains.rolling_friction_coefficient"],
+    "deeper": ["cell.fill_height", "cell.frozen_below"],
+}
+BASE = {
+    "grains.friction": 0.3,
+    "drive.spring_constant": 0.5,
+    "grains.rolling_friction": "off",
+    "grains.rolling_friction_coefficient": None,
+    "cell.fill_height": 0.01,
+    "cell.frozen_below": None,
+}
+UNITS = {"grains.friction": "-", "drive.spring_constant": "N m/rad", "cell.fill_height": "m", "cell.frozen_below": "-"}
+
+
+def _row(point, moved, skew, low=None, high=None, **stats):
+    """A pooled row: every knob key (the base's unless moved), the skewness and its interval
+    (HALF either side unless given), a decided reflected log-normal unless told otherwise."""
+    row = {"point": point, **BASE, **moved, **dict.fromkeys(pooling.STATISTICS_UNITS)}
+    if skew is not None:
+        low = skew - HALF if low is None else low
+        high = skew + HALF if high is None else high
+    row.update(skewness=skew, skewness_low=low, skewness_high=high, status="done", stop_reason="target reached")
+    row.update(preferred="reflected_lognormal", skew_sign="negative", skew_sign_p=0.01, n_slips=40)
+    row.update(spread_ratio=0.6, spread_ratio_low=0.5, spread_ratio_high=0.7, creep_angle_mean=0.02)
+    row.update(mu_eff=0.35, mu_eff_low=0.33, mu_eff_high=0.37, core_seconds=3600.0, bed_core_seconds=1800.0)
+    row.update(mean_torque=None if skew is None else 0.3, omega=0.1, spring_constant=row["drive.spring_constant"])
+    row.update(stats)
+    return row
+
+
+def _friction(mu):  # a knob of known slope: 2 per unit of friction
+    return -0.6 + 2.0 * (mu - 0.3)
+
+
+def _spring(k):  # 0.5 per N m/rad, positive at the stiffest spring
+    return -0.6 + 0.5 * (k - 0.5)
+
+
+ROWS = [
+    _row("base", {}, -0.6),
+    _row("friction0.2", {"grains.friction": 0.2}, _friction(0.2)),
+    _row(
+        "friction0.5",
+        {"grains.friction": 0.5},
+        _friction(0.5),
+        preferred="undecided",
+        skew_sign="undecided",
+        skew_sign_p=0.2,
+        core_seconds=7200.0,
+        effective_sample_size=100.0,
+        needed_effective_samples=300.0,
+        sign_needed_effective_samples=200.0,
+        stop_reason="budget spent, target (skew_sign) not reached",
+    ),
+    _row("spring_constant0.27", {"drive.spring_constant": 0.27}, _spring(0.27)),
+    _row("spring_constant1", {"drive.spring_constant": 1.0}, _spring(1.0)),
+    _row("spring_constant2", {"drive.spring_constant": 2.0}, _spring(2.0), preferred="lognormal", skew_sign="positive"),
+    _row(
+        "rolling_friction_coefficient0.02_rolling_frictionepsd2",
+        {"grains.rolling_friction": "epsd2", "grains.rolling_friction_coefficient": 0.02},
+        -0.5,
+    ),
+    _row(
+        "rolling_friction_coefficient0.1_rolling_frictionepsd2",
+        {"grains.rolling_friction": "epsd2", "grains.rolling_friction_coefficient": 0.1},
+        -0.1,
+        low=-0.3,
+        high=0.0,
+    ),
+    _row("fill_height0.02_frozen_below5", {"cell.fill_height": 0.02, "cell.frozen_below": 5.0}, -0.5),
+    _row(
+        "fill_height0.03_frozen_below10", {"cell.fill_height": 0.03, "cell.frozen_below": 10.0}, None, status="pending"
+    ),
+]
+
+
+def write_sweep(folder: Path, rows=ROWS, mode="one_at_a_time") -> Path:
+    """A one-at-a-time sweep folder's sweep_spec.json and sweep.json, by hand."""
+    folder.mkdir(parents=True, exist_ok=True)
+    spec = {"source": "by hand", "mode": mode, "knobs": KNOBS, "axes": {}, "points": {}}
+    (folder / files.SWEEP_SPEC).write_text(json.dumps(spec))
+    sweep = {"units": {"point": "-", **UNITS, **pooling.STATISTICS_UNITS}, "mode": mode, "points": rows}
+    (folder / files.SWEEP_JSON).write_text(json.dumps(sweep))
+    return folder
+
+
+def test_one_row_per_point_under_its_knob_the_base_first(tmp_path):
+    table = read_sensitivity(write_sweep(tmp_path / "sweep"))
+    assert [r.point for r in table.rows] == [r["point"] for r in ROWS]
+    assert [r.knob for r in table.rows] == ["base"] + ["grains.friction"] * 2 + ["drive.spring_constant"] * 3 + [
+        "rolling"
+    ] * 2 + ["deeper"] * 2
+    base, low_mu, high_mu = table.rows[:3]
+    assert base.values == BASE and base.x is None
+    assert low_mu.values == {"grains.friction": 0.2} and low_mu.x == 0.2
+    deeper = table.rows[-2]
+    assert deeper.values == {"cell.fill_height": 0.02, "cell.frozen_below": 5.0} and deeper.x == 0.02
+    assert table.rows[6].x is None  # the rolling knob is no number at its base
+    s = high_mu.statistics
+    assert s["skewness"] == pytest.approx(-0.2) and s["preferred"] == "undecided" and s["n_slips"] == 40
+    assert s["spread_ratio_low"] == 0.5 and s["mu_eff_high"] == 0.37 and s["creep_angle_mean"] == 0.02
+    # 2 measuring + 0.5 bed core-hours; 200 more effective samples at 2 core-hours per 100
+    assert s["core_hours"] == pytest.approx(2.5) and not s["decided"] and s["core_hours_needed"] == pytest.approx(4.0)
+    assert base.statistics["core_hours"] == pytest.approx(1.5) and base.statistics["core_hours_needed"] is None
+    assert table.rows[-1].statistics["status"] == "pending" and table.rows[-1].statistics["skewness"] is None
+
+
+def test_each_knob_changes_the_skew_by_its_known_slope(tmp_path):
+    knobs = {k.knob: k for k in read_sensitivity(write_sweep(tmp_path / "sweep")).knobs}
+    both = math.hypot(HALF, HALF)  # two independent symmetric intervals
+    friction = knobs["grains.friction"]
+    assert friction.x_key == "grains.friction" and friction.points == ["base", "friction0.2", "friction0.5"]
+    assert friction.x == [0.3, 0.2, 0.5]
+    down, up = friction.changes
+    assert down.difference == pytest.approx(-0.2) and up.difference == pytest.approx(0.4)
+    assert down.per_unit == pytest.approx(2.0) and up.per_unit == pytest.approx(2.0)
+    assert (down.per_unit_low, down.per_unit_high) == pytest.approx((2.0 - both / 0.1, 2.0 + both / 0.1))
+    o = friction.overall
+    assert (o.start, o.end) == ("friction0.2", "friction0.5")
+    assert (o.difference, o.low, o.high) == pytest.approx((0.6, 0.6 - both, 0.6 + both))
+    assert (o.per_unit, o.per_unit_low, o.per_unit_high) == pytest.approx((2.0, 2.0 - both / 0.3, 2.0 + both / 0.3))
+    assert o.toward == "positive"
+    spring = knobs["drive.spring_constant"]
+    assert spring.x_unit == "N m/rad" and spring.overall.start == "spring_constant0.27"
+    assert spring.overall.end == "spring_constant2"  # the base sits between the ends
+    assert spring.overall.per_unit == pytest.approx(0.5) and spring.overall.toward == "positive"
+
+
+def test_a_knob_that_is_no_number_and_one_with_a_point_not_measured(tmp_path):
+    knobs = {k.knob: k for k in read_sensitivity(write_sweep(tmp_path / "sweep")).knobs}
+    rolling = knobs["rolling"]
+    assert rolling.x_key is None and rolling.x == [None, None, None] and rolling.x_unit == "-"
+    o = rolling.overall  # base -0.6 +- 0.1 to -0.1 in [-0.3, 0.0]: the sides it moves toward
+    assert o.start == "base" and o.per_unit is None
+    assert (o.difference, o.low, o.high) == pytest.approx((0.5, 0.5 - math.hypot(0.2, 0.1), 0.5 + math.hypot(0.1, 0.1)))
+    assert o.toward == "positive"
+    deeper = knobs["deeper"]
+    assert deeper.x_key == "cell.fill_height" and deeper.x_unit == "m"  # frozen_below is none at the base
+    assert deeper.changes[1].difference is None and deeper.changes[1].toward == "no interval"
+    o = deeper.overall
+    assert (o.start, o.end) == ("base", "fill_height0.02_frozen_below5")
+    assert o.per_unit == pytest.approx(10.0) and o.toward == "not resolved"  # 0.1 +- 0.14
+
+
+def test_refuses_a_sweep_of_another_mode_without_a_base_or_moving_two_knobs(tmp_path):
+    with pytest.raises(ConfigError, match="one_at_a_time") as err:
+        read_sensitivity(write_sweep(tmp_path / "grid", mode="grid"))
+    assert err.value.field == "sweep_spec.json: mode" and err.value.value == "grid"
+    with pytest.raises(ConfigError, match="a row of the point 'base'"):
+        read_sensitivity(write_sweep(tmp_path / "nobase", rows=ROWS[1:]))
+    two = _row("odd", {"grains.friction": 0.2, "drive.spring_constant": 1.0}, -0.5)
+    with pytest.raises(ConfigError, match="a point that moves one knob") as err:
+        sensitivity({"mode": "one_at_a_time", "knobs": KNOBS}, {"points": [ROWS[0], two]})
+    assert err.value.value == ["grains.friction", "drive.spring_constant"]
+    with pytest.raises(ConfigError, match="sweep_spec.json"):
+        read_sensitivity(tmp_path)
+
+
+def test_written_beside_the_table_and_by_the_study_of_a_one_at_a_time_sweep(tmp_path):
+    folder = write_sweep(tmp_path / "sweep")
+    assert write_sensitivity(folder) == [files.SENSITIVITY_JSON, files.SENSITIVITY_PLOT]
+    data = json.loads((folder / files.SENSITIVITY_JSON).read_text())
+    assert [r["point"] for r in data["rows"]] == [r["point"] for r in ROWS]
+    assert data["knobs"][0]["overall"]["toward"] == "positive" and data["knobs"][0]["changes"][0]["per_unit"] == 2.0
+    assert (folder / files.SENSITIVITY_PLOT).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (folder / files.SENSITIVITY_PLOT).unlink()
+    shutil.copyfile(ROOT / "scripts" / "stickslip_fast.toml", folder / files.SWEEP_SCENE)  # the cost's base scene
+    report = study_report(folder)
+    assert report["tables"] == [files.SENSITIVITY_JSON] and files.SENSITIVITY_PLOT in report["figures"]
+    assert (folder / files.SENSITIVITY_PLOT).is_file()
+    assert json.loads((folder / files.STUDY_SUMMARY_JSON).read_text())["tables"] == [files.SENSITIVITY_JSON]
+    grid = write_sweep(tmp_path / "grid", mode="grid")
+    shutil.copyfile(ROOT / "scripts" / "stickslip_fast.toml", grid / files.SWEEP_SCENE)
+    assert study_report(grid)["tables"] == [] and not (grid / files.SENSITIVITY_JSON).exists()
