@@ -4,7 +4,9 @@ A mkdocs hook (``hooks:`` in ``mkdocs.yml``), like ``gen_scene_reference.py``: e
 the page comes from a file under ``docs/data/`` that a command wrote, with its machine and date:
 
 * ``docs/data/studies/NAME/``: a sweep folder's ``sweep.json``, ``study.json`` and figures,
-  copied there by ``python3 scripts/publish_study.py SWEEP_DIR NAME``;
+  copied there by ``python3 scripts/publish_study.py SWEEP_DIR NAME``; the one-at-a-time study
+  ``skew_sensitivity`` is shown from its ``sensitivity.json`` as "Which physics sets the sign
+  of the skew" (no section while it is not published);
 * ``docs/data/bench_branches.json``: ``python3 scripts/bench_branches.py``'s result.
 
 Run on its own (``python3 docs/gen_results.py``) it writes the page without building the site.
@@ -15,9 +17,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from couette_dem.common.files import SENSITIVITY_JSON, SENSITIVITY_PLOT
+
 DOCS = Path(__file__).resolve().parent
 PAGE = DOCS / "results.md"
 DATA = DOCS / "data"
+#: the one-at-a-time study shown as "Which physics sets the sign of the skew"
+#: (``scripts/studies/skew_sensitivity.toml``), from its SENSITIVITY_JSON and SENSITIVITY_PLOT
+SENSITIVITY_STUDY = "skew_sensitivity"
 
 HEADER = """\
 # Results
@@ -99,27 +106,67 @@ def _why_table(study: dict) -> list[str]:
     return out
 
 
+def _read(path: Path) -> dict:
+    """A JSON file's tables, empty when it is absent."""
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _published(meta: dict) -> list[str]:
+    if not meta:
+        return []
+    return [
+        f"Sweep file `{meta.get('sweep_file')}`, published {meta.get('date')} from a run on {meta.get('machine')}.\n"
+    ]
+
+
+def _cost(study: dict) -> list[str]:
+    cost = study.get("cost") or {}
+    if not cost:
+        return []
+    return [
+        f"\nCost: {fmt(cost.get('core_hours'))} core-hours in all (median "
+        f"{fmt(cost.get('core_seconds_per_point_median'))} core-s per point, beds included) at the "
+        f"`{cost.get('preset')}` preset; the `reference` preset takes "
+        f"{fmt(cost.get('reference_step_ratio'), 3)}x the steps: "
+        f"{fmt(cost.get('reference_core_hours'))} core-hours.\n"
+    ]
+
+
+def _sensitivity(name: str, folder: Path) -> list[str]:
+    """The section of the one-at-a-time study :data:`SENSITIVITY_STUDY`: what each knob does to the
+    skew (``sensitivity.json``'s knobs), the figure, every point, the cost."""
+    from couette_dem.presentation.sensitivity import knob_table, points_table
+
+    study = _read(folder / "study.json")
+    out = ["\n## Which physics sets the sign of the skew\n", *_published(_read(folder / "published.json"))]
+    if not (folder / SENSITIVITY_JSON).is_file():
+        out.append(f"No `{SENSITIVITY_JSON}` was published with `{name}`: its points as measured.\n")
+        return out + _points_table(_read(folder / "sweep.json")) + _cost(study)
+    data = _read(folder / SENSITIVITY_JSON)
+    out.append(
+        f"The study `{name}` moves one knob at a time from its base scene. What each knob does to the "
+        "skewness of |f_r|: the change from its lowest to its highest value measured (a knob that is no "
+        "number: from the base to its last value), per unit of the knob where it is one, with 95 % "
+        "intervals (the two points' intervals joined in quadrature); where it moves the skew when the "
+        "interval excludes zero.\n"
+    )
+    out += knob_table(data)
+    if (folder / SENSITIVITY_PLOT).is_file():
+        out.append(f"\n![{name}: skewness of abs(f_r) against each knob](data/studies/{name}/{SENSITIVITY_PLOT})\n")
+    out.append("\nEvery point (verdict: the shape of |f_r|; core-hours: measuring and the beds the point used):\n")
+    out += points_table(data)
+    decided = sum(bool(r["statistics"].get("decided")) for r in data["rows"])
+    out.append(f"\n{decided} of {len(data['rows'])} points decided (a verdict, or the sign of the skew).")
+    return out + _cost(study)
+
+
 def _study(name: str, folder: Path) -> list[str]:
     sweep = json.loads((folder / "sweep.json").read_text())
-    study = json.loads((folder / "study.json").read_text()) if (folder / "study.json").is_file() else {}
-    meta = json.loads((folder / "published.json").read_text()) if (folder / "published.json").is_file() else {}
-    out = [f"\n## Study `{name}`\n"]
-    if meta:
-        out.append(
-            f"Sweep file `{meta.get('sweep_file')}`, published {meta.get('date')} "
-            f"from a run on {meta.get('machine')}.\n"
-        )
+    study = _read(folder / "study.json")
+    out = [f"\n## Study `{name}`\n", *_published(_read(folder / "published.json"))]
     out += _points_table(sweep)
     out += _why_table(study)
-    cost = study.get("cost") or {}
-    if cost:
-        out.append(
-            f"\nCost: {fmt(cost.get('core_hours'))} core-hours in all (median "
-            f"{fmt(cost.get('core_seconds_per_point_median'))} core-s per point, beds included) at the "
-            f"`{cost.get('preset')}` preset; the `reference` preset takes "
-            f"{fmt(cost.get('reference_step_ratio'), 3)}x the steps: "
-            f"{fmt(cost.get('reference_core_hours'))} core-hours.\n"
-        )
+    out += _cost(study)
     mc = study.get("mohr_coulomb")
     if mc:
         out.append(
@@ -169,14 +216,14 @@ def _branches(path: Path) -> list[str]:
     return out
 
 
-def render() -> str:
-    """The page's Markdown text."""
+def render(data: Path = DATA) -> str:
+    """The page's Markdown text, from the published files under ``data`` (default ``docs/data/``)."""
     out = [HEADER]
-    studies = sorted(p for p in (DATA / "studies").glob("*") if (p / "sweep.json").is_file())
+    studies = sorted(p for p in (data / "studies").glob("*") if (p / "sweep.json").is_file())
     for folder in studies:
-        out += _study(folder.name, folder)
-    if (DATA / "bench_branches.json").is_file():
-        out += _branches(DATA / "bench_branches.json")
+        out += (_sensitivity if folder.name == SENSITIVITY_STUDY else _study)(folder.name, folder)
+    if (data / "bench_branches.json").is_file():
+        out += _branches(data / "bench_branches.json")
     if len(out) == 1:
         out.append("\nNo results are published yet.\n")
     return "\n".join(out) + "\n"

@@ -47,6 +47,8 @@ def _row(point, moved, skew, low=None, high=None, **stats):
     row.update(spread_ratio=0.6, spread_ratio_low=0.5, spread_ratio_high=0.7, creep_angle_mean=0.02)
     row.update(mu_eff=0.35, mu_eff_low=0.33, mu_eff_high=0.37, core_seconds=3600.0, bed_core_seconds=1800.0)
     row.update(mean_torque=None if skew is None else 0.3, omega=0.1, spring_constant=row["drive.spring_constant"])
+    if skew is None:  # a point not measured yet has no statistics
+        row.update({k: None for k in pooling.STATISTICS_UNITS if k not in ("status", "stop_reason")})
     row.update(stats)
     return row
 
@@ -92,7 +94,11 @@ ROWS = [
     ),
     _row("fill_height0.02_frozen_below5", {"cell.fill_height": 0.02, "cell.frozen_below": 5.0}, -0.5),
     _row(
-        "fill_height0.03_frozen_below10", {"cell.fill_height": 0.03, "cell.frozen_below": 10.0}, None, status="pending"
+        "fill_height0.03_frozen_below10",
+        {"cell.fill_height": 0.03, "cell.frozen_below": 10.0},
+        None,
+        status="pending",
+        stop_reason=None,
     ),
 ]
 
