@@ -34,6 +34,11 @@ STUDY_FIGURES = (
         "power law above omega_c.",
     ),
     (files.STUDY_MOHR_COULOMB, "Mohr-Coulomb: the mean static torque against the plate weight, with the fitted line."),
+    (
+        files.SENSITIVITY_PLOT,
+        "One knob at a time: the skewness of |f_r| against each knob, with intervals, the base point in "
+        "black (its table: sensitivity.json).",
+    ),
 )
 
 

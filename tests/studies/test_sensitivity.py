@@ -2,6 +2,7 @@
 point's row under its knob, each knob's change of the skewness (per unit of the knob) with an
 interval worked out here from the points' own, and ``couette-dem study`` writing it. No engine."""
 
+import base64
 import json
 import math
 import shutil
@@ -14,6 +15,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.studies import pooling
 from couette_dem.studies.figures import study_report
 from couette_dem.studies.sensitivity import read_sensitivity, sensitivity, write_sensitivity
+from couette_dem.studies.sweep_page import sweep_report
 
 ROOT = Path(__file__).resolve().parents[2]
 HALF = 0.1  # half-width of every symmetric skewness interval below (-)
@@ -198,6 +200,9 @@ def test_written_beside_the_table_and_by_the_study_of_a_one_at_a_time_sweep(tmp_
     assert report["tables"] == [files.SENSITIVITY_JSON] and files.SENSITIVITY_PLOT in report["figures"]
     assert (folder / files.SENSITIVITY_PLOT).is_file()
     assert json.loads((folder / files.STUDY_SUMMARY_JSON).read_text())["tables"] == [files.SENSITIVITY_JSON]
+    sweep_report(folder)  # the sweep's HTML page shows the figure
+    png = base64.b64encode((folder / files.SENSITIVITY_PLOT).read_bytes()).decode()
+    assert png in (folder / files.REPORT_HTML).read_text()
     grid = write_sweep(tmp_path / "grid", mode="grid")
     shutil.copyfile(ROOT / "scripts" / "stickslip_fast.toml", grid / files.SWEEP_SCENE)
     assert study_report(grid)["tables"] == [] and not (grid / files.SENSITIVITY_JSON).exists()
