@@ -16,15 +16,20 @@ bed is still), and that the frozen grains stayed put while the moving ones rest 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import speed_error
+from couette_dem.bench import still_equivalence as equivalence
+from couette_dem.common.errors import ConfigError, InputDataError
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.profile import run_profile
-from couette_dem.scene import library
+from couette_dem.scene import config, library
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,12 @@ class StillBase:
         Measured time of each run, s.
     settle_time : float
         Longest settle, s.
+    stick_slip : bool
+        The stick-slip cell (:data:`STICK_SLIP`) instead of the tiny bed: slips, and static torques f_s.
+    lay_time : float
+        Longest landing of the plate, s.
+    skip : float or None
+        Transient left out of the analysis of the paired bench, s (None: found by MSER-5 in each run).
     """
 
     layers: float = 15.0
@@ -53,23 +64,45 @@ class StillBase:
     ranks: int = 2
     measure_time: float = 0.25
     settle_time: float = 0.4
+    stick_slip: bool = False
+    lay_time: float = 0.2
+    skip: float | None = None
 
     def scene(self, seed: int, frozen_below: float | None) -> dict:
-        """The scene dict of seed ``seed``, frozen below ``frozen_below`` diameters (None: unfrozen)."""
-        base = library.data("tiny_bed")
+        """The scene dict of seed ``seed``, frozen below ``frozen_below`` diameters (None: unfrozen):
+        the tiny bed through the speed-error benchmark's spring, or with ``stick_slip`` the
+        stick-slip cell (:data:`STICK_SLIP`), deepened to ``layers`` diameters."""
+        base = STICK_SLIP if self.stick_slip else library.data("tiny_bed")
         overrides = {
             "cell__fill_height": self.layers * diameter(),
-            "drive__spring_constant": speed_error.BENCH_SPRING,
             "run__settle_time": self.settle_time,
-            "run__lay_time": 0.2,
+            "run__lay_time": self.lay_time,
             "run__measure_time": self.measure_time,
             "run__seed": seed,
             "numerics__ranks": self.ranks,
             "output__particles_every": self.measure_time / 5,
         }
+        if not self.stick_slip:
+            overrides["drive__spring_constant"] = speed_error.BENCH_SPRING
         if frozen_below:
             overrides["cell__frozen_below"] = frozen_below
         return library.with_overrides(base, **overrides)
+
+
+#: The stick-slip cell of the paired bench: scripts/stickslip_fast.toml (the fast preset's 3 MPa
+#: grains, a rough floor, a 1 kg plate driven at 0.05 rad/s through 0.5 N m/rad preloaded to 0.85
+#: of the sliding torque, pre-sheared), whose bed depth, times and seed the bench sets. Its plate
+#: sticks and slips, so that the static torques f_s exist; the rough floor holds the unfrozen
+#: bed's bottom as the still base holds the frozen one's (on the tiny bed's smooth floor the
+#: unfrozen bed could slide where the frozen one cannot).
+STICK_SLIP = {
+    "cell": {"inner_radius": 0.03, "outer_radius": 0.05, "fill_height": 0.010, "rough_bottom": True},
+    "plate": {"mass": 1.0},
+    "drive": {"omega": 0.05, "spring_constant": 0.5, "preload": 0.85},
+    "numerics": {"preset": "fast", "ranks": 1},
+    "run": {"settle_time": 0.3, "lay_time": 0.2, "spinup_time": 1.0, "measure_time": 14.0, "sample_rate": 1000.0},
+    "prepare": {"preshear_time": 1.5, "chunk_time": 0.5, "omega": 0.2, "spring_constant": 5.0},
+}
 
 
 def diameter() -> float:
@@ -203,3 +236,126 @@ def format_still_base(res: dict) -> str:
         lines.append(f"  z >= {1000 * b['z_low']:5.1f} mm  {b['fraction_of_plate']:8.4f} | {shown}")
     lines.append("frozen base: " + json.dumps(res["frozen_base"]))
     return "\n".join(lines)
+
+
+def paired_statistics(folder: str | Path, skip: float | None = None, min_slips: int = 3) -> dict:
+    """The compared statistics of one run folder (:data:`couette_dem.bench.still_equivalence.STATISTICS`
+    and the rest of :func:`couette_dem.bench.speed_error.statistics`) after its transient
+    (``skip`` s, None: found by MSER-5), with the static torques of its slips: ``fs_std`` and
+    ``fs_mean`` (N m, None below ``min_slips`` slips), ``n_slips``, and ``static_torque`` (N m,
+    one per slip); every statistic None where the trace is too short for the analysis."""
+    try:
+        result = analysis.analyze_trace(
+            RunFolder(folder).trace(), skip="auto" if skip is None else skip, keep_series=True, bootstrap=0
+        )
+    except InputDataError as err:
+        empty = dict.fromkeys((*speed_error.STATISTICS, "fs_std", "fs_mean"))
+        return {"stats": empty, "n_slips": 0, "static_torque": [], "analysis_error": str(err)}
+    f_s = [float(v) for v in result["series"]["static_torque"]]
+    stats = speed_error.statistics(result)
+    stats["fs_std"] = float(np.std(f_s, ddof=1)) if len(f_s) >= max(2, min_slips) else None
+    stats["fs_mean"] = float(np.mean(f_s)) if len(f_s) >= max(1, min_slips) else None
+    return {"stats": stats, "n_slips": len(f_s), "static_torque": f_s, "transient_s": result.get("skipped_s")}
+
+
+def _paired_run(setup: StillBase, seed: int, frozen_below: float | None, folder: Path, beds: Path | None) -> dict:
+    """One run of the paired bench: kept if ``folder`` holds a finished run of the same scene
+    (a second call runs nothing twice), else run; its wall time (s), its bed's key and wall
+    time (s) and :func:`paired_statistics`."""
+    scene_dict = setup.scene(seed, frozen_below)
+    try:
+        record = RunFolder(folder).record()
+        kept = record.finished and record.scene == config.scene_from_dict(scene_dict)
+    except (OSError, ValueError, KeyError, InputDataError):
+        kept = False
+    if not kept:
+        speed_error.measure(scene_dict, folder, beds)
+        record = RunFolder(folder).record()
+    bed = record.bed
+    return {
+        "seed": seed,
+        "frozen_below": frozen_below,
+        "folder": str(folder),
+        "kept": kept,
+        "wall_time": record.provenance.wall_time_s,
+        "bed_key": bed.key if bed else None,
+        "bed_wall_time": bed.wall_time_s if bed else None,
+        **paired_statistics(folder, setup.skip),
+    }
+
+
+def _seed_pairs(setup: StillBase, seed: int, out: Path, beds: Path | None) -> dict:
+    """Seed ``seed``'s unfrozen run and, from the same prepared bed, its frozen run at each depth."""
+    print(f"seed {seed}: unfrozen", flush=True)
+    row = {"unfrozen": _paired_run(setup, seed, None, out / f"seed{seed}" / "unfrozen", beds), "frozen": {}}
+    for moving in setup.moving:
+        print(f"seed {seed}: frozen below {setup.layers - moving:g} d ({moving:g} d moving)", flush=True)
+        folder = out / f"seed{seed}" / f"moving{moving:g}"
+        row["frozen"][moving] = _paired_run(setup, seed, setup.layers - moving, folder, beds)
+    return row
+
+
+def still_equivalence(
+    setup: StillBase,
+    out: str | Path,
+    beds: str | Path | None = None,
+    *,
+    jobs: int = 1,
+    margins: Mapping[str, float] | None = None,
+    alpha: float = 0.05,
+) -> dict:
+    """The paired bench: for seeds 1..``setup.seeds`` one prepared bed each, measured unfrozen
+    and frozen at each depth of ``setup.moving`` (``jobs`` seeds at a time, one after the other
+    within a seed: they share its bed), every run kept under ``out/seedN/``; then the
+    equivalence table (:func:`couette_dem.bench.still_equivalence.equivalence`, ``margins`` and
+    ``alpha`` its options, checked before any run).
+
+    Returns
+    -------
+    dict
+        The setup's figures (``layers``, ``moving``, ``seeds``, ``stick_slip``, ``measure_time`` s,
+        ``skip`` s), ``n_grains``, ``runs`` (per seed: ``unfrozen`` and ``frozen`` {depth: run},
+        each with its wall time s, bed key and statistics), ``paired_beds`` (whether every seed's
+        runs share one bed, and the seeds' beds differ), ``wall_time_ratio`` (per depth the
+        paired mean and range of frozen / unfrozen wall time) and ``equivalence``.
+    """
+    margins = {**equivalence.MARGINS, **(margins or {})}
+    equivalence.check_options(margins, alpha)
+    if setup.seeds < 2:
+        raise ConfigError("seeds", setup.seeds, "must be 2 or more: a paired test needs two pairs")
+    for moving in setup.moving:
+        if not 2.0 <= moving < setup.layers:
+            allowed = f"must be 2 d or more and less than the bed's {setup.layers:g} d"
+            raise ConfigError("moving", moving, allowed)
+    out, beds = Path(out), Path(beds) if beds else None
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        rows = list(pool.map(lambda s: _seed_pairs(setup, s, out, beds), range(1, setup.seeds + 1)))
+    unfrozen = {r["unfrozen"]["seed"]: r["unfrozen"]["stats"] for r in rows}
+    frozen = {m: {r["unfrozen"]["seed"]: r["frozen"][m]["stats"] for r in rows} for m in setup.moving}
+    keys = [{r["unfrozen"]["bed_key"], *(f["bed_key"] for f in r["frozen"].values())} for r in rows]
+    ratios = {
+        f"{m:g}": [
+            r["frozen"][m]["wall_time"] / r["unfrozen"]["wall_time"]
+            for r in rows
+            if r["unfrozen"]["wall_time"] and r["frozen"][m]["wall_time"] is not None
+        ]
+        for m in setup.moving
+    }
+    return {
+        "layers": setup.layers,
+        "moving": list(setup.moving),
+        "seeds": setup.seeds,
+        "stick_slip": setup.stick_slip,
+        "measure_time": setup.measure_time,
+        "skip": setup.skip,
+        "n_grains": RunFolder(out / "seed1" / "unfrozen").record().plan.n_grains,
+        "runs": [{"unfrozen": r["unfrozen"], "frozen": {f"{m:g}": v for m, v in r["frozen"].items()}} for r in rows],
+        "paired_beds": {
+            "one_bed_per_seed": all(len(k) == 1 for k in keys),
+            "beds_differ_between_seeds": len({next(iter(k)) for k in keys}) == len(keys),
+        },
+        "wall_time_ratio": {
+            m: {"mean": float(np.mean(v)), "min": min(v), "max": max(v)} for m, v in ratios.items() if v
+        },
+        "equivalence": equivalence.equivalence(unfrozen, frozen, margins=margins, alpha=alpha),
+    }
