@@ -27,6 +27,8 @@ from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import speed_error
 from couette_dem.bench import still_equivalence as equivalence
 from couette_dem.common.errors import ConfigError, InputDataError
+from couette_dem.presentation import bench_tables
+from couette_dem.presentation.text import columns
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.profile import run_profile
 from couette_dem.scene import config, library
@@ -359,3 +361,20 @@ def still_equivalence(
         },
         "equivalence": equivalence.equivalence(unfrozen, frozen, margins=margins, alpha=alpha),
     }
+
+
+def format_still_equivalence(res: dict) -> str:
+    """The paired bench as text: its setup, the equivalence table per depth and the unfrozen
+    seeds' noise (:func:`couette_dem.presentation.bench_tables.equivalence_rows` and ``noise_rows``)."""
+    head = bench_tables.still_equivalence(res)[0]
+    return "\n".join(
+        [
+            "\n" + head.replace("**", ""),
+            "",
+            columns(*bench_tables.equivalence_rows(res)),
+            "",
+            "the unfrozen seeds' noise, and the paired differences' spread:",
+            columns(*bench_tables.noise_rows(res)),
+            "verdicts: " + json.dumps(equivalence.verdicts(res["equivalence"])),
+        ]
+    )

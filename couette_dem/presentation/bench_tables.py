@@ -154,3 +154,99 @@ def static_torques(res: dict) -> list[str]:
         )
     head = ["E (Pa)", "slips", "f_s mean (N m)", "f_s std (N m)", "mean: minus softest", "std: minus softest"]
     return table(head, rows)
+
+
+def _diff(value: float | None, relative: bool, signed: bool = True) -> str:
+    """A paired difference, a margin or a spread: in % when ``relative``, else absolute."""
+    if value is None:
+        return "-"
+    sign = "+" if signed else ""
+    return f"{100 * value:{sign}.1f}%" if relative else f"{value:{sign}.3g}"
+
+
+def _bounds(bounds, relative: bool, signed: bool = True) -> str:
+    if bounds is None:
+        return "-"
+    return f"[{_diff(bounds[0], relative, signed)}, {_diff(bounds[1], relative, signed)}]"
+
+
+def equivalence_rows(res: dict) -> tuple[list[str], list[list[str]]]:
+    """The still base's equivalence table (``scripts/bench_still_base.py --paired``): per depth
+    and statistic, frozen against unfrozen, the paired pairs, mean difference, its 95 % and the
+    TOST's 90 % intervals, the TOST p-value, the verdict and the seeds the interval needs."""
+    table_ = res.get("equivalence") or {}
+    alpha = table_.get("alpha", 0.05)
+    head = ["moving (frozen below)", "statistic", "margin", "pairs", "mean difference"]
+    head += [f"{100 * (1 - alpha):g} % interval", f"{100 * (1 - 2 * alpha):g} % interval (TOST)", "p (TOST)"]
+    head += ["verdict", "seeds needed (observed / at 0)"]
+    rows = []
+    layers = res.get("layers")
+    for depth in table_.get("depths", []):
+        moving = depth.get("moving")
+        below = f" ({fmt(layers - moving)} d)" if layers is not None and moving is not None else ""
+        for k, (name, t) in enumerate(depth.get("tests", {}).items()):
+            rel = bool(t.get("relative"))
+            margin = t.get("margin")
+            rows.append(
+                [
+                    f"{fmt(moving)} d{below}" if k == 0 else "",
+                    name,
+                    "±" + _diff(margin, rel, signed=False),
+                    fmt(t.get("n")),
+                    _diff(t.get("mean"), rel),
+                    _bounds(t.get("interval"), rel),
+                    _bounds(t.get("tost_interval"), rel),
+                    fmt(t.get("p_equivalence"), 2),
+                    t.get("verdict", "-"),
+                    f"{fmt(t.get('seeds_needed'))} / {fmt(t.get('seeds_needed_at_zero'))}",
+                ]
+            )
+    return head, rows
+
+
+def noise_rows(res: dict) -> tuple[list[str], list[list[str]]]:
+    """The unfrozen seeds' noise: per statistic the seeds, their mean with its 95 % interval, the
+    seed-to-seed spread with its 95 % chi-square interval (relative in %), and the paired
+    differences' spread at each depth (what the pairing leaves)."""
+    table_ = res.get("equivalence") or {}
+    depths = table_.get("depths", [])
+    head = ["statistic", "seeds", "unfrozen mean [95 %]", "seed noise [95 %]"]
+    head += [f"paired spread, {fmt(d.get('moving'))} d moving" for d in depths]
+    rows = []
+    for name, n in (table_.get("noise") or {}).items():
+        rel = bool(((depths[0]["tests"].get(name) or {}).get("relative")) if depths else True)
+        mean_iv = n.get("mean_interval") or [None, None]
+        noise_iv = n.get("noise_interval")
+        noise = "-" if n.get("noise") is None else f"{_diff(n['noise'], rel, False)} {_bounds(noise_iv, rel, False)}"
+        rows.append(
+            [
+                name,
+                fmt(n.get("n")),
+                f"{fmt(n.get('mean'), 4)} [{fmt(mean_iv[0], 4)}, {fmt(mean_iv[1], 4)}]",
+                noise,
+                *(_diff((d["tests"].get(name) or {}).get("sd"), rel, False) for d in depths),
+            ]
+        )
+    return head, rows
+
+
+def still_equivalence(res: dict, part: str | None = None) -> list[str]:
+    """The Performance page's tables of the paired still-base bench: the equivalence table
+    (default) or the unfrozen seeds' noise (``part="noise"``)."""
+    if part == "noise":
+        return table(*noise_rows(res))
+    pairs = res.get("paired_beds") or {}
+    ratio = res.get("wall_time_ratio") or {}
+    walls = "; ".join(
+        f"{m} d moving {fmt(r.get('mean'))} ({fmt(r.get('min'))}-{fmt(r.get('max'))})" for m, r in ratio.items()
+    )
+    lines = [
+        f"{fmt(res.get('n_grains'))} grains, {fmt(res.get('layers'))} d deep"
+        f"{', the stick-slip cell' if res.get('stick_slip') else ''}, {fmt(res.get('seeds'))} seeds, "
+        f"{fmt(res.get('measure_time'))} s measured. Each seed's runs from one prepared bed: "
+        f"{fmt(pairs.get('one_bed_per_seed'))}; the seeds' beds all differ: "
+        f"{fmt(pairs.get('beds_differ_between_seeds'))}. "
+        f"Wall time frozen / unfrozen, paired mean (range): {walls or '-'}.",
+        "",
+    ]
+    return lines + table(*equivalence_rows(res))

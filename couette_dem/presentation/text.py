@@ -49,3 +49,14 @@ def table(rows: Iterable[Row]) -> str:
     rows = list(rows)
     width = max((len(label) for label, _ in rows), default=0)
     return "\n".join(f"{label:<{width}}  {value}".rstrip() if label else "" for label, value in rows)
+
+
+def columns(head: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    """A table of cells as aligned lines: the first column left-aligned, the others right,
+    each as wide as its widest cell."""
+    rows = [list(head), *(list(r) for r in rows)]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
+    return "\n".join(
+        "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths))).rstrip()
+        for r in rows
+    )
