@@ -26,7 +26,7 @@ import numpy as np
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.bench import speed_error
 from couette_dem.bench import still_equivalence as equivalence
-from couette_dem.common.errors import ConfigError, InputDataError
+from couette_dem.common.errors import ConfigError, CouetteError, InputDataError
 from couette_dem.presentation import bench_tables
 from couette_dem.presentation.text import columns
 from couette_dem.runs.folder import RunFolder
@@ -268,7 +268,7 @@ def _paired_run(setup: StillBase, seed: int, frozen_below: float | None, folder:
     try:
         record = RunFolder(folder).record()
         kept = record.finished and record.scene == config.scene_from_dict(scene_dict)
-    except (OSError, ValueError, KeyError, InputDataError):
+    except (OSError, ValueError, KeyError, CouetteError):  # no run there, or not one the bench can read
         kept = False
     if not kept:
         speed_error.measure(scene_dict, folder, beds)
