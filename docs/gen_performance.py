@@ -18,7 +18,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
-from couette_dem.bench import speed_error
+from couette_dem.bench import speed_error, still_equivalence
 from couette_dem.presentation import bench_tables
 from couette_dem.presentation.markdown import fmt, pct, table
 from couette_dem.presentation.markdown import stat as _stat
@@ -171,6 +171,16 @@ def _timestep(res: dict, part: str | None) -> list[str]:
     return lines + table(head, rows)
 
 
+def _noise(name: str, runs: list[dict]) -> str:
+    """The seeds' noise of a speed-error statistic with its 95 % chi-square interval from as many
+    seeds as there are runs (two seeds: one degree of freedom, an interval of 70x)."""
+    n = still_equivalence.seed_noise(name, [r.get(name) for r in runs], relative=STATISTICS[name])
+    iv = n.noise_interval
+    return stat(name, n.noise, signed=False) + (
+        "" if iv is None else f" [{stat(name, iv[0], False)}, {stat(name, iv[1], False)}]"
+    )
+
+
 def _still_base(res: dict, part: str | None) -> list[str]:
     if part == "profile":
         frozen = {round(b["z_low"], 9): b.get("fraction_of_plate") for b in res.get("frozen_profile", [])}
@@ -197,8 +207,8 @@ def _still_base(res: dict, part: str | None) -> list[str]:
     rows = []
     for k, (wall, stats) in enumerate(zip(res.get("wall_time_unfrozen", []), res.get("unfrozen_runs", []))):
         rows.append([f"unfrozen, seed {k + 1}", fmt(wall), *(fmt(stats.get(n), 4) for n in names), ""])
-    noise = (res.get("unfrozen") or {}).get("noise") or {}
-    rows.append(["unfrozen: seed noise", "", *(stat(n, noise.get(n), signed=False) for n in names), ""])
+    runs = res.get("unfrozen_runs", [])
+    rows.append(["unfrozen: seed noise [95 % interval]", "", *(_noise(n, runs) for n in names), ""])
     for case in res.get("depths") or [res]:  # every depth; a result of one depth has its keys on top
         frozen = case.get("frozen") or {}
         wall = f"{fmt(case.get('wall_time_frozen'))} ({fmt(case.get('wall_time_ratio'))}x)"
@@ -430,8 +440,14 @@ BENCHMARKS: dict[str, tuple[str, Callable[[dict, str | None], list[str]]]] = {
     "engine": ("couette-dem bench engine scripts/demo.toml --repeats 2 --result docs/data/bench/engine.json", _engine),
     "timestep": ("couette-dem bench timestep scripts/demo.toml --result docs/data/bench/timestep.json", _timestep),
     "still_base": (
-        "python3 scripts/bench_still_base.py --moving 5 10 --ranks 1 --result docs/data/bench/still_base.json",
+        "python3 scripts/bench_still_base.py --single-frozen --seeds 2 --moving 5 10 --ranks 1 "
+        "--result docs/data/bench/still_base.json",
         _still_base,
+    ),
+    "still_equivalence": (
+        "python3 scripts/bench_still_base.py --stick-slip --moving 5 10 --seeds 8 --jobs 2 --out still_pairs "
+        "--result docs/data/bench/still_equivalence.json",
+        bench_tables.still_equivalence,
     ),
     "stability": ("couette-dem bench stability --result docs/data/bench/stability.json", _stability),
     "time_to_answer": (
