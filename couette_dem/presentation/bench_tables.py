@@ -222,7 +222,7 @@ def noise_rows(res: dict) -> tuple[list[str], list[list[str]]]:
             [
                 name,
                 fmt(n.get("n")),
-                f"{fmt(n.get('mean'), 4)} [{fmt(mean_iv[0], 4)}, {fmt(mean_iv[1], 4)}]",
+                "-" if n.get("mean") is None else f"{fmt(n['mean'], 4)} [{fmt(mean_iv[0], 4)}, {fmt(mean_iv[1], 4)}]",
                 noise,
                 *(_diff((d["tests"].get(name) or {}).get("sd"), rel, False) for d in depths),
             ]
