@@ -32,6 +32,7 @@ from couette_dem.analysis.torque.friction import scaled_omega_c
 from couette_dem.analysis.yield_fbm import compare_yield_with_rfbm
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError, CouetteError
+from couette_dem.geometry.constants import GRAVITY
 from couette_dem.runs.folder import RunFolder
 from couette_dem.runs.record import RunCost, beds_core_seconds, total_core_seconds
 from couette_dem.scene import config
@@ -48,6 +49,17 @@ def _measured(rows: list[dict]) -> list[dict]:
     """The rows with statistics: points done, and points still running whose finished replicas
     were pooled (a study published mid-sweep shows what it measured; ``status`` says which)."""
     return [r for r in rows if r.get("status") in ("done", "running") and r.get("mean_torque") is not None]
+
+
+def _bed_weight(out: Path, rows: list[dict]) -> float | None:
+    """The weight (N) of the grains of the first replica of ``rows``' first point: what a
+    failure surface inside the bed may carry besides the plate."""
+    for _, folder in pooling.finished_replicas(out / rows[0]["point"])[:1]:
+        record = RunFolder(folder).record()
+        n, mass = record.plan.n_grains, record.plan.summary.get("grain_mass")
+        if n is not None and isinstance(mass, int | float):
+            return float(n * mass * GRAVITY)
+    return None
 
 
 def _point_series(out: Path, row: dict) -> dict[str, Any]:
@@ -202,7 +214,7 @@ def study_report(out: str | Path) -> dict:
         report["figures"].append(files.STUDY_FRICTION)
     with_slips = [r for r in rows if r.get("static_torque_mean") is not None]
     if _varies(rows, "plate_mass") and len({r["plate_mass"] for r in with_slips}) >= 3:
-        report["mohr_coulomb"] = regimes.mohr_coulomb(rows)
+        report["mohr_coulomb"] = regimes.mohr_coulomb(rows) | {"bed_weight": _bed_weight(out, with_slips)}
         study_figures.plot_mohr_coulomb(rows, report["mohr_coulomb"], out / files.STUDY_MOHR_COULOMB)
         report["figures"].append(files.STUDY_MOHR_COULOMB)
     report["paper_comparison"] = paper_comparison(rows)

@@ -128,7 +128,9 @@ def mohr_coulomb(rows: list[dict], *, confidence: float = 0.95) -> dict:
     dict
         ``slope`` (m, i.e. N m of static torque per N of weight) and ``intercept`` (N m), each
         with ``_std``, ``_low`` and ``_high``; ``intercept_is_zero`` (the interval of the
-        intercept contains 0); ``mu_eff`` = slope / r_eff (dimensionless) with ``mu_eff_low``/
+        intercept contains 0); ``intercept_weight`` (N) = intercept / slope, the weight whose
+        friction the intercept is, with ``_low``/``_high`` (delta method);
+        ``mu_eff`` = slope / r_eff (dimensionless) with ``mu_eff_low``/
         ``_high``, ``effective_radius`` (m) and ``mu_eff_note`` (None values when the rows carry
         no single effective radius); ``covariance`` [[var slope, cov], [cov, var intercept]]
         (m^2, N m^2, (N m)^2) and ``quantile`` (the multiplier of the standard errors in the
@@ -169,6 +171,10 @@ def mohr_coulomb(rows: list[dict], *, confidence: float = 0.95) -> dict:
     s_std, i_std = math.sqrt(max(cov[0, 0], 0.0)), math.sqrt(max(cov[1, 1], 0.0))
     slope_ci = [float(slope - q * s_std), float(slope + q * s_std)]
     icpt_ci = [float(intercept - q * i_std), float(intercept + q * i_std)]
+    # the intercept as a weight at the line's friction, N: its variance by the delta method
+    w0 = float(intercept / slope) if slope > 0 else math.nan
+    w0_var = (cov[1, 1] - 2 * w0 * cov[0, 1] + w0**2 * cov[0, 0]) / slope**2 if slope > 0 else math.nan
+    w0_std = math.sqrt(max(w0_var, 0.0))
     return {
         "slope": float(slope),
         "slope_std": s_std,
@@ -179,6 +185,9 @@ def mohr_coulomb(rows: list[dict], *, confidence: float = 0.95) -> dict:
         "intercept_low": icpt_ci[0],
         "intercept_high": icpt_ci[1],
         "intercept_is_zero": bool(icpt_ci[0] <= 0.0 <= icpt_ci[1]),
+        "intercept_weight": _num(w0),
+        "intercept_weight_low": _num(w0 - q * w0_std),
+        "intercept_weight_high": _num(w0 + q * w0_std),
         **_mu_eff(used, float(slope), slope_ci),
         "covariance": [[float(c) for c in line] for line in cov],
         "quantile": q,
