@@ -1,9 +1,9 @@
 """Bad input, many examples: scene files and sweep files made from the shipped ones by one change
-each (the strategies of :mod:`couette_dem.bench.bad_input`, the same that
-``tests/bench/test_bad_input.py`` runs a few hundred of) judged by ``couette-dem check``'s function and
-the sweep file's reader: how many were accepted, refused in one clear line, escaped as a
-traceback (must be 0) or hung, and the slowest refusal. Needs the test extras (hypothesis,
-tomli-w) and runs no engine.
+each (the strategies of :mod:`couette_dem.bench.bad_scenes` and :mod:`couette_dem.bench.bad_sweeps`,
+the same that ``tests/bench/test_bad_input.py`` runs a few hundred of) judged by ``couette-dem
+check``'s function and the sweep file's reader: how many were accepted, refused in one clear
+line, escaped as a traceback (must be 0) or hung, and the slowest refusal. Needs the test extras
+(hypothesis, tomli-w) and runs no engine.
 
     python3 scripts/bad_input_bench.py [--examples 5000] [--seed 0] [--hang-seconds 60]
         [--result docs/data/bench/bad_input.json]

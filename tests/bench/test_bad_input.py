@@ -1,7 +1,8 @@
 """Bad input, generated: scene files and sweep files made from the shipped ones by one change
-each (:mod:`couette_dem.bench.bad_input`) are accepted, or refused in one clear line naming the key, before
-any pour, bed or engine; never a traceback. The cases hypothesis found are kept below as
-examples of their own. ``scripts/bad_input_bench.py`` runs many more of them."""
+each (:mod:`couette_dem.bench.bad_scenes`, :mod:`couette_dem.bench.bad_sweeps`) are accepted, or
+refused in one clear line naming the key, before any pour, bed or engine; never a traceback. The
+cases hypothesis found are kept below as examples of their own. ``scripts/bad_input_bench.py``
+runs many more of them."""
 
 import os
 import subprocess
@@ -13,8 +14,9 @@ import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 
-from couette_dem.bench import bad_input
-from couette_dem.bench.bad_input import Case, judge
+from couette_dem.bench import bad_scenes, bad_sweeps
+from couette_dem.bench.bad_input import judge
+from couette_dem.bench.bad_scenes import Case
 from couette_dem.studies.scene_plan import check_report
 from couette_dem.studies.spec import read_sweep_file
 
@@ -55,20 +57,20 @@ def _judged(case: Case):
 
 @pytest.mark.timeout(600)
 @settings(PROFILE, max_examples=220)
-@given(bad_input.scene_cases())
+@given(bad_scenes.scene_cases())
 def test_a_scene_changed_once_is_accepted_or_refused_in_one_line_naming_the_key(case):
     _judged(case)
 
 
 @pytest.mark.timeout(600)
 @settings(PROFILE, max_examples=90)
-@given(bad_input.sweep_cases())
+@given(bad_sweeps.sweep_cases())
 def test_a_sweep_file_changed_once_is_accepted_or_refused_in_one_line_naming_the_key(case):
     _judged(case)
 
 
 def _scene(name: str, **changes) -> bytes:
-    data = {s: dict(v) for s, v in bad_input.SCENES[name].items()}
+    data = {s: dict(v) for s, v in bad_scenes.SCENES[name].items()}
     for dotted, value in changes.items():
         section, key = dotted.split("__")
         data.setdefault(section, {})[key] = value
@@ -76,7 +78,7 @@ def _scene(name: str, **changes) -> bytes:
 
 
 def _sweep(name: str = "fig2", scene: bytes | None = None, extra: dict | None = None, **changes) -> dict:
-    sweep = {k: (dict(v) if isinstance(v, dict) else v) for k, v in bad_input.SWEEPS[name].items()}
+    sweep = {k: (dict(v) if isinstance(v, dict) else v) for k, v in bad_sweeps.SWEEPS[name].items()}
     sweep["base"] = "input_base.toml"
     sweep.update(changes)
     files = {"input.toml": tomli_w.dumps(sweep).encode(), "input_base.toml": scene or _scene("stickslip_fast")}
@@ -187,7 +189,7 @@ def test_what_hypothesis_found_is_refused_in_one_line_naming_the_key(case, field
 
 
 def _cli(*argv, cwd):
-    env = {**os.environ, "PYTHONPATH": str(bad_input.ROOT)}
+    env = {**os.environ, "PYTHONPATH": str(bad_scenes.ROOT)}
     return subprocess.run(
         [sys.executable, "-m", "couette_dem", *argv], cwd=cwd, env=env, capture_output=True, text=True, timeout=300
     )
