@@ -33,7 +33,8 @@ from couette_dem.common.errors import ConfigError, CouetteError
 from couette_dem.common.files import POINT_JSON, REPLICA_ERROR, SWEEP_JSON, SWEEP_SCENE, SWEEP_SPEC
 from couette_dem.engine import resources
 from couette_dem.engine.runner import EngineProfile
-from couette_dem.runs.folder import RunFolder, check_output_folder
+from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.folder_paths import check_output_folder
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.studies import pooling
