@@ -23,7 +23,7 @@ from couette_dem.beds.prepare import ensure_bed
 from couette_dem.bench.record import stamp
 from couette_dem.bench.speed_error import QUICK_REFERENCE
 from couette_dem.common.errors import EngineError, UnstableRunError
-from couette_dem.scene import config, derived
+from couette_dem.scene import config, time_steps
 from couette_dem.scene.library import with_overrides
 from couette_dem.scene.plan import make_plan
 
@@ -41,7 +41,7 @@ def point_scene(modulus: float, fraction: float, base: dict | None = None) -> di
     0.1 s and laying for 0.1 s, watched every :data:`MONITOR_STEPS` steps."""
     base = base if base is not None else QUICK_REFERENCE
     scene = config.scene_from_dict(with_overrides(base, grains__youngs_modulus=modulus, numerics__soft_particles=True))
-    dt = fraction * derived.rayleigh_time(scene.grains)
+    dt = fraction * time_steps.rayleigh_time(scene.grains)
     return with_overrides(
         base,
         grains__youngs_modulus=modulus,

@@ -30,7 +30,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.common.files import TIMESTEP_JSON
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.runs.run import run_scene
-from couette_dem.scene import config, derived
+from couette_dem.scene import config, time_steps
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import make_plan
 from couette_dem.stats.timeseries import block_standard_error
@@ -186,7 +186,7 @@ def timestep_benchmark(
         "ranks": first.numerics.ranks,
         "scene": str(scene_path),
         "n_atoms": make_plan(first).summary()["n_atoms"],
-        "rayleigh_time": derived.rayleigh_time(first.grains),
+        "rayleigh_time": time_steps.rayleigh_time(first.grains),
         "measure_time": measure_time,
         "spinup_time": spinup_time,
         "fractions": fractions,
@@ -196,7 +196,7 @@ def timestep_benchmark(
     with work_folder(out, "couette_dt_") as folder:
         for seed in seeds:
             for frac in fractions:
-                r = {"fraction": frac, "seed": seed, "timestep": derived.timestep(scenes[frac, seed])}
+                r = {"fraction": frac, "seed": seed, "timestep": time_steps.timestep(scenes[frac, seed])}
                 r.update(measure(scenes[frac, seed], folder / f"f{frac:g}_s{seed}", beds))
                 runs.append(r)
                 say(

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 
 from couette_dem import geometry
 from couette_dem.common.errors import ConfigError
-from couette_dem.scene import derived, stability
+from couette_dem.scene import derived, stability, time_steps
 from couette_dem.scene.fields import MAX_TIMESTEP_FRACTION
 from couette_dem.scene.sections import SECTIONS, Scene
 
@@ -300,12 +300,12 @@ def check_steps(scene: Scene) -> None:
     times over the step as floats (so that no step count overflows while it is computed), then
     from the plan's own whole step counts; a step that rounds to 0 s is refused too."""
     r, pre, out, n = scene.run, scene.prepare, scene.output, scene.numerics
-    base, interval = derived.base_timestep(scene), 1.0 / r.sample_rate
+    base, interval = time_steps.base_timestep(scene), 1.0 / r.sample_rate
     _refuse_steps(scene, {"run.sample_rate": interval / base if base > 0 else math.inf}, base)
-    dt = derived.timestep(scene)
+    dt = time_steps.timestep(scene)
     times = {
-        "run.settle_time": r.settle_time / derived.SETTLE_CHECKS,
-        "run.lay_time": r.lay_time / derived.SETTLE_CHECKS,
+        "run.settle_time": r.settle_time / time_steps.SETTLE_CHECKS,
+        "run.lay_time": r.lay_time / time_steps.SETTLE_CHECKS,
         "run.spinup_time": r.spinup_time,
         "run.measure_time": r.spinup_time + max(r.measure_time, interval),
         "prepare.chunk_time": pre.chunk_time,
@@ -316,13 +316,13 @@ def check_steps(scene: Scene) -> None:
         "numerics.monitor_interval": n.monitor_interval,
     }
     _refuse_steps(scene, {key: t / dt for key, t in times.items()}, dt)
-    steps = derived.stage_steps(scene)
+    steps = time_steps.stage_steps(scene)
     exact = {
-        "run.settle_time": derived.settle_chunk(scene),
-        "run.lay_time": derived.lay_chunk(scene),
+        "run.settle_time": time_steps.settle_chunk(scene),
+        "run.lay_time": time_steps.lay_chunk(scene),
         "run.measure_time": steps["spinup"] + steps["measure"],
         "prepare.preshear_time": steps["preshear"],
-        "run.restart_interval": derived.restart_every(scene),
+        "run.restart_interval": time_steps.restart_every(scene),
     }
     _refuse_steps(scene, exact, dt)
 

@@ -1,7 +1,8 @@
 """The numbers of a plan, each computed once (:func:`couette_dem.scene.plan.make_plan` gathers them):
 its schedule (time step, stage lengths, chunks and intervals, in steps), its plate, drive and lay
 numbers (SI), with the defaults that are the plan's own, and the limits a run is watched against.
-The formulas are :mod:`couette_dem.scene.derived`'s.
+The formulas are :mod:`couette_dem.scene.time_steps`' (the schedule) and
+:mod:`couette_dem.scene.derived`'s (the rest).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from types import MappingProxyType
 from typing import Any
 
-from couette_dem.scene import derived, stability
+from couette_dem.scene import derived, stability, time_steps
 from couette_dem.scene.sections import Scene
 
 #: Neighbour-list skin of the engine when the scene gives none (``numerics.neighbor_skin``), in
@@ -30,27 +31,27 @@ PROGRESS_LINES = 200
 
 def schedule(scene: Scene, has_grains: bool) -> dict[str, Any]:
     """The plan's time step, stage lengths, chunks and intervals (steps), each computed once."""
-    dt = derived.timestep(scene)
-    steps = derived.stage_steps(scene)
+    dt = time_steps.timestep(scene)
+    steps = time_steps.stage_steps(scene)
     interval = scene.numerics.monitor_interval
     longest = max(steps["spinup"] + steps["measure"], steps["settle"] + steps["lay"])
     return {
-        "rayleigh_time": derived.rayleigh_time(scene.grains),
+        "rayleigh_time": time_steps.rayleigh_time(scene.grains),
         "timestep": dt,
-        "sample_every": derived.sample_every(scene),
+        "sample_every": time_steps.sample_every(scene),
         "steps": MappingProxyType(steps),
-        "restart_every": derived.restart_every(scene),
+        "restart_every": time_steps.restart_every(scene),
         "monitor_every": max(1, round(interval / dt)) if has_grains and interval > 0 else 0,
-        "particles_every": derived.snapshot_every(scene, scene.output.particles_every),
-        "contacts_every": derived.snapshot_every(scene, scene.output.contacts_every),
+        "particles_every": time_steps.snapshot_every(scene, scene.output.particles_every),
+        "contacts_every": time_steps.snapshot_every(scene, scene.output.contacts_every),
         "progress_every": max(1, longest // PROGRESS_LINES),
-        "settle_chunk": derived.settle_chunk(scene),
-        "settle_checks": derived.SETTLE_CHECKS,
+        "settle_chunk": time_steps.settle_chunk(scene),
+        "settle_checks": time_steps.SETTLE_CHECKS,
         "settle_speed": derived.settle_speed(scene),
-        "lay_chunk": derived.lay_chunk(scene),
-        "lay_checks": derived.SETTLE_CHECKS,
-        "preshear_chunk": derived.preshear_chunk(scene),
-        "preshear_chunks": derived.preshear_chunks(scene),
+        "lay_chunk": time_steps.lay_chunk(scene),
+        "lay_checks": time_steps.SETTLE_CHECKS,
+        "preshear_chunk": time_steps.preshear_chunk(scene),
+        "preshear_chunks": time_steps.preshear_chunks(scene),
         "spinup_angle": scene.drive.omega * steps["spinup"] * dt,
     }
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from couette_dem import geometry
-from couette_dem.scene import checks, config, derived, stability
+from couette_dem.scene import checks, config, derived, stability, time_steps
 from couette_dem.scene import numbers as plan_numbers
 from couette_dem.scene.sections import Scene
 
@@ -382,7 +382,7 @@ def make_plan(scene: Scene) -> Plan:
     checks.check_numbers(
         scene,
         rayleigh_time=numbers["rayleigh_time"],
-        base_timestep=derived.base_timestep(scene),
+        base_timestep=time_steps.base_timestep(scene),
         timestep=numbers["timestep"],
         spring_period=numbers["spring_period"],
         inertia=numbers["inertia"],

@@ -161,8 +161,8 @@ def test_defaults_are_the_papers_cell():
 
 
 def test_reading_a_scene_needs_no_derived_number():
-    """The config reads and checks a scene without the formulas of derived (which import its
-    types); the checks of derived numbers run on the plan."""
+    """The config reads and checks a scene without the formulas of derived and time_steps (which
+    import its types); the checks of derived numbers run on the plan."""
     import ast
     from pathlib import Path
 
@@ -174,7 +174,8 @@ def test_reading_a_scene_needs_no_derived_number():
                 imported |= {node.module or ""} | {f"{node.module}.{a.name}" for a in node.names}
             elif isinstance(node, ast.Import):
                 imported |= {a.name for a in node.names}
-        assert not any("derived" in name or name.endswith(".plan") for name in imported), (module, imported)
+        assert not any(w in name for w in ("derived", "time_steps") for name in imported), (module, imported)
+        assert not any(name.endswith(".plan") for name in imported), (module, imported)
     # the names others use are still importable from the config
     assert config.Scene is sections.Scene and config.Grains is apparatus.Grains
     assert list(config.field_docs()) == list(sections.field_docs())

@@ -14,7 +14,7 @@ from couette_dem.beds.prepare import bed_key
 from couette_dem.cli import main
 from couette_dem.engine import deck, resources, trace
 from couette_dem.engine.data_file import data_file_text
-from couette_dem.scene import derived
+from couette_dem.scene import derived, time_steps
 from couette_dem.scene import library as shipped
 from couette_dem.scene import numbers as plan_numbers
 from couette_dem.scene import plan as plans
@@ -33,8 +33,8 @@ def test_plan_is_computed_once_and_immutable():
     with pytest.raises(ValueError):
         plan.grains[0, 0] = 0.0
     # the plan's numbers are the scene's formulas, evaluated once
-    assert plan.timestep == derived.timestep(scene)
-    assert dict(plan.steps) == derived.stage_steps(scene)
+    assert plan.timestep == time_steps.timestep(scene)
+    assert dict(plan.steps) == time_steps.stage_steps(scene)
     assert plan.n_grains == derived.n_grains(scene) == len(plan.grains)
     s = plan.summary()
     assert s["total_steps"] == sum(plan.steps.values())
@@ -421,7 +421,7 @@ def test_plan_stores_its_numbers():
     assert plan.lay_speed == derived.lay_speed(scene) == pytest.approx(0.2 * math.sqrt(g * d))
     assert plan.landed_speed == plan_numbers.LANDED_SPEED_FRACTION * plan.lay_speed
     assert plan.lay_drag * plan.n_plate * plan.lay_speed == pytest.approx(scene.plate.mass * g)
-    assert plan.preshear_chunks == derived.preshear_chunks(scene) == 0  # no pre-shear in the tiny bed
+    assert plan.preshear_chunks == time_steps.preshear_chunks(scene) == 0  # no pre-shear in the tiny bed
     assert plan.neighbor_skin == plan_numbers.NEIGHBOR_SKIN * d and plan.plate_gap == plan_numbers.PLATE_GAP * d
     assert (plan.preshear_omega, plan.preshear_spring_constant) == (0.2, 0.5)  # the drive's
     assert plan.spring_period == derived.spring_period(scene)
@@ -436,7 +436,7 @@ def test_plan_stores_its_numbers():
     other = make_plan(given)
     assert (other.neighbor_skin, other.plate_gap) == (0.001, 0.0003)
     assert (other.preshear_omega, other.preshear_spring_constant) == (0.1, 50.0)
-    assert other.preshear_chunks == derived.preshear_chunks(given) == 2  # 1 s in chunks of 0.5 s
+    assert other.preshear_chunks == time_steps.preshear_chunks(given) == 2  # 1 s in chunks of 0.5 s
 
 
 def test_still_base_is_in_the_plan_not_in_the_bed():
