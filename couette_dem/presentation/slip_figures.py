@@ -4,7 +4,7 @@ Left, the onset torque f_s and the arrest torque of every slip against its onset
 varies more sets the sign of |f_r|'s skew (a variable top over a tight floor skews it right, a
 tight ceiling over variable drops left). Right, the drops f_s - arrest on log axes as a
 complementary cumulative distribution, with the power law above xmin and its exponential
-alternative (:func:`couette_dem.analysis.torque.slip_records.drop_distribution`).
+alternative (:func:`couette_dem.analysis.torque.slip_statistics.drop_distribution`).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from couette_dem.analysis.torque import analyze as analysis
-from couette_dem.analysis.torque import slip_records
+from couette_dem.analysis.torque import slip_records, slip_statistics
 from couette_dem.common import files
 from couette_dem.common.errors import CouetteError
 from couette_dem.geometry.constants import GRAVITY, effective_radius
@@ -291,7 +291,7 @@ def _slip_statistics(reps: list[dict], bootstrap: int, seed: int) -> dict:
     if f_s.size >= 3 and bootstrap:
         low, high = ensemble.intervals(f_s, resamples=bootstrap, seed=seed)["mean"]
         out.update(static_torque_mean_low=low, static_torque_mean_high=high)
-    ratio = slip_records.spread_ratio(rec, bootstrap=bootstrap, seed=seed)
+    ratio = slip_statistics.spread_ratio(rec, bootstrap=bootstrap, seed=seed)
     low, high = ratio["ci"] if bootstrap else (None, None)
     finite = [v if v is not None and np.isfinite(v) else None for v in (ratio["value"], low, high)]
     out.update(spread_ratio=finite[0], spread_ratio_low=finite[1], spread_ratio_high=finite[2])

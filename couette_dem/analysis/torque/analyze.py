@@ -58,7 +58,8 @@ import numpy as np
 from couette_dem.analysis.torque import stationarity
 from couette_dem.analysis.torque.friction import OMEGA_C, fit_friction_law, fit_power_law, scaled_omega_c
 from couette_dem.analysis.torque.scaling import scaling
-from couette_dem.analysis.torque.slip_records import measure_slips, slips_report
+from couette_dem.analysis.torque.slip_records import measure_slips
+from couette_dem.analysis.torque.slip_statistics import slips_report
 from couette_dem.analysis.torque.slips import slips_and_dynamic_points
 from couette_dem.analysis.torque.smoothing import check_positive, check_series, plate_derivatives
 from couette_dem.analysis.torque.verdicts import distribution, fit_reaction_torque
@@ -160,7 +161,7 @@ def analyze_arrays(
         ``preferred`` (:data:`couette_dem.stats.shape.VERDICTS`), ``skew_sign``, ``evidence``,
         ``rigidity``, ``ceiling``, ``resampling``, ``lognormal``, ``reflected_lognormal``,
         ``gaussian`` (the shape of |f_r|, see :func:`couette_dem.stats.shape.compare_fits`),
-        ``n_slips``, ``slips`` (:func:`.slip_records.slips_report`),
+        ``n_slips``, ``slips`` (:func:`.slip_statistics.slips_report`),
         ``static_torque``, ``dynamic_torque`` (each describe + fits, None where undefined),
         ``friction_law``, ``power_law`` (None when not fittable), ``reconstruction`` (with
         ``contact_torque``). Torques in N m, magnitudes.

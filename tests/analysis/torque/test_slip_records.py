@@ -11,6 +11,7 @@ import pytest
 from couette_dem.analysis import storage
 from couette_dem.analysis.torque import analyze as analysis
 from couette_dem.analysis.torque import slip_records as sr
+from couette_dem.analysis.torque import slip_statistics
 from couette_dem.cli import main
 from couette_dem.common.errors import ReadError
 from tests.spring_block import PLATE, paper_like, spring_block_slips, tight_ceiling
@@ -66,7 +67,7 @@ def test_the_spread_ratio_reads_the_skew(kind):
 
 def test_summary_intervals_over_the_slips(kind):
     _, _, rec, truth = kind
-    s = sr.summarize_slips(rec, bootstrap=200, seed=1)
+    s = slip_statistics.summarize_slips(rec, bootstrap=200, seed=1)
     assert s["n_slips"] == 25
     for key in ("onset_torque", "arrest_torque", "drop", "creep_angle"):
         assert set(s[key]) >= {"n", "mean", "std", "skewness", "ci"}
@@ -85,7 +86,7 @@ def test_summary_intervals_over_the_slips(kind):
 
 
 def test_too_few_drops_for_a_power_law():
-    dist = sr.drop_distribution(np.array([0.1, 0.2, 0.15]))
+    dist = slip_statistics.drop_distribution(np.array([0.1, 0.2, 0.15]))
     assert dist["alpha"] is None and dist["exponential"] is None and dist["n"] == 3
     assert "at least 10" in dist["note"]
 
