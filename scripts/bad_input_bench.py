@@ -18,7 +18,7 @@ from couette_dem.bench.record import stamp, write_result
 from couette_dem.cli.args import add_result, count, real
 from couette_dem.common import jsonio
 from couette_dem.studies.scene_plan import check_report
-from couette_dem.studies.spec import read_sweep_file
+from couette_dem.studies.sweep_file import read_sweep_file
 
 
 def main(argv: list[str] | None = None) -> int:

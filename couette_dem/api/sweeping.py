@@ -81,10 +81,10 @@ def sweep(
     >>> [row["status"] for row in rows]  # doctest: +SKIP
     ['done', 'done']
     """
-    from couette_dem.studies import spec
     from couette_dem.studies.sweep import run_sweep
+    from couette_dem.studies.sweep_file import read_sweep
 
-    the_spec = spec.read_sweep(sweep_file, omega, spring_constant)
+    the_spec = read_sweep(sweep_file, omega, spring_constant)
     rows = run_sweep(
         the_spec,
         out_dir,

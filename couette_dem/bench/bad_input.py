@@ -4,7 +4,7 @@ The cases are made by the hypothesis strategies of :mod:`couette_dem.bench.bad_s
 files) and :mod:`couette_dem.bench.bad_sweeps` (sweep files). :func:`judge` runs one through the
 function given for its kind (``couette-dem check``'s
 :func:`couette_dem.studies.scene_plan.check_report` for a scene,
-:func:`couette_dem.studies.spec.read_sweep_file` for a sweep file) and says whether it was
+:func:`couette_dem.studies.sweep_file.read_sweep_file` for a sweep file) and says whether it was
 accepted, refused in one clear line, or escaped as a traceback. ``tests/bench/test_bad_input.py``
 runs a few hundred examples, ``scripts/bad_input_bench.py`` many more (:func:`run_many`).
 
@@ -70,7 +70,7 @@ def judge(case: Case, folder: Path, checks: Mapping[str, Callable[[Path], Any]])
 
     ``checks`` maps a case's kind ("scene", "sweep") to the function that reads and checks such
     a file: :func:`couette_dem.studies.scene_plan.check_report` and
-    :func:`couette_dem.studies.spec.read_sweep_file` (given by the caller: this room does not
+    :func:`couette_dem.studies.sweep_file.read_sweep_file` (given by the caller: this room does not
     import the studies). A refusal counts as clear when it is a
     :class:`CouetteError` whose message is one line of at most :data:`MAX_LINE` characters, names
     its field (a :class:`ConfigError`'s field is in the message) and, where the case says, the key

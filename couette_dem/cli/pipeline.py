@@ -76,7 +76,7 @@ def _is_sweep_file(path: str) -> bool:
 
 def _check_sweep(args: argparse.Namespace) -> int:
     """``check SWEEP.toml``: every point's scenes checked and planned, as ``sweep`` does first."""
-    from couette_dem.studies.spec import read_sweep_file
+    from couette_dem.studies.sweep_file import read_sweep_file
 
     spec = read_sweep_file(args.scene)
     report = {

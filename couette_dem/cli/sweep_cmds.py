@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "sweep",
         help="run and analyse a sweep file, or a grid of drive velocities x spring constants",
         description="SWEEP.toml names a base scene and a [sweep] table of dotted scene keys and their values "
-        "(see couette_dem.studies.spec); with --omega and --spring-constant the file is a base scene instead.",
+        "(see couette_dem.studies.sweep_file); with --omega and --spring-constant the file is a base scene instead.",
     )
     p.add_argument("file", metavar="SWEEP_OR_SCENE", help="sweep file (TOML), or a base scene with --omega")
     p.add_argument("--omega", type=real(), nargs="+", default=None, metavar="W", help="omega0 values (rad/s)")
@@ -83,9 +83,9 @@ def slurm_options(args: argparse.Namespace, spec):
 
 def read_spec(args: argparse.Namespace):
     """The sweep of the command line: a sweep file, or the --omega x --spring-constant shorthand."""
-    from couette_dem.studies import spec
+    from couette_dem.studies import sweep_file
 
-    return spec.read_sweep(args.file, args.omega, args.spring_constant)
+    return sweep_file.read_sweep(args.file, args.omega, args.spring_constant)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

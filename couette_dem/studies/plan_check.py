@@ -32,7 +32,8 @@ from couette_dem.common import files
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.studies.allocation import allocation
-from couette_dem.studies.spec import SweepSpec, expand, read_sweep_file
+from couette_dem.studies.spec import SweepSpec, expand
+from couette_dem.studies.sweep_file import read_sweep_file
 from couette_dem.studies.sweep_plan import plan_sweep
 
 #: the files of a measured sweep's folder

@@ -1,6 +1,6 @@
 """The replica tables of a sweep file: ``[until]`` (when a point has run enough), ``[branch]``
 (how its later replicas branch from its first), each read into a typed record, and ``[beds]``
-(which points get beds of their own), with their keys checked (:mod:`couette_dem.studies.spec`
+(which points get beds of their own), with their keys checked (:mod:`couette_dem.studies.sweep_file`
 reads the rest of the file)."""
 
 from __future__ import annotations

@@ -1,38 +1,8 @@
-"""Sweep files: a base scene and axes over any dotted scene key, expanded into checked points.
+"""Sweeps expanded: a base scene and axes over any dotted scene key, made into checked points.
 
-A sweep file (TOML) names its base scene and its axes::
-
-    base = "stickslip.toml"            # relative to the sweep file
-    mode = "grid"                      # or "zip" or "one_at_a_time"; default "grid"
-
-    [sweep]
-    "drive.omega" = [0.01, 0.03, 0.1]
-    "drive.spring_constant" = [0.5, 2.0]
-    "run.seed" = [1, 2, 3]
-
-    [set]                              # optional: fixed values that replace the base's
-    "run.measure_time" = 4.0
-
-    [branch]                           # optional: replicas after a point's first seed branch
-    perturbation = 1e-3                # from its run (see couette_dem.runs.branch)
-    skip = "auto"                      # s left out of each branch, or "auto" (measured)
-
-    [beds]                             # optional: points that differ in these swept keys get
-    distinct_by = ["drive.spring_constant"]  # prepared beds of their own (prepare.seed_offset)
-
-    [until]                            # optional: run each point until its answer is decided
-    target = "shape"                   # or "skew_sign" or "f_s"
-    f_s_relative_half_width = 0.05     # with target "f_s": half-width of f_s's interval / f_s
-    budget_core_seconds = 3600.0       # and/or budget_simulated_seconds
-    max_replicas = 8
-
-    [slurm]                            # optional: how --slurm runs it (couette_dem.studies.slurm)
-    jobs = 8
-    replicas_per_job = 2
-
-Unquoted dotted keys (``drive.omega = [...]``, which TOML reads as nested tables) mean the
-same. ``grid`` crosses the axes; ``zip`` pairs their i-th values (all axes of one length);
-``one_at_a_time`` varies each axis (a knob) alone from the base scene
+The axes (read from a sweep file by :mod:`couette_dem.studies.sweep_file`, whose docstring shows
+one) are expanded by ``mode``: ``grid`` crosses the axes; ``zip`` pairs their i-th values (all
+axes of one length); ``one_at_a_time`` varies each axis (a knob) alone from the base scene
 (:mod:`couette_dem.studies.knobs`).
 Scenes that differ only in ``run.seed`` are one **point** with several **replicas**, whose
 samples :mod:`couette_dem.studies.pooling` pools. With ``[branch]``, a point's first seed is
@@ -50,8 +20,7 @@ import copy
 import itertools
 import math
 import re
-from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from couette_dem.common.errors import ConfigError
@@ -60,7 +29,7 @@ from couette_dem.scene.plan import make_plan
 from couette_dem.scene.sections import SECTIONS
 from couette_dem.studies import knobs as knob_mode
 from couette_dem.studies import slurm as slurm_options
-from couette_dem.studies.replica_tables import Branch, Until, read_beds, read_branch, read_until
+from couette_dem.studies.replica_tables import Branch, Until
 
 #: the swept key whose values are replicas of one point
 SEED_KEY = "run.seed"
@@ -156,7 +125,8 @@ class SweepSpec:
         }
 
 
-def _check_key(key: str, source: str, table: str = "sweep") -> None:
+def check_key(key: str, source: str, table: str = "sweep") -> None:
+    """Refuse ``key`` of the sweep file's ``[table]`` unless it is a dotted scene key (ConfigError)."""
     parts = key.split(".")
     where = f"{source}: [{table}] {key!r}"
     if len(parts) != 2 or parts[0] not in SECTIONS:
@@ -166,13 +136,15 @@ def _check_key(key: str, source: str, table: str = "sweep") -> None:
         raise ConfigError(where, key, f"a key of [{parts[0]}]: {', '.join(sorted(known))}")
 
 
-def _check_axes(axes: dict, mode: str, source: str, knobs: dict[str, list[str]] | None = None) -> None:
+def check_axes(axes: dict, mode: str, source: str, knobs: dict[str, list[str]] | None = None) -> None:
+    """Refuse axes that are empty, not lists of dotted scene keys, of unequal length with ``zip``,
+    or of more than :data:`MAX_RUNS` runs; or a ``mode`` not one of :data:`MODES` (ConfigError)."""
     if not axes:
         raise ConfigError(f"{source}: [sweep]", axes, "at least one axis: a dotted scene key and its list of values")
     if not isinstance(mode, str) or mode not in MODES:
         raise ConfigError(f"{source}: mode", mode, f"one of {', '.join(MODES)}")
     for key, values in axes.items():
-        _check_key(key, source)
+        check_key(key, source)
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{source}: [sweep] {key!r}", values, "a non-empty list of values")
     lengths = {k: len(v) for k, v in axes.items()}
@@ -210,7 +182,8 @@ def point_name(values: dict[str, Any]) -> str:
     return "_".join(f"{n}{_label(v)}" for n, v in zip(names, values.values()))
 
 
-def _set(data: dict, key: str, value: Any) -> None:
+def set_key(data: dict, key: str, value: Any) -> None:
+    """Set the dotted scene ``key`` to ``value`` in the scene dict ``data`` (its section made if missing)."""
     section, name = key.split(".")
     table = data.setdefault(section, {})
     if not isinstance(table, dict):
@@ -294,17 +267,17 @@ def expand(
         Naming the sweep key or the point and its field, for the first invalid one, before any
         engine starts; also when two replicas of one point repeat a seed.
     """
-    _check_axes(axes, mode, source, knobs)
+    check_axes(axes, mode, source, knobs)
     config.scene_from_dict(base, source=f"{source}: base")  # the base must be valid on its own
     points: dict[str, Point] = {}
     bed_groups: dict[tuple, int] = {}
     for name, values, combo in _combinations(axes, mode, base, knobs):
         data = copy.deepcopy(base)
         for key, value in combo.items():
-            _set(data, key, value)
+            set_key(data, key, value)
         if beds_distinct_by:
             group = bed_groups.setdefault(tuple(_hashable(values[k]) for k in beds_distinct_by), len(bed_groups))
-            _set(data, "prepare.seed_offset", group * BED_SEED_STRIDE)
+            set_key(data, "prepare.seed_offset", group * BED_SEED_STRIDE)
         seed = data.get("run", {}).get("seed", 1)
         try:  # first: a seed of another type than int is refused here, before it keys a replica
             config.scene_from_dict(data, source=f"{name} seed {seed}")
@@ -324,88 +297,3 @@ def expand(
         knobs = None
     spec_axes = {k: list(v) for k, v in axes.items()}
     return SweepSpec(base, spec_axes, mode, list(points.values()), until, source, branch, knobs=knobs)
-
-
-def read_sweep_file(path: str | Path) -> SweepSpec:
-    """Read and expand a sweep file (see the module docstring); ConfigError on a bad field."""
-    path = Path(path)
-    source = str(path)
-    data = config.parse_toml(config.read_text(path, "sweep file"), source=source)
-    known = {"base", "beds", "branch", "mode", "set", "slurm", "sweep", "until"}
-    for key, value in data.items():
-        if key not in known:
-            raise ConfigError(f"{source}: {key}", value, f"unknown key; allowed: {', '.join(sorted(known))}")
-    if not isinstance(data.get("base"), str):
-        raise ConfigError(f"{source}: base", data.get("base"), "the base scene file, a path relative to the sweep file")
-    base_path = path.parent / data["base"]
-    try:
-        found = base_path.resolve().is_file()
-    except (OSError, ValueError) as err:  # a name too long for the system, or one with a NUL
-        why = err.strerror if isinstance(err, OSError) else str(err)
-        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file ({why})") from None
-    if not found:
-        raise ConfigError(f"{source}: base", data["base"], f"an existing scene file (looked for {base_path.resolve()})")
-    base, _ = config.read_scene_file(base_path)
-    if "sweep" in base or "base" in base:
-        raise ConfigError(f"{source}: base", data["base"], "a scene file, not a sweep file (sweeps do not chain)")
-    fixed = data.get("set", {})
-    if not isinstance(fixed, dict):
-        raise ConfigError(f"{source}: [set]", fixed, "a table of dotted scene keys and their values")
-    for key, value in knob_mode.flatten(fixed).items():
-        _check_key(key, source, "set")
-        _set(base, key, value)
-    table = data.get("sweep")
-    if not isinstance(table, dict):
-        raise ConfigError(f"{source}: [sweep]", table, "a table of dotted scene keys and their lists of values")
-    table = dict(table)
-    mode = table.pop("mode", None)
-    if mode is not None and "mode" in data and data["mode"] != mode:
-        raise ConfigError(f"{source}: mode", [data["mode"], mode], "one mode, given once")
-    mode = data.get("mode", mode or "grid")
-    knobs = None
-    if mode == knob_mode.MODE:
-        axes, knobs = knob_mode.split_knobs(table, source, SEED_KEY)
-    else:
-        axes = knob_mode.flatten(table)
-    _check_axes(axes, mode, source, knobs)  # a misspelt axis is named before the tables that name the axes
-    until, branch = read_until(data.get("until"), source), read_branch(data.get("branch"), source)
-    distinct = read_beds(data.get("beds"), [k for k in axes if k != SEED_KEY], source)
-    on_slurm = None if "slurm" not in data else slurm_options.read_table(data["slurm"], source)
-    spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct, knobs=knobs)
-    return replace(spec, slurm=on_slurm)
-
-
-def grid(base: dict, omegas: list, spring_constants: list) -> SweepSpec:
-    """The command-line shorthand: ``drive.omega`` (rad/s) crossed with ``drive.spring_constant``
-    (N m/rad)."""
-    if not omegas or not spring_constants:
-        raise ConfigError(
-            "--omega / --spring-constant", (list(omegas), list(spring_constants)), "need at least one value each"
-        )
-    for flag, values in (("--omega", omegas), ("--spring-constant", spring_constants)):
-        if len(set(values)) != len(values):
-            raise ConfigError(flag, list(values), "values must be distinct")
-    axes = {"drive.omega": [float(w) for w in omegas], "drive.spring_constant": [float(k) for k in spring_constants]}
-    return expand(base, axes, "grid", source="--omega x --spring-constant")
-
-
-def read_sweep(path: str | Path, omegas: list | None = None, spring_constants: list | None = None) -> SweepSpec:
-    """The sweep ``couette-dem sweep`` reads: the sweep file ``path``, or with ``omegas`` (rad/s)
-    and ``spring_constants`` (N m/rad) their :func:`grid` over the base scene ``path``.
-
-    Raises
-    ------
-    ConfigError
-        A file without ``[sweep]`` and without both lists, one list without the other, or a bad field.
-    """
-    if omegas is None and spring_constants is None:
-        data, _ = config.read_scene_file(path)
-        if "sweep" not in data:
-            raise ConfigError(
-                str(path), "no [sweep] table", "a sweep file, or a base scene with --omega and --spring-constant"
-            )
-        return read_sweep_file(path)
-    if omegas is None or spring_constants is None:
-        missing = "--omega" if omegas is None else "--spring-constant"
-        raise ConfigError(missing, None, "--omega and --spring-constant are given together, over a base scene")
-    return grid(config.read_scene_file(path)[0], omegas, spring_constants)

@@ -177,8 +177,8 @@ def run_sweep(
     Parameters
     ----------
     spec : SweepSpec
-        From :func:`couette_dem.studies.spec.read_sweep_file` or
-        :func:`couette_dem.studies.spec.grid`.
+        From :func:`couette_dem.studies.sweep_file.read_sweep_file` or
+        :func:`couette_dem.studies.sweep_file.grid`.
     out : str or Path
         Sweep folder.
     jobs : int

@@ -354,7 +354,7 @@ def plan_sweep(
     Parameters
     ----------
     spec : SweepSpec
-        From :func:`couette_dem.studies.spec.read_sweep_file` (checked: bad input was refused there).
+        From :func:`couette_dem.studies.sweep_file.read_sweep_file` (checked: bad input was refused there).
     allocation_ : Allocation, optional
         Where it runs (:func:`allocation`); default one replica at a time on each scene's ranks.
     beds : str or Path, optional

@@ -18,7 +18,7 @@ from couette_dem.bench import bad_scenes, bad_sweeps
 from couette_dem.bench.bad_input import judge
 from couette_dem.bench.bad_scenes import Case
 from couette_dem.studies.scene_plan import check_report
-from couette_dem.studies.spec import read_sweep_file
+from couette_dem.studies.sweep_file import read_sweep_file
 
 CHECKS = {"scene": check_report, "sweep": read_sweep_file}
 

@@ -233,11 +233,11 @@ def test_the_demos_report_in_a_headless_browser(tmp_path, caught_figures):
 
 @pytest.mark.engine
 def test_report_of_a_sweep_embeds_fig2(tmp_path, caught_figures):
-    from couette_dem.studies import spec, sweep
+    from couette_dem.studies import sweep, sweep_file
 
     base = library.with_overrides(library.data("calibration"), run__measure_time=0.8)
     out = tmp_path / "sweep"
-    sweep.run_sweep(spec.grid(base, [0.05, 0.1], [0.15]), out, bootstrap=20)
+    sweep.run_sweep(sweep_file.grid(base, [0.05, 0.1], [0.15]), out, bootstrap=20)
     for name in (files.STUDY_SUMMARY_JSON, files.STUDY_FIG2, files.STUDY_FIG1, files.STUDY_FRICTION):
         (out / name).unlink(missing_ok=True)  # the report makes them again
     caught_figures.clear()

@@ -339,7 +339,7 @@ def test_bad_arguments_are_refused_in_one_line(tmp_path, capsys, argv, fragment)
 
 def test_sweep_ranks_default_to_the_scene(tmp_path, monkeypatch):
     from couette_dem.studies import sweep
-    from couette_dem.studies.spec import grid
+    from couette_dem.studies.sweep_file import grid
 
     seen = []
     monkeypatch.setattr(sweep.EngineProfile, "resolve", lambda self, ranks: seen.append(ranks) or ("x", None))

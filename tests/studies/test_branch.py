@@ -14,8 +14,8 @@ from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.studies import pooling
 from couette_dem.studies.branching import decorrelation
-from couette_dem.studies.spec import read_sweep_file
 from couette_dem.studies.sweep import run_sweep
+from couette_dem.studies.sweep_file import read_sweep_file
 from tests import scenes
 
 

@@ -9,7 +9,7 @@ import pytest
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.studies import table as sweep_table
-from couette_dem.studies.spec import read_sweep_file
+from couette_dem.studies.sweep_file import read_sweep_file
 from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.TINY_BED.items()}

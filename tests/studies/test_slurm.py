@@ -20,8 +20,8 @@ from couette_dem.cli import main
 from couette_dem.scene import config
 from couette_dem.studies import slurm_local
 from couette_dem.studies.slurm import JOB_NAME, SlurmJobLost, SlurmOptions
-from couette_dem.studies.spec import read_sweep_file
 from couette_dem.studies.sweep import run_sweep
+from couette_dem.studies.sweep_file import read_sweep_file
 from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.CALIBRATION.items()}

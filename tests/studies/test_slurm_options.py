@@ -12,7 +12,7 @@ from couette_dem.cli import main, sweep_cmds
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.studies.slurm import SlurmOptions, job_memory, make_cluster
-from couette_dem.studies.spec import read_sweep_file
+from couette_dem.studies.sweep_file import read_sweep_file
 from tests import scenes
 
 GRID = '[sweep]\n"drive.omega" = [0.05, 0.1]\n'

@@ -18,8 +18,9 @@ from couette_dem.analysis.torque import checks
 from couette_dem.cli import main
 from couette_dem.common.errors import ConfigError, OutputExistsError
 from couette_dem.scene import config
-from couette_dem.studies.spec import expand, grid, point_name, read_sweep_file
+from couette_dem.studies.spec import expand, point_name
 from couette_dem.studies.sweep import run_sweep
+from couette_dem.studies.sweep_file import grid, read_sweep_file
 from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.CALIBRATION.items()}

@@ -16,7 +16,7 @@ from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.studies.allocation import allocation
 from couette_dem.studies.plan_check import check_study
-from couette_dem.studies.spec import read_sweep_file
+from couette_dem.studies.sweep_file import read_sweep_file
 from couette_dem.studies.sweep_plan import plan_sweep
 from tests import scenes
 
