@@ -13,7 +13,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "couette_dem"
-MAX_MODULE_LINES = 500
+MAX_MODULE_LINES = 420  # one concern a module: split along its concerns, not by squeezing lines
 MAX_FUNCTION_LINES = 80  # body lines, docstring excluded
 
 
