@@ -14,7 +14,7 @@ from couette_dem.presentation.layout import overlaps
 from couette_dem.presentation.sensitivity import knob_table, points_table
 from couette_dem.studies import pooling, table
 from couette_dem.studies.sensitivity import write_sensitivity
-from couette_dem.studies.spec import read_sweep_file
+from couette_dem.studies.sweep_file import read_sweep_file
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "scripts" / "studies" / "skew_sensitivity.toml"
