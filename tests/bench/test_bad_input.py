@@ -63,7 +63,7 @@ def test_a_scene_changed_once_is_accepted_or_refused_in_one_line_naming_the_key(
 
 
 @pytest.mark.timeout(600)
-@settings(PROFILE, max_examples=90)
+@settings(PROFILE, max_examples=45)  # each expands and plans a sweep; the benchmark tries thousands
 @given(bad_sweeps.sweep_cases())
 def test_a_sweep_file_changed_once_is_accepted_or_refused_in_one_line_naming_the_key(case):
     _judged(case)

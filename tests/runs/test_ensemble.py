@@ -109,8 +109,9 @@ def test_an_ensemble_member_is_the_lone_serial_run_of_its_seed(tmp_path):
 
     # a stiffer spring (period 0.1 s) gives the torque fits enough windows in the tiny bed's 0.3 s
     base = with_overrides(TINY_BED, drive__spring_constant=2.0)
-    runs = ensemble.run_ensemble(base, [12345, 7], tmp_path / "ens", jobs=2, say=lambda s: None)
-    assert [r["seed"] for r in runs] == [12345, 7]
+    # seed 1's bed is the trunk bed of the branch test's sweep: prepared once for both
+    runs = ensemble.run_ensemble(base, [12345, 1], tmp_path / "ens", jobs=2, say=lambda s: None)
+    assert [r["seed"] for r in runs] == [12345, 1]
     assert all(r["total_time"] >= r["measure_time"] > 0 for r in runs)
     lone = tmp_path / "lone"
     run_scene(
