@@ -178,8 +178,8 @@ def _study(name: str, folder: Path) -> list[str]:
         if not mc.get("intercept_is_zero") and mc.get("intercept_weight") is not None:
             out.append(
                 f"\nAt the line's friction the intercept is a weight of {interval(mc, 'intercept_weight')} N; "
-                f"the bed's grains weigh {fmt(mc.get('bed_weight'))} N. A failure surface inside the bed carries "
-                "some of them besides the plate; where the bed shears is not measured here.\n"
+                f"the bed's grains weigh {fmt(mc.get('bed_weight'))} N. That fits a failure surface inside the bed, "
+                "which carries some of those grains as well as the plate; where the bed shears is not measured here.\n"
             )
     omega_c = study.get("omega_c") or {}
     groups = [(f"kappa = {fmt(g.get('spring_constant'))} N m/rad", g) for g in omega_c.get("springs") or []]
