@@ -107,14 +107,14 @@ def test_a_bad_branch_table_is_refused(tmp_path):
 
 
 @pytest.mark.engine
-@pytest.mark.cores(2)
 def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_beds_cost(tmp_path):
     base = {k: dict(v) for k, v in scenes.TINY_BED.items()}
     base["run"] = {**base["run"], "measure_time": 0.8, "restart_interval": 0.2}
     (tmp_path / "base.toml").write_text(config.dumps_toml(base))
     path = tmp_path / "s.toml"
     path.write_text('base = "base.toml"\n[sweep]\n"run.seed" = [1, 2, 3]\n[branch]\nperturbation = 0.01\nskip = 0.1\n')
-    rows = run_sweep(read_sweep_file(path), tmp_path / "out", jobs=2, bootstrap=20, plot=False)
+    # one job: the branches one after the other, on one core (two at once is the sweep tests' matter)
+    rows = run_sweep(read_sweep_file(path), tmp_path / "out", jobs=1, bootstrap=20, plot=False)
     (row,) = rows
     assert row["status"] == "done", row["error"]
     assert row["replicas"] == 3 and row["branches"] == 2 and row["branch_skip_s"] == 0.1
