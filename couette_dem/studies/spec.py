@@ -26,7 +26,7 @@ from typing import Any
 from couette_dem.common.errors import ConfigError
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
-from couette_dem.scene.sections import SECTIONS
+from couette_dem.scene.sections import SECTIONS, Scene
 from couette_dem.studies import knobs as knob_mode
 from couette_dem.studies import slurm as slurm_options
 from couette_dem.studies.replica_tables import Branch, Until
@@ -197,13 +197,12 @@ def _hashable(value: Any) -> Any:
 
 
 def _combinations(
-    axes: dict[str, list], mode: str, base: dict, knobs: dict[str, list[str]] | None
+    axes: dict[str, list], mode: str, scene: Scene, knobs: dict[str, list[str]] | None
 ) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
     """Each run's point name, the point's swept values (``run.seed`` excluded) and what the run
     sets in the base scene (``run.seed`` included where swept)."""
     if mode == knob_mode.MODE:
         knobs = knobs or _own_knobs(axes)
-        scene = config.scene_from_dict(base, source="base")
         at_base = knob_mode.base_values(scene, [k for keys in knobs.values() for k in keys])
         return [
             (point_name(varied) if varied else knob_mode.BASE_POINT, {**at_base, **varied}, assigned)
@@ -268,10 +267,10 @@ def expand(
         engine starts; also when two replicas of one point repeat a seed.
     """
     check_axes(axes, mode, source, knobs)
-    config.scene_from_dict(base, source=f"{source}: base")  # the base must be valid on its own
+    base_scene = config.scene_from_dict(base, source=f"{source}: base")  # the base must be valid on its own
     points: dict[str, Point] = {}
     bed_groups: dict[tuple, int] = {}
-    for name, values, combo in _combinations(axes, mode, base, knobs):
+    for name, values, combo in _combinations(axes, mode, base_scene, knobs):
         data = copy.deepcopy(base)
         for key, value in combo.items():
             set_key(data, key, value)
