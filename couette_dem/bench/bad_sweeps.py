@@ -3,7 +3,7 @@
 Each is a shipped sweep file (:data:`SWEEP_FILES`) changed once: its ``base`` (missing, a
 folder, the sweep itself, a chain of sweeps), the base scene (changed as
 :func:`couette_dem.bench.bad_scenes.scene_dicts` changes a scene), an axis or its key, a table
-or a key, a grid of many points, or its TOML text broken; :mod:`couette_dem.bench.bad_input`
+or a key, a sweep of many runs, or its TOML text broken; :mod:`couette_dem.bench.bad_input`
 judges them.
 
 Needs the test extras (hypothesis, tomli-w); nothing else of the package imports this module.
@@ -93,9 +93,13 @@ def sweep_cases(draw) -> Case:
         mutation = f"{name}: {key} -> {new!r}"
     elif how == "huge":
         n = draw(st.sampled_from([3, 30, 1000]))
-        axes = {k: [v * (1 + i / n) for i in range(n)] for k, v in (("drive.omega", 0.1), ("plate.mass", 1.0))}
-        sweep["sweep"] = {**axes, "drive.spring_constant": [0.5 + i for i in range(n)]}
-        mutation = f"{name}: a grid of {n}^3 points"
+        # about n^3 runs in either mode: three axes of n values make a grid of n^3, three knobs of
+        # n^3 / 3 values each (at most 5,000: past any limit) a one-at-a-time sweep of as many
+        one_at_a_time = sweep.get("mode") == "one_at_a_time"
+        k = min(n**3 // 3, 5_000) if one_at_a_time else n
+        axes = {key: [v * (1 + i / k) for i in range(k)] for key, v in (("drive.omega", 0.1), ("plate.mass", 1.0))}
+        sweep["sweep"] = {**axes, "drive.spring_constant": [0.5 + i for i in range(k)]}
+        mutation = f"{name}: a sweep of {3 * k + 1 if one_at_a_time else k**3:,} runs"
     if how == "text":
         raw, what = draw(broken_text(toml_bytes(sweep)))
         mutation = f"{name}: {what}"
