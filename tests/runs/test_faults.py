@@ -306,12 +306,13 @@ def test_a_second_run_is_refused_and_a_killed_engine_resumes(tmp_path):
     out = tmp_path / "run"
     proc = _start("run", path, "--out", out, "--no-progress")
     _wait_for_restarts(out, 2, proc)
+    engine = _engine_in(out)
+    assert engine is not None  # this test's engine, found by its folder
+    os.kill(engine, signal.SIGSTOP)  # held, so that the first run cannot end while the others are refused
     for extra in ([], ["--force"], ["--resume"]):
         rc, said = _cli("run", path, "--out", out, "--no-progress", *extra)
         assert rc == 2 and "Traceback" not in said, said
         assert "is being written by another couette-dem run" in said and f"pid {proc.pid} " in said
-    engine = _engine_in(out)
-    assert engine is not None  # this test's engine, found by its folder
     os.kill(engine, signal.SIGKILL)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 2 and "Traceback" not in err, err
