@@ -32,7 +32,9 @@ ONE = '[sweep]\n"drive.omega" = [0.05]\n"drive.spring_constant" = [0.15]\n'
 ONE_JOB = SlurmOptions(jobs=1)
 TIMING = {"wall_time_s", "core_seconds", "bed_core_seconds"}
 
-pytestmark = [pytest.mark.engine, pytest.mark.cores(2)]  # two Slurm jobs, or two local replicas, at once
+#: the faults run one job of one engine beside other tests; only the first test (two jobs at once) holds
+#: both cores. The local reference runs on one job, so it is right under either lock
+pytestmark = [pytest.mark.engine]
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +72,7 @@ def _write_sweep(folder: Path, body: str) -> Path:
 def reference(tmp_path_factory):
     """The 2 x 2 sweep run locally: its folder and its rows by point."""
     folder = tmp_path_factory.mktemp("local")
-    rows = run_sweep(read_sweep_file(_write_sweep(folder, GRID)), folder / "out", jobs=2, bootstrap=50, plot=False)
+    rows = run_sweep(read_sweep_file(_write_sweep(folder, GRID)), folder / "out", jobs=1, bootstrap=50, plot=False)
     return folder / "out", {r["point"]: r for r in json.loads(json.dumps(rows))}
 
 
@@ -82,6 +84,7 @@ def _traces(folder: Path) -> dict[str, np.ndarray]:
     return storage.read_trace(folder).data
 
 
+@pytest.mark.cores(2)
 def test_a_sweep_on_slurm_gives_the_local_table_and_bit_identical_traces(cluster, reference, tmp_path):
     ref_out, ref_rows = reference
     spec = read_sweep_file(_write_sweep(tmp_path, GRID + "[slurm]\njobs = 2\n"))

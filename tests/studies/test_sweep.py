@@ -179,13 +179,25 @@ def _same_table(a, b):
         assert {k: v for k, v in ra.items() if k not in timing} == {k: v for k, v in rb.items() if k not in timing}
 
 
-@pytest.mark.engine
-@pytest.mark.cores(2)
-def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_matter(tmp_path):
-    path = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n')
-    out = tmp_path / "a"
+GRID_2X2 = '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n'
+
+
+@pytest.fixture(scope="module")
+def two_jobs(tmp_path_factory):
+    """The 2 x 2 sweep file run by the command on two jobs: its file and its output folder
+    (built under the lock of the first test that asks, both of which hold the two cores)."""
+    folder = tmp_path_factory.mktemp("two_jobs")
+    path = _write_sweep(folder, GRID_2X2)
+    out = folder / "a"
     rc = main(["sweep", str(path), "--out", str(out), "--jobs", "2", "--bootstrap", "50", "--no-progress"])
     assert rc == 0
+    return path, out
+
+
+@pytest.mark.engine
+@pytest.mark.cores(2)
+def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_matter(two_jobs, tmp_path):
+    path, out = two_jobs
     table = json.loads((out / "sweep.json").read_text())
     rows = table["points"]
     assert [r["point"] for r in rows] == [_name(w, k) for w in OMEGAS for k in KAPPAS]
@@ -212,19 +224,19 @@ def test_a_sweep_file_runs_every_point_against_the_oscillator_and_jobs_do_not_ma
 
 @pytest.mark.engine
 @pytest.mark.cores(2)
-def test_a_dask_local_cluster_gives_the_same_table(tmp_path):
-    """A 2 x 2 sweep file, with local processes and on a Dask LocalCluster: the same table."""
+def test_a_dask_local_cluster_gives_the_same_table(two_jobs, tmp_path):
+    """The 2 x 2 sweep file on a Dask LocalCluster gives the local processes' table and traces."""
     distributed = pytest.importorskip("dask.distributed")
-    path = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n')
+    path, local_out = two_jobs
     spec = read_sweep_file(path)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         on_dask = run_sweep(spec, tmp_path / "d", scheduler=cluster.scheduler_address, bootstrap=50, plot=False)
-    local = run_sweep(spec, tmp_path / "l", jobs=2, bootstrap=50, plot=False)
+    local = json.loads((local_out / "sweep.json").read_text())["points"]
     assert len(local) == 4 and all(r["status"] == "done" for r in local)
-    _same_table(on_dask, local)
+    _same_table(json.loads(json.dumps(on_dask)), local)
     for row in on_dask:
         a = storage.read_trace(tmp_path / "d" / row["point"] / "seed_1")["deflection"]
-        b = storage.read_trace(tmp_path / "l" / row["point"] / "seed_1")["deflection"]
+        b = storage.read_trace(local_out / row["point"] / "seed_1")["deflection"]
         assert np.array_equal(a, b)
 
 
