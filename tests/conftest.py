@@ -26,6 +26,10 @@ os.environ["COUETTE_DEM_CACHE"] = tempfile.mkdtemp(prefix="couette_test_cache_")
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "cores(n): the engine test uses n cores at once (n > 1: runs alone)")
+    # the files go to the workers in collection order (LONGEST_FIRST below), not reordered by
+    # their number of tests: xdist's default puts the many quick tests first and the long files last
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -45,7 +49,42 @@ def pytest_runtest_protocol(item, nextitem):
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
+#: the test files that take longest (half a minute to four minutes each on the project's 2-core
+#: VM), longest first, handed to the workers before the others: with ``--dist loadfile`` a worker
+#: takes one file at a time in collection order, and a long file taken last would run alone at
+#: the end while the other worker idles. Files with tests that hold both cores alone (``cores(2)``)
+#: alternate with files that run no engine, which go on beside them.
+LONGEST_FIRST = (
+    "engine/test_engine.py",
+    "stats/test_shape.py",
+    "runs/test_report.py",
+    "stats/test_stats.py",
+    "studies/test_branch.py",
+    "project/test_structure.py",
+    "studies/test_sweep.py",
+    "fbm/test_fbm.py",
+    "studies/test_slurm.py",
+    "fbm/test_fbm_cli.py",
+    "runs/test_faults.py",
+    "stats/test_intervals.py",
+    "runs/test_ensemble.py",
+    "api/test_python_api.py",
+    "analysis/contacts/test_contacts.py",
+    "bench/test_bad_input.py",
+)
+_TESTS = Path(__file__).resolve().parent
+
+
+def _file_rank(item) -> int:
+    try:
+        name = Path(item.path).resolve().relative_to(_TESTS).as_posix()
+    except ValueError:
+        return len(LONGEST_FIRST)
+    return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
+
+
 def pytest_collection_modifyitems(config, items):
+    items.sort(key=_file_rank)  # stable: the other files keep their order, and every file its tests' order
     if shutil.which("liggghts"):
         return
     skip = pytest.mark.skip(reason="LIGGGHTS is not installed: 'apt-get install liggghts' enables the engine tests")

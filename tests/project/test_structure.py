@@ -127,6 +127,16 @@ def test_the_tests_mirror_the_package():
     assert not not_packages, f"folders of tests/ without __init__.py: {not_packages}"
 
 
+def test_the_longest_test_files_handed_out_first_exist():
+    """tests/conftest.py hands its LONGEST_FIRST files to the workers first: each one is a test
+    module of the suite, named once (a file renamed or moved would silently go back to the end)."""
+    from tests.conftest import LONGEST_FIRST
+
+    assert len(set(LONGEST_FIRST)) == len(LONGEST_FIRST)
+    missing = [name for name in LONGEST_FIRST if not (TESTS / name).is_file()]
+    assert not missing, f"LONGEST_FIRST names files that are not in tests/: {missing}"
+
+
 def test_the_top_level_holds_about_ten_rooms():
     entries = [p.name for p in PACKAGE.iterdir() if not p.name.startswith(("__", "."))]
     assert len(entries) <= 14, sorted(entries)
