@@ -21,8 +21,6 @@ from couette_dem.presentation.study_figures import VERDICT_MARKERS
 
 __all__ = ["knob_table", "plot_sensitivity", "points_table"]
 
-#: a knob whose values span at least this ratio is drawn on a logarithmic axis
-LOG_SPAN = 5.0
 #: colours of the base point and of a knob's own points
 BASE_COLOUR, KNOB_COLOUR = "k", "C0"
 
@@ -43,11 +41,15 @@ def _x_label(knob: dict, values: list[dict]) -> str:
 
 
 def _overall_note(knob: dict) -> str:
-    """The knob's overall change of the skewness, for its panel's title: per unit of the knob,
-    or from the base to its last value for a knob that is no number."""
+    """The knob's overall change of the skewness, for its panel's title: per decade of a knob on
+    a logarithmic axis, per unit of another number, or from the base to its last value for a
+    knob that is no number."""
     c = knob.get("overall")
     if not c or c.get("difference") is None:
         return "fewer than 2 points measured"
+    if knob.get("log_scale") and c.get("per_decade") is not None:
+        interval = f"[{fmt(c.get('per_decade_low'), 2)}, {fmt(c.get('per_decade_high'), 2)}]"
+        return f"slope {fmt(c['per_decade'], 2)} {interval} per decade"
     if c.get("per_unit") is not None:
         unit = "" if knob["x_unit"] == "-" else f" per {knob['x_unit']}"
         interval = f"[{fmt(c.get('per_unit_low'), 2)}, {fmt(c.get('per_unit_high'), 2)}]"
@@ -83,7 +85,7 @@ def _x_axis(ax: Any, knob: dict, x: np.ndarray, values: list[dict]) -> None:
         ax.set_xlim(-0.5, len(x) - 0.5)
         return
     ticks = np.unique(x[np.isfinite(x)])
-    if ticks.size and ticks.min() > 0 and ticks.max() >= LOG_SPAN * ticks.min():
+    if knob.get("log_scale") and ticks.size and ticks.min() > 0:
         log_x_at(ax, ticks)
         pad = 0.08 * np.log(ticks.max() / ticks.min())
         ax.set_xlim(ticks.min() * np.exp(-pad), ticks.max() * np.exp(pad))
@@ -206,6 +208,8 @@ def _change_cell(c: dict | None, knob: dict, per_unit: bool) -> str:
         return "-"
     if not per_unit:
         return f"{fmt(c['difference'])} [{fmt(c.get('low'))}, {fmt(c.get('high'))}]"
+    if knob.get("log_scale") and c.get("per_decade") is not None:
+        return f"{fmt(c['per_decade'])} [{fmt(c.get('per_decade_low'))}, {fmt(c.get('per_decade_high'))}] per decade"
     if c.get("per_unit") is None:
         return "-"
     unit = "" if knob["x_unit"] == "-" else f" per {knob['x_unit']}"
@@ -215,10 +219,12 @@ def _change_cell(c: dict | None, knob: dict, per_unit: bool) -> str:
 def knob_table(data: dict) -> list[str]:
     """What each knob does to the skewness in Markdown: its keys and base value(s), from which
     value to which, the change of the skewness with its interval, the same per unit of the knob
-    (of its first numeric key), where it moves the skew, and each value's change from the base.
+    (of its first numeric key; per decade of it for a knob over decades), where it moves the
+    skew, and each value's change from the base.
     A value is its keys' values, in the order of the keys."""
     values = {r["point"]: r["values"] for r in data["rows"]}
-    head = ["knob (keys)", "base", "from -> to", "change of skewness", "per unit of the knob", "moves the skew"]
+    head = ["knob (keys)", "base", "from -> to", "change of skewness", "per unit (or decade) of the knob"]
+    head.append("moves the skew")
     head.append("each value: change from the base")
     cells = []
     for k in data["knobs"]:

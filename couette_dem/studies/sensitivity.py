@@ -10,7 +10,9 @@ From a sweep folder of ``mode = "one_at_a_time"`` (:mod:`couette_dem.studies.kno
   the slips, the core-hours spent and, for an undecided point, still needed
   (:func:`couette_dem.studies.pooling.decision_cost`), its status and stop reason;
 * one :class:`KnobEffect` per knob: each value's change of the skewness from the base, and the
-  change between the knob's extreme values, per unit of the knob where the knob is a number.
+  change between the knob's extreme values, per unit of the knob where the knob is a number,
+  and per decade of it where its values are positive (the slope a knob over decades, as the
+  grains' stiffness or the spring, reads by: :attr:`KnobEffect.log_scale`).
 
 A change's interval joins the two points' 95 % intervals in quadrature, each side from the
 side of each interval it moves toward (points measured apart: their errors are independent).
@@ -30,6 +32,9 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.studies import knobs as knob_mode
 from couette_dem.studies.pooling import decision_cost
 
+#: a knob whose values are positive and span at least this ratio is drawn on a logarithmic axis,
+#: and its slope reads per decade
+LOG_SPAN = 5.0
 #: the statistics of a point that the table carries from its pooled row, as they are named there
 CARRIED = (
     *("skewness", "skewness_low", "skewness_high", "preferred", "skew_sign", "skew_sign_p"),
@@ -85,6 +90,9 @@ class Change:
     per_unit, per_unit_low, per_unit_high : float or None
         The difference divided by the knob's change, x(end) - x(start), with its interval
         (1 / the knob's unit); None for a knob that is no number.
+    per_decade, per_decade_low, per_decade_high : float or None
+        The difference divided by the knob's change in decades, log10(x(end) / x(start)), with
+        its interval (1 / decade); None for a knob that is no number or not positive.
     """
 
     start: str
@@ -95,6 +103,9 @@ class Change:
     per_unit: float | None = None
     per_unit_low: float | None = None
     per_unit_high: float | None = None
+    per_decade: float | None = None
+    per_decade_low: float | None = None
+    per_decade_high: float | None = None
 
     @property
     def toward(self) -> str:
@@ -129,6 +140,9 @@ class KnobEffect:
     overall : Change or None
         From the smallest to the largest x measured (for a knob that is no number: from the
         base to its last value measured); None with fewer than two points measured.
+    log_scale : bool
+        Its x values are all positive and span a factor of :data:`LOG_SPAN` or more: it is
+        drawn on a logarithmic axis, and its slope reads per decade.
     """
 
     knob: str
@@ -139,6 +153,7 @@ class KnobEffect:
     x: list[float | None]
     changes: list[Change] = field(default_factory=list)
     overall: Change | None = None
+    log_scale: bool = False
 
 
 @dataclass(frozen=True)
@@ -172,11 +187,22 @@ def _knob_of(row: dict, base: dict, knobs: dict[str, list[str]]) -> str:
     return moved[0] if moved else knob_mode.BASE_POINT
 
 
-def change(start: dict, end: dict, dx: float | None = None) -> Change:
+def change(start: dict, end: dict, dx: float | None = None, decades: float | None = None) -> Change:
     """The change of ``skewness`` from the row ``start`` to the row ``end`` (each with
     ``skewness``, ``skewness_low``, ``skewness_high``, -, and ``point``), its interval by
     quadrature of the sides it moves toward, and divided by ``dx`` (the knob's change, its
-    unit) where given and non-zero."""
+    unit) and by ``decades`` (its change in decades) where given and non-zero."""
+    plain = _change(start, end, dx)
+    if decades is None or decades == 0 or plain.difference is None:
+        return plain
+    slope = plain.difference / decades
+    if plain.low is None or plain.high is None:
+        return replace(plain, per_decade=slope)
+    a, b = sorted((plain.low / decades, plain.high / decades))
+    return replace(plain, per_decade=slope, per_decade_low=a, per_decade_high=b)
+
+
+def _change(start: dict, end: dict, dx: float | None) -> Change:
     s0, s1 = start.get("skewness"), end.get("skewness")
     names = (str(start.get("point")), str(end.get("point")))
     if s0 is None or s1 is None:
@@ -212,7 +238,14 @@ def _effect(name: str, keys: list[str], base: dict, rows: list[dict], units: dic
         xa, xb = x(a), x(b)
         return None if xa is None or xb is None else xb - xa
 
-    effect.changes.extend(change(base, r, dx(base, r)) for r in rows)
+    def decades(a: dict, b: dict) -> float | None:
+        xa, xb = x(a), x(b)
+        return None if xa is None or xb is None or xa <= 0 or xb <= 0 else math.log10(xb / xa)
+
+    xs = [v for v in effect.x if v is not None]
+    log_scale = len(xs) == len(effect.x) > 1 and min(xs) > 0 and max(xs) >= LOG_SPAN * min(xs)
+    effect = replace(effect, log_scale=log_scale)
+    effect.changes.extend(change(base, r, dx(base, r), decades(base, r)) for r in rows)
     measured = [r for r in every if r.get("skewness") is not None]
     if len(measured) < 2:
         return effect
@@ -220,7 +253,7 @@ def _effect(name: str, keys: list[str], base: dict, rows: list[dict], units: dic
         ends = (measured[0], measured[-1])  # the base first where it was measured
     else:
         ends = (min(measured, key=lambda r: float(r[x_key])), max(measured, key=lambda r: float(r[x_key])))
-    return replace(effect, overall=change(ends[0], ends[1], dx(*ends)))
+    return replace(effect, overall=change(ends[0], ends[1], dx(*ends), decades(*ends)))
 
 
 def sensitivity(spec: dict, sweep: dict) -> Sensitivity:

@@ -78,5 +78,5 @@ def test_the_tables_have_a_row_per_point_and_per_knob(tmp_path):
     assert len(points) == 2 + len(read_sweep_file(STUDY).points) and len(knobs) == 2 + 8
     assert points[2].startswith("| base | base scene |")
     youngs = knobs[2].split(" | ")
-    assert youngs[:3] == ["| grains.youngs_modulus", "3e6", "3e6 -> 3e7"] and youngs[4].endswith("per Pa")
+    assert youngs[:3] == ["| grains.youngs_modulus", "3e6", "3e6 -> 3e7"] and youngs[4].endswith("per decade")
     assert knobs[-1].startswith("| wider (`cell.outer_radius`, `plate.mass`) | 0.05, 1 | - |")  # one of 2 measured

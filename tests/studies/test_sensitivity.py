@@ -155,6 +155,13 @@ def test_each_knob_changes_the_skew_by_its_known_slope(tmp_path):
     assert spring.x_unit == "N m/rad" and spring.overall.start == "spring_constant0.27"
     assert spring.overall.end == "spring_constant2"  # the base sits between the ends
     assert spring.overall.per_unit == pytest.approx(0.5) and spring.overall.toward == "positive"
+    # the spring spans 7.4-fold: a knob over decades, whose slope reads per decade; friction does not
+    assert spring.log_scale and not friction.log_scale
+    o, decades = spring.overall, math.log10(2 / 0.27)
+    assert (o.per_decade, o.per_decade_low, o.per_decade_high) == pytest.approx(
+        (o.difference / decades, o.low / decades, o.high / decades)
+    )
+    assert o.per_decade == pytest.approx(0.5 * (2 - 0.27) / decades)
 
 
 def test_a_knob_that_is_no_number_and_one_with_a_point_not_measured(tmp_path):
