@@ -25,7 +25,9 @@ from couette_dem.studies.sweep_file import read_sweep_file
 from tests import scenes
 
 BASE = {k: dict(v) for k, v in scenes.CALIBRATION.items()}
-BASE["run"]["measure_time"] = 0.4  # the shortest the analysis takes; a restart file every 0.04 s
+# twice the shortest the analysis takes, a restart file every 0.04 s: a replica's engine runs long
+# enough after its first restart file for a fault to meet it mid-run
+BASE["run"].update(measure_time=0.8, restart_interval=0.04)
 GRID = '[sweep]\n"drive.omega" = [0.05, 0.1]\n"drive.spring_constant" = [0.15, 0.6]\n'
 #: one point of GRID, for the faults
 ONE = '[sweep]\n"drive.omega" = [0.05]\n"drive.spring_constant" = [0.15]\n'
@@ -109,8 +111,28 @@ def _first_restart(out: Path, timeout: float = 120.0) -> Path:
         found = sorted(out.glob("*/seed_1/restart/*"))
         if found:
             return found[0].parents[1]
-        time.sleep(0.2)
+        time.sleep(0.02)
     raise AssertionError("no replica wrote a restart file")
+
+
+def _running_engine(out: Path, hold: bool = False, timeout: float = 120.0):
+    """The engine (a psutil.Process) of the first replica under ``out`` seen running with a
+    restart file of its measuring run written, and that replica's folder; held at once
+    (SIGSTOP) with ``hold``, so that it cannot finish first."""
+    import psutil
+
+    deadline, root = time.monotonic() + timeout, out.resolve()
+    while time.monotonic() < deadline:
+        for proc in psutil.process_iter(["name", "cwd"]):
+            cwd = proc.info["cwd"]
+            if proc.info["name"] != "liggghts" or not cwd or Path(cwd).parents[1] != root:
+                continue
+            if any((Path(cwd) / "restart").glob("*")):
+                if hold:
+                    proc.suspend()
+                return proc, Path(cwd)
+        time.sleep(0.02)
+    raise AssertionError("no replica's engine was seen running after its first restart file")
 
 
 def _in_background(fault) -> tuple[threading.Thread, dict]:
@@ -166,13 +188,10 @@ def test_a_job_cancelled_mid_sweep_is_submitted_again_and_its_replica_resumes(cl
 
 
 def test_a_worker_killed_mid_replica_is_restarted_and_its_replica_resumes(cluster, reference, tmp_path):
-    import psutil
-
     out = tmp_path / "out"
 
     def kill_worker() -> Path:
-        replica = _first_restart(out)
-        engine = next(p for p in psutil.process_iter(["cwd"]) if p.info["cwd"] == str(replica.resolve()))
+        engine, replica = _running_engine(out)
         os.kill(engine.ppid(), signal.SIGKILL)  # the Dask worker that runs it; its nanny starts another
         return replica
 
@@ -190,14 +209,10 @@ def test_a_job_past_its_time_limit_is_submitted_again_and_its_replica_resumes(cl
     held (SIGSTOP, so that it cannot finish first) and its job's time limit cut to one minute, the
     shortest Slurm has; Slurm ends the job itself at that limit (within its 30 s check), and the
     sweep goes on as after a scancel."""
-    import psutil
-
     out = tmp_path / "out"
 
     def time_out() -> Path:
-        replica = _first_restart(out)
-        engine = next(p for p in psutil.process_iter(["cwd"]) if p.info["cwd"] == str(replica.resolve()))
-        engine.suspend()
+        _, replica = _running_engine(out, hold=True)
         jobs = subprocess.run(["squeue", "-h", "-o", "%i", "-n", JOB_NAME], capture_output=True, text=True).stdout
         for job in jobs.split():
             subprocess.run(["scontrol", "update", f"JobId={job}", "TimeLimit=1"], check=True)
