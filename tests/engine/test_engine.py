@@ -290,6 +290,40 @@ def test_mesh_walls_and_rough_floor_hold_the_bed(tmp_path):
     assert 0.25 * d < lift < 0.75 * d, lift
 
 
+@pytest.mark.filterwarnings("ignore:the bed was still moving", "ignore:the plate had not landed")
+def test_the_engine_holds_a_polydisperse_bed_of_the_requested_sizes(tmp_path):
+    """grains.polydispersity p: the grains the engine holds after the pour, the settle and the
+    lay (its particle dump's radii, not the data file it was given) are uniform on
+    [d (1 - p), d (1 + p)] (Kolmogorov-Smirnov: the sizes are stratified, so the statistic is
+    far below its 1 % critical value), their mean d, each grain the size the plan gave it; the
+    glued floor grains keep d."""
+    from scipy import stats
+
+    d, p = 0.002, 0.15
+    scene, text = scenes.scene(
+        scenes.TINY_BED,
+        grains__polydispersity=p,
+        cell__rough_bottom=True,
+        run__settle_time=0.05,
+        run__lay_time=0.01,
+        run__spinup_time=0.0,
+        run__measure_time=0.02,
+        output__particles_every=0.02,
+    )
+    out = tmp_path / "poly"
+    run_scene(scene, out, scene_text=text, progress=False, plot=False)
+    snap = dumps.read_snapshots(out / deck.PARTICLES_FILE)[-1]
+    kind = snap["type"].astype(int)
+    sizes, floor = 2 * snap["radius"][kind == 2], 2 * snap["radius"][kind == 3]
+    plan = make_plan(scene)
+    assert len(sizes) == plan.n_grains > 1000 and len(floor) == plan.n_floor > 0  # none lost
+    test = stats.kstest(sizes, stats.uniform(loc=d * (1 - p), scale=2 * p * d).cdf)
+    assert test.statistic < 0.2 * 1.63 / math.sqrt(len(sizes)) and test.pvalue > 0.99
+    assert sizes.mean() == pytest.approx(d, rel=1e-3) and np.allclose(floor, d, rtol=1e-5)
+    # the sizes the plan drew, every one (the dump prints 6 significant digits)
+    assert np.allclose(np.sort(sizes), np.sort(plan.grain_diameters), rtol=1e-5)
+
+
 @pytest.mark.filterwarnings("ignore:the bed was still moving")
 def test_contact_snapshots_of_a_run_balance_the_traced_torque(tmp_path, capsys):
     """A scene that asks for contact snapshots gets them at its measured times only, and the
