@@ -146,7 +146,8 @@ def _sensitivity(name: str, folder: Path) -> list[str]:
     out.append(
         f"The study `{name}` moves one knob at a time from its base scene. What each knob does to the "
         "skewness of |f_r|: the change from its lowest to its highest value measured (a knob that is no "
-        "number: from the base to its last value), per unit of the knob where it is one, with 95 % "
+        "number: from the base to its last value), per unit of the knob where it is one (per decade "
+        "of it where its values span a factor of 5 or more), with 95 % "
         "intervals (the two points' intervals joined in quadrature); where it moves the skew when the "
         "interval excludes zero.\n"
     )

@@ -160,7 +160,8 @@ def plot_sensitivity(data: dict, path: str | Path, *, title: str | None = None) 
     fig.suptitle(
         title
         or "skewness of |f_r| against each knob, moved alone from the base scene\n"
-        "slope: the change of the skewness per unit of the knob from its lowest to its highest value measured"
+        "slope: the change of the skewness from the knob's lowest to its highest value measured, per unit of the"
+        " knob (per decade on a logarithmic axis)"
     )
     fig.savefig(path)
     return path
