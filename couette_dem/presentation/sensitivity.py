@@ -47,13 +47,9 @@ def _overall_note(knob: dict) -> str:
     c = knob.get("overall")
     if not c or c.get("difference") is None:
         return "fewer than 2 points measured"
-    if knob.get("log_scale") and c.get("per_decade") is not None:
-        interval = f"[{fmt(c.get('per_decade_low'), 2)}, {fmt(c.get('per_decade_high'), 2)}]"
-        return f"slope {fmt(c['per_decade'], 2)} {interval} per decade"
-    if c.get("per_unit") is not None:
-        unit = "" if knob["x_unit"] == "-" else f" per {knob['x_unit']}"
-        interval = f"[{fmt(c.get('per_unit_low'), 2)}, {fmt(c.get('per_unit_high'), 2)}]"
-        return f"slope {fmt(c['per_unit'], 2)} {interval}{unit}"
+    slope = _slope(c, knob, 2)
+    if slope:
+        return f"slope {slope}"
     return f"{c['start']} to last: {fmt(c['difference'], 2)} [{fmt(c.get('low'), 2)}, {fmt(c.get('high'), 2)}]"
 
 
@@ -209,12 +205,20 @@ def _change_cell(c: dict | None, knob: dict, per_unit: bool) -> str:
         return "-"
     if not per_unit:
         return f"{fmt(c['difference'])} [{fmt(c.get('low'))}, {fmt(c.get('high'))}]"
+    return _slope(c, knob) or "-"
+
+
+def _slope(c: dict, knob: dict, digits: int = 3) -> str:
+    """A change's slope with its interval and unit, to ``digits`` significant digits: per decade
+    of a knob on a logarithmic axis, else per unit of the knob; "" where it has none."""
     if knob.get("log_scale") and c.get("per_decade") is not None:
-        return f"{fmt(c['per_decade'])} [{fmt(c.get('per_decade_low'))}, {fmt(c.get('per_decade_high'))}] per decade"
-    if c.get("per_unit") is None:
-        return "-"
-    unit = "" if knob["x_unit"] == "-" else f" per {knob['x_unit']}"
-    return f"{fmt(c['per_unit'])} [{fmt(c.get('per_unit_low'))}, {fmt(c.get('per_unit_high'))}]{unit}"
+        kind, unit = "per_decade", " per decade"
+    elif c.get("per_unit") is not None:
+        kind, unit = "per_unit", "" if knob["x_unit"] == "-" else f" per {knob['x_unit']}"
+    else:
+        return ""
+    low, high = fmt(c.get(f"{kind}_low"), digits), fmt(c.get(f"{kind}_high"), digits)
+    return f"{fmt(c[kind], digits)} [{low}, {high}]{unit}"
 
 
 def knob_table(data: dict) -> list[str]:

@@ -192,17 +192,6 @@ def change(start: dict, end: dict, dx: float | None = None, decades: float | Non
     ``skewness``, ``skewness_low``, ``skewness_high``, -, and ``point``), its interval by
     quadrature of the sides it moves toward, and divided by ``dx`` (the knob's change, its
     unit) and by ``decades`` (its change in decades) where given and non-zero."""
-    plain = _change(start, end, dx)
-    if decades is None or decades == 0 or plain.difference is None:
-        return plain
-    slope = plain.difference / decades
-    if plain.low is None or plain.high is None:
-        return replace(plain, per_decade=slope)
-    a, b = sorted((plain.low / decades, plain.high / decades))
-    return replace(plain, per_decade=slope, per_decade_low=a, per_decade_high=b)
-
-
-def _change(start: dict, end: dict, dx: float | None) -> Change:
     s0, s1 = start.get("skewness"), end.get("skewness")
     names = (str(start.get("point")), str(end.get("point")))
     if s0 is None or s1 is None:
@@ -215,12 +204,18 @@ def _change(start: dict, end: dict, dx: float | None) -> Change:
         lo0, hi0, lo1, hi1 = (float(b) for b in bounds if b is not None)
         low = d - math.hypot(s1 - lo1, hi0 - s0)
         high = d + math.hypot(hi1 - s1, s0 - lo0)
-    if dx is None or dx == 0:
-        return Change(*names, d, low, high)
+    return Change(*names, d, low, high, *_per(d, low, high, dx), *_per(d, low, high, decades))
+
+
+def _per(d: float, low: float | None, high: float | None, by: float | None) -> tuple:
+    """The change ``d`` and its interval divided by ``by``: (slope, low, high), the bounds None
+    without an interval, all None where ``by`` is None or zero."""
+    if by is None or by == 0:
+        return None, None, None
     if low is None or high is None:
-        return Change(*names, d, low, high, d / dx)
-    a, b = sorted((low / dx, high / dx))  # a knob moved down turns the interval around
-    return Change(*names, d, low, high, d / dx, a, b)
+        return d / by, None, None
+    a, b = sorted((low / by, high / by))  # a knob moved down turns the interval around
+    return d / by, a, b
 
 
 def _effect(name: str, keys: list[str], base: dict, rows: list[dict], units: dict[str, str]) -> KnobEffect:
@@ -232,7 +227,10 @@ def _effect(name: str, keys: list[str], base: dict, rows: list[dict], units: dic
         return None if x_key is None else float(r[x_key])
 
     unit = units.get(x_key or "", "-") or "-"
-    effect = KnobEffect(name, keys, x_key, unit, [str(r["point"]) for r in every], [x(r) for r in every])
+    xs = [x(r) for r in every]
+    positive = [v for v in xs if v is not None and v > 0]
+    log_scale = len(positive) == len(xs) > 1 and max(positive) >= LOG_SPAN * min(positive)
+    effect = KnobEffect(name, keys, x_key, unit, [str(r["point"]) for r in every], xs, log_scale=log_scale)
 
     def dx(a: dict, b: dict) -> float | None:
         xa, xb = x(a), x(b)
@@ -242,9 +240,6 @@ def _effect(name: str, keys: list[str], base: dict, rows: list[dict], units: dic
         xa, xb = x(a), x(b)
         return None if xa is None or xb is None or xa <= 0 or xb <= 0 else math.log10(xb / xa)
 
-    xs = [v for v in effect.x if v is not None]
-    log_scale = len(xs) == len(effect.x) > 1 and min(xs) > 0 and max(xs) >= LOG_SPAN * min(xs)
-    effect = replace(effect, log_scale=log_scale)
     effect.changes.extend(change(base, r, dx(base, r), decades(base, r)) for r in rows)
     measured = [r for r in every if r.get("skewness") is not None]
     if len(measured) < 2:
