@@ -104,17 +104,6 @@ def test_a_sweep_on_slurm_gives_the_local_table_and_bit_identical_traces(cluster
     assert len(list((out / "slurm").glob(f"{JOB_NAME}-*.out"))) == 2  # one per job
 
 
-def _first_restart(out: Path, timeout: float = 120.0) -> Path:
-    """The replica folder that first holds a restart file of its measuring run."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        found = sorted(out.glob("*/seed_1/restart/*"))
-        if found:
-            return found[0].parents[1]
-        time.sleep(0.02)
-    raise AssertionError("no replica wrote a restart file")
-
-
 def _running_engine(out: Path, hold: bool = False, timeout: float = 120.0):
     """The engine (a psutil.Process) of the first replica under ``out`` seen running with a
     restart file of its measuring run written, and that replica's folder; held at once
@@ -125,7 +114,7 @@ def _running_engine(out: Path, hold: bool = False, timeout: float = 120.0):
     while time.monotonic() < deadline:
         for proc in psutil.process_iter(["name", "cwd"]):
             cwd = proc.info["cwd"]
-            if proc.info["name"] != "liggghts" or not cwd or Path(cwd).parents[1] != root:
+            if proc.info["name"] != "liggghts" or not cwd or Path(cwd).parent.parent != root:
                 continue
             if any((Path(cwd) / "restart").glob("*")):
                 if hold:
@@ -171,7 +160,7 @@ def test_a_job_cancelled_mid_sweep_is_submitted_again_and_its_replica_resumes(cl
     out = tmp_path / "out"
 
     def cancel() -> Path:
-        replica = _first_restart(out)
+        _, replica = _running_engine(out)
         jobs = subprocess.run(["squeue", "-h", "-o", "%i", "-n", JOB_NAME], capture_output=True, text=True).stdout
         subprocess.run(["scancel", *jobs.split()], check=True)
         return replica
