@@ -135,7 +135,7 @@ def _cost(study: dict) -> list[str]:
 def _sensitivity(name: str, folder: Path) -> list[str]:
     """The section of the one-at-a-time study :data:`SENSITIVITY_STUDY`: what each knob does to the
     skew (``sensitivity.json``'s knobs), the figure, every point, the cost."""
-    from couette_dem.presentation.sensitivity import knob_table, points_table
+    from couette_dem.presentation.sensitivity import answer_lines, knob_table, points_table
 
     study = _read(folder / "study.json")
     out = ["\n## Which physics sets the sign of the skew\n", *_published(_read(folder / "published.json"))]
@@ -152,6 +152,7 @@ def _sensitivity(name: str, folder: Path) -> list[str]:
         "interval excludes zero.\n"
     )
     out += knob_table(data)
+    out += answer_lines(data)
     if (folder / SENSITIVITY_PLOT).is_file():
         out.append(f"\n![{name}: skewness of abs(f_r) against each knob](data/studies/{name}/{SENSITIVITY_PLOT})\n")
     out.append("\nEvery point (verdict: the shape of |f_r|; core-hours: measuring and the beds the point used):\n")

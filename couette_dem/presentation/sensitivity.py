@@ -19,7 +19,7 @@ from couette_dem.presentation.markdown import fmt, table
 from couette_dem.presentation.plotting import log_x_at, new_figure, serialised
 from couette_dem.presentation.study_figures import VERDICT_MARKERS
 
-__all__ = ["knob_table", "plot_sensitivity", "points_table"]
+__all__ = ["answer_lines", "knob_table", "plot_sensitivity", "points_table"]
 
 #: colours of the base point and of a knob's own points
 BASE_COLOUR, KNOB_COLOUR = "k", "C0"
@@ -248,3 +248,67 @@ def knob_table(data: dict) -> list[str]:
         toward = f"toward {toward}" if toward in ("positive", "negative") else toward
         cells.append([name, label(k["points"][0]), ends, _change_cell(c, k, per_unit=False), per, toward, each])
     return table(head, cells)
+
+
+def _hours(value: float | None) -> str:
+    return "-" if value is None else fmt(value, 2)
+
+
+def answer_lines(data: dict) -> list[str]:
+    """The study's answer in Markdown, from ``sensitivity.json``'s ``answer``
+    (:class:`couette_dem.studies.sensitivity_answer.Answer`): which knobs move the skew toward
+    positive (the paper's sign), which away, whether any point's skew is decided positive, each
+    knob's bounds with its core-hours spent and still needed, and the study's totals. Empty
+    without an ``answer`` (a table written before it had one)."""
+    a = data.get("answer")
+    if not a:
+        return []
+    values = {r["point"]: r["values"] for r in data["rows"]}
+    knobs = {k["knob"]: k for k in data["knobs"]}
+
+    def resolved(name: str, side: str) -> str:
+        """The knob's changes resolved toward ``side``: each value's from the base, or overall."""
+        k = knobs[name]
+
+        def label(point: str) -> str:
+            return ", ".join(fmt(values[point].get(key)) for key in k["keys"])
+
+        shown = [f"{label(c['end'])}: {_change_cell(c, k, False)}" for c in k["changes"] if c.get("toward") == side]
+        o = k.get("overall")
+        if o and o.get("toward") == side:
+            shown.append(f"{label(o['start'])} -> {label(o['end'])}: {_change_cell(o, k, False)}")
+        return f"{name} ({'; '.join(shown)})"
+
+    def named(names: list[str], side: str) -> str:
+        return ", ".join(resolved(n, side) for n in names)
+
+    head = "**The answer as it stands.** "
+    if a["toward_positive"]:
+        lines = [f"{head}Moves the skew toward positive (the paper's sign): {named(a['toward_positive'], 'positive')}."]
+    else:
+        lines = [f"{head}No knob moves the skew toward positive (the paper's sign) within its 95 % interval."]
+    if a["toward_negative"]:
+        lines[0] += f" Resolved toward negative, from the base: {named(a['toward_negative'], 'negative')}."
+    pos = a["positive_points"]
+    lines[0] += (
+        f" Points whose skew is decided positive: {', '.join(pos)}." if pos else " No point's skew is decided positive."
+    )
+    lines.append(
+        "\nEach knob bounded: at every value measured, the skewness moved from the base's by no less than the "
+        "lower and no more than the upper bound (95 % intervals); the core-hours its points spent and, for those "
+        "left undecided, still needed (the decision-cost estimate):\n"
+    )
+    cells = [
+        [b["knob"], b["toward"], f"[{fmt(b['low'], 2)}, {fmt(b['high'], 2)}]", _hours(b["core_hours"])]
+        + [f"{b['undecided']}", _hours(b["core_hours_needed"])]
+        for b in a["bounds"]
+    ]
+    columns = ["knob", "moves the skew", "change from the base within", "core-hours spent", "undecided points"]
+    lines += table([*columns, "core-hours still needed"], cells)
+    undecided = a["points"] - a["decided"]
+    total = (
+        f"\nIn all: {_hours(a['core_hours'])} core-hours spent on {a['points']} points, {a['decided']} decided; "
+        f"deciding the other {undecided} would take about {_hours(a['core_hours_needed'])} core-hours more"
+    )
+    unknown = f", {a['unestimated']} of them without an estimate yet" if a["unestimated"] else ""
+    return [*lines, f"{total}{unknown}.\n"]

@@ -31,6 +31,7 @@ from couette_dem.common import files, jsonio
 from couette_dem.common.errors import ConfigError
 from couette_dem.studies import knobs as knob_mode
 from couette_dem.studies.pooling import decision_cost
+from couette_dem.studies.sensitivity_answer import answer
 
 #: a knob whose values are positive and span at least this ratio is drawn on a logarithmic axis,
 #: and its slope reads per decade
@@ -165,14 +166,15 @@ class Sensitivity:
     knobs: list[KnobEffect]
 
     def as_dict(self) -> dict:
-        """JSON-ready tables (what ``sensitivity.json`` holds): each change with its ``toward``."""
+        """JSON-ready tables (what ``sensitivity.json`` holds): each change with its ``toward``,
+        and the :func:`~couette_dem.studies.sensitivity_answer.answer`."""
         knobs = []
         for k in self.knobs:
             entry = asdict(k)
             entry["changes"] = [asdict(c) | {"toward": c.toward} for c in k.changes]
             entry["overall"] = None if k.overall is None else asdict(k.overall) | {"toward": k.overall.toward}
             knobs.append(entry)
-        return {"rows": [asdict(r) for r in self.rows], "knobs": knobs}
+        return {"rows": [asdict(r) for r in self.rows], "knobs": knobs, "answer": asdict(answer(self))}
 
 
 def _number(value: Any) -> bool:

@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from couette_dem.common import files, jsonio
 from couette_dem.presentation.layout import overlaps
-from couette_dem.presentation.sensitivity import knob_table, points_table
+from couette_dem.presentation.sensitivity import answer_lines, knob_table, points_table
 from couette_dem.studies import pooling, table
 from couette_dem.studies.sensitivity import write_sensitivity
 from couette_dem.studies.sweep_file import read_sweep_file
@@ -80,3 +80,28 @@ def test_the_tables_have_a_row_per_point_and_per_knob(tmp_path):
     youngs = knobs[2].split(" | ")
     assert youngs[:3] == ["| grains.youngs_modulus", "3e6", "3e6 -> 3e7"] and youngs[4].endswith("per decade")
     assert knobs[-1].startswith("| wider (`cell.outer_radius`, `plate.mass`) | 0.05, 1 | - |")  # one of 2 measured
+
+
+def test_the_answer_says_what_moves_the_skew_and_what_is_left(tmp_path):
+    folder = _study_folder(tmp_path / "sweep")
+    write_sensitivity(folder)
+    data = jsonio.read_json(folder / files.SENSITIVITY_JSON)
+    lines = answer_lines(data)
+    a = data["answer"]
+    if a["toward_positive"]:
+        assert "Moves the skew toward positive (the paper's sign): " + a["toward_positive"][0] in lines[0]
+    else:
+        assert "No knob moves the skew toward positive" in lines[0]
+    rows = [ln for ln in lines if ln.startswith("| ") and not ln.startswith("| knob")]
+    assert [r.split(" | ")[0][2:] for r in rows] == [k["knob"] for k in data["knobs"]]
+    assert f"on {len(data['rows'])} points" in lines[-1] and "1 of them without an estimate yet" in lines[-1]
+    # a knob whose change from the base is resolved upward is named with that change
+    up = {**data, "answer": {**a, "toward_positive": ["grains.friction"], "toward_negative": []}}
+    friction = next(k for k in data["knobs"] if k["knob"] == "grains.friction")
+    for c in [*friction["changes"], friction["overall"]]:
+        c["toward"] = "not resolved"
+    friction["changes"][1]["toward"] = "positive"
+    c = friction["changes"][1]
+    shown = f"0.5: {c['difference']:.3g} [{c['low']:.3g}, {c['high']:.3g}]"
+    assert f"toward positive (the paper's sign): grains.friction ({shown})." in answer_lines(up)[0]
+    assert answer_lines({"rows": [], "knobs": []}) == []  # a table written before it had an answer

@@ -213,3 +213,36 @@ def test_written_beside_the_table_and_by_the_study_of_a_one_at_a_time_sweep(tmp_
     grid = write_sweep(tmp_path / "grid", mode="grid")
     shutil.copyfile(ROOT / "scripts" / "stickslip_fast.toml", grid / files.SWEEP_SCENE)
     assert study_report(grid)["tables"] == [] and not (grid / files.SENSITIVITY_JSON).exists()
+
+
+def test_the_answer_names_each_side_bounds_each_knob_and_sums_the_cost(tmp_path):
+    """Worked out from ROWS: friction moves the skew both ways (0.2: -0.2, 0.5: +0.4, each
+    +- 0.14), the spring up (+0.25 and +0.75 from the base), rolling up at 0.1 (+0.5, low
+    0.28), the deeper bed not resolved (+0.1 +- 0.14, its second point not measured)."""
+    answer = read_sensitivity(write_sweep(tmp_path / "sweep")).as_dict()["answer"]
+    both = math.hypot(HALF, HALF)
+    bounds = {b["knob"]: b for b in answer["bounds"]}
+    assert [b["knob"] for b in answer["bounds"]] == ["grains.friction", "drive.spring_constant", "rolling", "deeper"]
+    assert {k: b["toward"] for k, b in bounds.items()} == {
+        "grains.friction": "both",
+        "drive.spring_constant": "positive",
+        "rolling": "positive",
+        "deeper": "not resolved",
+    }
+    assert answer["toward_positive"] == ["grains.friction", "drive.spring_constant", "rolling"]
+    assert answer["toward_negative"] == ["grains.friction"]
+    assert (bounds["grains.friction"]["low"], bounds["grains.friction"]["high"]) == pytest.approx(
+        (-0.2 - both, 0.4 + both)
+    )
+    spring = bounds["drive.spring_constant"]  # 0.27: -0.115, 1: +0.25, 2: +0.75 from the base
+    assert (spring["low"], spring["high"]) == pytest.approx((0.5 * (0.27 - 0.5) - both, 0.75 + both))
+    assert (bounds["deeper"]["low"], bounds["deeper"]["high"]) == pytest.approx((0.1 - both, 0.1 + both))
+    assert answer["positive_points"] == ["spring_constant2"]
+    # friction0.5 is undecided (4 core-hours still needed), the deeper 15 d point not measured (no estimate)
+    assert (answer["points"], answer["decided"], answer["unestimated"]) == (10, 8, 1)
+    assert answer["core_hours_needed"] == pytest.approx(4.0)
+    assert bounds["grains.friction"]["undecided"] == 1 and bounds["grains.friction"]["core_hours_needed"] == 4.0
+    assert bounds["grains.friction"]["core_hours"] == pytest.approx(1.5 + 2.5)
+    assert bounds["rolling"]["undecided"] == 0 and bounds["rolling"]["core_hours_needed"] is None
+    spent = sum((r.get("core_seconds") or 0.0) + (r.get("bed_core_seconds") or 0.0) for r in ROWS) / 3600
+    assert answer["core_hours"] == pytest.approx(spent)

@@ -1,0 +1,124 @@
+"""The answer of a sensitivity table as it stands (:func:`answer`): which knobs move the skew of
+|f_r| toward the paper's sign (positive) and which away, the bounds of each knob's effect, and
+what the study spent and still needs. A pure function of the table
+(:class:`couette_dem.studies.sensitivity.Sensitivity`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from couette_dem.studies.sensitivity import KnobEffect, Sensitivity
+
+
+@dataclass(frozen=True)
+class KnobBound:
+    """What one knob did to the skewness of |f_r| as far as it was measured: where it moves the
+    skew, the bounds of its changes, and its cost.
+
+    Attributes
+    ----------
+    knob : str
+        Its name (:attr:`KnobEffect.knob`).
+    toward : str
+        "positive" or "negative" where one of its changes (a value's from the base, or between
+        its extreme values) excludes 0 on that side, "both" where changes do on both sides,
+        "not resolved" where every change's interval holds 0, "no interval" without one.
+    low, high : float or None
+        The lowest lower bound and the highest upper bound over its values' changes from the
+        base (-): at every value measured, the skewness moved by no less than ``low`` and no
+        more than ``high`` (each bound one side of a 95 % interval); None without an interval.
+    core_hours : float
+        Core-hours its own points spent (measuring and beds), core-h.
+    undecided : int
+        Its points whose shape and sign of the skew are both undecided.
+    core_hours_needed : float or None
+        The sum of those points' ``core_hours_needed`` (core-h): the decision-cost estimate of
+        what deciding them still takes; None where none of them has an estimate.
+    """
+
+    knob: str
+    toward: str
+    low: float | None
+    high: float | None
+    core_hours: float
+    undecided: int
+    core_hours_needed: float | None
+
+
+@dataclass(frozen=True)
+class Answer:
+    """The study's answer as it stands: which knobs move the skew toward the paper's sign
+    (positive) and which away, each knob's bounds, the points whose skew is decided positive,
+    and what the study spent and still needs.
+
+    Attributes
+    ----------
+    toward_positive, toward_negative : list of str
+        Knobs with a change resolved upward / downward (:attr:`KnobBound.toward`; "both" counts in both).
+    bounds : list of KnobBound
+        One per knob, in the sweep file's order.
+    positive_points : list of str
+        Points whose skewness is decided positive (the paper's sign).
+    points, decided : int
+        Points in the table, and those decided (a shape verdict or the sign of the skew).
+    core_hours : float
+        Core-hours spent by every point, the base's included, core-h.
+    core_hours_needed : float or None
+        The decision-cost estimates of the undecided points summed, core-h; None without any.
+    unestimated : int
+        Undecided points with no estimate (not measured enough to give one).
+    """
+
+    toward_positive: list[str]
+    toward_negative: list[str]
+    bounds: list[KnobBound]
+    positive_points: list[str]
+    points: int
+    decided: int
+    core_hours: float
+    core_hours_needed: float | None
+    unestimated: int
+
+
+def _needed(stats: list[dict]) -> tuple[int, float | None]:
+    """How many of the points (their ``statistics``) are undecided, and the sum of their
+    estimates of the core-hours still needed (None where none has one)."""
+    open_ = [s for s in stats if not s.get("decided")]
+    known = [float(s["core_hours_needed"]) for s in open_ if s.get("core_hours_needed") is not None]
+    return len(open_), (sum(known) if known else None)
+
+
+def _bound(effect: KnobEffect, stats: list[dict]) -> KnobBound:
+    changes = [c for c in (*effect.changes, effect.overall) if c is not None and c.low is not None]
+    sides = {c.toward for c in changes} & {"positive", "negative"}
+    toward = "both" if len(sides) == 2 else sides.pop() if sides else "not resolved" if changes else "no interval"
+    own = [c for c in effect.changes if c.low is not None and c.high is not None]
+    low = min((float(c.low) for c in own if c.low is not None), default=None)  # (not None: own)
+    high = max((float(c.high) for c in own if c.high is not None), default=None)
+    undecided, needed = _needed(stats)
+    spent = sum(float(s.get("core_hours") or 0.0) for s in stats)
+    return KnobBound(effect.knob, toward, low, high, spent, undecided, needed)
+
+
+def answer(table: Sensitivity) -> Answer:
+    """The :class:`Answer` of the sensitivity table ``table`` as it stands: every point's
+    ``statistics`` (``decided``, ``skew_sign``, ``core_hours``, ``core_hours_needed``) and every
+    knob's changes of the skewness."""
+    stats = {r.point: r.statistics for r in table.rows}
+    bounds = [_bound(k, [stats[p] for p in k.points[1:] if p in stats]) for k in table.knobs]
+    undecided, needed = _needed(list(stats.values()))
+    estimated = sum(1 for s in stats.values() if not s.get("decided") and s.get("core_hours_needed") is not None)
+    return Answer(
+        toward_positive=[b.knob for b in bounds if b.toward in ("positive", "both")],
+        toward_negative=[b.knob for b in bounds if b.toward in ("negative", "both")],
+        bounds=bounds,
+        positive_points=[r.point for r in table.rows if r.statistics.get("skew_sign") == "positive"],
+        points=len(table.rows),
+        decided=sum(1 for s in stats.values() if s.get("decided")),
+        core_hours=sum(float(s.get("core_hours") or 0.0) for s in stats.values()),
+        core_hours_needed=needed,
+        unestimated=undecided - estimated,
+    )
