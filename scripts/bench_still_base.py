@@ -1,10 +1,9 @@
-"""A deep bed with and without a still base (``cell.frozen_below``), paired: each seed's bed
-measured unfrozen and frozen at each depth, and the equivalence of the torque's std, skewness
-and mean and of the static torques' std tested against a stated margin
-(:func:`couette_dem.bench.still_base.still_equivalence`; :mod:`couette_dem.bench.still_equivalence`
-says how). ``--stick-slip``: the stick-slip cell, the only one with static torques f_s. Runs and
-beds are kept (``--out``, ``--beds``): a second call runs nothing it finished.
-``--single-frozen``: the older form, seed 1's bed frozen against the unfrozen seeds' mean.
+"""A deep bed with and without a still base (``cell.frozen_below``), paired: each seed's bed measured
+unfrozen and frozen at each depth, and the equivalence of the torque's std, skewness and mean and of
+the static torques' std tested against a stated margin (:func:`couette_dem.bench.still_base.still_equivalence`).
+``--stick-slip``: the stick-slip cell, the only one with static torques f_s. Runs and beds are kept
+(``--out``, ``--beds``): a second call runs nothing it finished. ``--result`` is written at each seed's
+end from the second on (``seeds_done`` of ``seeds``). ``--single-frozen``: the older form.
 
     python3 scripts/bench_still_base.py --stick-slip [--layers 15] [--moving 5 10] [--seeds 8] [--jobs 2]
         [--margin-std 0.1] [--result docs/data/bench/still_equivalence.json]
@@ -49,7 +48,8 @@ def main() -> None:
         res, show = sb.still_base(setup, args.out, args.beds), sb.format_still_base
     else:
         margins = {name: getattr(args, f"margin_{name}") for name in MARGINS}
-        options = {"jobs": args.jobs, "margins": margins, "alpha": args.alpha}
+        so_far = (lambda partial: record.write_result(partial, args.result, started)) if args.result else None
+        options = {"jobs": args.jobs, "margins": margins, "alpha": args.alpha, "on_seeds": so_far}
         res, show = sb.still_equivalence(setup, args.out, args.beds, **options), sb.format_still_equivalence
     res = record.write_result(res, args.result, started)
     print(json.dumps(res, indent=2, default=float) if args.json else show(res))

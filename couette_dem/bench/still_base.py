@@ -16,8 +16,8 @@ bed is still), and that the frozen grains stayed put while the moving ones rest 
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -263,7 +263,7 @@ def paired_statistics(folder: str | Path, skip: float | None = None, min_slips: 
 def _paired_run(setup: StillBase, seed: int, frozen_below: float | None, folder: Path, beds: Path | None) -> dict:
     """One run of the paired bench: kept if ``folder`` holds a finished run of the same scene
     (a second call runs nothing twice), else run; its wall time (s), its bed's key and wall
-    time (s) and :func:`paired_statistics`."""
+    time (s), its grains and :func:`paired_statistics`."""
     scene_dict = setup.scene(seed, frozen_below)
     try:
         record = RunFolder(folder).record()
@@ -282,6 +282,7 @@ def _paired_run(setup: StillBase, seed: int, frozen_below: float | None, folder:
         "wall_time": record.provenance.wall_time_s,
         "bed_key": bed.key if bed else None,
         "bed_wall_time": bed.wall_time_s if bed else None,
+        "n_grains": record.plan.n_grains,
         **paired_statistics(folder, setup.skip),
     }
 
@@ -305,21 +306,25 @@ def still_equivalence(
     jobs: int = 1,
     margins: Mapping[str, float] | None = None,
     alpha: float = 0.05,
+    on_seeds: Callable[[dict], object] | None = None,
 ) -> dict:
     """The paired bench: for seeds 1..``setup.seeds`` one prepared bed each, measured unfrozen
     and frozen at each depth of ``setup.moving`` (``jobs`` seeds at a time, one after the other
     within a seed: they share its bed), every run kept under ``out/seedN/``; then the
     equivalence table (:func:`couette_dem.bench.still_equivalence.equivalence`, ``margins`` and
-    ``alpha`` its options, checked before any run).
+    ``alpha`` its options, checked before any run). ``on_seeds``, if given, is called with the
+    result of the seeds finished so far each time a seed finishes and two or more are (a bench
+    that ends early leaves what it measured).
 
     Returns
     -------
     dict
-        The setup's figures (``layers``, ``moving``, ``seeds``, ``stick_slip``, ``measure_time`` s,
-        ``skip`` s), ``n_grains``, ``runs`` (per seed: ``unfrozen`` and ``frozen`` {depth: run},
-        each with its wall time s, bed key and statistics), ``paired_beds`` (whether every seed's
-        runs share one bed, and the seeds' beds differ), ``wall_time_ratio`` (per depth the
-        paired mean and range of frozen / unfrozen wall time) and ``equivalence``.
+        The setup's figures (``layers``, ``moving``, ``seeds`` planned and ``seeds_done``,
+        ``stick_slip``, ``measure_time`` s, ``skip`` s), ``n_grains``, ``runs`` (per seed:
+        ``unfrozen`` and ``frozen`` {depth: run}, each with its wall time s, bed key and
+        statistics), ``paired_beds`` (whether every seed's runs share one bed, and the seeds'
+        beds differ), ``wall_time_ratio`` (per depth the paired mean and range of frozen /
+        unfrozen wall time) and ``equivalence``.
     """
     margins = {**equivalence.MARGINS, **(margins or {})}
     equivalence.check_options(margins, alpha)
@@ -330,8 +335,19 @@ def still_equivalence(
             allowed = f"must be 2 d or more and less than the bed's {setup.layers:g} d"
             raise ConfigError("moving", moving, allowed)
     out, beds = Path(out), Path(beds) if beds else None
+    rows: list[dict] = []
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        rows = list(pool.map(lambda s: _seed_pairs(setup, s, out, beds), range(1, setup.seeds + 1)))
+        pending = [pool.submit(_seed_pairs, setup, s, out, beds) for s in range(1, setup.seeds + 1)]
+        for done in as_completed(pending):
+            rows.append(done.result())
+            if on_seeds is not None and 2 <= len(rows) < setup.seeds:
+                on_seeds(_paired_result(setup, rows, margins, alpha))
+    return _paired_result(setup, rows, margins, alpha)
+
+
+def _paired_result(setup: StillBase, rows: list[dict], margins: Mapping[str, float], alpha: float) -> dict:
+    """The paired bench's result (:func:`still_equivalence`) from the seeds finished, ``rows``."""
+    rows = sorted(rows, key=lambda r: r["unfrozen"]["seed"])
     unfrozen = {r["unfrozen"]["seed"]: r["unfrozen"]["stats"] for r in rows}
     frozen = {m: {r["unfrozen"]["seed"]: r["frozen"][m]["stats"] for r in rows} for m in setup.moving}
     keys = [{r["unfrozen"]["bed_key"], *(f["bed_key"] for f in r["frozen"].values())} for r in rows]
@@ -347,10 +363,11 @@ def still_equivalence(
         "layers": setup.layers,
         "moving": list(setup.moving),
         "seeds": setup.seeds,
+        "seeds_done": len(rows),
         "stick_slip": setup.stick_slip,
         "measure_time": setup.measure_time,
         "skip": setup.skip,
-        "n_grains": RunFolder(out / "seed1" / "unfrozen").record().plan.n_grains,
+        "n_grains": rows[0]["unfrozen"]["n_grains"],
         "runs": [{"unfrozen": r["unfrozen"], "frozen": {f"{m:g}": v for m, v in r["frozen"].items()}} for r in rows],
         "paired_beds": {
             "one_bed_per_seed": all(len(k) == 1 for k in keys),

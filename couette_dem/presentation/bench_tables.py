@@ -230,6 +230,12 @@ def noise_rows(res: dict) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
+def _seeds(res: dict) -> str:
+    """The seeds of the paired bench: their number, or those finished of those planned."""
+    done, planned = res.get("seeds_done"), res.get("seeds")
+    return fmt(planned) if done is None or done == planned else f"{fmt(done)} (of {fmt(planned)} planned)"
+
+
 def still_equivalence(res: dict, part: str | None = None) -> list[str]:
     """The Performance page's tables of the paired still-base bench: the equivalence table
     (default) or the unfrozen seeds' noise (``part="noise"``)."""
@@ -242,7 +248,7 @@ def still_equivalence(res: dict, part: str | None = None) -> list[str]:
     )
     lines = [
         f"{fmt(res.get('n_grains'))} grains, {fmt(res.get('layers'))} d deep"
-        f"{', the stick-slip cell' if res.get('stick_slip') else ''}, {fmt(res.get('seeds'))} seeds, "
+        f"{', the stick-slip cell' if res.get('stick_slip') else ''}, {_seeds(res)} seeds, "
         f"{fmt(res.get('measure_time'))} s measured. Each seed's runs from one prepared bed: "
         f"{fmt(pairs.get('one_bed_per_seed'))}; the seeds' beds all differ: "
         f"{fmt(pairs.get('beds_differ_between_seeds'))}. "

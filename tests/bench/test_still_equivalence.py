@@ -166,3 +166,39 @@ def test_the_bench_pairs_each_seeds_runs_on_one_bed_and_seeds_on_different_beds(
 
     per_seed = [{key(seed, None), key(seed, 10.0), key(seed, 5.0)} for seed in (1, 2, 3)]
     assert all(len(keys) == 1 for keys in per_seed) and len(set.union(*per_seed)) == 3
+
+
+def test_the_bench_hands_over_its_result_as_each_seed_ends(tmp_path, monkeypatch):
+    """The orchestration alone (each seed's runs stood in by their statistics): the result of
+    the seeds finished so far after each seed from the second on, in seed order, and the whole
+    one at the end; the same analysis as of the seeds given at once."""
+    unfrozen, frozen = _pairs(4, 0.0, 0.02, seed=5)
+
+    def run(stats, seed, frozen_below):
+        return {"seed": seed, "frozen_below": frozen_below, "wall_time": 10.0, "bed_key": f"bed{seed}"} | {
+            "stats": stats,
+            "n_grains": 1234,
+        }
+
+    def seed_pairs(setup, seed, out, beds):
+        return {
+            "unfrozen": run(unfrozen[seed], seed, None),
+            "frozen": {m: run(frozen[seed], seed, setup.layers - m) for m in setup.moving},
+        }
+
+    monkeypatch.setattr(still_base, "_seed_pairs", seed_pairs)
+    setup = still_base.StillBase(layers=15, moving=(5.0,), seeds=4)
+    seen = []
+    res = still_base.still_equivalence(setup, tmp_path / "out", jobs=2, on_seeds=seen.append)
+    assert [r["seeds_done"] for r in seen] == [2, 3] and res["seeds_done"] == 4 and res["seeds"] == 4
+    for partial in seen:
+        seeds = [r["unfrozen"]["seed"] for r in partial["runs"]]
+        assert seeds == sorted(seeds) and partial["n_grains"] == 1234
+        n = partial["seeds_done"]
+        first = {s: unfrozen[s] for s in seeds}
+        again = eq.equivalence(first, {5.0: {s: frozen[s] for s in seeds}})
+        assert partial["equivalence"] == again and partial["equivalence"]["depths"][0]["tests"]["std"]["n"] == n
+    assert res["equivalence"] == eq.equivalence(unfrozen, {5.0: frozen})
+    assert res["paired_beds"] == {"one_bed_per_seed": True, "beds_differ_between_seeds": True}
+    page = bench_tables.still_equivalence(seen[0])[0]
+    assert "2 (of 4 planned) seeds" in page and ", 4 seeds," in bench_tables.still_equivalence(res)[0]
