@@ -282,13 +282,18 @@ def answer_lines(data: dict) -> list[str]:
     def named(names: list[str], side: str) -> str:
         return ", ".join(resolved(n, side) for n in names)
 
-    head = "**The answer as it stands.** "
+    head = "\n**The answer as it stands.** "
     if a["toward_positive"]:
         lines = [f"{head}Moves the skew toward positive (the paper's sign): {named(a['toward_positive'], 'positive')}."]
     else:
         lines = [f"{head}No knob moves the skew toward positive (the paper's sign) within its 95 % interval."]
     if a["toward_negative"]:
         lines[0] += f" Resolved toward negative, from the base: {named(a['toward_negative'], 'negative')}."
+    base = next((r["statistics"] for r in data["rows"] if r["knob"] == "base"), None)
+    if base is not None and base.get("skewness") is not None:
+        lines[0] += (
+            f" Every change is from the base's skewness, {_interval(base, 'skewness')}, whose interval enters each."
+        )
     pos = a["positive_points"]
     lines[0] += (
         f" Points whose skew is decided positive: {', '.join(pos)}." if pos else " No point's skew is decided positive."

@@ -88,6 +88,8 @@ def test_the_answer_says_what_moves_the_skew_and_what_is_left(tmp_path):
     data = jsonio.read_json(folder / files.SENSITIVITY_JSON)
     lines = answer_lines(data)
     a = data["answer"]
+    assert lines[0].startswith("\n**The answer as it stands.** ")  # a paragraph of its own after the knob table
+    assert "Every change is from the base's skewness, " in lines[0]
     if a["toward_positive"]:
         assert "Moves the skew toward positive (the paper's sign): " + a["toward_positive"][0] in lines[0]
     else:
