@@ -298,6 +298,17 @@ def answer_lines(data: dict) -> list[str]:
     lines[0] += (
         f" Points whose skew is decided positive: {', '.join(pos)}." if pos else " No point's skew is decided positive."
     )
+    link = a.get("spread_link")
+    if link:
+        if link["p_value"] < 0.05:
+            how = "rises with" if link["spearman"] > 0 else "falls with"
+        else:
+            how = "has no resolved rank correlation with"
+        lines[0] += (
+            f" Over the {link['points']} points, the skewness {how} the spread ratio std(f_s)/std(arrest)"
+            f" (Spearman rho = {fmt(link['spearman'], 2)}, p = {fmt(link['p_value'], 2)}): in a sawtooth, static"
+            " torques that vary more than the arrests give a right skew, arrests that vary more a left one."
+        )
     lines.append(
         "\nEach knob bounded: at every value measured, the skewness moved from the base's by no less than the "
         "lower and no more than the upper bound (95 % intervals); the core-hours its points spent and, for those "

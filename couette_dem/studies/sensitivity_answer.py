@@ -6,8 +6,11 @@ what the study spent and still needs. A pure function of the table
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+from scipy import stats as sps
 
 if TYPE_CHECKING:
     from couette_dem.studies.sensitivity import KnobEffect, Sensitivity
@@ -70,6 +73,8 @@ class Answer:
         The decision-cost estimates of the undecided points summed, core-h; None without any.
     unestimated : int
         Undecided points with no estimate (not measured enough to give one).
+    spread_link : SpreadLink or None
+        How the skewness follows the spread ratio over the points; None below 3 points with both.
     """
 
     toward_positive: list[str]
@@ -81,6 +86,44 @@ class Answer:
     core_hours: float
     core_hours_needed: float | None
     unestimated: int
+    spread_link: SpreadLink | None = None
+
+
+@dataclass(frozen=True)
+class SpreadLink:
+    """The rank correlation, over the points, of the skewness of |f_r| with the spread ratio
+    std(f_s) / std(arrest torque): in a sawtooth, static torques that vary more than the
+    arrests give a right skew, arrests that vary more a left one.
+
+    Attributes
+    ----------
+    points : int
+        Points with both figures.
+    spearman : float
+        Spearman's rank correlation (-).
+    p_value : float
+        Its two-sided p-value against no correlation (-), the points taken as independent.
+    """
+
+    points: int
+    spearman: float
+    p_value: float
+
+
+def spread_link(stats: list[dict]) -> SpreadLink | None:
+    """:class:`SpreadLink` of the points' ``statistics`` (``spread_ratio`` and ``skewness``, -);
+    None below 3 points with both, or where either is constant."""
+    pairs = [
+        (float(s["spread_ratio"]), float(s["skewness"]))
+        for s in stats
+        if s.get("spread_ratio") is not None and s.get("skewness") is not None
+    ]
+    if len(pairs) < 3 or len({x for x, _ in pairs}) < 2 or len({y for _, y in pairs}) < 2:
+        return None
+    rho, p = sps.spearmanr([x for x, _ in pairs], [y for _, y in pairs])
+    if not (math.isfinite(rho) and math.isfinite(p)):
+        return None
+    return SpreadLink(len(pairs), float(rho), float(p))
 
 
 def _needed(stats: list[dict]) -> tuple[int, float | None]:
@@ -121,4 +164,5 @@ def answer(table: Sensitivity) -> Answer:
         core_hours=sum(float(s.get("core_hours") or 0.0) for s in stats.values()),
         core_hours_needed=needed,
         unestimated=undecided - estimated,
+        spread_link=spread_link(list(stats.values())),
     )

@@ -106,4 +106,7 @@ def test_the_answer_says_what_moves_the_skew_and_what_is_left(tmp_path):
     c = friction["changes"][1]
     shown = f"0.5: {c['difference']:.3g} [{c['low']:.3g}, {c['high']:.3g}]"
     assert f"toward positive (the paper's sign): grains.friction ({shown})." in answer_lines(up)[0]
+    for rho, p, said in ((0.6, 0.01, "rises with"), (-0.7, 0.001, "falls with"), (0.3, 0.3, "has no resolved")):
+        link = {**data, "answer": {**a, "spread_link": {"points": 12, "spearman": rho, "p_value": p}}}
+        assert f"Over the 12 points, the skewness {said}" in answer_lines(link)[0]
     assert answer_lines({"rows": [], "knobs": []}) == []  # a table written before it had an answer

@@ -15,6 +15,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.studies import pooling
 from couette_dem.studies.figures import study_report
 from couette_dem.studies.sensitivity import read_sensitivity, sensitivity, write_sensitivity
+from couette_dem.studies.sensitivity_answer import spread_link
 from couette_dem.studies.sweep_page import sweep_report
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -246,3 +247,21 @@ def test_the_answer_names_each_side_bounds_each_knob_and_sums_the_cost(tmp_path)
     assert bounds["rolling"]["undecided"] == 0 and bounds["rolling"]["core_hours_needed"] is None
     spent = sum((r.get("core_seconds") or 0.0) + (r.get("bed_core_seconds") or 0.0) for r in ROWS) / 3600
     assert answer["core_hours"] == pytest.approx(spent)
+    assert answer["spread_link"] is None  # every point's spread ratio is 0.6
+
+
+def test_the_skewness_against_the_spread_ratio_by_rank():
+    """Spearman's rho by its formula for ranks without ties, 1 - 6 sum d^2 / (n (n^2 - 1))."""
+    spread = [0.5, 0.7, 0.9, 1.2, 2.0, 0.6]
+    skew = [-0.9, -0.5, -0.6, 0.1, 0.3, -0.2]
+    ranks_x = [sorted(spread).index(v) for v in spread]
+    ranks_y = [sorted(skew).index(v) for v in skew]
+    n = len(spread)
+    rho = 1 - 6 * sum((a - b) ** 2 for a, b in zip(ranks_x, ranks_y)) / (n * (n * n - 1))
+    stats = [{"spread_ratio": x, "skewness": y} for x, y in zip(spread, skew)]
+    stats.append({"spread_ratio": None, "skewness": 0.5})  # a point without slips enough: left out
+    link = spread_link(stats)
+    assert link.points == n and link.spearman == pytest.approx(rho) and 0 < link.p_value < 0.2
+    perfect = spread_link([{"spread_ratio": x, "skewness": -x} for x in (0.3, 0.5, 0.9, 1.4, 2.2, 3.0, 4.1)])
+    assert perfect.spearman == pytest.approx(-1.0) and perfect.p_value < 0.01
+    assert spread_link(stats[:2]) is None and spread_link([{"spread_ratio": 0.6, "skewness": y} for y in skew]) is None
