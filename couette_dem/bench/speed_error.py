@@ -178,9 +178,12 @@ def compare(stats: dict, reference: dict) -> tuple[dict, float | None]:
     return errors, (max(ratios) if ratios else None)
 
 
-def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress: bool = False) -> dict:
+def measure(
+    scene_dict: dict, folder: Path, beds: str | Path | None, *, progress: bool = False, resume: bool = False
+) -> dict:
     """Run one scene dict in ``folder`` from its prepared bed (made in the store ``beds`` if
-    missing; None: the default store).
+    missing; None: the default store), replacing what the folder holds; with ``resume``, continue
+    the unfinished run of the same scene there from its newest restart file instead.
 
     Returns ``wall_time`` (s, the measuring run's engine time), ``prepare_time`` (s, the bed's,
     0 when it was in the store), ``atom_steps_per_s``, ``stats`` (:func:`statistics`) and the
@@ -191,7 +194,9 @@ def measure(scene_dict: dict, folder: Path, beds: str | Path | None, *, progress
     scene = config.scene_from_dict(scene_dict)
     text = config.dumps_toml(scene_dict)
     start = time.monotonic()
-    outcome = run_scene(scene, folder, scene_text=text, force=True, progress=progress, plot=False, beds=beds)
+    outcome = run_scene(
+        scene, folder, scene_text=text, force=not resume, resume=resume, progress=progress, plot=False, beds=beds
+    )
     total = time.monotonic() - start
     monitor = RunFolder(folder).record().invocations[-1].monitor
     wall = outcome.wall_time

@@ -262,23 +262,28 @@ def paired_statistics(folder: str | Path, skip: float | None = None, min_slips: 
 
 def _paired_run(setup: StillBase, seed: int, frozen_below: float | None, folder: Path, beds: Path | None) -> dict:
     """One run of the paired bench: kept if ``folder`` holds a finished run of the same scene
-    (a second call runs nothing twice), else run; its wall time (s), its bed's key and wall
-    time (s), its grains and :func:`paired_statistics`."""
+    (a second call runs nothing twice), continued from its newest restart file if it holds an
+    unfinished one (a bench stopped mid-run loses no more than the steps since), else run; its
+    wall time (s; of a resumed run, the invocations since it was continued: what a killed
+    invocation spent is not recorded, so the wall-time ratio leaves its pair out), its bed's key
+    and wall time (s), its grains and :func:`paired_statistics`."""
     scene_dict = setup.scene(seed, frozen_below)
     try:
-        record = RunFolder(folder).record()
-        kept = record.finished and record.scene == config.scene_from_dict(scene_dict)
+        found = RunFolder(folder).record()
+        same = found.scene == config.scene_from_dict(scene_dict)
+        kept = same and found.finished
     except (OSError, ValueError, KeyError, CouetteError):  # no run there, or not one the bench can read
-        kept = False
+        same = kept = False
     if not kept:
-        speed_error.measure(scene_dict, folder, beds)
-        record = RunFolder(folder).record()
+        speed_error.measure(scene_dict, folder, beds, resume=same)
+    record = RunFolder(folder).record()
     bed = record.bed
     return {
         "seed": seed,
         "frozen_below": frozen_below,
         "folder": str(folder),
         "kept": kept,
+        "resumed": bool(record.invocations and (record.invocations[0].first_step or 0) > 0),
         "wall_time": record.provenance.wall_time_s,
         "bed_key": bed.key if bed else None,
         "bed_wall_time": bed.wall_time_s if bed else None,
@@ -324,7 +329,7 @@ def still_equivalence(
         ``unfrozen`` and ``frozen`` {depth: run}, each with its wall time s, bed key and
         statistics), ``paired_beds`` (whether every seed's runs share one bed, and the seeds'
         beds differ), ``wall_time_ratio`` (per depth the paired mean and range of frozen /
-        unfrozen wall time) and ``equivalence``.
+        unfrozen wall time, over the pairs run without a break) and ``equivalence``.
     """
     margins = {**equivalence.MARGINS, **(margins or {})}
     equivalence.check_options(margins, alpha)
@@ -355,7 +360,9 @@ def _paired_result(setup: StillBase, rows: list[dict], margins: Mapping[str, flo
         f"{m:g}": [
             r["frozen"][m]["wall_time"] / r["unfrozen"]["wall_time"]
             for r in rows
-            if r["unfrozen"]["wall_time"] and r["frozen"][m]["wall_time"] is not None
+            if r["unfrozen"]["wall_time"]
+            and r["frozen"][m]["wall_time"] is not None
+            and not (r["unfrozen"].get("resumed") or r["frozen"][m].get("resumed"))  # its killed part unrecorded
         ]
         for m in setup.moving
     }

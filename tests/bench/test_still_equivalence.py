@@ -12,7 +12,7 @@ from scipy import stats as sps
 from couette_dem.beds.store import bed_key
 from couette_dem.bench import still_base
 from couette_dem.bench import still_equivalence as eq
-from couette_dem.common.errors import ConfigError
+from couette_dem.common.errors import ConfigError, ReadError
 from couette_dem.presentation import bench_tables
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
@@ -175,9 +175,11 @@ def test_the_bench_hands_over_its_result_as_each_seed_ends(tmp_path, monkeypatch
     unfrozen, frozen = _pairs(4, 0.0, 0.02, seed=5)
 
     def run(stats, seed, frozen_below):
-        return {"seed": seed, "frozen_below": frozen_below, "wall_time": 10.0, "bed_key": f"bed{seed}"} | {
+        wall = 10.0 if frozen_below is None else 4.0 if seed != 2 else 1.0  # seed 2's frozen run: resumed
+        return {"seed": seed, "frozen_below": frozen_below, "wall_time": wall, "bed_key": f"bed{seed}"} | {
             "stats": stats,
             "n_grains": 1234,
+            "resumed": seed == 2 and frozen_below is not None,
         }
 
     def seed_pairs(setup, seed, out, beds):
@@ -200,5 +202,58 @@ def test_the_bench_hands_over_its_result_as_each_seed_ends(tmp_path, monkeypatch
         assert partial["equivalence"] == again and partial["equivalence"]["depths"][0]["tests"]["std"]["n"] == n
     assert res["equivalence"] == eq.equivalence(unfrozen, {5.0: frozen})
     assert res["paired_beds"] == {"one_bed_per_seed": True, "beds_differ_between_seeds": True}
+    # the resumed run recorded only its last invocation's time: its pair is no wall-time ratio
+    assert res["wall_time_ratio"]["5"] == pytest.approx({"mean": 0.4, "min": 0.4, "max": 0.4})
     page = bench_tables.still_equivalence(seen[0])[0]
     assert "2 (of 4 planned) seeds" in page and ", 4 seeds," in bench_tables.still_equivalence(res)[0]
+
+
+class _Record:
+    def __init__(self, scene, finished, first_step=0):
+        self.scene, self.finished, self.bed = scene, finished, None
+        self.provenance = type("P", (), {"wall_time_s": 12.0})()
+        self.plan = type("Plan", (), {"n_grains": 99})()
+        self.invocations = [type("I", (), {"first_step": first_step})()]
+
+
+@pytest.mark.parametrize(
+    ("found", "measured", "resumed"),
+    [
+        (None, {"resume": False}, False),  # nothing there: run from the start
+        ("same, unfinished", {"resume": True}, True),  # a run stopped mid-way: continued
+        ("same, finished", None, False),  # kept: nothing run twice
+        ("other scene", {"resume": False}, False),  # not the bench's run: replaced
+    ],
+)
+def test_a_paired_run_is_kept_continued_or_run(tmp_path, monkeypatch, found, measured, resumed):
+    setup = still_base.StillBase(layers=15, moving=(5.0,), seeds=2)
+    scene = config.scene_from_dict(setup.scene(1, None))
+    other = config.scene_from_dict(setup.scene(2, None))
+    records = {
+        None: None,
+        "same, unfinished": _Record(scene, False),
+        "same, finished": _Record(scene, True),
+        "other scene": _Record(other, False),
+    }
+    state = {"record": records[found]}
+    calls = []
+
+    class Folder:
+        def __init__(self, path):
+            pass
+
+        def record(self):
+            if state["record"] is None:
+                raise ReadError("not a run folder")
+            return state["record"]
+
+    def measure(scene_dict, folder, beds, resume=False):
+        calls.append({"resume": resume})
+        state["record"] = _Record(scene, True, first_step=5000 if resume else 0)
+
+    monkeypatch.setattr(still_base, "RunFolder", Folder)
+    monkeypatch.setattr(still_base.speed_error, "measure", measure)
+    monkeypatch.setattr(still_base, "paired_statistics", lambda folder, skip: {"stats": {}})
+    row = still_base._paired_run(setup, 1, None, tmp_path / "run", None)
+    assert calls == ([] if measured is None else [measured])
+    assert row["kept"] == (measured is None) and row["resumed"] == resumed and row["n_grains"] == 99
