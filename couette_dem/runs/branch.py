@@ -20,6 +20,7 @@ from couette_dem.engine.job import EngineJob
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.geometry.constants import effective_radius
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.interrupted import under_way
 from couette_dem.runs.provenance import BranchRecord
 from couette_dem.runs.run import (
     RunOutcome,
@@ -125,7 +126,7 @@ def _branch(
         perturbation=float(perturbation),
         kick_sigma=sigma,
     )
-    prov = replace(_provenance(plan, text, profile, bed), branch=origin)
+    prov = under_way(replace(_provenance(plan, text, profile, bed), branch=origin), step, plan.scene.numerics.ranks)
     folder.write_provenance(prov)
     job = EngineJob.branch(plan, BRANCH_RESTART, step, bed, sigma=sigma, seed=seed)
     result = job.run(folder.path, profile, progress=progress)

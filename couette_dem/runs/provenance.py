@@ -91,9 +91,14 @@ class Invocation:
     peak_rss_mb : float or None
         Largest resident set of any of its engine processes, MB.
     returncode : int or None
-        The engine's exit status (an invocation is recorded only when it succeeded).
+        The engine's exit status (an invocation is recorded when it succeeded, or when a killed
+        one is found by the run's resumption: None).
     monitor : Monitor or None
         The stability watch's summary.
+    killed : bool
+        It was stopped from outside before it ended, and recorded when the run was resumed
+        (:mod:`couette_dem.runs.interrupted`): its wall time runs from its start to the last
+        write of the screen file, its atom steps to the last sample of ``trace.txt``.
     """
 
     argv: tuple[str, ...] = ()
@@ -104,6 +109,7 @@ class Invocation:
     peak_rss_mb: float | None = None
     returncode: int | None = None
     monitor: Monitor | None = None
+    killed: bool = False
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> Invocation:
@@ -117,6 +123,7 @@ class Invocation:
             peak_rss_mb=_number(known.get("peak_rss_mb")),
             returncode=_integer(known.get("returncode")),
             monitor=Monitor.from_json(known.get("monitor")),
+            killed=bool(known.get("killed", False)),
         )
 
 
@@ -281,6 +288,10 @@ class Provenance:
         The still base the measuring run made from its bed (grain counts).
     branch : BranchRecord or None
         Where a branched replica came from.
+    running : dict or None
+        The engine invocation under way, written before it starts: ``since`` (s since the
+        epoch), ``first_step`` and ``ranks``; None once it is recorded. A run resumed with it
+        set was killed mid-invocation (:mod:`couette_dem.runs.interrupted`).
     extra : dict
         Keys of the file this layout does not know, kept as they are.
     """
@@ -304,6 +315,7 @@ class Provenance:
     atom_steps_per_s: float | None = None
     frozen_base: dict[str, int] | None = None
     branch: BranchRecord | None = None
+    running: dict[str, Any] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
@@ -325,6 +337,7 @@ class Provenance:
                 wall_time_s=_number(known.get("wall_time_s")),
                 atom_steps_per_s=_number(known.get("atom_steps_per_s")),
                 branch=None if known.get("branch") is None else BranchRecord(**_known(BranchRecord, known["branch"])),
+                running=None if known.get("running") is None else dict(known["running"]),
                 extra={k: v for k, v in data.items() if k not in known or k == "extra"},
             )
         except (KeyError, TypeError, ValueError, AttributeError) as err:
@@ -364,11 +377,11 @@ _TEXT = (
     "finished",
 )
 #: entries written only once they are known
-_LATE = ("finished", "wall_time_s", "atom_steps_per_s", "frozen_base", "branch")
+_LATE = ("finished", "wall_time_s", "atom_steps_per_s", "frozen_base", "branch", "running")
 
 
 def _invocation_json(inv: Invocation) -> dict[str, Any]:
     """An invocation's JSON object: what it does not know left out (as older folders have it)."""
-    out = {k: v for k, v in asdict(inv).items() if v is not None}
+    out = {k: v for k, v in asdict(inv).items() if v is not None and not (k == "killed" and not v)}
     out["argv"] = list(inv.argv)
     return out

@@ -44,6 +44,7 @@ from couette_dem.engine.resources import check_disk, record_run
 from couette_dem.engine.runner import EngineProfile
 from couette_dem.engine.state import Bed
 from couette_dem.runs.folder import RunFolder
+from couette_dem.runs.interrupted import record_killed, under_way
 from couette_dem.runs.provenance import BedRecord, Invocation, Monitor, Provenance
 from couette_dem.scene.config import Scene
 from couette_dem.scene.plan import Plan, make_plan
@@ -150,7 +151,7 @@ def _measure(
     """The measuring run from the start (from the prepared bed), in the emptied ``folder``."""
     bed = ensure_bed(plan, store=beds, profile=profile, progress=progress) if plan.has_grains else None
     folder.reset(scene_text)
-    prov = _provenance(plan, scene_text, profile, bed)
+    prov = under_way(_provenance(plan, scene_text, profile, bed), 0, plan.scene.numerics.ranks)
     folder.write_provenance(prov)
     result = _run_job(EngineJob.measure(plan, bed), folder, profile, progress, bed)
     prov = _record(prov, result, plan, first_step=0, atom_steps=plan.n_atoms * plan.measure_run_steps)
@@ -245,7 +246,7 @@ def _record(prov: Provenance, result: JobResult, plan: Plan, *, first_step: int,
     frozen = prov.frozen_base
     if "COUETTE_FROZEN" in result.markers:  # the still base the measuring run made from its bed
         frozen = {key: int(n) for key, n in result.markers["COUETTE_FROZEN"].items()}
-    return replace(prov, invocations=(*prov.invocations, invocation), frozen_base=frozen)
+    return replace(prov, invocations=(*prov.invocations, invocation), frozen_base=frozen, running=None)
 
 
 def _resume(
@@ -272,6 +273,7 @@ def _resume(
         except ReadError as err:  # a damaged trace.h5 of a finished run: written again from trace.txt
             warnings.warn(f"{err}: written again from {TRACE_TEXT}", stacklevel=3)
             return _finish(plan, folder, prov, plot, resumed_from=None)
+    prov = record_killed(prov, folder, plan.n_atoms)  # before the trace is cut back: it ends where the kill came
     skipped: list[str] = []
     for step, path in reversed(folder.restart_files()):  # newest first
         why = _unusable(plan, folder, step, path)
@@ -281,6 +283,7 @@ def _resume(
         _truncate_trace(folder.trace_text, step)
         cut_dumps(folder, step)
         job = EngineJob.resume(plan, path.relative_to(folder.path), step, _bed_of(folder))
+        folder.write_provenance(under_way(prov, step, plan.scene.numerics.ranks))
         try:
             result = job.run(folder.path, profile, progress=progress)
         except EngineError as err:

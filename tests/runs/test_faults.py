@@ -212,13 +212,17 @@ def test_damaged_trace_is_refused_and_written_again(oscillator_run, tmp_path, ca
 @pytest.mark.engine
 def test_damaged_restart_files_are_skipped(tmp_path):
     """A killed run's two newest restart files, one cut short and one zeroed inside: --resume
-    names both and continues from the third."""
+    names both and continues from the third. The killed invocation is in the run's record, its
+    time within the time it ran, so that the run's cost counts it."""
     path, scene, text = _scene(tmp_path, scenes.CALIBRATION, {"run": {"measure_time": 1.0, "restart_interval": 0.05}})
     out = tmp_path / "run"
+    started = time.time()
     proc = _start("run", path, "--out", out, "--no-progress")
     _wait_for_restarts(out, 3, proc)  # 0.15 s of 1 s measured: killed mid-run
     os.killpg(proc.pid, signal.SIGKILL)
+    ran = time.time() - started
     proc.communicate()
+    assert RunFolder(out).provenance().running["first_step"] == 0  # the measuring invocation was under way
     restarts = readers.restart_files(out / "restart")
     (_, _older), (_, cut), (_, zeroed) = restarts[-3:]
     cut.write_bytes(cut.read_bytes()[:2000])
@@ -232,6 +236,14 @@ def test_damaged_restart_files_are_skipped(tmp_path):
     assert cut.name in said and zeroed.name in said
     assert outcome.resumed_from_step <= readers.restart_files(out / "restart")[-1][0]
     _whole_trace(scene, out)
+    record = RunFolder(out).record()
+    killed, resumed = record.invocations
+    assert killed.killed and killed.first_step == 0 and not resumed.killed
+    assert 0 < killed.wall_time_s < ran and resumed.first_step == outcome.resumed_from_step
+    plan = make_plan(scene)
+    assert plan.n_atoms * (3 * 0.05 / plan.timestep) * 0.9 < killed.atom_steps  # 3 restarts' steps at least
+    assert record.provenance.wall_time_s == pytest.approx(killed.wall_time_s + resumed.wall_time_s)
+    assert record.provenance.running is None
 
 
 def test_damaged_dumps_are_refused_naming_file_and_line(tmp_path, capsys):
@@ -323,6 +335,8 @@ def test_a_second_run_is_refused_and_a_killed_engine_resumes(tmp_path):
     rc, said = _cli("run", path, "--out", out, "--no-progress", "--resume")
     assert rc == 0, said
     _whole_trace(scene, out)
+    killed, resumed = RunFolder(out).record().invocations  # the engine killed under its launcher is counted too
+    assert killed.killed and killed.wall_time_s > 0 and not resumed.killed
 
 
 # ---------------------------------------------------------------- two sweeps, one bed
