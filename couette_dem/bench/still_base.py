@@ -264,9 +264,10 @@ def _paired_run(setup: StillBase, seed: int, frozen_below: float | None, folder:
     """One run of the paired bench: kept if ``folder`` holds a finished run of the same scene
     (a second call runs nothing twice), continued from its newest restart file if it holds an
     unfinished one (a bench stopped mid-run loses no more than the steps since), else run; its
-    wall time (s; of a resumed run, the invocations since it was continued: what a killed
-    invocation spent is not recorded, so the wall-time ratio leaves its pair out), its bed's key
-    and wall time (s), its grains and :func:`paired_statistics`."""
+    wall time (s, every invocation's, a killed one's included: :mod:`couette_dem.runs.interrupted`;
+    ``resumed`` where its record starts past step 0, a run resumed before killed invocations were
+    recorded, whose time lacks theirs: the wall-time ratio leaves its pair out), its bed's key and
+    wall time (s), its grains and :func:`paired_statistics`."""
     scene_dict = setup.scene(seed, frozen_below)
     try:
         found = RunFolder(folder).record()
