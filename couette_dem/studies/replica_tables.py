@@ -6,7 +6,7 @@ reads the rest of the file)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from couette_dem.common.errors import ConfigError
@@ -19,7 +19,11 @@ UNTIL_KEYS = {
     "budget_core_seconds": "a number > 0: core-seconds (wall time x ranks) a point may spend",
     "budget_simulated_seconds": "a number > 0: simulated seconds of measuring a point may spend",
     "max_replicas": "an integer in [1, 1000]",
+    "base": "a table of the base point's own budget_core_seconds, budget_simulated_seconds and max_replicas "
+    "(a one_at_a_time sweep: every knob is compared with it)",
 }
+#: keys of the [until.base] table: the budget the base point of a one-at-a-time sweep has instead
+BASE_KEYS = ("budget_core_seconds", "budget_simulated_seconds", "max_replicas")
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,10 @@ class Until:
         Simulated measuring time a point may spend in all, s.
     max_replicas : int
         Replicas a point may have in all.
+    base : Until or None
+        The base point's own (``[until.base]``: its budget and ``max_replicas``, the rest as
+        here) in a one-at-a-time sweep, where every knob's change is measured from the base, so
+        that its interval enters every comparison; None: the base has the others' budget.
     """
 
     target: str = "shape"
@@ -47,6 +55,7 @@ class Until:
     budget_core_seconds: float | None = None
     budget_simulated_seconds: float | None = None
     max_replicas: int = 16
+    base: Until | None = None
 
 
 #: keys of the [branch] table, with what each allows
@@ -96,7 +105,22 @@ def read_until(table: Any, source: str) -> Until | None:
     for key, value in table.items():
         if key not in UNTIL_KEYS:
             raise ConfigError(f"{source}: until.{key}", value, f"unknown key; allowed: {', '.join(UNTIL_KEYS)}")
-    until = Until(**table)
+    own = {k: v for k, v in table.items() if k != "base"}
+    until = _checked(Until(**own), own, source, "until")
+    if "base" not in table:
+        return until
+    base = table["base"]
+    if not isinstance(base, dict):
+        raise ConfigError(f"{source}: until.base", base, UNTIL_KEYS["base"])
+    for key, value in base.items():
+        if key not in BASE_KEYS:
+            raise ConfigError(f"{source}: until.base.{key}", value, f"unknown key; allowed: {', '.join(BASE_KEYS)}")
+    merged = {**own, **base}
+    return replace(until, base=_checked(Until(**merged), merged, source, "until.base"))
+
+
+def _checked(until: Until, table: dict, source: str, prefix: str) -> Until:
+    """``until``, or ConfigError naming ``prefix``.key, its value and what is allowed."""
     checks = {
         "target": until.target in TARGETS,
         "f_s_relative_half_width": number(until.f_s_relative_half_width) and 0 < until.f_s_relative_half_width < 1,
@@ -110,10 +134,10 @@ def read_until(table: Any, source: str) -> Until | None:
     }
     for key, ok in checks.items():
         if not ok:
-            raise ConfigError(f"{source}: until.{key}", getattr(until, key), UNTIL_KEYS[key])
+            raise ConfigError(f"{source}: {prefix}.{key}", getattr(until, key), UNTIL_KEYS[key])
     if until.budget_core_seconds is None and until.budget_simulated_seconds is None:
         raise ConfigError(
-            f"{source}: [until]", table, "a budget: budget_core_seconds or budget_simulated_seconds (or both)"
+            f"{source}: [{prefix}]", table, "a budget: budget_core_seconds or budget_simulated_seconds (or both)"
         )
     return until
 

@@ -20,7 +20,7 @@ import copy
 import itertools
 import math
 import re
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from couette_dem.common.errors import ConfigError
@@ -106,6 +106,13 @@ class SweepSpec:
     slurm: slurm_options.SlurmOptions | None = None
     knobs: dict[str, list[str]] | None = None
 
+    def until_of(self, point: str) -> Until | None:
+        """The target and budget of the point named ``point``: the base's own
+        (:attr:`Until.base`) for the base point of a one-at-a-time sweep, else :attr:`until`."""
+        if self.until is not None and self.until.base is not None and point == knob_mode.BASE_POINT:
+            return self.until.base
+        return self.until
+
     @property
     def swept_keys(self) -> list[str]:
         """The dotted keys that name a point's columns (``run.seed`` excluded)."""
@@ -117,7 +124,7 @@ class SweepSpec:
             "source": self.source,
             "mode": self.mode,
             "axes": self.axes,
-            "until": None if self.until is None else vars(self.until),
+            "until": None if self.until is None else asdict(self.until),
             "branch": None if self.branch is None else vars(self.branch),
             "slurm": None if self.slurm is None else self.slurm.as_dict(),
             "knobs": self.knobs,

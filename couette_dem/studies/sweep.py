@@ -142,7 +142,8 @@ def _states(spec: SweepSpec, out: Path, resume: bool) -> list[PointState]:
     """The points' states; with ``resume``, the replicas finished earlier (listed or added)."""
     states = []
     for point in spec.points:
-        state = PointState(point.name, out / point.name, list(point.seeds), spec.until, spec.branch, point.scene_for)
+        until = spec.until_of(point.name)
+        state = PointState(point.name, out / point.name, list(point.seeds), until, spec.branch, point.scene_for)
         if resume:
             for seed, _ in pooling.finished_replicas(state.folder):
                 if seed not in state.seeds and spec.until is not None:

@@ -25,6 +25,9 @@ A sweep file (TOML) names its base scene and its axes::
     f_s_relative_half_width = 0.05     # with target "f_s": half-width of f_s's interval / f_s
     budget_core_seconds = 3600.0       # and/or budget_simulated_seconds
     max_replicas = 8
+    [until.base]                       # optional, mode "one_at_a_time": the base point's own
+    budget_core_seconds = 14400.0      # budget (every knob's change is measured from it)
+    max_replicas = 32
 
     [slurm]                            # optional: how --slurm runs it (couette_dem.studies.slurm)
     jobs = 8
@@ -93,6 +96,8 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
         axes = knob_mode.flatten(table)
     check_axes(axes, mode, source, knobs)  # a misspelt axis is named before the tables that name the axes
     until, branch = read_until(data.get("until"), source), read_branch(data.get("branch"), source)
+    if until is not None and until.base is not None and mode != knob_mode.MODE:
+        raise ConfigError(f"{source}: until.base", data["until"]["base"], f"only in a {knob_mode.MODE!r} sweep")
     distinct = read_beds(data.get("beds"), [k for k in axes if k != SEED_KEY], source)
     on_slurm = None if "slurm" not in data else slurm_options.read_table(data["slurm"], source)
     spec = expand(base, axes, mode, until=until, branch=branch, source=source, beds_distinct_by=distinct, knobs=knobs)

@@ -167,7 +167,8 @@ def _point(point: Point, spec: SweepSpec, ranks: int | None, store: Path | None,
     branched = spec.branch is not None
     first = make_plan(with_ranks(config.scene_from_dict(point.scene_for(seeds[0])), ranks))
     replicas: list[Replica] = []
-    total = len(seeds) if spec.until is None else max(len(seeds), spec.until.max_replicas)
+    until = spec.until_of(point.name)
+    total = len(seeds) if until is None else max(len(seeds), until.max_replicas)
     for i in range(total):
         seed = seeds[i] if i < len(seeds) else min(max(seeds) + 1 + i - len(seeds), MAX_SEED)
         kind = "trunk" if branched and i == 0 else ("branch" if branched else "independent")
@@ -182,7 +183,7 @@ def _point(point: Point, spec: SweepSpec, ranks: int | None, store: Path | None,
             )
         replicas.append(_replica(plan, kind, store, beds, rates))
     decision = None
-    if spec.until is not None and spec.until.target in ("shape", "skew_sign") and first.has_grains:
+    if until is not None and until.target in ("shape", "skew_sign") and first.has_grains:
         from couette_dem.stats.shape_rule import decision_time
 
         need = decision_time(first.spring_period)
@@ -190,7 +191,7 @@ def _point(point: Point, spec: SweepSpec, ranks: int | None, store: Path | None,
         extra = max(need["time"] - float(first.scene.run.measure_time), 0.0)
         need["replicas"] = 1 + int(-(-extra // max(measured, 1e-12)))
         decision = need
-    return PointCost(point.name, point.values, replicas, len(seeds), branched, spec.until, decision)
+    return PointCost(point.name, point.values, replicas, len(seeds), branched, until, decision)
 
 
 def _wall(points: list[PointCost], counts: list[int], beds: dict[str, BedCost], slots: int, factor: float) -> float:

@@ -4,6 +4,7 @@ worst and expected cases of run-until-decided; and the plan against measured swe
 tables under tests/data/plan_check). No engine runs: the engine is pointed at a missing file."""
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.engine.resources import cost_range, predict
 from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
+from couette_dem.studies import sweep
 from couette_dem.studies.allocation import allocation
 from couette_dem.studies.plan_check import check_study
 from couette_dem.studies.sweep_file import read_sweep_file
@@ -166,3 +168,33 @@ def test_the_plan_of_measured_sweeps():
     assert mohr["compared"] == "measuring runs (the table has no bed costs)"
     assert mohr["measured"]["replicas"] == 8 and mohr["measured"]["branches"] == 0  # an older table: no column
     assert mohr["like_for_like_core_hours"] == pytest.approx(mohr["predicted_core_hours"])
+
+
+def test_the_base_of_a_one_at_a_time_sweep_has_its_own_budget(tmp_path):
+    """[until.base]: the base point's own max_replicas and budget (its other keys as [until]'s),
+    in the plan and in the point states the sweep runs; refused elsewhere, or with a bad key."""
+    body = (
+        'mode = "one_at_a_time"\n[sweep]\n"drive.omega" = [0.2, 0.3]\n[branch]\nskip = 0.0\n'
+        '[until]\ntarget = "skew_sign"\nbudget_core_seconds = 1e6\nmax_replicas = 5\n'
+    )
+    spec = read_sweep_file(_sweep(tmp_path, body + "[until.base]\nmax_replicas = 20\n"))
+    base = spec.until_of("base")
+    assert (base.max_replicas, base.budget_core_seconds, base.target, base.base) == (20, 1e6, "skew_sign", None)
+    assert spec.until_of("omega0.3") is spec.until and spec.until.max_replicas == 5
+    assert json.loads(json.dumps(spec.as_dict()))["until"]["base"]["max_replicas"] == 20  # sweep_spec.json keeps it
+    rows = {p["point"]: p for p in plan_sweep(spec, rates=RATES, runs=RUNS).as_dict()["points"]}
+    assert rows["base"]["worst_case"]["replicas"] == 20 and rows["omega0.3"]["worst_case"]["replicas"] == 5
+    states = {s.name: s for s in sweep._states(spec, tmp_path / "out", resume=False)}  # what the sweep runs by
+    assert states["base"].until is base and states["omega0.3"].until is spec.until
+    for extra, field, allowed in (
+        ("[until.base]\ntarget = 'shape'\n", "until.base.target", "unknown key"),
+        ("[until.base]\nmax_replicas = 0\n", "until.base.max_replicas", "an integer in [1, 1000]"),
+        ("[until.base]\nbudget_core_seconds = -1.0\n", "until.base.budget_core_seconds", "a number > 0"),
+    ):
+        with pytest.raises(ConfigError, match=re.escape(allowed)) as err:
+            read_sweep_file(_sweep(tmp_path, body + extra, "bad.toml"))
+        assert err.value.field.endswith(field)
+    grid = body.replace('mode = "one_at_a_time"\n', "")
+    with pytest.raises(ConfigError, match="only in a 'one_at_a_time' sweep") as err:
+        read_sweep_file(_sweep(tmp_path, grid + "[until.base]\nmax_replicas = 20\n", "grid.toml"))
+    assert err.value.field.endswith("until.base")
