@@ -114,9 +114,7 @@ def knob_overrides(knob: Knob, value: float, base: dict) -> dict:
     """The ``section__key`` overrides that set ``knob`` to ``value`` on scene dict ``base``."""
     scene = config.scene_from_dict(base)
     d = scene.grains.diameter
-    if knob.name == "bed_layers":
-        return {knob.key: float(value) * d}
-    if knob.name == "neighbor_skin":
+    if knob.name in ("bed_layers", "neighbor_skin"):  # in grain diameters
         return {knob.key: float(value) * d}
     if knob.name == "youngs_modulus" and value < config.ENGINE_MIN_YOUNGS_MODULUS:
         return {knob.key: float(value), "numerics__soft_particles": True}
@@ -182,17 +180,14 @@ def measure(
     scene_dict: dict, folder: Path, beds: str | Path | None, *, progress: bool = False, resume: bool = False
 ) -> dict:
     """Run one scene dict in ``folder`` from its prepared bed (made in the store ``beds`` if
-    missing; None: the default store), replacing what the folder holds; with ``resume``, continue
-    the unfinished run of the same scene there from its newest restart file instead.
-
-    Returns ``wall_time`` (s, the measuring run's engine time), ``prepare_time`` (s, the bed's,
-    0 when it was in the store), ``atom_steps_per_s``, ``stats`` (:func:`statistics`) and the
-    run's ``monitor`` summary.
-    """
+    missing; None: the default store), replacing what the folder holds (with ``resume``: going
+    on with the unfinished run of the same scene there, from its newest restart file). Returns
+    ``wall_time`` (s, the measuring run's engine time), ``prepare_time`` (s, the bed's, 0 when
+    it was in the store), ``atom_steps_per_s``, ``stats`` (:func:`statistics`) and the run's
+    ``monitor`` summary."""
     from couette_dem.runs.run import run_scene
 
-    scene = config.scene_from_dict(scene_dict)
-    text = config.dumps_toml(scene_dict)
+    scene, text = config.scene_from_dict(scene_dict), config.dumps_toml(scene_dict)
     start = time.monotonic()
     outcome = run_scene(
         scene, folder, scene_text=text, force=not resume, resume=resume, progress=progress, plot=False, beds=beds
@@ -406,8 +401,7 @@ def speed_error_report(
     seeds = seeds or (2 if quick else 3)
     res = run_benchmark(out, quick=quick, seeds=seeds, presets=presets, beds=beds, say=say, knobs=knobs)
     deck = deck_speedup(benchmark_base(quick), out, repeats=1 if quick else 2, beds=beds, say=say)
-    res["deck_speedup"] = deck["deck_speedup"]
-    res["deck"] = deck
+    res["deck_speedup"], res["deck"] = deck["deck_speedup"], deck
     jsonio.write_json(out / SPEED_ERROR_JSON, res)
     if plot:
         from couette_dem.presentation.bench_figures import plot_speed_error
