@@ -127,6 +127,10 @@ class LaunchResult:
     #: largest resident set (MB) of the engine's process or of any process it waited for (the
     #: ranks under mpirun), from its own resource usage; None where it was not reaped here
     peak_rss_mb: float | None = None
+    #: CPU time (s, user + system) of the engine's process and of every process it waited for
+    #: (the ranks under mpirun): the compute it took, which a shared machine's wall time overstates;
+    #: None where it was not reaped here
+    cpu_time_s: float | None = None
 
 
 class _Progress:
@@ -273,13 +277,15 @@ def launch(
         output=output,
         monitor=summary() if callable(summary) else {},
         peak_rss_mb=usage.get("peak_rss_mb"),
+        cpu_time_s=usage.get("cpu_time_s"),
     )
 
 
 def _reap(proc: subprocess.Popen, usage: dict[str, float], *, block: bool) -> bool:
     """Whether the engine's process has exited. It is reaped with ``os.wait4``, so that its own
     resource usage is kept: ``usage['peak_rss_mb']``, the largest resident set of it or of any
-    process it waited for (MB; Linux counts ``ru_maxrss`` in KiB)."""
+    process it waited for (MB; Linux counts ``ru_maxrss`` in KiB), and ``usage['cpu_time_s']``,
+    the user and system time of it and of the processes it waited for (s)."""
     if proc.returncode is not None:
         return True
     try:
@@ -291,6 +297,7 @@ def _reap(proc: subprocess.Popen, usage: dict[str, float], *, block: bool) -> bo
         return False
     proc.returncode = os.waitstatus_to_exitcode(status)
     usage["peak_rss_mb"] = rusage.ru_maxrss / 1024
+    usage["cpu_time_s"] = rusage.ru_utime + rusage.ru_stime
     return True
 
 

@@ -95,6 +95,9 @@ class Invocation:
         one is found by the run's resumption: None).
     monitor : Monitor or None
         The stability watch's summary.
+    cpu_time_s : float or None
+        CPU time (user + system) of its engine processes, the ranks' summed, s; None in folders
+        written before it was stored, and for a killed invocation.
     killed : bool
         It was stopped from outside before it ended, and recorded when the run was resumed
         (:mod:`couette_dem.runs.interrupted`): its wall time runs from its start to the last
@@ -109,6 +112,7 @@ class Invocation:
     peak_rss_mb: float | None = None
     returncode: int | None = None
     monitor: Monitor | None = None
+    cpu_time_s: float | None = None
     killed: bool = False
 
     @classmethod
@@ -123,6 +127,7 @@ class Invocation:
             peak_rss_mb=_number(known.get("peak_rss_mb")),
             returncode=_integer(known.get("returncode")),
             monitor=Monitor.from_json(known.get("monitor")),
+            cpu_time_s=_number(known.get("cpu_time_s")),
             killed=bool(known.get("killed", False)),
         )
 

@@ -45,7 +45,9 @@ class RunCost:
     ranks : int
         MPI ranks it ran on.
     core_seconds : float
-        Its invocations' wall times times their ranks, s.
+        The compute its invocations took, s: each one's engine CPU time (the ranks' summed)
+        where it was recorded, else its wall time times its ranks. On a machine shared with
+        other work the wall time overstates it; on a machine of its own the two agree.
     atom_steps : float
         Atoms times steps its invocations advanced.
     bed_key : str or None
@@ -183,10 +185,16 @@ class RunRecord:
         prov = self.provenance
         ranks = self.ranks
         wall = float(prov.wall_time_s or 0.0)
-        if all(i.ranks in (None, ranks) for i in prov.invocations):
+        invocations = prov.invocations
+        if any(i.cpu_time_s is not None for i in invocations):  # each by its CPU time where recorded
+            core = sum(
+                float(i.cpu_time_s) if i.cpu_time_s is not None else float(i.wall_time_s or 0.0) * (i.ranks or ranks)
+                for i in invocations
+            )
+        elif all(i.ranks in (None, ranks) for i in invocations):  # folders of before: wall time x ranks
             core = wall * ranks
         else:  # resumed on other ranks
-            core = sum(float(i.wall_time_s or 0.0) * (i.ranks or ranks) for i in prov.invocations)
+            core = sum(float(i.wall_time_s or 0.0) * (i.ranks or ranks) for i in invocations)
         work = float(sum(i.atom_steps or 0 for i in prov.invocations))
         bed = None if self.branch is not None else self.bed
         if bed is None:

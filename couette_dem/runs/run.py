@@ -240,6 +240,7 @@ def _record(prov: Provenance, result: JobResult, plan: Plan, *, first_step: int,
         first_step=first_step,
         atom_steps=atom_steps,
         peak_rss_mb=launch.peak_rss_mb,
+        cpu_time_s=launch.cpu_time_s,
         returncode=launch.returncode,
         monitor=Monitor.from_json(result.monitor),
     )

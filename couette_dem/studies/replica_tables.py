@@ -16,7 +16,7 @@ TARGETS = ("shape", "skew_sign", "f_s")
 UNTIL_KEYS = {
     "target": f"one of {', '.join(TARGETS)}",
     "f_s_relative_half_width": "a number in (0, 1): the half-width of f_s's interval over f_s",
-    "budget_core_seconds": "a number > 0: core-seconds (wall time x ranks) a point may spend",
+    "budget_core_seconds": "a number > 0: core-seconds (the engines' CPU time) a point may spend measuring",
     "budget_simulated_seconds": "a number > 0: simulated seconds of measuring a point may spend",
     "max_replicas": "an integer in [1, 1000]",
     "base": "a table of the base point's own budget_core_seconds, budget_simulated_seconds and max_replicas "
@@ -39,7 +39,9 @@ class Until:
     f_s_relative_half_width : float
         With target "f_s": the half-width of the 95 % interval of mean f_s over mean f_s, -.
     budget_core_seconds : float or None
-        Core-seconds (measuring wall time x ranks, s) a point may spend in all.
+        Core-seconds a point may spend measuring in all, s: its engines' CPU time
+        (:attr:`couette_dem.runs.record.RunCost.core_seconds`; wall time x ranks where a run
+        did not record it).
     budget_simulated_seconds : float or None
         Simulated measuring time a point may spend in all, s.
     max_replicas : int

@@ -244,6 +244,10 @@ def test_damaged_restart_files_are_skipped(tmp_path):
     assert plan.n_atoms * (3 * 0.05 / plan.timestep) * 0.9 < killed.atom_steps  # 3 restarts' steps at least
     assert record.provenance.wall_time_s == pytest.approx(killed.wall_time_s + resumed.wall_time_s)
     assert record.provenance.running is None
+    # the resumed engine's CPU time, no more than its wall time on its ranks; the killed one's is unknown
+    ranks = resumed.ranks or 1
+    assert 0 < resumed.cpu_time_s <= resumed.wall_time_s * ranks * 1.05 + 0.5 and killed.cpu_time_s is None
+    assert record.cost().core_seconds == pytest.approx(killed.wall_time_s * ranks + resumed.cpu_time_s)
 
 
 def test_damaged_dumps_are_refused_naming_file_and_line(tmp_path, capsys):

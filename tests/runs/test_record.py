@@ -119,6 +119,9 @@ def test_the_cost_counts_a_bed_once_and_a_branch_pays_none():
     assert total_core_seconds([trunk, sibling, branch]) == 20.0 + 22.0 + 20.0 + 84.0
     resumed = replace(prov, invocations=(Invocation(ranks=2, wall_time_s=4.0), Invocation(ranks=4, wall_time_s=6.0)))
     assert RunRecord(Path("/x/r"), scene, resumed).cost().core_seconds == 4.0 * 2 + 6.0 * 4
+    # the engines' CPU time where recorded (a shared machine's wall time overstates it), else wall x ranks
+    timed = (Invocation(ranks=2, wall_time_s=4.0, cpu_time_s=3.1), Invocation(ranks=2, wall_time_s=6.0, killed=True))
+    assert RunRecord(Path("/x/r"), scene, replace(prov, invocations=timed)).cost().core_seconds == 3.1 + 6.0 * 2
 
 
 def _branch():
