@@ -174,7 +174,8 @@ class Sensitivity:
             entry["changes"] = [asdict(c) | {"toward": c.toward} for c in k.changes]
             entry["overall"] = None if k.overall is None else asdict(k.overall) | {"toward": k.overall.toward}
             knobs.append(entry)
-        return {"rows": [asdict(r) for r in self.rows], "knobs": knobs, "answer": asdict(answer(self))}
+        rows = [asdict(r) for r in self.rows]
+        return {"rows": rows, "knobs": knobs, "answer": asdict(answer(rows, knobs))}
 
 
 def _number(value: Any) -> bool:

@@ -1,19 +1,16 @@
 """The answer of a sensitivity table as it stands (:func:`answer`): which knobs move the skew of
 |f_r| toward the paper's sign (positive) and which away, the bounds of each knob's effect, and
-what the study spent and still needs. A pure function of the table
-(:class:`couette_dem.studies.sensitivity.Sensitivity`).
+what the study spent and still needs. A pure function of the table in its JSON form
+(``rows`` and ``knobs`` of :meth:`couette_dem.studies.sensitivity.Sensitivity.as_dict`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any
 
 from scipy import stats as sps
-
-if TYPE_CHECKING:
-    from couette_dem.studies.sensitivity import KnobEffect, Sensitivity
 
 
 @dataclass(frozen=True)
@@ -24,7 +21,7 @@ class KnobBound:
     Attributes
     ----------
     knob : str
-        Its name (:attr:`KnobEffect.knob`).
+        Its name (:attr:`couette_dem.studies.sensitivity.KnobEffect.knob`).
     toward : str
         "positive" or "negative" where one of its changes (a value's from the base, or between
         its extreme values) excludes 0 on that side, "both" where changes do on both sides,
@@ -134,32 +131,35 @@ def _needed(stats: list[dict]) -> tuple[int, float | None]:
     return len(open_), (sum(known) if known else None)
 
 
-def _bound(effect: KnobEffect, stats: list[dict]) -> KnobBound:
-    changes = [c for c in (*effect.changes, effect.overall) if c is not None and c.low is not None]
-    sides = {c.toward for c in changes} & {"positive", "negative"}
+def _bound(effect: dict[str, Any], stats: list[dict]) -> KnobBound:
+    """A knob's :class:`KnobBound` from its entry (``changes`` and ``overall``, each with
+    ``low``, ``high`` and ``toward``) and its own points' ``statistics``."""
+    changes = [c for c in (*effect["changes"], effect.get("overall")) if c is not None and c.get("low") is not None]
+    sides = {c["toward"] for c in changes} & {"positive", "negative"}
     toward = "both" if len(sides) == 2 else sides.pop() if sides else "not resolved" if changes else "no interval"
-    own = [c for c in effect.changes if c.low is not None and c.high is not None]
-    low = min((float(c.low) for c in own if c.low is not None), default=None)  # (not None: own)
-    high = max((float(c.high) for c in own if c.high is not None), default=None)
+    own = [c for c in effect["changes"] if c.get("low") is not None and c.get("high") is not None]
+    low = min((float(c["low"]) for c in own), default=None)
+    high = max((float(c["high"]) for c in own), default=None)
     undecided, needed = _needed(stats)
     spent = sum(float(s.get("core_hours") or 0.0) for s in stats)
-    return KnobBound(effect.knob, toward, low, high, spent, undecided, needed)
+    return KnobBound(effect["knob"], toward, low, high, spent, undecided, needed)
 
 
-def answer(table: Sensitivity) -> Answer:
-    """The :class:`Answer` of the sensitivity table ``table`` as it stands: every point's
-    ``statistics`` (``decided``, ``skew_sign``, ``core_hours``, ``core_hours_needed``) and every
-    knob's changes of the skewness."""
-    stats = {r.point: r.statistics for r in table.rows}
-    bounds = [_bound(k, [stats[p] for p in k.points[1:] if p in stats]) for k in table.knobs]
+def answer(rows: list[dict[str, Any]], knobs: list[dict[str, Any]]) -> Answer:
+    """The :class:`Answer` of a sensitivity table as it stands, from its ``rows`` (each with
+    ``point`` and ``statistics``: ``decided``, ``skew_sign``, ``core_hours``,
+    ``core_hours_needed``, ``spread_ratio``, ``skewness``) and ``knobs`` (each with ``knob``,
+    ``points``, the base first, and its ``changes`` and ``overall`` with their ``toward``)."""
+    stats = {str(r["point"]): r["statistics"] for r in rows}
+    bounds = [_bound(k, [stats[p] for p in k["points"][1:] if p in stats]) for k in knobs]
     undecided, needed = _needed(list(stats.values()))
     estimated = sum(1 for s in stats.values() if not s.get("decided") and s.get("core_hours_needed") is not None)
     return Answer(
         toward_positive=[b.knob for b in bounds if b.toward in ("positive", "both")],
         toward_negative=[b.knob for b in bounds if b.toward in ("negative", "both")],
         bounds=bounds,
-        positive_points=[r.point for r in table.rows if r.statistics.get("skew_sign") == "positive"],
-        points=len(table.rows),
+        positive_points=[str(r["point"]) for r in rows if r["statistics"].get("skew_sign") == "positive"],
+        points=len(rows),
         decided=sum(1 for s in stats.values() if s.get("decided")),
         core_hours=sum(float(s.get("core_hours") or 0.0) for s in stats.values()),
         core_hours_needed=needed,
