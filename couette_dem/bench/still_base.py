@@ -330,7 +330,8 @@ def still_equivalence(
         ``unfrozen`` and ``frozen`` {depth: run}, each with its wall time s, bed key and
         statistics), ``paired_beds`` (whether every seed's runs share one bed, and the seeds'
         beds differ), ``wall_time_ratio`` (per depth the paired mean and range of frozen /
-        unfrozen wall time, over the pairs run without a break) and ``equivalence``.
+        unfrozen wall time, over the pairs whose time is whole; ``wall_time_pairs_left_out`` the
+        others, over every depth) and ``equivalence``.
     """
     margins = {**equivalence.MARGINS, **(margins or {})}
     equivalence.check_options(margins, alpha)
@@ -384,6 +385,7 @@ def _paired_result(setup: StillBase, rows: list[dict], margins: Mapping[str, flo
         "wall_time_ratio": {
             m: {"mean": float(np.mean(v)), "min": min(v), "max": max(v)} for m, v in ratios.items() if v
         },
+        "wall_time_pairs_left_out": sum(len(rows) - len(v) for v in ratios.values()),
         "equivalence": equivalence.equivalence(unfrozen, frozen, margins=margins, alpha=alpha),
     }
 

@@ -230,6 +230,16 @@ def noise_rows(res: dict) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
+def _left_out(res: dict) -> str:
+    """The pairs the wall-time ratio leaves out (a run resumed before its killed part was recorded)."""
+    n = res.get("wall_time_pairs_left_out") or 0
+    return (
+        f" ({n} pair(s) left out: a run of theirs was resumed before a killed invocation's time was recorded)"
+        if n
+        else ""
+    )
+
+
 def _seeds(res: dict) -> str:
     """The seeds of the paired bench: their number, or those finished of those planned."""
     done, planned = res.get("seeds_done"), res.get("seeds")
@@ -252,7 +262,7 @@ def still_equivalence(res: dict, part: str | None = None) -> list[str]:
         f"{fmt(res.get('measure_time'))} s measured. Each seed's runs from one prepared bed: "
         f"{fmt(pairs.get('one_bed_per_seed'))}; the seeds' beds all differ: "
         f"{fmt(pairs.get('beds_differ_between_seeds'))}. "
-        f"Wall time frozen / unfrozen, paired mean (range): {walls or '-'}.",
+        f"Wall time frozen / unfrozen, paired mean (range): {walls or '-'}{_left_out(res)}.",
         "",
     ]
     return lines + table(*equivalence_rows(res))

@@ -204,6 +204,8 @@ def test_the_bench_hands_over_its_result_as_each_seed_ends(tmp_path, monkeypatch
     assert res["paired_beds"] == {"one_bed_per_seed": True, "beds_differ_between_seeds": True}
     # the resumed run recorded only its last invocation's time: its pair is no wall-time ratio
     assert res["wall_time_ratio"]["5"] == pytest.approx({"mean": 0.4, "min": 0.4, "max": 0.4})
+    assert res["wall_time_pairs_left_out"] == 1
+    assert "(1 pair(s) left out: a run of theirs was resumed" in bench_tables.still_equivalence(res)[0]
     page = bench_tables.still_equivalence(seen[0])[0]
     assert "2 (of 4 planned) seeds" in page and ", 4 seeds," in bench_tables.still_equivalence(res)[0]
 
