@@ -185,6 +185,7 @@ def _fill(plan: Plan, work: Path, profile: EngineProfile, progress: bool) -> dic
         },
         state=state,
         wall_time_s=result.wall_time,
+        cpu_time_s=result.launch.cpu_time_s,
         monitor=result.monitor,
     )
     return settled
@@ -239,6 +240,7 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
         "torque_drift": None,
         "height_drift": None,
         "wall_time_s": 0.0,
+        "cpu_time_s": 0.0,
     }
     if chunks == 0:
         return report, state
@@ -254,6 +256,8 @@ def _preshear(plan: Plan, work: Path, profile: EngineProfile, progress: bool, st
         report["chunks"] = k + 1
         report["time"] = (k + 1) * n * plan.timestep
         report["wall_time_s"] += result.wall_time
+        cpu = result.launch.cpu_time_s
+        report["cpu_time_s"] = None if cpu is None or report["cpu_time_s"] is None else report["cpu_time_s"] + cpu
         report["max_overlap"] = max(report.get("max_overlap", 0.0), result.monitor.get("max_overlap", 0.0))
         if k >= 1:
             steady = _steady(work / PRESHEAR_TRACE, plan, 2 * n // plan.sample_every, tolerance)

@@ -188,6 +188,16 @@ class BedRecord:
         """Engine wall time the bed took to make: its fill and its pre-shear, s (0 where unknown)."""
         return sum(float((self.report.get(k) or {}).get("wall_time_s") or 0.0) for k in BED_STAGES)
 
+    @property
+    def cpu_time_s(self) -> float | None:
+        """Engine CPU time (the ranks' summed) the bed took to make, s; None where a stage that
+        ran did not record it (beds made before it was)."""
+        stages = [self.report.get(k) or {} for k in BED_STAGES]
+        ran = [st for st in stages if st.get("wall_time_s")]
+        if any(st.get("cpu_time_s") is None for st in ran):
+            return None
+        return sum(float(st["cpu_time_s"]) for st in ran)
+
     def to_json(self) -> dict[str, Any]:
         return {**asdict(self), "folder": str(self.folder)}
 

@@ -55,7 +55,8 @@ class RunCost:
     bed_wall_time_s : float
         Engine wall time of that bed's fill and pre-shear, s (0 without one).
     bed_core_seconds : float
-        That wall time times the run's ranks (the bed was made on them), s.
+        The compute the bed took, s: its engines' CPU time where its stages recorded it, else
+        that wall time times the run's ranks (the bed was made on them).
     bed_atom_steps : float
         Atoms times steps of the bed's making (its state's step times the run's atoms).
     """
@@ -200,7 +201,8 @@ class RunRecord:
         if bed is None:
             return RunCost(wall, ranks, core, work)
         atoms = self.plan.n_atoms or 0
-        return RunCost(wall, ranks, core, work, bed.key, bed.wall_time_s, bed.wall_time_s * ranks, bed.step * atoms)
+        bed_core = bed.cpu_time_s if bed.cpu_time_s is not None else bed.wall_time_s * ranks
+        return RunCost(wall, ranks, core, work, bed.key, bed.wall_time_s, bed_core, bed.step * atoms)
 
     def trace(self) -> Trace:
         """The trace (:func:`couette_dem.analysis.storage.read_trace` of ``trace.h5``).

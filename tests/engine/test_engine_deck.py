@@ -163,6 +163,8 @@ def test_the_stable_default_step_passes_the_monitor_and_reports_its_overlaps(tmp
     plan = make_plan(scene)
     bed = ensure_bed(plan, store=tmp_path / "beds", progress=False)
     monitor = bed.report["settle"]["monitor"]
+    settle = bed.report["settle"]  # its engine's CPU time, within its wall time on one rank
+    assert 0 < settle["cpu_time_s"] <= 1.05 * settle["wall_time_s"] + 0.5
     assert monitor["samples"] >= plan.steps["settle"] // plan.monitor_every // 2
     assert 1e-3 * scene.grains.diameter < monitor["max_overlap"] < scene.numerics.max_overlap * scene.grains.diameter
     assert 0 < monitor["max_rms_speed"] < monitor["speed_limit"]

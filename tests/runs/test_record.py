@@ -117,6 +117,13 @@ def test_the_cost_counts_a_bed_once_and_a_branch_pays_none():
     assert branch.bed_key is None and branch.bed_core_seconds == 0.0
     assert beds_core_seconds([trunk, sibling, branch]) == 84.0
     assert total_core_seconds([trunk, sibling, branch]) == 20.0 + 22.0 + 20.0 + 84.0
+    timed_bed = BedRecord(
+        "abc", Path("/beds/abc"), 1000, 0.1, {**report, "settle": {"wall_time_s": 30.0, "cpu_time_s": 55.0}}
+    )
+    timed_bed = replace(timed_bed, report={**timed_bed.report, "preshear": {"wall_time_s": 12.0, "cpu_time_s": 20.0}})
+    assert RunRecord(Path("/x/s"), scene, replace(prov, bed=timed_bed)).cost().bed_core_seconds == 75.0
+    half = replace(timed_bed, report={**timed_bed.report, "preshear": {"wall_time_s": 12.0}})  # a stage without it
+    assert RunRecord(Path("/x/s"), scene, replace(prov, bed=half)).cost().bed_core_seconds == 84.0
     resumed = replace(prov, invocations=(Invocation(ranks=2, wall_time_s=4.0), Invocation(ranks=4, wall_time_s=6.0)))
     assert RunRecord(Path("/x/r"), scene, resumed).cost().core_seconds == 4.0 * 2 + 6.0 * 4
     # the engines' CPU time where recorded (a shared machine's wall time overstates it), else wall x ranks

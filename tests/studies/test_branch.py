@@ -145,6 +145,8 @@ def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_bed
     reps = [json.loads((point / f"seed_{s}" / "analysis.json").read_text()) for s in (1, 2, 3)]
     assert row["bed_core_seconds"] > 0
     stages = trunk.record().bed.report
-    assert row["bed_core_seconds"] == pytest.approx(stages["settle"]["wall_time_s"] + stages["preshear"]["wall_time_s"])
+    cpu = stages["settle"]["cpu_time_s"] + stages["preshear"]["cpu_time_s"]  # the engines' CPU time, one rank
+    assert row["bed_core_seconds"] == pytest.approx(cpu)
+    assert 0 < cpu <= 1.05 * (stages["settle"]["wall_time_s"] + stages["preshear"]["wall_time_s"]) + 0.5
     assert row["bed_core_seconds"] == trunk.record().cost().bed_core_seconds
     assert row["n_samples"] <= sum(r["n_fit"] for r in reps)
