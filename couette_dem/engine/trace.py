@@ -79,6 +79,17 @@ def is_whole_row(line: str) -> bool:
     return len(line.split()) == len(PRINTED)
 
 
+def row_step(line: str) -> int | None:
+    """The engine step of a whole row of ``trace.txt`` (its first column); None for a line that
+    is no whole row (one cut short by a kill, or not a number)."""
+    if not is_whole_row(line):
+        return None
+    try:
+        return int(float(line.split()[0]))
+    except ValueError:
+        return None
+
+
 def read_trace_text(
     path: str | Path, *, timestep: float, start_step: int, spring_constant: float, upto_step: int | None = None
 ) -> dict[str, np.ndarray]:

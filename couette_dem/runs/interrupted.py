@@ -34,14 +34,8 @@ def last_sample_step(path: Path) -> int | None:
     """The engine step of the last whole row of a ``trace.txt`` (None: no file, or no whole row)."""
     if not path.is_file():
         return None
-    for line in reversed(path.read_text(errors="replace").splitlines()):
-        parts = line.split()
-        if parts and trace.is_whole_row(line):
-            try:
-                return int(float(parts[0]))
-            except ValueError:
-                continue
-    return None
+    steps = (trace.row_step(line) for line in reversed(path.read_text(errors="replace").splitlines()))
+    return next((s for s in steps if s is not None), None)
 
 
 def record_killed(prov: Provenance, folder: RunFolder, n_atoms: int) -> Provenance:

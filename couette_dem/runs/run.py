@@ -328,14 +328,7 @@ def _truncate_trace(path: Path, step: int) -> None:
     """Keep the rows of trace.txt up to ``step`` (the restart's), so the resumed run continues it."""
     if not path.is_file():
         return
-    keep = []
-    for line in path.read_text().splitlines():
-        parts = line.split()
-        try:
-            if int(float(parts[0])) <= step and trace.is_whole_row(line):
-                keep.append(line)
-        except (ValueError, IndexError):
-            continue
+    keep = [line for line in path.read_text().splitlines() if (row := trace.row_step(line)) is not None and row <= step]
     tmp = path.with_suffix(".tmp")
     tmp.write_text("".join(ln + "\n" for ln in keep))
     tmp.replace(path)

@@ -123,12 +123,12 @@ def spread_link(stats: list[dict]) -> SpreadLink | None:
     return SpreadLink(len(pairs), float(rho), float(p))
 
 
-def _needed(stats: list[dict]) -> tuple[int, float | None]:
-    """How many of the points (their ``statistics``) are undecided, and the sum of their
-    estimates of the core-hours still needed (None where none has one)."""
+def _needed(stats: list[dict]) -> tuple[int, int, float | None]:
+    """How many of the points (their ``statistics``) are undecided, how many of those have an
+    estimate of the core-hours still needed, and the sum of those estimates (None without any)."""
     open_ = [s for s in stats if not s.get("decided")]
     known = [float(s["core_hours_needed"]) for s in open_ if s.get("core_hours_needed") is not None]
-    return len(open_), (sum(known) if known else None)
+    return len(open_), len(known), (sum(known) if known else None)
 
 
 def _bound(effect: dict[str, Any], stats: list[dict]) -> KnobBound:
@@ -140,7 +140,7 @@ def _bound(effect: dict[str, Any], stats: list[dict]) -> KnobBound:
     own = [c for c in effect["changes"] if c.get("low") is not None and c.get("high") is not None]
     low = min((float(c["low"]) for c in own), default=None)
     high = max((float(c["high"]) for c in own), default=None)
-    undecided, needed = _needed(stats)
+    undecided, _, needed = _needed(stats)
     spent = sum(float(s.get("core_hours") or 0.0) for s in stats)
     return KnobBound(effect["knob"], toward, low, high, spent, undecided, needed)
 
@@ -152,8 +152,7 @@ def answer(rows: list[dict[str, Any]], knobs: list[dict[str, Any]]) -> Answer:
     ``points``, the base first, and its ``changes`` and ``overall`` with their ``toward``)."""
     stats = {str(r["point"]): r["statistics"] for r in rows}
     bounds = [_bound(k, [stats[p] for p in k["points"][1:] if p in stats]) for k in knobs]
-    undecided, needed = _needed(list(stats.values()))
-    estimated = sum(1 for s in stats.values() if not s.get("decided") and s.get("core_hours_needed") is not None)
+    undecided, estimated, needed = _needed(list(stats.values()))
     return Answer(
         toward_positive=[b.knob for b in bounds if b.toward in ("positive", "both")],
         toward_negative=[b.knob for b in bounds if b.toward in ("negative", "both")],
