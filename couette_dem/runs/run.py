@@ -19,7 +19,7 @@ import socket
 import sys
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -381,8 +381,9 @@ def _finish(
     rate = steps / wall if wall > 0 else None
     finished = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     folder.write_provenance(replace(prov, finished=finished, wall_time_s=wall, atom_steps_per_s=rate))
-    if rate and plan.has_grains:  # this machine's throughput, for the cost model
-        record_run(plan.scene.numerics.ranks, rate)
+    busy = engine_rate(prov.invocations, plan.scene.numerics.ranks)
+    if busy and plan.has_grains:  # this machine's throughput, for the cost model
+        record_run(plan.scene.numerics.ranks, busy)
     for _, path in folder.restart_files()[:-1]:
         path.unlink()  # the newest is kept, the rest only cost disk
     if plot:
@@ -391,3 +392,18 @@ def _finish(
         plot_trace(storage.read_trace(trace_path), folder.trace_plot)
     peaks = [inv.peak_rss_mb for inv in prov.invocations if inv.peak_rss_mb is not None]
     return RunOutcome(folder.path, trace_path, wall, steps, resumed_from, max(peaks) if peaks else None)
+
+
+def engine_rate(invocations: Sequence[Invocation], ranks: int) -> float | None:
+    """Atom-steps per second the engine gives on ``ranks`` ranks when the machine is its own.
+
+    Each invocation counts its CPU time over its ranks where it recorded one: time its engines
+    waited for other work on the machine is not theirs. Wall time counts where it did not. None
+    when no time was recorded.
+    """
+    seconds = sum(
+        inv.cpu_time_s / (inv.ranks or ranks) if inv.cpu_time_s else float(inv.wall_time_s or 0.0)
+        for inv in invocations
+    )
+    steps = sum(inv.atom_steps or 0 for inv in invocations)
+    return steps / seconds if seconds > 0 else None

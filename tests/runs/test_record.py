@@ -152,3 +152,17 @@ def test_the_pages_trace_schema_is_the_declaration():
     table = page.split("## Trace schema")[1].split("\n\n")[2]
     rows = [ln.split("|")[1:3] for ln in table.splitlines()[2:]]
     assert {name.strip(" `"): unit.strip() for name, unit in rows} == trace.UNITS
+
+
+def test_the_cost_model_learns_the_engines_own_time_not_the_machines_other_work():
+    """An invocation that ran beside other work took longer on the clock than its engines ran:
+    10 s of wall time on 2 ranks with 10 s of CPU time is 5 s of the engine's own; one that did
+    not record CPU time (older folders, a killed invocation) counts its wall time."""
+    from couette_dem.runs.run import engine_rate
+
+    contended = Invocation(ranks=2, wall_time_s=10.0, cpu_time_s=10.0, atom_steps=6_000_000)
+    older = Invocation(ranks=2, wall_time_s=4.0, atom_steps=3_000_000)
+    assert engine_rate([contended], 2) == pytest.approx(6e6 / 5.0)
+    assert engine_rate([contended, older], 2) == pytest.approx(9e6 / 9.0)
+    assert engine_rate([Invocation(ranks=None, wall_time_s=3.0, cpu_time_s=6.0, atom_steps=6)], 2) == 2.0
+    assert engine_rate([Invocation(argv=("liggghts",))], 1) is None
