@@ -11,6 +11,11 @@ start); it returns the seeds to queue now and, once nothing more will run, sets 
   ``max_replicas``, else stop ("budget spent, ... not reached");
 * without ``[until]``: "listed replicas run".
 
+When every waiting point has a core-second budget, the sweep runs next the replica of the point
+that has spent the least fraction of its own (:meth:`PointState.budget_spent`), so the points
+move toward their budgets at one pace and a base whose budget is larger (``[until.base]``) gets
+its larger share all along, not only once the others have stopped.
+
 The decisions depend on the finished replicas alone, so a resumed sweep takes the same ones.
 """
 
@@ -116,6 +121,15 @@ class PointState:
     def _waiting(self) -> list[int]:
         busy = set(self.finished) | set(self.failed) | self.running | self.queued
         return [s for s in self.seeds if s not in busy]
+
+    def budget_spent(self) -> float | None:
+        """The fraction of its core-second budget the point has spent, a running replica counted at
+        the mean cost of those finished; None without a core-second budget."""
+        if self.until is None or not self.until.budget_core_seconds:
+            return None
+        spent = [r["cost"].core_seconds for r in self.finished.values()]
+        mean = sum(spent) / len(spent) if spent else 0.0
+        return (sum(spent) + mean * len(self.running)) / self.until.budget_core_seconds
 
     def decide(self, bootstrap: int, seed: int) -> list[int]:
         """The seeds to queue now (see the module docstring); updates ``row`` and ``stop_reason``."""

@@ -159,3 +159,24 @@ def test_pooling_sums_effective_samples_and_refuses_one_run_twice():
     # a trunk and its branch share a bed on purpose; the bed is paid once
     branch = _replica(5, b["torque"], bed="bed1", branch={"seed": 5})
     assert pooling.pool([a, branch], bootstrap=0)["bed_core_seconds"] == 50.0
+
+
+def test_the_sweep_runs_next_the_point_furthest_from_its_budget():
+    """A base with four times a value's budget runs until it has spent the same fraction of its
+    own; a running replica counts at its point's mean cost; a point without a core budget keeps
+    the queue's order."""
+    from couette_dem.studies.sweep import next_in
+
+    base = _state(Until(target="skew_sign", budget_core_seconds=4000.0, max_replicas=32))
+    value = _state(Until(target="skew_sign", budget_core_seconds=1000.0, max_replicas=32))
+    value.finished[1] = _replica(1, np.ones(10), wall=100.0)  # 10 % of its budget
+    base.finished[1] = _replica(1, np.ones(10), wall=100.0)  # 2.5 %
+    assert value.budget_spent() == pytest.approx(0.1) and base.budget_spent() == pytest.approx(0.025)
+    assert next_in([(value, 2), (base, 2)]) == 1
+    base.finished.update({s: _replica(s, np.ones(10), wall=100.0) for s in (2, 3)})
+    base.running.add(4)  # 300 spent and about 100 running: equal to the value's 10 %, which came first
+    assert base.budget_spent() == pytest.approx(0.1) and next_in([(value, 2), (base, 5)]) == 0
+    base.running.add(5)
+    assert next_in([(base, 6), (value, 2)]) == 1
+    listed = _state()
+    assert listed.budget_spent() is None and next_in([(value, 2), (listed, 1), (base, 6)]) == 0
