@@ -21,7 +21,7 @@ The decisions depend on the finished replicas alone, so a resumed sweep takes th
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -125,11 +125,8 @@ class PointState:
     def budget_spent(self) -> float | None:
         """The fraction of its core-second budget the point has spent, a running replica counted at
         the mean cost of those finished; None without a core-second budget."""
-        if self.until is None or not self.until.budget_core_seconds:
-            return None
-        spent = [r["cost"].core_seconds for r in self.finished.values()]
-        mean = sum(spent) / len(spent) if spent else 0.0
-        return (sum(spent) + mean * len(self.running)) / self.until.budget_core_seconds
+        budget = self.until.budget_core_seconds if self.until is not None else None
+        return budget_share([r["cost"].core_seconds for r in self.finished.values()], len(self.running), budget)
 
     def decide(self, bootstrap: int, seed: int) -> list[int]:
         """The seeds to queue now (see the module docstring); updates ``row`` and ``stop_reason``."""
@@ -159,6 +156,23 @@ class PointState:
             return [added]
         self.stop_reason = f"budget spent, target ({self.until.target}) not reached"
         return []
+
+
+def budget_share(spent: Sequence[float], running: int, budget: float | None) -> float | None:
+    """The fraction of ``budget`` (core-s) spent by replicas that cost ``spent`` (core-s each), with
+    ``running`` more at their mean; None without a budget."""
+    if not budget:
+        return None
+    mean = sum(spent) / len(spent) if spent else 0.0
+    return (sum(spent) + mean * running) / budget
+
+
+def least_spent(shares: Sequence[float | None]) -> int:
+    """The index of the queued replica to run next, given its point's :func:`budget_share`: the
+    least (the earliest of equals); the first queued where a point has no budget."""
+    if any(share is None for share in shares):
+        return 0
+    return min(range(len(shares)), key=lambda i: (shares[i], i))
 
 
 def _target_reached(until: Until, row: dict | None) -> bool:

@@ -39,7 +39,7 @@ from couette_dem.scene import config
 from couette_dem.scene.plan import make_plan
 from couette_dem.studies import pooling
 from couette_dem.studies.executor import Executor
-from couette_dem.studies.points import PointState
+from couette_dem.studies.points import PointState, least_spent
 from couette_dem.studies.slurm import SlurmOptions, SlurmPool
 from couette_dem.studies.spec import SweepSpec
 from couette_dem.studies.table import columns, format_table, row, write_table
@@ -272,7 +272,7 @@ def _drive(
         while queue or pending:
             limit = max(jobs, len(queue) + len(pending)) if executor.distributed else jobs
             while queue and len(pending) < limit:
-                state, seed_ = queue.pop(next_in(queue))
+                state, seed_ = queue.pop(least_spent([st.budget_spent() for st, _ in queue]))
                 pending[_submit(executor, state, seed_, args)] = (state, seed_)
             for fut in executor.wait(set(pending)):
                 state, seed_ = pending.pop(fut)
@@ -297,13 +297,3 @@ def _drive(
                 write_table([row(s, spec) for s in states], out, spec)
     finally:
         bar.close()
-
-
-def next_in(queue: list[tuple[PointState, int]]) -> int:
-    """The index of the queued replica to run next: the one whose point has spent the least
-    fraction of its core-second budget (the earliest queued of equals); the first queued when a
-    queued point has no such budget (:meth:`PointState.budget_spent`)."""
-    shares = [state.budget_spent() for state, _ in queue]
-    if any(share is None for share in shares):
-        return 0
-    return min(range(len(queue)), key=lambda i: (shares[i], i))

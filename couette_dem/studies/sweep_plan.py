@@ -15,7 +15,8 @@ The wall time on an allocation (:class:`~couette_dem.studies.allocation.Allocati
 replicas at once, each on so many ranks) replays the sweep's own order
 (:mod:`couette_dem.studies.points`): a branched point's trunk first, alone, then its branches; a
 replica whose bed another is preparing waits for it, holding its slot; an ``[until]`` point adds
-its replicas one at a time once its listed ones have ended.
+its replicas one at a time once its listed ones have ended; when every queued point has a
+core-second budget, the one that has spent the least fraction of its own runs first.
 
 With ``[until]``, a point's number of replicas is not known before its samples exist, so two
 cases are planned: the **worst case** (replicas added until ``max_replicas`` or the budget binds,
@@ -47,7 +48,7 @@ from couette_dem.runs.run import with_ranks
 from couette_dem.scene import config
 from couette_dem.scene.plan import Plan, make_plan
 from couette_dem.studies.allocation import Allocation, allocation
-from couette_dem.studies.points import MAX_SEED
+from couette_dem.studies.points import MAX_SEED, budget_share, least_spent
 from couette_dem.studies.replica_tables import Until
 from couette_dem.studies.spec import Point, SweepSpec
 
@@ -218,10 +219,12 @@ def _wall(points: list[PointCost], counts: list[int], beds: dict[str, BedCost], 
 
     for i in range(len(points)):
         release(i)
+    budgets = [p.until.budget_core_seconds if p.until is not None else None for p in points]
+    spent: list[list[float]] = [[] for _ in points]
     now, heap, ready, seq = 0.0, [], {}, 0  # type: ignore[var-annotated]
     while queue or heap:
         while queue and len(heap) < slots:
-            i, j = queue.pop(0)
+            i, j = queue.pop(least_spent([budget_share(spent[k], running[k], budgets[k]) for k, _ in queue]))
             replica = points[i].replicas[j]
             start = now
             bed = beds.get(replica.bed) if replica.bed else None
@@ -233,6 +236,7 @@ def _wall(points: list[PointCost], counts: list[int], beds: dict[str, BedCost], 
         now, _, i, j = heapq.heappop(heap)
         running[i] -= 1
         done[i].add(j)
+        spent[i].append(factor * points[i].replicas[j].wall_s * points[i].replicas[j].ranks)
         release(i)
     return now
 

@@ -165,7 +165,10 @@ def test_the_sweep_runs_next_the_point_furthest_from_its_budget():
     """A base with four times a value's budget runs until it has spent the same fraction of its
     own; a running replica counts at its point's mean cost; a point without a core budget keeps
     the queue's order."""
-    from couette_dem.studies.sweep import next_in
+    from couette_dem.studies.points import least_spent
+
+    def next_in(queue):
+        return least_spent([state.budget_spent() for state, _ in queue])
 
     base = _state(Until(target="skew_sign", budget_core_seconds=4000.0, max_replicas=32))
     value = _state(Until(target="skew_sign", budget_core_seconds=1000.0, max_replicas=32))
