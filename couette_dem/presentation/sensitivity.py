@@ -182,9 +182,10 @@ def points_table(data: dict) -> list[str]:
     """The sensitivity table in Markdown: one row per point, the base first (knob, its values,
     the skewness of |f_r| with its interval, the verdict, the sign of the skew and its p-value,
     the spread ratio std(f_s)/std(arrest), the creep angle, mu_eff, the slips, the core-hours and,
-    for an undecided point, those still needed, and its status or stop reason)."""
+    for an undecided point, those still needed, the atom-steps per second analysed over the base's, and
+    its status or stop reason)."""
     head = ["knob", "value(s)", "skewness of abs(f_r)", "verdict", "skew sign (p)", "std(f_s)/std(arrest)"]
-    head += ["creep angle (rad)", "mu_eff", "slips", "core-hours (still needed)", "status"]
+    head += ["creep angle (rad)", "mu_eff", "slips", "core-hours (still needed)", "work per s (x base)", "status"]
     cells = []
     for row in data["rows"]:
         s = row["statistics"]
@@ -195,7 +196,7 @@ def points_table(data: dict) -> list[str]:
         cells.append(
             [row["knob"], _values_cell(row), _interval(s, "skewness"), fmt(s.get("preferred")), sign]
             + [_interval(s, "spread_ratio"), fmt(s.get("creep_angle_mean")), _interval(s, "mu_eff")]
-            + [fmt(s.get("n_slips")), hours, fmt(s.get("stop_reason") or s.get("status"))]
+            + [fmt(s.get("n_slips")), hours, fmt(s.get("work_ratio"), 2), fmt(s.get("stop_reason") or s.get("status"))]
         )
     return table(head, cells)
 
@@ -248,6 +249,18 @@ def knob_table(data: dict) -> list[str]:
         toward = f"toward {toward}" if toward in ("positive", "negative") else toward
         cells.append([name, label(k["points"][0]), ends, _change_cell(c, k, per_unit=False), per, toward, each])
     return table(head, cells)
+
+
+def _ratios(b: dict) -> str:
+    """A knob's work ratios to the base: one figure, or the least to the greatest; ``-`` for none."""
+    low, high = b.get("work_ratio_low"), b.get("work_ratio_high")
+    if low is None or high is None:
+        return "-"
+    return fmt(low, 2) if fmt(low, 2) == fmt(high, 2) else f"{fmt(low, 2)}-{fmt(high, 2)}"
+
+
+def _within(b: dict) -> str:
+    return f"[{fmt(b['low'], 2)}, {fmt(b['high'], 2)}]"
 
 
 def _hours(value: float | None) -> str:
@@ -311,16 +324,26 @@ def answer_lines(data: dict) -> list[str]:
         )
     lines.append(
         "\nEach knob bounded: at every value measured, the skewness moved from the base's by no less than the "
-        "lower and no more than the upper bound (95 % intervals); the core-hours its points spent and, for those "
-        "left undecided, still needed (the decision-cost estimate):\n"
+        "lower and no more than the upper bound (95 % intervals); its points' atom-steps per second of trace over "
+        "the base's (work per s: the cost ratio a study at that value would pay, free of what else the machine ran, "
+        "as an atom-step costs about the same at every value, a little more with rolling resistance); the core-hours its points spent and, "
+        "for those left undecided, still needed (the decision-cost estimate):\n"
     )
     cells = [
-        [b["knob"], b["toward"], f"[{fmt(b['low'], 2)}, {fmt(b['high'], 2)}]", _hours(b["core_hours"])]
-        + [f"{b['undecided']}", _hours(b["core_hours_needed"])]
+        [b["knob"], b["toward"], _within(b), _ratios(b)]
+        + [_hours(b["core_hours"]), f"{b['undecided']}", _hours(b["core_hours_needed"])]
         for b in a["bounds"]
     ]
-    columns = ["knob", "moves the skew", "change from the base within", "core-hours spent", "undecided points"]
-    lines += table([*columns, "core-hours still needed"], cells)
+    columns = ["knob", "moves the skew", "change from the base within", "work per s (x base)", "core-hours spent"]
+    lines += table([*columns, "undecided points", "core-hours still needed"], cells)
+    cheaper = [b for b in a["bounds"] if b.get("work_ratio_high") is not None and b["work_ratio_high"] < 1]
+    if cheaper:
+        lines.append(
+            "\nCheaper per second of trace than the base (atom-steps): "
+            + "; ".join(f"{b['knob']} ({_ratios(b)} of its work, skewness moved within {_within(b)})" for b in cheaper)
+            + ". A later study may take such a value once its change is shown inside a stated margin;"
+            " an interval that holds 0 is not that."
+        )
     undecided = a["points"] - a["decided"]
     total = (
         f"\nIn all: {_hours(a['core_hours'])} core-hours spent on {a['points']} points, {a['decided']} decided; "

@@ -93,6 +93,7 @@ STATISTICS_UNITS = {
     "mu_eff_high": "-",
     "wall_time_s": "s",
     "core_seconds": "s",
+    "atom_steps": "-",
     "bed_core_seconds": "s",
     "branches": "-",
     "branch_skip_s": "s",
@@ -336,6 +337,7 @@ def pool(reps: list[dict], *, bootstrap: int = 200, seed: int = 0, confidence: f
         analysed_s=float(sum(r["analysed_s"] for r in reps)),
         wall_time_s=float(sum(r["wall_time_s"] for r in reps)),
         core_seconds=float(sum(r["cost"].core_seconds for r in reps)),
+        atom_steps=float(sum(r["cost"].atom_steps for r in reps)),
         bed_core_seconds=beds_core_seconds(r["cost"] for r in reps),
         branches=sum(1 for r in reps if r.get("branch")),
     )

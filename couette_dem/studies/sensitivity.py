@@ -67,7 +67,12 @@ class KnobPoint:
         its interval (-), ``n_slips``, ``status``, ``stop_reason``; and
         :func:`~couette_dem.studies.pooling.decision_cost`'s ``core_hours`` (measuring and the
         beds the point used, core-h), ``decided`` and ``core_hours_needed`` (core-h, None when
-        decided or unknown).
+        decided or unknown); per second analysed (spin-up included, beds not), the measuring
+        core-seconds ``core_s_per_s`` (core-s/s: runs recorded before CPU time was kept count
+        wall time x ranks, which other work on the machine inflates) and atom-steps
+        ``atom_steps_per_s`` (1/s), and ``work_ratio``, those atom-steps over the base's (-):
+        what a study pays per second of trace at this value against the base, an atom-step
+        costing about the same at every value (None for rows without atom-steps).
     """
 
     knob: str
@@ -289,14 +294,24 @@ def sensitivity(spec: dict, sweep: dict) -> Sensitivity:
             own[_knob_of(r, base, knobs)].append(r)
     units = sweep.get("units") or {}
     effects = [_effect(knob_mode.knob_name(n, keys), keys, base, own[n], units) for n, keys in knobs.items()]
-    rows = [_row(knob_mode.BASE_POINT, base, [k for keys in knobs.values() for k in keys], None)]
+    work = _per_s(base, "atom_steps")
+    rows = [_row(knob_mode.BASE_POINT, base, [k for keys in knobs.values() for k in keys], None, work)]
     for name, effect in zip(knobs, effects):
-        rows += [_row(effect.knob, r, effect.keys, effect.x_key) for r in own[name]]
+        rows += [_row(effect.knob, r, effect.keys, effect.x_key, work) for r in own[name]]
     return Sensitivity(rows, effects)
 
 
-def _row(knob: str, r: dict, keys: list[str], x_key: str | None) -> KnobPoint:
-    stats = {k: r.get(k) for k in CARRIED} | decision_cost(r)
+def _per_s(r: dict, key: str) -> float | None:
+    """A pooled row's ``key`` per second analysed; None where either is missing."""
+    value, analysed = r.get(key), r.get("analysed_s")
+    return float(value) / float(analysed) if value and analysed else None
+
+
+def _row(knob: str, r: dict, keys: list[str], x_key: str | None, base_work: float | None) -> KnobPoint:
+    work = _per_s(r, "atom_steps")
+    ratio = work / base_work if work is not None and base_work else None
+    costs = {"core_s_per_s": _per_s(r, "core_seconds"), "atom_steps_per_s": work, "work_ratio": ratio}
+    stats = {k: r.get(k) for k in CARRIED} | decision_cost(r) | costs
     x = None if x_key is None else float(r[x_key])
     return KnobPoint(knob, str(r["point"]), {k: r.get(k) for k in keys}, x, stats)
 

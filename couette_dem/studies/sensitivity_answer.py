@@ -37,6 +37,9 @@ class KnobBound:
     core_hours_needed : float or None
         The sum of those points' ``core_hours_needed`` (core-h): the decision-cost estimate of
         what deciding them still takes; None where none of them has an estimate.
+    work_ratio_low, work_ratio_high : float or None
+        The least and the greatest of its points' atom-steps per second analysed over the
+        base's (``work_ratio``, -): below 1, a study at that value is cheaper; None without one.
     """
 
     knob: str
@@ -46,6 +49,8 @@ class KnobBound:
     core_hours: float
     undecided: int
     core_hours_needed: float | None
+    work_ratio_low: float | None = None
+    work_ratio_high: float | None = None
 
 
 @dataclass(frozen=True)
@@ -142,7 +147,9 @@ def _bound(effect: dict[str, Any], stats: list[dict]) -> KnobBound:
     high = max((float(c["high"]) for c in own), default=None)
     undecided, _, needed = _needed(stats)
     spent = sum(float(s.get("core_hours") or 0.0) for s in stats)
-    return KnobBound(effect["knob"], toward, low, high, spent, undecided, needed)
+    ratios = [float(s["work_ratio"]) for s in stats if s.get("work_ratio") is not None]
+    cheap, dear = (min(ratios), max(ratios)) if ratios else (None, None)
+    return KnobBound(effect["knob"], toward, low, high, spent, undecided, needed, cheap, dear)
 
 
 def answer(rows: list[dict[str, Any]], knobs: list[dict[str, Any]]) -> Answer:

@@ -46,7 +46,7 @@ def _replica(seed, torque, *, f_s=(), tau=1.0, branch=None, bed=None, wall=100.0
         "wall_time_s": wall,
         "bed_core_seconds": 50.0,
         "ranks": 1,
-        "cost": RunCost(wall, 1, wall, 0.0, None if branch else (bed or f"bed{seed}"), 50.0, 50.0),
+        "cost": RunCost(wall, 1, wall, 1e4 * wall, None if branch else (bed or f"bed{seed}"), 50.0, 50.0),
         "omega": 0.05,
         "spring_constant": 0.5,
         "plate_mass": 1.0,
@@ -99,6 +99,7 @@ def test_an_f_s_target_and_a_core_second_budget():
     assert state.stop_reason.startswith("budget spent") and pooling.relative_half_width(state.row) > 0.01
     # both replicas' slips pooled: arrests at 0.8 of the onsets spread 0.8 as much, a ratio of 1.25
     row = state.row
+    assert row["core_seconds"] == pytest.approx(200.0) and row["atom_steps"] == pytest.approx(2e6)  # summed
     assert row["n_slips"] == 16 and row["spread_ratio"] == pytest.approx(1.25)
     assert row["spread_ratio_low"] <= 1.25 <= row["spread_ratio_high"] and row["skew_expected"].startswith("right")
     assert row["arrest_torque_mean"] == pytest.approx(0.8 * row["static_torque_mean"])

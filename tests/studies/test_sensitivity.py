@@ -265,3 +265,30 @@ def test_the_skewness_against_the_spread_ratio_by_rank():
     perfect = spread_link([{"spread_ratio": x, "skewness": -x} for x in (0.3, 0.5, 0.9, 1.4, 2.2, 3.0, 4.1)])
     assert perfect.spearman == pytest.approx(-1.0) and perfect.p_value < 0.01
     assert spread_link(stats[:2]) is None and spread_link([{"spread_ratio": 0.6, "skewness": y} for y in skew]) is None
+
+
+def test_each_point_costs_its_atom_steps_per_second_of_trace_against_the_base(tmp_path):
+    """The base does 1e8 atom-steps per second analysed; friction 0.2 half as many (a step twice
+    as long), friction 0.5 twice as many; every spring point half as many, so the spring alone
+    is cheaper at every value and the answer says so beside its bounds. A row without atom-steps
+    (written before they were pooled) has no ratio."""
+    from couette_dem.presentation.sensitivity import answer_lines, points_table
+
+    work = {"base": (1e9, 10.0), "friction0.2": (1e9, 20.0), "friction0.5": (2e9, 10.0)}
+    work |= {f"spring_constant{k}": (5e8, 10.0) for k in ("0.27", "1", "2")}
+    rows = [dict(r, **dict(zip(("atom_steps", "analysed_s"), work.get(r["point"], (None, None))))) for r in ROWS]
+    data = read_sensitivity(write_sweep(tmp_path / "sweep", rows)).as_dict()
+    stats = {r["point"]: r["statistics"] for r in data["rows"]}
+    assert stats["base"]["atom_steps_per_s"] == pytest.approx(1e8) and stats["base"]["work_ratio"] == 1.0
+    assert stats["friction0.2"]["work_ratio"] == pytest.approx(0.5) and stats["friction0.5"]["work_ratio"] == 2.0
+    assert stats["base"]["core_s_per_s"] == pytest.approx(360.0)  # 3600 core-s over 10 s
+    assert stats["fill_height0.02_frozen_below5"]["work_ratio"] is None
+    bounds = {b["knob"]: b for b in data["answer"]["bounds"]}
+    assert (bounds["grains.friction"]["work_ratio_low"], bounds["grains.friction"]["work_ratio_high"]) == (0.5, 2.0)
+    assert bounds["drive.spring_constant"]["work_ratio_high"] == pytest.approx(0.5)
+    assert bounds["deeper"]["work_ratio_low"] is None
+    text = "\n".join(answer_lines(data))
+    assert "| grains.friction | both | [" in text and "| 0.5-2 |" in text
+    cheaper = next(line for line in text.splitlines() if line.startswith("Cheaper"))
+    assert "drive.spring_constant (0.5 of its work" in cheaper and "grains.friction" not in cheaper
+    assert any("| 0.5 |" in line and "friction" in line for line in points_table(data))
