@@ -326,8 +326,8 @@ def answer_lines(data: dict) -> list[str]:
         "\nEach knob bounded: at every value measured, the skewness moved from the base's by no less than the "
         "lower and no more than the upper bound (95 % intervals); its points' atom-steps per second of trace over "
         "the base's (work per s: the cost ratio a study at that value would pay, free of what else the machine ran, "
-        "as an atom-step costs about the same at every value, a little more with rolling resistance); the core-hours its points spent and, "
-        "for those left undecided, still needed (the decision-cost estimate):\n"
+        "as an atom-step costs about the same at every value, a little more with rolling resistance); the "
+        "core-hours its points spent and, for those left undecided, still needed (the decision-cost estimate):\n"
     )
     cells = [
         [b["knob"], b["toward"], _within(b), _ratios(b)]
