@@ -1,6 +1,6 @@
 """A deep bed with and without a still base (``cell.frozen_below``), paired: each seed's bed measured
 unfrozen and frozen at each depth, and the equivalence of the torque's std, skewness and mean and of
-the static torques' std tested against a stated margin (:func:`couette_dem.bench.still_base.still_equivalence`).
+the static torques' std tested against a stated margin (:func:`couette_dem.bench.still_pairs.still_equivalence`).
 ``--stick-slip``: the stick-slip cell, the only one with static torques f_s. Runs and beds are kept
 (``--out``, ``--beds``): a second call runs nothing it finished. ``--result`` is written at each seed's
 end from the second on (``seeds_done`` of ``seeds``). ``--single-frozen``: the older form.
@@ -16,6 +16,7 @@ import json
 
 from couette_dem.bench import record
 from couette_dem.bench import still_base as sb
+from couette_dem.bench import still_pairs as sp
 from couette_dem.bench.still_equivalence import MARGINS
 from couette_dem.cli.args import add_result
 
@@ -50,7 +51,7 @@ def main() -> None:
         margins = {name: getattr(args, f"margin_{name}") for name in MARGINS}
         so_far = (lambda partial: record.write_result(partial, args.result, started)) if args.result else None
         options = {"jobs": args.jobs, "margins": margins, "alpha": args.alpha, "on_seeds": so_far}
-        res, show = sb.still_equivalence(setup, args.out, args.beds, **options), sb.format_still_equivalence
+        res, show = sp.still_equivalence(setup, args.out, args.beds, **options), sp.format_still_equivalence
     res = record.write_result(res, args.result, started)
     print(json.dumps(res, indent=2, default=float) if args.json else show(res))
 

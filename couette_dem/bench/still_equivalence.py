@@ -18,7 +18,7 @@ how many the observed mean and spread ask for). :func:`seed_noise` is the unfroz
 spread with its chi-square interval: the honest noise, from n seeds.
 
 Everything here is a pure function of the runs' statistics (:func:`equivalence`); the runs
-themselves are :func:`couette_dem.bench.still_base.still_equivalence`'s.
+themselves are :func:`couette_dem.bench.still_pairs.still_equivalence`'s.
 """
 
 from __future__ import annotations
@@ -277,6 +277,7 @@ def equivalence(
     *,
     margins: Mapping[str, float] | None = None,
     alpha: float = 0.05,
+    paired_unfrozen: Mapping[float, Mapping[int, Mapping[str, float | None]]] | None = None,
 ) -> dict:
     """The equivalence table of a still base at each depth.
 
@@ -292,6 +293,10 @@ def equivalence(
         Statistic -> margin (differences' unit), over :data:`MARGINS`.
     alpha : float
         Level of each test, dimensionless (default 0.05: 90 % TOST intervals, 95 % difference intervals).
+    paired_unfrozen : mapping, optional
+        Moving depth -> seed -> the unfrozen run's statistics over the window of its pair at that
+        depth (where the two runs of a pair are analysed after one transient); default
+        ``unfrozen`` at every depth. The seeds' noise is ``unfrozen``'s in any case.
 
     Returns
     -------
@@ -308,13 +313,14 @@ def equivalence(
     }
     depths = []
     for moving, runs in frozen.items():
+        base = (paired_unfrozen or {}).get(moving, unfrozen)
         tests = {}
         for name, rel in STATISTICS.items():
             pairs = [
                 (seed, diff)
                 for seed in sorted(runs)
-                if seed in unfrozen
-                and (diff := paired_difference(runs[seed].get(name), unfrozen[seed].get(name), rel)) is not None
+                if seed in base
+                and (diff := paired_difference(runs[seed].get(name), base[seed].get(name), rel)) is not None
             ]
             tests[name] = asdict(
                 paired_test(

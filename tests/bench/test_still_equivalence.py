@@ -10,7 +10,7 @@ import tomllib
 from scipy import stats as sps
 
 from couette_dem.beds.store import bed_key
-from couette_dem.bench import still_base
+from couette_dem.bench import still_base, still_pairs
 from couette_dem.bench import still_equivalence as eq
 from couette_dem.common.errors import ConfigError, ReadError
 from couette_dem.presentation import bench_tables
@@ -149,10 +149,10 @@ def test_the_bench_refuses_bad_depths_and_margins_before_any_run(tmp_path):
         (still_base.StillBase(seeds=1), "seeds"),
     ):
         with pytest.raises(ConfigError) as err:
-            still_base.still_equivalence(setup, tmp_path / "out")
+            still_pairs.still_equivalence(setup, tmp_path / "out")
         assert err.value.field == field
     with pytest.raises(ConfigError):
-        still_base.still_equivalence(still_base.StillBase(seeds=2), tmp_path / "out", margins={"mean": 0})
+        still_pairs.still_equivalence(still_base.StillBase(seeds=2), tmp_path / "out", margins={"mean": 0})
     assert not (tmp_path / "out").exists()
 
 
@@ -188,10 +188,10 @@ def test_the_bench_hands_over_its_result_as_each_seed_ends(tmp_path, monkeypatch
             "frozen": {m: run(frozen[seed], seed, setup.layers - m) for m in setup.moving},
         }
 
-    monkeypatch.setattr(still_base, "_seed_pairs", seed_pairs)
+    monkeypatch.setattr(still_pairs, "_seed_pairs", seed_pairs)
     setup = still_base.StillBase(layers=15, moving=(5.0,), seeds=4)
     seen = []
-    res = still_base.still_equivalence(setup, tmp_path / "out", jobs=2, on_seeds=seen.append)
+    res = still_pairs.still_equivalence(setup, tmp_path / "out", jobs=2, on_seeds=seen.append)
     assert [r["seeds_done"] for r in seen] == [2, 3] and res["seeds_done"] == 4 and res["seeds"] == 4
     for partial in seen:
         seeds = [r["unfrozen"]["seed"] for r in partial["runs"]]
@@ -253,9 +253,45 @@ def test_a_paired_run_is_kept_continued_or_run(tmp_path, monkeypatch, found, mea
         calls.append({"resume": resume})
         state["record"] = _Record(scene, True, first_step=5000 if resume else 0)
 
-    monkeypatch.setattr(still_base, "RunFolder", Folder)
-    monkeypatch.setattr(still_base.speed_error, "measure", measure)
-    monkeypatch.setattr(still_base, "paired_statistics", lambda folder, skip: {"stats": {}})
-    row = still_base._paired_run(setup, 1, None, tmp_path / "run", None)
+    monkeypatch.setattr(still_pairs, "RunFolder", Folder)
+    monkeypatch.setattr(still_pairs.speed_error, "measure", measure)
+    monkeypatch.setattr(still_pairs, "paired_statistics", lambda folder, skip: {"stats": {}})
+    row = still_pairs._paired_run(setup, 1, None, tmp_path / "run", None)
     assert calls == ([] if measured is None else [measured])
     assert row["kept"] == (measured is None) and row["resumed"] == resumed and row["n_grains"] == 99
+
+
+def test_each_pair_is_compared_over_one_window_after_the_longer_transient(tmp_path, monkeypatch):
+    """A deep unfrozen bed that settles for 3 s against a frozen one steady after 0.5 s: the
+    frozen run is analysed again after 3 s, the unfrozen one keeps its statistics, and the
+    table takes the pair's differences over that window (the seeds' noise keeps each run's own);
+    a fixed --skip, or a run without a transient, leaves both as they are."""
+    calls = []
+
+    def again(folder, skip):
+        calls.append((folder, skip))
+        return {"stats": {"std": 2.0, "mean": 1.0}}
+
+    monkeypatch.setattr(still_pairs, "paired_statistics", again)
+    unfrozen = {"folder": "u", "transient_s": 3.0, "stats": {"std": 1.0, "mean": 1.0}}
+    frozen = {"folder": "f", "transient_s": 0.5, "stats": {"std": 1.5, "mean": 1.0}}
+    w = still_pairs.common_window(unfrozen, frozen, None)
+    assert w == {"skip_s": 3.0, "unfrozen": unfrozen["stats"], "frozen": {"std": 2.0, "mean": 1.0}}
+    assert calls == [("f", 3.0)]
+    assert still_pairs.common_window(unfrozen, frozen, 1.0)["frozen"] is frozen["stats"]
+    assert still_pairs.common_window(unfrozen, dict(frozen, transient_s=None), None)["skip_s"] is None
+
+    def seed_pairs(setup, seed, out, beds):
+        run = {"seed": seed, "wall_time": 10.0, "bed_key": f"bed{seed}", "n_grains": 9, "folder": f"u{seed}"}
+        stats = {"std": 1.0 + 0.1 * seed, "mean": 1.0}
+        return {
+            "unfrozen": run | {"transient_s": 3.0, "stats": stats},
+            "frozen": {5.0: run | {"folder": f"f{seed}", "transient_s": 0.5, "stats": {"std": 9.0, "mean": 1.0}}},
+        }
+
+    monkeypatch.setattr(still_pairs, "_seed_pairs", seed_pairs)
+    res = still_pairs.still_equivalence(still_base.StillBase(layers=15, moving=(5.0,), seeds=3), tmp_path / "o")
+    std = res["equivalence"]["depths"][0]["tests"]["std"]
+    assert std["differences"] == pytest.approx([2.0 / 1.1 - 1, 2.0 / 1.2 - 1, 2.0 / 1.3 - 1])
+    assert res["windows"] == {"5": {"1": 3.0, "2": 3.0, "3": 3.0}}
+    assert res["equivalence"]["noise"]["std"]["n"] == 3
