@@ -182,7 +182,7 @@ def points_table(data: dict) -> list[str]:
     """The sensitivity table in Markdown: one row per point, the base first (knob, its values,
     the skewness of |f_r| with its interval, the verdict, the sign of the skew and its p-value,
     the spread ratio std(f_s)/std(arrest), the creep angle, mu_eff, the slips, the core-hours and,
-    for an undecided point, those still needed, the atom-steps per second analysed over the base's, and
+    for an undecided point, those still needed, the atom-steps per simulated second over the base's, and
     its status or stop reason)."""
     head = ["knob", "value(s)", "skewness of abs(f_r)", "verdict", "skew sign (p)", "std(f_s)/std(arrest)"]
     head += ["creep angle (rad)", "mu_eff", "slips", "core-hours (still needed)", "work per s (x base)", "status"]
@@ -324,7 +324,7 @@ def answer_lines(data: dict) -> list[str]:
         )
     lines.append(
         "\nEach knob bounded: at every value measured, the skewness moved from the base's by no less than the "
-        "lower and no more than the upper bound (95 % intervals); its points' atom-steps per second of trace over "
+        "lower and no more than the upper bound (95 % intervals); its points' atom-steps per simulated second over "
         "the base's (work per s: the cost ratio a study at that value would pay, free of what else the machine ran, "
         "as an atom-step costs about the same at every value, a little more with rolling resistance); the "
         "core-hours its points spent and, for those left undecided, still needed (the decision-cost estimate):\n"
@@ -339,7 +339,7 @@ def answer_lines(data: dict) -> list[str]:
     cheaper = [b for b in a["bounds"] if b.get("work_ratio_high") is not None and b["work_ratio_high"] < 1]
     if cheaper:
         lines.append(
-            "\nCheaper per second of trace than the base (atom-steps): "
+            "\nCheaper per simulated second than the base (atom-steps): "
             + "; ".join(f"{b['knob']} ({_ratios(b)} of its work, skewness moved within {_within(b)})" for b in cheaper)
             + ". A later study may take such a value once its change is shown inside a stated margin;"
             " an interval that holds 0 is not that."

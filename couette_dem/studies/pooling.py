@@ -94,6 +94,7 @@ STATISTICS_UNITS = {
     "wall_time_s": "s",
     "core_seconds": "s",
     "atom_steps": "-",
+    "atom_steps_per_simulated_s": "1/s",
     "bed_core_seconds": "s",
     "branches": "-",
     "branch_skip_s": "s",
@@ -122,7 +123,8 @@ def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> di
         ``dynamic_velocity`` (rad/s),
         ``contact_torque`` (the whole trace's, N m), ``dt`` (s), ``skipped_s`` (s),
         ``analysed_s`` (s), ``wall_time_s`` (s, the measuring run's), ``bed_core_seconds``
-        (s), ``ranks``, ``cost`` (:class:`couette_dem.runs.record.RunCost`: the run's and its
+        (s), ``ranks``, ``work_rate`` (atoms over time step, atom-steps per simulated second, 1/s),
+        ``cost`` (:class:`couette_dem.runs.record.RunCost`: the run's and its
         bed's), and the scene's ``omega`` (rad/s), ``spring_constant`` (N m/rad),
         ``plate_mass`` (kg), ``radii`` (m).
     """
@@ -154,7 +156,20 @@ def replica(folder: str | Path, *, skip: float | Literal["auto"] = "auto") -> di
         "spring_constant": scene.drive.spring_constant,
         "plate_mass": scene.plate.mass,
         "radii": (scene.cell.inner_radius, scene.cell.outer_radius),
+        "work_rate": _work_rate(record.plan.n_atoms, record.plan.timestep),
     }
+
+
+def _work_rate(atoms: int | None, timestep: float | None) -> float | None:
+    """Atoms over the time step (s): atom-steps per simulated second, 1/s; None where unknown."""
+    return atoms / timestep if atoms and timestep else None
+
+
+def _mean_work_rate(reps: list[dict]) -> float | None:
+    """The replicas' mean atoms over time step (atom-steps per simulated second, 1/s): the work a
+    second of this point's scene takes, whatever ran beside it; None where a replica lacks it."""
+    rates = [float(r["work_rate"]) for r in reps if r.get("work_rate") is not None]
+    return float(np.mean(rates)) if rates and len(rates) == len(reps) else None
 
 
 def check_distinct(replicas: list[dict]) -> None:
@@ -338,6 +353,7 @@ def pool(reps: list[dict], *, bootstrap: int = 200, seed: int = 0, confidence: f
         wall_time_s=float(sum(r["wall_time_s"] for r in reps)),
         core_seconds=float(sum(r["cost"].core_seconds for r in reps)),
         atom_steps=float(sum(r["cost"].atom_steps for r in reps)),
+        atom_steps_per_simulated_s=_mean_work_rate(reps),
         bed_core_seconds=beds_core_seconds(r["cost"] for r in reps),
         branches=sum(1 for r in reps if r.get("branch")),
     )

@@ -67,12 +67,13 @@ class KnobPoint:
         its interval (-), ``n_slips``, ``status``, ``stop_reason``; and
         :func:`~couette_dem.studies.pooling.decision_cost`'s ``core_hours`` (measuring and the
         beds the point used, core-h), ``decided`` and ``core_hours_needed`` (core-h, None when
-        decided or unknown); per second analysed (spin-up included, beds not), the measuring
-        core-seconds ``core_s_per_s`` (core-s/s: runs recorded before CPU time was kept count
-        wall time x ranks, which other work on the machine inflates) and atom-steps
-        ``atom_steps_per_s`` (1/s), and ``work_ratio``, those atom-steps over the base's (-):
-        what a study pays per second of trace at this value against the base, an atom-step
-        costing about the same at every value (None for rows without atom-steps).
+        decided or unknown); ``core_s_per_s``, the measuring core-seconds per second analysed
+        (core-s/s; spin-up included, beds not; runs recorded before CPU time was kept count wall
+        time x ranks, which other work on the machine inflates); ``atom_steps_per_s``, the
+        scene's atoms over its time step (atom-steps per simulated second, 1/s), and
+        ``work_ratio``, that over the base's (-): what a simulated second costs at this value
+        against the base, an atom-step costing about the same at every value (None for rows
+        pooled before it was kept).
     """
 
     knob: str
@@ -294,7 +295,7 @@ def sensitivity(spec: dict, sweep: dict) -> Sensitivity:
             own[_knob_of(r, base, knobs)].append(r)
     units = sweep.get("units") or {}
     effects = [_effect(knob_mode.knob_name(n, keys), keys, base, own[n], units) for n, keys in knobs.items()]
-    work = _per_s(base, "atom_steps")
+    work = base.get("atom_steps_per_simulated_s")
     rows = [_row(knob_mode.BASE_POINT, base, [k for keys in knobs.values() for k in keys], None, work)]
     for name, effect in zip(knobs, effects):
         rows += [_row(effect.knob, r, effect.keys, effect.x_key, work) for r in own[name]]
@@ -308,7 +309,7 @@ def _per_s(r: dict, key: str) -> float | None:
 
 
 def _row(knob: str, r: dict, keys: list[str], x_key: str | None, base_work: float | None) -> KnobPoint:
-    work = _per_s(r, "atom_steps")
+    work = r.get("atom_steps_per_simulated_s")
     ratio = work / base_work if work is not None and base_work else None
     costs = {"core_s_per_s": _per_s(r, "core_seconds"), "atom_steps_per_s": work, "work_ratio": ratio}
     stats = {k: r.get(k) for k in CARRIED} | decision_cost(r) | costs

@@ -38,7 +38,7 @@ class KnobBound:
         The sum of those points' ``core_hours_needed`` (core-h): the decision-cost estimate of
         what deciding them still takes; None where none of them has an estimate.
     work_ratio_low, work_ratio_high : float or None
-        The least and the greatest of its points' atom-steps per second analysed over the
+        The least and the greatest of its points' atom-steps per simulated second over the
         base's (``work_ratio``, -): below 1, a study at that value is cheaper; None without one.
     """
 

@@ -51,6 +51,7 @@ def _replica(seed, torque, *, f_s=(), tau=1.0, branch=None, bed=None, wall=100.0
         "spring_constant": 0.5,
         "plate_mass": 1.0,
         "radii": (0.03, 0.05),
+        "work_rate": 1e8 + seed,
     }
 
 
@@ -100,6 +101,7 @@ def test_an_f_s_target_and_a_core_second_budget():
     # both replicas' slips pooled: arrests at 0.8 of the onsets spread 0.8 as much, a ratio of 1.25
     row = state.row
     assert row["core_seconds"] == pytest.approx(200.0) and row["atom_steps"] == pytest.approx(2e6)  # summed
+    assert row["atom_steps_per_simulated_s"] == pytest.approx(1e8 + 1.5)  # the replicas' mean
     assert row["n_slips"] == 16 and row["spread_ratio"] == pytest.approx(1.25)
     assert row["spread_ratio_low"] <= 1.25 <= row["spread_ratio_high"] and row["skew_expected"].startswith("right")
     assert row["arrest_torque_mean"] == pytest.approx(0.8 * row["static_torque_mean"])

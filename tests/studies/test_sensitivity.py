@@ -267,16 +267,17 @@ def test_the_skewness_against_the_spread_ratio_by_rank():
     assert spread_link(stats[:2]) is None and spread_link([{"spread_ratio": 0.6, "skewness": y} for y in skew]) is None
 
 
-def test_each_point_costs_its_atom_steps_per_second_of_trace_against_the_base(tmp_path):
-    """The base does 1e8 atom-steps per second analysed; friction 0.2 half as many (a step twice
+def test_each_point_costs_its_atom_steps_per_simulated_second_against_the_base(tmp_path):
+    """The base does 1e8 atom-steps per simulated second; friction 0.2 half as many (a step twice
     as long), friction 0.5 twice as many; every spring point half as many, so the spring alone
-    is cheaper at every value and the answer says so beside its bounds. A row without atom-steps
-    (written before they were pooled) has no ratio."""
+    is cheaper at every value and the answer says so beside its bounds. A row without the rate
+    (pooled before it was kept) has no ratio."""
     from couette_dem.presentation.sensitivity import answer_lines, points_table
 
-    work = {"base": (1e9, 10.0), "friction0.2": (1e9, 20.0), "friction0.5": (2e9, 10.0)}
-    work |= {f"spring_constant{k}": (5e8, 10.0) for k in ("0.27", "1", "2")}
-    rows = [dict(r, **dict(zip(("atom_steps", "analysed_s"), work.get(r["point"], (None, None))))) for r in ROWS]
+    work = {"base": 1e8, "friction0.2": 5e7, "friction0.5": 2e8} | {
+        f"spring_constant{k}": 5e7 for k in ("0.27", "1", "2")
+    }
+    rows = [dict(r, atom_steps_per_simulated_s=work.get(r["point"]), analysed_s=10.0) for r in ROWS]
     data = read_sensitivity(write_sweep(tmp_path / "sweep", rows)).as_dict()
     stats = {r["point"]: r["statistics"] for r in data["rows"]}
     assert stats["base"]["atom_steps_per_s"] == pytest.approx(1e8) and stats["base"]["work_ratio"] == 1.0

@@ -17,6 +17,7 @@ from couette_dem.analysis import storage
 from couette_dem.analysis.torque import checks
 from couette_dem.cli import main
 from couette_dem.common.errors import ConfigError, OutputExistsError
+from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
 from couette_dem.studies.spec import expand, point_name
 from couette_dem.studies.sweep import run_sweep
@@ -170,6 +171,8 @@ def _oscillator_checks(out, rows):
         # amplitude omega0 sqrt(I/kappa): the drive of this point, not of the base scene
         amp = np.max(np.abs(tr["deflection"]))
         assert amp == pytest.approx(row["omega"] * math.sqrt(inertia / row["spring_constant"]), rel=0.01)
+        plan = RunFolder(out / row["point"] / "seed_1").record().plan  # the work of a simulated second
+        assert row["atom_steps_per_simulated_s"] == pytest.approx(plan.n_atoms / plan.timestep)
 
 
 def _same_table(a, b):
