@@ -115,6 +115,13 @@ class Invocation:
     cpu_time_s: float | None = None
     killed: bool = False
 
+    def core_seconds(self, ranks: int) -> float:
+        """The compute it took, s: its CPU time where recorded, else its wall time times its
+        ranks (``ranks`` where it does not name them)."""
+        if self.cpu_time_s is not None:
+            return float(self.cpu_time_s)
+        return float(self.wall_time_s or 0.0) * (self.ranks or ranks)
+
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> Invocation:
         known = _known(cls, data)

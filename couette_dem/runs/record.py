@@ -188,10 +188,7 @@ class RunRecord:
         wall = float(prov.wall_time_s or 0.0)
         invocations = prov.invocations
         if any(i.cpu_time_s is not None for i in invocations):  # each by its CPU time where recorded
-            core = sum(
-                float(i.cpu_time_s) if i.cpu_time_s is not None else float(i.wall_time_s or 0.0) * (i.ranks or ranks)
-                for i in invocations
-            )
+            core = sum(i.core_seconds(ranks) for i in invocations)
         elif all(i.ranks in (None, ranks) for i in invocations):  # folders of before: wall time x ranks
             core = wall * ranks
         else:  # resumed on other ranks

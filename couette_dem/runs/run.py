@@ -397,13 +397,10 @@ def _finish(
 def engine_rate(invocations: Sequence[Invocation], ranks: int) -> float | None:
     """Atom-steps per second the engine gives on ``ranks`` ranks when the machine is its own.
 
-    Each invocation counts its CPU time over its ranks where it recorded one: time its engines
-    waited for other work on the machine is not theirs. Wall time counts where it did not. None
-    when no time was recorded.
+    Each invocation counts its compute over its ranks (:meth:`Invocation.core_seconds`): its CPU
+    time where it recorded one, since time its engines waited for other work on the machine is
+    not theirs; its wall time where it did not. None when no time was recorded.
     """
-    seconds = sum(
-        inv.cpu_time_s / (inv.ranks or ranks) if inv.cpu_time_s else float(inv.wall_time_s or 0.0)
-        for inv in invocations
-    )
+    seconds = sum(inv.core_seconds(ranks) / (inv.ranks or ranks) for inv in invocations)
     steps = sum(inv.atom_steps or 0 for inv in invocations)
     return steps / seconds if seconds > 0 else None
