@@ -6,7 +6,8 @@ the page comes from a file under ``docs/data/`` that a command wrote, with its m
 * ``docs/data/studies/NAME/``: a sweep folder's ``sweep.json``, ``study.json`` and figures,
   copied there by ``python3 scripts/publish_study.py SWEEP_DIR NAME``; the one-at-a-time study
   ``skew_sensitivity`` is shown from its ``sensitivity.json`` as "Which physics sets the sign
-  of the skew" (no section while it is not published);
+  of the skew" (no section while it is not published), and ``bed_effect`` inside it as "Does
+  the bed move the skew?" (:mod:`couette_dem.studies.bed_effect`, against that study's base);
 * ``docs/data/bench_branches.json``: ``python3 scripts/bench_branches.py``'s result.
 
 Run on its own (``python3 docs/gen_results.py``) it writes the page without building the site.
@@ -25,6 +26,9 @@ DATA = DOCS / "data"
 #: the one-at-a-time study shown as "Which physics sets the sign of the skew"
 #: (``scripts/studies/skew_sensitivity.toml``), from its SENSITIVITY_JSON and SENSITIVITY_PLOT
 SENSITIVITY_STUDY = "skew_sensitivity"
+#: the base scene of SENSITIVITY_STUDY on beds of its own (``scripts/studies/bed_effect.toml``),
+#: shown inside that study's section as "Does the bed move the skew?"
+BED_STUDY = "bed_effect"
 
 HEADER = """\
 # Results
@@ -159,7 +163,20 @@ def _sensitivity(name: str, folder: Path) -> list[str]:
     out += points_table(data)
     decided = sum(bool(r["statistics"].get("decided")) for r in data["rows"])
     out.append(f"\n{decided} of {len(data['rows'])} points decided (a verdict, or the sign of the skew).")
-    return out + _cost(study)
+    return out + _cost(study) + _bed_effect(folder.parent / BED_STUDY, data)
+
+
+def _bed_effect(folder: Path, sensitivity: dict) -> list[str]:
+    """The base scene on beds of its own (:data:`BED_STUDY`), against the sensitivity study's base."""
+    from couette_dem.presentation.bed_effect import bed_effect_lines
+    from couette_dem.studies.bed_effect import bed_effect, rejudge
+
+    if not (folder / "sweep.json").is_file():
+        return []
+    base = next(r for r in sensitivity["rows"] if r["point"] == "base")
+    effect = bed_effect(_read(folder / "sweep.json")["points"], base=base["statistics"])
+    out = bed_effect_lines(effect.as_dict(), rejudge(sensitivity, effect))
+    return out[:1] + _published(_read(folder / "published.json")) + out[1:]
 
 
 def _study(name: str, folder: Path) -> list[str]:
@@ -227,7 +244,11 @@ def _branches(path: Path) -> list[str]:
 def render(data: Path = DATA) -> str:
     """The page's Markdown text, from the published files under ``data`` (default ``docs/data/``)."""
     out = [HEADER]
-    studies = sorted(p for p in (data / "studies").glob("*") if (p / "sweep.json").is_file())
+    studies = sorted(
+        p
+        for p in (data / "studies").glob("*")
+        if (p / "sweep.json").is_file() and not (p.name == BED_STUDY and (p.parent / SENSITIVITY_STUDY).is_dir())
+    )
     for folder in studies:
         out += (_sensitivity if folder.name == SENSITIVITY_STUDY else _study)(folder.name, folder)
     if (data / "bench_branches.json").is_file():

@@ -39,6 +39,7 @@ from couette_dem.stats import fits, shape, timeseries
 STATISTICS_UNITS = {
     "replicas": "-",
     "seeds": "-",
+    "beds": "-",
     "status": "-",
     "error": "-",
     "stop_reason": "-",
@@ -344,6 +345,7 @@ def pool(reps: list[dict], *, bootstrap: int = 200, seed: int = 0, confidence: f
     row.update(
         replicas=len(reps),
         seeds=" ".join(str(r["seed"]) for r in reps),
+        beds=" ".join(sorted({r["bed"] for r in reps if r["bed"] is not None})) or None,
         omega=first["omega"],
         spring_constant=first["spring_constant"],
         plate_mass=first["plate_mass"],

@@ -40,7 +40,7 @@ LOG_SPAN = 5.0
 CARRIED = (
     *("skewness", "skewness_low", "skewness_high", "preferred", "skew_sign", "skew_sign_p"),
     *("spread_ratio", "spread_ratio_low", "spread_ratio_high", "creep_angle_mean"),
-    *("mu_eff", "mu_eff_low", "mu_eff_high", "n_slips", "status", "stop_reason"),
+    *("mu_eff", "mu_eff_low", "mu_eff_high", "n_slips", "replicas", "status", "stop_reason", "beds"),
 )
 
 
@@ -64,7 +64,9 @@ class KnobPoint:
         From the pooled row (:data:`CARRIED`; None where undefined): ``skewness`` of |f_r| with
         ``_low``/``_high`` (-), ``preferred`` (the verdict), ``skew_sign`` with ``skew_sign_p``
         (-), ``spread_ratio`` with its interval (-), ``creep_angle_mean`` (rad), ``mu_eff`` with
-        its interval (-), ``n_slips``, ``status``, ``stop_reason``; and
+        its interval (-), ``n_slips``, ``replicas``, ``status``, ``stop_reason``, ``beds`` (the
+        prepared-bed keys of its replicas, space-separated; None for rows pooled before they were
+        kept); and
         :func:`~couette_dem.studies.pooling.decision_cost`'s ``core_hours`` (measuring and the
         beds the point used, core-h), ``decided`` and ``core_hours_needed`` (core-h, None when
         decided or unknown); ``core_s_per_s``, the measuring core-seconds per second analysed

@@ -67,3 +67,32 @@ def test_no_section_without_the_study_and_a_plain_one_without_its_table(tmp_path
     page = gen.render(tmp_path)
     assert HEADING in page and "No `sensitivity.json` was published with `skew_sensitivity`" in page
     assert "| friction0.2 |" in page
+
+
+def test_the_bed_effect_sits_inside_the_sensitivity_section_against_its_base(tmp_path):
+    _publish(tmp_path, "skew_sensitivity")
+    beds = tmp_path / "studies" / "bed_effect"
+    beds.mkdir(parents=True)
+    # the base's skewness is -0.6 [-0.7, -0.5] (ROWS); three more beds far outside its interval
+    points = [
+        {
+            "point": f"seed_offset{i}",
+            "prepare.seed_offset": i,
+            "skewness": s,
+            "skewness_low": s - 0.1,
+            "skewness_high": s + 0.1,
+            "replicas": 4,
+            "n_slips": 10,
+        }
+        for i, s in ((1, 0.2), (2, -1.4), (3, -0.1))
+    ]
+    (beds / "sweep.json").write_text(json.dumps({"units": {}, "mode": "grid", "points": points}))
+    page = _generator().render(tmp_path)
+    assert "## Study `bed_effect`" not in page
+    section = page[page.index("### Does the bed move the skew?") :]
+    assert page.index(HEADING) < page.index("### Does the bed move the skew?")
+    assert "| base | 0 | -0.6 [-0.7, -0.5] |" in section and "| seed_offset2 | 2 | -1.4 [-1.5, -1.3] |" in section
+    assert "Over the 4 beds, Cochran's Q" in section
+    # the sensitivity rows carry no bed keys: every change is widened as on a bed of its own
+    friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | friction0.5 |"))
+    assert "unknown (as its own)" in friction and friction.endswith("(not resolved) |")

@@ -131,6 +131,7 @@ def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_bed
         assert origin.trunk == str(trunk.path) and origin.seed == seed and origin.start_step == step
         assert record.bed.key == trunk.record().bed.key and record.cost().bed_key is None
         branches.append(folder.trace())
+    assert row["beds"] == trunk.record().bed.key  # the one bed the point measured on
     # one sample after the branch point, a branch is where the trunk was (the kick is 1 % of the
     # plate-edge speed): its plate angle agrees with the trunk's to a small part of one sample's turn
     k = (step - trunk.plan().measure_start_step) // every  # the trunk's sample at step + every

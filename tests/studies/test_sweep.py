@@ -173,6 +173,7 @@ def _oscillator_checks(out, rows):
         assert amp == pytest.approx(row["omega"] * math.sqrt(inertia / row["spring_constant"]), rel=0.01)
         plan = RunFolder(out / row["point"] / "seed_1").record().plan  # the work of a simulated second
         assert row["atom_steps_per_simulated_s"] == pytest.approx(plan.n_atoms / plan.timestep)
+        assert row["beds"] is None  # an oscillator has no prepared bed
 
 
 def _same_table(a, b):

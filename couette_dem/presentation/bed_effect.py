@@ -1,0 +1,98 @@
+"""The bed as a knob shown (Markdown): each bed's skewness, their scatter, and the changes it widens.
+
+From :meth:`couette_dem.studies.bed_effect.BedEffect.as_dict` and
+:func:`couette_dem.studies.bed_effect.rejudge`.
+"""
+
+from __future__ import annotations
+
+from couette_dem.presentation.markdown import fmt, table
+
+__all__ = ["bed_effect_lines"]
+
+
+def _iv(value: float | None, low: float | None, high: float | None, digits: int = 3) -> str:
+    if value is None:
+        return "-"
+    if low is None or high is None:
+        return fmt(value, digits)
+    return f"{fmt(value, digits)} [{fmt(low, digits)}, {fmt(high, digits)}]"
+
+
+def _bed_table(effect: dict) -> list[str]:
+    rows = [
+        [
+            b["point"],
+            fmt(b["seed_offset"]),
+            _iv(b["skewness"], b["low"], b["high"]),
+            fmt(b["standard_error"], 3),
+            fmt(b["replicas"]),
+            fmt(b["n_slips"]),
+        ]
+        for b in effect["beds"]
+    ]
+    return table(["bed (point)", "prepare.seed_offset", "skewness of abs(f_r)", "its s.e.", "replicas", "slips"], rows)
+
+
+def _summary(h: dict) -> str:
+    text = (
+        f"Over the {h['k']} beds, Cochran's Q = {fmt(h['q'], 3)} on {h['k'] - 1} degrees of freedom "
+        f"(p = {fmt(h['p_value'], 2)}); the between-bed standard deviation of a point's skewness is "
+        f"tau = {fmt(h['tau'], 2)}, tau^2 = {fmt(h['tau2'], 2)} [{fmt(h['tau2_low'], 2)}, {fmt(h['tau2_high'], 2)}] "
+        f"(Q-profile, 95 %; tau at most {fmt(h['tau_high'], 2)}); I^2 = {fmt(h['i2'], 2)}."
+    )
+    if h.get("closer_than_errors"):
+        text += " The beds agree more closely than their intervals predict, so the bound of 0 says little."
+    return text
+
+
+def _verdict(changes: list[dict]) -> str:
+    kept = [c for c in changes if c["toward"] in ("positive", "negative")]
+    if not kept:
+        return "No change of the table was resolved to begin with."
+    held = [c for c in kept if c["toward_tau_high"] == c["toward"]]
+    lost = [c for c in kept if c["toward_tau_high"] != c["toward"]]
+    parts = []
+    if held:
+        names = ", ".join(c["point"] for c in held)
+        parts.append(f"still resolved with the beds' offsets at tau's upper bound: {names}")
+    if lost:
+        at_estimate = [c["point"] for c in lost if c["toward_tau"] == c["toward"]]
+        text = "no longer resolved at tau's upper bound: " + ", ".join(c["point"] for c in lost)
+        if at_estimate:
+            text += f" (at tau's estimate still: {', '.join(at_estimate)})"
+        parts.append(text)
+    return "Of the changes resolved in the table, " + "; ".join(parts) + "."
+
+
+def bed_effect_lines(effect: dict, rejudged: list[dict]) -> list[str]:
+    """Markdown: the beds' table, their scatter (:class:`couette_dem.stats.heterogeneity.Heterogeneity`),
+    and each sensitivity change with the two beds' offsets added (``rejudged``)."""
+    out = ["\n### Does the bed move the skew?\n"]
+    out.append(
+        "Every point above is one prepared bed: a trunk and its branches. Its interval resamples time "
+        "within that bed, so what the bed's own arrangement of grains does to the skewness is in no "
+        "interval, and a knob that changes the grains changes the bed too. The base scene on beds of "
+        "their own (`prepare.seed_offset`; the same trunk and branches per point) measures that:\n"
+    )
+    out += _bed_table(effect)
+    out.append("\n" + _summary(effect["heterogeneity"]) + "\n")
+    out.append(
+        "Each change of the table again, with two beds' offsets (2 tau^2) added in quadrature to both "
+        "sides of its interval where its point lies on another bed than the base's (on the base's bed "
+        "the offset is common, and the interval is kept):\n"
+    )
+    rows = [
+        [
+            c["knob"],
+            c["point"],
+            {True: "the base's", False: "its own", None: "unknown (as its own)"}[c["same_bed"]],
+            _iv(c["difference"], c["low"], c["high"]) + f" ({c['toward']})",
+            _iv(c["difference"], c["low_tau"], c["high_tau"]) + f" ({c['toward_tau']})",
+            _iv(c["difference"], c["low_tau_high"], c["high_tau_high"]) + f" ({c['toward_tau_high']})",
+        ]
+        for c in rejudged
+    ]
+    out += table(["knob", "point", "bed", "change, as measured", "with tau", "with tau's upper bound"], rows)
+    out.append("\n" + _verdict(rejudged) + "\n")
+    return out
