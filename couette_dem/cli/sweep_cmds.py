@@ -27,6 +27,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="sweep folder (a folder per point, a run folder per replica)")
     p.add_argument("--plan", action="store_true", help="print the predicted cost (core-hours, wall time); run nothing")
     p.add_argument(
+        "--repool",
+        action="store_true",
+        help="pool the --out folder's finished replicas again (this version's columns); run nothing",
+    )
+    p.add_argument(
         "--jobs", type=count(1), default=None, help="replicas run at once (default 1); with --slurm, Slurm jobs"
     )
     p.add_argument(
@@ -101,6 +106,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.out is None:
         raise ConfigError("--out", None, "the sweep folder to run in (or --plan, to run nothing)")
     spec = read_spec(args)
+    if args.repool:
+        from couette_dem.studies.sweep import repool
+
+        rows = repool(spec, args.out, bootstrap=args.bootstrap, seed=args.seed)
+        return emit(rows, args.json, lambda clean: format_table(clean, args.out))
     rows = run_sweep(
         spec,
         args.out,

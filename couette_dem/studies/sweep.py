@@ -233,6 +233,36 @@ def run_sweep(
     return rows
 
 
+def repool(spec: SweepSpec, out: str | Path, *, bootstrap: int = 200, seed: int = 0) -> list[dict]:
+    """Pool a sweep folder's finished replicas again, running nothing; returns its rows.
+
+    ``sweep.json`` and ``sweep.csv`` are rewritten with this version's analysis and columns
+    (a column added since the sweep ran gets its values; a point's ``stop_reason`` as a resumed
+    sweep would judge it). For a folder no sweep is running in: a running one rewrites them after
+    each replica it finishes.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The folder's sweep (same base scene, axes and mode, as ``--resume`` checks).
+    out : str or Path
+        The sweep folder.
+    bootstrap, seed : int
+        Resamples and seed of the pooled intervals.
+    """
+    out = Path(out)
+    _check_args(1, None, bootstrap)
+    if not (out / SWEEP_SPEC).is_file():
+        raise ConfigError("--out", str(out), f"a sweep folder holding {SWEEP_SPEC} (from couette-dem sweep)")
+    _prepare_folder(spec, out, force=False, resume=True, ranks=None)
+    states = _states(spec, out, resume=True)
+    for state in states:
+        state.decide(bootstrap, seed)
+    rows = [row(s, spec) for s in states]
+    write_table(rows, out, spec)
+    return rows
+
+
 def _queue(state: PointState, queue: list, spec: SweepSpec, bootstrap: int, seed: int) -> None:
     """Ask the point what to run next; queue it, and write its ``point.json`` once it is complete."""
     for added in state.decide(bootstrap, seed):

@@ -5,6 +5,7 @@ processes against a Dask LocalCluster; a sweep killed and resumed."""
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -242,6 +243,31 @@ def test_a_dask_local_cluster_gives_the_same_table(two_jobs, tmp_path):
         a = storage.read_trace(tmp_path / "d" / row["point"] / "seed_1")["deflection"]
         b = storage.read_trace(local_out / row["point"] / "seed_1")["deflection"]
         assert np.array_equal(a, b)
+
+
+@pytest.mark.engine
+@pytest.mark.cores(2)
+def test_repool_pools_the_finished_replicas_again_and_runs_nothing(two_jobs, tmp_path, capsys):
+    """A folder whose table lacks a column (as one written by an older version) gets it back from
+    its replicas, with the same statistics; no engine starts, and another sweep file is refused."""
+    path, first = two_jobs
+    out = tmp_path / "copy"
+    shutil.copytree(first, out)
+    table = json.loads((out / "sweep.json").read_text())
+    for r in table["points"]:
+        del r["atom_steps_per_simulated_s"]
+        r["mean_torque"] = None
+    (out / "sweep.json").write_text(json.dumps(table))
+    traces = {p: p.stat().st_mtime_ns for p in out.glob("*/seed_*/trace.h5")}
+    assert main(["sweep", str(path), "--out", str(out), "--repool", "--bootstrap", "50", "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)) == 4
+    again = json.loads((out / "sweep.json").read_text())["points"]
+    _same_table(again, json.loads((first / "sweep.json").read_text())["points"])
+    assert {p: p.stat().st_mtime_ns for p in out.glob("*/seed_*/trace.h5")} == traces
+    other = _write_sweep(tmp_path, '[sweep]\n"drive.omega" = [0.05, 0.3]\n', name="other.toml")
+    assert main(["sweep", str(other), "--out", str(out), "--repool"]) == 2
+    assert "same sweep" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--out", str(tmp_path / "none"), "--repool"]) == 2
 
 
 def _finished_replicas(out):
