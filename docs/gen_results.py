@@ -7,7 +7,9 @@ the page comes from a file under ``docs/data/`` that a command wrote, with its m
   copied there by ``python3 scripts/publish_study.py SWEEP_DIR NAME``; the one-at-a-time study
   ``skew_sensitivity`` is shown from its ``sensitivity.json`` as "Which physics sets the sign
   of the skew" (no section while it is not published), and ``bed_effect`` inside it as "Does
-  the bed move the skew?" (:mod:`couette_dem.studies.bed_effect`, against that study's base);
+  the bed move the skew?" (:mod:`couette_dem.studies.bed_effect`, against that study's base),
+  with ``docs/data/bench/replica_scatter.json`` (``python3 scripts/bench_intervals.py``: the
+  skewness intervals' shortfall, :mod:`couette_dem.studies.replica_scatter`);
 * ``docs/data/bench_branches.json``: ``python3 scripts/bench_branches.py``'s result.
 
 Run on its own (``python3 docs/gen_results.py``) it writes the page without building the site.
@@ -174,8 +176,11 @@ def _bed_effect(folder: Path, sensitivity: dict) -> list[str]:
     if not (folder / "sweep.json").is_file():
         return []
     base = next(r for r in sensitivity["rows"] if r["point"] == "base")
-    effect = bed_effect(_read(folder / "sweep.json")["points"], base=base["statistics"])
-    out = bed_effect_lines(effect.as_dict(), rejudge(sensitivity, effect))
+    scatter = _read(folder.parents[1] / "bench" / "replica_scatter.json")
+    inflation = scatter.get("inflation") or 1.0
+    effect = bed_effect(_read(folder / "sweep.json")["points"], base=base["statistics"], inflation=inflation)
+    rejudged = rejudge(sensitivity, effect, inflation_high=scatter.get("inflation_high") or inflation)
+    out = bed_effect_lines(effect.as_dict(), rejudged, scatter)
     return out[:1] + _published(_read(folder / "published.json")) + out[1:]
 
 

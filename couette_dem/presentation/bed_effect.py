@@ -55,20 +55,50 @@ def _verdict(changes: list[dict]) -> str:
     parts = []
     if held:
         names = ", ".join(c["point"] for c in held)
-        parts.append(f"still resolved with the beds' offsets at tau's upper bound: {names}")
+        parts.append(f"still resolved at the upper bounds: {names}")
     if lost:
         at_estimate = [c["point"] for c in lost if c["toward_tau"] == c["toward"]]
-        text = "no longer resolved at tau's upper bound: " + ", ".join(c["point"] for c in lost)
+        text = "no longer resolved at the upper bounds: " + ", ".join(c["point"] for c in lost)
         if at_estimate:
-            text += f" (at tau's estimate still: {', '.join(at_estimate)})"
+            text += f" (at the estimates still: {', '.join(at_estimate)})"
         parts.append(text)
     return "Of the changes resolved in the table, " + "; ".join(parts) + "."
 
 
-def bed_effect_lines(effect: dict, rejudged: list[dict]) -> list[str]:
-    """Markdown: the beds' table, their scatter (:class:`couette_dem.stats.heterogeneity.Heterogeneity`),
-    and each sensitivity change with the two beds' offsets added (``rejudged``)."""
+def scatter_lines(scatter: dict) -> list[str]:
+    """Markdown: the replicas' scatter against their bootstrap errors, per study and in all
+    (:func:`couette_dem.studies.replica_scatter.calibration`)."""
+    out = [
+        "\n**First, the intervals themselves.** A point's replicas are independent draws of its "
+        "skewness, so their variance should match their own bootstrap errors squared. Per study, "
+        "over its points with two or more replicas (Q = (k - 1) var / mean(s.e.^2), chi^2 with k - 1 "
+        "degrees of freedom when the errors are right):\n"
+    ]
+    rows = []
+    for study in sorted({p["study"] for p in scatter["points"]}):
+        points = [p for p in scatter["points"] if p["study"] == study]
+        q, df = sum(p["q"] for p in points), sum(p["k"] - 1 for p in points)
+        rows.append([f"`{study}`", fmt(len(points)), fmt(sum(p["k"] for p in points)), fmt(df), fmt(q / df, 3)])
+    out += table(["study", "points", "replicas", "degrees of freedom", "variance / bootstrap's"], rows)
+    out.append(
+        f"\nIn all, the replicas' variance is {fmt(scatter['inflation'], 3)} "
+        f"[{fmt(scatter['inflation_low'], 3)}, {fmt(scatter['inflation_high'], 3)}] times their bootstrap's "
+        f"(95 %, {scatter['df']} degrees of freedom; p = {fmt(scatter['p_value'], 2)} for 1). The "
+        "bootstrap variance of a sample skewness falls short on a skewed law (on i.i.d. gamma(2) "
+        "samples by 1.6x at n = 100, 1.3x at 400), so every skewness interval on this page is too "
+        "narrow by about the square root of this factor. Below, the beds' errors are widened by it "
+        "first, and each change of the table by it and by the beds' offsets.\n"
+    )
+    return out
+
+
+def bed_effect_lines(effect: dict, rejudged: list[dict], scatter: dict | None = None) -> list[str]:
+    """Markdown: the replicas' scatter (``scatter``, when given), the beds' table, their scatter
+    (:class:`couette_dem.stats.heterogeneity.Heterogeneity`), and each sensitivity change with the
+    bootstrap's shortfall and the two beds' offsets added (``rejudged``)."""
     out = ["\n### Does the bed move the skew?\n"]
+    if scatter and scatter.get("df"):
+        out += scatter_lines(scatter)
     out.append(
         "Every point above is one prepared bed: a trunk and its branches. Its interval resamples time "
         "within that bed, so what the bed's own arrangement of grains does to the skewness is in no "
@@ -78,9 +108,10 @@ def bed_effect_lines(effect: dict, rejudged: list[dict]) -> list[str]:
     out += _bed_table(effect)
     out.append("\n" + _summary(effect["heterogeneity"]) + "\n")
     out.append(
-        "Each change of the table again, with two beds' offsets (2 tau^2) added in quadrature to both "
-        "sides of its interval where its point lies on another bed than the base's (on the base's bed "
-        "the offset is common, and the interval is kept):\n"
+        f"Each change of the table again: both sides of its interval widened by the square root of the "
+        f"bootstrap's shortfall ({fmt(effect.get('inflation', 1.0), 3)}x its variance at the estimate, the "
+        "upper bound in the last column), and two beds' offsets (2 tau^2) added in quadrature where "
+        "its point lies on another bed than the base's (on the base's bed the offset is common):\n"
     )
     rows = [
         [
@@ -93,6 +124,7 @@ def bed_effect_lines(effect: dict, rejudged: list[dict]) -> list[str]:
         ]
         for c in rejudged
     ]
-    out += table(["knob", "point", "bed", "change, as measured", "with tau", "with tau's upper bound"], rows)
+    head = ["knob", "point", "bed", "change, as measured", "widened at the estimates", "at the upper bounds"]
+    out += table(head, rows)
     out.append("\n" + _verdict(rejudged) + "\n")
     return out

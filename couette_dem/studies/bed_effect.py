@@ -11,11 +11,14 @@ A sweep over ``prepare.seed_offset`` alone (``scripts/studies/bed_effect.toml``:
 scene, the same trunk-and-branches per point) measures that: :func:`bed_effect` gives each bed's
 skewness of |f_r| with its standard error (its 95 % interval's width over 2 x 1.96) and the
 between-bed variance tau^2 of :func:`couette_dem.stats.heterogeneity.heterogeneity`, the
-sensitivity study's base joining as the bed of offset 0. :func:`rejudge` then widens each
-change of the sensitivity table whose point lies on another bed than the base's by the two
-beds' offsets, ``2 tau^2`` in quadrature on each side of its interval, at tau^2's estimate and
-at its upper bound, and says where the knob moves the skew then. A point on the base's own bed
-(a knob of the drive, as the spring) keeps its interval: the offset is common to both.
+sensitivity study's base joining as the bed of offset 0. The bootstrap's intervals of a
+skewness are themselves somewhat narrow (:mod:`couette_dem.studies.replica_scatter` measures
+by how much: the inflation of their variance), so the beds' errors are widened by it first,
+and tau^2 is what the beds add beyond it. :func:`rejudge` then widens each change of the
+sensitivity table: each side's half-width by sqrt(inflation), and, where its point lies on
+another bed than the base's, the two beds' offsets, ``2 tau^2``, in quadrature; at their
+estimates and at their upper bounds; and says where the knob moves the skew then. A point on
+the base's own bed (a knob of the drive, as the spring) gets no offset: it is common to both.
 """
 
 from __future__ import annotations
@@ -75,11 +78,15 @@ class BedEffect:
         Over the beds' skewness (tau^2 in skewness^2, its interval at 95 %).
     left_out : list of str
         Points without a skewness interval (not compared).
+    inflation : float
+        The factor the points' bootstrap variances were multiplied by before they were compared
+        (:mod:`couette_dem.studies.replica_scatter`'s inflation; 1: as published).
     """
 
     beds: list[BedPoint]
     heterogeneity: Heterogeneity
     left_out: list[str]
+    inflation: float = 1.0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready, with tau and its upper bound."""
@@ -88,6 +95,7 @@ class BedEffect:
             "beds": [asdict(b) for b in self.beds],
             "heterogeneity": asdict(h) | {"tau": h.tau, "tau_high": h.tau_high},
             "left_out": self.left_out,
+            "inflation": self.inflation,
         }
 
 
@@ -116,7 +124,7 @@ def _bed_point(row: dict) -> BedPoint | None:
     )
 
 
-def bed_effect(rows: list[dict], base: dict | None = None) -> BedEffect:
+def bed_effect(rows: list[dict], base: dict | None = None, *, inflation: float = 1.0) -> BedEffect:
     """The beds' skewness and its between-bed variance.
 
     Parameters
@@ -127,6 +135,10 @@ def bed_effect(rows: list[dict], base: dict | None = None) -> BedEffect:
     base : dict, optional
         The same scene's row on its own bed (the sensitivity study's base; offset 0), as a
         pooled row or a sensitivity row's ``statistics`` with ``point``.
+    inflation : float
+        Each bed's variance is its bootstrap's times this (>= 1: the replicas scatter by more than
+        their bootstrap says, :func:`couette_dem.studies.replica_scatter.calibration`), so that
+        tau^2 is what the beds add beyond it.
 
     Returns
     -------
@@ -142,16 +154,21 @@ def bed_effect(rows: list[dict], base: dict | None = None) -> BedEffect:
             beds.append(bed)
     if len(beds) < 2:
         raise CouetteError(f"the bed effect needs two or more beds with a skewness interval (have {len(beds)})")
-    h = heterogeneity([b.skewness for b in beds], [b.standard_error for b in beds])
-    return BedEffect(beds=beds, heterogeneity=h, left_out=left_out)
+    if not (math.isfinite(inflation) and inflation > 0):
+        raise CouetteError(f"the bed effect's inflation must be a number > 0, not {inflation}")
+    scale = math.sqrt(inflation)
+    h = heterogeneity([b.skewness for b in beds], [b.standard_error * scale for b in beds])
+    return BedEffect(beds=beds, heterogeneity=h, left_out=left_out, inflation=inflation)
 
 
-def _widened(change: dict, extra_variance: float, z: float) -> tuple[float | None, float | None]:
+def _widened(change: dict, scale: float, extra_variance: float, z: float) -> tuple[float | None, float | None]:
+    """The change's interval, each side's half-width times ``scale`` and ``z^2 extra_variance``
+    added to its square."""
     d, low, high = change.get("difference"), change.get("low"), change.get("high")
     if d is None or low is None or high is None:
         return None, None
     add = z * z * extra_variance
-    return d - math.sqrt((d - low) ** 2 + add), d + math.sqrt((high - d) ** 2 + add)
+    return d - math.sqrt((scale * (d - low)) ** 2 + add), d + math.sqrt((scale * (high - d)) ** 2 + add)
 
 
 def _toward(low: float | None, high: float | None) -> str:
@@ -164,8 +181,9 @@ def _beds_of(rows: list[dict]) -> dict[str, str | None]:
     return {r["point"]: (r.get("statistics") or {}).get("beds") for r in rows}
 
 
-def rejudge(sensitivity: dict, effect: BedEffect) -> list[dict]:
-    """Each change of a sensitivity table (``sensitivity.json``) with the beds' offsets added.
+def rejudge(sensitivity: dict, effect: BedEffect, *, inflation_high: float | None = None) -> list[dict]:
+    """Each change of a sensitivity table (``sensitivity.json``) with the bootstrap's shortfall and
+    the beds' offsets added.
 
     Parameters
     ----------
@@ -173,29 +191,37 @@ def rejudge(sensitivity: dict, effect: BedEffect) -> list[dict]:
         :meth:`couette_dem.studies.sensitivity.Sensitivity.as_dict` (its rows' statistics with
         ``beds``, the prepared-bed keys of the point's replicas, where the rows carry them).
     effect : BedEffect
-        From :func:`bed_effect`.
+        From :func:`bed_effect` (its ``inflation`` the shortfall's estimate).
+    inflation_high : float, optional
+        The shortfall's upper bound (default: ``effect.inflation``).
 
     Returns
     -------
     list of dict
         Per change, in the table's order: ``knob``, ``point``, ``difference``, ``low``, ``high``
-        and ``toward`` as measured; ``same_bed`` (True: on the base's bed, kept; False: another
-        bed; None: unknown, widened as another); ``low_tau``/``high_tau``/``toward_tau`` with
-        2 tau^2 added at its estimate and ``low_tau_high``/``high_tau_high``/``toward_tau_high``
-        at its upper bound (skewness, -).
+        and ``toward`` as measured; ``same_bed`` (True: on the base's bed; False: another bed;
+        None: unknown, taken as another); ``low_tau``/``high_tau``/``toward_tau``, each side's
+        half-width times sqrt(inflation) and, on another bed, 2 tau^2 added in quadrature, at
+        their estimates; ``low_tau_high``/``high_tau_high``/``toward_tau_high``, the same at
+        ``inflation_high`` and tau^2's upper bound (skewness, -).
     """
     beds = _beds_of(sensitivity["rows"])
     base_bed = beds.get("base")
     h, z = effect.heterogeneity, _z()
     out = []
+    high_inflation = effect.inflation if inflation_high is None else inflation_high
     for knob in sensitivity["knobs"]:
         for change in knob["changes"]:
             point = change["end"]
             same = None if base_bed is None or beds.get(point) is None else beds[point] == base_bed
             entry = {k: change.get(k) for k in ("difference", "low", "high", "toward")}
             entry.update(knob=knob["knob"], point=point, same_bed=same)
-            for suffix, tau2 in (("tau", h.tau2), ("tau_high", h.tau2_high)):
-                low, high = (change.get("low"), change.get("high")) if same else _widened(change, 2.0 * tau2, z)
+            for suffix, inflation, tau2 in (
+                ("tau", effect.inflation, h.tau2),
+                ("tau_high", high_inflation, h.tau2_high),
+            ):
+                extra = 0.0 if same else 2.0 * tau2
+                low, high = _widened(change, math.sqrt(inflation), extra, z)
                 entry.update({f"low_{suffix}": low, f"high_{suffix}": high, f"toward_{suffix}": _toward(low, high)})
             out.append(entry)
     return out

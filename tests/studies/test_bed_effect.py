@@ -67,8 +67,27 @@ def test_a_change_on_another_bed_is_widened_by_two_beds_offsets_and_one_on_the_b
     assert friction["same_bed"] is False and spring["same_bed"] is True
     assert friction["low_tau"] == pytest.approx(-0.8 - math.sqrt(0.4**2 + 2 * Z**2 * tau2))
     assert friction["high_tau_high"] == pytest.approx(-0.8 + math.sqrt(0.55**2 + 2 * Z**2 * tau2_high))
-    assert (spring["low_tau_high"], spring["high_tau_high"], spring["toward_tau_high"]) == (-1.67, -0.06, "negative")
-    assert friction["toward_tau_high"] == "not resolved"
+    assert (spring["low_tau_high"], spring["high_tau_high"]) == pytest.approx((-1.67, -0.06))
+    assert spring["toward_tau_high"] == "negative" and friction["toward_tau_high"] == "not resolved"
+
+
+def test_the_bootstraps_shortfall_widens_every_change_and_leaves_less_to_the_beds():
+    rows = [_row("o1", 1, -0.3, 0.5), _row("o2", 2, 0.9, 0.5), _row("o3", 3, -0.9, 0.5)]
+    plain, inflated = bed_effect(rows), bed_effect(rows, inflation=1.5)
+    assert inflated.heterogeneity.tau2 < plain.heterogeneity.tau2
+    assert [b.standard_error for b in inflated.beds] == [b.standard_error for b in plain.beds]  # as published
+    out = rejudge(_sensitivity({"base": "A", "friction0.2": "B", "spring2": "A"}), inflated, inflation_high=2.0)
+    spring = out[1]
+    assert spring["low_tau"] == pytest.approx(-0.86 - 0.81 * 1.5**0.5)  # same bed: the shortfall only
+    assert (
+        spring["high_tau_high"] == pytest.approx(-0.86 + 0.80 * 2.0**0.5)
+        and spring["toward_tau_high"] == "not resolved"
+    )
+    friction = out[0]
+    tau2 = inflated.heterogeneity.tau2
+    assert friction["low_tau"] == pytest.approx(-0.8 - math.sqrt(1.5 * 0.4**2 + 2 * Z**2 * tau2))
+    with pytest.raises(CouetteError, match="inflation"):
+        bed_effect(rows, inflation=0.0)
 
 
 def test_a_change_whose_beds_are_unknown_is_widened_as_if_on_another_bed():
