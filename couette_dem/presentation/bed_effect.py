@@ -92,6 +92,17 @@ def scatter_lines(scatter: dict) -> list[str]:
     return out
 
 
+def _bounds(changes: list[dict]) -> str:
+    """Each knob's widened bounds: the least low and the greatest high over its values."""
+    parts = []
+    for knob in dict.fromkeys(c["knob"] for c in changes):
+        lows = [c["low_tau_high"] for c in changes if c["knob"] == knob and c["low_tau_high"] is not None]
+        highs = [c["high_tau_high"] for c in changes if c["knob"] == knob and c["high_tau_high"] is not None]
+        if lows and highs:
+            parts.append(f"{knob} [{fmt(min(lows), 2)}, {fmt(max(highs), 2)}]")
+    return "Each knob's change from the base at the upper bounds, over its values: " + ", ".join(parts) + "."
+
+
 def bed_effect_lines(effect: dict, rejudged: list[dict], scatter: dict | None = None) -> list[str]:
     """Markdown: the replicas' scatter (``scatter``, when given), the beds' table, their scatter
     (:class:`couette_dem.stats.heterogeneity.Heterogeneity`), and each sensitivity change with the
@@ -126,5 +137,5 @@ def bed_effect_lines(effect: dict, rejudged: list[dict], scatter: dict | None = 
     ]
     head = ["knob", "point", "bed", "change, as measured", "widened at the estimates", "at the upper bounds"]
     out += table(head, rows)
-    out.append("\n" + _verdict(rejudged) + "\n")
+    out.append("\n" + _verdict(rejudged) + " " + _bounds(rejudged) + "\n")
     return out

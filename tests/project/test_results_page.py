@@ -96,3 +96,4 @@ def test_the_bed_effect_sits_inside_the_sensitivity_section_against_its_base(tmp
     # the sensitivity rows carry no bed keys: every change is widened as on a bed of its own
     friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | friction0.5 |"))
     assert "unknown (as its own)" in friction and friction.endswith("(not resolved) |")
+    assert "Each knob's change from the base at the upper bounds, over its values: grains.friction [" in section
