@@ -7,9 +7,10 @@ the page comes from a file under ``docs/data/`` that a command wrote, with its m
   copied there by ``python3 scripts/publish_study.py SWEEP_DIR NAME``; the one-at-a-time study
   ``skew_sensitivity`` is shown from its ``sensitivity.json`` as "Which physics sets the sign
   of the skew" (no section while it is not published), and ``bed_effect`` inside it as "Does
-  the bed move the skew?" (:mod:`couette_dem.studies.bed_effect`, against that study's base),
-  with ``docs/data/bench/replica_scatter.json`` (``python3 scripts/bench_intervals.py``: the
-  skewness intervals' shortfall, :mod:`couette_dem.studies.replica_scatter`);
+  the bed move the skew?", from its ``bed_effect.json`` and figure (written by
+  ``scripts/publish_study.py ... --base-from skew_sensitivity``: :mod:`couette_dem.studies.bed_effect`,
+  against that study's base, with ``docs/data/bench/replica_scatter.json``, the skewness
+  intervals' shortfall from ``python3 scripts/bench_intervals.py``);
 * ``docs/data/bench_branches.json``: ``python3 scripts/bench_branches.py``'s result.
 
 Run on its own (``python3 docs/gen_results.py``) it writes the page without building the site.
@@ -165,22 +166,20 @@ def _sensitivity(name: str, folder: Path) -> list[str]:
     out += points_table(data)
     decided = sum(bool(r["statistics"].get("decided")) for r in data["rows"])
     out.append(f"\n{decided} of {len(data['rows'])} points decided (a verdict, or the sign of the skew).")
-    return out + _cost(study) + _bed_effect(folder.parent / BED_STUDY, data)
+    return out + _cost(study) + _bed_effect(folder.parent / BED_STUDY)
 
 
-def _bed_effect(folder: Path, sensitivity: dict) -> list[str]:
-    """The base scene on beds of its own (:data:`BED_STUDY`), against the sensitivity study's base."""
+def _bed_effect(folder: Path) -> list[str]:
+    """The base scene on beds of its own (:data:`BED_STUDY`), from its ``bed_effect.json``
+    (``scripts/publish_study.py ... --base-from``)."""
     from couette_dem.presentation.bed_effect import bed_effect_lines
-    from couette_dem.studies.bed_effect import bed_effect, rejudge
+    from couette_dem.studies.bed_effect import BED_EFFECT_JSON, BED_EFFECT_PLOT
 
-    if not (folder / "sweep.json").is_file():
+    if not (folder / BED_EFFECT_JSON).is_file():
         return []
-    base = next(r for r in sensitivity["rows"] if r["point"] == "base")
-    scatter = _read(folder.parents[1] / "bench" / "replica_scatter.json")
-    inflation = scatter.get("inflation") or 1.0
-    effect = bed_effect(_read(folder / "sweep.json")["points"], base=base["statistics"], inflation=inflation)
-    rejudged = rejudge(sensitivity, effect, inflation_high=scatter.get("inflation_high") or inflation)
-    out = bed_effect_lines(effect.as_dict(), rejudged, scatter)
+    data = _read(folder / BED_EFFECT_JSON)
+    figure = f"data/studies/{folder.name}/{BED_EFFECT_PLOT}" if (folder / BED_EFFECT_PLOT).is_file() else None
+    out = bed_effect_lines(data, data["rejudged"], data.get("scatter"), figure)
     return out[:1] + _published(_read(folder / "published.json")) + out[1:]
 
 

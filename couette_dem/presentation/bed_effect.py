@@ -6,9 +6,55 @@ From :meth:`couette_dem.studies.bed_effect.BedEffect.as_dict` and
 
 from __future__ import annotations
 
-from couette_dem.presentation.markdown import fmt, table
+import math
+from pathlib import Path
 
-__all__ = ["bed_effect_lines"]
+from couette_dem.presentation.markdown import fmt, table
+from couette_dem.presentation.plotting import new_figure, serialised
+
+__all__ = ["bed_effect_lines", "plot_beds", "scatter_lines"]
+
+
+@serialised
+def plot_beds(effect: dict, path: str | Path) -> Path:
+    """Each bed's skewness of |f_r| with its 95 % interval as published (thick) and widened by
+    the bootstrap's shortfall (thin), the base in black; the random-effects mean with its
+    interval, and the band mean +- tau (the between-bed standard deviation).
+
+    Parameters
+    ----------
+    effect : dict
+        :meth:`couette_dem.studies.bed_effect.BedEffect.as_dict`.
+    path : str or Path
+        Output PNG file.
+    """
+    path = Path(path)
+    beds, h = effect["beds"], effect["heterogeneity"]
+    scale = math.sqrt(effect.get("inflation", 1.0))
+    fig, ax = new_figure((7.0, 0.42 * len(beds) + 2.6))
+    ax.axvspan(h["mean_low"], h["mean_high"], color="C1", alpha=0.3, lw=0, label="random-effects mean, 95 %")
+    for side in (-1.0, 1.0):
+        label = "mean +- tau (the between-bed spread)" if side < 0 else None
+        ax.axvline(h["mean"] + side * h["tau"], color="C1", lw=1.2, ls=":", label=label)
+    ax.axvline(0.0, color="0.4", lw=0.8, ls="--")
+    for k, b in enumerate(beds):
+        colour = "k" if b["point"] == "base" else "C0"
+        y = b["skewness"]
+        ax.plot([y - scale * (y - b["low"]), y + scale * (b["high"] - y)], [k, k], color=colour, lw=0.8)
+        ax.plot([b["low"], b["high"]], [k, k], color=colour, lw=2.5)
+        ax.plot(y, k, "o", color=colour, ms=6)
+    ax.set_yticks(range(len(beds)), [f"{b['point']} ({b['replicas'] or '-'} replicas)" for b in beds])
+    ax.invert_yaxis()
+    ax.set_xlabel("skewness of |f_r| (-)")
+    ax.set_title(
+        f"one scene on {len(beds)} prepared beds: Q = {h['q']:.3g} on {h['k'] - 1} d.o.f. (p = {h['p_value']:.2g})\n"
+        f"tau = {h['tau']:.2f} (at most {h['tau_high']:.2f}); thick: 95 % as published,\n"
+        f"thin: each side widened x{scale:.2f} (the bootstrap's shortfall)",
+        loc="left",
+    )
+    fig.legend(loc="outside lower center", ncol=2, frameon=False)
+    fig.savefig(path)
+    return path
 
 
 def _iv(value: float | None, low: float | None, high: float | None, digits: int = 3) -> str:
@@ -103,21 +149,29 @@ def _bounds(changes: list[dict]) -> str:
     return "Each knob's change from the base at the upper bounds, over its values: " + ", ".join(parts) + "."
 
 
-def bed_effect_lines(effect: dict, rejudged: list[dict], scatter: dict | None = None) -> list[str]:
+def bed_effect_lines(
+    effect: dict, rejudged: list[dict], scatter: dict | None = None, figure: str | None = None
+) -> list[str]:
     """Markdown: the replicas' scatter (``scatter``, when given), the beds' table, their scatter
     (:class:`couette_dem.stats.heterogeneity.Heterogeneity`), and each sensitivity change with the
     bootstrap's shortfall and the two beds' offsets added (``rejudged``)."""
     out = ["\n### Does the bed move the skew?\n"]
-    if scatter and scatter.get("df"):
-        out += scatter_lines(scatter)
     out.append(
         "Every point above is one prepared bed: a trunk and its branches. Its interval resamples time "
         "within that bed, so what the bed's own arrangement of grains does to the skewness is in no "
-        "interval, and a knob that changes the grains changes the bed too. The base scene on beds of "
-        "their own (`prepare.seed_offset`; the same trunk and branches per point) measures that:\n"
+        "interval, and a knob that changes the grains changes the bed too. Two things are measured "
+        "here: how far the intervals themselves fall short, and how far beds of one scene differ.\n"
+    )
+    if scatter and scatter.get("df"):
+        out += scatter_lines(scatter)
+    out.append(
+        "\n**The beds.** The base scene on beds of their own (`prepare.seed_offset`; the same trunk "
+        "and branches per point):\n"
     )
     out += _bed_table(effect)
     out.append("\n" + _summary(effect["heterogeneity"]) + "\n")
+    if figure:
+        out.append(f"\n![each bed's skewness of abs(f_r)]({figure})\n")
     out.append(
         f"Each change of the table again: both sides of its interval widened by the square root of the "
         f"bootstrap's shortfall ({fmt(effect.get('inflation', 1.0), 3)}x its variance at the estimate, the "

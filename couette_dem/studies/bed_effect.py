@@ -25,10 +25,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 from scipy import stats
 
+from couette_dem.common import files, jsonio
 from couette_dem.common.errors import CouetteError
 from couette_dem.stats.heterogeneity import Heterogeneity, heterogeneity
 
@@ -225,3 +227,41 @@ def rejudge(sensitivity: dict, effect: BedEffect, *, inflation_high: float | Non
                 entry.update({f"low_{suffix}": low, f"high_{suffix}": high, f"toward_{suffix}": _toward(low, high)})
             out.append(entry)
     return out
+
+
+#: what :func:`publish` writes beside a published bed study's ``sweep.json``
+BED_EFFECT_JSON, BED_EFFECT_PLOT = "bed_effect.json", "bed_effect.png"
+
+
+def publish(folder: str | Path, sensitivity_folder: str | Path, scatter_file: str | Path | None = None) -> list[str]:
+    """Write ``bed_effect.json`` and ``bed_effect.png`` into a published bed study's folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The bed study's folder (its ``sweep.json``).
+    sensitivity_folder : str or Path
+        The sensitivity study's folder (its ``sensitivity.json``: its base joins the beds, and its
+        changes are judged again).
+    scatter_file : str or Path, optional
+        :func:`couette_dem.studies.replica_scatter.calibration`'s JSON: its inflation, estimate
+        and upper bound, widens the intervals first (absent: 1).
+
+    Returns
+    -------
+    list of str
+        The names written.
+    """
+    from couette_dem.presentation.bed_effect import plot_beds
+
+    folder = Path(folder)
+    sensitivity = jsonio.read_json(Path(sensitivity_folder) / files.SENSITIVITY_JSON)
+    scatter = jsonio.read_json(scatter_file) if scatter_file and Path(scatter_file).is_file() else {}
+    inflation = scatter.get("inflation") or 1.0
+    base = next(r for r in sensitivity["rows"] if r["point"] == "base")
+    rows = jsonio.read_json(folder / files.SWEEP_JSON)["points"]
+    effect = bed_effect(rows, base={**base["statistics"], "point": "base"}, inflation=inflation)
+    rejudged = rejudge(sensitivity, effect, inflation_high=scatter.get("inflation_high") or inflation)
+    jsonio.write_json(folder / BED_EFFECT_JSON, {**effect.as_dict(), "rejudged": rejudged, "scatter": scatter})
+    plot_beds(effect.as_dict(), folder / BED_EFFECT_PLOT)
+    return [BED_EFFECT_JSON, BED_EFFECT_PLOT]

@@ -9,6 +9,7 @@ import shutil
 from pathlib import Path
 
 from couette_dem.common import files
+from couette_dem.studies import bed_effect
 from couette_dem.studies.figures import study_report
 from tests.studies.test_sensitivity import ROWS, write_sweep
 
@@ -87,12 +88,16 @@ def test_the_bed_effect_sits_inside_the_sensitivity_section_against_its_base(tmp
         for i, s in ((1, 0.2), (2, -1.4), (3, -0.1))
     ]
     (beds / "sweep.json").write_text(json.dumps({"units": {}, "mode": "grid", "points": points}))
+    assert _generator().render(tmp_path).count("Does the bed move the skew?") == 0  # not yet judged
+    assert bed_effect.publish(beds, tmp_path / "studies" / "skew_sensitivity") == ["bed_effect.json", "bed_effect.png"]
+    assert (beds / "bed_effect.png").stat().st_size > 10_000
     page = _generator().render(tmp_path)
     assert "## Study `bed_effect`" not in page
     section = page[page.index("### Does the bed move the skew?") :]
     assert page.index(HEADING) < page.index("### Does the bed move the skew?")
     assert "| base | 0 | -0.6 [-0.7, -0.5] |" in section and "| seed_offset2 | 2 | -1.4 [-1.5, -1.3] |" in section
     assert "Over the 4 beds, Cochran's Q" in section
+    assert "![each bed's skewness of abs(f_r)](data/studies/bed_effect/bed_effect.png)" in section
     # the sensitivity rows carry no bed keys: every change is widened as on a bed of its own
     friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | friction0.5 |"))
     assert "unknown (as its own)" in friction and friction.endswith("(not resolved) |")
