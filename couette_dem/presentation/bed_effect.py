@@ -129,7 +129,8 @@ def scatter_lines(scatter: dict) -> list[str]:
     out.append(
         f"\nIn all, the replicas' variance is {fmt(scatter['inflation'], 3)} "
         f"[{fmt(scatter['inflation_low'], 3)}, {fmt(scatter['inflation_high'], 3)}] times their bootstrap's "
-        f"(95 %, {scatter['df']} degrees of freedom; p = {fmt(scatter['p_value'], 2)} for 1). The "
+        f"(95 %, {scatter['df']} degrees of freedom; one-sided p = {fmt(scatter['p_value'], 2)} that it is "
+        "no more than 1). The "
         "bootstrap variance of a sample skewness falls short on a skewed law (on i.i.d. gamma(2) "
         "samples by 1.6x at n = 100, 1.3x at 400), so every skewness interval on this page is too "
         "narrow by about the square root of this factor. Below, the beds' errors are widened by it "
