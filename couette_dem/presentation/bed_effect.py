@@ -87,6 +87,11 @@ def _summary(h: dict) -> str:
         f"tau = {fmt(h['tau'], 2)}, tau^2 = {fmt(h['tau2'], 2)} [{fmt(h['tau2_low'], 2)}, {fmt(h['tau2_high'], 2)}] "
         f"(Q-profile, 95 %; tau at most {fmt(h['tau_high'], 2)}); I^2 = {fmt(h['i2'], 2)}."
     )
+    side = "negative" if h["mean_high"] < 0 else "positive" if h["mean_low"] > 0 else "undecided in sign"
+    text += (
+        f" Over all beds the scene's skewness is {fmt(h['mean'], 3)} [{fmt(h['mean_low'], 3)}, "
+        f"{fmt(h['mean_high'], 3)}] (random-effects mean, 95 %): {side}."
+    )
     if h.get("closer_than_errors"):
         text += " The beds agree more closely than their intervals predict, so the bound of 0 says little."
     return text

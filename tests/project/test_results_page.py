@@ -96,7 +96,7 @@ def test_the_bed_effect_sits_inside_the_sensitivity_section_against_its_base(tmp
     section = page[page.index("### Does the bed move the skew?") :]
     assert page.index(HEADING) < page.index("### Does the bed move the skew?")
     assert "| base | 0 | -0.6 [-0.7, -0.5] |" in section and "| seed_offset2 | 2 | -1.4 [-1.5, -1.3] |" in section
-    assert "Over the 4 beds, Cochran's Q" in section
+    assert "Over the 4 beds, Cochran's Q" in section and "(random-effects mean, 95 %): undecided in sign." in section
     assert "![each bed's skewness of abs(f_r)](data/studies/bed_effect/bed_effect.png)" in section
     # the sensitivity rows carry no bed keys: every change is widened as on a bed of its own
     friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | friction0.5 |"))
