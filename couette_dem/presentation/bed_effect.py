@@ -97,6 +97,10 @@ def _summary(h: dict) -> str:
     return text
 
 
+def _name(c: dict) -> str:
+    return f"{c['knob']} {c.get('label', c['point'])}"
+
+
 def _verdict(changes: list[dict]) -> str:
     kept = [c for c in changes if c["toward"] in ("positive", "negative")]
     if not kept:
@@ -105,11 +109,11 @@ def _verdict(changes: list[dict]) -> str:
     lost = [c for c in kept if c["toward_tau_high"] != c["toward"]]
     parts = []
     if held:
-        names = ", ".join(c["point"] for c in held)
+        names = ", ".join(_name(c) for c in held)
         parts.append(f"still resolved at the upper bounds: {names}")
     if lost:
-        at_estimate = [c["point"] for c in lost if c["toward_tau"] == c["toward"]]
-        text = "no longer resolved at the upper bounds: " + ", ".join(c["point"] for c in lost)
+        at_estimate = [_name(c) for c in lost if c["toward_tau"] == c["toward"]]
+        text = "no longer resolved at the upper bounds: " + ", ".join(_name(c) for c in lost)
         if at_estimate:
             text += f" (at the estimates still: {', '.join(at_estimate)})"
         parts.append(text)
@@ -187,7 +191,7 @@ def bed_effect_lines(
     rows = [
         [
             c["knob"],
-            c["point"],
+            c.get("label", c["point"]),
             {True: "the base's", False: "its own", None: "unknown (as its own)"}[c["same_bed"]],
             _iv(c["difference"], c["low"], c["high"]) + f" ({c['toward']})",
             _iv(c["difference"], c["low_tau"], c["high_tau"]) + f" ({c['toward_tau']})",
@@ -195,7 +199,7 @@ def bed_effect_lines(
         ]
         for c in rejudged
     ]
-    head = ["knob", "point", "bed", "change, as measured", "widened at the estimates", "at the upper bounds"]
+    head = ["knob", "value", "bed", "change, as measured", "widened at the estimates", "at the upper bounds"]
     out += table(head, rows)
     out.append("\n" + _verdict(rejudged) + " " + _bounds(rejudged) + "\n")
     return out

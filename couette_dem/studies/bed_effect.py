@@ -200,7 +200,8 @@ def rejudge(sensitivity: dict, effect: BedEffect, *, inflation_high: float | Non
     Returns
     -------
     list of dict
-        Per change, in the table's order: ``knob``, ``point``, ``difference``, ``low``, ``high``
+        Per change, in the table's order: ``knob``, ``point``, ``label`` (its knob's values, as
+        "0.02, 5"; the point's name where the rows carry none), ``difference``, ``low``, ``high``
         and ``toward`` as measured; ``same_bed`` (True: on the base's bed; False: another bed;
         None: unknown, taken as another); ``low_tau``/``high_tau``/``toward_tau``, each side's
         half-width times sqrt(inflation) and, on another bed, 2 tau^2 added in quadrature, at
@@ -208,6 +209,7 @@ def rejudge(sensitivity: dict, effect: BedEffect, *, inflation_high: float | Non
         ``inflation_high`` and tau^2's upper bound (skewness, -).
     """
     beds = _beds_of(sensitivity["rows"])
+    values = {r["point"]: r.get("values") or {} for r in sensitivity["rows"]}
     base_bed = beds.get("base")
     h, z = effect.heterogeneity, _z()
     out = []
@@ -217,7 +219,8 @@ def rejudge(sensitivity: dict, effect: BedEffect, *, inflation_high: float | Non
             point = change["end"]
             same = None if base_bed is None or beds.get(point) is None else beds[point] == base_bed
             entry = {k: change.get(k) for k in ("difference", "low", "high", "toward")}
-            entry.update(knob=knob["knob"], point=point, same_bed=same)
+            label = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values.get(point, {}).values())
+            entry.update(knob=knob["knob"], point=point, label=label or point, same_bed=same)
             for suffix, inflation, tau2 in (
                 ("tau", effect.inflation, h.tau2),
                 ("tau_high", high_inflation, h.tau2_high),

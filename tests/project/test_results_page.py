@@ -99,6 +99,6 @@ def test_the_bed_effect_sits_inside_the_sensitivity_section_against_its_base(tmp
     assert "Over the 4 beds, Cochran's Q" in section and "(random-effects mean, 95 %): undecided in sign." in section
     assert "![each bed's skewness of abs(f_r)](data/studies/bed_effect/bed_effect.png)" in section
     # the sensitivity rows carry no bed keys: every change is widened as on a bed of its own
-    friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | friction0.5 |"))
+    friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | 0.5 |"))
     assert "unknown (as its own)" in friction and friction.endswith("(not resolved) |")
     assert "Each knob's change from the base at the upper bounds, over its values: grains.friction [" in section
