@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from couette_dem.common.files import SENSITIVITY_JSON, SENSITIVITY_PLOT
+from couette_dem.common.files import BED_EFFECT_JSON, BED_EFFECT_PLOT, SENSITIVITY_JSON, SENSITIVITY_PLOT
 
 DOCS = Path(__file__).resolve().parent
 PAGE = DOCS / "results.md"
@@ -173,7 +173,6 @@ def _bed_effect(folder: Path) -> list[str]:
     """The base scene on beds of its own (:data:`BED_STUDY`), from its ``bed_effect.json``
     (``scripts/publish_study.py ... --base-from``)."""
     from couette_dem.presentation.bed_effect import bed_effect_lines
-    from couette_dem.studies.bed_effect import BED_EFFECT_JSON, BED_EFFECT_PLOT
 
     if not (folder / BED_EFFECT_JSON).is_file():
         return []

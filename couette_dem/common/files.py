@@ -118,6 +118,9 @@ STUDY_SUMMARY_JSON = "study.json"
 #: a one-at-a-time study's sensitivity table and its figure (skewness against each knob)
 SENSITIVITY_JSON = "sensitivity.json"
 SENSITIVITY_PLOT = "sensitivity.png"
+#: a published bed study's beds against a sensitivity study's base (couette_dem.studies.bed_effect)
+BED_EFFECT_JSON = "bed_effect.json"
+BED_EFFECT_PLOT = "bed_effect.png"
 
 
 def replica_folder(seed: int) -> str:

@@ -19,7 +19,7 @@ __all__ = ["bed_effect_lines", "plot_beds", "scatter_lines"]
 def plot_beds(effect: dict, path: str | Path) -> Path:
     """Each bed's skewness of |f_r| with its 95 % interval as published (thick) and widened by
     the bootstrap's shortfall (thin), the base in black; the random-effects mean with its
-    interval, and the band mean +- tau (the between-bed standard deviation).
+    interval (shaded), and mean +- tau (dotted, the between-bed standard deviation).
 
     Parameters
     ----------

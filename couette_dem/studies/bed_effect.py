@@ -33,6 +33,7 @@ from scipy import stats
 from couette_dem.common import files, jsonio
 from couette_dem.common.errors import CouetteError
 from couette_dem.stats.heterogeneity import Heterogeneity, heterogeneity
+from couette_dem.studies.sensitivity import toward
 
 #: the swept key that gives a point a prepared bed of its own
 BED_KEY = "prepare.seed_offset"
@@ -173,12 +174,6 @@ def _widened(change: dict, scale: float, extra_variance: float, z: float) -> tup
     return d - math.sqrt((scale * (d - low)) ** 2 + add), d + math.sqrt((scale * (high - d)) ** 2 + add)
 
 
-def _toward(low: float | None, high: float | None) -> str:
-    if low is None or high is None:
-        return "no interval"
-    return "positive" if low > 0 else "negative" if high < 0 else "not resolved"
-
-
 def _beds_of(rows: list[dict]) -> dict[str, str | None]:
     return {r["point"]: (r.get("statistics") or {}).get("beds") for r in rows}
 
@@ -227,13 +222,9 @@ def rejudge(sensitivity: dict, effect: BedEffect, *, inflation_high: float | Non
             ):
                 extra = 0.0 if same else 2.0 * tau2
                 low, high = _widened(change, math.sqrt(inflation), extra, z)
-                entry.update({f"low_{suffix}": low, f"high_{suffix}": high, f"toward_{suffix}": _toward(low, high)})
+                entry.update({f"low_{suffix}": low, f"high_{suffix}": high, f"toward_{suffix}": toward(low, high)})
             out.append(entry)
     return out
-
-
-#: what :func:`publish` writes beside a published bed study's ``sweep.json``
-BED_EFFECT_JSON, BED_EFFECT_PLOT = "bed_effect.json", "bed_effect.png"
 
 
 def publish(folder: str | Path, sensitivity_folder: str | Path, scatter_file: str | Path | None = None) -> list[str]:
@@ -265,6 +256,6 @@ def publish(folder: str | Path, sensitivity_folder: str | Path, scatter_file: st
     rows = jsonio.read_json(folder / files.SWEEP_JSON)["points"]
     effect = bed_effect(rows, base={**base["statistics"], "point": "base"}, inflation=inflation)
     rejudged = rejudge(sensitivity, effect, inflation_high=scatter.get("inflation_high") or inflation)
-    jsonio.write_json(folder / BED_EFFECT_JSON, {**effect.as_dict(), "rejudged": rejudged, "scatter": scatter})
-    plot_beds(effect.as_dict(), folder / BED_EFFECT_PLOT)
-    return [BED_EFFECT_JSON, BED_EFFECT_PLOT]
+    jsonio.write_json(folder / files.BED_EFFECT_JSON, {**effect.as_dict(), "rejudged": rejudged, "scatter": scatter})
+    plot_beds(effect.as_dict(), folder / files.BED_EFFECT_PLOT)
+    return [files.BED_EFFECT_JSON, files.BED_EFFECT_PLOT]

@@ -97,11 +97,12 @@ class PointState:
     def _replicas(self) -> list[dict]:
         """The finished replicas, branches cut by their skip (measured once more are in)."""
         reps = [self.finished[s] for s in sorted(self.finished, key=self.seeds.index)]
-        branches = [r for r in reps if r.get("branch")]
-        if self.branch is None or not branches:
+        if self.branch is None:
             return reps
-        self.skip = pooling.branch_skip(branches, self.branch.skip)
-        return pooling.cut_branches(reps, self.skip["skip_s"])
+        reps, skip = pooling.cut_at_skip(reps, self.branch.skip)
+        if skip:
+            self.skip = skip
+        return reps
 
     def pooled(self, bootstrap: int, seed: int) -> dict | None:
         """The row of statistics of the finished replicas, {"error": ...} if they cannot be pooled."""

@@ -224,6 +224,16 @@ def cut_branches(reps: list[dict], skip_s: float) -> list[dict]:
     return [replica(r["folder"], skip=skip_s) if r.get("branch") and r["skipped_s"] < skip_s else r for r in reps]
 
 
+def cut_at_skip(reps: list[dict], skip: float | str) -> tuple[list[dict], dict[str, Any]]:
+    """``reps`` with their branches cut by :func:`branch_skip` of ``skip`` (:func:`cut_branches`),
+    and that skip's dict; without branches, ``reps`` as they are and an empty dict."""
+    branches = [r for r in reps if r.get("branch")]
+    if not branches:
+        return reps, {}
+    measured = branch_skip(branches, skip)
+    return cut_branches(reps, measured["skip_s"]), measured
+
+
 def finished_replicas(point_folder: str | Path) -> list[tuple[int, Path]]:
     """(seed, run folder) of the finished replicas in a sweep point's folder, by seed."""
     folder = Path(point_folder)

@@ -53,13 +53,6 @@ def replica_skewness(rep: dict, bootstrap: int = 300, seed: int = 0) -> tuple[fl
     return float(value), se
 
 
-def _cut(reps: list[dict], skip: float | str) -> list[dict]:
-    branches = [r for r in reps if r.get("branch")]
-    if not branches:
-        return reps
-    return pooling.cut_branches(reps, pooling.branch_skip(branches, skip)["skip_s"])
-
-
 def point_scatter(reps: list[dict], *, bootstrap: int = 300, seed: int = 0, skip: float | str = "auto") -> dict | None:
     """One point's replicas against their own errors.
 
@@ -79,7 +72,9 @@ def point_scatter(reps: list[dict], *, bootstrap: int = 300, seed: int = 0, skip
         ``k - 1`` degrees of freedom when the errors are right, and its ``p_value``; None with
         fewer than two usable replicas.
     """
-    measured = [m for m in (replica_skewness(r, bootstrap, seed) for r in _cut(reps, skip)) if m is not None]
+    measured = [
+        m for m in (replica_skewness(r, bootstrap, seed) for r in pooling.cut_at_skip(reps, skip)[0]) if m is not None
+    ]
     if len(measured) < 2:
         return None
     y, s = (np.array(v) for v in zip(*measured))

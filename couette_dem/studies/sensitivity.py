@@ -85,6 +85,14 @@ class KnobPoint:
     statistics: dict[str, Any]
 
 
+def toward(low: float | None, high: float | None) -> str:
+    """Where a change with the interval [low, high] moves the skew: "positive" or "negative" (the
+    interval excludes 0), "not resolved" (it holds 0) or "no interval" (a bound is None)."""
+    if low is None or high is None:
+        return "no interval"
+    return "positive" if low > 0 else "negative" if high < 0 else "not resolved"
+
+
 @dataclass(frozen=True)
 class Change:
     """The change of the skewness of |f_r| from one point to another, with its 95 % interval.
@@ -119,10 +127,8 @@ class Change:
     @property
     def toward(self) -> str:
         """Where the knob moves the skew: "positive" or "negative" (the interval excludes 0),
-        "not resolved" (it holds 0) or "no interval"."""
-        if self.low is None or self.high is None:
-            return "no interval"
-        return "positive" if self.low > 0 else "negative" if self.high < 0 else "not resolved"
+        "not resolved" (it holds 0) or "no interval" (:func:`toward`)."""
+        return toward(self.low, self.high)
 
 
 @dataclass(frozen=True)
