@@ -98,20 +98,24 @@ def _check_args(jobs: int, ranks: int | None, bootstrap: int) -> None:
             raise ConfigError(name, value, f"must be an integer >= {minimum}")
 
 
+def _check_same_sweep(spec: SweepSpec, out: Path, flag: str) -> None:
+    """Refuse (ConfigError on ``flag``) a folder whose ``sweep_spec.json`` and base scene are not
+    ``spec``'s (same base scene, axes and mode)."""
+    kept = jsonio.read_json(out / SWEEP_SPEC)
+    same_base = (out / SWEEP_SCENE).is_file() and (out / SWEEP_SCENE).read_text() == config.dumps_toml(spec.base)
+    same_axes = kept.get("axes") == jsonio.jsonable(spec.as_dict())["axes"] and kept.get("mode") == spec.mode
+    if not (same_base and same_axes):
+        raise ConfigError(
+            flag, str(out), "the folder of the same sweep (same base scene, axes and mode); nothing was changed"
+        )
+
+
 def _prepare_folder(spec: SweepSpec, out: Path, force: bool, resume: bool, ranks: int | None) -> None:
     """Refuse an output folder that would lose data or mix two sweeps, check the engine, then
     (only then) clear and mark the folder."""
     base_text = config.dumps_toml(spec.base)
     if resume and (out / SWEEP_SPEC).is_file():
-        kept = jsonio.read_json(out / SWEEP_SPEC)
-        same_base = (out / SWEEP_SCENE).is_file() and (out / SWEEP_SCENE).read_text() == base_text
-        same_axes = kept.get("axes") == jsonio.jsonable(spec.as_dict())["axes"] and kept.get("mode") == spec.mode
-        if not (same_base and same_axes):
-            raise ConfigError(
-                "--resume",
-                str(out),
-                "the folder of the same sweep (same base scene, axes and mode); nothing was changed",
-            )
+        _check_same_sweep(spec, out, "--resume")
     elif not resume:  # a resumed sweep may also start in a new folder
         check_output_folder(out, force=force, resume=False, markers=(SWEEP_JSON, SWEEP_SCENE), kind="sweep")
     # the engine is there before anything is written or removed
@@ -254,7 +258,7 @@ def repool(spec: SweepSpec, out: str | Path, *, bootstrap: int = 200, seed: int 
     _check_args(1, None, bootstrap)
     if not (out / SWEEP_SPEC).is_file():
         raise ConfigError("--out", str(out), f"a sweep folder holding {SWEEP_SPEC} (from couette-dem sweep)")
-    _prepare_folder(spec, out, force=False, resume=True, ranks=None)
+    _check_same_sweep(spec, out, "--repool")  # no engine runs, and the folder's marks stay as they are
     states = _states(spec, out, resume=True)
     for state in states:
         state.decide(bootstrap, seed)
