@@ -130,6 +130,23 @@ def test_the_sign_test_is_calibrated_on_symmetric_laws(draw):
         assert calls.count(sign) / 2000 < shape.LEVEL + 4 * se, (sign, calls.count(sign))
 
 
+@pytest.mark.parametrize("law", [sps.laplace, sps.t(5)], ids=["laplace", "student_t5"])
+def test_the_sign_test_is_not_liberal_on_correlated_heavy_tailed_symmetric_series(law):
+    """Symmetric series of heavy-tailed marginal law (a Gaussian AR(1) of tau = 30 mapped through
+    the law's quantiles), with the effective sample size the fit itself estimates (about 135 of
+    4000): the influence-function variance must carry the tails and the score's autocorrelation
+    the correlation, so that a sign is called at most at its level on each side (binomial
+    4 sigma over 150 series)."""
+    rng = np.random.default_rng(31)
+    calls = [
+        shape.compare_fits(0.5 + 0.01 * law.ppf(sps.norm.cdf(ar1(4000, 30, rng))), bootstrap=0)["skew_sign"]["sign"]
+        for _ in range(150)
+    ]
+    expected = 150 * shape.LEVEL
+    for sign in ("positive", "negative"):
+        assert calls.count(sign) <= expected + 4 * math.sqrt(expected), (sign, calls.count(sign))
+
+
 def test_the_sign_test_finds_a_mild_skew_and_says_what_an_undecided_one_needs():
     rng = np.random.default_rng(13)
     right = shape.skew_sign(sps.skewnorm(4).rvs(2000, random_state=rng), 2000.0)  # skewness ~0.78
