@@ -10,7 +10,9 @@ the page comes from a file under ``docs/data/`` that a command wrote, with its m
   the bed move the skew?", from its ``bed_effect.json`` and figure (written by
   ``scripts/publish_study.py ... --base-from skew_sensitivity``: :mod:`couette_dem.studies.bed_effect`,
   against that study's base, with ``docs/data/bench/replica_scatter.json``, the skewness
-  intervals' shortfall from ``python3 scripts/bench_intervals.py``);
+  intervals' shortfall from ``python3 scripts/bench_intervals.py``, and with
+  ``docs/data/bench/skew_windows.json``, the skewness by the time since a run started, from
+  ``python3 scripts/bench_windows.py``);
 * ``docs/data/bench_branches.json``: ``python3 scripts/bench_branches.py``'s result.
 
 Run on its own (``python3 docs/gen_results.py``) it writes the page without building the site.
@@ -32,6 +34,9 @@ SENSITIVITY_STUDY = "skew_sensitivity"
 #: the base scene of SENSITIVITY_STUDY on beds of its own (``scripts/studies/bed_effect.toml``),
 #: shown inside that study's section as "Does the bed move the skew?"
 BED_STUDY = "bed_effect"
+#: ``python3 scripts/bench_windows.py``'s result under the data folder's ``bench/``: the bed
+#: study's skewness by the time since a run started
+SKEW_WINDOWS = "skew_windows.json"
 
 HEADER = """\
 # Results
@@ -172,13 +177,16 @@ def _sensitivity(name: str, folder: Path) -> list[str]:
 def _bed_effect(folder: Path) -> list[str]:
     """The base scene on beds of its own (:data:`BED_STUDY`), from its ``bed_effect.json``
     (``scripts/publish_study.py ... --base-from``)."""
-    from couette_dem.presentation.bed_effect import bed_effect_lines
+    from couette_dem.presentation.bed_effect import bed_effect_lines, window_lines
 
     if not (folder / BED_EFFECT_JSON).is_file():
         return []
     data = _read(folder / BED_EFFECT_JSON)
     figure = f"data/studies/{folder.name}/{BED_EFFECT_PLOT}" if (folder / BED_EFFECT_PLOT).is_file() else None
     out = bed_effect_lines(data, data["rejudged"], data.get("scatter"), figure)
+    windows = folder.parent.parent / "bench" / SKEW_WINDOWS  # the data folder's
+    if windows.is_file():
+        out += window_lines(_read(windows), f"docs/data/bench/{SKEW_WINDOWS}")
     return out[:1] + _published(_read(folder / "published.json")) + out[1:]
 
 

@@ -1,7 +1,8 @@
 """The bed as a knob shown (Markdown): each bed's skewness, their scatter, and the changes it widens.
 
-From :meth:`couette_dem.studies.bed_effect.BedEffect.as_dict` and
-:func:`couette_dem.studies.bed_effect.rejudge`.
+From :meth:`couette_dem.studies.bed_effect.BedEffect.as_dict`,
+:func:`couette_dem.studies.bed_effect.rejudge` and
+:func:`couette_dem.studies.time_since_start.windows`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from pathlib import Path
 from couette_dem.presentation.markdown import fmt, table
 from couette_dem.presentation.plotting import new_figure, serialised
 
-__all__ = ["bed_effect_lines", "plot_beds", "scatter_lines"]
+__all__ = ["bed_effect_lines", "plot_beds", "scatter_lines", "window_lines"]
 
 
 @serialised
@@ -203,3 +204,57 @@ def bed_effect_lines(
     out += table(head, rows)
     out.append("\n" + _verdict(rejudged) + " " + _bounds(rejudged) + "\n")
     return out
+
+
+def window_lines(win: dict, source: str) -> list[str]:
+    """Markdown: the skewness per window of time since a run started, branches and independent
+    runs apart, and its slope (:func:`couette_dem.studies.time_since_start.windows`, read from
+    ``source``)."""
+    pct = round(100 * win["level"])
+    out = [
+        "\n**Is the left skew the kick's?** A branch starts from its trunk with a small kick and is "
+        "left out until its siblings decorrelate. If the kick, or the bed's recovery from it, shaped "
+        f"the torque, the skewness would drift with the time since the branch began. The same "
+        f"{win['runs']} runs ({len(win['points'])} points of this scene, on {win['beds']} beds), each "
+        f"read from its first sample, in windows of {fmt(win['width_s'], 3)} s since it started (the "
+        f"intervals, {pct} %, resample beds, since a bed's branches share their first seconds):\n"
+    ]
+    kinds = [k for k in ("branches", "independent") if win["slope"].get(k)]
+    names = {"branches": "branches", "independent": "trunks and independent runs"}
+    rows = [
+        [f"{fmt(w['start_s'], 3)}-{fmt(w['end_s'], 3)}"]
+        + [f"{_iv(w[k]['skewness'], w[k]['low'], w[k]['high'])} ({w[k]['runs']})" for k in kinds]
+        for w in win["windows"]
+    ]
+    out += table(["since the start (s)"] + [f"{names[k]} (runs)" for k in kinds], rows)
+    slopes, drifting = [], []
+    for k in kinds:
+        sl = win["slope"][k]
+        held = sl["low"] <= 0 <= sl["high"]
+        drifting += [] if held else [names[k]]
+        slopes.append(f"{names[k]} {_iv(sl['value'], sl['low'], sl['high'])} per s")
+    span = win["windows"][-1]["end_s"] - win["windows"][0]["start_s"] - win["width_s"]
+    bound = max(max(abs(win["slope"][k]["low"]), abs(win["slope"][k]["high"])) for k in kinds) * span
+    judged = (
+        f"{'Neither drifts' if len(kinds) > 1 else 'It does not drift'} within its interval, though a change "
+        f"of up to {fmt(bound, 2)} in the skewness from the first window to the last is not excluded. "
+        if not drifting
+        else f"The skewness drifts in the {' and '.join(drifting)}: a point's skip must outlast that transient. "
+    )
+    out.append(
+        "\nThe slope of the skewness against the time since the start: "
+        + "; ".join(slopes)
+        + ". "
+        + judged
+        + _measured(win, source)
+        + "\n"
+    )
+    return out
+
+
+def _measured(res: dict, source: str) -> str:
+    """Where a result came from: its date, machine, command and file (``source``)."""
+    m = res.get("machine") or {}
+    where = f"{m.get('processor') or 'an unrecorded processor'}, {fmt(m.get('cpu_count'))} cores"
+    command = f"`{res['command']}`" if res.get("command") else "an unrecorded command"
+    return f"*Measured {res.get('date') or 'on an unrecorded date'} on {where}; made by {command}; `{source}`.*"

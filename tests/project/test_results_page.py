@@ -8,10 +8,14 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
+
 from couette_dem.common import files
 from couette_dem.studies import bed_effect
 from couette_dem.studies.figures import study_report
+from couette_dem.studies.time_since_start import skew_by_window
 from tests.studies.test_sensitivity import ROWS, write_sweep
+from tests.studies.test_time_since_start import beds as synthetic_beds
 
 ROOT = Path(__file__).resolve().parents[2]
 HEADING = "## Which physics sets the sign of the skew"
@@ -102,3 +106,18 @@ def test_the_bed_effect_sits_inside_the_sensitivity_section_against_its_base(tmp
     friction = next(line for line in section.splitlines() if line.startswith("| grains.friction | 0.5 |"))
     assert "unknown (as its own)" in friction and friction.endswith("(not resolved) |")
     assert "Each knob's change from the base at the upper bounds, over its values: grains.friction [" in section
+
+    # the skewness by the time since a run started, from the bench's JSON beside the studies
+
+    def kicked(rng, t, branch):  # branches skewed left for 1.6 s after their start, normal after
+        return np.where(branch & (t < 1.6), -rng.gamma(2.0, size=t.size), rng.standard_normal(t.size))
+
+    win = skew_by_window(synthetic_beds(np.random.default_rng(1), 12, kicked), 0.8, bootstrap=200)
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "skew_windows.json").write_text(
+        json.dumps({"points": ["bed_effect/seed_offset1"], "runs": 48, "date": "2026-01-02", "command": "cmd", **win})
+    )
+    section = _generator().render(tmp_path).split("### Does the bed move the skew?")[1]
+    assert "**Is the left skew the kick's?**" in section and "| 0-0.8 | -" in section
+    assert "The skewness drifts in the branches: a point's skip must outlast that transient." in section
+    assert "made by `cmd`; `docs/data/bench/skew_windows.json`" in section

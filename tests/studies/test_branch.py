@@ -12,7 +12,7 @@ from couette_dem.common.errors import ConfigError
 from couette_dem.engine.branch import kick_block, prime_seeds
 from couette_dem.runs.folder import RunFolder
 from couette_dem.scene import config
-from couette_dem.studies import pooling
+from couette_dem.studies import pooling, time_since_start
 from couette_dem.studies.branching import decorrelation
 from couette_dem.studies.sweep import run_sweep
 from couette_dem.studies.sweep_file import read_sweep_file
@@ -151,3 +151,10 @@ def test_branches_continue_the_trunk_differ_by_their_kicks_and_pool_with_one_bed
     assert 0 < cpu <= 1.05 * (stages["settle"]["wall_time_s"] + stages["preshear"]["wall_time_s"]) + 0.5
     assert row["bed_core_seconds"] == trunk.record().cost().bed_core_seconds
     assert row["n_samples"] <= sum(r["n_fit"] for r in reps)
+    # read by the time since each run started: the trunk apart from its two branches, on one bed
+    win = time_since_start.windows([point], 0.2, bootstrap=20)
+    assert win["runs"] == 3 and win["beds"] == 1 and win["points"] == [f"out/{row['point']}"]
+    first = win["windows"][0]
+    assert first["branches"]["runs"] == 2 and first["independent"]["runs"] == 1
+    whole = pooling.replica(trunk.path, skip=0.0)["torque"].size  # the trunk from its first sample
+    assert 0.5 * whole < sum(w["independent"]["samples"] for w in win["windows"]) <= whole
