@@ -265,4 +265,22 @@ def still_equivalence(res: dict, part: str | None = None) -> list[str]:
         f"Wall time frozen / unfrozen, paired mean (range): {walls or '-'}{_left_out(res)}.",
         "",
     ]
-    return lines + table(*equivalence_rows(res))
+    return lines + table(*equivalence_rows(res)) + ["", _safe_depths(res)]
+
+
+def _safe_depths(res: dict) -> str:
+    """Which depths the paired bench shows safe: for a study of fluctuations (every statistic of
+    the depth's tests equivalent, as :func:`couette_dem.bench.still_equivalence.verdicts` reads
+    it) and for the mean torque alone."""
+    depths = (res.get("equivalence") or {}).get("depths") or []
+    tests = {f"{d['moving']:g} d": {name: t["verdict"] for name, t in d["tests"].items()} for d in depths}
+    every = [m for m, v in tests.items() if all(x == "equivalent" for x in v.values())]
+    mean = [m for m, v in tests.items() if v.get("mean") == "equivalent"]
+
+    def shown(found: list[str]) -> str:
+        return ", ".join(found) + " moving" if found else "no depth"
+
+    return (
+        f"**Safe for a study of fluctuations** (every statistic equivalent): {shown(every)}. "
+        f"**Safe for the mean torque** (and so mu_eff): {shown(mean)}."
+    )

@@ -130,7 +130,18 @@ def test_the_tables_show_every_depth_and_statistic_with_its_margin():
     head, rows = bench_tables.noise_rows(res)
     assert len(rows) == len(eq.STATISTICS) and head[-1] == "paired spread, 10 d moving"
     page = bench_tables.still_equivalence(res)
-    assert page[-len(eq.STATISTICS) * 2 :][0].startswith("| 5 d (10 d) | std | ±5.0%")
+    assert page[-len(eq.STATISTICS) * 2 - 2].startswith("| 5 d (10 d) | std | ±5.0%")
+    assert page[-1] == (
+        "**Safe for a study of fluctuations** (every statistic equivalent): 5 d, 10 d moving. "
+        "**Safe for the mean torque** (and so mu_eff): 5 d, 10 d moving."
+    )
+    # a depth is safe for fluctuations only if every statistic is equivalent there
+    res["equivalence"]["depths"][0]["tests"]["skewness"]["verdict"] = "undecided"
+    res["equivalence"]["depths"][1]["tests"]["mean"]["verdict"] = "different"
+    assert bench_tables.still_equivalence(res)[-1] == (
+        "**Safe for a study of fluctuations** (every statistic equivalent): no depth. "
+        "**Safe for the mean torque** (and so mu_eff): 5 d moving."
+    )
 
 
 def test_the_stick_slip_cell_is_scripts_stickslip_fast():
