@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from couette_dem.presentation.markdown import fmt, table
+from couette_dem.presentation.markdown import fmt, measured, table
 from couette_dem.presentation.plotting import new_figure, serialised
 
 __all__ = ["bed_effect_lines", "plot_beds", "scatter_lines", "window_lines"]
@@ -246,15 +246,7 @@ def window_lines(win: dict, source: str) -> list[str]:
         + "; ".join(slopes)
         + ". "
         + judged
-        + _measured(win, source)
+        + measured(win, source)
         + "\n"
     )
     return out
-
-
-def _measured(res: dict, source: str) -> str:
-    """Where a result came from: its date, machine, command and file (``source``)."""
-    m = res.get("machine") or {}
-    where = f"{m.get('processor') or 'an unrecorded processor'}, {fmt(m.get('cpu_count'))} cores"
-    command = f"`{res['command']}`" if res.get("command") else "an unrecorded command"
-    return f"*Measured {res.get('date') or 'on an unrecorded date'} on {where}; made by {command}; `{source}`.*"

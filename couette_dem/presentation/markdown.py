@@ -42,6 +42,25 @@ def stat(relative: bool, value, signed: bool = True) -> str:
     return pct(value, signed)
 
 
+def measured(res: dict, source: str) -> str:
+    """The line that heads a benchmark's result: the date, the machine (``res["machine"]``), the
+    command and the version it was made with, and its file ``source``."""
+    m = res.get("machine") or {}
+    load = (m.get("load_average") or [None])[0]
+    parts = [m.get("processor") or "unknown processor", f"{fmt(m.get('cpu_count'))} cores"]
+    if m.get("memory_gb") is not None:
+        parts.append(f"{m['memory_gb']:.1f} GB")
+    parts.append(m.get("os") or m.get("platform") or "unknown system")
+    if m.get("engine"):
+        parts.append(f"engine {m['engine']}")
+    shown = f"{load:.2f}" if isinstance(load, (int, float)) and math.isfinite(load) else "-"
+    parts.append(f"load average {shown} at the start")
+    command = f"`{res['command']}`" if res.get("command") else "an unrecorded command"
+    version = f" (couette_dem {res['version']})" if res.get("version") else ""
+    date = res.get("date") or "on an unrecorded date"
+    return f"*Measured {date} on {', '.join(parts)}; made by {command}{version}; `{source}`.*"
+
+
 def table(head: list[str], rows: list[list[str]]) -> list[str]:
     """A Markdown table."""
     return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head), *("| " + " | ".join(r) + " |" for r in rows)]

@@ -243,7 +243,9 @@ def finished_replicas(point_folder: str | Path) -> list[tuple[int, Path]]:
     return sorted((seed, p) for seed, p in found if seed is not None and RunFolder(p).finished())
 
 
-def _interval(boot: np.ndarray, confidence: float) -> list[float]:
+def percentile_interval(boot: np.ndarray, confidence: float) -> list[float]:
+    """The central ``confidence`` interval of bootstrap draws ``boot`` (percentiles; NaN draws
+    left out)."""
     a = (1.0 - confidence) / 2.0
     return [float(np.nanquantile(boot, a)), float(np.nanquantile(boot, 1.0 - a))]
 
@@ -282,7 +284,7 @@ def _torque_statistics(reps: list[dict], bootstrap: int, seed: int, confidence: 
         blocks = [timeseries.block_length(s, r["tau"]) for s, r in zip(segments, reps)]
         boot = timeseries.block_bootstrap_moments(segments, bootstrap, blocks, np.random.default_rng(seed))
         for name, key in (("mean", "mean_torque"), ("std", "std_torque"), ("skewness", "skewness")):
-            out[f"{key}_low"], out[f"{key}_high"] = _interval(boot[name], confidence)
+            out[f"{key}_low"], out[f"{key}_high"] = percentile_interval(boot[name], confidence)
     return out
 
 

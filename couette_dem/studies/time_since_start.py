@@ -61,11 +61,6 @@ def _slope(mid: np.ndarray, skew: np.ndarray) -> float:
     return float(np.polyfit(mid[ok], skew[ok], 1)[0]) if ok.sum() >= 2 else float("nan")
 
 
-def _interval(values: np.ndarray, level: float) -> list[float]:
-    a = (1.0 - level) / 2.0
-    return [float(np.nanquantile(values, a)), float(np.nanquantile(values, 1.0 - a))]
-
-
 def skew_by_window(
     reps: list[dict], width: float, *, bootstrap: int = 500, seed: int = 0, level: float = 0.95
 ) -> dict[str, Any]:
@@ -118,7 +113,7 @@ def skew_by_window(
             continue
         est = _skewness(sums[kind].sum(axis=0))
         boot = _skewness(np.einsum("db,bwp->dwp", counts, sums[kind]))
-        low, high = _interval(np.array([_slope(mid, b) for b in boot]), level)
+        low, high = pooling.percentile_interval(np.array([_slope(mid, b) for b in boot]), level)
         out["slope"][kind] = {"value": _slope(mid, est), "low": low, "high": high}
         per_kind[kind] = (est, boot, runs[kind], sums[kind][..., 0].sum(axis=0).astype(int))
     out["windows"] = [
@@ -127,7 +122,7 @@ def skew_by_window(
             "end_s": float((i + 1) * width),
             **{
                 kind: dict(
-                    zip(("low", "high"), _interval(boot[:, i], level)),
+                    zip(("low", "high"), pooling.percentile_interval(boot[:, i], level)),
                     skewness=float(est[i]),
                     runs=n,
                     samples=int(m[i]),
@@ -140,11 +135,14 @@ def skew_by_window(
     return out
 
 
-def _point_folders(path: Path) -> list[Path]:
-    """``path`` itself if it holds finished runs (a sweep point), else its points (a sweep)."""
-    if pooling.finished_replicas(path):
-        return [path]
-    return sorted(p for p in path.iterdir() if p.is_dir() and pooling.finished_replicas(p)) if path.is_dir() else []
+def _points(path: Path) -> list[tuple[Path, list[tuple[int, Path]]]]:
+    """``path`` itself if it holds finished runs (a sweep point), else its points (a sweep), each
+    with its finished runs (:func:`couette_dem.studies.pooling.finished_replicas`)."""
+    found = pooling.finished_replicas(path)
+    if found:
+        return [(path, found)]
+    inner = [(p, pooling.finished_replicas(p)) for p in sorted(path.iterdir()) if p.is_dir()] if path.is_dir() else []
+    return [(p, runs) for p, runs in inner if runs]
 
 
 def windows(
@@ -154,9 +152,9 @@ def windows(
     point of the given sweep folders (each run read from its first sample: ``skip=0.0``), with
     the ``points`` it read (``sweep/point`` names) and its ``runs``."""
     reps, points = [], []
-    for point in (p for f in map(Path, folders) for p in _point_folders(f)):
+    for point, found in (p for f in map(Path, folders) for p in _points(f)):
         points.append(f"{point.parent.name}/{point.name}")
-        reps += [pooling.replica(p, skip=0.0) for _, p in pooling.finished_replicas(point)]
+        reps += [pooling.replica(p, skip=0.0) for _, p in found]
     if not reps:
         raise ConfigError("folders", [str(f) for f in folders], "must hold finished runs (sweep points or sweeps)")
     return {
